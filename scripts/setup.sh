@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs what rptam needs on Debian 12 (run as root): the Vulkan loader, Mesa's
+# CPU driver lavapipe, the Khronos validation layers, and the C++ toolchain that
+# shaderc's source build needs (cmake, ninja, python3, g++). Idempotent: it calls
+# apt-get only for packages that are missing.
+set -euo pipefail
+
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers cmake ninja-build python3 g++ pkg-config)
+
+missing=()
+for p in "${packages[@]}"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+        missing+=("$p")
+    fi
+done
+if ((${#missing[@]})); then
+    echo "setup: installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if ! command -v cargo >/dev/null; then
+    echo "setup: error: cargo (Rust 1.80 or newer) is not installed; install it with rustup" >&2
+    exit 1
+fi

@@ -1,0 +1,19 @@
+//! The thin Vulkan backend: one file per kind of object.
+
+pub mod barrier;
+pub mod commands;
+pub mod context;
+pub mod debug;
+pub mod memory;
+pub mod pipeline;
+pub mod scoped;
+pub mod target;
+pub mod timer;
+
+pub use barrier::{Access, ResourceAccess};
+pub use commands::Submitter;
+pub use context::{Context, ContextDesc, DeviceInfo, Requirements};
+pub use memory::{Buffer, BufferDesc, Image, ImageDesc};
+pub use target::RenderTarget;
+pub use timer::GpuTimer;
+pub use scoped::{Destroy, Scoped};

@@ -1,0 +1,321 @@
+//! Shader modules, push-descriptor set layouts and compute pipelines.
+//!
+//! Passes bind their resources with push descriptors (`VK_KHR_push_descriptor`), so
+//! recording takes raw handles and never allocates descriptor sets.
+
+use ash::vk;
+
+use super::Context;
+use crate::error::{Error, Result, VkResultExt};
+
+/// One binding of a pass's descriptor set.
+#[derive(Clone, Copy, Debug)]
+pub struct Binding {
+    /// Binding number (from `crate::layout`).
+    pub binding: u32,
+    /// Descriptor type.
+    pub ty: vk::DescriptorType,
+    /// Stages that see it.
+    pub stages: vk::ShaderStageFlags,
+}
+
+impl Binding {
+    /// A storage buffer binding.
+    pub fn storage(binding: u32, stages: vk::ShaderStageFlags) -> Self {
+        Self { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages }
+    }
+    /// A combined image sampler binding.
+    pub fn sampled(binding: u32, stages: vk::ShaderStageFlags) -> Self {
+        Self { binding, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages }
+    }
+}
+
+/// A pipeline layout with one push-descriptor set and a push-constant range.
+pub struct Layout {
+    /// The pipeline layout.
+    pub raw: vk::PipelineLayout,
+    /// Its one descriptor set layout (push descriptors).
+    pub set_layout: vk::DescriptorSetLayout,
+}
+
+impl Layout {
+    /// Creates the set layout and the pipeline layout.
+    pub fn new(
+        ctx: &Context,
+        bindings: &[Binding],
+        push_constant_bytes: u32,
+        push_stages: vk::ShaderStageFlags,
+        name: &str,
+    ) -> Result<Self> {
+        let device = ctx.device();
+        let raw_bindings: Vec<_> = bindings
+            .iter()
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(b.ty)
+                    .descriptor_count(1)
+                    .stage_flags(b.stages)
+            })
+            .collect();
+        let set_info = vk::DescriptorSetLayoutCreateInfo::default()
+            .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
+            .bindings(&raw_bindings);
+        // SAFETY: valid create infos; both objects are destroyed in `destroy`.
+        unsafe {
+            let set_layout = device
+                .create_descriptor_set_layout(&set_info, None)
+                .vk("vkCreateDescriptorSetLayout")?;
+            let ranges = [vk::PushConstantRange::default()
+                .stage_flags(push_stages)
+                .offset(0)
+                .size(push_constant_bytes)];
+            let set_layouts = [set_layout];
+            let mut info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+            if push_constant_bytes > 0 {
+                info = info.push_constant_ranges(&ranges);
+            }
+            let raw = match device.create_pipeline_layout(&info, None) {
+                Ok(l) => l,
+                Err(result) => {
+                    device.destroy_descriptor_set_layout(set_layout, None);
+                    return Err(Error::Vk { call: "vkCreatePipelineLayout", result });
+                }
+            };
+            ctx.debug().name(set_layout, &format!("{name} set layout"));
+            ctx.debug().name(raw, &format!("{name} layout"));
+            Ok(Self { raw, set_layout })
+        }
+    }
+
+    /// Destroys both layouts.
+    pub fn destroy(&self, ctx: &Context) {
+        // SAFETY: no pipeline created from them is in use any more.
+        unsafe {
+            ctx.device().destroy_pipeline_layout(self.raw, None);
+            ctx.device().destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}
+
+/// Creates a shader module from SPIR-V words.
+pub fn shader_module(ctx: &Context, spirv: &[u32], name: &str) -> Result<vk::ShaderModule> {
+    let info = vk::ShaderModuleCreateInfo::default().code(spirv);
+    // SAFETY: `spirv` is a complete module produced by build.rs.
+    let module = unsafe { ctx.device().create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+    ctx.debug().name(module, name);
+    Ok(module)
+}
+
+/// A compute pipeline and its layout.
+pub struct ComputePipeline {
+    /// The pipeline.
+    pub raw: vk::Pipeline,
+    /// Its layout.
+    pub layout: Layout,
+}
+
+impl ComputePipeline {
+    /// Creates a compute pipeline from `spirv` (entry point `main`).
+    pub fn new(
+        ctx: &Context,
+        spirv: &[u32],
+        bindings: &[Binding],
+        push_constant_bytes: u32,
+        name: &str,
+    ) -> Result<Self> {
+        let layout = Layout::new(ctx, bindings, push_constant_bytes, vk::ShaderStageFlags::COMPUTE, name)?;
+        let module = match shader_module(ctx, spirv, name) {
+            Ok(m) => m,
+            Err(e) => {
+                layout.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(c"main");
+        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw)];
+        // SAFETY: the module and layout are live; the module may be destroyed right
+        // after pipeline creation.
+        let created = unsafe {
+            let r = ctx.device().create_compute_pipelines(vk::PipelineCache::null(), &info, None);
+            ctx.device().destroy_shader_module(module, None);
+            r
+        };
+        match created {
+            Ok(p) => {
+                ctx.debug().name(p[0], name);
+                Ok(Self { raw: p[0], layout })
+            }
+            Err((_, result)) => {
+                layout.destroy(ctx);
+                Err(Error::Vk { call: "vkCreateComputePipelines", result })
+            }
+        }
+    }
+
+    /// Binds the pipeline, pushes `writes` as its descriptor set and `push` as its
+    /// push constants.
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; `writes` must name live
+    /// resources matching the layout's bindings.
+    pub unsafe fn bind(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        writes: &[vk::WriteDescriptorSet<'_>],
+        push: &[u8],
+    ) {
+        let device = ctx.device();
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
+            ctx.push_descriptor().cmd_push_descriptor_set(
+                cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                self.layout.raw,
+                0,
+                writes,
+            );
+            if !push.is_empty() {
+                device.cmd_push_constants(cmd, self.layout.raw, vk::ShaderStageFlags::COMPUTE, 0, push);
+            }
+        }
+    }
+
+    /// Destroys the pipeline and its layout.
+    pub fn destroy(&self, ctx: &Context) {
+        // SAFETY: no submission using the pipeline is pending.
+        unsafe { ctx.device().destroy_pipeline(self.raw, None) };
+        self.layout.destroy(ctx);
+    }
+}
+
+/// Buffer infos for storage-buffer writes, one per binding, whole buffers.
+pub fn storage_infos(buffers: &[vk::Buffer]) -> Vec<[vk::DescriptorBufferInfo; 1]> {
+    buffers
+        .iter()
+        .map(|&b| [vk::DescriptorBufferInfo { buffer: b, offset: 0, range: vk::WHOLE_SIZE }])
+        .collect()
+}
+
+/// Storage-buffer descriptor writes for `(binding, info)` pairs.
+pub fn storage_writes<'a>(
+    bindings: &[u32],
+    infos: &'a [[vk::DescriptorBufferInfo; 1]],
+) -> Vec<vk::WriteDescriptorSet<'a>> {
+    bindings
+        .iter()
+        .zip(infos)
+        .map(|(&binding, info)| {
+            vk::WriteDescriptorSet::default()
+                .dst_binding(binding)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(info)
+        })
+        .collect()
+}
+
+/// Vertex input of a graphics pipeline: one interleaved binding.
+#[derive(Clone, Debug, Default)]
+pub struct VertexLayout {
+    /// Bytes per vertex (0: no vertex buffer, positions come from `gl_VertexIndex`).
+    pub stride: u32,
+    /// `(location, format, offset)` of each attribute.
+    pub attributes: Vec<(u32, vk::Format, u32)>,
+}
+
+/// Creation parameters of a graphics pipeline for dynamic rendering into a
+/// headless or host target.
+pub struct GraphicsDesc<'a> {
+    /// Vertex shader SPIR-V.
+    pub vertex: &'a [u32],
+    /// Fragment shader SPIR-V.
+    pub fragment: &'a [u32],
+    /// Vertex input.
+    pub vertex_layout: VertexLayout,
+    /// Color attachment format.
+    pub color_format: vk::Format,
+    /// Depth attachment format (`UNDEFINED` for none).
+    pub depth_format: vk::Format,
+    /// Enable depth test and write (LESS_OR_EQUAL).
+    pub depth_test: bool,
+}
+
+/// Creates a graphics pipeline with dynamic viewport and scissor.
+pub fn graphics_pipeline(ctx: &Context, layout: &Layout, desc: &GraphicsDesc<'_>, name: &str) -> Result<vk::Pipeline> {
+    let device = ctx.device();
+    let vs = shader_module(ctx, desc.vertex, &format!("{name} vs"))?;
+    let fs = match shader_module(ctx, desc.fragment, &format!("{name} fs")) {
+        Ok(m) => m,
+        Err(e) => {
+            // SAFETY: unused module.
+            unsafe { device.destroy_shader_module(vs, None) };
+            return Err(e);
+        }
+    };
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
+    ];
+    let vl = &desc.vertex_layout;
+    let bindings = [vk::VertexInputBindingDescription { binding: 0, stride: vl.stride, input_rate: vk::VertexInputRate::VERTEX }];
+    let attributes: Vec<_> = vl
+        .attributes
+        .iter()
+        .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
+        .collect();
+    let mut vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
+    if vl.stride > 0 {
+        vertex_input = vertex_input.vertex_binding_descriptions(&bindings).vertex_attribute_descriptions(&attributes);
+    }
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(vk::CullModeFlags::NONE)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(desc.depth_test)
+        .depth_write_enable(desc.depth_test)
+        .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+    let blend_attachment = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let color_formats = [desc.color_format];
+    let mut rendering = vk::PipelineRenderingCreateInfo::default()
+        .color_attachment_formats(&color_formats)
+        .depth_attachment_format(desc.depth_format);
+    let info = [vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout.raw)
+        .push_next(&mut rendering)];
+    // SAFETY: every state struct lives for the call; modules are destroyed after.
+    let created = unsafe {
+        let r = device.create_graphics_pipelines(vk::PipelineCache::null(), &info, None);
+        device.destroy_shader_module(vs, None);
+        device.destroy_shader_module(fs, None);
+        r
+    };
+    match created {
+        Ok(p) => {
+            ctx.debug().name(p[0], name);
+            Ok(p[0])
+        }
+        Err((_, result)) => Err(Error::Vk { call: "vkCreateGraphicsPipelines", result }),
+    }
+}

@@ -1,0 +1,207 @@
+//! A headless render target (color + depth) and its readback.
+
+use ash::vk;
+
+use super::barrier::{self, Access};
+use super::memory::{Buffer, BufferDesc, Image, ImageDesc};
+use super::Context;
+use crate::error::Result;
+
+/// Color format of headless targets: 8-bit linear RGBA, so shader output values
+/// arrive in the PNG unchanged (value * 255, rounded).
+pub const COLOR_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+/// Depth format of headless targets.
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// Row alignment of the readback buffer, in bytes. Rows are read back with this
+/// pitch (not tightly packed) so that the pitch handling is always exercised.
+const ROW_ALIGN: u32 = 256;
+
+/// Color and depth images plus a host-visible buffer to read the color back.
+pub struct RenderTarget {
+    /// The color attachment (`COLOR_FORMAT`).
+    pub color: Image,
+    /// The depth attachment (`DEPTH_FORMAT`).
+    pub depth: Image,
+    readback: Buffer,
+    row_pitch: u32,
+}
+
+impl RenderTarget {
+    /// Creates a `width` x `height` target.
+    pub fn new(ctx: &Context, width: u32, height: u32, name: &str) -> Result<Self> {
+        let color = Image::new(
+            ctx,
+            &ImageDesc::new_2d(COLOR_FORMAT, width, height)
+                .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC),
+            &format!("{name} color"),
+        )?;
+        let depth = match Image::new(
+            ctx,
+            &ImageDesc::new_2d(DEPTH_FORMAT, width, height).usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
+            &format!("{name} depth"),
+        ) {
+            Ok(d) => d,
+            Err(e) => {
+                color.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let row_pitch = (width * 4).div_ceil(ROW_ALIGN) * ROW_ALIGN;
+        let readback = match Buffer::new(
+            ctx,
+            &BufferDesc::readback(u64::from(row_pitch) * u64::from(height)),
+            &format!("{name} readback"),
+        ) {
+            Ok(b) => b,
+            Err(e) => {
+                color.destroy(ctx);
+                depth.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(Self { color, depth, readback, row_pitch })
+    }
+
+    /// Width and height.
+    pub fn extent(&self) -> vk::Extent2D {
+        self.color.desc.extent
+    }
+
+    /// Transitions both images to attachment layouts (discarding their contents)
+    /// and begins dynamic rendering, clearing color to `clear` and depth to 1.
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; the target must not be in
+    /// use by other pending work except earlier submissions that were waited for.
+    pub unsafe fn begin_rendering(&self, ctx: &Context, cmd: vk::CommandBuffer, clear: [f32; 4]) {
+        let device = ctx.device();
+        // Earlier frames read the color image with a transfer and wrote both images
+        // as attachments: wait for those before the layout transitions.
+        let before = Access {
+            stage: vk::PipelineStageFlags2::ALL_TRANSFER
+                | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
+            access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        };
+        // SAFETY: guaranteed by the caller; ranges cover the images.
+        unsafe {
+            barrier::image_barrier(
+                device,
+                cmd,
+                self.color.raw,
+                self.color.full_range(),
+                before,
+                vk::ImageLayout::UNDEFINED,
+                Access::COLOR_ATTACHMENT,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            );
+            barrier::image_barrier(
+                device,
+                cmd,
+                self.depth.raw,
+                self.depth.full_range(),
+                before,
+                vk::ImageLayout::UNDEFINED,
+                Access::DEPTH_ATTACHMENT,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            );
+        }
+        let color = [vk::RenderingAttachmentInfo::default()
+            .image_view(self.color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })];
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(self.depth.view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
+        let extent = self.extent();
+        let info = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+            .layer_count(1)
+            .color_attachments(&color)
+            .depth_attachment(&depth);
+        // SAFETY: the attachments are in the layouts named above.
+        unsafe {
+            device.cmd_begin_rendering(cmd, &info);
+            let viewport = [vk::Viewport {
+                x: 0.0,
+                y: 0.0,
+                width: extent.width as f32,
+                height: extent.height as f32,
+                min_depth: 0.0,
+                max_depth: 1.0,
+            }];
+            device.cmd_set_viewport(cmd, 0, &viewport);
+            device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
+        }
+    }
+
+    /// Ends rendering and records the copy of the color image into the readback
+    /// buffer, with the barriers attachment write -> transfer read and transfer
+    /// write -> host read.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside the rendering begun by [`Self::begin_rendering`].
+    pub unsafe fn end_rendering_and_read_back(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        let device = ctx.device();
+        let extent = self.extent();
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            device.cmd_end_rendering(cmd);
+            barrier::image_barrier(
+                device,
+                cmd,
+                self.color.raw,
+                self.color.full_range(),
+                Access::COLOR_ATTACHMENT,
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                Access::TRANSFER_READ,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            );
+            let region = [vk::BufferImageCopy::default()
+                .buffer_offset(0)
+                .buffer_row_length(self.row_pitch / 4)
+                .buffer_image_height(extent.height)
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: vk::ImageAspectFlags::COLOR,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })];
+            device.cmd_copy_image_to_buffer(
+                cmd,
+                self.color.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.readback.raw,
+                &region,
+            );
+            barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
+        }
+    }
+
+    /// The color image of the last completed readback, row pitch removed.
+    pub fn read_image(&self) -> Result<image::RgbaImage> {
+        let bytes = self.readback.mapped()?;
+        let extent = self.extent();
+        let row = (extent.width * 4) as usize;
+        let mut pixels = Vec::with_capacity(row * extent.height as usize);
+        for y in 0..extent.height as usize {
+            let start = y * self.row_pitch as usize;
+            pixels.extend_from_slice(&bytes[start..start + row]);
+        }
+        Ok(image::RgbaImage::from_raw(extent.width, extent.height, pixels)
+            .expect("buffer holds exactly width * height * 4 bytes"))
+    }
+
+    /// Destroys the images and the buffer.
+    pub fn destroy(self, ctx: &Context) {
+        self.color.destroy(ctx);
+        self.depth.destroy(ctx);
+        self.readback.destroy(ctx);
+    }
+}

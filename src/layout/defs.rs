@@ -1,0 +1,133 @@
+// The one source of truth for everything the shaders and the Rust code must agree
+// on: binding numbers, workgroup sizes and GPU struct layouts.
+//
+// This file is `include!`d twice: by the library (src/layout/mod.rs), where the
+// macros expand to Rust constants and `#[repr(C)]` structs with compile-time layout
+// asserts, and by build.rs, where the same macros expand to GLSL `#define`s and
+// struct declarations (the generated `interface.glsl`). Field types are spelled in
+// GLSL (`uint`, `float`, `vec2`, `vec4`, `uvec4`, `mat4`); std430 rules apply and
+// every field must sit at an offset that is a multiple of its std430 alignment,
+// which the library checks at compile time, so both sides see the same bytes.
+// Each macro is invoked once: add new items to the existing blocks.
+
+shader_constants! {
+    /// Workgroup size of the smoke-test atomic OR kernel.
+    SMOKE_OR_WORKGROUP = 64;
+    /// Binding of the smoke-test atomic OR kernel's input values.
+    SMOKE_OR_INPUT_BINDING = 0;
+    /// Binding of the smoke-test atomic OR kernel's output words.
+    SMOKE_OR_OUTPUT_BINDING = 1;
+
+    /// Workgroup size of the seed reconstruction check kernel.
+    SEED_CHECK_WORKGROUP = 64;
+    /// Binding of the packed seed bit strings (all layers).
+    SEED_WORDS_BINDING = 0;
+    /// Binding of the seed check kernel's output.
+    SEED_CHECK_OUTPUT_BINDING = 1;
+
+    /// Invocations per (seed, layer) workgroup of the coverage build pass.
+    COVERAGE_BUILD_WORKGROUP = 64;
+    /// Workgroup side (x and y) of the coverage compaction pass.
+    COVERAGE_COMPACT_WORKGROUP = 8;
+    /// Binding of the per-layer `SeedStrings` table (coverage and hatching passes).
+    SEED_STRINGS_BINDING = 1;
+    /// Binding of the per-layer `CoverageLayer` table.
+    COVERAGE_LAYERS_BINDING = 2;
+    /// Binding of the coverage bitmasks (N bits per texel and layer).
+    COVERAGE_MASK_BINDING = 3;
+    /// Binding of the compacted ID lists.
+    COVERAGE_LISTS_BINDING = 4;
+    /// Binding of the per-layer `CoverageStats`.
+    COVERAGE_STATS_BINDING = 5;
+    /// Largest supported coverage resolution (texels per side).
+    COVERAGE_MAX_RESOLUTION = 1024;
+}
+
+gpu_structs! {
+    /// Push constants of both coverage passes.
+    struct CoverageParams {
+        /// Texels per side of each layer's coverage texture (a power of two).
+        resolution: uint,
+        /// Words per texel of the ID lists: one count word, then IDs two per word.
+        list_words: uint,
+        /// Number of layers.
+        layer_count: uint,
+        _pad0: uint,
+    }
+
+    /// The maximal stroke footprint of one layer in seed space, and where the layer's
+    /// coverage data lives. Footprints are rectangles around each seed with axes
+    /// `dir` (along the stroke) and `(-dir.y, dir.x)` (the detail direction).
+    struct CoverageLayer {
+        /// Unit vector along the stroke, (cos, sin) of the layer angle.
+        dir: vec2,
+        /// Half extents of the maximal footprint along `dir` and across it: `F e`
+        /// (the m = 0 stroke `F e` doubled, halved) plus a rounding margin.
+        half_size: vec2,
+        /// Half extents of the footprint's axis-aligned bounding box.
+        aabb_half: vec2,
+        /// Offset (words) of the layer's bitmasks in the mask buffer.
+        mask_offset: uint,
+        /// Mask words per texel: max(1, N / 32).
+        words_per_texel: uint,
+        /// Offset (words) of the layer's ID lists in the list buffer.
+        list_offset: uint,
+        _pad0: uint,
+        _pad1: uint,
+        _pad2: uint,
+    }
+
+    /// Statistics the compaction pass gathers per layer.
+    struct CoverageStats {
+        /// Sum of list lengths over all texels.
+        total_ids: uint,
+        /// Longest list.
+        max_ids: uint,
+        /// Texels whose list exceeded the capacity (shaded from the bitmask).
+        overflow_texels: uint,
+        /// Texels no stroke touches.
+        empty_texels: uint,
+    }
+
+    /// Push constants of the smoke-test triangle: three NDC vertices and a color.
+    struct SmokeTriangleParams {
+        color: vec4,
+        v0: vec2,
+        v1: vec2,
+        v2: vec2,
+        _pad: vec2,
+    }
+
+    /// Push constants of the smoke-test atomic OR kernel.
+    struct SmokeOrParams {
+        value_count: uint,
+        word_count: uint,
+        _pad0: uint,
+        _pad1: uint,
+    }
+
+    /// Where one layer's seed strings live in the seed word buffer.
+    struct SeedStrings {
+        /// Seeds in the layer, N = 4^K.
+        seed_count: uint,
+        /// 32-bit words per string: max(1, N / 32).
+        word_count: uint,
+        /// Offset (in words) of the u string.
+        u_offset: uint,
+        /// Offset (in words) of the v string.
+        v_offset: uint,
+    }
+
+    /// Output of the seed check kernel for one seed.
+    struct SeedCheckResult {
+        /// 32-bit windows of the rotated u and v strings.
+        window_u: uint,
+        window_v: uint,
+        /// The survivor bits (u_{i-1}, v_{i-1}) packed as u | v << 1.
+        survivor: uint,
+        _pad0: uint,
+        /// The seed as the shader reconstructs it.
+        position: vec2,
+        _pad1: vec2,
+    }
+}

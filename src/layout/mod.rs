@@ -1,0 +1,74 @@
+//! Binding numbers, workgroup sizes and GPU struct layouts, defined once.
+//!
+//! The definitions live in `defs.rs`, which build.rs also includes to generate the
+//! shaders' `interface.glsl`. Here they become Rust constants and `#[repr(C)]`,
+//! [`bytemuck::Pod`] structs; each field's offset is checked at compile time against
+//! its std430 alignment, so the Rust and GLSL layouts cannot drift apart.
+
+/// GLSL types as Rust types, with their std430 alignment.
+pub mod glsl {
+    #![allow(non_camel_case_types, missing_docs)]
+    pub type uint = u32;
+    pub type float = f32;
+    pub type vec2 = [f32; 2];
+    pub type vec4 = [f32; 4];
+    pub type uvec4 = [u32; 4];
+    pub type mat4 = [[f32; 4]; 4];
+
+    /// A type usable as a field of a GPU struct.
+    pub trait Std430: Copy {
+        /// Base alignment under std430 rules.
+        const ALIGN: usize;
+    }
+    impl Std430 for u32 {
+        const ALIGN: usize = 4;
+    }
+    impl Std430 for f32 {
+        const ALIGN: usize = 4;
+    }
+    impl Std430 for [f32; 2] {
+        const ALIGN: usize = 8;
+    }
+    impl Std430 for [f32; 4] {
+        const ALIGN: usize = 16;
+    }
+    impl Std430 for [u32; 4] {
+        const ALIGN: usize = 16;
+    }
+    impl Std430 for [[f32; 4]; 4] {
+        const ALIGN: usize = 16;
+    }
+}
+
+macro_rules! shader_constants {
+    ($( $(#[$meta:meta])* $name:ident = $value:expr; )*) => {
+        $( $(#[$meta])* pub const $name: u32 = $value; )*
+    };
+}
+
+macro_rules! gpu_structs {
+    ($( $(#[$meta:meta])* struct $name:ident { $( $(#[$fmeta:meta])* $field:ident : $ty:ident ),* $(,)? } )*) => {
+        $(
+            $(#[$meta])*
+            #[allow(missing_docs)] // padding fields
+            #[repr(C)]
+            #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+            pub struct $name {
+                $( $(#[$fmeta])* pub $field: glsl::$ty, )*
+            }
+            const _: () = {
+                use glsl::Std430;
+                $( assert!(
+                    core::mem::offset_of!($name, $field) % <glsl::$ty as Std430>::ALIGN == 0,
+                    concat!(stringify!($name), ".", stringify!($field), " is not std430-aligned: add padding before it"),
+                ); )*
+                assert!(
+                    core::mem::size_of::<$name>() % 16 == 0,
+                    concat!(stringify!($name), " must be padded to a multiple of 16 bytes"),
+                );
+            };
+        )*
+    };
+}
+
+include!("defs.rs");

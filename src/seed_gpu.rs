@@ -1,0 +1,126 @@
+//! Seed sets on the GPU: the packed bit strings of all layers in one buffer, and a
+//! check kernel that reconstructs every seed with the shaders' own functions
+//! (`shaders/include/seeds.glsl`).
+
+use ash::vk;
+
+use crate::error::{Error, Result};
+use crate::gpu::pipeline::{self, Binding, ComputePipeline};
+use crate::gpu::{barrier, Access, Buffer, BufferDesc, Context, Submitter};
+use crate::layout::{self, SeedCheckResult, SeedStrings};
+use crate::seeds::SeedSet;
+use crate::shaders;
+
+/// The u and v strings of every layer, packed one after another.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PackedSeeds {
+    /// All words, layer after layer: u words then v words.
+    pub words: Vec<u32>,
+    /// Where each layer's strings are in `words`.
+    pub layers: Vec<SeedStrings>,
+}
+
+impl PackedSeeds {
+    /// Packs the strings of `sets` (one per layer).
+    pub fn new(sets: &[SeedSet]) -> Self {
+        let mut words = Vec::new();
+        let mut layers = Vec::with_capacity(sets.len());
+        for set in sets {
+            let (u, v) = set.packed_words();
+            let u_offset = words.len() as u32;
+            words.extend_from_slice(&u);
+            let v_offset = words.len() as u32;
+            words.extend_from_slice(&v);
+            layers.push(SeedStrings {
+                seed_count: set.len() as u32,
+                word_count: u.len() as u32,
+                u_offset,
+                v_offset,
+            });
+        }
+        Self { words, layers }
+    }
+}
+
+/// Reconstructs every seed of one layer on the GPU ([`SeedCheckResult`] per seed).
+pub struct SeedCheckPass {
+    pipeline: ComputePipeline,
+}
+
+impl SeedCheckPass {
+    /// Creates the compute pipeline.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let bindings = [
+            Binding::storage(layout::SEED_WORDS_BINDING, vk::ShaderStageFlags::COMPUTE),
+            Binding::storage(layout::SEED_CHECK_OUTPUT_BINDING, vk::ShaderStageFlags::COMPUTE),
+        ];
+        let pipeline = ComputePipeline::new(
+            ctx,
+            shaders::SEED_CHECK_COMP,
+            &bindings,
+            std::mem::size_of::<SeedStrings>() as u32,
+            "seed check",
+        )?;
+        Ok(Self { pipeline })
+    }
+
+    /// Records the dispatch: reads `words` ([`Access::COMPUTE_READ`]) and writes one
+    /// result per seed to `results` ([`Access::COMPUTE_WRITE`]).
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; `words` must hold the packed
+    /// strings `strings` points into and `results` room for `seed_count` results.
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        words: vk::Buffer,
+        results: vk::Buffer,
+        strings: &SeedStrings,
+    ) {
+        let infos = pipeline::storage_infos(&[words, results]);
+        let writes =
+            pipeline::storage_writes(&[layout::SEED_WORDS_BINDING, layout::SEED_CHECK_OUTPUT_BINDING], &infos);
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            ctx.debug().begin_label(cmd, "seed check", [0.3, 0.9, 0.3, 1.0]);
+            self.pipeline.bind(ctx, cmd, &writes, bytemuck::bytes_of(strings));
+            ctx.device().cmd_dispatch(cmd, strings.seed_count.div_ceil(layout::SEED_CHECK_WORKGROUP), 1, 1);
+            ctx.debug().end_label(cmd);
+        }
+    }
+
+    /// Destroys the pipeline.
+    pub fn destroy(self, ctx: &Context) {
+        self.pipeline.destroy(ctx);
+    }
+}
+
+/// Runs [`SeedCheckPass`] on every layer of `sets`; returns the results per layer.
+pub fn reconstruct_on_gpu(ctx: &Context, sets: &[SeedSet]) -> Result<Vec<Vec<SeedCheckResult>>> {
+    if sets.is_empty() {
+        return Err(Error::invalid("seed sets", "need at least one layer"));
+    }
+    let packed = PackedSeeds::new(sets);
+    let pass = ctx.scoped(SeedCheckPass::new(ctx)?);
+    let words = ctx.scoped(Buffer::with_data(ctx, &packed.words, vk::BufferUsageFlags::STORAGE_BUFFER, "seed words")?);
+    let size = std::mem::size_of::<SeedCheckResult>() as u64;
+    let mut outputs = ctx.scoped(Vec::new());
+    for (l, s) in packed.layers.iter().enumerate() {
+        let desc = BufferDesc::readback(u64::from(s.seed_count) * size);
+        outputs.push(Buffer::new(ctx, &desc, &format!("seed check layer {l}"))?);
+    }
+    let submitter = ctx.scoped(Submitter::new(ctx, "seed check")?);
+    submitter.run(ctx, |cmd| {
+        for (strings, out) in packed.layers.iter().zip(outputs.iter()) {
+            // SAFETY: `cmd` is recording; buffers are live and sized above.
+            unsafe { pass.record(ctx, cmd, words.raw, out.raw, strings) };
+        }
+        // SAFETY: recording, outside a render pass.
+        unsafe { barrier::memory_barrier(ctx.device(), cmd, Access::COMPUTE_WRITE, Access::HOST_READ) };
+        Ok(())
+    })?;
+    outputs.iter().map(|b| b.read::<SeedCheckResult>()).collect()
+}
+
+crate::gpu::scoped::impl_destroy!(SeedCheckPass);
