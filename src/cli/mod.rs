@@ -1,5 +1,6 @@
 //! Command-line interface: one module per subcommand.
 
+mod coverage;
 mod render;
 mod seeds;
 mod selftest;
@@ -51,6 +52,9 @@ enum Command {
     /// Check the Vulkan setup: draw a triangle and run an atomic-OR kernel, and
     /// compare both with their exact CPU expectation.
     Selftest(selftest::SelftestArgs),
+    /// Build the coverage textures (which seeds touch each texel of seed space) on
+    /// the GPU and report list lengths, memory and build time; heat map and JSON.
+    Coverage(coverage::CoverageArgs),
     /// Build the self-similar seed sets (quaternary de Bruijn sequences), print
     /// them with their quality scores, and optionally write JSON or a figure.
     Seeds(seeds::SeedsArgs),
@@ -62,6 +66,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Render(args) => render::run(&cli.gpu, args),
         Command::Selftest(args) => selftest::run(&cli.gpu, args),
         Command::Seeds(args) => seeds::run(args),
+        Command::Coverage(args) => coverage::run(&cli.gpu, args),
     }
 }
 
