@@ -12,15 +12,21 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+pub mod camera;
 pub mod coverage;
 pub mod error;
 pub mod gpu;
+pub mod hatch;
 pub mod layout;
+pub mod mesh;
 pub mod output;
+pub mod reference;
+pub mod plane;
 pub mod seed_gpu;
 pub mod seeds;
 pub mod shaders;
 pub mod smoke;
+pub mod stroke;
 pub mod style;
 
 pub use error::{Error, Result};

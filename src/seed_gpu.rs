@@ -42,6 +42,30 @@ impl PackedSeeds {
     }
 }
 
+/// The packed seed strings on the GPU: read by the coverage build and the hatching.
+pub struct SeedBuffers {
+    /// [`PackedSeeds::words`].
+    pub words: Buffer,
+    /// [`PackedSeeds::layers`] (`SeedStrings` per layer).
+    pub strings: Buffer,
+}
+
+impl SeedBuffers {
+    /// Uploads `packed`.
+    pub fn new(ctx: &Context, packed: &PackedSeeds) -> Result<Self> {
+        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        let words = ctx.scoped(Buffer::with_data(ctx, &packed.words, storage, "seed words")?);
+        let strings = Buffer::with_data(ctx, &packed.layers, storage, "seed strings")?;
+        Ok(Self { words: crate::gpu::Scoped::into_inner(words), strings })
+    }
+
+    /// Destroys both buffers.
+    pub fn destroy(self, ctx: &Context) {
+        self.words.destroy(ctx);
+        self.strings.destroy(ctx);
+    }
+}
+
 /// Reconstructs every seed of one layer on the GPU ([`SeedCheckResult`] per seed).
 pub struct SeedCheckPass {
     pipeline: ComputePipeline,
@@ -123,4 +147,4 @@ pub fn reconstruct_on_gpu(ctx: &Context, sets: &[SeedSet]) -> Result<Vec<Vec<See
     outputs.iter().map(|b| b.read::<SeedCheckResult>()).collect()
 }
 
-crate::gpu::scoped::impl_destroy!(SeedCheckPass);
+crate::gpu::scoped::impl_destroy!(SeedCheckPass, SeedBuffers);

@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::seeds::{self, SeedSet};
+use crate::stroke::StrokeSource;
 
 /// One hatching layer.
 #[derive(Clone, Debug, PartialEq)]
@@ -13,6 +14,11 @@ pub struct LayerStyle {
     pub angle_deg: f64,
     /// Stroke size `e` on screen at the dense level (m = 0): (length, width) in pixels.
     pub stroke_px: [f64; 2],
+    /// The part [from, to] of the tone range (0 = white, 1 = full ink) this layer
+    /// covers: below `from` it costs nothing, above `to` it is fully drawn.
+    pub tone_range: [f64; 2],
+    /// The stroke texture.
+    pub stroke: StrokeSource,
 }
 
 /// A complete hatching style.
@@ -27,7 +33,8 @@ pub struct Style {
 
 impl Style {
     /// The default cross-hatching: `layers` layers of `seeds_per_layer` seeds at
-    /// angles 45, 135, 90 and 0 degrees (repeating), strokes 30 x 2 px, F = 1/96.
+    /// angles 45, 135, 90 and 0 degrees (repeating), pencil strokes 30 x 3 px,
+    /// F = 1/96, the tone range split evenly over the layers.
     pub fn cross_hatch(seeds_per_layer: u64, layers: u32, rng_seed: u64) -> Result<Self> {
         let order = seeds::order_for_count(seeds_per_layer)?;
         let sets = seeds::layer_sets(layers, order, 8, rng_seed)?;
@@ -35,7 +42,13 @@ impl Style {
         let layers = sets
             .into_iter()
             .enumerate()
-            .map(|(i, seeds)| LayerStyle { seeds, angle_deg: ANGLES[i % 4], stroke_px: [30.0, 2.0] })
+            .map(|(i, seeds)| LayerStyle {
+                seeds,
+                angle_deg: ANGLES[i % 4],
+                stroke_px: [30.0, 3.0],
+                tone_range: [i as f64 / f64::from(layers), (i + 1) as f64 / f64::from(layers)],
+                stroke: StrokeSource::Pencil,
+            })
             .collect();
         let style = Self { density: 1.0 / 96.0, layers };
         style.validate()?;
@@ -47,10 +60,18 @@ impl Style {
         if !(self.density.is_finite() && self.density > 0.0) {
             return Err(Error::invalid("style density F", format!("{} is not a positive number", self.density)));
         }
-        if self.layers.is_empty() {
-            return Err(Error::invalid("style layers", "at least one layer is needed"));
+        let max = crate::layout::MAX_LAYERS as usize;
+        if self.layers.is_empty() || self.layers.len() > max {
+            return Err(Error::invalid("style layers", format!("{} layers; expected 1 to {max}", self.layers.len())));
         }
         for (i, layer) in self.layers.iter().enumerate() {
+            let [t0, t1] = layer.tone_range;
+            if !(t0.is_finite() && t1.is_finite() && (0.0..=1.0).contains(&t0) && (0.0..=1.0).contains(&t1) && t0 < t1) {
+                return Err(Error::invalid(
+                    format!("layer {i} tone range"),
+                    format!("{:?} must be [from, to] with 0 <= from < to <= 1", layer.tone_range),
+                ));
+            }
             if !layer.angle_deg.is_finite() {
                 return Err(Error::invalid(format!("layer {i} angle"), "must be a finite number of degrees"));
             }

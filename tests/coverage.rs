@@ -18,6 +18,8 @@ fn style(seeds: u32, angles: &[f64], stroke_px: [f64; 2], density: f64, rng: u64
                 seeds: SeedSet::random_de_bruijn(order, rng + i as u64).unwrap(),
                 angle_deg,
                 stroke_px,
+                tone_range: [0.0, 1.0],
+                stroke: rptam::stroke::StrokeSource::Pencil,
             })
             .collect(),
     }

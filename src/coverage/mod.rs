@@ -28,7 +28,7 @@ pub use passes::{CoverageBuildIo, CoverageBuildPass, CoverageCompactIo, Coverage
 use crate::error::{Error, Result};
 use crate::gpu::{barrier, Access, Buffer, BufferDesc, Context, GpuTimer, Scoped};
 use crate::layout::{CoverageLayer, CoverageParams, CoverageStats};
-use crate::seed_gpu::PackedSeeds;
+use crate::seed_gpu::{PackedSeeds, SeedBuffers};
 use crate::style::Style;
 
 /// Margin (seed-space units) added to footprints so that f32 rounding in the build
@@ -166,14 +166,12 @@ impl CoveragePlan {
     }
 }
 
-/// The GPU resources of one coverage texture: inputs, bitmasks, lists, statistics.
+/// The GPU resources of one coverage texture: footprints, bitmasks, lists and
+/// statistics. The seed strings it is built from live in [`SeedBuffers`], shared
+/// with the hatching pass.
 pub struct CoverageTexture {
     /// What it was planned from.
     pub plan: CoveragePlan,
-    /// Packed seed strings ([`PackedSeeds::words`]).
-    pub seed_words: Buffer,
-    /// Per-layer [`crate::layout::SeedStrings`].
-    pub seed_strings: Buffer,
     /// Per-layer [`CoverageLayer`].
     pub layers: Buffer,
     /// Bitmasks, all layers.
@@ -185,12 +183,9 @@ pub struct CoverageTexture {
 }
 
 impl CoverageTexture {
-    /// Creates and uploads the inputs and creates the outputs of `plan`.
+    /// Uploads the footprints and creates the outputs of `plan`.
     pub fn new(ctx: &Context, plan: CoveragePlan) -> Result<Self> {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let seed_words = ctx.scoped(Buffer::with_data(ctx, &plan.seeds.words, storage, "coverage seed words")?);
-        let seed_strings =
-            ctx.scoped(Buffer::with_data(ctx, &plan.seeds.layers, storage, "coverage seed strings")?);
         let layers = ctx.scoped(Buffer::with_data(ctx, &plan.layers, storage, "coverage layers")?);
         let masks = ctx.scoped(Buffer::new(ctx, &BufferDesc::gpu_storage(4 * plan.mask_words), "coverage masks")?);
         let lists = ctx.scoped(Buffer::new(ctx, &BufferDesc::gpu_storage(4 * plan.list_words), "coverage lists")?);
@@ -198,8 +193,6 @@ impl CoverageTexture {
         let stats = Buffer::new(ctx, &BufferDesc::gpu_storage(stats_bytes), "coverage stats")?;
         Ok(Self {
             plan,
-            seed_words: Scoped::into_inner(seed_words),
-            seed_strings: Scoped::into_inner(seed_strings),
             layers: Scoped::into_inner(layers),
             masks: Scoped::into_inner(masks),
             lists: Scoped::into_inner(lists),
@@ -208,10 +201,10 @@ impl CoverageTexture {
     }
 
     /// The build pass's inputs and outputs.
-    pub fn build_io(&self) -> CoverageBuildIo {
+    pub fn build_io(&self, seeds: &SeedBuffers) -> CoverageBuildIo {
         CoverageBuildIo {
-            seed_words: self.seed_words.raw,
-            seed_strings: self.seed_strings.raw,
+            seed_words: seeds.words.raw,
+            seed_strings: seeds.strings.raw,
             layers: self.layers.raw,
             masks: self.masks.raw,
             params: self.plan.params(),
@@ -236,12 +229,14 @@ impl CoverageTexture {
     /// the compaction.
     ///
     /// # Safety
-    /// `cmd` must be recording outside a render pass; earlier readers of the masks,
-    /// lists and stats must be ordered before this by the caller.
+    /// `cmd` must be recording outside a render pass; `seeds` must hold the plan's
+    /// seed strings; earlier readers of the masks, lists and stats must be ordered
+    /// before this by the caller.
     pub unsafe fn record(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
+        seeds: &SeedBuffers,
         build: &CoverageBuildPass,
         compact: &CoverageCompactPass,
         timer: Option<&GpuTimer>,
@@ -253,7 +248,7 @@ impl CoverageTexture {
             if let Some(t) = timer {
                 t.begin(device, cmd, 0);
             }
-            build.record(ctx, cmd, &self.build_io());
+            build.record(ctx, cmd, &self.build_io(seeds));
             if let Some(t) = timer {
                 t.end(device, cmd, 0);
             }
@@ -275,7 +270,7 @@ impl CoverageTexture {
 
     /// Destroys every buffer.
     pub fn destroy(self, ctx: &Context) {
-        for b in [self.seed_words, self.seed_strings, self.layers, self.masks, self.lists, self.stats] {
+        for b in [self.layers, self.masks, self.lists, self.stats] {
             b.destroy(ctx);
         }
     }
@@ -338,6 +333,7 @@ pub struct GpuCoverage {
 pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
     let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
     let compact = ctx.scoped(CoverageCompactPass::new(ctx)?);
+    let seeds = ctx.scoped(SeedBuffers::new(ctx, &plan.seeds)?);
     let texture = ctx.scoped(CoverageTexture::new(ctx, plan)?);
     let timer = ctx.scoped(GpuTimer::new(ctx, 2, "coverage timer")?);
     let sources = [&texture.masks, &texture.lists, &texture.stats];
@@ -352,7 +348,7 @@ pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
         // the readbacks are as large as their sources.
         unsafe {
             timer.reset(device, cmd);
-            texture.record(ctx, cmd, &build, &compact, Some(&timer));
+            texture.record(ctx, cmd, &seeds, &build, &compact, Some(&timer));
             for (src, dst) in sources.iter().zip(readbacks.iter()) {
                 let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: src.desc.size }];
                 device.cmd_copy_buffer(cmd, src.raw, dst.raw, &region);
@@ -361,7 +357,7 @@ pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
         }
         Ok(())
     })?;
-    let times = timer.read_ms(ctx, 2)?;
+    let times = timer.read_ms(ctx, 0, 2)?;
     Ok(GpuCoverage {
         data: reference::CoverageData {
             masks: readbacks[0].read()?,

@@ -164,6 +164,10 @@ pub struct ImageDesc {
     pub usage: vk::ImageUsageFlags,
     /// Mip levels.
     pub mip_levels: u32,
+    /// Array layers; with `array_view` the view is a 2D array even for one layer.
+    pub array_layers: u32,
+    /// View the image as `TYPE_2D_ARRAY`.
+    pub array_view: bool,
 }
 
 impl ImageDesc {
@@ -174,7 +178,16 @@ impl ImageDesc {
             format,
             usage: vk::ImageUsageFlags::empty(),
             mip_levels: 1,
+            array_layers: 1,
+            array_view: false,
         }
+    }
+    /// Makes it a 2D array of `layers` layers with `mip_levels` levels.
+    pub fn array(mut self, layers: u32, mip_levels: u32) -> Self {
+        self.array_layers = layers;
+        self.mip_levels = mip_levels;
+        self.array_view = true;
+        self
     }
     /// Sets the usage flags.
     pub fn usage(mut self, usage: vk::ImageUsageFlags) -> Self {
@@ -218,7 +231,7 @@ impl Image {
             .format(desc.format)
             .extent(vk::Extent3D { width: w, height: h, depth: 1 })
             .mip_levels(desc.mip_levels)
-            .array_layers(1)
+            .array_layers(desc.array_layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
@@ -251,7 +264,7 @@ impl Image {
         }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(if desc.array_view { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D })
             .format(desc.format)
             .subresource_range(image.full_range());
         // SAFETY: the image is bound and the range lies within it.
@@ -274,7 +287,7 @@ impl Image {
             base_mip_level: 0,
             level_count: self.desc.mip_levels,
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count: self.desc.array_layers,
         }
     }
 

@@ -140,18 +140,29 @@ impl RenderTarget {
         }
     }
 
-    /// Ends rendering and records the copy of the color image into the readback
-    /// buffer, with the barriers attachment write -> transfer read and transfer
-    /// write -> host read.
+    /// Ends rendering and records the readback ([`Self::record_readback`]).
     ///
     /// # Safety
     /// `cmd` must be recording inside the rendering begun by [`Self::begin_rendering`].
     pub unsafe fn end_rendering_and_read_back(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            ctx.device().cmd_end_rendering(cmd);
+            self.record_readback(ctx, cmd);
+        }
+    }
+
+    /// Records the copy of the color image into the readback buffer, with the
+    /// barriers attachment write -> transfer read and transfer write -> host read.
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass, after rendering to the target
+    /// was begun with [`Self::begin_rendering`] and ended.
+    pub unsafe fn record_readback(&self, ctx: &Context, cmd: vk::CommandBuffer) {
         let device = ctx.device();
         let extent = self.extent();
         // SAFETY: guaranteed by the caller.
         unsafe {
-            device.cmd_end_rendering(cmd);
             barrier::image_barrier(
                 device,
                 cmd,

@@ -57,14 +57,23 @@ impl GpuTimer {
         unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.raw, 2 * i + 1) };
     }
 
-    /// Milliseconds of the first `count` regions of the last completed submission.
-    pub fn read_ms(&self, ctx: &Context, count: u32) -> Result<Vec<f64>> {
-        let count = count.min(self.capacity);
+    /// Milliseconds of regions `first .. first + count` of the last completed
+    /// submission. Only regions that submission wrote may be read (waiting on an
+    /// unwritten query would never return).
+    pub fn read_ms(&self, ctx: &Context, first: u32, count: u32) -> Result<Vec<f64>> {
+        if first + count > self.capacity {
+            return Err(crate::Error::invalid("timer regions", format!("{first}+{count} exceed {}", self.capacity)));
+        }
         let mut ticks = vec![0u64; 2 * count as usize];
         // SAFETY: the queries were written by a submission the caller waited for.
         unsafe {
             ctx.device()
-                .get_query_pool_results(self.raw, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+                .get_query_pool_results(
+                    self.raw,
+                    2 * first,
+                    &mut ticks,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
                 .vk("vkGetQueryPoolResults")?;
         }
         Ok(ticks

@@ -41,9 +41,86 @@ shader_constants! {
     COVERAGE_STATS_BINDING = 5;
     /// Largest supported coverage resolution (texels per side).
     COVERAGE_MAX_RESOLUTION = 1024;
+
+    /// Binding of the hatching pass's `HatchFrame`.
+    HATCH_FRAME_BINDING = 6;
+    /// Binding of the hatching pass's per-layer `HatchLayer` table.
+    HATCH_LAYERS_BINDING = 7;
+    /// Binding of the stroke textures (a 2D array, one layer per hatching layer).
+    HATCH_STROKES_BINDING = 8;
+    /// Most hatching layers a style may have.
+    MAX_LAYERS = 8;
+
+    /// `HatchFrame.flags`: level of detail from the tangent frame and the projection
+    /// (else from screen-space derivatives of UV).
+    FLAG_ANALYTIC_LOD = 1;
+    /// `HatchFrame.flags`: sequential fading over tone (else simultaneous).
+    FLAG_SEQUENTIAL_TONE = 2;
+    /// `HatchFrame.flags`: sequential fading over level of detail (else simultaneous).
+    FLAG_SEQUENTIAL_LOD = 4;
+    /// `HatchFrame.flags`: fading modulates stroke size (else opacity).
+    FLAG_MODULATE_SIZE = 8;
+
+    /// Vertex attribute location of `Vertex::position`.
+    VERTEX_POSITION_LOCATION = 0;
+    /// Vertex attribute location of `Vertex::normal`.
+    VERTEX_NORMAL_LOCATION = 1;
+    /// Vertex attribute location of `Vertex::uv`.
+    VERTEX_UV_LOCATION = 2;
+    /// Vertex attribute location of `Vertex::tangent_u` (dP/du).
+    VERTEX_TANGENT_U_LOCATION = 3;
+    /// Vertex attribute location of `Vertex::tangent_v` (dP/dv).
+    VERTEX_TANGENT_V_LOCATION = 4;
 }
 
 gpu_structs! {
+    /// Per-frame parameters of the hatching pass.
+    struct HatchFrame {
+        /// World to clip space (Vulkan clip: y down, depth 0..1).
+        view_proj: mat4,
+        /// Object to world space.
+        model: mat4,
+        /// Direction towards the light (world, unit) in xyz; ambient term in w.
+        light: vec4,
+        /// Base color factor (rgb) multiplied into the lit tone.
+        base_color: vec4,
+        /// Viewport width and height in pixels.
+        viewport: vec2,
+        /// Density F: seed-space length per viewport pixel.
+        density: float,
+        /// Number of layers in `HatchLayer` (and the coverage tables).
+        layer_count: uint,
+        /// `FLAG_*` bits.
+        flags: uint,
+        /// Coverage resolution (texels per side).
+        coverage_resolution: uint,
+        /// Coverage list words per texel.
+        coverage_list_words: uint,
+        /// Largest |M| (nesting level); levels are clamped to +-this.
+        level_limit: float,
+        /// UV origin added to the mesh's UVs, as a double-float: (hi.x, hi.y, lo.x,
+        /// lo.y). Meshes may carry UVs relative to a point near the camera so that
+        /// deep zooms keep their precision; the origin is added back in seed space,
+        /// exactly (see hatch_fragment.glsl).
+        uv_origin: vec4,
+    }
+
+    /// Per-layer parameters of the hatching pass.
+    struct HatchLayer {
+        /// Stroke rotation R, row-major (r00, r01, r10, r11): z = R o / size + 1/2.
+        rotation: vec4,
+        /// Stroke size e in pixels at the dense level: (length, width).
+        stroke_px: vec2,
+        /// The tone range [from, to] this layer covers.
+        tone_range: vec2,
+        /// Detail direction h in seed space (unit, perpendicular to the strokes).
+        detail_dir: vec2,
+        /// Layer of the stroke texture array.
+        texture_layer: float,
+        /// log2 of stroke-texture texels per screen pixel at full size.
+        stroke_lod: float,
+    }
+
     /// Push constants of both coverage passes.
     struct CoverageParams {
         /// Texels per side of each layer's coverage texture (a power of two).

@@ -1,0 +1,31 @@
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "common.glsl"
+
+layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
+
+layout(location = VERTEX_POSITION_LOCATION) in vec3 in_position;
+layout(location = VERTEX_NORMAL_LOCATION) in vec3 in_normal;
+layout(location = VERTEX_UV_LOCATION) in vec2 in_uv;
+layout(location = VERTEX_TANGENT_U_LOCATION) in vec3 in_tangent_u;
+layout(location = VERTEX_TANGENT_V_LOCATION) in vec3 in_tangent_v;
+
+layout(location = 0) out vec3 out_world;
+layout(location = 1) out vec3 out_normal;
+layout(location = 2) out vec2 out_uv;
+layout(location = 3) out vec3 out_tangent_u;
+layout(location = 4) out vec3 out_tangent_v;
+
+void main() {
+    vec4 world = frame.model * vec4(in_position, 1.0);
+    mat3 linear = mat3(frame.model);
+    out_world = world.xyz;
+    // Normals transform with the inverse transpose; the cofactor matrix is that up
+    // to a positive scale, which the fragment shader normalises away.
+    mat3 cofactor = mat3(cross(linear[1], linear[2]), cross(linear[2], linear[0]), cross(linear[0], linear[1]));
+    out_normal = cofactor * in_normal;
+    out_uv = in_uv;
+    out_tangent_u = linear * in_tangent_u;
+    out_tangent_v = linear * in_tangent_v;
+    gl_Position = frame.view_proj * world;
+}

@@ -1,0 +1,117 @@
+// The fragment stage of the hatching pass, included by hatch_brute.frag and
+// hatch_coverage.frag, which set HATCH_COVERAGE to 0 or 1: brute force (every seed
+// of every layer) or coverage (only the seeds the coverage texture lists at the
+// pixel's seed-space position; bitmask fallback for overflowing texels). Both
+// evaluate seeds in ascending ID order with the same function, so they agree.
+#ifndef RPTAM_HATCH_FRAGMENT_GLSL
+#define RPTAM_HATCH_FRAGMENT_GLSL
+#include "common.glsl"
+
+layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
+layout(std430, binding = HATCH_LAYERS_BINDING) readonly buffer Layers { HatchLayer layers[]; };
+layout(std430, binding = SEED_WORDS_BINDING) readonly buffer SeedWords { uint seed_words[]; };
+layout(std430, binding = SEED_STRINGS_BINDING) readonly buffer Strings { SeedStrings strings[]; };
+#if HATCH_COVERAGE
+layout(std430, binding = COVERAGE_LAYERS_BINDING) readonly buffer CovLayers { CoverageLayer cov_layers[]; };
+layout(std430, binding = COVERAGE_MASK_BINDING) readonly buffer Masks { uint masks[]; };
+layout(std430, binding = COVERAGE_LISTS_BINDING) readonly buffer Lists { uint lists[]; };
+#endif
+layout(binding = HATCH_STROKES_BINDING) uniform sampler2DArray strokes;
+
+layout(location = 0) in vec3 in_world;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec3 in_tangent_u;
+layout(location = 4) in vec3 in_tangent_v;
+layout(location = 0) out vec4 out_color;
+
+#include "seeds.glsl"
+#include "hatching.glsl"
+
+// x mod 2, exact for finite x.
+vec2 reduce2(vec2 x) {
+    return x - 2.0 * floor(x * 0.5);
+}
+
+float shade_layer(float c, uint l, vec2 xs, float m, float a) {
+    HatchLayer layer = layers[l];
+    SeedStrings s = strings[l];
+    float scale = exp2(m) * frame.density;
+#if HATCH_COVERAGE
+    {
+        CoverageLayer cov = cov_layers[l];
+        uint res = frame.coverage_resolution;
+        uvec2 t = uvec2(floor(fract(xs) * float(res))) & uvec2(res - 1u);
+        uint texel = t.y * res + t.x;
+        uint base = cov.list_offset + texel * frame.coverage_list_words;
+        uint count = lists[base];
+        if (count <= 2u * (frame.coverage_list_words - 1u)) {
+            for (uint k = 0u; k < count; ++k) {
+                uint id = (lists[base + 1u + (k >> 1u)] >> (16u * (k & 1u))) & 0xFFFFu;
+                c = shade_seed(c, layer, s, id, xs, m, scale, a);
+            }
+        } else {
+            uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
+            for (uint w = 0u; w < cov.words_per_texel; ++w) {
+                uint bits = masks[mask_base + w];
+                while (bits != 0u) {
+                    uint id = w * 32u + uint(findLSB(bits));
+                    bits &= bits - 1u;
+                    c = shade_seed(c, layer, s, id, xs, m, scale, a);
+                }
+            }
+        }
+    }
+#else
+    for (uint i = 0u; i < s.seed_count; ++i) {
+        c = shade_seed(c, layer, s, i, xs, m, scale, a);
+    }
+#endif
+    return c;
+}
+
+void main() {
+    // Derivatives first, in uniform control flow.
+    vec2 uv = in_uv;
+    if (any(isnan(uv)) || any(isinf(uv))) {
+        uv = vec2(0.0);
+    }
+    vec2 duv_dx = dFdxFine(uv);
+    vec2 duv_dy = dFdyFine(uv);
+
+    float tone = tone_at(in_normal, in_world);
+    if (tone <= 0.0) {
+        out_color = vec4(1.0);  // paper white: nothing to draw
+        return;
+    }
+    float c = 1.0;
+    for (uint l = 0u; l < frame.layer_count; ++l) {
+        HatchLayer layer = layers[l];
+        float a = clamp((tone - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);
+        if (a <= 0.0) {
+            continue;  // tone range not reached: this layer costs nothing here
+        }
+        float level = (frame.flags & FLAG_ANALYTIC_LOD) != 0u
+            ? level_analytic(in_world, in_tangent_u, in_tangent_v, layer.detail_dir)
+            : level_from_derivatives(duv_dx, duv_dy, layer.detail_dir);
+        level = sanitize_level(level);
+        float n = floor(level);
+        float m = level - n;
+        // Seed-space position, reduced mod 2 (exact) so the tile parity survives
+        // for the persistence test while the magnitude stays small.
+        // ldexp scales exactly; each reduction mod 2 is exact; only the final sum
+        // of three values in [0, 2) rounds.
+        int k = -int(n);
+        vec2 xs = reduce2(ldexp(uv, ivec2(k)));
+        vec2 origin_hi = reduce2(ldexp(frame.uv_origin.xy, ivec2(k)));
+        vec2 origin_lo = reduce2(ldexp(frame.uv_origin.zw, ivec2(k)));
+        xs = reduce2(xs + origin_hi + origin_lo);
+        if (any(isnan(xs)) || any(isinf(xs))) {
+            xs = vec2(0.0);  // UVs beyond f32 range at this level
+        }
+        c = shade_layer(c, l, xs, m, a);
+    }
+    out_color = vec4(vec3(c), 1.0);
+}
+
+#endif

@@ -1,0 +1,89 @@
+// The RPTAM shading of one pixel (method.md sections 3 and 4, the paper's
+// Algorithm 1), shared by the brute-force and the coverage variant of hatch.frag and
+// mirrored in f64 by src/reference.rs. Needs `frame`, `layers`, `strings`,
+// `seed_words`, `strokes` (and for coverage `cov_layers`, `masks`, `lists`).
+#ifndef RPTAM_HATCHING_GLSL
+#define RPTAM_HATCHING_GLSL
+
+const float TINY = 1e-30;
+
+float cross2(vec2 a, vec2 b) {
+    return a.x * b.y - a.y * b.x;
+}
+
+// Nesting level M = -log2(G T F) along the detail direction h, where G T is the
+// number of viewport pixels per UV unit along h. Computed in the log domain and
+// clamped, so no input (zero, huge or singular derivatives) gives NaN or Inf.
+float level_from_derivatives(vec2 duv_dx, vec2 duv_dy, vec2 h) {
+    // Pixels per UV unit along h = |J^-1 h| with J = [duv_dx duv_dy].
+    float det = abs(cross2(duv_dx, duv_dy));
+    float len = length(vec2(cross2(h, duv_dy), cross2(duv_dx, h)));
+    return log2(max(det, TINY)) - log2(max(len, TINY)) - log2(frame.density);
+}
+
+float level_analytic(vec3 world, vec3 tangent_u, vec3 tangent_v, vec2 h) {
+    vec3 d = tangent_u * h.x + tangent_v * h.y;       // world units per UV unit along h
+    vec4 cp = frame.view_proj * vec4(world, 1.0);
+    vec4 cd = frame.view_proj * vec4(d, 0.0);
+    vec2 dndc = (cd.xy * cp.w - cp.xy * cd.w) / max(cp.w * cp.w, TINY);
+    float gt = length(dndc * 0.5 * frame.viewport);  // pixels per UV unit along h
+    return -log2(max(gt, TINY)) - log2(frame.density);
+}
+
+float sanitize_level(float m) {
+    // NaN fails both comparisons and lands on the limit.
+    return (m >= -frame.level_limit && m <= frame.level_limit) ? m : (m < 0.0 ? -frame.level_limit : frame.level_limit);
+}
+
+// Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
+float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, float m, float scale, float a) {
+    vec2 seed = seed_position(s, i);
+    vec2 delta = xs - seed + 0.5;
+    vec2 w = floor(delta);
+    vec2 o = delta - w - 0.5;
+    uvec2 survivor = seed_survivor(s, i);
+    bool survives = uvec2(mod(w, 2.0)) == survivor;
+    float n1 = float(s.seed_count + 1u);
+    float lo = float(i) / n1;
+    float hi = float(i + 1u) / n1;
+    float tone_f = (frame.flags & FLAG_SEQUENTIAL_TONE) != 0u ? smoothstep(lo, hi, a) : a;
+    float lod_f = survives ? 1.0 : ((frame.flags & FLAG_SEQUENTIAL_LOD) != 0u ? 1.0 - smoothstep(lo, hi, m) : 1.0 - m);
+    float f = tone_f * lod_f;
+    if (f <= 0.0) {
+        return c;
+    }
+    vec2 size_px = layer.stroke_px;
+    float opacity = f;
+    float lod = layer.stroke_lod;
+    if ((frame.flags & FLAG_MODULATE_SIZE) != 0u) {
+        size_px *= f;
+        opacity = 1.0;
+        lod -= log2(f);
+    }
+    vec2 size = scale * size_px;
+    vec2 z = vec2(dot(layer.rotation.xy, o), dot(layer.rotation.zw, o)) / size + 0.5;
+    // Written so that a NaN coordinate also counts as outside.
+    if (!(all(greaterThanEqual(z, vec2(0.0))) && all(lessThanEqual(z, vec2(1.0))))) {
+        return c;
+    }
+    // Coarse mip levels are not zero at the stroke's border; fade the last half
+    // pixel to the border so the stroke ends smoothly (antialiased, and stable
+    // under rounding of z).
+    vec2 edge_px = min(z, 1.0 - z) * size_px;
+    float border = clamp(2.0 * min(edge_px.x, edge_px.y), 0.0, 1.0);
+    float level = clamp(floor(lod + 0.5), 0.0, float(textureQueryLevels(strokes) - 1));
+    float ink = opacity * border * textureLod(strokes, vec3(z, layer.texture_layer), level).r;
+    return c * (1.0 - ink);
+}
+
+// Ink amount from lighting: 0 = paper white, 1 = full strokes.
+float tone_at(vec3 normal, vec3 world) {
+    float len = length(normal);
+    vec3 n = len > TINY ? normal / len : vec3(0.0, 0.0, 1.0);
+    float lambert = max(dot(n, frame.light.xyz), 0.0);
+    float lum = dot(frame.base_color.rgb, vec3(0.2126, 0.7152, 0.0722));
+    float light = lum * (frame.light.w + (1.0 - frame.light.w) * lambert);
+    return clamp(1.0 - light, 0.0, 1.0);
+}
+
+#endif

@@ -1,0 +1,44 @@
+//! Cameras in f64 (the CPU references use them as they are; the GPU gets f32 copies).
+
+use glam::{DMat4, DVec3, DVec4};
+
+/// A perspective camera and its viewport.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// World to view.
+    pub view: DMat4,
+    /// View to Vulkan clip space (y down, depth 0..1).
+    pub proj: DMat4,
+    /// Viewport width in pixels.
+    pub width: u32,
+    /// Viewport height in pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `target` with `up`, vertical field of view `fov_y`
+    /// (radians), clip planes `near`, `far`.
+    pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, fov_y: f64, near: f64, far: f64, width: u32, height: u32) -> Self {
+        let mut proj = DMat4::perspective_rh(fov_y, f64::from(width) / f64::from(height), near, far);
+        // Vulkan's clip space has y pointing down: flip so that world up is screen up.
+        proj.y_axis.y = -proj.y_axis.y;
+        Self { view: DMat4::look_at_rh(eye, target, up), proj, width, height }
+    }
+
+    /// World to clip.
+    pub fn view_proj(&self) -> DMat4 {
+        self.proj * self.view
+    }
+
+    /// The world-space ray through the centre of pixel (x, y): origin on the near
+    /// plane and unit direction.
+    pub fn pixel_ray(&self, x: f64, y: f64) -> (DVec3, DVec3) {
+        let inv = self.view_proj().inverse();
+        let ndc_x = (x + 0.5) / f64::from(self.width) * 2.0 - 1.0;
+        let ndc_y = (y + 0.5) / f64::from(self.height) * 2.0 - 1.0;
+        let near = inv * DVec4::new(ndc_x, ndc_y, 0.0, 1.0);
+        let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
+        let (near, far) = (near.truncate() / near.w, far.truncate() / far.w);
+        (near, (far - near).normalize())
+    }
+}

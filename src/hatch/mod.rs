@@ -1,0 +1,181 @@
+//! The hatching pass (method.md sections 3 and 4, the paper's Algorithm 1) and an
+//! owning renderer around it.
+//!
+//! [`HatchPass`] is the forward raster pass an engine records; it comes in two
+//! variants of the same shading code (`shaders/include/hatching.glsl`): brute force
+//! evaluates every seed, coverage only the seeds the coverage texture lists. The
+//! [`Renderer`] owns everything for headless use: it rebuilds style resources and the
+//! coverage texture only when the style changes, and skips the coverage passes
+//! entirely on the brute-force path.
+
+mod pass;
+mod renderer;
+
+pub use pass::{HatchCoverageIo, HatchIo, HatchPass};
+pub use renderer::{Frame, FrameTimings, Renderer};
+
+use glam::DMat4;
+
+use crate::camera::Camera;
+use crate::coverage::CoverageDesc;
+use crate::layout::{self, HatchFrame, HatchLayer};
+use crate::stroke::StrokeTexture;
+use crate::style::Style;
+
+/// Which seeds a pixel evaluates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, clap::ValueEnum)]
+pub enum ShadingPath {
+    /// Every seed of every layer.
+    BruteForce,
+    /// Only the seeds listed by the coverage texture.
+    Coverage,
+}
+
+/// How the per-pixel level of detail is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum LodMode {
+    /// From screen-space derivatives of UV (works on any mesh).
+    Derivatives,
+    /// From the tangent frame and the projection, exact at each pixel.
+    Analytic,
+}
+
+/// How strokes fade in (tone) or out (level of detail).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Fade {
+    /// All strokes together: smooth, but many half-transparent strokes.
+    Simultaneous,
+    /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
+    Sequential,
+}
+
+/// What fading modulates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Modulate {
+    /// Stroke opacity.
+    Opacity,
+    /// Stroke size.
+    Size,
+}
+
+/// Everything about a frame that is not the style or the camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HatchSettings {
+    /// Brute force or coverage.
+    pub path: ShadingPath,
+    /// Level-of-detail method.
+    pub lod: LodMode,
+    /// Fading over tone.
+    pub tone_fade: Fade,
+    /// Fading over level of detail.
+    pub lod_fade: Fade,
+    /// What fading modulates.
+    pub modulate: Modulate,
+    /// Coverage texture parameters (coverage path only).
+    pub coverage: CoverageDesc,
+    /// Direction towards the light (world space; normalised here).
+    pub light_dir: [f64; 3],
+    /// Ambient light in [0, 1].
+    pub ambient: f64,
+    /// Base color factor (rgb) of the material.
+    pub base_color: [f64; 3],
+    /// Largest |M| (nesting level); deeper levels are clamped.
+    pub level_limit: f64,
+}
+
+impl Default for HatchSettings {
+    fn default() -> Self {
+        Self {
+            path: ShadingPath::Coverage,
+            lod: LodMode::Derivatives,
+            tone_fade: Fade::Simultaneous,
+            lod_fade: Fade::Simultaneous,
+            modulate: Modulate::Opacity,
+            coverage: CoverageDesc::default(),
+            light_dir: [0.3, -0.5, 0.8],
+            ambient: 0.15,
+            base_color: [0.8, 0.8, 0.8],
+            level_limit: 60.0,
+        }
+    }
+}
+
+impl HatchSettings {
+    /// The `FLAG_*` bits.
+    pub fn flags(&self) -> u32 {
+        let mut flags = 0;
+        if self.lod == LodMode::Analytic {
+            flags |= layout::FLAG_ANALYTIC_LOD;
+        }
+        if self.tone_fade == Fade::Sequential {
+            flags |= layout::FLAG_SEQUENTIAL_TONE;
+        }
+        if self.lod_fade == Fade::Sequential {
+            flags |= layout::FLAG_SEQUENTIAL_LOD;
+        }
+        if self.modulate == Modulate::Size {
+            flags |= layout::FLAG_MODULATE_SIZE;
+        }
+        flags
+    }
+
+    /// The light direction, normalised (falls back to +z for a zero vector).
+    pub fn light(&self) -> [f64; 3] {
+        let [x, y, z] = self.light_dir;
+        let len = (x * x + y * y + z * z).sqrt();
+        if len > 0.0 && len.is_finite() {
+            [x / len, y / len, z / len]
+        } else {
+            [0.0, 0.0, 1.0]
+        }
+    }
+}
+
+fn mat4_f32(m: DMat4) -> [[f32; 4]; 4] {
+    m.to_cols_array_2d().map(|c| c.map(|v| v as f32))
+}
+
+/// The per-frame GPU parameters.
+///
+/// `uv_origin` is added to the mesh's UVs in seed space (zero for meshes with
+/// absolute UVs); it is passed as a double-float, so it keeps f64 precision.
+pub fn frame_params(camera: &Camera, model: DMat4, uv_origin: [f64; 2], style: &Style, settings: &HatchSettings) -> HatchFrame {
+    let hi = uv_origin.map(|v| v as f32);
+    let lo = [0, 1].map(|k| (uv_origin[k] - f64::from(hi[k])) as f32);
+    let light = settings.light();
+    let b = settings.base_color;
+    HatchFrame {
+        view_proj: mat4_f32(camera.view_proj()),
+        model: mat4_f32(model),
+        light: [light[0] as f32, light[1] as f32, light[2] as f32, settings.ambient as f32],
+        base_color: [b[0] as f32, b[1] as f32, b[2] as f32, 1.0],
+        viewport: [camera.width as f32, camera.height as f32],
+        density: style.density as f32,
+        layer_count: style.layers.len() as u32,
+        flags: settings.flags(),
+        coverage_resolution: settings.coverage.resolution,
+        coverage_list_words: settings.coverage.list_words,
+        level_limit: settings.level_limit as f32,
+        uv_origin: [hi[0], hi[1], lo[0], lo[1]],
+    }
+}
+
+/// The per-layer GPU parameters.
+pub fn layer_params(style: &Style) -> Vec<HatchLayer> {
+    style
+        .layers
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let (s, c) = l.angle_deg.to_radians().sin_cos();
+            HatchLayer {
+                rotation: [c as f32, s as f32, -s as f32, c as f32],
+                stroke_px: [l.stroke_px[0] as f32, l.stroke_px[1] as f32],
+                tone_range: [l.tone_range[0] as f32, l.tone_range[1] as f32],
+                detail_dir: [-s as f32, c as f32],
+                texture_layer: i as f32,
+                stroke_lod: StrokeTexture::lod_for(l.stroke_px) as f32,
+            }
+        })
+        .collect()
+}

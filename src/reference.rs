@@ -1,0 +1,315 @@
+//! The CPU f64 reference of the hatching pass on the analytic plane.
+//!
+//! Each pixel's UV comes from the exact ray-plane intersection, its level of detail
+//! from the exact projection of the tangent frame (the GPU's analytic mode, in f64),
+//! and the shading repeats `shaders/include/hatching.glsl` step by step, including
+//! the bilinear lookup of the (f16-quantized) stroke texture at the same mip level.
+
+use glam::{DMat4, DVec2, DVec3, DVec4};
+
+use crate::camera::Camera;
+use crate::hatch::{Fade, HatchSettings, Modulate};
+use crate::plane::PlaneView;
+use crate::stroke::StrokeTexture;
+use crate::style::{LayerStyle, Style};
+
+/// A reference image: intensity in [0, 1] per pixel, and which pixels are
+/// decidable (not within a pixel of the plane's edge, where rasterization rules
+/// decide coverage).
+#[derive(Clone, Debug)]
+pub struct ReferenceImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Intensity per pixel, row-major, row 0 at the top.
+    pub value: Vec<f64>,
+    /// False where the pixel straddles the plane's edge.
+    pub decidable: Vec<bool>,
+}
+
+fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Ink amount from lighting, as `tone_at` in the shader.
+pub fn tone(normal: DVec3, settings: &HatchSettings) -> f64 {
+    let n = if normal.length() > 1e-30 { normal.normalize() } else { DVec3::Z };
+    let l = DVec3::from(settings.light());
+    let lambert = n.dot(l).max(0.0);
+    let b = settings.base_color;
+    let lum = 0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2];
+    (1.0 - lum * (settings.ambient + (1.0 - settings.ambient) * lambert)).clamp(0.0, 1.0)
+}
+
+/// Nesting level M from the tangent frame and the projection (the shader's
+/// `level_analytic`), clamped like `sanitize_level`.
+pub fn level_analytic(view_proj: &DMat4, camera: &Camera, world: DVec3, tu: DVec3, tv: DVec3, h: DVec2, density: f64, limit: f64) -> f64 {
+    let d = tu * h.x + tv * h.y;
+    let cp = *view_proj * DVec4::new(world.x, world.y, world.z, 1.0);
+    let cd = *view_proj * DVec4::new(d.x, d.y, d.z, 0.0);
+    let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w) / (cp.w * cp.w).max(1e-30);
+    let gt = (dndc * 0.5 * DVec2::new(f64::from(camera.width), f64::from(camera.height))).length();
+    let m = -gt.max(1e-30).log2() - density.log2();
+    if m.is_nan() {
+        limit
+    } else {
+        m.clamp(-limit, limit)
+    }
+}
+
+/// The ink of one layer at a seed-space position: the shader's `shade_layer` with
+/// brute force (c starts at `c` and is multiplied by 1 - alpha per stroke).
+#[allow(clippy::too_many_arguments)]
+pub fn shade_layer(
+    c: f64,
+    layer: &LayerStyle,
+    stroke: &StrokeTexture,
+    density: f64,
+    xs: DVec2,
+    m: f64,
+    a: f64,
+    settings: &HatchSettings,
+) -> f64 {
+    shade_layer_range(c, layer, stroke, density, xs, m, a, settings, 0..layer.seeds.len())
+}
+
+/// [`shade_layer`] over the seeds in `seeds` only.
+#[allow(clippy::too_many_arguments)]
+fn shade_layer_range(
+    mut c: f64,
+    layer: &LayerStyle,
+    stroke: &StrokeTexture,
+    density: f64,
+    xs: DVec2,
+    m: f64,
+    a: f64,
+    settings: &HatchSettings,
+    seeds: std::ops::Range<usize>,
+) -> f64 {
+    let (s, co) = layer.angle_deg.to_radians().sin_cos();
+    let scale = m.exp2() * density;
+    let n = layer.seeds.len();
+    let n1 = (n + 1) as f64;
+    let base_lod = StrokeTexture::lod_for(layer.stroke_px);
+    let max_level = (stroke.levels.len() - 1) as f64;
+    for i in seeds {
+        let seed = layer.seeds.seed_f64(i);
+        let delta = xs - DVec2::from(seed) + 0.5;
+        let w = delta.floor();
+        let o = delta - w - 0.5;
+        let surv = layer.seeds.survivor_bits(i);
+        let survives = w.x.rem_euclid(2.0) as u8 == surv[0] && w.y.rem_euclid(2.0) as u8 == surv[1];
+        let (lo, hi) = (i as f64 / n1, (i + 1) as f64 / n1);
+        let tone_f = match settings.tone_fade {
+            Fade::Sequential => smoothstep(lo, hi, a),
+            Fade::Simultaneous => a,
+        };
+        let lod_f = if survives {
+            1.0
+        } else {
+            match settings.lod_fade {
+                Fade::Sequential => 1.0 - smoothstep(lo, hi, m),
+                Fade::Simultaneous => 1.0 - m,
+            }
+        };
+        let f = tone_f * lod_f;
+        if f <= 0.0 {
+            continue;
+        }
+        let mut size_px = DVec2::from(layer.stroke_px);
+        let mut opacity = f;
+        let mut lod = base_lod;
+        if settings.modulate == Modulate::Size {
+            size_px *= f;
+            opacity = 1.0;
+            lod -= f.log2();
+        }
+        let size = size_px * scale;
+        let z = DVec2::new(co * o.x + s * o.y, -s * o.x + co * o.y) / size + 0.5;
+        if !(0.0..=1.0).contains(&z.x) || !(0.0..=1.0).contains(&z.y) {
+            continue;
+        }
+        let edge_px = z.min(1.0 - z) * size_px;
+        let border = (2.0 * edge_px.x.min(edge_px.y)).clamp(0.0, 1.0);
+        let level = (lod + 0.5).floor().clamp(0.0, max_level) as usize;
+        c *= 1.0 - opacity * border * stroke.sample(level, [z.x, z.y]);
+    }
+    c
+}
+
+/// Shades one surface point (the fragment shader's `main` with analytic LOD).
+#[allow(clippy::too_many_arguments)]
+pub fn shade_point(
+    style: &Style,
+    strokes: &[StrokeTexture],
+    settings: &HatchSettings,
+    camera: &Camera,
+    view_proj: &DMat4,
+    world: DVec3,
+    normal: DVec3,
+    uv: DVec2,
+    tu: DVec3,
+    tv: DVec3,
+) -> f64 {
+    let t = tone(normal, settings);
+    if t <= 0.0 {
+        return 1.0;
+    }
+    let mut c = 1.0;
+    for (layer, stroke) in style.layers.iter().zip(strokes) {
+        let [t0, t1] = layer.tone_range;
+        let a = ((t - t0) / (t1 - t0).max(1e-30)).clamp(0.0, 1.0);
+        if a <= 0.0 {
+            continue;
+        }
+        let (s, co) = layer.angle_deg.to_radians().sin_cos();
+        let h = DVec2::new(-s, co);
+        let level = level_analytic(view_proj, camera, world, tu, tv, h, style.density, settings.level_limit);
+        let n = level.floor();
+        let m = level - n;
+        let mut xs = uv * 2f64.powi(-(n as i32));
+        xs -= 2.0 * (xs * 0.5).floor();
+        c = shade_layer(c, layer, stroke, style.density, xs, m, a, settings);
+    }
+    c
+}
+
+/// Renders the plane scene in f64.
+pub fn render_plane(
+    view: &PlaneView,
+    style: &Style,
+    strokes: &[StrokeTexture],
+    settings: &HatchSettings,
+    width: u32,
+    height: u32,
+) -> ReferenceImage {
+    let camera = view.camera(width, height);
+    let view_proj = camera.view_proj();
+    let t = 1.0 / view.uv_scale;
+    let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
+    let mut value = Vec::with_capacity((width * height) as usize);
+    let mut decidable = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (fx, fy) = (f64::from(x), f64::from(y));
+            let centre = view.hit(&camera, fx, fy);
+            let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
+            decidable.push(corners.iter().all(|(dx, dy)| view.hit(&camera, fx + dx, fy + dy).is_some() == centre.is_some()));
+            value.push(match centre {
+                None => 1.0,
+                Some(p) => {
+                    let uv = view.uv_at(DVec2::new(p.x, p.y));
+                    shade_point(style, strokes, settings, &camera, &view_proj, p, DVec3::Z, uv, tu, tv)
+                }
+            });
+        }
+    }
+    ReferenceImage { width, height, value, decidable }
+}
+
+/// How a GPU image compares with a reference, over the decidable pixels.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Comparison {
+    /// Pixels compared.
+    pub pixels: usize,
+    /// Fraction within 2/255.
+    pub within_2: f64,
+    /// Mean absolute error in units of 1/255.
+    pub mean_abs: f64,
+    /// Largest error in units of 1/255.
+    pub max_abs: f64,
+}
+
+/// Compares the red channel of `gpu` with `reference`.
+pub fn compare(gpu: &image::RgbaImage, reference: &ReferenceImage) -> Comparison {
+    let mut n = 0usize;
+    let (mut within, mut sum, mut max) = (0usize, 0.0f64, 0.0f64);
+    for (i, p) in gpu.pixels().enumerate() {
+        if !reference.decidable[i] {
+            continue;
+        }
+        let err = (f64::from(p.0[0]) - reference.value[i] * 255.0).abs();
+        n += 1;
+        within += usize::from(err <= 2.0);
+        sum += err;
+        max = max.max(err);
+    }
+    let n_f = n.max(1) as f64;
+    Comparison { pixels: n, within_2: within as f64 / n_f, mean_abs: sum / n_f, max_abs: max }
+}
+
+/// Compares two GPU images (red channel), in units of 1/255: the largest difference.
+pub fn max_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
+    a.pixels().zip(b.pixels()).map(|(p, q)| p.0[0].abs_diff(q.0[0])).max().unwrap_or(0)
+}
+
+/// The reference as an 8-bit image.
+pub fn to_image(reference: &ReferenceImage) -> image::RgbaImage {
+    image::RgbaImage::from_fn(reference.width, reference.height, |x, y| {
+        let v = (reference.value[(y * reference.width + x) as usize] * 255.0).round().clamp(0.0, 255.0) as u8;
+        image::Rgba([v, v, v, 255])
+    })
+}
+
+/// A difference image: grey where equal, red where the GPU is darker, blue where
+/// lighter, intensity x8; undecidable pixels in green.
+pub fn diff_image(gpu: &image::RgbaImage, reference: &ReferenceImage) -> image::RgbImage {
+    image::RgbImage::from_fn(reference.width, reference.height, |x, y| {
+        let i = (y * reference.width + x) as usize;
+        if !reference.decidable[i] {
+            return image::Rgb([0, 160, 0]);
+        }
+        let d = f64::from(gpu.get_pixel(x, y).0[0]) - reference.value[i] * 255.0;
+        let amp = (d.abs() * 8.0).min(255.0) as u8;
+        if d < 0.0 {
+            image::Rgb([128u8.saturating_add(amp / 2), 128 - amp / 2, 128 - amp / 2])
+        } else {
+            image::Rgb([128 - amp / 2, 128 - amp / 2, 128u8.saturating_add(amp / 2)])
+        }
+    })
+}
+
+/// A stroke instance covering a point: which layer, its centre in UV, and its ink
+/// there. Used to measure that strokes stay glued to the surface under zoom.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrokeHit {
+    /// Layer index.
+    pub layer: usize,
+    /// Centre of the stroke instance in UV.
+    pub centre_uv: DVec2,
+    /// Ink the stroke puts at the point (0..1).
+    pub ink: f64,
+}
+
+/// The strokes covering UV point `uv` at nesting level `level` of every layer
+/// whose tone is reached (brute force, f64): the same evaluation as
+/// [`shade_layer`], reporting each contributing instance instead of compositing.
+pub fn strokes_at(style: &Style, strokes: &[StrokeTexture], settings: &HatchSettings, uv: DVec2, levels: &[f64], tone: f64) -> Vec<StrokeHit> {
+    let mut hits = Vec::new();
+    for (l, (layer, stroke)) in style.layers.iter().zip(strokes).enumerate() {
+        let [t0, t1] = layer.tone_range;
+        let a = ((tone - t0) / (t1 - t0)).clamp(0.0, 1.0);
+        if a <= 0.0 {
+            continue;
+        }
+        let n = levels[l].floor();
+        let m = levels[l] - n;
+        let scale_uv = 2f64.powi(n as i32);
+        let xs_full = uv / scale_uv;
+        let base = 2.0 * (xs_full * 0.5).floor();
+        let xs = xs_full - base;
+        for i in 0..layer.seeds.len() {
+            let seed = DVec2::from(layer.seeds.seed_f64(i));
+            let delta = xs - seed + 0.5;
+            let w = delta.floor();
+            // The ink of seed i alone.
+            let c = shade_layer_range(1.0, layer, stroke, style.density, xs, m, a, settings, i..i + 1);
+            if c < 1.0 {
+                hits.push(StrokeHit { layer: l, centre_uv: (seed + w + base) * scale_uv, ink: 1.0 - c });
+            }
+        }
+    }
+    hits
+}
