@@ -69,7 +69,9 @@ fn const_name(path: &Path) -> String {
 fn format_errors(text: &str) -> String {
     text.lines()
         .map(|line| match line.split_once(':') {
-            Some((file, rest)) if file.ends_with(".glsl") => format!("shaders/include/{file}:{rest}"),
+            Some((file, rest)) if file.ends_with(".glsl") => {
+                format!("shaders/include/{file}:{rest}")
+            }
             Some((file, rest)) if shader_kind(Path::new(file)).is_some() => {
                 format!("shaders/{file}:{rest}")
             }

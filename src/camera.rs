@@ -15,14 +15,38 @@ pub struct Camera {
     pub height: u32,
 }
 
+/// The optics of a perspective camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lens {
+    /// Vertical field of view, radians.
+    pub fov_y: f64,
+    /// Near clip distance.
+    pub near: f64,
+    /// Far clip distance.
+    pub far: f64,
+}
+
 impl Camera {
-    /// A camera at `eye` looking at `target` with `up`, vertical field of view `fov_y`
-    /// (radians), clip planes `near`, `far`.
-    pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, fov_y: f64, near: f64, far: f64, width: u32, height: u32) -> Self {
-        let mut proj = DMat4::perspective_rh(fov_y, f64::from(width) / f64::from(height), near, far);
+    /// A camera at `eye` looking at `target` with `up`, through `lens`, for a
+    /// `width` x `height` viewport.
+    pub fn look_at(
+        eye: DVec3,
+        target: DVec3,
+        up: DVec3,
+        lens: &Lens,
+        width: u32,
+        height: u32,
+    ) -> Self {
+        let aspect = f64::from(width) / f64::from(height);
+        let mut proj = DMat4::perspective_rh(lens.fov_y, aspect, lens.near, lens.far);
         // Vulkan's clip space has y pointing down: flip so that world up is screen up.
         proj.y_axis.y = -proj.y_axis.y;
-        Self { view: DMat4::look_at_rh(eye, target, up), proj, width, height }
+        Self {
+            view: DMat4::look_at_rh(eye, target, up),
+            proj,
+            width,
+            height,
+        }
     }
 
     /// World to clip.

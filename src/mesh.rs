@@ -31,11 +31,31 @@ impl Vertex {
         VertexLayout {
             stride: std::mem::size_of::<Vertex>() as u32,
             attributes: vec![
-                (layout::VERTEX_POSITION_LOCATION, f3, std::mem::offset_of!(Vertex, position) as u32),
-                (layout::VERTEX_NORMAL_LOCATION, f3, std::mem::offset_of!(Vertex, normal) as u32),
-                (layout::VERTEX_UV_LOCATION, vk::Format::R32G32_SFLOAT, std::mem::offset_of!(Vertex, uv) as u32),
-                (layout::VERTEX_TANGENT_U_LOCATION, f3, std::mem::offset_of!(Vertex, tangent_u) as u32),
-                (layout::VERTEX_TANGENT_V_LOCATION, f3, std::mem::offset_of!(Vertex, tangent_v) as u32),
+                (
+                    layout::VERTEX_POSITION_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, position) as u32,
+                ),
+                (
+                    layout::VERTEX_NORMAL_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, normal) as u32,
+                ),
+                (
+                    layout::VERTEX_UV_LOCATION,
+                    vk::Format::R32G32_SFLOAT,
+                    std::mem::offset_of!(Vertex, uv) as u32,
+                ),
+                (
+                    layout::VERTEX_TANGENT_U_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, tangent_u) as u32,
+                ),
+                (
+                    layout::VERTEX_TANGENT_V_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, tangent_v) as u32,
+                ),
             ],
         }
     }
@@ -64,7 +84,10 @@ impl GpuMesh {
     /// Uploads `mesh`.
     pub fn new(ctx: &Context, mesh: &Mesh, name: &str) -> Result<Self> {
         if mesh.indices.is_empty() || mesh.vertices.is_empty() {
-            return Err(crate::Error::invalid(format!("mesh {name:?}"), "has no triangles"));
+            return Err(crate::Error::invalid(
+                format!("mesh {name:?}"),
+                "has no triangles",
+            ));
         }
         let vertices = ctx.scoped(Buffer::with_data(
             ctx,
@@ -72,9 +95,17 @@ impl GpuMesh {
             vk::BufferUsageFlags::VERTEX_BUFFER,
             &format!("{name} vertices"),
         )?);
-        let indices =
-            Buffer::with_data(ctx, &mesh.indices, vk::BufferUsageFlags::INDEX_BUFFER, &format!("{name} indices"))?;
-        Ok(Self { vertices: crate::gpu::Scoped::into_inner(vertices), indices, index_count: mesh.indices.len() as u32 })
+        let indices = Buffer::with_data(
+            ctx,
+            &mesh.indices,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            &format!("{name} indices"),
+        )?;
+        Ok(Self {
+            vertices: crate::gpu::Scoped::into_inner(vertices),
+            indices,
+            index_count: mesh.indices.len() as u32,
+        })
     }
 
     /// Destroys both buffers.

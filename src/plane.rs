@@ -8,7 +8,7 @@
 
 use glam::{DVec2, DVec3};
 
-use crate::camera::Camera;
+use crate::camera::{Camera, Lens};
 use crate::mesh::{Mesh, Vertex};
 
 /// Camera placement over the plane.
@@ -30,7 +30,14 @@ pub struct PlaneView {
 
 impl Default for PlaneView {
     fn default() -> Self {
-        Self { tilt_deg: 0.0, distance: 1.3, roll_deg: 0.0, uv_scale: 1.0, target: DVec2::new(0.37, 0.21), fov_y_deg: 45.0 }
+        Self {
+            tilt_deg: 0.0,
+            distance: 1.3,
+            roll_deg: 0.0,
+            uv_scale: 1.0,
+            target: DVec2::new(0.37, 0.21),
+            fov_y_deg: 45.0,
+        }
     }
 }
 
@@ -46,8 +53,15 @@ impl PlaneView {
         let up0 = DVec3::new(0.0, tilt.cos(), tilt.sin());
         let roll = self.roll_deg.to_radians();
         // Rodrigues rotation of `up0` about the view axis.
-        let up = up0 * roll.cos() + forward.cross(up0) * roll.sin() + forward * forward.dot(up0) * (1.0 - roll.cos());
-        Camera::look_at(eye, DVec3::ZERO, up, self.fov_y_deg.to_radians(), self.distance * 0.01, self.distance * 1000.0, width, height)
+        let up = up0 * roll.cos()
+            + forward.cross(up0) * roll.sin()
+            + forward * forward.dot(up0) * (1.0 - roll.cos());
+        let lens = Lens {
+            fov_y: self.fov_y_deg.to_radians(),
+            near: self.distance * 0.01,
+            far: self.distance * 1000.0,
+        };
+        Camera::look_at(eye, DVec3::ZERO, up, &lens, width, height)
     }
 
     /// Half the side of the plane quad.

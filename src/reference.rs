@@ -5,7 +5,7 @@
 //! and the shading repeats `shaders/include/hatching.glsl` step by step, including
 //! the bilinear lookup of the (f16-quantized) stroke texture at the same mip level.
 
-use glam::{DMat4, DVec2, DVec3, DVec4};
+use glam::{DVec2, DVec3, DVec4};
 
 use crate::camera::Camera;
 use crate::hatch::{Fade, HatchSettings, Modulate};
@@ -35,7 +35,11 @@ fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 
 /// Ink amount from lighting, as `tone_at` in the shader.
 pub fn tone(normal: DVec3, settings: &HatchSettings) -> f64 {
-    let n = if normal.length() > 1e-30 { normal.normalize() } else { DVec3::Z };
+    let n = if normal.length() > 1e-30 {
+        normal.normalize()
+    } else {
+        DVec3::Z
+    };
     let l = DVec3::from(settings.light());
     let lambert = n.dot(l).max(0.0);
     let b = settings.base_color;
@@ -43,13 +47,37 @@ pub fn tone(normal: DVec3, settings: &HatchSettings) -> f64 {
     (1.0 - lum * (settings.ambient + (1.0 - settings.ambient) * lambert)).clamp(0.0, 1.0)
 }
 
-/// Nesting level M from the tangent frame and the projection (the shader's
-/// `level_analytic`), clamped like `sanitize_level`.
-pub fn level_analytic(view_proj: &DMat4, camera: &Camera, world: DVec3, tu: DVec3, tv: DVec3, h: DVec2, density: f64, limit: f64) -> f64 {
-    let d = tu * h.x + tv * h.y;
-    let cp = *view_proj * DVec4::new(world.x, world.y, world.z, 1.0);
-    let cd = *view_proj * DVec4::new(d.x, d.y, d.z, 0.0);
-    let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w) / (cp.w * cp.w).max(1e-30);
+/// A surface point with its shading frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// World position.
+    pub world: DVec3,
+    /// Normal (any length).
+    pub normal: DVec3,
+    /// Surface parameter.
+    pub uv: DVec2,
+    /// dP/du in world space.
+    pub tangent_u: DVec3,
+    /// dP/dv in world space.
+    pub tangent_v: DVec3,
+}
+
+/// Nesting level M along the seed-space direction `h` from the tangent frame and
+/// the projection (the shader's `level_analytic`), clamped like `sanitize_level`.
+pub fn level_analytic(
+    camera: &Camera,
+    point: &SurfacePoint,
+    h: DVec2,
+    density: f64,
+    limit: f64,
+) -> f64 {
+    let view_proj = camera.view_proj();
+    let world = point.world;
+    let d = point.tangent_u * h.x + point.tangent_v * h.y;
+    let cp = view_proj * DVec4::new(world.x, world.y, world.z, 1.0);
+    let cd = view_proj * DVec4::new(d.x, d.y, d.z, 0.0);
+    let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w)
+        / (cp.w * cp.w).max(1e-30);
     let gt = (dndc * 0.5 * DVec2::new(f64::from(camera.width), f64::from(camera.height))).length();
     let m = -gt.max(1e-30).log2() - density.log2();
     if m.is_nan() {
@@ -72,7 +100,17 @@ pub fn shade_layer(
     a: f64,
     settings: &HatchSettings,
 ) -> f64 {
-    shade_layer_range(c, layer, stroke, density, xs, m, a, settings, 0..layer.seeds.len())
+    shade_layer_range(
+        c,
+        layer,
+        stroke,
+        density,
+        xs,
+        m,
+        a,
+        settings,
+        0..layer.seeds.len(),
+    )
 }
 
 /// [`shade_layer`] over the seeds in `seeds` only.
@@ -140,20 +178,14 @@ fn shade_layer_range(
 }
 
 /// Shades one surface point (the fragment shader's `main` with analytic LOD).
-#[allow(clippy::too_many_arguments)]
 pub fn shade_point(
     style: &Style,
     strokes: &[StrokeTexture],
     settings: &HatchSettings,
     camera: &Camera,
-    view_proj: &DMat4,
-    world: DVec3,
-    normal: DVec3,
-    uv: DVec2,
-    tu: DVec3,
-    tv: DVec3,
+    point: &SurfacePoint,
 ) -> f64 {
-    let t = tone(normal, settings);
+    let t = tone(point.normal, settings);
     if t <= 0.0 {
         return 1.0;
     }
@@ -166,10 +198,10 @@ pub fn shade_point(
         }
         let (s, co) = layer.angle_deg.to_radians().sin_cos();
         let h = DVec2::new(-s, co);
-        let level = level_analytic(view_proj, camera, world, tu, tv, h, style.density, settings.level_limit);
+        let level = level_analytic(camera, point, h, style.density, settings.level_limit);
         let n = level.floor();
         let m = level - n;
-        let mut xs = uv * 2f64.powi(-(n as i32));
+        let mut xs = point.uv * 2f64.powi(-(n as i32));
         xs -= 2.0 * (xs * 0.5).floor();
         c = shade_layer(c, layer, stroke, style.density, xs, m, a, settings);
     }
@@ -186,7 +218,6 @@ pub fn render_plane(
     height: u32,
 ) -> ReferenceImage {
     let camera = view.camera(width, height);
-    let view_proj = camera.view_proj();
     let t = 1.0 / view.uv_scale;
     let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
     let mut value = Vec::with_capacity((width * height) as usize);
@@ -196,17 +227,32 @@ pub fn render_plane(
             let (fx, fy) = (f64::from(x), f64::from(y));
             let centre = view.hit(&camera, fx, fy);
             let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
-            decidable.push(corners.iter().all(|(dx, dy)| view.hit(&camera, fx + dx, fy + dy).is_some() == centre.is_some()));
+            decidable.push(
+                corners.iter().all(|(dx, dy)| {
+                    view.hit(&camera, fx + dx, fy + dy).is_some() == centre.is_some()
+                }),
+            );
             value.push(match centre {
                 None => 1.0,
                 Some(p) => {
-                    let uv = view.uv_at(DVec2::new(p.x, p.y));
-                    shade_point(style, strokes, settings, &camera, &view_proj, p, DVec3::Z, uv, tu, tv)
+                    let point = SurfacePoint {
+                        world: p,
+                        normal: DVec3::Z,
+                        uv: view.uv_at(DVec2::new(p.x, p.y)),
+                        tangent_u: tu,
+                        tangent_v: tv,
+                    };
+                    shade_point(style, strokes, settings, &camera, &point)
                 }
             });
         }
     }
-    ReferenceImage { width, height, value, decidable }
+    ReferenceImage {
+        width,
+        height,
+        value,
+        decidable,
+    }
 }
 
 /// How a GPU image compares with a reference, over the decidable pixels.
@@ -237,18 +283,29 @@ pub fn compare(gpu: &image::RgbaImage, reference: &ReferenceImage) -> Comparison
         max = max.max(err);
     }
     let n_f = n.max(1) as f64;
-    Comparison { pixels: n, within_2: within as f64 / n_f, mean_abs: sum / n_f, max_abs: max }
+    Comparison {
+        pixels: n,
+        within_2: within as f64 / n_f,
+        mean_abs: sum / n_f,
+        max_abs: max,
+    }
 }
 
 /// Compares two GPU images (red channel), in units of 1/255: the largest difference.
 pub fn max_difference(a: &image::RgbaImage, b: &image::RgbaImage) -> u8 {
-    a.pixels().zip(b.pixels()).map(|(p, q)| p.0[0].abs_diff(q.0[0])).max().unwrap_or(0)
+    a.pixels()
+        .zip(b.pixels())
+        .map(|(p, q)| p.0[0].abs_diff(q.0[0]))
+        .max()
+        .unwrap_or(0)
 }
 
 /// The reference as an 8-bit image.
 pub fn to_image(reference: &ReferenceImage) -> image::RgbaImage {
     image::RgbaImage::from_fn(reference.width, reference.height, |x, y| {
-        let v = (reference.value[(y * reference.width + x) as usize] * 255.0).round().clamp(0.0, 255.0) as u8;
+        let v = (reference.value[(y * reference.width + x) as usize] * 255.0)
+            .round()
+            .clamp(0.0, 255.0) as u8;
         image::Rgba([v, v, v, 255])
     })
 }
@@ -286,7 +343,14 @@ pub struct StrokeHit {
 /// The strokes covering UV point `uv` at nesting level `level` of every layer
 /// whose tone is reached (brute force, f64): the same evaluation as
 /// [`shade_layer`], reporting each contributing instance instead of compositing.
-pub fn strokes_at(style: &Style, strokes: &[StrokeTexture], settings: &HatchSettings, uv: DVec2, levels: &[f64], tone: f64) -> Vec<StrokeHit> {
+pub fn strokes_at(
+    style: &Style,
+    strokes: &[StrokeTexture],
+    settings: &HatchSettings,
+    uv: DVec2,
+    levels: &[f64],
+    tone: f64,
+) -> Vec<StrokeHit> {
     let mut hits = Vec::new();
     for (l, (layer, stroke)) in style.layers.iter().zip(strokes).enumerate() {
         let [t0, t1] = layer.tone_range;
@@ -305,9 +369,23 @@ pub fn strokes_at(style: &Style, strokes: &[StrokeTexture], settings: &HatchSett
             let delta = xs - seed + 0.5;
             let w = delta.floor();
             // The ink of seed i alone.
-            let c = shade_layer_range(1.0, layer, stroke, style.density, xs, m, a, settings, i..i + 1);
+            let c = shade_layer_range(
+                1.0,
+                layer,
+                stroke,
+                style.density,
+                xs,
+                m,
+                a,
+                settings,
+                i..i + 1,
+            );
             if c < 1.0 {
-                hits.push(StrokeHit { layer: l, centre_uv: (seed + w + base) * scale_uv, ink: 1.0 - c });
+                hits.push(StrokeHit {
+                    layer: l,
+                    centre_uv: (seed + w + base) * scale_uv,
+                    ink: 1.0 - c,
+                });
             }
         }
     }

@@ -54,9 +54,17 @@ impl SeedBuffers {
     /// Uploads `packed`.
     pub fn new(ctx: &Context, packed: &PackedSeeds) -> Result<Self> {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let words = ctx.scoped(Buffer::with_data(ctx, &packed.words, storage, "seed words")?);
+        let words = ctx.scoped(Buffer::with_data(
+            ctx,
+            &packed.words,
+            storage,
+            "seed words",
+        )?);
         let strings = Buffer::with_data(ctx, &packed.layers, storage, "seed strings")?;
-        Ok(Self { words: crate::gpu::Scoped::into_inner(words), strings })
+        Ok(Self {
+            words: crate::gpu::Scoped::into_inner(words),
+            strings,
+        })
     }
 
     /// Destroys both buffers.
@@ -76,7 +84,10 @@ impl SeedCheckPass {
     pub fn new(ctx: &Context) -> Result<Self> {
         let bindings = [
             Binding::storage(layout::SEED_WORDS_BINDING, vk::ShaderStageFlags::COMPUTE),
-            Binding::storage(layout::SEED_CHECK_OUTPUT_BINDING, vk::ShaderStageFlags::COMPUTE),
+            Binding::storage(
+                layout::SEED_CHECK_OUTPUT_BINDING,
+                vk::ShaderStageFlags::COMPUTE,
+            ),
         ];
         let pipeline = ComputePipeline::new(
             ctx,
@@ -103,13 +114,25 @@ impl SeedCheckPass {
         strings: &SeedStrings,
     ) {
         let infos = pipeline::storage_infos(&[words, results]);
-        let writes =
-            pipeline::storage_writes(&[layout::SEED_WORDS_BINDING, layout::SEED_CHECK_OUTPUT_BINDING], &infos);
+        let writes = pipeline::storage_writes(
+            &[
+                layout::SEED_WORDS_BINDING,
+                layout::SEED_CHECK_OUTPUT_BINDING,
+            ],
+            &infos,
+        );
         // SAFETY: guaranteed by the caller.
         unsafe {
-            ctx.debug().begin_label(cmd, "seed check", [0.3, 0.9, 0.3, 1.0]);
-            self.pipeline.bind(ctx, cmd, &writes, bytemuck::bytes_of(strings));
-            ctx.device().cmd_dispatch(cmd, strings.seed_count.div_ceil(layout::SEED_CHECK_WORKGROUP), 1, 1);
+            ctx.debug()
+                .begin_label(cmd, "seed check", [0.3, 0.9, 0.3, 1.0]);
+            self.pipeline
+                .bind(ctx, cmd, &writes, bytemuck::bytes_of(strings));
+            ctx.device().cmd_dispatch(
+                cmd,
+                strings.seed_count.div_ceil(layout::SEED_CHECK_WORKGROUP),
+                1,
+                1,
+            );
             ctx.debug().end_label(cmd);
         }
     }
@@ -127,7 +150,12 @@ pub fn reconstruct_on_gpu(ctx: &Context, sets: &[SeedSet]) -> Result<Vec<Vec<See
     }
     let packed = PackedSeeds::new(sets);
     let pass = ctx.scoped(SeedCheckPass::new(ctx)?);
-    let words = ctx.scoped(Buffer::with_data(ctx, &packed.words, vk::BufferUsageFlags::STORAGE_BUFFER, "seed words")?);
+    let words = ctx.scoped(Buffer::with_data(
+        ctx,
+        &packed.words,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        "seed words",
+    )?);
     let size = std::mem::size_of::<SeedCheckResult>() as u64;
     let mut outputs = ctx.scoped(Vec::new());
     for (l, s) in packed.layers.iter().enumerate() {
@@ -141,10 +169,15 @@ pub fn reconstruct_on_gpu(ctx: &Context, sets: &[SeedSet]) -> Result<Vec<Vec<See
             unsafe { pass.record(ctx, cmd, words.raw, out.raw, strings) };
         }
         // SAFETY: recording, outside a render pass.
-        unsafe { barrier::memory_barrier(ctx.device(), cmd, Access::COMPUTE_WRITE, Access::HOST_READ) };
+        unsafe {
+            barrier::memory_barrier(ctx.device(), cmd, Access::COMPUTE_WRITE, Access::HOST_READ)
+        };
         Ok(())
     })?;
-    outputs.iter().map(|b| b.read::<SeedCheckResult>()).collect()
+    outputs
+        .iter()
+        .map(|b| b.read::<SeedCheckResult>())
+        .collect()
 }
 
 crate::gpu::scoped::impl_destroy!(SeedCheckPass, SeedBuffers);

@@ -48,11 +48,17 @@ impl TrianglePass {
     /// # Safety
     /// `cmd` must be recording inside dynamic rendering to a `COLOR_FORMAT` color
     /// and `DEPTH_FORMAT` depth attachment with viewport and scissor set.
-    pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, params: &SmokeTriangleParams) {
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        params: &SmokeTriangleParams,
+    ) {
         let device = ctx.device();
         // SAFETY: guaranteed by the caller.
         unsafe {
-            ctx.debug().begin_label(cmd, "smoke triangle", [0.2, 0.6, 1.0, 1.0]);
+            ctx.debug()
+                .begin_label(cmd, "smoke triangle", [0.2, 0.6, 1.0, 1.0]);
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
             device.cmd_push_constants(
                 cmd,
@@ -86,7 +92,12 @@ pub fn default_triangle() -> SmokeTriangleParams {
 }
 
 /// Renders the triangle on a cleared (white) `width` x `height` target.
-pub fn render_triangle(ctx: &Context, width: u32, height: u32, params: &SmokeTriangleParams) -> Result<image::RgbaImage> {
+pub fn render_triangle(
+    ctx: &Context,
+    width: u32,
+    height: u32,
+    params: &SmokeTriangleParams,
+) -> Result<image::RgbaImage> {
     let pass = ctx.scoped(TrianglePass::new(ctx)?);
     let target = ctx.scoped(RenderTarget::new(ctx, width, height, "smoke target")?);
     let submitter = ctx.scoped(Submitter::new(ctx, "smoke")?);
@@ -105,7 +116,14 @@ pub fn render_triangle(ctx: &Context, width: u32, height: u32, params: &SmokeTri
 
 /// Which pixels the analytic triangle covers: `Some(true)` inside, `Some(false)`
 /// outside, `None` within `margin` pixels of an edge (rasterization rules decide).
-pub fn triangle_coverage(params: &SmokeTriangleParams, width: u32, height: u32, x: u32, y: u32, margin: f64) -> Option<bool> {
+pub fn triangle_coverage(
+    params: &SmokeTriangleParams,
+    width: u32,
+    height: u32,
+    x: u32,
+    y: u32,
+    margin: f64,
+) -> Option<bool> {
     // Pixel centre in NDC (Vulkan: y down, +1 at the bottom).
     let to_px = |v: [f32; 2]| {
         (
@@ -139,8 +157,14 @@ impl AtomicOrPass {
     /// Creates the compute pipeline.
     pub fn new(ctx: &Context) -> Result<Self> {
         let bindings = [
-            Binding::storage(layout::SMOKE_OR_INPUT_BINDING, vk::ShaderStageFlags::COMPUTE),
-            Binding::storage(layout::SMOKE_OR_OUTPUT_BINDING, vk::ShaderStageFlags::COMPUTE),
+            Binding::storage(
+                layout::SMOKE_OR_INPUT_BINDING,
+                vk::ShaderStageFlags::COMPUTE,
+            ),
+            Binding::storage(
+                layout::SMOKE_OR_OUTPUT_BINDING,
+                vk::ShaderStageFlags::COMPUTE,
+            ),
         ];
         let pipeline = ComputePipeline::new(
             ctx,
@@ -169,13 +193,27 @@ impl AtomicOrPass {
         word_count: u32,
     ) {
         let infos = pipeline::storage_infos(&[values, words]);
-        let writes = pipeline::storage_writes(&[layout::SMOKE_OR_INPUT_BINDING, layout::SMOKE_OR_OUTPUT_BINDING], &infos);
-        let params = SmokeOrParams { value_count, word_count, _pad0: 0, _pad1: 0 };
+        let writes = pipeline::storage_writes(
+            &[
+                layout::SMOKE_OR_INPUT_BINDING,
+                layout::SMOKE_OR_OUTPUT_BINDING,
+            ],
+            &infos,
+        );
+        let params = SmokeOrParams {
+            value_count,
+            word_count,
+            _pad0: 0,
+            _pad1: 0,
+        };
         // SAFETY: guaranteed by the caller.
         unsafe {
-            ctx.debug().begin_label(cmd, "smoke atomic or", [1.0, 0.6, 0.2, 1.0]);
-            self.pipeline.bind(ctx, cmd, &writes, bytemuck::bytes_of(&params));
-            ctx.device().cmd_dispatch(cmd, value_count.div_ceil(layout::SMOKE_OR_WORKGROUP), 1, 1);
+            ctx.debug()
+                .begin_label(cmd, "smoke atomic or", [1.0, 0.6, 0.2, 1.0]);
+            self.pipeline
+                .bind(ctx, cmd, &writes, bytemuck::bytes_of(&params));
+            ctx.device()
+                .cmd_dispatch(cmd, value_count.div_ceil(layout::SMOKE_OR_WORKGROUP), 1, 1);
             ctx.debug().end_label(cmd);
         }
     }
@@ -198,19 +236,43 @@ pub fn atomic_or_reference(values: &[u32], word_count: u32) -> Vec<u32> {
 /// Runs [`AtomicOrPass`] on `values` and reads the words back.
 pub fn run_atomic_or(ctx: &Context, values: &[u32], word_count: u32) -> Result<Vec<u32>> {
     if word_count == 0 || values.is_empty() {
-        return Err(Error::invalid("atomic OR input", "needs at least one value and one word"));
+        return Err(Error::invalid(
+            "atomic OR input",
+            "needs at least one value and one word",
+        ));
     }
     let pass = ctx.scoped(AtomicOrPass::new(ctx)?);
-    let input = ctx.scoped(Buffer::with_data(ctx, values, vk::BufferUsageFlags::STORAGE_BUFFER, "smoke or values")?);
-    let output = ctx.scoped(Buffer::new(ctx, &BufferDesc::readback(u64::from(word_count) * 4), "smoke or words")?);
+    let input = ctx.scoped(Buffer::with_data(
+        ctx,
+        values,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        "smoke or values",
+    )?);
+    let output = ctx.scoped(Buffer::new(
+        ctx,
+        &BufferDesc::readback(u64::from(word_count) * 4),
+        "smoke or words",
+    )?);
     let submitter = ctx.scoped(Submitter::new(ctx, "smoke or")?);
     submitter.run(ctx, |cmd| {
         let device = ctx.device();
         // SAFETY: `cmd` is recording; buffers are live and sized for the dispatch.
         unsafe {
             device.cmd_fill_buffer(cmd, output.raw, 0, vk::WHOLE_SIZE, 0);
-            barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE);
-            pass.record(ctx, cmd, input.raw, output.raw, values.len() as u32, word_count);
+            barrier::memory_barrier(
+                device,
+                cmd,
+                Access::TRANSFER_WRITE,
+                Access::COMPUTE_READ_WRITE,
+            );
+            pass.record(
+                ctx,
+                cmd,
+                input.raw,
+                output.raw,
+                values.len() as u32,
+                word_count,
+            );
             barrier::memory_barrier(device, cmd, Access::COMPUTE_READ_WRITE, Access::HOST_READ);
         }
         Ok(())

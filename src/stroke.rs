@@ -122,7 +122,8 @@ impl StrokeTexture {
                     for sx in 0..SS {
                         let u = (f64::from(x * SS + sx) + 0.5) / f64::from(w * SS);
                         let v = (f64::from(y * SS + sy) + 0.5) / f64::from(h * SS);
-                        let pressure = smoothstep(0.0, 0.12, u) * (1.0 - smoothstep(0.6, 1.0, u)).sqrt();
+                        let pressure =
+                            smoothstep(0.0, 0.12, u) * (1.0 - smoothstep(0.6, 1.0, u)).sqrt();
                         let half_width = 0.5 * (0.45 + 0.55 * pressure);
                         let across = (v - 0.5).abs();
                         let profile = 1.0 - smoothstep(0.7 * half_width, half_width, across);
@@ -133,13 +134,20 @@ impl StrokeTexture {
                 ink[(y * w + x) as usize] = (sum / f64::from(SS * SS) * grain) as f32;
             }
         }
-        Self::from_level0(StrokeLevel { width: w, height: h, ink })
+        Self::from_level0(StrokeLevel {
+            width: w,
+            height: h,
+            ink,
+        })
     }
 
     /// An artist stroke from a PNG: ink = alpha * (1 - luminance), resampled to
     /// [`STROKE_SIZE`]. The stroke's length must run along the image's x axis.
     pub fn from_png(path: &Path) -> Result<Self> {
-        let img = image::open(path).map_err(|source| Error::Image { path: path.display().to_string(), source })?;
+        let img = image::open(path).map_err(|source| Error::Image {
+            path: path.display().to_string(),
+            source,
+        })?;
         let rgba = img.to_rgba32f();
         let [w, h] = STROKE_SIZE;
         let resized = image::imageops::resize(&rgba, w, h, image::imageops::FilterType::Triangle);
@@ -151,9 +159,16 @@ impl StrokeTexture {
             })
             .collect();
         // Image rows run top-down; stroke rows run with z.y upwards.
-        let mut level = StrokeLevel { width: w, height: h, ink };
+        let mut level = StrokeLevel {
+            width: w,
+            height: h,
+            ink,
+        };
         let row = w as usize;
-        let flipped: Vec<f32> = (0..h as usize).rev().flat_map(|y| level.ink[y * row..(y + 1) * row].to_vec()).collect();
+        let flipped: Vec<f32> = (0..h as usize)
+            .rev()
+            .flat_map(|y| level.ink[y * row..(y + 1) * row].to_vec())
+            .collect();
         level.ink = flipped;
         Ok(Self::from_level0(level))
     }
@@ -182,14 +197,21 @@ impl StrokeTexture {
                     let mut sum = 0.0f64;
                     let mut n = 0.0;
                     for (sx, sy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                        let (px, py) = ((2 * x + sx).min(prev.width - 1), (2 * y + sy).min(prev.height - 1));
+                        let (px, py) = (
+                            (2 * x + sx).min(prev.width - 1),
+                            (2 * y + sy).min(prev.height - 1),
+                        );
                         sum += f64::from(prev.ink[(py * prev.width + px) as usize]);
                         n += 1.0;
                     }
                     ink.push(round_to_f16((sum / n) as f32));
                 }
             }
-            levels.push(StrokeLevel { width: w, height: h, ink });
+            levels.push(StrokeLevel {
+                width: w,
+                height: h,
+                ink,
+            });
         }
         Self { levels }
     }
@@ -258,7 +280,11 @@ impl StrokeArray {
                             base_array_layer: layer as u32,
                             layer_count: 1,
                         })
-                        .image_extent(vk::Extent3D { width: level.width, height: level.height, depth: 1 }),
+                        .image_extent(vk::Extent3D {
+                            width: level.width,
+                            height: level.height,
+                            depth: 1,
+                        }),
                 );
                 staging_data.extend(level.ink.iter().map(|&v| f32_to_f16(v)));
                 // Keep every region 4-byte aligned.
@@ -267,8 +293,12 @@ impl StrokeArray {
                 }
             }
         }
-        let staging =
-            ctx.scoped(Buffer::with_data(ctx, &staging_data, vk::BufferUsageFlags::TRANSFER_SRC, "stroke staging")?);
+        let staging = ctx.scoped(Buffer::with_data(
+            ctx,
+            &staging_data,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            "stroke staging",
+        )?);
         let submitter = ctx.scoped(Submitter::new(ctx, "stroke upload")?);
         submitter.run(ctx, |cmd| {
             let device = ctx.device();
@@ -316,7 +346,10 @@ impl StrokeArray {
         // SAFETY: valid create info; destroyed in `destroy`.
         let sampler = unsafe { ctx.device().create_sampler(&info, None) }.vk("vkCreateSampler")?;
         ctx.debug().name(sampler, "stroke sampler");
-        Ok(Self { image: crate::gpu::Scoped::into_inner(image), sampler })
+        Ok(Self {
+            image: crate::gpu::Scoped::into_inner(image),
+            sampler,
+        })
     }
 
     /// Destroys the sampler and the image.

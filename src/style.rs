@@ -46,11 +46,17 @@ impl Style {
                 seeds,
                 angle_deg: ANGLES[i % 4],
                 stroke_px: [30.0, 3.0],
-                tone_range: [i as f64 / f64::from(layers), (i + 1) as f64 / f64::from(layers)],
+                tone_range: [
+                    i as f64 / f64::from(layers),
+                    (i + 1) as f64 / f64::from(layers),
+                ],
                 stroke: StrokeSource::Pencil,
             })
             .collect();
-        let style = Self { density: 1.0 / 96.0, layers };
+        let style = Self {
+            density: 1.0 / 96.0,
+            layers,
+        };
         style.validate()?;
         Ok(style)
     }
@@ -58,27 +64,47 @@ impl Style {
     /// Checks every value; errors name the layer and field.
     pub fn validate(&self) -> Result<()> {
         if !(self.density.is_finite() && self.density > 0.0) {
-            return Err(Error::invalid("style density F", format!("{} is not a positive number", self.density)));
+            return Err(Error::invalid(
+                "style density F",
+                format!("{} is not a positive number", self.density),
+            ));
         }
         let max = crate::layout::MAX_LAYERS as usize;
         if self.layers.is_empty() || self.layers.len() > max {
-            return Err(Error::invalid("style layers", format!("{} layers; expected 1 to {max}", self.layers.len())));
+            return Err(Error::invalid(
+                "style layers",
+                format!("{} layers; expected 1 to {max}", self.layers.len()),
+            ));
         }
         for (i, layer) in self.layers.iter().enumerate() {
             let [t0, t1] = layer.tone_range;
-            if !(t0.is_finite() && t1.is_finite() && (0.0..=1.0).contains(&t0) && (0.0..=1.0).contains(&t1) && t0 < t1) {
+            if !(t0.is_finite()
+                && t1.is_finite()
+                && (0.0..=1.0).contains(&t0)
+                && (0.0..=1.0).contains(&t1)
+                && t0 < t1)
+            {
                 return Err(Error::invalid(
                     format!("layer {i} tone range"),
-                    format!("{:?} must be [from, to] with 0 <= from < to <= 1", layer.tone_range),
+                    format!(
+                        "{:?} must be [from, to] with 0 <= from < to <= 1",
+                        layer.tone_range
+                    ),
                 ));
             }
             if !layer.angle_deg.is_finite() {
-                return Err(Error::invalid(format!("layer {i} angle"), "must be a finite number of degrees"));
+                return Err(Error::invalid(
+                    format!("layer {i} angle"),
+                    "must be a finite number of degrees",
+                ));
             }
             if !layer.stroke_px.iter().all(|&e| e.is_finite() && e > 0.0) {
                 return Err(Error::invalid(
                     format!("layer {i} stroke size"),
-                    format!("{:?} must be two positive pixel sizes (length, width)", layer.stroke_px),
+                    format!(
+                        "{:?} must be two positive pixel sizes (length, width)",
+                        layer.stroke_px
+                    ),
                 ));
             }
         }

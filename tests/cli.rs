@@ -11,7 +11,11 @@ fn rptam() -> Command {
 #[test]
 fn selftest_passes_validation_clean() {
     let out = rptam().args(["selftest", "--json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
     assert_eq!(doc["triangle_wrong_pixels"], 0);
     assert_eq!(doc["atomic_or_wrong_words"], 0);
@@ -19,10 +23,16 @@ fn selftest_passes_validation_clean() {
 
 #[test]
 fn unknown_device_exits_nonzero_with_message() {
-    let out = rptam().args(["--device", "no-such-gpu-xyz", "selftest"]).output().unwrap();
+    let out = rptam()
+        .args(["--device", "no-such-gpu-xyz", "selftest"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no-such-gpu-xyz") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("no-such-gpu-xyz") && !err.contains("panicked"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -31,27 +41,46 @@ fn render_writes_a_png_and_refuses_unwritable_paths() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("out.png");
     let _ = std::fs::remove_file(&png);
-    let out = rptam().args(["render", "--width", "64", "--height", "32", "--out"]).arg(&png).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = rptam()
+        .args(["render", "--width", "64", "--height", "32", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let img = image::open(&png).expect("a readable PNG");
     assert_eq!((img.width(), img.height()), (64, 32));
 
     let bad = dir.join("no-such-dir").join("out.png");
-    let out = rptam().args(["render", "--width", "8", "--height", "8", "--out"]).arg(&bad).output().unwrap();
+    let out = rptam()
+        .args(["render", "--width", "8", "--height", "8", "--out"])
+        .arg(&bad)
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no-such-dir") && !err.contains("panicked"), "{err}");
+    assert!(
+        err.contains("no-such-dir") && !err.contains("panicked"),
+        "{err}"
+    );
     assert!(!bad.exists());
 }
 
 #[test]
 fn readme_and_ci_run_the_same_test_command() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let ci = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/.ci/run")).unwrap();
     let command = ci
         .lines()
         .find(|l| l.contains("cargo test"))
         .expect(".ci/run runs cargo test")
         .trim();
-    assert!(readme.contains(command), "README must show the test command of .ci/run: {command}");
+    assert!(
+        readme.contains(command),
+        "README must show the test command of .ci/run: {command}"
+    );
 }

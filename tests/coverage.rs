@@ -45,22 +45,43 @@ fn gpu_matches_cpu_reference_exactly() {
     ];
     for (i, &(n, stroke, density, resolution, list_words)) in cases.iter().enumerate() {
         let style = style(n, &angles, stroke, density, 50 + i as u64);
-        let plan = CoveragePlan::new(&style, &CoverageDesc { resolution, list_words }).unwrap();
+        let plan = CoveragePlan::new(
+            &style,
+            &CoverageDesc {
+                resolution,
+                list_words,
+            },
+        )
+        .unwrap();
         let cpu = reference::build(&plan, &sets(&style));
         let gpu = coverage::build_on_gpu(&ctx, plan.clone()).unwrap();
-        let label = format!("N={n} stroke={stroke:?} F={density} res={resolution} words={list_words}");
-        let differing = cpu.masks.iter().zip(&gpu.data.masks).filter(|(a, b)| a != b).count();
+        let label =
+            format!("N={n} stroke={stroke:?} F={density} res={resolution} words={list_words}");
+        let differing = cpu
+            .masks
+            .iter()
+            .zip(&gpu.data.masks)
+            .filter(|(a, b)| a != b)
+            .count();
         assert_eq!(differing, 0, "{label}: {differing} mask words differ");
         assert_eq!(cpu.lists, gpu.data.lists, "{label}: lists");
         assert_eq!(cpu.stats, gpu.data.stats, "{label}: stats");
         // Lists decode to exactly the set bits of the masks, sorted.
         for l in 0..plan.layers.len() {
-            for texel in [0, 1, (resolution * resolution / 2) as usize, (resolution * resolution - 1) as usize] {
+            for texel in [
+                0,
+                1,
+                (resolution * resolution / 2) as usize,
+                (resolution * resolution - 1) as usize,
+            ] {
                 let ids = coverage::texel_ids(&plan, l, texel, &gpu.data.masks, &gpu.data.lists);
                 assert!(ids.windows(2).all(|w| w[0] < w[1]), "{label}: sorted");
             }
         }
-        assert!(gpu.data.stats.iter().any(|s| s.total_ids > 0), "{label}: something is covered");
+        assert!(
+            gpu.data.stats.iter().any(|s| s.total_ids > 0),
+            "{label}: something is covered"
+        );
     }
     common::assert_validation_clean(&ctx);
 }
@@ -78,16 +99,28 @@ fn coverage_is_conservative() {
         rng ^= rng << 17;
         (rng >> 11) as f64 / (1u64 << 53) as f64
     };
-    for (n, stroke, density, resolution) in [(16u32, [30.0, 2.0], 1.0 / 96.0, 32u32), (64, [30.0, 2.0], 1.0 / 96.0, 64), (256, [24.0, 3.0], 1.0 / 80.0, 128)] {
+    for (n, stroke, density, resolution) in [
+        (16u32, [30.0, 2.0], 1.0 / 96.0, 32u32),
+        (64, [30.0, 2.0], 1.0 / 96.0, 64),
+        (256, [24.0, 3.0], 1.0 / 80.0, 128),
+    ] {
         let style = style(n, &[0.0, 33.0, 45.0, 90.0, 161.0], stroke, density, 7);
-        let plan = CoveragePlan::new(&style, &CoverageDesc { resolution, list_words: 6 }).unwrap();
+        let plan = CoveragePlan::new(
+            &style,
+            &CoverageDesc {
+                resolution,
+                list_words: 6,
+            },
+        )
+        .unwrap();
         let gpu = coverage::build_on_gpu(&ctx, plan.clone()).unwrap();
         let mut hits = 0;
         for _ in 0..4000 {
             let x = [next(), next()];
             let m = next();
             let scale = 2f64.powf(m) * style.density;
-            let texel = (x[1] * f64::from(resolution)) as usize * resolution as usize + (x[0] * f64::from(resolution)) as usize;
+            let texel = (x[1] * f64::from(resolution)) as usize * resolution as usize
+                + (x[0] * f64::from(resolution)) as usize;
             for (l, layer) in style.layers.iter().enumerate() {
                 let ids = coverage::texel_ids(&plan, l, texel, &gpu.data.masks, &gpu.data.lists);
                 let (s, c) = layer.angle_deg.to_radians().sin_cos();
@@ -105,7 +138,10 @@ fn coverage_is_conservative() {
                 }
             }
         }
-        assert!(hits > 1000, "the sampling must actually hit strokes ({hits})");
+        assert!(
+            hits > 1000,
+            "the sampling must actually hit strokes ({hits})"
+        );
     }
     common::assert_validation_clean(&ctx);
 }
@@ -113,8 +149,21 @@ fn coverage_is_conservative() {
 #[test]
 fn oversized_strokes_are_refused_with_a_clear_error() {
     let style = style(16, &[0.0], [80.0, 2.0], 1.0 / 96.0, 1);
-    let err = CoveragePlan::new(&style, &CoverageDesc::default()).unwrap_err().to_string();
-    assert!(err.contains("layer 0 stroke size") && err.contains("density F"), "{err}");
-    let err = CoveragePlan::new(&style, &CoverageDesc { resolution: 48, list_words: 8 }).unwrap_err().to_string();
+    let err = CoveragePlan::new(&style, &CoverageDesc::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("layer 0 stroke size") && err.contains("density F"),
+        "{err}"
+    );
+    let err = CoveragePlan::new(
+        &style,
+        &CoverageDesc {
+            resolution: 48,
+            list_words: 8,
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("power of two"), "{err}");
 }

@@ -37,10 +37,18 @@ fn triangle_matches_analytic_coverage_and_color() {
         let dir = common::artifact_dir("triangle");
         image.save(dir.join("actual.png")).unwrap();
     }
-    assert!(wrong.is_empty(), "{} wrong pixels, first: {:?}", wrong.len(), &wrong[..wrong.len().min(5)]);
+    assert!(
+        wrong.is_empty(),
+        "{} wrong pixels, first: {:?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(5)]
+    );
     // The analytic triangle covers about a third of the image; both classes must be
     // well represented for the test to mean anything.
-    assert!(inside > 1000 && outside > 1000, "inside {inside}, outside {outside}");
+    assert!(
+        inside > 1000 && outside > 1000,
+        "inside {inside}, outside {outside}"
+    );
 }
 
 #[test]
@@ -48,9 +56,15 @@ fn atomic_or_matches_cpu_exactly() {
     let ctx = common::validated_context();
     // Many collisions on few words, and a word count that is not a power of two.
     for (count, words) in [(1u32, 1u32), (63, 1), (5000, 7), (100_000, 1024)] {
-        let values: Vec<u32> = (0..count).map(|i| i.wrapping_mul(0x9E37_79B9).rotate_left(11)).collect();
+        let values: Vec<u32> = (0..count)
+            .map(|i| i.wrapping_mul(0x9E37_79B9).rotate_left(11))
+            .collect();
         let gpu = smoke::run_atomic_or(&ctx, &values, words).expect("run");
-        assert_eq!(gpu, smoke::atomic_or_reference(&values, words), "{count} values into {words} words");
+        assert_eq!(
+            gpu,
+            smoke::atomic_or_reference(&values, words),
+            "{count} values into {words} words"
+        );
     }
     common::assert_validation_clean(&ctx);
 }
@@ -73,7 +87,9 @@ fn validation_catches_an_invalid_call() {
     }
     let messages = ctx.messages().take();
     assert!(
-        messages.iter().any(|m| m.contains("VUID-VkBufferCreateInfo-usage-requiredbitmask")),
+        messages
+            .iter()
+            .any(|m| m.contains("VUID-VkBufferCreateInfo-usage-requiredbitmask")),
         "expected the usage VUID, got {messages:?}"
     );
     // And check_validation turns messages into an error.
@@ -83,16 +99,25 @@ fn validation_catches_an_invalid_call() {
             ctx.device().destroy_buffer(buffer, None);
         }
     }
-    assert!(matches!(ctx.check_validation(), Err(rptam::Error::Validation { .. })));
+    assert!(matches!(
+        ctx.check_validation(),
+        Err(rptam::Error::Validation { .. })
+    ));
     assert!(ctx.messages().is_empty(), "check_validation clears the log");
 }
 
 #[test]
 fn unknown_device_name_is_a_clear_error() {
-    let desc = ContextDesc { validation: true, device: Some("no-such-gpu-xyz".into()) };
+    let desc = ContextDesc {
+        validation: true,
+        device: Some("no-such-gpu-xyz".into()),
+    };
     let err = Context::new(&desc).err().expect("no device should match");
     let text = err.to_string();
-    assert!(text.contains("no-such-gpu-xyz") && text.contains("llvmpipe"), "{text}");
+    assert!(
+        text.contains("no-such-gpu-xyz") && text.contains("llvmpipe"),
+        "{text}"
+    );
 }
 
 #[test]

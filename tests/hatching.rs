@@ -6,7 +6,7 @@ mod common;
 use glam::{DMat4, DVec2, DVec3};
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
-use rptam::hatch::{Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
+use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::reference::{self, Comparison};
@@ -15,29 +15,69 @@ use rptam::style::Style;
 const W: u32 = 160;
 const H: u32 = 120;
 
-fn render(ctx: &Context, renderer: &mut Renderer, view: &PlaneView, style: &Style, settings: &HatchSettings) -> image::RgbaImage {
+fn render(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    view: &PlaneView,
+    style: &Style,
+    settings: &HatchSettings,
+) -> image::RgbaImage {
     let mesh = ctx.scoped(GpuMesh::new(ctx, &view.mesh(), "plane").unwrap());
     let camera = view.camera(W, H);
-    renderer.render(ctx, &mesh, style, &camera, DMat4::IDENTITY, view.uv_origin(), settings).unwrap().image
+    renderer
+        .render(
+            ctx,
+            &Draw {
+                mesh: &mesh,
+                model: DMat4::IDENTITY,
+                uv_origin: view.uv_origin(),
+            },
+            style,
+            &camera,
+            settings,
+        )
+        .unwrap()
+        .image
 }
 
-fn compare(ctx: &Context, renderer: &mut Renderer, view: &PlaneView, style: &Style, settings: &HatchSettings, label: &str) -> Comparison {
+fn compare(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    view: &PlaneView,
+    style: &Style,
+    settings: &HatchSettings,
+    label: &str,
+) -> Comparison {
     let gpu = render(ctx, renderer, view, style, settings);
-    let reference = reference::render_plane(view, style, renderer.stroke_textures(), settings, W, H);
-    assert!(reference.value.iter().all(|v| v.is_finite()), "{label}: reference is finite");
+    let reference =
+        reference::render_plane(view, style, renderer.stroke_textures(), settings, W, H);
+    assert!(
+        reference.value.iter().all(|v| v.is_finite()),
+        "{label}: reference is finite"
+    );
     let cmp = reference::compare(&gpu, &reference);
     if cmp.within_2 < 0.999 || cmp.mean_abs > 0.5 {
         let dir = common::artifact_dir("hatching");
         let name = label.replace(|c: char| !c.is_alphanumeric(), "_");
         gpu.save(dir.join(format!("{name}-gpu.png"))).unwrap();
-        reference::to_image(&reference).save(dir.join(format!("{name}-reference.png"))).unwrap();
-        reference::diff_image(&gpu, &reference).save(dir.join(format!("{name}-diff.png"))).unwrap();
+        reference::to_image(&reference)
+            .save(dir.join(format!("{name}-reference.png")))
+            .unwrap();
+        reference::diff_image(&gpu, &reference)
+            .save(dir.join(format!("{name}-diff.png")))
+            .unwrap();
     }
     cmp
 }
 
 fn analytic(tone_fade: Fade, lod_fade: Fade, modulate: Modulate) -> HatchSettings {
-    HatchSettings { lod: LodMode::Analytic, tone_fade, lod_fade, modulate, ..HatchSettings::default() }
+    HatchSettings {
+        lod: LodMode::Analytic,
+        tone_fade,
+        lod_fade,
+        modulate,
+        ..HatchSettings::default()
+    }
 }
 
 /// Tolerance with the analytic level of detail: at least 99.9% of pixels within
@@ -50,24 +90,61 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
     let base = PlaneView::default();
     let mut views = vec![
         ("facing".to_string(), base),
-        ("tilt 80".into(), PlaneView { tilt_deg: 80.0, ..base }),
-        ("tilt 45 roll 30".into(), PlaneView { tilt_deg: 45.0, roll_deg: 30.0, ..base }),
+        (
+            "tilt 80".into(),
+            PlaneView {
+                tilt_deg: 80.0,
+                ..base
+            },
+        ),
+        (
+            "tilt 45 roll 30".into(),
+            PlaneView {
+                tilt_deg: 45.0,
+                roll_deg: 30.0,
+                ..base
+            },
+        ),
     ];
     for k in [-12, -8, -4, 4, 8, 12] {
-        views.push((format!("zoom 2^{k}"), PlaneView { tilt_deg: 30.0, distance: base.distance * (-f64::from(k)).exp2(), ..base }));
+        views.push((
+            format!("zoom 2^{k}"),
+            PlaneView {
+                tilt_deg: 30.0,
+                distance: base.distance * (-f64::from(k)).exp2(),
+                ..base
+            },
+        ));
     }
     let simultaneous = analytic(Fade::Simultaneous, Fade::Simultaneous, Modulate::Opacity);
     for (label, view) in &views {
         let cmp = compare(&ctx, &mut renderer, view, &style, &simultaneous, label);
-        assert!(cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5, "{label}: {cmp:?}");
+        assert!(
+            cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
+            "{label}: {cmp:?}"
+        );
     }
-    let tilted = PlaneView { tilt_deg: 55.0, roll_deg: 10.0, ..base };
+    let tilted = PlaneView {
+        tilt_deg: 55.0,
+        roll_deg: 10.0,
+        ..base
+    };
     for tone_fade in [Fade::Simultaneous, Fade::Sequential] {
         for lod_fade in [Fade::Simultaneous, Fade::Sequential] {
             for modulate in [Modulate::Opacity, Modulate::Size] {
                 let label = format!("{tone_fade:?} tone, {lod_fade:?} lod, {modulate:?}");
-                let cmp = compare(&ctx, &mut renderer, &tilted, &style, &analytic(tone_fade, lod_fade, modulate), &label);
-                assert!(cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5, "{label}: {cmp:?}");
+                let cmp = compare(
+                    &ctx,
+                    &mut renderer,
+                    &tilted,
+                    &style,
+                    &analytic(tone_fade, lod_fade, modulate),
+                    &label,
+                );
+                assert!(
+                    cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
+                    "{label}: {cmp:?}"
+                );
             }
         }
     }
@@ -84,11 +161,27 @@ fn derivative_lod_is_close_to_the_reference() {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 3).unwrap();
-    let settings = HatchSettings { lod: LodMode::Derivatives, ..HatchSettings::default() };
+    let settings = HatchSettings {
+        lod: LodMode::Derivatives,
+        ..HatchSettings::default()
+    };
     for tilt in [0.0, 60.0, 80.0] {
-        let view = PlaneView { tilt_deg: tilt, ..PlaneView::default() };
-        let cmp = compare(&ctx, &mut renderer, &view, &style, &settings, &format!("derivatives tilt {tilt}"));
-        assert!(cmp.within_2 >= 0.97 && cmp.mean_abs <= 1.0, "tilt {tilt}: {cmp:?}");
+        let view = PlaneView {
+            tilt_deg: tilt,
+            ..PlaneView::default()
+        };
+        let cmp = compare(
+            &ctx,
+            &mut renderer,
+            &view,
+            &style,
+            &settings,
+            &format!("derivatives tilt {tilt}"),
+        );
+        assert!(
+            cmp.within_2 >= 0.97 && cmp.mean_abs <= 1.0,
+            "tilt {tilt}: {cmp:?}"
+        );
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
@@ -102,13 +195,42 @@ fn coverage_equals_brute_force() {
     let cases = [
         (16u64, CoverageDesc::default(), Fade::Simultaneous),
         (64, CoverageDesc::default(), Fade::Sequential),
-        (64, CoverageDesc { resolution: 16, list_words: 2 }, Fade::Simultaneous), // many overflows
-        (256, CoverageDesc { resolution: 128, list_words: 8 }, Fade::Sequential),
+        (
+            64,
+            CoverageDesc {
+                resolution: 16,
+                list_words: 2,
+            },
+            Fade::Simultaneous,
+        ), // many overflows
+        (
+            256,
+            CoverageDesc {
+                resolution: 128,
+                list_words: 8,
+            },
+            Fade::Sequential,
+        ),
     ];
     for (n, coverage, fade) in cases {
         let style = Style::cross_hatch(n, 4, 9).unwrap();
-        for view in [PlaneView { tilt_deg: 65.0, roll_deg: 20.0, ..PlaneView::default() }, PlaneView { distance: 0.2, ..PlaneView::default() }] {
-            let mut settings = HatchSettings { coverage, tone_fade: fade, lod_fade: fade, ..HatchSettings::default() };
+        for view in [
+            PlaneView {
+                tilt_deg: 65.0,
+                roll_deg: 20.0,
+                ..PlaneView::default()
+            },
+            PlaneView {
+                distance: 0.2,
+                ..PlaneView::default()
+            },
+        ] {
+            let mut settings = HatchSettings {
+                coverage,
+                tone_fade: fade,
+                lod_fade: fade,
+                ..HatchSettings::default()
+            };
             settings.path = ShadingPath::BruteForce;
             let brute = render(&ctx, &mut renderer, &view, &style, &settings);
             settings.path = ShadingPath::Coverage;
@@ -133,21 +255,51 @@ fn coverage_is_rebuilt_only_when_the_style_changes() {
     let mesh = GpuMesh::new(&ctx, &view.mesh(), "plane").unwrap();
     let camera = view.camera(W, H);
     let mut style = Style::cross_hatch(16, 2, 1).unwrap();
-    let mut settings = HatchSettings { path: ShadingPath::BruteForce, ..HatchSettings::default() };
-    let mut frame = |renderer: &mut Renderer, style: &Style, settings: &HatchSettings| {
-        renderer.render(&ctx, &mesh, style, &camera, DMat4::IDENTITY, view.uv_origin(), settings).unwrap()
+    let mut settings = HatchSettings {
+        path: ShadingPath::BruteForce,
+        ..HatchSettings::default()
+    };
+    let frame = |renderer: &mut Renderer, style: &Style, settings: &HatchSettings| {
+        renderer
+            .render(
+                &ctx,
+                &Draw {
+                    mesh: &mesh,
+                    model: DMat4::IDENTITY,
+                    uv_origin: view.uv_origin(),
+                },
+                style,
+                &camera,
+                settings,
+            )
+            .unwrap()
     };
     let f = frame(&mut renderer, &style, &settings);
-    assert!(!f.coverage_rebuilt && f.timings.coverage_build_ms.is_none(), "brute force records no coverage pass");
+    assert!(
+        !f.coverage_rebuilt && f.timings.coverage_build_ms.is_none(),
+        "brute force records no coverage pass"
+    );
     settings.path = ShadingPath::Coverage;
-    assert!(frame(&mut renderer, &style, &settings).coverage_rebuilt, "first coverage frame builds");
+    assert!(
+        frame(&mut renderer, &style, &settings).coverage_rebuilt,
+        "first coverage frame builds"
+    );
     let second = frame(&mut renderer, &style, &settings);
-    assert!(!second.coverage_rebuilt && second.timings.coverage_build_ms.is_none(), "same style: no coverage pass");
+    assert!(
+        !second.coverage_rebuilt && second.timings.coverage_build_ms.is_none(),
+        "same style: no coverage pass"
+    );
     assert_eq!(renderer.coverage_builds(), 1);
     style.layers[1].angle_deg += 10.0;
-    assert!(frame(&mut renderer, &style, &settings).coverage_rebuilt, "changed style rebuilds");
+    assert!(
+        frame(&mut renderer, &style, &settings).coverage_rebuilt,
+        "changed style rebuilds"
+    );
     settings.coverage.resolution = 32;
-    assert!(frame(&mut renderer, &style, &settings).coverage_rebuilt, "changed coverage parameters rebuild");
+    assert!(
+        frame(&mut renderer, &style, &settings).coverage_rebuilt,
+        "changed coverage parameters rebuild"
+    );
     assert!(!frame(&mut renderer, &style, &settings).coverage_rebuilt);
     assert_eq!(renderer.coverage_builds(), 3);
     common::assert_validation_clean(&ctx);
@@ -162,19 +314,39 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 5).unwrap();
-    let settings = HatchSettings { lod: LodMode::Analytic, ..HatchSettings::default() };
-    let base = PlaneView { tilt_deg: 40.0, ..PlaneView::default() };
+    let settings = HatchSettings {
+        lod: LodMode::Analytic,
+        ..HatchSettings::default()
+    };
+    let base = PlaneView {
+        tilt_deg: 40.0,
+        ..PlaneView::default()
+    };
     let steps = 24; // three octaves in steps of 2^(1/8)
     let mut inks = Vec::new();
     for t in 0..=steps {
-        let view = PlaneView { distance: base.distance * (-f64::from(t) / 8.0).exp2(), ..base };
+        let view = PlaneView {
+            distance: base.distance * (-f64::from(t) / 8.0).exp2(),
+            ..base
+        };
         let img = render(&ctx, &mut renderer, &view, &style, &settings);
-        inks.push(img.pixels().map(|p| 1.0 - f64::from(p.0[0]) / 255.0).sum::<f64>() / f64::from(W * H));
+        inks.push(
+            img.pixels()
+                .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
+                .sum::<f64>()
+                / f64::from(W * H),
+        );
     }
     let mean = inks.iter().sum::<f64>() / inks.len() as f64;
-    let max_step = inks.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max);
+    let max_step = inks
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max);
     // Measured on lavapipe: the largest step is about 1% of the mean ink.
-    assert!(max_step <= 0.03 * mean, "mean ink per frame {inks:?}: largest step {max_step} vs mean {mean}");
+    assert!(
+        max_step <= 0.03 * mean,
+        "mean ink per frame {inks:?}: largest step {max_step} vs mean {mean}"
+    );
 
     // Drift: at fixed surface points, a stroke that covers the point in two
     // consecutive frames has the same UV centre in both (to rounding). A sliding
@@ -184,10 +356,16 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
     let tone = reference::tone(DVec3::Z, &settings);
     let (mut matched, mut total, mut sliding, mut worst) = (0usize, 0usize, 0usize, 0.0f64);
     for p in 0..40 {
-        let uv = base.uv_at(DVec2::new(f64::from(p % 7) * 0.013 - 0.04, f64::from(p / 7) * 0.011 - 0.03));
+        let uv = base.uv_at(DVec2::new(
+            f64::from(p % 7) * 0.013 - 0.04,
+            f64::from(p / 7) * 0.011 - 0.03,
+        ));
         let mut previous: Option<Vec<reference::StrokeHit>> = None;
         for t in 0..=steps {
-            let view = PlaneView { distance: base.distance * (-f64::from(t) / 8.0).exp2(), ..base };
+            let view = PlaneView {
+                distance: base.distance * (-f64::from(t) / 8.0).exp2(),
+                ..base
+            };
             let camera = view.camera(W, H);
             let world = (uv / view.uv_scale - view.target).extend(0.0);
             let levels: Vec<f64> = style
@@ -196,14 +374,33 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
                 .map(|l| {
                     let (s, c) = l.angle_deg.to_radians().sin_cos();
                     let t = 1.0 / view.uv_scale;
-                    reference::level_analytic(&camera.view_proj(), &camera, world, DVec3::X * t, DVec3::Y * t, DVec2::new(-s, c), style.density, 60.0)
+                    let point = reference::SurfacePoint {
+                        world,
+                        normal: DVec3::Z,
+                        uv,
+                        tangent_u: DVec3::X * t,
+                        tangent_v: DVec3::Y * t,
+                    };
+                    reference::level_analytic(
+                        &camera,
+                        &point,
+                        DVec2::new(-s, c),
+                        style.density,
+                        60.0,
+                    )
                 })
                 .collect();
-            let hits: Vec<_> = reference::strokes_at(&style, &strokes, &settings, uv, &levels, tone).into_iter().filter(|h| h.ink > 0.2).collect();
+            let hits: Vec<_> =
+                reference::strokes_at(&style, &strokes, &settings, uv, &levels, tone)
+                    .into_iter()
+                    .filter(|h| h.ink > 0.2)
+                    .collect();
             if let Some(prev) = &previous {
                 for h in &hits {
                     total += 1;
-                    let length_uv = style.layers[h.layer].stroke_px[0] * style.density * levels[h.layer].floor().exp2();
+                    let length_uv = style.layers[h.layer].stroke_px[0]
+                        * style.density
+                        * levels[h.layer].floor().exp2();
                     let nearest = prev
                         .iter()
                         .filter(|q| q.layer == h.layer)
@@ -221,8 +418,14 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
         }
     }
     eprintln!("zoom: {matched} of {total} stroke hits persist exactly (worst {worst:e} stroke lengths), {sliding} slid; ink steps <= {:.4} of the mean", max_step / mean);
-    assert!(total > 200 && matched as f64 > 0.6 * total as f64, "most strokes persist between frames: {matched}/{total}");
-    assert_eq!(sliding, 0, "strokes moved by less than a tenth of their length between frames");
+    assert!(
+        total > 200 && matched as f64 > 0.6 * total as f64,
+        "most strokes persist between frames: {matched}/{total}"
+    );
+    assert_eq!(
+        sliding, 0,
+        "strokes moved by less than a tenth of their length between frames"
+    );
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
@@ -235,17 +438,49 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(16, 4, 2).unwrap();
-    let settings = HatchSettings { lod: LodMode::Analytic, ..HatchSettings::default() };
-    let base = PlaneView { tilt_deg: 20.0, ..PlaneView::default() };
+    let settings = HatchSettings {
+        lod: LodMode::Analytic,
+        ..HatchSettings::default()
+    };
+    let base = PlaneView {
+        tilt_deg: 20.0,
+        ..PlaneView::default()
+    };
     for k in [-30, -20, 20, 30] {
-        let view = PlaneView { distance: base.distance * (-f64::from(k)).exp2(), ..base };
-        let cmp = compare(&ctx, &mut renderer, &view, &style, &settings, &format!("zoom 2^{k}"));
-        assert!(cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5, "zoom 2^{k}: {cmp:?}");
+        let view = PlaneView {
+            distance: base.distance * (-f64::from(k)).exp2(),
+            ..base
+        };
+        let cmp = compare(
+            &ctx,
+            &mut renderer,
+            &view,
+            &style,
+            &settings,
+            &format!("zoom 2^{k}"),
+        );
+        assert!(
+            cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
+            "zoom 2^{k}: {cmp:?}"
+        );
     }
     for tilt in [85.0, 89.0, 89.9] {
-        let view = PlaneView { tilt_deg: tilt, ..base };
-        let cmp = compare(&ctx, &mut renderer, &view, &style, &settings, &format!("tilt {tilt}"));
-        assert!(cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5, "tilt {tilt}: {cmp:?}");
+        let view = PlaneView {
+            tilt_deg: tilt,
+            ..base
+        };
+        let cmp = compare(
+            &ctx,
+            &mut renderer,
+            &view,
+            &style,
+            &settings,
+            &format!("tilt {tilt}"),
+        );
+        assert!(
+            cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
+            "tilt {tilt}: {cmp:?}"
+        );
     }
     // Collapsed UVs (all vertices share one UV) and zero-area triangles, with the
     // derivative level of detail: the level is clamped, never NaN.
@@ -260,9 +495,25 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
     let camera = base.camera(W, H);
     for lod in [LodMode::Derivatives, LodMode::Analytic] {
         let s = HatchSettings { lod, ..settings };
-        let img = renderer.render(&ctx, &gpu_mesh, &style, &camera, DMat4::IDENTITY, [0.0, 0.0], &s).unwrap().image;
+        let img = renderer
+            .render(
+                &ctx,
+                &Draw {
+                    mesh: &gpu_mesh,
+                    model: DMat4::IDENTITY,
+                    uv_origin: [0.0, 0.0],
+                },
+                &style,
+                &camera,
+                &s,
+            )
+            .unwrap()
+            .image;
         let first = img.get_pixel(W / 2, H / 2).0[0];
-        assert!(img.pixels().all(|p| p.0[0] == first), "{lod:?}: one UV gives one shade");
+        assert!(
+            img.pixels().all(|p| p.0[0] == first),
+            "{lod:?}: one UV gives one shade"
+        );
     }
     common::assert_validation_clean(&ctx);
     gpu_mesh.destroy(&ctx);

@@ -48,19 +48,30 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
-    let style = Style::cross_hatch(args.seeds, args.layers, args.rng_seed).context("invalid style")?;
-    let desc = CoverageDesc { resolution: args.resolution, list_words: args.list_words };
+    let style =
+        Style::cross_hatch(args.seeds, args.layers, args.rng_seed).context("invalid style")?;
+    let desc = CoverageDesc {
+        resolution: args.resolution,
+        list_words: args.list_words,
+    };
     let plan = CoveragePlan::new(&style, &desc).context("invalid coverage parameters")?;
     let ctx = gpu.context()?;
     let mut runs: Vec<GpuCoverage> = Vec::new();
     for _ in 0..args.repeat.max(1) {
-        runs.push(coverage::build_on_gpu(&ctx, plan.clone()).context("building the coverage failed")?);
+        runs.push(
+            coverage::build_on_gpu(&ctx, plan.clone()).context("building the coverage failed")?,
+        );
     }
     super::check_validation(&ctx)?;
     let build_ms = median(runs.iter().map(|r| r.build_ms).collect());
     let compact_ms = median(runs.iter().map(|r| r.compact_ms).collect());
     let result = runs.pop().expect("at least one run");
-    let stats: Vec<LayerStats> = result.data.stats.iter().map(|s| LayerStats::from_raw(s, desc.resolution)).collect();
+    let stats: Vec<LayerStats> = result
+        .data
+        .stats
+        .iter()
+        .map(|s| LayerStats::from_raw(s, desc.resolution))
+        .collect();
     let summary = serde_json::json!({
         "device": ctx.info().name, "driver": ctx.info().driver,
         "seeds": args.seeds, "layers": args.layers, "resolution": desc.resolution,
@@ -91,7 +102,8 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.png {
         let image = heat_map(&plan, &result);
-        rptam::output::save_png(&image, path).with_context(|| format!("cannot write {}", path.display()))?;
+        rptam::output::save_png(&image, path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
     }
     if let Some(path) = &args.json {
         let texels = (desc.resolution * desc.resolution) as usize;
@@ -130,11 +142,20 @@ fn heat_map(plan: &CoveragePlan, result: &GpuCoverage) -> image::RgbImage {
     let panel = res * scale;
     let gap = 8;
     let n = plan.layers.len() as u32;
-    let mut image = image::RgbImage::from_pixel(n * panel + (n - 1) * gap, panel, image::Rgb([40, 40, 60]));
-    let max = result.data.stats.iter().map(|s| s.max_ids).max().unwrap_or(1).max(1) as f64;
+    let mut image =
+        image::RgbImage::from_pixel(n * panel + (n - 1) * gap, panel, image::Rgb([40, 40, 60]));
+    let max = result
+        .data
+        .stats
+        .iter()
+        .map(|s| s.max_ids)
+        .max()
+        .unwrap_or(1)
+        .max(1) as f64;
     for (l, layer) in plan.layers.iter().enumerate() {
         for texel in 0..(res * res) as usize {
-            let count = result.data.lists[layer.list_offset as usize + texel * plan.desc.list_words as usize];
+            let count = result.data.lists
+                [layer.list_offset as usize + texel * plan.desc.list_words as usize];
             let color = if count > plan.desc.list_capacity() {
                 image::Rgb([230, 40, 40])
             } else {
@@ -145,7 +166,11 @@ fn heat_map(plan: &CoveragePlan, result: &GpuCoverage) -> image::RgbImage {
             for dy in 0..scale {
                 for dx in 0..scale {
                     // Seed space v grows upwards: flip rows so the picture is upright.
-                    image.put_pixel(l as u32 * (panel + gap) + tx + dx, panel - 1 - (ty + dy), color);
+                    image.put_pixel(
+                        l as u32 * (panel + gap) + tx + dx,
+                        panel - 1 - (ty + dy),
+                        color,
+                    );
                 }
             }
         }

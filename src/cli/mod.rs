@@ -72,5 +72,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// Fails if validation (when on) reported anything.
 fn check_validation(ctx: &Context) -> anyhow::Result<()> {
-    ctx.check_validation().context("the validation layer reported problems")
+    ctx.check_validation()
+        .context("the validation layer reported problems")
 }

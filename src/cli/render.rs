@@ -6,7 +6,7 @@ use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 use glam::DMat4;
 use rptam::coverage::CoverageDesc;
-use rptam::hatch::{Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
+use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::style::Style;
@@ -74,7 +74,12 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1.3)]
     distance: f64,
     /// Plane: zoom in by 2^K (negative K zooms out).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_name = "K")]
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_negative_numbers = true,
+        value_name = "K"
+    )]
     zoom: f64,
     /// Plane: UV units per world unit.
     #[arg(long, default_value_t = 1.0)]
@@ -93,21 +98,31 @@ pub struct RenderArgs {
 pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let ctx = gpu.context()?;
     if args.scene == Scene::Smoke {
-        let image = rptam::smoke::render_triangle(&ctx, args.width, args.height, &rptam::smoke::default_triangle())
-            .context("rendering failed")?;
+        let image = rptam::smoke::render_triangle(
+            &ctx,
+            args.width,
+            args.height,
+            &rptam::smoke::default_triangle(),
+        )
+        .context("rendering failed")?;
         super::check_validation(&ctx)?;
-        rptam::output::save_png(&image, &args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+        rptam::output::save_png(&image, &args.out)
+            .with_context(|| format!("cannot write {}", args.out.display()))?;
         println!("wrote {}", args.out.display());
         return Ok(());
     }
-    let style = Style::cross_hatch(args.seeds, args.layers, args.rng_seed).context("invalid style")?;
+    let style =
+        Style::cross_hatch(args.seeds, args.layers, args.rng_seed).context("invalid style")?;
     let settings = HatchSettings {
         path: args.path,
         lod: args.lod,
         tone_fade: args.tone_fade,
         lod_fade: args.lod_fade,
         modulate: args.modulate,
-        coverage: CoverageDesc { resolution: args.coverage_resolution, ..CoverageDesc::default() },
+        coverage: CoverageDesc {
+            resolution: args.coverage_resolution,
+            ..CoverageDesc::default()
+        },
         ..HatchSettings::default()
     };
     let view = PlaneView {
@@ -117,15 +132,37 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         uv_scale: args.uv_scale,
         ..PlaneView::default()
     };
-    anyhow::ensure!(view.distance.is_finite() && view.distance > 0.0, "invalid --distance/--zoom: the camera distance must be positive and finite");
+    anyhow::ensure!(
+        view.distance.is_finite() && view.distance > 0.0,
+        "invalid --distance/--zoom: the camera distance must be positive and finite"
+    );
     let camera = view.camera(args.width, args.height);
     let mesh = ctx.scoped(GpuMesh::new(&ctx, &view.mesh(), "plane")?);
     let mut renderer = ctx.scoped(Renderer::new(&ctx, args.width, args.height)?);
-    let frame = renderer.render(&ctx, &mesh, &style, &camera, DMat4::IDENTITY, view.uv_origin(), &settings).context("rendering failed")?;
+    let frame = renderer
+        .render(
+            &ctx,
+            &Draw {
+                mesh: &mesh,
+                model: DMat4::IDENTITY,
+                uv_origin: view.uv_origin(),
+            },
+            &style,
+            &camera,
+            &settings,
+        )
+        .context("rendering failed")?;
     super::check_validation(&ctx)?;
     let mut report = serde_json::json!({ "device": ctx.info().name, "timings": frame.timings });
     if args.reference.is_some() || args.diff.is_some() {
-        let reference = rptam::reference::render_plane(&view, &style, renderer.stroke_textures(), &settings, args.width, args.height);
+        let reference = rptam::reference::render_plane(
+            &view,
+            &style,
+            renderer.stroke_textures(),
+            &settings,
+            args.width,
+            args.height,
+        );
         let cmp = rptam::reference::compare(&frame.image, &reference);
         report["reference"] = serde_json::to_value(cmp)?;
         if let Some(path) = &args.reference {
@@ -133,8 +170,11 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("cannot write {}", path.display()))?;
         }
         if let Some(path) = &args.diff {
-            rptam::output::save_png(&rptam::reference::diff_image(&frame.image, &reference), path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            rptam::output::save_png(
+                &rptam::reference::diff_image(&frame.image, &reference),
+                path,
+            )
+            .with_context(|| format!("cannot write {}", path.display()))?;
         }
         if !args.json {
             println!(
@@ -146,11 +186,19 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             );
         }
     }
-    rptam::output::save_png(&frame.image, &args.out).with_context(|| format!("cannot write {}", args.out.display()))?;
+    rptam::output::save_png(&frame.image, &args.out)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        println!("wrote {} ({}x{}), hatch pass {:.2} ms on {}", args.out.display(), args.width, args.height, frame.timings.hatch_ms, ctx.info().name);
+        println!(
+            "wrote {} ({}x{}), hatch pass {:.2} ms on {}",
+            args.out.display(),
+            args.width,
+            args.height,
+            frame.timings.hatch_ms,
+            ctx.info().name
+        );
     }
     Ok(())
 }

@@ -18,7 +18,8 @@ pub fn run(gpu: &GpuArgs, args: &SelftestArgs) -> anyhow::Result<()> {
     let ctx = gpu.context()?;
     let (w, h) = (64, 48);
     let params = smoke::default_triangle();
-    let image = smoke::render_triangle(&ctx, w, h, &params).context("triangle smoke test failed to run")?;
+    let image =
+        smoke::render_triangle(&ctx, w, h, &params).context("triangle smoke test failed to run")?;
     let expected_inside = params.color.map(|c| (c * 255.0).round() as u8);
     let mut wrong_pixels = 0u32;
     for (x, y, p) in image.enumerate_pixels() {
@@ -29,9 +30,16 @@ pub fn run(gpu: &GpuArgs, args: &SelftestArgs) -> anyhow::Result<()> {
         };
         wrong_pixels += u32::from(p.0 != want);
     }
-    let values: Vec<u32> = (0..4096u32).map(|i| i.wrapping_mul(2_654_435_761) >> 7).collect();
-    let words = smoke::run_atomic_or(&ctx, &values, 97).context("atomic OR smoke test failed to run")?;
-    let wrong_words = words.iter().zip(smoke::atomic_or_reference(&values, 97)).filter(|(a, b)| **a != *b).count();
+    let values: Vec<u32> = (0..4096u32)
+        .map(|i| i.wrapping_mul(2_654_435_761) >> 7)
+        .collect();
+    let words =
+        smoke::run_atomic_or(&ctx, &values, 97).context("atomic OR smoke test failed to run")?;
+    let wrong_words = words
+        .iter()
+        .zip(smoke::atomic_or_reference(&values, 97))
+        .filter(|(a, b)| **a != *b)
+        .count();
     super::check_validation(&ctx)?;
     let info = ctx.info();
     if args.json {

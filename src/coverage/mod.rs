@@ -48,7 +48,10 @@ pub struct CoverageDesc {
 impl Default for CoverageDesc {
     /// 64 x 64 texels with lists of 14 IDs (8 words): see BENCHMARKS.md.
     fn default() -> Self {
-        Self { resolution: 64, list_words: 8 }
+        Self {
+            resolution: 64,
+            list_words: 8,
+        }
     }
 }
 
@@ -70,7 +73,10 @@ impl CoverageDesc {
         if !(2..=513).contains(&self.list_words) {
             return Err(Error::invalid(
                 "coverage list words",
-                format!("{} is outside 2..=513 (one count word plus two IDs per word)", self.list_words),
+                format!(
+                    "{} is outside 2..=513 (one count word plus two IDs per word)",
+                    self.list_words
+                ),
             ));
         }
         Ok(())
@@ -103,7 +109,10 @@ impl CoveragePlan {
         for (i, layer) in style.layers.iter().enumerate() {
             let theta = layer.angle_deg.to_radians();
             let dir = [theta.cos(), theta.sin()];
-            let half = [style.density * layer.stroke_px[0], style.density * layer.stroke_px[1]];
+            let half = [
+                style.density * layer.stroke_px[0],
+                style.density * layer.stroke_px[1],
+            ];
             let aabb = [
                 half[0] * dir[0].abs() + half[1] * dir[1].abs() + FOOTPRINT_MARGIN,
                 half[0] * dir[1].abs() + half[1] * dir[0].abs() + FOOTPRINT_MARGIN,
@@ -126,7 +135,10 @@ impl CoveragePlan {
             let words_per_texel = (layer.seeds.len() as u32 / 32).max(1);
             layers.push(CoverageLayer {
                 dir: [dir[0] as f32, dir[1] as f32],
-                half_size: [(half[0] + FOOTPRINT_MARGIN) as f32, (half[1] + FOOTPRINT_MARGIN) as f32],
+                half_size: [
+                    (half[0] + FOOTPRINT_MARGIN) as f32,
+                    (half[1] + FOOTPRINT_MARGIN) as f32,
+                ],
                 aabb_half: [aabb[0] as f32, aabb[1] as f32],
                 mask_offset: u32::try_from(mask_words)
                     .map_err(|_| Error::invalid("coverage size", "masks exceed 2^32 words"))?,
@@ -139,10 +151,19 @@ impl CoveragePlan {
             list_words += texels * u64::from(desc.list_words);
         }
         if mask_words > u64::from(u32::MAX) || list_words > u64::from(u32::MAX) {
-            return Err(Error::invalid("coverage size", "buffers exceed 2^32 words; lower the resolution"));
+            return Err(Error::invalid(
+                "coverage size",
+                "buffers exceed 2^32 words; lower the resolution",
+            ));
         }
         let sets: Vec<_> = style.layers.iter().map(|l| l.seeds.clone()).collect();
-        Ok(Self { desc: *desc, layers, seeds: PackedSeeds::new(&sets), mask_words, list_words })
+        Ok(Self {
+            desc: *desc,
+            layers,
+            seeds: PackedSeeds::new(&sets),
+            mask_words,
+            list_words,
+        })
     }
 
     /// Push constants of both passes.
@@ -157,7 +178,12 @@ impl CoveragePlan {
 
     /// Largest seed count of any layer.
     pub fn max_seeds(&self) -> u32 {
-        self.seeds.layers.iter().map(|s| s.seed_count).max().unwrap_or(0)
+        self.seeds
+            .layers
+            .iter()
+            .map(|s| s.seed_count)
+            .max()
+            .unwrap_or(0)
     }
 
     /// Bytes of GPU memory for masks and lists.
@@ -186,9 +212,22 @@ impl CoverageTexture {
     /// Uploads the footprints and creates the outputs of `plan`.
     pub fn new(ctx: &Context, plan: CoveragePlan) -> Result<Self> {
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-        let layers = ctx.scoped(Buffer::with_data(ctx, &plan.layers, storage, "coverage layers")?);
-        let masks = ctx.scoped(Buffer::new(ctx, &BufferDesc::gpu_storage(4 * plan.mask_words), "coverage masks")?);
-        let lists = ctx.scoped(Buffer::new(ctx, &BufferDesc::gpu_storage(4 * plan.list_words), "coverage lists")?);
+        let layers = ctx.scoped(Buffer::with_data(
+            ctx,
+            &plan.layers,
+            storage,
+            "coverage layers",
+        )?);
+        let masks = ctx.scoped(Buffer::new(
+            ctx,
+            &BufferDesc::gpu_storage(4 * plan.mask_words),
+            "coverage masks",
+        )?);
+        let lists = ctx.scoped(Buffer::new(
+            ctx,
+            &BufferDesc::gpu_storage(4 * plan.list_words),
+            "coverage lists",
+        )?);
         let stats_bytes = (std::mem::size_of::<CoverageStats>() * plan.layers.len()) as u64;
         let stats = Buffer::new(ctx, &BufferDesc::gpu_storage(stats_bytes), "coverage stats")?;
         Ok(Self {
@@ -252,7 +291,12 @@ impl CoverageTexture {
             if let Some(t) = timer {
                 t.end(device, cmd, 0);
             }
-            barrier::memory_barrier(device, cmd, Access::COMPUTE_READ_WRITE, Access::COMPUTE_READ);
+            barrier::memory_barrier(
+                device,
+                cmd,
+                Access::COMPUTE_READ_WRITE,
+                Access::COMPUTE_READ,
+            );
             if let Some(t) = timer {
                 t.begin(device, cmd, 1);
             }
@@ -261,7 +305,8 @@ impl CoverageTexture {
                 t.end(device, cmd, 1);
             }
             let after = Access {
-                stage: vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::ALL_TRANSFER,
+                stage: vk::PipelineStageFlags2::FRAGMENT_SHADER
+                    | vk::PipelineStageFlags2::ALL_TRANSFER,
                 access: vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ,
             };
             barrier::memory_barrier(device, cmd, Access::COMPUTE_READ_WRITE, after);
@@ -304,16 +349,28 @@ impl LayerStats {
 }
 
 /// One texel's seed IDs from a list (or, on overflow, from its bitmask).
-pub fn texel_ids(plan: &CoveragePlan, layer: usize, texel: usize, masks: &[u32], lists: &[u32]) -> Vec<u32> {
+pub fn texel_ids(
+    plan: &CoveragePlan,
+    layer: usize,
+    texel: usize,
+    masks: &[u32],
+    lists: &[u32],
+) -> Vec<u32> {
     let l = &plan.layers[layer];
     let base = l.list_offset as usize + texel * plan.desc.list_words as usize;
     let count = lists[base];
     if count <= plan.desc.list_capacity() {
-        (0..count as usize).map(|k| (lists[base + 1 + k / 2] >> (16 * (k % 2))) & 0xFFFF).collect()
+        (0..count as usize)
+            .map(|k| (lists[base + 1 + k / 2] >> (16 * (k % 2))) & 0xFFFF)
+            .collect()
     } else {
         let m = l.mask_offset as usize + texel * l.words_per_texel as usize;
         (0..l.words_per_texel as usize)
-            .flat_map(|w| (0..32).filter(move |b| masks[m + w] >> b & 1 == 1).map(move |b| (w * 32 + b) as u32))
+            .flat_map(|w| {
+                (0..32)
+                    .filter(move |b| masks[m + w] >> b & 1 == 1)
+                    .map(move |b| (w * 32 + b) as u32)
+            })
             .collect()
     }
 }
@@ -339,7 +396,11 @@ pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
     let sources = [&texture.masks, &texture.lists, &texture.stats];
     let mut readbacks = ctx.scoped(Vec::new());
     for (src, name) in sources.iter().zip(["masks", "lists", "stats"]) {
-        readbacks.push(Buffer::new(ctx, &BufferDesc::readback(src.desc.size), &format!("coverage {name} readback"))?);
+        readbacks.push(Buffer::new(
+            ctx,
+            &BufferDesc::readback(src.desc.size),
+            &format!("coverage {name} readback"),
+        )?);
     }
     let submitter = ctx.scoped(crate::gpu::Submitter::new(ctx, "coverage")?);
     submitter.run(ctx, |cmd| {
@@ -350,7 +411,11 @@ pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
             timer.reset(device, cmd);
             texture.record(ctx, cmd, &seeds, &build, &compact, Some(&timer));
             for (src, dst) in sources.iter().zip(readbacks.iter()) {
-                let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: src.desc.size }];
+                let region = [vk::BufferCopy {
+                    src_offset: 0,
+                    dst_offset: 0,
+                    size: src.desc.size,
+                }];
                 device.cmd_copy_buffer(cmd, src.raw, dst.raw, &region);
             }
             barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);

@@ -10,10 +10,20 @@ use crate::layout::{self, CoverageParams};
 use crate::shaders;
 
 const fn read(resource: &'static str, access: Access) -> ResourceAccess {
-    ResourceAccess { resource, access, layout: None, writes: false }
+    ResourceAccess {
+        resource,
+        access,
+        layout: None,
+        writes: false,
+    }
 }
 const fn write(resource: &'static str, access: Access) -> ResourceAccess {
-    ResourceAccess { resource, access, layout: None, writes: true }
+    ResourceAccess {
+        resource,
+        access,
+        layout: None,
+        writes: true,
+    }
 }
 
 /// What [`CoverageBuildPass::record`] needs: raw buffers and parameters.
@@ -89,10 +99,17 @@ impl CoverageBuildPass {
         );
         // SAFETY: guaranteed by the caller.
         unsafe {
-            ctx.debug().begin_label(cmd, "coverage build", [0.9, 0.4, 0.1, 1.0]);
+            ctx.debug()
+                .begin_label(cmd, "coverage build", [0.9, 0.4, 0.1, 1.0]);
             device.cmd_fill_buffer(cmd, io.masks, 0, vk::WHOLE_SIZE, 0);
-            barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE);
-            self.pipeline.bind(ctx, cmd, &writes, bytemuck::bytes_of(&io.params));
+            barrier::memory_barrier(
+                device,
+                cmd,
+                Access::TRANSFER_WRITE,
+                Access::COMPUTE_READ_WRITE,
+            );
+            self.pipeline
+                .bind(ctx, cmd, &writes, bytemuck::bytes_of(&io.params));
             device.cmd_dispatch(cmd, io.max_seeds, io.params.layer_count, 1);
             ctx.debug().end_label(cmd);
         }
@@ -171,13 +188,23 @@ impl CoverageCompactPass {
             ],
             &infos,
         );
-        let groups = io.params.resolution.div_ceil(layout::COVERAGE_COMPACT_WORKGROUP);
+        let groups = io
+            .params
+            .resolution
+            .div_ceil(layout::COVERAGE_COMPACT_WORKGROUP);
         // SAFETY: guaranteed by the caller.
         unsafe {
-            ctx.debug().begin_label(cmd, "coverage compact", [0.9, 0.7, 0.1, 1.0]);
+            ctx.debug()
+                .begin_label(cmd, "coverage compact", [0.9, 0.7, 0.1, 1.0]);
             device.cmd_fill_buffer(cmd, io.stats, 0, vk::WHOLE_SIZE, 0);
-            barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::COMPUTE_READ_WRITE);
-            self.pipeline.bind(ctx, cmd, &writes, bytemuck::bytes_of(&io.params));
+            barrier::memory_barrier(
+                device,
+                cmd,
+                Access::TRANSFER_WRITE,
+                Access::COMPUTE_READ_WRITE,
+            );
+            self.pipeline
+                .bind(ctx, cmd, &writes, bytemuck::bytes_of(&io.params));
             device.cmd_dispatch(cmd, groups, groups, io.params.layer_count);
             ctx.debug().end_label(cmd);
         }

@@ -21,7 +21,10 @@ pub struct CoverageData {
 
 /// The shader's `footprint_overlaps_texel`, in f32.
 fn overlaps(layer: &CoverageLayer, c: [f32; 2], cell: [i32; 2], inv_res: f32) -> bool {
-    let p = [(cell[0] as f32 + 0.5) * inv_res, (cell[1] as f32 + 0.5) * inv_res];
+    let p = [
+        (cell[0] as f32 + 0.5) * inv_res,
+        (cell[1] as f32 + 0.5) * inv_res,
+    ];
     let q = [p[0] - c[0], p[1] - c[1]];
     let h = 0.5 * inv_res;
     let limit_x = layer.aabb_half[0] + h;
@@ -46,8 +49,14 @@ pub fn build_masks(plan: &CoveragePlan, sets: &[crate::seeds::SeedSet]) -> Vec<u
         for seed in 0..set.len() {
             let w = set.window32(seed);
             let c = [window_to_f32(w[0]), window_to_f32(w[1])];
-            let lo = [((c[0] - layer.aabb_half[0]) * resf).floor() as i32, ((c[1] - layer.aabb_half[1]) * resf).floor() as i32];
-            let hi = [((c[0] + layer.aabb_half[0]) * resf).floor() as i32, ((c[1] + layer.aabb_half[1]) * resf).floor() as i32];
+            let lo = [
+                ((c[0] - layer.aabb_half[0]) * resf).floor() as i32,
+                ((c[1] - layer.aabb_half[1]) * resf).floor() as i32,
+            ];
+            let hi = [
+                ((c[0] + layer.aabb_half[0]) * resf).floor() as i32,
+                ((c[1] + layer.aabb_half[1]) * resf).floor() as i32,
+            ];
             for y in lo[1]..=hi[1] {
                 for x in lo[0]..=hi[0] {
                     if overlaps(layer, c, [x, y], inv_res) {
@@ -76,7 +85,11 @@ pub fn compact(plan: &CoveragePlan, masks: &[u32]) -> (Vec<u32>, Vec<CoverageSta
         for texel in 0..res * res {
             let m = &masks[layer.mask_offset as usize + texel * wpt..][..wpt];
             let ids: Vec<u32> = (0..wpt)
-                .flat_map(|w| (0..32u32).filter(move |&b| m[w] >> b & 1 == 1).map(move |b| w as u32 * 32 + b))
+                .flat_map(|w| {
+                    (0..32u32)
+                        .filter(move |&b| m[w] >> b & 1 == 1)
+                        .map(move |b| w as u32 * 32 + b)
+                })
                 .collect();
             let count = ids.len() as u32;
             let out = &mut lists[layer.list_offset as usize + texel * list_words..][..list_words];
@@ -100,5 +113,9 @@ pub fn compact(plan: &CoveragePlan, masks: &[u32]) -> (Vec<u32>, Vec<CoverageSta
 pub fn build(plan: &CoveragePlan, sets: &[crate::seeds::SeedSet]) -> CoverageData {
     let masks = build_masks(plan, sets);
     let (lists, stats) = compact(plan, &masks);
-    CoverageData { masks, lists, stats }
+    CoverageData {
+        masks,
+        lists,
+        stats,
+    }
 }

@@ -18,47 +18,71 @@ pub struct Access {
 
 impl Access {
     /// Nothing happened before (first use).
-    pub const NONE: Access = Access { stage: vk::PipelineStageFlags2::NONE, access: vk::AccessFlags2::NONE };
+    pub const NONE: Access = Access {
+        stage: vk::PipelineStageFlags2::NONE,
+        access: vk::AccessFlags2::NONE,
+    };
     /// Compute shader storage reads.
-    pub const COMPUTE_READ: Access =
-        Access { stage: vk::PipelineStageFlags2::COMPUTE_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_READ };
+    pub const COMPUTE_READ: Access = Access {
+        stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        access: vk::AccessFlags2::SHADER_STORAGE_READ,
+    };
     /// Compute shader storage writes (atomics included).
-    pub const COMPUTE_WRITE: Access =
-        Access { stage: vk::PipelineStageFlags2::COMPUTE_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_WRITE };
+    pub const COMPUTE_WRITE: Access = Access {
+        stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    };
     /// Compute shader storage reads and writes (atomics).
     pub const COMPUTE_READ_WRITE: Access = Access {
         stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
         access: vk::AccessFlags2::from_raw(
-            vk::AccessFlags2::SHADER_STORAGE_READ.as_raw() | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw(),
+            vk::AccessFlags2::SHADER_STORAGE_READ.as_raw()
+                | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw(),
         ),
     };
     /// Fragment shader storage reads.
-    pub const FRAGMENT_READ: Access =
-        Access { stage: vk::PipelineStageFlags2::FRAGMENT_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_READ };
+    pub const FRAGMENT_READ: Access = Access {
+        stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+        access: vk::AccessFlags2::SHADER_STORAGE_READ,
+    };
     /// Fragment shader sampled-image reads.
-    pub const FRAGMENT_SAMPLED: Access =
-        Access { stage: vk::PipelineStageFlags2::FRAGMENT_SHADER, access: vk::AccessFlags2::SHADER_SAMPLED_READ };
+    pub const FRAGMENT_SAMPLED: Access = Access {
+        stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
+        access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+    };
     /// Transfer writes (copies, fills).
-    pub const TRANSFER_WRITE: Access =
-        Access { stage: vk::PipelineStageFlags2::ALL_TRANSFER, access: vk::AccessFlags2::TRANSFER_WRITE };
+    pub const TRANSFER_WRITE: Access = Access {
+        stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+        access: vk::AccessFlags2::TRANSFER_WRITE,
+    };
     /// Transfer reads (copies).
-    pub const TRANSFER_READ: Access =
-        Access { stage: vk::PipelineStageFlags2::ALL_TRANSFER, access: vk::AccessFlags2::TRANSFER_READ };
+    pub const TRANSFER_READ: Access = Access {
+        stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+        access: vk::AccessFlags2::TRANSFER_READ,
+    };
     /// Host reads of mapped memory.
-    pub const HOST_READ: Access = Access { stage: vk::PipelineStageFlags2::HOST, access: vk::AccessFlags2::HOST_READ };
+    pub const HOST_READ: Access = Access {
+        stage: vk::PipelineStageFlags2::HOST,
+        access: vk::AccessFlags2::HOST_READ,
+    };
     /// Host writes of mapped memory.
-    pub const HOST_WRITE: Access = Access { stage: vk::PipelineStageFlags2::HOST, access: vk::AccessFlags2::HOST_WRITE };
+    pub const HOST_WRITE: Access = Access {
+        stage: vk::PipelineStageFlags2::HOST,
+        access: vk::AccessFlags2::HOST_WRITE,
+    };
     /// Color attachment writes (with load-op reads).
     pub const COLOR_ATTACHMENT: Access = Access {
         stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
         access: vk::AccessFlags2::from_raw(
-            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw(),
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw()
+                | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw(),
         ),
     };
     /// Depth attachment tests and writes.
     pub const DEPTH_ATTACHMENT: Access = Access {
         stage: vk::PipelineStageFlags2::from_raw(
-            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
+            vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
+                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
         ),
         access: vk::AccessFlags2::from_raw(
             vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw()
@@ -85,7 +109,12 @@ pub struct ResourceAccess {
 /// # Safety
 /// `cmd` must be a command buffer of `device` in the recording state, outside a
 /// render pass instance.
-pub unsafe fn memory_barrier(device: &ash::Device, cmd: vk::CommandBuffer, src: Access, dst: Access) {
+pub unsafe fn memory_barrier(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: Access,
+    dst: Access,
+) {
     let barrier = [vk::MemoryBarrier2::default()
         .src_stage_mask(src.stage)
         .src_access_mask(src.access)

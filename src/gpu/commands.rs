@@ -22,7 +22,9 @@ impl Submitter {
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid create infos; every object is destroyed in `destroy`.
         unsafe {
-            let pool = device.create_command_pool(&pool_info, None).vk("vkCreateCommandPool")?;
+            let pool = device
+                .create_command_pool(&pool_info, None)
+                .vk("vkCreateCommandPool")?;
             let alloc = vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
                 .level(vk::CommandBufferLevel::PRIMARY)
@@ -31,14 +33,20 @@ impl Submitter {
                 Ok(c) => c[0],
                 Err(r) => {
                     device.destroy_command_pool(pool, None);
-                    return Err(crate::Error::Vk { call: "vkAllocateCommandBuffers", result: r });
+                    return Err(crate::Error::Vk {
+                        call: "vkAllocateCommandBuffers",
+                        result: r,
+                    });
                 }
             };
             let fence = match device.create_fence(&vk::FenceCreateInfo::default(), None) {
                 Ok(f) => f,
                 Err(r) => {
                     device.destroy_command_pool(pool, None);
-                    return Err(crate::Error::Vk { call: "vkCreateFence", result: r });
+                    return Err(crate::Error::Vk {
+                        call: "vkCreateFence",
+                        result: r,
+                    });
                 }
             };
             ctx.debug().name(pool, &format!("{name} pool"));
@@ -49,16 +57,23 @@ impl Submitter {
     }
 
     /// Records `record` into the command buffer, submits it and waits for the fence.
-    pub fn run<T>(&self, ctx: &Context, record: impl FnOnce(vk::CommandBuffer) -> Result<T>) -> Result<T> {
+    pub fn run<T>(
+        &self,
+        ctx: &Context,
+        record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
+    ) -> Result<T> {
         let device = ctx.device();
-        let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the previous submission (if any) completed before `run` returned,
         // so the command buffer is not pending and may be reset.
         unsafe {
             device
                 .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
                 .vk("vkResetCommandBuffer")?;
-            device.begin_command_buffer(self.cmd, &begin).vk("vkBeginCommandBuffer")?;
+            device
+                .begin_command_buffer(self.cmd, &begin)
+                .vk("vkBeginCommandBuffer")?;
         }
         let recorded = record(self.cmd);
         // SAFETY: the command buffer is recording; ending it is required even when
@@ -71,8 +86,12 @@ impl Submitter {
         // SAFETY: the command buffer is executable, the fence is unsignaled (reset
         // after every wait) and the queue is used from this thread only.
         unsafe {
-            device.queue_submit2(ctx.queue(), &submit, self.fence).vk("vkQueueSubmit2")?;
-            device.wait_for_fences(&[self.fence], true, u64::MAX).vk("vkWaitForFences")?;
+            device
+                .queue_submit2(ctx.queue(), &submit, self.fence)
+                .vk("vkQueueSubmit2")?;
+            device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+                .vk("vkWaitForFences")?;
             device.reset_fences(&[self.fence]).vk("vkResetFences")?;
         }
         Ok(value)

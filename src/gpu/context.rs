@@ -52,9 +52,13 @@ impl Requirements {
             return (missing, None);
         }
         // SAFETY: as above.
-        let available = unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+        let available =
+            unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
         for wanted in Self::DEVICE_EXTENSIONS {
-            if !available.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == *wanted)) {
+            if !available
+                .iter()
+                .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == *wanted))
+            {
                 missing.push(format!("the device extension {}", wanted.to_string_lossy()));
             }
         }
@@ -229,20 +233,26 @@ impl Context {
                 Err(result) => {
                     // SAFETY: nothing was created from the instance yet.
                     unsafe { instance.destroy_instance(None) };
-                    return Err(Error::Vk { call: "vkCreateDebugUtilsMessengerEXT", result });
+                    return Err(Error::Vk {
+                        call: "vkCreateDebugUtilsMessengerEXT",
+                        result,
+                    });
                 }
             }
         } else {
             None
         };
-        let owned = OwnedInstance { _entry: entry, messenger };
+        let owned = OwnedInstance {
+            _entry: entry,
+            messenger,
+        };
 
         match Self::create_device(&instance, desc) {
             Ok((physical, device, queue_family)) => {
                 // SAFETY: the queue family and index were used to create the device.
                 let queue = unsafe { device.get_device_queue(queue_family, 0) };
-                let debug_device = has_debug_utils
-                    .then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+                let debug_device =
+                    has_debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
                 // On failure `assemble` destroys the device and the instance itself.
                 Self::assemble(
                     instance,
@@ -267,8 +277,8 @@ impl Context {
         desc: &ContextDesc,
     ) -> Result<(vk::PhysicalDevice, ash::Device, u32)> {
         // SAFETY: plain query on a live instance.
-        let physicals = unsafe { instance.enumerate_physical_devices() }
-            .vk("vkEnumeratePhysicalDevices")?;
+        let physicals =
+            unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
         if physicals.is_empty() {
             return Err(Error::NoSuitableDevice(
                 "the loader found no Vulkan device (install mesa-vulkan-drivers for the CPU driver lavapipe)".into(),
@@ -282,7 +292,9 @@ impl Context {
             let name = device_name(&props);
             if let Some(f) = &filter {
                 if !name.to_lowercase().contains(f) {
-                    report.push(format!("{name}: name does not contain {f:?} ({DEVICE_ENV} / --device)"));
+                    report.push(format!(
+                        "{name}: name does not contain {f:?} ({DEVICE_ENV} / --device)"
+                    ));
                     continue;
                 }
             }
@@ -296,14 +308,17 @@ impl Context {
                 .queue_family_index(family)
                 .queue_priorities(&priorities)];
             let mut f13 = Requirements::features13();
-            let exts: Vec<_> = Requirements::DEVICE_EXTENSIONS.iter().map(|e| e.as_ptr()).collect();
+            let exts: Vec<_> = Requirements::DEVICE_EXTENSIONS
+                .iter()
+                .map(|e| e.as_ptr())
+                .collect();
             let info = vk::DeviceCreateInfo::default()
                 .queue_create_infos(&queues)
                 .enabled_extension_names(&exts)
                 .push_next(&mut f13);
             // SAFETY: the device was checked for every feature enabled here.
-            let device = unsafe { instance.create_device(physical, &info, None) }
-                .vk("vkCreateDevice")?;
+            let device =
+                unsafe { instance.create_device(physical, &info, None) }.vk("vkCreateDevice")?;
             return Ok((physical, device, family));
         }
         Err(Error::NoSuitableDevice(report.join("; ")))
@@ -378,7 +393,10 @@ impl Context {
                     unsafe { device.destroy_device(None) };
                     destroy_instance(&instance, owned);
                 }
-                return Err(Error::Allocation { what: "the allocator".into(), source });
+                return Err(Error::Allocation {
+                    what: "the allocator".into(),
+                    source,
+                });
             }
         };
         // SAFETY: `physical` belongs to `instance`.
@@ -454,7 +472,10 @@ impl Context {
         let messages = self.log.take();
         match messages.first() {
             None => Ok(()),
-            Some(first) => Err(Error::Validation { count: messages.len(), first: first.clone() }),
+            Some(first) => Err(Error::Validation {
+                count: messages.len(),
+                first: first.clone(),
+            }),
         }
     }
     /// The memory allocator.

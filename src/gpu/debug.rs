@@ -28,7 +28,10 @@ impl MessageLog {
 
     /// Number of messages collected so far.
     pub fn len(&self) -> usize {
-        self.messages.lock().unwrap_or_else(|e| e.into_inner()).len()
+        self.messages
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .len()
     }
 
     /// True if nothing has been reported.

@@ -34,7 +34,11 @@ impl BufferDesc {
     }
     /// Host-visible buffer the CPU writes and the GPU reads.
     pub fn upload(size: u64, usage: vk::BufferUsageFlags) -> Self {
-        Self { size, usage, location: MemoryLocation::CpuToGpu }
+        Self {
+            size,
+            usage,
+            location: MemoryLocation::CpuToGpu,
+        }
     }
     /// Host-visible buffer the GPU writes and the CPU reads back.
     pub fn readback(size: u64) -> Self {
@@ -59,7 +63,10 @@ impl Buffer {
     /// Creates the buffer, allocates and binds its memory, and names it.
     pub fn new(ctx: &Context, desc: &BufferDesc, name: &str) -> Result<Self> {
         if desc.size == 0 {
-            return Err(Error::invalid(format!("size of buffer {name:?}"), "must be > 0"));
+            return Err(Error::invalid(
+                format!("size of buffer {name:?}"),
+                "must be > 0",
+            ));
         }
         let info = vk::BufferCreateInfo::default()
             .size(desc.size)
@@ -82,15 +89,26 @@ impl Buffer {
             Err(source) => {
                 // SAFETY: the buffer has no memory bound and is not in use.
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(Error::Allocation { what: format!("buffer {name:?}"), source });
+                return Err(Error::Allocation {
+                    what: format!("buffer {name:?}"),
+                    source,
+                });
             }
         };
         // SAFETY: the allocation satisfies `requirements` and is bound once.
-        let bound = unsafe { device.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
-        let buffer = Self { raw, desc: *desc, allocation: Some(allocation) };
+        let bound =
+            unsafe { device.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
+        let buffer = Self {
+            raw,
+            desc: *desc,
+            allocation: Some(allocation),
+        };
         if let Err(result) = bound {
             buffer.destroy(ctx);
-            return Err(Error::Vk { call: "vkBindBufferMemory", result });
+            return Err(Error::Vk {
+                call: "vkBindBufferMemory",
+                result,
+            });
         }
         ctx.debug().name(raw, name);
         Ok(buffer)
@@ -104,7 +122,11 @@ impl Buffer {
         name: &str,
     ) -> Result<Self> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
-        let mut buffer = Self::new(ctx, &BufferDesc::upload(bytes.len().max(4) as u64, usage), name)?;
+        let mut buffer = Self::new(
+            ctx,
+            &BufferDesc::upload(bytes.len().max(4) as u64, usage),
+            name,
+        )?;
         buffer.write(0, bytes)?;
         Ok(buffer)
     }
@@ -129,7 +151,12 @@ impl Buffer {
         let end = offset
             .checked_add(bytes.len())
             .filter(|&e| e <= size)
-            .ok_or_else(|| Error::invalid("buffer write", format!("{} bytes at {offset} exceed {size}", bytes.len())))?;
+            .ok_or_else(|| {
+                Error::invalid(
+                    "buffer write",
+                    format!("{} bytes at {offset} exceed {size}", bytes.len()),
+                )
+            })?;
         slice[offset..end].copy_from_slice(bytes);
         Ok(())
     }
@@ -139,7 +166,9 @@ impl Buffer {
     pub fn read<T: bytemuck::Pod>(&self) -> Result<Vec<T>> {
         let bytes = self.mapped()?;
         let n = bytes.len() / std::mem::size_of::<T>();
-        Ok(bytemuck::pod_collect_to_vec(&bytes[..n * std::mem::size_of::<T>()]))
+        Ok(bytemuck::pod_collect_to_vec(
+            &bytes[..n * std::mem::size_of::<T>()],
+        ))
     }
 
     /// Destroys the buffer and frees its memory. The GPU must be done with it.
@@ -229,7 +258,11 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(desc.format)
-            .extent(vk::Extent3D { width: w, height: h, depth: 1 })
+            .extent(vk::Extent3D {
+                width: w,
+                height: h,
+                depth: 1,
+            })
             .mip_levels(desc.mip_levels)
             .array_layers(desc.array_layers)
             .samples(vk::SampleCountFlags::TYPE_1)
@@ -252,19 +285,36 @@ impl Image {
             Err(source) => {
                 // SAFETY: unused image without memory.
                 unsafe { device.destroy_image(raw, None) };
-                return Err(Error::Allocation { what: format!("image {name:?}"), source });
+                return Err(Error::Allocation {
+                    what: format!("image {name:?}"),
+                    source,
+                });
             }
         };
-        let mut image = Self { raw, view: vk::ImageView::null(), desc: *desc, allocation: Some(allocation) };
+        let mut image = Self {
+            raw,
+            view: vk::ImageView::null(),
+            desc: *desc,
+            allocation: Some(allocation),
+        };
         let allocation = image.allocation.as_ref().expect("just set");
         // SAFETY: the allocation satisfies the requirements and is bound once.
-        if let Err(result) = unsafe { device.bind_image_memory(raw, allocation.memory(), allocation.offset()) } {
+        if let Err(result) =
+            unsafe { device.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
+        {
             image.destroy(ctx);
-            return Err(Error::Vk { call: "vkBindImageMemory", result });
+            return Err(Error::Vk {
+                call: "vkBindImageMemory",
+                result,
+            });
         }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
-            .view_type(if desc.array_view { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D })
+            .view_type(if desc.array_view {
+                vk::ImageViewType::TYPE_2D_ARRAY
+            } else {
+                vk::ImageViewType::TYPE_2D
+            })
             .format(desc.format)
             .subresource_range(image.full_range());
         // SAFETY: the image is bound and the range lies within it.
@@ -272,7 +322,10 @@ impl Image {
             Ok(view) => image.view = view,
             Err(result) => {
                 image.destroy(ctx);
-                return Err(Error::Vk { call: "vkCreateImageView", result });
+                return Err(Error::Vk {
+                    call: "vkCreateImageView",
+                    result,
+                });
             }
         }
         ctx.debug().name(raw, name);

@@ -14,6 +14,6 @@ pub use barrier::{Access, ResourceAccess};
 pub use commands::Submitter;
 pub use context::{Context, ContextDesc, DeviceInfo, Requirements};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc};
+pub use scoped::{Destroy, Scoped};
 pub use target::RenderTarget;
 pub use timer::GpuTimer;
-pub use scoped::{Destroy, Scoped};

@@ -22,11 +22,19 @@ pub struct Binding {
 impl Binding {
     /// A storage buffer binding.
     pub fn storage(binding: u32, stages: vk::ShaderStageFlags) -> Self {
-        Self { binding, ty: vk::DescriptorType::STORAGE_BUFFER, stages }
+        Self {
+            binding,
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            stages,
+        }
     }
     /// A combined image sampler binding.
     pub fn sampled(binding: u32, stages: vk::ShaderStageFlags) -> Self {
-        Self { binding, ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, stages }
+        Self {
+            binding,
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            stages,
+        }
     }
 }
 
@@ -79,7 +87,10 @@ impl Layout {
                 Ok(l) => l,
                 Err(result) => {
                     device.destroy_descriptor_set_layout(set_layout, None);
-                    return Err(Error::Vk { call: "vkCreatePipelineLayout", result });
+                    return Err(Error::Vk {
+                        call: "vkCreatePipelineLayout",
+                        result,
+                    });
                 }
             };
             ctx.debug().name(set_layout, &format!("{name} set layout"));
@@ -93,7 +104,8 @@ impl Layout {
         // SAFETY: no pipeline created from them is in use any more.
         unsafe {
             ctx.device().destroy_pipeline_layout(self.raw, None);
-            ctx.device().destroy_descriptor_set_layout(self.set_layout, None);
+            ctx.device()
+                .destroy_descriptor_set_layout(self.set_layout, None);
         }
     }
 }
@@ -102,7 +114,8 @@ impl Layout {
 pub fn shader_module(ctx: &Context, spirv: &[u32], name: &str) -> Result<vk::ShaderModule> {
     let info = vk::ShaderModuleCreateInfo::default().code(spirv);
     // SAFETY: `spirv` is a complete module produced by build.rs.
-    let module = unsafe { ctx.device().create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
+    let module =
+        unsafe { ctx.device().create_shader_module(&info, None) }.vk("vkCreateShaderModule")?;
     ctx.debug().name(module, name);
     Ok(module)
 }
@@ -124,7 +137,13 @@ impl ComputePipeline {
         push_constant_bytes: u32,
         name: &str,
     ) -> Result<Self> {
-        let layout = Layout::new(ctx, bindings, push_constant_bytes, vk::ShaderStageFlags::COMPUTE, name)?;
+        let layout = Layout::new(
+            ctx,
+            bindings,
+            push_constant_bytes,
+            vk::ShaderStageFlags::COMPUTE,
+            name,
+        )?;
         let module = match shader_module(ctx, spirv, name) {
             Ok(m) => m,
             Err(e) => {
@@ -136,11 +155,15 @@ impl ComputePipeline {
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
-        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw)];
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout.raw)];
         // SAFETY: the module and layout are live; the module may be destroyed right
         // after pipeline creation.
         let created = unsafe {
-            let r = ctx.device().create_compute_pipelines(vk::PipelineCache::null(), &info, None);
+            let r = ctx
+                .device()
+                .create_compute_pipelines(vk::PipelineCache::null(), &info, None);
             ctx.device().destroy_shader_module(module, None);
             r
         };
@@ -151,7 +174,10 @@ impl ComputePipeline {
             }
             Err((_, result)) => {
                 layout.destroy(ctx);
-                Err(Error::Vk { call: "vkCreateComputePipelines", result })
+                Err(Error::Vk {
+                    call: "vkCreateComputePipelines",
+                    result,
+                })
             }
         }
     }
@@ -181,7 +207,13 @@ impl ComputePipeline {
                 writes,
             );
             if !push.is_empty() {
-                device.cmd_push_constants(cmd, self.layout.raw, vk::ShaderStageFlags::COMPUTE, 0, push);
+                device.cmd_push_constants(
+                    cmd,
+                    self.layout.raw,
+                    vk::ShaderStageFlags::COMPUTE,
+                    0,
+                    push,
+                );
             }
         }
     }
@@ -198,7 +230,13 @@ impl ComputePipeline {
 pub fn storage_infos(buffers: &[vk::Buffer]) -> Vec<[vk::DescriptorBufferInfo; 1]> {
     buffers
         .iter()
-        .map(|&b| [vk::DescriptorBufferInfo { buffer: b, offset: 0, range: vk::WHOLE_SIZE }])
+        .map(|&b| {
+            [vk::DescriptorBufferInfo {
+                buffer: b,
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }]
+        })
         .collect()
 }
 
@@ -246,7 +284,12 @@ pub struct GraphicsDesc<'a> {
 }
 
 /// Creates a graphics pipeline with dynamic viewport and scissor.
-pub fn graphics_pipeline(ctx: &Context, layout: &Layout, desc: &GraphicsDesc<'_>, name: &str) -> Result<vk::Pipeline> {
+pub fn graphics_pipeline(
+    ctx: &Context,
+    layout: &Layout,
+    desc: &GraphicsDesc<'_>,
+    name: &str,
+) -> Result<vk::Pipeline> {
     let device = ctx.device();
     let vs = shader_module(ctx, desc.vertex, &format!("{name} vs"))?;
     let fs = match shader_module(ctx, desc.fragment, &format!("{name} fs")) {
@@ -258,33 +301,57 @@ pub fn graphics_pipeline(ctx: &Context, layout: &Layout, desc: &GraphicsDesc<'_>
         }
     };
     let stages = [
-        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
-        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vs)
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(fs)
+            .name(c"main"),
     ];
     let vl = &desc.vertex_layout;
-    let bindings = [vk::VertexInputBindingDescription { binding: 0, stride: vl.stride, input_rate: vk::VertexInputRate::VERTEX }];
+    let bindings = [vk::VertexInputBindingDescription {
+        binding: 0,
+        stride: vl.stride,
+        input_rate: vk::VertexInputRate::VERTEX,
+    }];
     let attributes: Vec<_> = vl
         .attributes
         .iter()
-        .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
+        .map(
+            |&(location, format, offset)| vk::VertexInputAttributeDescription {
+                location,
+                binding: 0,
+                format,
+                offset,
+            },
+        )
         .collect();
     let mut vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
     if vl.stride > 0 {
-        vertex_input = vertex_input.vertex_binding_descriptions(&bindings).vertex_attribute_descriptions(&attributes);
+        vertex_input = vertex_input
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes);
     }
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
     let raster = vk::PipelineRasterizationStateCreateInfo::default()
         .polygon_mode(vk::PolygonMode::FILL)
         .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(desc.depth_test)
         .depth_write_enable(desc.depth_test)
         .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
-    let blend_attachment = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA)];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
@@ -316,6 +383,9 @@ pub fn graphics_pipeline(ctx: &Context, layout: &Layout, desc: &GraphicsDesc<'_>
             ctx.debug().name(p[0], name);
             Ok(p[0])
         }
-        Err((_, result)) => Err(Error::Vk { call: "vkCreateGraphicsPipelines", result }),
+        Err((_, result)) => Err(Error::Vk {
+            call: "vkCreateGraphicsPipelines",
+            result,
+        }),
     }
 }

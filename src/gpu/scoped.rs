@@ -31,7 +31,10 @@ pub struct Scoped<'a, T: Destroy> {
 impl<'a, T: Destroy> Scoped<'a, T> {
     /// Takes ownership of `value` until the end of the scope.
     pub fn new(ctx: &'a Context, value: T) -> Self {
-        Self { ctx, value: Some(value) }
+        Self {
+            ctx,
+            value: Some(value),
+        }
     }
 
     /// Keeps the object beyond the scope: the caller destroys it.

@@ -37,7 +37,8 @@ impl RenderTarget {
         )?;
         let depth = match Image::new(
             ctx,
-            &ImageDesc::new_2d(DEPTH_FORMAT, width, height).usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
+            &ImageDesc::new_2d(DEPTH_FORMAT, width, height)
+                .usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
             &format!("{name} depth"),
         ) {
             Ok(d) => d,
@@ -59,7 +60,12 @@ impl RenderTarget {
                 return Err(e);
             }
         };
-        Ok(Self { color, depth, readback, row_pitch })
+        Ok(Self {
+            color,
+            depth,
+            readback,
+            row_pitch,
+        })
     }
 
     /// Width and height.
@@ -81,7 +87,8 @@ impl RenderTarget {
             stage: vk::PipelineStageFlags2::ALL_TRANSFER
                 | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
                 | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
+                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
         };
         // SAFETY: guaranteed by the caller; ranges cover the images.
         unsafe {
@@ -111,16 +118,26 @@ impl RenderTarget {
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })];
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue { float32: clear },
+            })];
         let depth = vk::RenderingAttachmentInfo::default()
             .image_view(self.depth.view)
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
         let extent = self.extent();
         let info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            })
             .layer_count(1)
             .color_attachments(&color)
             .depth_attachment(&depth);
@@ -136,7 +153,14 @@ impl RenderTarget {
                 max_depth: 1.0,
             }];
             device.cmd_set_viewport(cmd, 0, &viewport);
-            device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
+            device.cmd_set_scissor(
+                cmd,
+                0,
+                &[vk::Rect2D {
+                    offset: vk::Offset2D::default(),
+                    extent,
+                }],
+            );
         }
     }
 
@@ -183,7 +207,11 @@ impl RenderTarget {
                     base_array_layer: 0,
                     layer_count: 1,
                 })
-                .image_extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })];
+                .image_extent(vk::Extent3D {
+                    width: extent.width,
+                    height: extent.height,
+                    depth: 1,
+                })];
             device.cmd_copy_image_to_buffer(
                 cmd,
                 self.color.raw,
@@ -205,8 +233,10 @@ impl RenderTarget {
             let start = y * self.row_pitch as usize;
             pixels.extend_from_slice(&bytes[start..start + row]);
         }
-        Ok(image::RgbaImage::from_raw(extent.width, extent.height, pixels)
-            .expect("buffer holds exactly width * height * 4 bytes"))
+        Ok(
+            image::RgbaImage::from_raw(extent.width, extent.height, pixels)
+                .expect("buffer holds exactly width * height * 4 bytes"),
+        )
     }
 
     /// Destroys the images and the buffer.

@@ -22,7 +22,11 @@ impl GpuTimer {
         // SAFETY: valid create info; destroyed in `destroy`.
         let raw = unsafe { ctx.device().create_query_pool(&info, None) }.vk("vkCreateQueryPool")?;
         ctx.debug().name(raw, name);
-        Ok(Self { raw, capacity: capacity.max(1), period_ns: ctx.info().timestamp_period_ns })
+        Ok(Self {
+            raw,
+            capacity: capacity.max(1),
+            period_ns: ctx.info().timestamp_period_ns,
+        })
     }
 
     /// Number of timed regions.
@@ -45,7 +49,9 @@ impl GpuTimer {
     /// `cmd` must be recording and `i < capacity`.
     pub unsafe fn begin(&self, device: &ash::Device, cmd: vk::CommandBuffer, i: u32) {
         // SAFETY: guaranteed by the caller.
-        unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.raw, 2 * i) };
+        unsafe {
+            device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.raw, 2 * i)
+        };
     }
 
     /// Marks the end of region `i`.
@@ -54,7 +60,14 @@ impl GpuTimer {
     /// As [`GpuTimer::begin`].
     pub unsafe fn end(&self, device: &ash::Device, cmd: vk::CommandBuffer, i: u32) {
         // SAFETY: guaranteed by the caller.
-        unsafe { device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.raw, 2 * i + 1) };
+        unsafe {
+            device.cmd_write_timestamp2(
+                cmd,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                self.raw,
+                2 * i + 1,
+            )
+        };
     }
 
     /// Milliseconds of regions `first .. first + count` of the last completed
@@ -62,7 +75,10 @@ impl GpuTimer {
     /// unwritten query would never return).
     pub fn read_ms(&self, ctx: &Context, first: u32, count: u32) -> Result<Vec<f64>> {
         if first + count > self.capacity {
-            return Err(crate::Error::invalid("timer regions", format!("{first}+{count} exceed {}", self.capacity)));
+            return Err(crate::Error::invalid(
+                "timer regions",
+                format!("{first}+{count} exceed {}", self.capacity),
+            ));
         }
         let mut ticks = vec![0u64; 2 * count as usize];
         // SAFETY: the queries were written by a submission the caller waited for.

@@ -12,7 +12,7 @@ mod pass;
 mod renderer;
 
 pub use pass::{HatchCoverageIo, HatchIo, HatchPass};
-pub use renderer::{Frame, FrameTimings, Renderer};
+pub use renderer::{Draw, Frame, FrameTimings, Renderer};
 
 use glam::DMat4;
 
@@ -139,7 +139,13 @@ fn mat4_f32(m: DMat4) -> [[f32; 4]; 4] {
 ///
 /// `uv_origin` is added to the mesh's UVs in seed space (zero for meshes with
 /// absolute UVs); it is passed as a double-float, so it keeps f64 precision.
-pub fn frame_params(camera: &Camera, model: DMat4, uv_origin: [f64; 2], style: &Style, settings: &HatchSettings) -> HatchFrame {
+pub fn frame_params(
+    camera: &Camera,
+    model: DMat4,
+    uv_origin: [f64; 2],
+    style: &Style,
+    settings: &HatchSettings,
+) -> HatchFrame {
     let hi = uv_origin.map(|v| v as f32);
     let lo = [0, 1].map(|k| (uv_origin[k] - f64::from(hi[k])) as f32);
     let light = settings.light();
@@ -147,7 +153,12 @@ pub fn frame_params(camera: &Camera, model: DMat4, uv_origin: [f64; 2], style: &
     HatchFrame {
         view_proj: mat4_f32(camera.view_proj()),
         model: mat4_f32(model),
-        light: [light[0] as f32, light[1] as f32, light[2] as f32, settings.ambient as f32],
+        light: [
+            light[0] as f32,
+            light[1] as f32,
+            light[2] as f32,
+            settings.ambient as f32,
+        ],
         base_color: [b[0] as f32, b[1] as f32, b[2] as f32, 1.0],
         viewport: [camera.width as f32, camera.height as f32],
         density: style.density as f32,

@@ -59,17 +59,42 @@ impl HatchPass {
     /// What the pass reads (all in the vertex and fragment stages) and writes
     /// (the color and depth attachments of the caller's dynamic rendering).
     pub const ACCESSES: &'static [ResourceAccess] = &[
-        ResourceAccess { resource: "frame", access: Access::FRAGMENT_READ, layout: None, writes: false },
-        ResourceAccess { resource: "layers", access: Access::FRAGMENT_READ, layout: None, writes: false },
-        ResourceAccess { resource: "seed_words", access: Access::FRAGMENT_READ, layout: None, writes: false },
-        ResourceAccess { resource: "seed_strings", access: Access::FRAGMENT_READ, layout: None, writes: false },
+        ResourceAccess {
+            resource: "frame",
+            access: Access::FRAGMENT_READ,
+            layout: None,
+            writes: false,
+        },
+        ResourceAccess {
+            resource: "layers",
+            access: Access::FRAGMENT_READ,
+            layout: None,
+            writes: false,
+        },
+        ResourceAccess {
+            resource: "seed_words",
+            access: Access::FRAGMENT_READ,
+            layout: None,
+            writes: false,
+        },
+        ResourceAccess {
+            resource: "seed_strings",
+            access: Access::FRAGMENT_READ,
+            layout: None,
+            writes: false,
+        },
         ResourceAccess {
             resource: "strokes",
             access: Access::FRAGMENT_SAMPLED,
             layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
             writes: false,
         },
-        ResourceAccess { resource: "coverage", access: Access::FRAGMENT_READ, layout: None, writes: false },
+        ResourceAccess {
+            resource: "coverage",
+            access: Access::FRAGMENT_READ,
+            layout: None,
+            writes: false,
+        },
         ResourceAccess {
             resource: "color attachment",
             access: Access::COLOR_ATTACHMENT,
@@ -87,7 +112,10 @@ impl HatchPass {
     fn bindings(path: ShadingPath) -> Vec<Binding> {
         let fs = vk::ShaderStageFlags::FRAGMENT;
         let mut b = vec![
-            Binding::storage(layout::HATCH_FRAME_BINDING, vk::ShaderStageFlags::VERTEX | fs),
+            Binding::storage(
+                layout::HATCH_FRAME_BINDING,
+                vk::ShaderStageFlags::VERTEX | fs,
+            ),
             Binding::storage(layout::HATCH_LAYERS_BINDING, fs),
             Binding::storage(layout::SEED_WORDS_BINDING, fs),
             Binding::storage(layout::SEED_STRINGS_BINDING, fs),
@@ -102,12 +130,23 @@ impl HatchPass {
     }
 
     /// Creates the pipeline of one variant for the given attachment formats.
-    pub fn new(ctx: &Context, path: ShadingPath, color_format: vk::Format, depth_format: vk::Format) -> Result<Self> {
+    pub fn new(
+        ctx: &Context,
+        path: ShadingPath,
+        color_format: vk::Format,
+        depth_format: vk::Format,
+    ) -> Result<Self> {
         let name = match path {
             ShadingPath::BruteForce => "hatch (brute force)",
             ShadingPath::Coverage => "hatch (coverage)",
         };
-        let layout = Layout::new(ctx, &Self::bindings(path), 0, vk::ShaderStageFlags::empty(), name)?;
+        let layout = Layout::new(
+            ctx,
+            &Self::bindings(path),
+            0,
+            vk::ShaderStageFlags::empty(),
+            name,
+        )?;
         let desc = GraphicsDesc {
             vertex: shaders::HATCH_VERT,
             fragment: match path {
@@ -120,7 +159,11 @@ impl HatchPass {
             depth_test: true,
         };
         match pipeline::graphics_pipeline(ctx, &layout, &desc, name) {
-            Ok(pipeline) => Ok(Self { path, layout, pipeline }),
+            Ok(pipeline) => Ok(Self {
+                path,
+                layout,
+                pipeline,
+            }),
             Err(e) => {
                 layout.destroy(ctx);
                 Err(e)
@@ -137,7 +180,10 @@ impl HatchPass {
     pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, io: &HatchIo) -> Result<()> {
         let cov = match (self.path, io.coverage) {
             (ShadingPath::Coverage, None) => {
-                return Err(Error::invalid("hatch io", "the coverage variant needs the coverage buffers"))
+                return Err(Error::invalid(
+                    "hatch io",
+                    "the coverage variant needs the coverage buffers",
+                ))
             }
             (_, c) => c,
         };

@@ -4,11 +4,17 @@
 use ash::vk;
 use glam::DMat4;
 
-use super::{frame_params, layer_params, HatchCoverageIo, HatchIo, HatchPass, HatchSettings, ShadingPath};
+use super::{
+    frame_params, layer_params, HatchCoverageIo, HatchIo, HatchPass, HatchSettings, ShadingPath,
+};
 use crate::camera::Camera;
-use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture};
+use crate::coverage::{
+    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
+};
 use crate::error::{Error, Result};
-use crate::gpu::{barrier, target, Access, Buffer, BufferDesc, Context, GpuTimer, RenderTarget, Submitter};
+use crate::gpu::{
+    barrier, target, Access, Buffer, BufferDesc, Context, GpuTimer, RenderTarget, Submitter,
+};
 use crate::layout::{HatchFrame, HatchLayer};
 use crate::mesh::GpuMesh;
 use crate::seed_gpu::{PackedSeeds, SeedBuffers};
@@ -34,6 +40,18 @@ pub struct Frame {
     pub timings: FrameTimings,
     /// True if the coverage passes were recorded for this frame.
     pub coverage_rebuilt: bool,
+}
+
+/// A mesh placed in the world.
+#[derive(Clone, Copy)]
+pub struct Draw<'a> {
+    /// The mesh.
+    pub mesh: &'a GpuMesh,
+    /// Object to world.
+    pub model: DMat4,
+    /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
+    /// [`crate::plane`] for camera-relative UVs).
+    pub uv_origin: [f64; 2],
 }
 
 /// Resources derived from a style: rebuilt only when the style changes.
@@ -70,7 +88,10 @@ impl Renderer {
         let timer = ctx.scoped(GpuTimer::new(ctx, 3, "renderer timer")?);
         let frame = Buffer::new(
             ctx,
-            &BufferDesc::upload(std::mem::size_of::<HatchFrame>() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
+            &BufferDesc::upload(
+                std::mem::size_of::<HatchFrame>() as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            ),
             "hatch frame",
         )?;
         Ok(Self {
@@ -111,7 +132,12 @@ impl Renderer {
         let seeds = ctx.scoped(SeedBuffers::new(ctx, &PackedSeeds::new(&sets))?);
         let strokes = ctx.scoped(StrokeArray::new(ctx, &textures)?);
         let layers: Vec<HatchLayer> = layer_params(style);
-        let layers = Buffer::with_data(ctx, &layers, vk::BufferUsageFlags::STORAGE_BUFFER, "hatch layers")?;
+        let layers = Buffer::with_data(
+            ctx,
+            &layers,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "hatch layers",
+        )?;
         if let Some(old) = self.style.take() {
             old.seeds.destroy(ctx);
             old.strokes.destroy(ctx);
@@ -132,7 +158,12 @@ impl Renderer {
     }
 
     /// Returns true if the coverage texture must be (re)built this frame.
-    fn prepare_coverage(&mut self, ctx: &Context, style: &Style, desc: &CoverageDesc) -> Result<bool> {
+    fn prepare_coverage(
+        &mut self,
+        ctx: &Context,
+        style: &Style,
+        desc: &CoverageDesc,
+    ) -> Result<bool> {
         if self.coverage_passes.is_none() {
             let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
             let compact = CoverageCompactPass::new(ctx)?;
@@ -153,29 +184,34 @@ impl Renderer {
         if let Some(i) = self.passes.iter().position(|p| p.path == path) {
             return Ok(i);
         }
-        self.passes.push(HatchPass::new(ctx, path, target::COLOR_FORMAT, target::DEPTH_FORMAT)?);
+        self.passes.push(HatchPass::new(
+            ctx,
+            path,
+            target::COLOR_FORMAT,
+            target::DEPTH_FORMAT,
+        )?);
         Ok(self.passes.len() - 1)
     }
 
-    /// Renders `mesh` (placed by `model`, its UVs offset by `uv_origin`) with
-    /// `style`. Style resources are rebuilt only when the style
+    /// Renders `draw` with `style`. Style resources are rebuilt only when the style
     /// changed; the coverage texture only when the style or its parameters changed,
     /// and never on the brute-force path.
     pub fn render(
         &mut self,
         ctx: &Context,
-        mesh: &GpuMesh,
+        draw: &Draw<'_>,
         style: &Style,
         camera: &Camera,
-        model: DMat4,
-        uv_origin: [f64; 2],
         settings: &HatchSettings,
     ) -> Result<Frame> {
         let extent = self.target.extent();
         if (camera.width, camera.height) != (extent.width, extent.height) {
             return Err(Error::invalid(
                 "camera viewport",
-                format!("{}x{} differs from the target's {}x{}", camera.width, camera.height, extent.width, extent.height),
+                format!(
+                    "{}x{} differs from the target's {}x{}",
+                    camera.width, camera.height, extent.width, extent.height
+                ),
             ));
         }
         self.prepare_style(ctx, style)?;
@@ -184,7 +220,16 @@ impl Renderer {
             ShadingPath::BruteForce => false,
         };
         let pass_index = self.pass(ctx, settings.path)?;
-        self.frame.write(0, bytemuck::bytes_of(&frame_params(camera, model, uv_origin, style, settings)))?;
+        self.frame.write(
+            0,
+            bytemuck::bytes_of(&frame_params(
+                camera,
+                draw.model,
+                draw.uv_origin,
+                style,
+                settings,
+            )),
+        )?;
 
         let res = self.style.as_ref().expect("prepared above");
         let coverage = match settings.path {
@@ -198,10 +243,14 @@ impl Renderer {
             seed_strings: res.seeds.strings.raw,
             strokes: res.strokes.image.view,
             sampler: res.strokes.sampler,
-            coverage: coverage.map(|t| HatchCoverageIo { layers: t.layers.raw, masks: t.masks.raw, lists: t.lists.raw }),
-            vertices: mesh.vertices.raw,
-            indices: mesh.indices.raw,
-            index_count: mesh.index_count,
+            coverage: coverage.map(|t| HatchCoverageIo {
+                layers: t.layers.raw,
+                masks: t.masks.raw,
+                lists: t.lists.raw,
+            }),
+            vertices: draw.mesh.vertices.raw,
+            indices: draw.mesh.indices.raw,
+            index_count: draw.mesh.index_count,
         };
         let pass = &self.passes[pass_index];
         let (timer, target) = (&self.timer, &self.target);
@@ -220,7 +269,10 @@ impl Renderer {
                         device,
                         cmd,
                         Access::FRAGMENT_READ,
-                        Access { stage: vk::PipelineStageFlags2::ALL_TRANSFER, access: vk::AccessFlags2::NONE },
+                        Access {
+                            stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+                            access: vk::AccessFlags2::NONE,
+                        },
                     );
                     tex.record(ctx, cmd, &res.seeds, build, compact, Some(timer));
                 }
@@ -237,7 +289,11 @@ impl Renderer {
             self.coverage_builds += 1;
         }
         let hatch_ms = self.timer.read_ms(ctx, REGION_HATCH, 1)?[0];
-        let coverage_ms = if rebuild { Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?) } else { None };
+        let coverage_ms = if rebuild {
+            Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?)
+        } else {
+            None
+        };
         Ok(Frame {
             image: self.target.read_image()?,
             timings: FrameTimings {
