@@ -26,6 +26,9 @@ pub struct PlaneView {
     pub target: DVec2,
     /// Vertical field of view, degrees.
     pub fov_y_deg: f64,
+    /// Store absolute UVs in the mesh (origin zero) instead of camera-relative
+    /// ones: shows where f32 UVs run out of precision.
+    pub absolute_uv: bool,
 }
 
 impl Default for PlaneView {
@@ -37,6 +40,7 @@ impl Default for PlaneView {
             uv_scale: 1.0,
             target: DVec2::new(0.37, 0.21),
             fov_y_deg: 45.0,
+            absolute_uv: false,
         }
     }
 }
@@ -76,7 +80,11 @@ impl PlaneView {
 
     /// The UV origin the mesh's UVs are relative to.
     pub fn uv_origin(&self) -> [f64; 2] {
-        (self.target * self.uv_scale).to_array()
+        if self.absolute_uv {
+            [0.0, 0.0]
+        } else {
+            (self.target * self.uv_scale).to_array()
+        }
     }
 
     /// The plane quad as a `GRID x GRID` grid of cells. Small triangles keep the
@@ -90,7 +98,7 @@ impl PlaneView {
         for j in 0..=GRID {
             for i in 0..=GRID {
                 let c = DVec2::new(f64::from(i), f64::from(j)) * (2.0 * r / f64::from(GRID)) - r;
-                let uv = c * self.uv_scale;
+                let uv = self.uv_at(c) - DVec2::from(self.uv_origin());
                 vertices.push(Vertex {
                     position: [c.x as f32, c.y as f32, 0.0],
                     normal: [0.0, 0.0, 1.0],

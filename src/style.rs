@@ -116,3 +116,156 @@ impl Style {
         self.layers.iter().map(|l| l.seeds.len()).max().unwrap_or(0)
     }
 }
+
+/// The named styles `--preset` accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum Preset {
+    /// Pencil cross-hatching: 4 layers at 45/135/90/0 degrees, 30 x 3 px strokes.
+    Pencil,
+    /// Ink cross-hatching: thinner, longer strokes, denser, sequential fading.
+    Ink,
+    /// Sparse: 2 layers of long strokes, 16 seeds each.
+    Sparse,
+}
+
+/// Fading modes and lighting a style file may set alongside the layers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StyleLook {
+    /// Fading over tone.
+    pub tone_fade: crate::hatch::Fade,
+    /// Fading over level of detail.
+    pub lod_fade: crate::hatch::Fade,
+    /// What fading modulates.
+    pub modulate: crate::hatch::Modulate,
+    /// Direction towards the light.
+    pub light_dir: [f64; 3],
+    /// Ambient light.
+    pub ambient: f64,
+}
+
+impl Default for StyleLook {
+    fn default() -> Self {
+        let s = crate::hatch::HatchSettings::default();
+        Self { tone_fade: s.tone_fade, lod_fade: s.lod_fade, modulate: s.modulate, light_dir: s.light_dir, ambient: s.ambient }
+    }
+}
+
+impl StyleLook {
+    /// Copies these choices into `settings`.
+    pub fn apply(&self, settings: &mut crate::hatch::HatchSettings) {
+        settings.tone_fade = self.tone_fade;
+        settings.lod_fade = self.lod_fade;
+        settings.modulate = self.modulate;
+        settings.light_dir = self.light_dir;
+        settings.ambient = self.ambient;
+    }
+}
+
+impl Preset {
+    /// The preset's style (with `seeds` per layer where the preset does not fix it).
+    pub fn style(self, seeds_per_layer: u64, rng_seed: u64) -> Result<(Style, StyleLook)> {
+        use crate::hatch::Fade;
+        match self {
+            Preset::Pencil => Ok((Style::cross_hatch(seeds_per_layer, 4, rng_seed)?, StyleLook::default())),
+            Preset::Ink => {
+                let mut style = Style::cross_hatch(seeds_per_layer, 4, rng_seed)?;
+                style.density = 1.0 / 112.0;
+                for l in &mut style.layers {
+                    l.stroke_px = [40.0, 2.0];
+                }
+                style.validate()?;
+                Ok((style, StyleLook { tone_fade: Fade::Sequential, lod_fade: Fade::Sequential, ..StyleLook::default() }))
+            }
+            Preset::Sparse => {
+                let mut style = Style::cross_hatch(16, 2, rng_seed)?;
+                style.density = 1.0 / 128.0;
+                for l in &mut style.layers {
+                    l.stroke_px = [48.0, 3.5];
+                }
+                style.validate()?;
+                Ok((style, StyleLook::default()))
+            }
+        }
+    }
+}
+
+/// One layer of a style file.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LayerFile {
+    seeds: u64,
+    angle_deg: f64,
+    stroke_px: [f64; 2],
+    tone_range: [f64; 2],
+    #[serde(default)]
+    stroke: Option<String>,
+    #[serde(default)]
+    rng_seed: Option<u64>,
+    #[serde(default = "default_candidates")]
+    candidates: u32,
+}
+
+fn default_candidates() -> u32 {
+    8
+}
+
+/// A style file (JSON), documented in docs/styles.md.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StyleFile {
+    density: f64,
+    layers: Vec<LayerFile>,
+    #[serde(default)]
+    tone_fade: Option<crate::hatch::Fade>,
+    #[serde(default)]
+    lod_fade: Option<crate::hatch::Fade>,
+    #[serde(default)]
+    modulate: Option<crate::hatch::Modulate>,
+    #[serde(default)]
+    light_dir: Option<[f64; 3]>,
+    #[serde(default)]
+    ambient: Option<f64>,
+}
+
+impl Style {
+    /// Reads a style file (JSON; see docs/styles.md). Errors name the file and the
+    /// field. Relative stroke PNG paths are relative to the file.
+    pub fn from_file(path: &std::path::Path) -> Result<(Style, StyleLook)> {
+        let where_ = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: where_.clone(), source })?;
+        let file: StyleFile = serde_json::from_str(&text).map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
+        let dir = path.parent().unwrap_or(std::path::Path::new("."));
+        let mut layers = Vec::with_capacity(file.layers.len());
+        for (i, l) in file.layers.iter().enumerate() {
+            let field = |f: &str| format!("style file {where_}: layers[{i}].{f}");
+            let order = seeds::order_for_count(l.seeds).map_err(|e| Error::invalid(field("seeds"), e.to_string()))?;
+            let (set, _) = seeds::select_best(order, l.candidates, l.rng_seed.unwrap_or(i as u64 + 1))
+                .map_err(|e| Error::invalid(field("candidates"), e.to_string()))?;
+            let stroke = match l.stroke.as_deref() {
+                None | Some("pencil") => StrokeSource::Pencil,
+                Some(p) => {
+                    let full = dir.join(p);
+                    if !full.is_file() {
+                        return Err(Error::invalid(field("stroke"), format!("{} is not a readable PNG file", full.display())));
+                    }
+                    StrokeSource::Png(full)
+                }
+            };
+            layers.push(LayerStyle { seeds: set, angle_deg: l.angle_deg, stroke_px: l.stroke_px, tone_range: l.tone_range, stroke });
+        }
+        let style = Style { density: file.density, layers };
+        style.validate().map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
+        let d = StyleLook::default();
+        let look = StyleLook {
+            tone_fade: file.tone_fade.unwrap_or(d.tone_fade),
+            lod_fade: file.lod_fade.unwrap_or(d.lod_fade),
+            modulate: file.modulate.unwrap_or(d.modulate),
+            light_dir: file.light_dir.unwrap_or(d.light_dir),
+            ambient: file.ambient.unwrap_or(d.ambient),
+        };
+        if !(0.0..=1.0).contains(&look.ambient) {
+            return Err(Error::invalid(format!("style file {where_}: ambient"), format!("{} is outside 0..=1", look.ambient)));
+        }
+        Ok((style, look))
+    }
+}

@@ -84,6 +84,10 @@ pub struct RenderArgs {
     /// Plane: UV units per world unit.
     #[arg(long, default_value_t = 1.0)]
     uv_scale: f64,
+    /// Plane: store absolute f32 UVs in the mesh instead of camera-relative UVs
+    /// plus an exact origin (shows where f32 UVs run out of precision).
+    #[arg(long)]
+    absolute_uv: bool,
     /// Plane: also write the CPU f64 reference image here.
     #[arg(long, value_name = "FILE")]
     reference: Option<PathBuf>,
@@ -93,6 +97,10 @@ pub struct RenderArgs {
     /// Print timings (and the comparison with the reference) as JSON.
     #[arg(long)]
     json: bool,
+    /// Render this many frames and report the median GPU time of the hatching pass
+    /// (the first frame, which also builds the coverage, is not counted when N > 1).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    repeat: u32,
 }
 
 pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
@@ -130,6 +138,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         roll_deg: args.roll,
         distance: args.distance * (-args.zoom).exp2(),
         uv_scale: args.uv_scale,
+        absolute_uv: args.absolute_uv,
         ..PlaneView::default()
     };
     anyhow::ensure!(
@@ -139,21 +148,29 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let camera = view.camera(args.width, args.height);
     let mesh = ctx.scoped(GpuMesh::new(&ctx, &view.mesh(), "plane")?);
     let mut renderer = ctx.scoped(Renderer::new(&ctx, args.width, args.height)?);
-    let frame = renderer
-        .render(
-            &ctx,
-            &Draw {
-                mesh: &mesh,
-                model: DMat4::IDENTITY,
-                uv_origin: view.uv_origin(),
-            },
-            &style,
-            &camera,
-            &settings,
-        )
-        .context("rendering failed")?;
+    let draw = Draw { mesh: &mesh, model: DMat4::IDENTITY, uv_origin: view.uv_origin() };
+    let mut frame = renderer.render(&ctx, &draw, &style, &camera, &settings).context("rendering failed")?;
+    let first = frame.timings;
+    let mut hatch_ms = vec![frame.timings.hatch_ms];
+    if args.repeat > 1 {
+        hatch_ms.clear();
+        let bar = indicatif::ProgressBar::new(u64::from(args.repeat - 1));
+        for _ in 1..args.repeat {
+            frame = renderer.render(&ctx, &draw, &style, &camera, &settings).context("rendering failed")?;
+            hatch_ms.push(frame.timings.hatch_ms);
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+    }
+    hatch_ms.sort_by(f64::total_cmp);
+    let median_ms = hatch_ms[hatch_ms.len() / 2];
     super::check_validation(&ctx)?;
-    let mut report = serde_json::json!({ "device": ctx.info().name, "timings": frame.timings });
+    let mut report = serde_json::json!({
+        "device": ctx.info().name, "driver": ctx.info().driver,
+        "width": args.width, "height": args.height, "seeds": args.seeds, "layers": args.layers,
+        "path": args.path, "lod": args.lod,
+        "first_frame": first, "hatch_ms_median": median_ms, "frames_timed": hatch_ms.len(),
+    });
     if args.reference.is_some() || args.diff.is_some() {
         let reference = rptam::reference::render_plane(
             &view,

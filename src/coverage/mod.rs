@@ -46,10 +46,11 @@ pub struct CoverageDesc {
 }
 
 impl Default for CoverageDesc {
-    /// 64 x 64 texels with lists of 14 IDs (8 words): see BENCHMARKS.md.
+    /// 128 x 128 texels with lists of 14 IDs (8 words), chosen by measurement:
+    /// see BENCHMARKS.md.
     fn default() -> Self {
         Self {
-            resolution: 64,
+            resolution: 128,
             list_words: 8,
         }
     }

@@ -1,0 +1,772 @@
+//! glTF 2.0 loading: `.gltf` (external or embedded `data:` buffers) and `.glb`.
+//!
+//! The loader never panics: it parses the container and the JSON itself, refuses
+//! every extension in `extensionsRequired` (rptam supports none) before looking at
+//! anything else, lets `gltf::Document::from_json` validate the schema, loads the
+//! buffers itself, and checks every accessor against its buffer view and buffer
+//! before reading a byte. Images are never decoded.
+
+use std::collections::HashSet;
+use std::path::Path;
+
+use ::gltf::accessor::{DataType, Dimensions};
+use ::gltf::mesh::{Mode, Semantic};
+use glam::{DMat3, DMat4, DVec2, DVec3};
+
+use super::ModelError;
+use crate::mesh::{Mesh, Vertex};
+
+/// How to load a glTF file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Give primitives without `TEXCOORD_0` a planar projection UV (the two largest
+    /// axes of the primitive's transformed bounding box, scaled by the largest extent,
+    /// so u is in [0, 1] and v in [0, 1] or less). When false, a missing `TEXCOORD_0`
+    /// is an error.
+    pub fallback_uv: bool,
+}
+
+/// A loaded model: every triangle of the scene in one mesh, in the file's units and
+/// axes (glTF is y up; rptam does not rotate it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// All triangle primitives of all mesh nodes, node transforms applied.
+    pub mesh: Mesh,
+    /// The base colour factor (RGB, linear) of the primitives' materials, averaged
+    /// with each primitive's triangle area as weight; the default material counts as
+    /// (1, 1, 1). Base colour textures are ignored.
+    pub base_color: [f64; 3],
+    /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
+    pub bounds: ([f64; 3], [f64; 3]),
+}
+
+/// Most elements one accessor may have (guards against huge zero-filled accessors).
+const MAX_ACCESSOR_ELEMENTS: usize = 1 << 26;
+/// Most vertices of a whole model.
+const MAX_VERTICES: usize = 1 << 28;
+
+/// Loads every triangle primitive of the file's scene.
+///
+/// Scene selection: the default scene's nodes; without a default scene, the nodes of
+/// every scene; without scenes, every mesh once with the identity transform. Node
+/// transforms are applied (positions by the matrix, normals by its inverse transpose,
+/// tangents by the matrix: they are computed after the transform). TRIANGLES,
+/// TRIANGLE_STRIP and TRIANGLE_FAN are triangulated (triangles with a repeated index
+/// are dropped); POINTS and LINES primitives are skipped. Normals come from `NORMAL`
+/// or, without it, from the area-weighted face normals. The tangent frame (dP/du,
+/// dP/dv) is solved per triangle from positions and UVs and averaged per vertex with
+/// the triangles' UV areas as weights; triangles with a degenerate UV mapping
+/// contribute nothing (a vertex with no other triangle gets zero tangents).
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
+    let is_glb = bytes.starts_with(b"glTF")
+        || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let (json, bin) = if is_glb {
+        split_glb(&bytes).map_err(|detail| ModelError::Malformed { file: file.clone(), detail })?
+    } else {
+        (&bytes[..], None)
+    };
+    let doc = parse_document(&file, json)?;
+    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    let buffers = load_buffers(&file, &doc, base, bin)?;
+    Loader { file: &file, buffers: &buffers, options, out: Output::default() }.run(&doc)
+}
+
+/// Splits a GLB container into its JSON chunk and optional BIN chunk.
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
+    let u32_at = |at: usize| -> Option<usize> {
+        let b: [u8; 4] = bytes.get(at..at + 4)?.try_into().ok()?;
+        usize::try_from(u32::from_le_bytes(b)).ok()
+    };
+    if bytes.len() < 12 {
+        return Err(format!("truncated GLB: {} bytes, shorter than the 12-byte header", bytes.len()));
+    }
+    if &bytes[..4] != b"glTF" {
+        return Err(format!(
+            "not a GLB file: bad magic \"{}\" (expected \"glTF\")",
+            bytes[..4].escape_ascii()
+        ));
+    }
+    let version = u32_at(4).unwrap_or(0);
+    if version != 2 {
+        return Err(format!("malformed GLB: unsupported container version {version} (expected 2)"));
+    }
+    let length = u32_at(8).unwrap_or(0);
+    if length > bytes.len() {
+        return Err(format!("truncated GLB: the header says {length} bytes, the file has {}", bytes.len()));
+    }
+    if length < 12 {
+        return Err(format!("malformed GLB: the header's length {length} is shorter than the header"));
+    }
+    let mut at = 12;
+    let mut json = None;
+    let mut bin = None;
+    let mut chunk = 0;
+    while at < length {
+        let (Some(chunk_len), Some(kind)) = (u32_at(at), bytes.get(at + 4..at + 8)) else {
+            return Err(format!("truncated GLB: chunk {chunk} header at byte {at} is cut off"));
+        };
+        let start = at + 8;
+        let end = start.checked_add(chunk_len).filter(|&e| e <= length).ok_or_else(|| {
+            format!(
+                "truncated GLB: chunk {chunk} (\"{}\") says {chunk_len} bytes, {} remain",
+                kind.escape_ascii(),
+                length.saturating_sub(start)
+            )
+        })?;
+        match (chunk, kind) {
+            (0, b"JSON") => json = Some(&bytes[start..end]),
+            (0, _) => {
+                return Err(format!("malformed GLB: the first chunk is \"{}\", not JSON", kind.escape_ascii()))
+            }
+            (1, b"BIN\0") => bin = Some(&bytes[start..end]),
+            _ => {} // unknown chunks are to be ignored
+        }
+        // Chunks are 4-byte aligned.
+        at = end.saturating_add(3) & !3;
+        chunk += 1;
+    }
+    let json = json.ok_or_else(|| "malformed GLB: no JSON chunk".to_string())?;
+    Ok((json, bin))
+}
+
+/// JSON syntax, then required extensions, then the schema.
+fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelError> {
+    let value: serde_json::Value = serde_json::from_slice(json)
+        .map_err(|e| ModelError::Malformed { file: file.to_string(), detail: format!("malformed glTF JSON: {e}") })?;
+    if let Some(required) = value.get("extensionsRequired").and_then(|r| r.as_array()) {
+        if let Some(extension) = required.iter().find_map(|e| e.as_str()) {
+            return Err(ModelError::UnsupportedExtension { file: file.to_string(), extension: extension.to_string() });
+        }
+    }
+    let invalid = |detail: String| ModelError::Invalid { file: file.to_string(), detail };
+    if let Some(version) = value.get("asset").and_then(|a| a.get("version")).and_then(|v| v.as_str()) {
+        if !version.starts_with("2.") && version != "2" {
+            return Err(invalid(format!("glTF version {version:?} is not supported (rptam reads 2.x)")));
+        }
+    }
+    let root: ::gltf::json::Root = serde_json::from_value(value).map_err(|e| invalid(e.to_string()))?;
+    ::gltf::Document::from_json(root).map_err(|e| match e {
+        ::gltf::Error::Validation(errors) => {
+            let mut text: Vec<String> = errors.iter().take(8).map(|(path, err)| format!("{path}: {err}")).collect();
+            if errors.len() > 8 {
+                text.push(format!("and {} more", errors.len() - 8));
+            }
+            invalid(text.join("; "))
+        }
+        other => invalid(other.to_string()),
+    })
+}
+
+fn load_buffers(
+    file: &str,
+    doc: &::gltf::Document,
+    base: &Path,
+    bin: Option<&[u8]>,
+) -> Result<Vec<Vec<u8>>, ModelError> {
+    doc.buffers()
+        .map(|buffer| {
+            let uri = match buffer.source() {
+                ::gltf::buffer::Source::Uri(uri) => Some(uri),
+                ::gltf::buffer::Source::Bin => None,
+            };
+            let error = |detail: String| ModelError::Buffer {
+                file: file.to_string(),
+                buffer: buffer.index(),
+                name: match uri {
+                    Some(u) if !u.starts_with("data:") => format!(" ({u:?})"),
+                    Some(_) => " (data URI)".to_string(),
+                    None => " (GLB binary chunk)".to_string(),
+                },
+                detail,
+            };
+            let data = match uri {
+                None => bin
+                    .map(<[u8]>::to_vec)
+                    .ok_or_else(|| error("the file has no GLB binary chunk to refer to".to_string()))?,
+                Some(uri) if uri.starts_with("data:") => {
+                    // Data URIs only: `from_source` parses these without panicking.
+                    ::gltf::buffer::Data::from_source(::gltf::buffer::Source::Uri(uri), None)
+                        .map_err(|e| error(format!("bad data URI: {e}")))?
+                        .0
+                }
+                Some(uri) if uri.contains(':') => {
+                    return Err(error("unsupported URI scheme (only relative paths and data URIs)".to_string()))
+                }
+                Some(uri) => {
+                    let relative = percent_decode(uri)
+                        .ok_or_else(|| error("the URI is not valid UTF-8 after percent-decoding".to_string()))?;
+                    let full = base.join(relative);
+                    std::fs::read(&full).map_err(|e| error(format!("cannot read {}: {e}", full.display())))?
+                }
+            };
+            if data.len() < buffer.length() {
+                return Err(error(format!(
+                    "has {} bytes, but its byteLength is {}",
+                    data.len(),
+                    buffer.length()
+                )));
+            }
+            Ok(data)
+        })
+        .collect()
+}
+
+/// `%XX` escapes to bytes; `None` if the result is not UTF-8.
+fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |k: usize| b.get(k).and_then(|c| char::from(*c).to_digit(16));
+        match (b[i], hex(i + 1), hex(i + 2)) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (c, _, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+#[derive(Default)]
+struct Output {
+    vertices: Vec<Vertex>,
+    indices: Vec<u32>,
+    colour_sum: DVec3,
+    area_sum: f64,
+    triangle_primitives: usize,
+    skipped_primitives: usize,
+}
+
+struct Loader<'a> {
+    file: &'a str,
+    buffers: &'a [Vec<u8>],
+    options: &'a LoadOptions,
+    out: Output,
+}
+
+impl Loader<'_> {
+    fn run(mut self, doc: &::gltf::Document) -> Result<Model, ModelError> {
+        if doc.meshes().len() == 0 {
+            return Err(ModelError::NoMeshes { file: self.file.to_string() });
+        }
+        let scenes: Vec<::gltf::Scene> = match doc.default_scene() {
+            Some(scene) => vec![scene],
+            None => doc.scenes().collect(),
+        };
+        if scenes.is_empty() {
+            for mesh in doc.meshes() {
+                self.mesh(&mesh, DMat4::IDENTITY)?;
+            }
+        }
+        for scene in &scenes {
+            let mut seen = HashSet::new();
+            let mut stack: Vec<(::gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+            while let Some((node, parent)) = stack.pop() {
+                let node_error = |detail: &str| ModelError::Node {
+                    file: self.file.to_string(),
+                    node: node.index(),
+                    detail: detail.to_string(),
+                };
+                if !seen.insert(node.index()) {
+                    return Err(node_error("is reached twice (a cycle, or a node with two parents)"));
+                }
+                let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+                let world = parent * local;
+                if !world.is_finite() {
+                    return Err(node_error("its transform is not finite"));
+                }
+                if let Some(mesh) = node.mesh() {
+                    self.mesh(&mesh, world)?;
+                }
+                stack.extend(node.children().map(|c| (c, world)));
+            }
+        }
+        self.finish()
+    }
+
+    fn finish(self) -> Result<Model, ModelError> {
+        let file = self.file.to_string();
+        let out = self.out;
+        if out.triangle_primitives == 0 && out.skipped_primitives == 0 {
+            return Err(ModelError::NoMeshes { file });
+        }
+        if out.indices.is_empty() {
+            let detail = if out.triangle_primitives == 0 { "only points/lines" } else { "every triangle is degenerate" };
+            return Err(ModelError::NoTriangles { file, detail: detail.to_string() });
+        }
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for v in &out.vertices {
+            let p = glam::Vec3::from_array(v.position).as_dvec3();
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let base_color = if out.area_sum > 0.0 && (out.colour_sum / out.area_sum).is_finite() {
+            (out.colour_sum / out.area_sum).to_array()
+        } else {
+            [1.0; 3]
+        };
+        Ok(Model {
+            mesh: Mesh { vertices: out.vertices, indices: out.indices },
+            base_color,
+            bounds: (lo.to_array(), hi.to_array()),
+        })
+    }
+
+    fn mesh(&mut self, mesh: &::gltf::Mesh, world: DMat4) -> Result<(), ModelError> {
+        for primitive in mesh.primitives() {
+            let name = mesh.name().map(|n| format!(" ({n:?})")).unwrap_or_default();
+            let location = format!("mesh {}{name} primitive {}", mesh.index(), primitive.index());
+            self.primitive(&primitive, &location, world)?;
+        }
+        Ok(())
+    }
+
+    fn primitive(&mut self, primitive: &::gltf::Primitive, location: &str, world: DMat4) -> Result<(), ModelError> {
+        let file = self.file;
+        let fail = |detail: String| ModelError::Primitive { file: file.to_string(), location: location.to_string(), detail };
+        match primitive.mode() {
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip => {
+                self.out.skipped_primitives += 1;
+                return Ok(());
+            }
+        }
+        self.out.triangle_primitives += 1;
+        let position_accessor = primitive.get(&Semantic::Positions).ok_or_else(|| fail("no POSITION attribute".into()))?;
+        let texcoord_accessor = primitive.get(&Semantic::TexCoords(0));
+        if texcoord_accessor.is_none() && !self.options.fallback_uv {
+            return Err(ModelError::MissingTexcoord { file: file.to_string(), location: location.to_string() });
+        }
+
+        let positions = self.read(&position_accessor, location, "POSITION", Dimensions::Vec3)?;
+        let count = positions.len() / 3;
+        let positions: Vec<DVec3> = positions.chunks_exact(3).map(DVec3::from_slice).collect();
+        self.check_finite(&positions.iter().map(|p| p.is_finite()).collect::<Vec<_>>(), location, "POSITION")?;
+
+        let mut read_attribute = |semantic: Semantic, label: &str, dims: Dimensions| -> Result<Option<Vec<f64>>, ModelError> {
+            let Some(accessor) = primitive.get(&semantic) else { return Ok(None) };
+            let data = self.read(&accessor, location, label, dims)?;
+            if accessor.count() != count {
+                return Err(fail(format!("{label} has {} elements, POSITION has {count}", accessor.count())));
+            }
+            Ok(Some(data))
+        };
+        let normals = read_attribute(Semantic::Normals, "NORMAL", Dimensions::Vec3)?
+            .map(|n| n.chunks_exact(3).map(DVec3::from_slice).collect::<Vec<_>>());
+        let texcoords = read_attribute(Semantic::TexCoords(0), "TEXCOORD_0", Dimensions::Vec2)?
+            .map(|t| t.chunks_exact(2).map(DVec2::from_slice).collect::<Vec<_>>());
+        if let Some(n) = &normals {
+            self.check_finite(&n.iter().map(|x| x.is_finite()).collect::<Vec<_>>(), location, "NORMAL")?;
+        }
+        if let Some(t) = &texcoords {
+            self.check_finite(&t.iter().map(|x| x.is_finite()).collect::<Vec<_>>(), location, "TEXCOORD_0")?;
+        }
+
+        // Indices.
+        let indices: Vec<usize> = match primitive.indices() {
+            Some(accessor) => {
+                if !matches!(accessor.data_type(), DataType::U8 | DataType::U16 | DataType::U32) {
+                    return Err(fail(format!(
+                        "indices accessor {} has component type {:?}, expected an unsigned integer",
+                        accessor.index(),
+                        accessor.data_type()
+                    )));
+                }
+                let raw = self.read(&accessor, location, "indices", Dimensions::Scalar)?;
+                raw.iter()
+                    .enumerate()
+                    .map(|(position, &i)| {
+                        // Unsigned integers read exactly into f64.
+                        let index = i as u64;
+                        usize::try_from(index).ok().filter(|&i| i < count).ok_or(ModelError::IndexOutOfRange {
+                            file: file.to_string(),
+                            location: location.to_string(),
+                            position,
+                            index,
+                            vertex_count: count,
+                        })
+                    })
+                    .collect::<Result<_, _>>()?
+            }
+            None => (0..count).collect(),
+        };
+        let triangles = triangulate(primitive.mode(), &indices);
+
+        // Transform.
+        let positions: Vec<DVec3> = positions.iter().map(|&p| world.transform_point3(p)).collect();
+        let transformed_ok: Vec<bool> =
+            positions.iter().map(|p| p.is_finite() && p.as_vec3().is_finite()).collect();
+        self.check_finite(&transformed_ok, location, "POSITION after the node transform")?;
+        let linear = DMat3::from_mat4(world);
+        let det = linear.determinant();
+        let normal_matrix = (det.abs() > 1e-300).then(|| linear.inverse().transpose()).filter(|m| m.is_finite());
+
+        let face_normals = || {
+            let mut acc = vec![DVec3::ZERO; count];
+            for t in &triangles {
+                let [a, b, c] = t.map(|k| positions[k]);
+                // Mirroring transforms reverse the winding.
+                let n = (b - a).cross(c - a) * det.signum();
+                for &k in t {
+                    acc[k] += n;
+                }
+            }
+            acc
+        };
+        let normals: Vec<DVec3> = match (normals, normal_matrix) {
+            (Some(n), Some(m)) => {
+                let mut out: Vec<DVec3> = n.iter().map(|&x| m * x).collect();
+                if out.iter().any(|x| x.length_squared() == 0.0 || !x.is_finite()) {
+                    let faces = face_normals();
+                    for (o, f) in out.iter_mut().zip(faces) {
+                        if o.length_squared() == 0.0 || !o.is_finite() {
+                            *o = f;
+                        }
+                    }
+                }
+                out
+            }
+            _ => face_normals(),
+        };
+        let normals: Vec<DVec3> = normals.iter().map(|n| n.try_normalize().unwrap_or(DVec3::Z)).collect();
+
+        let uvs: Vec<DVec2> = match texcoords {
+            Some(t) => t,
+            None => planar_uvs(&positions),
+        };
+        let (tangent_u, tangent_v) = tangent_frame(&positions, &uvs, &triangles);
+
+        // Material colour, weighted by area.
+        let area: f64 = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| positions[k]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .filter(|a| a.is_finite())
+            .sum();
+        let [r, g, b, _] = primitive.material().pbr_metallic_roughness().base_color_factor();
+        let colour = DVec3::new(r.into(), g.into(), b.into());
+        if colour.is_finite() && area.is_finite() {
+            self.out.colour_sum += colour * area;
+            self.out.area_sum += area;
+        }
+
+        // Append.
+        let base = self.out.vertices.len();
+        if base + count > MAX_VERTICES {
+            return Err(ModelError::TooLarge {
+                file: file.to_string(),
+                detail: format!("more than {MAX_VERTICES} vertices"),
+            });
+        }
+        let f3 = |v: DVec3| {
+            let f = v.as_vec3();
+            if f.is_finite() { f.to_array() } else { [0.0; 3] }
+        };
+        self.out.vertices.extend((0..count).map(|k| Vertex {
+            position: positions[k].as_vec3().to_array(),
+            normal: f3(normals[k]),
+            uv: uvs[k].as_vec2().to_array(),
+            tangent_u: f3(tangent_u[k]),
+            tangent_v: f3(tangent_v[k]),
+        }));
+        // base + k < MAX_VERTICES < u32::MAX.
+        self.out.indices.extend(triangles.iter().flatten().map(|&k| (base + k) as u32));
+        Ok(())
+    }
+
+    fn check_finite(&self, ok: &[bool], location: &str, attribute: &str) -> Result<(), ModelError> {
+        match ok.iter().position(|ok| !ok) {
+            Some(vertex) => Err(ModelError::NonFinite {
+                file: self.file.to_string(),
+                location: location.to_string(),
+                attribute: attribute.to_string(),
+                vertex,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Reads an accessor as `count * dims` f64 values, bounds-checked, with sparse
+    /// substitution and normalized integers mapped to [0, 1] or [-1, 1].
+    fn read(
+        &self,
+        accessor: &::gltf::Accessor,
+        location: &str,
+        semantic: &str,
+        expected: Dimensions,
+    ) -> Result<Vec<f64>, ModelError> {
+        let oob = |detail: String| ModelError::AccessorOutOfBounds {
+            file: self.file.to_string(),
+            location: location.to_string(),
+            accessor: accessor.index(),
+            semantic: semantic.to_string(),
+            detail,
+        };
+        let fail = |detail: String| ModelError::Primitive {
+            file: self.file.to_string(),
+            location: location.to_string(),
+            detail: format!("{semantic} accessor {}: {detail}", accessor.index()),
+        };
+        if accessor.dimensions() != expected {
+            return Err(fail(format!("is {:?}, expected {expected:?}", accessor.dimensions())));
+        }
+        let dims = expected.multiplicity();
+        let count = accessor.count();
+        if count > MAX_ACCESSOR_ELEMENTS {
+            return Err(ModelError::TooLarge {
+                file: self.file.to_string(),
+                detail: format!("{location}: {semantic} accessor {} has {count} elements", accessor.index()),
+            });
+        }
+        let ty = accessor.data_type();
+        let size = ty.size();
+        let element = size * dims;
+        let mut values = vec![0.0f64; count * dims];
+        if let Some(view) = accessor.view() {
+            let stride = view.stride().unwrap_or(element);
+            if stride < element {
+                return Err(fail(format!("byteStride {stride} is smaller than an element ({element} bytes)")));
+            }
+            let bytes = self.view_bytes(&view, &oob)?;
+            let end = if count == 0 {
+                Some(accessor.offset())
+            } else {
+                (count - 1)
+                    .checked_mul(stride)
+                    .and_then(|x| x.checked_add(accessor.offset()))
+                    .and_then(|x| x.checked_add(element))
+            };
+            match end {
+                Some(end) if end <= bytes.len() => {}
+                _ => {
+                    return Err(oob(format!(
+                        "{count} elements of {element} bytes at offset {} with stride {stride} do not fit in buffer view {} ({} bytes)",
+                        accessor.offset(),
+                        view.index(),
+                        bytes.len()
+                    )))
+                }
+            }
+            for (k, slot) in values.chunks_exact_mut(dims).enumerate() {
+                let at = accessor.offset() + k * stride;
+                for (c, v) in slot.iter_mut().enumerate() {
+                    *v = component(&bytes[at + c * size..], ty, accessor.normalized());
+                }
+            }
+        }
+        if let Some(sparse) = accessor.sparse() {
+            let n = sparse.count();
+            if n > count {
+                return Err(fail(format!("has {n} sparse values but only {count} elements")));
+            }
+            let indices = sparse.indices();
+            let index_ty = match indices.index_type() {
+                ::gltf::accessor::sparse::IndexType::U8 => DataType::U8,
+                ::gltf::accessor::sparse::IndexType::U16 => DataType::U16,
+                ::gltf::accessor::sparse::IndexType::U32 => DataType::U32,
+            };
+            let index_bytes = self.view_bytes(&indices.view(), &oob)?;
+            let value_bytes = self.view_bytes(&sparse.values().view(), &oob)?;
+            let fits = |bytes: &[u8], offset: usize, each: usize| {
+                n.checked_mul(each).and_then(|x| x.checked_add(offset)).is_some_and(|end| end <= bytes.len())
+            };
+            if !fits(index_bytes, indices.offset(), index_ty.size())
+                || !fits(value_bytes, sparse.values().offset(), element)
+            {
+                return Err(oob(format!("{n} sparse indices or values do not fit in their buffer views")));
+            }
+            for k in 0..n {
+                let at = indices.offset() + k * index_ty.size();
+                let target = component(&index_bytes[at..], index_ty, false) as usize;
+                if target >= count {
+                    return Err(fail(format!("sparse index {target} is past the element count {count}")));
+                }
+                let from = sparse.values().offset() + k * element;
+                for c in 0..dims {
+                    values[target * dims + c] = component(&value_bytes[from + c * size..], ty, accessor.normalized());
+                }
+            }
+        }
+        Ok(values)
+    }
+
+    /// The bytes of a buffer view, checked against its buffer.
+    fn view_bytes<'b>(
+        &'b self,
+        view: &::gltf::buffer::View,
+        oob: &dyn Fn(String) -> ModelError,
+    ) -> Result<&'b [u8], ModelError> {
+        let buffer = view.buffer();
+        let declared = buffer.length();
+        let data = self.buffers.get(buffer.index()).map(|d| &d[..declared.min(d.len())]).unwrap_or(&[]);
+        let end = view.offset().checked_add(view.length());
+        match end {
+            Some(end) if end <= data.len() => Ok(&data[view.offset()..end]),
+            _ => Err(oob(format!(
+                "buffer view {} (bytes {} to {}) extends past the end of buffer {} ({} bytes)",
+                view.index(),
+                view.offset(),
+                view.offset().saturating_add(view.length()),
+                buffer.index(),
+                data.len()
+            ))),
+        }
+    }
+}
+
+/// One little-endian component at the start of `b` (the caller checked the length).
+fn component(b: &[u8], ty: DataType, normalized: bool) -> f64 {
+    fn take<const N: usize>(b: &[u8]) -> [u8; N] {
+        let mut out = [0u8; N];
+        for (o, i) in out.iter_mut().zip(b) {
+            *o = *i;
+        }
+        out
+    }
+    match (ty, normalized) {
+        (DataType::F32, _) => f64::from(f32::from_le_bytes(take(b))),
+        (DataType::U8, false) => f64::from(u8::from_le_bytes(take(b))),
+        (DataType::U8, true) => f64::from(u8::from_le_bytes(take(b))) / 255.0,
+        (DataType::I8, false) => f64::from(i8::from_le_bytes(take(b))),
+        (DataType::I8, true) => (f64::from(i8::from_le_bytes(take(b))) / 127.0).max(-1.0),
+        (DataType::U16, false) => f64::from(u16::from_le_bytes(take(b))),
+        (DataType::U16, true) => f64::from(u16::from_le_bytes(take(b))) / 65535.0,
+        (DataType::I16, false) => f64::from(i16::from_le_bytes(take(b))),
+        (DataType::I16, true) => (f64::from(i16::from_le_bytes(take(b))) / 32767.0).max(-1.0),
+        (DataType::U32, false) => f64::from(u32::from_le_bytes(take(b))),
+        (DataType::U32, true) => f64::from(u32::from_le_bytes(take(b))) / 4294967295.0,
+    }
+}
+
+/// Triangle list from TRIANGLES / TRIANGLE_STRIP / TRIANGLE_FAN indices; triangles
+/// with a repeated index (degenerate, e.g. strip restarts) are dropped.
+fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
+    let n = indices.len();
+    let tris: Vec<[usize; 3]> = match mode {
+        Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        Mode::TriangleStrip => (0..n.saturating_sub(2))
+            .map(|i| {
+                if i % 2 == 0 {
+                    [indices[i], indices[i + 1], indices[i + 2]]
+                } else {
+                    [indices[i + 1], indices[i], indices[i + 2]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (1..n.saturating_sub(1)).map(|i| [indices[i], indices[i + 1], indices[0]]).collect(),
+        _ => Vec::new(),
+    };
+    tris.into_iter().filter(|[a, b, c]| a != b && b != c && a != c).collect()
+}
+
+/// Planar projection on the two largest axes of the bounding box, scaled by the
+/// largest extent.
+fn planar_uvs(positions: &[DVec3]) -> Vec<DVec2> {
+    let (lo, hi) = positions
+        .iter()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    let extent = (hi - lo).to_array();
+    let mut axes = [0usize, 1, 2];
+    axes.sort_by(|&a, &b| extent[b].total_cmp(&extent[a]));
+    let scale = if extent[axes[0]] > 0.0 && extent[axes[0]].is_finite() { 1.0 / extent[axes[0]] } else { 1.0 };
+    let (lo, a, b) = (lo.to_array(), axes[0], axes[1]);
+    positions
+        .iter()
+        .map(|p| {
+            let p = p.to_array();
+            let uv = DVec2::new((p[a] - lo[a]) * scale, (p[b] - lo[b]) * scale);
+            if uv.is_finite() { uv } else { DVec2::ZERO }
+        })
+        .collect()
+}
+
+/// Per-vertex dP/du and dP/dv: each triangle's solution of
+/// `[e1 e2] = [dP/du dP/dv] [[du1 du2] [dv1 dv2]]`, averaged with the triangle's UV
+/// area as weight. Triangles with a (near) singular UV mapping are left out.
+fn tangent_frame(positions: &[DVec3], uvs: &[DVec2], triangles: &[[usize; 3]]) -> (Vec<DVec3>, Vec<DVec3>) {
+    let n = positions.len();
+    let (mut su, mut sv, mut sw) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n], vec![0.0f64; n]);
+    for t in triangles {
+        let [p0, p1, p2] = t.map(|k| positions[k]);
+        let [t0, t1, t2] = t.map(|k| uvs[k]);
+        let (e1, e2, d1, d2) = (p1 - p0, p2 - p0, t1 - t0, t2 - t0);
+        let det = d1.x * d2.y - d2.x * d1.y;
+        let scale = (d1.x.abs() + d2.x.abs()) * (d1.y.abs() + d2.y.abs());
+        if !(det.abs() > 1e-9 * scale && det.abs() > 1e-300) {
+            continue;
+        }
+        // Weighted by |det|: w * dP/du = sign(det) (e1 dv2 - e2 dv1).
+        let s = det.signum();
+        let du = (e1 * d2.y - e2 * d1.y) * s;
+        let dv = (e2 * d1.x - e1 * d2.x) * s;
+        if !(du.is_finite() && dv.is_finite()) {
+            continue;
+        }
+        for &k in t {
+            su[k] += du;
+            sv[k] += dv;
+            sw[k] += det.abs();
+        }
+    }
+    let finish = |s: Vec<DVec3>| -> Vec<DVec3> {
+        s.into_iter()
+            .zip(&sw)
+            .map(|(v, &w)| if w > 0.0 { v / w } else { DVec3::ZERO })
+            .map(|v| if v.is_finite() { v } else { DVec3::ZERO })
+            .collect()
+    };
+    (finish(su), finish(sv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tangent_frame_of_a_mapped_quad() {
+        // P = (2u, 3v, 0) over two triangles.
+        let positions = [DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 3.0, 0.0), DVec3::new(2.0, 3.0, 0.0)];
+        let uvs = [DVec2::ZERO, DVec2::X, DVec2::Y, DVec2::ONE];
+        let (tu, tv) = tangent_frame(&positions, &uvs, &[[0, 1, 2], [2, 1, 3]]);
+        for k in 0..4 {
+            assert!((tu[k] - DVec3::new(2.0, 0.0, 0.0)).length() < 1e-12, "{tu:?}");
+            assert!((tv[k] - DVec3::new(0.0, 3.0, 0.0)).length() < 1e-12, "{tv:?}");
+        }
+        // Degenerate UVs: zero, not NaN.
+        let (tu, tv) = tangent_frame(&positions, &[DVec2::ZERO; 4], &[[0, 1, 2]]);
+        assert!(tu.iter().chain(&tv).all(|v| *v == DVec3::ZERO));
+    }
+
+    #[test]
+    fn strips_and_fans() {
+        assert_eq!(triangulate(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
+        assert_eq!(triangulate(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[1, 2, 0], [2, 3, 0]]);
+        assert_eq!(triangulate(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
+        assert_eq!(triangulate(Mode::TriangleStrip, &[0, 1, 1, 2]), Vec::<[usize; 3]>::new());
+        assert!(triangulate(Mode::TriangleStrip, &[0]).is_empty());
+    }
+
+    #[test]
+    fn glb_container_errors() {
+        assert!(split_glb(b"glTF").unwrap_err().contains("truncated GLB"));
+        assert!(split_glb(b"glTX\x02\0\0\0\x0c\0\0\0").unwrap_err().contains("bad magic"));
+        assert!(split_glb(b"glTF\x01\0\0\0\x0c\0\0\0").unwrap_err().contains("version 1"));
+        assert!(split_glb(b"glTF\x02\0\0\0\x04\0\0\0").unwrap_err().contains("shorter than the header"));
+        assert!(split_glb(b"glTF\x02\0\0\0\x0c\0\0\0").unwrap_err().contains("no JSON chunk"));
+        let mut glb = b"glTF\x02\0\0\0\x18\0\0\0\xff\xff\xff\xffJSON".to_vec();
+        glb.extend_from_slice(b"{}  ");
+        assert!(split_glb(&glb).unwrap_err().contains("chunk 0"));
+        assert_eq!(percent_decode("a%20b.bin").as_deref(), Some("a b.bin"));
+        assert_eq!(percent_decode("%FF"), None);
+        assert_eq!(percent_decode("100%").as_deref(), Some("100%"));
+    }
+}
