@@ -12,7 +12,7 @@ mod pass;
 mod renderer;
 
 pub use pass::{HatchCoverageIo, HatchIo, HatchPass};
-pub use renderer::{Draw, Frame, FrameTimings, Renderer};
+pub use renderer::{Draw, Frame, FrameTimings, Hatcher, Prepared, Renderer};
 
 use glam::DMat4;
 

@@ -62,13 +62,13 @@ struct StyleResources {
     layers: Buffer,
 }
 
-/// Owns a headless target and everything needed to hatch a mesh into it.
-pub struct Renderer {
-    target: RenderTarget,
-    submitter: Submitter,
-    timer: GpuTimer,
+/// Everything needed to hatch meshes, for any target: style resources, the
+/// coverage texture and the pipelines, with the "skip what the scene does not need"
+/// rules. It records into the caller's command buffer; [`Renderer`] wraps it with a
+/// headless target, and the viewer with a swapchain.
+pub struct Hatcher {
     frame: Buffer,
-    passes: Vec<HatchPass>,
+    passes: Vec<(vk::Format, HatchPass)>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
     coverage: Option<(CoverageDesc, CoverageTexture)>,
@@ -76,28 +76,24 @@ pub struct Renderer {
     stroke_textures: Vec<StrokeTexture>,
 }
 
-const REGION_BUILD: u32 = 0;
-const REGION_COMPACT: u32 = 1;
-const REGION_HATCH: u32 = 2;
+/// What [`Hatcher::prepare`] decided for one frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Prepared {
+    /// The coverage passes must be recorded this frame.
+    pub rebuild_coverage: bool,
+    path: ShadingPath,
+    pass: usize,
+}
 
-impl Renderer {
-    /// A renderer for `width` x `height` images.
-    pub fn new(ctx: &Context, width: u32, height: u32) -> Result<Self> {
-        let target = ctx.scoped(RenderTarget::new(ctx, width, height, "hatch target")?);
-        let submitter = ctx.scoped(Submitter::new(ctx, "renderer")?);
-        let timer = ctx.scoped(GpuTimer::new(ctx, 3, "renderer timer")?);
+impl Hatcher {
+    /// Creates the per-frame parameter buffer; everything else is made on demand.
+    pub fn new(ctx: &Context) -> Result<Self> {
         let frame = Buffer::new(
             ctx,
-            &BufferDesc::upload(
-                std::mem::size_of::<HatchFrame>() as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-            ),
+            &BufferDesc::upload(std::mem::size_of::<HatchFrame>() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
             "hatch frame",
         )?;
         Ok(Self {
-            target: crate::gpu::Scoped::into_inner(target),
-            submitter: crate::gpu::Scoped::into_inner(submitter),
-            timer: crate::gpu::Scoped::into_inner(timer),
             frame,
             passes: Vec::new(),
             coverage_passes: None,
@@ -123,21 +119,12 @@ impl Renderer {
             return Ok(());
         }
         style.validate()?;
-        let textures = style
-            .layers
-            .iter()
-            .map(|l| StrokeTexture::load(&l.stroke))
-            .collect::<Result<Vec<_>>>()?;
+        let textures = style.layers.iter().map(|l| StrokeTexture::load(&l.stroke)).collect::<Result<Vec<_>>>()?;
         let sets: Vec<_> = style.layers.iter().map(|l| l.seeds.clone()).collect();
         let seeds = ctx.scoped(SeedBuffers::new(ctx, &PackedSeeds::new(&sets))?);
         let strokes = ctx.scoped(StrokeArray::new(ctx, &textures)?);
         let layers: Vec<HatchLayer> = layer_params(style);
-        let layers = Buffer::with_data(
-            ctx,
-            &layers,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            "hatch layers",
-        )?;
+        let layers = Buffer::with_data(ctx, &layers, vk::BufferUsageFlags::STORAGE_BUFFER, "hatch layers")?;
         if let Some(old) = self.style.take() {
             old.seeds.destroy(ctx);
             old.strokes.destroy(ctx);
@@ -158,12 +145,7 @@ impl Renderer {
     }
 
     /// Returns true if the coverage texture must be (re)built this frame.
-    fn prepare_coverage(
-        &mut self,
-        ctx: &Context,
-        style: &Style,
-        desc: &CoverageDesc,
-    ) -> Result<bool> {
+    fn prepare_coverage(&mut self, ctx: &Context, style: &Style, desc: &CoverageDesc) -> Result<bool> {
         if self.coverage_passes.is_none() {
             let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
             let compact = CoverageCompactPass::new(ctx)?;
@@ -180,59 +162,73 @@ impl Renderer {
         Ok(true)
     }
 
-    fn pass(&mut self, ctx: &Context, path: ShadingPath) -> Result<usize> {
-        if let Some(i) = self.passes.iter().position(|p| p.path == path) {
-            return Ok(i);
-        }
-        self.passes.push(HatchPass::new(
-            ctx,
-            path,
-            target::COLOR_FORMAT,
-            target::DEPTH_FORMAT,
-        )?);
-        Ok(self.passes.len() - 1)
-    }
-
-    /// Renders `draw` with `style`. Style resources are rebuilt only when the style
-    /// changed; the coverage texture only when the style or its parameters changed,
-    /// and never on the brute-force path.
-    pub fn render(
+    /// Gets ready to record a frame: (re)builds the style resources if the style
+    /// changed, plans a coverage rebuild if the style or its parameters changed (never
+    /// on the brute-force path), makes the pipeline for `color_format`, and writes
+    /// the frame parameters. The GPU must be done with the previous frame.
+    pub fn prepare(
         &mut self,
         ctx: &Context,
         draw: &Draw<'_>,
         style: &Style,
         camera: &Camera,
         settings: &HatchSettings,
-    ) -> Result<Frame> {
-        let extent = self.target.extent();
-        if (camera.width, camera.height) != (extent.width, extent.height) {
-            return Err(Error::invalid(
-                "camera viewport",
-                format!(
-                    "{}x{} differs from the target's {}x{}",
-                    camera.width, camera.height, extent.width, extent.height
-                ),
-            ));
-        }
+        color_format: vk::Format,
+    ) -> Result<Prepared> {
         self.prepare_style(ctx, style)?;
-        let rebuild = match settings.path {
+        let rebuild_coverage = match settings.path {
             ShadingPath::Coverage => self.prepare_coverage(ctx, style, &settings.coverage)?,
             ShadingPath::BruteForce => false,
         };
-        let pass_index = self.pass(ctx, settings.path)?;
-        self.frame.write(
-            0,
-            bytemuck::bytes_of(&frame_params(
-                camera,
-                draw.model,
-                draw.uv_origin,
-                style,
-                settings,
-            )),
-        )?;
+        let pass = match self.passes.iter().position(|(f, p)| *f == color_format && p.path == settings.path) {
+            Some(i) => i,
+            None => {
+                let pass = HatchPass::new(ctx, settings.path, color_format, target::DEPTH_FORMAT)?;
+                self.passes.push((color_format, pass));
+                self.passes.len() - 1
+            }
+        };
+        self.frame.write(0, bytemuck::bytes_of(&frame_params(camera, draw.model, draw.uv_origin, style, settings)))?;
+        Ok(Prepared { rebuild_coverage, path: settings.path, pass })
+    }
 
-        let res = self.style.as_ref().expect("prepared above");
-        let coverage = match settings.path {
+    /// Records the coverage passes if `prepared` asks for them (regions 0 and 1 of
+    /// `timer`), with the barriers before and after.
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; `prepared` must come from the
+    /// last [`Hatcher::prepare`] on this hatcher.
+    pub unsafe fn record_coverage(&mut self, ctx: &Context, cmd: vk::CommandBuffer, prepared: &Prepared, timer: Option<&GpuTimer>) {
+        let (Some(res), Some((_, tex)), Some((build, compact))) = (&self.style, &self.coverage, &self.coverage_passes) else {
+            return;
+        };
+        if !prepared.rebuild_coverage {
+            return;
+        }
+        let device = ctx.device();
+        // SAFETY: guaranteed by the caller; earlier frames' fragment reads of the
+        // coverage finish before the build overwrites it.
+        unsafe {
+            barrier::memory_barrier(
+                device,
+                cmd,
+                Access::FRAGMENT_READ,
+                Access { stage: vk::PipelineStageFlags2::ALL_TRANSFER, access: vk::AccessFlags2::NONE },
+            );
+            tex.record(ctx, cmd, &res.seeds, build, compact, timer);
+        }
+        self.coverage_builds += 1;
+    }
+
+    /// Records the hatching draw.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside dynamic rendering to a color attachment of
+    /// the format given to [`Hatcher::prepare`] and a `DEPTH_FORMAT` depth
+    /// attachment, viewport and scissor set; `draw.mesh` must be live.
+    pub unsafe fn record_draw(&self, ctx: &Context, cmd: vk::CommandBuffer, prepared: &Prepared, draw: &Draw<'_>) -> Result<()> {
+        let res = self.style.as_ref().ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
+        let coverage = match prepared.path {
             ShadingPath::Coverage => self.coverage.as_ref().map(|(_, t)| t),
             ShadingPath::BruteForce => None,
         };
@@ -243,71 +239,18 @@ impl Renderer {
             seed_strings: res.seeds.strings.raw,
             strokes: res.strokes.image.view,
             sampler: res.strokes.sampler,
-            coverage: coverage.map(|t| HatchCoverageIo {
-                layers: t.layers.raw,
-                masks: t.masks.raw,
-                lists: t.lists.raw,
-            }),
+            coverage: coverage.map(|t| HatchCoverageIo { layers: t.layers.raw, masks: t.masks.raw, lists: t.lists.raw }),
             vertices: draw.mesh.vertices.raw,
             indices: draw.mesh.indices.raw,
             index_count: draw.mesh.index_count,
         };
-        let pass = &self.passes[pass_index];
-        let (timer, target) = (&self.timer, &self.target);
-        let passes = self.coverage_passes.as_ref();
-        self.submitter.run(ctx, |cmd| {
-            let device = ctx.device();
-            // SAFETY: `cmd` is recording; every resource is live and owned by this
-            // renderer or the caller's mesh; the barriers order coverage writes
-            // before the fragment reads and the attachments before the readback.
-            unsafe {
-                timer.reset(device, cmd);
-                if let (true, Some(tex), Some((build, compact))) = (rebuild, coverage, passes) {
-                    // Earlier frames' fragment reads of the coverage must finish
-                    // before the build overwrites it.
-                    barrier::memory_barrier(
-                        device,
-                        cmd,
-                        Access::FRAGMENT_READ,
-                        Access {
-                            stage: vk::PipelineStageFlags2::ALL_TRANSFER,
-                            access: vk::AccessFlags2::NONE,
-                        },
-                    );
-                    tex.record(ctx, cmd, &res.seeds, build, compact, Some(timer));
-                }
-                timer.begin(device, cmd, REGION_HATCH);
-                target.begin_rendering(ctx, cmd, [1.0; 4]);
-                pass.record(ctx, cmd, &io)?;
-                device.cmd_end_rendering(cmd);
-                timer.end(device, cmd, REGION_HATCH);
-                target.record_readback(ctx, cmd);
-            }
-            Ok(())
-        })?;
-        if rebuild {
-            self.coverage_builds += 1;
-        }
-        let hatch_ms = self.timer.read_ms(ctx, REGION_HATCH, 1)?[0];
-        let coverage_ms = if rebuild {
-            Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?)
-        } else {
-            None
-        };
-        Ok(Frame {
-            image: self.target.read_image()?,
-            timings: FrameTimings {
-                coverage_build_ms: coverage_ms.as_ref().map(|t| t[REGION_BUILD as usize]),
-                coverage_compact_ms: coverage_ms.as_ref().map(|t| t[REGION_COMPACT as usize]),
-                hatch_ms,
-            },
-            coverage_rebuilt: rebuild,
-        })
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.passes[prepared.pass].1.record(ctx, cmd, &io) }
     }
 
     /// Destroys everything.
     pub fn destroy(self, ctx: &Context) {
-        for p in self.passes {
+        for (_, p) in self.passes {
             p.destroy(ctx);
         }
         if let Some((b, c)) = self.coverage_passes {
@@ -323,10 +266,103 @@ impl Renderer {
             s.layers.destroy(ctx);
         }
         self.frame.destroy(ctx);
+    }
+}
+
+/// A headless [`Hatcher`]: renders into its own target and reads the image back.
+pub struct Renderer {
+    target: RenderTarget,
+    submitter: Submitter,
+    timer: GpuTimer,
+    hatcher: Hatcher,
+}
+
+const REGION_BUILD: u32 = 0;
+const REGION_COMPACT: u32 = 1;
+const REGION_HATCH: u32 = 2;
+
+impl Renderer {
+    /// A renderer for `width` x `height` images.
+    pub fn new(ctx: &Context, width: u32, height: u32) -> Result<Self> {
+        let target = ctx.scoped(RenderTarget::new(ctx, width, height, "hatch target")?);
+        let submitter = ctx.scoped(Submitter::new(ctx, "renderer")?);
+        let timer = ctx.scoped(GpuTimer::new(ctx, 3, "renderer timer")?);
+        let hatcher = Hatcher::new(ctx)?;
+        Ok(Self {
+            target: crate::gpu::Scoped::into_inner(target),
+            submitter: crate::gpu::Scoped::into_inner(submitter),
+            timer: crate::gpu::Scoped::into_inner(timer),
+            hatcher,
+        })
+    }
+
+    /// How many times the coverage passes have been recorded.
+    pub fn coverage_builds(&self) -> u64 {
+        self.hatcher.coverage_builds()
+    }
+
+    /// The stroke textures of the current style (what the GPU samples).
+    pub fn stroke_textures(&self) -> &[StrokeTexture] {
+        self.hatcher.stroke_textures()
+    }
+
+    /// Renders `draw` with `style` (see [`Hatcher::prepare`] for what is rebuilt
+    /// when) and reads the image back.
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        draw: &Draw<'_>,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<Frame> {
+        let extent = self.target.extent();
+        if (camera.width, camera.height) != (extent.width, extent.height) {
+            return Err(Error::invalid(
+                "camera viewport",
+                format!("{}x{} differs from the target's {}x{}", camera.width, camera.height, extent.width, extent.height),
+            ));
+        }
+        let prepared = self.hatcher.prepare(ctx, draw, style, camera, settings, target::COLOR_FORMAT)?;
+        let (timer, target, hatcher) = (&self.timer, &self.target, &mut self.hatcher);
+        self.submitter.run(ctx, |cmd| {
+            let device = ctx.device();
+            // SAFETY: `cmd` is recording; every resource is live and owned by this
+            // renderer or the caller's mesh; the coverage passes end with a barrier
+            // to fragment reads, and the readback orders the attachment writes.
+            unsafe {
+                timer.reset(device, cmd);
+                hatcher.record_coverage(ctx, cmd, &prepared, Some(timer));
+                timer.begin(device, cmd, REGION_HATCH);
+                target.begin_rendering(ctx, cmd, [1.0; 4]);
+                hatcher.record_draw(ctx, cmd, &prepared, draw)?;
+                device.cmd_end_rendering(cmd);
+                timer.end(device, cmd, REGION_HATCH);
+                target.record_readback(ctx, cmd);
+            }
+            Ok(())
+        })?;
+        let rebuild = prepared.rebuild_coverage;
+        let hatch_ms = self.timer.read_ms(ctx, REGION_HATCH, 1)?[0];
+        let coverage_ms = if rebuild { Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?) } else { None };
+        Ok(Frame {
+            image: self.target.read_image()?,
+            timings: FrameTimings {
+                coverage_build_ms: coverage_ms.as_ref().map(|t| t[REGION_BUILD as usize]),
+                coverage_compact_ms: coverage_ms.as_ref().map(|t| t[REGION_COMPACT as usize]),
+                hatch_ms,
+            },
+            coverage_rebuilt: rebuild,
+        })
+    }
+
+    /// Destroys everything.
+    pub fn destroy(self, ctx: &Context) {
+        self.hatcher.destroy(ctx);
         self.timer.destroy(ctx);
         self.submitter.destroy(ctx);
         self.target.destroy(ctx);
     }
 }
 
-crate::gpu::scoped::impl_destroy!(Renderer);
+crate::gpu::scoped::impl_destroy!(Renderer, Hatcher);

@@ -60,17 +60,28 @@ const MAX_VERTICES: usize = 1 << 28;
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
-    let is_glb = bytes.starts_with(b"glTF")
-        || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
-    let (json, bin) = if is_glb {
-        split_glb(&bytes).map_err(|detail| ModelError::Malformed { file: file.clone(), detail })?
-    } else {
-        (&bytes[..], None)
-    };
-    let doc = parse_document(&file, json)?;
+    let glb_extension = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     let base = path.parent().unwrap_or_else(|| Path::new("."));
-    let buffers = load_buffers(&file, &doc, base, bin)?;
-    Loader { file: &file, buffers: &buffers, options, out: Output::default() }.run(&doc)
+    load_bytes(&file, &bytes, glb_extension, base, options)
+}
+
+/// [`load`] on the file's contents; `file` names it in errors, `base` is the folder
+/// that relative buffer URIs are resolved against.
+pub(crate) fn load_bytes(
+    file: &str,
+    bytes: &[u8],
+    glb_extension: bool,
+    base: &Path,
+    options: &LoadOptions,
+) -> Result<Model, ModelError> {
+    let (json, bin) = if bytes.starts_with(b"glTF") || glb_extension {
+        split_glb(bytes).map_err(|detail| ModelError::Malformed { file: file.to_string(), detail })?
+    } else {
+        (bytes, None)
+    };
+    let doc = parse_document(file, json)?;
+    let buffers = load_buffers(file, &doc, base, bin)?;
+    Loader { file, buffers: &buffers, options, out: Output::default() }.run(&doc)
 }
 
 /// Splits a GLB container into its JSON chunk and optional BIN chunk.
@@ -147,6 +158,19 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
         }
     }
     let root: ::gltf::json::Root = serde_json::from_value(value).map_err(|e| invalid(e.to_string()))?;
+    // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive.attributes.get(&::gltf::json::validation::Checked::Valid(Semantic::Positions));
+            if let Some(index) = position.filter(|i| i.value() >= root.accessors.len()) {
+                return Err(invalid(format!(
+                    "meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist ({} accessors)",
+                    index.value(),
+                    root.accessors.len()
+                )));
+            }
+        }
+    }
     ::gltf::Document::from_json(root).map_err(|e| match e {
         ::gltf::Error::Validation(errors) => {
             let mut text: Vec<String> = errors.iter().take(8).map(|(path, err)| format!("{path}: {err}")).collect();
@@ -350,7 +374,7 @@ impl Loader<'_> {
         let positions: Vec<DVec3> = positions.chunks_exact(3).map(DVec3::from_slice).collect();
         self.check_finite(&positions.iter().map(|p| p.is_finite()).collect::<Vec<_>>(), location, "POSITION")?;
 
-        let mut read_attribute = |semantic: Semantic, label: &str, dims: Dimensions| -> Result<Option<Vec<f64>>, ModelError> {
+        let read_attribute = |semantic: Semantic, label: &str, dims: Dimensions| -> Result<Option<Vec<f64>>, ModelError> {
             let Some(accessor) = primitive.get(&semantic) else { return Ok(None) };
             let data = self.read(&accessor, location, label, dims)?;
             if accessor.count() != count {
