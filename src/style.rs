@@ -146,7 +146,13 @@ pub struct StyleLook {
 impl Default for StyleLook {
     fn default() -> Self {
         let s = crate::hatch::HatchSettings::default();
-        Self { tone_fade: s.tone_fade, lod_fade: s.lod_fade, modulate: s.modulate, light_dir: s.light_dir, ambient: s.ambient }
+        Self {
+            tone_fade: s.tone_fade,
+            lod_fade: s.lod_fade,
+            modulate: s.modulate,
+            light_dir: s.light_dir,
+            ambient: s.ambient,
+        }
     }
 }
 
@@ -166,7 +172,10 @@ impl Preset {
     pub fn style(self, seeds_per_layer: u64, rng_seed: u64) -> Result<(Style, StyleLook)> {
         use crate::hatch::Fade;
         match self {
-            Preset::Pencil => Ok((Style::cross_hatch(seeds_per_layer, 4, rng_seed)?, StyleLook::default())),
+            Preset::Pencil => Ok((
+                Style::cross_hatch(seeds_per_layer, 4, rng_seed)?,
+                StyleLook::default(),
+            )),
             Preset::Ink => {
                 let mut style = Style::cross_hatch(seeds_per_layer, 4, rng_seed)?;
                 style.density = 1.0 / 112.0;
@@ -174,7 +183,14 @@ impl Preset {
                     l.stroke_px = [40.0, 2.0];
                 }
                 style.validate()?;
-                Ok((style, StyleLook { tone_fade: Fade::Sequential, lod_fade: Fade::Sequential, ..StyleLook::default() }))
+                Ok((
+                    style,
+                    StyleLook {
+                        tone_fade: Fade::Sequential,
+                        lod_fade: Fade::Sequential,
+                        ..StyleLook::default()
+                    },
+                ))
             }
             Preset::Sparse => {
                 let mut style = Style::cross_hatch(16, 2, rng_seed)?;
@@ -232,29 +248,49 @@ impl Style {
     /// field. Relative stroke PNG paths are relative to the file.
     pub fn from_file(path: &std::path::Path) -> Result<(Style, StyleLook)> {
         let where_ = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: where_.clone(), source })?;
-        let file: StyleFile = serde_json::from_str(&text).map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: where_.clone(),
+            source,
+        })?;
+        let file: StyleFile = serde_json::from_str(&text)
+            .map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
         let dir = path.parent().unwrap_or(std::path::Path::new("."));
         let mut layers = Vec::with_capacity(file.layers.len());
         for (i, l) in file.layers.iter().enumerate() {
             let field = |f: &str| format!("style file {where_}: layers[{i}].{f}");
-            let order = seeds::order_for_count(l.seeds).map_err(|e| Error::invalid(field("seeds"), e.to_string()))?;
-            let (set, _) = seeds::select_best(order, l.candidates, l.rng_seed.unwrap_or(i as u64 + 1))
-                .map_err(|e| Error::invalid(field("candidates"), e.to_string()))?;
+            let order = seeds::order_for_count(l.seeds)
+                .map_err(|e| Error::invalid(field("seeds"), e.to_string()))?;
+            let (set, _) =
+                seeds::select_best(order, l.candidates, l.rng_seed.unwrap_or(i as u64 + 1))
+                    .map_err(|e| Error::invalid(field("candidates"), e.to_string()))?;
             let stroke = match l.stroke.as_deref() {
                 None | Some("pencil") => StrokeSource::Pencil,
                 Some(p) => {
                     let full = dir.join(p);
                     if !full.is_file() {
-                        return Err(Error::invalid(field("stroke"), format!("{} is not a readable PNG file", full.display())));
+                        return Err(Error::invalid(
+                            field("stroke"),
+                            format!("{} is not a readable PNG file", full.display()),
+                        ));
                     }
                     StrokeSource::Png(full)
                 }
             };
-            layers.push(LayerStyle { seeds: set, angle_deg: l.angle_deg, stroke_px: l.stroke_px, tone_range: l.tone_range, stroke });
+            layers.push(LayerStyle {
+                seeds: set,
+                angle_deg: l.angle_deg,
+                stroke_px: l.stroke_px,
+                tone_range: l.tone_range,
+                stroke,
+            });
         }
-        let style = Style { density: file.density, layers };
-        style.validate().map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
+        let style = Style {
+            density: file.density,
+            layers,
+        };
+        style
+            .validate()
+            .map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
         let d = StyleLook::default();
         let look = StyleLook {
             tone_fade: file.tone_fade.unwrap_or(d.tone_fade),
@@ -264,7 +300,10 @@ impl Style {
             ambient: file.ambient.unwrap_or(d.ambient),
         };
         if !(0.0..=1.0).contains(&look.ambient) {
-            return Err(Error::invalid(format!("style file {where_}: ambient"), format!("{} is outside 0..=1", look.ambient)));
+            return Err(Error::invalid(
+                format!("style file {where_}: ambient"),
+                format!("{} is outside 0..=1", look.ambient),
+            ));
         }
         Ok((style, look))
     }

@@ -9,7 +9,11 @@ mod host_engine;
 fn host_engine_example_is_validation_clean() {
     let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("host_engine.png");
     let messages = host_engine::run(&out).expect("the example runs");
-    assert!(messages.is_empty(), "validation messages:\n{}", messages.join("\n"));
+    assert!(
+        messages.is_empty(),
+        "validation messages:\n{}",
+        messages.join("\n")
+    );
     let img = image::open(&out).expect("a PNG").to_rgba8();
     // Hatching happened between the host's clear and its overlay.
     let dark = img.pixels().filter(|p| p.0[0] < 100).count();

@@ -111,6 +111,7 @@ fn unknown_device_name_is_a_clear_error() {
     let desc = ContextDesc {
         validation: true,
         device: Some("no-such-gpu-xyz".into()),
+        ..ContextDesc::from_env()
     };
     let err = Context::new(&desc).err().expect("no device should match");
     let text = err.to_string();

@@ -4,6 +4,7 @@ mod coverage;
 mod render;
 mod seeds;
 mod selftest;
+mod view;
 
 use anyhow::Context as _;
 use clap::{Args, Parser, Subcommand};
@@ -55,6 +56,10 @@ enum Command {
     /// Build the coverage textures (which seeds touch each texel of seed space) on
     /// the GPU and report list lengths, memory and build time; heat map and JSON.
     Coverage(coverage::CoverageArgs),
+    /// Open an interactive window: orbit and zoom (without limit) the teapot or a
+    /// glTF model, switch presets, layers, seeds, fading and brute force vs
+    /// coverage with keys; the title shows each pass's GPU time.
+    View(view::ViewArgs),
     /// Build the self-similar seed sets (quaternary de Bruijn sequences), print
     /// them with their quality scores, and optionally write JSON or a figure.
     Seeds(seeds::SeedsArgs),
@@ -67,6 +72,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Selftest(args) => selftest::run(&cli.gpu, args),
         Command::Seeds(args) => seeds::run(args),
         Command::Coverage(args) => coverage::run(&cli.gpu, args),
+        Command::View(args) => view::run(&cli.gpu, args),
     }
 }
 

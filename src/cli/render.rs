@@ -148,15 +148,23 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let camera = view.camera(args.width, args.height);
     let mesh = ctx.scoped(GpuMesh::new(&ctx, &view.mesh(), "plane")?);
     let mut renderer = ctx.scoped(Renderer::new(&ctx, args.width, args.height)?);
-    let draw = Draw { mesh: &mesh, model: DMat4::IDENTITY, uv_origin: view.uv_origin() };
-    let mut frame = renderer.render(&ctx, &draw, &style, &camera, &settings).context("rendering failed")?;
+    let draw = Draw {
+        mesh: &mesh,
+        model: DMat4::IDENTITY,
+        uv_origin: view.uv_origin(),
+    };
+    let mut frame = renderer
+        .render(&ctx, &draw, &style, &camera, &settings)
+        .context("rendering failed")?;
     let first = frame.timings;
     let mut hatch_ms = vec![frame.timings.hatch_ms];
     if args.repeat > 1 {
         hatch_ms.clear();
         let bar = indicatif::ProgressBar::new(u64::from(args.repeat - 1));
         for _ in 1..args.repeat {
-            frame = renderer.render(&ctx, &draw, &style, &camera, &settings).context("rendering failed")?;
+            frame = renderer
+                .render(&ctx, &draw, &style, &camera, &settings)
+                .context("rendering failed")?;
             hatch_ms.push(frame.timings.hatch_ms);
             bar.inc(1);
         }

@@ -39,7 +39,11 @@ impl Requirements {
 
     /// Checks a physical device; returns what it lacks (empty if it is usable)
     /// and the queue family to use.
-    fn check(instance: &ash::Instance, physical: vk::PhysicalDevice) -> (Vec<String>, Option<u32>) {
+    fn check(
+        instance: &ash::Instance,
+        physical: vk::PhysicalDevice,
+        extra: &[&CStr],
+    ) -> (Vec<String>, Option<u32>) {
         let mut missing = Vec::new();
         // SAFETY: `physical` was enumerated from `instance`.
         let props = unsafe { instance.get_physical_device_properties(physical) };
@@ -54,7 +58,7 @@ impl Requirements {
         // SAFETY: as above.
         let available =
             unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
-        for wanted in Self::DEVICE_EXTENSIONS {
+        for wanted in Self::DEVICE_EXTENSIONS.iter().chain(extra) {
             if !available
                 .iter()
                 .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == *wanted))
@@ -95,6 +99,11 @@ pub struct ContextDesc {
     /// Pick the first device whose name contains this (case-insensitive); `None`
     /// takes the first device that meets the [`Requirements`].
     pub device: Option<String>,
+    /// Extra instance extensions to enable if the loader offers them (for example
+    /// the window-system surface extensions of a viewer); missing ones are skipped.
+    pub optional_instance_extensions: Vec<&'static CStr>,
+    /// Extra device extensions the device must have (for example the swapchain).
+    pub device_extensions: Vec<&'static CStr>,
 }
 
 impl ContextDesc {
@@ -103,6 +112,8 @@ impl ContextDesc {
         Self {
             validation: std::env::var(VALIDATION_ENV).is_ok_and(|v| v == "1"),
             device: std::env::var(DEVICE_ENV).ok().filter(|s| !s.is_empty()),
+            optional_instance_extensions: Vec::new(),
+            device_extensions: Vec::new(),
         }
     }
 
@@ -130,8 +141,9 @@ pub struct DeviceInfo {
 
 /// The instance-level objects a context owns only when it created them.
 struct OwnedInstance {
-    _entry: ash::Entry,
+    entry: ash::Entry,
     messenger: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    enabled_extensions: Vec<&'static CStr>,
 }
 
 /// Instance, device, one queue and a memory allocator.
@@ -182,6 +194,18 @@ impl Context {
         let mut ext_names = Vec::new();
         if has_debug_utils {
             ext_names.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let offered = |name: &CStr| {
+            extensions
+                .iter()
+                .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name))
+        };
+        let mut enabled_optional = Vec::new();
+        for &name in &desc.optional_instance_extensions {
+            if offered(name) {
+                ext_names.push(name.as_ptr());
+                enabled_optional.push(name);
+            }
         }
         if desc.validation {
             layer_names.push(VALIDATION_LAYER.as_ptr());
@@ -243,8 +267,9 @@ impl Context {
             None
         };
         let owned = OwnedInstance {
-            _entry: entry,
+            entry,
             messenger,
+            enabled_extensions: enabled_optional,
         };
 
         match Self::create_device(&instance, desc) {
@@ -298,7 +323,8 @@ impl Context {
                     continue;
                 }
             }
-            let (missing, family) = Requirements::check(instance, physical);
+            let (missing, family) =
+                Requirements::check(instance, physical, &desc.device_extensions);
             let Some(family) = family.filter(|_| missing.is_empty()) else {
                 report.push(format!("{name}: lacks {}", missing.join(", ")));
                 continue;
@@ -310,6 +336,7 @@ impl Context {
             let mut f13 = Requirements::features13();
             let exts: Vec<_> = Requirements::DEVICE_EXTENSIONS
                 .iter()
+                .chain(&desc.device_extensions)
                 .map(|e| e.as_ptr())
                 .collect();
             let info = vk::DeviceCreateInfo::default()
@@ -345,7 +372,7 @@ impl Context {
         debug_utils_enabled: bool,
     ) -> Result<Self> {
         let _ = entry; // Only the instance's function table is needed; kept for symmetry with `new`.
-        let (missing, _) = Requirements::check(&instance, physical);
+        let (missing, _) = Requirements::check(&instance, physical, &[]);
         if !missing.is_empty() {
             return Err(Error::NoSuitableDevice(format!(
                 "the host's device lacks {}",
@@ -454,6 +481,18 @@ impl Context {
     pub fn info(&self) -> &DeviceInfo {
         &self.info
     }
+    /// The loader entry points (owning contexts only).
+    pub fn entry(&self) -> Option<&ash::Entry> {
+        self.owned.as_ref().map(|o| &o.entry)
+    }
+
+    /// Whether an optional instance extension of [`ContextDesc`] was enabled.
+    pub fn instance_extension_enabled(&self, name: &CStr) -> bool {
+        self.owned
+            .as_ref()
+            .is_some_and(|o| o.enabled_extensions.contains(&name))
+    }
+
     /// The push-descriptor entry points.
     pub fn push_descriptor(&self) -> &ash::khr::push_descriptor::Device {
         &self.push_descriptor

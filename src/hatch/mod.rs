@@ -41,7 +41,9 @@ pub enum LodMode {
 }
 
 /// How strokes fade in (tone) or out (level of detail).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Fade {
     /// All strokes together: smooth, but many half-transparent strokes.
@@ -51,7 +53,9 @@ pub enum Fade {
 }
 
 /// What fading modulates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Modulate {
     /// Stroke opacity.

@@ -90,7 +90,10 @@ impl Hatcher {
     pub fn new(ctx: &Context) -> Result<Self> {
         let frame = Buffer::new(
             ctx,
-            &BufferDesc::upload(std::mem::size_of::<HatchFrame>() as u64, vk::BufferUsageFlags::STORAGE_BUFFER),
+            &BufferDesc::upload(
+                std::mem::size_of::<HatchFrame>() as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            ),
             "hatch frame",
         )?;
         Ok(Self {
@@ -119,12 +122,21 @@ impl Hatcher {
             return Ok(());
         }
         style.validate()?;
-        let textures = style.layers.iter().map(|l| StrokeTexture::load(&l.stroke)).collect::<Result<Vec<_>>>()?;
+        let textures = style
+            .layers
+            .iter()
+            .map(|l| StrokeTexture::load(&l.stroke))
+            .collect::<Result<Vec<_>>>()?;
         let sets: Vec<_> = style.layers.iter().map(|l| l.seeds.clone()).collect();
         let seeds = ctx.scoped(SeedBuffers::new(ctx, &PackedSeeds::new(&sets))?);
         let strokes = ctx.scoped(StrokeArray::new(ctx, &textures)?);
         let layers: Vec<HatchLayer> = layer_params(style);
-        let layers = Buffer::with_data(ctx, &layers, vk::BufferUsageFlags::STORAGE_BUFFER, "hatch layers")?;
+        let layers = Buffer::with_data(
+            ctx,
+            &layers,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "hatch layers",
+        )?;
         if let Some(old) = self.style.take() {
             old.seeds.destroy(ctx);
             old.strokes.destroy(ctx);
@@ -145,7 +157,12 @@ impl Hatcher {
     }
 
     /// Returns true if the coverage texture must be (re)built this frame.
-    fn prepare_coverage(&mut self, ctx: &Context, style: &Style, desc: &CoverageDesc) -> Result<bool> {
+    fn prepare_coverage(
+        &mut self,
+        ctx: &Context,
+        style: &Style,
+        desc: &CoverageDesc,
+    ) -> Result<bool> {
         if self.coverage_passes.is_none() {
             let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
             let compact = CoverageCompactPass::new(ctx)?;
@@ -180,7 +197,11 @@ impl Hatcher {
             ShadingPath::Coverage => self.prepare_coverage(ctx, style, &settings.coverage)?,
             ShadingPath::BruteForce => false,
         };
-        let pass = match self.passes.iter().position(|(f, p)| *f == color_format && p.path == settings.path) {
+        let pass = match self
+            .passes
+            .iter()
+            .position(|(f, p)| *f == color_format && p.path == settings.path)
+        {
             Some(i) => i,
             None => {
                 let pass = HatchPass::new(ctx, settings.path, color_format, target::DEPTH_FORMAT)?;
@@ -188,8 +209,21 @@ impl Hatcher {
                 self.passes.len() - 1
             }
         };
-        self.frame.write(0, bytemuck::bytes_of(&frame_params(camera, draw.model, draw.uv_origin, style, settings)))?;
-        Ok(Prepared { rebuild_coverage, path: settings.path, pass })
+        self.frame.write(
+            0,
+            bytemuck::bytes_of(&frame_params(
+                camera,
+                draw.model,
+                draw.uv_origin,
+                style,
+                settings,
+            )),
+        )?;
+        Ok(Prepared {
+            rebuild_coverage,
+            path: settings.path,
+            pass,
+        })
     }
 
     /// Records the coverage passes if `prepared` asks for them (regions 0 and 1 of
@@ -198,8 +232,16 @@ impl Hatcher {
     /// # Safety
     /// `cmd` must be recording outside a render pass; `prepared` must come from the
     /// last [`Hatcher::prepare`] on this hatcher.
-    pub unsafe fn record_coverage(&mut self, ctx: &Context, cmd: vk::CommandBuffer, prepared: &Prepared, timer: Option<&GpuTimer>) {
-        let (Some(res), Some((_, tex)), Some((build, compact))) = (&self.style, &self.coverage, &self.coverage_passes) else {
+    pub unsafe fn record_coverage(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        timer: Option<&GpuTimer>,
+    ) {
+        let (Some(res), Some((_, tex)), Some((build, compact))) =
+            (&self.style, &self.coverage, &self.coverage_passes)
+        else {
             return;
         };
         if !prepared.rebuild_coverage {
@@ -213,7 +255,10 @@ impl Hatcher {
                 device,
                 cmd,
                 Access::FRAGMENT_READ,
-                Access { stage: vk::PipelineStageFlags2::ALL_TRANSFER, access: vk::AccessFlags2::NONE },
+                Access {
+                    stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+                    access: vk::AccessFlags2::NONE,
+                },
             );
             tex.record(ctx, cmd, &res.seeds, build, compact, timer);
         }
@@ -226,8 +271,17 @@ impl Hatcher {
     /// `cmd` must be recording inside dynamic rendering to a color attachment of
     /// the format given to [`Hatcher::prepare`] and a `DEPTH_FORMAT` depth
     /// attachment, viewport and scissor set; `draw.mesh` must be live.
-    pub unsafe fn record_draw(&self, ctx: &Context, cmd: vk::CommandBuffer, prepared: &Prepared, draw: &Draw<'_>) -> Result<()> {
-        let res = self.style.as_ref().ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
+    pub unsafe fn record_draw(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        draw: &Draw<'_>,
+    ) -> Result<()> {
+        let res = self
+            .style
+            .as_ref()
+            .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
         let coverage = match prepared.path {
             ShadingPath::Coverage => self.coverage.as_ref().map(|(_, t)| t),
             ShadingPath::BruteForce => None,
@@ -239,7 +293,11 @@ impl Hatcher {
             seed_strings: res.seeds.strings.raw,
             strokes: res.strokes.image.view,
             sampler: res.strokes.sampler,
-            coverage: coverage.map(|t| HatchCoverageIo { layers: t.layers.raw, masks: t.masks.raw, lists: t.lists.raw }),
+            coverage: coverage.map(|t| HatchCoverageIo {
+                layers: t.layers.raw,
+                masks: t.masks.raw,
+                lists: t.lists.raw,
+            }),
             vertices: draw.mesh.vertices.raw,
             indices: draw.mesh.indices.raw,
             index_count: draw.mesh.index_count,
@@ -320,10 +378,15 @@ impl Renderer {
         if (camera.width, camera.height) != (extent.width, extent.height) {
             return Err(Error::invalid(
                 "camera viewport",
-                format!("{}x{} differs from the target's {}x{}", camera.width, camera.height, extent.width, extent.height),
+                format!(
+                    "{}x{} differs from the target's {}x{}",
+                    camera.width, camera.height, extent.width, extent.height
+                ),
             ));
         }
-        let prepared = self.hatcher.prepare(ctx, draw, style, camera, settings, target::COLOR_FORMAT)?;
+        let prepared =
+            self.hatcher
+                .prepare(ctx, draw, style, camera, settings, target::COLOR_FORMAT)?;
         let (timer, target, hatcher) = (&self.timer, &self.target, &mut self.hatcher);
         self.submitter.run(ctx, |cmd| {
             let device = ctx.device();
@@ -344,7 +407,11 @@ impl Renderer {
         })?;
         let rebuild = prepared.rebuild_coverage;
         let hatch_ms = self.timer.read_ms(ctx, REGION_HATCH, 1)?[0];
-        let coverage_ms = if rebuild { Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?) } else { None };
+        let coverage_ms = if rebuild {
+            Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?)
+        } else {
+            None
+        };
         Ok(Frame {
             image: self.target.read_image()?,
             timings: FrameTimings {

@@ -22,7 +22,11 @@ const VIEW_DIRECTION: [f64; 3] = [1.0, -1.4, 0.9];
 /// non-finite `aspect` counts as 1.
 ///
 /// Returns `(eye, target, near, far)`.
-pub fn frame_camera(bounds: ([f64; 3], [f64; 3]), fov_y_rad: f64, aspect: f64) -> ([f64; 3], [f64; 3], f64, f64) {
+pub fn frame_camera(
+    bounds: ([f64; 3], [f64; 3]),
+    fov_y_rad: f64,
+    aspect: f64,
+) -> ([f64; 3], [f64; 3], f64, f64) {
     let (lo, hi) = (DVec3::from_array(bounds.0), DVec3::from_array(bounds.1));
     let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() {
         (lo, hi)
@@ -31,8 +35,16 @@ pub fn frame_camera(bounds: ([f64; 3], [f64; 3]), fov_y_rad: f64, aspect: f64) -
     };
     let centre = (lo + hi) * 0.5;
     let radius = ((hi - lo).length() * 0.5).max(1e-3);
-    let fov_y = if fov_y_rad.is_finite() { fov_y_rad.clamp(1e-3, std::f64::consts::PI - 1e-3) } else { 1.0 };
-    let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+    let fov_y = if fov_y_rad.is_finite() {
+        fov_y_rad.clamp(1e-3, std::f64::consts::PI - 1e-3)
+    } else {
+        1.0
+    };
+    let aspect = if aspect.is_finite() && aspect > 0.0 {
+        aspect
+    } else {
+        1.0
+    };
     let fov_x = 2.0 * ((fov_y * 0.5).tan() * aspect).atan();
     let half = 0.5 * fov_y.min(fov_x);
     let distance = 1.05 * radius / half.sin();
@@ -77,8 +89,14 @@ mod tests {
             (([-1e308; 3], [1e308; 3]), 0.8, 1.0),
         ] {
             let (eye, target, near, far) = frame_camera(bounds, fov, aspect);
-            assert!(eye.iter().chain(&target).all(|x| x.is_finite()), "{eye:?} {target:?}");
-            assert!(near.is_finite() && far.is_finite() && near > 0.0 && far > near, "{near} {far}");
+            assert!(
+                eye.iter().chain(&target).all(|x| x.is_finite()),
+                "{eye:?} {target:?}"
+            );
+            assert!(
+                near.is_finite() && far.is_finite() && near > 0.0 && far > near,
+                "{near} {far}"
+            );
         }
     }
 }

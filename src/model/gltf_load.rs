@@ -4,7 +4,8 @@
 //! every extension in `extensionsRequired` (rptam supports none) before looking at
 //! anything else, lets `gltf::Document::from_json` validate the schema, loads the
 //! buffers itself, and checks every accessor against its buffer view and buffer
-//! before reading a byte. Images are never decoded.
+//! before reading a byte. Images are never decoded; cameras and animations are
+//! ignored (and not validated).
 
 use std::collections::HashSet;
 use std::path::Path;
@@ -27,7 +28,7 @@ pub struct LoadOptions {
 }
 
 /// A loaded model: every triangle of the scene in one mesh, in the file's units and
-/// axes (glTF is y up; rptam does not rotate it).
+/// axes (glTF is +y up; [`Model::y_up_to_z_up`] turns it to rptam's +z up).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
     /// All triangle primitives of all mesh nodes, node transforms applied.
@@ -38,6 +39,23 @@ pub struct Model {
     pub base_color: [f64; 3],
     /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
     pub bounds: ([f64; 3], [f64; 3]),
+}
+
+impl Model {
+    /// Turns glTF's +y-up axes into rptam's +z-up ones (the teapot's, and
+    /// [`frame_camera`](super::frame_camera)'s): a rotation by +90 degrees about x,
+    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents and bounds.
+    pub fn y_up_to_z_up(&mut self) {
+        let r = |v: [f32; 3]| [v[0], -v[2], v[1]];
+        for v in &mut self.mesh.vertices {
+            v.position = r(v.position);
+            v.normal = r(v.normal);
+            v.tangent_u = r(v.tangent_u);
+            v.tangent_v = r(v.tangent_v);
+        }
+        let (lo, hi) = self.bounds;
+        self.bounds = ([lo[0], -hi[2], lo[1]], [hi[0], -lo[2], hi[1]]);
+    }
 }
 
 /// Most elements one accessor may have (guards against huge zero-filled accessors).
@@ -59,8 +77,13 @@ const MAX_VERTICES: usize = 1 << 28;
 /// contribute nothing (a vertex with no other triangle gets zero tangents).
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
-    let glb_extension = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    let glb_extension = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     load_bytes(&file, &bytes, glb_extension, base, options)
 }
@@ -75,13 +98,22 @@ pub(crate) fn load_bytes(
     options: &LoadOptions,
 ) -> Result<Model, ModelError> {
     let (json, bin) = if bytes.starts_with(b"glTF") || glb_extension {
-        split_glb(bytes).map_err(|detail| ModelError::Malformed { file: file.to_string(), detail })?
+        split_glb(bytes).map_err(|detail| ModelError::Malformed {
+            file: file.to_string(),
+            detail,
+        })?
     } else {
         (bytes, None)
     };
     let doc = parse_document(file, json)?;
     let buffers = load_buffers(file, &doc, base, bin)?;
-    Loader { file, buffers: &buffers, options, out: Output::default() }.run(&doc)
+    Loader {
+        file,
+        buffers: &buffers,
+        options,
+        out: Output::default(),
+    }
+    .run(&doc)
 }
 
 /// Splits a GLB container into its JSON chunk and optional BIN chunk.
@@ -91,7 +123,10 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
         usize::try_from(u32::from_le_bytes(b)).ok()
     };
     if bytes.len() < 12 {
-        return Err(format!("truncated GLB: {} bytes, shorter than the 12-byte header", bytes.len()));
+        return Err(format!(
+            "truncated GLB: {} bytes, shorter than the 12-byte header",
+            bytes.len()
+        ));
     }
     if &bytes[..4] != b"glTF" {
         return Err(format!(
@@ -101,14 +136,21 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
     }
     let version = u32_at(4).unwrap_or(0);
     if version != 2 {
-        return Err(format!("malformed GLB: unsupported container version {version} (expected 2)"));
+        return Err(format!(
+            "malformed GLB: unsupported container version {version} (expected 2)"
+        ));
     }
     let length = u32_at(8).unwrap_or(0);
     if length > bytes.len() {
-        return Err(format!("truncated GLB: the header says {length} bytes, the file has {}", bytes.len()));
+        return Err(format!(
+            "truncated GLB: the header says {length} bytes, the file has {}",
+            bytes.len()
+        ));
     }
     if length < 12 {
-        return Err(format!("malformed GLB: the header's length {length} is shorter than the header"));
+        return Err(format!(
+            "malformed GLB: the header's length {length} is shorter than the header"
+        ));
     }
     let mut at = 12;
     let mut json = None;
@@ -116,20 +158,28 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
     let mut chunk = 0;
     while at < length {
         let (Some(chunk_len), Some(kind)) = (u32_at(at), bytes.get(at + 4..at + 8)) else {
-            return Err(format!("truncated GLB: chunk {chunk} header at byte {at} is cut off"));
+            return Err(format!(
+                "truncated GLB: chunk {chunk} header at byte {at} is cut off"
+            ));
         };
         let start = at + 8;
-        let end = start.checked_add(chunk_len).filter(|&e| e <= length).ok_or_else(|| {
-            format!(
-                "truncated GLB: chunk {chunk} (\"{}\") says {chunk_len} bytes, {} remain",
-                kind.escape_ascii(),
-                length.saturating_sub(start)
-            )
-        })?;
+        let end = start
+            .checked_add(chunk_len)
+            .filter(|&e| e <= length)
+            .ok_or_else(|| {
+                format!(
+                    "truncated GLB: chunk {chunk} (\"{}\") says {chunk_len} bytes, {} remain",
+                    kind.escape_ascii(),
+                    length.saturating_sub(start)
+                )
+            })?;
         match (chunk, kind) {
             (0, b"JSON") => json = Some(&bytes[start..end]),
             (0, _) => {
-                return Err(format!("malformed GLB: the first chunk is \"{}\", not JSON", kind.escape_ascii()))
+                return Err(format!(
+                    "malformed GLB: the first chunk is \"{}\", not JSON",
+                    kind.escape_ascii()
+                ))
             }
             (1, b"BIN\0") => bin = Some(&bytes[start..end]),
             _ => {} // unknown chunks are to be ignored
@@ -144,24 +194,56 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
 
 /// JSON syntax, then required extensions, then the schema.
 fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelError> {
-    let value: serde_json::Value = serde_json::from_slice(json)
-        .map_err(|e| ModelError::Malformed { file: file.to_string(), detail: format!("malformed glTF JSON: {e}") })?;
+    let value: serde_json::Value =
+        serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
+            file: file.to_string(),
+            detail: format!("malformed glTF JSON: {e}"),
+        })?;
     if let Some(required) = value.get("extensionsRequired").and_then(|r| r.as_array()) {
         if let Some(extension) = required.iter().find_map(|e| e.as_str()) {
-            return Err(ModelError::UnsupportedExtension { file: file.to_string(), extension: extension.to_string() });
+            return Err(ModelError::UnsupportedExtension {
+                file: file.to_string(),
+                extension: extension.to_string(),
+            });
         }
     }
-    let invalid = |detail: String| ModelError::Invalid { file: file.to_string(), detail };
-    if let Some(version) = value.get("asset").and_then(|a| a.get("version")).and_then(|v| v.as_str()) {
+    let invalid = |detail: String| ModelError::Invalid {
+        file: file.to_string(),
+        detail,
+    };
+    if let Some(version) = value
+        .get("asset")
+        .and_then(|a| a.get("version"))
+        .and_then(|v| v.as_str())
+    {
         if !version.starts_with("2.") && version != "2" {
-            return Err(invalid(format!("glTF version {version:?} is not supported (rptam reads 2.x)")));
+            return Err(invalid(format!(
+                "glTF version {version:?} is not supported (rptam reads 2.x)"
+            )));
         }
     }
-    let root: ::gltf::json::Root = serde_json::from_value(value).map_err(|e| invalid(e.to_string()))?;
+    // rptam ignores cameras and animations, so their schema errors must not reject a
+    // model (Khronos' Duck.gltf has a camera without the required `type`): each camera
+    // becomes a valid placeholder (node references stay valid), animations are dropped.
+    let mut value = value;
+    if let Some(object) = value.as_object_mut() {
+        object.remove("animations");
+        if let Some(cameras) = object.get_mut("cameras").and_then(|c| c.as_array_mut()) {
+            for camera in cameras {
+                *camera = serde_json::json!({"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}});
+            }
+        }
+    }
+    let root: ::gltf::json::Root =
+        serde_json::from_value(value).map_err(|e| invalid(e.to_string()))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, primitive) in mesh.primitives.iter().enumerate() {
-            let position = primitive.attributes.get(&::gltf::json::validation::Checked::Valid(Semantic::Positions));
+            let position = primitive
+                .attributes
+                .get(&::gltf::json::validation::Checked::Valid(
+                    Semantic::Positions,
+                ));
             if let Some(index) = position.filter(|i| i.value() >= root.accessors.len()) {
                 return Err(invalid(format!(
                     "meshes[{m}].primitives[{p}].attributes[\"POSITION\"]: accessor {} does not exist ({} accessors)",
@@ -173,7 +255,11 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
     }
     ::gltf::Document::from_json(root).map_err(|e| match e {
         ::gltf::Error::Validation(errors) => {
-            let mut text: Vec<String> = errors.iter().take(8).map(|(path, err)| format!("{path}: {err}")).collect();
+            let mut text: Vec<String> = errors
+                .iter()
+                .take(8)
+                .map(|(path, err)| format!("{path}: {err}"))
+                .collect();
             if errors.len() > 8 {
                 text.push(format!("and {} more", errors.len() - 8));
             }
@@ -206,9 +292,9 @@ fn load_buffers(
                 detail,
             };
             let data = match uri {
-                None => bin
-                    .map(<[u8]>::to_vec)
-                    .ok_or_else(|| error("the file has no GLB binary chunk to refer to".to_string()))?,
+                None => bin.map(<[u8]>::to_vec).ok_or_else(|| {
+                    error("the file has no GLB binary chunk to refer to".to_string())
+                })?,
                 Some(uri) if uri.starts_with("data:") => {
                     // Data URIs only: `from_source` parses these without panicking.
                     ::gltf::buffer::Data::from_source(::gltf::buffer::Source::Uri(uri), None)
@@ -216,13 +302,17 @@ fn load_buffers(
                         .0
                 }
                 Some(uri) if uri.contains(':') => {
-                    return Err(error("unsupported URI scheme (only relative paths and data URIs)".to_string()))
+                    return Err(error(
+                        "unsupported URI scheme (only relative paths and data URIs)".to_string(),
+                    ))
                 }
                 Some(uri) => {
-                    let relative = percent_decode(uri)
-                        .ok_or_else(|| error("the URI is not valid UTF-8 after percent-decoding".to_string()))?;
+                    let relative = percent_decode(uri).ok_or_else(|| {
+                        error("the URI is not valid UTF-8 after percent-decoding".to_string())
+                    })?;
                     let full = base.join(relative);
-                    std::fs::read(&full).map_err(|e| error(format!("cannot read {}: {e}", full.display())))?
+                    std::fs::read(&full)
+                        .map_err(|e| error(format!("cannot read {}: {e}", full.display())))?
                 }
             };
             if data.len() < buffer.length() {
@@ -278,7 +368,9 @@ struct Loader<'a> {
 impl Loader<'_> {
     fn run(mut self, doc: &::gltf::Document) -> Result<Model, ModelError> {
         if doc.meshes().len() == 0 {
-            return Err(ModelError::NoMeshes { file: self.file.to_string() });
+            return Err(ModelError::NoMeshes {
+                file: self.file.to_string(),
+            });
         }
         let scenes: Vec<::gltf::Scene> = match doc.default_scene() {
             Some(scene) => vec![scene],
@@ -291,7 +383,10 @@ impl Loader<'_> {
         }
         for scene in &scenes {
             let mut seen = HashSet::new();
-            let mut stack: Vec<(::gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+            // Depth first, in file order (the stack pops the last pushed first).
+            let mut stack: Vec<(::gltf::Node, DMat4)> =
+                scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+            stack.reverse();
             while let Some((node, parent)) = stack.pop() {
                 let node_error = |detail: &str| ModelError::Node {
                     file: self.file.to_string(),
@@ -299,9 +394,12 @@ impl Loader<'_> {
                     detail: detail.to_string(),
                 };
                 if !seen.insert(node.index()) {
-                    return Err(node_error("is reached twice (a cycle, or a node with two parents)"));
+                    return Err(node_error(
+                        "is reached twice (a cycle, or a node with two parents)",
+                    ));
                 }
-                let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+                let local =
+                    DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
                 let world = parent * local;
                 if !world.is_finite() {
                     return Err(node_error("its transform is not finite"));
@@ -309,7 +407,9 @@ impl Loader<'_> {
                 if let Some(mesh) = node.mesh() {
                     self.mesh(&mesh, world)?;
                 }
+                let first = stack.len();
                 stack.extend(node.children().map(|c| (c, world)));
+                stack[first..].reverse();
             }
         }
         self.finish()
@@ -322,8 +422,15 @@ impl Loader<'_> {
             return Err(ModelError::NoMeshes { file });
         }
         if out.indices.is_empty() {
-            let detail = if out.triangle_primitives == 0 { "only points/lines" } else { "every triangle is degenerate" };
-            return Err(ModelError::NoTriangles { file, detail: detail.to_string() });
+            let detail = if out.triangle_primitives == 0 {
+                "only points/lines"
+            } else {
+                "every triangle is degenerate"
+            };
+            return Err(ModelError::NoTriangles {
+                file,
+                detail: detail.to_string(),
+            });
         }
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for v in &out.vertices {
@@ -337,7 +444,10 @@ impl Loader<'_> {
             [1.0; 3]
         };
         Ok(Model {
-            mesh: Mesh { vertices: out.vertices, indices: out.indices },
+            mesh: Mesh {
+                vertices: out.vertices,
+                indices: out.indices,
+            },
             base_color,
             bounds: (lo.to_array(), hi.to_array()),
         })
@@ -346,15 +456,28 @@ impl Loader<'_> {
     fn mesh(&mut self, mesh: &::gltf::Mesh, world: DMat4) -> Result<(), ModelError> {
         for primitive in mesh.primitives() {
             let name = mesh.name().map(|n| format!(" ({n:?})")).unwrap_or_default();
-            let location = format!("mesh {}{name} primitive {}", mesh.index(), primitive.index());
+            let location = format!(
+                "mesh {}{name} primitive {}",
+                mesh.index(),
+                primitive.index()
+            );
             self.primitive(&primitive, &location, world)?;
         }
         Ok(())
     }
 
-    fn primitive(&mut self, primitive: &::gltf::Primitive, location: &str, world: DMat4) -> Result<(), ModelError> {
+    fn primitive(
+        &mut self,
+        primitive: &::gltf::Primitive,
+        location: &str,
+        world: DMat4,
+    ) -> Result<(), ModelError> {
         let file = self.file;
-        let fail = |detail: String| ModelError::Primitive { file: file.to_string(), location: location.to_string(), detail };
+        let fail = |detail: String| ModelError::Primitive {
+            file: file.to_string(),
+            location: location.to_string(),
+            detail,
+        };
         match primitive.mode() {
             Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
             Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip => {
@@ -363,22 +486,39 @@ impl Loader<'_> {
             }
         }
         self.out.triangle_primitives += 1;
-        let position_accessor = primitive.get(&Semantic::Positions).ok_or_else(|| fail("no POSITION attribute".into()))?;
+        let position_accessor = primitive
+            .get(&Semantic::Positions)
+            .ok_or_else(|| fail("no POSITION attribute".into()))?;
         let texcoord_accessor = primitive.get(&Semantic::TexCoords(0));
         if texcoord_accessor.is_none() && !self.options.fallback_uv {
-            return Err(ModelError::MissingTexcoord { file: file.to_string(), location: location.to_string() });
+            return Err(ModelError::MissingTexcoord {
+                file: file.to_string(),
+                location: location.to_string(),
+            });
         }
 
         let positions = self.read(&position_accessor, location, "POSITION", Dimensions::Vec3)?;
         let count = positions.len() / 3;
         let positions: Vec<DVec3> = positions.chunks_exact(3).map(DVec3::from_slice).collect();
-        self.check_finite(&positions.iter().map(|p| p.is_finite()).collect::<Vec<_>>(), location, "POSITION")?;
+        self.check_finite(
+            &positions.iter().map(|p| p.is_finite()).collect::<Vec<_>>(),
+            location,
+            "POSITION",
+        )?;
 
-        let read_attribute = |semantic: Semantic, label: &str, dims: Dimensions| -> Result<Option<Vec<f64>>, ModelError> {
-            let Some(accessor) = primitive.get(&semantic) else { return Ok(None) };
+        let read_attribute = |semantic: Semantic,
+                              label: &str,
+                              dims: Dimensions|
+         -> Result<Option<Vec<f64>>, ModelError> {
+            let Some(accessor) = primitive.get(&semantic) else {
+                return Ok(None);
+            };
             let data = self.read(&accessor, location, label, dims)?;
             if accessor.count() != count {
-                return Err(fail(format!("{label} has {} elements, POSITION has {count}", accessor.count())));
+                return Err(fail(format!(
+                    "{label} has {} elements, POSITION has {count}",
+                    accessor.count()
+                )));
             }
             Ok(Some(data))
         };
@@ -387,16 +527,27 @@ impl Loader<'_> {
         let texcoords = read_attribute(Semantic::TexCoords(0), "TEXCOORD_0", Dimensions::Vec2)?
             .map(|t| t.chunks_exact(2).map(DVec2::from_slice).collect::<Vec<_>>());
         if let Some(n) = &normals {
-            self.check_finite(&n.iter().map(|x| x.is_finite()).collect::<Vec<_>>(), location, "NORMAL")?;
+            self.check_finite(
+                &n.iter().map(|x| x.is_finite()).collect::<Vec<_>>(),
+                location,
+                "NORMAL",
+            )?;
         }
         if let Some(t) = &texcoords {
-            self.check_finite(&t.iter().map(|x| x.is_finite()).collect::<Vec<_>>(), location, "TEXCOORD_0")?;
+            self.check_finite(
+                &t.iter().map(|x| x.is_finite()).collect::<Vec<_>>(),
+                location,
+                "TEXCOORD_0",
+            )?;
         }
 
         // Indices.
         let indices: Vec<usize> = match primitive.indices() {
             Some(accessor) => {
-                if !matches!(accessor.data_type(), DataType::U8 | DataType::U16 | DataType::U32) {
+                if !matches!(
+                    accessor.data_type(),
+                    DataType::U8 | DataType::U16 | DataType::U32
+                ) {
                     return Err(fail(format!(
                         "indices accessor {} has component type {:?}, expected an unsigned integer",
                         accessor.index(),
@@ -409,13 +560,15 @@ impl Loader<'_> {
                     .map(|(position, &i)| {
                         // Unsigned integers read exactly into f64.
                         let index = i as u64;
-                        usize::try_from(index).ok().filter(|&i| i < count).ok_or(ModelError::IndexOutOfRange {
-                            file: file.to_string(),
-                            location: location.to_string(),
-                            position,
-                            index,
-                            vertex_count: count,
-                        })
+                        usize::try_from(index).ok().filter(|&i| i < count).ok_or(
+                            ModelError::IndexOutOfRange {
+                                file: file.to_string(),
+                                location: location.to_string(),
+                                position,
+                                index,
+                                vertex_count: count,
+                            },
+                        )
                     })
                     .collect::<Result<_, _>>()?
             }
@@ -424,13 +577,24 @@ impl Loader<'_> {
         let triangles = triangulate(primitive.mode(), &indices);
 
         // Transform.
-        let positions: Vec<DVec3> = positions.iter().map(|&p| world.transform_point3(p)).collect();
-        let transformed_ok: Vec<bool> =
-            positions.iter().map(|p| p.is_finite() && p.as_vec3().is_finite()).collect();
-        self.check_finite(&transformed_ok, location, "POSITION after the node transform")?;
+        let positions: Vec<DVec3> = positions
+            .iter()
+            .map(|&p| world.transform_point3(p))
+            .collect();
+        let transformed_ok: Vec<bool> = positions
+            .iter()
+            .map(|p| p.is_finite() && p.as_vec3().is_finite())
+            .collect();
+        self.check_finite(
+            &transformed_ok,
+            location,
+            "POSITION after the node transform",
+        )?;
         let linear = DMat3::from_mat4(world);
         let det = linear.determinant();
-        let normal_matrix = (det.abs() > 1e-300).then(|| linear.inverse().transpose()).filter(|m| m.is_finite());
+        let normal_matrix = (det.abs() > 1e-300)
+            .then(|| linear.inverse().transpose())
+            .filter(|m| m.is_finite());
 
         let face_normals = || {
             let mut acc = vec![DVec3::ZERO; count];
@@ -447,7 +611,10 @@ impl Loader<'_> {
         let normals: Vec<DVec3> = match (normals, normal_matrix) {
             (Some(n), Some(m)) => {
                 let mut out: Vec<DVec3> = n.iter().map(|&x| m * x).collect();
-                if out.iter().any(|x| x.length_squared() == 0.0 || !x.is_finite()) {
+                if out
+                    .iter()
+                    .any(|x| x.length_squared() == 0.0 || !x.is_finite())
+                {
                     let faces = face_normals();
                     for (o, f) in out.iter_mut().zip(faces) {
                         if o.length_squared() == 0.0 || !o.is_finite() {
@@ -459,7 +626,10 @@ impl Loader<'_> {
             }
             _ => face_normals(),
         };
-        let normals: Vec<DVec3> = normals.iter().map(|n| n.try_normalize().unwrap_or(DVec3::Z)).collect();
+        let normals: Vec<DVec3> = normals
+            .iter()
+            .map(|n| n.try_normalize().unwrap_or(DVec3::Z))
+            .collect();
 
         let uvs: Vec<DVec2> = match texcoords {
             Some(t) => t,
@@ -476,7 +646,10 @@ impl Loader<'_> {
             })
             .filter(|a| a.is_finite())
             .sum();
-        let [r, g, b, _] = primitive.material().pbr_metallic_roughness().base_color_factor();
+        let [r, g, b, _] = primitive
+            .material()
+            .pbr_metallic_roughness()
+            .base_color_factor();
         let colour = DVec3::new(r.into(), g.into(), b.into());
         if colour.is_finite() && area.is_finite() {
             self.out.colour_sum += colour * area;
@@ -493,7 +666,11 @@ impl Loader<'_> {
         }
         let f3 = |v: DVec3| {
             let f = v.as_vec3();
-            if f.is_finite() { f.to_array() } else { [0.0; 3] }
+            if f.is_finite() {
+                f.to_array()
+            } else {
+                [0.0; 3]
+            }
         };
         self.out.vertices.extend((0..count).map(|k| Vertex {
             position: positions[k].as_vec3().to_array(),
@@ -503,7 +680,9 @@ impl Loader<'_> {
             tangent_v: f3(tangent_v[k]),
         }));
         // base + k < MAX_VERTICES < u32::MAX.
-        self.out.indices.extend(triangles.iter().flatten().map(|&k| (base + k) as u32));
+        self.out
+            .indices
+            .extend(triangles.iter().flatten().map(|&k| (base + k) as u32));
         Ok(())
     }
 
@@ -541,14 +720,20 @@ impl Loader<'_> {
             detail: format!("{semantic} accessor {}: {detail}", accessor.index()),
         };
         if accessor.dimensions() != expected {
-            return Err(fail(format!("is {:?}, expected {expected:?}", accessor.dimensions())));
+            return Err(fail(format!(
+                "is {:?}, expected {expected:?}",
+                accessor.dimensions()
+            )));
         }
         let dims = expected.multiplicity();
         let count = accessor.count();
         if count > MAX_ACCESSOR_ELEMENTS {
             return Err(ModelError::TooLarge {
                 file: self.file.to_string(),
-                detail: format!("{location}: {semantic} accessor {} has {count} elements", accessor.index()),
+                detail: format!(
+                    "{location}: {semantic} accessor {} has {count} elements",
+                    accessor.index()
+                ),
             });
         }
         let ty = accessor.data_type();
@@ -558,7 +743,9 @@ impl Loader<'_> {
         if let Some(view) = accessor.view() {
             let stride = view.stride().unwrap_or(element);
             if stride < element {
-                return Err(fail(format!("byteStride {stride} is smaller than an element ({element} bytes)")));
+                return Err(fail(format!(
+                    "byteStride {stride} is smaller than an element ({element} bytes)"
+                )));
             }
             let bytes = self.view_bytes(&view, &oob)?;
             let end = if count == 0 {
@@ -590,7 +777,9 @@ impl Loader<'_> {
         if let Some(sparse) = accessor.sparse() {
             let n = sparse.count();
             if n > count {
-                return Err(fail(format!("has {n} sparse values but only {count} elements")));
+                return Err(fail(format!(
+                    "has {n} sparse values but only {count} elements"
+                )));
             }
             let indices = sparse.indices();
             let index_ty = match indices.index_type() {
@@ -601,22 +790,29 @@ impl Loader<'_> {
             let index_bytes = self.view_bytes(&indices.view(), &oob)?;
             let value_bytes = self.view_bytes(&sparse.values().view(), &oob)?;
             let fits = |bytes: &[u8], offset: usize, each: usize| {
-                n.checked_mul(each).and_then(|x| x.checked_add(offset)).is_some_and(|end| end <= bytes.len())
+                n.checked_mul(each)
+                    .and_then(|x| x.checked_add(offset))
+                    .is_some_and(|end| end <= bytes.len())
             };
             if !fits(index_bytes, indices.offset(), index_ty.size())
                 || !fits(value_bytes, sparse.values().offset(), element)
             {
-                return Err(oob(format!("{n} sparse indices or values do not fit in their buffer views")));
+                return Err(oob(format!(
+                    "{n} sparse indices or values do not fit in their buffer views"
+                )));
             }
             for k in 0..n {
                 let at = indices.offset() + k * index_ty.size();
                 let target = component(&index_bytes[at..], index_ty, false) as usize;
                 if target >= count {
-                    return Err(fail(format!("sparse index {target} is past the element count {count}")));
+                    return Err(fail(format!(
+                        "sparse index {target} is past the element count {count}"
+                    )));
                 }
                 let from = sparse.values().offset() + k * element;
                 for c in 0..dims {
-                    values[target * dims + c] = component(&value_bytes[from + c * size..], ty, accessor.normalized());
+                    values[target * dims + c] =
+                        component(&value_bytes[from + c * size..], ty, accessor.normalized());
                 }
             }
         }
@@ -631,7 +827,11 @@ impl Loader<'_> {
     ) -> Result<&'b [u8], ModelError> {
         let buffer = view.buffer();
         let declared = buffer.length();
-        let data = self.buffers.get(buffer.index()).map(|d| &d[..declared.min(d.len())]).unwrap_or(&[]);
+        let data = self
+            .buffers
+            .get(buffer.index())
+            .map(|d| &d[..declared.min(d.len())])
+            .unwrap_or(&[]);
         let end = view.offset().checked_add(view.length());
         match end {
             Some(end) if end <= data.len() => Ok(&data[view.offset()..end]),
@@ -676,7 +876,10 @@ fn component(b: &[u8], ty: DataType, normalized: bool) -> f64 {
 fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
     let n = indices.len();
     let tris: Vec<[usize; 3]> = match mode {
-        Mode::Triangles => indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        Mode::Triangles => indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
         Mode::TriangleStrip => (0..n.saturating_sub(2))
             .map(|i| {
                 if i % 2 == 0 {
@@ -686,10 +889,14 @@ fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
                 }
             })
             .collect(),
-        Mode::TriangleFan => (1..n.saturating_sub(1)).map(|i| [indices[i], indices[i + 1], indices[0]]).collect(),
+        Mode::TriangleFan => (1..n.saturating_sub(1))
+            .map(|i| [indices[i], indices[i + 1], indices[0]])
+            .collect(),
         _ => Vec::new(),
     };
-    tris.into_iter().filter(|[a, b, c]| a != b && b != c && a != c).collect()
+    tris.into_iter()
+        .filter(|[a, b, c]| a != b && b != c && a != c)
+        .collect()
 }
 
 /// Planar projection on the two largest axes of the bounding box, scaled by the
@@ -697,18 +904,28 @@ fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
 fn planar_uvs(positions: &[DVec3]) -> Vec<DVec2> {
     let (lo, hi) = positions
         .iter()
-        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
+            (lo.min(p), hi.max(p))
+        });
     let extent = (hi - lo).to_array();
     let mut axes = [0usize, 1, 2];
     axes.sort_by(|&a, &b| extent[b].total_cmp(&extent[a]));
-    let scale = if extent[axes[0]] > 0.0 && extent[axes[0]].is_finite() { 1.0 / extent[axes[0]] } else { 1.0 };
+    let scale = if extent[axes[0]] > 0.0 && extent[axes[0]].is_finite() {
+        1.0 / extent[axes[0]]
+    } else {
+        1.0
+    };
     let (lo, a, b) = (lo.to_array(), axes[0], axes[1]);
     positions
         .iter()
         .map(|p| {
             let p = p.to_array();
             let uv = DVec2::new((p[a] - lo[a]) * scale, (p[b] - lo[b]) * scale);
-            if uv.is_finite() { uv } else { DVec2::ZERO }
+            if uv.is_finite() {
+                uv
+            } else {
+                DVec2::ZERO
+            }
         })
         .collect()
 }
@@ -716,7 +933,11 @@ fn planar_uvs(positions: &[DVec3]) -> Vec<DVec2> {
 /// Per-vertex dP/du and dP/dv: each triangle's solution of
 /// `[e1 e2] = [dP/du dP/dv] [[du1 du2] [dv1 dv2]]`, averaged with the triangle's UV
 /// area as weight. Triangles with a (near) singular UV mapping are left out.
-fn tangent_frame(positions: &[DVec3], uvs: &[DVec2], triangles: &[[usize; 3]]) -> (Vec<DVec3>, Vec<DVec3>) {
+fn tangent_frame(
+    positions: &[DVec3],
+    uvs: &[DVec2],
+    triangles: &[[usize; 3]],
+) -> (Vec<DVec3>, Vec<DVec3>) {
     let n = positions.len();
     let (mut su, mut sv, mut sw) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n], vec![0.0f64; n]);
     for t in triangles {
@@ -758,12 +979,23 @@ mod tests {
     #[test]
     fn tangent_frame_of_a_mapped_quad() {
         // P = (2u, 3v, 0) over two triangles.
-        let positions = [DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 3.0, 0.0), DVec3::new(2.0, 3.0, 0.0)];
+        let positions = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(0.0, 3.0, 0.0),
+            DVec3::new(2.0, 3.0, 0.0),
+        ];
         let uvs = [DVec2::ZERO, DVec2::X, DVec2::Y, DVec2::ONE];
         let (tu, tv) = tangent_frame(&positions, &uvs, &[[0, 1, 2], [2, 1, 3]]);
         for k in 0..4 {
-            assert!((tu[k] - DVec3::new(2.0, 0.0, 0.0)).length() < 1e-12, "{tu:?}");
-            assert!((tv[k] - DVec3::new(0.0, 3.0, 0.0)).length() < 1e-12, "{tv:?}");
+            assert!(
+                (tu[k] - DVec3::new(2.0, 0.0, 0.0)).length() < 1e-12,
+                "{tu:?}"
+            );
+            assert!(
+                (tv[k] - DVec3::new(0.0, 3.0, 0.0)).length() < 1e-12,
+                "{tv:?}"
+            );
         }
         // Degenerate UVs: zero, not NaN.
         let (tu, tv) = tangent_frame(&positions, &[DVec2::ZERO; 4], &[[0, 1, 2]]);
@@ -772,20 +1004,37 @@ mod tests {
 
     #[test]
     fn strips_and_fans() {
-        assert_eq!(triangulate(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
-        assert_eq!(triangulate(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[1, 2, 0], [2, 3, 0]]);
+        assert_eq!(
+            triangulate(Mode::TriangleStrip, &[0, 1, 2, 3]),
+            vec![[0, 1, 2], [2, 1, 3]]
+        );
+        assert_eq!(
+            triangulate(Mode::TriangleFan, &[0, 1, 2, 3]),
+            vec![[1, 2, 0], [2, 3, 0]]
+        );
         assert_eq!(triangulate(Mode::Triangles, &[0, 1, 2, 3]), vec![[0, 1, 2]]);
-        assert_eq!(triangulate(Mode::TriangleStrip, &[0, 1, 1, 2]), Vec::<[usize; 3]>::new());
+        assert_eq!(
+            triangulate(Mode::TriangleStrip, &[0, 1, 1, 2]),
+            Vec::<[usize; 3]>::new()
+        );
         assert!(triangulate(Mode::TriangleStrip, &[0]).is_empty());
     }
 
     #[test]
     fn glb_container_errors() {
         assert!(split_glb(b"glTF").unwrap_err().contains("truncated GLB"));
-        assert!(split_glb(b"glTX\x02\0\0\0\x0c\0\0\0").unwrap_err().contains("bad magic"));
-        assert!(split_glb(b"glTF\x01\0\0\0\x0c\0\0\0").unwrap_err().contains("version 1"));
-        assert!(split_glb(b"glTF\x02\0\0\0\x04\0\0\0").unwrap_err().contains("shorter than the header"));
-        assert!(split_glb(b"glTF\x02\0\0\0\x0c\0\0\0").unwrap_err().contains("no JSON chunk"));
+        assert!(split_glb(b"glTX\x02\0\0\0\x0c\0\0\0")
+            .unwrap_err()
+            .contains("bad magic"));
+        assert!(split_glb(b"glTF\x01\0\0\0\x0c\0\0\0")
+            .unwrap_err()
+            .contains("version 1"));
+        assert!(split_glb(b"glTF\x02\0\0\0\x04\0\0\0")
+            .unwrap_err()
+            .contains("shorter than the header"));
+        assert!(split_glb(b"glTF\x02\0\0\0\x0c\0\0\0")
+            .unwrap_err()
+            .contains("no JSON chunk"));
         let mut glb = b"glTF\x02\0\0\0\x18\0\0\0\xff\xff\xff\xffJSON".to_vec();
         glb.extend_from_slice(b"{}  ");
         assert!(split_glb(&glb).unwrap_err().contains("chunk 0"));

@@ -55,7 +55,10 @@ pub fn parse_bpt(text: &str) -> Result<Vec<Patch>, ModelError> {
     let patch_count = parse_count(line, l, "the patch count")?;
     let mut index_rows: Vec<(usize, [usize; 16])> = Vec::with_capacity(patch_count.min(4096));
     for p in 0..patch_count {
-        let what = format!("16 comma-separated control point indices for patch {}", p + 1);
+        let what = format!(
+            "16 comma-separated control point indices for patch {}",
+            p + 1
+        );
         let (line, l) = next(&what)?;
         let fields: Vec<&str> = l.split(',').map(str::trim).collect();
         if fields.len() != 16 {
@@ -103,7 +106,9 @@ pub fn parse_bpt(text: &str) -> Result<Vec<Patch>, ModelError> {
     if let Some((line, l)) = lines.next() {
         return Err(ModelError::Bpt {
             line,
-            detail: format!("expected the end of the file after {point_count} control points, found {l:?}"),
+            detail: format!(
+                "expected the end of the file after {point_count} control points, found {l:?}"
+            ),
         });
     }
 
@@ -192,7 +197,10 @@ pub fn tessellate(patches: &[Patch], level: u32) -> Result<Mesh, ModelError> {
                     // Fits: at most 32 * 257^2 vertices per 1000 patches is far below u32::MAX
                     // for any sane input; checked anyway.
                     for t in [t0, t1, t2] {
-                        indices.push(u32::try_from(t).map_err(|_| ModelError::TessellationLevel { level })?);
+                        indices.push(
+                            u32::try_from(t)
+                                .map_err(|_| ModelError::TessellationLevel { level })?,
+                        );
                     }
                 }
             }
@@ -205,7 +213,12 @@ fn bernstein(t: f64) -> ([f64; 4], [f64; 4]) {
     let s = 1.0 - t;
     (
         [s * s * s, 3.0 * t * s * s, 3.0 * t * t * s, t * t * t],
-        [-3.0 * s * s, 3.0 * s * s - 6.0 * t * s, 6.0 * t * s - 3.0 * t * t, 3.0 * t * t],
+        [
+            -3.0 * s * s,
+            3.0 * s * s - 6.0 * t * s,
+            6.0 * t * s - 3.0 * t * t,
+            3.0 * t * t,
+        ],
     )
 }
 
@@ -230,7 +243,11 @@ fn eval(cp: &[DVec3; 16], u: f64, v: f64) -> (DVec3, DVec3, DVec3) {
 fn stable_normal(cp: &[DVec3; 16], u: f64, v: f64) -> Option<DVec3> {
     let toward_centre = |t: f64, eps: f64| if t < 0.5 { t + eps } else { t - eps };
     [0.0, 1e-5, 1e-4, 1e-3, 1e-2, 5e-2].iter().find_map(|&eps| {
-        let (_, du, dv) = eval(cp, toward_centre(u, eps).clamp(0.0, 1.0), toward_centre(v, eps).clamp(0.0, 1.0));
+        let (_, du, dv) = eval(
+            cp,
+            toward_centre(u, eps).clamp(0.0, 1.0),
+            toward_centre(v, eps).clamp(0.0, 1.0),
+        );
         let c = du.cross(dv);
         let len = c.length();
         (len.is_finite() && len > 1e-9 * du.length() * dv.length() && len > 1e-300).then(|| c / len)
@@ -240,7 +257,12 @@ fn stable_normal(cp: &[DVec3; 16], u: f64, v: f64) -> Option<DVec3> {
 /// Whether each patch's `cross(dP/du, dP/dv)` must be flipped to point outward.
 fn orientation(patches: &[[DVec3; 16]]) -> Vec<bool> {
     // Directed boundaries, counter-clockwise in (u, v) for the normal cross(du, dv).
-    const EDGES: [[usize; 4]; 4] = [[0, 4, 8, 12], [12, 13, 14, 15], [15, 11, 7, 3], [3, 2, 1, 0]];
+    const EDGES: [[usize; 4]; 4] = [
+        [0, 4, 8, 12],
+        [12, 13, 14, 15],
+        [15, 11, 7, 3],
+        [3, 2, 1, 0],
+    ];
     let key = |p: DVec3| (p * 1e6).round().to_array().map(|x| x as i64);
     let mut edges: HashMap<Vec<[i64; 3]>, Vec<(usize, bool)>> = HashMap::new();
     for (k, cp) in patches.iter().enumerate() {
@@ -251,7 +273,10 @@ fn orientation(patches: &[[DVec3; 16]]) -> Vec<bool> {
             }
             let rev: Vec<[i64; 3]> = seq.iter().rev().copied().collect();
             let reversed = rev < seq;
-            edges.entry(if reversed { rev } else { seq }).or_default().push((k, reversed));
+            edges
+                .entry(if reversed { rev } else { seq })
+                .or_default()
+                .push((k, reversed));
         }
     }
     let mut neighbours: Vec<Vec<(usize, bool)>> = vec![Vec::new(); patches.len()];
@@ -278,7 +303,10 @@ fn orientation(patches: &[[DVec3; 16]]) -> Vec<bool> {
             let mut out = Vec::with_capacity(2 * N * N);
             for i in 0..N {
                 for j in 0..N {
-                    for [a, b, c] in [[at(i, j), at(i + 1, j), at(i, j + 1)], [at(i, j + 1), at(i + 1, j), at(i + 1, j + 1)]] {
+                    for [a, b, c] in [
+                        [at(i, j), at(i + 1, j), at(i, j + 1)],
+                        [at(i, j + 1), at(i + 1, j), at(i + 1, j + 1)],
+                    ] {
                         out.push(((a + b + c) / 3.0, (b - a).cross(c - a) * 0.5));
                     }
                 }
@@ -286,11 +314,18 @@ fn orientation(patches: &[[DVec3; 16]]) -> Vec<bool> {
             out
         })
         .collect();
-    let (weighted, area) = tris.iter().flatten().fold((DVec3::ZERO, 0.0), |(s, a), (c, n)| {
-        let w = n.length();
-        (s + *c * w, a + w)
-    });
-    let centre = if area > 0.0 { weighted / area } else { DVec3::ZERO };
+    let (weighted, area) = tris
+        .iter()
+        .flatten()
+        .fold((DVec3::ZERO, 0.0), |(s, a), (c, n)| {
+            let w = n.length();
+            (s + *c * w, a + w)
+        });
+    let centre = if area > 0.0 {
+        weighted / area
+    } else {
+        DVec3::ZERO
+    };
 
     let mut flip = vec![false; patches.len()];
     let mut seen = vec![false; patches.len()];
@@ -315,7 +350,10 @@ fn orientation(patches: &[[DVec3; 16]]) -> Vec<bool> {
             .iter()
             .map(|&k| {
                 let s = if flip[k] { -1.0 } else { 1.0 };
-                s * tris[k].iter().map(|(c, n)| (*c - centre).dot(*n)).sum::<f64>()
+                s * tris[k]
+                    .iter()
+                    .map(|(c, n)| (*c - centre).dot(*n))
+                    .sum::<f64>()
             })
             .sum();
         if flux < 0.0 {
@@ -345,13 +383,21 @@ mod tests {
     #[test]
     fn parse_errors_name_the_line() {
         let e = parse_bpt("1\n1,2,3\n").unwrap_err().to_string();
-        assert!(e.contains("line 2") && e.contains("16 comma-separated"), "{e}");
+        assert!(
+            e.contains("line 2") && e.contains("16 comma-separated"),
+            "{e}"
+        );
         let e = parse_bpt("x").unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("patch count"), "{e}");
         let body = "1\n1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,17\n1\n0,0,0\n";
         let e = parse_bpt(body).unwrap_err().to_string();
-        assert!(e.contains("line 2") && e.contains("from 1 to 1, found 17"), "{e}");
-        let e = parse_bpt("1\n1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1\n2\n0,0,0\n").unwrap_err().to_string();
+        assert!(
+            e.contains("line 2") && e.contains("from 1 to 1, found 17"),
+            "{e}"
+        );
+        let e = parse_bpt("1\n1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1\n2\n0,0,0\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 5") && e.contains("end of file"), "{e}");
         let e = parse_bpt("0\n1\n0,nan,0\n").unwrap_err().to_string();
         assert!(e.contains("line 3") && e.contains("finite"), "{e}");
@@ -361,8 +407,14 @@ mod tests {
 
     #[test]
     fn level_is_checked() {
-        assert!(matches!(teapot(0), Err(ModelError::TessellationLevel { level: 0 })));
-        assert!(matches!(teapot(257), Err(ModelError::TessellationLevel { level: 257 })));
+        assert!(matches!(
+            teapot(0),
+            Err(ModelError::TessellationLevel { level: 0 })
+        ));
+        assert!(matches!(
+            teapot(257),
+            Err(ModelError::TessellationLevel { level: 257 })
+        ));
         assert!(teapot(1).is_ok());
     }
 
@@ -374,18 +426,33 @@ mod tests {
         assert_eq!(mesh.vertices.len(), 32 * per_patch);
         assert_eq!(mesh.indices.len() % 3, 0);
         assert!(mesh.indices.len() > 32 * 16 * 16 * 6 * 9 / 10);
-        assert!(mesh.indices.iter().all(|&i| (i as usize) < mesh.vertices.len()));
+        assert!(mesh
+            .indices
+            .iter()
+            .all(|&i| (i as usize) < mesh.vertices.len()));
 
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for v in &mesh.vertices {
-            let all = v.position.iter().chain(&v.normal).chain(&v.uv).chain(&v.tangent_u).chain(&v.tangent_v);
+            let all = v
+                .position
+                .iter()
+                .chain(&v.normal)
+                .chain(&v.uv)
+                .chain(&v.tangent_u)
+                .chain(&v.tangent_v);
             assert!(all.copied().all(f32::is_finite), "{v:?}");
             assert!((v3(v.normal).length() - 1.0).abs() < 1e-5, "{v:?}");
             lo = lo.min(v3(v.position));
             hi = hi.max(v3(v.position));
         }
-        assert!((lo.x - -3.0).abs() < 0.1 && (hi.x - 3.43).abs() < 0.1, "{lo} {hi}");
-        assert!((lo.y - -2.0).abs() < 0.01 && (hi.y - 2.0).abs() < 0.01, "{lo} {hi}");
+        assert!(
+            (lo.x - -3.0).abs() < 0.1 && (hi.x - 3.43).abs() < 0.1,
+            "{lo} {hi}"
+        );
+        assert!(
+            (lo.y - -2.0).abs() < 0.01 && (hi.y - 2.0).abs() < 0.01,
+            "{lo} {hi}"
+        );
         assert!(lo.z.abs() < 0.01 && (hi.z - 3.15).abs() < 0.01, "{lo} {hi}");
 
         // Body patches: 5 to 12 of the file (0-based 4..12), below the rim, around the axis.
@@ -394,7 +461,10 @@ mod tests {
         for &k in &body {
             for c in [0, 3, 12, 15] {
                 let p = patches[k][c];
-                assert!((1.3..2.1).contains(&p[0].hypot(p[1])) && p[2] <= 2.4, "{k} {p:?}");
+                assert!(
+                    (1.3..2.1).contains(&p[0].hypot(p[1])) && p[2] <= 2.4,
+                    "{k} {p:?}"
+                );
             }
         }
         let (mut out, mut total) = (0, 0);
@@ -408,7 +478,11 @@ mod tests {
         assert!(out as f64 >= 0.95 * total as f64, "{out} of {total}");
 
         // The lid top and the bottom centre.
-        let top = mesh.vertices.iter().max_by(|a, b| a.position[2].total_cmp(&b.position[2])).unwrap();
+        let top = mesh
+            .vertices
+            .iter()
+            .max_by(|a, b| a.position[2].total_cmp(&b.position[2]))
+            .unwrap();
         assert!(top.normal[2] > 0.99, "{top:?}");
         let bottom: Vec<_> = mesh
             .vertices
@@ -416,7 +490,11 @@ mod tests {
             .filter(|v| v.position[2] < 1e-3 && v.position[0].hypot(v.position[1]) < 0.5)
             .collect();
         assert!(!bottom.is_empty());
-        assert!(bottom.iter().all(|v| v.normal[2] < -0.99), "{:?}", bottom[0]);
+        assert!(
+            bottom.iter().all(|v| v.normal[2] < -0.99),
+            "{:?}",
+            bottom[0]
+        );
 
         // Closed-ish surface: signed volume of the consistently wound mesh is positive.
         let volume: f64 = mesh
@@ -455,8 +533,14 @@ mod tests {
                 let v = &mesh.vertices[i * n + j];
                 let du = (p(i + 1, j) - p(i - 1, j)) / (2.0 * h);
                 let dv = (p(i, j + 1) - p(i, j - 1)) / (2.0 * h);
-                assert!((du - v3(v.tangent_u)).length() < 2e-2 * (1.0 + du.length()), "{du} {v:?}");
-                assert!((dv - v3(v.tangent_v)).length() < 2e-2 * (1.0 + dv.length()), "{dv} {v:?}");
+                assert!(
+                    (du - v3(v.tangent_u)).length() < 2e-2 * (1.0 + du.length()),
+                    "{du} {v:?}"
+                );
+                assert!(
+                    (dv - v3(v.tangent_v)).length() < 2e-2 * (1.0 + dv.length()),
+                    "{dv} {v:?}"
+                );
             }
         }
     }

@@ -1,0 +1,153 @@
+//! Scenes the tools render: the built-in Utah teapot or a glTF model, with a camera
+//! that frames it and zooms towards its surface without limit.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+
+use crate::camera::{Camera, Lens};
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::model::{self, LoadOptions};
+
+/// Where a scene comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneSource {
+    /// The Utah teapot from its 32 Bezier patches, `level x level` quads per patch.
+    Teapot {
+        /// Tessellation level per patch.
+        level: u32,
+    },
+    /// A glTF 2.0 file (`.gltf` or `.glb`).
+    Gltf {
+        /// The file.
+        path: PathBuf,
+        /// Project UVs for primitives without TEXCOORD_0 instead of failing.
+        fallback_uv: bool,
+    },
+}
+
+/// A loaded scene: one mesh (z up), its material color and bounds.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// All triangles.
+    pub mesh: Mesh,
+    /// Base color factor (rgb).
+    pub base_color: [f64; 3],
+    /// Bounding box (min, max).
+    pub bounds: ([f64; 3], [f64; 3]),
+}
+
+impl Scene {
+    /// Loads `source`. Errors name the file and what is wrong with it.
+    pub fn load(source: &SceneSource) -> Result<Self> {
+        match source {
+            SceneSource::Teapot { level } => {
+                let mesh = model::teapot::teapot(*level)
+                    .map_err(|e| Error::invalid("teapot", e.to_string()))?;
+                let bounds = bounds_of(&mesh);
+                Ok(Self {
+                    mesh,
+                    base_color: [0.9, 0.9, 0.9],
+                    bounds,
+                })
+            }
+            SceneSource::Gltf { path, fallback_uv } => {
+                let mut m = model::load(
+                    path,
+                    &LoadOptions {
+                        fallback_uv: *fallback_uv,
+                    },
+                )
+                .map_err(|e| Error::invalid("model", e.to_string()))?;
+                m.y_up_to_z_up();
+                Ok(Self {
+                    mesh: m.mesh,
+                    base_color: m.base_color,
+                    bounds: m.bounds,
+                })
+            }
+        }
+    }
+
+    /// The camera for a `width` x `height` image: the framing 3/4 view of
+    /// [`model::frame_camera`], orbited by `yaw`/`pitch` radians about the vertical
+    /// and horizontal axes, and moved towards the surface by `zoom` octaves: the
+    /// distance to the surface point under the image centre halves per unit of
+    /// `zoom`, so the camera approaches the surface without ever reaching it.
+    pub fn camera(&self, width: u32, height: u32, zoom: f64, yaw: f64, pitch: f64) -> Camera {
+        let fov_y = 40f64.to_radians();
+        let (eye, target, _, _) =
+            model::frame_camera(self.bounds, fov_y, f64::from(width) / f64::from(height));
+        let (eye, target) = (DVec3::from_array(eye), DVec3::from_array(target));
+        let (lo, hi) = (
+            DVec3::from_array(self.bounds.0),
+            DVec3::from_array(self.bounds.1),
+        );
+        let radius = ((hi - lo).length() * 0.5).max(1e-6);
+        let offset = eye - target;
+        let distance0 = offset.length();
+        let dir = offset / distance0;
+        // Orbit: yaw about +z, pitch about the horizontal axis, clamped short of the poles.
+        let (az, el) = (
+            dir.y.atan2(dir.x) + yaw,
+            (dir.z.asin() + pitch).clamp(-1.45, 1.45),
+        );
+        let dir = DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+        let eye0 = target + dir * distance0;
+        let hit = ray_hit(&self.mesh, eye0, -dir).filter(|&t| t > 0.0 && t < distance0 + radius);
+        let (focus, gap0) = match hit {
+            Some(t) => (eye0 - dir * t, t),
+            None => (target, distance0),
+        };
+        let gap = gap0 * (-zoom).exp2();
+        let lens = Lens {
+            fov_y,
+            near: gap * 0.05,
+            far: gap + 3.0 * radius,
+        };
+        Camera::look_at(focus + dir * gap, focus, DVec3::Z, &lens, width, height)
+    }
+}
+
+/// Distance along the ray to the nearest triangle of `mesh` (Moller-Trumbore).
+fn ray_hit(mesh: &Mesh, origin: DVec3, dir: DVec3) -> Option<f64> {
+    let p = |i: u32| {
+        mesh.vertices
+            .get(i as usize)
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+    };
+    let mut best: Option<f64> = None;
+    for tri in mesh.indices.chunks_exact(3) {
+        let (Some(a), Some(b), Some(c)) = (p(tri[0]), p(tri[1]), p(tri[2])) else {
+            continue;
+        };
+        let (e1, e2) = (b - a, c - a);
+        let q = dir.cross(e2);
+        let det = e1.dot(q);
+        if det.abs() < 1e-14 {
+            continue;
+        }
+        let s = origin - a;
+        let u = s.dot(q) / det;
+        let r = s.cross(e1);
+        let v = dir.dot(r) / det;
+        let t = e2.dot(r) / det;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+fn bounds_of(mesh: &Mesh) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in &mesh.vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(f64::from(v.position[k]));
+            hi[k] = hi[k].max(f64::from(v.position[k]));
+        }
+    }
+    (lo, hi)
+}
