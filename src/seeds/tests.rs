@@ -47,7 +47,7 @@ impl Big {
     }
     /// `2^n - 1`.
     fn ones(n: usize) -> Big {
-        Big::from_bits(std::iter::repeat(1u8).take(n))
+        Big::from_bits(std::iter::repeat_n(1u8, n))
     }
     fn shl(&self, s: usize) -> Big {
         let (w, b) = (s / 64, s % 64);
@@ -102,7 +102,7 @@ impl Big {
         Ordering::Equal
     }
     fn is_even(&self) -> bool {
-        self.0.first().map_or(true, |x| x & 1 == 0)
+        self.0.first().is_none_or(|x| x & 1 == 0)
     }
     fn shr1(&self) -> Big {
         let mut out = self.0.clone();
