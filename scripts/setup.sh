@@ -2,10 +2,12 @@
 # Installs what rptam needs on Debian 12 (run as root): the Vulkan loader, Mesa's
 # CPU driver lavapipe, the Khronos validation layers, and the C++ toolchain that
 # shaderc's source build needs (cmake, ninja, python3, g++). Idempotent: it calls
-# apt-get only for packages that are missing.
+# apt-get only for packages that are missing. Xvfb and the X client libraries let
+# the viewer test open a window without a display.
 set -euo pipefail
 
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers cmake ninja-build python3 g++ pkg-config)
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers cmake ninja-build python3 g++ pkg-config
+    xvfb libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -100,7 +100,9 @@ impl Scene {
             Some(t) => (eye0 - dir * t, t),
             None => (target, distance0),
         };
-        let gap = gap0 * (-zoom).exp2();
+        // frame_camera fits the bounding sphere, which is loose around most models
+        // (the teapot's spout and handle): start closer, at 60% of that distance.
+        let gap = 0.6 * gap0 * (-zoom).exp2();
         let lens = Lens {
             fov_y,
             near: gap * 0.05,

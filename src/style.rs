@@ -137,10 +137,10 @@ pub struct StyleLook {
     pub lod_fade: crate::hatch::Fade,
     /// What fading modulates.
     pub modulate: crate::hatch::Modulate,
-    /// Direction towards the light.
-    pub light_dir: [f64; 3],
-    /// Ambient light.
-    pub ambient: f64,
+    /// Direction towards the light (`None`: the scene's default light).
+    pub light_dir: Option<[f64; 3]>,
+    /// Ambient light (`None`: the scene's default).
+    pub ambient: Option<f64>,
 }
 
 impl Default for StyleLook {
@@ -150,8 +150,8 @@ impl Default for StyleLook {
             tone_fade: s.tone_fade,
             lod_fade: s.lod_fade,
             modulate: s.modulate,
-            light_dir: s.light_dir,
-            ambient: s.ambient,
+            light_dir: None,
+            ambient: None,
         }
     }
 }
@@ -162,8 +162,12 @@ impl StyleLook {
         settings.tone_fade = self.tone_fade;
         settings.lod_fade = self.lod_fade;
         settings.modulate = self.modulate;
-        settings.light_dir = self.light_dir;
-        settings.ambient = self.ambient;
+        if let Some(l) = self.light_dir {
+            settings.light_dir = l;
+        }
+        if let Some(a) = self.ambient {
+            settings.ambient = a;
+        }
     }
 }
 
@@ -296,13 +300,13 @@ impl Style {
             tone_fade: file.tone_fade.unwrap_or(d.tone_fade),
             lod_fade: file.lod_fade.unwrap_or(d.lod_fade),
             modulate: file.modulate.unwrap_or(d.modulate),
-            light_dir: file.light_dir.unwrap_or(d.light_dir),
-            ambient: file.ambient.unwrap_or(d.ambient),
+            light_dir: file.light_dir,
+            ambient: file.ambient,
         };
-        if !(0.0..=1.0).contains(&look.ambient) {
+        if let Some(a) = look.ambient.filter(|a| !(0.0..=1.0).contains(a)) {
             return Err(Error::invalid(
                 format!("style file {where_}: ambient"),
-                format!("{} is outside 0..=1", look.ambient),
+                format!("{a} is outside 0..=1"),
             ));
         }
         Ok((style, look))

@@ -1,0 +1,104 @@
+//! The interactive viewer under a virtual X server: it opens a window, renders
+//! frames into the swapchain validation-clean, and its screenshot shows the hatched
+//! teapot. Skipped (with a message) only when Xvfb cannot be started.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn start_xvfb() -> Option<(Xvfb, String)> {
+    for n in 0..20 {
+        let display = 60 + (std::process::id() % 200) + n;
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{display}"));
+        if socket.exists() {
+            continue;
+        }
+        let child = Command::new("Xvfb")
+            .args([
+                format!(":{display}"),
+                "-screen".into(),
+                "0".into(),
+                "800x600x24".into(),
+                "-nolisten".into(),
+                "tcp".into(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let server = Xvfb(child);
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(10) {
+            if socket.exists() {
+                return Some((server, format!(":{display}")));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+    None
+}
+
+#[test]
+fn viewer_renders_the_hatched_teapot_under_xvfb() {
+    let Some((_server, display)) = start_xvfb() else {
+        eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
+        return;
+    };
+    let shot = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewer.png");
+    let _ = std::fs::remove_file(&shot);
+    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args([
+            "--validation",
+            "view",
+            "--width",
+            "320",
+            "--height",
+            "240",
+            "--frames",
+            "6",
+            "--screenshot",
+        ])
+        .arg(&shot)
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "viewer failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("after 6 frames"));
+    let img = image::open(Path::new(&shot))
+        .expect("a screenshot")
+        .to_rgba8();
+    let dark = img.pixels().filter(|p| p.0[0] < 128).count();
+    let white = img.pixels().filter(|p| p.0[0] == 255).count();
+    let n = (img.width() * img.height()) as usize;
+    assert!(
+        dark > n / 100 && white > n / 2,
+        "a hatched object on white paper ({dark} dark, {white} white of {n})"
+    );
+    let transitions: usize = (0..img.height())
+        .map(|y| {
+            (1..img.width())
+                .filter(|&x| {
+                    (img.get_pixel(x, y).0[0] < 128) != (img.get_pixel(x - 1, y).0[0] < 128)
+                })
+                .count()
+        })
+        .sum();
+    assert!(
+        transitions > 500,
+        "strokes, not a flat fill ({transitions} transitions)"
+    );
+}
