@@ -12,6 +12,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
+pub mod baseline;
 pub mod camera;
 pub mod coverage;
 pub mod error;

@@ -181,10 +181,22 @@ impl StrokeTexture {
         }
     }
 
-    /// Builds the mip chain by 2x2 box filtering, every level rounded to f16.
-    fn from_level0(mut level: StrokeLevel) -> Self {
-        level.ink.iter_mut().for_each(|v| *v = round_to_f16(*v));
-        let mut levels = vec![level];
+    /// Builds the mip chain of `level` by 2x2 box filtering, every level rounded to f16.
+    pub fn from_level0(level: StrokeLevel) -> Self {
+        Self::from_levels(vec![level])
+    }
+
+    /// Completes a chain whose first levels are given (each half the size of the
+    /// previous) down to 1 x 1 by 2x2 box filtering; every level rounded to f16.
+    pub fn from_levels(given: Vec<StrokeLevel>) -> Self {
+        let mut levels = given;
+        for level in &mut levels {
+            level.ink.iter_mut().for_each(|v| *v = round_to_f16(*v));
+        }
+        Self::complete(levels)
+    }
+
+    fn complete(mut levels: Vec<StrokeLevel>) -> Self {
         loop {
             let prev = levels.last().expect("level 0 exists");
             if prev.width == 1 && prev.height == 1 {
@@ -242,30 +254,62 @@ impl StrokeTexture {
     }
 }
 
-/// All layers' strokes as one GPU 2D array texture with its sampler.
-pub struct StrokeArray {
-    /// The array image (one layer per hatching layer, full mip chain).
+/// How a [`TextureArray`] is sampled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sampling {
+    /// Strokes: bilinear, clamp to edge, the mip level chosen by the shader (nearest).
+    Stroke,
+    /// Tiling textures (TAM, DST): trilinear, repeat, hardware mip selection.
+    Tiled,
+}
+
+/// Same-size textures with explicit mip chains as one GPU 2D array texture (f16),
+/// with its sampler: the strokes of all layers, or a baseline's tone images.
+pub struct TextureArray {
+    /// The array image (one layer per texture, full mip chain).
     pub image: Image,
-    /// Linear, clamp-to-edge, nearest-mip sampler.
+    /// The sampler for its [`Sampling`].
     pub sampler: vk::Sampler,
 }
 
-impl StrokeArray {
-    /// Uploads `textures` (same size, from [`StrokeTexture`]) and leaves the image
-    /// in `SHADER_READ_ONLY_OPTIMAL`. Submits and waits (creation time, not per frame).
+/// The stroke textures of all layers.
+pub type StrokeArray = TextureArray;
+
+impl TextureArray {
+    /// Uploads the stroke textures of a style.
     pub fn new(ctx: &Context, textures: &[StrokeTexture]) -> Result<Self> {
+        Self::with_sampling(ctx, textures, Sampling::Stroke, "stroke textures")
+    }
+
+    /// Uploads `textures` (all of the size and mip count of the first) and leaves
+    /// the image in `SHADER_READ_ONLY_OPTIMAL`. Submits and waits (creation time,
+    /// not per frame).
+    pub fn with_sampling(
+        ctx: &Context,
+        textures: &[StrokeTexture],
+        sampling: Sampling,
+        name: &str,
+    ) -> Result<Self> {
         let levels = textures.first().map_or(0, |t| t.levels.len()) as u32;
         if levels == 0 {
-            return Err(Error::invalid("stroke textures", "need at least one"));
+            return Err(Error::invalid(name, "need at least one texture"));
         }
-        let [w, h] = STROKE_SIZE;
+        let (w, h) = (textures[0].levels[0].width, textures[0].levels[0].height);
+        if textures.iter().any(|t| {
+            t.levels.len() as u32 != levels || (t.levels[0].width, t.levels[0].height) != (w, h)
+        }) {
+            return Err(Error::invalid(
+                name,
+                "all textures need the same size and mip count",
+            ));
+        }
         let layers = textures.len() as u32;
         let image = ctx.scoped(Image::new(
             ctx,
             &ImageDesc::new_2d(STROKE_FORMAT, w, h)
                 .usage(vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)
                 .array(layers, levels),
-            "stroke textures",
+            name,
         )?);
         let mut staging_data: Vec<u16> = Vec::new();
         let mut regions = Vec::new();
@@ -335,17 +379,27 @@ impl StrokeArray {
             }
             Ok(())
         })?;
+        let (mip, address) = match sampling {
+            Sampling::Stroke => (
+                vk::SamplerMipmapMode::NEAREST,
+                vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            ),
+            Sampling::Tiled => (
+                vk::SamplerMipmapMode::LINEAR,
+                vk::SamplerAddressMode::REPEAT,
+            ),
+        };
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::LINEAR)
             .min_filter(vk::Filter::LINEAR)
-            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .mipmap_mode(mip)
+            .address_mode_u(address)
+            .address_mode_v(address)
             .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
             .max_lod(vk::LOD_CLAMP_NONE);
         // SAFETY: valid create info; destroyed in `destroy`.
         let sampler = unsafe { ctx.device().create_sampler(&info, None) }.vk("vkCreateSampler")?;
-        ctx.debug().name(sampler, "stroke sampler");
+        ctx.debug().name(sampler, &format!("{name} sampler"));
         Ok(Self {
             image: crate::gpu::Scoped::into_inner(image),
             sampler,
@@ -360,4 +414,4 @@ impl StrokeArray {
     }
 }
 
-crate::gpu::scoped::impl_destroy!(StrokeArray);
+crate::gpu::scoped::impl_destroy!(TextureArray);

@@ -5,7 +5,7 @@
 #ifndef RPTAM_HATCHING_GLSL
 #define RPTAM_HATCHING_GLSL
 
-const float TINY = 1e-30;
+#include "lighting.glsl"
 
 float cross2(vec2 a, vec2 b) {
     return a.x * b.y - a.y * b.x;
@@ -74,16 +74,6 @@ float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, floa
     float level = clamp(floor(lod + 0.5), 0.0, float(textureQueryLevels(strokes) - 1));
     float ink = opacity * border * textureLod(strokes, vec3(z, layer.texture_layer), level).r;
     return c * (1.0 - ink);
-}
-
-// Ink amount from lighting: 0 = paper white, 1 = full strokes.
-float tone_at(vec3 normal, vec3 world) {
-    float len = length(normal);
-    vec3 n = len > TINY ? normal / len : vec3(0.0, 0.0, 1.0);
-    float lambert = max(dot(n, frame.light.xyz), 0.0);
-    float lum = dot(frame.base_color.rgb, vec3(0.2126, 0.7152, 0.0722));
-    float light = lum * (frame.light.w + (1.0 - frame.light.w) * lambert);
-    return clamp(1.0 - light, 0.0, 1.0);
 }
 
 #endif

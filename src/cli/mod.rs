@@ -1,6 +1,8 @@
 //! Command-line interface: one module per subcommand.
 
+mod bench;
 mod coverage;
+mod plot;
 mod render;
 mod seeds;
 mod selftest;
@@ -53,6 +55,10 @@ enum Command {
     /// Check the Vulkan setup: draw a triangle and run an atomic-OR kernel, and
     /// compare both with their exact CPU expectation.
     Selftest(selftest::SelftestArgs),
+    /// Benchmark: the paper's Table 1 on the teapot (DST, TAM, B16, C16, B64, C64,
+    /// floor, coverage build) and, with --sweep, run time against error on the plane
+    /// with a Pareto plot; markdown on stdout, JSON with --json.
+    Bench(bench::BenchArgs),
     /// Build the coverage textures (which seeds touch each texel of seed space) on
     /// the GPU and report list lengths, memory and build time; heat map and JSON.
     Coverage(coverage::CoverageArgs),
@@ -73,6 +79,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Seeds(args) => seeds::run(args),
         Command::Coverage(args) => coverage::run(&cli.gpu, args),
         Command::View(args) => view::run(&cli.gpu, args),
+        Command::Bench(args) => bench::run(&cli.gpu, args),
     }
 }
 

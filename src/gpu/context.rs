@@ -30,11 +30,13 @@ impl Requirements {
     pub const DEVICE_EXTENSIONS: &'static [&'static CStr] = &[ash::khr::push_descriptor::NAME];
 
     /// The Vulkan 1.3 features rptam's passes use: dynamic rendering for the raster
-    /// passes and synchronization2 for every barrier.
+    /// passes, synchronization2 for every barrier, and maintenance4 so that the
+    /// baselines' fragment shaders may ignore vertex outputs they do not need.
     pub fn features13() -> vk::PhysicalDeviceVulkan13Features<'static> {
         vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true)
+            .maintenance4(true)
     }
 
     /// Checks a physical device; returns what it lacks (empty if it is usable)
@@ -75,6 +77,9 @@ impl Requirements {
         }
         if f13.synchronization2 == vk::FALSE {
             missing.push("the synchronization2 feature".into());
+        }
+        if f13.maintenance4 == vk::FALSE {
+            missing.push("the maintenance4 feature".into());
         }
         // SAFETY: as above.
         let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };

@@ -48,6 +48,10 @@ shader_constants! {
     HATCH_LAYERS_BINDING = 7;
     /// Binding of the stroke textures (a 2D array, one layer per hatching layer).
     HATCH_STROKES_BINDING = 8;
+    /// Binding of a baseline's texture (TAM tone array, DST hatch texture).
+    BASELINE_TEXTURE_BINDING = 9;
+    /// Tones of the TAM baseline (Praun et al. use about 6).
+    TAM_TONES = 6;
     /// Most hatching layers a style may have.
     MAX_LAYERS = 8;
 

@@ -1,0 +1,275 @@
+//! The baselines the paper compares against (method.md sections 6 and 7), rendered
+//! by this renderer on the same geometry, lighting and resolution: Tonal Art Maps
+//! (`baseline_tam.frag`, maps from [`tam`]), Dynamic Solid Textures in their 2D form
+//! (`baseline_dst.frag`), and the floor (`baseline_floor.frag`): the same geometry
+//! writing a constant color.
+
+pub mod tam;
+
+use ash::vk;
+
+use crate::camera::Camera;
+use crate::error::Result;
+use crate::gpu::pipeline::{self, Binding, GraphicsDesc, Layout};
+use crate::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, RenderTarget, Submitter};
+use crate::hatch::{frame_params, Draw, HatchSettings};
+use crate::layout::{self, HatchFrame};
+use crate::mesh::Vertex;
+use crate::shaders;
+use crate::stroke::{Sampling, StrokeTexture, TextureArray};
+use crate::style::Style;
+
+/// Which baseline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, clap::ValueEnum)]
+pub enum BaselineKind {
+    /// Constant color: the cost of rasterizing the scene.
+    Floor,
+    /// Tonal Art Maps.
+    Tam,
+    /// Dynamic Solid Textures, 2D form.
+    Dst,
+}
+
+/// A raster pass drawing one baseline.
+pub struct BaselinePass {
+    /// Which baseline.
+    pub kind: BaselineKind,
+    layout: Layout,
+    pipeline: vk::Pipeline,
+}
+
+impl BaselinePass {
+    /// Creates the pipeline for `color_format` (depth: `target::DEPTH_FORMAT`).
+    pub fn new(ctx: &Context, kind: BaselineKind, color_format: vk::Format) -> Result<Self> {
+        let mut bindings = vec![Binding::storage(
+            layout::HATCH_FRAME_BINDING,
+            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+        )];
+        if kind != BaselineKind::Floor {
+            bindings.push(Binding::sampled(
+                layout::BASELINE_TEXTURE_BINDING,
+                vk::ShaderStageFlags::FRAGMENT,
+            ));
+        }
+        let name = format!("baseline {kind:?}");
+        let layout = Layout::new(ctx, &bindings, 0, vk::ShaderStageFlags::empty(), &name)?;
+        let desc = GraphicsDesc {
+            vertex: shaders::HATCH_VERT,
+            fragment: match kind {
+                BaselineKind::Floor => shaders::BASELINE_FLOOR_FRAG,
+                BaselineKind::Tam => shaders::BASELINE_TAM_FRAG,
+                BaselineKind::Dst => shaders::BASELINE_DST_FRAG,
+            },
+            vertex_layout: Vertex::layout(),
+            color_format,
+            depth_format: target::DEPTH_FORMAT,
+            depth_test: true,
+        };
+        match pipeline::graphics_pipeline(ctx, &layout, &desc, &name) {
+            Ok(pipeline) => Ok(Self {
+                kind,
+                layout,
+                pipeline,
+            }),
+            Err(e) => {
+                layout.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Records the draw. `texture` is the TAM array or the DST hatch texture
+    /// (ignored by the floor).
+    ///
+    /// # Safety
+    /// As [`crate::hatch::HatchPass::record`]; `frame` holds a `HatchFrame`.
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: vk::Buffer,
+        texture: Option<&TextureArray>,
+        draw: &Draw<'_>,
+    ) {
+        let infos = pipeline::storage_infos(&[frame]);
+        let mut writes = pipeline::storage_writes(&[layout::HATCH_FRAME_BINDING], &infos);
+        let image_info = texture.map(|t| {
+            [vk::DescriptorImageInfo {
+                sampler: t.sampler,
+                image_view: t.image.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }]
+        });
+        if let (Some(info), true) = (&image_info, self.kind != BaselineKind::Floor) {
+            writes.push(
+                vk::WriteDescriptorSet::default()
+                    .dst_binding(layout::BASELINE_TEXTURE_BINDING)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .image_info(info),
+            );
+        }
+        let device = ctx.device();
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            ctx.debug().begin_label(
+                cmd,
+                &format!("baseline {:?}", self.kind),
+                [0.5, 0.5, 0.9, 1.0],
+            );
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            ctx.push_descriptor().cmd_push_descriptor_set(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.raw,
+                0,
+                &writes,
+            );
+            device.cmd_bind_vertex_buffers(cmd, 0, &[draw.mesh.vertices.raw], &[0]);
+            device.cmd_bind_index_buffer(cmd, draw.mesh.indices.raw, 0, vk::IndexType::UINT32);
+            device.cmd_draw_indexed(cmd, draw.mesh.index_count, 1, 0, 0, 0);
+            ctx.debug().end_label(cmd);
+        }
+    }
+
+    /// Destroys the pipeline and its layout.
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: no pending submission uses the pipeline.
+        unsafe { ctx.device().destroy_pipeline(self.pipeline, None) };
+        self.layout.destroy(ctx);
+    }
+}
+
+/// Headless rendering of the baselines, with the TAM generated once.
+pub struct BaselineRenderer {
+    target: RenderTarget,
+    submitter: Submitter,
+    timer: GpuTimer,
+    frame: Buffer,
+    passes: Vec<BaselinePass>,
+    tam: TextureArray,
+    dst: TextureArray,
+}
+
+/// A rendered baseline frame.
+pub struct BaselineFrame {
+    /// The image.
+    pub image: image::RgbaImage,
+    /// GPU time of the draw (clear included), milliseconds.
+    pub ms: f64,
+}
+
+impl BaselineRenderer {
+    /// Generates the TAM (its mid tone is the DST hatch texture) and the target.
+    pub fn new(ctx: &Context, width: u32, height: u32, tam: &tam::TamDesc) -> Result<Self> {
+        let maps = tam::generate(tam, &StrokeTexture::pencil());
+        let textures = maps.textures();
+        let tam_array = ctx.scoped(TextureArray::with_sampling(
+            ctx,
+            &textures,
+            Sampling::Tiled,
+            "tam",
+        )?);
+        let dst = ctx.scoped(TextureArray::with_sampling(
+            ctx,
+            &textures[2..3],
+            Sampling::Tiled,
+            "dst hatch",
+        )?);
+        let target = ctx.scoped(RenderTarget::new(ctx, width, height, "baseline target")?);
+        let submitter = ctx.scoped(Submitter::new(ctx, "baseline")?);
+        let timer = ctx.scoped(GpuTimer::new(ctx, 1, "baseline timer")?);
+        let frame = Buffer::new(
+            ctx,
+            &BufferDesc::upload(
+                std::mem::size_of::<HatchFrame>() as u64,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            ),
+            "baseline frame",
+        )?;
+        use crate::gpu::Scoped;
+        Ok(Self {
+            target: Scoped::into_inner(target),
+            submitter: Scoped::into_inner(submitter),
+            timer: Scoped::into_inner(timer),
+            frame,
+            passes: Vec::new(),
+            tam: Scoped::into_inner(tam_array),
+            dst: Scoped::into_inner(dst),
+        })
+    }
+
+    /// Renders `kind` (tone and transforms as the hatching would have them).
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        kind: BaselineKind,
+        draw: &Draw<'_>,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<BaselineFrame> {
+        let index = match self.passes.iter().position(|p| p.kind == kind) {
+            Some(i) => i,
+            None => {
+                self.passes
+                    .push(BaselinePass::new(ctx, kind, target::COLOR_FORMAT)?);
+                self.passes.len() - 1
+            }
+        };
+        self.frame.write(
+            0,
+            bytemuck::bytes_of(&frame_params(
+                camera,
+                draw.model,
+                draw.uv_origin,
+                style,
+                settings,
+            )),
+        )?;
+        let texture = match kind {
+            BaselineKind::Floor => None,
+            BaselineKind::Tam => Some(&self.tam),
+            BaselineKind::Dst => Some(&self.dst),
+        };
+        let (pass, target, timer, frame) = (
+            &self.passes[index],
+            &self.target,
+            &self.timer,
+            self.frame.raw,
+        );
+        self.submitter.run(ctx, |cmd| {
+            let device = ctx.device();
+            // SAFETY: `cmd` is recording; all resources are live; the target's
+            // readback orders the attachment writes before the host reads.
+            unsafe {
+                timer.reset(device, cmd);
+                timer.begin(device, cmd, 0);
+                target.begin_rendering(ctx, cmd, [1.0; 4]);
+                pass.record(ctx, cmd, frame, texture, draw);
+                device.cmd_end_rendering(cmd);
+                timer.end(device, cmd, 0);
+                target.record_readback(ctx, cmd);
+            }
+            Ok(())
+        })?;
+        Ok(BaselineFrame {
+            image: self.target.read_image()?,
+            ms: self.timer.read_ms(ctx, 0, 1)?[0],
+        })
+    }
+
+    /// Destroys everything.
+    pub fn destroy(self, ctx: &Context) {
+        for p in self.passes {
+            p.destroy(ctx);
+        }
+        self.tam.destroy(ctx);
+        self.dst.destroy(ctx);
+        self.frame.destroy(ctx);
+        self.timer.destroy(ctx);
+        self.submitter.destroy(ctx);
+        self.target.destroy(ctx);
+    }
+}
+
+crate::gpu::scoped::impl_destroy!(BaselinePass, BaselineRenderer);

@@ -1,0 +1,47 @@
+//! `rptam bench --quick`: a smoke test of the benchmark tool (it runs, validation
+//! clean, and its outputs parse). It checks no timing.
+
+#[test]
+fn quick_bench_runs_and_its_outputs_parse() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (json, plot) = (dir.join("bench.json"), dir.join("pareto.png"));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args(["--validation", "bench", "--quick", "--sweep", "--json"])
+        .arg(&json)
+        .arg("--plot")
+        .arg(&plot)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for row in [
+        "| FLOOR |",
+        "| DST |",
+        "| TAM |",
+        "| B16 |",
+        "| C16 |",
+        "| B64 |",
+        "| C64 |",
+        "| B64/C64 |",
+    ] {
+        assert!(stdout.contains(row), "missing {row} in\n{stdout}");
+    }
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["table"].as_array().unwrap().len(), 7);
+    let sweep = doc["sweep"].as_array().unwrap();
+    assert!(sweep.len() >= 10);
+    // Coverage configurations equal brute force with the same seeds.
+    for p in sweep {
+        if let Some(d) = p["max_diff_vs_brute_force"].as_u64() {
+            assert!(d <= 1, "{p}");
+        }
+    }
+    let img = image::open(&plot).unwrap();
+    assert!(img.width() > 100);
+}
