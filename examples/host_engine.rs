@@ -393,7 +393,7 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
             &HatchIo {
                 frame: frame.raw,
                 layers: layers.raw,
-                seed_words: seeds.words.raw,
+                seed_table: seeds.table.raw,
                 seed_strings: seeds.strings.raw,
                 strokes: strokes.image.view,
                 sampler: strokes.sampler,

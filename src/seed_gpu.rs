@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::gpu::pipeline::{self, Binding, ComputePipeline};
 use crate::gpu::{barrier, Access, Buffer, BufferDesc, Context, Submitter};
 use crate::layout::{self, SeedCheckResult, SeedStrings};
-use crate::seeds::SeedSet;
+use crate::seeds::{window_to_f32, SeedSet};
 use crate::shaders;
 
 /// The u and v strings of every layer, packed one after another.
@@ -18,6 +18,11 @@ pub struct PackedSeeds {
     pub words: Vec<u32>,
     /// Where each layer's strings are in `words`.
     pub layers: Vec<SeedStrings>,
+    /// Per seed of every layer, in order: (x, y, survivor u, survivor v), exactly
+    /// what `seed_position` and `seed_survivor` in seeds.glsl reconstruct. The
+    /// hatching pass reads this (one load per seed); layer l starts at
+    /// [`PackedSeeds::table_offset`]`(l)`.
+    pub table: Vec<[f32; 4]>,
 }
 
 impl PackedSeeds {
@@ -25,7 +30,18 @@ impl PackedSeeds {
     pub fn new(sets: &[SeedSet]) -> Self {
         let mut words = Vec::new();
         let mut layers = Vec::with_capacity(sets.len());
+        let mut table = Vec::new();
         for set in sets {
+            for i in 0..set.len() {
+                let w = set.window32(i);
+                let surv = set.survivor_bits(i);
+                table.push([
+                    window_to_f32(w[0]),
+                    window_to_f32(w[1]),
+                    f32::from(surv[0]),
+                    f32::from(surv[1]),
+                ]);
+            }
             let (u, v) = set.packed_words();
             let u_offset = words.len() as u32;
             words.extend_from_slice(&u);
@@ -38,21 +54,34 @@ impl PackedSeeds {
                 v_offset,
             });
         }
-        Self { words, layers }
+        Self {
+            words,
+            layers,
+            table,
+        }
+    }
+
+    /// Index of layer `l`'s first seed in [`PackedSeeds::table`].
+    pub fn table_offset(&self, l: usize) -> u32 {
+        self.layers[..l].iter().map(|s| s.seed_count).sum()
     }
 }
 
-/// The packed seed strings on the GPU: read by the coverage build and the hatching.
+/// The seed sets on the GPU: the packed strings (read by the coverage build) and
+/// the seed table (read by the hatching).
 pub struct SeedBuffers {
     /// [`PackedSeeds::words`].
     pub words: Buffer,
     /// [`PackedSeeds::layers`] (`SeedStrings` per layer).
     pub strings: Buffer,
+    /// [`PackedSeeds::table`].
+    pub table: Buffer,
 }
 
 impl SeedBuffers {
     /// Uploads `packed`.
     pub fn new(ctx: &Context, packed: &PackedSeeds) -> Result<Self> {
+        use crate::gpu::Scoped;
         let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
         let words = ctx.scoped(Buffer::with_data(
             ctx,
@@ -60,17 +89,25 @@ impl SeedBuffers {
             storage,
             "seed words",
         )?);
-        let strings = Buffer::with_data(ctx, &packed.layers, storage, "seed strings")?;
+        let strings = ctx.scoped(Buffer::with_data(
+            ctx,
+            &packed.layers,
+            storage,
+            "seed strings",
+        )?);
+        let table = Buffer::with_data(ctx, &packed.table, storage, "seed table")?;
         Ok(Self {
-            words: crate::gpu::Scoped::into_inner(words),
-            strings,
+            words: Scoped::into_inner(words),
+            strings: Scoped::into_inner(strings),
+            table,
         })
     }
 
-    /// Destroys both buffers.
+    /// Destroys the buffers.
     pub fn destroy(self, ctx: &Context) {
         self.words.destroy(ctx);
         self.strings.destroy(ctx);
+        self.table.destroy(ctx);
     }
 }
 

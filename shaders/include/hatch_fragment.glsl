@@ -9,7 +9,7 @@
 
 layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
 layout(std430, binding = HATCH_LAYERS_BINDING) readonly buffer Layers { HatchLayer layers[]; };
-layout(std430, binding = SEED_WORDS_BINDING) readonly buffer SeedWords { uint seed_words[]; };
+layout(std430, binding = SEED_TABLE_BINDING) readonly buffer SeedTable { vec4 seed_table[]; };
 layout(std430, binding = SEED_STRINGS_BINDING) readonly buffer Strings { SeedStrings strings[]; };
 #if HATCH_COVERAGE
 layout(std430, binding = COVERAGE_LAYERS_BINDING) readonly buffer CovLayers { CoverageLayer cov_layers[]; };
@@ -25,7 +25,6 @@ layout(location = 3) in vec3 in_tangent_u;
 layout(location = 4) in vec3 in_tangent_v;
 layout(location = 0) out vec4 out_color;
 
-#include "seeds.glsl"
 #include "hatching.glsl"
 
 // x mod 2, exact for finite x.

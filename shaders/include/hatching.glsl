@@ -1,7 +1,7 @@
 // The RPTAM shading of one pixel (method.md sections 3 and 4, the paper's
 // Algorithm 1), shared by the brute-force and the coverage variant of hatch.frag and
 // mirrored in f64 by src/reference.rs. Needs `frame`, `layers`, `strings`,
-// `seed_words`, `strokes` (and for coverage `cov_layers`, `masks`, `lists`).
+// `seed_table`, `strokes` (and for coverage `cov_layers`, `masks`, `lists`).
 #ifndef RPTAM_HATCHING_GLSL
 #define RPTAM_HATCHING_GLSL
 
@@ -37,11 +37,14 @@ float sanitize_level(float m) {
 
 // Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
 float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, float m, float scale, float a) {
-    vec2 seed = seed_position(s, i);
+    // One load instead of reconstructing from the bit strings: the table holds
+    // exactly seed_position() and seed_survivor() (tests/seeds_gpu.rs).
+    vec4 entry = seed_table[layer.seed_offset + i];
+    vec2 seed = entry.xy;
     vec2 delta = xs - seed + 0.5;
     vec2 w = floor(delta);
     vec2 o = delta - w - 0.5;
-    uvec2 survivor = seed_survivor(s, i);
+    uvec2 survivor = uvec2(entry.zw);
     bool survives = uvec2(mod(w, 2.0)) == survivor;
     float n1 = float(s.seed_count + 1u);
     float lo = float(i) / n1;

@@ -179,11 +179,14 @@ pub fn frame_params(
 
 /// The per-layer GPU parameters.
 pub fn layer_params(style: &Style) -> Vec<HatchLayer> {
+    let mut seed_offset = 0u32;
     style
         .layers
         .iter()
         .enumerate()
         .map(|(i, l)| {
+            let first = seed_offset;
+            seed_offset += l.seeds.len() as u32;
             let (s, c) = l.angle_deg.to_radians().sin_cos();
             HatchLayer {
                 rotation: [c as f32, s as f32, -s as f32, c as f32],
@@ -192,6 +195,8 @@ pub fn layer_params(style: &Style) -> Vec<HatchLayer> {
                 detail_dir: [-s as f32, c as f32],
                 texture_layer: i as f32,
                 stroke_lod: StrokeTexture::lod_for(l.stroke_px) as f32,
+                seed_offset: first,
+                ..Default::default()
             }
         })
         .collect()

@@ -29,8 +29,8 @@ pub struct HatchIo {
     pub frame: vk::Buffer,
     /// `HatchLayer` per layer.
     pub layers: vk::Buffer,
-    /// Packed seed strings.
-    pub seed_words: vk::Buffer,
+    /// The seed table ([`crate::seed_gpu::PackedSeeds::table`]).
+    pub seed_table: vk::Buffer,
     /// `SeedStrings` per layer.
     pub seed_strings: vk::Buffer,
     /// Stroke texture array view, in `SHADER_READ_ONLY_OPTIMAL`.
@@ -117,7 +117,7 @@ impl HatchPass {
                 vk::ShaderStageFlags::VERTEX | fs,
             ),
             Binding::storage(layout::HATCH_LAYERS_BINDING, fs),
-            Binding::storage(layout::SEED_WORDS_BINDING, fs),
+            Binding::storage(layout::SEED_TABLE_BINDING, fs),
             Binding::storage(layout::SEED_STRINGS_BINDING, fs),
             Binding::sampled(layout::HATCH_STROKES_BINDING, fs),
         ];
@@ -187,11 +187,11 @@ impl HatchPass {
             }
             (_, c) => c,
         };
-        let mut buffers = vec![io.frame, io.layers, io.seed_words, io.seed_strings];
+        let mut buffers = vec![io.frame, io.layers, io.seed_table, io.seed_strings];
         let mut binding_numbers = vec![
             layout::HATCH_FRAME_BINDING,
             layout::HATCH_LAYERS_BINDING,
-            layout::SEED_WORDS_BINDING,
+            layout::SEED_TABLE_BINDING,
             layout::SEED_STRINGS_BINDING,
         ];
         if let (ShadingPath::Coverage, Some(c)) = (self.path, cov) {

@@ -289,7 +289,7 @@ impl Hatcher {
         let io = HatchIo {
             frame: self.frame.raw,
             layers: res.layers.raw,
-            seed_words: res.seeds.words.raw,
+            seed_table: res.seeds.table.raw,
             seed_strings: res.seeds.strings.raw,
             strokes: res.strokes.image.view,
             sampler: res.strokes.sampler,

@@ -48,6 +48,9 @@ shader_constants! {
     HATCH_LAYERS_BINDING = 7;
     /// Binding of the stroke textures (a 2D array, one layer per hatching layer).
     HATCH_STROKES_BINDING = 8;
+    /// Binding of the per-seed table of the hatching pass (`vec4` per seed: position,
+    /// survivor bits), precomputed from the bit strings.
+    SEED_TABLE_BINDING = 10;
     /// Binding of a baseline's texture (TAM tone array, DST hatch texture).
     BASELINE_TEXTURE_BINDING = 9;
     /// Tones of the TAM baseline (Praun et al. use about 6).
@@ -123,6 +126,11 @@ gpu_structs! {
         texture_layer: float,
         /// log2 of stroke-texture texels per screen pixel at full size.
         stroke_lod: float,
+        /// Index of the layer's first seed in the seed table.
+        seed_offset: uint,
+        _pad0: uint,
+        _pad1: uint,
+        _pad2: uint,
     }
 
     /// Push constants of both coverage passes.
