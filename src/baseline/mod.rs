@@ -11,7 +11,8 @@ use ash::vk;
 use crate::camera::Camera;
 use crate::error::Result;
 use crate::gpu::pipeline::{self, Binding, GraphicsDesc, Layout};
-use crate::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, RenderTarget, Submitter};
+use crate::gpu::target::{self, Headless};
+use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::hatch::{frame_params, Draw, HatchSettings};
 use crate::layout::{self, HatchFrame};
 use crate::mesh::Vertex;
@@ -141,9 +142,7 @@ impl BaselinePass {
 
 /// Headless rendering of the baselines, with the TAM generated once.
 pub struct BaselineRenderer {
-    target: RenderTarget,
-    submitter: Submitter,
-    timer: GpuTimer,
+    headless: Headless,
     frame: Buffer,
     passes: Vec<BaselinePass>,
     tam: TextureArray,
@@ -175,9 +174,7 @@ impl BaselineRenderer {
             Sampling::Tiled,
             "dst hatch",
         )?);
-        let target = ctx.scoped(RenderTarget::new(ctx, width, height, "baseline target")?);
-        let submitter = ctx.scoped(Submitter::new(ctx, "baseline")?);
-        let timer = ctx.scoped(GpuTimer::new(ctx, 1, "baseline timer")?);
+        let headless = ctx.scoped(Headless::new(ctx, width, height, 1, "baseline target")?);
         let frame = Buffer::new(
             ctx,
             &BufferDesc::upload(
@@ -188,9 +185,7 @@ impl BaselineRenderer {
         )?;
         use crate::gpu::Scoped;
         Ok(Self {
-            target: Scoped::into_inner(target),
-            submitter: Scoped::into_inner(submitter),
-            timer: Scoped::into_inner(timer),
+            headless: Scoped::into_inner(headless),
             frame,
             passes: Vec::new(),
             tam: Scoped::into_inner(tam_array),
@@ -231,31 +226,18 @@ impl BaselineRenderer {
             BaselineKind::Tam => Some(&self.tam),
             BaselineKind::Dst => Some(&self.dst),
         };
-        let (pass, target, timer, frame) = (
-            &self.passes[index],
-            &self.target,
-            &self.timer,
-            self.frame.raw,
-        );
-        self.submitter.run(ctx, |cmd| {
-            let device = ctx.device();
-            // SAFETY: `cmd` is recording; all resources are live; the target's
-            // readback orders the attachment writes before the host reads.
-            unsafe {
-                timer.reset(device, cmd);
-                timer.begin(device, cmd, 0);
-                target.begin_rendering(ctx, cmd, [1.0; 4]);
-                pass.record(ctx, cmd, frame, texture, draw);
-                device.cmd_end_rendering(cmd);
-                timer.end(device, cmd, 0);
-                target.record_readback(ctx, cmd);
-            }
-            Ok(())
-        })?;
-        Ok(BaselineFrame {
-            image: self.target.read_image()?,
-            ms: self.timer.read_ms(ctx, 0, 1)?[0],
-        })
+        let (pass, frame) = (&self.passes[index], self.frame.raw);
+        let (image, ms) = self.headless.run(
+            ctx,
+            0,
+            |_| {},
+            |cmd| {
+                // SAFETY: inside the headless target's rendering; all resources are live.
+                unsafe { pass.record(ctx, cmd, frame, texture, draw) };
+                Ok(())
+            },
+        )?;
+        Ok(BaselineFrame { image, ms })
     }
 
     /// Destroys everything.
@@ -266,9 +248,7 @@ impl BaselineRenderer {
         self.tam.destroy(ctx);
         self.dst.destroy(ctx);
         self.frame.destroy(ctx);
-        self.timer.destroy(ctx);
-        self.submitter.destroy(ctx);
-        self.target.destroy(ctx);
+        self.headless.destroy(ctx);
     }
 }
 

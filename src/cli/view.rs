@@ -534,50 +534,9 @@ impl Viewer {
                 vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
             );
             self.timer.begin(&device, cmd, 2);
-            let color_att = [vk::RenderingAttachmentInfo::default()
-                .image_view(view)
-                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue {
-                    color: vk::ClearColorValue { float32: [1.0; 4] },
-                })];
-            let depth_att = vk::RenderingAttachmentInfo::default()
-                .image_view(depth_view)
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .clear_value(vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 1.0,
-                        stencil: 0,
-                    },
-                });
-            let area = vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            };
-            device.cmd_begin_rendering(
-                cmd,
-                &vk::RenderingInfo::default()
-                    .render_area(area)
-                    .layer_count(1)
-                    .color_attachments(&color_att)
-                    .depth_attachment(&depth_att),
+            rptam::gpu::target::begin_dynamic_rendering(
+                &device, cmd, view, depth_view, extent, [1.0; 4],
             );
-            device.cmd_set_viewport(
-                cmd,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: extent.width as f32,
-                    height: extent.height as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            );
-            device.cmd_set_scissor(cmd, 0, &[area]);
             self.hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
             device.cmd_end_rendering(cmd);
             self.timer.end(&device, cmd, 2);

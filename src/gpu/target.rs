@@ -113,55 +113,17 @@ impl RenderTarget {
                 vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
             );
         }
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(self.color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue { float32: clear },
-            })];
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(self.depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
-        let extent = self.extent();
-        let info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D {
-                offset: vk::Offset2D::default(),
-                extent,
-            })
-            .layer_count(1)
-            .color_attachments(&color)
-            .depth_attachment(&depth);
-        // SAFETY: the attachments are in the layouts named above.
+        // SAFETY: guaranteed by the caller; the attachments are in the layouts set above.
         unsafe {
-            device.cmd_begin_rendering(cmd, &info);
-            let viewport = [vk::Viewport {
-                x: 0.0,
-                y: 0.0,
-                width: extent.width as f32,
-                height: extent.height as f32,
-                min_depth: 0.0,
-                max_depth: 1.0,
-            }];
-            device.cmd_set_viewport(cmd, 0, &viewport);
-            device.cmd_set_scissor(
+            begin_dynamic_rendering(
+                device,
                 cmd,
-                0,
-                &[vk::Rect2D {
-                    offset: vk::Offset2D::default(),
-                    extent,
-                }],
-            );
-        }
+                self.color.view,
+                self.depth.view,
+                self.extent(),
+                clear,
+            )
+        };
     }
 
     /// Ends rendering and records the readback ([`Self::record_readback`]).
@@ -246,3 +208,132 @@ impl RenderTarget {
         self.readback.destroy(ctx);
     }
 }
+
+/// Begins dynamic rendering to a color attachment (cleared to `clear`) and a depth
+/// attachment (cleared to 1, not stored), in `COLOR_ATTACHMENT_OPTIMAL` and
+/// `DEPTH_ATTACHMENT_OPTIMAL`, and sets the viewport and scissor to `extent`.
+///
+/// # Safety
+/// `cmd` must be recording outside a render pass; the views must be live
+/// attachments of `extent` in those layouts.
+pub unsafe fn begin_dynamic_rendering(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    color: vk::ImageView,
+    depth: vk::ImageView,
+    extent: vk::Extent2D,
+    clear: [f32; 4],
+) {
+    let color = [vk::RenderingAttachmentInfo::default()
+        .image_view(color)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue { float32: clear },
+        })];
+    let depth = vk::RenderingAttachmentInfo::default()
+        .image_view(depth)
+        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        });
+    let area = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent,
+    };
+    let info = vk::RenderingInfo::default()
+        .render_area(area)
+        .layer_count(1)
+        .color_attachments(&color)
+        .depth_attachment(&depth);
+    let viewport = [vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    }];
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        device.cmd_begin_rendering(cmd, &info);
+        device.cmd_set_viewport(cmd, 0, &viewport);
+        device.cmd_set_scissor(cmd, 0, &[area]);
+    }
+}
+
+/// A [`RenderTarget`] with its own submission and timer: renders one frame, reads
+/// it back and reports the GPU time of the draw. The headless renderers use it.
+pub struct Headless {
+    /// The target.
+    pub target: RenderTarget,
+    /// Timestamps; region `draw_region` of [`Headless::run`] times the rendering.
+    pub timer: super::GpuTimer,
+    submitter: super::Submitter,
+}
+
+impl Headless {
+    /// A `width` x `height` target with a timer of `regions` regions.
+    pub fn new(ctx: &Context, width: u32, height: u32, regions: u32, name: &str) -> Result<Self> {
+        let target = ctx.scoped(RenderTarget::new(ctx, width, height, name)?);
+        let timer = ctx.scoped(super::GpuTimer::new(
+            ctx,
+            regions,
+            &format!("{name} timer"),
+        )?);
+        let submitter = super::Submitter::new(ctx, name)?;
+        Ok(Self {
+            target: super::Scoped::into_inner(target),
+            timer: super::Scoped::into_inner(timer),
+            submitter,
+        })
+    }
+
+    /// Records `before` (outside rendering, e.g. compute passes), then the cleared
+    /// (white) rendering with `inside` in it, timed as `draw_region`, then the
+    /// readback; submits, waits, and returns the image and the draw's milliseconds.
+    pub fn run(
+        &self,
+        ctx: &Context,
+        draw_region: u32,
+        before: impl FnOnce(vk::CommandBuffer),
+        inside: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+    ) -> Result<(image::RgbaImage, f64)> {
+        let (timer, target) = (&self.timer, &self.target);
+        self.submitter.run(ctx, |cmd| {
+            let device = ctx.device();
+            // SAFETY: `cmd` is recording; the target is idle (every run waits); the
+            // readback orders the attachment writes before the host reads them.
+            unsafe {
+                timer.reset(device, cmd);
+                before(cmd);
+                timer.begin(device, cmd, draw_region);
+                target.begin_rendering(ctx, cmd, [1.0; 4]);
+                inside(cmd)?;
+                device.cmd_end_rendering(cmd);
+                timer.end(device, cmd, draw_region);
+                target.record_readback(ctx, cmd);
+            }
+            Ok(())
+        })?;
+        Ok((
+            self.target.read_image()?,
+            self.timer.read_ms(ctx, draw_region, 1)?[0],
+        ))
+    }
+
+    /// Destroys the target, timer and submission objects.
+    pub fn destroy(self, ctx: &Context) {
+        self.submitter.destroy(ctx);
+        self.timer.destroy(ctx);
+        self.target.destroy(ctx);
+    }
+}
+
+super::scoped::impl_destroy!(Headless);

@@ -13,7 +13,7 @@ use crate::coverage::{
 };
 use crate::error::{Error, Result};
 use crate::gpu::{
-    barrier, target, Access, Buffer, BufferDesc, Context, GpuTimer, RenderTarget, Submitter,
+    barrier, target, target::Headless, Access, Buffer, BufferDesc, Context, GpuTimer,
 };
 use crate::layout::{HatchFrame, HatchLayer};
 use crate::mesh::GpuMesh;
@@ -72,7 +72,7 @@ pub struct Hatcher {
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
     coverage: Option<(CoverageDesc, CoverageTexture)>,
-    coverage_builds: u64,
+    coverage_builds: std::cell::Cell<u64>,
     stroke_textures: Vec<StrokeTexture>,
 }
 
@@ -102,14 +102,14 @@ impl Hatcher {
             coverage_passes: None,
             style: None,
             coverage: None,
-            coverage_builds: 0,
+            coverage_builds: std::cell::Cell::new(0),
             stroke_textures: Vec::new(),
         })
     }
 
     /// How many times the coverage passes have been recorded.
     pub fn coverage_builds(&self) -> u64 {
-        self.coverage_builds
+        self.coverage_builds.get()
     }
 
     /// The stroke textures of the current style (what the GPU samples).
@@ -233,7 +233,7 @@ impl Hatcher {
     /// `cmd` must be recording outside a render pass; `prepared` must come from the
     /// last [`Hatcher::prepare`] on this hatcher.
     pub unsafe fn record_coverage(
-        &mut self,
+        &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
         prepared: &Prepared,
@@ -262,7 +262,7 @@ impl Hatcher {
             );
             tex.record(ctx, cmd, &res.seeds, build, compact, timer);
         }
-        self.coverage_builds += 1;
+        self.coverage_builds.set(self.coverage_builds.get() + 1);
     }
 
     /// Records the hatching draw.
@@ -329,9 +329,7 @@ impl Hatcher {
 
 /// A headless [`Hatcher`]: renders into its own target and reads the image back.
 pub struct Renderer {
-    target: RenderTarget,
-    submitter: Submitter,
-    timer: GpuTimer,
+    headless: Headless,
     hatcher: Hatcher,
 }
 
@@ -342,14 +340,10 @@ const REGION_HATCH: u32 = 2;
 impl Renderer {
     /// A renderer for `width` x `height` images.
     pub fn new(ctx: &Context, width: u32, height: u32) -> Result<Self> {
-        let target = ctx.scoped(RenderTarget::new(ctx, width, height, "hatch target")?);
-        let submitter = ctx.scoped(Submitter::new(ctx, "renderer")?);
-        let timer = ctx.scoped(GpuTimer::new(ctx, 3, "renderer timer")?);
+        let headless = ctx.scoped(Headless::new(ctx, width, height, 3, "hatch target")?);
         let hatcher = Hatcher::new(ctx)?;
         Ok(Self {
-            target: crate::gpu::Scoped::into_inner(target),
-            submitter: crate::gpu::Scoped::into_inner(submitter),
-            timer: crate::gpu::Scoped::into_inner(timer),
+            headless: crate::gpu::Scoped::into_inner(headless),
             hatcher,
         })
     }
@@ -374,7 +368,7 @@ impl Renderer {
         camera: &Camera,
         settings: &HatchSettings,
     ) -> Result<Frame> {
-        let extent = self.target.extent();
+        let extent = self.headless.target.extent();
         if (camera.width, camera.height) != (extent.width, extent.height) {
             return Err(Error::invalid(
                 "camera viewport",
@@ -387,33 +381,24 @@ impl Renderer {
         let prepared =
             self.hatcher
                 .prepare(ctx, draw, style, camera, settings, target::COLOR_FORMAT)?;
-        let (timer, target, hatcher) = (&self.timer, &self.target, &mut self.hatcher);
-        self.submitter.run(ctx, |cmd| {
-            let device = ctx.device();
-            // SAFETY: `cmd` is recording; every resource is live and owned by this
-            // renderer or the caller's mesh; the coverage passes end with a barrier
-            // to fragment reads, and the readback orders the attachment writes.
-            unsafe {
-                timer.reset(device, cmd);
-                hatcher.record_coverage(ctx, cmd, &prepared, Some(timer));
-                timer.begin(device, cmd, REGION_HATCH);
-                target.begin_rendering(ctx, cmd, [1.0; 4]);
-                hatcher.record_draw(ctx, cmd, &prepared, draw)?;
-                device.cmd_end_rendering(cmd);
-                timer.end(device, cmd, REGION_HATCH);
-                target.record_readback(ctx, cmd);
-            }
-            Ok(())
-        })?;
+        let (hatcher, timer) = (&self.hatcher, &self.headless.timer);
+        let (image, hatch_ms) = self.headless.run(
+            ctx,
+            REGION_HATCH,
+            // SAFETY (both closures): `cmd` is recording outside / inside the
+            // headless target's rendering; the coverage passes end with a barrier to
+            // fragment reads; every resource is live.
+            |cmd| unsafe { hatcher.record_coverage(ctx, cmd, &prepared, Some(timer)) },
+            |cmd| unsafe { hatcher.record_draw(ctx, cmd, &prepared, draw) },
+        )?;
         let rebuild = prepared.rebuild_coverage;
-        let hatch_ms = self.timer.read_ms(ctx, REGION_HATCH, 1)?[0];
         let coverage_ms = if rebuild {
-            Some(self.timer.read_ms(ctx, REGION_BUILD, 2)?)
+            Some(self.headless.timer.read_ms(ctx, REGION_BUILD, 2)?)
         } else {
             None
         };
         Ok(Frame {
-            image: self.target.read_image()?,
+            image,
             timings: FrameTimings {
                 coverage_build_ms: coverage_ms.as_ref().map(|t| t[REGION_BUILD as usize]),
                 coverage_compact_ms: coverage_ms.as_ref().map(|t| t[REGION_COMPACT as usize]),
@@ -426,9 +411,7 @@ impl Renderer {
     /// Destroys everything.
     pub fn destroy(self, ctx: &Context) {
         self.hatcher.destroy(ctx);
-        self.timer.destroy(ctx);
-        self.submitter.destroy(ctx);
-        self.target.destroy(ctx);
+        self.headless.destroy(ctx);
     }
 }
 
