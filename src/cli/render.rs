@@ -133,6 +133,12 @@ pub struct RenderArgs {
     /// --frames. Models: the camera approaches the surface under the image centre.
     #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Zoom,
+    /// Models: orbit the framing camera about the vertical axis, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    yaw: f64,
+    /// Models: orbit the framing camera up (positive) or down, degrees.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pitch: f64,
     /// Frames of the zoom animation (PNG sequence and animated GIF).
     #[arg(long, default_value_t = 1, value_name = "N")]
     frames: u32,
@@ -185,7 +191,13 @@ impl Placed {
                 ..*view
             }
             .camera(args.width, args.height),
-            Placed::Model(scene) => scene.camera(args.width, args.height, zoom, 0.0, 0.0),
+            Placed::Model(scene) => scene.camera(
+                args.width,
+                args.height,
+                zoom,
+                args.yaw.to_radians(),
+                args.pitch.to_radians(),
+            ),
         }
     }
 }
