@@ -65,8 +65,10 @@ pub enum Error {
     Seeds(#[from] crate::seeds::SeedError),
 
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("cannot {action} {path}")]
     Io {
+        /// "read" or "write".
+        action: &'static str,
         /// The file.
         path: String,
         /// The OS error.
@@ -74,7 +76,7 @@ pub enum Error {
     },
 
     /// An image could not be encoded or decoded.
-    #[error("{path}: {source}")]
+    #[error("cannot decode or encode the image {path}")]
     Image {
         /// The file.
         path: String,

@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 /// Writes `bytes` to `path` atomically.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let io = |source| Error::Io {
+        action: "write",
         path: path.display().to_string(),
         source,
     };

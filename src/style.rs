@@ -253,6 +253,7 @@ impl Style {
     pub fn from_file(path: &std::path::Path) -> Result<(Style, StyleLook)> {
         let where_ = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            action: "read",
             path: where_.clone(),
             source,
         })?;

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use anyhow::{bail, Context as _};
+use anyhow::bail;
 use clap::Args;
 use glam::DMat4;
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
@@ -297,8 +297,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         if let Some(path) = &args.plot {
-            rptam::output::save_png(&plot::scatter(&pts, 720, 480), path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            rptam::output::save_png(&plot::scatter(&pts, 720, 480), path)?;
         }
     }
     if let Some(path) = &args.json {
@@ -308,8 +307,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             "ratios": ratios.iter().map(|(n, o, p)| serde_json::json!({"name": n, "measured": o, "paper": if p.is_nan() { None } else { Some(p) }})).collect::<Vec<_>>(),
             "sweep": sweep, "sweep_resolution": [sw, sh],
         });
-        rptam::output::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        rptam::output::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
     Ok(())
 }

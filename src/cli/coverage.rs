@@ -102,8 +102,7 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.png {
         let image = heat_map(&plan, &result);
-        rptam::output::save_png(&image, path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        rptam::output::save_png(&image, path)?;
     }
     if let Some(path) = &args.json {
         let texels = (desc.resolution * desc.resolution) as usize;
@@ -128,8 +127,7 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
             "footprint_margin": coverage::FOOTPRINT_MARGIN,
             "layers": layers,
         });
-        rptam::output::write_atomic(path, serde_json::to_string(&doc)?.as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        rptam::output::write_atomic(path, serde_json::to_string(&doc)?.as_bytes())?;
     }
     Ok(())
 }

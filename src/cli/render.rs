@@ -419,7 +419,7 @@ where
     [P::Subpixel]: image::EncodableLayout,
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
-    rptam::output::save_png(image, path).with_context(|| format!("cannot write {}", path.display()))
+    Ok(rptam::output::save_png(image, path)?)
 }
 
 /// Mean ink (1 - intensity) of an image.
@@ -501,8 +501,7 @@ fn render_animation(
         }
         std::fs::rename(&tmp_dir, &frames_dir)
             .with_context(|| format!("cannot create {}", frames_dir.display()))?;
-        rptam::output::write_atomic(&args.out, &gif_bytes)
-            .with_context(|| format!("cannot write {}", args.out.display()))?;
+        rptam::output::write_atomic(&args.out, &gif_bytes)?;
         anyhow::Ok(())
     })();
     if result.is_err() {

@@ -1,8 +1,6 @@
 //! `rptam seeds`: build, score and export the seed sets of the hatching layers.
 
-use std::fs;
-use std::io::Cursor;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use rptam::seeds::{
@@ -63,15 +61,12 @@ pub fn run(args: &SeedsArgs) -> Result<()> {
     if let Some(path) = &args.json {
         let text =
             serde_json::to_string_pretty(&to_json(&sets)).context("serialising the seed sets")?;
-        write_atomic(path, format!("{text}\n").as_bytes())?;
+        rptam::output::write_atomic(path, format!("{text}\n").as_bytes())?;
         println!("wrote {}", path.display());
     }
     if let Some(path) = &args.png {
         let img = figure_png(&sets[0], args.png_size);
-        let mut bytes = Cursor::new(Vec::new());
-        img.write_to(&mut bytes, image::ImageFormat::Png)
-            .context("encoding the PNG figure")?;
-        write_atomic(path, bytes.get_ref())?;
+        rptam::output::save_png(&img, path)?;
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -102,32 +97,4 @@ fn print_layer(l: usize, set: &SeedSet) {
         "  quality min_dist {:.3}  min_dist_dense {:.3}  direction_bias {:.3}  score {:.3}",
         q.min_dist, q.min_dist_dense, q.direction_bias, q.score
     );
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory and a
-/// rename, so that the file is never seen half written.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .with_context(|| format!("output path {} has no file name", path.display()))?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    fs::write(&tmp, bytes).with_context(|| {
-        format!(
-            "cannot write {} (temporary file {})",
-            path.display(),
-            tmp.display()
-        )
-    })?;
-    if let Err(e) = fs::rename(&tmp, path) {
-        let _ = fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
-    }
-    Ok(())
 }
