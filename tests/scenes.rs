@@ -13,6 +13,13 @@ use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
 
 const W: u32 = 320;
+
+/// The CLI with the validation layer on (any message fails the command).
+fn rptam() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rptam"));
+    cmd.env("RPTAM_VALIDATION", "1");
+    cmd
+}
 const H: u32 = 240;
 
 /// Mean ink (1 - intensity) over the pixels of `img` inside `rect` (x0, y0, x1, y1).
@@ -243,7 +250,7 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
             continue;
         }
         let _ = std::fs::remove_file(&out);
-        let run = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        let run = rptam()
             .args(["render", "--width", "64", "--height", "48", "--model"])
             .arg(corpus.join(file))
             .arg("--out")
@@ -270,7 +277,7 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
     );
     // The good files render.
     for file in ["good_triangle.gltf", "good_strip.glb"] {
-        let run = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        let run = rptam()
             .args(["render", "--width", "64", "--height", "48", "--model"])
             .arg(corpus.join(file))
             .arg("--out")
@@ -310,7 +317,7 @@ fn bad_style_files_and_options_get_clear_errors() {
     for (name, text, expected) in cases {
         let path = dir.join(name);
         std::fs::write(&path, text).unwrap();
-        let run = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        let run = rptam()
             .args(["render", "--style"])
             .arg(&path)
             .output()
@@ -323,7 +330,7 @@ fn bad_style_files_and_options_get_clear_errors() {
     }
     let style = Path::new(env!("CARGO_MANIFEST_DIR")).join("styles/cross-hatch.json");
     let out = dir.join("ok.png");
-    let run = Command::new(env!("CARGO_BIN_EXE_rptam"))
+    let run = rptam()
         .args([
             "--validation",
             "render",
@@ -349,11 +356,7 @@ fn bad_style_files_and_options_get_clear_errors() {
         &["--seeds", "60"],
         &["--coverage-resolution", "100"],
     ] {
-        let run = Command::new(env!("CARGO_BIN_EXE_rptam"))
-            .arg("render")
-            .args(bad)
-            .output()
-            .unwrap();
+        let run = rptam().arg("render").args(bad).output().unwrap();
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(
             !run.status.success() && !stderr.contains("panicked") && stderr.len() > 10,
@@ -368,7 +371,7 @@ fn zoom_animation_writes_frames_and_a_gif() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let gif = dir.join("zoom.gif");
-    let run = Command::new(env!("CARGO_BIN_EXE_rptam"))
+    let run = rptam()
         .args([
             "--validation",
             "render",
