@@ -50,7 +50,8 @@ impl GpuArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Render the built-in scene to a PNG (the main job).
+    /// Render the teapot (default), a glTF model or the analytic plane to a PNG, or
+    /// a zoom animation to a GIF (the main job).
     Render(render::RenderArgs),
     /// Check the Vulkan setup: draw a triangle and run an atomic-OR kernel, and
     /// compare both with their exact CPU expectation.
