@@ -84,3 +84,19 @@ fn readme_and_ci_run_the_same_test_command() {
         "README must show the test command of .ci/run: {command}"
     );
 }
+
+#[test]
+fn missing_driver_says_what_to_install() {
+    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .arg("selftest")
+        .env("VK_ICD_FILENAMES", "/nonexistent-icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent-icd.json")
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("mesa-vulkan-drivers") && !err.contains("panicked"),
+        "{err}"
+    );
+}
