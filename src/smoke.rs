@@ -5,15 +5,16 @@
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu::pipeline::{self, Binding, ComputePipeline, GraphicsDesc, Layout, VertexLayout};
+use crate::gpu::pipeline::{
+    self, Binding, ComputePipeline, GraphicsDesc, GraphicsPipeline, Layout, VertexLayout,
+};
 use crate::gpu::{barrier, target, Access, Buffer, BufferDesc, Context, RenderTarget, Submitter};
 use crate::layout::{self, SmokeOrParams, SmokeTriangleParams};
 use crate::shaders;
 
 /// Draws one flat-colored triangle given in normalized device coordinates.
 pub struct TrianglePass {
-    layout: Layout,
-    pipeline: vk::Pipeline,
+    pipeline: GraphicsPipeline,
 }
 
 impl TrianglePass {
@@ -34,13 +35,9 @@ impl TrianglePass {
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
         };
-        match pipeline::graphics_pipeline(ctx, &layout, &desc, "smoke triangle") {
-            Ok(pipeline) => Ok(Self { layout, pipeline }),
-            Err(e) => {
-                layout.destroy(ctx);
-                Err(e)
-            }
-        }
+        Ok(Self {
+            pipeline: GraphicsPipeline::new(ctx, layout, &desc, "smoke triangle")?,
+        })
     }
 
     /// Records the draw.
@@ -59,10 +56,10 @@ impl TrianglePass {
         unsafe {
             ctx.debug()
                 .begin_label(cmd, "smoke triangle", [0.2, 0.6, 1.0, 1.0]);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
             device.cmd_push_constants(
                 cmd,
-                self.layout.raw,
+                self.pipeline.layout.raw,
                 vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                 0,
                 bytemuck::bytes_of(params),
@@ -74,9 +71,7 @@ impl TrianglePass {
 
     /// Destroys the pipeline and its layout.
     pub fn destroy(self, ctx: &Context) {
-        // SAFETY: no pending submission uses the pipeline.
-        unsafe { ctx.device().destroy_pipeline(self.pipeline, None) };
-        self.layout.destroy(ctx);
+        self.pipeline.destroy(ctx);
     }
 }
 

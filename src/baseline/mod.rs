@@ -10,7 +10,7 @@ use ash::vk;
 
 use crate::camera::Camera;
 use crate::error::Result;
-use crate::gpu::pipeline::{self, Binding, GraphicsDesc, Layout};
+use crate::gpu::pipeline::{self, Binding, GraphicsDesc, GraphicsPipeline, Layout};
 use crate::gpu::target::{self, Headless};
 use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::hatch::{frame_params, Draw, HatchSettings};
@@ -35,8 +35,7 @@ pub enum BaselineKind {
 pub struct BaselinePass {
     /// Which baseline.
     pub kind: BaselineKind,
-    layout: Layout,
-    pipeline: vk::Pipeline,
+    pipeline: GraphicsPipeline,
 }
 
 impl BaselinePass {
@@ -66,17 +65,10 @@ impl BaselinePass {
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
         };
-        match pipeline::graphics_pipeline(ctx, &layout, &desc, &name) {
-            Ok(pipeline) => Ok(Self {
-                kind,
-                layout,
-                pipeline,
-            }),
-            Err(e) => {
-                layout.destroy(ctx);
-                Err(e)
-            }
-        }
+        Ok(Self {
+            kind,
+            pipeline: GraphicsPipeline::new(ctx, layout, &desc, &name)?,
+        })
     }
 
     /// Records the draw. `texture` is the TAM array or the DST hatch texture
@@ -117,11 +109,11 @@ impl BaselinePass {
                 &format!("baseline {:?}", self.kind),
                 [0.5, 0.5, 0.9, 1.0],
             );
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
             ctx.push_descriptor().cmd_push_descriptor_set(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.layout.raw,
+                self.pipeline.layout.raw,
                 0,
                 &writes,
             );
@@ -134,9 +126,7 @@ impl BaselinePass {
 
     /// Destroys the pipeline and its layout.
     pub fn destroy(self, ctx: &Context) {
-        // SAFETY: no pending submission uses the pipeline.
-        unsafe { ctx.device().destroy_pipeline(self.pipeline, None) };
-        self.layout.destroy(ctx);
+        self.pipeline.destroy(ctx);
     }
 }
 

@@ -283,8 +283,37 @@ pub struct GraphicsDesc<'a> {
     pub depth_test: bool,
 }
 
+/// A graphics pipeline and its layout (the raster twin of [`ComputePipeline`]).
+pub struct GraphicsPipeline {
+    /// The pipeline.
+    pub raw: vk::Pipeline,
+    /// Its layout.
+    pub layout: Layout,
+}
+
+impl GraphicsPipeline {
+    /// Creates the pipeline on `layout`, which it takes over (and destroys if
+    /// creation fails).
+    pub fn new(ctx: &Context, layout: Layout, desc: &GraphicsDesc<'_>, name: &str) -> Result<Self> {
+        match create_graphics(ctx, &layout, desc, name) {
+            Ok(raw) => Ok(Self { raw, layout }),
+            Err(e) => {
+                layout.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    /// Destroys the pipeline and its layout.
+    pub fn destroy(&self, ctx: &Context) {
+        // SAFETY: no pending submission uses the pipeline.
+        unsafe { ctx.device().destroy_pipeline(self.raw, None) };
+        self.layout.destroy(ctx);
+    }
+}
+
 /// Creates a graphics pipeline with dynamic viewport and scissor.
-pub fn graphics_pipeline(
+fn create_graphics(
     ctx: &Context,
     layout: &Layout,
     desc: &GraphicsDesc<'_>,

@@ -5,7 +5,7 @@ use ash::vk;
 use super::ShadingPath;
 use crate::error::{Error, Result};
 use crate::gpu::barrier::{Access, ResourceAccess};
-use crate::gpu::pipeline::{self, Binding, GraphicsDesc, Layout};
+use crate::gpu::pipeline::{self, Binding, GraphicsDesc, GraphicsPipeline, Layout};
 use crate::gpu::Context;
 use crate::layout;
 use crate::mesh::Vertex;
@@ -51,8 +51,7 @@ pub struct HatchIo {
 pub struct HatchPass {
     /// Which variant this is.
     pub path: ShadingPath,
-    layout: Layout,
-    pipeline: vk::Pipeline,
+    pipeline: GraphicsPipeline,
 }
 
 impl HatchPass {
@@ -158,17 +157,10 @@ impl HatchPass {
             depth_format,
             depth_test: true,
         };
-        match pipeline::graphics_pipeline(ctx, &layout, &desc, name) {
-            Ok(pipeline) => Ok(Self {
-                path,
-                layout,
-                pipeline,
-            }),
-            Err(e) => {
-                layout.destroy(ctx);
-                Err(e)
-            }
-        }
+        Ok(Self {
+            path,
+            pipeline: GraphicsPipeline::new(ctx, layout, &desc, name)?,
+        })
     }
 
     /// Records the draw.
@@ -219,11 +211,11 @@ impl HatchPass {
         // SAFETY: guaranteed by the caller.
         unsafe {
             ctx.debug().begin_label(cmd, "hatch", [0.2, 0.2, 0.2, 1.0]);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
+            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
             ctx.push_descriptor().cmd_push_descriptor_set(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.layout.raw,
+                self.pipeline.layout.raw,
                 0,
                 &writes,
             );
@@ -237,9 +229,7 @@ impl HatchPass {
 
     /// Destroys the pipeline and its layout.
     pub fn destroy(self, ctx: &Context) {
-        // SAFETY: no pending submission uses the pipeline.
-        unsafe { ctx.device().destroy_pipeline(self.pipeline, None) };
-        self.layout.destroy(ctx);
+        self.pipeline.destroy(ctx);
     }
 }
 
