@@ -545,36 +545,9 @@ impl Viewer {
                 vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             );
             if let Some(buf) = &readback {
-                barrier::image_barrier(
-                    &device,
-                    cmd,
-                    image,
-                    color_range(),
-                    last.0,
-                    last.1,
-                    Access::TRANSFER_READ,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                rptam::gpu::target::copy_color_to_host(
+                    &device, cmd, image, last, extent, 0, buf.raw,
                 );
-                let region = [vk::BufferImageCopy::default()
-                    .image_subresource(vk::ImageSubresourceLayers {
-                        aspect_mask: vk::ImageAspectFlags::COLOR,
-                        mip_level: 0,
-                        base_array_layer: 0,
-                        layer_count: 1,
-                    })
-                    .image_extent(vk::Extent3D {
-                        width: extent.width,
-                        height: extent.height,
-                        depth: 1,
-                    })];
-                device.cmd_copy_image_to_buffer(
-                    cmd,
-                    image,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    buf.raw,
-                    &region,
-                );
-                barrier::memory_barrier(&device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
                 last = (Access::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
             }
             let present = Access {

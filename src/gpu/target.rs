@@ -145,43 +145,21 @@ impl RenderTarget {
     /// `cmd` must be recording outside a render pass, after rendering to the target
     /// was begun with [`Self::begin_rendering`] and ended.
     pub unsafe fn record_readback(&self, ctx: &Context, cmd: vk::CommandBuffer) {
-        let device = ctx.device();
-        let extent = self.extent();
-        // SAFETY: guaranteed by the caller.
+        // SAFETY: guaranteed by the caller; the readback buffer holds
+        // `row_pitch * height` bytes.
         unsafe {
-            barrier::image_barrier(
-                device,
+            copy_color_to_host(
+                ctx.device(),
                 cmd,
                 self.color.raw,
-                self.color.full_range(),
-                Access::COLOR_ATTACHMENT,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                Access::TRANSFER_READ,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            );
-            let region = [vk::BufferImageCopy::default()
-                .buffer_offset(0)
-                .buffer_row_length(self.row_pitch / 4)
-                .buffer_image_height(extent.height)
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: vk::ImageAspectFlags::COLOR,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: extent.width,
-                    height: extent.height,
-                    depth: 1,
-                })];
-            device.cmd_copy_image_to_buffer(
-                cmd,
-                self.color.raw,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                (
+                    Access::COLOR_ATTACHMENT,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                ),
+                self.extent(),
+                self.row_pitch / 4,
                 self.readback.raw,
-                &region,
             );
-            barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
         }
     }
 
@@ -206,6 +184,66 @@ impl RenderTarget {
         self.color.destroy(ctx);
         self.depth.destroy(ctx);
         self.readback.destroy(ctx);
+    }
+}
+
+/// Records the copy of a one-level color image into a host-visible buffer, rows
+/// `row_length` texels apart (0: tightly packed), with the barriers `before` ->
+/// transfer read (leaving the image in `TRANSFER_SRC_OPTIMAL`) and transfer write
+/// -> host read.
+///
+/// # Safety
+/// `cmd` must be recording outside a render pass; `image` must be in the layout
+/// named by `before`, its last access; `buffer` must be large enough.
+pub unsafe fn copy_color_to_host(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    before: (Access, vk::ImageLayout),
+    extent: vk::Extent2D,
+    row_length: u32,
+    buffer: vk::Buffer,
+) {
+    let range = vk::ImageSubresourceRange {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    let region = [vk::BufferImageCopy::default()
+        .buffer_row_length(row_length)
+        .image_subresource(vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        })
+        .image_extent(vk::Extent3D {
+            width: extent.width,
+            height: extent.height,
+            depth: 1,
+        })];
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        barrier::image_barrier(
+            device,
+            cmd,
+            image,
+            range,
+            before.0,
+            before.1,
+            Access::TRANSFER_READ,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
+        device.cmd_copy_image_to_buffer(
+            cmd,
+            image,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            buffer,
+            &region,
+        );
+        barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
     }
 }
 
