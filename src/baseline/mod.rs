@@ -12,9 +12,9 @@ use crate::camera::Camera;
 use crate::error::Result;
 use crate::gpu::pipeline::{self, Binding, GraphicsDesc, GraphicsPipeline, Layout};
 use crate::gpu::target::{self, Headless};
-use crate::gpu::{Buffer, BufferDesc, Context};
-use crate::hatch::{frame_params, Draw, HatchSettings};
-use crate::layout::{self, HatchFrame};
+use crate::gpu::Context;
+use crate::hatch::{Draw, FrameBuffer, HatchSettings};
+use crate::layout;
 use crate::mesh::Vertex;
 use crate::shaders;
 use crate::stroke::{Sampling, StrokeTexture, TextureArray};
@@ -133,7 +133,7 @@ impl BaselinePass {
 /// Headless rendering of the baselines, with the TAM generated once.
 pub struct BaselineRenderer {
     headless: Headless,
-    frame: Buffer,
+    frame: FrameBuffer,
     passes: Vec<BaselinePass>,
     tam: TextureArray,
     dst: TextureArray,
@@ -165,14 +165,7 @@ impl BaselineRenderer {
             "dst hatch",
         )?);
         let headless = ctx.scoped(Headless::new(ctx, width, height, 1, "baseline target")?);
-        let frame = Buffer::new(
-            ctx,
-            &BufferDesc::upload(
-                std::mem::size_of::<HatchFrame>() as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-            ),
-            "baseline frame",
-        )?;
+        let frame = FrameBuffer::new(ctx, "baseline frame")?;
         use crate::gpu::Scoped;
         Ok(Self {
             headless: Scoped::into_inner(headless),
@@ -201,22 +194,13 @@ impl BaselineRenderer {
                 self.passes.len() - 1
             }
         };
-        self.frame.write(
-            0,
-            bytemuck::bytes_of(&frame_params(
-                camera,
-                draw.model,
-                draw.uv_origin,
-                style,
-                settings,
-            )),
-        )?;
+        self.frame.write(draw, style, camera, settings)?;
         let texture = match kind {
             BaselineKind::Floor => None,
             BaselineKind::Tam => Some(&self.tam),
             BaselineKind::Dst => Some(&self.dst),
         };
-        let (pass, frame) = (&self.passes[index], self.frame.raw);
+        let (pass, frame) = (&self.passes[index], self.frame.buffer.raw);
         let (image, ms) = self.headless.run(
             ctx,
             0,

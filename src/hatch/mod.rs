@@ -201,3 +201,41 @@ pub fn layer_params(style: &Style) -> Vec<HatchLayer> {
         })
         .collect()
 }
+
+/// The host-visible buffer holding one frame's [`HatchFrame`] (the hatching pass
+/// and the baselines read it).
+pub struct FrameBuffer {
+    /// The buffer.
+    pub buffer: crate::gpu::Buffer,
+}
+
+impl FrameBuffer {
+    /// Creates the buffer.
+    pub fn new(ctx: &crate::gpu::Context, name: &str) -> crate::Result<Self> {
+        let desc = crate::gpu::BufferDesc::upload(
+            std::mem::size_of::<HatchFrame>() as u64,
+            ash::vk::BufferUsageFlags::STORAGE_BUFFER,
+        );
+        Ok(Self {
+            buffer: crate::gpu::Buffer::new(ctx, &desc, name)?,
+        })
+    }
+
+    /// Writes the parameters of `draw` seen by `camera`. The GPU must be done with
+    /// the previous frame.
+    pub fn write(
+        &mut self,
+        draw: &Draw<'_>,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> crate::Result<()> {
+        let params = frame_params(camera, draw.model, draw.uv_origin, style, settings);
+        self.buffer.write(0, bytemuck::bytes_of(&params))
+    }
+
+    /// Destroys the buffer.
+    pub fn destroy(self, ctx: &crate::gpu::Context) {
+        self.buffer.destroy(ctx);
+    }
+}

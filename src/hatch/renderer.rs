@@ -5,17 +5,15 @@ use ash::vk;
 use glam::DMat4;
 
 use super::{
-    frame_params, layer_params, HatchCoverageIo, HatchIo, HatchPass, HatchSettings, ShadingPath,
+    layer_params, FrameBuffer, HatchCoverageIo, HatchIo, HatchPass, HatchSettings, ShadingPath,
 };
 use crate::camera::Camera;
 use crate::coverage::{
     CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
 };
 use crate::error::{Error, Result};
-use crate::gpu::{
-    barrier, target, target::Headless, Access, Buffer, BufferDesc, Context, GpuTimer,
-};
-use crate::layout::{HatchFrame, HatchLayer};
+use crate::gpu::{barrier, target, target::Headless, Access, Buffer, Context, GpuTimer};
+use crate::layout::HatchLayer;
 use crate::mesh::GpuMesh;
 use crate::seed_gpu::{PackedSeeds, SeedBuffers};
 use crate::stroke::{StrokeArray, StrokeTexture};
@@ -67,7 +65,7 @@ struct StyleResources {
 /// rules. It records into the caller's command buffer; [`Renderer`] wraps it with a
 /// headless target, and the viewer with a swapchain.
 pub struct Hatcher {
-    frame: Buffer,
+    frame: FrameBuffer,
     passes: Vec<(vk::Format, HatchPass)>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
@@ -88,14 +86,7 @@ pub struct Prepared {
 impl Hatcher {
     /// Creates the per-frame parameter buffer; everything else is made on demand.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let frame = Buffer::new(
-            ctx,
-            &BufferDesc::upload(
-                std::mem::size_of::<HatchFrame>() as u64,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-            ),
-            "hatch frame",
-        )?;
+        let frame = FrameBuffer::new(ctx, "hatch frame")?;
         Ok(Self {
             frame,
             passes: Vec::new(),
@@ -209,16 +200,7 @@ impl Hatcher {
                 self.passes.len() - 1
             }
         };
-        self.frame.write(
-            0,
-            bytemuck::bytes_of(&frame_params(
-                camera,
-                draw.model,
-                draw.uv_origin,
-                style,
-                settings,
-            )),
-        )?;
+        self.frame.write(draw, style, camera, settings)?;
         Ok(Prepared {
             rebuild_coverage,
             path: settings.path,
@@ -287,7 +269,7 @@ impl Hatcher {
             ShadingPath::BruteForce => None,
         };
         let io = HatchIo {
-            frame: self.frame.raw,
+            frame: self.frame.buffer.raw,
             layers: res.layers.raw,
             seed_table: res.seeds.table.raw,
             seed_strings: res.seeds.strings.raw,
