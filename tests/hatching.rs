@@ -56,7 +56,7 @@ fn compare(
         "{label}: reference is finite"
     );
     let cmp = reference::compare(&gpu, &reference);
-    if cmp.within_2 < 0.999 || cmp.mean_abs > 0.5 {
+    if !within_tolerance(&cmp) {
         let dir = common::artifact_dir("hatching");
         let name = label.replace(|c: char| !c.is_alphanumeric(), "_");
         gpu.save(dir.join(format!("{name}-gpu.png"))).unwrap();
@@ -68,6 +68,12 @@ fn compare(
             .unwrap();
     }
     cmp
+}
+
+/// The tolerance against the f64 reference: at least 99.9% of pixels within
+/// 2/255 and a mean absolute error of at most 0.5/255.
+fn within_tolerance(cmp: &Comparison) -> bool {
+    cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5
 }
 
 fn analytic(tone_fade: Fade, lod_fade: Fade, modulate: Modulate) -> HatchSettings {
@@ -119,10 +125,7 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
     let simultaneous = analytic(Fade::Simultaneous, Fade::Simultaneous, Modulate::Opacity);
     for (label, view) in &views {
         let cmp = compare(&ctx, &mut renderer, view, &style, &simultaneous, label);
-        assert!(
-            cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
-            "{label}: {cmp:?}"
-        );
+        assert!(within_tolerance(&cmp), "{label}: {cmp:?}");
     }
     let tilted = PlaneView {
         tilt_deg: 55.0,
@@ -141,10 +144,7 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
                     &analytic(tone_fade, lod_fade, modulate),
                     &label,
                 );
-                assert!(
-                    cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
-                    "{label}: {cmp:?}"
-                );
+                assert!(within_tolerance(&cmp), "{label}: {cmp:?}");
             }
         }
     }
@@ -459,10 +459,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
             &settings,
             &format!("zoom 2^{k}"),
         );
-        assert!(
-            cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
-            "zoom 2^{k}: {cmp:?}"
-        );
+        assert!(within_tolerance(&cmp), "zoom 2^{k}: {cmp:?}");
     }
     for tilt in [85.0, 89.0, 89.9] {
         let view = PlaneView {
@@ -477,10 +474,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
             &settings,
             &format!("tilt {tilt}"),
         );
-        assert!(
-            cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5,
-            "tilt {tilt}: {cmp:?}"
-        );
+        assert!(within_tolerance(&cmp), "tilt {tilt}: {cmp:?}");
     }
     // Collapsed UVs (all vertices share one UV) and zero-area triangles, with the
     // derivative level of detail: the level is clamped, never NaN.
