@@ -229,6 +229,17 @@ fn generated_gltf_model_renders_as_a_hatching() {
     renderer.destroy(&ctx);
 }
 
+/// `rptam render --model MODEL --out OUT` at a small size.
+fn render_model(model: &Path, out: &Path) -> std::process::Output {
+    rptam()
+        .args(["render", "--width", "64", "--height", "48", "--model"])
+        .arg(model)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 /// Every broken file of tests/corpus gets its own error from `rptam render`: a
 /// non-zero exit, the expected message, no panic, and no output file.
 #[test]
@@ -250,13 +261,7 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
             continue;
         }
         let _ = std::fs::remove_file(&out);
-        let run = rptam()
-            .args(["render", "--width", "64", "--height", "48", "--model"])
-            .arg(corpus.join(file))
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let run = render_model(&corpus.join(file), &out);
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(!run.status.success(), "{file}: must fail");
         assert!(
@@ -277,13 +282,7 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
     );
     // The good files render.
     for file in ["good_triangle.gltf", "good_strip.glb"] {
-        let run = rptam()
-            .args(["render", "--width", "64", "--height", "48", "--model"])
-            .arg(corpus.join(file))
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let run = render_model(&corpus.join(file), &out);
         assert!(
             run.status.success(),
             "{file}: {}",
