@@ -54,14 +54,30 @@ impl Camera {
         self.proj * self.view
     }
 
-    /// The world-space ray through the centre of pixel (x, y): origin on the near
-    /// plane and unit direction.
-    pub fn pixel_ray(&self, x: f64, y: f64) -> (DVec3, DVec3) {
-        let inv = self.view_proj().inverse();
-        let ndc_x = (x + 0.5) / f64::from(self.width) * 2.0 - 1.0;
-        let ndc_y = (y + 0.5) / f64::from(self.height) * 2.0 - 1.0;
-        let near = inv * DVec4::new(ndc_x, ndc_y, 0.0, 1.0);
-        let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
+    /// Rays through its pixels (the view-projection inverted once for all of them).
+    pub fn rays(&self) -> PixelRays<'_> {
+        PixelRays {
+            camera: self,
+            inverse: self.view_proj().inverse(),
+        }
+    }
+}
+
+/// World-space rays through a camera's pixels.
+pub struct PixelRays<'a> {
+    /// The camera.
+    pub camera: &'a Camera,
+    inverse: DMat4,
+}
+
+impl PixelRays<'_> {
+    /// The ray through the centre of pixel (x, y) (sub-pixel offsets allowed):
+    /// origin on the near plane and unit direction.
+    pub fn through(&self, x: f64, y: f64) -> (DVec3, DVec3) {
+        let ndc_x = (x + 0.5) / f64::from(self.camera.width) * 2.0 - 1.0;
+        let ndc_y = (y + 0.5) / f64::from(self.camera.height) * 2.0 - 1.0;
+        let near = self.inverse * DVec4::new(ndc_x, ndc_y, 0.0, 1.0);
+        let far = self.inverse * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
         let (near, far) = (near.truncate() / near.w, far.truncate() / far.w);
         (near, (far - near).normalize())
     }

@@ -8,7 +8,7 @@
 
 use glam::{DVec2, DVec3};
 
-use crate::camera::{Camera, Lens};
+use crate::camera::{Camera, Lens, PixelRays};
 use crate::mesh::{Mesh, Vertex};
 
 /// Camera placement over the plane.
@@ -121,8 +121,8 @@ impl PlaneView {
 
     /// Where the ray through pixel (x, y) (sub-pixel offsets allowed) meets the
     /// quad, camera-relative; `None` if it misses or lies beyond the far plane.
-    pub fn hit(&self, camera: &Camera, x: f64, y: f64) -> Option<DVec3> {
-        let (origin, dir) = camera.pixel_ray(x, y);
+    pub fn hit(&self, rays: &PixelRays<'_>, x: f64, y: f64) -> Option<DVec3> {
+        let (origin, dir) = rays.through(x, y);
         if dir.z.abs() < 1e-300 {
             return None;
         }
@@ -131,7 +131,7 @@ impl PlaneView {
             return None;
         }
         let p = origin + dir * t;
-        let depth = -camera.view.transform_point3(p).z;
+        let depth = -rays.camera.view.transform_point3(p).z;
         let r = self.extent();
         (p.x.abs() <= r && p.y.abs() <= r && depth <= self.distance * 1000.0).then_some(p)
     }

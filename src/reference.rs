@@ -218,6 +218,7 @@ pub fn render_plane(
     height: u32,
 ) -> ReferenceImage {
     let camera = view.camera(width, height);
+    let rays = camera.rays();
     let t = 1.0 / view.uv_scale;
     let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
     let mut value = Vec::with_capacity((width * height) as usize);
@@ -225,11 +226,11 @@ pub fn render_plane(
     for y in 0..height {
         for x in 0..width {
             let (fx, fy) = (f64::from(x), f64::from(y));
-            let centre = view.hit(&camera, fx, fy);
+            let centre = view.hit(&rays, fx, fy);
             let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
             decidable.push(
                 corners.iter().all(|(dx, dy)| {
-                    view.hit(&camera, fx + dx, fy + dy).is_some() == centre.is_some()
+                    view.hit(&rays, fx + dx, fy + dy).is_some() == centre.is_some()
                 }),
             );
             value.push(match centre {
