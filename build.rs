@@ -9,6 +9,8 @@
 //! - Output goes only to `OUT_DIR`: `shaders.rs` holds each module as a `&[u32]`
 //!   literal, so the words are aligned by construction (never a cast byte slice).
 
+// Linked only for its build script, which completes the link of Debian's static shaderc.
+use shaderc_debian as _;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs what rptam needs on Debian 12 (run as root): the Vulkan loader, Mesa's
-# CPU driver lavapipe, the Khronos validation layers, and the C++ toolchain that
-# shaderc's source build needs (cmake, ninja, python3, g++). Idempotent: it calls
-# apt-get only for packages that are missing. Xvfb and the X client libraries let
-# the viewer test open a window without a display.
+# CPU driver lavapipe, the Khronos validation layers, and Debian's static shaderc,
+# glslang and SPIRV-Tools archives, which build.rs links (seconds instead of a
+# ten-minute source build of shaderc; build-support/shaderc-debian says how).
+# Idempotent: it calls apt-get only for packages that are missing. Xvfb and the X
+# client libraries let the viewer test open a window without a display.
 set -euo pipefail
 
-packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers cmake ninja-build python3 g++ pkg-config
+packages=(libvulkan1 mesa-vulkan-drivers vulkan-validationlayers libshaderc-dev glslang-dev spirv-tools g++ pkg-config
     xvfb libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0)
 
 missing=()
