@@ -1,9 +1,15 @@
-//! Compiles every GLSL shader in `shaders/` to SPIR-V with shaderc.
+//! Compiles the shaders of the shader table ([`MODULES`]) to SPIR-V with shaderc.
 //!
-//! - `#include "x.glsl"` resolves from `shaders/include/`; `#include "interface.glsl"`
-//!   is generated here from `src/layout/defs.rs`, the one source of truth for binding
-//!   numbers, workgroup sizes and GPU struct layouts. The same file is compiled into
-//!   the library, where it becomes `#[repr(C)]` structs with layout asserts.
+//! - `#include "x.glsl"` resolves from `shaders/include/`. Two includes are
+//!   generated here: `interface.glsl` from `src/layout/defs.rs` (binding numbers,
+//!   workgroup sizes, GPU structs) and `pass.glsl` from `src/layout/passes.rs` (the
+//!   declarations of the bindings and push constants of the module's pass, for the
+//!   module's stage). Both files are compiled into the library too, so the Rust and
+//!   GLSL sides cannot disagree; a shader that writes a `binding =` itself fails
+//!   the build.
+//! - One source file can make several modules (variants): each table row names its
+//!   source, its pass and its macro definitions. Every file in `shaders/` must
+//!   appear in the table.
 //! - Every entry and include file gets its own `cargo:rerun-if-changed` (no globs).
 //! - Warnings are errors; failures are reported as `path:line: message`.
 //! - Output goes only to `OUT_DIR`: `shaders.rs` holds each module as a `&[u32]`
@@ -13,6 +19,102 @@
 use shaderc_debian as _;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+/// One compiled module: a row of the shader table.
+struct Module {
+    /// The Rust constant in `rptam::shaders`.
+    name: &'static str,
+    /// Source file in `shaders/`.
+    source: &'static str,
+    /// Passes whose declarations it is compiled against. A module shared by several
+    /// passes (the vertex shader of every raster pass) needs the same declarations
+    /// for its stage in each; the build checks that.
+    passes: &'static [&'static str],
+    /// Macro definitions.
+    defines: &'static [(&'static str, &'static str)],
+}
+
+/// The shader table.
+const MODULES: &[Module] = &[
+    Module {
+        name: "SMOKE_TRIANGLE_VERT",
+        source: "smoke_triangle.vert",
+        passes: &["SMOKE_TRIANGLE"],
+        defines: &[],
+    },
+    Module {
+        name: "SMOKE_TRIANGLE_FRAG",
+        source: "smoke_triangle.frag",
+        passes: &["SMOKE_TRIANGLE"],
+        defines: &[],
+    },
+    Module {
+        name: "SMOKE_OR_COMP",
+        source: "smoke_or.comp",
+        passes: &["SMOKE_OR"],
+        defines: &[],
+    },
+    Module {
+        name: "SEED_CHECK_COMP",
+        source: "seed_check.comp",
+        passes: &["SEED_CHECK"],
+        defines: &[],
+    },
+    Module {
+        name: "COVERAGE_BUILD_COMP",
+        source: "coverage_build.comp",
+        passes: &["COVERAGE_BUILD"],
+        defines: &[],
+    },
+    Module {
+        name: "COVERAGE_COMPACT_COMP",
+        source: "coverage_compact.comp",
+        passes: &["COVERAGE_COMPACT"],
+        defines: &[],
+    },
+    Module {
+        name: "HATCH_VERT",
+        source: "hatch.vert",
+        passes: &[
+            "HATCH_BRUTE",
+            "HATCH_COVERAGE",
+            "BASELINE_FLOOR",
+            "BASELINE_TAM",
+            "BASELINE_DST",
+        ],
+        defines: &[],
+    },
+    Module {
+        name: "HATCH_BRUTE_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_BRUTE"],
+        defines: &[("HATCH_COVERAGE", "0")],
+    },
+    Module {
+        name: "HATCH_COVERAGE_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_COVERAGE"],
+        defines: &[("HATCH_COVERAGE", "1")],
+    },
+    Module {
+        name: "BASELINE_FLOOR_FRAG",
+        source: "baseline_floor.frag",
+        passes: &["BASELINE_FLOOR"],
+        defines: &[],
+    },
+    Module {
+        name: "BASELINE_TAM_FRAG",
+        source: "baseline_tam.frag",
+        passes: &["BASELINE_TAM"],
+        defines: &[],
+    },
+    Module {
+        name: "BASELINE_DST_FRAG",
+        source: "baseline_dst.frag",
+        passes: &["BASELINE_DST"],
+        defines: &[],
+    },
+];
 
 // The build-script half of the interface macros: they turn the definitions into
 // GLSL text instead of Rust items (the library half is in src/layout/mod.rs).
@@ -31,6 +133,120 @@ macro_rules! gpu_structs {
 }
 
 include!("src/layout/defs.rs");
+
+/// The build-script view of a pass resource (see src/layout/passes.rs).
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    /// Stage bits (1 compute, 2 vertex, 4 fragment) and the GLSL qualifier.
+    Storage(u32, &'static str),
+    Sampled(u32),
+    FixedFunction,
+}
+const COMPUTE: u32 = 1;
+const VERTEX: u32 = 2;
+const FRAGMENT: u32 = 4;
+const VERTEX_FRAGMENT: u32 = VERTEX | FRAGMENT;
+const READ: &str = "readonly ";
+const WRITE: &str = "writeonly ";
+const READ_WRITE: &str = "";
+fn storage(stages: u32, qualifier: &'static str) -> Kind {
+    Kind::Storage(stages, qualifier)
+}
+fn sampled(stages: u32) -> Kind {
+    Kind::Sampled(stages)
+}
+fn fill() -> Kind {
+    Kind::FixedFunction
+}
+fn vertex() -> Kind {
+    Kind::FixedFunction
+}
+fn index() -> Kind {
+    Kind::FixedFunction
+}
+fn color_attachment() -> Kind {
+    Kind::FixedFunction
+}
+fn depth_attachment() -> Kind {
+    Kind::FixedFunction
+}
+
+/// One pass: name, push constants (variable, struct) and resources
+/// (name, kind, binding constant, GLSL).
+struct Pass {
+    name: &'static str,
+    stages: u32,
+    push: Option<(&'static str, &'static str)>,
+    resources: Vec<(&'static str, Kind, Option<&'static str>, &'static str)>,
+}
+
+fn first<T: Copy>(items: &[T]) -> Option<T> {
+    items.first().copied()
+}
+
+macro_rules! pass_interfaces {
+    ($(
+        $(#[$meta:meta])*
+        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
+            $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
+        }
+    )*) => {
+        fn passes() -> Vec<Pass> {
+            vec![ $( Pass {
+                name: stringify!($name),
+                stages: pass_stages!($kind),
+                push: first(&[$( (stringify!($pvar), stringify!($pty)) )?]),
+                resources: vec![ $( (
+                    stringify!($res),
+                    $rkind($($arg),*),
+                    first(&[$(stringify!($binding))?]),
+                    first(&[$($glsl)?]).unwrap_or(""),
+                ) ),* ],
+            } ),* ]
+        }
+    };
+}
+macro_rules! pass_stages {
+    (compute) => {
+        COMPUTE
+    };
+    (raster) => {
+        VERTEX_FRAGMENT
+    };
+}
+
+include!("src/layout/passes.rs");
+
+/// The GLSL declarations of `pass` seen from `stage` (one of the stage bits).
+fn pass_declarations(pass: &Pass, stage: u32) -> String {
+    let mut glsl = format!(
+        "// Generated by build.rs from src/layout/passes.rs: pass {}.\n\
+         #include \"interface.glsl\"\n",
+        pass.name
+    );
+    if let Some((var, ty)) = pass.push {
+        let _ = writeln!(
+            glsl,
+            "layout(push_constant, std430) uniform Push {{ {ty} {var}; }};"
+        );
+    }
+    for (name, kind, binding, decl) in &pass.resources {
+        let Some(binding) = binding else { continue };
+        match *kind {
+            Kind::Storage(stages, qualifier) if stages & stage != 0 => {
+                let _ = writeln!(
+                    glsl,
+                    "layout(std430, binding = {binding}) {qualifier}buffer Block_{name} {{ {decl}; }};"
+                );
+            }
+            Kind::Sampled(stages) if stages & stage != 0 => {
+                let _ = writeln!(glsl, "layout(binding = {binding}) uniform {decl};");
+            }
+            _ => {}
+        }
+    }
+    glsl
+}
 
 fn generated_interface() -> String {
     let mut glsl = String::from(
@@ -60,12 +276,6 @@ fn shader_kind(path: &Path) -> Option<shaderc::ShaderKind> {
     }
 }
 
-/// `hatch.frag` -> `HATCH_FRAG`.
-fn const_name(path: &Path) -> String {
-    let file = path.file_name().unwrap().to_string_lossy();
-    file.replace(['.', '-'], "_").to_uppercase()
-}
-
 /// shaderc prints `file:line: error: message` with bare file names; rewrite the
 /// file as a path from the crate root so a person (or an editor) can open it.
 fn format_errors(text: &str) -> String {
@@ -83,16 +293,44 @@ fn format_errors(text: &str) -> String {
         .join("\n")
 }
 
+fn stage_of(path: &Path) -> u32 {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("comp") => COMPUTE,
+        Some("vert") => VERTEX,
+        _ => FRAGMENT,
+    }
+}
+
+/// Fails if a shader declares a binding or push constants itself: those come only
+/// from the generated `pass.glsl`.
+fn check_no_hand_written_bindings(path: &Path, source: &str) -> Result<(), String> {
+    for (i, line) in source.lines().enumerate() {
+        let code = line.split("//").next().unwrap_or("").replace(' ', "");
+        if code.contains("binding=") || code.contains("push_constant") {
+            return Err(format!(
+                "{}:{}: bindings and push constants are declared in src/layout/passes.rs \
+                 (the shader gets them from #include \"pass.glsl\")",
+                path.display(),
+                i + 1
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     let shader_dir = root.join("shaders");
     let include_dir = shader_dir.join("include");
     println!("cargo:rerun-if-changed=src/layout/defs.rs");
+    println!("cargo:rerun-if-changed=src/layout/passes.rs");
     println!("cargo:rerun-if-changed=shaders");
     println!("cargo:rerun-if-changed=shaders/include");
 
     let interface = generated_interface();
+    let passes = passes();
+    let mut failures = Vec::new();
 
     let mut entries: Vec<PathBuf> = std::fs::read_dir(&shader_dir)
         .expect("shaders/ must exist")
@@ -100,6 +338,14 @@ fn main() {
         .filter(|p| shader_kind(p).is_some())
         .collect();
     entries.sort();
+    for p in &entries {
+        let file = p.file_name().unwrap().to_string_lossy();
+        if !MODULES.iter().any(|m| m.source == file) {
+            failures.push(format!(
+                "shaders/{file}: not in build.rs's shader table (MODULES)"
+            ));
+        }
+    }
     let mut includes: Vec<PathBuf> = std::fs::read_dir(&include_dir)
         .expect("shaders/include/ must exist")
         .map(|e| e.expect("readable shaders/include/ entry").path())
@@ -107,13 +353,64 @@ fn main() {
     includes.sort();
     for p in entries.iter().chain(&includes) {
         println!("cargo:rerun-if-changed={}", p.display());
+        let source = std::fs::read_to_string(p).expect("readable shader source");
+        if let Err(e) = check_no_hand_written_bindings(p.strip_prefix(&root).unwrap_or(p), &source)
+        {
+            failures.push(e);
+        }
     }
 
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
-    let mut rust = String::from("// Generated by build.rs: SPIR-V of every shader in shaders/.\n");
-    let mut failures = Vec::new();
-    for path in &entries {
-        let source = std::fs::read_to_string(path).expect("readable shader source");
+    let mut rust =
+        String::from("// Generated by build.rs: SPIR-V of every module of the shader table.\n");
+    for module in MODULES {
+        let path = shader_dir.join(module.source);
+        let stage = stage_of(&path);
+        for name in module.passes {
+            if passes
+                .iter()
+                .any(|p| p.name == *name && p.stages & stage == 0)
+            {
+                failures.push(format!(
+                    "shader table: {} is a {} shader, which pass {name} has no stage for",
+                    module.name,
+                    module.source.rsplit('.').next().unwrap_or("")
+                ));
+            }
+        }
+        let declarations: Vec<String> = module
+            .passes
+            .iter()
+            .map(|name| {
+                let pass = passes.iter().find(|p| p.name == *name).unwrap_or_else(|| {
+                    panic!("shader table: no pass {name} in src/layout/passes.rs")
+                });
+                pass_declarations(pass, stage)
+                    .lines()
+                    .skip(1)
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            })
+            .collect();
+        if declarations.iter().any(|d| *d != declarations[0]) {
+            failures.push(format!(
+                "shader table: {} is shared by passes {:?}, whose declarations differ for its stage",
+                module.name, module.passes
+            ));
+            continue;
+        }
+        let pass_glsl = format!(
+            "// Generated by build.rs from src/layout/passes.rs: {}.\n{}\n",
+            module.passes.join(", "),
+            declarations[0]
+        );
+        let Ok(source) = std::fs::read_to_string(&path) else {
+            failures.push(format!(
+                "shaders/{}: missing (named by the shader table)",
+                module.source
+            ));
+            continue;
+        };
         let mut options = shaderc::CompileOptions::new().expect("shaderc options");
         options.set_target_env(
             shaderc::TargetEnv::Vulkan,
@@ -123,11 +420,19 @@ fn main() {
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_warnings_as_errors();
         options.set_generate_debug_info();
+        for (name, value) in module.defines {
+            options.add_macro_definition(name, Some(value));
+        }
         options.set_include_callback(|name, _ty, _from, _depth| {
-            if name == "interface.glsl" {
+            let generated = match name {
+                "interface.glsl" => Some(interface.clone()),
+                "pass.glsl" => Some(pass_glsl.clone()),
+                _ => None,
+            };
+            if let Some(content) = generated {
                 return Ok(shaderc::ResolvedInclude {
-                    resolved_name: "interface.glsl".into(),
-                    content: interface.clone(),
+                    resolved_name: name.to_string(),
+                    content,
                 });
             }
             let file = include_dir.join(name);
@@ -138,11 +443,10 @@ fn main() {
                 })
                 .map_err(|e| format!("cannot include {}: {e}", file.display()))
         });
-        let file_name = path.file_name().unwrap().to_string_lossy().to_string();
         match compiler.compile_into_spirv(
             &source,
-            shader_kind(path).unwrap(),
-            &file_name,
+            shader_kind(&path).unwrap(),
+            module.source,
             "main",
             Some(&options),
         ) {
@@ -151,10 +455,18 @@ fn main() {
                     failures.push(format_errors(&artifact.get_warning_messages()));
                 }
                 let words = artifact.as_binary();
+                let defines: Vec<String> = module
+                    .defines
+                    .iter()
+                    .map(|(k, v)| format!("{k}={v}"))
+                    .collect();
                 let _ = writeln!(
                     rust,
-                    "/// SPIR-V of `shaders/{file_name}`.\npub static {}: &[u32] = &{words:?};",
-                    const_name(path)
+                    "/// SPIR-V of `shaders/{}` {}for pass {}.\npub static {}: &[u32] = &{words:?};",
+                    module.source,
+                    if defines.is_empty() { String::new() } else { format!("with `{}` ", defines.join(" ")) },
+                    module.passes.join(", "),
+                    module.name
                 );
             }
             Err(e) => failures.push(format_errors(&e.to_string())),
@@ -164,7 +476,7 @@ fn main() {
         for f in &failures {
             eprintln!("{f}");
         }
-        panic!("{} shader(s) failed to compile (see above)", failures.len());
+        panic!("{} shader build failure(s) (see above)", failures.len());
     }
     std::fs::write(out_dir.join("shaders.rs"), rust).expect("write OUT_DIR/shaders.rs");
     std::fs::write(out_dir.join("interface.glsl"), &interface)

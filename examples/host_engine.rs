@@ -1,12 +1,19 @@
 //! Embedding rptam in an existing Vulkan engine.
 //!
-//! This program plays the host engine. It creates its own instance (with the
-//! validation layer and its own message callback), device, queue, render target,
-//! command pool and fence; hands the instance, device and queue to rptam through
-//! `Context::from_raw`; and records rptam's coverage and hatching passes into its
-//! own command buffer between its own work (a clear, and an overlay drawn after the
-//! hatching), with the barriers the passes document. It submits itself and writes
-//! `host_engine.png` (or the path given as the first argument).
+//! This program plays the host engine. Everything is the host's own: instance
+//! (with the validation layer, synchronization validation and its own message
+//! callback), device, queue, attachment formats, vertex and index buffers, and two
+//! frames in flight, each with its own render target, command buffer and fence.
+//! rptam borrows the device through `Context::from_raw`, and its [`Hatcher`]
+//! records the coverage and hatching passes into the host's command buffers between
+//! the host's own work (a clear, and an overlay drawn after the hatching). The host
+//! submits, changes the style on frame 2 while frame 1 is still in flight, and
+//! writes the last frame to `host_engine.png` (or the path given as the first
+//! argument).
+//!
+//! The rptam-specific code is in the blocks that start with a `// rptam:` comment
+//! (33 lines in all, comments included); the rest is what any Vulkan host
+//! already has.
 //!
 //! Run: `cargo run --example host_engine [OUT.png]`
 
@@ -16,21 +23,20 @@ use std::sync::Mutex;
 use anyhow::{bail, Context as _};
 use ash::vk;
 use glam::DMat4;
-use rptam::coverage::{
-    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
-};
-use rptam::gpu::{barrier, Access, Buffer, BufferDesc, Context, Requirements};
-use rptam::hatch::{self, HatchCoverageIo, HatchIo, HatchPass, HatchSettings, ShadingPath};
-use rptam::mesh::GpuMesh;
+use rptam::gpu::{Context, Requirements};
+use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc};
+use rptam::mesh::MeshIo;
 use rptam::plane::PlaneView;
-use rptam::seed_gpu::{PackedSeeds, SeedBuffers};
-use rptam::stroke::{StrokeArray, StrokeTexture};
 use rptam::style::Style;
 
 const WIDTH: u32 = 480;
 const HEIGHT: u32 = 320;
 const FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
+/// Frames the host records ahead of the GPU.
+const FRAMES_IN_FLIGHT: usize = 2;
+/// Frames the host renders (the style changes at frame 2).
+const FRAMES: usize = 4;
 
 /// The host's own validation message log.
 static MESSAGES: Mutex<Vec<String>> = Mutex::new(Vec::new());
@@ -70,6 +76,52 @@ fn memory_type(
                     .contains(flags)
         })
         .context("no suitable memory type")
+}
+
+/// A host-owned buffer with dedicated host-visible memory.
+struct HostBuffer {
+    buffer: vk::Buffer,
+    memory: vk::DeviceMemory,
+    size: u64,
+}
+
+fn host_buffer(
+    instance: &ash::Instance,
+    physical: vk::PhysicalDevice,
+    device: &ash::Device,
+    usage: vk::BufferUsageFlags,
+    bytes: &[u8],
+    size: u64,
+) -> anyhow::Result<HostBuffer> {
+    // SAFETY: valid create infos; the mapping covers the allocation; objects are
+    // destroyed at the end of `run`.
+    unsafe {
+        let buffer = device.create_buffer(
+            &vk::BufferCreateInfo::default().size(size).usage(usage),
+            None,
+        )?;
+        let req = device.get_buffer_memory_requirements(buffer);
+        let alloc = vk::MemoryAllocateInfo::default()
+            .allocation_size(req.size)
+            .memory_type_index(memory_type(
+                instance,
+                physical,
+                req.memory_type_bits,
+                vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
+            )?);
+        let memory = device.allocate_memory(&alloc, None)?;
+        device.bind_buffer_memory(buffer, memory, 0)?;
+        if !bytes.is_empty() {
+            let ptr = device.map_memory(memory, 0, size, vk::MemoryMapFlags::empty())?;
+            std::ptr::copy_nonoverlapping(bytes.as_ptr(), ptr.cast::<u8>(), bytes.len());
+            device.unmap_memory(memory);
+        }
+        Ok(HostBuffer {
+            buffer,
+            memory,
+            size,
+        })
+    }
 }
 
 /// A host-owned image with dedicated memory.
@@ -128,6 +180,42 @@ fn host_image(
             memory,
         })
     }
+}
+
+/// The host's own layout transition.
+fn transition(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    aspect: vk::ImageAspectFlags,
+    (src_stage, src_access, old): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    (dst_stage, dst_access, new): (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+) {
+    let barrier = [vk::ImageMemoryBarrier2::default()
+        .src_stage_mask(src_stage)
+        .src_access_mask(src_access)
+        .dst_stage_mask(dst_stage)
+        .dst_access_mask(dst_access)
+        .old_layout(old)
+        .new_layout(new)
+        .image(image)
+        .subresource_range(range(aspect))];
+    // SAFETY: `cmd` is recording outside rendering; `image` is live.
+    unsafe {
+        device.cmd_pipeline_barrier2(
+            cmd,
+            &vk::DependencyInfo::default().image_memory_barriers(&barrier),
+        )
+    };
+}
+
+/// One frame in flight: the host's target, readback, commands and fence.
+struct Slot {
+    color: HostImage,
+    depth: HostImage,
+    readback: HostBuffer,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
 }
 
 fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
@@ -190,12 +278,14 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)
         .queue_priorities(&priorities)];
-    // The host enables what rptam says it needs.
+    // rptam: the host enables what rptam says it needs.
     let mut f13 = Requirements::features13();
     let device_exts: Vec<_> = Requirements::DEVICE_EXTENSIONS
         .iter()
         .map(|e| e.as_ptr())
         .collect();
+    // rptam: (end)
+    // rptam: (end)
     let device_info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queues)
         .enabled_extension_names(&device_exts)
@@ -205,166 +295,248 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
     // SAFETY: family and index were used to create the device.
     let queue = unsafe { device.get_device_queue(family, 0) };
 
-    // --- Hand them to rptam. ---
-    // SAFETY: all objects are live, created with rptam's requirements, and outlive `ctx`.
-    let ctx = unsafe {
-        Context::from_raw(
-            &entry,
-            instance.clone(),
-            physical,
-            device.clone(),
-            family,
-            queue,
-            true,
+    // --- The host's own frames in flight and geometry. ---
+    let host =
+        |usage, aspect, format| host_image(&instance, physical, &device, format, usage, aspect);
+    // SAFETY: valid create info; destroyed at the end.
+    let pool = unsafe {
+        device.create_command_pool(
+            &vk::CommandPoolCreateInfo::default()
+                .queue_family_index(family)
+                .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+            None,
         )
     }?;
-
-    // --- The host's own render target and commands. ---
-    let color = host_image(
-        &instance,
-        physical,
-        &device,
-        FORMAT,
-        vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-        vk::ImageAspectFlags::COLOR,
-    )?;
-    let depth = host_image(
-        &instance,
-        physical,
-        &device,
-        DEPTH,
-        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-        vk::ImageAspectFlags::DEPTH,
-    )?;
-    let readback = Buffer::new(
-        &ctx,
-        &BufferDesc::readback(u64::from(WIDTH * HEIGHT * 4)),
-        "host readback",
-    )?;
-    // SAFETY: valid create infos.
-    let (pool, cmd, fence) = unsafe {
-        let pool = device.create_command_pool(
-            &vk::CommandPoolCreateInfo::default().queue_family_index(family),
-            None,
-        )?;
-        let cmd = device.allocate_command_buffers(
+    // SAFETY: as above.
+    let cmds = unsafe {
+        device.allocate_command_buffers(
             &vk::CommandBufferAllocateInfo::default()
                 .command_pool(pool)
-                .command_buffer_count(1),
-        )?[0];
-        (
-            pool,
-            cmd,
-            device.create_fence(&vk::FenceCreateInfo::default(), None)?,
+                .command_buffer_count(FRAMES_IN_FLIGHT as u32),
         )
-    };
-
-    // --- rptam's objects: created once, outside any recording. ---
-    let style = Style::cross_hatch(64, 4, 7)?;
-    let settings = HatchSettings {
-        path: ShadingPath::Coverage,
-        coverage: CoverageDesc::default(),
-        ..HatchSettings::default()
-    };
+    }?;
+    let mut slots = Vec::new();
+    for cmd in cmds {
+        slots.push(Slot {
+            color: host(
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+                FORMAT,
+            )?,
+            depth: host(
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                vk::ImageAspectFlags::DEPTH,
+                DEPTH,
+            )?,
+            readback: host_buffer(
+                &instance,
+                physical,
+                &device,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                &[],
+                u64::from(WIDTH * HEIGHT * 4),
+            )?,
+            cmd,
+            // SAFETY: valid create info; signalled, as if its last frame were done.
+            fence: unsafe {
+                device.create_fence(
+                    &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
+                    None,
+                )
+            }?,
+        });
+    }
     let view = PlaneView {
         tilt_deg: 55.0,
         roll_deg: 15.0,
         ..PlaneView::default()
     };
-    let camera = view.camera(WIDTH, HEIGHT);
-    let mesh = GpuMesh::new(&ctx, &view.mesh(), "plane")?;
-    let plan = CoveragePlan::new(&style, &settings.coverage)?;
-    let seeds = SeedBuffers::new(
-        &ctx,
-        &PackedSeeds::new(
-            &style
-                .layers
-                .iter()
-                .map(|l| l.seeds.clone())
-                .collect::<Vec<_>>(),
-        ),
+    let plane = view.mesh();
+    let vertex_buffer = host_buffer(
+        &instance,
+        physical,
+        &device,
+        vk::BufferUsageFlags::VERTEX_BUFFER,
+        bytemuck::cast_slice(&plane.vertices),
+        std::mem::size_of_val(plane.vertices.as_slice()) as u64,
     )?;
-    let textures = style
-        .layers
-        .iter()
-        .map(|l| StrokeTexture::load(&l.stroke))
-        .collect::<Result<Vec<_>, _>>()?;
-    let strokes = StrokeArray::new(&ctx, &textures)?;
-    let coverage = CoverageTexture::new(&ctx, plan)?;
-    let build = CoverageBuildPass::new(&ctx)?;
-    let compact = CoverageCompactPass::new(&ctx)?;
-    let pass = HatchPass::new(&ctx, ShadingPath::Coverage, FORMAT, DEPTH)?;
-    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    let frame = Buffer::with_data(
-        &ctx,
-        &[hatch::frame_params(
-            &camera,
-            DMat4::IDENTITY,
-            view.uv_origin(),
-            &style,
-            &settings,
-        )],
-        storage,
-        "host frame",
+    let index_buffer = host_buffer(
+        &instance,
+        physical,
+        &device,
+        vk::BufferUsageFlags::INDEX_BUFFER,
+        bytemuck::cast_slice(&plane.indices),
+        std::mem::size_of_val(plane.indices.as_slice()) as u64,
     )?;
-    let layers = Buffer::with_data(&ctx, &hatch::layer_params(&style), storage, "host layers")?;
 
-    // --- Record the host's frame with rptam's passes inside it. ---
-    // SAFETY: every handle is live; the barriers below are those the passes
-    // document (`ACCESSES`): coverage writes -> fragment reads (inside
-    // `CoverageTexture::record`), attachments -> transfer -> host.
+    // rptam: borrow the host's device, then hatch into the host's frames.
+    let (inst, dev) = (instance.clone(), device.clone());
+    // SAFETY: all objects are live, created with rptam's requirements, and outlive `ctx`.
+    let ctx = unsafe { Context::from_raw(&entry, inst, physical, dev, family, queue, true) }?;
+    let desc = HatcherDesc {
+        color_format: FORMAT,
+        depth_format: DEPTH,
+        frames_in_flight: FRAMES_IN_FLIGHT as u32,
+    };
+    let mut hatcher = Hatcher::new(&ctx, &desc)?;
+    let n = plane.indices.len() as u32;
+    let draw = Draw {
+        mesh: MeshIo::u32(vertex_buffer.buffer, index_buffer.buffer, n),
+        model: DMat4::IDENTITY,
+        uv_origin: view.uv_origin(),
+    };
+    let (camera, settings) = (view.camera(WIDTH, HEIGHT), HatchSettings::default());
+    let styles = [Style::cross_hatch(64, 4, 7)?, Style::cross_hatch(64, 3, 9)?];
+    // rptam: (more in the frame loop and the teardown)
+
+    // --- The host's frame loop: frames 0 and 1 in flight together. ---
+    for frame in 0..FRAMES {
+        let (i, style) = (frame % FRAMES_IN_FLIGHT, &styles[frame / 2]);
+        let slot = &slots[i];
+        // SAFETY: the fence guards the slot's previous frame; every handle is live;
+        // the draw is recorded inside the host's rendering.
+        unsafe {
+            device.wait_for_fences(&[slot.fence], true, u64::MAX)?;
+            device.reset_fences(&[slot.fence])?;
+            device.begin_command_buffer(slot.cmd, &vk::CommandBufferBeginInfo::default())?;
+            // rptam: one frame.
+            let prepared = hatcher.prepare(&ctx, i, &draw, style, &camera, &settings)?;
+            hatcher.record_coverage(&ctx, slot.cmd, &prepared, None)?;
+            host_begin_rendering(&device, slot);
+            hatcher.record_draw(&ctx, slot.cmd, &prepared, &draw)?;
+            // rptam: (end of the frame)
+            host_overlay_and_readback(&device, slot);
+            device.end_command_buffer(slot.cmd)?;
+            let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(slot.cmd)];
+            device.queue_submit2(
+                queue,
+                &[vk::SubmitInfo2::default().command_buffer_infos(&cmds)],
+                slot.fence,
+            )?;
+        }
+    }
+    let fences: Vec<_> = slots.iter().map(|s| s.fence).collect();
+    // SAFETY: plain wait.
+    unsafe { device.wait_for_fences(&fences, true, u64::MAX) }?;
+    let last = &slots[(FRAMES - 1) % FRAMES_IN_FLIGHT];
+    // SAFETY: the host-coherent readback is idle and as large as the image.
+    let pixels = unsafe {
+        let ptr = device.map_memory(
+            last.readback.memory,
+            0,
+            last.readback.size,
+            vk::MemoryMapFlags::empty(),
+        )?;
+        let pixels =
+            std::slice::from_raw_parts(ptr.cast::<u8>(), last.readback.size as usize).to_vec();
+        device.unmap_memory(last.readback.memory);
+        pixels
+    };
+    let image = image::RgbaImage::from_raw(WIDTH, HEIGHT, pixels).context("readback size")?;
+    rptam::output::save_png(&image, out)?;
+    if image.get_pixel(20, 20).0[..3] != [204, 26, 26] {
+        bail!("the host's overlay is missing");
+    }
+
+    // rptam: teardown (the GPU is idle: every fence was waited for).
+    // SAFETY: no frame in flight uses the hatcher any more.
+    unsafe { hatcher.destroy(&ctx) };
+    drop(ctx);
+    // rptam: (end of the teardown)
+
+    // --- The host's teardown; the device and instance were only borrowed. ---
+    // SAFETY: the GPU is idle and rptam's objects are gone.
     unsafe {
-        device.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())?;
-        coverage.record(&ctx, cmd, &seeds, &build, &compact, None);
-        barrier::image_barrier(
-            &device,
-            cmd,
-            color.image,
-            range(vk::ImageAspectFlags::COLOR),
-            Access::NONE,
-            vk::ImageLayout::UNDEFINED,
-            Access::COLOR_ATTACHMENT,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        );
-        barrier::image_barrier(
-            &device,
-            cmd,
-            depth.image,
-            range(vk::ImageAspectFlags::DEPTH),
-            Access::NONE,
-            vk::ImageLayout::UNDEFINED,
-            Access::DEPTH_ATTACHMENT,
-            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-        );
-        // The host's pass: clear to a warm paper tone.
-        let color_att = [vk::RenderingAttachmentInfo::default()
-            .image_view(color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [0.95, 0.92, 0.85, 1.0],
-                },
-            })];
-        let depth_att = vk::RenderingAttachmentInfo::default()
-            .image_view(depth.view)
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
-                    stencil: 0,
-                },
-            });
-        let area = vk::Rect2D {
-            offset: vk::Offset2D::default(),
-            extent: vk::Extent2D {
-                width: WIDTH,
-                height: HEIGHT,
+        for slot in slots {
+            device.destroy_fence(slot.fence, None);
+            for img in [slot.color, slot.depth] {
+                device.destroy_image_view(img.view, None);
+                device.destroy_image(img.image, None);
+                device.free_memory(img.memory, None);
+            }
+            device.destroy_buffer(slot.readback.buffer, None);
+            device.free_memory(slot.readback.memory, None);
+        }
+        for b in [vertex_buffer, index_buffer] {
+            device.destroy_buffer(b.buffer, None);
+            device.free_memory(b.memory, None);
+        }
+        device.destroy_command_pool(pool, None);
+        device.destroy_device(None);
+        utils.destroy_debug_utils_messenger(messenger, None);
+        instance.destroy_instance(None);
+    }
+    Ok(std::mem::take(
+        &mut *MESSAGES.lock().unwrap_or_else(|e| e.into_inner()),
+    ))
+}
+
+/// The host's pass: its attachments into rendering, cleared to a warm paper tone.
+///
+/// # Safety
+/// `slot.cmd` is recording outside rendering; the slot's images are live.
+unsafe fn host_begin_rendering(device: &ash::Device, slot: &Slot) {
+    use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as P};
+    let cmd = slot.cmd;
+    transition(
+        device,
+        cmd,
+        slot.color.image,
+        vk::ImageAspectFlags::COLOR,
+        (P::ALL_TRANSFER, A::NONE, L::UNDEFINED),
+        (
+            P::COLOR_ATTACHMENT_OUTPUT,
+            A::COLOR_ATTACHMENT_WRITE,
+            L::COLOR_ATTACHMENT_OPTIMAL,
+        ),
+    );
+    let depth_stages = P::EARLY_FRAGMENT_TESTS | P::LATE_FRAGMENT_TESTS;
+    transition(
+        device,
+        cmd,
+        slot.depth.image,
+        vk::ImageAspectFlags::DEPTH,
+        (
+            depth_stages,
+            A::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            L::UNDEFINED,
+        ),
+        (
+            depth_stages,
+            A::DEPTH_STENCIL_ATTACHMENT_READ | A::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            L::DEPTH_ATTACHMENT_OPTIMAL,
+        ),
+    );
+    let color_att = [vk::RenderingAttachmentInfo::default()
+        .image_view(slot.color.view)
+        .image_layout(L::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [0.95, 0.92, 0.85, 1.0],
             },
-        };
+        })];
+    let depth_att = vk::RenderingAttachmentInfo::default()
+        .image_view(slot.depth.view)
+        .image_layout(L::DEPTH_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .clear_value(vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        });
+    let area = vk::Rect2D {
+        offset: vk::Offset2D::default(),
+        extent: vk::Extent2D {
+            width: WIDTH,
+            height: HEIGHT,
+        },
+    };
+    // SAFETY: guaranteed by the caller.
+    unsafe {
         device.cmd_begin_rendering(
             cmd,
             &vk::RenderingInfo::default()
@@ -386,124 +558,82 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
             }],
         );
         device.cmd_set_scissor(cmd, 0, &[area]);
-        // rptam's hatching pass, inside the host's rendering.
-        pass.record(
-            &ctx,
-            cmd,
-            &HatchIo {
-                frame: frame.raw,
-                layers: layers.raw,
-                seed_table: seeds.table.raw,
-                seed_strings: seeds.strings.raw,
-                strokes: strokes.image.view,
-                sampler: strokes.sampler,
-                coverage: Some(HatchCoverageIo {
-                    layers: coverage.layers.raw,
-                    masks: coverage.masks.raw,
-                    lists: coverage.lists.raw,
-                }),
-                vertices: mesh.vertices.raw,
-                indices: mesh.indices.raw,
-                index_count: mesh.index_count,
+    }
+}
+
+/// The host's overlay after the hatching (a red HUD box), the end of its
+/// rendering, and the copy of the image to the slot's readback buffer.
+///
+/// # Safety
+/// `slot.cmd` is recording inside the rendering begun by [`host_begin_rendering`].
+unsafe fn host_overlay_and_readback(device: &ash::Device, slot: &Slot) {
+    use vk::{AccessFlags2 as A, ImageLayout as L, PipelineStageFlags2 as P};
+    let cmd = slot.cmd;
+    let clear = [vk::ClearAttachment {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        color_attachment: 0,
+        clear_value: vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [0.8, 0.1, 0.1, 1.0],
             },
-        )?;
-        // The host's overlay after the hatching: a red HUD box.
-        let clear = [vk::ClearAttachment {
+        },
+    }];
+    let rect = [vk::ClearRect {
+        rect: vk::Rect2D {
+            offset: vk::Offset2D { x: 16, y: 16 },
+            extent: vk::Extent2D {
+                width: 96,
+                height: 24,
+            },
+        },
+        base_array_layer: 0,
+        layer_count: 1,
+    }];
+    let region = [vk::BufferImageCopy::default()
+        .image_subresource(vk::ImageSubresourceLayers {
             aspect_mask: vk::ImageAspectFlags::COLOR,
-            color_attachment: 0,
-            clear_value: vk::ClearValue {
-                color: vk::ClearColorValue {
-                    float32: [0.8, 0.1, 0.1, 1.0],
-                },
-            },
-        }];
-        let rect = [vk::ClearRect {
-            rect: vk::Rect2D {
-                offset: vk::Offset2D { x: 16, y: 16 },
-                extent: vk::Extent2D {
-                    width: 96,
-                    height: 24,
-                },
-            },
+            mip_level: 0,
             base_array_layer: 0,
             layer_count: 1,
-        }];
+        })
+        .image_extent(vk::Extent3D {
+            width: WIDTH,
+            height: HEIGHT,
+            depth: 1,
+        })];
+    // SAFETY: guaranteed by the caller.
+    unsafe {
         device.cmd_clear_attachments(cmd, &clear, &rect);
         device.cmd_end_rendering(cmd);
-        barrier::image_barrier(
-            &device,
+        transition(
+            device,
             cmd,
-            color.image,
-            range(vk::ImageAspectFlags::COLOR),
-            Access::COLOR_ATTACHMENT,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            Access::TRANSFER_READ,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            slot.color.image,
+            vk::ImageAspectFlags::COLOR,
+            (
+                P::COLOR_ATTACHMENT_OUTPUT,
+                A::COLOR_ATTACHMENT_WRITE,
+                L::COLOR_ATTACHMENT_OPTIMAL,
+            ),
+            (P::ALL_TRANSFER, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
         );
-        let region = [vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width: WIDTH,
-                height: HEIGHT,
-                depth: 1,
-            })];
         device.cmd_copy_image_to_buffer(
             cmd,
-            color.image,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            readback.raw,
+            slot.color.image,
+            L::TRANSFER_SRC_OPTIMAL,
+            slot.readback.buffer,
             &region,
         );
-        barrier::memory_barrier(&device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
-        device.end_command_buffer(cmd)?;
-        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        device.queue_submit2(
-            queue,
-            &[vk::SubmitInfo2::default().command_buffer_infos(&cmds)],
-            fence,
-        )?;
-        device.wait_for_fences(&[fence], true, u64::MAX)?;
+        let to_host = [vk::MemoryBarrier2::default()
+            .src_stage_mask(P::ALL_TRANSFER)
+            .src_access_mask(A::TRANSFER_WRITE)
+            .dst_stage_mask(P::HOST)
+            .dst_access_mask(A::HOST_READ)];
+        device.cmd_pipeline_barrier2(
+            cmd,
+            &vk::DependencyInfo::default().memory_barriers(&to_host),
+        );
     }
-    let pixels: Vec<u8> = readback.read()?;
-    let image = image::RgbaImage::from_raw(WIDTH, HEIGHT, pixels).context("readback size")?;
-    rptam::output::save_png(&image, out)?;
-    if image.get_pixel(20, 20).0[..3] != [204, 26, 26] {
-        bail!("the host's overlay is missing");
-    }
-
-    // --- Teardown, in reverse order; the borrowed device and instance are the host's. ---
-    for b in [frame, layers, readback] {
-        b.destroy(&ctx);
-    }
-    pass.destroy(&ctx);
-    compact.destroy(&ctx);
-    build.destroy(&ctx);
-    coverage.destroy(&ctx);
-    strokes.destroy(&ctx);
-    seeds.destroy(&ctx);
-    mesh.destroy(&ctx);
-    drop(ctx);
-    // SAFETY: the GPU is idle (fence waited) and rptam's objects are gone.
-    unsafe {
-        device.destroy_fence(fence, None);
-        device.destroy_command_pool(pool, None);
-        for img in [color, depth] {
-            device.destroy_image_view(img.view, None);
-            device.destroy_image(img.image, None);
-            device.free_memory(img.memory, None);
-        }
-        device.destroy_device(None);
-        utils.destroy_debug_utils_messenger(messenger, None);
-        instance.destroy_instance(None);
-    }
-    Ok(std::mem::take(
-        &mut *MESSAGES.lock().unwrap_or_else(|e| e.into_inner()),
-    ))
 }
 
 #[allow(dead_code)] // `main` is unused when the test suite includes this file.
@@ -520,7 +650,8 @@ fn main() -> anyhow::Result<()> {
         );
     }
     println!(
-        "wrote {out}: rptam's passes recorded into the host's command buffer, validation clean"
+        "wrote {out}: {FRAMES} frames, {FRAMES_IN_FLIGHT} in flight, rptam's passes recorded \
+         into the host's command buffers, validation clean"
     );
     Ok(())
 }

@@ -1,13 +1,12 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // Dynamic Solid Textures (Benard et al. 2009) in their 2D (UV) form: four octaves of
 // a hatch texture at 2^(i-1) x / 2^floor(log2 z), z the screen-space UV footprint,
 // weighted s/2, 1/2 - s/6, 1/3 - s/6, 1/6 - s/6 with s = fract(log2 z), and the
 // blend thresholded against the tone.
-layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
-layout(binding = BASELINE_TEXTURE_BINDING) uniform sampler2DArray hatch;  // brightness, 1 = paper
 
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;

@@ -1,6 +1,7 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // The floor of every benchmark: the same geometry writing a constant color, so each
 // figure can be read against the cost of just rasterizing the scene.

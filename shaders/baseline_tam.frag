@@ -1,12 +1,11 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // Tonal Art Maps (Praun et al. 2001): the pixel's tone picks the two nearest of the
 // TAM_TONES nested hatch images and blends them; hardware mipmapping picks the level.
 // Tone 0 is paper white; layer k of the array holds tone (k + 1) / TAM_TONES.
-layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
-layout(binding = BASELINE_TEXTURE_BINDING) uniform sampler2DArray tam;
 
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;

@@ -1,16 +1,12 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // Pass 1: one workgroup per (seed, layer) ORs the seed's bit into every texel its
 // maximal footprint overlaps, toroidally (periodic instances wrap around the tile).
 // The masks must be zeroed before the pass.
 layout(local_size_x = COVERAGE_BUILD_WORKGROUP) in;
-layout(push_constant, std430) uniform Push { CoverageParams params; };
-layout(std430, binding = SEED_WORDS_BINDING) readonly buffer SeedWords { uint seed_words[]; };
-layout(std430, binding = SEED_STRINGS_BINDING) readonly buffer Strings { SeedStrings strings[]; };
-layout(std430, binding = COVERAGE_LAYERS_BINDING) readonly buffer Layers { CoverageLayer layers[]; };
-layout(std430, binding = COVERAGE_MASK_BINDING) buffer Masks { uint masks[]; };
 
 #include "seeds.glsl"
 #include "coverage.glsl"

@@ -1,6 +1,7 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // Pass 2: compacts each texel's bitmask into an ID list: word 0 holds the count,
 // then the IDs in ascending order, two 16-bit IDs per word (low half first). A
@@ -8,11 +9,6 @@
 // bitmask instead, so nothing is dropped. Every list word is written. Gathers
 // per-layer statistics into `stats`, which must be zeroed before the pass.
 layout(local_size_x = COVERAGE_COMPACT_WORKGROUP, local_size_y = COVERAGE_COMPACT_WORKGROUP) in;
-layout(push_constant, std430) uniform Push { CoverageParams params; };
-layout(std430, binding = COVERAGE_LAYERS_BINDING) readonly buffer Layers { CoverageLayer layers[]; };
-layout(std430, binding = COVERAGE_MASK_BINDING) readonly buffer Masks { uint masks[]; };
-layout(std430, binding = COVERAGE_LISTS_BINDING) writeonly buffer Lists { uint lists[]; };
-layout(std430, binding = COVERAGE_STATS_BINDING) buffer Stats { CoverageStats stats[]; };
 
 void main() {
     uvec2 xy = gl_GlobalInvocationID.xy;

@@ -1,8 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
-layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
 
 layout(location = VERTEX_POSITION_LOCATION) in vec3 in_position;
 layout(location = VERTEX_NORMAL_LOCATION) in vec3 in_normal;

@@ -1,13 +1,11 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // Reconstructs every seed of one layer with the shaders' own functions, so tests can
 // compare them with the CPU.
 layout(local_size_x = SEED_CHECK_WORKGROUP) in;
-layout(push_constant, std430) uniform Push { SeedStrings strings; };
-layout(std430, binding = SEED_WORDS_BINDING) readonly buffer SeedWords { uint seed_words[]; };
-layout(std430, binding = SEED_CHECK_OUTPUT_BINDING) writeonly buffer Out { SeedCheckResult results[]; };
 
 #include "seeds.glsl"
 

@@ -1,12 +1,10 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
 // Each invocation sets one bit: value v sets bit (v & 31) of word (v >> 5) % word_count.
 layout(local_size_x = SMOKE_OR_WORKGROUP) in;
-layout(push_constant, std430) uniform Push { SmokeOrParams p; };
-layout(std430, binding = SMOKE_OR_INPUT_BINDING) readonly buffer Values { uint values[]; };
-layout(std430, binding = SMOKE_OR_OUTPUT_BINDING) buffer Words { uint words[]; };
 
 void main() {
     uint i = gl_GlobalInvocationID.x;

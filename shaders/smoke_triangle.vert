@@ -1,8 +1,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "common.glsl"
+#include "pass.glsl"
 
-layout(push_constant, std430) uniform Push { SmokeTriangleParams p; };
 
 void main() {
     vec2 v = gl_VertexIndex == 0 ? p.v0 : (gl_VertexIndex == 1 ? p.v1 : p.v2);

@@ -8,7 +8,19 @@ use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, Context};
 use crate::layout;
 
-/// One vertex, as the vertex shader reads it.
+/// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
+/// must have for rptam's raster passes. 56 bytes, tightly packed, one binding:
+///
+/// | location | field | format | offset |
+/// |---|---|---|---|
+/// | 0 | `position` | `R32G32B32_SFLOAT` | 0 |
+/// | 1 | `normal` | `R32G32B32_SFLOAT` | 12 |
+/// | 2 | `uv` | `R32G32_SFLOAT` | 24 |
+/// | 3 | `tangent_u` (dP/du) | `R32G32B32_SFLOAT` | 32 |
+/// | 4 | `tangent_v` (dP/dv) | `R32G32B32_SFLOAT` | 44 |
+///
+/// [`crate::model`] fills tangents for loaded models; a host with other vertex data
+/// converts into this layout once (it is [`bytemuck::Pod`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
@@ -70,6 +82,53 @@ pub struct Mesh {
     pub indices: Vec<u32>,
 }
 
+/// The buffers of one indexed draw, owned by whoever made them (a host engine or a
+/// [`GpuMesh`]): vertices in the [`Vertex`] layout, `u16` or `u32` indices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeshIo {
+    /// Vertex buffer (usage `VERTEX_BUFFER`).
+    pub vertices: vk::Buffer,
+    /// Byte offset of vertex 0.
+    pub vertex_offset: vk::DeviceSize,
+    /// Index buffer (usage `INDEX_BUFFER`).
+    pub indices: vk::Buffer,
+    /// Byte offset of the first index.
+    pub index_offset: vk::DeviceSize,
+    /// `UINT16` or `UINT32`.
+    pub index_type: vk::IndexType,
+    /// Indices to draw (a multiple of 3).
+    pub index_count: u32,
+}
+
+impl MeshIo {
+    /// A draw of `index_count` `u32` indices from the start of both buffers.
+    pub fn u32(vertices: vk::Buffer, indices: vk::Buffer, index_count: u32) -> Self {
+        Self {
+            vertices,
+            vertex_offset: 0,
+            indices,
+            index_offset: 0,
+            index_type: vk::IndexType::UINT32,
+            index_count,
+        }
+    }
+
+    /// Binds the buffers and records the indexed draw.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside rendering with a graphics pipeline bound whose
+    /// vertex input is [`Vertex::layout`]; the buffers must be live and hold
+    /// `index_count` indices of in-range vertices.
+    pub unsafe fn record_draw(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            device.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices], &[self.vertex_offset]);
+            device.cmd_bind_index_buffer(cmd, self.indices, self.index_offset, self.index_type);
+            device.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
+        }
+    }
+}
+
 /// A mesh uploaded to the GPU.
 pub struct GpuMesh {
     /// Vertex buffer.
@@ -106,6 +165,11 @@ impl GpuMesh {
             indices,
             index_count: mesh.indices.len() as u32,
         })
+    }
+
+    /// Its buffers for a draw.
+    pub fn io(&self) -> MeshIo {
+        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count)
     }
 
     /// Destroys both buffers.

@@ -5,9 +5,10 @@
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu::pipeline::{self, Binding, ComputePipeline};
+use crate::gpu::interface::Descriptor;
+use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::{barrier, Access, Buffer, BufferDesc, Context, Submitter};
-use crate::layout::{self, SeedCheckResult, SeedStrings};
+use crate::layout::{self, passes, SeedCheckResult, SeedStrings};
 use crate::seeds::{window_to_f32, SeedSet};
 use crate::shaders;
 
@@ -119,20 +120,7 @@ pub struct SeedCheckPass {
 impl SeedCheckPass {
     /// Creates the compute pipeline.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let bindings = [
-            Binding::storage(layout::SEED_WORDS_BINDING, vk::ShaderStageFlags::COMPUTE),
-            Binding::storage(
-                layout::SEED_CHECK_OUTPUT_BINDING,
-                vk::ShaderStageFlags::COMPUTE,
-            ),
-        ];
-        let pipeline = ComputePipeline::new(
-            ctx,
-            shaders::SEED_CHECK_COMP,
-            &bindings,
-            std::mem::size_of::<SeedStrings>() as u32,
-            "seed check",
-        )?;
+        let pipeline = ComputePipeline::new(ctx, &passes::SEED_CHECK, shaders::SEED_CHECK_COMP)?;
         Ok(Self { pipeline })
     }
 
@@ -149,21 +137,17 @@ impl SeedCheckPass {
         words: vk::Buffer,
         results: vk::Buffer,
         strings: &SeedStrings,
-    ) {
-        let infos = pipeline::storage_infos(&[words, results]);
-        let writes = pipeline::storage_writes(
-            &[
-                layout::SEED_WORDS_BINDING,
-                layout::SEED_CHECK_OUTPUT_BINDING,
-            ],
-            &infos,
-        );
+    ) -> Result<()> {
+        let descriptors = [
+            Descriptor::buffer("seed_words", words),
+            Descriptor::buffer("results", results),
+        ];
         // SAFETY: guaranteed by the caller.
         unsafe {
             ctx.debug()
                 .begin_label(cmd, "seed check", [0.3, 0.9, 0.3, 1.0]);
             self.pipeline
-                .bind(ctx, cmd, &writes, bytemuck::bytes_of(strings));
+                .bind(ctx, cmd, &descriptors, bytemuck::bytes_of(strings))?;
             ctx.device().cmd_dispatch(
                 cmd,
                 strings.seed_count.div_ceil(layout::SEED_CHECK_WORKGROUP),
@@ -172,6 +156,7 @@ impl SeedCheckPass {
             );
             ctx.debug().end_label(cmd);
         }
+        Ok(())
     }
 
     /// Destroys the pipeline.
@@ -203,7 +188,7 @@ pub fn reconstruct_on_gpu(ctx: &Context, sets: &[SeedSet]) -> Result<Vec<Vec<See
     submitter.run(ctx, |cmd| {
         for (strings, out) in packed.layers.iter().zip(outputs.iter()) {
             // SAFETY: `cmd` is recording; buffers are live and sized above.
-            unsafe { pass.record(ctx, cmd, words.raw, out.raw, strings) };
+            unsafe { pass.record(ctx, cmd, words.raw, out.raw, strings) }?;
         }
         // SAFETY: recording, outside a render pass.
         unsafe {

@@ -5,11 +5,10 @@
 use ash::vk;
 
 use crate::error::{Error, Result};
-use crate::gpu::pipeline::{
-    self, Binding, ComputePipeline, GraphicsDesc, GraphicsPipeline, Layout, VertexLayout,
-};
+use crate::gpu::interface::Descriptor;
+use crate::gpu::pipeline::{ComputePipeline, GraphicsDesc, GraphicsPipeline, VertexLayout};
 use crate::gpu::{barrier, target, Access, Buffer, BufferDesc, Context, RenderTarget, Submitter};
-use crate::layout::{self, SmokeOrParams, SmokeTriangleParams};
+use crate::layout::{self, passes, SmokeOrParams, SmokeTriangleParams};
 use crate::shaders;
 
 /// Draws one flat-colored triangle given in normalized device coordinates.
@@ -20,13 +19,6 @@ pub struct TrianglePass {
 impl TrianglePass {
     /// Creates the pipeline for [`target::COLOR_FORMAT`] targets.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let layout = Layout::new(
-            ctx,
-            &[],
-            std::mem::size_of::<SmokeTriangleParams>() as u32,
-            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-            "smoke triangle",
-        )?;
         let desc = GraphicsDesc {
             vertex: shaders::SMOKE_TRIANGLE_VERT,
             fragment: shaders::SMOKE_TRIANGLE_FRAG,
@@ -36,7 +28,7 @@ impl TrianglePass {
             depth_test: true,
         };
         Ok(Self {
-            pipeline: GraphicsPipeline::new(ctx, layout, &desc, "smoke triangle")?,
+            pipeline: GraphicsPipeline::new(ctx, &passes::SMOKE_TRIANGLE, &desc)?,
         })
     }
 
@@ -60,7 +52,7 @@ impl TrianglePass {
             device.cmd_push_constants(
                 cmd,
                 self.pipeline.layout.raw,
-                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                passes::SMOKE_TRIANGLE.push_stages(),
                 0,
                 bytemuck::bytes_of(params),
             );
@@ -151,23 +143,7 @@ pub struct AtomicOrPass {
 impl AtomicOrPass {
     /// Creates the compute pipeline.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let bindings = [
-            Binding::storage(
-                layout::SMOKE_OR_INPUT_BINDING,
-                vk::ShaderStageFlags::COMPUTE,
-            ),
-            Binding::storage(
-                layout::SMOKE_OR_OUTPUT_BINDING,
-                vk::ShaderStageFlags::COMPUTE,
-            ),
-        ];
-        let pipeline = ComputePipeline::new(
-            ctx,
-            shaders::SMOKE_OR_COMP,
-            &bindings,
-            std::mem::size_of::<SmokeOrParams>() as u32,
-            "smoke atomic or",
-        )?;
+        let pipeline = ComputePipeline::new(ctx, &passes::SMOKE_OR, shaders::SMOKE_OR_COMP)?;
         Ok(Self { pipeline })
     }
 
@@ -186,15 +162,11 @@ impl AtomicOrPass {
         words: vk::Buffer,
         value_count: u32,
         word_count: u32,
-    ) {
-        let infos = pipeline::storage_infos(&[values, words]);
-        let writes = pipeline::storage_writes(
-            &[
-                layout::SMOKE_OR_INPUT_BINDING,
-                layout::SMOKE_OR_OUTPUT_BINDING,
-            ],
-            &infos,
-        );
+    ) -> Result<()> {
+        let descriptors = [
+            Descriptor::buffer("values", values),
+            Descriptor::buffer("words", words),
+        ];
         let params = SmokeOrParams {
             value_count,
             word_count,
@@ -206,11 +178,12 @@ impl AtomicOrPass {
             ctx.debug()
                 .begin_label(cmd, "smoke atomic or", [1.0, 0.6, 0.2, 1.0]);
             self.pipeline
-                .bind(ctx, cmd, &writes, bytemuck::bytes_of(&params));
+                .bind(ctx, cmd, &descriptors, bytemuck::bytes_of(&params))?;
             ctx.device()
                 .cmd_dispatch(cmd, value_count.div_ceil(layout::SMOKE_OR_WORKGROUP), 1, 1);
             ctx.debug().end_label(cmd);
         }
+        Ok(())
     }
 
     /// Destroys the pipeline.
@@ -267,7 +240,7 @@ pub fn run_atomic_or(ctx: &Context, values: &[u32], word_count: u32) -> Result<V
                 output.raw,
                 values.len() as u32,
                 word_count,
-            );
+            )?;
             barrier::memory_barrier(device, cmd, Access::COMPUTE_READ_WRITE, Access::HOST_READ);
         }
         Ok(())

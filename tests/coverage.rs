@@ -86,7 +86,7 @@ fn gpu_matches_cpu_reference_exactly() {
     common::assert_validation_clean(&ctx);
 }
 
-/// Independent of the footprint code: evaluate the stroke coordinates of method.md
+/// Independent of the footprint code: evaluate the stroke coordinates of docs/method.md
 /// section 4 in f64 at random points and levels; every seed whose stroke covers the
 /// point must be listed in the point's texel.
 #[test]

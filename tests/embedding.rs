@@ -1,9 +1,31 @@
-//! The embedding example (examples/host_engine.rs) runs validation-clean: rptam's
-//! passes recorded into a host engine's own command buffer, with the host's own
-//! validation callback.
+//! Embedding contracts.
+//!
+//! - The example (examples/host_engine.rs) runs validation-clean: a host engine
+//!   with its own device, formats, vertex buffers and two frames in flight, with
+//!   rptam's `Hatcher` recording into its command buffers.
+//! - A host with a render graph places every barrier from the passes' exported
+//!   accesses ([`PassInterface::accesses`]) and nothing hand-written; two frames
+//!   (coverage rebuilt in each) run under synchronization validation with zero
+//!   messages, and the image equals rptam's own headless renderer.
+
+mod common;
 
 #[path = "../examples/host_engine.rs"]
 mod host_engine;
+
+use std::collections::HashMap;
+
+use ash::vk;
+use glam::DMat4;
+use rptam::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc};
+use rptam::gpu::interface::PassInterface;
+use rptam::gpu::{barrier, target, Access, Buffer, BufferDesc, Image, ImageDesc};
+use rptam::hatch::{
+    frame_params, Draw, HatchPass, HatchSettings, Renderer, ShadingPath, StyleResources,
+};
+use rptam::mesh::GpuMesh;
+use rptam::plane::PlaneView;
+use rptam::style::Style;
 
 #[test]
 fn host_engine_example_is_validation_clean() {
@@ -18,4 +40,248 @@ fn host_engine_example_is_validation_clean() {
     // Hatching happened between the host's clear and its overlay.
     let dark = img.pixels().filter(|p| p.0[0] < 100).count();
     assert!(dark > 2000, "strokes are visible ({dark} dark pixels)");
+}
+
+/// What a host's render graph knows of one resource: its last access.
+#[derive(Clone, Copy)]
+struct State {
+    access: Access,
+    layout: Option<vk::ImageLayout>,
+    writes: bool,
+}
+
+/// A minimal render graph: barriers come only from declared accesses.
+struct Graph {
+    state: HashMap<&'static str, State>,
+    images: HashMap<&'static str, (vk::Image, vk::ImageAspectFlags)>,
+    barriers: usize,
+}
+
+impl Graph {
+    /// Before a pass: for each resource, order its earlier access before the pass's
+    /// first access of it (always for images whose layout changes; for buffers
+    /// when either side writes); then remember the pass's last access.
+    fn before(&mut self, device: &ash::Device, cmd: vk::CommandBuffer, pass: &PassInterface) {
+        let accesses: Vec<_> = pass.accesses().collect();
+        for (i, a) in accesses.iter().enumerate() {
+            if accesses[..i].iter().any(|b| b.resource == a.resource) {
+                continue; // the pass orders its own repeated accesses
+            }
+            let prev = self.state.get(a.resource).copied();
+            if let Some(&(image, aspect)) = self.images.get(a.resource) {
+                let (src, old) = prev.map_or((Access::NONE, vk::ImageLayout::UNDEFINED), |p| {
+                    (p.access, p.layout.unwrap_or(vk::ImageLayout::UNDEFINED))
+                });
+                let new = a.layout.expect("images have layouts");
+                if prev.is_some_and(|p| !p.writes && !a.writes && old == new) {
+                    continue;
+                }
+                let range = vk::ImageSubresourceRange {
+                    aspect_mask: aspect,
+                    base_mip_level: 0,
+                    level_count: vk::REMAINING_MIP_LEVELS,
+                    base_array_layer: 0,
+                    layer_count: vk::REMAINING_ARRAY_LAYERS,
+                };
+                // SAFETY: recording outside rendering; the image is live.
+                unsafe {
+                    barrier::image_barrier(device, cmd, image, range, src, old, a.access, new)
+                };
+                self.barriers += 1;
+            } else if let Some(p) = prev {
+                if p.writes || a.writes {
+                    // SAFETY: recording outside rendering.
+                    unsafe { barrier::memory_barrier(device, cmd, p.access, a.access) };
+                    self.barriers += 1;
+                }
+            }
+        }
+        for a in &accesses {
+            self.state.insert(
+                a.resource,
+                State {
+                    access: a.access,
+                    layout: a.layout,
+                    writes: a.writes,
+                },
+            );
+        }
+    }
+}
+
+#[test]
+fn barriers_from_exported_accesses_only_are_sync_clean() {
+    let ctx = common::validated_context();
+    let device = ctx.device();
+    let (w, h) = (160u32, 120u32);
+    let style = Style::cross_hatch(64, 4, 7).unwrap();
+    let settings = HatchSettings::default();
+    let view = PlaneView {
+        tilt_deg: 40.0,
+        ..PlaneView::default()
+    };
+    let camera = view.camera(w, h);
+    let mesh = GpuMesh::new(&ctx, &view.mesh(), "plane").unwrap();
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: view.uv_origin(),
+    };
+    let mut res = StyleResources::new(&ctx, &style).unwrap();
+    res.set_coverage(&ctx, &CoverageDesc::default()).unwrap();
+    let params = frame_params(&camera, draw.model, draw.uv_origin, &style, &settings);
+    let frame = Buffer::with_data(
+        &ctx,
+        &[params],
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        "graph frame",
+    )
+    .unwrap();
+    let build = CoverageBuildPass::new(&ctx).unwrap();
+    let compact = CoverageCompactPass::new(&ctx).unwrap();
+    let hatch = HatchPass::new(
+        &ctx,
+        ShadingPath::Coverage,
+        target::COLOR_FORMAT,
+        target::DEPTH_FORMAT,
+    )
+    .unwrap();
+    let color = Image::new(
+        &ctx,
+        &ImageDesc::new_2d(target::COLOR_FORMAT, w, h)
+            .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC),
+        "graph color",
+    )
+    .unwrap();
+    let depth = Image::new(
+        &ctx,
+        &ImageDesc::new_2d(target::DEPTH_FORMAT, w, h)
+            .usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
+        "graph depth",
+    )
+    .unwrap();
+    let readbacks: Vec<Buffer> = (0..2)
+        .map(|i| {
+            Buffer::new(
+                &ctx,
+                &BufferDesc::readback(u64::from(w * h * 4)),
+                &format!("graph readback {i}"),
+            )
+            .unwrap()
+        })
+        .collect();
+    let (_, coverage) = res.coverage().unwrap();
+    let mut graph = Graph {
+        state: HashMap::new(),
+        images: HashMap::from([
+            ("color", (color.raw, vk::ImageAspectFlags::COLOR)),
+            ("depth", (depth.raw, vk::ImageAspectFlags::DEPTH)),
+            (
+                "strokes",
+                (res.strokes.image.raw, vk::ImageAspectFlags::COLOR),
+            ),
+        ]),
+        barriers: 0,
+    };
+    // The stroke array was left in SHADER_READ_ONLY_OPTIMAL by its upload, which
+    // was waited for: the graph starts from that state.
+    graph.state.insert(
+        "strokes",
+        State {
+            access: Access::NONE,
+            layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            writes: false,
+        },
+    );
+    let submitter = rptam::gpu::Submitter::new(&ctx, "graph").unwrap();
+    submitter
+        .run(&ctx, |cmd| {
+            for readback in &readbacks {
+                // SAFETY: `cmd` is recording; every barrier comes from the graph.
+                unsafe {
+                    graph.before(device, cmd, CoverageBuildPass::INTERFACE);
+                    build.record(&ctx, cmd, &coverage.build_io(&res.seeds))?;
+                    graph.before(device, cmd, CoverageCompactPass::INTERFACE);
+                    compact.record(&ctx, cmd, &coverage.compact_io())?;
+                    graph.before(device, cmd, HatchPass::interface(ShadingPath::Coverage));
+                    target::begin_dynamic_rendering(
+                        device,
+                        cmd,
+                        color.view,
+                        depth.view,
+                        vk::Extent2D {
+                            width: w,
+                            height: h,
+                        },
+                        [1.0; 4],
+                    );
+                    hatch.record(
+                        &ctx,
+                        cmd,
+                        &res.hatch_io(frame.raw, draw.mesh, ShadingPath::Coverage),
+                    )?;
+                    device.cmd_end_rendering(cmd);
+                    // The host's readback, from the color image's last declared
+                    // access as the graph tracked it.
+                    let last = graph.state["color"];
+                    target::copy_color_to_host(
+                        device,
+                        cmd,
+                        color.raw,
+                        (last.access, last.layout.unwrap()),
+                        vk::Extent2D {
+                            width: w,
+                            height: h,
+                        },
+                        0,
+                        readback.raw,
+                    );
+                    graph.state.insert(
+                        "color",
+                        State {
+                            access: Access::TRANSFER_READ,
+                            layout: Some(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+                            writes: false,
+                        },
+                    );
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    common::assert_validation_clean(&ctx);
+    assert!(
+        graph.barriers > 8,
+        "the graph placed {} barriers",
+        graph.barriers
+    );
+    let images: Vec<Vec<u8>> = readbacks.iter().map(|r| r.read().unwrap()).collect();
+    assert_eq!(images[0], images[1], "both frames render the same image");
+
+    // The same scene through rptam's own renderer gives the same pixels.
+    let mut renderer = Renderer::new(&ctx, w, h).unwrap();
+    let own = renderer
+        .render(&ctx, &draw, &style, &camera, &settings)
+        .unwrap();
+    assert_eq!(
+        own.image.as_raw(),
+        &images[0],
+        "the host's frame equals Renderer's"
+    );
+    common::assert_validation_clean(&ctx);
+
+    renderer.destroy(&ctx);
+    submitter.destroy(&ctx);
+    for b in readbacks {
+        b.destroy(&ctx);
+    }
+    color.destroy(&ctx);
+    depth.destroy(&ctx);
+    hatch.destroy(&ctx);
+    build.destroy(&ctx);
+    compact.destroy(&ctx);
+    frame.destroy(&ctx);
+    // SAFETY: the submission was waited for.
+    unsafe { res.destroy(&ctx) };
+    mesh.destroy(&ctx);
 }

@@ -28,7 +28,7 @@ fn render(
         .render(
             ctx,
             &Draw {
-                mesh: &mesh,
+                mesh: mesh.io(),
                 model: DMat4::IDENTITY,
                 uv_origin: view.uv_origin(),
             },
@@ -264,7 +264,7 @@ fn coverage_is_rebuilt_only_when_the_style_changes() {
             .render(
                 &ctx,
                 &Draw {
-                    mesh: &mesh,
+                    mesh: mesh.io(),
                     model: DMat4::IDENTITY,
                     uv_origin: view.uv_origin(),
                 },
@@ -493,7 +493,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
             .render(
                 &ctx,
                 &Draw {
-                    mesh: &gpu_mesh,
+                    mesh: gpu_mesh.io(),
                     model: DMat4::IDENTITY,
                     uv_origin: [0.0, 0.0],
                 },

@@ -66,7 +66,7 @@ fn render(
     };
     let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
     let draw = Draw {
-        mesh: &mesh,
+        mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
     };

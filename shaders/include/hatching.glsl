@@ -1,4 +1,4 @@
-// The RPTAM shading of one pixel (method.md sections 3 and 4, the paper's
+// The RPTAM shading of one pixel (docs/method.md sections 3 and 4, the paper's
 // Algorithm 1), shared by the brute-force and the coverage variant of hatch.frag and
 // mirrored in f64 by src/reference.rs. Needs `frame`, `layers`, `strings`,
 // `seed_table`, `strokes` (and for coverage `cov_layers`, `masks`, `lists`).

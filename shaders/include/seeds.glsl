@@ -1,4 +1,4 @@
-// Reconstruction of seeds from their packed bit strings (method.md section 2).
+// Reconstruction of seeds from their packed bit strings (docs/method.md section 2).
 //
 // Bit j of a layer's u (or v) string sits in word j / 32 at bit 31 - j % 32; strings
 // shorter than 32 bits are replicated to fill one word, so the packed period P is
@@ -26,7 +26,7 @@ vec2 seed_position(SeedStrings strings, uint i) {
 }
 
 // The survivor bits (u_{i-1}, v_{i-1}): the instance at integer tile w survives into
-// the sparser level iff (w mod 2) equals them (method.md section 4, step 5).
+// the sparser level iff (w mod 2) equals them (docs/method.md section 4, step 5).
 uvec2 seed_survivor(SeedStrings strings, uint i) {
     uint prev = (i + strings.seed_count - 1u) % strings.seed_count;
     return uvec2(seed_window(strings.u_offset, strings.word_count, prev) >> 31u,

@@ -1,4 +1,4 @@
-//! The baselines the paper compares against (method.md sections 6 and 7), rendered
+//! The baselines the paper compares against (docs/method.md sections 6 and 7), rendered
 //! by this renderer on the same geometry, lighting and resolution: Tonal Art Maps
 //! (`baseline_tam.frag`, maps from [`tam`]), Dynamic Solid Textures in their 2D form
 //! (`baseline_dst.frag`), and the floor (`baseline_floor.frag`): the same geometry
@@ -10,11 +10,12 @@ use ash::vk;
 
 use crate::camera::Camera;
 use crate::error::Result;
-use crate::gpu::pipeline::{self, Binding, GraphicsDesc, GraphicsPipeline, Layout};
+use crate::gpu::interface::{Descriptor, PassInterface};
+use crate::gpu::pipeline::{GraphicsDesc, GraphicsPipeline};
 use crate::gpu::target::{self, Headless};
 use crate::gpu::Context;
 use crate::hatch::{Draw, FrameBuffer, HatchSettings};
-use crate::layout;
+use crate::layout::passes;
 use crate::mesh::Vertex;
 use crate::shaders;
 use crate::stroke::{Sampling, StrokeTexture, TextureArray};
@@ -39,20 +40,17 @@ pub struct BaselinePass {
 }
 
 impl BaselinePass {
+    /// The declaration of a baseline's pass: its bindings and accesses.
+    pub const fn interface(kind: BaselineKind) -> &'static PassInterface {
+        match kind {
+            BaselineKind::Floor => &passes::BASELINE_FLOOR,
+            BaselineKind::Tam => &passes::BASELINE_TAM,
+            BaselineKind::Dst => &passes::BASELINE_DST,
+        }
+    }
+
     /// Creates the pipeline for `color_format` (depth: `target::DEPTH_FORMAT`).
     pub fn new(ctx: &Context, kind: BaselineKind, color_format: vk::Format) -> Result<Self> {
-        let mut bindings = vec![Binding::storage(
-            layout::HATCH_FRAME_BINDING,
-            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-        )];
-        if kind != BaselineKind::Floor {
-            bindings.push(Binding::sampled(
-                layout::BASELINE_TEXTURE_BINDING,
-                vk::ShaderStageFlags::FRAGMENT,
-            ));
-        }
-        let name = format!("baseline {kind:?}");
-        let layout = Layout::new(ctx, &bindings, 0, vk::ShaderStageFlags::empty(), &name)?;
         let desc = GraphicsDesc {
             vertex: shaders::HATCH_VERT,
             fragment: match kind {
@@ -67,7 +65,7 @@ impl BaselinePass {
         };
         Ok(Self {
             kind,
-            pipeline: GraphicsPipeline::new(ctx, layout, &desc, &name)?,
+            pipeline: GraphicsPipeline::new(ctx, Self::interface(kind), &desc)?,
         })
     }
 
@@ -82,45 +80,36 @@ impl BaselinePass {
         cmd: vk::CommandBuffer,
         frame: vk::Buffer,
         texture: Option<&TextureArray>,
-        draw: &Draw<'_>,
-    ) {
-        let infos = pipeline::storage_infos(&[frame]);
-        let mut writes = pipeline::storage_writes(&[layout::HATCH_FRAME_BINDING], &infos);
-        let image_info = texture.map(|t| {
-            [vk::DescriptorImageInfo {
-                sampler: t.sampler,
-                image_view: t.image.view,
-                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            }]
-        });
-        if let (Some(info), true) = (&image_info, self.kind != BaselineKind::Floor) {
-            writes.push(
-                vk::WriteDescriptorSet::default()
-                    .dst_binding(layout::BASELINE_TEXTURE_BINDING)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(info),
-            );
-        }
-        let device = ctx.device();
+        draw: &Draw,
+    ) -> Result<()> {
+        let frame = Descriptor::buffer("frame", frame);
+        let with_texture;
+        let descriptors: &[Descriptor] = match (self.kind, texture) {
+            (BaselineKind::Floor, _) => std::slice::from_ref(&frame),
+            (_, Some(t)) => {
+                with_texture = [
+                    frame,
+                    Descriptor::sampled("baseline_texture", t.image.view, t.sampler),
+                ];
+                &with_texture
+            }
+            (kind, None) => {
+                return Err(crate::Error::invalid(
+                    "baseline io",
+                    format!("the {kind:?} baseline needs its texture"),
+                ))
+            }
+        };
         // SAFETY: guaranteed by the caller.
         unsafe {
-            ctx.debug().begin_label(
-                cmd,
-                &format!("baseline {:?}", self.kind),
-                [0.5, 0.5, 0.9, 1.0],
-            );
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            ctx.push_descriptor().cmd_push_descriptor_set(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline.layout.raw,
-                0,
-                &writes,
-            );
-            device.cmd_bind_vertex_buffers(cmd, 0, &[draw.mesh.vertices.raw], &[0]);
-            device.cmd_bind_index_buffer(cmd, draw.mesh.indices.raw, 0, vk::IndexType::UINT32);
-            device.cmd_draw_indexed(cmd, draw.mesh.index_count, 1, 0, 0, 0);
+            ctx.debug()
+                .begin_label(cmd, Self::interface(self.kind).name, [0.5, 0.5, 0.9, 1.0]);
+            let bound = self.pipeline.bind(ctx, cmd, descriptors);
+            if bound.is_ok() {
+                draw.mesh.record_draw(ctx.device(), cmd);
+            }
             ctx.debug().end_label(cmd);
+            bound
         }
     }
 
@@ -181,7 +170,7 @@ impl BaselineRenderer {
         &mut self,
         ctx: &Context,
         kind: BaselineKind,
-        draw: &Draw<'_>,
+        draw: &Draw,
         style: &Style,
         camera: &Camera,
         settings: &HatchSettings,
@@ -204,11 +193,10 @@ impl BaselineRenderer {
         let (image, ms) = self.headless.run(
             ctx,
             0,
-            |_| {},
+            |_| Ok(()),
             |cmd| {
                 // SAFETY: inside the headless target's rendering; all resources are live.
-                unsafe { pass.record(ctx, cmd, frame, texture, draw) };
-                Ok(())
+                unsafe { pass.record(ctx, cmd, frame, texture, draw) }
             },
         )?;
         Ok(BaselineFrame { image, ms })

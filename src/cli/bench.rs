@@ -99,7 +99,7 @@ const PAPER: [(&str, f64); 6] = [
 fn time_hatch(
     ctx: &Context,
     renderer: &mut Renderer,
-    draw: &Draw<'_>,
+    draw: &Draw,
     style: &Style,
     camera: &Camera,
     settings: &HatchSettings,
@@ -127,7 +127,7 @@ fn time_baseline(
     ctx: &Context,
     renderer: &mut BaselineRenderer,
     kind: BaselineKind,
-    scene: (&Draw<'_>, &Style, &Camera, &HatchSettings),
+    scene: (&Draw, &Style, &Camera, &HatchSettings),
     frames: u32,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<(f64, image::RgbaImage)> {
@@ -171,7 +171,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     })?;
     let mesh = ctx.scoped(GpuMesh::new(&ctx, &scene.mesh, "teapot")?);
     let draw = Draw {
-        mesh: &mesh,
+        mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
     };
@@ -326,7 +326,7 @@ fn run_sweep(
     let camera = view.camera(w, h);
     let mesh = ctx.scoped(GpuMesh::new(ctx, &view.mesh(), "plane")?);
     let draw = Draw {
-        mesh: &mesh,
+        mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: view.uv_origin(),
     };

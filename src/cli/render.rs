@@ -298,7 +298,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let mesh = ctx.scoped(mesh);
     let mut renderer = ctx.scoped(Renderer::new(&ctx, args.width, args.height)?);
     let draw = Draw {
-        mesh: &mesh,
+        mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin,
     };
@@ -452,7 +452,7 @@ fn render_smoke(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
 fn render_animation(
     ctx: &Context,
     renderer: &mut Renderer,
-    draw: &Draw<'_>,
+    draw: &Draw,
     placed: &Placed,
     style: &Style,
     settings: &HatchSettings,

@@ -14,7 +14,7 @@ use glam::DMat4;
 use rptam::gpu::{
     barrier, Access, Buffer, BufferDesc, Context, ContextDesc, GpuTimer, Image, ImageDesc,
 };
-use rptam::hatch::{Draw, Fade, HatchSettings, Hatcher, Modulate, ShadingPath};
+use rptam::hatch::{Draw, Fade, HatchSettings, Hatcher, HatcherDesc, Modulate, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style, StyleLook};
@@ -110,7 +110,8 @@ struct Viewer {
     fence: vk::Fence,
     acquired: vk::Semaphore,
     timer: GpuTimer,
-    hatcher: Hatcher,
+    /// Made on the first frame, for the swapchain's format.
+    hatcher: Option<Hatcher>,
     mesh: GpuMesh,
     scene: Scene,
     controls: Controls,
@@ -238,7 +239,7 @@ impl Viewer {
             (pool, cmd, fence, acquired)
         };
         let timer = GpuTimer::new(&ctx, 3, "viewer timer")?;
-        let hatcher = Hatcher::new(&ctx)?;
+        let hatcher = None;
         let mesh = GpuMesh::new(&ctx, &scene.mesh, "scene")?;
         let settings = HatchSettings {
             base_color: scene.base_color,
@@ -464,18 +465,34 @@ impl Viewer {
             self.controls.pitch,
         );
         let draw = Draw {
-            mesh: &self.mesh,
+            mesh: self.mesh.io(),
             model: DMat4::IDENTITY,
             uv_origin: [0.0, 0.0],
         };
-        let prepared = self.hatcher.prepare(
-            &self.ctx,
-            &draw,
-            &style,
-            &camera,
-            &self.controls.settings,
-            format,
-        )?;
+        if self.hatcher.as_ref().map(|h| h.desc().color_format) != Some(format) {
+            if let Some(old) = self.hatcher.take() {
+                // SAFETY: the viewer's one frame in flight was waited for (its fence).
+                unsafe { old.destroy(&self.ctx) };
+            }
+            let desc = HatcherDesc {
+                color_format: format,
+                depth_format: rptam::gpu::target::DEPTH_FORMAT,
+                frames_in_flight: 1,
+            };
+            self.hatcher = Some(Hatcher::new(&self.ctx, &desc)?);
+        }
+        let hatcher = self.hatcher.as_mut().context("hatcher")?;
+        // SAFETY: the viewer's one frame in flight (slot 0) was waited for (its fence).
+        let prepared = unsafe {
+            hatcher.prepare(
+                &self.ctx,
+                0,
+                &draw,
+                &style,
+                &camera,
+                &self.controls.settings,
+            )?
+        };
         let readback = match screenshot {
             Some(_) => Some(Buffer::new(
                 &self.ctx,
@@ -498,8 +515,7 @@ impl Viewer {
             )?;
             let cmd = self.cmd;
             self.timer.reset(&device, cmd);
-            self.hatcher
-                .record_coverage(ctx, cmd, &prepared, Some(&self.timer));
+            hatcher.record_coverage(ctx, cmd, &prepared, Some(&self.timer))?;
             let before = Access {
                 stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
                     | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
@@ -537,7 +553,7 @@ impl Viewer {
             rptam::gpu::target::begin_dynamic_rendering(
                 &device, cmd, view, depth_view, extent, [1.0; 4],
             );
-            self.hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
+            hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
             device.cmd_end_rendering(cmd);
             self.timer.end(&device, cmd, 2);
             let mut last = (
@@ -681,7 +697,10 @@ impl Viewer {
             self.surface_loader.destroy_surface(self.surface, None);
         }
         self.mesh.destroy(&self.ctx);
-        self.hatcher.destroy(&self.ctx);
+        if let Some(hatcher) = self.hatcher.take() {
+            // SAFETY: the device is idle here.
+            unsafe { hatcher.destroy(&self.ctx) };
+        }
         self.timer.destroy(&self.ctx);
     }
 }

@@ -1,4 +1,4 @@
-//! The coverage texture (method.md section 5, the paper's section 6.1).
+//! The coverage texture (docs/method.md section 5, the paper's section 6.1).
 //!
 //! For every layer, a `resolution x resolution` grid over the seed-space unit tile
 //! (toroidal) lists the seeds whose maximal stroke footprint overlaps each texel, so
@@ -280,7 +280,7 @@ impl CoverageTexture {
         build: &CoverageBuildPass,
         compact: &CoverageCompactPass,
         timer: Option<&GpuTimer>,
-    ) {
+    ) -> Result<()> {
         let device = ctx.device();
         // SAFETY: guaranteed by the caller; the io structs name this texture's live
         // buffers, sized by its plan.
@@ -288,7 +288,7 @@ impl CoverageTexture {
             if let Some(t) = timer {
                 t.begin(device, cmd, 0);
             }
-            build.record(ctx, cmd, &self.build_io(seeds));
+            build.record(ctx, cmd, &self.build_io(seeds))?;
             if let Some(t) = timer {
                 t.end(device, cmd, 0);
             }
@@ -301,7 +301,7 @@ impl CoverageTexture {
             if let Some(t) = timer {
                 t.begin(device, cmd, 1);
             }
-            compact.record(ctx, cmd, &self.compact_io());
+            compact.record(ctx, cmd, &self.compact_io())?;
             if let Some(t) = timer {
                 t.end(device, cmd, 1);
             }
@@ -312,6 +312,7 @@ impl CoverageTexture {
             };
             barrier::memory_barrier(device, cmd, Access::COMPUTE_READ_WRITE, after);
         }
+        Ok(())
     }
 
     /// Destroys every buffer.
@@ -410,7 +411,7 @@ pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
         // the readbacks are as large as their sources.
         unsafe {
             timer.reset(device, cmd);
-            texture.record(ctx, cmd, &seeds, &build, &compact, Some(&timer));
+            texture.record(ctx, cmd, &seeds, &build, &compact, Some(&timer))?;
             for (src, dst) in sources.iter().zip(readbacks.iter()) {
                 let region = [vk::BufferCopy {
                     src_offset: 0,

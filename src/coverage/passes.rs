@@ -3,28 +3,12 @@
 use ash::vk;
 
 use crate::error::Result;
-use crate::gpu::barrier::{self, Access, ResourceAccess};
-use crate::gpu::pipeline::{self, Binding, ComputePipeline};
+use crate::gpu::barrier::{self, Access};
+use crate::gpu::interface::{Descriptor, PassInterface};
+use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::Context;
-use crate::layout::{self, CoverageParams};
+use crate::layout::{self, passes, CoverageParams};
 use crate::shaders;
-
-const fn read(resource: &'static str, access: Access) -> ResourceAccess {
-    ResourceAccess {
-        resource,
-        access,
-        layout: None,
-        writes: false,
-    }
-}
-const fn write(resource: &'static str, access: Access) -> ResourceAccess {
-    ResourceAccess {
-        resource,
-        access,
-        layout: None,
-        writes: true,
-    }
-}
 
 /// What [`CoverageBuildPass::record`] needs: raw buffers and parameters.
 #[derive(Clone, Copy, Debug)]
@@ -33,7 +17,7 @@ pub struct CoverageBuildIo {
     pub seed_words: vk::Buffer,
     /// Per-layer `SeedStrings`.
     pub seed_strings: vk::Buffer,
-    /// Per-layer `CoverageLayer`.
+    /// Per-layer `CoverageLayer` (`coverage_layers` in the interface).
     pub layers: vk::Buffer,
     /// The bitmasks (cleared and written by the pass).
     pub masks: vk::Buffer,
@@ -50,32 +34,15 @@ pub struct CoverageBuildPass {
 }
 
 impl CoverageBuildPass {
-    /// What the pass reads and writes, in order: the masks are first cleared by a
-    /// transfer, then read and written by compute-shader atomics.
-    pub const ACCESSES: &'static [ResourceAccess] = &[
-        read("seed_words", Access::COMPUTE_READ),
-        read("seed_strings", Access::COMPUTE_READ),
-        read("layers", Access::COMPUTE_READ),
-        write("masks", Access::TRANSFER_WRITE),
-        write("masks", Access::COMPUTE_READ_WRITE),
-    ];
+    /// The pass's declaration: its bindings and, in order, every access it makes
+    /// (the masks are first cleared by a transfer, then read and written by
+    /// compute-shader atomics). [`PassInterface::accesses`] is what a host places
+    /// its barriers from.
+    pub const INTERFACE: &'static PassInterface = &passes::COVERAGE_BUILD;
 
     /// Creates the pipeline.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let stage = vk::ShaderStageFlags::COMPUTE;
-        let bindings = [
-            Binding::storage(layout::SEED_WORDS_BINDING, stage),
-            Binding::storage(layout::SEED_STRINGS_BINDING, stage),
-            Binding::storage(layout::COVERAGE_LAYERS_BINDING, stage),
-            Binding::storage(layout::COVERAGE_MASK_BINDING, stage),
-        ];
-        let pipeline = ComputePipeline::new(
-            ctx,
-            shaders::COVERAGE_BUILD_COMP,
-            &bindings,
-            std::mem::size_of::<CoverageParams>() as u32,
-            "coverage build",
-        )?;
+        let pipeline = ComputePipeline::new(ctx, Self::INTERFACE, shaders::COVERAGE_BUILD_COMP)?;
         Ok(Self { pipeline })
     }
 
@@ -84,19 +51,20 @@ impl CoverageBuildPass {
     /// # Safety
     /// `cmd` must be recording outside a render pass. The buffers must be live and
     /// sized by the same [`super::CoveragePlan`] as `params`; earlier accesses to
-    /// `masks` must be ordered before the clear ([`Self::ACCESSES`]).
-    pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, io: &CoverageBuildIo) {
+    /// `masks` must be ordered before the clear ([`Self::INTERFACE`]).
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        io: &CoverageBuildIo,
+    ) -> Result<()> {
         let device = ctx.device();
-        let infos = pipeline::storage_infos(&[io.seed_words, io.seed_strings, io.layers, io.masks]);
-        let writes = pipeline::storage_writes(
-            &[
-                layout::SEED_WORDS_BINDING,
-                layout::SEED_STRINGS_BINDING,
-                layout::COVERAGE_LAYERS_BINDING,
-                layout::COVERAGE_MASK_BINDING,
-            ],
-            &infos,
-        );
+        let descriptors = [
+            Descriptor::buffer("seed_words", io.seed_words),
+            Descriptor::buffer("seed_strings", io.seed_strings),
+            Descriptor::buffer("coverage_layers", io.layers),
+            Descriptor::buffer("masks", io.masks),
+        ];
         // SAFETY: guaranteed by the caller.
         unsafe {
             ctx.debug()
@@ -109,10 +77,11 @@ impl CoverageBuildPass {
                 Access::COMPUTE_READ_WRITE,
             );
             self.pipeline
-                .bind(ctx, cmd, &writes, bytemuck::bytes_of(&io.params));
+                .bind(ctx, cmd, &descriptors, bytemuck::bytes_of(&io.params))?;
             device.cmd_dispatch(cmd, io.max_seeds, io.params.layer_count, 1);
             ctx.debug().end_label(cmd);
         }
+        Ok(())
     }
 
     /// Destroys the pipeline.
@@ -142,32 +111,13 @@ pub struct CoverageCompactPass {
 }
 
 impl CoverageCompactPass {
-    /// What the pass reads and writes. `masks` must be visible to compute reads
-    /// (after the build pass: `COMPUTE_READ_WRITE -> COMPUTE_READ`).
-    pub const ACCESSES: &'static [ResourceAccess] = &[
-        read("layers", Access::COMPUTE_READ),
-        read("masks", Access::COMPUTE_READ),
-        write("lists", Access::COMPUTE_WRITE),
-        write("stats", Access::TRANSFER_WRITE),
-        write("stats", Access::COMPUTE_READ_WRITE),
-    ];
+    /// The pass's declaration. `masks` must be visible to compute reads (after the
+    /// build pass: `COMPUTE_READ_WRITE -> COMPUTE_READ`).
+    pub const INTERFACE: &'static PassInterface = &passes::COVERAGE_COMPACT;
 
     /// Creates the pipeline.
     pub fn new(ctx: &Context) -> Result<Self> {
-        let stage = vk::ShaderStageFlags::COMPUTE;
-        let bindings = [
-            Binding::storage(layout::COVERAGE_LAYERS_BINDING, stage),
-            Binding::storage(layout::COVERAGE_MASK_BINDING, stage),
-            Binding::storage(layout::COVERAGE_LISTS_BINDING, stage),
-            Binding::storage(layout::COVERAGE_STATS_BINDING, stage),
-        ];
-        let pipeline = ComputePipeline::new(
-            ctx,
-            shaders::COVERAGE_COMPACT_COMP,
-            &bindings,
-            std::mem::size_of::<CoverageParams>() as u32,
-            "coverage compact",
-        )?;
+        let pipeline = ComputePipeline::new(ctx, Self::INTERFACE, shaders::COVERAGE_COMPACT_COMP)?;
         Ok(Self { pipeline })
     }
 
@@ -176,18 +126,19 @@ impl CoverageCompactPass {
     /// # Safety
     /// As [`CoverageBuildPass::record`], and the build pass's mask writes must be
     /// made visible to compute reads before this.
-    pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, io: &CoverageCompactIo) {
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        io: &CoverageCompactIo,
+    ) -> Result<()> {
         let device = ctx.device();
-        let infos = pipeline::storage_infos(&[io.layers, io.masks, io.lists, io.stats]);
-        let writes = pipeline::storage_writes(
-            &[
-                layout::COVERAGE_LAYERS_BINDING,
-                layout::COVERAGE_MASK_BINDING,
-                layout::COVERAGE_LISTS_BINDING,
-                layout::COVERAGE_STATS_BINDING,
-            ],
-            &infos,
-        );
+        let descriptors = [
+            Descriptor::buffer("coverage_layers", io.layers),
+            Descriptor::buffer("masks", io.masks),
+            Descriptor::buffer("lists", io.lists),
+            Descriptor::buffer("stats", io.stats),
+        ];
         let groups = io
             .params
             .resolution
@@ -204,10 +155,11 @@ impl CoverageCompactPass {
                 Access::COMPUTE_READ_WRITE,
             );
             self.pipeline
-                .bind(ctx, cmd, &writes, bytemuck::bytes_of(&io.params));
+                .bind(ctx, cmd, &descriptors, bytemuck::bytes_of(&io.params))?;
             device.cmd_dispatch(cmd, groups, groups, io.params.layer_count);
             ctx.debug().end_label(cmd);
         }
+        Ok(())
     }
 
     /// Destroys the pipeline.

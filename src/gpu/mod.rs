@@ -4,6 +4,7 @@ pub mod barrier;
 pub mod commands;
 pub mod context;
 pub mod debug;
+pub mod interface;
 pub mod memory;
 pub mod pipeline;
 pub mod scoped;

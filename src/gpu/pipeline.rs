@@ -1,42 +1,15 @@
 //! Shader modules, push-descriptor set layouts and compute pipelines.
 //!
 //! Passes bind their resources with push descriptors (`VK_KHR_push_descriptor`), so
-//! recording takes raw handles and never allocates descriptor sets.
+//! recording takes raw handles and never allocates descriptor sets. Layouts are
+//! made from a pass's declaration ([`PassInterface`]), never from a hand-written
+//! binding list.
 
 use ash::vk;
 
+use super::interface::{self, Descriptor, PassInterface};
 use super::Context;
 use crate::error::{Error, Result, VkResultExt};
-
-/// One binding of a pass's descriptor set.
-#[derive(Clone, Copy, Debug)]
-pub struct Binding {
-    /// Binding number (from `crate::layout`).
-    pub binding: u32,
-    /// Descriptor type.
-    pub ty: vk::DescriptorType,
-    /// Stages that see it.
-    pub stages: vk::ShaderStageFlags,
-}
-
-impl Binding {
-    /// A storage buffer binding.
-    pub fn storage(binding: u32, stages: vk::ShaderStageFlags) -> Self {
-        Self {
-            binding,
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            stages,
-        }
-    }
-    /// A combined image sampler binding.
-    pub fn sampled(binding: u32, stages: vk::ShaderStageFlags) -> Self {
-        Self {
-            binding,
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            stages,
-        }
-    }
-}
 
 /// A pipeline layout with one push-descriptor set and a push-constant range.
 pub struct Layout {
@@ -47,25 +20,12 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// Creates the set layout and the pipeline layout.
-    pub fn new(
-        ctx: &Context,
-        bindings: &[Binding],
-        push_constant_bytes: u32,
-        push_stages: vk::ShaderStageFlags,
-        name: &str,
-    ) -> Result<Self> {
+    /// Creates the set layout and the pipeline layout of `pass`.
+    pub fn new(ctx: &Context, pass: &PassInterface) -> Result<Self> {
         let device = ctx.device();
-        let raw_bindings: Vec<_> = bindings
-            .iter()
-            .map(|b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b.binding)
-                    .descriptor_type(b.ty)
-                    .descriptor_count(1)
-                    .stage_flags(b.stages)
-            })
-            .collect();
+        let name = pass.name;
+        let push_constant_bytes = pass.push_constant_bytes;
+        let raw_bindings = pass.set_layout_bindings();
         let set_info = vk::DescriptorSetLayoutCreateInfo::default()
             .flags(vk::DescriptorSetLayoutCreateFlags::PUSH_DESCRIPTOR_KHR)
             .bindings(&raw_bindings);
@@ -75,7 +35,7 @@ impl Layout {
                 .create_descriptor_set_layout(&set_info, None)
                 .vk("vkCreateDescriptorSetLayout")?;
             let ranges = [vk::PushConstantRange::default()
-                .stage_flags(push_stages)
+                .stage_flags(pass.push_stages())
                 .offset(0)
                 .size(push_constant_bytes)];
             let set_layouts = [set_layout];
@@ -126,24 +86,15 @@ pub struct ComputePipeline {
     pub raw: vk::Pipeline,
     /// Its layout.
     pub layout: Layout,
+    /// The pass it was made for.
+    pub pass: &'static PassInterface,
 }
 
 impl ComputePipeline {
-    /// Creates a compute pipeline from `spirv` (entry point `main`).
-    pub fn new(
-        ctx: &Context,
-        spirv: &[u32],
-        bindings: &[Binding],
-        push_constant_bytes: u32,
-        name: &str,
-    ) -> Result<Self> {
-        let layout = Layout::new(
-            ctx,
-            bindings,
-            push_constant_bytes,
-            vk::ShaderStageFlags::COMPUTE,
-            name,
-        )?;
+    /// Creates the compute pipeline of `pass` from `spirv` (entry point `main`).
+    pub fn new(ctx: &Context, pass: &'static PassInterface, spirv: &[u32]) -> Result<Self> {
+        let name = pass.name;
+        let layout = Layout::new(ctx, pass)?;
         let module = match shader_module(ctx, spirv, name) {
             Ok(m) => m,
             Err(e) => {
@@ -170,7 +121,11 @@ impl ComputePipeline {
         match created {
             Ok(p) => {
                 ctx.debug().name(p[0], name);
-                Ok(Self { raw: p[0], layout })
+                Ok(Self {
+                    raw: p[0],
+                    layout,
+                    pass,
+                })
             }
             Err((_, result)) => {
                 layout.destroy(ctx);
@@ -182,30 +137,31 @@ impl ComputePipeline {
         }
     }
 
-    /// Binds the pipeline, pushes `writes` as its descriptor set and `push` as its
-    /// push constants.
+    /// Binds the pipeline, pushes `descriptors` (one per descriptor of its pass, in
+    /// declaration order) and `push` as its push constants.
     ///
     /// # Safety
-    /// `cmd` must be recording outside a render pass; `writes` must name live
-    /// resources matching the layout's bindings.
+    /// `cmd` must be recording outside a render pass; the descriptors must name
+    /// live resources.
     pub unsafe fn bind(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
-        writes: &[vk::WriteDescriptorSet<'_>],
+        descriptors: &[Descriptor],
         push: &[u8],
-    ) {
+    ) -> Result<()> {
         let device = ctx.device();
         // SAFETY: guaranteed by the caller.
         unsafe {
             device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
-            ctx.push_descriptor().cmd_push_descriptor_set(
+            interface::push_descriptors(
+                ctx,
                 cmd,
                 vk::PipelineBindPoint::COMPUTE,
                 self.layout.raw,
-                0,
-                writes,
-            );
+                self.pass,
+                descriptors,
+            )?;
             if !push.is_empty() {
                 device.cmd_push_constants(
                     cmd,
@@ -216,6 +172,7 @@ impl ComputePipeline {
                 );
             }
         }
+        Ok(())
     }
 
     /// Destroys the pipeline and its layout.
@@ -224,37 +181,6 @@ impl ComputePipeline {
         unsafe { ctx.device().destroy_pipeline(self.raw, None) };
         self.layout.destroy(ctx);
     }
-}
-
-/// Buffer infos for storage-buffer writes, one per binding, whole buffers.
-pub fn storage_infos(buffers: &[vk::Buffer]) -> Vec<[vk::DescriptorBufferInfo; 1]> {
-    buffers
-        .iter()
-        .map(|&b| {
-            [vk::DescriptorBufferInfo {
-                buffer: b,
-                offset: 0,
-                range: vk::WHOLE_SIZE,
-            }]
-        })
-        .collect()
-}
-
-/// Storage-buffer descriptor writes for `(binding, info)` pairs.
-pub fn storage_writes<'a>(
-    bindings: &[u32],
-    infos: &'a [[vk::DescriptorBufferInfo; 1]],
-) -> Vec<vk::WriteDescriptorSet<'a>> {
-    bindings
-        .iter()
-        .zip(infos)
-        .map(|(&binding, info)| {
-            vk::WriteDescriptorSet::default()
-                .dst_binding(binding)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(info)
-        })
-        .collect()
 }
 
 /// Vertex input of a graphics pipeline: one interleaved binding.
@@ -289,18 +215,51 @@ pub struct GraphicsPipeline {
     pub raw: vk::Pipeline,
     /// Its layout.
     pub layout: Layout,
+    /// The pass it was made for.
+    pub pass: &'static PassInterface,
 }
 
 impl GraphicsPipeline {
-    /// Creates the pipeline on `layout`, which it takes over (and destroys if
-    /// creation fails).
-    pub fn new(ctx: &Context, layout: Layout, desc: &GraphicsDesc<'_>, name: &str) -> Result<Self> {
-        match create_graphics(ctx, &layout, desc, name) {
-            Ok(raw) => Ok(Self { raw, layout }),
+    /// Creates the pipeline of `pass`.
+    pub fn new(
+        ctx: &Context,
+        pass: &'static PassInterface,
+        desc: &GraphicsDesc<'_>,
+    ) -> Result<Self> {
+        let layout = Layout::new(ctx, pass)?;
+        match create_graphics(ctx, &layout, desc, pass.name) {
+            Ok(raw) => Ok(Self { raw, layout, pass }),
             Err(e) => {
                 layout.destroy(ctx);
                 Err(e)
             }
+        }
+    }
+
+    /// Binds the pipeline and pushes `descriptors` (one per descriptor of its pass,
+    /// in declaration order).
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside dynamic rendering with the pipeline's
+    /// formats; the descriptors must name live resources.
+    pub unsafe fn bind(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        descriptors: &[Descriptor],
+    ) -> Result<()> {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            ctx.device()
+                .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.raw);
+            interface::push_descriptors(
+                ctx,
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout.raw,
+                self.pass,
+                descriptors,
+            )
         }
     }
 

@@ -340,7 +340,7 @@ impl Headless {
         &self,
         ctx: &Context,
         draw_region: u32,
-        before: impl FnOnce(vk::CommandBuffer),
+        before: impl FnOnce(vk::CommandBuffer) -> Result<()>,
         inside: impl FnOnce(vk::CommandBuffer) -> Result<()>,
     ) -> Result<(image::RgbaImage, f64)> {
         let (timer, target) = (&self.timer, &self.target);
@@ -350,7 +350,7 @@ impl Headless {
             // readback orders the attachment writes before the host reads them.
             unsafe {
                 timer.reset(device, cmd);
-                before(cmd);
+                before(cmd)?;
                 timer.begin(device, cmd, draw_region);
                 target.begin_rendering(ctx, cmd, [1.0; 4]);
                 inside(cmd)?;

@@ -1,4 +1,4 @@
-//! The hatching pass (method.md sections 3 and 4, the paper's Algorithm 1) and an
+//! The hatching pass (docs/method.md sections 3 and 4, the paper's Algorithm 1) and an
 //! owning renderer around it.
 //!
 //! [`HatchPass`] is the forward raster pass an engine records; it comes in two
@@ -10,9 +10,11 @@
 
 mod pass;
 mod renderer;
+mod resources;
 
 pub use pass::{HatchCoverageIo, HatchIo, HatchPass};
-pub use renderer::{Draw, Frame, FrameTimings, Hatcher, Prepared, Renderer};
+pub use renderer::{Draw, Frame, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer};
+pub use resources::StyleResources;
 
 use glam::DMat4;
 
@@ -225,7 +227,7 @@ impl FrameBuffer {
     /// the previous frame.
     pub fn write(
         &mut self,
-        draw: &Draw<'_>,
+        draw: &Draw,
         style: &Style,
         camera: &Camera,
         settings: &HatchSettings,
@@ -239,3 +241,5 @@ impl FrameBuffer {
         self.buffer.destroy(ctx);
     }
 }
+
+crate::gpu::scoped::impl_destroy!(FrameBuffer);

@@ -4,17 +4,17 @@ use ash::vk;
 
 use super::ShadingPath;
 use crate::error::{Error, Result};
-use crate::gpu::barrier::{Access, ResourceAccess};
-use crate::gpu::pipeline::{self, Binding, GraphicsDesc, GraphicsPipeline, Layout};
+use crate::gpu::interface::{Descriptor, PassInterface};
+use crate::gpu::pipeline::{GraphicsDesc, GraphicsPipeline};
 use crate::gpu::Context;
-use crate::layout;
-use crate::mesh::Vertex;
+use crate::layout::passes;
+use crate::mesh::{MeshIo, Vertex};
 use crate::shaders;
 
 /// The coverage buffers the coverage variant reads.
 #[derive(Clone, Copy, Debug)]
 pub struct HatchCoverageIo {
-    /// Per-layer `CoverageLayer`.
+    /// Per-layer `CoverageLayer` (`coverage_layers`).
     pub layers: vk::Buffer,
     /// Bitmasks (read for overflowing texels).
     pub masks: vk::Buffer,
@@ -27,7 +27,7 @@ pub struct HatchCoverageIo {
 pub struct HatchIo {
     /// One `HatchFrame`.
     pub frame: vk::Buffer,
-    /// `HatchLayer` per layer.
+    /// `HatchLayer` per layer (`hatch_layers`).
     pub layers: vk::Buffer,
     /// The seed table ([`crate::seed_gpu::PackedSeeds::table`]).
     pub seed_table: vk::Buffer,
@@ -39,12 +39,8 @@ pub struct HatchIo {
     pub sampler: vk::Sampler,
     /// Coverage buffers: required by the coverage variant, ignored by brute force.
     pub coverage: Option<HatchCoverageIo>,
-    /// Vertex buffer of [`Vertex`].
-    pub vertices: vk::Buffer,
-    /// u32 index buffer.
-    pub indices: vk::Buffer,
-    /// Indices to draw.
-    pub index_count: u32,
+    /// The draw: vertex and index buffers (`vertices`, `indices`).
+    pub mesh: MeshIo,
 }
 
 /// One variant of the forward raster pass that draws the hatching.
@@ -55,97 +51,25 @@ pub struct HatchPass {
 }
 
 impl HatchPass {
-    /// What the pass reads (all in the vertex and fragment stages) and writes
-    /// (the color and depth attachments of the caller's dynamic rendering).
-    pub const ACCESSES: &'static [ResourceAccess] = &[
-        ResourceAccess {
-            resource: "frame",
-            access: Access::FRAGMENT_READ,
-            layout: None,
-            writes: false,
-        },
-        ResourceAccess {
-            resource: "layers",
-            access: Access::FRAGMENT_READ,
-            layout: None,
-            writes: false,
-        },
-        ResourceAccess {
-            resource: "seed_words",
-            access: Access::FRAGMENT_READ,
-            layout: None,
-            writes: false,
-        },
-        ResourceAccess {
-            resource: "seed_strings",
-            access: Access::FRAGMENT_READ,
-            layout: None,
-            writes: false,
-        },
-        ResourceAccess {
-            resource: "strokes",
-            access: Access::FRAGMENT_SAMPLED,
-            layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-            writes: false,
-        },
-        ResourceAccess {
-            resource: "coverage",
-            access: Access::FRAGMENT_READ,
-            layout: None,
-            writes: false,
-        },
-        ResourceAccess {
-            resource: "color attachment",
-            access: Access::COLOR_ATTACHMENT,
-            layout: Some(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
-            writes: true,
-        },
-        ResourceAccess {
-            resource: "depth attachment",
-            access: Access::DEPTH_ATTACHMENT,
-            layout: Some(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL),
-            writes: true,
-        },
-    ];
-
-    fn bindings(path: ShadingPath) -> Vec<Binding> {
-        let fs = vk::ShaderStageFlags::FRAGMENT;
-        let mut b = vec![
-            Binding::storage(
-                layout::HATCH_FRAME_BINDING,
-                vk::ShaderStageFlags::VERTEX | fs,
-            ),
-            Binding::storage(layout::HATCH_LAYERS_BINDING, fs),
-            Binding::storage(layout::SEED_TABLE_BINDING, fs),
-            Binding::storage(layout::SEED_STRINGS_BINDING, fs),
-            Binding::sampled(layout::HATCH_STROKES_BINDING, fs),
-        ];
-        if path == ShadingPath::Coverage {
-            b.push(Binding::storage(layout::COVERAGE_LAYERS_BINDING, fs));
-            b.push(Binding::storage(layout::COVERAGE_MASK_BINDING, fs));
-            b.push(Binding::storage(layout::COVERAGE_LISTS_BINDING, fs));
+    /// The declaration of a variant: its bindings and every access it makes, in
+    /// order (vertex and index reads, storage and sampled reads in the vertex and
+    /// fragment stages, depth and color attachment writes of the caller's dynamic
+    /// rendering). [`PassInterface::accesses`] is what a host places barriers from.
+    pub const fn interface(path: ShadingPath) -> &'static PassInterface {
+        match path {
+            ShadingPath::BruteForce => &passes::HATCH_BRUTE,
+            ShadingPath::Coverage => &passes::HATCH_COVERAGE,
         }
-        b
     }
 
-    /// Creates the pipeline of one variant for the given attachment formats.
+    /// Creates the pipeline of one variant for the given attachment formats
+    /// (`depth_format` `UNDEFINED`: no depth attachment, no depth test).
     pub fn new(
         ctx: &Context,
         path: ShadingPath,
         color_format: vk::Format,
         depth_format: vk::Format,
     ) -> Result<Self> {
-        let name = match path {
-            ShadingPath::BruteForce => "hatch (brute force)",
-            ShadingPath::Coverage => "hatch (coverage)",
-        };
-        let layout = Layout::new(
-            ctx,
-            &Self::bindings(path),
-            0,
-            vk::ShaderStageFlags::empty(),
-            name,
-        )?;
         let desc = GraphicsDesc {
             vertex: shaders::HATCH_VERT,
             fragment: match path {
@@ -155,76 +79,61 @@ impl HatchPass {
             vertex_layout: Vertex::layout(),
             color_format,
             depth_format,
-            depth_test: true,
+            depth_test: depth_format != vk::Format::UNDEFINED,
         };
         Ok(Self {
             path,
-            pipeline: GraphicsPipeline::new(ctx, layout, &desc, name)?,
+            pipeline: GraphicsPipeline::new(ctx, Self::interface(path), &desc)?,
         })
     }
 
-    /// Records the draw.
+    /// Records the draw. Allocates nothing.
     ///
     /// # Safety
     /// `cmd` must be recording inside dynamic rendering with the formats given to
     /// [`HatchPass::new`], viewport and scissor set; every handle in `io` must be
-    /// live, filled and visible to the accesses in [`Self::ACCESSES`].
+    /// live, filled and visible to the accesses of [`Self::interface`].
     pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, io: &HatchIo) -> Result<()> {
-        let cov = match (self.path, io.coverage) {
+        let base = [
+            Descriptor::buffer("frame", io.frame),
+            Descriptor::buffer("hatch_layers", io.layers),
+            Descriptor::buffer("seed_table", io.seed_table),
+            Descriptor::buffer("seed_strings", io.seed_strings),
+            Descriptor::sampled("strokes", io.strokes, io.sampler),
+        ];
+        let coverage;
+        let descriptors: &[Descriptor] = match (self.path, io.coverage) {
+            (ShadingPath::BruteForce, _) => &base,
+            (ShadingPath::Coverage, Some(c)) => {
+                coverage = [
+                    base[0],
+                    base[1],
+                    base[2],
+                    base[3],
+                    base[4],
+                    Descriptor::buffer("coverage_layers", c.layers),
+                    Descriptor::buffer("masks", c.masks),
+                    Descriptor::buffer("lists", c.lists),
+                ];
+                &coverage
+            }
             (ShadingPath::Coverage, None) => {
                 return Err(Error::invalid(
                     "hatch io",
                     "the coverage variant needs the coverage buffers",
                 ))
             }
-            (_, c) => c,
         };
-        let mut buffers = vec![io.frame, io.layers, io.seed_table, io.seed_strings];
-        let mut binding_numbers = vec![
-            layout::HATCH_FRAME_BINDING,
-            layout::HATCH_LAYERS_BINDING,
-            layout::SEED_TABLE_BINDING,
-            layout::SEED_STRINGS_BINDING,
-        ];
-        if let (ShadingPath::Coverage, Some(c)) = (self.path, cov) {
-            buffers.extend([c.layers, c.masks, c.lists]);
-            binding_numbers.extend([
-                layout::COVERAGE_LAYERS_BINDING,
-                layout::COVERAGE_MASK_BINDING,
-                layout::COVERAGE_LISTS_BINDING,
-            ]);
-        }
-        let infos = pipeline::storage_infos(&buffers);
-        let mut writes = pipeline::storage_writes(&binding_numbers, &infos);
-        let image_info = [vk::DescriptorImageInfo {
-            sampler: io.sampler,
-            image_view: io.strokes,
-            image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        }];
-        writes.push(
-            vk::WriteDescriptorSet::default()
-                .dst_binding(layout::HATCH_STROKES_BINDING)
-                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                .image_info(&image_info),
-        );
-        let device = ctx.device();
         // SAFETY: guaranteed by the caller.
         unsafe {
             ctx.debug().begin_label(cmd, "hatch", [0.2, 0.2, 0.2, 1.0]);
-            device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline.raw);
-            ctx.push_descriptor().cmd_push_descriptor_set(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.pipeline.layout.raw,
-                0,
-                &writes,
-            );
-            device.cmd_bind_vertex_buffers(cmd, 0, &[io.vertices], &[0]);
-            device.cmd_bind_index_buffer(cmd, io.indices, 0, vk::IndexType::UINT32);
-            device.cmd_draw_indexed(cmd, io.index_count, 1, 0, 0, 0);
+            let bound = self.pipeline.bind(ctx, cmd, descriptors);
+            if bound.is_ok() {
+                io.mesh.record_draw(ctx.device(), cmd);
+            }
             ctx.debug().end_label(cmd);
+            bound
         }
-        Ok(())
     }
 
     /// Destroys the pipeline and its layout.

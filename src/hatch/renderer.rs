@@ -1,22 +1,17 @@
-//! An owning headless renderer: target, passes, style resources and the coverage
-//! texture, with the "skip what the scene does not need" rules.
+//! [`Hatcher`], which records the hatching into a host's command buffers with any
+//! number of frames in flight, and [`Renderer`], a headless hatcher with its own
+//! target, with the "skip what the scene does not need" rules.
 
 use ash::vk;
 use glam::DMat4;
 
-use super::{
-    layer_params, FrameBuffer, HatchCoverageIo, HatchIo, HatchPass, HatchSettings, ShadingPath,
-};
+use super::{FrameBuffer, HatchPass, HatchSettings, ShadingPath, StyleResources};
 use crate::camera::Camera;
-use crate::coverage::{
-    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
-};
+use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture};
 use crate::error::{Error, Result};
-use crate::gpu::{barrier, target, target::Headless, Access, Buffer, Context, GpuTimer};
-use crate::layout::HatchLayer;
-use crate::mesh::GpuMesh;
-use crate::seed_gpu::{PackedSeeds, SeedBuffers};
-use crate::stroke::{StrokeArray, StrokeTexture};
+use crate::gpu::{target, target::Headless, Context, GpuTimer};
+use crate::mesh::MeshIo;
+use crate::stroke::StrokeTexture;
 use crate::style::Style;
 
 /// GPU times of one frame, from timestamps (milliseconds).
@@ -41,10 +36,11 @@ pub struct Frame {
 }
 
 /// A mesh placed in the world.
-#[derive(Clone, Copy)]
-pub struct Draw<'a> {
-    /// The mesh.
-    pub mesh: &'a GpuMesh,
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    /// The mesh's buffers (rptam's [`crate::mesh::GpuMesh::io`] or a host's own,
+    /// in the [`crate::mesh::Vertex`] layout).
+    pub mesh: MeshIo,
     /// Object to world.
     pub model: DMat4,
     /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
@@ -52,26 +48,51 @@ pub struct Draw<'a> {
     pub uv_origin: [f64; 2],
 }
 
-/// Resources derived from a style: rebuilt only when the style changes.
-struct StyleResources {
-    style: Style,
-    seeds: SeedBuffers,
-    strokes: StrokeArray,
-    layers: Buffer,
+/// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
+/// many frames it keeps in flight.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct HatcherDesc {
+    /// Color attachment format of the rendering the hatching is drawn into.
+    pub color_format: vk::Format,
+    /// Depth attachment format (`UNDEFINED`: no depth attachment, no depth test).
+    pub depth_format: vk::Format,
+    /// Frames the host records ahead of the GPU (1 or more); one per-frame
+    /// parameter buffer each.
+    pub frames_in_flight: u32,
 }
 
-/// Everything needed to hatch meshes, for any target: style resources, the
-/// coverage texture and the pipelines, with the "skip what the scene does not need"
-/// rules. It records into the caller's command buffer; [`Renderer`] wraps it with a
-/// headless target, and the viewer with a swapchain.
+/// Something retired while frames that may still read it were in flight.
+enum Retired {
+    Style(Box<StyleResources>),
+    Coverage(Box<CoverageTexture>),
+}
+
+/// Everything needed to hatch meshes into a host's rendering: the pipelines for the
+/// host's formats, the style resources (rebuilt only when the style changes), the
+/// coverage texture (rebuilt only when the style or its parameters change, never
+/// built on the brute-force path), and one parameter buffer per frame in flight.
+/// It records into the caller's command buffers and never submits or waits.
+///
+/// Frames: the host numbers its frames in flight `0..frames_in_flight` ("slots")
+/// and calls [`Hatcher::prepare`] for a slot once the GPU has finished the previous
+/// frame recorded in that slot (the host's fence wait). Resources replaced by a
+/// style change are destroyed only after every frame that could read them is done.
+/// [`Renderer`] wraps a hatcher with a headless target, the viewer with a swapchain.
 pub struct Hatcher {
-    frame: FrameBuffer,
-    passes: Vec<(vk::Format, HatchPass)>,
+    desc: HatcherDesc,
+    frames: Vec<FrameBuffer>,
+    /// The frame number last prepared in each slot.
+    slot_frames: Vec<Option<u64>>,
+    /// Frames numbered below this are known to be done on the GPU.
+    completed: u64,
+    next_frame: u64,
+    passes: Vec<HatchPass>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
-    coverage: Option<(CoverageDesc, CoverageTexture)>,
-    coverage_builds: std::cell::Cell<u64>,
-    stroke_textures: Vec<StrokeTexture>,
+    /// Whether the current coverage texture has been recorded for a build.
+    coverage_built: bool,
+    retired: Vec<(u64, Retired)>,
+    coverage_builds: u64,
 }
 
 /// What [`Hatcher::prepare`] decided for one frame.
@@ -81,130 +102,171 @@ pub struct Prepared {
     pub rebuild_coverage: bool,
     path: ShadingPath,
     pass: usize,
+    slot: usize,
 }
 
 impl Hatcher {
-    /// Creates the per-frame parameter buffer; everything else is made on demand.
-    pub fn new(ctx: &Context) -> Result<Self> {
-        let frame = FrameBuffer::new(ctx, "hatch frame")?;
+    /// Creates one parameter buffer per frame in flight; pipelines and style
+    /// resources are made on demand.
+    pub fn new(ctx: &Context, desc: &HatcherDesc) -> Result<Self> {
+        if desc.frames_in_flight == 0 || desc.frames_in_flight > 16 {
+            return Err(Error::invalid(
+                "frames in flight",
+                format!("{} is outside 1..=16", desc.frames_in_flight),
+            ));
+        }
+        let mut frames = ctx.scoped(Vec::new());
+        for i in 0..desc.frames_in_flight {
+            frames.push(FrameBuffer::new(ctx, &format!("hatch frame {i}"))?);
+        }
         Ok(Self {
-            frame,
+            desc: *desc,
+            frames: crate::gpu::Scoped::into_inner(frames),
+            slot_frames: vec![None; desc.frames_in_flight as usize],
+            completed: 0,
+            next_frame: 0,
             passes: Vec::new(),
             coverage_passes: None,
             style: None,
-            coverage: None,
-            coverage_builds: std::cell::Cell::new(0),
-            stroke_textures: Vec::new(),
+            coverage_built: false,
+            retired: Vec::new(),
+            coverage_builds: 0,
         })
+    }
+
+    /// Its creation parameters.
+    pub fn desc(&self) -> &HatcherDesc {
+        &self.desc
     }
 
     /// How many times the coverage passes have been recorded.
     pub fn coverage_builds(&self) -> u64 {
-        self.coverage_builds.get()
+        self.coverage_builds
+    }
+
+    /// The current style's resources (after the first [`Hatcher::prepare`]).
+    pub fn style_resources(&self) -> Option<&StyleResources> {
+        self.style.as_ref()
     }
 
     /// The stroke textures of the current style (what the GPU samples).
     pub fn stroke_textures(&self) -> &[StrokeTexture] {
-        &self.stroke_textures
+        self.style
+            .as_ref()
+            .map_or(&[], |s| s.stroke_textures.as_slice())
+    }
+
+    fn retire(&mut self, item: Retired) {
+        // The frames recorded so far may read it; the next frame will not.
+        self.retired.push((self.next_frame, item));
+    }
+
+    fn collect_garbage(&mut self, ctx: &Context) {
+        let completed = self.completed;
+        let (done, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.retired)
+            .into_iter()
+            .partition(|(until, _)| *until <= completed);
+        self.retired = keep;
+        for (_, item) in done {
+            // SAFETY: every frame numbered below `until` has finished on the GPU,
+            // and later frames do not read retired resources.
+            unsafe {
+                match item {
+                    Retired::Style(s) => s.destroy(ctx),
+                    Retired::Coverage(t) => t.destroy(ctx),
+                }
+            }
+        }
     }
 
     fn prepare_style(&mut self, ctx: &Context, style: &Style) -> Result<()> {
-        if self.style.as_ref().is_some_and(|s| s.style == *style) {
+        if self.style.as_ref().is_some_and(|s| s.style() == style) {
             return Ok(());
         }
-        style.validate()?;
-        let textures = style
-            .layers
-            .iter()
-            .map(|l| StrokeTexture::load(&l.stroke))
-            .collect::<Result<Vec<_>>>()?;
-        let sets: Vec<_> = style.layers.iter().map(|l| l.seeds.clone()).collect();
-        let seeds = ctx.scoped(SeedBuffers::new(ctx, &PackedSeeds::new(&sets))?);
-        let strokes = ctx.scoped(StrokeArray::new(ctx, &textures)?);
-        let layers: Vec<HatchLayer> = layer_params(style);
-        let layers = Buffer::with_data(
-            ctx,
-            &layers,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            "hatch layers",
-        )?;
-        if let Some(old) = self.style.take() {
-            old.seeds.destroy(ctx);
-            old.strokes.destroy(ctx);
-            old.layers.destroy(ctx);
+        let resources = StyleResources::new(ctx, style)?;
+        if let Some(old) = self.style.replace(resources) {
+            self.retire(Retired::Style(Box::new(old)));
         }
-        // A new style invalidates the coverage texture.
-        if let Some((_, tex)) = self.coverage.take() {
-            tex.destroy(ctx);
-        }
-        self.style = Some(StyleResources {
-            style: style.clone(),
-            seeds: crate::gpu::Scoped::into_inner(seeds),
-            strokes: crate::gpu::Scoped::into_inner(strokes),
-            layers,
-        });
-        self.stroke_textures = textures;
+        self.coverage_built = false;
         Ok(())
     }
 
-    /// Returns true if the coverage texture must be (re)built this frame.
-    fn prepare_coverage(
-        &mut self,
-        ctx: &Context,
-        style: &Style,
-        desc: &CoverageDesc,
-    ) -> Result<bool> {
+    fn prepare_coverage(&mut self, ctx: &Context, desc: &CoverageDesc) -> Result<bool> {
         if self.coverage_passes.is_none() {
             let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
             let compact = CoverageCompactPass::new(ctx)?;
             self.coverage_passes = Some((crate::gpu::Scoped::into_inner(build), compact));
         }
-        if self.coverage.as_ref().is_some_and(|(d, _)| d == desc) {
-            return Ok(false);
+        let Some(style) = self.style.as_mut() else {
+            return Err(Error::invalid("hatcher", "no style resources"));
+        };
+        if let Some(old) = style.set_coverage(ctx, desc)? {
+            if let Some(old) = old {
+                self.retire(Retired::Coverage(Box::new(old)));
+            }
+            self.coverage_built = false;
         }
-        let plan = CoveragePlan::new(style, desc)?;
-        let texture = CoverageTexture::new(ctx, plan)?;
-        if let Some((_, old)) = self.coverage.replace((*desc, texture)) {
-            old.destroy(ctx);
-        }
-        Ok(true)
+        Ok(!self.coverage_built)
     }
 
-    /// Gets ready to record a frame: (re)builds the style resources if the style
-    /// changed, plans a coverage rebuild if the style or its parameters changed (never
-    /// on the brute-force path), makes the pipeline for `color_format`, and writes
-    /// the frame parameters. The GPU must be done with the previous frame.
-    pub fn prepare(
+    /// Gets frame slot `slot` ready to record: (re)builds the style resources if the
+    /// style changed, plans a coverage rebuild if the style or its parameters
+    /// changed (never on the brute-force path), makes the pipeline of the chosen
+    /// path, writes the slot's frame parameters, and destroys retired resources that
+    /// no frame in flight can read any more.
+    ///
+    /// # Safety
+    /// The GPU must have finished the last frame recorded with this `slot` (the
+    /// host waited for its fence), and the host's frames must execute in the order
+    /// they were prepared (one queue, or ordered submissions).
+    pub unsafe fn prepare(
         &mut self,
         ctx: &Context,
-        draw: &Draw<'_>,
+        slot: usize,
+        draw: &Draw,
         style: &Style,
         camera: &Camera,
         settings: &HatchSettings,
-        color_format: vk::Format,
     ) -> Result<Prepared> {
+        let Some(previous) = self.slot_frames.get(slot).copied() else {
+            return Err(Error::invalid(
+                "frame slot",
+                format!("{slot} is outside 0..{}", self.desc.frames_in_flight),
+            ));
+        };
+        if let Some(frame) = previous {
+            self.completed = self.completed.max(frame + 1);
+        }
+        self.collect_garbage(ctx);
         self.prepare_style(ctx, style)?;
         let rebuild_coverage = match settings.path {
-            ShadingPath::Coverage => self.prepare_coverage(ctx, style, &settings.coverage)?,
+            ShadingPath::Coverage => self.prepare_coverage(ctx, &settings.coverage)?,
             ShadingPath::BruteForce => false,
         };
-        let pass = match self
-            .passes
-            .iter()
-            .position(|(f, p)| *f == color_format && p.path == settings.path)
-        {
+        let pass = match self.passes.iter().position(|p| p.path == settings.path) {
             Some(i) => i,
             None => {
-                let pass = HatchPass::new(ctx, settings.path, color_format, target::DEPTH_FORMAT)?;
-                self.passes.push((color_format, pass));
+                let pass = HatchPass::new(
+                    ctx,
+                    settings.path,
+                    self.desc.color_format,
+                    self.desc.depth_format,
+                )?;
+                self.passes.push(pass);
                 self.passes.len() - 1
             }
         };
-        self.frame.write(draw, style, camera, settings)?;
+        let Some(res) = self.style.as_ref() else {
+            return Err(Error::invalid("hatcher", "no style resources"));
+        };
+        self.frames[slot].write(draw, res.style(), camera, settings)?;
+        self.slot_frames[slot] = Some(self.next_frame);
+        self.next_frame += 1;
         Ok(Prepared {
             rebuild_coverage,
             path: settings.path,
             pass,
+            slot,
         })
     }
 
@@ -215,97 +277,74 @@ impl Hatcher {
     /// `cmd` must be recording outside a render pass; `prepared` must come from the
     /// last [`Hatcher::prepare`] on this hatcher.
     pub unsafe fn record_coverage(
-        &self,
+        &mut self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
         prepared: &Prepared,
         timer: Option<&GpuTimer>,
-    ) {
-        let (Some(res), Some((_, tex)), Some((build, compact))) =
-            (&self.style, &self.coverage, &self.coverage_passes)
-        else {
-            return;
+    ) -> Result<()> {
+        let (Some(res), Some((build, compact))) = (&self.style, &self.coverage_passes) else {
+            return Ok(());
         };
         if !prepared.rebuild_coverage {
-            return;
+            return Ok(());
         }
-        let device = ctx.device();
-        // SAFETY: guaranteed by the caller; earlier frames' fragment reads of the
-        // coverage finish before the build overwrites it.
-        unsafe {
-            barrier::memory_barrier(
-                device,
-                cmd,
-                Access::FRAGMENT_READ,
-                Access {
-                    stage: vk::PipelineStageFlags2::ALL_TRANSFER,
-                    access: vk::AccessFlags2::NONE,
-                },
-            );
-            tex.record(ctx, cmd, &res.seeds, build, compact, timer);
-        }
-        self.coverage_builds.set(self.coverage_builds.get() + 1);
+        // SAFETY: guaranteed by the caller.
+        unsafe { res.record_coverage(ctx, cmd, build, compact, timer)? };
+        self.coverage_built = true;
+        self.coverage_builds += 1;
+        Ok(())
     }
 
-    /// Records the hatching draw.
+    /// Records the hatching draw of `draw`. Allocates nothing.
     ///
     /// # Safety
-    /// `cmd` must be recording inside dynamic rendering to a color attachment of
-    /// the format given to [`Hatcher::prepare`] and a `DEPTH_FORMAT` depth
-    /// attachment, viewport and scissor set; `draw.mesh` must be live.
+    /// `cmd` must be recording inside dynamic rendering to attachments of the
+    /// formats in [`HatcherDesc`], viewport and scissor set, after
+    /// [`Hatcher::record_coverage`] for the same `prepared` (in this or an earlier
+    /// command buffer of the same submission order); `draw.mesh` must be live.
     pub unsafe fn record_draw(
         &self,
         ctx: &Context,
         cmd: vk::CommandBuffer,
         prepared: &Prepared,
-        draw: &Draw<'_>,
+        draw: &Draw,
     ) -> Result<()> {
         let res = self
             .style
             .as_ref()
             .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
-        let coverage = match prepared.path {
-            ShadingPath::Coverage => self.coverage.as_ref().map(|(_, t)| t),
-            ShadingPath::BruteForce => None,
-        };
-        let io = HatchIo {
-            frame: self.frame.buffer.raw,
-            layers: res.layers.raw,
-            seed_table: res.seeds.table.raw,
-            seed_strings: res.seeds.strings.raw,
-            strokes: res.strokes.image.view,
-            sampler: res.strokes.sampler,
-            coverage: coverage.map(|t| HatchCoverageIo {
-                layers: t.layers.raw,
-                masks: t.masks.raw,
-                lists: t.lists.raw,
-            }),
-            vertices: draw.mesh.vertices.raw,
-            indices: draw.mesh.indices.raw,
-            index_count: draw.mesh.index_count,
-        };
+        let io = res.hatch_io(
+            self.frames[prepared.slot].buffer.raw,
+            draw.mesh,
+            prepared.path,
+        );
         // SAFETY: guaranteed by the caller.
-        unsafe { self.passes[prepared.pass].1.record(ctx, cmd, &io) }
+        unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
     }
 
     /// Destroys everything.
-    pub fn destroy(self, ctx: &Context) {
-        for (_, p) in self.passes {
+    ///
+    /// # Safety
+    /// No pending GPU work may use the hatcher's resources (the host waited for
+    /// every frame in flight).
+    pub unsafe fn destroy(mut self, ctx: &Context) {
+        self.completed = u64::MAX;
+        self.collect_garbage(ctx);
+        for p in self.passes {
             p.destroy(ctx);
         }
         if let Some((b, c)) = self.coverage_passes {
             b.destroy(ctx);
             c.destroy(ctx);
         }
-        if let Some((_, t)) = self.coverage {
-            t.destroy(ctx);
-        }
         if let Some(s) = self.style {
-            s.seeds.destroy(ctx);
-            s.strokes.destroy(ctx);
-            s.layers.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { s.destroy(ctx) };
         }
-        self.frame.destroy(ctx);
+        for f in self.frames {
+            f.destroy(ctx);
+        }
     }
 }
 
@@ -323,7 +362,14 @@ impl Renderer {
     /// A renderer for `width` x `height` images.
     pub fn new(ctx: &Context, width: u32, height: u32) -> Result<Self> {
         let headless = ctx.scoped(Headless::new(ctx, width, height, 3, "hatch target")?);
-        let hatcher = Hatcher::new(ctx)?;
+        let hatcher = Hatcher::new(
+            ctx,
+            &HatcherDesc {
+                color_format: target::COLOR_FORMAT,
+                depth_format: target::DEPTH_FORMAT,
+                frames_in_flight: 1,
+            },
+        )?;
         Ok(Self {
             headless: crate::gpu::Scoped::into_inner(headless),
             hatcher,
@@ -345,7 +391,7 @@ impl Renderer {
     pub fn render(
         &mut self,
         ctx: &Context,
-        draw: &Draw<'_>,
+        draw: &Draw,
         style: &Style,
         camera: &Camera,
         settings: &HatchSettings,
@@ -360,18 +406,25 @@ impl Renderer {
                 ),
             ));
         }
-        let prepared =
+        // SAFETY: `Headless::run` waits for each frame, so slot 0's last frame is done.
+        let prepared = unsafe {
             self.hatcher
-                .prepare(ctx, draw, style, camera, settings, target::COLOR_FORMAT)?;
-        let (hatcher, timer) = (&self.hatcher, &self.headless.timer);
+                .prepare(ctx, 0, draw, style, camera, settings)?
+        };
+        let (hatcher, timer) = (&mut self.hatcher, &self.headless.timer);
+        let hatcher = std::cell::RefCell::new(hatcher);
         let (image, hatch_ms) = self.headless.run(
             ctx,
             REGION_HATCH,
             // SAFETY (both closures): `cmd` is recording outside / inside the
             // headless target's rendering; the coverage passes end with a barrier to
             // fragment reads; every resource is live.
-            |cmd| unsafe { hatcher.record_coverage(ctx, cmd, &prepared, Some(timer)) },
-            |cmd| unsafe { hatcher.record_draw(ctx, cmd, &prepared, draw) },
+            |cmd| unsafe {
+                hatcher
+                    .borrow_mut()
+                    .record_coverage(ctx, cmd, &prepared, Some(timer))
+            },
+            |cmd| unsafe { hatcher.borrow().record_draw(ctx, cmd, &prepared, draw) },
         )?;
         let rebuild = prepared.rebuild_coverage;
         let coverage_ms = if rebuild {
@@ -390,11 +443,12 @@ impl Renderer {
         })
     }
 
-    /// Destroys everything.
+    /// Destroys everything (its frames are always waited for).
     pub fn destroy(self, ctx: &Context) {
-        self.hatcher.destroy(ctx);
+        // SAFETY: `render` waits for every frame it submits.
+        unsafe { self.hatcher.destroy(ctx) };
         self.headless.destroy(ctx);
     }
 }
 
-crate::gpu::scoped::impl_destroy!(Renderer, Hatcher);
+crate::gpu::scoped::impl_destroy!(Renderer);

@@ -72,3 +72,87 @@ macro_rules! gpu_structs {
 }
 
 include!("defs.rs");
+
+/// Every pass's declaration ([`crate::gpu::interface::PassInterface`]), from
+/// `passes.rs`; build.rs turns the same file into the shaders' declarations.
+pub mod passes {
+    use super::*;
+    use crate::gpu::interface::{
+        PassInterface, PassKind, PassResource, ResourceKind, Stages, Usage,
+    };
+    use ash::vk;
+
+    const COMPUTE: Stages = Stages(vk::ShaderStageFlags::COMPUTE);
+    const VERTEX: Stages = Stages(vk::ShaderStageFlags::VERTEX);
+    const FRAGMENT: Stages = Stages(vk::ShaderStageFlags::FRAGMENT);
+    const VERTEX_FRAGMENT: Stages = Stages(vk::ShaderStageFlags::from_raw(
+        vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+    ));
+    const READ: Usage = Usage::Read;
+    const WRITE: Usage = Usage::Write;
+    const READ_WRITE: Usage = Usage::ReadWrite;
+
+    const fn storage(stages: Stages, usage: Usage) -> ResourceKind {
+        ResourceKind::Storage(stages, usage)
+    }
+    const fn sampled(stages: Stages) -> ResourceKind {
+        ResourceKind::Sampled(stages)
+    }
+    const fn fill() -> ResourceKind {
+        ResourceKind::Fill
+    }
+    const fn vertex() -> ResourceKind {
+        ResourceKind::Vertex
+    }
+    const fn index() -> ResourceKind {
+        ResourceKind::Index
+    }
+    const fn color_attachment() -> ResourceKind {
+        ResourceKind::ColorAttachment
+    }
+    const fn depth_attachment() -> ResourceKind {
+        ResourceKind::DepthAttachment
+    }
+    const fn first(bindings: &[u32]) -> Option<u32> {
+        if bindings.is_empty() {
+            None
+        } else {
+            Some(bindings[0])
+        }
+    }
+    // VERTEX is part of the declaration vocabulary even where no pass uses it alone.
+    const _: Stages = VERTEX;
+
+    macro_rules! pass_interfaces {
+        ($(
+            $(#[$meta:meta])*
+            $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
+                $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
+            }
+        )*) => {
+            $(
+                $(#[$meta])*
+                pub const $name: PassInterface = PassInterface {
+                    name: $label,
+                    kind: pass_kind!($kind),
+                    push_constant_bytes: 0 $( + core::mem::size_of::<$pty>() as u32 )?,
+                    resources: &[ $( PassResource {
+                        name: stringify!($res),
+                        kind: $rkind($($arg),*),
+                        binding: first(&[$($binding),*]),
+                    } ),* ],
+                };
+            )*
+        };
+    }
+    macro_rules! pass_kind {
+        (compute) => {
+            PassKind::Compute
+        };
+        (raster) => {
+            PassKind::Raster
+        };
+    }
+
+    include!("passes.rs");
+}

@@ -1,4 +1,4 @@
-//! Seed sets of Recursive Procedural Tonal Art Maps (method.md sections 2 and 4).
+//! Seed sets of Recursive Procedural Tonal Art Maps (docs/method.md sections 2 and 4).
 //!
 //! A layer has `N = 4^K` seeds in the unit square of seed space. Two N-bit strings
 //! `b_u = u_0 .. u_{N-1}` and `b_v` define them: seed `i` is both strings rotated left
@@ -207,7 +207,7 @@ impl SeedSet {
 
     /// The persistence bits of seed `i`: `(u_{i-1}, v_{i-1})` (indices mod N). The
     /// instance of dense seed i at integer tile `w` survives into the sparser level
-    /// iff `(w_u mod 2, w_v mod 2) == survivor_bits(i)` (method.md 4, step 5); it then
+    /// iff `(w_u mod 2, w_v mod 2) == survivor_bits(i)` (docs/method.md 4, step 5); it then
     /// coincides with the sparse level's seed `i - 1`.
     pub fn survivor_bits(&self, i: usize) -> [u8; 2] {
         let n = self.len();

@@ -1,4 +1,4 @@
-//! Scoring of seed sets and best-of-M selection (method.md 2, "Quality"), plus the
+//! Scoring of seed sets and best-of-M selection (docs/method.md 2, "Quality"), plus the
 //! comparison point sets (Halton, uniform random) and the comparison table.
 
 use serde::Serialize;

@@ -1,22 +1,12 @@
-// The fragment stage of the hatching pass, included by hatch_brute.frag and
-// hatch_coverage.frag, which set HATCH_COVERAGE to 0 or 1: brute force (every seed
-// of every layer) or coverage (only the seeds the coverage texture lists at the
-// pixel's seed-space position; bitmask fallback for overflowing texels). Both
-// evaluate seeds in ascending ID order with the same function, so they agree.
-#ifndef RPTAM_HATCH_FRAGMENT_GLSL
-#define RPTAM_HATCH_FRAGMENT_GLSL
+#version 460
+#extension GL_GOOGLE_include_directive : require
+// The fragment stage of the hatching pass. build.rs compiles it twice (its shader
+// table), with HATCH_COVERAGE 0 or 1: brute force (every seed of every layer) or
+// coverage (only the seeds the coverage texture lists at the pixel's seed-space
+// position; bitmask fallback for overflowing texels). Both evaluate seeds in
+// ascending ID order with the same function, so they agree.
 #include "common.glsl"
-
-layout(std430, binding = HATCH_FRAME_BINDING) readonly buffer Frame { HatchFrame frame; };
-layout(std430, binding = HATCH_LAYERS_BINDING) readonly buffer Layers { HatchLayer layers[]; };
-layout(std430, binding = SEED_TABLE_BINDING) readonly buffer SeedTable { vec4 seed_table[]; };
-layout(std430, binding = SEED_STRINGS_BINDING) readonly buffer Strings { SeedStrings strings[]; };
-#if HATCH_COVERAGE
-layout(std430, binding = COVERAGE_LAYERS_BINDING) readonly buffer CovLayers { CoverageLayer cov_layers[]; };
-layout(std430, binding = COVERAGE_MASK_BINDING) readonly buffer Masks { uint masks[]; };
-layout(std430, binding = COVERAGE_LISTS_BINDING) readonly buffer Lists { uint lists[]; };
-#endif
-layout(binding = HATCH_STROKES_BINDING) uniform sampler2DArray strokes;
+#include "pass.glsl"
 
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
@@ -112,5 +102,3 @@ void main() {
     }
     out_color = vec4(vec3(c), 1.0);
 }
-
-#endif

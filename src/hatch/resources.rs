@@ -1,0 +1,172 @@
+//! The GPU resources of one style, shared by every frame that draws it.
+
+use ash::vk;
+
+use super::{layer_params, HatchCoverageIo, HatchIo, ShadingPath};
+use crate::coverage::{
+    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
+};
+use crate::error::Result;
+use crate::gpu::{Buffer, Context, GpuTimer, Scoped};
+use crate::layout::HatchLayer;
+use crate::mesh::MeshIo;
+use crate::seed_gpu::{PackedSeeds, SeedBuffers};
+use crate::stroke::{StrokeArray, StrokeTexture};
+use crate::style::Style;
+
+/// Everything on the GPU that a style determines: the seed buffers (bit strings and
+/// seed table), the stroke texture array, the per-layer table and, for the coverage
+/// path, the coverage texture.
+///
+/// # Lifetime
+///
+/// Create it outside any recording (it uploads with its own short submissions and
+/// waits for them). Every command buffer that records a pass reading it (through
+/// [`StyleResources::hatch_io`] or [`StyleResources::record_coverage`]) must have
+/// finished executing before it is destroyed, which is why
+/// [`StyleResources::destroy`] is `unsafe`; [`super::Hatcher`] keeps retired
+/// resources until the frames that used them are done. The coverage texture is
+/// built on the GPU by [`StyleResources::record_coverage`], once: it stays valid
+/// until the style or the coverage parameters change.
+pub struct StyleResources {
+    style: Style,
+    /// Seed bit strings and the seed table.
+    pub seeds: SeedBuffers,
+    /// Stroke textures, one array layer per style layer.
+    pub strokes: StrokeArray,
+    /// Per-layer `HatchLayer` table.
+    pub layers: Buffer,
+    /// The stroke textures as the GPU samples them (for CPU references).
+    pub stroke_textures: Vec<StrokeTexture>,
+    coverage: Option<(CoverageDesc, CoverageTexture)>,
+}
+
+impl StyleResources {
+    /// Validates `style` and uploads its seeds, strokes and layer table.
+    pub fn new(ctx: &Context, style: &Style) -> Result<Self> {
+        style.validate()?;
+        let textures = style
+            .layers
+            .iter()
+            .map(|l| StrokeTexture::load(&l.stroke))
+            .collect::<Result<Vec<_>>>()?;
+        let sets: Vec<_> = style.layers.iter().map(|l| l.seeds.clone()).collect();
+        let seeds = ctx.scoped(SeedBuffers::new(ctx, &PackedSeeds::new(&sets))?);
+        let strokes = ctx.scoped(StrokeArray::new(ctx, &textures)?);
+        let layers: Vec<HatchLayer> = layer_params(style);
+        let layers = Buffer::with_data(
+            ctx,
+            &layers,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            "hatch layers",
+        )?;
+        Ok(Self {
+            style: style.clone(),
+            seeds: Scoped::into_inner(seeds),
+            strokes: Scoped::into_inner(strokes),
+            layers,
+            stroke_textures: textures,
+            coverage: None,
+        })
+    }
+
+    /// The style these resources were made from.
+    pub fn style(&self) -> &Style {
+        &self.style
+    }
+
+    /// The coverage texture and its parameters, once [`Self::set_coverage`] made one.
+    pub fn coverage(&self) -> Option<(&CoverageDesc, &CoverageTexture)> {
+        self.coverage.as_ref().map(|(d, t)| (d, t))
+    }
+
+    /// Makes the coverage texture for `desc` unless it already exists. Returns
+    /// `None` if nothing changed, else `Some(old)`: the texture it replaced, if any,
+    /// which the caller destroys once no pending work reads it. A new texture is
+    /// empty until [`Self::record_coverage`] builds it.
+    pub fn set_coverage(
+        &mut self,
+        ctx: &Context,
+        desc: &CoverageDesc,
+    ) -> Result<Option<Option<CoverageTexture>>> {
+        if self.coverage.as_ref().is_some_and(|(d, _)| d == desc) {
+            return Ok(None);
+        }
+        let plan = CoveragePlan::new(&self.style, desc)?;
+        let texture = CoverageTexture::new(ctx, plan)?;
+        Ok(Some(
+            self.coverage.replace((*desc, texture)).map(|(_, t)| t),
+        ))
+    }
+
+    /// Records both coverage passes: a barrier ordering earlier fragment reads of
+    /// the coverage before the rebuild, the build, the compaction, and a barrier to
+    /// fragment-shader and transfer reads. With `timer`, region 0 times the build
+    /// and region 1 the compaction. Does nothing without a coverage texture.
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; the resources must outlive
+    /// its execution.
+    pub unsafe fn record_coverage(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        build: &CoverageBuildPass,
+        compact: &CoverageCompactPass,
+        timer: Option<&GpuTimer>,
+    ) -> Result<()> {
+        let Some((_, texture)) = &self.coverage else {
+            return Ok(());
+        };
+        // SAFETY: guaranteed by the caller; earlier frames' fragment reads of the
+        // coverage finish before the build overwrites it.
+        unsafe {
+            crate::gpu::barrier::memory_barrier(
+                ctx.device(),
+                cmd,
+                crate::gpu::Access::FRAGMENT_READ,
+                crate::gpu::Access {
+                    stage: vk::PipelineStageFlags2::ALL_TRANSFER,
+                    access: vk::AccessFlags2::NONE,
+                },
+            );
+            texture.record(ctx, cmd, &self.seeds, build, compact, timer)
+        }
+    }
+
+    /// What the hatching pass of `path` reads, for one frame's parameter buffer and
+    /// one draw. The coverage variant needs [`Self::set_coverage`] first.
+    pub fn hatch_io(&self, frame: vk::Buffer, mesh: MeshIo, path: ShadingPath) -> HatchIo {
+        let coverage = match path {
+            ShadingPath::Coverage => self.coverage.as_ref().map(|(_, t)| HatchCoverageIo {
+                layers: t.layers.raw,
+                masks: t.masks.raw,
+                lists: t.lists.raw,
+            }),
+            ShadingPath::BruteForce => None,
+        };
+        HatchIo {
+            frame,
+            layers: self.layers.raw,
+            seed_table: self.seeds.table.raw,
+            seed_strings: self.seeds.strings.raw,
+            strokes: self.strokes.image.view,
+            sampler: self.strokes.sampler,
+            coverage,
+            mesh,
+        }
+    }
+
+    /// Destroys every buffer and image.
+    ///
+    /// # Safety
+    /// No pending GPU work may read them.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        if let Some((_, t)) = self.coverage {
+            t.destroy(ctx);
+        }
+        self.seeds.destroy(ctx);
+        self.strokes.destroy(ctx);
+        self.layers.destroy(ctx);
+    }
+}
