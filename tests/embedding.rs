@@ -13,6 +13,8 @@ mod common;
 #[path = "../examples/host_engine.rs"]
 mod host_engine;
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::collections::HashMap;
 
 use ash::vk;
@@ -26,6 +28,45 @@ use rptam::hatch::{
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::style::Style;
+
+/// Counts this thread's heap allocations, to check that recording allocates nothing.
+struct CountingAllocator;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_allocation() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every call forwards to the system allocator unchanged.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_allocation();
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_allocation();
+        // SAFETY: forwarded with the caller's guarantees.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+/// Runs `f` and returns its result with the number of heap allocations it made.
+fn allocations<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let value = f();
+    (value, ALLOCATIONS.with(Cell::get) - before)
+}
 
 #[test]
 fn host_engine_example_is_validation_clean() {
@@ -194,15 +235,23 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
         },
     );
     let submitter = rptam::gpu::Submitter::new(&ctx, "graph").unwrap();
+    let mut record_allocations = 0;
+    assert_eq!(allocations(|| Vec::<u8>::with_capacity(8)).1, 1, "the counter counts");
     submitter
         .run(&ctx, |cmd| {
             for readback in &readbacks {
                 // SAFETY: `cmd` is recording; every barrier comes from the graph.
                 unsafe {
                     graph.before(device, cmd, CoverageBuildPass::INTERFACE);
-                    build.record(&ctx, cmd, &coverage.build_io(&res.seeds))?;
+                    let io = coverage.build_io(&res.seeds);
+                    let (r, n) = allocations(|| build.record(&ctx, cmd, &io));
+                    r?;
+                    record_allocations += n;
                     graph.before(device, cmd, CoverageCompactPass::INTERFACE);
-                    compact.record(&ctx, cmd, &coverage.compact_io())?;
+                    let io = coverage.compact_io();
+                    let (r, n) = allocations(|| compact.record(&ctx, cmd, &io));
+                    r?;
+                    record_allocations += n;
                     graph.before(device, cmd, HatchPass::interface(ShadingPath::Coverage));
                     target::begin_dynamic_rendering(
                         device,
@@ -215,11 +264,10 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
                         },
                         [1.0; 4],
                     );
-                    hatch.record(
-                        &ctx,
-                        cmd,
-                        &res.hatch_io(frame.raw, draw.mesh, ShadingPath::Coverage),
-                    )?;
+                    let io = res.hatch_io(frame.raw, draw.mesh, ShadingPath::Coverage);
+                    let (r, n) = allocations(|| hatch.record(&ctx, cmd, &io));
+                    r?;
+                    record_allocations += n;
                     device.cmd_end_rendering(cmd);
                     // The host's readback, from the color image's last declared
                     // access as the graph tracked it.

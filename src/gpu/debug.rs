@@ -106,15 +106,25 @@ impl DebugUtils {
         let _ = unsafe { utils.set_debug_utils_object_name(&info) };
     }
 
-    /// Opens a labelled region in `cmd`.
+    /// Opens a labelled region in `cmd`. Allocates nothing (the name is copied to
+    /// the stack, cut at 63 bytes), so passes can label their recordings.
     ///
     /// # Safety
     /// `cmd` must be a command buffer of this device in the recording state.
     pub unsafe fn begin_label(&self, cmd: vk::CommandBuffer, name: &str, color: [f32; 4]) {
         let Some(utils) = &self.device else { return };
-        let Ok(name) = CString::new(name) else { return };
+        let mut bytes = [0u8; 64];
+        let len = name
+            .bytes()
+            .take(bytes.len() - 1)
+            .take_while(|&b| b != 0)
+            .count();
+        bytes[..len].copy_from_slice(&name.as_bytes()[..len]);
+        let Ok(name) = CStr::from_bytes_until_nul(&bytes) else {
+            return;
+        };
         let label = vk::DebugUtilsLabelEXT::default()
-            .label_name(&name)
+            .label_name(name)
             .color(color);
         // SAFETY: guaranteed by the caller (recording state, same device).
         unsafe { utils.cmd_begin_debug_utils_label(cmd, &label) };

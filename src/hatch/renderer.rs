@@ -163,11 +163,8 @@ impl Hatcher {
 
     fn collect_garbage(&mut self, ctx: &Context) {
         let completed = self.completed;
-        let (done, keep): (Vec<_>, Vec<_>) = std::mem::take(&mut self.retired)
-            .into_iter()
-            .partition(|(until, _)| *until <= completed);
-        self.retired = keep;
-        for (_, item) in done {
+        while let Some(i) = self.retired.iter().position(|(until, _)| *until <= completed) {
+            let (_, item) = self.retired.swap_remove(i);
             // SAFETY: every frame numbered below `until` has finished on the GPU,
             // and later frames do not read retired resources.
             unsafe {
