@@ -11,7 +11,8 @@
 //!
 //! # Guide: the passes in your engine
 //!
-//! This is the flow of `examples/host_engine.rs`, which plays a host engine.
+//! This is the flow of `examples/host_engine.rs`, which plays a host engine with
+//! its own device, attachment formats, vertex buffers and two frames in flight.
 //!
 //! 1. **Device.** Enable what [`gpu::Requirements`] lists (Vulkan 1.3 with
 //!    [`gpu::Requirements::features13`], [`gpu::Requirements::DEVICE_EXTENSIONS`])
@@ -22,30 +23,32 @@
 //! 2. **Style.** A [`style::Style`] holds the density `F` and per layer a de Bruijn
 //!    [`seeds::SeedSet`], stroke angle, size, tone range and stroke texture
 //!    ([`style::Style::cross_hatch`], [`style::Preset`], [`style::Style::from_file`]).
-//! 3. **Resources, once per style**, outside any recording:
-//!    [`seed_gpu::SeedBuffers`] (bit strings and seed table),
-//!    [`stroke::TextureArray::new`] (stroke textures), and for the coverage path a
-//!    [`coverage::CoverageTexture`] from a [`coverage::CoveragePlan`]; the per-layer
-//!    table [`hatch::layer_params`] and per-frame [`hatch::frame_params`] go into two
-//!    storage buffers you own.
-//! 4. **Passes, once**: [`coverage::CoverageBuildPass`],
-//!    [`coverage::CoverageCompactPass`] and [`hatch::HatchPass`] (brute force or
-//!    coverage variant, for your color format).
-//! 5. **Record** into your command buffer: when the style changed,
-//!    [`coverage::CoverageTexture::record`] (both compute passes, the barrier between
-//!    them and the barrier to fragment reads); then, inside your dynamic rendering,
-//!    [`hatch::HatchPass::record`] with a [`hatch::HatchIo`] of raw handles. Each
-//!    pass lists its reads and writes in `ACCESSES`, as [`gpu::ResourceAccess`]
-//!    values, for your render graph; [`gpu::barrier`] has sync2 helpers otherwise.
-//! 6. **Submit** yourself. Nothing in rptam waits or submits while recording.
+//! 3. **The easy way: [`hatch::Hatcher`].** Made once with a [`hatch::HatcherDesc`]
+//!    (your color and depth formats, your number of frames in flight). Per frame,
+//!    after waiting for that frame slot's fence: `prepare` (rebuilds the style
+//!    resources only when the style changes and plans the coverage build only when
+//!    the style or coverage parameters change; never on the brute-force path),
+//!    `record_coverage` outside your rendering, `record_draw` inside it, with a
+//!    [`hatch::Draw`] of your own vertex and index buffers ([`mesh::MeshIo`], in the
+//!    [`mesh::Vertex`] layout). Resources replaced by a style change are destroyed
+//!    only once no frame in flight can read them.
+//! 4. **The explicit way: the passes.** [`hatch::StyleResources`] (seeds, strokes,
+//!    layer table, coverage texture; a documented lifetime) plus the passes
+//!    [`coverage::CoverageBuildPass`], [`coverage::CoverageCompactPass`] and
+//!    [`hatch::HatchPass`], each recorded by an `unsafe fn record` that never
+//!    submits, waits or allocates. Each pass is declared once
+//!    ([`gpu::interface::PassInterface`], in `src/layout/passes.rs`): its layout,
+//!    its descriptor writes, its GLSL declarations and the access list
+//!    [`gpu::interface::PassInterface::accesses`] all come from that declaration,
+//!    so a render graph can place every barrier from it (as `tests/embedding.rs`
+//!    does); [`gpu::barrier`] has sync2 helpers otherwise.
+//! 5. **Submit** yourself. Nothing in rptam waits or submits while recording.
 //!
-//! Without an engine, [`hatch::Renderer`] does all of this headless (and
-//! [`hatch::Hatcher`] records it into any target, as the viewer does with its
-//! swapchain); it rebuilds style resources and the coverage only when the style
-//! changes and never builds coverage on the brute-force path.
+//! Without an engine, [`hatch::Renderer`] does all of this headless.
 //!
 //! The method and its formulas: `docs/hatching.md`, `docs/coverage.md`,
-//! `docs/seeds.md`; measured figures: `BENCHMARKS.md`.
+//! `docs/seeds.md`, and `docs/method.md` for the paper's method in this project's
+//! words; measured figures: `BENCHMARKS.md`.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
