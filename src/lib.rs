@@ -59,6 +59,7 @@ pub mod hatch;
 pub mod layout;
 pub mod mesh;
 pub mod model;
+pub mod names;
 pub mod output;
 pub mod plane;
 pub mod reference;

@@ -2,6 +2,7 @@
 //! stroke angle and stroke size.
 
 use crate::error::{Error, Result};
+use crate::names::named;
 use crate::seeds::{self, SeedSet};
 use crate::stroke::StrokeSource;
 
@@ -117,8 +118,8 @@ impl Style {
     }
 }
 
-/// The named styles `--preset` accepts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+/// The named styles (`--preset`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Preset {
     /// Pencil cross-hatching: 4 layers at 45/135/90/0 degrees, 30 x 3 px strokes.
     Pencil,
@@ -128,15 +129,52 @@ pub enum Preset {
     Sparse,
 }
 
-/// Fading modes and lighting a style file may set alongside the layers.
+named!(Preset, "style preset", {
+    Pencil => "pencil",
+    Ink => "ink",
+    Sparse => "sparse",
+});
+
+/// How strokes fade in (tone) or out (level of detail).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fade {
+    /// All strokes together: smooth, but many half-transparent strokes.
+    Simultaneous,
+    /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
+    Sequential,
+}
+
+named!(Fade, "fading", {
+    Simultaneous => "simultaneous",
+    Sequential => "sequential",
+});
+
+/// What fading modulates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Modulate {
+    /// Stroke opacity.
+    Opacity,
+    /// Stroke size.
+    Size,
+}
+
+named!(Modulate, "modulation", {
+    Opacity => "opacity",
+    Size => "size",
+});
+
+/// Fading modes and lighting a style file may set alongside the layers. The
+/// hatching reads them through `HatchSettings::apply_look`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StyleLook {
     /// Fading over tone.
-    pub tone_fade: crate::hatch::Fade,
+    pub tone_fade: Fade,
     /// Fading over level of detail.
-    pub lod_fade: crate::hatch::Fade,
+    pub lod_fade: Fade,
     /// What fading modulates.
-    pub modulate: crate::hatch::Modulate,
+    pub modulate: Modulate,
     /// Direction towards the light (`None`: the scene's default light).
     pub light_dir: Option<[f64; 3]>,
     /// Ambient light (`None`: the scene's default).
@@ -144,29 +182,15 @@ pub struct StyleLook {
 }
 
 impl Default for StyleLook {
+    /// Simultaneous fading of opacity over tone and level of detail, the scene's
+    /// light.
     fn default() -> Self {
-        let s = crate::hatch::HatchSettings::default();
         Self {
-            tone_fade: s.tone_fade,
-            lod_fade: s.lod_fade,
-            modulate: s.modulate,
+            tone_fade: Fade::Simultaneous,
+            lod_fade: Fade::Simultaneous,
+            modulate: Modulate::Opacity,
             light_dir: None,
             ambient: None,
-        }
-    }
-}
-
-impl StyleLook {
-    /// Copies these choices into `settings`.
-    pub fn apply(&self, settings: &mut crate::hatch::HatchSettings) {
-        settings.tone_fade = self.tone_fade;
-        settings.lod_fade = self.lod_fade;
-        settings.modulate = self.modulate;
-        if let Some(l) = self.light_dir {
-            settings.light_dir = l;
-        }
-        if let Some(a) = self.ambient {
-            settings.ambient = a;
         }
     }
 }
@@ -174,7 +198,6 @@ impl StyleLook {
 impl Preset {
     /// The preset's style (with `seeds` per layer where the preset does not fix it).
     pub fn style(self, seeds_per_layer: u64, rng_seed: u64) -> Result<(Style, StyleLook)> {
-        use crate::hatch::Fade;
         match self {
             Preset::Pencil => Ok((
                 Style::cross_hatch(seeds_per_layer, 4, rng_seed)?,
@@ -236,11 +259,11 @@ struct StyleFile {
     density: f64,
     layers: Vec<LayerFile>,
     #[serde(default)]
-    tone_fade: Option<crate::hatch::Fade>,
+    tone_fade: Option<Fade>,
     #[serde(default)]
-    lod_fade: Option<crate::hatch::Fade>,
+    lod_fade: Option<Fade>,
     #[serde(default)]
-    modulate: Option<crate::hatch::Modulate>,
+    modulate: Option<Modulate>,
     #[serde(default)]
     light_dir: Option<[f64; 3]>,
     #[serde(default)]

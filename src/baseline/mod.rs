@@ -21,7 +21,7 @@ use crate::stroke::{Sampling, StrokeTexture, TextureArray};
 use crate::style::Style;
 
 /// Which baseline.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum BaselineKind {
     /// Constant color: the cost of rasterizing the scene.
     Floor,
@@ -30,6 +30,12 @@ pub enum BaselineKind {
     /// Dynamic Solid Textures, 2D form.
     Dst,
 }
+
+crate::names::named!(BaselineKind, "baseline", {
+    Floor => "floor",
+    Tam => "tam",
+    Dst => "dst",
+});
 
 /// A raster pass drawing one baseline.
 pub struct BaselinePass {

@@ -9,8 +9,10 @@ mod selftest;
 mod view;
 
 use anyhow::Context as _;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use rptam::gpu::{Context, ContextDesc};
+use rptam::names::{self, Named};
 
 /// rptam: real-time procedural hatching with Recursive Procedural Tonal Art Maps,
 /// rendered headless on Vulkan (lavapipe or any Vulkan 1.3 GPU).
@@ -88,4 +90,10 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 fn check_validation(ctx: &Context) -> anyhow::Result<()> {
     ctx.check_validation()
         .context("the validation layer reported problems")
+}
+
+/// The value parser of an option that takes one of the library's named values:
+/// `--help` lists the names, and the value is read with [`names::parse`].
+fn choice<T: Named + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    PossibleValuesParser::new(T::ALL.iter().map(|v| v.name())).try_map(|s| names::parse::<T>(&s))
 }

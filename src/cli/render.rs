@@ -97,7 +97,7 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 600)]
     height: u32,
     /// A style preset: pencil, ink or sparse (see docs/styles.md).
-    #[arg(long, value_enum, default_value_t = Preset::Pencil)]
+    #[arg(long, value_parser = super::choice::<Preset>(), default_value_t = Preset::Pencil)]
     preset: Preset,
     /// A style file (JSON, see docs/styles.md); overrides --preset.
     #[arg(long, value_name = "FILE")]
@@ -112,19 +112,19 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 1)]
     rng_seed: u64,
     /// Brute force (every seed) or coverage (only listed seeds); same image.
-    #[arg(long, value_enum, default_value_t = ShadingPath::Coverage)]
+    #[arg(long, value_parser = super::choice::<ShadingPath>(), default_value_t = ShadingPath::Coverage)]
     path: ShadingPath,
     /// Level of detail from UV derivatives or analytically from the tangent frame.
-    #[arg(long, value_enum, default_value_t = LodMode::Derivatives)]
+    #[arg(long, value_parser = super::choice::<LodMode>(), default_value_t = LodMode::Derivatives)]
     lod: LodMode,
     /// Fading over tone (default: the style's).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::choice::<Fade>())]
     tone_fade: Option<Fade>,
     /// Fading over level of detail (default: the style's).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::choice::<Fade>())]
     lod_fade: Option<Fade>,
     /// What fading modulates (default: the style's).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::choice::<Modulate>())]
     modulate: Option<Modulate>,
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
@@ -240,7 +240,7 @@ fn style_and_settings(
         settings.light_dir = MODEL_LIGHT;
         settings.ambient = 0.25;
     }
-    look.apply(&mut settings);
+    settings.apply_look(&look);
     settings.tone_fade = args.tone_fade.unwrap_or(settings.tone_fade);
     settings.lod_fade = args.lod_fade.unwrap_or(settings.lod_fade);
     settings.modulate = args.modulate.unwrap_or(settings.modulate);

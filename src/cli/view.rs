@@ -16,6 +16,7 @@ use rptam::gpu::{
 };
 use rptam::hatch::{Draw, Fade, HatchSettings, Hatcher, Modulate, ShadingPath};
 use rptam::mesh::GpuMesh;
+use rptam::names::Named;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style, StyleLook};
 use winit::application::ApplicationHandler;
@@ -38,7 +39,7 @@ pub struct ViewArgs {
     #[arg(long)]
     fallback_uv: bool,
     /// Starting preset.
-    #[arg(long, value_enum, default_value_t = Preset::Pencil)]
+    #[arg(long, value_parser = super::choice::<Preset>(), default_value_t = Preset::Pencil)]
     preset: Preset,
     /// Seeds per layer.
     #[arg(long, default_value_t = 64)]
@@ -274,7 +275,7 @@ impl Viewer {
             last_times: [0.0; 3],
         };
         let (_, look) = viewer.controls.style()?;
-        look.apply(&mut viewer.controls.settings);
+        viewer.controls.settings.apply_look(&look);
         Ok(viewer)
     }
 
@@ -631,10 +632,9 @@ impl Viewer {
         match key {
             Key::Character(ch) => match ch.as_str() {
                 "1" | "2" | "3" => {
-                    c.preset = [Preset::Pencil, Preset::Ink, Preset::Sparse]
-                        [ch.as_bytes()[0] as usize - b'1' as usize];
+                    c.preset = Preset::ALL[ch.as_bytes()[0] as usize - b'1' as usize];
                     let (_, look) = c.style()?;
-                    look.apply(&mut c.settings);
+                    c.settings.apply_look(&look);
                 }
                 "l" | "L" => c.layers = c.layers % 4 + 1,
                 "s" | "S" => {

@@ -19,11 +19,13 @@ use glam::DMat4;
 use crate::camera::Camera;
 use crate::coverage::CoverageDesc;
 use crate::layout::{self, HatchFrame, HatchLayer};
+use crate::names::named;
 use crate::stroke::StrokeTexture;
-use crate::style::Style;
+pub use crate::style::{Fade, Modulate};
+use crate::style::{Style, StyleLook};
 
 /// Which seeds a pixel evaluates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
 pub enum ShadingPath {
     /// Every seed of every layer.
     BruteForce,
@@ -31,8 +33,13 @@ pub enum ShadingPath {
     Coverage,
 }
 
+named!(ShadingPath, "shading path", {
+    BruteForce => "brute-force",
+    Coverage => "coverage",
+});
+
 /// How the per-pixel level of detail is found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum LodMode {
     /// From screen-space derivatives of UV (works on any mesh).
     Derivatives,
@@ -40,29 +47,10 @@ pub enum LodMode {
     Analytic,
 }
 
-/// How strokes fade in (tone) or out (level of detail).
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum Fade {
-    /// All strokes together: smooth, but many half-transparent strokes.
-    Simultaneous,
-    /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
-    Sequential,
-}
-
-/// What fading modulates.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
-)]
-#[serde(rename_all = "kebab-case")]
-pub enum Modulate {
-    /// Stroke opacity.
-    Opacity,
-    /// Stroke size.
-    Size,
-}
+named!(LodMode, "level-of-detail mode", {
+    Derivatives => "derivatives",
+    Analytic => "analytic",
+});
 
 /// Everything about a frame that is not the style or the camera.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,12 +79,13 @@ pub struct HatchSettings {
 
 impl Default for HatchSettings {
     fn default() -> Self {
+        let look = StyleLook::default();
         Self {
             path: ShadingPath::Coverage,
             lod: LodMode::Derivatives,
-            tone_fade: Fade::Simultaneous,
-            lod_fade: Fade::Simultaneous,
-            modulate: Modulate::Opacity,
+            tone_fade: look.tone_fade,
+            lod_fade: look.lod_fade,
+            modulate: look.modulate,
             coverage: CoverageDesc::default(),
             light_dir: [0.3, -0.5, 0.8],
             ambient: 0.15,
@@ -107,6 +96,20 @@ impl Default for HatchSettings {
 }
 
 impl HatchSettings {
+    /// Takes the fading, modulation and (where the style sets them) lighting of a
+    /// style's look.
+    pub fn apply_look(&mut self, look: &StyleLook) {
+        self.tone_fade = look.tone_fade;
+        self.lod_fade = look.lod_fade;
+        self.modulate = look.modulate;
+        if let Some(l) = look.light_dir {
+            self.light_dir = l;
+        }
+        if let Some(a) = look.ambient {
+            self.ambient = a;
+        }
+    }
+
     /// The `FLAG_*` bits.
     pub fn flags(&self) -> u32 {
         let mut flags = 0;
