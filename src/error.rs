@@ -51,6 +51,11 @@ pub enum Error {
         first: String,
     },
 
+    /// A window cannot be presented to: its window system is not supported, the
+    /// loader lacks its surface extension, or the device's queue cannot present to it.
+    #[error("cannot present to the window: {0}")]
+    Window(String),
+
     /// A parameter of a library call is out of its valid range.
     #[error("invalid {what}: {why}")]
     InvalidInput {

@@ -5,15 +5,14 @@
 //! level-of-detail fading, `M` what fading modulates, `B` brute force vs coverage,
 //! `Esc` quits. The title bar shows the GPU time of each pass.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{anyhow, bail, Context as _};
+use anyhow::Context as _;
 use ash::vk;
 use clap::Args;
 use glam::DMat4;
-use rptam::gpu::{
-    barrier, Access, Buffer, BufferDesc, Context, ContextDesc, GpuTimer, Image, ImageDesc,
-};
+use rptam::gpu::attachment::{self, Attachments, ColorUse};
+use rptam::gpu::{target, Buffer, BufferDesc, Context, ContextDesc, GpuTimer, Swapchain};
 use rptam::hatch::{Draw, Fade, HatchSettings, Hatcher, Modulate, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
@@ -23,9 +22,6 @@ use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::{Key, NamedKey};
-use winit::raw_window_handle::{
-    HasDisplayHandle, HasWindowHandle, RawDisplayHandle, RawWindowHandle,
-};
 use winit::window::{Window, WindowId};
 
 use super::GpuArgs;
@@ -59,12 +55,6 @@ pub struct ViewArgs {
 }
 
 const SEED_CHOICES: [u64; 3] = [16, 64, 256];
-const SURFACE_EXTENSIONS: [&std::ffi::CStr; 4] = [
-    ash::khr::surface::NAME,
-    ash::khr::xlib_surface::NAME,
-    ash::khr::xcb_surface::NAME,
-    ash::khr::wayland_surface::NAME,
-];
 
 /// What the user has chosen.
 struct Controls {
@@ -87,29 +77,12 @@ impl Controls {
     }
 }
 
-struct Swapchain {
-    loader: ash::khr::swapchain::Device,
-    raw: vk::SwapchainKHR,
-    format: vk::Format,
-    extent: vk::Extent2D,
-    images: Vec<vk::Image>,
-    views: Vec<vk::ImageView>,
-    depth: Image,
-    /// One per image: signalled when rendering to it is done, waited by present.
-    rendered: Vec<vk::Semaphore>,
-}
-
 /// The window and every Vulkan object of the viewer.
 struct Viewer {
-    window: Window,
     ctx: Context,
-    surface_loader: ash::khr::surface::Instance,
-    surface: vk::SurfaceKHR,
-    swapchain: Option<Swapchain>,
-    pool: vk::CommandPool,
-    cmd: vk::CommandBuffer,
-    fence: vk::Fence,
-    acquired: vk::Semaphore,
+    /// Made from `window`: destroyed before it (`destroy`).
+    swapchain: Swapchain,
+    window: Window,
     timer: GpuTimer,
     hatcher: Hatcher,
     mesh: GpuMesh,
@@ -117,65 +90,6 @@ struct Viewer {
     controls: Controls,
     frames: u32,
     last_times: [f64; 3],
-}
-
-fn create_surface(ctx: &Context, window: &Window) -> anyhow::Result<vk::SurfaceKHR> {
-    let entry = ctx.entry().context("the viewer needs an owning context")?;
-    let display = window
-        .display_handle()
-        .map_err(|e| anyhow!("no display handle: {e}"))?
-        .as_raw();
-    let handle = window
-        .window_handle()
-        .map_err(|e| anyhow!("no window handle: {e}"))?
-        .as_raw();
-    let need = |name: &std::ffi::CStr| {
-        if ctx.instance_extension_enabled(name) {
-            Ok(())
-        } else {
-            Err(anyhow!(
-                "the Vulkan loader lacks {}",
-                name.to_string_lossy()
-            ))
-        }
-    };
-    // SAFETY: the handles come from a live winit window that outlives the surface
-    // (the viewer destroys the surface before dropping the window).
-    unsafe {
-        match (display, handle) {
-            (RawDisplayHandle::Xlib(d), RawWindowHandle::Xlib(w)) => {
-                need(ash::khr::xlib_surface::NAME)?;
-                let info = vk::XlibSurfaceCreateInfoKHR::default()
-                    .dpy(
-                        d.display
-                            .map_or(std::ptr::null_mut(), |p| p.as_ptr())
-                            .cast(),
-                    )
-                    .window(w.window);
-                Ok(ash::khr::xlib_surface::Instance::new(entry, ctx.instance())
-                    .create_xlib_surface(&info, None)?)
-            }
-            (RawDisplayHandle::Xcb(d), RawWindowHandle::Xcb(w)) => {
-                need(ash::khr::xcb_surface::NAME)?;
-                let info = vk::XcbSurfaceCreateInfoKHR::default()
-                    .connection(d.connection.map_or(std::ptr::null_mut(), |p| p.as_ptr()))
-                    .window(w.window.get());
-                Ok(ash::khr::xcb_surface::Instance::new(entry, ctx.instance())
-                    .create_xcb_surface(&info, None)?)
-            }
-            (RawDisplayHandle::Wayland(d), RawWindowHandle::Wayland(w)) => {
-                need(ash::khr::wayland_surface::NAME)?;
-                let info = vk::WaylandSurfaceCreateInfoKHR::default()
-                    .display(d.display.as_ptr())
-                    .surface(w.surface.as_ptr());
-                Ok(
-                    ash::khr::wayland_surface::Instance::new(entry, ctx.instance())
-                        .create_wayland_surface(&info, None)?,
-                )
-            }
-            _ => bail!("unsupported window system (rptam view supports X11 and Wayland)"),
-        }
-    }
 }
 
 impl Viewer {
@@ -198,46 +112,12 @@ impl Viewer {
         if gpu.device.is_some() {
             desc.device.clone_from(&gpu.device);
         }
-        desc.optional_instance_extensions = SURFACE_EXTENSIONS.to_vec();
-        desc.device_extensions = vec![ash::khr::swapchain::NAME];
+        desc.optional_instance_extensions = Swapchain::INSTANCE_EXTENSIONS.to_vec();
+        desc.device_extensions = Swapchain::DEVICE_EXTENSIONS.to_vec();
         let ctx = Context::new(&desc).context("cannot set up Vulkan")?;
-        let surface = create_surface(&ctx, &window)?;
-        let surface_loader = ash::khr::surface::Instance::new(
-            ctx.entry().context("owning context")?,
-            ctx.instance(),
-        );
-        // SAFETY: live physical device, queue family and surface.
-        let supported = unsafe {
-            surface_loader.get_physical_device_surface_support(
-                ctx.physical_device(),
-                ctx.queue_family(),
-                surface,
-            )
-        }?;
-        if !supported {
-            bail!("the device's queue cannot present to this window");
-        }
-        let device = ctx.device();
-        // SAFETY: valid create infos; destroyed in `destroy`.
-        let (pool, cmd, fence, acquired) = unsafe {
-            let pool = device.create_command_pool(
-                &vk::CommandPoolCreateInfo::default()
-                    .queue_family_index(ctx.queue_family())
-                    .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
-                None,
-            )?;
-            let cmd = device.allocate_command_buffers(
-                &vk::CommandBufferAllocateInfo::default()
-                    .command_pool(pool)
-                    .command_buffer_count(1),
-            )?[0];
-            let fence = device.create_fence(
-                &vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED),
-                None,
-            )?;
-            let acquired = device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)?;
-            (pool, cmd, fence, acquired)
-        };
+        // SAFETY: the viewer destroys the swapchain before it drops the window, and
+        // the context was made with the swapchain's extensions.
+        let swapchain = unsafe { Swapchain::new(&ctx, &window, "viewer") }?;
         let timer = GpuTimer::new(&ctx, 3, "viewer timer")?;
         let hatcher = Hatcher::new(&ctx)?;
         let mesh = GpuMesh::new(&ctx, &scene.mesh, "scene")?;
@@ -257,15 +137,9 @@ impl Viewer {
             last_cursor: None,
         };
         let mut viewer = Self {
-            window,
             ctx,
-            surface_loader,
-            surface,
-            swapchain: None,
-            pool,
-            cmd,
-            fence,
-            acquired,
+            swapchain,
+            window,
             timer,
             hatcher,
             mesh,
@@ -277,135 +151,6 @@ impl Viewer {
         let (_, look) = viewer.controls.style()?;
         viewer.controls.settings.apply_look(&look);
         Ok(viewer)
-    }
-
-    fn destroy_swapchain(&mut self) {
-        if let Some(sc) = self.swapchain.take() {
-            let device = self.ctx.device();
-            // SAFETY: the fence wait in `draw` (and `wait_idle` here) ensures no use.
-            unsafe {
-                let _ = device.device_wait_idle();
-                for &v in &sc.views {
-                    device.destroy_image_view(v, None);
-                }
-                for &s in &sc.rendered {
-                    device.destroy_semaphore(s, None);
-                }
-                sc.loader.destroy_swapchain(sc.raw, None);
-            }
-            sc.depth.destroy(&self.ctx);
-        }
-    }
-
-    /// (Re)creates the swapchain for the window's current size; `false` if the
-    /// window is minimized (zero size).
-    fn ensure_swapchain(&mut self) -> anyhow::Result<bool> {
-        if self.swapchain.is_some() {
-            return Ok(true);
-        }
-        let size = self.window.inner_size();
-        if size.width == 0 || size.height == 0 {
-            return Ok(false);
-        }
-        let ctx = &self.ctx;
-        let pd = ctx.physical_device();
-        // SAFETY: live physical device and surface.
-        let (caps, formats) = unsafe {
-            (
-                self.surface_loader
-                    .get_physical_device_surface_capabilities(pd, self.surface)?,
-                self.surface_loader
-                    .get_physical_device_surface_formats(pd, self.surface)?,
-            )
-        };
-        let format = formats
-            .iter()
-            .find(|f| {
-                matches!(
-                    f.format,
-                    vk::Format::B8G8R8A8_UNORM | vk::Format::R8G8B8A8_UNORM
-                )
-            })
-            .or(formats.first())
-            .context("the surface offers no format")?;
-        let extent = if caps.current_extent.width != u32::MAX {
-            caps.current_extent
-        } else {
-            vk::Extent2D {
-                width: size
-                    .width
-                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: size
-                    .height
-                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
-            }
-        };
-        if extent.width == 0 || extent.height == 0 {
-            return Ok(false);
-        }
-        let count = if caps.max_image_count == 0 {
-            caps.min_image_count + 1
-        } else {
-            (caps.min_image_count + 1).min(caps.max_image_count)
-        };
-        let loader = ash::khr::swapchain::Device::new(ctx.instance(), ctx.device());
-        let info = vk::SwapchainCreateInfoKHR::default()
-            .surface(self.surface)
-            .min_image_count(count)
-            .image_format(format.format)
-            .image_color_space(format.color_space)
-            .image_extent(extent)
-            .image_array_layers(1)
-            .image_usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC)
-            .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
-            .pre_transform(caps.current_transform)
-            .composite_alpha(vk::CompositeAlphaFlagsKHR::OPAQUE)
-            .present_mode(vk::PresentModeKHR::FIFO)
-            .clipped(true);
-        let device = ctx.device();
-        // SAFETY: valid create info for a live surface; objects destroyed in
-        // `destroy_swapchain`.
-        let (raw, images, views, rendered) = unsafe {
-            let raw = loader.create_swapchain(&info, None)?;
-            let images = loader.get_swapchain_images(raw)?;
-            let mut views = Vec::new();
-            let mut rendered = Vec::new();
-            for &image in &images {
-                views.push(
-                    device.create_image_view(
-                        &vk::ImageViewCreateInfo::default()
-                            .image(image)
-                            .view_type(vk::ImageViewType::TYPE_2D)
-                            .format(format.format)
-                            .subresource_range(color_range()),
-                        None,
-                    )?,
-                );
-                rendered.push(device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)?);
-            }
-            (raw, images, views, rendered)
-        };
-        let depth = Image::new(
-            ctx,
-            &ImageDesc::new_2d(
-                rptam::gpu::target::DEPTH_FORMAT,
-                extent.width,
-                extent.height,
-            )
-            .usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
-            "viewer depth",
-        )?;
-        self.swapchain = Some(Swapchain {
-            loader,
-            raw,
-            format: format.format,
-            extent,
-            images,
-            views,
-            depth,
-            rendered,
-        });
-        Ok(true)
     }
 
     fn title(&self) -> String {
@@ -422,181 +167,90 @@ impl Viewer {
     }
 
     /// Renders and presents one frame; with `screenshot`, also saves it.
-    fn draw(&mut self, screenshot: Option<&std::path::Path>) -> anyhow::Result<()> {
-        if !self.ensure_swapchain()? {
-            return Ok(());
-        }
-        let device = self.ctx.device().clone();
-        // SAFETY: the fence belongs to this device; waiting makes the previous
-        // frame's resources (frame buffer, command buffer) free to reuse.
-        unsafe {
-            device.wait_for_fences(&[self.fence], true, u64::MAX)?;
-        }
-        let sc = self.swapchain.as_ref().expect("ensured");
-        // SAFETY: live swapchain; `acquired` is unsignaled (its last wait completed
-        // with the fence above).
-        let acquired = unsafe {
-            sc.loader
-                .acquire_next_image(sc.raw, u64::MAX, self.acquired, vk::Fence::null())
-        };
-        let index = match acquired {
-            Ok((i, false)) => i,
-            Ok((_, true)) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
-                self.destroy_swapchain();
-                return Ok(());
-            }
-            Err(vk::Result::ERROR_SURFACE_LOST_KHR) => bail!("the window surface was lost"),
-            Err(e) => bail!("vkAcquireNextImageKHR failed: {e}"),
-        };
-        let (extent, format) = (sc.extent, sc.format);
-        let (image, view, depth_view, rendered) = (
-            sc.images[index as usize],
-            sc.views[index as usize],
-            sc.depth.view,
-            sc.rendered[index as usize],
-        );
-        let depth_image = sc.depth.raw;
+    fn draw(&mut self, screenshot: Option<&Path>) -> anyhow::Result<()> {
         let (style, _) = self.controls.style()?;
-        let camera = self.scene.camera(
-            extent.width,
-            extent.height,
-            self.controls.zoom,
-            self.controls.yaw,
-            self.controls.pitch,
-        );
+        let size = self.window.inner_size();
+        let window_size = vk::Extent2D {
+            width: size.width,
+            height: size.height,
+        };
         let draw = Draw {
             mesh: &self.mesh,
             model: DMat4::IDENTITY,
             uv_origin: [0.0, 0.0],
         };
-        let prepared = self.hatcher.prepare(
-            &self.ctx,
-            &draw,
-            &style,
-            &camera,
-            &self.controls.settings,
-            format,
-        )?;
-        let readback = match screenshot {
-            Some(_) => Some(Buffer::new(
-                &self.ctx,
-                &BufferDesc::readback(u64::from(extent.width * extent.height * 4)),
-                "screenshot",
-            )?),
-            None => None,
-        };
-        let ctx = &self.ctx;
-        // SAFETY: the command buffer is not pending (fence waited); every handle is
-        // live; the barriers take the swapchain image from UNDEFINED to attachment to
-        // present (and transfer for a screenshot) and the depth image likewise.
-        let presented = unsafe {
-            device.reset_fences(&[self.fence])?;
-            device.reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())?;
-            device.begin_command_buffer(
-                self.cmd,
-                &vk::CommandBufferBeginInfo::default()
-                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-            )?;
-            let cmd = self.cmd;
-            self.timer.reset(&device, cmd);
-            self.hatcher
-                .record_coverage(ctx, cmd, &prepared, Some(&self.timer));
-            let before = Access {
-                stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
-                    | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-                access: vk::AccessFlags2::NONE,
-            };
-            barrier::image_barrier(
-                &device,
-                cmd,
-                image,
-                color_range(),
-                before,
-                vk::ImageLayout::UNDEFINED,
-                Access::COLOR_ATTACHMENT,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            );
-            let depth_range = vk::ImageSubresourceRange {
-                aspect_mask: vk::ImageAspectFlags::DEPTH,
-                ..color_range()
-            };
-            let depth_before = Access {
-                stage: before.stage,
-                access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            };
-            barrier::image_barrier(
-                &device,
-                cmd,
-                depth_image,
-                depth_range,
-                depth_before,
-                vk::ImageLayout::UNDEFINED,
-                Access::DEPTH_ATTACHMENT,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            );
-            self.timer.begin(&device, cmd, 2);
-            rptam::gpu::target::begin_dynamic_rendering(
-                &device, cmd, view, depth_view, extent, [1.0; 4],
-            );
-            self.hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
-            device.cmd_end_rendering(cmd);
-            self.timer.end(&device, cmd, 2);
-            let mut last = (
-                Access::COLOR_ATTACHMENT,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            );
-            if let Some(buf) = &readback {
-                rptam::gpu::target::copy_color_to_host(
-                    &device, cmd, image, last, extent, 0, buf.raw,
+        let (ctx, hatcher, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
+        let (scene, controls) = (&self.scene, &self.controls);
+        let shown = self
+            .swapchain
+            .present_frame(ctx, window_size, |cmd, frame| {
+                let (extent, color) = (frame.attachments.extent, frame.attachments.color);
+                let camera = scene.camera(
+                    extent.width,
+                    extent.height,
+                    controls.zoom,
+                    controls.yaw,
+                    controls.pitch,
                 );
-                last = (Access::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
-            }
-            let present = Access {
-                stage: vk::PipelineStageFlags2::NONE,
-                access: vk::AccessFlags2::NONE,
-            };
-            barrier::image_barrier(
-                &device,
-                cmd,
-                image,
-                color_range(),
-                last.0,
-                last.1,
-                present,
-                vk::ImageLayout::PRESENT_SRC_KHR,
-            );
-            device.end_command_buffer(cmd)?;
-            let waits = [vk::SemaphoreSubmitInfo::default()
-                .semaphore(self.acquired)
-                .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
-            let signals = [vk::SemaphoreSubmitInfo::default()
-                .semaphore(rendered)
-                .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
-            let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-            let submit = [vk::SubmitInfo2::default()
-                .wait_semaphore_infos(&waits)
-                .command_buffer_infos(&cmds)
-                .signal_semaphore_infos(&signals)];
-            device.queue_submit2(ctx.queue(), &submit, self.fence)?;
-            let sc = self.swapchain.as_ref().expect("ensured");
-            let (swapchains, indices, wait) = ([sc.raw], [index], [rendered]);
-            let info = vk::PresentInfoKHR::default()
-                .wait_semaphores(&wait)
-                .swapchains(&swapchains)
-                .image_indices(&indices);
-            let presented = sc.loader.queue_present(ctx.queue(), &info);
-            device.wait_for_fences(&[self.fence], true, u64::MAX)?;
-            presented
+                let prepared = hatcher.prepare(
+                    ctx,
+                    &draw,
+                    &style,
+                    &camera,
+                    &controls.settings,
+                    frame.format,
+                )?;
+                let readback = match screenshot {
+                    Some(_) => Some(ctx.scoped(Buffer::new(
+                        ctx,
+                        &BufferDesc::readback(u64::from(extent.width * extent.height * 4)),
+                        "screenshot",
+                    )?)),
+                    None => None,
+                };
+                let device = ctx.device();
+                // SAFETY: `cmd` is recording; every handle is live; the attachments go
+                // from their earlier frames to rendering, then to present (through a
+                // transfer for a screenshot), as `present_frame` requires.
+                unsafe {
+                    timer.reset(device, cmd);
+                    hatcher.record_coverage(ctx, cmd, &prepared, Some(timer));
+                    timer.begin(device, cmd, 2);
+                    frame.attachments.begin_rendering(
+                        device,
+                        cmd,
+                        Attachments::EARLIER_FRAMES,
+                        [1.0; 4],
+                    );
+                    hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
+                    timer.end(device, cmd, 2);
+                    match &readback {
+                        Some(buf) => {
+                            frame
+                                .attachments
+                                .end_rendering(device, cmd, ColorUse::TransferSrc);
+                            target::copy_color_to_host(device, cmd, color, extent, 0, buf.raw);
+                            attachment::color_transition(
+                                device,
+                                cmd,
+                                color,
+                                ColorUse::TransferSrc,
+                                ColorUse::Present,
+                            );
+                        }
+                        None => frame
+                            .attachments
+                            .end_rendering(device, cmd, ColorUse::Present),
+                    }
+                }
+                Ok((prepared.rebuild_coverage, readback, extent, frame.format))
+            })?;
+        let Some((rebuilt_coverage, readback, extent, format)) = shown else {
+            return Ok(());
         };
-        match presented {
-            Ok(false) => {}
-            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.destroy_swapchain(),
-            Err(vk::Result::ERROR_SURFACE_LOST_KHR) => bail!("the window surface was lost"),
-            Err(e) => bail!("vkQueuePresentKHR failed: {e}"),
-        }
-        let ctx = &self.ctx;
+        self.swapchain.wait(ctx)?;
         let hatch = self.timer.read_ms(ctx, 2, 1)?[0];
-        let coverage = if prepared.rebuild_coverage {
+        let coverage = if rebuilt_coverage {
             self.timer.read_ms(ctx, 0, 2)?
         } else {
             vec![0.0, 0.0]
@@ -608,13 +262,11 @@ impl Viewer {
             if format == vk::Format::B8G8R8A8_UNORM {
                 pixels.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
             }
-            buf.destroy(ctx);
             let img = image::RgbaImage::from_raw(extent.width, extent.height, pixels)
                 .context("screenshot size")?;
             rptam::output::save_png(&img, path)?;
         }
-        self.ctx
-            .check_validation()
+        ctx.check_validation()
             .context("the validation layer reported problems")?;
         self.frames += 1;
         Ok(())
@@ -669,30 +321,11 @@ impl Viewer {
         Ok(())
     }
 
-    fn destroy(mut self) {
-        self.destroy_swapchain();
-        let _ = self.ctx.wait_idle();
-        let device = self.ctx.device();
-        // SAFETY: the device is idle; objects are destroyed once, before the context.
-        unsafe {
-            device.destroy_semaphore(self.acquired, None);
-            device.destroy_fence(self.fence, None);
-            device.destroy_command_pool(self.pool, None);
-            self.surface_loader.destroy_surface(self.surface, None);
-        }
+    fn destroy(self) {
+        self.swapchain.destroy(&self.ctx);
         self.mesh.destroy(&self.ctx);
         self.hatcher.destroy(&self.ctx);
         self.timer.destroy(&self.ctx);
-    }
-}
-
-fn color_range() -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: 0,
-        layer_count: 1,
     }
 }
 
@@ -730,7 +363,7 @@ impl ApplicationHandler for App<'_> {
                 Ok(())
             }
             WindowEvent::Resized(_) => {
-                viewer.destroy_swapchain();
+                viewer.swapchain.resized();
                 Ok(())
             }
             WindowEvent::RedrawRequested => {

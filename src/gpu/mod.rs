@@ -1,5 +1,6 @@
 //! The thin Vulkan backend: one file per kind of object.
 
+pub mod attachment;
 pub mod barrier;
 pub mod commands;
 pub mod context;
@@ -7,13 +8,18 @@ pub mod debug;
 pub mod memory;
 pub mod pipeline;
 pub mod scoped;
+#[cfg(feature = "window")]
+pub mod swapchain;
 pub mod target;
 pub mod timer;
 
+pub use attachment::{Attachments, ColorUse};
 pub use barrier::{Access, ResourceAccess};
 pub use commands::Submitter;
 pub use context::{Context, ContextDesc, DeviceInfo, Requirements};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc};
 pub use scoped::{Destroy, Scoped};
+#[cfg(feature = "window")]
+pub use swapchain::{Swapchain, SwapchainFrame};
 pub use target::RenderTarget;
 pub use timer::GpuTimer;

@@ -2,6 +2,7 @@
 
 use ash::vk;
 
+use super::attachment::{self, Attachments, ColorUse};
 use super::barrier::{self, Access};
 use super::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use super::Context;
@@ -73,6 +74,11 @@ impl RenderTarget {
         self.color.desc.extent
     }
 
+    /// The color and depth attachments.
+    pub fn attachments(&self) -> Attachments {
+        Attachments::new(&self.color, &self.depth)
+    }
+
     /// Transitions both images to attachment layouts (discarding their contents)
     /// and begins dynamic rendering, clearing color to `clear` and depth to 1.
     ///
@@ -80,50 +86,16 @@ impl RenderTarget {
     /// `cmd` must be recording outside a render pass; the target must not be in
     /// use by other pending work except earlier submissions that were waited for.
     pub unsafe fn begin_rendering(&self, ctx: &Context, cmd: vk::CommandBuffer, clear: [f32; 4]) {
-        let device = ctx.device();
-        // Earlier frames read the color image with a transfer and wrote both images
-        // as attachments: wait for those before the layout transitions.
-        let before = Access {
-            stage: vk::PipelineStageFlags2::ALL_TRANSFER
-                | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT
-                | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
-            access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE
-                | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-        };
-        // SAFETY: guaranteed by the caller; ranges cover the images.
+        // SAFETY: guaranteed by the caller; earlier frames read the color image with
+        // a transfer and wrote both as attachments, which `EARLIER_FRAMES` covers.
         unsafe {
-            barrier::image_barrier(
-                device,
+            self.attachments().begin_rendering(
+                ctx.device(),
                 cmd,
-                self.color.raw,
-                self.color.full_range(),
-                before,
-                vk::ImageLayout::UNDEFINED,
-                Access::COLOR_ATTACHMENT,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            );
-            barrier::image_barrier(
-                device,
-                cmd,
-                self.depth.raw,
-                self.depth.full_range(),
-                before,
-                vk::ImageLayout::UNDEFINED,
-                Access::DEPTH_ATTACHMENT,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                Attachments::EARLIER_FRAMES,
+                clear,
             );
         }
-        // SAFETY: guaranteed by the caller; the attachments are in the layouts set above.
-        unsafe {
-            begin_dynamic_rendering(
-                device,
-                cmd,
-                self.color.view,
-                self.depth.view,
-                self.extent(),
-                clear,
-            )
-        };
     }
 
     /// Ends rendering and records the readback ([`Self::record_readback`]).
@@ -145,17 +117,21 @@ impl RenderTarget {
     /// `cmd` must be recording outside a render pass, after rendering to the target
     /// was begun with [`Self::begin_rendering`] and ended.
     pub unsafe fn record_readback(&self, ctx: &Context, cmd: vk::CommandBuffer) {
+        let device = ctx.device();
         // SAFETY: guaranteed by the caller; the readback buffer holds
         // `row_pitch * height` bytes.
         unsafe {
-            copy_color_to_host(
-                ctx.device(),
+            attachment::color_transition(
+                device,
                 cmd,
                 self.color.raw,
-                (
-                    Access::COLOR_ATTACHMENT,
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                ),
+                ColorUse::Rendering,
+                ColorUse::TransferSrc,
+            );
+            copy_color_to_host(
+                device,
+                cmd,
+                self.color.raw,
                 self.extent(),
                 self.row_pitch / 4,
                 self.readback.raw,
@@ -187,30 +163,21 @@ impl RenderTarget {
     }
 }
 
-/// Records the copy of a one-level color image into a host-visible buffer, rows
-/// `row_length` texels apart (0: tightly packed), with the barriers `before` ->
-/// transfer read (leaving the image in `TRANSFER_SRC_OPTIMAL`) and transfer write
-/// -> host read.
+/// Records the copy of a one-level color image in `TRANSFER_SRC_OPTIMAL` (see
+/// [`ColorUse::TransferSrc`]) into a host-visible buffer, rows `row_length` texels
+/// apart (0: tightly packed), and the barrier transfer write -> host read.
 ///
 /// # Safety
-/// `cmd` must be recording outside a render pass; `image` must be in the layout
-/// named by `before`, its last access; `buffer` must be large enough.
+/// `cmd` must be recording outside a render pass; `image` must have been
+/// transitioned to [`ColorUse::TransferSrc`]; `buffer` must be large enough.
 pub unsafe fn copy_color_to_host(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     image: vk::Image,
-    before: (Access, vk::ImageLayout),
     extent: vk::Extent2D,
     row_length: u32,
     buffer: vk::Buffer,
 ) {
-    let range = vk::ImageSubresourceRange {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
     let region = [vk::BufferImageCopy::default()
         .buffer_row_length(row_length)
         .image_subresource(vk::ImageSubresourceLayers {
@@ -226,83 +193,14 @@ pub unsafe fn copy_color_to_host(
         })];
     // SAFETY: guaranteed by the caller.
     unsafe {
-        barrier::image_barrier(
-            device,
-            cmd,
-            image,
-            range,
-            before.0,
-            before.1,
-            Access::TRANSFER_READ,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        );
         device.cmd_copy_image_to_buffer(
             cmd,
             image,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            ColorUse::TransferSrc.layout(),
             buffer,
             &region,
         );
         barrier::memory_barrier(device, cmd, Access::TRANSFER_WRITE, Access::HOST_READ);
-    }
-}
-
-/// Begins dynamic rendering to a color attachment (cleared to `clear`) and a depth
-/// attachment (cleared to 1, not stored), in `COLOR_ATTACHMENT_OPTIMAL` and
-/// `DEPTH_ATTACHMENT_OPTIMAL`, and sets the viewport and scissor to `extent`.
-///
-/// # Safety
-/// `cmd` must be recording outside a render pass; the views must be live
-/// attachments of `extent` in those layouts.
-pub unsafe fn begin_dynamic_rendering(
-    device: &ash::Device,
-    cmd: vk::CommandBuffer,
-    color: vk::ImageView,
-    depth: vk::ImageView,
-    extent: vk::Extent2D,
-    clear: [f32; 4],
-) {
-    let color = [vk::RenderingAttachmentInfo::default()
-        .image_view(color)
-        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .clear_value(vk::ClearValue {
-            color: vk::ClearColorValue { float32: clear },
-        })];
-    let depth = vk::RenderingAttachmentInfo::default()
-        .image_view(depth)
-        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .clear_value(vk::ClearValue {
-            depth_stencil: vk::ClearDepthStencilValue {
-                depth: 1.0,
-                stencil: 0,
-            },
-        });
-    let area = vk::Rect2D {
-        offset: vk::Offset2D::default(),
-        extent,
-    };
-    let info = vk::RenderingInfo::default()
-        .render_area(area)
-        .layer_count(1)
-        .color_attachments(&color)
-        .depth_attachment(&depth);
-    let viewport = [vk::Viewport {
-        x: 0.0,
-        y: 0.0,
-        width: extent.width as f32,
-        height: extent.height as f32,
-        min_depth: 0.0,
-        max_depth: 1.0,
-    }];
-    // SAFETY: guaranteed by the caller.
-    unsafe {
-        device.cmd_begin_rendering(cmd, &info);
-        device.cmd_set_viewport(cmd, 0, &viewport);
-        device.cmd_set_scissor(cmd, 0, &[area]);
     }
 }
 
