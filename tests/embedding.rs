@@ -21,7 +21,7 @@ use ash::vk;
 use glam::DMat4;
 use rptam::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc};
 use rptam::gpu::interface::PassInterface;
-use rptam::gpu::{barrier, target, Access, Buffer, BufferDesc, Image, ImageDesc};
+use rptam::gpu::{barrier, target, Access, Attachments, Buffer, BufferDesc, Image, ImageDesc};
 use rptam::hatch::{
     frame_params, Draw, HatchPass, HatchSettings, Renderer, ShadingPath, StyleResources,
 };
@@ -100,22 +100,52 @@ struct Graph {
 
 impl Graph {
     /// Before a pass: for each resource, order its earlier access before the pass's
-    /// first access of it (always for images whose layout changes; for buffers
-    /// when either side writes); then remember the pass's last access.
+    /// first access of it; then remember the pass's last access.
     fn before(&mut self, device: &ash::Device, cmd: vk::CommandBuffer, pass: &PassInterface) {
         let accesses: Vec<_> = pass.accesses().collect();
         for (i, a) in accesses.iter().enumerate() {
             if accesses[..i].iter().any(|b| b.resource == a.resource) {
                 continue; // the pass orders its own repeated accesses
             }
-            let prev = self.state.get(a.resource).copied();
-            if let Some(&(image, aspect)) = self.images.get(a.resource) {
+            self.order(device, cmd, a.resource, a.access, a.layout, a.writes);
+        }
+        for a in &accesses {
+            self.state.insert(
+                a.resource,
+                State {
+                    access: a.access,
+                    layout: a.layout,
+                    writes: a.writes,
+                },
+            );
+        }
+    }
+
+    /// Orders the last access of `resource` before `access` (always for images
+    /// whose layout changes; for buffers when either side writes).
+    fn order(
+        &mut self,
+        device: &ash::Device,
+        cmd: vk::CommandBuffer,
+        resource: &'static str,
+        access: Access,
+        layout: Option<vk::ImageLayout>,
+        writes: bool,
+    ) {
+        {
+            let a = State {
+                access,
+                layout,
+                writes,
+            };
+            let prev = self.state.get(resource).copied();
+            if let Some(&(image, aspect)) = self.images.get(resource) {
                 let (src, old) = prev.map_or((Access::NONE, vk::ImageLayout::UNDEFINED), |p| {
                     (p.access, p.layout.unwrap_or(vk::ImageLayout::UNDEFINED))
                 });
                 let new = a.layout.expect("images have layouts");
                 if prev.is_some_and(|p| !p.writes && !a.writes && old == new) {
-                    continue;
+                    return;
                 }
                 let range = vk::ImageSubresourceRange {
                     aspect_mask: aspect,
@@ -136,16 +166,6 @@ impl Graph {
                     self.barriers += 1;
                 }
             }
-        }
-        for a in &accesses {
-            self.state.insert(
-                a.resource,
-                State {
-                    access: a.access,
-                    layout: a.layout,
-                    writes: a.writes,
-                },
-            );
         }
     }
 }
@@ -212,6 +232,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
         })
         .collect();
     let (_, coverage) = res.coverage().unwrap();
+    let attachments = Attachments::new(&color, &depth);
     let mut graph = Graph {
         state: HashMap::new(),
         images: HashMap::from([
@@ -236,7 +257,11 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     );
     let submitter = rptam::gpu::Submitter::new(&ctx, "graph").unwrap();
     let mut record_allocations = 0;
-    assert_eq!(allocations(|| Vec::<u8>::with_capacity(8)).1, 1, "the counter counts");
+    assert_eq!(
+        allocations(|| Vec::<u8>::with_capacity(8)).1,
+        1,
+        "the counter counts"
+    );
     submitter
         .run(&ctx, |cmd| {
             for readback in &readbacks {
@@ -253,44 +278,38 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
                     r?;
                     record_allocations += n;
                     graph.before(device, cmd, HatchPass::interface(ShadingPath::Coverage));
-                    target::begin_dynamic_rendering(
-                        device,
-                        cmd,
-                        color.view,
-                        depth.view,
-                        vk::Extent2D {
-                            width: w,
-                            height: h,
-                        },
-                        [1.0; 4],
-                    );
+                    attachments.begin_rendering_in_layout(device, cmd, [1.0; 4]);
                     let io = res.hatch_io(frame.raw, draw.mesh, ShadingPath::Coverage);
                     let (r, n) = allocations(|| hatch.record(&ctx, cmd, &io));
                     r?;
                     record_allocations += n;
                     device.cmd_end_rendering(cmd);
-                    // The host's readback, from the color image's last declared
-                    // access as the graph tracked it.
-                    let last = graph.state["color"];
-                    target::copy_color_to_host(
+                    // The host's own readback: its graph orders the color image's
+                    // last declared access before the copy.
+                    let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+                    graph.order(
                         device,
                         cmd,
-                        color.raw,
-                        (last.access, last.layout.unwrap()),
-                        vk::Extent2D {
-                            width: w,
-                            height: h,
-                        },
-                        0,
-                        readback.raw,
+                        "color",
+                        Access::TRANSFER_READ,
+                        Some(src),
+                        false,
                     );
                     graph.state.insert(
                         "color",
                         State {
                             access: Access::TRANSFER_READ,
-                            layout: Some(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+                            layout: Some(src),
                             writes: false,
                         },
+                    );
+                    target::copy_color_to_host(
+                        device,
+                        cmd,
+                        color.raw,
+                        attachments.extent,
+                        0,
+                        readback.raw,
                     );
                 }
             }

@@ -163,7 +163,11 @@ impl Hatcher {
 
     fn collect_garbage(&mut self, ctx: &Context) {
         let completed = self.completed;
-        while let Some(i) = self.retired.iter().position(|(until, _)| *until <= completed) {
+        while let Some(i) = self
+            .retired
+            .iter()
+            .position(|(until, _)| *until <= completed)
+        {
             let (_, item) = self.retired.swap_remove(i);
             // SAFETY: every frame numbered below `until` has finished on the GPU,
             // and later frames do not read retired resources.
