@@ -124,6 +124,29 @@ macro_rules! shader_constants {
     };
 }
 
+macro_rules! shader_enums {
+    ($( $(#[$meta:meta])* enum $name:ident $what:literal {
+        $( $(#[$vmeta:meta])* $variant:ident = $value:literal => $text:literal ),* $(,)?
+    } )*) => {
+        /// (enum, [(variant, value)]) of every shader enum.
+        const SHADER_ENUMS: &[(&str, &[(&str, u32)])] = &[
+            $( (stringify!($name), &[ $( (stringify!($variant), $value) ),* ]) ),*
+        ];
+    };
+}
+
+/// `LodMode` -> `LOD_MODE`.
+fn screaming_snake(name: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in name.chars().enumerate() {
+        if c.is_uppercase() && i > 0 {
+            out.push('_');
+        }
+        out.push(c.to_ascii_uppercase());
+    }
+    out
+}
+
 macro_rules! gpu_structs {
     ($( $(#[$meta:meta])* struct $name:ident { $( $(#[$fmeta:meta])* $field:ident : $ty:ident ),* $(,)? } )*) => {
         const GPU_STRUCTS: &[(&str, &[(&str, &str)])] = &[
@@ -255,6 +278,16 @@ fn generated_interface() -> String {
     );
     for (name, value) in SHADER_CONSTANTS {
         let _ = writeln!(glsl, "#define {name} {value}u");
+    }
+    for (name, variants) in SHADER_ENUMS {
+        for (variant, value) in variants.iter() {
+            let _ = writeln!(
+                glsl,
+                "#define {}_{} {value}u",
+                screaming_snake(name),
+                screaming_snake(variant)
+            );
+        }
     }
     for (name, fields) in GPU_STRUCTS {
         let _ = writeln!(glsl, "\nstruct {name} {{");

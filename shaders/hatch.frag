@@ -80,7 +80,7 @@ void main() {
         if (a <= 0.0) {
             continue;  // tone range not reached: this layer costs nothing here
         }
-        float level = (frame.flags & FLAG_ANALYTIC_LOD) != 0u
+        float level = frame.lod_mode == LOD_MODE_ANALYTIC
             ? level_analytic(in_world, in_tangent_u, in_tangent_v, layer.detail_dir)
             : level_from_derivatives(duv_dx, duv_dy, layer.detail_dir);
         level = sanitize_level(level);

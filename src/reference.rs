@@ -33,6 +33,15 @@ fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// How far seed `i` of `N` is through its transition at `x` (a tone or level
+/// fraction), `[lo, hi] = [i, i + 1] / (N + 1)`: `fade_in` of hatching.glsl.
+pub fn fade_in(mode: Fade, lo: f64, hi: f64, x: f64) -> f64 {
+    match mode {
+        Fade::Sequential => smoothstep(lo, hi, x),
+        Fade::Simultaneous => x,
+    }
+}
+
 /// Ink amount from lighting, as `tone_at` in the shader.
 pub fn tone(normal: DVec3, settings: &HatchSettings) -> f64 {
     let n = if normal.length() > 1e-30 {
@@ -140,17 +149,11 @@ fn shade_layer_range(
         let surv = layer.seeds.survivor_bits(i);
         let survives = w.x.rem_euclid(2.0) as u8 == surv[0] && w.y.rem_euclid(2.0) as u8 == surv[1];
         let (lo, hi) = (i as f64 / n1, (i + 1) as f64 / n1);
-        let tone_f = match settings.tone_fade {
-            Fade::Sequential => smoothstep(lo, hi, a),
-            Fade::Simultaneous => a,
-        };
+        let tone_f = fade_in(settings.tone_fade, lo, hi, a);
         let lod_f = if survives {
             1.0
         } else {
-            match settings.lod_fade {
-                Fade::Sequential => 1.0 - smoothstep(lo, hi, m),
-                Fade::Simultaneous => 1.0 - m,
-            }
+            1.0 - fade_in(settings.lod_fade, lo, hi, m)
         };
         let f = tone_f * lod_f;
         if f <= 0.0 {
@@ -159,10 +162,13 @@ fn shade_layer_range(
         let mut size_px = DVec2::from(layer.stroke_px);
         let mut opacity = f;
         let mut lod = base_lod;
-        if settings.modulate == Modulate::Size {
-            size_px *= f;
-            opacity = 1.0;
-            lod -= f.log2();
+        match settings.modulate {
+            Modulate::Size => {
+                size_px *= f;
+                opacity = 1.0;
+                lod -= f.log2();
+            }
+            Modulate::Opacity => {}
         }
         let size = size_px * scale;
         let z = DVec2::new(co * o.x + s * o.y, -s * o.x + co * o.y) / size + 0.5;

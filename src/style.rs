@@ -135,35 +135,7 @@ named!(Preset, "style preset", {
     Sparse => "sparse",
 });
 
-/// How strokes fade in (tone) or out (level of detail).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Fade {
-    /// All strokes together: smooth, but many half-transparent strokes.
-    Simultaneous,
-    /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
-    Sequential,
-}
-
-named!(Fade, "fading", {
-    Simultaneous => "simultaneous",
-    Sequential => "sequential",
-});
-
-/// What fading modulates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Modulate {
-    /// Stroke opacity.
-    Opacity,
-    /// Stroke size.
-    Size,
-}
-
-named!(Modulate, "modulation", {
-    Opacity => "opacity",
-    Size => "size",
-});
+pub use crate::layout::{Fade, Modulate};
 
 /// Fading modes and lighting a style file may set alongside the layers. The
 /// hatching reads them through `HatchSettings::apply_look`.

@@ -35,6 +35,20 @@ float sanitize_level(float m) {
     return (m >= -frame.level_limit && m <= frame.level_limit) ? m : (m < 0.0 ? -frame.level_limit : frame.level_limit);
 }
 
+// How far seed i of N is through its transition at x in [0, 1] (a tone fraction or
+// a level fraction), with [lo, hi] = [i, i + 1] / (N + 1): the one definition of
+// the fading modes (`Fade` in src/layout/defs.rs), mirrored by `fade_in` in
+// src/reference.rs.
+float fade_in(uint mode, float lo, float hi, float x) {
+    switch (mode) {
+    case FADE_SEQUENTIAL:
+        return smoothstep(lo, hi, x);
+    case FADE_SIMULTANEOUS:
+    default:
+        return x;
+    }
+}
+
 // Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
 float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, float m, float scale, float a) {
     // One load instead of reconstructing from the bit strings: the table holds
@@ -49,8 +63,8 @@ float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, floa
     float n1 = float(s.seed_count + 1u);
     float lo = float(i) / n1;
     float hi = float(i + 1u) / n1;
-    float tone_f = (frame.flags & FLAG_SEQUENTIAL_TONE) != 0u ? smoothstep(lo, hi, a) : a;
-    float lod_f = survives ? 1.0 : ((frame.flags & FLAG_SEQUENTIAL_LOD) != 0u ? 1.0 - smoothstep(lo, hi, m) : 1.0 - m);
+    float tone_f = fade_in(frame.tone_fade, lo, hi, a);
+    float lod_f = survives ? 1.0 : 1.0 - fade_in(frame.lod_fade, lo, hi, m);
     float f = tone_f * lod_f;
     if (f <= 0.0) {
         return c;
@@ -58,7 +72,7 @@ float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, floa
     vec2 size_px = layer.stroke_px;
     float opacity = f;
     float lod = layer.stroke_lod;
-    if ((frame.flags & FLAG_MODULATE_SIZE) != 0u) {
+    if (frame.modulate == MODULATE_SIZE) {
         size_px *= f;
         opacity = 1.0;
         lod -= log2(f);

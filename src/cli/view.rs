@@ -13,7 +13,7 @@ use clap::Args;
 use glam::DMat4;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, ContextDesc, GpuTimer, Swapchain};
-use rptam::hatch::{Draw, Fade, HatchSettings, Hatcher, HatcherDesc, Modulate, ShadingPath};
+use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
 use rptam::scene::{Scene, SceneSource};
@@ -285,13 +285,10 @@ impl Viewer {
 
     fn key(&mut self, key: &Key) -> anyhow::Result<()> {
         let c = &mut self.controls;
-        let flip = |f: Fade| {
-            if f == Fade::Simultaneous {
-                Fade::Sequential
-            } else {
-                Fade::Simultaneous
-            }
-        };
+        fn next<T: Named + PartialEq>(v: T) -> T {
+            let i = T::ALL.iter().position(|&x| x == v).unwrap_or(0);
+            T::ALL[(i + 1) % T::ALL.len()]
+        }
         match key {
             Key::Character(ch) => match ch.as_str() {
                 "1" | "2" | "3" => {
@@ -307,15 +304,9 @@ impl Viewer {
                         .map_or(0, |i| (i + 1) % SEED_CHOICES.len());
                     c.seeds = SEED_CHOICES[i];
                 }
-                "t" | "T" => c.settings.tone_fade = flip(c.settings.tone_fade),
-                "d" | "D" => c.settings.lod_fade = flip(c.settings.lod_fade),
-                "m" | "M" => {
-                    c.settings.modulate = if c.settings.modulate == Modulate::Opacity {
-                        Modulate::Size
-                    } else {
-                        Modulate::Opacity
-                    }
-                }
+                "t" | "T" => c.settings.tone_fade = next(c.settings.tone_fade),
+                "d" | "D" => c.settings.lod_fade = next(c.settings.lod_fade),
+                "m" | "M" => c.settings.modulate = next(c.settings.modulate),
                 "b" | "B" => {
                     c.settings.path = if c.settings.path == ShadingPath::Coverage {
                         ShadingPath::BruteForce

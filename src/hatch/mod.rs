@@ -20,9 +20,10 @@ use glam::DMat4;
 
 use crate::camera::Camera;
 use crate::coverage::CoverageDesc;
-use crate::layout::{self, HatchFrame, HatchLayer};
+use crate::layout::{HatchFrame, HatchLayer};
 use crate::names::named;
 use crate::stroke::StrokeTexture;
+pub use crate::layout::LodMode;
 pub use crate::style::{Fade, Modulate};
 use crate::style::{Style, StyleLook};
 
@@ -38,20 +39,6 @@ pub enum ShadingPath {
 named!(ShadingPath, "shading path", {
     BruteForce => "brute-force",
     Coverage => "coverage",
-});
-
-/// How the per-pixel level of detail is found.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-pub enum LodMode {
-    /// From screen-space derivatives of UV (works on any mesh).
-    Derivatives,
-    /// From the tangent frame and the projection, exact at each pixel.
-    Analytic,
-}
-
-named!(LodMode, "level-of-detail mode", {
-    Derivatives => "derivatives",
-    Analytic => "analytic",
 });
 
 /// Everything about a frame that is not the style or the camera.
@@ -112,24 +99,6 @@ impl HatchSettings {
         }
     }
 
-    /// The `FLAG_*` bits.
-    pub fn flags(&self) -> u32 {
-        let mut flags = 0;
-        if self.lod == LodMode::Analytic {
-            flags |= layout::FLAG_ANALYTIC_LOD;
-        }
-        if self.tone_fade == Fade::Sequential {
-            flags |= layout::FLAG_SEQUENTIAL_TONE;
-        }
-        if self.lod_fade == Fade::Sequential {
-            flags |= layout::FLAG_SEQUENTIAL_LOD;
-        }
-        if self.modulate == Modulate::Size {
-            flags |= layout::FLAG_MODULATE_SIZE;
-        }
-        flags
-    }
-
     /// The light direction, normalised (falls back to +z for a zero vector).
     pub fn light(&self) -> [f64; 3] {
         let [x, y, z] = self.light_dir;
@@ -174,11 +143,15 @@ pub fn frame_params(
         viewport: [camera.width as f32, camera.height as f32],
         density: style.density as f32,
         layer_count: style.layers.len() as u32,
-        flags: settings.flags(),
+        lod_mode: settings.lod.shader_value(),
         coverage_resolution: settings.coverage.resolution,
         coverage_list_words: settings.coverage.list_words,
         level_limit: settings.level_limit as f32,
         uv_origin: [hi[0], hi[1], lo[0], lo[1]],
+        tone_fade: settings.tone_fade.shader_value(),
+        lod_fade: settings.lod_fade.shader_value(),
+        modulate: settings.modulate.shader_value(),
+        _pad0: 0,
     }
 }
 

@@ -8,6 +8,10 @@
 // GLSL (`uint`, `float`, `vec2`, `vec4`, `uvec4`, `mat4`); std430 rules apply and
 // every field must sit at an offset that is a multiple of its std430 alignment,
 // which the library checks at compile time, so both sides see the same bytes.
+// `shader_enums!` defines the modes the shaders switch on: each becomes a Rust
+// enum (with its names for style files and the command line) and GLSL constants
+// `ENUM_VARIANT` (`FADE_SEQUENTIAL`); a new mode is a new variant here, a case in
+// the shader and in the CPU reference, and a line in the docs.
 // Each macro is invoked once: add new items to the existing blocks.
 
 shader_constants! {
@@ -58,16 +62,6 @@ shader_constants! {
     /// Most hatching layers a style may have.
     MAX_LAYERS = 8;
 
-    /// `HatchFrame.flags`: level of detail from the tangent frame and the projection
-    /// (else from screen-space derivatives of UV).
-    FLAG_ANALYTIC_LOD = 1;
-    /// `HatchFrame.flags`: sequential fading over tone (else simultaneous).
-    FLAG_SEQUENTIAL_TONE = 2;
-    /// `HatchFrame.flags`: sequential fading over level of detail (else simultaneous).
-    FLAG_SEQUENTIAL_LOD = 4;
-    /// `HatchFrame.flags`: fading modulates stroke size (else opacity).
-    FLAG_MODULATE_SIZE = 8;
-
     /// Vertex attribute location of `Vertex::position`.
     VERTEX_POSITION_LOCATION = 0;
     /// Vertex attribute location of `Vertex::normal`.
@@ -78,6 +72,32 @@ shader_constants! {
     VERTEX_TANGENT_U_LOCATION = 3;
     /// Vertex attribute location of `Vertex::tangent_v` (dP/dv).
     VERTEX_TANGENT_V_LOCATION = 4;
+}
+
+shader_enums! {
+    /// How the per-pixel level of detail is found.
+    enum LodMode "level-of-detail mode" {
+        /// From screen-space derivatives of UV (works on any mesh).
+        Derivatives = 0 => "derivatives",
+        /// From the tangent frame and the projection, exact at each pixel.
+        Analytic = 1 => "analytic",
+    }
+
+    /// How strokes fade in (over tone) or out (over level of detail).
+    enum Fade "fading" {
+        /// All strokes together: smooth, but many half-transparent strokes.
+        Simultaneous = 0 => "simultaneous",
+        /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
+        Sequential = 1 => "sequential",
+    }
+
+    /// What fading modulates.
+    enum Modulate "modulation" {
+        /// Stroke opacity.
+        Opacity = 0 => "opacity",
+        /// Stroke size.
+        Size = 1 => "size",
+    }
 }
 
 gpu_structs! {
@@ -97,8 +117,8 @@ gpu_structs! {
         density: float,
         /// Number of layers in `HatchLayer` (and the coverage tables).
         layer_count: uint,
-        /// `FLAG_*` bits.
-        flags: uint,
+        /// [`LodMode`] (`LOD_MODE_*` in GLSL).
+        lod_mode: uint,
         /// Coverage resolution (texels per side).
         coverage_resolution: uint,
         /// Coverage list words per texel.
@@ -108,8 +128,15 @@ gpu_structs! {
         /// UV origin added to the mesh's UVs, as a double-float: (hi.x, hi.y, lo.x,
         /// lo.y). Meshes may carry UVs relative to a point near the camera so that
         /// deep zooms keep their precision; the origin is added back in seed space,
-        /// exactly (see hatch_fragment.glsl).
+        /// exactly (see shaders/hatch.frag).
         uv_origin: vec4,
+        /// [`Fade`] over tone (`FADE_*` in GLSL).
+        tone_fade: uint,
+        /// [`Fade`] over level of detail.
+        lod_fade: uint,
+        /// [`Modulate`] (`MODULATE_*` in GLSL).
+        modulate: uint,
+        _pad0: uint,
     }
 
     /// Per-layer parameters of the hatching pass.

@@ -71,6 +71,30 @@ macro_rules! gpu_structs {
     };
 }
 
+macro_rules! shader_enums {
+    ($( $(#[$meta:meta])* enum $name:ident $what:literal {
+        $( $(#[$vmeta:meta])* $variant:ident = $value:literal => $text:literal ),* $(,)?
+    } )*) => {
+        $(
+            $(#[$meta])*
+            #[repr(u32)]
+            #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+            pub enum $name {
+                $( $(#[$vmeta])* #[serde(rename = $text)] $variant = $value ),*
+            }
+
+            impl $name {
+                /// The value the shaders compare against.
+                pub const fn shader_value(self) -> u32 {
+                    self as u32
+                }
+            }
+
+            crate::names::named!($name, $what, { $( $variant => $text ),* });
+        )*
+    };
+}
+
 include!("defs.rs");
 
 /// Every pass's declaration ([`crate::gpu::interface::PassInterface`]), from
