@@ -20,10 +20,10 @@ use glam::DMat4;
 
 use crate::camera::Camera;
 use crate::coverage::CoverageDesc;
+pub use crate::layout::LodMode;
 use crate::layout::{HatchFrame, HatchLayer};
 use crate::names::named;
 use crate::stroke::StrokeTexture;
-pub use crate::layout::LodMode;
 pub use crate::style::{Fade, Modulate};
 use crate::style::{Style, StyleLook};
 
