@@ -54,6 +54,7 @@
 #![warn(missing_docs)]
 
 pub mod baseline;
+pub mod bvh;
 pub mod camera;
 pub mod coverage;
 pub mod error;

@@ -1,21 +1,29 @@
-//! The CPU f64 reference of the hatching pass on the analytic plane.
+//! The CPU f64 references of the hatching pass: the analytic plane
+//! ([`render_plane`]) and any triangle mesh ([`ReferenceMesh`]).
 //!
-//! Each pixel's UV comes from the exact ray-plane intersection, its level of detail
-//! from the exact projection of the tangent frame (the GPU's analytic mode, in f64),
-//! and the shading repeats `shaders/include/hatching.glsl` step by step, including
-//! the bilinear lookup of the (f16-quantized) stroke texture at the same mip level.
+//! Both find each pixel's surface point exactly and shade it here with
+//! [`shade_point`], which repeats `shaders/include/hatching.glsl` step by step,
+//! including the bilinear lookup of the (f16-quantized) stroke texture at the same
+//! mip level.
+
+mod edges;
+mod mesh;
+mod plane;
+
+pub use mesh::ReferenceMesh;
+pub use plane::render_plane;
 
 use glam::{DVec2, DVec3, DVec4};
 
 use crate::camera::Camera;
 use crate::hatch::{Fade, HatchSettings, Modulate};
-use crate::plane::PlaneView;
 use crate::stroke::StrokeTexture;
 use crate::style::{LayerStyle, Style};
 
-/// A reference image: intensity in [0, 1] per pixel, and which pixels are
-/// decidable (not within a pixel of the plane's edge, where rasterization rules
-/// decide coverage).
+/// A reference image: intensity in [0, 1] per pixel, which pixels show the surface,
+/// and which pixels are decidable: not within a pixel of an edge where
+/// rasterization rules decide what the pixel shows (the plane's border; a mesh's
+/// silhouettes and UV seams).
 #[derive(Clone, Debug)]
 pub struct ReferenceImage {
     /// Width in pixels.
@@ -24,8 +32,12 @@ pub struct ReferenceImage {
     pub height: u32,
     /// Intensity per pixel, row-major, row 0 at the top.
     pub value: Vec<f64>,
-    /// False where the pixel straddles the plane's edge.
+    /// False where the comparison leaves the pixel out: it straddles the plane's
+    /// edge; for meshes also background pixels and those within a pixel of a
+    /// silhouette or a UV seam.
     pub decidable: Vec<bool>,
+    /// True where the ray through the pixel centre meets the surface.
+    pub covered: Vec<bool>,
 }
 
 fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
@@ -85,6 +97,42 @@ pub fn level_analytic(
     } else {
         m.clamp(-limit, limit)
     }
+}
+
+/// Nesting level M along `h` from the UV derivatives over a pixel quad (the
+/// shader's `level_from_derivatives`), clamped like `sanitize_level`.
+pub fn level_from_derivatives(
+    duv_dx: DVec2,
+    duv_dy: DVec2,
+    h: DVec2,
+    density: f64,
+    limit: f64,
+) -> f64 {
+    const TINY: f64 = 1e-30;
+    let cross2 = |a: DVec2, b: DVec2| a.x * b.y - a.y * b.x;
+    let det = cross2(duv_dx, duv_dy).abs();
+    let len = DVec2::new(cross2(h, duv_dy), cross2(duv_dx, h)).length();
+    let m = det.max(TINY).log2() - len.max(TINY).log2() - density.log2();
+    if m.is_nan() {
+        limit
+    } else {
+        m.clamp(-limit, limit)
+    }
+}
+
+/// Where a pixel's level of detail comes from: the GPU's two [`crate::hatch::LodMode`]s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Footprint {
+    /// From the point's tangent frame and the projection ([`level_analytic`]).
+    Analytic,
+    /// From the UV derivatives the GPU takes over the pixel's 2x2 quad
+    /// (`dFdxFine`, `dFdyFine`; [`level_from_derivatives`]).
+    Derivatives {
+        /// UV change from one pixel to the next along x.
+        duv_dx: DVec2,
+        /// UV change from one pixel to the next along y.
+        duv_dy: DVec2,
+    },
 }
 
 /// The ink of one layer at a seed-space position: the shader's `shade_layer` with
@@ -185,6 +233,19 @@ pub fn shade_point(
     camera: &Camera,
     point: &SurfacePoint,
 ) -> f64 {
+    shade_point_with(style, strokes, settings, camera, point, Footprint::Analytic)
+}
+
+/// Shades one surface point with the level of detail from `footprint` (the
+/// fragment shader's `main`).
+pub fn shade_point_with(
+    style: &Style,
+    strokes: &[StrokeTexture],
+    settings: &HatchSettings,
+    camera: &Camera,
+    point: &SurfacePoint,
+    footprint: Footprint,
+) -> f64 {
     let t = tone(point.normal, settings);
     if t <= 0.0 {
         return 1.0;
@@ -198,7 +259,13 @@ pub fn shade_point(
         }
         let (s, co) = layer.angle_deg.to_radians().sin_cos();
         let h = DVec2::new(-s, co);
-        let level = level_analytic(camera, point, h, style.density, settings.level_limit);
+        let (density, limit) = (style.density, settings.level_limit);
+        let level = match footprint {
+            Footprint::Analytic => level_analytic(camera, point, h, density, limit),
+            Footprint::Derivatives { duv_dx, duv_dy } => {
+                level_from_derivatives(duv_dx, duv_dy, h, density, limit)
+            }
+        };
         let n = level.floor();
         let m = level - n;
         let mut xs = point.uv * 2f64.powi(-(n as i32));
@@ -208,59 +275,17 @@ pub fn shade_point(
     c
 }
 
-/// Renders the plane scene in f64.
-pub fn render_plane(
-    view: &PlaneView,
-    style: &Style,
-    strokes: &[StrokeTexture],
-    settings: &HatchSettings,
-    width: u32,
-    height: u32,
-) -> ReferenceImage {
-    let camera = view.camera(width, height);
-    let rays = camera.rays();
-    let t = 1.0 / view.uv_scale;
-    let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
-    let mut value = Vec::with_capacity((width * height) as usize);
-    let mut decidable = Vec::with_capacity((width * height) as usize);
-    for y in 0..height {
-        for x in 0..width {
-            let (fx, fy) = (f64::from(x), f64::from(y));
-            let centre = view.hit(&rays, fx, fy);
-            let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
-            decidable.push(
-                corners.iter().all(|(dx, dy)| {
-                    view.hit(&rays, fx + dx, fy + dy).is_some() == centre.is_some()
-                }),
-            );
-            value.push(match centre {
-                None => 1.0,
-                Some(p) => {
-                    let point = SurfacePoint {
-                        world: p,
-                        normal: DVec3::Z,
-                        uv: view.uv_at(DVec2::new(p.x, p.y)),
-                        tangent_u: tu,
-                        tangent_v: tv,
-                    };
-                    shade_point(style, strokes, settings, &camera, &point)
-                }
-            });
-        }
-    }
-    ReferenceImage {
-        width,
-        height,
-        value,
-        decidable,
-    }
-}
-
 /// How a GPU image compares with a reference, over the decidable pixels.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Comparison {
     /// Pixels compared.
     pub pixels: usize,
+    /// Pixels whose centre shows the surface.
+    pub covered: usize,
+    /// Covered pixels left out (within a pixel of an edge, silhouette or UV seam).
+    pub excluded: usize,
+    /// `excluded / covered`.
+    pub excluded_fraction: f64,
     /// Fraction within 2/255.
     pub within_2: f64,
     /// Mean absolute error in units of 1/255.
@@ -273,8 +298,11 @@ pub struct Comparison {
 pub fn compare(gpu: &image::RgbaImage, reference: &ReferenceImage) -> Comparison {
     let mut n = 0usize;
     let (mut within, mut sum, mut max) = (0usize, 0.0f64, 0.0f64);
+    let (mut covered, mut excluded) = (0usize, 0usize);
     for (i, p) in gpu.pixels().enumerate() {
+        covered += usize::from(reference.covered[i]);
         if !reference.decidable[i] {
+            excluded += usize::from(reference.covered[i]);
             continue;
         }
         let err = (f64::from(p.0[0]) - reference.value[i] * 255.0).abs();
@@ -286,6 +314,9 @@ pub fn compare(gpu: &image::RgbaImage, reference: &ReferenceImage) -> Comparison
     let n_f = n.max(1) as f64;
     Comparison {
         pixels: n,
+        covered,
+        excluded,
+        excluded_fraction: excluded as f64 / covered.max(1) as f64,
         within_2: within as f64 / n_f,
         mean_abs: sum / n_f,
         max_abs: max,

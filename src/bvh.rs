@@ -1,0 +1,442 @@
+//! A bounding volume hierarchy over triangles in f64, for the CPU references: a
+//! binned surface-area-heuristic build and an iterative nearest-hit traversal with
+//! Möller–Trumbore ray/triangle intersection.
+
+use glam::DVec3;
+
+/// A triangle `a, a + e1, a + e2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Triangle {
+    /// First corner.
+    pub a: DVec3,
+    /// Second corner minus the first.
+    pub e1: DVec3,
+    /// Third corner minus the first.
+    pub e2: DVec3,
+}
+
+/// Where a line meets a triangle's plane: the line parameter and the barycentric
+/// coordinates of the point, `p = (1 - u - v) a + u b + v c`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneHit {
+    /// Line parameter: `p = origin + t dir`.
+    pub t: f64,
+    /// Weight of the second corner.
+    pub u: f64,
+    /// Weight of the third corner.
+    pub v: f64,
+}
+
+/// The nearest triangle along a ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Index of the triangle in the list the hierarchy was built from.
+    pub triangle: u32,
+    /// Where the ray meets it.
+    pub at: PlaneHit,
+}
+
+impl Triangle {
+    /// The triangle with corners `a`, `b`, `c`.
+    pub fn new(a: DVec3, b: DVec3, c: DVec3) -> Self {
+        Self {
+            a,
+            e1: b - a,
+            e2: c - a,
+        }
+    }
+
+    /// Where the line `origin + t dir` (any `t`) meets the triangle's plane, inside
+    /// the triangle or not (Möller–Trumbore without the range tests); `None` for a
+    /// line parallel to the plane or a degenerate triangle.
+    pub fn line_hit(&self, origin: DVec3, dir: DVec3) -> Option<PlaneHit> {
+        let q = dir.cross(self.e2);
+        let det = self.e1.dot(q);
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let s = origin - self.a;
+        let r = s.cross(self.e1);
+        let hit = PlaneHit {
+            t: self.e2.dot(r) * inv,
+            u: s.dot(q) * inv,
+            v: dir.dot(r) * inv,
+        };
+        (hit.t.is_finite() && hit.u.is_finite() && hit.v.is_finite()).then_some(hit)
+    }
+
+    /// Where the ray meets the triangle (edges included) with `0 <= t < t_max`.
+    pub fn ray_hit(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<PlaneHit> {
+        self.line_hit(origin, dir)
+            .filter(|h| h.u >= 0.0 && h.v >= 0.0 && h.u + h.v <= 1.0 && h.t >= 0.0 && h.t < t_max)
+    }
+
+    fn bounds(&self) -> Aabb {
+        let (b, c) = (self.a + self.e1, self.a + self.e2);
+        Aabb {
+            lo: self.a.min(b).min(c),
+            hi: self.a.max(b).max(c),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Aabb {
+    lo: DVec3,
+    hi: DVec3,
+}
+
+impl Aabb {
+    const EMPTY: Self = Self {
+        lo: DVec3::INFINITY,
+        hi: DVec3::NEG_INFINITY,
+    };
+
+    fn grow(&mut self, other: &Aabb) {
+        self.lo = self.lo.min(other.lo);
+        self.hi = self.hi.max(other.hi);
+    }
+
+    fn grow_point(&mut self, p: DVec3) {
+        self.lo = self.lo.min(p);
+        self.hi = self.hi.max(p);
+    }
+
+    fn half_area(&self) -> f64 {
+        let d = (self.hi - self.lo).max(DVec3::ZERO);
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+
+    /// Entry distance of the ray into the box, if it enters before `t_max`.
+    /// An axis where the origin lies on a face of a box the ray runs parallel to
+    /// gives NaN, which `min`/`max` ignore: the test is inclusive there.
+    fn entry(&self, origin: DVec3, inv_dir: DVec3, t_max: f64) -> Option<f64> {
+        let t1 = (self.lo - origin) * inv_dir;
+        let t2 = (self.hi - origin) * inv_dir;
+        let near = t1.min(t2);
+        let far = t1.max(t2);
+        let t0 = near.x.max(near.y).max(near.z).max(0.0);
+        let t1 = far.x.min(far.y).min(far.z).min(t_max);
+        (t0 <= t1).then_some(t0)
+    }
+}
+
+/// A node: a leaf (`count > 0`) holds `order[first..first + count]`; an interior
+/// node (`count == 0`) has its children at `first` and `first + 1`.
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    bounds: Aabb,
+    first: u32,
+    count: u32,
+}
+
+/// Triangles per leaf below which a node is not split.
+const LEAF_SIZE: usize = 2;
+/// Triangles per leaf above which a node is always split.
+const MAX_LEAF: usize = 8;
+/// Bins of the SAH split search, per axis.
+const BINS: usize = 12;
+/// Cost of visiting a node relative to one triangle test.
+const TRAVERSAL_COST: f64 = 1.0;
+
+/// A bounding volume hierarchy over a triangle list.
+#[derive(Clone, Debug)]
+pub struct Bvh {
+    triangles: Vec<Triangle>,
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+}
+
+impl Bvh {
+    /// Builds the hierarchy over `triangles` (binned SAH; the triangles keep their
+    /// indices in [`Hit::triangle`]).
+    pub fn new(triangles: Vec<Triangle>) -> Self {
+        let bounds: Vec<Aabb> = triangles.iter().map(Triangle::bounds).collect();
+        let centres: Vec<DVec3> = bounds.iter().map(|b| (b.lo + b.hi) * 0.5).collect();
+        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
+        let mut nodes = vec![Node {
+            bounds: Aabb::EMPTY,
+            first: 0,
+            count: 0,
+        }];
+        // (node, start, end) ranges of `order` still to place.
+        let mut pending = vec![(0usize, 0usize, order.len())];
+        while let Some((node, start, end)) = pending.pop() {
+            let mut node_bounds = Aabb::EMPTY;
+            let mut centre_bounds = Aabb::EMPTY;
+            for &i in &order[start..end] {
+                node_bounds.grow(&bounds[i as usize]);
+                centre_bounds.grow_point(centres[i as usize]);
+            }
+            nodes[node].bounds = pad(node_bounds);
+            let count = end - start;
+            let split = (count > LEAF_SIZE)
+                .then(|| {
+                    best_split(
+                        &order[start..end],
+                        &bounds,
+                        &centres,
+                        &node_bounds,
+                        &centre_bounds,
+                    )
+                })
+                .flatten();
+            let mid = match split {
+                // Large nodes are split even where the SAH prefers a leaf, so that
+                // traversal stays bounded.
+                Some(s) if s.cost < count as f64 || count > MAX_LEAF => {
+                    start
+                        + partition(&mut order[start..end], |i| {
+                            bin_of(centres[i as usize][s.axis], &centre_bounds, s.axis) < s.bin
+                        })
+                }
+                // All centres coincide: halve the list.
+                None if count > MAX_LEAF => start + count / 2,
+                _ => {
+                    nodes[node].first = start as u32;
+                    nodes[node].count = count as u32;
+                    continue;
+                }
+            };
+            let left = nodes.len();
+            nodes[node].first = left as u32;
+            nodes.extend([nodes[node]; 2]);
+            pending.push((left, start, mid));
+            pending.push((left + 1, mid, end));
+        }
+        Self {
+            triangles,
+            nodes,
+            order,
+        }
+    }
+
+    /// The triangles, in the order given to [`Bvh::new`].
+    pub fn triangles(&self) -> &[Triangle] {
+        &self.triangles
+    }
+
+    /// The nearest triangle along the ray `origin + t dir` with `0 <= t < t_max`
+    /// (ties: whichever the traversal meets first).
+    pub fn nearest(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {
+        if self.triangles.is_empty() {
+            return None;
+        }
+        let inv_dir = dir.recip();
+        let mut best: Option<Hit> = None;
+        let mut t_best = t_max;
+        // (node, entry distance) still to visit, the nearest on top.
+        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
+        if let Some(t) = self.nodes[0].bounds.entry(origin, inv_dir, t_best) {
+            stack.push((0, t));
+        }
+        while let Some((n, t_entry)) = stack.pop() {
+            if t_entry > t_best {
+                continue; // passed by a nearer hit since it was pushed
+            }
+            let node = &self.nodes[n as usize];
+            if node.count > 0 {
+                let leaf = &self.order[node.first as usize..(node.first + node.count) as usize];
+                for &i in leaf {
+                    if let Some(at) = self.triangles[i as usize].ray_hit(origin, dir, t_best) {
+                        t_best = at.t;
+                        best = Some(Hit { triangle: i, at });
+                    }
+                }
+                continue;
+            }
+            let (a, b) = (node.first, node.first + 1);
+            let ta = self.nodes[a as usize].bounds.entry(origin, inv_dir, t_best);
+            let tb = self.nodes[b as usize].bounds.entry(origin, inv_dir, t_best);
+            // Push the farther child first so that the nearer one is visited next.
+            match (ta, tb) {
+                (Some(ta), Some(tb)) if ta <= tb => stack.extend([(b, tb), (a, ta)]),
+                (Some(ta), Some(tb)) => stack.extend([(a, ta), (b, tb)]),
+                (Some(ta), None) => stack.push((a, ta)),
+                (None, Some(tb)) => stack.push((b, tb)),
+                (None, None) => {}
+            }
+        }
+        best
+    }
+}
+
+/// Grows a box by a little more than the rounding of its corners, so that the slab
+/// test never rejects a ray that hits a triangle lying in one of its faces.
+fn pad(b: Aabb) -> Aabb {
+    let eps = (b.hi - b.lo).max(b.lo.abs()).max(b.hi.abs()) * 1e-12;
+    Aabb {
+        lo: b.lo - eps,
+        hi: b.hi + eps,
+    }
+}
+
+struct Split {
+    axis: usize,
+    /// Triangles whose centre falls in a bin below this go left.
+    bin: usize,
+    /// SAH cost in units of triangle tests.
+    cost: f64,
+}
+
+fn bin_of(c: f64, centre_bounds: &Aabb, axis: usize) -> usize {
+    let (lo, hi) = (centre_bounds.lo[axis], centre_bounds.hi[axis]);
+    let b = ((c - lo) / (hi - lo) * BINS as f64) as usize;
+    b.min(BINS - 1)
+}
+
+/// The cheapest binned SAH split of `items`, if their centres are spread at all.
+fn best_split(
+    items: &[u32],
+    bounds: &[Aabb],
+    centres: &[DVec3],
+    parent: &Aabb,
+    centre_bounds: &Aabb,
+) -> Option<Split> {
+    let parent_area = parent.half_area().max(f64::MIN_POSITIVE);
+    let mut best: Option<Split> = None;
+    for axis in [0, 1, 2] {
+        if centre_bounds.hi[axis] <= centre_bounds.lo[axis] {
+            continue;
+        }
+        let mut bins = [(Aabb::EMPTY, 0usize); BINS];
+        for &i in items {
+            let b = bin_of(centres[i as usize][axis], centre_bounds, axis);
+            bins[b].0.grow(&bounds[i as usize]);
+            bins[b].1 += 1;
+        }
+        // Sweep from the right: area and count of bins k..BINS.
+        let mut right = [(0.0, 0usize); BINS];
+        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+        for k in (1..BINS).rev() {
+            acc.grow(&bins[k].0);
+            n += bins[k].1;
+            right[k] = (acc.half_area(), n);
+        }
+        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+        for k in 1..BINS {
+            acc.grow(&bins[k - 1].0);
+            n += bins[k - 1].1;
+            let (right_area, right_n) = right[k];
+            if n == 0 || right_n == 0 {
+                continue;
+            }
+            let cost = TRAVERSAL_COST
+                + (acc.half_area() * n as f64 + right_area * right_n as f64) / parent_area;
+            if best.as_ref().is_none_or(|s| cost < s.cost) {
+                best = Some(Split { axis, bin: k, cost });
+            }
+        }
+    }
+    best
+}
+
+/// Moves the items for which `left` holds to the front; returns how many there are.
+fn partition(items: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+    let mut m = 0;
+    for k in 0..items.len() {
+        if left(items[k]) {
+            items.swap(k, m);
+            m += 1;
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift64*), uniform in [0, 1).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        fn vec(&mut self, scale: f64) -> DVec3 {
+            DVec3::new(self.next(), self.next(), self.next()) * 2.0 * scale - scale
+        }
+    }
+
+    /// The nearest hit by testing every triangle.
+    fn nearest_brute_force(bvh: &Bvh, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
+        let mut t_best = t_max;
+        for (i, tri) in bvh.triangles().iter().enumerate() {
+            if let Some(at) = tri.ray_hit(origin, dir, t_best) {
+                t_best = at.t;
+                best = Some(Hit {
+                    triangle: i as u32,
+                    at,
+                });
+            }
+        }
+        best
+    }
+
+    /// The hierarchy finds the same nearest hit as testing every triangle: random
+    /// triangles of mixed sizes (some sharing edges, some degenerate), random rays.
+    #[test]
+    fn nearest_hit_equals_brute_force() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut triangles = Vec::new();
+        for k in 0..600 {
+            let centre = rng.vec(10.0);
+            let size = if k % 3 == 0 { 3.0 } else { 0.4 };
+            let (a, b, c) = (
+                centre + rng.vec(size),
+                centre + rng.vec(size),
+                centre + rng.vec(size),
+            );
+            triangles.push(Triangle::new(a, b, c));
+            if k % 7 == 0 {
+                // A neighbour across the edge b-c, and a degenerate sliver.
+                triangles.push(Triangle::new(c, b, b + c - a));
+                triangles.push(Triangle::new(a, b, (a + b) * 0.5));
+            }
+        }
+        let bvh = Bvh::new(triangles);
+        assert!(bvh.nodes.len() > 100, "the hierarchy is split");
+        let mut hits = 0;
+        for k in 0..4000 {
+            let origin = rng.vec(15.0);
+            // Aim half the rays at triangle corners, so many meet edges and vertices.
+            let dir = if k % 2 == 0 {
+                let t = &bvh.triangles()[k % bvh.triangles().len()];
+                (t.a + t.e1 * 0.5 - origin).normalize()
+            } else {
+                rng.vec(1.0).normalize()
+            };
+            let t_max = if k % 5 == 0 { 8.0 } else { f64::INFINITY };
+            let fast = bvh.nearest(origin, dir, t_max);
+            let slow = nearest_brute_force(&bvh, origin, dir, t_max);
+            assert_eq!(
+                fast.map(|h| h.at.t),
+                slow.map(|h| h.at.t),
+                "ray {k}: {fast:?} vs {slow:?}"
+            );
+            hits += usize::from(fast.is_some());
+        }
+        assert!(hits > 1500, "most rays hit something ({hits} of 4000)");
+    }
+
+    #[test]
+    fn line_hit_gives_barycentrics_outside_the_triangle() {
+        let t = Triangle::new(DVec3::ZERO, DVec3::X, DVec3::Y);
+        let h = t.line_hit(DVec3::new(2.0, 3.0, 5.0), DVec3::NEG_Z).unwrap();
+        assert_eq!((h.t, h.u, h.v), (5.0, 2.0, 3.0));
+        assert!(t
+            .ray_hit(DVec3::new(2.0, 3.0, 5.0), DVec3::NEG_Z, 10.0)
+            .is_none());
+        assert!(t.line_hit(DVec3::Z, DVec3::X).is_none(), "parallel");
+        assert!(Bvh::new(Vec::new())
+            .nearest(DVec3::ZERO, DVec3::X, 1.0)
+            .is_none());
+    }
+}

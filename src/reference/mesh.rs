@@ -1,0 +1,251 @@
+//! The f64 reference of any triangle mesh.
+//!
+//! The ray through each pixel centre finds the nearest triangle in a [`Bvh`] over
+//! the world-space triangles; the vertex shader's outputs (world position,
+//! cofactor-transformed normal, UV, model-transformed tangents) are interpolated
+//! with the barycentric coordinates of the 3D hit point, which is what the GPU's
+//! perspective-correct interpolation computes; the point is shaded by
+//! [`shade_point_with`] with the level of detail of `settings.lod`:
+//!
+//! - analytic: from the interpolated tangent frame, as the GPU;
+//! - derivatives: the GPU differentiates UV over 2x2 pixel quads (`dFdxFine`,
+//!   `dFdyFine`), evaluating the quad's pixels on the plane of the triangle being
+//!   drawn even where they lie outside it; the reference does the same, with the
+//!   rays through the quad's pixel centres and that triangle's plane.
+//!
+//! Pixels are left out of the comparison (not decidable) where the background
+//! shows, and where the pixel's square reaches across a silhouette or a UV seam:
+//! there the rasterization rules, not the shading, decide what the pixel shows. A
+//! pixel is left out when
+//!
+//! - a ray through one of its four corners meets nothing (a silhouette against the
+//!   background) or a triangle of another chart than the centre's (a seam between
+//!   charts, such as the teapot's patch borders, an occlusion by another part, or
+//!   where two parts intersect), or
+//! - a seam, an open boundary or a contour edge of the view (where the surface folds
+//!   over, so occludes itself) crosses its square where that edge is in sight
+//!   (seams inside one chart, such as where a torus's UVs wrap, and occlusions
+//!   within a chart); see [`super::edges`].
+
+use glam::{DMat3, DMat4, DVec2, DVec3};
+
+use super::edges::Topology;
+use super::{shade_point_with, Footprint, ReferenceImage, SurfacePoint};
+use crate::bvh::{Bvh, Hit, PlaneHit, Triangle};
+use crate::camera::{Camera, PixelRays};
+use crate::error::{Error, Result};
+use crate::hatch::{HatchSettings, LodMode};
+use crate::mesh::Mesh;
+use crate::stroke::StrokeTexture;
+use crate::style::Style;
+
+/// A triangle mesh prepared for the f64 reference: its world-space triangles in a
+/// bounding volume hierarchy and, per vertex, the vertex shader's outputs in f64.
+#[derive(Clone, Debug)]
+pub struct ReferenceMesh {
+    bvh: Bvh,
+    vertices: Vec<SurfacePoint>,
+    triangles: Vec<[u32; 3]>,
+    topology: Topology,
+}
+
+impl ReferenceMesh {
+    /// Prepares `mesh` drawn with the `model` matrix (the [`crate::hatch::Draw`]'s).
+    /// Fails if the index count is not a multiple of three or an index is out of
+    /// range.
+    pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
+        if mesh.indices.len() % 3 != 0 {
+            return Err(Error::invalid(
+                "mesh",
+                format!("{} indices: not a multiple of 3", mesh.indices.len()),
+            ));
+        }
+        if let Some(i) = mesh
+            .indices
+            .iter()
+            .find(|&&i| i as usize >= mesh.vertices.len())
+        {
+            return Err(Error::invalid(
+                "mesh",
+                format!("index {i} is past the vertex count {}", mesh.vertices.len()),
+            ));
+        }
+        // The vertex shader: world = model * p, normal = cofactor(linear) * n,
+        // tangents = linear * t.
+        let linear = DMat3::from_mat4(model);
+        let cofactor = DMat3::from_cols(
+            linear.y_axis.cross(linear.z_axis),
+            linear.z_axis.cross(linear.x_axis),
+            linear.x_axis.cross(linear.y_axis),
+        );
+        let d3 = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
+        let vertices: Vec<SurfacePoint> = mesh
+            .vertices
+            .iter()
+            .map(|v| SurfacePoint {
+                world: (model * d3(v.position).extend(1.0)).truncate(),
+                normal: cofactor * d3(v.normal),
+                uv: DVec2::new(f64::from(v.uv[0]), f64::from(v.uv[1])),
+                tangent_u: linear * d3(v.tangent_u),
+                tangent_v: linear * d3(v.tangent_v),
+            })
+            .collect();
+        let triangles: Vec<[u32; 3]> = mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        let bvh = Bvh::new(
+            triangles
+                .iter()
+                .map(|t| {
+                    let p = |k: usize| vertices[t[k] as usize].world;
+                    Triangle::new(p(0), p(1), p(2))
+                })
+                .collect(),
+        );
+        let topology = Topology::new(&vertices, &triangles);
+        Ok(Self {
+            bvh,
+            vertices,
+            triangles,
+            topology,
+        })
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The interpolated vertex outputs of triangle `tri` at barycentrics `at`.
+    fn point(&self, tri: u32, at: &PlaneHit) -> SurfacePoint {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.vertices[i as usize]);
+        let w = 1.0 - at.u - at.v;
+        SurfacePoint {
+            world: a.world * w + b.world * at.u + c.world * at.v,
+            normal: a.normal * w + b.normal * at.u + c.normal * at.v,
+            uv: a.uv * w + b.uv * at.u + c.uv * at.v,
+            tangent_u: a.tangent_u * w + b.tangent_u * at.u + c.tangent_u * at.v,
+            tangent_v: a.tangent_v * w + b.tangent_v * at.u + c.tangent_v * at.v,
+        }
+    }
+
+    fn uv(&self, tri: u32, at: &PlaneHit) -> DVec2 {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertices[i as usize].uv);
+        a * (1.0 - at.u - at.v) + b * at.u + c * at.v
+    }
+
+    /// The UV of triangle `tri`'s plane (extended beyond the triangle) on the ray
+    /// through pixel position (x, y).
+    fn uv_on_plane(&self, tri: u32, rays: &PixelRays<'_>, x: f64, y: f64) -> Option<DVec2> {
+        let (origin, dir) = rays.through(x, y);
+        let at = self.bvh.triangles()[tri as usize].line_hit(origin, dir)?;
+        Some(self.uv(tri, &at))
+    }
+
+    /// The fine UV derivatives the GPU takes at pixel (x, y) while drawing `tri`:
+    /// differences across the pixel's 2x2 quad, along its row and its column.
+    fn derivatives(&self, tri: u32, rays: &PixelRays<'_>, x: u32, y: u32) -> Footprint {
+        let (fx, fy) = (f64::from(x), f64::from(y));
+        let (x0, y0) = (f64::from(x & !1), f64::from(y & !1));
+        let diff = |a: Option<DVec2>, b: Option<DVec2>| match (a, b) {
+            (Some(a), Some(b)) => b - a,
+            // The plane runs along the ray: no finite derivative.
+            _ => DVec2::ZERO,
+        };
+        Footprint::Derivatives {
+            duv_dx: diff(
+                self.uv_on_plane(tri, rays, x0, fy),
+                self.uv_on_plane(tri, rays, x0 + 1.0, fy),
+            ),
+            duv_dy: diff(
+                self.uv_on_plane(tri, rays, fx, y0),
+                self.uv_on_plane(tri, rays, fx, y0 + 1.0),
+            ),
+        }
+    }
+
+    /// Renders the mesh seen by `camera` in f64 (`camera.width` x `camera.height`).
+    pub fn render(
+        &self,
+        style: &Style,
+        strokes: &[StrokeTexture],
+        settings: &HatchSettings,
+        camera: &Camera,
+    ) -> ReferenceImage {
+        let (width, height) = (camera.width, camera.height);
+        let rays = camera.rays();
+        let view_proj = camera.view_proj();
+        let in_range = |p: DVec3| {
+            let clip = view_proj * p.extend(1.0);
+            clip.z <= clip.w
+        };
+        // The ray starts on the near plane; what lies beyond the far plane is clipped
+        // (and so is everything behind it).
+        let cast = |x: f64, y: f64| {
+            let (origin, dir) = rays.through(x, y);
+            self.bvh
+                .nearest(origin, dir, f64::INFINITY)
+                .filter(|h| in_range(origin + dir * h.at.t))
+        };
+        let n = (width * height) as usize;
+        // Pixels crossed by a seam or contour edge where nothing hides it.
+        let mut near_edge = vec![false; n];
+        self.topology.mark(
+            camera,
+            |screen, point| {
+                let (origin, dir) = rays.through(screen.x - 0.5, screen.y - 0.5);
+                let t = (point - origin).dot(dir);
+                in_range(point) && self.bvh.nearest(origin, dir, t * (1.0 - 1e-9)).is_none()
+            },
+            |x, y| near_edge[(y * width + x) as usize] = true,
+        );
+        let chart = |h: &Option<Hit>| h.map(|h| self.topology.chart[h.triangle as usize]);
+        let corner_row = |j: u32| -> Vec<Option<u32>> {
+            (0..=width)
+                .map(|i| chart(&cast(f64::from(i) - 0.5, f64::from(j) - 0.5)))
+                .collect()
+        };
+        let (mut value, mut decidable, mut covered) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        let mut top = corner_row(0);
+        for y in 0..height {
+            let bottom = corner_row(y + 1);
+            for x in 0..width {
+                let i = x as usize;
+                let centre = cast(f64::from(x), f64::from(y));
+                let own = chart(&centre);
+                let corners = [top[i], top[i + 1], bottom[i], bottom[i + 1]];
+                decidable.push(
+                    own.is_some()
+                        && corners.iter().all(|&c| c == own)
+                        && !near_edge[(y * width + x) as usize],
+                );
+                covered.push(centre.is_some());
+                value.push(match centre {
+                    None => 1.0,
+                    Some(h) => {
+                        let point = self.point(h.triangle, &h.at);
+                        let footprint = match settings.lod {
+                            LodMode::Analytic => Footprint::Analytic,
+                            LodMode::Derivatives => self.derivatives(h.triangle, &rays, x, y),
+                        };
+                        shade_point_with(style, strokes, settings, camera, &point, footprint)
+                    }
+                });
+            }
+            top = bottom;
+        }
+        ReferenceImage {
+            width,
+            height,
+            value,
+            decidable,
+            covered,
+        }
+    }
+}

@@ -1,0 +1,62 @@
+//! The f64 reference of the analytic plane: each pixel's UV from the exact
+//! ray-plane intersection, its level of detail from the exact projection of the
+//! tangent frame (the GPU's analytic mode).
+
+use glam::{DVec2, DVec3};
+
+use super::{shade_point, ReferenceImage, SurfacePoint};
+use crate::hatch::HatchSettings;
+use crate::plane::PlaneView;
+use crate::stroke::StrokeTexture;
+use crate::style::Style;
+
+/// Renders the plane scene in f64.
+pub fn render_plane(
+    view: &PlaneView,
+    style: &Style,
+    strokes: &[StrokeTexture],
+    settings: &HatchSettings,
+    width: u32,
+    height: u32,
+) -> ReferenceImage {
+    let camera = view.camera(width, height);
+    let rays = camera.rays();
+    let t = 1.0 / view.uv_scale;
+    let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
+    let mut value = Vec::with_capacity((width * height) as usize);
+    let mut decidable = Vec::with_capacity((width * height) as usize);
+    let mut covered = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (fx, fy) = (f64::from(x), f64::from(y));
+            let centre = view.hit(&rays, fx, fy);
+            let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
+            decidable.push(
+                corners.iter().all(|(dx, dy)| {
+                    view.hit(&rays, fx + dx, fy + dy).is_some() == centre.is_some()
+                }),
+            );
+            covered.push(centre.is_some());
+            value.push(match centre {
+                None => 1.0,
+                Some(p) => {
+                    let point = SurfacePoint {
+                        world: p,
+                        normal: DVec3::Z,
+                        uv: view.uv_at(DVec2::new(p.x, p.y)),
+                        tangent_u: tu,
+                        tangent_v: tv,
+                    };
+                    shade_point(style, strokes, settings, &camera, &point)
+                }
+            });
+        }
+    }
+    ReferenceImage {
+        width,
+        height,
+        value,
+        decidable,
+        covered,
+    }
+}
