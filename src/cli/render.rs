@@ -158,10 +158,12 @@ pub struct RenderArgs {
     /// plus an exact origin (shows where f32 UVs run out of precision).
     #[arg(long)]
     absolute_uv: bool,
-    /// Plane: also write the CPU f64 reference image here.
+    /// Also write the CPU f64 reference image here (the plane, the teapot or a
+    /// model; its level of detail follows --lod on models, is analytic on the plane).
     #[arg(long, value_name = "FILE")]
     reference: Option<PathBuf>,
-    /// Plane: also write a difference image (GPU vs reference, x8) here.
+    /// Also write a difference image (GPU vs reference, x8; green: pixels left out of
+    /// the comparison) here.
     #[arg(long, value_name = "FILE")]
     diff: Option<PathBuf>,
     /// Print timings (and the comparison with the reference) as JSON.
@@ -287,8 +289,9 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         Placed::Model(scene) => style_and_settings(args, true, scene.base_color)?,
         Placed::Plane(_) => style_and_settings(args, false, HatchSettings::default().base_color)?,
     };
-    if (args.reference.is_some() || args.diff.is_some()) && !matches!(placed, Placed::Plane(_)) {
-        bail!("--reference and --diff need --scene plane (the scene with an f64 reference)");
+    let with_reference = args.reference.is_some() || args.diff.is_some();
+    if with_reference && args.frames > 1 {
+        bail!("--reference and --diff compare a still: leave out --frames");
     }
     let ctx = gpu.context()?;
     let (mesh, uv_origin) = match &placed {
@@ -303,7 +306,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         uv_origin,
     };
     if args.method != Method::Rptam {
-        if args.frames > 1 || args.reference.is_some() || args.diff.is_some() {
+        if args.frames > 1 || with_reference {
             bail!(
                 "--method {:?} renders stills without a reference",
                 args.method
@@ -362,22 +365,30 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         "first_frame": first, "hatch_ms_median": median_ms, "frames_timed": hatch_ms.len(),
         "ink": mean_ink(&frame.image),
     });
-    if let (Placed::Plane(view), true) = (&placed, args.reference.is_some() || args.diff.is_some())
-    {
-        let view = PlaneView {
-            distance: view.distance * (-args.zoom.from).exp2(),
-            ..*view
+    if with_reference {
+        let started = std::time::Instant::now();
+        let reference = match &placed {
+            Placed::Plane(view) => rptam::reference::render_plane(
+                &PlaneView {
+                    distance: view.distance * (-args.zoom.from).exp2(),
+                    ..*view
+                },
+                &style,
+                renderer.stroke_textures(),
+                &settings,
+                args.width,
+                args.height,
+            ),
+            Placed::Model(scene) => {
+                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, draw.model)?;
+                report["triangles"] = mesh.triangle_count().into();
+                mesh.render(&style, renderer.stroke_textures(), &settings, &camera)
+            }
         };
-        let reference = rptam::reference::render_plane(
-            &view,
-            &style,
-            renderer.stroke_textures(),
-            &settings,
-            args.width,
-            args.height,
-        );
+        let reference_ms = started.elapsed().as_secs_f64() * 1e3;
         let cmp = rptam::reference::compare(&frame.image, &reference);
         report["reference"] = serde_json::to_value(cmp)?;
+        report["reference_ms"] = reference_ms.into();
         if let Some(path) = &args.reference {
             save(&rptam::reference::to_image(&reference), path)?;
         }
@@ -389,11 +400,14 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }
         if !args.json {
             println!(
-                "vs f64 reference: {:.4}% of {} pixels within 2/255, mean |error| {:.3}/255, max {:.1}/255",
+                "vs f64 reference ({reference_ms:.0} ms): {:.4}% of {} pixels within 2/255, mean |error| {:.3}/255, max {:.1}/255; {} of {} covered pixels ({:.2}%) left out near edges",
                 100.0 * cmp.within_2,
                 cmp.pixels,
                 cmp.mean_abs,
-                cmp.max_abs
+                cmp.max_abs,
+                cmp.excluded,
+                cmp.covered,
+                100.0 * cmp.excluded_fraction
             );
         }
     }
