@@ -173,9 +173,14 @@ impl GpuMesh {
     }
 
     /// Destroys both buffers.
-    pub fn destroy(self, ctx: &Context) {
-        self.vertices.destroy(ctx);
-        self.indices.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.vertices.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.indices.destroy(ctx) };
     }
 }
 

@@ -105,10 +105,16 @@ impl SeedBuffers {
     }
 
     /// Destroys the buffers.
-    pub fn destroy(self, ctx: &Context) {
-        self.words.destroy(ctx);
-        self.strings.destroy(ctx);
-        self.table.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.words.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.strings.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.table.destroy(ctx) };
     }
 }
 
@@ -160,8 +166,12 @@ impl SeedCheckPass {
     }
 
     /// Destroys the pipeline.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
     }
 }
 

@@ -62,8 +62,12 @@ impl TrianglePass {
     }
 
     /// Destroys the pipeline and its layout.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
     }
 }
 
@@ -187,8 +191,12 @@ impl AtomicOrPass {
     }
 
     /// Destroys the pipeline.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
     }
 }
 

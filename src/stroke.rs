@@ -407,10 +407,14 @@ impl TextureArray {
     }
 
     /// Destroys the sampler and the image.
-    pub fn destroy(self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: no pending work samples the texture.
         unsafe { ctx.device().destroy_sampler(self.sampler, None) };
-        self.image.destroy(ctx);
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.image.destroy(ctx) };
     }
 }
 

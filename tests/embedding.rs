@@ -340,15 +340,23 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     renderer.destroy(&ctx);
     submitter.destroy(&ctx);
     for b in readbacks {
-        b.destroy(&ctx);
+        // SAFETY: every submission that used it was waited for.
+        unsafe { b.destroy(&ctx) };
     }
-    color.destroy(&ctx);
-    depth.destroy(&ctx);
-    hatch.destroy(&ctx);
-    build.destroy(&ctx);
-    compact.destroy(&ctx);
-    frame.destroy(&ctx);
+    // SAFETY: every submission that used it was waited for.
+    unsafe { color.destroy(&ctx) };
+    // SAFETY: every submission that used it was waited for.
+    unsafe { depth.destroy(&ctx) };
+    // SAFETY: every submission that used it was waited for.
+    unsafe { hatch.destroy(&ctx) };
+    // SAFETY: every submission that used it was waited for.
+    unsafe { build.destroy(&ctx) };
+    // SAFETY: every submission that used it was waited for.
+    unsafe { compact.destroy(&ctx) };
+    // SAFETY: every submission that used it was waited for.
+    unsafe { frame.destroy(&ctx) };
     // SAFETY: the submission was waited for.
     unsafe { res.destroy(&ctx) };
-    mesh.destroy(&ctx);
+    // SAFETY: every submission that used it was waited for.
+    unsafe { mesh.destroy(&ctx) };
 }

@@ -22,7 +22,9 @@ fn render(
     style: &Style,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
-    let mesh = ctx.scoped(GpuMesh::new(ctx, &view.mesh(), "plane").unwrap());
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh =
+        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &view.mesh(), "plane").unwrap()) };
     let camera = view.camera(W, H);
     renderer
         .render(
@@ -303,7 +305,8 @@ fn coverage_is_rebuilt_only_when_the_style_changes() {
     assert!(!frame(&mut renderer, &style, &settings).coverage_rebuilt);
     assert_eq!(renderer.coverage_builds(), 3);
     common::assert_validation_clean(&ctx);
-    mesh.destroy(&ctx);
+    // SAFETY: every submission that used it was waited for.
+    unsafe { mesh.destroy(&ctx) };
     renderer.destroy(&ctx);
 }
 
@@ -510,6 +513,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
         );
     }
     common::assert_validation_clean(&ctx);
-    gpu_mesh.destroy(&ctx);
+    // SAFETY: every submission that used it was waited for.
+    unsafe { gpu_mesh.destroy(&ctx) };
     renderer.destroy(&ctx);
 }

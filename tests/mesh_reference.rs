@@ -36,7 +36,9 @@ fn compare(
         base_color: scene.base_color,
         ..HatchSettings::default()
     };
-    let mesh = ctx.scoped(GpuMesh::new(ctx, &scene.mesh, label).unwrap());
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh =
+        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &scene.mesh, label).unwrap()) };
     let draw = Draw {
         mesh: mesh.io(),
         model,

@@ -56,7 +56,9 @@ fn render(
     scene: &Scene,
     light: [f64; 3],
 ) -> image::RgbaImage {
-    let mesh = ctx.scoped(GpuMesh::new(ctx, &scene.mesh, "scene").unwrap());
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh =
+        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &scene.mesh, "scene").unwrap()) };
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     let settings = HatchSettings {
         light_dir: light,

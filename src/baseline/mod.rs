@@ -120,8 +120,12 @@ impl BaselinePass {
     }
 
     /// Destroys the pipeline and its layout.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
     }
 }
 
@@ -211,11 +215,15 @@ impl BaselineRenderer {
     /// Destroys everything.
     pub fn destroy(self, ctx: &Context) {
         for p in self.passes {
-            p.destroy(ctx);
+            // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+            unsafe { p.destroy(ctx) };
         }
-        self.tam.destroy(ctx);
-        self.dst.destroy(ctx);
-        self.frame.destroy(ctx);
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.tam.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.dst.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.frame.destroy(ctx) };
         self.headless.destroy(ctx);
     }
 }

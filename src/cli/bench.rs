@@ -169,7 +169,8 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let scene = Scene::load(&SceneSource::Teapot {
         level: if args.quick { 4 } else { 16 },
     })?;
-    let mesh = ctx.scoped(GpuMesh::new(&ctx, &scene.mesh, "teapot")?);
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "teapot")?) };
     let draw = Draw {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
@@ -188,8 +189,11 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             .expect("valid template"),
     );
     bar.set_message("bench");
-    let mut renderer = ctx.scoped(Renderer::new(&ctx, w, h)?);
-    let mut baselines = ctx.scoped(BaselineRenderer::new(&ctx, w, h, &tam)?);
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mut renderer = unsafe { rptam::gpu::Scoped::new(&ctx, Renderer::new(&ctx, w, h)?) };
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mut baselines =
+        unsafe { rptam::gpu::Scoped::new(&ctx, BaselineRenderer::new(&ctx, w, h, &tam)?) };
     let style16 = Style::cross_hatch(16, 4, 1)?;
     let style64 = Style::cross_hatch(64, 4, 1)?;
     let mut rows = Vec::new();
@@ -324,13 +328,15 @@ fn run_sweep(
         ..PlaneView::default()
     };
     let camera = view.camera(w, h);
-    let mesh = ctx.scoped(GpuMesh::new(ctx, &view.mesh(), "plane")?);
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &view.mesh(), "plane")?) };
     let draw = Draw {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: view.uv_origin(),
     };
-    let mut renderer = ctx.scoped(Renderer::new(ctx, w, h)?);
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mut renderer = unsafe { rptam::gpu::Scoped::new(ctx, Renderer::new(ctx, w, h)?) };
     let base = HatchSettings {
         lod: LodMode::Analytic,
         ..HatchSettings::default()
@@ -474,7 +480,9 @@ fn run_sweep(
             max_diff_vs_brute_force: diff,
         });
     }
-    let mut baselines = ctx.scoped(BaselineRenderer::new(ctx, w, h, tam)?);
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mut baselines =
+        unsafe { rptam::gpu::Scoped::new(ctx, BaselineRenderer::new(ctx, w, h, tam)?) };
     let style = Style::cross_hatch(64, 4, 1)?;
     for kind in [BaselineKind::Tam, BaselineKind::Dst] {
         let (ms, image) = time_baseline(

@@ -298,8 +298,11 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         Placed::Plane(view) => (GpuMesh::new(&ctx, &view.mesh(), "plane")?, view.uv_origin()),
         Placed::Model(scene) => (GpuMesh::new(&ctx, &scene.mesh, "model")?, [0.0, 0.0]),
     };
-    let mesh = ctx.scoped(mesh);
-    let mut renderer = ctx.scoped(Renderer::new(&ctx, args.width, args.height)?);
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, mesh) };
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mut renderer =
+        unsafe { rptam::gpu::Scoped::new(&ctx, Renderer::new(&ctx, args.width, args.height)?) };
     let draw = Draw {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
@@ -317,12 +320,13 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             Method::Dst => BaselineKind::Dst,
             _ => BaselineKind::Floor,
         };
-        let mut baselines = ctx.scoped(BaselineRenderer::new(
-            &ctx,
-            args.width,
-            args.height,
-            &TamDesc::default(),
-        )?);
+        // SAFETY: every submission that uses it is waited for (the renderers wait).
+        let mut baselines = unsafe {
+            rptam::gpu::Scoped::new(
+                &ctx,
+                BaselineRenderer::new(&ctx, args.width, args.height, &TamDesc::default())?,
+            )
+        };
         let camera = placed.camera(args, args.zoom.from);
         let frame = baselines.render(&ctx, kind, &draw, &style, &camera, &settings)?;
         super::check_validation(&ctx)?;

@@ -212,11 +212,18 @@ impl Viewer {
                 let prepared =
                     unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &controls.settings)? };
                 let readback = match screenshot {
-                    Some(_) => Some(ctx.scoped(Buffer::new(
-                        ctx,
-                        &BufferDesc::readback(u64::from(extent.width * extent.height * 4)),
-                        "screenshot",
-                    )?)),
+                    // SAFETY: the frame that writes it is waited for (`Swapchain::wait`)
+                    // before the guard is dropped.
+                    Some(_) => Some(unsafe {
+                        rptam::gpu::Scoped::new(
+                            ctx,
+                            Buffer::new(
+                                ctx,
+                                &BufferDesc::readback(u64::from(extent.width * extent.height * 4)),
+                                "screenshot",
+                            )?,
+                        )
+                    }),
                     None => None,
                 };
                 let device = ctx.device();
@@ -325,12 +332,14 @@ impl Viewer {
 
     fn destroy(mut self) {
         self.swapchain.destroy(&self.ctx);
-        self.mesh.destroy(&self.ctx);
+        // SAFETY: every submission that used it was waited for.
+        unsafe { self.mesh.destroy(&self.ctx) };
         if let Some(hatcher) = self.hatcher.take() {
             // SAFETY: the device is idle here.
             unsafe { hatcher.destroy(&self.ctx) };
         }
-        self.timer.destroy(&self.ctx);
+        // SAFETY: every submission that used it was waited for.
+        unsafe { self.timer.destroy(&self.ctx) };
     }
 }
 

@@ -316,9 +316,13 @@ impl CoverageTexture {
     }
 
     /// Destroys every buffer.
-    pub fn destroy(self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
         for b in [self.layers, self.masks, self.lists, self.stats] {
-            b.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { b.destroy(ctx) };
         }
     }
 }

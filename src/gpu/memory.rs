@@ -104,7 +104,8 @@ impl Buffer {
             allocation: Some(allocation),
         };
         if let Err(result) = bound {
-            buffer.destroy(ctx);
+            // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+            unsafe { buffer.destroy(ctx) };
             return Err(Error::Vk {
                 call: "vkBindBufferMemory",
                 result,
@@ -172,7 +173,10 @@ impl Buffer {
     }
 
     /// Destroys the buffer and frees its memory. The GPU must be done with it.
-    pub fn destroy(mut self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(mut self, ctx: &Context) {
         if let Some(a) = self.allocation.take() {
             // Freeing can only fail for an allocation of another allocator.
             let _ = ctx.allocator().free(a);
@@ -302,7 +306,8 @@ impl Image {
         if let Err(result) =
             unsafe { device.bind_image_memory(raw, allocation.memory(), allocation.offset()) }
         {
-            image.destroy(ctx);
+            // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+            unsafe { image.destroy(ctx) };
             return Err(Error::Vk {
                 call: "vkBindImageMemory",
                 result,
@@ -321,7 +326,8 @@ impl Image {
         match unsafe { device.create_image_view(&view_info, None) } {
             Ok(view) => image.view = view,
             Err(result) => {
-                image.destroy(ctx);
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { image.destroy(ctx) };
                 return Err(Error::Vk {
                     call: "vkCreateImageView",
                     result,
@@ -345,7 +351,10 @@ impl Image {
     }
 
     /// Destroys the view, the image and its memory. The GPU must be done with it.
-    pub fn destroy(mut self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(mut self, ctx: &Context) {
         // SAFETY: the caller guarantees the GPU no longer uses the image; null views
         // are ignored by vkDestroyImageView.
         unsafe {

@@ -60,7 +60,10 @@ impl Layout {
     }
 
     /// Destroys both layouts.
-    pub fn destroy(&self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(&self, ctx: &Context) {
         // SAFETY: no pipeline created from them is in use any more.
         unsafe {
             ctx.device().destroy_pipeline_layout(self.raw, None);
@@ -98,7 +101,8 @@ impl ComputePipeline {
         let module = match shader_module(ctx, spirv, name) {
             Ok(m) => m,
             Err(e) => {
-                layout.destroy(ctx);
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { layout.destroy(ctx) };
                 return Err(e);
             }
         };
@@ -128,7 +132,8 @@ impl ComputePipeline {
                 })
             }
             Err((_, result)) => {
-                layout.destroy(ctx);
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { layout.destroy(ctx) };
                 Err(Error::Vk {
                     call: "vkCreateComputePipelines",
                     result,
@@ -176,10 +181,14 @@ impl ComputePipeline {
     }
 
     /// Destroys the pipeline and its layout.
-    pub fn destroy(&self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(&self, ctx: &Context) {
         // SAFETY: no submission using the pipeline is pending.
         unsafe { ctx.device().destroy_pipeline(self.raw, None) };
-        self.layout.destroy(ctx);
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.layout.destroy(ctx) };
     }
 }
 
@@ -230,7 +239,8 @@ impl GraphicsPipeline {
         match create_graphics(ctx, &layout, desc, pass.name) {
             Ok(raw) => Ok(Self { raw, layout, pass }),
             Err(e) => {
-                layout.destroy(ctx);
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { layout.destroy(ctx) };
                 Err(e)
             }
         }
@@ -264,10 +274,14 @@ impl GraphicsPipeline {
     }
 
     /// Destroys the pipeline and its layout.
-    pub fn destroy(&self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(&self, ctx: &Context) {
         // SAFETY: no pending submission uses the pipeline.
         unsafe { ctx.device().destroy_pipeline(self.raw, None) };
-        self.layout.destroy(ctx);
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.layout.destroy(ctx) };
     }
 }
 

@@ -10,14 +10,18 @@ use super::Context;
 
 /// An object destroyed with the context that created it.
 pub trait Destroy {
-    /// Destroys the object. The GPU must be done with it.
-    fn destroy(self, ctx: &Context);
+    /// Destroys the object.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    unsafe fn destroy(self, ctx: &Context);
 }
 
 impl<T: Destroy> Destroy for Vec<T> {
-    fn destroy(self, ctx: &Context) {
+    unsafe fn destroy(self, ctx: &Context) {
         for item in self.into_iter().rev() {
-            item.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { item.destroy(ctx) };
         }
     }
 }
@@ -30,7 +34,12 @@ pub struct Scoped<'a, T: Destroy> {
 
 impl<'a, T: Destroy> Scoped<'a, T> {
     /// Takes ownership of `value` until the end of the scope.
-    pub fn new(ctx: &'a Context, value: T) -> Self {
+    ///
+    /// # Safety
+    /// Every submission that uses `value` must be waited for before the scope
+    /// ends, early returns and panics included (as the crate's own helpers do:
+    /// `Submitter::run` waits).
+    pub unsafe fn new(ctx: &'a Context, value: T) -> Self {
         Self {
             ctx,
             value: Some(value),
@@ -59,7 +68,10 @@ impl<T: Destroy> DerefMut for Scoped<'_, T> {
 impl<T: Destroy> Drop for Scoped<'_, T> {
     fn drop(&mut self) {
         if let Some(value) = self.value.take() {
-            value.destroy(self.ctx);
+            // SAFETY: promised by whoever made the guard (`Scoped::new`;
+            // `Context::scoped` is crate-internal and used only by helpers that
+            // wait for every submission they make, or never submit).
+            unsafe { value.destroy(self.ctx) };
         }
     }
 }
@@ -68,8 +80,10 @@ impl<T: Destroy> Drop for Scoped<'_, T> {
 macro_rules! impl_destroy {
     ($($ty:ty),* $(,)?) => {
         $( impl $crate::gpu::Destroy for $ty {
-            fn destroy(self, ctx: &$crate::gpu::Context) {
-                <$ty>::destroy(self, ctx)
+            unsafe fn destroy(self, ctx: &$crate::gpu::Context) {
+                #[allow(unused_unsafe)] // some types' own destroy is safe
+                // SAFETY: guaranteed by the caller.
+                unsafe { <$ty>::destroy(self, ctx) }
             }
         } )*
     };
@@ -86,7 +100,9 @@ impl_destroy!(
 
 impl Context {
     /// Wraps `value` so that it is destroyed at the end of the caller's scope.
-    pub fn scoped<T: Destroy>(&self, value: T) -> Scoped<'_, T> {
-        Scoped::new(self, value)
+    pub(crate) fn scoped<T: Destroy>(&self, value: T) -> Scoped<'_, T> {
+        // SAFETY: the crate's helpers wait for every submission they make before
+        // their scope ends.
+        unsafe { Scoped::new(self, value) }
     }
 }

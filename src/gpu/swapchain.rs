@@ -87,7 +87,8 @@ impl Images {
             device.destroy_semaphore(self.acquired, None);
             loader.destroy_swapchain(self.raw, None);
         }
-        self.depth.destroy(ctx);
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.depth.destroy(ctx) };
     }
 }
 

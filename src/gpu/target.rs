@@ -44,7 +44,8 @@ impl RenderTarget {
         ) {
             Ok(d) => d,
             Err(e) => {
-                color.destroy(ctx);
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { color.destroy(ctx) };
                 return Err(e);
             }
         };
@@ -56,8 +57,10 @@ impl RenderTarget {
         ) {
             Ok(b) => b,
             Err(e) => {
-                color.destroy(ctx);
-                depth.destroy(ctx);
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { color.destroy(ctx) };
+                // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+                unsafe { depth.destroy(ctx) };
                 return Err(e);
             }
         };
@@ -156,10 +159,16 @@ impl RenderTarget {
     }
 
     /// Destroys the images and the buffer.
-    pub fn destroy(self, ctx: &Context) {
-        self.color.destroy(ctx);
-        self.depth.destroy(ctx);
-        self.readback.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.color.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.depth.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.readback.destroy(ctx) };
     }
 }
 
@@ -267,8 +276,10 @@ impl Headless {
     /// Destroys the target, timer and submission objects.
     pub fn destroy(self, ctx: &Context) {
         self.submitter.destroy(ctx);
-        self.timer.destroy(ctx);
-        self.target.destroy(ctx);
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.timer.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.target.destroy(ctx) };
     }
 }
 

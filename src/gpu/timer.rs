@@ -99,7 +99,10 @@ impl GpuTimer {
     }
 
     /// Destroys the pool.
-    pub fn destroy(self, ctx: &Context) {
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: no submission using the pool is pending (results were read with WAIT).
         unsafe { ctx.device().destroy_query_pool(self.raw, None) };
     }

@@ -213,8 +213,12 @@ impl FrameBuffer {
     }
 
     /// Destroys the buffer.
-    pub fn destroy(self, ctx: &crate::gpu::Context) {
-        self.buffer.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &crate::gpu::Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.buffer.destroy(ctx) };
     }
 }
 

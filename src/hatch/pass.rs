@@ -137,8 +137,12 @@ impl HatchPass {
     }
 
     /// Destroys the pipeline and its layout.
-    pub fn destroy(self, ctx: &Context) {
-        self.pipeline.destroy(ctx);
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
     }
 }
 

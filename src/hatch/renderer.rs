@@ -333,18 +333,22 @@ impl Hatcher {
         self.completed = u64::MAX;
         self.collect_garbage(ctx);
         for p in self.passes {
-            p.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { p.destroy(ctx) };
         }
         if let Some((b, c)) = self.coverage_passes {
-            b.destroy(ctx);
-            c.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { b.destroy(ctx) };
+            // SAFETY: guaranteed by the caller.
+            unsafe { c.destroy(ctx) };
         }
         if let Some(s) = self.style {
             // SAFETY: guaranteed by the caller.
             unsafe { s.destroy(ctx) };
         }
         for f in self.frames {
-            f.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { f.destroy(ctx) };
         }
     }
 }

@@ -163,10 +163,14 @@ impl StyleResources {
     /// No pending GPU work may read them.
     pub unsafe fn destroy(self, ctx: &Context) {
         if let Some((_, t)) = self.coverage {
-            t.destroy(ctx);
+            // SAFETY: guaranteed by the caller.
+            unsafe { t.destroy(ctx) };
         }
-        self.seeds.destroy(ctx);
-        self.strokes.destroy(ctx);
-        self.layers.destroy(ctx);
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.seeds.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.strokes.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.layers.destroy(ctx) };
     }
 }
