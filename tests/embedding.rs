@@ -132,39 +132,35 @@ impl Graph {
         layout: Option<vk::ImageLayout>,
         writes: bool,
     ) {
-        {
-            let a = State {
-                access,
-                layout,
-                writes,
+        let a = State {
+            access,
+            layout,
+            writes,
+        };
+        let prev = self.state.get(resource).copied();
+        if let Some(&(image, aspect)) = self.images.get(resource) {
+            let (src, old) = prev.map_or((Access::NONE, vk::ImageLayout::UNDEFINED), |p| {
+                (p.access, p.layout.unwrap_or(vk::ImageLayout::UNDEFINED))
+            });
+            let new = a.layout.expect("images have layouts");
+            if prev.is_some_and(|p| !p.writes && !a.writes && old == new) {
+                return;
+            }
+            let range = vk::ImageSubresourceRange {
+                aspect_mask: aspect,
+                base_mip_level: 0,
+                level_count: vk::REMAINING_MIP_LEVELS,
+                base_array_layer: 0,
+                layer_count: vk::REMAINING_ARRAY_LAYERS,
             };
-            let prev = self.state.get(resource).copied();
-            if let Some(&(image, aspect)) = self.images.get(resource) {
-                let (src, old) = prev.map_or((Access::NONE, vk::ImageLayout::UNDEFINED), |p| {
-                    (p.access, p.layout.unwrap_or(vk::ImageLayout::UNDEFINED))
-                });
-                let new = a.layout.expect("images have layouts");
-                if prev.is_some_and(|p| !p.writes && !a.writes && old == new) {
-                    return;
-                }
-                let range = vk::ImageSubresourceRange {
-                    aspect_mask: aspect,
-                    base_mip_level: 0,
-                    level_count: vk::REMAINING_MIP_LEVELS,
-                    base_array_layer: 0,
-                    layer_count: vk::REMAINING_ARRAY_LAYERS,
-                };
-                // SAFETY: recording outside rendering; the image is live.
-                unsafe {
-                    barrier::image_barrier(device, cmd, image, range, src, old, a.access, new)
-                };
+            // SAFETY: recording outside rendering; the image is live.
+            unsafe { barrier::image_barrier(device, cmd, image, range, src, old, a.access, new) };
+            self.barriers += 1;
+        } else if let Some(p) = prev {
+            if p.writes || a.writes {
+                // SAFETY: recording outside rendering.
+                unsafe { barrier::memory_barrier(device, cmd, p.access, a.access) };
                 self.barriers += 1;
-            } else if let Some(p) = prev {
-                if p.writes || a.writes {
-                    // SAFETY: recording outside rendering.
-                    unsafe { barrier::memory_barrier(device, cmd, p.access, a.access) };
-                    self.barriers += 1;
-                }
             }
         }
     }

@@ -259,6 +259,13 @@ pub unsafe fn push_descriptors(
     descriptors: &[Descriptor],
 ) -> Result<()> {
     let mismatch = |what: String| Error::invalid(format!("{} descriptors", interface.name), what);
+    let declared = interface.descriptors().count();
+    if declared > MAX_DESCRIPTORS || descriptors.len() != declared {
+        return Err(mismatch(format!(
+            "{} given for {declared} declared (at most {MAX_DESCRIPTORS})",
+            descriptors.len()
+        )));
+    }
     let mut buffers = [[vk::DescriptorBufferInfo::default()]; MAX_DESCRIPTORS];
     let mut images = [[vk::DescriptorImageInfo::default()]; MAX_DESCRIPTORS];
     let mut count = 0;
@@ -292,13 +299,6 @@ pub unsafe fn push_descriptors(
             }
         }
         count += 1;
-    }
-    let declared = interface.descriptors().count();
-    if count != declared || descriptors.len() != declared || count > MAX_DESCRIPTORS {
-        return Err(mismatch(format!(
-            "{} given for {declared} declared",
-            descriptors.len()
-        )));
     }
     let mut writes = [vk::WriteDescriptorSet::default(); MAX_DESCRIPTORS];
     for (i, (r, binding)) in interface.descriptors().enumerate() {
