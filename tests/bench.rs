@@ -42,6 +42,7 @@ fn quick_bench_runs_and_its_outputs_parse() {
             assert!(d <= 1, "{p}");
         }
     }
+    // The plot (src/cli/plot.rs draws it, plot::SIZE).
     let img = image::open(&plot).unwrap();
-    assert!(img.width() > 100);
+    assert_eq!((img.width(), img.height()), (1000, 600));
 }

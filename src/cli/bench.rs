@@ -70,16 +70,37 @@ struct Row {
     paper_ms: Option<f64>,
 }
 
-/// One configuration of the sweep.
+/// One configuration of the sweep, measured.
 #[derive(Clone, Debug, Serialize)]
 struct SweepPoint {
     label: String,
+    /// What the configuration varies (the plot's legend entry).
+    series: &'static str,
+    /// A short name (the plot's tag next to the point).
+    tag: String,
     ms: f64,
     /// Mean absolute error against the f64 reference, /255.
     error_vs_reference: f64,
     /// Largest difference from brute force with the same seeds, /255.
     max_diff_vs_brute_force: Option<u8>,
 }
+
+/// One configuration of the sweep, to measure.
+struct SweepConfig {
+    label: String,
+    tag: String,
+    series: &'static str,
+    seeds: u64,
+    settings: HatchSettings,
+}
+
+// The series of the sweep: what each group of configurations varies.
+const SERIES_BRUTE: &str = "brute force, 16 / 64 / 256 seeds";
+const SERIES_COVERAGE: &str = "coverage, 16 / 64 / 256 seeds";
+const SERIES_RESOLUTION: &str = "C64, coverage resolution 16² - 256²";
+const SERIES_LISTS: &str = "coverage list size (IDs per list)";
+const SERIES_LOD: &str = "C64, derivative level of detail";
+const SERIES_BASELINES: &str = "TAM, DST (error vs the C64 reference)";
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -297,7 +318,26 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         if let Some(path) = &args.plot {
-            rptam::output::save_png(&plot::scatter(&pts, 720, 480), path)?;
+            let points: Vec<plot::Point<'_>> = sweep
+                .iter()
+                .map(|p| plot::Point {
+                    ms: p.ms,
+                    error: p.error_vs_reference,
+                    series: p.series,
+                    tag: &p.tag,
+                })
+                .collect();
+            let image = plot::time_against_error(
+                &points,
+                "GPU time against error (rptam bench --sweep)",
+                &format!(
+                    "plane, {sw}x{sh}, tilt 50°, 4 layers, median of {frames} frame{}; {}",
+                    if frames == 1 { "" } else { "s" },
+                    info.name
+                ),
+                plot::SIZE,
+            )?;
+            rptam::output::save_png(&image, path)?;
         }
     }
     if let Some(path) = &args.json {
@@ -340,103 +380,93 @@ fn run_sweep(
         list_words,
     };
     let default = CoverageDesc::default();
-    let configs: Vec<(String, u64, HatchSettings)> = vec![
-        (
-            "B16".into(),
-            16,
-            HatchSettings {
-                path: ShadingPath::BruteForce,
-                ..base
-            },
-        ),
-        ("C16".into(), 16, base),
-        (
-            "B64".into(),
+    let brute_force = HatchSettings {
+        path: ShadingPath::BruteForce,
+        ..base
+    };
+    let with_coverage = |resolution, list_words| HatchSettings {
+        coverage: cov(resolution, list_words),
+        ..base
+    };
+    let c = |label: &str, tag: &str, series, seeds, settings| SweepConfig {
+        label: label.into(),
+        tag: tag.into(),
+        series,
+        seeds,
+        settings,
+    };
+    let configs = [
+        c("B16", "B16", SERIES_BRUTE, 16, brute_force),
+        c("C16", "C16", SERIES_COVERAGE, 16, base),
+        c("B64", "B64", SERIES_BRUTE, 64, brute_force),
+        c("C64", "C64", SERIES_COVERAGE, 64, base),
+        c("B256", "B256", SERIES_BRUTE, 256, brute_force),
+        c("C256", "C256", SERIES_COVERAGE, 256, base),
+        c(
+            "C64, coverage 16x16",
+            "16²",
+            SERIES_RESOLUTION,
             64,
-            HatchSettings {
-                path: ShadingPath::BruteForce,
-                ..base
-            },
+            with_coverage(16, default.list_words),
         ),
-        ("C64".into(), 64, base),
-        (
-            "B256".into(),
-            256,
-            HatchSettings {
-                path: ShadingPath::BruteForce,
-                ..base
-            },
-        ),
-        ("C256".into(), 256, base),
-        (
-            "C64, coverage 16x16".into(),
+        c(
+            "C64, coverage 32x32",
+            "32²",
+            SERIES_RESOLUTION,
             64,
-            HatchSettings {
-                coverage: cov(16, default.list_words),
-                ..base
-            },
+            with_coverage(32, default.list_words),
         ),
-        (
-            "C64, coverage 32x32".into(),
+        c(
+            "C64, coverage 64x64",
+            "64²",
+            SERIES_RESOLUTION,
             64,
-            HatchSettings {
-                coverage: cov(32, default.list_words),
-                ..base
-            },
+            with_coverage(64, default.list_words),
         ),
-        (
-            "C64, coverage 64x64".into(),
+        c(
+            "C64, coverage 256x256",
+            "256²",
+            SERIES_RESOLUTION,
             64,
-            HatchSettings {
-                coverage: cov(64, default.list_words),
-                ..base
-            },
+            with_coverage(256, default.list_words),
         ),
-        (
-            "C64, coverage 256x256".into(),
+        c(
+            "C64, lists of 2 IDs",
+            "C64 2 IDs",
+            SERIES_LISTS,
             64,
-            HatchSettings {
-                coverage: cov(256, default.list_words),
-                ..base
-            },
+            with_coverage(default.resolution, 2),
         ),
-        (
-            "C64, lists of 2 IDs".into(),
+        c(
+            "C64, lists of 6 IDs",
+            "C64 6 IDs",
+            SERIES_LISTS,
             64,
-            HatchSettings {
-                coverage: cov(default.resolution, 2),
-                ..base
-            },
+            with_coverage(default.resolution, 4),
         ),
-        (
-            "C64, lists of 6 IDs".into(),
-            64,
-            HatchSettings {
-                coverage: cov(default.resolution, 4),
-                ..base
-            },
-        ),
-        (
-            "C64, derivative LOD".into(),
+        c(
+            "C64, derivative LOD",
+            "C64 deriv.",
+            SERIES_LOD,
             64,
             HatchSettings {
                 lod: LodMode::Derivatives,
                 ..base
             },
         ),
-        (
-            "C256, lists of 30 IDs".into(),
+        c(
+            "C256, lists of 30 IDs",
+            "C256 30 IDs",
+            SERIES_LISTS,
             256,
-            HatchSettings {
-                coverage: cov(default.resolution, 16),
-                ..base
-            },
+            with_coverage(default.resolution, 16),
         ),
     ];
     let mut references: HashMap<u64, reference::ReferenceImage> = HashMap::new();
     let mut brute: HashMap<u64, image::RgbaImage> = HashMap::new();
     let mut points = Vec::new();
-    for (label, n, settings) in &configs {
+    for config in &configs {
+        let (n, settings) = (&config.seeds, &config.settings);
         let style = Style::cross_hatch(*n, 4, 1)?;
         let (ms, _, image) = time_hatch(
             ctx,
@@ -468,7 +498,9 @@ fn run_sweep(
             ShadingPath::Coverage => None,
         };
         points.push(SweepPoint {
-            label: label.clone(),
+            label: config.label.clone(),
+            series: config.series,
+            tag: config.tag.clone(),
             ms,
             error_vs_reference: cmp.mean_abs,
             max_diff_vs_brute_force: diff,
@@ -488,6 +520,8 @@ fn run_sweep(
         let cmp = reference::compare(&image, &references[&64]);
         points.push(SweepPoint {
             label: format!("{kind:?} (a different look: error vs the C64 reference)"),
+            series: SERIES_BASELINES,
+            tag: format!("{kind:?}").to_uppercase(),
             ms,
             error_vs_reference: cmp.mean_abs,
             max_diff_vs_brute_force: None,

@@ -1,72 +1,57 @@
-//! A small scatter plot of run time against error, with the Pareto front, drawn
-//! with plain pixels (no font library: points carry numbers, the caller prints the
-//! legend next to the image).
+//! The sweep's plot of GPU time against error (`rptam bench --sweep --plot FILE`),
+//! drawn with plotters on its bitmap backend: labelled axes, log scales where the
+//! data spans a decade or more, a legend of the series, every point tagged with its
+//! configuration, and the Pareto front marked.
+//!
+//! Text uses DejaVu Sans, embedded from `assets/fonts/` (no system font library).
 
-use image::{Rgb, RgbImage};
+use std::sync::Once;
 
-/// 3x5 digit glyphs, one row per u8 (3 low bits, MSB left).
-const DIGITS: [[u8; 5]; 10] = [
-    [7, 5, 5, 5, 7],
-    [2, 6, 2, 2, 7],
-    [7, 1, 7, 4, 7],
-    [7, 1, 7, 1, 7],
-    [5, 5, 7, 1, 1],
-    [7, 4, 7, 1, 7],
-    [7, 4, 7, 5, 7],
-    [7, 1, 1, 1, 1],
-    [7, 5, 7, 5, 7],
-    [7, 5, 7, 1, 7],
-];
+use anyhow::anyhow;
+use image::RgbImage;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
 
-fn put(img: &mut RgbImage, x: i64, y: i64, c: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
-        img.put_pixel(x as u32, y as u32, c);
-    }
+/// The embedded font (DejaVu Sans, Bitstream Vera license: assets/fonts/LICENSE-DejaVu.txt).
+const FONT_BYTES: &[u8] = include_bytes!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/assets/fonts/DejaVuSans.ttf"
+));
+/// The family name the font is registered under.
+const FONT: &str = "sans-serif";
+
+// Font sizes in pixels, even: plotters' ab_glyph text puts each glyph at
+// size / 2 truncated, so an odd size shifts small glyphs (., ,) by a pixel.
+const TAG_SIZE: i32 = 12;
+const LEGEND_SIZE: i32 = 14;
+
+/// Draws `s` with its left end at `x` and its capitals centred on `cy`. (Plotters'
+/// ab_glyph text puts the baseline size / 2 below the anchor; DejaVu's capitals
+/// are 0.63 of the size high.)
+fn text_at<CT: CoordTranslate<From = (i32, i32)>>(
+    area: &DrawingArea<BitMapBackend<'_>, CT>,
+    s: &str,
+    (x, cy): (i32, i32),
+    size: i32,
+) -> DrawResult<()> {
+    let style = (FONT, size).into_font().color(&INK);
+    area.draw(&Text::new(s, (x, cy - size * 19 / 100), style))
 }
 
-/// Draws `n` in digits (with a minus bar if negative), `scale` pixels per glyph
-/// pixel, top-left at (x, y).
-fn number(img: &mut RgbImage, x: i64, y: i64, n: i64, scale: i64, c: Rgb<u8>) {
-    for (k, ch) in n.to_string().bytes().enumerate() {
-        if ch == b'-' {
-            for dx in 0..3 * scale {
-                for dy in 0..scale {
-                    put(img, x + k as i64 * 4 * scale + dx, y + 2 * scale + dy, c);
-                }
-            }
-            continue;
-        }
-        let glyph = DIGITS[(ch - b'0') as usize];
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..3 {
-                if bits >> (2 - col) & 1 == 1 {
-                    for dy in 0..scale {
-                        for dx in 0..scale {
-                            put(
-                                img,
-                                x + k as i64 * 4 * scale + col * scale + dx,
-                                y + row as i64 * scale + dy,
-                                c,
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
+/// The size `rptam bench --plot` draws at.
+pub const SIZE: (u32, u32) = (1000, 600);
 
-fn line(img: &mut RgbImage, a: (f64, f64), b: (f64, f64), c: Rgb<u8>) {
-    let steps = ((b.0 - a.0).abs().max((b.1 - a.1).abs()) as usize).max(1);
-    for i in 0..=steps {
-        let t = i as f64 / steps as f64;
-        put(
-            img,
-            (a.0 + (b.0 - a.0) * t) as i64,
-            (a.1 + (b.1 - a.1) * t) as i64,
-            c,
-        );
-    }
+/// One measured configuration.
+pub struct Point<'a> {
+    /// GPU time per frame, ms.
+    pub ms: f64,
+    /// Mean absolute error against the f64 reference, in units of 1/255.
+    pub error: f64,
+    /// The legend entry: points of one series share a color and a marker.
+    pub series: &'a str,
+    /// A short name drawn next to the point.
+    pub tag: &'a str,
 }
 
 /// Indices of the points no other point beats in both coordinates (lower is
@@ -86,74 +71,444 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
     front
 }
 
-/// Log-log scatter of `(time, error)` points numbered 1..; Pareto front in red.
-/// Decade grid lines are labelled with their exponent of ten (e.g. `2` = 100).
-pub fn scatter(points: &[(f64, f64)], width: u32, height: u32) -> RgbImage {
-    let mut img = RgbImage::from_pixel(width, height, Rgb([255, 255, 255]));
-    let (ml, mr, mt, mb) = (40.0, 20.0, 20.0, 40.0);
-    let floor = 1e-4;
-    let lx: Vec<f64> = points.iter().map(|p| p.0.max(floor).log10()).collect();
-    let ly: Vec<f64> = points.iter().map(|p| p.1.max(floor).log10()).collect();
-    let range = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min).floor();
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max).ceil();
-        (lo, if hi > lo { hi } else { lo + 1.0 })
-    };
-    let ((x0, x1), (y0, y1)) = (range(&lx), range(&ly));
-    let (w, h) = (f64::from(width) - ml - mr, f64::from(height) - mt - mb);
-    let px = |x: f64| ml + (x - x0) / (x1 - x0) * w;
-    let py = |y: f64| mt + (1.0 - (y - y0) / (y1 - y0)) * h;
-    let grey = Rgb([210, 210, 210]);
-    for d in x0 as i64..=x1 as i64 {
-        line(&mut img, (px(d as f64), mt), (px(d as f64), mt + h), grey);
-        number(
-            &mut img,
-            px(d as f64) as i64 - 4,
-            (mt + h + 8.0) as i64,
-            d,
-            2,
-            Rgb([90, 90, 90]),
-        );
-    }
-    for d in y0 as i64..=y1 as i64 {
-        line(&mut img, (ml, py(d as f64)), (ml + w, py(d as f64)), grey);
-        number(
-            &mut img,
-            4,
-            py(d as f64) as i64 - 5,
-            d,
-            2,
-            Rgb([90, 90, 90]),
-        );
-    }
-    let black = Rgb([0, 0, 0]);
-    line(&mut img, (ml, mt + h), (ml + w, mt + h), black);
-    line(&mut img, (ml, mt), (ml, mt + h), black);
-    let front = pareto_front(points);
-    let red = Rgb([220, 30, 30]);
-    for pair in front.windows(2) {
-        line(
-            &mut img,
-            (px(lx[pair[0]]), py(ly[pair[0]])),
-            (px(lx[pair[1]]), py(ly[pair[1]])),
-            red,
-        );
-    }
-    for i in 0..points.len() {
-        let (cx, cy) = (px(lx[i]) as i64, py(ly[i]) as i64);
-        let c = if front.contains(&i) {
-            red
+/// How one axis maps values: plotted in `log10(v)` or in `v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scale {
+    Linear,
+    Log,
+}
+
+/// One axis: its scale, its range (in plotted units), its labelled ticks and its
+/// minor grid lines (also in plotted units).
+#[derive(Clone, Debug)]
+struct Axis {
+    scale: Scale,
+    range: (f64, f64),
+    ticks: Vec<f64>,
+    minor: Vec<f64>,
+    /// Decimals of the labels of a linear axis.
+    decimals: usize,
+}
+
+impl Axis {
+    /// Log where all values are positive and span a decade or more, else linear.
+    fn fit(values: &[f64]) -> Axis {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if lo > 0.0 && hi / lo >= 10.0 {
+            Axis::log(lo, hi)
         } else {
-            Rgb([30, 60, 200])
-        };
-        for dy in -3..=3i64 {
-            for dx in -3..=3i64 {
-                if dx * dx + dy * dy <= 9 {
-                    put(&mut img, cx + dx, cy + dy, c);
-                }
-            }
+            Axis::linear(lo.min(0.0), hi)
         }
-        number(&mut img, cx + 5, cy - 12, i as i64 + 1, 2, c);
     }
-    img
+
+    /// Ticks at 1, 2, 5 times the powers of ten (only the powers past 3.5 decades),
+    /// the range from the last tick a twentieth of a decade below the data to the
+    /// first a twentieth above.
+    fn log(lo: f64, hi: f64) -> Axis {
+        let (lo, hi) = (lo.log10(), hi.log10());
+        let decades = hi - lo;
+        let mantissas: &[i32] = if decades <= 3.5 { &[1, 2, 5] } else { &[1] };
+        let marks = |m: &[i32]| -> Vec<f64> {
+            (lo.floor() as i32 - 1..=hi.ceil() as i32 + 1)
+                .flat_map(|k| m.iter().map(move |&m| f64::from(m).log10() + f64::from(k)))
+                .collect()
+        };
+        let all = marks(mantissas);
+        let start = all
+            .iter()
+            .copied()
+            .filter(|&t| t <= lo - 0.05)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let end = all
+            .iter()
+            .copied()
+            .filter(|&t| t >= hi + 0.05)
+            .fold(f64::INFINITY, f64::min);
+        let inside = |t: &f64| (start - 1e-9..=end + 1e-9).contains(t);
+        let ticks = all.iter().copied().filter(inside).collect();
+        let minor = if decades <= 5.0 {
+            marks(&[1, 2, 3, 4, 5, 6, 7, 8, 9])
+                .into_iter()
+                .filter(|t| inside(t) && !all.iter().any(|a| (a - t).abs() < 1e-9))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Axis {
+            scale: Scale::Log,
+            range: (start, end),
+            ticks,
+            minor,
+            decimals: 0,
+        }
+    }
+
+    fn linear(lo: f64, hi: f64) -> Axis {
+        let hi = if hi > lo { hi } else { lo + 1.0 };
+        let raw = (hi - lo) / 6.0;
+        let mag = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0]
+            .into_iter()
+            .map(|m| m * mag)
+            .find(|&s| s >= raw)
+            .unwrap_or(10.0 * mag);
+        let range = (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo));
+        let first = (range.0 / step).ceil() as i64;
+        let last = (range.1 / step).floor() as i64;
+        let ticks = (first..=last).map(|i| i as f64 * step).collect();
+        let minor = ((range.0 / step * 5.0).ceil() as i64..=(range.1 / step * 5.0).floor() as i64)
+            .filter(|i| i % 5 != 0)
+            .map(|i| i as f64 * step / 5.0)
+            .collect();
+        Axis {
+            scale: Scale::Linear,
+            range,
+            ticks,
+            minor,
+            decimals: (-step.log10().floor()).max(0.0) as usize,
+        }
+    }
+
+    /// A value in plotted units.
+    fn to_plot(&self, v: f64) -> f64 {
+        match self.scale {
+            Scale::Linear => v,
+            Scale::Log => v.log10(),
+        }
+    }
+
+    /// A tick's label: the value, with as many decimals as the ticks need.
+    fn label(&self, t: f64) -> String {
+        let (v, decimals) = match self.scale {
+            Scale::Linear => (t, self.decimals),
+            Scale::Log => {
+                let v = 10f64.powf(t);
+                (v, (-(t + 1e-9).floor()).max(0.0) as usize)
+            }
+        };
+        format!("{v:.decimals$}")
+    }
+
+    /// "(ms, log scale)"-style suffix for the axis title.
+    fn describe(&self, unit: &str) -> String {
+        match self.scale {
+            Scale::Linear => format!("({unit})"),
+            Scale::Log => format!("({unit}, log scale)"),
+        }
+    }
+}
+
+/// Plotted units to pixels, linearly; the ticks are the axis' own.
+impl Ranged for Axis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let t = (v - self.range.0) / (self.range.1 - self.range.0);
+        limit.0 + (t * f64::from(limit.1 - limit.0)).round() as i32
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.minor.clone()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.range.0..self.range.1
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Shape {
+    Circle,
+    Square,
+    Triangle,
+    Diamond,
+    Cross,
+    InvertedTriangle,
+}
+
+/// The looks of the series, in order of first appearance (then repeated).
+const LOOKS: [(RGBColor, Shape); 6] = [
+    (RGBColor(31, 119, 180), Shape::Square),
+    (RGBColor(44, 160, 44), Shape::Circle),
+    (RGBColor(255, 127, 14), Shape::Triangle),
+    (RGBColor(148, 103, 189), Shape::Diamond),
+    (RGBColor(140, 86, 75), Shape::Cross),
+    (RGBColor(100, 100, 100), Shape::InvertedTriangle),
+];
+const FRONT: RGBColor = RGBColor(214, 39, 40);
+const INK: RGBColor = RGBColor(40, 40, 40);
+
+type DrawResult<T> =
+    Result<T, DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>>;
+
+/// Draws a marker of `shape` centred at `at`.
+fn marker<CT: CoordTranslate>(
+    area: &DrawingArea<BitMapBackend<'_>, CT>,
+    at: CT::From,
+    (color, shape): (RGBColor, Shape),
+) -> DrawResult<()> {
+    let fill = color.filled();
+    let e = EmptyElement::at(at);
+    match shape {
+        Shape::Circle => area.draw(&(e + Circle::new((0, 0), 5, fill))),
+        Shape::Square => area.draw(&(e + Rectangle::new([(-4, -4), (4, 4)], fill))),
+        Shape::Triangle => area.draw(&(e + Polygon::new(vec![(0, -6), (6, 4), (-6, 4)], fill))),
+        Shape::InvertedTriangle => {
+            area.draw(&(e + Polygon::new(vec![(0, 6), (6, -4), (-6, -4)], fill)))
+        }
+        Shape::Diamond => {
+            area.draw(&(e + Polygon::new(vec![(0, -6), (6, 0), (0, 6), (-6, 0)], fill)))
+        }
+        Shape::Cross => area.draw(&(e + Cross::new((0, 0), 5, color.stroke_width(2)))),
+    }
+}
+
+/// An axis-aligned pixel box: (left, top, right, bottom).
+type PixelBox = (i32, i32, i32, i32);
+
+fn overlaps(a: PixelBox, b: PixelBox) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+/// The scatter of `points` (GPU time against error), `width` x `height` pixels.
+pub fn time_against_error(
+    points: &[Point<'_>],
+    title: &str,
+    subtitle: &str,
+    (width, height): (u32, u32),
+) -> anyhow::Result<RgbImage> {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // The bytes are a valid TrueType font, checked by the tests.
+        let _ = register_font(FONT, FontStyle::Normal, FONT_BYTES);
+    });
+    if points.is_empty() {
+        anyhow::bail!("nothing to plot");
+    }
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    draw(&mut buf, points, title, subtitle, (width, height))
+        .map_err(|e| anyhow!("drawing the plot: {e}"))?;
+    RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("plot buffer size"))
+}
+
+fn draw(
+    buf: &mut [u8],
+    points: &[Point<'_>],
+    title: &str,
+    subtitle: &str,
+    size: (u32, u32),
+) -> DrawResult<()> {
+    let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.margin(10, 10, 10, 10);
+    let root = root.titled(title, (FONT, 22).into_font().color(&INK))?;
+    let root = root.titled(subtitle, (FONT, 16).into_font().color(&INK))?;
+
+    let mut series: Vec<&str> = Vec::new();
+    for p in points {
+        if !series.contains(&p.series) {
+            series.push(p.series);
+        }
+    }
+    let look =
+        |name: &str| LOOKS[series.iter().position(|s| *s == name).unwrap_or(0) % LOOKS.len()];
+
+    let legend_font = (FONT, LEGEND_SIZE).into_font().color(&INK);
+    let legend_width = series
+        .iter()
+        .chain(std::iter::once(&"Pareto front"))
+        .map(|s| root.estimate_text_size(s, &legend_font).map(|(w, _)| w))
+        .try_fold(0u32, |m, w| w.map(|w| m.max(w)))?
+        + 50;
+    let (chart_area, legend_area) =
+        root.split_horizontally(size.0.saturating_sub(20 + legend_width));
+
+    let xs: Vec<f64> = points.iter().map(|p| p.ms).collect();
+    let ys: Vec<f64> = points.iter().map(|p| p.error).collect();
+    let (xa, ya) = (Axis::fit(&xs), Axis::fit(&ys));
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(8)
+        .margin_right(16)
+        .x_label_area_size(50)
+        .y_label_area_size(72)
+        .build_cartesian_2d(xa.clone(), ya.clone())?;
+    chart
+        .configure_mesh()
+        .x_desc(format!("GPU time per frame {}", xa.describe("ms")))
+        .y_desc(format!(
+            "error: mean |GPU − f64 reference| {}",
+            ya.describe("1/255")
+        ))
+        .x_label_formatter(&|t| xa.label(*t))
+        .y_label_formatter(&|t| ya.label(*t))
+        .label_style((FONT, 14).into_font().color(&INK))
+        .axis_desc_style((FONT, 16).into_font().color(&INK))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .light_line_style(RGBColor(236, 236, 236))
+        .axis_style(INK)
+        .draw()?;
+
+    let plotted: Vec<(f64, f64)> = points
+        .iter()
+        .map(|p| (xa.to_plot(p.ms), ya.to_plot(p.error)))
+        .collect();
+    let front = pareto_front(
+        &xs.iter()
+            .copied()
+            .zip(ys.iter().copied())
+            .collect::<Vec<_>>(),
+    );
+    let area = chart.plotting_area();
+
+    // The front under the markers: a line through its points, each ringed.
+    area.draw(&PathElement::new(
+        front.iter().map(|&i| plotted[i]).collect::<Vec<_>>(),
+        FRONT.stroke_width(2),
+    ))?;
+    for &i in &front {
+        area.draw(&Circle::new(plotted[i], 10, FRONT.stroke_width(2)))?;
+    }
+    for (p, &at) in points.iter().zip(&plotted) {
+        marker(area, at, look(p.series))?;
+    }
+
+    // Tags, placed greedily where they overlap no marker, no other tag and stay
+    // inside the plot; a tag moved away from its point gets a leader line.
+    let (px, py) = area.get_pixel_range();
+    let bounds = (px.start, py.start, px.end, py.end);
+    let centres: Vec<(i32, i32)> = plotted.iter().map(|c| chart.backend_coord(c)).collect();
+    let mut taken: Vec<PixelBox> = centres
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y))| {
+            let r = if front.contains(&i) { 12 } else { 7 };
+            (x - r, y - r, x + r, y + r)
+        })
+        .collect();
+    let tag_font = (FONT, TAG_SIZE).into_font().color(&INK);
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    // Front points first, so they keep the best places.
+    order.sort_by_key(|i| !front.contains(i));
+    for i in order {
+        let (w, h) = root.estimate_text_size(points[i].tag, &tag_font)?;
+        let (w, h) = (w as i32, h as i32);
+        let (cx, cy) = centres[i];
+        let mut candidates = Vec::new();
+        let near = if front.contains(&i) { 14 } else { 9 };
+        for reach in [near, near + 13, near + 29] {
+            candidates.extend([
+                (cx + reach, cy - h / 2),
+                (cx - reach - w, cy - h / 2),
+                (cx - w / 2, cy - reach - h),
+                (cx - w / 2, cy + reach),
+                (cx + reach, cy - reach - h),
+                (cx + reach, cy + reach),
+                (cx - reach - w, cy - reach - h),
+                (cx - reach - w, cy + reach),
+            ]);
+        }
+        let spot = candidates.into_iter().enumerate().find(|&(_, (x, y))| {
+            let b = (x - 1, y - 1, x + w + 1, y + h + 1);
+            b.0 >= bounds.0
+                && b.1 >= bounds.1
+                && b.2 <= bounds.2
+                && b.3 <= bounds.3
+                && !taken.iter().any(|&t| overlaps(t, b))
+        });
+        if let Some((k, (x, y))) = spot {
+            taken.push((x - 1, y - 1, x + w + 1, y + h + 1));
+            let base = root.get_base_pixel();
+            if k >= 8 {
+                let end = (cx.clamp(x, x + w), cy.clamp(y, y + h));
+                root.draw(&PathElement::new(
+                    vec![(cx - base.0, cy - base.1), (end.0 - base.0, end.1 - base.1)],
+                    RGBColor(150, 150, 150),
+                ))?;
+            }
+            text_at(
+                &root,
+                points[i].tag,
+                (x - base.0, y - base.1 + h / 2),
+                TAG_SIZE,
+            )?;
+        }
+    }
+
+    // The legend, beside the plot.
+    let mut y = 24;
+    text_at(&legend_area, "series", (10, y), 16)?;
+    for name in &series {
+        y += 26;
+        marker(&legend_area, (22, y), look(name))?;
+        text_at(&legend_area, name, (44, y), LEGEND_SIZE)?;
+    }
+    y += 30;
+    legend_area.draw(&PathElement::new(
+        vec![(6, y), (38, y)],
+        FRONT.stroke_width(2),
+    ))?;
+    legend_area.draw(&Circle::new((22, y), 10, FRONT.stroke_width(2)))?;
+    text_at(&legend_area, "Pareto front", (44, y), LEGEND_SIZE)?;
+    root.present()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pareto_front_keeps_the_non_dominated_points_in_x_order() {
+        let pts = [
+            (3.0, 90.0),
+            (15.5, 0.13),
+            (25.0, 0.13),
+            (17.0, 0.23),
+            (2.0, 100.0),
+        ];
+        assert_eq!(pareto_front(&pts), vec![4, 0, 1]);
+    }
+
+    #[test]
+    fn axes_go_logarithmic_only_across_decades() {
+        let log = Axis::fit(&[3.0, 15.0, 400.0]);
+        assert_eq!(log.scale, Scale::Log);
+        let labels: Vec<String> = log.ticks.iter().map(|&t| log.label(t)).collect();
+        assert_eq!(labels, ["2", "5", "10", "20", "50", "100", "200", "500"]);
+        let r = log.range;
+        assert!((r.0 - 2f64.log10()).abs() < 1e-9 && (r.1 - 500f64.log10()).abs() < 1e-9);
+        assert_eq!(Axis::fit(&[0.1, 0.25, 0.3]).scale, Scale::Linear);
+        // A zero error cannot go on a log axis.
+        assert_eq!(Axis::fit(&[0.0, 0.2, 90.0]).scale, Scale::Linear);
+        let small = Axis::fit(&[0.013, 0.02, 0.4]);
+        assert_eq!(small.label(small.ticks[0]), "0.01");
+    }
+
+    #[test]
+    fn the_plot_has_its_size_the_front_in_red_and_text() {
+        let p = |ms, error, series, tag| Point {
+            ms,
+            error,
+            series,
+            tag,
+        };
+        let points = [
+            p(25.0, 0.131, "brute force", "B16"),
+            p(15.5, 0.131, "coverage", "C16"),
+            p(90.8, 0.235, "brute force", "B64"),
+            p(17.3, 0.235, "coverage", "C64"),
+            p(3.0, 88.9, "baselines", "TAM"),
+        ];
+        let img = time_against_error(&points, "title", "subtitle", (800, 500)).unwrap();
+        assert_eq!(img.dimensions(), (800, 500));
+        let count = |f: &dyn Fn(&image::Rgb<u8>) -> bool| img.pixels().filter(|p| f(p)).count();
+        assert!(count(&|p| *p == image::Rgb([214, 39, 40])) > 100, "front");
+        assert!(count(&|p| p.0.iter().all(|&c| c < 80)) > 1000, "text");
+    }
 }
