@@ -45,4 +45,37 @@ fn quick_bench_runs_and_its_outputs_parse() {
     // The plot (src/cli/plot.rs draws it, plot::SIZE).
     let img = image::open(&plot).unwrap();
     assert_eq!((img.width(), img.height()), (1000, 600));
+    // --replot draws the same plot from the JSON.
+    let again = dir.join("pareto-again.png");
+    replot(&json, &again);
+    assert_eq!(image::open(&again).unwrap(), img);
+}
+
+fn replot(json: &std::path::Path, plot: &std::path::Path) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args(["bench", "--replot"])
+        .arg(json)
+        .arg("--plot")
+        .arg(plot)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The README's plot is redrawn from the recorded docs/bench.json (no GPU needed).
+#[test]
+fn the_recorded_sweep_replots() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench-replot");
+    std::fs::create_dir_all(&dir).unwrap();
+    let plot = dir.join("pareto.png");
+    replot(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/bench.json"),
+        &plot,
+    );
+    let img = image::open(&plot).unwrap();
+    assert_eq!((img.width(), img.height()), (1000, 600));
 }

@@ -3,9 +3,9 @@
 //! plane, where the f64 reference exists.
 
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::bail;
+use anyhow::{anyhow, bail, Context as _};
 use clap::Args;
 use glam::DMat4;
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
@@ -18,7 +18,7 @@ use rptam::plane::PlaneView;
 use rptam::reference;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{plot, GpuArgs};
 
@@ -44,6 +44,9 @@ pub struct BenchArgs {
     /// Write the sweep's time-against-error plot (PNG) here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU).
+    #[arg(long, value_name = "FILE", requires = "plot")]
+    replot: Option<PathBuf>,
     /// A tiny, fast run of everything (a smoke test of the tool, not a measurement).
     #[arg(long)]
     quick: bool,
@@ -71,13 +74,9 @@ struct Row {
 }
 
 /// One configuration of the sweep, measured.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct SweepPoint {
     label: String,
-    /// What the configuration varies (the plot's legend entry).
-    series: &'static str,
-    /// A short name (the plot's tag next to the point).
-    tag: String,
     ms: f64,
     /// Mean absolute error against the f64 reference, /255.
     error_vs_reference: f64,
@@ -172,6 +171,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     } else {
         (args.frames.max(1), args.resolution, args.sweep_resolution)
     };
+    if let (Some(json), Some(plot)) = (&args.replot, &args.plot) {
+        return replot(json, plot);
+    }
     if args.plot.is_some() && !args.sweep {
         bail!("--plot needs --sweep");
     }
@@ -318,26 +320,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         if let Some(path) = &args.plot {
-            let points: Vec<plot::Point<'_>> = sweep
-                .iter()
-                .map(|p| plot::Point {
-                    ms: p.ms,
-                    error: p.error_vs_reference,
-                    series: p.series,
-                    tag: &p.tag,
-                })
-                .collect();
-            let image = plot::time_against_error(
-                &points,
-                "GPU time against error (rptam bench --sweep)",
-                &format!(
-                    "plane, {sw}x{sh}, tilt 50°, 4 layers, median of {frames} frame{}; {}",
-                    if frames == 1 { "" } else { "s" },
-                    info.name
-                ),
-                plot::SIZE,
-            )?;
-            rptam::output::save_png(&image, path)?;
+            write_plot(&sweep, (sw, sh), frames, &info.name, path)?;
         }
     }
     if let Some(path) = &args.json {
@@ -371,10 +354,83 @@ fn run_sweep(
         uv_origin: view.uv_origin(),
     };
     let mut renderer = ctx.scoped(Renderer::new(ctx, w, h)?);
-    let base = HatchSettings {
+    let base = sweep_base();
+    let configs = sweep_configs();
+    let mut references: HashMap<u64, reference::ReferenceImage> = HashMap::new();
+    let mut brute: HashMap<u64, image::RgbaImage> = HashMap::new();
+    let mut points = Vec::new();
+    for config in &configs {
+        let (n, settings) = (&config.seeds, &config.settings);
+        let style = Style::cross_hatch(*n, 4, 1)?;
+        let (ms, _, image) = time_hatch(
+            ctx,
+            &mut renderer,
+            &draw,
+            &style,
+            &camera,
+            settings,
+            frames,
+            bar,
+        )?;
+        if !references.contains_key(n) {
+            let textures = renderer.stroke_textures().to_vec();
+            references.insert(
+                *n,
+                reference::render_plane(&view, &style, &textures, &base, w, h),
+            );
+        }
+        let cmp = reference::compare(&image, &references[n]);
+        let diff = match settings.path {
+            ShadingPath::BruteForce => {
+                brute.insert(*n, image);
+                None
+            }
+            // Brute force ran with the analytic level of detail.
+            ShadingPath::Coverage if settings.lod == base.lod => {
+                brute.get(n).map(|b| reference::max_difference(b, &image))
+            }
+            ShadingPath::Coverage => None,
+        };
+        points.push(SweepPoint {
+            label: config.label.clone(),
+            ms,
+            error_vs_reference: cmp.mean_abs,
+            max_diff_vs_brute_force: diff,
+        });
+    }
+    let mut baselines = ctx.scoped(BaselineRenderer::new(ctx, w, h, tam)?);
+    let style = Style::cross_hatch(64, 4, 1)?;
+    for kind in SWEEP_BASELINES {
+        let (ms, image) = time_baseline(
+            ctx,
+            &mut baselines,
+            kind,
+            (&draw, &style, &camera, &base),
+            frames,
+            bar,
+        )?;
+        let cmp = reference::compare(&image, &references[&64]);
+        points.push(SweepPoint {
+            label: baseline_label(kind),
+            ms,
+            error_vs_reference: cmp.mean_abs,
+            max_diff_vs_brute_force: None,
+        });
+    }
+    Ok(points)
+}
+
+/// The sweep's settings where a configuration names no other.
+fn sweep_base() -> HatchSettings {
+    HatchSettings {
         lod: LodMode::Analytic,
         ..HatchSettings::default()
-    };
+    }
+}
+
+/// The sweep's configurations, in order (the baselines follow them).
+fn sweep_configs() -> Vec<SweepConfig> {
+    let base = sweep_base();
     let cov = |resolution, list_words| CoverageDesc {
         resolution,
         list_words,
@@ -395,7 +451,7 @@ fn run_sweep(
         seeds,
         settings,
     };
-    let configs = [
+    vec![
         c("B16", "B16", SERIES_BRUTE, 16, brute_force),
         c("C16", "C16", SERIES_COVERAGE, 16, base),
         c("B64", "B64", SERIES_BRUTE, 64, brute_force),
@@ -461,71 +517,98 @@ fn run_sweep(
             256,
             with_coverage(default.resolution, 16),
         ),
-    ];
-    let mut references: HashMap<u64, reference::ReferenceImage> = HashMap::new();
-    let mut brute: HashMap<u64, image::RgbaImage> = HashMap::new();
-    let mut points = Vec::new();
-    for config in &configs {
-        let (n, settings) = (&config.seeds, &config.settings);
-        let style = Style::cross_hatch(*n, 4, 1)?;
-        let (ms, _, image) = time_hatch(
-            ctx,
-            &mut renderer,
-            &draw,
-            &style,
-            &camera,
-            settings,
-            frames,
-            bar,
-        )?;
-        if !references.contains_key(n) {
-            let textures = renderer.stroke_textures().to_vec();
-            references.insert(
-                *n,
-                reference::render_plane(&view, &style, &textures, &base, w, h),
-            );
-        }
-        let cmp = reference::compare(&image, &references[n]);
-        let diff = match settings.path {
-            ShadingPath::BruteForce => {
-                brute.insert(*n, image);
-                None
-            }
-            // Brute force ran with the analytic level of detail.
-            ShadingPath::Coverage if settings.lod == base.lod => {
-                brute.get(n).map(|b| reference::max_difference(b, &image))
-            }
-            ShadingPath::Coverage => None,
-        };
-        points.push(SweepPoint {
-            label: config.label.clone(),
-            series: config.series,
-            tag: config.tag.clone(),
-            ms,
-            error_vs_reference: cmp.mean_abs,
-            max_diff_vs_brute_force: diff,
-        });
+    ]
+}
+
+/// The baselines at the end of the sweep.
+const SWEEP_BASELINES: [BaselineKind; 2] = [BaselineKind::Tam, BaselineKind::Dst];
+
+fn baseline_label(kind: BaselineKind) -> String {
+    format!("{kind:?} (a different look: error vs the C64 reference)")
+}
+
+/// The series and the tag of the sweep point labelled `label`, for the plot.
+fn series_and_tag(label: &str) -> Option<(&'static str, String)> {
+    sweep_configs()
+        .into_iter()
+        .find(|c| c.label == label)
+        .map(|c| (c.series, c.tag))
+        .or_else(|| {
+            SWEEP_BASELINES
+                .into_iter()
+                .find(|&k| baseline_label(k) == label)
+                .map(|k| (SERIES_BASELINES, format!("{k:?}").to_uppercase()))
+        })
+}
+
+/// Draws the sweep's plot (`plot::SIZE`) and writes it to `path` as PNG.
+fn write_plot(
+    sweep: &[SweepPoint],
+    (w, h): (u32, u32),
+    frames: u32,
+    device: &str,
+    path: &Path,
+) -> anyhow::Result<()> {
+    let named = sweep
+        .iter()
+        .map(|p| {
+            series_and_tag(&p.label)
+                .ok_or_else(|| anyhow!("{:?} is not a configuration of this sweep", p.label))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let points: Vec<plot::Point<'_>> = sweep
+        .iter()
+        .zip(&named)
+        .map(|(p, (series, tag))| plot::Point {
+            ms: p.ms,
+            error: p.error_vs_reference,
+            series,
+            tag,
+        })
+        .collect();
+    let image = plot::time_against_error(
+        &points,
+        "GPU time against error (rptam bench --sweep)",
+        &format!(
+            "plane, {w}x{h}, tilt 50°, 4 layers, median of {frames} frame{}; {device}",
+            if frames == 1 { "" } else { "s" },
+        ),
+        plot::SIZE,
+    )?;
+    rptam::output::save_png(&image, path)?;
+    Ok(())
+}
+
+/// What `--replot` reads of a `--json` file.
+#[derive(Deserialize)]
+struct Recorded {
+    device: String,
+    frames: u32,
+    sweep: Vec<SweepPoint>,
+    sweep_resolution: (u32, u32),
+}
+
+/// `--replot`: the plot of a recorded sweep, without the GPU.
+fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(json).with_context(|| format!("reading {}", json.display()))?;
+    let doc: Recorded = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not the JSON of `rptam bench --sweep --json`",
+            json.display()
+        )
+    })?;
+    if doc.sweep.is_empty() {
+        bail!(
+            "{} holds no sweep (it was written without --sweep)",
+            json.display()
+        );
     }
-    let mut baselines = ctx.scoped(BaselineRenderer::new(ctx, w, h, tam)?);
-    let style = Style::cross_hatch(64, 4, 1)?;
-    for kind in [BaselineKind::Tam, BaselineKind::Dst] {
-        let (ms, image) = time_baseline(
-            ctx,
-            &mut baselines,
-            kind,
-            (&draw, &style, &camera, &base),
-            frames,
-            bar,
-        )?;
-        let cmp = reference::compare(&image, &references[&64]);
-        points.push(SweepPoint {
-            label: format!("{kind:?} (a different look: error vs the C64 reference)"),
-            series: SERIES_BASELINES,
-            tag: format!("{kind:?}").to_uppercase(),
-            ms,
-            error_vs_reference: cmp.mean_abs,
-            max_diff_vs_brute_force: None,
-        });
-    }
-    Ok(points)
+    write_plot(
+        &doc.sweep,
+        doc.sweep_resolution,
+        doc.frames,
+        &doc.device,
+        plot,
+    )
 }
