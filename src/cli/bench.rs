@@ -3,9 +3,9 @@
 //! plane, where the f64 reference exists.
 
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::bail;
+use anyhow::{anyhow, bail, Context as _};
 use clap::Args;
 use glam::DMat4;
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
@@ -18,7 +18,7 @@ use rptam::plane::PlaneView;
 use rptam::reference;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{plot, GpuArgs};
 
@@ -44,6 +44,9 @@ pub struct BenchArgs {
     /// Write the sweep's time-against-error plot (PNG) here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU).
+    #[arg(long, value_name = "FILE", requires = "plot")]
+    replot: Option<PathBuf>,
     /// A tiny, fast run of everything (a smoke test of the tool, not a measurement).
     #[arg(long)]
     quick: bool,
@@ -70,8 +73,8 @@ struct Row {
     paper_ms: Option<f64>,
 }
 
-/// One configuration of the sweep.
-#[derive(Clone, Debug, Serialize)]
+/// One configuration of the sweep, measured.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct SweepPoint {
     label: String,
     ms: f64,
@@ -80,6 +83,23 @@ struct SweepPoint {
     /// Largest difference from brute force with the same seeds, /255.
     max_diff_vs_brute_force: Option<u8>,
 }
+
+/// One configuration of the sweep, to measure.
+struct SweepConfig {
+    label: String,
+    tag: String,
+    series: &'static str,
+    seeds: u64,
+    settings: HatchSettings,
+}
+
+// The series of the sweep: what each group of configurations varies.
+const SERIES_BRUTE: &str = "brute force, 16 / 64 / 256 seeds";
+const SERIES_COVERAGE: &str = "coverage, 16 / 64 / 256 seeds";
+const SERIES_RESOLUTION: &str = "C64, coverage resolution 16² - 256²";
+const SERIES_LISTS: &str = "coverage list size (IDs per list)";
+const SERIES_LOD: &str = "C64, derivative level of detail";
+const SERIES_BASELINES: &str = "TAM, DST (error vs the C64 reference)";
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -151,6 +171,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     } else {
         (args.frames.max(1), args.resolution, args.sweep_resolution)
     };
+    if let (Some(json), Some(plot)) = (&args.replot, &args.plot) {
+        return replot(json, plot);
+    }
     if args.plot.is_some() && !args.sweep {
         bail!("--plot needs --sweep");
     }
@@ -301,7 +324,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         if let Some(path) = &args.plot {
-            rptam::output::save_png(&plot::scatter(&pts, 720, 480), path)?;
+            write_plot(&sweep, (sw, sh), frames, &info.name, path)?;
         }
     }
     if let Some(path) = &args.json {
@@ -337,112 +360,13 @@ fn run_sweep(
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mut renderer = unsafe { rptam::gpu::Scoped::new(ctx, Renderer::new(ctx, w, h)?) };
-    let base = HatchSettings {
-        lod: LodMode::Analytic,
-        ..HatchSettings::default()
-    };
-    let cov = |resolution, list_words| CoverageDesc {
-        resolution,
-        list_words,
-    };
-    let default = CoverageDesc::default();
-    let configs: Vec<(String, u64, HatchSettings)> = vec![
-        (
-            "B16".into(),
-            16,
-            HatchSettings {
-                path: ShadingPath::BruteForce,
-                ..base
-            },
-        ),
-        ("C16".into(), 16, base),
-        (
-            "B64".into(),
-            64,
-            HatchSettings {
-                path: ShadingPath::BruteForce,
-                ..base
-            },
-        ),
-        ("C64".into(), 64, base),
-        (
-            "B256".into(),
-            256,
-            HatchSettings {
-                path: ShadingPath::BruteForce,
-                ..base
-            },
-        ),
-        ("C256".into(), 256, base),
-        (
-            "C64, coverage 16x16".into(),
-            64,
-            HatchSettings {
-                coverage: cov(16, default.list_words),
-                ..base
-            },
-        ),
-        (
-            "C64, coverage 32x32".into(),
-            64,
-            HatchSettings {
-                coverage: cov(32, default.list_words),
-                ..base
-            },
-        ),
-        (
-            "C64, coverage 64x64".into(),
-            64,
-            HatchSettings {
-                coverage: cov(64, default.list_words),
-                ..base
-            },
-        ),
-        (
-            "C64, coverage 256x256".into(),
-            64,
-            HatchSettings {
-                coverage: cov(256, default.list_words),
-                ..base
-            },
-        ),
-        (
-            "C64, lists of 2 IDs".into(),
-            64,
-            HatchSettings {
-                coverage: cov(default.resolution, 2),
-                ..base
-            },
-        ),
-        (
-            "C64, lists of 6 IDs".into(),
-            64,
-            HatchSettings {
-                coverage: cov(default.resolution, 4),
-                ..base
-            },
-        ),
-        (
-            "C64, derivative LOD".into(),
-            64,
-            HatchSettings {
-                lod: LodMode::Derivatives,
-                ..base
-            },
-        ),
-        (
-            "C256, lists of 30 IDs".into(),
-            256,
-            HatchSettings {
-                coverage: cov(default.resolution, 16),
-                ..base
-            },
-        ),
-    ];
+    let base = sweep_base();
+    let configs = sweep_configs();
     let mut references: HashMap<u64, reference::ReferenceImage> = HashMap::new();
     let mut brute: HashMap<u64, image::RgbaImage> = HashMap::new();
     let mut points = Vec::new();
-    for (label, n, settings) in &configs {
+    for config in &configs {
+        let (n, settings) = (&config.seeds, &config.settings);
         let style = Style::cross_hatch(*n, 4, 1)?;
         let (ms, _, image) = time_hatch(
             ctx,
@@ -474,7 +398,7 @@ fn run_sweep(
             ShadingPath::Coverage => None,
         };
         points.push(SweepPoint {
-            label: label.clone(),
+            label: config.label.clone(),
             ms,
             error_vs_reference: cmp.mean_abs,
             max_diff_vs_brute_force: diff,
@@ -484,7 +408,7 @@ fn run_sweep(
     let mut baselines =
         unsafe { rptam::gpu::Scoped::new(ctx, BaselineRenderer::new(ctx, w, h, tam)?) };
     let style = Style::cross_hatch(64, 4, 1)?;
-    for kind in [BaselineKind::Tam, BaselineKind::Dst] {
+    for kind in SWEEP_BASELINES {
         let (ms, image) = time_baseline(
             ctx,
             &mut baselines,
@@ -495,11 +419,204 @@ fn run_sweep(
         )?;
         let cmp = reference::compare(&image, &references[&64]);
         points.push(SweepPoint {
-            label: format!("{kind:?} (a different look: error vs the C64 reference)"),
+            label: baseline_label(kind),
             ms,
             error_vs_reference: cmp.mean_abs,
             max_diff_vs_brute_force: None,
         });
     }
     Ok(points)
+}
+
+/// The sweep's settings where a configuration names no other.
+fn sweep_base() -> HatchSettings {
+    HatchSettings {
+        lod: LodMode::Analytic,
+        ..HatchSettings::default()
+    }
+}
+
+/// The sweep's configurations, in order (the baselines follow them).
+fn sweep_configs() -> Vec<SweepConfig> {
+    let base = sweep_base();
+    let cov = |resolution, list_words| CoverageDesc {
+        resolution,
+        list_words,
+    };
+    let default = CoverageDesc::default();
+    let brute_force = HatchSettings {
+        path: ShadingPath::BruteForce,
+        ..base
+    };
+    let with_coverage = |resolution, list_words| HatchSettings {
+        coverage: cov(resolution, list_words),
+        ..base
+    };
+    let c = |label: &str, tag: &str, series, seeds, settings| SweepConfig {
+        label: label.into(),
+        tag: tag.into(),
+        series,
+        seeds,
+        settings,
+    };
+    vec![
+        c("B16", "B16", SERIES_BRUTE, 16, brute_force),
+        c("C16", "C16", SERIES_COVERAGE, 16, base),
+        c("B64", "B64", SERIES_BRUTE, 64, brute_force),
+        c("C64", "C64", SERIES_COVERAGE, 64, base),
+        c("B256", "B256", SERIES_BRUTE, 256, brute_force),
+        c("C256", "C256", SERIES_COVERAGE, 256, base),
+        c(
+            "C64, coverage 16x16",
+            "16²",
+            SERIES_RESOLUTION,
+            64,
+            with_coverage(16, default.list_words),
+        ),
+        c(
+            "C64, coverage 32x32",
+            "32²",
+            SERIES_RESOLUTION,
+            64,
+            with_coverage(32, default.list_words),
+        ),
+        c(
+            "C64, coverage 64x64",
+            "64²",
+            SERIES_RESOLUTION,
+            64,
+            with_coverage(64, default.list_words),
+        ),
+        c(
+            "C64, coverage 256x256",
+            "256²",
+            SERIES_RESOLUTION,
+            64,
+            with_coverage(256, default.list_words),
+        ),
+        c(
+            "C64, lists of 2 IDs",
+            "C64 2 IDs",
+            SERIES_LISTS,
+            64,
+            with_coverage(default.resolution, 2),
+        ),
+        c(
+            "C64, lists of 6 IDs",
+            "C64 6 IDs",
+            SERIES_LISTS,
+            64,
+            with_coverage(default.resolution, 4),
+        ),
+        c(
+            "C64, derivative LOD",
+            "C64 deriv.",
+            SERIES_LOD,
+            64,
+            HatchSettings {
+                lod: LodMode::Derivatives,
+                ..base
+            },
+        ),
+        c(
+            "C256, lists of 30 IDs",
+            "C256 30 IDs",
+            SERIES_LISTS,
+            256,
+            with_coverage(default.resolution, 16),
+        ),
+    ]
+}
+
+/// The baselines at the end of the sweep.
+const SWEEP_BASELINES: [BaselineKind; 2] = [BaselineKind::Tam, BaselineKind::Dst];
+
+fn baseline_label(kind: BaselineKind) -> String {
+    format!("{kind:?} (a different look: error vs the C64 reference)")
+}
+
+/// The series and the tag of the sweep point labelled `label`, for the plot.
+fn series_and_tag(label: &str) -> Option<(&'static str, String)> {
+    sweep_configs()
+        .into_iter()
+        .find(|c| c.label == label)
+        .map(|c| (c.series, c.tag))
+        .or_else(|| {
+            SWEEP_BASELINES
+                .into_iter()
+                .find(|&k| baseline_label(k) == label)
+                .map(|k| (SERIES_BASELINES, format!("{k:?}").to_uppercase()))
+        })
+}
+
+/// Draws the sweep's plot (`plot::SIZE`) and writes it to `path` as PNG.
+fn write_plot(
+    sweep: &[SweepPoint],
+    (w, h): (u32, u32),
+    frames: u32,
+    device: &str,
+    path: &Path,
+) -> anyhow::Result<()> {
+    let named = sweep
+        .iter()
+        .map(|p| {
+            series_and_tag(&p.label)
+                .ok_or_else(|| anyhow!("{:?} is not a configuration of this sweep", p.label))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let points: Vec<plot::Point<'_>> = sweep
+        .iter()
+        .zip(&named)
+        .map(|(p, (series, tag))| plot::Point {
+            ms: p.ms,
+            error: p.error_vs_reference,
+            series,
+            tag,
+        })
+        .collect();
+    let image = plot::time_against_error(
+        &points,
+        "GPU time against error (rptam bench --sweep)",
+        &format!(
+            "plane, {w}x{h}, tilt 50°, 4 layers, median of {frames} frame{}; {device}",
+            if frames == 1 { "" } else { "s" },
+        ),
+        plot::SIZE,
+    )?;
+    rptam::output::save_png(&image, path)?;
+    Ok(())
+}
+
+/// What `--replot` reads of a `--json` file.
+#[derive(Deserialize)]
+struct Recorded {
+    device: String,
+    frames: u32,
+    sweep: Vec<SweepPoint>,
+    sweep_resolution: (u32, u32),
+}
+
+/// `--replot`: the plot of a recorded sweep, without the GPU.
+fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(json).with_context(|| format!("reading {}", json.display()))?;
+    let doc: Recorded = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not the JSON of `rptam bench --sweep --json`",
+            json.display()
+        )
+    })?;
+    if doc.sweep.is_empty() {
+        bail!(
+            "{} holds no sweep (it was written without --sweep)",
+            json.display()
+        );
+    }
+    write_plot(
+        &doc.sweep,
+        doc.sweep_resolution,
+        doc.frames,
+        &doc.device,
+        plot,
+    )
 }
