@@ -14,7 +14,7 @@ mod resources;
 
 pub use pass::{HatchCoverageIo, HatchIo, HatchPass};
 pub use renderer::{Draw, Frame, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer};
-pub use resources::StyleResources;
+pub use resources::{CoverageUpdate, StyleResources};
 
 use glam::DMat4;
 

@@ -5,7 +5,7 @@
 use ash::vk;
 use glam::DMat4;
 
-use super::{FrameBuffer, HatchPass, HatchSettings, ShadingPath, StyleResources};
+use super::{CoverageUpdate, FrameBuffer, HatchPass, HatchSettings, ShadingPath, StyleResources};
 use crate::camera::Camera;
 use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture};
 use crate::error::{Error, Result};
@@ -201,9 +201,9 @@ impl Hatcher {
         let Some(style) = self.style.as_mut() else {
             return Err(Error::invalid("hatcher", "no style resources"));
         };
-        if let Some(old) = style.set_coverage(ctx, desc)? {
-            if let Some(old) = old {
-                self.retire(Retired::Coverage(Box::new(old)));
+        if let CoverageUpdate::Created { replaced } = style.set_coverage(ctx, desc)? {
+            if let Some(old) = replaced {
+                self.retire(Retired::Coverage(old));
             }
             self.coverage_built = false;
         }

@@ -14,6 +14,17 @@ use crate::seed_gpu::{PackedSeeds, SeedBuffers};
 use crate::stroke::{StrokeArray, StrokeTexture};
 use crate::style::Style;
 
+/// What [`StyleResources::set_coverage`] did.
+pub enum CoverageUpdate {
+    /// The texture for these parameters already existed.
+    Unchanged,
+    /// A new (unbuilt) texture was made.
+    Created {
+        /// The texture it replaced, to destroy once no pending work reads it.
+        replaced: Option<Box<CoverageTexture>>,
+    },
+}
+
 /// Everything on the GPU that a style determines: the seed buffers (bit strings and
 /// seed table), the stroke texture array, the per-layer table and, for the coverage
 /// path, the coverage texture.
@@ -80,23 +91,22 @@ impl StyleResources {
         self.coverage.as_ref().map(|(d, t)| (d, t))
     }
 
-    /// Makes the coverage texture for `desc` unless it already exists. Returns
-    /// `None` if nothing changed, else `Some(old)`: the texture it replaced, if any,
-    /// which the caller destroys once no pending work reads it. A new texture is
-    /// empty until [`Self::record_coverage`] builds it.
-    pub fn set_coverage(
-        &mut self,
-        ctx: &Context,
-        desc: &CoverageDesc,
-    ) -> Result<Option<Option<CoverageTexture>>> {
+    /// Makes the coverage texture for `desc` unless it already exists. A new
+    /// texture is empty until [`Self::record_coverage`] builds it; the one it
+    /// replaces is handed back for the caller to destroy once no pending work
+    /// reads it.
+    pub fn set_coverage(&mut self, ctx: &Context, desc: &CoverageDesc) -> Result<CoverageUpdate> {
         if self.coverage.as_ref().is_some_and(|(d, _)| d == desc) {
-            return Ok(None);
+            return Ok(CoverageUpdate::Unchanged);
         }
         let plan = CoveragePlan::new(&self.style, desc)?;
         let texture = CoverageTexture::new(ctx, plan)?;
-        Ok(Some(
-            self.coverage.replace((*desc, texture)).map(|(_, t)| t),
-        ))
+        Ok(CoverageUpdate::Created {
+            replaced: self
+                .coverage
+                .replace((*desc, texture))
+                .map(|(_, t)| Box::new(t)),
+        })
     }
 
     /// Records both coverage passes: a barrier ordering earlier fragment reads of
