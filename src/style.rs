@@ -299,6 +299,15 @@ impl Style {
             light_dir: file.light_dir,
             ambient: file.ambient,
         };
+        if let Some(l) = look.light_dir {
+            let len = l.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(len.is_finite() && len > 0.0) {
+                return Err(Error::invalid(
+                    format!("style file {where_}: light_dir"),
+                    format!("{l:?} has no direction: expected a finite, non-zero vector"),
+                ));
+            }
+        }
         if let Some(a) = look.ambient.filter(|a| !(0.0..=1.0).contains(a)) {
             return Err(Error::invalid(
                 format!("style file {where_}: ambient"),

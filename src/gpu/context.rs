@@ -131,6 +131,28 @@ impl ContextDesc {
     }
 }
 
+/// Why the loader found no driver: the driver list chosen by the environment, when
+/// one is, is the first suspect (a missing or empty manifest looks exactly like no
+/// driver installed).
+fn no_driver_message() -> String {
+    let chosen: Vec<String> = ["VK_DRIVER_FILES", "VK_ICD_FILENAMES", "VK_ADD_DRIVER_FILES"]
+        .iter()
+        .filter_map(|var| {
+            let v = std::env::var_os(var)?;
+            (!v.is_empty()).then(|| format!("{var}={}", v.to_string_lossy()))
+        })
+        .collect();
+    if chosen.is_empty() {
+        "no Vulkan driver is installed (install mesa-vulkan-drivers for the CPU driver lavapipe)"
+            .into()
+    } else {
+        format!(
+            "no Vulkan driver could be loaded from {}: expected each listed file to exist and be a valid ICD manifest (JSON naming the driver library); unset the variable to use the installed drivers, or install mesa-vulkan-drivers for the CPU driver lavapipe",
+            chosen.join(", ")
+        )
+    }
+}
+
 /// What the context knows about its device.
 #[derive(Clone, Debug)]
 pub struct DeviceInfo {
@@ -246,11 +268,12 @@ impl Context {
         // SAFETY: every pointer in `instance_info` refers to locals alive for the call.
         let instance = unsafe { entry.create_instance(&instance_info, None) }.map_err(|r| {
             if r == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
-                Error::NoSuitableDevice(
-                    "no Vulkan driver is installed (install mesa-vulkan-drivers for the CPU driver lavapipe)".into(),
-                )
+                Error::NoSuitableDevice(no_driver_message())
             } else {
-                Error::Vk { call: "vkCreateInstance", result: r }
+                Error::Vk {
+                    call: "vkCreateInstance",
+                    result: r,
+                }
             }
         })?;
         let messenger = if desc.validation && has_debug_utils {

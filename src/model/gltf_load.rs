@@ -419,7 +419,11 @@ impl Loader<'_> {
         let file = self.file.to_string();
         let out = self.out;
         if out.triangle_primitives == 0 && out.skipped_primitives == 0 {
-            return Err(ModelError::NoMeshes { file });
+            // The file has meshes (checked first): none of them is drawn.
+            return Err(ModelError::NoTriangles {
+                file,
+                detail: "no primitive to draw: the meshes have none, or no node of the scene uses a mesh".into(),
+            });
         }
         if out.indices.is_empty() {
             let detail = if out.triangle_primitives == 0 {
