@@ -28,7 +28,8 @@ pub struct BenchArgs {
     /// Image size of the Table 1 rows (the paper used 1920x1200).
     #[arg(long, default_value = "640x400", value_parser = parse_size, value_name = "WxH")]
     resolution: (u32, u32),
-    /// Timed frames per row (after one warm-up frame); the median is reported.
+    /// Timed frames per row (after one warm-up frame); the median is reported (1 to
+    /// 1000).
     #[arg(long, default_value_t = 5)]
     frames: u32,
     /// Also sweep run time against error on the plane (seeds, coverage resolution,
@@ -149,10 +150,20 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let (frames, (w, h), (sw, sh)) = if args.quick {
         (1, (64, 48), (48, 32))
     } else {
-        (args.frames.max(1), args.resolution, args.sweep_resolution)
+        (args.frames, args.resolution, args.sweep_resolution)
     };
+    super::check_range("--frames", args.frames, 1, 1000, "")?;
     if args.plot.is_some() && !args.sweep {
         bail!("--plot needs --sweep");
+    }
+    if let Some(path) = &args.plot {
+        super::check_output("--plot", path, Some("png"))?;
+    }
+    if let Some(path) = &args.json {
+        super::check_output("--json", path, None)?;
+    }
+    if let (Some(a), Some(b)) = (&args.plot, &args.json) {
+        super::check_distinct(&[("--plot", a), ("--json", b)])?;
     }
     let ctx = gpu.context()?;
     let tam = if args.quick {
@@ -301,7 +312,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             );
         }
         if let Some(path) = &args.plot {
-            rptam::output::save_png(&plot::scatter(&pts, 720, 480), path)?;
+            super::interrupt::save_png(&plot::scatter(&pts, 720, 480), path)?;
         }
     }
     if let Some(path) = &args.json {
@@ -311,7 +322,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             "ratios": ratios.iter().map(|(n, o, p)| serde_json::json!({"name": n, "measured": o, "paper": if p.is_nan() { None } else { Some(p) }})).collect::<Vec<_>>(),
             "sweep": sweep, "sweep_resolution": [sw, sh],
         });
-        rptam::output::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+        super::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
     Ok(())
 }

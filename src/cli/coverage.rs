@@ -27,7 +27,7 @@ pub struct CoverageArgs {
     /// Seed of the seed-set selection.
     #[arg(long, default_value_t = 1)]
     rng_seed: u64,
-    /// Build this many times and report the median GPU time.
+    /// Build this many times and report the median GPU time (1 to 1000).
     #[arg(long, default_value_t = 5)]
     repeat: u32,
     /// Write a heat map of list lengths (one panel per layer) to this PNG.
@@ -48,6 +48,16 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
+    super::check_range("--repeat", args.repeat, 1, 1000, "")?;
+    if let Some(path) = &args.png {
+        super::check_output("--png", path, Some("png"))?;
+    }
+    if let Some(path) = &args.json {
+        super::check_output("--json", path, None)?;
+    }
+    if let (Some(a), Some(b)) = (&args.png, &args.json) {
+        super::check_distinct(&[("--png", a), ("--json", b)])?;
+    }
     let style =
         Style::cross_hatch(args.seeds, args.layers, args.rng_seed).context("invalid style")?;
     let desc = CoverageDesc {
@@ -57,7 +67,7 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
     let plan = CoveragePlan::new(&style, &desc).context("invalid coverage parameters")?;
     let ctx = gpu.context()?;
     let mut runs: Vec<GpuCoverage> = Vec::new();
-    for _ in 0..args.repeat.max(1) {
+    for _ in 0..args.repeat {
         runs.push(
             coverage::build_on_gpu(&ctx, plan.clone()).context("building the coverage failed")?,
         );
@@ -87,7 +97,7 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
             args.seeds,
             desc.list_capacity(),
             plan.memory_bytes() as f64 / 1024.0,
-            args.repeat.max(1),
+            args.repeat,
             ctx.info().name,
             r = desc.resolution
         );
@@ -102,7 +112,7 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.png {
         let image = heat_map(&plan, &result);
-        rptam::output::save_png(&image, path)?;
+        super::interrupt::save_png(&image, path)?;
     }
     if let Some(path) = &args.json {
         let texels = (desc.resolution * desc.resolution) as usize;
@@ -127,7 +137,7 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
             "footprint_margin": coverage::FOOTPRINT_MARGIN,
             "layers": layers,
         });
-        rptam::output::write_atomic(path, serde_json::to_string(&doc)?.as_bytes())?;
+        super::interrupt::write(path, serde_json::to_string(&doc)?.as_bytes())?;
     }
     Ok(())
 }

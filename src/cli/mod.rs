@@ -2,13 +2,16 @@
 
 mod bench;
 mod coverage;
+pub mod interrupt;
 mod plot;
 mod render;
 mod seeds;
 mod selftest;
 mod view;
 
-use anyhow::Context as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use rptam::gpu::{Context, ContextDesc};
@@ -39,14 +42,27 @@ struct GpuArgs {
 }
 
 impl GpuArgs {
-    /// Creates the context these options describe.
-    fn context(&self) -> anyhow::Result<Context> {
+    /// The context description these options (and the environment) give.
+    fn desc(&self) -> anyhow::Result<ContextDesc> {
+        let var = rptam::gpu::context::VALIDATION_ENV;
+        match std::env::var(var).as_deref() {
+            Ok("" | "0" | "1") | Err(std::env::VarError::NotPresent) => {}
+            Ok(v) => bail!("invalid ${var} {v:?}: expected 1 (on) or 0 (off)"),
+            Err(std::env::VarError::NotUnicode(v)) => {
+                bail!("invalid ${var} {v:?}: expected 1 (on) or 0 (off)")
+            }
+        }
         let mut desc = ContextDesc::from_env();
         desc.validation |= self.validation;
         if self.device.is_some() {
             desc.device.clone_from(&self.device);
         }
-        Context::new(&desc).context("cannot set up Vulkan")
+        Ok(desc)
+    }
+
+    /// Creates the context these options describe.
+    fn context(&self) -> anyhow::Result<Context> {
+        Context::new(&self.desc()?).context("cannot set up Vulkan")
     }
 }
 
@@ -96,4 +112,81 @@ fn check_validation(ctx: &Context) -> anyhow::Result<()> {
 /// `--help` lists the names, and the value is read with [`names::parse`].
 fn choice<T: Named + Send + Sync>() -> impl TypedValueParser<Value = T> {
     PossibleValuesParser::new(T::ALL.iter().map(|v| v.name())).try_map(|s| names::parse::<T>(&s))
+}
+
+/// Reads a finite number (clap value parser): NaN and infinities are refused.
+fn finite(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or(format!("{s:?} is not a finite number"))
+}
+
+/// Fails unless `lo <= value <= hi`, naming the option and the range.
+fn check_range<T: PartialOrd + std::fmt::Display>(
+    option: &str,
+    value: T,
+    lo: T,
+    hi: T,
+    unit: &str,
+) -> anyhow::Result<()> {
+    if !(lo <= value && value <= hi) {
+        bail!("invalid {option} {value}: expected {lo} to {hi}{unit}");
+    }
+    Ok(())
+}
+
+/// Largest image or window side, in pixels (also Vulkan's guaranteed minimum of
+/// `maxImageDimension2D` on desktop GPUs).
+const MAX_SIDE: u32 = 16384;
+
+/// Checks an output before any work: its name ends in `.EXT` (rptam writes that
+/// format only; a character device such as /dev/null is written in place whatever
+/// its name), and `rptam::output::check` accepts it (its folder exists, it is not
+/// a FIFO, ...). `ext` is `None` for outputs of any name (JSON).
+fn check_output(option: &str, path: &Path, ext: Option<&str>) -> anyhow::Result<()> {
+    if let Some(ext) = ext {
+        let has = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+        if !has && !rptam::output::is_device(path) {
+            bail!(
+                "invalid {option} {}: expected a .{ext} name (this output is written as {} only)",
+                path.display(),
+                ext.to_uppercase()
+            );
+        }
+    }
+    rptam::output::check(path).with_context(|| option.to_string())
+}
+
+/// The file an output path names, for comparing outputs: the real folder and the
+/// file name (the path as given when its folder does not exist).
+fn output_identity(path: &Path) -> PathBuf {
+    let file = std::fs::canonicalize(path).ok();
+    file.or_else(|| {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        Some(std::fs::canonicalize(dir).ok()?.join(path.file_name()?))
+    })
+    .unwrap_or_else(|| path.to_path_buf())
+}
+
+/// Fails if two of the outputs are the same file (one would overwrite the other).
+fn check_distinct(outputs: &[(&str, &Path)]) -> anyhow::Result<()> {
+    for (i, (a, pa)) in outputs.iter().enumerate() {
+        for (b, pb) in &outputs[i + 1..] {
+            if !rptam::output::is_device(pa) && output_identity(pa) == output_identity(pb) {
+                bail!(
+                    "{a} and {b} both name {}: expected different files",
+                    pa.display()
+                );
+            }
+        }
+    }
+    Ok(())
 }

@@ -86,14 +86,16 @@ pub struct RenderArgs {
     /// Teapot: quads per patch side.
     #[arg(long, default_value_t = 16, value_name = "N")]
     tessellation: u32,
-    /// Where to write the image: a PNG, or with --frames > 1 an animated GIF (the
-    /// frames also go to <OUT without extension>-frames/NNNN.png).
+    /// Where to write the image: a .png, or with --frames > 1 an animated .gif (the
+    /// frames also go to <OUT without extension>-frames/NNNN.png). Other names are
+    /// refused; the folder must exist. A symbolic link is written through, a
+    /// character device such as /dev/null in place; FIFOs are refused.
     #[arg(long, short, default_value = "rptam.png", value_name = "FILE")]
     out: PathBuf,
-    /// Image width in pixels.
+    /// Image width in pixels (1 to 16384).
     #[arg(long, default_value_t = 800)]
     width: u32,
-    /// Image height in pixels.
+    /// Image height in pixels (1 to 16384).
     #[arg(long, default_value_t = 600)]
     height: u32,
     /// A style preset: pencil, ink or sparse (see docs/styles.md).
@@ -102,10 +104,11 @@ pub struct RenderArgs {
     /// A style file (JSON, see docs/styles.md); overrides --preset.
     #[arg(long, value_name = "FILE")]
     style: Option<PathBuf>,
-    /// Seeds per hatching layer for the presets (4, 16, 64, 256 or 1024).
-    #[arg(long, default_value_t = 64, value_name = "N")]
-    seeds: u64,
-    /// Number of layers for the presets (1 to 8).
+    /// Seeds per hatching layer for the presets (4, 16, 64, 256 or 1024; default
+    /// 64). Not with --style: a style file sets its own.
+    #[arg(long, value_name = "N")]
+    seeds: Option<u64>,
+    /// Number of layers for the presets (1 to 8). Not with --style.
     #[arg(long, value_name = "L")]
     layers: Option<u32>,
     /// Seed of the seed-set selection.
@@ -131,28 +134,33 @@ pub struct RenderArgs {
     coverage_resolution: u32,
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
+    /// K from -16 to 50 on models (beyond 2^50 the f64 camera position no longer
+    /// differs from the surface point), -16 to 120 on the plane (f32 depth).
     #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Zoom,
-    /// Models: orbit the framing camera about the vertical axis, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
+    /// 360).
+    #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
     yaw: f64,
-    /// Models: orbit the framing camera up (positive) or down, degrees.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Models: orbit the framing camera up (positive) or down, degrees (-90 to 90;
+    /// the camera stops short of the poles).
+    #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
     pitch: f64,
-    /// Frames of the zoom animation (PNG sequence and animated GIF).
+    /// Frames of the zoom animation (PNG sequence and animated GIF), 1 to 10000, at
+    /// most 2^30 pixels in all.
     #[arg(long, default_value_t = 1, value_name = "N")]
     frames: u32,
-    /// Plane: tilt of the view from the plane normal, degrees.
-    #[arg(long, default_value_t = 50.0)]
+    /// Plane: tilt of the view from the plane normal, degrees (-89 to 89).
+    #[arg(long, default_value_t = 50.0, value_parser = super::finite, allow_negative_numbers = true)]
     tilt: f64,
-    /// Plane: roll about the view axis, degrees.
-    #[arg(long, default_value_t = 0.0)]
+    /// Plane: roll about the view axis, degrees (-360 to 360).
+    #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
     roll: f64,
-    /// Plane: camera distance.
-    #[arg(long, default_value_t = 1.3)]
+    /// Plane: camera distance (positive).
+    #[arg(long, default_value_t = 1.3, value_parser = super::finite)]
     distance: f64,
-    /// Plane: UV units per world unit.
-    #[arg(long, default_value_t = 1.0)]
+    /// Plane: UV units per world unit (1e-6 to 1e6).
+    #[arg(long, default_value_t = 1.0, value_parser = super::finite)]
     uv_scale: f64,
     /// Plane: store absolute f32 UVs in the mesh instead of camera-relative UVs
     /// plus an exact origin (shows where f32 UVs run out of precision).
@@ -171,7 +179,7 @@ pub struct RenderArgs {
     json: bool,
     /// Render this many frames of a still and report the median GPU time of the
     /// hatching pass (the first frame, which also builds the coverage, is not
-    /// counted when N > 1).
+    /// counted when N > 1); 1 to 100000.
     #[arg(long, default_value_t = 1, value_name = "N")]
     repeat: u32,
 }
@@ -209,11 +217,20 @@ fn style_and_settings(
     model: bool,
     base_color: [f64; 3],
 ) -> anyhow::Result<(Style, HatchSettings)> {
+    let seeds = args.seeds.unwrap_or(64);
     let (mut style, look): (Style, StyleLook) = match &args.style {
-        Some(path) => Style::from_file(path)?,
+        Some(path) => {
+            if args.seeds.is_some() || args.layers.is_some() {
+                bail!(
+                    "--seeds and --layers set up the presets, and {} sets its own: leave them out with --style",
+                    path.display()
+                );
+            }
+            Style::from_file(path)?
+        }
         None => args
             .preset
-            .style(args.seeds, args.rng_seed)
+            .style(seeds, args.rng_seed)
             .context("invalid style")?,
     };
     if let (Some(l), None) = (args.layers, &args.style) {
@@ -223,7 +240,7 @@ fn style_and_settings(
                 rptam::layout::MAX_LAYERS
             );
         }
-        style = Style::cross_hatch(args.seeds, l, args.rng_seed).map(|s| Style {
+        style = Style::cross_hatch(seeds, l, args.rng_seed).map(|s| Style {
             density: style.density,
             ..s
         })?;
@@ -250,16 +267,80 @@ fn style_and_settings(
     Ok((style, settings))
 }
 
-pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
-    if args.frames == 0 {
-        bail!("invalid --frames 0: expected at least 1");
-    }
-    if args.frames > 1 && args.out.extension().and_then(|e| e.to_str()) != Some("gif") {
+/// Most frames of an animation, and most pixels of all its frames together.
+const MAX_FRAMES: u32 = 10_000;
+const MAX_ANIMATION_PIXELS: u64 = 1 << 30;
+
+/// Checks every option that has a range, and every output, before any work.
+fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
+    use super::check_range;
+    check_range("--width", args.width, 1, super::MAX_SIDE, " pixels")?;
+    check_range("--height", args.height, 1, super::MAX_SIDE, " pixels")?;
+    check_range("--frames", args.frames, 1, MAX_FRAMES, "")?;
+    let pixels = u64::from(args.frames) * u64::from(args.width) * u64::from(args.height);
+    if pixels > MAX_ANIMATION_PIXELS {
         bail!(
-            "with --frames {} the output is an animated GIF: give --out a .gif name",
+            "invalid --frames {} at {}x{}: {pixels} pixels in all, expected at most {MAX_ANIMATION_PIXELS} (2^30)",
+            args.frames,
+            args.width,
+            args.height
+        );
+    }
+    check_range("--repeat", args.repeat, 1, 100_000, "")?;
+    check_range("--yaw", args.yaw, -360.0, 360.0, " degrees")?;
+    check_range("--pitch", args.pitch, -90.0, 90.0, " degrees")?;
+    check_range("--tilt", args.tilt, -89.0, 89.0, " degrees")?;
+    check_range("--roll", args.roll, -360.0, 360.0, " degrees")?;
+    check_range("--uv-scale", args.uv_scale, 1e-6, 1e6, "")?;
+    if args.distance <= 0.0 {
+        bail!(
+            "invalid --distance {}: expected a positive number",
+            args.distance
+        );
+    }
+    let plane = args.model.is_none() && args.scene == SceneKind::Plane;
+    let (lo, hi, why) = if plane {
+        (-16.0, 120.0, "the plane's f32 depth runs out beyond 2^120")
+    } else {
+        (
+            -16.0,
+            50.0,
+            "beyond 2^50 the f64 camera position no longer differs from the surface point",
+        )
+    };
+    for k in [args.zoom.from, args.zoom.to] {
+        if !(lo..=hi).contains(&k) {
+            bail!("invalid --zoom {k}: expected {lo} to {hi} octaves ({why})");
+        }
+    }
+    let ext = if args.frames > 1 { "gif" } else { "png" };
+    if args.frames > 1
+        && !args
+            .out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gif"))
+    {
+        bail!(
+            "invalid --out {}: with --frames {} the output is an animated GIF: expected a .gif name",
+            args.out.display(),
             args.frames
         );
     }
+    super::check_output("--out", &args.out, Some(ext))?;
+    let mut outputs = vec![("--out", args.out.as_path())];
+    if let Some(p) = &args.reference {
+        super::check_output("--reference", p, Some("png"))?;
+        outputs.push(("--reference", p));
+    }
+    if let Some(p) = &args.diff {
+        super::check_output("--diff", p, Some("png"))?;
+        outputs.push(("--diff", p));
+    }
+    super::check_distinct(&outputs)
+}
+
+pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
+    check_args(args)?;
     // Everything that can fail on bad input is checked before any output is written.
     let placed = match (&args.model, args.scene) {
         (Some(path), _) => Placed::Model(Scene::load(&SceneSource::Gltf {
@@ -278,9 +359,6 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 absolute_uv: args.absolute_uv,
                 ..PlaneView::default()
             };
-            if !(view.distance.is_finite() && view.distance > 0.0) {
-                bail!("invalid --distance {}: must be positive", args.distance);
-            }
             Placed::Plane(view)
         }
         (None, SceneKind::Smoke) => return render_smoke(gpu, args),
@@ -364,7 +442,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let median_ms = hatch_ms[hatch_ms.len() / 2];
     let mut report = serde_json::json!({
         "device": ctx.info().name, "driver": ctx.info().driver,
-        "width": args.width, "height": args.height, "seeds": args.seeds, "layers": style.layers.len(),
+        "width": args.width, "height": args.height, "seeds": style.max_seeds(), "layers": style.layers.len(),
         "path": args.path, "lod": args.lod,
         "first_frame": first, "hatch_ms_median": median_ms, "frames_timed": hatch_ms.len(),
         "ink": mean_ink(&frame.image),
@@ -437,7 +515,7 @@ where
     [P::Subpixel]: image::EncodableLayout,
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
-    Ok(rptam::output::save_png(image, path)?)
+    super::interrupt::save_png(image, path)
 }
 
 /// Mean ink (1 - intensity) of an image.
@@ -465,7 +543,8 @@ fn render_smoke(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
 }
 
 /// Renders the zoom animation: frames to a temporary folder renamed into place at
-/// the end, and the GIF written atomically, so a failure leaves no partial output.
+/// the end, and the GIF staged beside its target and renamed last, so a failure
+/// (or Ctrl-C, polled between frames) leaves neither partial nor new output.
 #[allow(clippy::too_many_arguments)]
 fn render_animation(
     ctx: &Context,
@@ -478,12 +557,22 @@ fn render_animation(
 ) -> anyhow::Result<()> {
     let stem = args.out.with_extension("");
     let frames_dir = PathBuf::from(format!("{}-frames", stem.display()));
-    let tmp_dir = PathBuf::from(format!(
-        "{}-frames.tmp{}",
-        stem.display(),
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&tmp_dir)
+    match std::fs::symlink_metadata(&frames_dir) {
+        Ok(m) if !m.is_dir() => bail!(
+            "cannot write the frames to {}: it exists and is not a folder",
+            frames_dir.display()
+        ),
+        _ => {}
+    }
+    let parent = match frames_dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    // A short name, so that a frames folder of any legal name works.
+    let tmp_dir = parent.join(format!(".rptam-{}-frames.tmp", std::process::id()));
+    let section = super::interrupt::Section::open();
+    // Not create_dir_all: a missing output folder is an error, as for a still.
+    std::fs::create_dir(&tmp_dir)
         .with_context(|| format!("cannot create {}", tmp_dir.display()))?;
     let result = (|| {
         let bar = indicatif::ProgressBar::new(u64::from(args.frames))
@@ -499,13 +588,14 @@ fn render_animation(
             let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
             encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
             for i in 0..args.frames {
+                section.check()?;
                 let t = f64::from(i) / f64::from(args.frames - 1);
                 let zoom = args.zoom.from + (args.zoom.to - args.zoom.from) * t;
                 let camera = placed.camera(args, zoom);
                 let frame = renderer
                     .render(ctx, draw, style, &camera, settings)
                     .context("rendering failed")?;
-                save(&frame.image, &tmp_dir.join(format!("{i:04}.png")))?;
+                rptam::output::save_png(&frame.image, &tmp_dir.join(format!("{i:04}.png")))?;
                 let delay = image::Delay::from_numer_denom_ms(80, 1);
                 encoder.encode_frame(image::Frame::from_parts(frame.image, 0, 0, delay))?;
                 bar.inc(1);
@@ -513,19 +603,27 @@ fn render_animation(
         }
         bar.finish_and_clear();
         super::check_validation(ctx)?;
+        // The GIF first, beside its target: a full disk fails here, before the
+        // frames folder is touched.
+        let gif = rptam::output::stage(&args.out, &gif_bytes)?;
+        section.check()?;
         if frames_dir.exists() {
             std::fs::remove_dir_all(&frames_dir)
                 .with_context(|| format!("cannot replace {}", frames_dir.display()))?;
         }
         std::fs::rename(&tmp_dir, &frames_dir)
             .with_context(|| format!("cannot create {}", frames_dir.display()))?;
-        rptam::output::write_atomic(&args.out, &gif_bytes)?;
+        if let Err(e) = gif.commit() {
+            let _ = std::fs::remove_dir_all(&frames_dir);
+            return Err(e.into());
+        }
         anyhow::Ok(())
     })();
     if result.is_err() {
         let _ = std::fs::remove_dir_all(&tmp_dir);
     }
     result?;
+    section.check()?;
     println!(
         "wrote {} and {} ({} frames, zoom 2^{} to 2^{})",
         args.out.display(),

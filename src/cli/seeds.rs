@@ -34,7 +34,7 @@ pub struct SeedsArgs {
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
 
-    /// Width and height of the PNG figure in pixels.
+    /// Width and height of the PNG figure in pixels (64 to 8192).
     #[arg(long = "png-size", value_name = "PX", default_value_t = 768)]
     pub png_size: u32,
 
@@ -46,6 +46,16 @@ pub struct SeedsArgs {
 
 /// Runs the `seeds` subcommand.
 pub fn run(args: &SeedsArgs) -> Result<()> {
+    super::check_range("--png-size", args.png_size, 64, 8192, " pixels")?;
+    if let Some(path) = &args.json {
+        super::check_output("--json", path, None)?;
+    }
+    if let Some(path) = &args.png {
+        super::check_output("--png", path, Some("png"))?;
+    }
+    if let (Some(a), Some(b)) = (&args.json, &args.png) {
+        super::check_distinct(&[("--json", a), ("--png", b)])?;
+    }
     if args.compare {
         let table = comparison_table(&[2, 3, 4], args.candidates, args.rng_seed)
             .context("building the comparison table")?;
@@ -61,12 +71,12 @@ pub fn run(args: &SeedsArgs) -> Result<()> {
     if let Some(path) = &args.json {
         let text =
             serde_json::to_string_pretty(&to_json(&sets)).context("serialising the seed sets")?;
-        rptam::output::write_atomic(path, format!("{text}\n").as_bytes())?;
+        super::interrupt::write(path, format!("{text}\n").as_bytes())?;
         println!("wrote {}", path.display());
     }
     if let Some(path) = &args.png {
         let img = figure_png(&sets[0], args.png_size);
-        rptam::output::save_png(&img, path)?;
+        super::interrupt::save_png(&img, path)?;
         println!("wrote {}", path.display());
     }
     Ok(())

@@ -7,12 +7,12 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
+use anyhow::{bail, Context as _};
 use ash::vk;
 use clap::Args;
 use glam::DMat4;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
-use rptam::gpu::{target, Buffer, BufferDesc, Context, ContextDesc, GpuTimer, Swapchain};
+use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Swapchain};
 use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
@@ -40,18 +40,23 @@ pub struct ViewArgs {
     /// Seeds per layer.
     #[arg(long, default_value_t = 64)]
     seeds: u64,
-    /// Window width.
+    /// Window width (1 to 16384).
     #[arg(long, default_value_t = 960)]
     width: u32,
-    /// Window height.
+    /// Window height (1 to 16384).
     #[arg(long, default_value_t = 640)]
     height: u32,
-    /// Quit after this many frames (for scripted runs and tests).
+    /// Quit after this many frames, at least 1 (for scripted runs and tests).
     #[arg(long, value_name = "N")]
     frames: Option<u32>,
-    /// Save the last frame shown to this PNG (read back from the swapchain image).
+    /// Save the last frame shown to this PNG (read back from the swapchain image);
+    /// needs --frames.
     #[arg(long, value_name = "FILE")]
     screenshot: Option<PathBuf>,
+    /// Testing: ask for a new window size before each of the first N redraws, then
+    /// minimize the window and restore it (tests/viewer.rs).
+    #[arg(long, hide = true, value_name = "N")]
+    resize_test: Option<u32>,
 }
 
 const SEED_CHOICES: [u64; 3] = [16, 64, 256];
@@ -90,6 +95,10 @@ struct Viewer {
     scene: Scene,
     controls: Controls,
     frames: u32,
+    /// Redraws asked for (shown or not: a minimized window shows none).
+    redraws: u32,
+    /// Resize events received.
+    resizes: u32,
     last_times: [f64; 3],
 }
 
@@ -108,11 +117,7 @@ impl Viewer {
         let window = event_loop
             .create_window(attrs)
             .context("cannot open a window")?;
-        let mut desc = ContextDesc::from_env();
-        desc.validation |= gpu.validation;
-        if gpu.device.is_some() {
-            desc.device.clone_from(&gpu.device);
-        }
+        let mut desc = gpu.desc()?;
         desc.optional_instance_extensions = Swapchain::INSTANCE_EXTENSIONS.to_vec();
         desc.device_extensions = Swapchain::DEVICE_EXTENSIONS.to_vec();
         let ctx = Context::new(&desc).context("cannot set up Vulkan")?;
@@ -147,6 +152,8 @@ impl Viewer {
             scene,
             controls,
             frames: 0,
+            redraws: 0,
+            resizes: 0,
             last_times: [0.0; 3],
         };
         let (_, look) = viewer.controls.style()?;
@@ -282,7 +289,7 @@ impl Viewer {
             }
             let img = image::RgbaImage::from_raw(extent.width, extent.height, pixels)
                 .context("screenshot size")?;
-            rptam::output::save_png(&img, path)?;
+            super::interrupt::save_png(&img, path)?;
         }
         ctx.check_validation()
             .context("the validation layer reported problems")?;
@@ -328,6 +335,28 @@ impl Viewer {
             _ => {}
         }
         Ok(())
+    }
+
+    /// One step of `--resize-test`: a new size for each of the first `n` redraws
+    /// (shrinking and growing by up to 45 pixels), then minimize, then restore.
+    fn resize_test(&mut self, n: u32, (width, height): (u32, u32)) {
+        let r = self.redraws;
+        self.redraws += 1;
+        if r < n {
+            let d = 5 * (r % 10);
+            let size = winit::dpi::PhysicalSize::new(
+                width.saturating_sub(d).max(1),
+                height.saturating_sub(d).max(1),
+            );
+            let _ = self.window.request_inner_size(size);
+        } else if r == n {
+            self.window.set_minimized(true);
+        } else if r == n + 5 {
+            self.window.set_minimized(false);
+            let _ = self
+                .window
+                .request_inner_size(winit::dpi::PhysicalSize::new(width, height));
+        }
     }
 
     fn destroy(mut self) {
@@ -377,10 +406,14 @@ impl ApplicationHandler for App<'_> {
                 Ok(())
             }
             WindowEvent::Resized(_) => {
+                viewer.resizes += 1;
                 viewer.swapchain.resized();
                 Ok(())
             }
             WindowEvent::RedrawRequested => {
+                if let Some(n) = self.args.resize_test {
+                    viewer.resize_test(n, (self.args.width, self.args.height));
+                }
                 let last = self.args.frames.is_some_and(|n| viewer.frames + 1 >= n);
                 let shot = if last {
                     self.args.screenshot.as_deref()
@@ -440,7 +473,58 @@ impl ApplicationHandler for App<'_> {
     }
 }
 
+/// Checks the options before a window opens.
+fn check_args(args: &ViewArgs) -> anyhow::Result<()> {
+    super::check_range("--width", args.width, 1, super::MAX_SIDE, " pixels")?;
+    super::check_range("--height", args.height, 1, super::MAX_SIDE, " pixels")?;
+    if args.frames == Some(0) {
+        bail!("invalid --frames 0: expected at least 1");
+    }
+    if let Some(path) = &args.screenshot {
+        if args.frames.is_none() {
+            bail!("--screenshot saves the last frame of a scripted run: give --frames too");
+        }
+        super::check_output("--screenshot", path, Some("png"))?;
+    }
+    Ok(())
+}
+
+/// A private runtime folder, removed on drop, set as `XDG_RUNTIME_DIR` when that is
+/// unset or not a folder: the window-system libraries otherwise print "error:
+/// XDG_RUNTIME_DIR is invalid" on every run.
+struct RuntimeDir(Option<PathBuf>);
+
+impl RuntimeDir {
+    fn ensure() -> Self {
+        let var = "XDG_RUNTIME_DIR";
+        if std::env::var_os(var).is_some_and(|d| Path::new(&d).is_dir()) {
+            return RuntimeDir(None);
+        }
+        let dir = std::env::temp_dir().join(format!("rptam-runtime-{}", std::process::id()));
+        let mut builder = std::fs::DirBuilder::new();
+        #[cfg(unix)]
+        std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
+        if builder.create(&dir).is_err() {
+            return RuntimeDir(None);
+        }
+        // Before any other thread exists: the viewer starts none before this.
+        std::env::set_var(var, &dir);
+        RuntimeDir(Some(dir))
+    }
+}
+
+impl Drop for RuntimeDir {
+    fn drop(&mut self) {
+        if let Some(dir) = &self.0 {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+    }
+}
+
 pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
+    check_args(args)?;
+    gpu.desc()?;
+    let _runtime = RuntimeDir::ensure();
     let event_loop = EventLoop::new()
         .context("cannot connect to a window system (is DISPLAY or WAYLAND_DISPLAY set?)")?;
     let mut app = App {
@@ -452,13 +536,16 @@ pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
     event_loop
         .run_app(&mut app)
         .context("the event loop failed")?;
-    let frames = app.viewer.as_ref().map_or(0, |v| v.frames);
+    let (frames, resizes) = app
+        .viewer
+        .as_ref()
+        .map_or((0, 0), |v| (v.frames, v.resizes));
     if let Some(v) = app.viewer.take() {
         v.destroy();
     }
     if let Some(e) = app.error {
         return Err(e);
     }
-    println!("viewer closed after {frames} frames");
+    println!("viewer closed after {frames} frames, {resizes} resizes");
     Ok(())
 }
