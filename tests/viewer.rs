@@ -102,3 +102,51 @@ fn viewer_renders_the_hatched_teapot_under_xvfb() {
         "strokes, not a flat fill ({transitions} transitions)"
     );
 }
+
+/// 100 resizes in a row, then a minimize and a restore, validation-clean; the
+/// window really changed size (the viewer counts the resize events it received).
+/// Without a window manager Xvfb does not iconify a window, so the minimize is a
+/// request the viewer survives, not a real loss of the surface.
+#[test]
+fn viewer_survives_100_resizes_and_a_minimize_under_xvfb() {
+    let Some((_server, display)) = start_xvfb() else {
+        eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
+        return;
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args([
+            "--validation",
+            "view",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--frames",
+            "120",
+            "--resize-test",
+            "100",
+        ])
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "viewer failed:\n{stderr}");
+    // No library complains about the runtime folder: the viewer makes a private one.
+    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
+    let resizes: u32 = stdout
+        .split("frames, ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no resize count in {stdout:?}"));
+    assert!(stdout.contains("after 120 frames"), "{stdout}");
+    assert!(
+        resizes >= 50,
+        "only {resizes} resize events reached the viewer"
+    );
+}
