@@ -231,7 +231,7 @@ fn non_finite_and_out_of_range_values_are_refused() {
         (&["--zoom", "1000"], &["--zoom 1000", "-16 to 50"]),
         (
             &["--scene", "plane", "--zoom", "1000"],
-            &["--zoom 1000", "-16 to 120"],
+            &["--zoom 1000", "-30 to 120"],
         ),
         (&["--zoom", "0:1000", "--frames", "2"], &["--zoom 1000"]),
         (

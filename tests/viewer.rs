@@ -150,3 +150,33 @@ fn viewer_survives_100_resizes_and_a_minimize_under_xvfb() {
         "only {resizes} resize events reached the viewer"
     );
 }
+
+/// The X server ends while the viewer runs (its surface and window are lost): a
+/// message and exit code 1, not a panic.
+#[test]
+fn viewer_reports_a_lost_window_system() {
+    let Some((mut server, display)) = start_xvfb() else {
+        eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
+        return;
+    };
+    let child = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args([
+            "view", "--width", "160", "--height", "120", "--frames", "100000",
+        ])
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(4));
+    let _ = server.0.kill();
+    let _ = server.0.wait();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        !stderr.contains("panicked") && stderr.contains("error: "),
+        "{stderr}"
+    );
+}

@@ -135,7 +135,7 @@ pub struct RenderArgs {
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
     /// K from -16 to 50 on models (beyond 2^50 the f64 camera position no longer
-    /// differs from the surface point), -16 to 120 on the plane (f32 depth).
+    /// differs from the surface point), -30 to 120 on the plane (f32 depth).
     #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Zoom,
     /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
@@ -300,7 +300,7 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     }
     let plane = args.model.is_none() && args.scene == SceneKind::Plane;
     let (lo, hi, why) = if plane {
-        (-16.0, 120.0, "the plane's f32 depth runs out beyond 2^120")
+        (-30.0, 120.0, "the plane's f32 depth runs out beyond 2^120")
     } else {
         (
             -16.0,

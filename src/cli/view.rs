@@ -521,6 +521,42 @@ impl Drop for RuntimeDir {
     }
 }
 
+/// Runs the event loop. winit panics when its connection to the X server breaks
+/// (the server ended, the window was killed), in calls such as `set_title`: that
+/// panic becomes an error with winit's message instead of a crash.
+fn run_guarded(event_loop: EventLoop<()>, app: &mut App<'_>) -> anyhow::Result<()> {
+    let message = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+    let slot = message.clone();
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if info.location().is_some_and(|l| l.file().contains("winit")) {
+            if let Ok(mut m) = slot.lock() {
+                let payload = info.payload();
+                let text = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned());
+                *m = Some(text.unwrap_or_else(|| "(no message)".into()));
+            }
+        } else {
+            previous(info);
+        }
+    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| event_loop.run_app(app)));
+    // Back to the default hook (the only one the tool installs).
+    drop(std::panic::take_hook());
+    match result {
+        Ok(r) => r.context("the event loop failed"),
+        Err(panic) => {
+            let m = message.lock().ok().and_then(|mut m| m.take());
+            match m {
+                Some(m) => bail!("lost the connection to the window system: {m}"),
+                None => std::panic::resume_unwind(panic),
+            }
+        }
+    }
+}
+
 pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
     check_args(args)?;
     gpu.desc()?;
@@ -533,9 +569,12 @@ pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
         viewer: None,
         error: None,
     };
-    event_loop
-        .run_app(&mut app)
-        .context("the event loop failed")?;
+    if let Err(lost) = run_guarded(event_loop, &mut app) {
+        // The window system is gone: its objects (the surface) cannot be destroyed
+        // through it any more, and the process ends now anyway.
+        std::mem::forget(app.viewer.take());
+        return Err(lost);
+    }
     let (frames, resizes) = app
         .viewer
         .as_ref()
