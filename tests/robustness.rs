@@ -146,6 +146,18 @@ fn sizes_are_checked_before_any_work() {
             vec!["--png-size 0", "64 to 8192"],
         ),
         (
+            vec!["seeds", "--layers", "100000"],
+            vec!["--layers 100000", "1 to 8"],
+        ),
+        (
+            vec!["seeds", "--candidates", "4000000000"],
+            vec!["--candidates 4000000000", "1 to 1024"],
+        ),
+        (
+            vec!["coverage", "--layers", "100000"],
+            vec!["--layers 100000", "1 to 8"],
+        ),
+        (
             vec!["render", "--width", "100000"],
             vec!["--width 100000", "1 to 16384"],
         ),
@@ -169,7 +181,7 @@ fn sizes_are_checked_before_any_work() {
         let started = Instant::now();
         let mut cmd = rptam();
         cmd.args(&args);
-        if args[0] == "seeds" {
+        if args[0] == "seeds" || args[0] == "coverage" {
             cmd.arg("--png").arg(&png);
         } else {
             cmd.arg("--out")
@@ -563,6 +575,44 @@ fn ctrl_c_and_sigterm_clean_up_an_animation() {
         assert!(
             entries(&dir).is_empty(),
             "{signal} left {:?}",
+            entries(&dir)
+        );
+    }
+}
+
+#[test]
+fn ctrl_c_ends_bench_and_seeds_with_130_and_no_output() {
+    for args in [
+        &["bench", "--json", "out.json"][..],
+        &[
+            "seeds",
+            "--seeds",
+            "1024",
+            "--candidates",
+            "256",
+            "--json",
+            "out.json",
+        ],
+    ] {
+        let dir = fresh_dir(&format!("interrupt-{}", args[0]));
+        let child = rptam()
+            .args(args)
+            .current_dir(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(1500));
+        let sent = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(130), "{args:?}: {}", stderr(&out));
+        assert!(
+            entries(&dir).is_empty(),
+            "{args:?} left {:?}",
             entries(&dir)
         );
     }

@@ -15,7 +15,7 @@ pub struct CoverageArgs {
     /// Seeds per layer (4, 16, 64, 256 or 1024).
     #[arg(long, default_value_t = 64, value_name = "N")]
     seeds: u64,
-    /// Number of hatching layers.
+    /// Number of hatching layers (1 to 8).
     #[arg(long, default_value_t = 4, value_name = "L")]
     layers: u32,
     /// Coverage texels per side (a power of two, 8 to 1024).
@@ -49,6 +49,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
     super::check_range("--repeat", args.repeat, 1, 1000, "")?;
+    super::check_range("--layers", args.layers, 1, rptam::layout::MAX_LAYERS, "")?;
     if let Some(path) = &args.png {
         super::check_output("--png", path, Some("png"))?;
     }

@@ -14,11 +14,13 @@ pub struct SeedsArgs {
     #[arg(long = "seeds", value_name = "N", default_value_t = 64)]
     pub seeds: u64,
 
-    /// Number of hatching layers L; each layer gets its own de Bruijn sequence.
+    /// Number of hatching layers L (1 to 8); each layer gets its own de Bruijn
+    /// sequence.
     #[arg(long, value_name = "L", default_value_t = 4)]
     pub layers: u32,
 
-    /// Best-of-M selection: score M random de Bruijn sets per layer and keep the best.
+    /// Best-of-M selection: score M random de Bruijn sets per layer and keep the best
+    /// (1 to 1024).
     #[arg(long, value_name = "M", default_value_t = 16)]
     pub candidates: u32,
 
@@ -47,6 +49,8 @@ pub struct SeedsArgs {
 /// Runs the `seeds` subcommand.
 pub fn run(args: &SeedsArgs) -> Result<()> {
     super::check_range("--png-size", args.png_size, 64, 8192, " pixels")?;
+    super::check_range("--layers", args.layers, 1, rptam::layout::MAX_LAYERS, "")?;
+    super::check_range("--candidates", args.candidates, 1, 1024, "")?;
     if let Some(path) = &args.json {
         super::check_output("--json", path, None)?;
     }
