@@ -15,9 +15,13 @@ impl Drop for Xvfb {
     }
 }
 
+/// Starts an X server on a free display. The tests of this file run in parallel
+/// in one process: each call takes its own display numbers.
 fn start_xvfb() -> Option<(Xvfb, String)> {
-    for n in 0..20 {
-        let display = 60 + (std::process::id() % 200) + n;
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    for _ in 0..20 {
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let display = 60 + (std::process::id() % 200) * 8 + n;
         let socket = PathBuf::from(format!("/tmp/.X11-unix/X{display}"));
         if socket.exists() {
             continue;
@@ -35,11 +39,20 @@ fn start_xvfb() -> Option<(Xvfb, String)> {
             .stderr(Stdio::null())
             .spawn()
             .ok()?;
-        let server = Xvfb(child);
+        let mut server = Xvfb(child);
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(10) {
+            // A server that exited lost the display to another one: try the next.
+            if server.0.try_wait().ok().flatten().is_some() {
+                break;
+            }
             if socket.exists() {
-                return Some((server, format!(":{display}")));
+                // The socket may be another server's, which ours lost to.
+                std::thread::sleep(Duration::from_millis(200));
+                if server.0.try_wait().ok().flatten().is_none() {
+                    return Some((server, format!(":{display}")));
+                }
+                break;
             }
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -177,6 +190,34 @@ fn viewer_reports_a_lost_window_system() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(
         !stderr.contains("panicked") && stderr.contains("error: "),
+        "{stderr}"
+    );
+}
+
+/// A frame fails as on a lost device (injected: no driver loses one on demand): the
+/// viewer destroys what it made, validation-clean, and ends with the Vulkan error
+/// and exit code 1, not a panic.
+#[test]
+fn viewer_reports_a_lost_device() {
+    let Some((_server, display)) = start_xvfb() else {
+        eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
+        return;
+    };
+    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args(["--validation", "view", "--width", "160", "--height", "120"])
+        .args(["--frames", "100", "--lose-device-at", "3"])
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("vkQueueSubmit2 failed")
+            && stderr.contains("device has been lost")
+            && stderr.contains("lost device")
+            && !stderr.contains("panicked")
+            && !stderr.contains("validation"),
         "{stderr}"
     );
 }

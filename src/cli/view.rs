@@ -57,6 +57,10 @@ pub struct ViewArgs {
     /// minimize the window and restore it (tests/viewer.rs).
     #[arg(long, hide = true, value_name = "N")]
     resize_test: Option<u32>,
+    /// Testing: fail frame N as a lost device fails it (ERROR_DEVICE_LOST), since
+    /// no driver can be made to lose one on demand (tests/viewer.rs).
+    #[arg(long, hide = true, value_name = "N")]
+    lose_device_at: Option<u32>,
 }
 
 const SEED_CHOICES: [u64; 3] = [16, 64, 256];
@@ -174,8 +178,9 @@ impl Viewer {
         )
     }
 
-    /// Renders and presents one frame; with `screenshot`, also saves it.
-    fn draw(&mut self, screenshot: Option<&Path>) -> anyhow::Result<()> {
+    /// Renders and presents one frame; with `screenshot`, also saves it. With
+    /// `lose_device` the frame fails as on a lost device (`--lose-device-at`).
+    fn draw(&mut self, screenshot: Option<&Path>, lose_device: bool) -> anyhow::Result<()> {
         let (style, _) = self.controls.style()?;
         let size = self.window.inner_size();
         let window_size = vk::Extent2D {
@@ -192,6 +197,12 @@ impl Viewer {
         let shown = self
             .swapchain
             .present_frame(ctx, window_size, |cmd, frame| {
+                if lose_device {
+                    return Err(rptam::Error::Vk {
+                        call: "vkQueueSubmit2",
+                        result: vk::Result::ERROR_DEVICE_LOST,
+                    });
+                }
                 let (extent, color) = (frame.attachments.extent, frame.attachments.color);
                 let camera = scene.camera(
                     extent.width,
@@ -269,7 +280,8 @@ impl Viewer {
                     }
                 }
                 Ok((prepared.rebuild_coverage, readback, extent, frame.format))
-            })?;
+            })
+            .context("cannot show the frame: a lost device or window surface ends the viewer")?;
         let Some((rebuilt_coverage, readback, extent, format)) = shown else {
             return Ok(());
         };
@@ -420,7 +432,8 @@ impl ApplicationHandler for App<'_> {
                 } else {
                     None
                 };
-                let r = viewer.draw(shot);
+                let lose = self.args.lose_device_at == Some(viewer.frames);
+                let r = viewer.draw(shot, lose);
                 if last {
                     event_loop.exit();
                 }
