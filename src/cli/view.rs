@@ -371,7 +371,9 @@ impl Viewer {
         }
     }
 
-    fn destroy(mut self) {
+    /// Destroys everything, then fails if validation (when on) reported anything,
+    /// the teardown included.
+    fn destroy(mut self) -> anyhow::Result<()> {
         self.swapchain.destroy(&self.ctx);
         // SAFETY: every submission that used it was waited for.
         unsafe { self.mesh.destroy(&self.ctx) };
@@ -381,6 +383,7 @@ impl Viewer {
         }
         // SAFETY: every submission that used it was waited for.
         unsafe { self.timer.destroy(&self.ctx) };
+        super::check_validation(&self.ctx)
     }
 }
 
@@ -592,11 +595,11 @@ pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
         .viewer
         .as_ref()
         .map_or((0, 0), |v| (v.frames, v.resizes));
-    if let Some(v) = app.viewer.take() {
-        v.destroy();
-    }
-    if let Some(e) = app.error {
-        return Err(e);
+    let teardown = app.viewer.take().map_or(Ok(()), Viewer::destroy);
+    match (app.error, teardown) {
+        (Some(e), Err(t)) => return Err(e.context(format!("and after it, {t:#}"))),
+        (Some(e), Ok(())) | (None, Err(e)) => return Err(e),
+        (None, Ok(())) => {}
     }
     println!("viewer closed after {frames} frames, {resizes} resizes");
     Ok(())
