@@ -243,9 +243,13 @@ fn non_finite_and_out_of_range_values_are_refused() {
         (&["--zoom", "1000"], &["--zoom 1000", "-16 to 50"]),
         (
             &["--scene", "plane", "--zoom", "1000"],
-            &["--zoom 1000", "-30 to 120"],
+            &["--zoom 1000", "-64 to 120"],
         ),
         (&["--zoom", "0:1000", "--frames", "2"], &["--zoom 1000"]),
+        (
+            &["--scene", "plane", "--zoom=-65"],
+            &["--zoom -65", "-64 to 120"],
+        ),
         (
             &["--scene", "plane", "--tilt", "90"],
             &["--tilt 90", "-89 to 89"],
@@ -616,4 +620,26 @@ fn ctrl_c_ends_bench_and_seeds_with_130_and_no_output() {
             entries(&dir)
         );
     }
+}
+
+/// Zoomed out, the plane quad (64 camera distances wide) was built for the
+/// unzoomed camera: its edge showed as white paper. It matches the f64 reference.
+#[test]
+fn zoomed_out_plane_fills_the_view() {
+    let dir = fresh_dir("zoom-out");
+    let out = rptam()
+        .args([
+            "render", "--scene", "plane", "--width", "64", "--height", "48",
+        ])
+        .args(["--seeds", "16", "--lod", "analytic", "--zoom=-8", "--json"])
+        .arg("--out")
+        .arg(dir.join("gpu.png"))
+        .arg("--reference")
+        .arg(dir.join("ref.png"))
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let within = report["reference"]["within_2"].as_f64().unwrap();
+    assert!(within >= 0.999, "{}", report["reference"]);
 }

@@ -135,7 +135,8 @@ pub struct RenderArgs {
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
     /// K from -16 to 50 on models (beyond 2^50 the f64 camera position no longer
-    /// differs from the surface point), -30 to 120 on the plane (f32 depth).
+    /// differs from the surface point), -64 to 120 on the plane (levels of detail,
+    /// f32 depth).
     #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Zoom,
     /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
@@ -300,12 +301,16 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     }
     let plane = args.model.is_none() && args.scene == SceneKind::Plane;
     let (lo, hi, why) = if plane {
-        (-30.0, 120.0, "the plane's f32 depth runs out beyond 2^120")
+        (
+            -64.0,
+            120.0,
+            "out past 2^-64 the levels of detail run out, in past 2^120 the plane's f32 depth",
+        )
     } else {
         (
             -16.0,
             50.0,
-            "beyond 2^50 the f64 camera position no longer differs from the surface point",
+            "out past 2^-16 the model is below a pixel, in past 2^50 the f64 camera position no longer differs from the surface point",
         )
     };
     for k in [args.zoom.from, args.zoom.to] {
@@ -373,7 +378,16 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     }
     let ctx = gpu.context()?;
     let (mesh, uv_origin) = match &placed {
-        Placed::Plane(view) => (GpuMesh::new(&ctx, &view.mesh(), "plane")?, view.uv_origin()),
+        Placed::Plane(view) => {
+            // The quad spans 64 camera distances around the looked-at point: zoomed
+            // out, it is built for the farthest camera, or the view shows its edge.
+            let farthest = PlaneView {
+                distance: view.distance * (-args.zoom.from.min(args.zoom.to).min(0.0)).exp2(),
+                ..*view
+            };
+            let mesh = GpuMesh::new(&ctx, &farthest.mesh(), "plane")?;
+            (mesh, view.uv_origin())
+        }
         Placed::Model(scene) => (GpuMesh::new(&ctx, &scene.mesh, "model")?, [0.0, 0.0]),
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
