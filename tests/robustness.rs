@@ -72,6 +72,17 @@ fn special_files_are_never_replaced() {
     let meta = std::fs::symlink_metadata("/dev/null").unwrap();
     assert!(meta.file_type().is_char_device(), "/dev/null was replaced");
 
+    // A full device fails with the OS error and stays a device (as root, it was
+    // once replaced by a regular file).
+    let out = rptam()
+        .args(SMALL)
+        .args(["--out", "/dev/full"])
+        .output()
+        .unwrap();
+    assert_refused(&out, &["/dev/full", "No space left"]);
+    let meta = std::fs::symlink_metadata("/dev/full").unwrap();
+    assert!(meta.file_type().is_char_device(), "/dev/full was replaced");
+
     // A FIFO is refused (writing would wait for a reader) and stays a FIFO.
     let fifo = dir.join("pipe.png");
     let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
