@@ -7,12 +7,12 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context as _;
+use anyhow::{bail, Context as _};
 use ash::vk;
 use clap::Args;
 use glam::DMat4;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
-use rptam::gpu::{target, Buffer, BufferDesc, Context, ContextDesc, GpuTimer, Swapchain};
+use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Swapchain};
 use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
@@ -40,18 +40,27 @@ pub struct ViewArgs {
     /// Seeds per layer.
     #[arg(long, default_value_t = 64)]
     seeds: u64,
-    /// Window width.
+    /// Window width (1 to 16384).
     #[arg(long, default_value_t = 960)]
     width: u32,
-    /// Window height.
+    /// Window height (1 to 16384).
     #[arg(long, default_value_t = 640)]
     height: u32,
-    /// Quit after this many frames (for scripted runs and tests).
+    /// Quit after this many frames, at least 1 (for scripted runs and tests).
     #[arg(long, value_name = "N")]
     frames: Option<u32>,
-    /// Save the last frame shown to this PNG (read back from the swapchain image).
+    /// Save the last frame shown to this PNG (read back from the swapchain image);
+    /// needs --frames.
     #[arg(long, value_name = "FILE")]
     screenshot: Option<PathBuf>,
+    /// Testing: ask for a new window size before each of the first N redraws, then
+    /// minimize the window and restore it (tests/viewer.rs).
+    #[arg(long, hide = true, value_name = "N")]
+    resize_test: Option<u32>,
+    /// Testing: fail frame N as a lost device fails it (ERROR_DEVICE_LOST), since
+    /// no driver can be made to lose one on demand (tests/viewer.rs).
+    #[arg(long, hide = true, value_name = "N")]
+    lose_device_at: Option<u32>,
 }
 
 const SEED_CHOICES: [u64; 3] = [16, 64, 256];
@@ -90,6 +99,10 @@ struct Viewer {
     scene: Scene,
     controls: Controls,
     frames: u32,
+    /// Redraws asked for (shown or not: a minimized window shows none).
+    redraws: u32,
+    /// Resize events received.
+    resizes: u32,
     last_times: [f64; 3],
 }
 
@@ -108,11 +121,7 @@ impl Viewer {
         let window = event_loop
             .create_window(attrs)
             .context("cannot open a window")?;
-        let mut desc = ContextDesc::from_env();
-        desc.validation |= gpu.validation;
-        if gpu.device.is_some() {
-            desc.device.clone_from(&gpu.device);
-        }
+        let mut desc = gpu.desc()?;
         desc.optional_instance_extensions = Swapchain::INSTANCE_EXTENSIONS.to_vec();
         desc.device_extensions = Swapchain::DEVICE_EXTENSIONS.to_vec();
         let ctx = Context::new(&desc).context("cannot set up Vulkan")?;
@@ -147,6 +156,8 @@ impl Viewer {
             scene,
             controls,
             frames: 0,
+            redraws: 0,
+            resizes: 0,
             last_times: [0.0; 3],
         };
         let (_, look) = viewer.controls.style()?;
@@ -167,8 +178,9 @@ impl Viewer {
         )
     }
 
-    /// Renders and presents one frame; with `screenshot`, also saves it.
-    fn draw(&mut self, screenshot: Option<&Path>) -> anyhow::Result<()> {
+    /// Renders and presents one frame; with `screenshot`, also saves it. With
+    /// `lose_device` the frame fails as on a lost device (`--lose-device-at`).
+    fn draw(&mut self, screenshot: Option<&Path>, lose_device: bool) -> anyhow::Result<()> {
         let (style, _) = self.controls.style()?;
         let size = self.window.inner_size();
         let window_size = vk::Extent2D {
@@ -185,6 +197,12 @@ impl Viewer {
         let shown = self
             .swapchain
             .present_frame(ctx, window_size, |cmd, frame| {
+                if lose_device {
+                    return Err(rptam::Error::Vk {
+                        call: "vkQueueSubmit2",
+                        result: vk::Result::ERROR_DEVICE_LOST,
+                    });
+                }
                 let (extent, color) = (frame.attachments.extent, frame.attachments.color);
                 let camera = scene.camera(
                     extent.width,
@@ -262,7 +280,8 @@ impl Viewer {
                     }
                 }
                 Ok((prepared.rebuild_coverage, readback, extent, frame.format))
-            })?;
+            })
+            .context("cannot show the frame: a lost device or window surface ends the viewer")?;
         let Some((rebuilt_coverage, readback, extent, format)) = shown else {
             return Ok(());
         };
@@ -282,7 +301,7 @@ impl Viewer {
             }
             let img = image::RgbaImage::from_raw(extent.width, extent.height, pixels)
                 .context("screenshot size")?;
-            rptam::output::save_png(&img, path)?;
+            super::interrupt::save_png(&img, path)?;
         }
         ctx.check_validation()
             .context("the validation layer reported problems")?;
@@ -330,7 +349,31 @@ impl Viewer {
         Ok(())
     }
 
-    fn destroy(mut self) {
+    /// One step of `--resize-test`: a new size for each of the first `n` redraws
+    /// (shrinking and growing by up to 45 pixels), then minimize, then restore.
+    fn resize_test(&mut self, n: u32, (width, height): (u32, u32)) {
+        let r = self.redraws;
+        self.redraws += 1;
+        if r < n {
+            let d = 5 * (r % 10);
+            let size = winit::dpi::PhysicalSize::new(
+                width.saturating_sub(d).max(1),
+                height.saturating_sub(d).max(1),
+            );
+            let _ = self.window.request_inner_size(size);
+        } else if r == n {
+            self.window.set_minimized(true);
+        } else if r == n + 5 {
+            self.window.set_minimized(false);
+            let _ = self
+                .window
+                .request_inner_size(winit::dpi::PhysicalSize::new(width, height));
+        }
+    }
+
+    /// Destroys everything, then fails if validation (when on) reported anything,
+    /// the teardown included.
+    fn destroy(mut self) -> anyhow::Result<()> {
         self.swapchain.destroy(&self.ctx);
         // SAFETY: every submission that used it was waited for.
         unsafe { self.mesh.destroy(&self.ctx) };
@@ -340,6 +383,7 @@ impl Viewer {
         }
         // SAFETY: every submission that used it was waited for.
         unsafe { self.timer.destroy(&self.ctx) };
+        super::check_validation(&self.ctx)
     }
 }
 
@@ -377,17 +421,22 @@ impl ApplicationHandler for App<'_> {
                 Ok(())
             }
             WindowEvent::Resized(_) => {
+                viewer.resizes += 1;
                 viewer.swapchain.resized();
                 Ok(())
             }
             WindowEvent::RedrawRequested => {
+                if let Some(n) = self.args.resize_test {
+                    viewer.resize_test(n, (self.args.width, self.args.height));
+                }
                 let last = self.args.frames.is_some_and(|n| viewer.frames + 1 >= n);
                 let shot = if last {
                     self.args.screenshot.as_deref()
                 } else {
                     None
                 };
-                let r = viewer.draw(shot);
+                let lose = self.args.lose_device_at == Some(viewer.frames);
+                let r = viewer.draw(shot, lose);
                 if last {
                     event_loop.exit();
                 }
@@ -440,7 +489,94 @@ impl ApplicationHandler for App<'_> {
     }
 }
 
+/// Checks the options before a window opens.
+fn check_args(args: &ViewArgs) -> anyhow::Result<()> {
+    super::check_range("--width", args.width, 1, super::MAX_SIDE, " pixels")?;
+    super::check_range("--height", args.height, 1, super::MAX_SIDE, " pixels")?;
+    if args.frames == Some(0) {
+        bail!("invalid --frames 0: expected at least 1");
+    }
+    if let Some(path) = &args.screenshot {
+        if args.frames.is_none() {
+            bail!("--screenshot saves the last frame of a scripted run: give --frames too");
+        }
+        super::check_output("--screenshot", path, Some("png"))?;
+    }
+    Ok(())
+}
+
+/// A private runtime folder, removed on drop, set as `XDG_RUNTIME_DIR` when that is
+/// unset or not a folder: the window-system libraries otherwise print "error:
+/// XDG_RUNTIME_DIR is invalid" on every run.
+struct RuntimeDir(Option<PathBuf>);
+
+impl RuntimeDir {
+    fn ensure() -> Self {
+        let var = "XDG_RUNTIME_DIR";
+        if std::env::var_os(var).is_some_and(|d| Path::new(&d).is_dir()) {
+            return RuntimeDir(None);
+        }
+        let dir = std::env::temp_dir().join(format!("rptam-runtime-{}", std::process::id()));
+        let mut builder = std::fs::DirBuilder::new();
+        #[cfg(unix)]
+        std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
+        if builder.create(&dir).is_err() {
+            return RuntimeDir(None);
+        }
+        // Before any other thread exists: the viewer starts none before this.
+        std::env::set_var(var, &dir);
+        RuntimeDir(Some(dir))
+    }
+}
+
+impl Drop for RuntimeDir {
+    fn drop(&mut self) {
+        if let Some(dir) = &self.0 {
+            let _ = std::fs::remove_dir_all(dir);
+        }
+    }
+}
+
+/// Runs the event loop. winit panics when its connection to the X server breaks
+/// (the server ended, the window was killed), in calls such as `set_title`: that
+/// panic becomes an error with winit's message instead of a crash.
+fn run_guarded(event_loop: EventLoop<()>, app: &mut App<'_>) -> anyhow::Result<()> {
+    let message = std::sync::Arc::new(std::sync::Mutex::new(None::<String>));
+    let slot = message.clone();
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if info.location().is_some_and(|l| l.file().contains("winit")) {
+            if let Ok(mut m) = slot.lock() {
+                let payload = info.payload();
+                let text = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned());
+                *m = Some(text.unwrap_or_else(|| "(no message)".into()));
+            }
+        } else {
+            previous(info);
+        }
+    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| event_loop.run_app(app)));
+    // Back to the default hook (the only one the tool installs).
+    drop(std::panic::take_hook());
+    match result {
+        Ok(r) => r.context("the event loop failed"),
+        Err(panic) => {
+            let m = message.lock().ok().and_then(|mut m| m.take());
+            match m {
+                Some(m) => bail!("lost the connection to the window system: {m}"),
+                None => std::panic::resume_unwind(panic),
+            }
+        }
+    }
+}
+
 pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
+    check_args(args)?;
+    gpu.desc()?;
+    let _runtime = RuntimeDir::ensure();
     let event_loop = EventLoop::new()
         .context("cannot connect to a window system (is DISPLAY or WAYLAND_DISPLAY set?)")?;
     let mut app = App {
@@ -449,16 +585,22 @@ pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
         viewer: None,
         error: None,
     };
-    event_loop
-        .run_app(&mut app)
-        .context("the event loop failed")?;
-    let frames = app.viewer.as_ref().map_or(0, |v| v.frames);
-    if let Some(v) = app.viewer.take() {
-        v.destroy();
+    if let Err(lost) = run_guarded(event_loop, &mut app) {
+        // The window system is gone: its objects (the surface) cannot be destroyed
+        // through it any more, and the process ends now anyway.
+        std::mem::forget(app.viewer.take());
+        return Err(lost);
     }
-    if let Some(e) = app.error {
-        return Err(e);
+    let (frames, resizes) = app
+        .viewer
+        .as_ref()
+        .map_or((0, 0), |v| (v.frames, v.resizes));
+    let teardown = app.viewer.take().map_or(Ok(()), Viewer::destroy);
+    match (app.error, teardown) {
+        (Some(e), Err(t)) => return Err(e.context(format!("and after it, {t:#}"))),
+        (Some(e), Ok(())) | (None, Err(e)) => return Err(e),
+        (None, Ok(())) => {}
     }
-    println!("viewer closed after {frames} frames");
+    println!("viewer closed after {frames} frames, {resizes} resizes");
     Ok(())
 }
