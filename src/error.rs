@@ -114,3 +114,84 @@ impl<T> VkResultExt<T> for std::result::Result<T, vk::Result> {
         self.map_err(|result| Error::Vk { call, result })
     }
 }
+
+/// The most characters of one piece of quoted input an error message repeats.
+pub(crate) const MAX_QUOTED_CHARS: usize = 200;
+/// The most characters of a whole parser message an error repeats.
+const MAX_MESSAGE_CHARS: usize = 2000;
+
+/// `s` cut to `max` characters, with "…" where it was cut.
+pub(crate) fn clip(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        Some((at, _)) => format!("{}…", &s[..at]),
+        None => s.to_string(),
+    }
+}
+
+/// `s` quoted as `{:?}` prints it, cut to [`MAX_QUOTED_CHARS`] characters: for input
+/// (names, URIs, paths) repeated in an error message.
+pub(crate) fn quote(s: &str) -> String {
+    format!("{:?}", clip(s, MAX_QUOTED_CHARS))
+}
+
+/// A parser's message (serde's, which repeats the offending input between `"` or
+/// backticks) with every quoted span cut to [`MAX_QUOTED_CHARS`] characters and the
+/// whole to [`MAX_MESSAGE_CHARS`]: a 50 MB string in a file gives a short message.
+pub(crate) fn shorten(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(MAX_MESSAGE_CHARS + 8));
+    let mut chars = message.chars();
+    while let Some(c) = chars.next() {
+        out.push(c);
+        if c != '"' && c != '`' {
+            continue;
+        }
+        // Inside a quoted span: copy up to the closing delimiter (backslash escapes
+        // inside "..."), keeping the first MAX_QUOTED_CHARS characters.
+        let (mut kept, mut escaped) = (0, false);
+        let mut closing = None;
+        for d in chars.by_ref() {
+            if d == c && !escaped {
+                closing = Some(d);
+                break;
+            }
+            escaped = c == '"' && d == '\\' && !escaped;
+            if kept < MAX_QUOTED_CHARS {
+                out.push(d);
+            }
+            kept += 1;
+        }
+        if kept > MAX_QUOTED_CHARS {
+            out.push('…');
+        }
+        out.extend(closing);
+    }
+    clip(&out, MAX_MESSAGE_CHARS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_quoted_input_is_cut() {
+        let long = "x".repeat(5000);
+        let message =
+            format!("invalid type: string \"{long}\", expected u32 at line 1 column 5012");
+        let short = shorten(&message);
+        assert_eq!(
+            short,
+            format!(
+                "invalid type: string \"{}…\", expected u32 at line 1 column 5012",
+                "x".repeat(MAX_QUOTED_CHARS)
+            )
+        );
+        assert_eq!(shorten("unknown field `ab`"), "unknown field `ab`");
+        assert_eq!(shorten(r#"a "q\"uote" b"#), r#"a "q\"uote" b"#);
+        assert_eq!(
+            shorten(&"y".repeat(5000)).chars().count(),
+            MAX_MESSAGE_CHARS + 1
+        );
+        assert_eq!(quote(&long).chars().count(), MAX_QUOTED_CHARS + 3);
+        assert_eq!(clip("héllo", 2), "hé…");
+    }
+}

@@ -22,8 +22,8 @@ pub enum SceneSource {
     Gltf {
         /// The file.
         path: PathBuf,
-        /// Project UVs for primitives without TEXCOORD_0 instead of failing.
-        fallback_uv: bool,
+        /// How to load it (projected UVs, URIs outside the file's folder).
+        options: LoadOptions,
     },
 }
 
@@ -52,14 +52,9 @@ impl Scene {
                     bounds,
                 })
             }
-            SceneSource::Gltf { path, fallback_uv } => {
-                let mut m = model::load(
-                    path,
-                    &LoadOptions {
-                        fallback_uv: *fallback_uv,
-                    },
-                )
-                .map_err(|e| Error::invalid("model", e.to_string()))?;
+            SceneSource::Gltf { path, options } => {
+                let mut m = model::load(path, options)
+                    .map_err(|e| Error::invalid("model", e.to_string()))?;
                 m.y_up_to_z_up();
                 Ok(Self {
                     mesh: m.mesh,

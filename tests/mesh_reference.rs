@@ -176,7 +176,7 @@ fn gltf_torus_matches_the_f64_reference() {
     write_torus_glb(&path);
     let scene = Scene::load(&SceneSource::Gltf {
         path,
-        fallback_uv: false,
+        options: Default::default(),
     })
     .unwrap();
     let ctx = common::validated_context();

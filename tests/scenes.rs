@@ -220,7 +220,7 @@ fn generated_gltf_model_renders_as_a_hatching() {
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let scene = Scene::load(&SceneSource::Gltf {
         path,
-        fallback_uv: false,
+        options: Default::default(),
     })
     .unwrap();
     assert_eq!(scene.mesh.indices.len(), 24 * 48 * 6);

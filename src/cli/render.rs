@@ -83,6 +83,10 @@ pub struct RenderArgs {
     /// glTF: project UVs for primitives without TEXCOORD_0 instead of failing.
     #[arg(long)]
     fallback_uv: bool,
+    /// glTF: let buffer URIs name files outside the model's folder (absolute paths,
+    /// `..`, symbolic links that leave it); refused by default.
+    #[arg(long)]
+    allow_outside_uris: bool,
     /// Teapot: quads per patch side.
     #[arg(long, default_value_t = 16, value_name = "N")]
     tessellation: u32,
@@ -264,7 +268,10 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let placed = match (&args.model, args.scene) {
         (Some(path), _) => Placed::Model(Scene::load(&SceneSource::Gltf {
             path: path.clone(),
-            fallback_uv: args.fallback_uv,
+            options: rptam::model::LoadOptions {
+                fallback_uv: args.fallback_uv,
+                allow_outside_folder: args.allow_outside_uris,
+            },
         })?),
         (None, SceneKind::Teapot) => Placed::Model(Scene::load(&SceneSource::Teapot {
             level: args.tessellation,

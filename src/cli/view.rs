@@ -34,6 +34,9 @@ pub struct ViewArgs {
     /// Project UVs for glTF primitives without TEXCOORD_0.
     #[arg(long)]
     fallback_uv: bool,
+    /// Let the model's buffer URIs name files outside its folder.
+    #[arg(long)]
+    allow_outside_uris: bool,
     /// Starting preset.
     #[arg(long, value_parser = super::choice::<Preset>(), default_value_t = Preset::Pencil)]
     preset: Preset,
@@ -98,7 +101,10 @@ impl Viewer {
         let scene = Scene::load(&match &args.model {
             Some(path) => SceneSource::Gltf {
                 path: path.clone(),
-                fallback_uv: args.fallback_uv,
+                options: rptam::model::LoadOptions {
+                    fallback_uv: args.fallback_uv,
+                    allow_outside_folder: args.allow_outside_uris,
+                },
             },
             None => SceneSource::Teapot { level: 12 },
         })?;

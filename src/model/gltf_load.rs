@@ -4,17 +4,25 @@
 //! every extension in `extensionsRequired` (rptam supports none) before looking at
 //! anything else, lets `gltf::Document::from_json` validate the schema, loads the
 //! buffers itself, and checks every accessor against its buffer view and buffer
-//! before reading a byte. Images are never decoded; cameras and animations are
-//! ignored (and not validated).
+//! before reading a byte. Images are never read or decoded; cameras, animations and
+//! `extras` are ignored (and not validated).
+//!
+//! A model file is untrusted input. A buffer reads at most its declared
+//! `byteLength` (from the GLB chunk, a `data:` URI or a file); a file URI must name a
+//! regular file inside the model's folder (after resolving `..` and symbolic links)
+//! unless [`LoadOptions::allow_outside_folder`] says otherwise. Error messages repeat
+//! at most 200 characters of any string from the file.
 
 use std::collections::HashSet;
-use std::path::Path;
+use std::io::Read;
+use std::path::{Path, PathBuf};
 
 use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use super::ModelError;
+use crate::error::{quote, shorten};
 use crate::mesh::{Mesh, Vertex};
 
 /// How to load a glTF file.
@@ -25,6 +33,10 @@ pub struct LoadOptions {
     /// so u is in [0, 1] and v in [0, 1] or less). When false, a missing `TEXCOORD_0`
     /// is an error.
     pub fallback_uv: bool,
+    /// Let buffer URIs name files outside the model's folder (absolute paths, `..`,
+    /// symbolic links that leave it). When false (the default), such a URI is an
+    /// error: a model file is untrusted input.
+    pub allow_outside_folder: bool,
 }
 
 /// A loaded model: every triangle of the scene in one mesh, in the file's units and
@@ -62,6 +74,8 @@ impl Model {
 const MAX_ACCESSOR_ELEMENTS: usize = 1 << 26;
 /// Most vertices of a whole model.
 const MAX_VERTICES: usize = 1 << 28;
+/// Largest model file (`.gltf` or `.glb`) and largest buffer, in bytes.
+pub const MAX_FILE_BYTES: u64 = 1 << 31;
 
 /// Loads every triangle primitive of the file's scene.
 ///
@@ -77,7 +91,7 @@ const MAX_VERTICES: usize = 1 << 28;
 /// contribute nothing (a vertex with no other triangle gets zero tangents).
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+    let bytes = read_regular_file(path, MAX_FILE_BYTES, true).map_err(|source| ModelError::Io {
         file: file.clone(),
         source,
     })?;
@@ -106,7 +120,7 @@ pub(crate) fn load_bytes(
         (bytes, None)
     };
     let doc = parse_document(file, json)?;
-    let buffers = load_buffers(file, &doc, base, bin)?;
+    let buffers = load_buffers(file, &doc, base, bin, options)?;
     Loader {
         file,
         buffers: &buffers,
@@ -197,13 +211,13 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
     let value: serde_json::Value =
         serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
             file: file.to_string(),
-            detail: format!("malformed glTF JSON: {e}"),
+            detail: format!("malformed glTF JSON: {}", shorten(&e.to_string())),
         })?;
     if let Some(required) = value.get("extensionsRequired").and_then(|r| r.as_array()) {
         if let Some(extension) = required.iter().find_map(|e| e.as_str()) {
             return Err(ModelError::UnsupportedExtension {
                 file: file.to_string(),
-                extension: extension.to_string(),
+                extension: crate::error::clip(extension, crate::error::MAX_QUOTED_CHARS),
             });
         }
     }
@@ -218,7 +232,8 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
     {
         if !version.starts_with("2.") && version != "2" {
             return Err(invalid(format!(
-                "glTF version {version:?} is not supported (rptam reads 2.x)"
+                "glTF version {} is not supported (rptam reads 2.x)",
+                quote(version)
             )));
         }
     }
@@ -226,6 +241,9 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
     // model (Khronos' Duck.gltf has a camera without the required `type`): each camera
     // becomes a valid placeholder (node references stay valid), animations are dropped.
     let mut value = value;
+    // `extras` may hold any JSON; gltf-json without its `extras` feature only takes
+    // objects there, and rptam reads none of them.
+    remove_extras(&mut value);
     if let Some(object) = value.as_object_mut() {
         object.remove("animations");
         if let Some(cameras) = object.get_mut("cameras").and_then(|c| c.as_array_mut()) {
@@ -235,7 +253,7 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
         }
     }
     let root: ::gltf::json::Root =
-        serde_json::from_value(value).map_err(|e| invalid(e.to_string()))?;
+        serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, primitive) in mesh.primitives.iter().enumerate() {
@@ -258,15 +276,27 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             let mut text: Vec<String> = errors
                 .iter()
                 .take(8)
-                .map(|(path, err)| format!("{path}: {err}"))
+                .map(|(path, err)| shorten(&format!("{path}: {err}")))
                 .collect();
             if errors.len() > 8 {
                 text.push(format!("and {} more", errors.len() - 8));
             }
             invalid(text.join("; "))
         }
-        other => invalid(other.to_string()),
+        other => invalid(shorten(&other.to_string())),
     })
+}
+
+/// Removes every `extras` member, at any depth (serde_json limits the depth to 128).
+fn remove_extras(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(object) => {
+            object.remove("extras");
+            object.values_mut().for_each(remove_extras);
+        }
+        serde_json::Value::Array(array) => array.iter_mut().for_each(remove_extras),
+        _ => {}
+    }
 }
 
 fn load_buffers(
@@ -274,6 +304,7 @@ fn load_buffers(
     doc: &::gltf::Document,
     base: &Path,
     bin: Option<&[u8]>,
+    options: &LoadOptions,
 ) -> Result<Vec<Vec<u8>>, ModelError> {
     doc.buffers()
         .map(|buffer| {
@@ -285,21 +316,26 @@ fn load_buffers(
                 file: file.to_string(),
                 buffer: buffer.index(),
                 name: match uri {
-                    Some(u) if !u.starts_with("data:") => format!(" ({u:?})"),
+                    Some(u) if !u.starts_with("data:") => format!(" ({})", quote(u)),
                     Some(_) => " (data URI)".to_string(),
                     None => " (GLB binary chunk)".to_string(),
                 },
                 detail,
             };
+            let length = buffer.length();
+            if length as u64 > MAX_FILE_BYTES {
+                return Err(error(format!(
+                    "byteLength {length} is larger than rptam's limit of {MAX_FILE_BYTES} bytes"
+                )));
+            }
             let data = match uri {
-                None => bin.map(<[u8]>::to_vec).ok_or_else(|| {
-                    error("the file has no GLB binary chunk to refer to".to_string())
-                })?,
+                None => bin
+                    .map(|b| b[..length.min(b.len())].to_vec())
+                    .ok_or_else(|| {
+                        error("the file has no GLB binary chunk to refer to".to_string())
+                    })?,
                 Some(uri) if uri.starts_with("data:") => {
-                    // Data URIs only: `from_source` parses these without panicking.
-                    ::gltf::buffer::Data::from_source(::gltf::buffer::Source::Uri(uri), None)
-                        .map_err(|e| error(format!("bad data URI: {e}")))?
-                        .0
+                    decode_data_uri(uri, length).map_err(|e| error(format!("bad data URI: {e}")))?
                 }
                 Some(uri) if uri.contains(':') => {
                     return Err(error(
@@ -310,21 +346,164 @@ fn load_buffers(
                     let relative = percent_decode(uri).ok_or_else(|| {
                         error("the URI is not valid UTF-8 after percent-decoding".to_string())
                     })?;
-                    let full = base.join(relative);
-                    std::fs::read(&full)
-                        .map_err(|e| error(format!("cannot read {}: {e}", full.display())))?
+                    let full = resolve_uri(base, &relative, options.allow_outside_folder)
+                        .map_err(error)?;
+                    read_regular_file(&full, length as u64, false).map_err(|e| {
+                        error(format!(
+                            "cannot read {}: {e}",
+                            quote(&full.display().to_string())
+                        ))
+                    })?
                 }
             };
-            if data.len() < buffer.length() {
+            if data.len() < length {
                 return Err(error(format!(
-                    "has {} bytes, but its byteLength is {}",
+                    "has {} bytes, but its byteLength is {length}",
                     data.len(),
-                    buffer.length()
                 )));
             }
             Ok(data)
         })
         .collect()
+}
+
+/// The file a relative URI names, checked to be inside `base` (after resolving `..`
+/// and symbolic links) unless `allow_outside`.
+fn resolve_uri(base: &Path, relative: &str, allow_outside: bool) -> Result<PathBuf, String> {
+    let full = base.join(relative);
+    if allow_outside {
+        return Ok(full);
+    }
+    const HOW: &str = "URIs must name files inside the model's folder (the library's \
+                       LoadOptions::allow_outside_folder, the CLI's --allow-outside-uris \
+                       allow others)";
+    if Path::new(relative).is_absolute() {
+        return Err(format!("is an absolute path; {HOW}"));
+    }
+    let cannot = |path: &Path, e: std::io::Error| {
+        format!("cannot read {}: {e}", quote(&path.display().to_string()))
+    };
+    let folder = base.canonicalize().map_err(|e| cannot(base, e))?;
+    let target = full.canonicalize().map_err(|e| cannot(&full, e))?;
+    if !target.starts_with(&folder) {
+        return Err(format!(
+            "resolves to {}, outside the model's folder {}; {HOW}",
+            quote(&target.display().to_string()),
+            quote(&folder.display().to_string())
+        ));
+    }
+    Ok(target)
+}
+
+/// At most `limit` bytes of a regular file: other kinds (devices, FIFOs, folders)
+/// are refused before reading. With `whole`, a file longer than `limit` is an error;
+/// without, only its first `limit` bytes are read (the caller checks for short files).
+fn read_regular_file(path: &Path, limit: u64, whole: bool) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind};
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!("not a regular file ({})", file_kind(&meta.file_type())),
+        ));
+    }
+    if whole && meta.len() > limit {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            format!(
+                "{} bytes, larger than rptam's limit of {limit} bytes",
+                meta.len()
+            ),
+        ));
+    }
+    let mut data = Vec::with_capacity(meta.len().min(limit) as usize);
+    // `take`: the file may grow between the check and the read.
+    file.take(limit).read_to_end(&mut data)?;
+    Ok(data)
+}
+
+/// What kind of non-regular file `kind` is, for messages.
+fn file_kind(kind: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_char_device() {
+            return "a character device";
+        }
+        if kind.is_block_device() {
+            return "a block device";
+        }
+        if kind.is_fifo() {
+            return "a FIFO";
+        }
+        if kind.is_socket() {
+            return "a socket";
+        }
+    }
+    if kind.is_dir() {
+        "a folder"
+    } else {
+        "not a file"
+    }
+}
+
+/// The first `length` bytes of a `data:[<media type>];base64,<data>` URI (only
+/// base64 data URIs hold binary buffers).
+fn decode_data_uri(uri: &str, length: usize) -> Result<Vec<u8>, String> {
+    let rest = &uri["data:".len()..];
+    let comma = rest
+        .find(',')
+        .ok_or_else(|| "no ',' after the media type".to_string())?;
+    if !rest[..comma].ends_with(";base64") {
+        return Err("only base64 data URIs are supported (\";base64,\" is missing)".into());
+    }
+    decode_base64(&rest.as_bytes()[comma + 1..], length)
+}
+
+/// Standard base64 (with or without `=` padding) to at most `limit` bytes; decoding
+/// stops once `limit` bytes are out.
+pub(super) fn decode_base64(text: &[u8], limit: usize) -> Result<Vec<u8>, String> {
+    fn sextet(c: u8) -> Option<u32> {
+        match c {
+            b'A'..=b'Z' => Some(u32::from(c - b'A')),
+            b'a'..=b'z' => Some(u32::from(c - b'a') + 26),
+            b'0'..=b'9' => Some(u32::from(c - b'0') + 52),
+            b'+' => Some(62),
+            b'/' => Some(63),
+            _ => None,
+        }
+    }
+    let data = text
+        .strip_suffix(b"==")
+        .or_else(|| text.strip_suffix(b"="))
+        .unwrap_or(text);
+    if data.len() % 4 == 1 {
+        return Err(format!(
+            "{} base64 characters is not a valid length",
+            text.len()
+        ));
+    }
+    let mut out = Vec::with_capacity(limit.min(data.len() / 4 * 3 + 2));
+    for (k, group) in data.chunks(4).enumerate() {
+        if out.len() >= limit {
+            break;
+        }
+        let mut bits = 0u32;
+        for (i, &c) in group.iter().enumerate() {
+            let v = sextet(c).ok_or_else(|| {
+                format!(
+                    "{} at character {} is not a base64 digit",
+                    quote(&char::from(c).to_string()),
+                    k * 4 + i
+                )
+            })?;
+            bits |= v << (18 - 6 * i);
+        }
+        out.extend_from_slice(&bits.to_be_bytes()[1..group.len()]);
+    }
+    out.truncate(limit);
+    Ok(out)
 }
 
 /// `%XX` escapes to bytes; `None` if the result is not UTF-8.
@@ -455,7 +634,10 @@ impl Loader<'_> {
 
     fn mesh(&mut self, mesh: &::gltf::Mesh, world: DMat4) -> Result<(), ModelError> {
         for primitive in mesh.primitives() {
-            let name = mesh.name().map(|n| format!(" ({n:?})")).unwrap_or_default();
+            let name = mesh
+                .name()
+                .map(|n| format!(" ({})", quote(n)))
+                .unwrap_or_default();
             let location = format!(
                 "mesh {}{name} primitive {}",
                 mesh.index(),

@@ -11,7 +11,14 @@ fn corpus(name: &str) -> PathBuf {
         .join(name)
 }
 
-const STRICT: LoadOptions = LoadOptions { fallback_uv: false };
+const STRICT: LoadOptions = LoadOptions {
+    fallback_uv: false,
+    allow_outside_folder: false,
+};
+const FALLBACK: LoadOptions = LoadOptions {
+    fallback_uv: true,
+    allow_outside_folder: false,
+};
 
 /// File and a substring its error must contain (the same table as the README).
 const BROKEN: &[(&str, &str)] = &[
@@ -67,6 +74,35 @@ const BROKEN: &[(&str, &str)] = &[
         "invalid glTF: meshes[0].primitives[0].attributes[\"POSITION\"]",
     ),
     ("does_not_exist.gltf", "cannot read: "),
+    (
+        "buffer_outside_folder.gltf",
+        "buffer 0 (\"../scenes.rs\"): resolves to ",
+    ),
+    (
+        "buffer_absolute_path.gltf",
+        "buffer 0 (\"/etc/passwd\"): is an absolute path; URIs must name files inside the model's folder",
+    ),
+    (
+        "buffer_dev_zero.gltf",
+        "buffer 0 (\"/dev/zero\"): is an absolute path",
+    ),
+    (
+        "buffer_symlink_outside.gltf",
+        "buffer 0 (\"link_outside.bin\"): resolves to ",
+    ),
+    (
+        "buffer_byte_length_too_large.gltf",
+        "buffer 0 (data URI): byteLength 1099511627776 is larger than rptam's limit of 2147483648 bytes",
+    ),
+    (
+        "data_uri_not_base64.gltf",
+        "buffer 0 (data URI): bad data URI: only base64 data URIs are supported",
+    ),
+    (
+        "data_uri_bad_digit.gltf",
+        "buffer 0 (data URI): bad data URI: \"*\" at character 4 is not a base64 digit",
+    ),
+    ("long_string_in_error.gltf", "mmmm…\""),
 ];
 
 fn finite(model: &Model) -> bool {
@@ -102,16 +138,117 @@ fn broken_files_give_their_errors() {
             error.starts_with(&path.display().to_string()),
             "{name}: {error:?} does not name the file"
         );
+        assert!(
+            error.len() < 1000,
+            "{name}: a {} byte message repeats too much input",
+            error.len()
+        );
+        if error.contains("resolves to ") {
+            assert!(error.contains("outside the model's folder"), "{error}");
+        }
     }
+}
+
+/// The long string is quoted with its first 200 characters.
+#[test]
+fn long_strings_are_cut_in_errors() {
+    let error = load(&corpus("long_string_in_error.gltf"), &STRICT)
+        .unwrap_err()
+        .to_string();
+    let kept = format!("\"{}…\"", "m".repeat(200));
+    assert!(error.contains(&kept), "{error}");
+}
+
+/// `extras` may hold any JSON (a string, an array, a number).
+#[test]
+fn extras_of_any_json_type_load() {
+    let model = load(&corpus("good_extras.gltf"), &STRICT).unwrap();
+    assert_eq!(model, load(&corpus("good_triangle.gltf"), &STRICT).unwrap());
+}
+
+/// A buffer file longer than its byteLength: only byteLength bytes are read.
+#[test]
+fn a_long_buffer_file_reads_its_byte_length() {
+    let model = load(&corpus("good_long_buffer.gltf"), &STRICT).unwrap();
+    assert_eq!(model, load(&corpus("good_triangle.gltf"), &STRICT).unwrap());
+
+    // A sparse 3 GiB file behind a 140-byte buffer: read in no time.
+    let dir = std::env::temp_dir().join(format!("rptam-long-buffer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = std::fs::read(corpus("good_long_buffer.bin")).unwrap();
+    let big = dir.join("good_long_buffer.bin");
+    std::fs::write(&big, &data[..140]).unwrap();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&big)
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    let gltf = dir.join("model.gltf");
+    std::fs::copy(corpus("good_long_buffer.gltf"), &gltf).unwrap();
+    let start = std::time::Instant::now();
+    let model = load(&gltf, &STRICT);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        model.unwrap(),
+        load(&corpus("good_triangle.gltf"), &STRICT).unwrap()
+    );
+    assert!(start.elapsed().as_secs_f64() < 2.0, "{:?}", start.elapsed());
+}
+
+/// With `allow_outside_folder`, URIs outside the folder are read, but a device still
+/// is not, and nothing reads more than the byteLength.
+#[test]
+fn allow_outside_folder_still_refuses_devices() {
+    let allow = LoadOptions {
+        fallback_uv: false,
+        allow_outside_folder: true,
+    };
+    let error = load(&corpus("buffer_dev_zero.gltf"), &allow)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("buffer 0 (\"/dev/zero\"): cannot read \"/dev/zero\": not a regular file (a character device)"),
+        "{error}"
+    );
+    // ../scenes.rs is read (140 bytes of Rust source as vertex data); whatever the
+    // loader makes of them, it is not a URI error.
+    for name in ["buffer_outside_folder.gltf", "buffer_symlink_outside.gltf"] {
+        if let Err(e) = load(&corpus(name), &allow) {
+            assert!(!e.to_string().contains("buffer 0"), "{name}: {e}");
+        }
+    }
+    // The model file itself must be a regular file too.
+    let error = load(Path::new("/dev/zero"), &STRICT)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("/dev/zero: cannot read: not a regular file (a character device)"),
+        "{error}"
+    );
+}
+
+#[test]
+fn base64_decoding() {
+    use super::gltf_load::decode_base64;
+    assert_eq!(decode_base64(b"", 10).unwrap(), b"");
+    assert_eq!(decode_base64(b"TWFu", 10).unwrap(), b"Man");
+    assert_eq!(decode_base64(b"TWE=", 10).unwrap(), b"Ma");
+    assert_eq!(decode_base64(b"TWE", 10).unwrap(), b"Ma");
+    assert_eq!(decode_base64(b"TQ==", 10).unwrap(), b"M");
+    assert_eq!(decode_base64(b"TWFuTWFu", 4).unwrap(), b"ManM");
+    assert_eq!(decode_base64(b"+/+/", 10).unwrap(), [0xfb, 0xff, 0xbf]);
+    assert!(decode_base64(b"TWFuT", 10)
+        .unwrap_err()
+        .contains("not a valid length"));
+    assert!(decode_base64(b"TW=u", 10)
+        .unwrap_err()
+        .contains("not a base64 digit"));
 }
 
 #[test]
 fn fallback_uv_projects_instead() {
-    let model = load(
-        &corpus("missing_texcoord.gltf"),
-        &LoadOptions { fallback_uv: true },
-    )
-    .unwrap();
+    let model = load(&corpus("missing_texcoord.gltf"), &FALLBACK).unwrap();
     assert!(finite(&model));
     let uvs: Vec<[f32; 2]> = model.mesh.vertices.iter().map(|v| v.uv).collect();
     assert_eq!(uvs, vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]);
@@ -180,9 +317,7 @@ fn corrupted_good_files_never_panic() {
             for value in [0u8, b'9', b'-', 0xff, b'"', b'e'] {
                 let mut copy = bytes.clone();
                 copy[at] = value;
-                if let Ok(model) =
-                    load_bytes(name, &copy, glb, &dir, &LoadOptions { fallback_uv: true })
-                {
+                if let Ok(model) = load_bytes(name, &copy, glb, &dir, &FALLBACK) {
                     assert!(finite(&model), "{name} with byte {at} = {value}");
                 }
             }

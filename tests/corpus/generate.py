@@ -8,6 +8,7 @@ import json
 import math
 import os
 import struct
+import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -154,6 +155,56 @@ def main():
     write("good_strip.glb", good_glb)
     write("truncated.glb", good_glb[: len(good_glb) - 40])
     write("bad_magic.glb", b"GLTF" + good_glb[4:])
+
+    # Untrusted URIs (issue 15): outside the model's folder, absolute, a symbolic
+    # link that leaves the folder, a device; each names an existing file.
+    write_json("buffer_outside_folder.gltf", quad(buffer_uri="../scenes.rs"))
+    write_json("buffer_absolute_path.gltf", quad(buffer_uri="/etc/passwd"))
+    write_json("buffer_dev_zero.gltf", quad(buffer_uri="/dev/zero"))
+    link = os.path.join(HERE, "link_outside.bin")
+    if os.path.lexists(link):
+        os.remove(link)
+    os.symlink("../scenes.rs", link)
+    write_json("buffer_symlink_outside.gltf", quad(buffer_uri="link_outside.bin"))
+    # A buffer file longer than its byteLength: only byteLength bytes are read.
+    write("good_long_buffer.bin", quad_buffer() + b"\xab" * 4000)
+    write_json("good_long_buffer.gltf", quad(buffer_uri="good_long_buffer.bin"))
+
+    def huge_length(doc):
+        doc["buffers"][0]["byteLength"] = 1 << 40
+    write_json("buffer_byte_length_too_large.gltf", quad(extra=huge_length))
+    write_json("data_uri_not_base64.gltf",
+               quad(buffer_uri="data:application/octet-stream,plain%20text"))
+    write_json("data_uri_bad_digit.gltf",
+               quad(buffer_uri="data:application/octet-stream;base64,AAAA*AAA"))
+
+    # extras may hold any JSON.
+    def string_extras(doc):
+        doc["extras"] = "a string"
+        doc["meshes"][0]["extras"] = [1, "two", None]
+        doc["nodes"][0]["extras"] = 3.5
+    write_json("good_extras.gltf", quad(extra=string_extras))
+
+    # A long string repeated by the parser's message: the message quotes 200 characters.
+    def long_string(doc):
+        doc["meshes"][0]["primitives"][0]["mode"] = "m" * 20000
+    write_json("long_string_in_error.gltf", quad(extra=long_string))
+
+    # Style files with counts past the limits (checked before any seed set is built).
+    layer = {"seeds": 1024, "angle_deg": 45, "stroke_px": [30, 3], "tone_range": [0, 1]}
+    write_json("style_1000_layers.json", {"density": 0.01, "layers": [layer] * 1000})
+    write_json("style_too_many_candidates.json", {
+        "density": 0.01, "layers": [layer, dict(layer, candidates=1000000)]})
+
+    # A stroke PNG bomb: 22000 x 22000 1-bit pixels in about 60 KB.
+    side = 22000
+    row = b"\0" + b"\0" * ((side + 7) // 8)
+    idat = zlib.compress(row * side, 9)
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    write("stroke_bomb.png", b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", side, side, 1, 0, 0, 0, 0))
+          + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
 
 
 if __name__ == "__main__":
