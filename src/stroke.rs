@@ -12,6 +12,10 @@ use crate::gpu::{barrier, Access, Buffer, Context, Image, ImageDesc, Submitter};
 /// Width and height of every stroke texture (artist strokes are resampled to it).
 /// The length runs along x (z.x), the width along y (z.y).
 pub const STROKE_SIZE: [u32; 2] = [128, 16];
+/// The largest artist stroke PNG (width, height) [`StrokeTexture::from_png`] reads,
+/// checked from the header before decoding: far more than the [`STROKE_SIZE`] it is
+/// resampled to. Its RGBA f32 copy is at most 256 MiB.
+pub const MAX_STROKE_PNG_SIZE: [u32; 2] = [4096, 4096];
 /// Texel format on the GPU: 16-bit float ink, linearly filterable everywhere.
 pub const STROKE_FORMAT: vk::Format = vk::Format::R16_SFLOAT;
 
@@ -142,12 +146,44 @@ impl StrokeTexture {
     }
 
     /// An artist stroke from a PNG: ink = alpha * (1 - luminance), resampled to
-    /// [`STROKE_SIZE`]. The stroke's length must run along the image's x axis.
+    /// [`STROKE_SIZE`]. The stroke's length must run along the image's x axis. The
+    /// size in the PNG's header is checked against [`MAX_STROKE_PNG_SIZE`] before
+    /// anything is decoded.
     pub fn from_png(path: &Path) -> Result<Self> {
-        let img = image::open(path).map_err(|source| Error::Image {
+        let image_error = |source| Error::Image {
             path: path.display().to_string(),
             source,
-        })?;
+        };
+        let open = || -> Result<_> {
+            image::ImageReader::open(path)
+                .map_err(|source| Error::Io {
+                    action: "read",
+                    path: path.display().to_string(),
+                    source,
+                })?
+                .with_guessed_format()
+                .map_err(|source| Error::Io {
+                    action: "read",
+                    path: path.display().to_string(),
+                    source,
+                })
+        };
+        let (width, height) = open()?.into_dimensions().map_err(image_error)?;
+        let [max_w, max_h] = MAX_STROKE_PNG_SIZE;
+        if width > max_w || height > max_h || width == 0 || height == 0 {
+            return Err(Error::invalid(
+                format!("stroke PNG {}", path.display()),
+                format!("{width} x {height} pixels; expected 1 x 1 to {max_w} x {max_h}"),
+            ));
+        }
+        let mut reader = open()?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(max_w);
+        limits.max_image_height = Some(max_h);
+        // The decoded image at 16 bytes per pixel (RGBA f32) at most.
+        limits.max_alloc = Some(u64::from(max_w) * u64::from(max_h) * 16);
+        reader.limits(limits);
+        let img = reader.decode().map_err(image_error)?;
         let rgba = img.to_rgba32f();
         let [w, h] = STROKE_SIZE;
         let resized = image::imageops::resize(&rgba, w, h, image::imageops::FilterType::Triangle);
@@ -419,3 +455,49 @@ impl TextureArray {
 }
 
 crate::gpu::scoped::impl_destroy!(TextureArray);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn corpus(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/corpus")
+            .join(name)
+    }
+
+    /// A 60 KB PNG of 22000 x 22000 pixels is refused from its header, at once.
+    #[test]
+    fn a_png_bomb_is_refused_before_decoding() {
+        let start = std::time::Instant::now();
+        let error = StrokeTexture::from_png(&corpus("stroke_bomb.png"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("stroke_bomb.png: 22000 x 22000 pixels; expected 1 x 1 to 4096 x 4096"),
+            "{error}"
+        );
+        assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+    }
+
+    #[test]
+    fn a_small_png_loads_and_a_non_png_fails() {
+        let dir = std::env::temp_dir().join(format!("rptam-stroke-png-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = dir.join("stroke.png");
+        // Black ink on the left half, transparent on the right.
+        let img = image::RgbaImage::from_fn(64, 8, |x, _| {
+            image::Rgba(if x < 32 { [0, 0, 0, 255] } else { [0, 0, 0, 0] })
+        });
+        img.save(&png).unwrap();
+        let stroke = StrokeTexture::from_png(&png).unwrap();
+        let level = &stroke.levels[0];
+        assert_eq!([level.width, level.height], STROKE_SIZE);
+        assert_eq!(level.ink[0], 1.0);
+        assert_eq!(level.ink[STROKE_SIZE[0] as usize - 1], 0.0);
+        let text = dir.join("not.png");
+        std::fs::write(&text, "not an image").unwrap();
+        assert!(StrokeTexture::from_png(&text).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,7 +1,7 @@
 //! The artistic parameters of the hatching: density, and per layer its seed set,
 //! stroke angle and stroke size.
 
-use crate::error::{Error, Result};
+use crate::error::{quote, shorten, Error, Result};
 use crate::names::named;
 use crate::seeds::{self, SeedSet};
 use crate::stroke::StrokeSource;
@@ -205,7 +205,7 @@ impl Preset {
 }
 
 /// One layer of a style file.
-#[derive(Debug, serde::Deserialize)]
+#[derive(Clone, Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LayerFile {
     seeds: u64,
@@ -224,10 +224,10 @@ fn default_candidates() -> u32 {
     8
 }
 
-/// A style file (JSON), documented in docs/styles.md.
-#[derive(Debug, serde::Deserialize)]
+/// The JSON of a style file (docs/styles.md).
+#[derive(Clone, Debug, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StyleFile {
+struct StyleJson {
     density: f64,
     layers: Vec<LayerFile>,
     #[serde(default)]
@@ -242,42 +242,106 @@ struct StyleFile {
     ambient: Option<f64>,
 }
 
-impl Style {
-    /// Reads a style file (JSON; see docs/styles.md). Errors name the file and the
-    /// field. Relative stroke PNG paths are relative to the file.
-    pub fn from_file(path: &std::path::Path) -> Result<(Style, StyleLook)> {
-        let where_ = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            action: "read",
-            path: where_.clone(),
-            source,
-        })?;
-        let file: StyleFile = serde_json::from_str(&text)
-            .map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
-        let dir = path.parent().unwrap_or(std::path::Path::new("."));
-        let mut layers = Vec::with_capacity(file.layers.len());
-        for (i, l) in file.layers.iter().enumerate() {
-            let field = |f: &str| format!("style file {where_}: layers[{i}].{f}");
-            let order = seeds::order_for_count(l.seeds)
-                .map_err(|e| Error::invalid(field("seeds"), e.to_string()))?;
-            let (set, _) =
-                seeds::select_best(order, l.candidates, l.rng_seed.unwrap_or(i as u64 + 1))
-                    .map_err(|e| Error::invalid(field("candidates"), e.to_string()))?;
+/// A style file parsed and checked (every count, range and field) before any work:
+/// [`StyleFile::build`] then makes its seed sets. `Style::from_file` does both.
+#[derive(Clone, Debug)]
+pub struct StyleFile {
+    /// The file's name in errors.
+    name: String,
+    json: StyleJson,
+}
+
+impl StyleFile {
+    /// Parses and checks a style file's text; `name` names it in errors. Counts
+    /// (layers, seeds per layer, candidates) are checked here, before any seed set
+    /// is built; strings from the text are repeated in errors cut to 200 characters.
+    pub fn parse(text: &str, name: &str) -> Result<Self> {
+        let in_file = |what: String, why: String| Error::invalid(format!("style file {what}"), why);
+        let json: StyleJson = serde_json::from_str(text)
+            .map_err(|e| in_file(name.to_string(), shorten(&e.to_string())))?;
+        let max = crate::layout::MAX_LAYERS as usize;
+        if json.layers.is_empty() || json.layers.len() > max {
+            return Err(in_file(
+                format!("{name}: layers"),
+                format!("{} layers; expected 1 to {max}", json.layers.len()),
+            ));
+        }
+        for (i, l) in json.layers.iter().enumerate() {
+            let field = |f: &str| format!("{name}: layers[{i}].{f}");
+            seeds::order_for_count(l.seeds).map_err(|e| in_file(field("seeds"), e.to_string()))?;
+            seeds::check_candidates(l.candidates)
+                .map_err(|e| in_file(field("candidates"), e.to_string()))?;
+        }
+        let file = Self {
+            name: name.to_string(),
+            json,
+        };
+        // Every other value, on a style with placeholder seed sets.
+        file.style_with(
+            |_, _| Ok(SeedSet::from_digits(vec![0, 1, 2, 3])?),
+            |_, _| Ok(StrokeSource::Pencil),
+        )?;
+        if let Some(a) = file.json.ambient.filter(|a| !(0.0..=1.0).contains(a)) {
+            return Err(in_file(
+                format!("{name}: ambient"),
+                format!("{a} is outside 0..=1"),
+            ));
+        }
+        Ok(file)
+    }
+
+    /// Builds the seed sets (best of `candidates` per layer) and finds the stroke PNGs,
+    /// relative to `dir` (the file's folder).
+    pub fn build(&self, dir: &std::path::Path) -> Result<(Style, StyleLook)> {
+        let style = self.style_with(
+            |i, l| {
+                let order = seeds::order_for_count(l.seeds)?;
+                let (set, _) =
+                    seeds::select_best(order, l.candidates, l.rng_seed.unwrap_or(i as u64 + 1))?;
+                Ok(set)
+            },
+            |i, p| {
+                let full = dir.join(p);
+                if full.is_file() {
+                    Ok(StrokeSource::Png(full))
+                } else {
+                    Err(Error::invalid(
+                        format!("style file {}: layers[{i}].stroke", self.name),
+                        format!(
+                            "{} is not a readable PNG file",
+                            quote(&full.display().to_string())
+                        ),
+                    ))
+                }
+            },
+        )?;
+        let d = StyleLook::default();
+        let j = &self.json;
+        let look = StyleLook {
+            tone_fade: j.tone_fade.unwrap_or(d.tone_fade),
+            lod_fade: j.lod_fade.unwrap_or(d.lod_fade),
+            modulate: j.modulate.unwrap_or(d.modulate),
+            light_dir: j.light_dir,
+            ambient: j.ambient,
+        };
+        Ok((style, look))
+    }
+
+    /// The style with each layer's seed set and PNG stroke from the given functions,
+    /// validated.
+    fn style_with(
+        &self,
+        seeds: impl Fn(usize, &LayerFile) -> Result<SeedSet>,
+        png: impl Fn(usize, &str) -> Result<StrokeSource>,
+    ) -> Result<Style> {
+        let mut layers = Vec::with_capacity(self.json.layers.len());
+        for (i, l) in self.json.layers.iter().enumerate() {
             let stroke = match l.stroke.as_deref() {
                 None | Some("pencil") => StrokeSource::Pencil,
-                Some(p) => {
-                    let full = dir.join(p);
-                    if !full.is_file() {
-                        return Err(Error::invalid(
-                            field("stroke"),
-                            format!("{} is not a readable PNG file", full.display()),
-                        ));
-                    }
-                    StrokeSource::Png(full)
-                }
+                Some(p) => png(i, p)?,
             };
             layers.push(LayerStyle {
-                seeds: set,
+                seeds: seeds(i, l)?,
                 angle_deg: l.angle_deg,
                 stroke_px: l.stroke_px,
                 tone_range: l.tone_range,
@@ -285,26 +349,118 @@ impl Style {
             });
         }
         let style = Style {
-            density: file.density,
+            density: self.json.density,
             layers,
         };
         style
             .validate()
-            .map_err(|e| Error::invalid(format!("style file {where_}"), e.to_string()))?;
-        let d = StyleLook::default();
-        let look = StyleLook {
-            tone_fade: file.tone_fade.unwrap_or(d.tone_fade),
-            lod_fade: file.lod_fade.unwrap_or(d.lod_fade),
-            modulate: file.modulate.unwrap_or(d.modulate),
-            light_dir: file.light_dir,
-            ambient: file.ambient,
-        };
-        if let Some(a) = look.ambient.filter(|a| !(0.0..=1.0).contains(a)) {
-            return Err(Error::invalid(
-                format!("style file {where_}: ambient"),
-                format!("{a} is outside 0..=1"),
-            ));
+            .map_err(|e| Error::invalid(format!("style file {}", self.name), e.to_string()))?;
+        Ok(style)
+    }
+}
+
+impl Style {
+    /// Reads a style file (JSON; see docs/styles.md): [`StyleFile::parse`], then
+    /// [`StyleFile::build`]. Errors name the file and the field. Relative stroke PNG
+    /// paths are relative to the file.
+    pub fn from_file(path: &std::path::Path) -> Result<(Style, StyleLook)> {
+        let name = path.display().to_string();
+        let text = read_style_text(path).map_err(|source| Error::Io {
+            action: "read",
+            path: name.clone(),
+            source,
+        })?;
+        let dir = path.parent().unwrap_or(std::path::Path::new("."));
+        StyleFile::parse(&text, &name)?.build(dir)
+    }
+}
+
+/// The most bytes of a style file (a full 8-layer style is under 2 KB).
+pub const MAX_STYLE_FILE_BYTES: u64 = 1 << 20;
+
+/// A style file's text: a regular file of at most [`MAX_STYLE_FILE_BYTES`].
+fn read_style_text(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::{Error as IoError, ErrorKind, Read};
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(IoError::new(ErrorKind::InvalidInput, "not a regular file"));
+    }
+    if meta.len() > MAX_STYLE_FILE_BYTES {
+        return Err(IoError::new(
+            ErrorKind::InvalidInput,
+            format!(
+                "{} bytes, larger than the limit of {MAX_STYLE_FILE_BYTES} bytes",
+                meta.len()
+            ),
+        ));
+    }
+    let mut text = String::new();
+    file.take(MAX_STYLE_FILE_BYTES).read_to_string(&mut text)?;
+    Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn corpus(name: &str) -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/corpus")
+            .join(name)
+    }
+
+    /// Counts past the limits are refused before any seed set is built (1000 layers of
+    /// 1024 seeds took 17 minutes to refuse).
+    #[test]
+    fn counts_are_checked_before_any_work() {
+        for (name, expected) in [
+            (
+                "style_1000_layers.json",
+                "style_1000_layers.json: layers: 1000 layers; expected 1 to 8",
+            ),
+            (
+                "style_too_many_candidates.json",
+                "style_too_many_candidates.json: layers[1].candidates: candidate count (best of M) 1000000 is too large (expected 1 to 64)",
+            ),
+        ] {
+            let start = std::time::Instant::now();
+            let error = Style::from_file(&corpus(name)).unwrap_err().to_string();
+            assert!(error.contains(expected), "{name}: {error}");
+            assert!(start.elapsed().as_secs_f64() < 1.0, "{name}: {:?}", start.elapsed());
         }
-        Ok((style, look))
+    }
+
+    #[test]
+    fn parse_errors_name_the_field_and_cut_long_input() {
+        let long = "x".repeat(100_000);
+        let text = format!(r#"{{"density": 0.01, "tone_fade": "{long}", "layers": []}}"#);
+        let error = StyleFile::parse(&text, "s.json").unwrap_err().to_string();
+        assert!(error.len() < 1000, "{} bytes", error.len());
+        assert!(
+            error.starts_with("invalid style file s.json: unknown variant `xxx"),
+            "{error}"
+        );
+        let text = r#"{"density": 0.01, "layers": [{"seeds": 60, "angle_deg": 0, "stroke_px": [30, 3], "tone_range": [0, 1]}]}"#;
+        let error = StyleFile::parse(text, "s.json").unwrap_err().to_string();
+        assert_eq!(
+            error,
+            "invalid style file s.json: layers[0].seeds: seed count 60 is not a power of 4 (expected 4, 16, 64, 256 or 1024)"
+        );
+        let text = r#"{"density": 0.01, "ambient": 2, "layers": [{"seeds": 16, "angle_deg": 0, "stroke_px": [30, 3], "tone_range": [0.5, 0.2]}]}"#;
+        let error = StyleFile::parse(text, "s.json").unwrap_err().to_string();
+        assert!(error.contains("layer 0 tone range"), "{error}");
+    }
+
+    #[test]
+    fn the_shipped_styles_parse_and_build() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("styles");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "json") {
+                let (style, _) = Style::from_file(&path).unwrap();
+                assert!(!style.layers.is_empty());
+            }
+        }
     }
 }

@@ -32,6 +32,9 @@ pub use quality::{
 pub const MIN_ORDER: u32 = 1;
 /// The largest supported order K (N = 1024 seeds).
 pub const MAX_ORDER: u32 = 5;
+/// The most candidate sets a selection may compare (best of M): each costs about
+/// 0.1 s at 1024 seeds, so 8 layers of 1024 seeds take about a minute at most.
+pub const MAX_CANDIDATES: u32 = 64;
 
 /// Errors of seed-set construction and selection. Messages name the parameter and the
 /// expected values.
@@ -61,6 +64,12 @@ pub enum SeedError {
     /// Zero candidates were asked for.
     #[error("candidate count (best of M) must be at least 1 (got 0)")]
     ZeroCandidates,
+    /// More than [`MAX_CANDIDATES`] candidates were asked for.
+    #[error("candidate count (best of M) {count} is too large (expected 1 to {MAX_CANDIDATES})")]
+    TooManyCandidates {
+        /// The count given.
+        count: u32,
+    },
     /// A digit passed to [`SeedSet::from_digits`] is not in `0..4`.
     #[error("digit {digit} at position {index} is not a base-4 digit (expected 0, 1, 2 or 3)")]
     BadDigit {
@@ -75,6 +84,15 @@ pub enum SeedError {
         /// The length given.
         len: usize,
     },
+}
+
+/// Checks a candidate count (best of M) against `1..=MAX_CANDIDATES`.
+pub fn check_candidates(candidates: u32) -> Result<(), SeedError> {
+    match candidates {
+        0 => Err(SeedError::ZeroCandidates),
+        1..=MAX_CANDIDATES => Ok(()),
+        count => Err(SeedError::TooManyCandidates { count }),
+    }
 }
 
 /// The order K with `4^K = n`, for `n` in 4, 16, 64, 256, 1024.

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::rng::{derive_seed, Rng};
-use super::{check_order, SeedError, SeedSet};
+use super::{check_candidates, check_order, SeedError, SeedSet};
 
 /// Quality of a point set on the toroidal unit square. Higher `score` is better.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -149,9 +149,7 @@ pub fn select_best(
     rng_seed: u64,
 ) -> Result<(SeedSet, Quality), SeedError> {
     check_order(order)?;
-    if candidates == 0 {
-        return Err(SeedError::ZeroCandidates);
-    }
+    check_candidates(candidates)?;
     let mut best: Option<(SeedSet, Quality)> = None;
     for c in 0..candidates {
         let set = SeedSet::random_de_bruijn(order, derive_seed(rng_seed, u64::from(c)))?;
@@ -179,9 +177,7 @@ pub fn layer_sets(
         return Err(SeedError::ZeroLayers);
     }
     check_order(order)?;
-    if candidates == 0 {
-        return Err(SeedError::ZeroCandidates);
-    }
+    check_candidates(candidates)?;
     (0..layers)
         .map(|l| {
             let seed = derive_seed(rng_seed ^ 0xA5A5_0000_0000_0000, u64::from(l));
@@ -238,9 +234,7 @@ pub fn comparison_table(
     candidates: u32,
     rng_seed: u64,
 ) -> Result<String, SeedError> {
-    if candidates == 0 {
-        return Err(SeedError::ZeroCandidates);
-    }
+    check_candidates(candidates)?;
     let mut out = String::new();
     out.push_str("| N | point set | min_dist | min_dist_dense | direction_bias | score |\n");
     out.push_str("|---:|---|---:|---:|---:|---:|\n");
