@@ -2,6 +2,7 @@
 //! their mip chains (quantized to f16 exactly as the GPU stores them), the GPU
 //! texture array, and the bilinear lookup the CPU reference uses.
 
+use std::io::Read;
 use std::path::Path;
 
 use ash::vk;
@@ -16,6 +17,8 @@ pub const STROKE_SIZE: [u32; 2] = [128, 16];
 /// checked from the header before decoding: far more than the [`STROKE_SIZE`] it is
 /// resampled to. Its RGBA f32 copy is at most 256 MiB.
 pub const MAX_STROKE_PNG_SIZE: [u32; 2] = [4096, 4096];
+/// The largest stroke PNG file [`StrokeTexture::from_png`] reads, in bytes.
+pub const MAX_STROKE_FILE_BYTES: u64 = 64 << 20;
 /// Texel format on the GPU: 16-bit float ink, linearly filterable everywhere.
 pub const STROKE_FORMAT: vk::Format = vk::Format::R16_SFLOAT;
 
@@ -145,38 +148,51 @@ impl StrokeTexture {
         })
     }
 
-    /// An artist stroke from a PNG: ink = alpha * (1 - luminance), resampled to
-    /// [`STROKE_SIZE`]. The stroke's length must run along the image's x axis. The
-    /// size in the PNG's header is checked against [`MAX_STROKE_PNG_SIZE`] before
-    /// anything is decoded.
+    /// An artist stroke from a PNG file (a regular file of at most
+    /// [`MAX_STROKE_FILE_BYTES`]): [`StrokeTexture::from_png_bytes`].
     pub fn from_png(path: &Path) -> Result<Self> {
-        let image_error = |source| Error::Image {
-            path: path.display().to_string(),
+        let name = path.display().to_string();
+        let io = |source| Error::Io {
+            action: "read",
+            path: name.clone(),
             source,
         };
-        let open = || -> Result<_> {
-            image::ImageReader::open(path)
-                .map_err(|source| Error::Io {
-                    action: "read",
-                    path: path.display().to_string(),
-                    source,
-                })?
-                .with_guessed_format()
-                .map_err(|source| Error::Io {
-                    action: "read",
-                    path: path.display().to_string(),
-                    source,
-                })
+        let file = std::fs::File::open(path).map_err(io)?;
+        let meta = file.metadata().map_err(io)?;
+        if !meta.is_file() || meta.len() > MAX_STROKE_FILE_BYTES {
+            return Err(Error::invalid(
+                format!("stroke PNG {name}"),
+                format!("expected a regular file of at most {MAX_STROKE_FILE_BYTES} bytes"),
+            ));
+        }
+        let mut bytes = Vec::new();
+        file.take(MAX_STROKE_FILE_BYTES)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        Self::from_png_bytes(&name, &bytes)
+    }
+
+    /// An artist stroke from a PNG's bytes (`name` names it in errors): ink = alpha *
+    /// (1 - luminance), resampled to [`STROKE_SIZE`]. The stroke's length must run
+    /// along the image's x axis. The size in the PNG's header is checked against
+    /// [`MAX_STROKE_PNG_SIZE`] before anything is decoded.
+    pub fn from_png_bytes(name: &str, bytes: &[u8]) -> Result<Self> {
+        let image_error = |source| Error::Image {
+            path: name.to_string(),
+            source,
         };
-        let (width, height) = open()?.into_dimensions().map_err(image_error)?;
+        let reader = || {
+            image::ImageReader::with_format(std::io::Cursor::new(bytes), image::ImageFormat::Png)
+        };
+        let (width, height) = reader().into_dimensions().map_err(image_error)?;
         let [max_w, max_h] = MAX_STROKE_PNG_SIZE;
         if width > max_w || height > max_h || width == 0 || height == 0 {
             return Err(Error::invalid(
-                format!("stroke PNG {}", path.display()),
+                format!("stroke PNG {name}"),
                 format!("{width} x {height} pixels; expected 1 x 1 to {max_w} x {max_h}"),
             ));
         }
-        let mut reader = open()?;
+        let mut reader = reader();
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(max_w);
         limits.max_image_height = Some(max_h);

@@ -102,9 +102,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Model, ModelError> {
     load_bytes(&file, &bytes, glb_extension, base, options)
 }
 
-/// [`load`] on the file's contents; `file` names it in errors, `base` is the folder
-/// that relative buffer URIs are resolved against.
-pub(crate) fn load_bytes(
+/// [`load`] on the file's contents (a GLB if they start with `glTF` or
+/// `glb_extension`); `file` names it in errors, `base` is the folder that relative
+/// buffer URIs are resolved against.
+pub fn load_bytes(
     file: &str,
     bytes: &[u8],
     glb_extension: bool,
