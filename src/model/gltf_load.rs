@@ -371,6 +371,12 @@ fn load_buffers(
 /// The file a relative URI names, checked to be inside `base` (after resolving `..`
 /// and symbolic links) unless `allow_outside`.
 fn resolve_uri(base: &Path, relative: &str, allow_outside: bool) -> Result<PathBuf, String> {
+    // `Path::new("model.gltf").parent()` is "", which cannot be canonicalized.
+    let base = if base.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base
+    };
     let full = base.join(relative);
     if allow_outside {
         return Ok(full);
