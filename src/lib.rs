@@ -60,6 +60,7 @@ pub mod coverage;
 pub mod error;
 pub mod gpu;
 pub mod hatch;
+mod input;
 pub mod layout;
 pub mod mesh;
 pub mod model;

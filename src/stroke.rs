@@ -2,7 +2,6 @@
 //! their mip chains (quantized to f16 exactly as the GPU stores them), the GPU
 //! texture array, and the bilinear lookup the CPU reference uses.
 
-use std::io::Read;
 use std::path::Path;
 
 use ash::vk;
@@ -152,23 +151,13 @@ impl StrokeTexture {
     /// [`MAX_STROKE_FILE_BYTES`]): [`StrokeTexture::from_png_bytes`].
     pub fn from_png(path: &Path) -> Result<Self> {
         let name = path.display().to_string();
-        let io = |source| Error::Io {
-            action: "read",
-            path: name.clone(),
-            source,
-        };
-        let file = std::fs::File::open(path).map_err(io)?;
-        let meta = file.metadata().map_err(io)?;
-        if !meta.is_file() || meta.len() > MAX_STROKE_FILE_BYTES {
-            return Err(Error::invalid(
-                format!("stroke PNG {name}"),
-                format!("expected a regular file of at most {MAX_STROKE_FILE_BYTES} bytes"),
-            ));
-        }
-        let mut bytes = Vec::new();
-        file.take(MAX_STROKE_FILE_BYTES)
-            .read_to_end(&mut bytes)
-            .map_err(io)?;
+        let bytes = crate::input::read_regular_file(path, MAX_STROKE_FILE_BYTES, true).map_err(
+            |source| Error::Io {
+                action: "read",
+                path: name.clone(),
+                source,
+            },
+        )?;
         Self::from_png_bytes(&name, &bytes)
     }
 

@@ -380,24 +380,8 @@ pub const MAX_STYLE_FILE_BYTES: u64 = 1 << 20;
 
 /// A style file's text: a regular file of at most [`MAX_STYLE_FILE_BYTES`].
 fn read_style_text(path: &std::path::Path) -> std::io::Result<String> {
-    use std::io::{Error as IoError, ErrorKind, Read};
-    let file = std::fs::File::open(path)?;
-    let meta = file.metadata()?;
-    if !meta.is_file() {
-        return Err(IoError::new(ErrorKind::InvalidInput, "not a regular file"));
-    }
-    if meta.len() > MAX_STYLE_FILE_BYTES {
-        return Err(IoError::new(
-            ErrorKind::InvalidInput,
-            format!(
-                "{} bytes, larger than the limit of {MAX_STYLE_FILE_BYTES} bytes",
-                meta.len()
-            ),
-        ));
-    }
-    let mut text = String::new();
-    file.take(MAX_STYLE_FILE_BYTES).read_to_string(&mut text)?;
-    Ok(text)
+    let bytes = crate::input::read_regular_file(path, MAX_STYLE_FILE_BYTES, true)?;
+    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
 }
 
 #[cfg(test)]

@@ -14,7 +14,6 @@
 //! at most 200 characters of any string from the file.
 
 use std::collections::HashSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use ::gltf::accessor::{DataType, Dimensions};
@@ -23,6 +22,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use super::ModelError;
 use crate::error::{quote, shorten};
+use crate::input::read_regular_file;
 use crate::mesh::{Mesh, Vertex};
 
 /// How to load a glTF file.
@@ -400,59 +400,6 @@ fn resolve_uri(base: &Path, relative: &str, allow_outside: bool) -> Result<PathB
         ));
     }
     Ok(target)
-}
-
-/// At most `limit` bytes of a regular file: other kinds (devices, FIFOs, folders)
-/// are refused before reading. With `whole`, a file longer than `limit` is an error;
-/// without, only its first `limit` bytes are read (the caller checks for short files).
-fn read_regular_file(path: &Path, limit: u64, whole: bool) -> std::io::Result<Vec<u8>> {
-    use std::io::{Error, ErrorKind};
-    let file = std::fs::File::open(path)?;
-    let meta = file.metadata()?;
-    if !meta.is_file() {
-        return Err(Error::new(
-            ErrorKind::InvalidInput,
-            format!("not a regular file ({})", file_kind(&meta.file_type())),
-        ));
-    }
-    if whole && meta.len() > limit {
-        return Err(Error::new(
-            ErrorKind::InvalidInput,
-            format!(
-                "{} bytes, larger than rptam's limit of {limit} bytes",
-                meta.len()
-            ),
-        ));
-    }
-    let mut data = Vec::with_capacity(meta.len().min(limit) as usize);
-    // `take`: the file may grow between the check and the read.
-    file.take(limit).read_to_end(&mut data)?;
-    Ok(data)
-}
-
-/// What kind of non-regular file `kind` is, for messages.
-fn file_kind(kind: &std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if kind.is_char_device() {
-            return "a character device";
-        }
-        if kind.is_block_device() {
-            return "a block device";
-        }
-        if kind.is_fifo() {
-            return "a FIFO";
-        }
-        if kind.is_socket() {
-            return "a socket";
-        }
-    }
-    if kind.is_dir() {
-        "a folder"
-    } else {
-        "not a file"
-    }
 }
 
 /// The first `length` bytes of a `data:[<media type>];base64,<data>` URI (only
