@@ -162,7 +162,7 @@ fn sizes_are_checked_before_any_work() {
         ),
         (
             vec!["seeds", "--candidates", "4000000000"],
-            vec!["--candidates 4000000000", "1 to 1024"],
+            vec!["--candidates 4000000000", "1 to 64"],
         ),
         (
             vec!["coverage", "--layers", "100000"],
@@ -603,8 +603,10 @@ fn ctrl_c_ends_bench_and_seeds_with_130_and_no_output() {
             "seeds",
             "--seeds",
             "1024",
+            "--layers",
+            "8",
             "--candidates",
-            "256",
+            "64",
             "--json",
             "out.json",
         ],

@@ -50,7 +50,13 @@ pub struct SeedsArgs {
 pub fn run(args: &SeedsArgs) -> Result<()> {
     super::check_range("--png-size", args.png_size, 64, 8192, " pixels")?;
     super::check_range("--layers", args.layers, 1, rptam::layout::MAX_LAYERS, "")?;
-    super::check_range("--candidates", args.candidates, 1, 1024, "")?;
+    super::check_range(
+        "--candidates",
+        args.candidates,
+        1,
+        rptam::seeds::MAX_CANDIDATES,
+        "",
+    )?;
     if let Some(path) = &args.json {
         super::check_output("--json", path, None)?;
     }
