@@ -81,9 +81,10 @@ enum Command {
     /// Build the coverage textures (which seeds touch each texel of seed space) on
     /// the GPU and report list lengths, memory and build time; heat map and JSON.
     Coverage(coverage::CoverageArgs),
-    /// Open an interactive window: orbit and zoom (without limit) the teapot or a
-    /// glTF model, switch presets, layers, seeds, fading and brute force vs
-    /// coverage with keys; the title shows each pass's GPU time.
+    /// Open an interactive window: orbit and zoom the teapot or a glTF model (clean
+    /// to a zoom of about 2^14, where the models' f32 positions run out), switch
+    /// presets, layers, seeds, fading and brute force vs coverage with keys; the
+    /// title shows each pass's GPU time.
     View(view::ViewArgs),
     /// Build the self-similar seed sets (quaternary de Bruijn sequences), print
     /// them with their quality scores, and optionally write JSON or a figure.

@@ -1,6 +1,7 @@
 //! `rptam view`: an interactive window (winit + a Vulkan swapchain).
 //!
-//! Drag to orbit, scroll to zoom (without limit), keys switch the style:
+//! Drag to orbit, scroll to zoom (clean to about 2^14 on models, where their f32
+//! positions run out), keys switch the style:
 //! `1`/`2`/`3` presets, `L` layer count, `S` seeds per layer, `T`/`D` tone and
 //! level-of-detail fading, `M` what fading modulates, `B` brute force vs coverage,
 //! `Esc` quits. The title bar shows the GPU time of each pass.
