@@ -73,6 +73,7 @@ void main() {
         out_color = vec4(1.0);  // paper white: nothing to draw
         return;
     }
+    load_modes();
     float c = 1.0;
     for (uint l = 0u; l < frame.layer_count; ++l) {
         HatchLayer layer = layers[l];

@@ -49,6 +49,18 @@ float fade_in(uint mode, float lo, float hi, float x) {
     }
 }
 
+// The frame's modes, read once per pixel by `load_modes`: a storage-buffer load in
+// a fragment shader is a loop over the lanes on lavapipe, too dear for every seed.
+uint tone_fade_mode;
+uint lod_fade_mode;
+uint modulate_mode;
+
+void load_modes() {
+    tone_fade_mode = frame.tone_fade;
+    lod_fade_mode = frame.lod_fade;
+    modulate_mode = frame.modulate;
+}
+
 // Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
 float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, float m, float scale, float a) {
     // One load instead of reconstructing from the bit strings: the table holds
@@ -63,8 +75,8 @@ float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, floa
     float n1 = float(s.seed_count + 1u);
     float lo = float(i) / n1;
     float hi = float(i + 1u) / n1;
-    float tone_f = fade_in(frame.tone_fade, lo, hi, a);
-    float lod_f = survives ? 1.0 : 1.0 - fade_in(frame.lod_fade, lo, hi, m);
+    float tone_f = fade_in(tone_fade_mode, lo, hi, a);
+    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, lo, hi, m);
     float f = tone_f * lod_f;
     if (f <= 0.0) {
         return c;
@@ -72,7 +84,7 @@ float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, floa
     vec2 size_px = layer.stroke_px;
     float opacity = f;
     float lod = layer.stroke_lod;
-    if (frame.modulate == MODULATE_SIZE) {
+    if (modulate_mode == MODULATE_SIZE) {
         size_px *= f;
         opacity = 1.0;
         lod -= log2(f);
