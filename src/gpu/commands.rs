@@ -63,24 +63,9 @@ impl Submitter {
         record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
     ) -> Result<T> {
         let device = ctx.device();
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the previous submission (if any) completed before `run` returned,
-        // so the command buffer is not pending and may be reset.
-        unsafe {
-            device
-                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
-                .vk("vkResetCommandBuffer")?;
-            device
-                .begin_command_buffer(self.cmd, &begin)
-                .vk("vkBeginCommandBuffer")?;
-        }
-        let recorded = record(self.cmd);
-        // SAFETY: the command buffer is recording; ending it is required even when
-        // recording failed so that it can be reset next time.
-        let ended = unsafe { device.end_command_buffer(self.cmd) }.vk("vkEndCommandBuffer");
-        let value = recorded?;
-        ended?;
+        // so the command buffer is not pending.
+        let value = unsafe { record_one_time(device, self.cmd, record)? };
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
         // SAFETY: the command buffer is executable, the fence is unsignaled (reset
@@ -105,4 +90,34 @@ impl Submitter {
             ctx.device().destroy_command_pool(self.pool, None);
         }
     }
+}
+
+/// Resets `cmd`, begins it for one submission, runs `record` on it and ends it,
+/// also when `record` failed (so that it can be reset next time).
+///
+/// # Safety
+/// `cmd` must be a command buffer of `device` from a pool that allows resets, and
+/// not pending.
+pub unsafe fn record_one_time<T>(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    record: impl FnOnce(vk::CommandBuffer) -> Result<T>,
+) -> Result<T> {
+    let begin =
+        vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    // SAFETY: guaranteed by the caller.
+    unsafe {
+        device
+            .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+            .vk("vkResetCommandBuffer")?;
+        device
+            .begin_command_buffer(cmd, &begin)
+            .vk("vkBeginCommandBuffer")?;
+    }
+    let recorded = record(cmd);
+    // SAFETY: the command buffer is recording.
+    let ended = unsafe { device.end_command_buffer(cmd) }.vk("vkEndCommandBuffer");
+    let value = recorded?;
+    ended?;
+    Ok(value)
 }

@@ -354,26 +354,11 @@ impl Swapchain {
         frame: &SwapchainFrame,
         record: impl FnOnce(vk::CommandBuffer, &SwapchainFrame) -> Result<T>,
     ) -> Result<T> {
-        let device = ctx.device();
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         // SAFETY: the command buffer is not pending (`wait` saw its submission
-        // complete), so it may be reset.
+        // complete); its pool allows resets.
         unsafe {
-            device
-                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
-                .vk("vkResetCommandBuffer")?;
-            device
-                .begin_command_buffer(self.cmd, &begin)
-                .vk("vkBeginCommandBuffer")?;
+            super::commands::record_one_time(ctx.device(), self.cmd, |cmd| record(cmd, frame))
         }
-        let recorded = record(self.cmd, frame);
-        // SAFETY: the command buffer is recording; it is ended even when recording
-        // failed, so that it can be reset next time.
-        let ended = unsafe { device.end_command_buffer(self.cmd) }.vk("vkEndCommandBuffer");
-        let value = recorded?;
-        ended?;
-        Ok(value)
     }
 
     /// Creates the swapchain for a window of `window_size`, its views, semaphores
