@@ -57,25 +57,7 @@ fn compare(
         reference.value.iter().all(|v| v.is_finite()),
         "{label}: reference is finite"
     );
-    let cmp = reference::compare(&gpu, &reference);
-    if !within_tolerance(&cmp) {
-        let dir = common::artifact_dir("hatching");
-        let name = label.replace(|c: char| !c.is_alphanumeric(), "_");
-        gpu.save(dir.join(format!("{name}-gpu.png"))).unwrap();
-        reference::to_image(&reference)
-            .save(dir.join(format!("{name}-reference.png")))
-            .unwrap();
-        reference::diff_image(&gpu, &reference)
-            .save(dir.join(format!("{name}-diff.png")))
-            .unwrap();
-    }
-    cmp
-}
-
-/// The tolerance against the f64 reference: at least 99.9% of pixels within
-/// 2/255 and a mean absolute error of at most 0.5/255.
-fn within_tolerance(cmp: &Comparison) -> bool {
-    cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5
+    common::compare_with_reference("hatching", label, &gpu, &reference)
 }
 
 fn analytic(tone_fade: Fade, lod_fade: Fade, modulate: Modulate) -> HatchSettings {
@@ -127,7 +109,7 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
     let simultaneous = analytic(Fade::Simultaneous, Fade::Simultaneous, Modulate::Opacity);
     for (label, view) in &views {
         let cmp = compare(&ctx, &mut renderer, view, &style, &simultaneous, label);
-        assert!(within_tolerance(&cmp), "{label}: {cmp:?}");
+        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
     }
     let tilted = PlaneView {
         tilt_deg: 55.0,
@@ -146,7 +128,7 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
                     &analytic(tone_fade, lod_fade, modulate),
                     &label,
                 );
-                assert!(within_tolerance(&cmp), "{label}: {cmp:?}");
+                assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
             }
         }
     }
@@ -462,7 +444,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
             &settings,
             &format!("zoom 2^{k}"),
         );
-        assert!(within_tolerance(&cmp), "zoom 2^{k}: {cmp:?}");
+        assert!(common::within_tolerance(&cmp), "zoom 2^{k}: {cmp:?}");
     }
     for tilt in [85.0, 89.0, 89.9] {
         let view = PlaneView {
@@ -477,7 +459,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
             &settings,
             &format!("tilt {tilt}"),
         );
-        assert!(within_tolerance(&cmp), "tilt {tilt}: {cmp:?}");
+        assert!(common::within_tolerance(&cmp), "tilt {tilt}: {cmp:?}");
     }
     // Collapsed UVs (all vertices share one UV) and zero-area triangles, with the
     // derivative level of detail: the level is clamped, never NaN.

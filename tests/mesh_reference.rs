@@ -10,7 +10,7 @@ use rptam::camera::Camera;
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer};
 use rptam::mesh::GpuMesh;
-use rptam::reference::{self, Comparison, ReferenceMesh};
+use rptam::reference::{Comparison, ReferenceMesh};
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
 
@@ -60,30 +60,13 @@ fn compare(
         reference.value.iter().all(|v| v.is_finite()),
         "{label}: reference is finite"
     );
-    let cmp = reference::compare(&gpu, &reference);
+    let cmp = common::compare_with_reference("mesh_reference", label, &gpu, &reference);
     println!("{label}: {cmp:?}, reference {ms:.0} ms");
     assert!(
         cmp.pixels > cmp.covered / 2,
         "{label}: most covered pixels are compared: {cmp:?}"
     );
-    if !within_tolerance(&cmp) {
-        let dir = common::artifact_dir("mesh_reference");
-        let name = label.replace(|c: char| !c.is_alphanumeric(), "_");
-        gpu.save(dir.join(format!("{name}-gpu.png"))).unwrap();
-        reference::to_image(&reference)
-            .save(dir.join(format!("{name}-reference.png")))
-            .unwrap();
-        reference::diff_image(&gpu, &reference)
-            .save(dir.join(format!("{name}-diff.png")))
-            .unwrap();
-    }
     cmp
-}
-
-/// The plane's tolerance (tests/hatching.rs): at least 99.9% of the compared pixels
-/// within 2/255 and a mean absolute error of at most 0.5/255.
-fn within_tolerance(cmp: &Comparison) -> bool {
-    cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5
 }
 
 #[test]
@@ -103,7 +86,7 @@ fn teapot_matches_the_f64_reference() {
             lod,
             &label,
         );
-        assert!(within_tolerance(&cmp), "{label}: {cmp:?}");
+        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
@@ -198,7 +181,7 @@ fn gltf_torus_matches_the_f64_reference() {
     for lod in [LodMode::Analytic, LodMode::Derivatives] {
         let label = format!("torus {lod:?}");
         let cmp = compare(&ctx, &mut renderer, &scene, model, &camera, lod, &label);
-        assert!(within_tolerance(&cmp), "{label}: {cmp:?}");
+        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);

@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 
 use rptam::gpu::{Context, ContextDesc};
+use rptam::reference::{self, Comparison, ReferenceImage};
 
 /// A context with validation and synchronization validation on. Fails the test if
 /// the layer is missing: a GPU test without validation is not a valid run.
@@ -32,4 +33,34 @@ pub fn artifact_dir(test: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(test);
     std::fs::create_dir_all(&dir).expect("create the test artifact folder");
     dir
+}
+
+/// The tolerance against the f64 reference: at least 99.9% of the compared pixels
+/// within 2/255 and a mean absolute error of at most 0.5/255.
+pub fn within_tolerance(cmp: &Comparison) -> bool {
+    cmp.within_2 >= 0.999 && cmp.mean_abs <= 0.5
+}
+
+/// Compares `gpu` with `reference`; outside [`within_tolerance`], writes the GPU
+/// image, the reference and their difference to `artifact_dir(test)`, named after
+/// `label`.
+pub fn compare_with_reference(
+    test: &str,
+    label: &str,
+    gpu: &image::RgbaImage,
+    reference: &ReferenceImage,
+) -> Comparison {
+    let cmp = reference::compare(gpu, reference);
+    if !within_tolerance(&cmp) {
+        let dir = artifact_dir(test);
+        let name = label.replace(|c: char| !c.is_alphanumeric(), "_");
+        gpu.save(dir.join(format!("{name}-gpu.png"))).unwrap();
+        reference::to_image(reference)
+            .save(dir.join(format!("{name}-reference.png")))
+            .unwrap();
+        reference::diff_image(gpu, reference)
+            .save(dir.join(format!("{name}-diff.png")))
+            .unwrap();
+    }
+    cmp
 }
