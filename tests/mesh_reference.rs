@@ -188,10 +188,10 @@ fn gltf_torus_matches_the_f64_reference() {
 }
 
 /// At the default view (`rptam render`: the teapot, 800 x 600) the pixels left out
-/// near silhouettes and seams are few: measured 4.31% of the covered pixels (1.14%
-/// of the image), of which 0.9% along the outline and 3.2% along the borders of the
-/// teapot's 32 patches, each of which has its own UV square. The mask does not
-/// depend on the style, so a cheap one keeps this fast; no GPU needed.
+/// near silhouettes and seams are few: measured 2.31% of the covered pixels (those
+/// whose centre lies within a quarter pixel of the outline, of the borders of the
+/// teapot's 32 patches, each with its own UV square, or of a contour). The mask
+/// does not depend on the style, so a cheap one keeps this fast; no GPU needed.
 #[test]
 fn few_pixels_are_left_out_at_the_default_view() {
     let (w, h) = (800, 600);
@@ -224,7 +224,7 @@ fn few_pixels_are_left_out_at_the_default_view() {
         covered > 100_000,
         "the teapot fills the view ({covered} pixels)"
     );
-    assert!(fraction <= 0.05, "{excluded} of {covered} left out");
+    assert!(fraction <= 0.03, "{excluded} of {covered} left out");
 }
 
 /// `rptam render --model FILE --reference REF --diff DIFF --json` writes both images

@@ -11,8 +11,8 @@
 //! - a *seam* when two triangles share it with different UVs, more than two share
 //!   it, or only one triangle has it (an open boundary).
 //!
-//! [`Topology::mark`] marks the pixels whose square a visible seam or contour edge
-//! crosses.
+//! [`Topology::mark`] marks the pixels whose centre a visible seam or contour edge
+//! passes within a given distance of.
 
 use std::collections::HashMap;
 
@@ -116,13 +116,15 @@ impl Topology {
         Self { chart, edges }
     }
 
-    /// Calls `mark(x, y)` for every pixel whose square a seam or a contour of the
-    /// view crosses where `visible(screen, point)` says the edge is in sight there
-    /// (`screen` in pixels, x right and y down, pixel (x, y) covering
-    /// `[x, x + 1) x [y, y + 1)`; `point` the edge's world point seen there).
+    /// Calls `mark(x, y)` for every pixel whose centre a seam or a contour of the
+    /// view passes within `margin` pixels of (at most half a pixel), where
+    /// `visible(screen, point)` says the edge is in sight there (`screen` in pixels,
+    /// x right and y down, pixel (x, y) covering `[x, x + 1) x [y, y + 1)`; `point`
+    /// the edge's world point nearest the centre).
     pub fn mark(
         &self,
         camera: &Camera,
+        margin: f64,
         visible: impl Fn(DVec2, DVec3) -> bool,
         mut mark: impl FnMut(u32, u32),
     ) {
@@ -153,10 +155,20 @@ impl Topology {
             }
             let screen = |c: glam::DVec4| (c.truncate().truncate() / c.w + 1.0) * 0.5 * size;
             let (sa, sb) = (screen(ca), screen(cb));
-            crossed_pixels(sa, sb, camera.width, camera.height, |x, y, s| {
+            let d = sb - sa;
+            // A centre within `margin` (< 1/2) of the segment lies in a square it
+            // crosses.
+            crossed_pixels(sa, sb, camera.width, camera.height, |x, y| {
+                let centre = DVec2::new(f64::from(x), f64::from(y)) + 0.5;
+                let s = ((centre - sa).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+                let seen = sa + d * s;
+                let gap = seen.distance(centre);
+                if gap.is_nan() || gap > margin {
+                    return;
+                }
                 // Perspective-correct: the 3D point seen at screen fraction s.
                 let l = s / cb.w / ((1.0 - s) / ca.w + s / cb.w);
-                if visible(sa + (sb - sa) * s, a + (b - a) * l) {
+                if visible(seen, a + (b - a) * l) {
                     mark(x, y);
                 }
             });
@@ -164,10 +176,9 @@ impl Topology {
     }
 }
 
-/// Calls `f(x, y, s)` for every pixel square of a `width` x `height` image that the
-/// segment `a`-`b` (screen pixels) crosses, with `s` the segment's parameter in the
-/// middle of its part inside that square.
-fn crossed_pixels(a: DVec2, b: DVec2, width: u32, height: u32, mut f: impl FnMut(u32, u32, f64)) {
+/// Calls `f(x, y)` for every pixel square of a `width` x `height` image that the
+/// segment `a`-`b` (screen pixels) crosses.
+fn crossed_pixels(a: DVec2, b: DVec2, width: u32, height: u32, mut f: impl FnMut(u32, u32)) {
     if width == 0 || height == 0 {
         return;
     }
@@ -212,10 +223,9 @@ fn crossed_pixels(a: DVec2, b: DVec2, width: u32, height: u32, mut f: impl FnMut
     };
     let (mut next_x, step_x) = axis(d.x, a.x, x);
     let (mut next_y, step_y) = axis(d.y, a.y, y);
-    let mut enter = t0;
     for _ in 0..=width + height + 2 {
         let exit = next_x.min(next_y).min(t1);
-        f(x, y, 0.5 * (enter + exit));
+        f(x, y);
         if exit >= t1 {
             return;
         }
@@ -234,7 +244,6 @@ fn crossed_pixels(a: DVec2, b: DVec2, width: u32, height: u32, mut f: impl FnMut
             }
             next_y += step_y;
         }
-        enter = exit;
     }
 }
 
@@ -309,13 +318,9 @@ mod tests {
     #[test]
     fn crossed_pixels_are_the_squares_the_segment_passes() {
         let mut seen = Vec::new();
-        crossed_pixels(
-            DVec2::new(0.5, 0.5),
-            DVec2::new(3.5, 1.7),
-            8,
-            8,
-            |x, y, _| seen.push((x, y)),
-        );
+        crossed_pixels(DVec2::new(0.5, 0.5), DVec2::new(3.5, 1.7), 8, 8, |x, y| {
+            seen.push((x, y))
+        });
         assert_eq!(seen, [(0, 0), (1, 0), (1, 1), (2, 1), (3, 1)]);
         seen.clear();
         // Clipped to the image, and backwards.
@@ -324,11 +329,11 @@ mod tests {
             DVec2::new(-3.0, 2.5),
             4,
             4,
-            |x, y, _| seen.push((x, y)),
+            |x, y| seen.push((x, y)),
         );
         assert_eq!(seen, [(3, 2), (2, 2), (1, 2), (0, 2)]);
         seen.clear();
-        crossed_pixels(DVec2::splat(-1.0), DVec2::splat(-2.0), 4, 4, |x, y, _| {
+        crossed_pixels(DVec2::splat(-1.0), DVec2::splat(-2.0), 4, 4, |x, y| {
             seen.push((x, y))
         });
         assert!(seen.is_empty());

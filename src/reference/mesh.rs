@@ -14,18 +14,22 @@
 //!   rays through the quad's pixel centres and that triangle's plane.
 //!
 //! Pixels are left out of the comparison (not decidable) where the background
-//! shows, and where the pixel's square reaches across a silhouette or a UV seam:
-//! there the rasterization rules, not the shading, decide what the pixel shows. A
-//! pixel is left out when
+//! shows, and where the pixel's centre lies within [`EDGE_MARGIN`] pixels of a
+//! silhouette or a UV seam: only there can the rasterization rules (which sample
+//! lies in which triangle, in f32) and the rays (in f64) disagree on the triangle
+//! the centre shows. Beyond that margin both take the same triangle, and a
+//! pixel's value depends on that triangle alone (the derivative footprint too: the
+//! GPU evaluates a quad's other pixels on the plane of the triangle being drawn, as
+//! the reference does). A pixel is left out when
 //!
-//! - a ray through one of its four corners meets nothing (a silhouette against the
-//!   background) or a triangle of another chart than the centre's (a seam between
-//!   charts, such as the teapot's patch borders, an occlusion by another part, or
-//!   where two parts intersect), or
+//! - a ray through one of four points at `EDGE_MARGIN` diagonally around its centre
+//!   meets nothing (a silhouette against the background) or a triangle of another
+//!   chart than the centre's (a seam between charts, such as the teapot's patch
+//!   borders, an occlusion by another part, or where two parts intersect), or
 //! - a seam, an open boundary or a contour edge of the view (where the surface folds
-//!   over, so occludes itself) crosses its square where that edge is in sight
-//!   (seams inside one chart, such as where a torus's UVs wrap, and occlusions
-//!   within a chart); see [`super::edges`].
+//!   over, so occludes itself) passes within `EDGE_MARGIN` of its centre where that
+//!   edge is in sight (seams inside one chart, such as where a torus's UVs wrap, and
+//!   occlusions within a chart); see [`super::edges`].
 
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
@@ -38,6 +42,12 @@ use crate::hatch::{HatchSettings, LodMode};
 use crate::mesh::Mesh;
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
+
+/// How close to a silhouette or a seam (in pixels, from the pixel's centre) the
+/// comparison leaves a pixel out: far more than the rasterizer's sub-pixel
+/// precision (1/256 px on lavapipe), and a quarter of the one-pixel band the
+/// comparison may leave out.
+pub const EDGE_MARGIN: f64 = 0.25;
 
 /// A triangle mesh prepared for the f64 reference: its world-space triangles in a
 /// bounding volume hierarchy and, per vertex, the vertex shader's outputs in f64.
@@ -194,6 +204,7 @@ impl ReferenceMesh {
         let mut near_edge = vec![false; n];
         self.topology.mark(
             camera,
+            EDGE_MARGIN,
             |screen, point| {
                 let (origin, dir) = rays.through(screen.x - 0.5, screen.y - 0.5);
                 let t = (point - origin).dot(dir);
@@ -202,28 +213,22 @@ impl ReferenceMesh {
             |x, y| near_edge[(y * width + x) as usize] = true,
         );
         let chart = |h: &Option<Hit>| h.map(|h| self.topology.chart[h.triangle as usize]);
-        let corner_row = |j: u32| -> Vec<Option<u32>> {
-            (0..=width)
-                .map(|i| chart(&cast(f64::from(i) - 0.5, f64::from(j) - 0.5)))
-                .collect()
-        };
         let (mut value, mut decidable, mut covered) = (
             Vec::with_capacity(n),
             Vec::with_capacity(n),
             Vec::with_capacity(n),
         );
-        let mut top = corner_row(0);
         for y in 0..height {
-            let bottom = corner_row(y + 1);
             for x in 0..width {
-                let i = x as usize;
-                let centre = cast(f64::from(x), f64::from(y));
+                let (fx, fy) = (f64::from(x), f64::from(y));
+                let centre = cast(fx, fy);
                 let own = chart(&centre);
-                let corners = [top[i], top[i + 1], bottom[i], bottom[i + 1]];
+                let around = [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+                    .map(|(dx, dy)| (fx + dx * EDGE_MARGIN, fy + dy * EDGE_MARGIN));
                 decidable.push(
                     own.is_some()
-                        && corners.iter().all(|&c| c == own)
-                        && !near_edge[(y * width + x) as usize],
+                        && !near_edge[(y * width + x) as usize]
+                        && around.iter().all(|&(sx, sy)| chart(&cast(sx, sy)) == own),
                 );
                 covered.push(centre.is_some());
                 value.push(match centre {
@@ -238,7 +243,6 @@ impl ReferenceMesh {
                     }
                 });
             }
-            top = bottom;
         }
         ReferenceImage {
             width,
