@@ -22,7 +22,7 @@ pub enum SceneSource {
     Gltf {
         /// The file.
         path: PathBuf,
-        /// How to load it (projected UVs, URIs outside the file's folder).
+        /// How to load it (automatic charts, URIs outside the file's folder).
         options: LoadOptions,
     },
 }
@@ -36,6 +36,10 @@ pub struct Scene {
     pub base_color: [f64; 3],
     /// Bounding box (min, max).
     pub bounds: ([f64; 3], [f64; 3]),
+    /// Triangle primitives that got automatic box charts ([`model::Charts`]).
+    pub charted_primitives: usize,
+    /// Triangle primitives (the teapot counts its 32 patches).
+    pub triangle_primitives: usize,
 }
 
 impl Scene {
@@ -50,6 +54,8 @@ impl Scene {
                     mesh,
                     base_color: [0.9, 0.9, 0.9],
                     bounds,
+                    charted_primitives: 0,
+                    triangle_primitives: 32,
                 })
             }
             SceneSource::Gltf { path, options } => {
@@ -60,6 +66,8 @@ impl Scene {
                     mesh: m.mesh,
                     base_color: m.base_color,
                     bounds: m.bounds,
+                    charted_primitives: m.charted_primitives,
+                    triangle_primitives: m.triangle_primitives,
                 })
             }
         }

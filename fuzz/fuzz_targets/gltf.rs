@@ -4,13 +4,17 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use rptam::model::{gltf_load::load_bytes, LoadOptions};
+use rptam::model::{gltf_load::load_bytes, Charts, LoadOptions};
 
 fuzz_target!(|data: &[u8]| {
     let folder = std::env::temp_dir().join("rptam-fuzz-empty");
     let _ = std::fs::create_dir_all(&folder);
     let options = LoadOptions {
-        fallback_uv: data.first().is_some_and(|b| b & 1 == 1),
+        charts: if data.first().is_some_and(|b| b & 1 == 1) {
+            Charts::Always
+        } else {
+            Charts::Auto
+        },
         allow_outside_folder: false,
     };
     if let Ok(model) = load_bytes("fuzz.gltf", data, false, &folder, &options) {

@@ -41,6 +41,51 @@ struct GpuArgs {
     validation: bool,
 }
 
+/// How glTF models are loaded (`render --model`, `view`).
+#[derive(Args, Debug)]
+struct GltfArgs {
+    /// glTF: where the stroke UVs come from. auto: TEXCOORD_0 where a primitive has
+    /// it, automatic box charts (per face, from its normal, in model units) where it
+    /// has none; always: box charts for every primitive, for models whose UVs are a
+    /// texture atlas rather than a parameterization meant for strokes.
+    #[arg(long, value_parser = choice::<rptam::model::Charts>(), default_value_t = rptam::model::Charts::Auto)]
+    charts: rptam::model::Charts,
+    /// Retired: primitives without TEXCOORD_0 get automatic charts by default now.
+    /// Accepted (with a note) so that old command lines keep working.
+    #[arg(long, hide = true)]
+    fallback_uv: bool,
+    /// glTF: let buffer URIs name files outside the model's folder (absolute paths,
+    /// `..`, symbolic links that leave it); refused by default.
+    #[arg(long)]
+    allow_outside_uris: bool,
+}
+
+impl GltfArgs {
+    /// The loader's options (with a note on stderr for the retired --fallback-uv).
+    fn load_options(&self) -> rptam::model::LoadOptions {
+        if self.fallback_uv {
+            eprintln!(
+                "note: --fallback-uv is retired and has no effect: primitives without \
+                 TEXCOORD_0 get automatic box charts by default (--charts always forces them)"
+            );
+        }
+        rptam::model::LoadOptions {
+            charts: self.charts,
+            allow_outside_folder: self.allow_outside_uris,
+        }
+    }
+}
+
+/// The line that says a scene's UVs are (partly) automatic charts, if they are.
+fn charts_note(scene: &rptam::scene::Scene) -> Option<String> {
+    (scene.charted_primitives > 0).then(|| {
+        format!(
+            "automatic box charts for {} of {} primitives (no TEXCOORD_0, or --charts always)",
+            scene.charted_primitives, scene.triangle_primitives
+        )
+    })
+}
+
 impl GpuArgs {
     /// The context description these options (and the environment) give.
     fn desc(&self) -> anyhow::Result<ContextDesc> {

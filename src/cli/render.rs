@@ -80,13 +80,8 @@ pub struct RenderArgs {
     /// Render this glTF 2.0 model (.gltf or .glb) instead of a built-in scene.
     #[arg(long, value_name = "FILE")]
     model: Option<PathBuf>,
-    /// glTF: project UVs for primitives without TEXCOORD_0 instead of failing.
-    #[arg(long)]
-    fallback_uv: bool,
-    /// glTF: let buffer URIs name files outside the model's folder (absolute paths,
-    /// `..`, symbolic links that leave it); refused by default.
-    #[arg(long)]
-    allow_outside_uris: bool,
+    #[command(flatten)]
+    gltf: super::GltfArgs,
     /// Teapot: quads per patch side.
     #[arg(long, default_value_t = 16, value_name = "N")]
     tessellation: u32,
@@ -354,10 +349,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let placed = match (&args.model, args.scene) {
         (Some(path), _) => Placed::Model(Scene::load(&SceneSource::Gltf {
             path: path.clone(),
-            options: rptam::model::LoadOptions {
-                fallback_uv: args.fallback_uv,
-                allow_outside_folder: args.allow_outside_uris,
-            },
+            options: args.gltf.load_options(),
         })?),
         (None, SceneKind::Teapot) => Placed::Model(Scene::load(&SceneSource::Teapot {
             level: args.tessellation,
@@ -375,6 +367,11 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }
         (None, SceneKind::Smoke) => return render_smoke(gpu, args),
     };
+    if let Placed::Model(scene) = &placed {
+        if let Some(note) = super::charts_note(scene) {
+            eprintln!("note: {note}");
+        }
+    }
     let (style, settings) = match &placed {
         Placed::Model(scene) => style_and_settings(args, true, scene.base_color)?,
         Placed::Plane(_) => style_and_settings(args, false, HatchSettings::default().base_color)?,
@@ -468,6 +465,10 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         "first_frame": first, "hatch_ms_median": median_ms, "frames_timed": hatch_ms.len(),
         "ink": mean_ink(&frame.image),
     });
+    if let Placed::Model(scene) = &placed {
+        report["primitives"] = scene.triangle_primitives.into();
+        report["charted_primitives"] = scene.charted_primitives.into();
+    }
     if with_reference {
         let started = std::time::Instant::now();
         let reference = match &placed {

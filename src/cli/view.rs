@@ -32,12 +32,8 @@ use super::GpuArgs;
 pub struct ViewArgs {
     /// A glTF model (.gltf or .glb); default: the Utah teapot.
     model: Option<PathBuf>,
-    /// Project UVs for glTF primitives without TEXCOORD_0.
-    #[arg(long)]
-    fallback_uv: bool,
-    /// Let the model's buffer URIs name files outside its folder.
-    #[arg(long)]
-    allow_outside_uris: bool,
+    #[command(flatten)]
+    gltf: super::GltfArgs,
     /// Starting preset.
     #[arg(long, value_parser = super::choice::<Preset>(), default_value_t = Preset::Pencil)]
     preset: Preset,
@@ -115,13 +111,13 @@ impl Viewer {
         let scene = Scene::load(&match &args.model {
             Some(path) => SceneSource::Gltf {
                 path: path.clone(),
-                options: rptam::model::LoadOptions {
-                    fallback_uv: args.fallback_uv,
-                    allow_outside_folder: args.allow_outside_uris,
-                },
+                options: args.gltf.load_options(),
             },
             None => SceneSource::Teapot { level: 12 },
         })?;
+        if let Some(note) = super::charts_note(&scene) {
+            eprintln!("note: {note}");
+        }
         let attrs = Window::default_attributes()
             .with_title("rptam")
             .with_inner_size(winit::dpi::PhysicalSize::new(args.width, args.height));

@@ -20,19 +20,34 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
-use super::ModelError;
+use super::{charts, ModelError};
 use crate::error::{quote, shorten};
 use crate::input::read_regular_file;
 use crate::mesh::{Mesh, Vertex};
 
+/// Where a primitive's stroke parameterization (the UVs the hatching uses) comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Charts {
+    /// `TEXCOORD_0` where the primitive has it, automatic box charts (see
+    /// [`super::charts`]) where it does not.
+    #[default]
+    Auto,
+    /// Box charts for every primitive, also those with `TEXCOORD_0` (for models
+    /// whose UVs are a texture atlas rather than a parameterization meant for
+    /// strokes).
+    Always,
+}
+
+crate::names::named!(Charts, "charts", {
+    Auto => "auto",
+    Always => "always",
+});
+
 /// How to load a glTF file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadOptions {
-    /// Give primitives without `TEXCOORD_0` a planar projection UV (the two largest
-    /// axes of the primitive's transformed bounding box, scaled by the largest extent,
-    /// so u is in [0, 1] and v in [0, 1] or less). When false, a missing `TEXCOORD_0`
-    /// is an error.
-    pub fallback_uv: bool,
+    /// Which primitives get automatic box charts.
+    pub charts: Charts,
     /// Let buffer URIs name files outside the model's folder (absolute paths, `..`,
     /// symbolic links that leave it). When false (the default), such a URI is an
     /// error: a model file is untrusted input.
@@ -51,6 +66,11 @@ pub struct Model {
     pub base_color: [f64; 3],
     /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
     pub bounds: ([f64; 3], [f64; 3]),
+    /// How many triangle primitives got automatic box charts (no `TEXCOORD_0`, or
+    /// [`Charts::Always`]).
+    pub charted_primitives: usize,
+    /// How many triangle primitives the model has.
+    pub triangle_primitives: usize,
 }
 
 impl Model {
@@ -488,6 +508,7 @@ struct Output {
     colour_sum: DVec3,
     area_sum: f64,
     triangle_primitives: usize,
+    charted_primitives: usize,
     skipped_primitives: usize,
 }
 
@@ -595,6 +616,8 @@ impl Loader<'_> {
             },
             base_color,
             bounds: (lo.to_array(), hi.to_array()),
+            charted_primitives: out.charted_primitives,
+            triangle_primitives: out.triangle_primitives,
         })
     }
 
@@ -637,14 +660,6 @@ impl Loader<'_> {
         let position_accessor = primitive
             .get(&Semantic::Positions)
             .ok_or_else(|| fail("no POSITION attribute".into()))?;
-        let texcoord_accessor = primitive.get(&Semantic::TexCoords(0));
-        if texcoord_accessor.is_none() && !self.options.fallback_uv {
-            return Err(ModelError::MissingTexcoord {
-                file: file.to_string(),
-                location: location.to_string(),
-            });
-        }
-
         let positions = self.read(&position_accessor, location, "POSITION", Dimensions::Vec3)?;
         let count = positions.len() / 3;
         let positions: Vec<DVec3> = positions.chunks_exact(3).map(DVec3::from_slice).collect();
@@ -785,10 +800,16 @@ impl Loader<'_> {
             .map(|n| n.try_normalize().unwrap_or(DVec3::Z))
             .collect();
 
-        let uvs: Vec<DVec2> = match texcoords {
-            Some(t) => t,
-            None => planar_uvs(&positions),
+        let (positions, normals, uvs, triangles) = match texcoords {
+            Some(t) if self.options.charts == Charts::Auto => (positions, normals, t, triangles),
+            _ => {
+                self.out.charted_primitives += 1;
+                let charted = charts::box_charts(&positions, &triangles, det < 0.0);
+                let pick = |v: &[DVec3]| charted.source.iter().map(|&k| v[k]).collect::<Vec<_>>();
+                (pick(&positions), pick(&normals), charted.uvs, charted.triangles)
+            }
         };
+        let count = positions.len();
         let (tangent_u, tangent_v) = tangent_frame(&positions, &uvs, &triangles);
 
         // Material colour, weighted by area.
@@ -1050,37 +1071,6 @@ fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
     };
     tris.into_iter()
         .filter(|[a, b, c]| a != b && b != c && a != c)
-        .collect()
-}
-
-/// Planar projection on the two largest axes of the bounding box, scaled by the
-/// largest extent.
-fn planar_uvs(positions: &[DVec3]) -> Vec<DVec2> {
-    let (lo, hi) = positions
-        .iter()
-        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
-            (lo.min(p), hi.max(p))
-        });
-    let extent = (hi - lo).to_array();
-    let mut axes = [0usize, 1, 2];
-    axes.sort_by(|&a, &b| extent[b].total_cmp(&extent[a]));
-    let scale = if extent[axes[0]] > 0.0 && extent[axes[0]].is_finite() {
-        1.0 / extent[axes[0]]
-    } else {
-        1.0
-    };
-    let (lo, a, b) = (lo.to_array(), axes[0], axes[1]);
-    positions
-        .iter()
-        .map(|p| {
-            let p = p.to_array();
-            let uv = DVec2::new((p[a] - lo[a]) * scale, (p[b] - lo[b]) * scale);
-            if uv.is_finite() {
-                uv
-            } else {
-                DVec2::ZERO
-            }
-        })
         .collect()
 }
 

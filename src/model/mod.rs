@@ -2,10 +2,12 @@
 //! (`.gltf` with external or embedded buffers, `.glb`), and a camera that frames a model.
 //!
 //! Every loader returns a [`Mesh`](crate::mesh::Mesh) whose vertices carry position,
-//! normal, UV and the unnormalized tangent frame (dP/du, dP/dv). No loader panics on
+//! normal, UV and the unnormalized tangent frame (dP/du, dP/dv). glTF primitives
+//! without `TEXCOORD_0` get automatic box charts ([`Charts`]). No loader panics on
 //! any input: every failure is a [`ModelError`] whose message names the file and, where
 //! it applies, the mesh, the primitive and the problem.
 
+mod charts;
 mod framing;
 pub mod gltf_load;
 pub mod teapot;
@@ -14,7 +16,7 @@ pub mod teapot;
 mod tests;
 
 pub use framing::frame_camera;
-pub use gltf_load::{load, LoadOptions, Model};
+pub use gltf_load::{load, Charts, LoadOptions, Model};
 
 /// Everything that can go wrong while building or loading a model.
 ///
@@ -80,14 +82,6 @@ pub enum ModelError {
         semantic: String,
         /// The offending numbers.
         detail: String,
-    },
-    /// A primitive has no `TEXCOORD_0` and the caller did not ask for projected UVs.
-    #[error("{file}: {location}: no TEXCOORD_0 (use --fallback-uv to project UVs)")]
-    MissingTexcoord {
-        /// The file.
-        file: String,
-        /// Mesh and primitive.
-        location: String,
     },
     /// An index refers to a vertex that does not exist.
     #[error(

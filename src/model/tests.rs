@@ -12,20 +12,12 @@ fn corpus(name: &str) -> PathBuf {
 }
 
 const STRICT: LoadOptions = LoadOptions {
-    fallback_uv: false,
-    allow_outside_folder: false,
-};
-const FALLBACK: LoadOptions = LoadOptions {
-    fallback_uv: true,
+    charts: Charts::Auto,
     allow_outside_folder: false,
 };
 
 /// File and a substring its error must contain (the same table as the README).
 const BROKEN: &[(&str, &str)] = &[
-    (
-        "missing_texcoord.gltf",
-        "mesh 0 (\"quad\") primitive 0: no TEXCOORD_0 (use --fallback-uv to project UVs)",
-    ),
     (
         "draco_required.gltf",
         "requires extension KHR_draco_mesh_compression, which rptam does not support",
@@ -209,7 +201,7 @@ fn a_long_buffer_file_reads_its_byte_length() {
 #[test]
 fn allow_outside_folder_still_refuses_devices() {
     let allow = LoadOptions {
-        fallback_uv: false,
+        charts: Charts::Auto,
         allow_outside_folder: true,
     };
     let error = load(&corpus("buffer_dev_zero.gltf"), &allow)
@@ -254,12 +246,28 @@ fn base64_decoding() {
         .contains("not a base64 digit"));
 }
 
+/// Without TEXCOORD_0 the quad (z = 0, facing +z) gets the +z box chart: u = x,
+/// v = y in model units, and the unit tangent frame; `Charts::Always` replaces the
+/// file's UVs the same way.
 #[test]
-fn fallback_uv_projects_instead() {
-    let model = load(&corpus("missing_texcoord.gltf"), &FALLBACK).unwrap();
+fn missing_texcoord_gets_box_charts() {
+    let model = load(&corpus("missing_texcoord.gltf"), &STRICT).unwrap();
     assert!(finite(&model));
-    let uvs: Vec<[f32; 2]> = model.mesh.vertices.iter().map(|v| v.uv).collect();
-    assert_eq!(uvs, vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]);
+    assert_eq!((model.charted_primitives, model.triangle_primitives), (1, 1));
+    for v in &model.mesh.vertices {
+        assert_eq!(v.uv, [v.position[0], v.position[1]]);
+        assert_eq!(v.tangent_u, [1.0, 0.0, 0.0]);
+        assert_eq!(v.tangent_v, [0.0, 1.0, 0.0]);
+    }
+    let with_uvs = load(&corpus("good_triangle.gltf"), &STRICT).unwrap();
+    assert_eq!(with_uvs.charted_primitives, 0);
+    let always = LoadOptions {
+        charts: Charts::Always,
+        ..STRICT
+    };
+    let forced = load(&corpus("good_triangle.gltf"), &always).unwrap();
+    assert_eq!(forced.charted_primitives, 1);
+    assert_eq!(forced.mesh, model.mesh);
 }
 
 #[test]
@@ -325,7 +333,7 @@ fn corrupted_good_files_never_panic() {
             for value in [0u8, b'9', b'-', 0xff, b'"', b'e'] {
                 let mut copy = bytes.clone();
                 copy[at] = value;
-                if let Ok(model) = load_bytes(name, &copy, glb, &dir, &FALLBACK) {
+                if let Ok(model) = load_bytes(name, &copy, glb, &dir, &STRICT) {
                     assert!(finite(&model), "{name} with byte {at} = {value}");
                 }
             }

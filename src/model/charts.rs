@@ -1,0 +1,151 @@
+//! Automatic charts for primitives without a stroke parameterization: box (cube)
+//! charts chosen per triangle from its face normal.
+//!
+//! Each triangle goes to the chart of the axis its face normal is closest to, with
+//! the normal's sign: six charts, +x, -x, +y, -y, +z, -z (glTF axes, +y up). A chart
+//! projects positions onto the plane perpendicular to its axis, in the model's own
+//! units (after the node transforms), so one world unit is one UV unit on every face
+//! and the strokes' density and direction rules are the same everywhere:
+//!
+//! | chart | u | v |
+//! |---|---|---|
+//! | +x | -z | y |
+//! | -x | z | y |
+//! | +y | x | -z |
+//! | -y | x | z |
+//! | +z | x | y |
+//! | -z | -x | y |
+//!
+//! On the four side charts v points up (+y); every chart is oriented so that
+//! dP/du x dP/dv points out of the surface (no mirrored strokes). Because a triangle's
+//! normal is within about 54.7 degrees of its chart's axis (|n . axis| >= 1/sqrt(3)),
+//! the projection stretches by at most sqrt(3) in one direction: never degenerate.
+//! A vertex used by triangles of several charts is split, one copy per chart, so UVs
+//! are continuous inside a chart and jump only at chart borders (the seams, where
+//! each pixel belongs to the one triangle, so the one chart, that covers it).
+
+use std::collections::HashMap;
+
+use glam::{DVec2, DVec3};
+
+/// Triangles re-indexed over split vertices, with their chart UVs.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Charted {
+    /// Per new vertex, the original vertex it copies.
+    pub source: Vec<usize>,
+    /// Per new vertex, its UV in its chart.
+    pub uvs: Vec<DVec2>,
+    /// The triangles over the new vertices.
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// The chart of a face normal: `axis * 2 + (negative as usize)`.
+fn chart_of(normal: DVec3) -> usize {
+    let a = normal.abs();
+    let axis = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
+    axis * 2 + usize::from(normal[axis] < 0.0)
+}
+
+/// The UV of `p` in chart `chart` (see the module's table).
+fn project(chart: usize, p: DVec3) -> DVec2 {
+    match chart {
+        0 => DVec2::new(-p.z, p.y),
+        1 => DVec2::new(p.z, p.y),
+        2 => DVec2::new(p.x, -p.z),
+        3 => DVec2::new(p.x, p.z),
+        4 => DVec2::new(p.x, p.y),
+        _ => DVec2::new(-p.x, p.y),
+    }
+}
+
+/// Box charts of `triangles` over `positions` (world space, glTF axes). `mirrored`
+/// says the node transform reverses the winding (its determinant is negative), so
+/// the outward face normal is the opposite of the winding's. UVs are the projected
+/// coordinates themselves (no per-primitive offset), so triangles of one chart in
+/// different primitives still meet without a jump.
+pub(super) fn box_charts(positions: &[DVec3], triangles: &[[usize; 3]], mirrored: bool) -> Charted {
+    let mut index: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut out = Charted {
+        source: Vec::new(),
+        uvs: Vec::new(),
+        triangles: Vec::with_capacity(triangles.len()),
+    };
+    for t in triangles {
+        let [a, b, c] = t.map(|k| positions[k]);
+        let n = (b - a).cross(c - a) * if mirrored { -1.0 } else { 1.0 };
+        let chart = chart_of(n);
+        let mut corner = |k: usize| {
+            *index.entry((k, chart)).or_insert_with(|| {
+                out.source.push(k);
+                let uv = project(chart, positions[k]);
+                out.uvs.push(if uv.is_finite() { uv } else { DVec2::ZERO });
+                out.source.len() - 1
+            })
+        };
+        let tri = [corner(t[0]), corner(t[1]), corner(t[2])];
+        out.triangles.push(tri);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every chart is oriented: dP/du x dP/dv is along the chart's outward axis.
+    #[test]
+    fn charts_are_oriented_and_unit_scale() {
+        let axes = [
+            DVec3::X,
+            DVec3::NEG_X,
+            DVec3::Y,
+            DVec3::NEG_Y,
+            DVec3::Z,
+            DVec3::NEG_Z,
+        ];
+        for (chart, axis) in axes.iter().enumerate() {
+            assert_eq!(chart_of(*axis), chart);
+            // Solve P(u, v) on the chart's plane: the inverse of `project` there.
+            let origin = project(chart, DVec3::ZERO);
+            let du = [DVec3::X, DVec3::Y, DVec3::Z]
+                .map(|e| (project(chart, e) - origin).x)
+                .into();
+            let dv = [DVec3::X, DVec3::Y, DVec3::Z]
+                .map(|e| (project(chart, e) - origin).y)
+                .into();
+            let (du, dv): (DVec3, DVec3) = (du, dv);
+            assert_eq!(du.length(), 1.0);
+            assert_eq!(dv.length(), 1.0);
+            assert_eq!(du.cross(dv), *axis, "chart {chart}");
+        }
+    }
+
+    /// A vertex shared by two charts is split; one shared inside a chart is not.
+    #[test]
+    fn splits_only_across_charts() {
+        // Two triangles of the +z face sharing an edge, and one of the +x face
+        // sharing vertex 1.
+        let p = [
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::new(1.0, 0.0, 1.0),
+            DVec3::new(0.0, 1.0, 1.0),
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(1.0, 0.0, 0.0),
+        ];
+        let tris = [[0, 1, 2], [2, 1, 3], [1, 4, 3]];
+        let charted = box_charts(&p, &tris, false);
+        assert_eq!(charted.source, vec![0, 1, 2, 3, 1, 4, 3]);
+        assert_eq!(charted.triangles, vec![[0, 1, 2], [2, 1, 3], [4, 5, 6]]);
+        assert_eq!(charted.uvs[1], DVec2::new(1.0, 0.0)); // +z: (x, y)
+        assert_eq!(charted.uvs[4], DVec2::new(-1.0, 0.0)); // +x: (-z, y)
+        // Mirrored: the same triangles face the other way.
+        let mirrored = box_charts(&p, &tris, true);
+        assert_eq!(mirrored.uvs[1], DVec2::new(-1.0, 0.0)); // -z: (-x, y)
+    }
+}
