@@ -144,7 +144,7 @@ mod tests {
         assert_eq!(charted.triangles, vec![[0, 1, 2], [2, 1, 3], [4, 5, 6]]);
         assert_eq!(charted.uvs[1], DVec2::new(1.0, 0.0)); // +z: (x, y)
         assert_eq!(charted.uvs[4], DVec2::new(-1.0, 0.0)); // +x: (-z, y)
-        // Mirrored: the same triangles face the other way.
+                                                           // Mirrored: the same triangles face the other way.
         let mirrored = box_charts(&p, &tris, true);
         assert_eq!(mirrored.uvs[1], DVec2::new(-1.0, 0.0)); // -z: (-x, y)
     }

@@ -806,7 +806,12 @@ impl Loader<'_> {
                 self.out.charted_primitives += 1;
                 let charted = charts::box_charts(&positions, &triangles, det < 0.0);
                 let pick = |v: &[DVec3]| charted.source.iter().map(|&k| v[k]).collect::<Vec<_>>();
-                (pick(&positions), pick(&normals), charted.uvs, charted.triangles)
+                (
+                    pick(&positions),
+                    pick(&normals),
+                    charted.uvs,
+                    charted.triangles,
+                )
             }
         };
         let count = positions.len();

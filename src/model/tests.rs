@@ -253,7 +253,10 @@ fn base64_decoding() {
 fn missing_texcoord_gets_box_charts() {
     let model = load(&corpus("missing_texcoord.gltf"), &STRICT).unwrap();
     assert!(finite(&model));
-    assert_eq!((model.charted_primitives, model.triangle_primitives), (1, 1));
+    assert_eq!(
+        (model.charted_primitives, model.triangle_primitives),
+        (1, 1)
+    );
     for v in &model.mesh.vertices {
         assert_eq!(v.uv, [v.position[0], v.position[1]]);
         assert_eq!(v.tangent_u, [1.0, 0.0, 0.0]);
