@@ -78,6 +78,8 @@ const MODULES: &[Module] = &[
         passes: &[
             "HATCH_BRUTE",
             "HATCH_COVERAGE",
+            "HATCH_BRUTE_OUTLINED",
+            "HATCH_COVERAGE_OUTLINED",
             "BASELINE_FLOOR",
             "BASELINE_TAM",
             "BASELINE_DST",
@@ -88,13 +90,37 @@ const MODULES: &[Module] = &[
         name: "HATCH_BRUTE_FRAG",
         source: "hatch.frag",
         passes: &["HATCH_BRUTE"],
-        defines: &[("HATCH_COVERAGE", "0")],
+        defines: &[("HATCH_COVERAGE", "0"), ("HATCH_OUTLINE", "0")],
     },
     Module {
         name: "HATCH_COVERAGE_FRAG",
         source: "hatch.frag",
         passes: &["HATCH_COVERAGE"],
-        defines: &[("HATCH_COVERAGE", "1")],
+        defines: &[("HATCH_COVERAGE", "1"), ("HATCH_OUTLINE", "0")],
+    },
+    Module {
+        name: "HATCH_BRUTE_OUTLINED_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_BRUTE_OUTLINED"],
+        defines: &[("HATCH_COVERAGE", "0"), ("HATCH_OUTLINE", "1")],
+    },
+    Module {
+        name: "HATCH_COVERAGE_OUTLINED_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_COVERAGE_OUTLINED"],
+        defines: &[("HATCH_COVERAGE", "1"), ("HATCH_OUTLINE", "1")],
+    },
+    Module {
+        name: "OUTLINE_VERT",
+        source: "outline.vert",
+        passes: &["OUTLINE"],
+        defines: &[],
+    },
+    Module {
+        name: "OUTLINE_FRAG",
+        source: "outline.frag",
+        passes: &["OUTLINE"],
+        defines: &[],
     },
     Module {
         name: "BASELINE_FLOOR_FRAG",

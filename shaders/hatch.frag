@@ -14,6 +14,12 @@ layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec3 in_tangent_u;
 layout(location = 4) in vec3 in_tangent_v;
 layout(location = 0) out vec4 out_color;
+#if HATCH_OUTLINE
+// What the outline pass finds edges in: the unit normal and 1 / view depth
+// (gl_FragCoord.w, affine in screen space on a plane); the clear value 0 is
+// the background.
+layout(location = OUTLINE_SURFACE_LOCATION) out vec4 out_surface;
+#endif
 
 #include "hatching.glsl"
 
@@ -67,6 +73,12 @@ void main() {
     }
     vec2 duv_dx = dFdxFine(uv);
     vec2 duv_dy = dFdyFine(uv);
+#if HATCH_OUTLINE
+    {
+        float len = length(in_normal);
+        out_surface = vec4(len > TINY ? in_normal / len : vec3(0.0, 0.0, 1.0), gl_FragCoord.w);
+    }
+#endif
 
     float tone = tone_at(in_normal, in_world);
     if (tone <= 0.0) {

@@ -65,6 +65,7 @@ pub mod layout;
 pub mod mesh;
 pub mod model;
 pub mod names;
+pub mod outline;
 pub mod output;
 pub mod plane;
 pub mod reference;

@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::error::{Error, Result};
 use crate::gpu::interface::Descriptor;
-use crate::gpu::pipeline::{ComputePipeline, GraphicsDesc, GraphicsPipeline, VertexLayout};
+use crate::gpu::pipeline::{Blend, ComputePipeline, GraphicsDesc, GraphicsPipeline, VertexLayout};
 use crate::gpu::{barrier, target, Access, Buffer, BufferDesc, Context, RenderTarget, Submitter};
 use crate::layout::{self, passes, SmokeOrParams, SmokeTriangleParams};
 use crate::shaders;
@@ -26,6 +26,8 @@ impl TrianglePass {
             color_format: target::COLOR_FORMAT,
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
+            surface_format: vk::Format::UNDEFINED,
+            blend: Blend::Replace,
         };
         Ok(Self {
             pipeline: GraphicsPipeline::new(ctx, &passes::SMOKE_TRIANGLE, &desc)?,

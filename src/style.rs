@@ -151,6 +151,8 @@ pub struct StyleLook {
     pub light_dir: Option<[f64; 3]>,
     /// Ambient light (`None`: the scene's default).
     pub ambient: Option<f64>,
+    /// Silhouette and crease lines (`None`: as the scene or command line says).
+    pub outline: Option<crate::outline::Outline>,
 }
 
 impl Default for StyleLook {
@@ -163,6 +165,7 @@ impl Default for StyleLook {
             modulate: Modulate::Opacity,
             light_dir: None,
             ambient: None,
+            outline: None,
         }
     }
 }
@@ -240,6 +243,8 @@ struct StyleJson {
     light_dir: Option<[f64; 3]>,
     #[serde(default)]
     ambient: Option<f64>,
+    #[serde(default)]
+    outline: Option<crate::outline::Outline>,
 }
 
 /// A style file parsed and checked (every count, range and field) before any work:
@@ -287,6 +292,9 @@ impl StyleFile {
                 format!("{a} is outside 0..=1"),
             ));
         }
+        if let Some(o) = &file.json.outline {
+            o.validate(&format!("style file {name}: outline"))?;
+        }
         if let Some(l) = file.json.light_dir {
             let len = l.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(len.is_finite() && len > 0.0) {
@@ -332,6 +340,7 @@ impl StyleFile {
             modulate: j.modulate.unwrap_or(d.modulate),
             light_dir: j.light_dir,
             ambient: j.ambient,
+            outline: j.outline,
         };
         Ok((style, look))
     }

@@ -6,7 +6,10 @@
 //! - A host with a render graph places every barrier from the passes' exported
 //!   accesses ([`PassInterface::accesses`]) and nothing hand-written; two frames
 //!   (coverage rebuilt in each) run under synchronization validation with zero
-//!   messages, and the image equals rptam's own headless renderer.
+//!   messages, and the image equals rptam's own headless renderer; the same for
+//!   the outlined hatching and the outline pass (the surface goes from attachment
+//!   to sampled image and the color attachment from one rendering to the next by
+//!   the graph's barriers alone).
 
 mod common;
 
@@ -26,6 +29,7 @@ use rptam::hatch::{
     frame_params, Draw, HatchPass, HatchSettings, Renderer, ShadingPath, StyleResources,
 };
 use rptam::mesh::GpuMesh;
+use rptam::outline::{Outline, OutlineIo, OutlinePass};
 use rptam::plane::PlaneView;
 use rptam::style::Style;
 
@@ -199,6 +203,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     let hatch = HatchPass::new(
         &ctx,
         ShadingPath::Coverage,
+        false,
         target::COLOR_FORMAT,
         target::DEPTH_FORMAT,
     )
@@ -273,7 +278,11 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
                     let (r, n) = allocations(|| compact.record(&ctx, cmd, &io));
                     r?;
                     record_allocations += n;
-                    graph.before(device, cmd, HatchPass::interface(ShadingPath::Coverage));
+                    graph.before(
+                        device,
+                        cmd,
+                        HatchPass::interface(ShadingPath::Coverage, false),
+                    );
                     attachments.begin_rendering_in_layout(device, cmd, [1.0; 4]);
                     let io = res.hatch_io(frame.raw, draw.mesh, ShadingPath::Coverage);
                     let (r, n) = allocations(|| hatch.record(&ctx, cmd, &io));
@@ -355,4 +364,208 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     unsafe { res.destroy(&ctx) };
     // SAFETY: every submission that used it was waited for.
     unsafe { mesh.destroy(&ctx) };
+}
+
+#[test]
+fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
+    let ctx = common::validated_context();
+    let device = ctx.device();
+    let (w, h) = (96u32, 72u32);
+    let style = Style::cross_hatch(16, 2, 7).unwrap();
+    let outline = Outline::default();
+    let settings = HatchSettings {
+        path: ShadingPath::BruteForce,
+        outline: Some(outline),
+        ..HatchSettings::default()
+    };
+    let scene = rptam::scene::Scene::load(&rptam::scene::SceneSource::Teapot { level: 4 }).unwrap();
+    let camera = scene.camera(w, h, 0.0, 0.3, 0.0);
+    let mesh = GpuMesh::new(&ctx, &scene.mesh, "teapot").unwrap();
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: [0.0, 0.0],
+    };
+    let res = StyleResources::new(&ctx, &style).unwrap();
+    let params = frame_params(&camera, draw.model, draw.uv_origin, &style, &settings);
+    let frame = Buffer::with_data(
+        &ctx,
+        &[params],
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        "graph frame",
+    )
+    .unwrap();
+    let hatch = HatchPass::new(
+        &ctx,
+        ShadingPath::BruteForce,
+        true,
+        target::COLOR_FORMAT,
+        target::DEPTH_FORMAT,
+    )
+    .unwrap();
+    let outline_pass = OutlinePass::new(&ctx, target::COLOR_FORMAT).unwrap();
+    let color = Image::new(
+        &ctx,
+        &ImageDesc::new_2d(target::COLOR_FORMAT, w, h)
+            .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC),
+        "graph color",
+    )
+    .unwrap();
+    let depth = Image::new(
+        &ctx,
+        &ImageDesc::new_2d(target::DEPTH_FORMAT, w, h)
+            .usage(vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT),
+        "graph depth",
+    )
+    .unwrap();
+    let surface = rptam::outline::surface_image(&ctx, w, h, "graph surface").unwrap();
+    let readbacks: Vec<Buffer> = (0..2)
+        .map(|i| {
+            Buffer::new(
+                &ctx,
+                &BufferDesc::readback(u64::from(w * h * 4)),
+                &format!("graph readback {i}"),
+            )
+            .unwrap()
+        })
+        .collect();
+    let attachments = Attachments::new(&color, &depth).with_surface(&surface);
+    let mut graph = Graph {
+        state: HashMap::new(),
+        images: HashMap::from([
+            ("color", (color.raw, vk::ImageAspectFlags::COLOR)),
+            ("depth", (depth.raw, vk::ImageAspectFlags::DEPTH)),
+            ("surface", (surface.raw, vk::ImageAspectFlags::COLOR)),
+            (
+                "strokes",
+                (res.strokes.image.raw, vk::ImageAspectFlags::COLOR),
+            ),
+        ]),
+        barriers: 0,
+    };
+    graph.state.insert(
+        "strokes",
+        State {
+            access: Access::NONE,
+            layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            writes: false,
+        },
+    );
+    let submitter = rptam::gpu::Submitter::new(&ctx, "graph").unwrap();
+    let mut record_allocations = 0;
+    submitter
+        .run(&ctx, |cmd| {
+            for readback in &readbacks {
+                // SAFETY: `cmd` is recording; every barrier comes from the graph.
+                unsafe {
+                    graph.before(
+                        device,
+                        cmd,
+                        HatchPass::interface(ShadingPath::BruteForce, true),
+                    );
+                    attachments.begin_rendering_in_layout(device, cmd, [1.0; 4]);
+                    let io = res.hatch_io(frame.raw, draw.mesh, ShadingPath::BruteForce);
+                    let (r, n) = allocations(|| hatch.record(&ctx, cmd, &io));
+                    r?;
+                    record_allocations += n;
+                    device.cmd_end_rendering(cmd);
+                    graph.before(device, cmd, OutlinePass::interface());
+                    attachments.begin_outline_rendering_in_layout(device, cmd);
+                    let io = OutlineIo {
+                        surface: surface.view,
+                    };
+                    let (r, n) = allocations(|| outline_pass.record(&ctx, cmd, &io, &outline));
+                    r?;
+                    record_allocations += n;
+                    device.cmd_end_rendering(cmd);
+                    let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+                    graph.order(
+                        device,
+                        cmd,
+                        "color",
+                        Access::TRANSFER_READ,
+                        Some(src),
+                        false,
+                    );
+                    graph.state.insert(
+                        "color",
+                        State {
+                            access: Access::TRANSFER_READ,
+                            layout: Some(src),
+                            writes: false,
+                        },
+                    );
+                    target::copy_color_to_host(
+                        device,
+                        cmd,
+                        color.raw,
+                        attachments.extent,
+                        0,
+                        readback.raw,
+                    );
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    common::assert_validation_clean(&ctx);
+    assert_eq!(record_allocations, 0, "recording allocated");
+    let images: Vec<Vec<u8>> = readbacks.iter().map(|r| r.read().unwrap()).collect();
+    assert_eq!(images[0], images[1], "both frames render the same image");
+
+    // The same scene through rptam's own renderer gives the same pixels, and the
+    // outline darkened it.
+    let mut renderer = Renderer::new(&ctx, w, h).unwrap();
+    let own = renderer
+        .render(&ctx, &draw, &style, &camera, &settings)
+        .unwrap();
+    assert!(own.timings.outline_ms.is_some());
+    assert_eq!(
+        own.image.as_raw(),
+        &images[0],
+        "the host's frame equals Renderer's"
+    );
+    let plain = renderer
+        .render(
+            &ctx,
+            &draw,
+            &style,
+            &camera,
+            &HatchSettings {
+                outline: None,
+                ..settings
+            },
+        )
+        .unwrap();
+    assert!(plain.timings.outline_ms.is_none());
+    let darker = own
+        .image
+        .as_raw()
+        .iter()
+        .zip(plain.image.as_raw())
+        .filter(|(o, p)| o < p)
+        .count();
+    assert!(
+        darker > 300,
+        "{darker} channel values darkened by the outline"
+    );
+    common::assert_validation_clean(&ctx);
+
+    renderer.destroy(&ctx);
+    submitter.destroy(&ctx);
+    for b in readbacks {
+        // SAFETY: every submission that used it was waited for.
+        unsafe { b.destroy(&ctx) };
+    }
+    // SAFETY (all below): every submission that used them was waited for.
+    unsafe {
+        color.destroy(&ctx);
+        depth.destroy(&ctx);
+        surface.destroy(&ctx);
+        hatch.destroy(&ctx);
+        outline_pass.destroy(&ctx);
+        frame.destroy(&ctx);
+        res.destroy(&ctx);
+        mesh.destroy(&ctx);
+    }
 }

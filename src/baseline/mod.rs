@@ -11,7 +11,7 @@ use ash::vk;
 use crate::camera::Camera;
 use crate::error::Result;
 use crate::gpu::interface::{Descriptor, PassInterface};
-use crate::gpu::pipeline::{GraphicsDesc, GraphicsPipeline};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::target::{self, Headless};
 use crate::gpu::Context;
 use crate::hatch::{Draw, FrameBuffer, HatchSettings};
@@ -68,6 +68,8 @@ impl BaselinePass {
             color_format,
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
+            surface_format: vk::Format::UNDEFINED,
+            blend: Blend::Replace,
         };
         Ok(Self {
             kind,

@@ -60,6 +60,10 @@ pub struct Attachments {
     pub depth_view: vk::ImageView,
     /// The size of both.
     pub extent: vk::Extent2D,
+    /// The outline surface ([`crate::outline::SURFACE_FORMAT`]), image and view:
+    /// the second color attachment of an outlined hatching (`None`: one color
+    /// attachment).
+    pub surface: Option<(vk::Image, vk::ImageView)>,
 }
 
 impl Attachments {
@@ -69,6 +73,7 @@ impl Attachments {
     pub const EARLIER_FRAMES: Access = Access {
         stage: vk::PipelineStageFlags2::from_raw(
             vk::PipelineStageFlags2::ALL_TRANSFER.as_raw()
+                | vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw()
                 | vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT.as_raw()
                 | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
         ),
@@ -86,13 +91,25 @@ impl Attachments {
             depth: depth.raw,
             depth_view: depth.view,
             extent: color.desc.extent,
+            surface: None,
         }
     }
 
-    /// Records the transitions of both images from `UNDEFINED` (their contents are
-    /// discarded) to `COLOR_ATTACHMENT_OPTIMAL` and `DEPTH_ATTACHMENT_OPTIMAL`, after
-    /// `prior`, and begins dynamic rendering: color cleared to `clear` and stored,
-    /// depth cleared to 1 and not stored, viewport and scissor the whole extent.
+    /// The same attachments with `surface` (of the same size) as the second color
+    /// attachment, for an outlined hatching.
+    pub fn with_surface(self, surface: &Image) -> Self {
+        Self {
+            surface: Some((surface.raw, surface.view)),
+            ..self
+        }
+    }
+
+    /// Records the transitions of both images (and the surface) from `UNDEFINED`
+    /// (their contents are discarded) to `COLOR_ATTACHMENT_OPTIMAL` and
+    /// `DEPTH_ATTACHMENT_OPTIMAL`, after `prior`, and begins dynamic rendering: color
+    /// cleared to `clear` and stored, depth cleared to 1 and not stored, the surface
+    /// cleared to 0 (the background) and stored, viewport and scissor the whole
+    /// extent.
     ///
     /// `prior` is the last access of earlier work to the images:
     /// [`Access::NONE`] for images never used, [`Self::EARLIER_FRAMES`] for images
@@ -131,6 +148,18 @@ impl Attachments {
                 Access::DEPTH_ATTACHMENT,
                 vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
             );
+            if let Some((surface, _)) = self.surface {
+                barrier::image_barrier(
+                    device,
+                    cmd,
+                    surface,
+                    range(vk::ImageAspectFlags::COLOR),
+                    prior,
+                    vk::ImageLayout::UNDEFINED,
+                    ColorUse::Rendering.access(),
+                    ColorUse::Rendering.layout(),
+                );
+            }
         }
         // SAFETY: guaranteed by the caller; the images are in the attachment layouts
         // after the barriers above.
@@ -139,7 +168,7 @@ impl Attachments {
 
     /// [`Self::begin_rendering`] without the transitions, for a host that places its
     /// own barriers: the images must already be in `COLOR_ATTACHMENT_OPTIMAL` and
-    /// `DEPTH_ATTACHMENT_OPTIMAL`.
+    /// `DEPTH_ATTACHMENT_OPTIMAL` (the surface, if any, in `COLOR_ATTACHMENT_OPTIMAL`).
     ///
     /// # Safety
     /// As [`Self::begin_rendering`], with the images in those layouts and earlier
@@ -150,14 +179,24 @@ impl Attachments {
         cmd: vk::CommandBuffer,
         clear: [f32; 4],
     ) {
-        let color = [vk::RenderingAttachmentInfo::default()
-            .image_view(self.color_view)
-            .image_layout(ColorUse::Rendering.layout())
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue { float32: clear },
-            })];
+        let attachment = |view, clear| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(view)
+                .image_layout(ColorUse::Rendering.layout())
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    color: vk::ClearColorValue { float32: clear },
+                })
+        };
+        let color = [
+            attachment(self.color_view, clear),
+            attachment(
+                self.surface.map_or(vk::ImageView::null(), |(_, v)| v),
+                [0.0; 4],
+            ),
+        ];
+        let color = &color[..if self.surface.is_some() { 2 } else { 1 }];
         let depth = vk::RenderingAttachmentInfo::default()
             .image_view(self.depth_view)
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
@@ -176,8 +215,92 @@ impl Attachments {
         let info = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
-            .color_attachments(&color)
+            .color_attachments(color)
             .depth_attachment(&depth);
+        // SAFETY: guaranteed by the caller; the images are in the layouts named in
+        // `info`.
+        unsafe {
+            device.cmd_begin_rendering(cmd, &info);
+            self.set_viewport(device, cmd);
+        }
+    }
+
+    /// Records the barriers from the hatching's rendering (ended) to the outline
+    /// pass's: the surface from attachment writes to fragment-shader sampled reads
+    /// in `SHADER_READ_ONLY_OPTIMAL`, the color image's attachment writes before the
+    /// outline's blending; then begins the outline rendering
+    /// ([`Self::begin_outline_rendering_in_layout`]).
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass, after the rendering begun by
+    /// [`Self::begin_rendering`] on these attachments (with a surface) ended.
+    pub unsafe fn begin_outline_rendering(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            if let Some((surface, _)) = self.surface {
+                barrier::image_barrier(
+                    device,
+                    cmd,
+                    surface,
+                    range(vk::ImageAspectFlags::COLOR),
+                    ColorUse::Rendering.access(),
+                    ColorUse::Rendering.layout(),
+                    Access::FRAGMENT_SAMPLED,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                );
+            }
+            color_transition(
+                device,
+                cmd,
+                self.color,
+                ColorUse::Rendering,
+                ColorUse::Rendering,
+            );
+            self.begin_outline_rendering_in_layout(device, cmd);
+        }
+    }
+
+    /// Begins the outline pass's dynamic rendering: the color image alone, loaded
+    /// and stored, viewport and scissor the whole extent. For a host that places its
+    /// own barriers (from [`crate::outline::OutlinePass::interface`]).
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; the color image must be in
+    /// `COLOR_ATTACHMENT_OPTIMAL` with earlier writes ordered before this.
+    pub unsafe fn begin_outline_rendering_in_layout(
+        &self,
+        device: &ash::Device,
+        cmd: vk::CommandBuffer,
+    ) {
+        let color = [vk::RenderingAttachmentInfo::default()
+            .image_view(self.color_view)
+            .image_layout(ColorUse::Rendering.layout())
+            .load_op(vk::AttachmentLoadOp::LOAD)
+            .store_op(vk::AttachmentStoreOp::STORE)];
+        let info = vk::RenderingInfo::default()
+            .render_area(self.area())
+            .layer_count(1)
+            .color_attachments(&color);
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            device.cmd_begin_rendering(cmd, &info);
+            self.set_viewport(device, cmd);
+        }
+    }
+
+    fn area(&self) -> vk::Rect2D {
+        vk::Rect2D {
+            offset: vk::Offset2D::default(),
+            extent: self.extent,
+        }
+    }
+
+    /// Sets the viewport and scissor to the whole extent.
+    ///
+    /// # Safety
+    /// `cmd` must be recording.
+    unsafe fn set_viewport(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
+        let area = self.area();
         let viewport = [vk::Viewport {
             x: 0.0,
             y: 0.0,
@@ -186,10 +309,8 @@ impl Attachments {
             min_depth: 0.0,
             max_depth: 1.0,
         }];
-        // SAFETY: guaranteed by the caller; the images are in the layouts named in
-        // `info`.
+        // SAFETY: guaranteed by the caller.
         unsafe {
-            device.cmd_begin_rendering(cmd, &info);
             device.cmd_set_viewport(cmd, 0, &viewport);
             device.cmd_set_scissor(cmd, 0, &[area]);
         }

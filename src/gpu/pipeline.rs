@@ -216,6 +216,19 @@ pub struct GraphicsDesc<'a> {
     pub depth_format: vk::Format,
     /// Enable depth test and write (LESS_OR_EQUAL).
     pub depth_test: bool,
+    /// Format of a second color attachment (`UNDEFINED` for none), written as is.
+    pub surface_format: vk::Format,
+    /// How the fragment color meets the first color attachment.
+    pub blend: Blend,
+}
+
+/// How a pipeline's output meets its (first) color attachment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Blend {
+    /// The output replaces the attachment.
+    Replace,
+    /// The output's color multiplies the attachment's; alpha is kept.
+    Multiply,
 }
 
 /// A graphics pipeline and its layout (the raster twin of [`ComputePipeline`]).
@@ -352,14 +365,28 @@ fn create_graphics(
         .depth_test_enable(desc.depth_test)
         .depth_write_enable(desc.depth_test)
         .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
-    let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
-        .color_write_mask(vk::ColorComponentFlags::RGBA)];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+    let replace = vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA);
+    let first = match desc.blend {
+        Blend::Replace => replace,
+        Blend::Multiply => replace
+            .blend_enable(true)
+            .src_color_blend_factor(vk::BlendFactor::DST_COLOR)
+            .dst_color_blend_factor(vk::BlendFactor::ZERO)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ZERO)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE)
+            .alpha_blend_op(vk::BlendOp::ADD),
+    };
+    let blend_attachments = [first, replace];
+    let with_surface = desc.surface_format != vk::Format::UNDEFINED;
+    let blend = vk::PipelineColorBlendStateCreateInfo::default()
+        .attachments(&blend_attachments[..if with_surface { 2 } else { 1 }]);
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let color_formats = [desc.color_format];
+    let color_formats = [desc.color_format, desc.surface_format];
     let mut rendering = vk::PipelineRenderingCreateInfo::default()
-        .color_attachment_formats(&color_formats)
+        .color_attachment_formats(&color_formats[..if with_surface { 2 } else { 1 }])
         .depth_attachment_format(desc.depth_format);
     let info = [vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)

@@ -284,6 +284,7 @@ impl Swapchain {
         let i = index as usize;
         let frame = SwapchainFrame {
             attachments: Attachments {
+                surface: None,
                 color: images.images[i],
                 color_view: images.views[i],
                 depth: images.depth.raw,

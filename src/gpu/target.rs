@@ -23,6 +23,9 @@ pub struct RenderTarget {
     pub color: Image,
     /// The depth attachment (`DEPTH_FORMAT`).
     pub depth: Image,
+    /// The outline surface ([`crate::outline::SURFACE_FORMAT`]), made by the
+    /// first outlined frame ([`Self::ensure_surface`]).
+    pub surface: Option<Image>,
     readback: Buffer,
     row_pitch: u32,
 }
@@ -67,6 +70,7 @@ impl RenderTarget {
         Ok(Self {
             color,
             depth,
+            surface: None,
             readback,
             row_pitch,
         })
@@ -80,6 +84,20 @@ impl RenderTarget {
     /// The color and depth attachments.
     pub fn attachments(&self) -> Attachments {
         Attachments::new(&self.color, &self.depth)
+    }
+
+    /// Makes the outline surface unless it exists.
+    pub fn ensure_surface(&mut self, ctx: &Context, name: &str) -> Result<()> {
+        if self.surface.is_none() {
+            let extent = self.extent();
+            self.surface = Some(crate::outline::surface_image(
+                ctx,
+                extent.width,
+                extent.height,
+                name,
+            )?);
+        }
+        Ok(())
     }
 
     /// Transitions both images to attachment layouts (discarding their contents)
@@ -169,6 +187,10 @@ impl RenderTarget {
         unsafe { self.depth.destroy(ctx) };
         // SAFETY: guaranteed by the caller.
         unsafe { self.readback.destroy(ctx) };
+        if let Some(surface) = self.surface {
+            // SAFETY: guaranteed by the caller.
+            unsafe { surface.destroy(ctx) };
+        }
     }
 }
 
@@ -250,7 +272,62 @@ impl Headless {
         before: impl FnOnce(vk::CommandBuffer) -> Result<()>,
         inside: impl FnOnce(vk::CommandBuffer) -> Result<()>,
     ) -> Result<(image::RgbaImage, f64)> {
+        let (image, ms, _) = self.record_and_run(
+            ctx,
+            self.target.attachments(),
+            draw_region,
+            before,
+            inside,
+            None::<(u32, fn(vk::CommandBuffer) -> Result<()>)>,
+        )?;
+        Ok((image, ms))
+    }
+
+    /// [`Self::run`] for an outlined hatching: the rendering has the outline
+    /// surface ([`RenderTarget::ensure_surface`] first) as its second color
+    /// attachment, and after
+    /// it `outline` records the outline pass in the outline rendering
+    /// ([`Attachments::begin_outline_rendering`]), timed as `outline_region`.
+    /// Returns the image and the milliseconds of the draw and of the outline.
+    pub fn run_outlined(
+        &self,
+        ctx: &Context,
+        draw_region: u32,
+        outline_region: u32,
+        before: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+        inside: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+        outline: impl FnOnce(vk::CommandBuffer, vk::ImageView) -> Result<()>,
+    ) -> Result<(image::RgbaImage, f64, f64)> {
+        let Some(surface) = &self.target.surface else {
+            return Err(crate::error::Error::invalid(
+                "headless target",
+                "an outlined frame needs the surface (ensure_surface)",
+            ));
+        };
+        let view = surface.view;
+        let attachments = self.target.attachments().with_surface(surface);
+        let (image, ms, outline_ms) = self.record_and_run(
+            ctx,
+            attachments,
+            draw_region,
+            before,
+            inside,
+            Some((outline_region, |cmd| outline(cmd, view))),
+        )?;
+        Ok((image, ms, outline_ms.unwrap_or(0.0)))
+    }
+
+    fn record_and_run(
+        &self,
+        ctx: &Context,
+        attachments: Attachments,
+        draw_region: u32,
+        before: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+        inside: impl FnOnce(vk::CommandBuffer) -> Result<()>,
+        outline: Option<(u32, impl FnOnce(vk::CommandBuffer) -> Result<()>)>,
+    ) -> Result<(image::RgbaImage, f64, Option<f64>)> {
         let (timer, target) = (&self.timer, &self.target);
+        let outline_region = outline.as_ref().map(|(r, _)| *r);
         self.submitter.run(ctx, |cmd| {
             let device = ctx.device();
             // SAFETY: `cmd` is recording; the target is idle (every run waits); the
@@ -259,17 +336,29 @@ impl Headless {
                 timer.reset(device, cmd);
                 before(cmd)?;
                 timer.begin(device, cmd, draw_region);
-                target.begin_rendering(ctx, cmd, [1.0; 4]);
+                attachments.begin_rendering(device, cmd, Attachments::EARLIER_FRAMES, [1.0; 4]);
                 inside(cmd)?;
                 device.cmd_end_rendering(cmd);
                 timer.end(device, cmd, draw_region);
+                if let Some((region, outline)) = outline {
+                    timer.begin(device, cmd, region);
+                    attachments.begin_outline_rendering(device, cmd);
+                    outline(cmd)?;
+                    device.cmd_end_rendering(cmd);
+                    timer.end(device, cmd, region);
+                }
                 target.record_readback(ctx, cmd);
             }
             Ok(())
         })?;
+        let outline_ms = match outline_region {
+            Some(r) => Some(self.timer.read_ms(ctx, r, 1)?[0]),
+            None => None,
+        };
         Ok((
             self.target.read_image()?,
             self.timer.read_ms(ctx, draw_region, 1)?[0],
+            outline_ms,
         ))
     }
 

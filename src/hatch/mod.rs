@@ -23,6 +23,7 @@ use crate::coverage::CoverageDesc;
 pub use crate::layout::LodMode;
 use crate::layout::{HatchFrame, HatchLayer};
 use crate::names::named;
+use crate::outline::Outline;
 use crate::stroke::StrokeTexture;
 pub use crate::style::{Fade, Modulate};
 use crate::style::{Style, StyleLook};
@@ -64,6 +65,9 @@ pub struct HatchSettings {
     pub base_color: [f64; 3],
     /// Largest |M| (nesting level); deeper levels are clamped.
     pub level_limit: f64,
+    /// Silhouette and crease lines drawn with the hatching (`None`: none, and no
+    /// outline pass).
+    pub outline: Option<Outline>,
 }
 
 impl Default for HatchSettings {
@@ -80,14 +84,18 @@ impl Default for HatchSettings {
             ambient: 0.15,
             base_color: [0.8, 0.8, 0.8],
             level_limit: 60.0,
+            outline: None,
         }
     }
 }
 
 impl HatchSettings {
-    /// Takes the fading, modulation and (where the style sets them) lighting of a
-    /// style's look.
+    /// Takes the fading, modulation and (where the style sets them) lighting and
+    /// outline of a style's look.
     pub fn apply_look(&mut self, look: &StyleLook) {
+        if look.outline.is_some() {
+            self.outline = look.outline;
+        }
         self.tone_fade = look.tone_fade;
         self.lod_fade = look.lod_fade;
         self.modulate = look.modulate;

@@ -5,7 +5,7 @@ use ash::vk;
 use super::ShadingPath;
 use crate::error::{Error, Result};
 use crate::gpu::interface::{Descriptor, PassInterface};
-use crate::gpu::pipeline::{GraphicsDesc, GraphicsPipeline};
+use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::Context;
 use crate::layout::passes;
 use crate::mesh::{MeshIo, Vertex};
@@ -47,6 +47,8 @@ pub struct HatchIo {
 pub struct HatchPass {
     /// Which variant this is.
     pub path: ShadingPath,
+    /// Whether it also writes the outline surface (a second color attachment).
+    pub outlined: bool,
     pipeline: GraphicsPipeline,
 }
 
@@ -54,36 +56,51 @@ impl HatchPass {
     /// The declaration of a variant: its bindings and every access it makes, in
     /// order (vertex and index reads, storage and sampled reads in the vertex and
     /// fragment stages, depth and color attachment writes of the caller's dynamic
-    /// rendering). [`PassInterface::accesses`] is what a host places barriers from.
-    pub const fn interface(path: ShadingPath) -> &'static PassInterface {
-        match path {
-            ShadingPath::BruteForce => &passes::HATCH_BRUTE,
-            ShadingPath::Coverage => &passes::HATCH_COVERAGE,
+    /// rendering; outlined, also the `surface` attachment's writes).
+    /// [`PassInterface::accesses`] is what a host places barriers from.
+    pub const fn interface(path: ShadingPath, outlined: bool) -> &'static PassInterface {
+        match (path, outlined) {
+            (ShadingPath::BruteForce, false) => &passes::HATCH_BRUTE,
+            (ShadingPath::Coverage, false) => &passes::HATCH_COVERAGE,
+            (ShadingPath::BruteForce, true) => &passes::HATCH_BRUTE_OUTLINED,
+            (ShadingPath::Coverage, true) => &passes::HATCH_COVERAGE_OUTLINED,
         }
     }
 
     /// Creates the pipeline of one variant for the given attachment formats
-    /// (`depth_format` `UNDEFINED`: no depth attachment, no depth test).
+    /// (`depth_format` `UNDEFINED`: no depth attachment, no depth test). The
+    /// outlined variant renders to a second color attachment of
+    /// [`crate::outline::SURFACE_FORMAT`].
     pub fn new(
         ctx: &Context,
         path: ShadingPath,
+        outlined: bool,
         color_format: vk::Format,
         depth_format: vk::Format,
     ) -> Result<Self> {
         let desc = GraphicsDesc {
             vertex: shaders::HATCH_VERT,
-            fragment: match path {
-                ShadingPath::BruteForce => shaders::HATCH_BRUTE_FRAG,
-                ShadingPath::Coverage => shaders::HATCH_COVERAGE_FRAG,
+            fragment: match (path, outlined) {
+                (ShadingPath::BruteForce, false) => shaders::HATCH_BRUTE_FRAG,
+                (ShadingPath::Coverage, false) => shaders::HATCH_COVERAGE_FRAG,
+                (ShadingPath::BruteForce, true) => shaders::HATCH_BRUTE_OUTLINED_FRAG,
+                (ShadingPath::Coverage, true) => shaders::HATCH_COVERAGE_OUTLINED_FRAG,
             },
             vertex_layout: Vertex::layout(),
             color_format,
             depth_format,
             depth_test: depth_format != vk::Format::UNDEFINED,
+            surface_format: if outlined {
+                crate::outline::SURFACE_FORMAT
+            } else {
+                vk::Format::UNDEFINED
+            },
+            blend: Blend::Replace,
         };
         Ok(Self {
             path,
-            pipeline: GraphicsPipeline::new(ctx, Self::interface(path), &desc)?,
+            outlined,
+            pipeline: GraphicsPipeline::new(ctx, Self::interface(path, outlined), &desc)?,
         })
     }
 
@@ -91,7 +108,8 @@ impl HatchPass {
     ///
     /// # Safety
     /// `cmd` must be recording inside dynamic rendering with the formats given to
-    /// [`HatchPass::new`], viewport and scissor set; every handle in `io` must be
+    /// [`HatchPass::new`] (outlined: with the surface as the second color
+    /// attachment), viewport and scissor set; every handle in `io` must be
     /// live, filled and visible to the accesses of [`Self::interface`].
     pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, io: &HatchIo) -> Result<()> {
         let base = [

@@ -11,6 +11,7 @@ use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, Cove
 use crate::error::{Error, Result};
 use crate::gpu::{target, target::Headless, Context, GpuTimer};
 use crate::mesh::MeshIo;
+use crate::outline::{Outline, OutlineIo, OutlinePass};
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
 
@@ -23,6 +24,8 @@ pub struct FrameTimings {
     pub coverage_compact_ms: Option<f64>,
     /// The hatching pass (clear and draw).
     pub hatch_ms: f64,
+    /// The outline pass, if the frame has outlines.
+    pub outline_ms: Option<f64>,
 }
 
 /// One rendered frame.
@@ -87,6 +90,7 @@ pub struct Hatcher {
     completed: u64,
     next_frame: u64,
     passes: Vec<HatchPass>,
+    outline_pass: Option<OutlinePass>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
     /// Whether the current coverage texture has been recorded for a build.
@@ -100,6 +104,10 @@ pub struct Hatcher {
 pub struct Prepared {
     /// The coverage passes must be recorded this frame.
     pub rebuild_coverage: bool,
+    /// The frame has outlines: the hatching's rendering must have the outline
+    /// surface as its second color attachment, and [`Hatcher::record_outline`]
+    /// follows it.
+    pub outline: Option<Outline>,
     path: ShadingPath,
     pass: usize,
     slot: usize,
@@ -126,6 +134,7 @@ impl Hatcher {
             completed: 0,
             next_frame: 0,
             passes: Vec::new(),
+            outline_pass: None,
             coverage_passes: None,
             style: None,
             coverage_built: false,
@@ -213,7 +222,8 @@ impl Hatcher {
     /// Gets frame slot `slot` ready to record: (re)builds the style resources if the
     /// style changed, plans a coverage rebuild if the style or its parameters
     /// changed (never on the brute-force path), makes the pipeline of the chosen
-    /// path, writes the slot's frame parameters, and destroys retired resources that
+    /// path (and, for outlines, the outlined variant and the outline pass), writes
+    /// the slot's frame parameters, and destroys retired resources that
     /// no frame in flight can read any more.
     ///
     /// # Safety
@@ -244,12 +254,24 @@ impl Hatcher {
             ShadingPath::Coverage => self.prepare_coverage(ctx, &settings.coverage)?,
             ShadingPath::BruteForce => false,
         };
-        let pass = match self.passes.iter().position(|p| p.path == settings.path) {
+        if let Some(outline) = &settings.outline {
+            outline.validate("outline")?;
+            if self.outline_pass.is_none() {
+                self.outline_pass = Some(OutlinePass::new(ctx, self.desc.color_format)?);
+            }
+        }
+        let outlined = settings.outline.is_some();
+        let pass = match self
+            .passes
+            .iter()
+            .position(|p| p.path == settings.path && p.outlined == outlined)
+        {
             Some(i) => i,
             None => {
                 let pass = HatchPass::new(
                     ctx,
                     settings.path,
+                    outlined,
                     self.desc.color_format,
                     self.desc.depth_format,
                 )?;
@@ -265,6 +287,7 @@ impl Hatcher {
         self.next_frame += 1;
         Ok(Prepared {
             rebuild_coverage,
+            outline: settings.outline,
             path: settings.path,
             pass,
             slot,
@@ -324,6 +347,32 @@ impl Hatcher {
         unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
     }
 
+    /// Records the outline pass of a frame whose `prepared` has an outline, reading
+    /// the surface the hatching draw wrote. Allocates nothing.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside the outline rendering (the color attachment
+    /// alone, loaded; see [`crate::gpu::Attachments::begin_outline_rendering`])
+    /// after [`Hatcher::record_draw`] for the same `prepared` into a rendering with
+    /// `surface` as its second color attachment, and the barrier from those writes
+    /// to fragment-shader sampled reads in `SHADER_READ_ONLY_OPTIMAL`.
+    pub unsafe fn record_outline(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        surface: vk::ImageView,
+    ) -> Result<()> {
+        let (Some(outline), Some(pass)) = (&prepared.outline, &self.outline_pass) else {
+            return Err(Error::invalid(
+                "hatcher",
+                "record_outline for a frame prepared without an outline",
+            ));
+        };
+        // SAFETY: guaranteed by the caller.
+        unsafe { pass.record(ctx, cmd, &OutlineIo { surface }, outline) }
+    }
+
     /// Destroys everything.
     ///
     /// # Safety
@@ -332,6 +381,10 @@ impl Hatcher {
     pub unsafe fn destroy(mut self, ctx: &Context) {
         self.completed = u64::MAX;
         self.collect_garbage(ctx);
+        if let Some(p) = self.outline_pass {
+            // SAFETY: guaranteed by the caller.
+            unsafe { p.destroy(ctx) };
+        }
         for p in self.passes {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
@@ -362,11 +415,12 @@ pub struct Renderer {
 const REGION_BUILD: u32 = 0;
 const REGION_COMPACT: u32 = 1;
 const REGION_HATCH: u32 = 2;
+const REGION_OUTLINE: u32 = 3;
 
 impl Renderer {
     /// A renderer for `width` x `height` images.
     pub fn new(ctx: &Context, width: u32, height: u32) -> Result<Self> {
-        let headless = ctx.scoped(Headless::new(ctx, width, height, 3, "hatch target")?);
+        let headless = ctx.scoped(Headless::new(ctx, width, height, 4, "hatch target")?);
         let hatcher = Hatcher::new(
             ctx,
             &HatcherDesc {
@@ -416,21 +470,40 @@ impl Renderer {
             self.hatcher
                 .prepare(ctx, 0, draw, style, camera, settings)?
         };
-        let (hatcher, timer) = (&mut self.hatcher, &self.headless.timer);
-        let hatcher = std::cell::RefCell::new(hatcher);
-        let (image, hatch_ms) = self.headless.run(
-            ctx,
-            REGION_HATCH,
-            // SAFETY (both closures): `cmd` is recording outside / inside the
-            // headless target's rendering; the coverage passes end with a barrier to
-            // fragment reads; every resource is live.
-            |cmd| unsafe {
-                hatcher
-                    .borrow_mut()
-                    .record_coverage(ctx, cmd, &prepared, Some(timer))
-            },
-            |cmd| unsafe { hatcher.borrow().record_draw(ctx, cmd, &prepared, draw) },
-        )?;
+        if prepared.outline.is_some() {
+            self.headless
+                .target
+                .ensure_surface(ctx, "hatch target surface")?;
+        }
+        let hatcher = std::cell::RefCell::new(&mut self.hatcher);
+        let timer = &self.headless.timer;
+        // SAFETY (every closure): `cmd` is recording outside / inside the headless
+        // target's rendering / its outline rendering; the coverage passes end with
+        // a barrier to fragment reads; every resource is live.
+        let coverage = |cmd| unsafe {
+            hatcher
+                .borrow_mut()
+                .record_coverage(ctx, cmd, &prepared, Some(timer))
+        };
+        let hatch = |cmd| unsafe { hatcher.borrow().record_draw(ctx, cmd, &prepared, draw) };
+        let (image, hatch_ms, outline_ms) = if prepared.outline.is_some() {
+            let (image, hatch_ms, outline_ms) = self.headless.run_outlined(
+                ctx,
+                REGION_HATCH,
+                REGION_OUTLINE,
+                coverage,
+                hatch,
+                |cmd, surface| unsafe {
+                    hatcher
+                        .borrow()
+                        .record_outline(ctx, cmd, &prepared, surface)
+                },
+            )?;
+            (image, hatch_ms, Some(outline_ms))
+        } else {
+            let (image, hatch_ms) = self.headless.run(ctx, REGION_HATCH, coverage, hatch)?;
+            (image, hatch_ms, None)
+        };
         let rebuild = prepared.rebuild_coverage;
         let coverage_ms = if rebuild {
             Some(self.headless.timer.read_ms(ctx, REGION_BUILD, 2)?)
@@ -443,6 +516,7 @@ impl Renderer {
                 coverage_build_ms: coverage_ms.as_ref().map(|t| t[REGION_BUILD as usize]),
                 coverage_compact_ms: coverage_ms.as_ref().map(|t| t[REGION_COMPACT as usize]),
                 hatch_ms,
+                outline_ms,
             },
             coverage_rebuilt: rebuild,
         })

@@ -62,6 +62,12 @@ shader_constants! {
     /// Most hatching layers a style may have.
     MAX_LAYERS = 8;
 
+    /// Binding of the outline pass's surface image (normal and inverse depth per
+    /// pixel, written by the outlined hatching pass).
+    OUTLINE_SURFACE_BINDING = 11;
+    /// Color attachment location of the outline surface in the outlined hatching pass.
+    OUTLINE_SURFACE_LOCATION = 1;
+
     /// Vertex attribute location of `Vertex::position`.
     VERTEX_POSITION_LOCATION = 0;
     /// Vertex attribute location of `Vertex::normal`.
@@ -203,6 +209,20 @@ gpu_structs! {
         overflow_texels: uint,
         /// Texels no stroke touches.
         empty_texels: uint,
+    }
+
+    /// Push constants of the outline pass (see src/outline/mod.rs for the rule).
+    struct OutlineParams {
+        /// Line width in pixels.
+        width_px: float,
+        /// Cosine of the crease angle: neighbouring normals closer than this to
+        /// opposite make a crease line.
+        crease_cos: float,
+        /// Depth jump, relative to the inverse depth, that makes a silhouette on top
+        /// of twice the local inverse-depth step.
+        depth_jump: float,
+        /// Pixels searched around each pixel for edges: ceil(width_px / 2).
+        reach: uint,
     }
 
     /// Push constants of the smoke-test triangle: three NDC vertices and a color.

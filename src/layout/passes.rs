@@ -92,6 +92,45 @@ pass_interfaces! {
         color: color_attachment();
     }
 
+    /// The hatching pass, brute force, also writing the outline surface.
+    raster pass HATCH_BRUTE_OUTLINED "hatch (brute force, outlined)" {
+        vertices: vertex();
+        indices: index();
+        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        hatch_layers: storage(FRAGMENT, READ) @ HATCH_LAYERS_BINDING = "HatchLayer layers[]";
+        seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
+        seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
+        strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
+        depth: depth_attachment();
+        color: color_attachment();
+        surface: color_attachment();
+    }
+
+    /// The hatching pass, coverage, also writing the outline surface.
+    raster pass HATCH_COVERAGE_OUTLINED "hatch (coverage, outlined)" {
+        vertices: vertex();
+        indices: index();
+        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        hatch_layers: storage(FRAGMENT, READ) @ HATCH_LAYERS_BINDING = "HatchLayer layers[]";
+        seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
+        seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
+        strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
+        coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
+        masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
+        lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
+        depth: depth_attachment();
+        color: color_attachment();
+        surface: color_attachment();
+    }
+
+    /// Outlines: silhouettes and creases found in the surface the outlined hatching
+    /// pass wrote, multiplied onto the color attachment (a fullscreen triangle in
+    /// the caller's second rendering, color only, loaded).
+    raster pass OUTLINE "outline" push(params: OutlineParams) {
+        surface: sampled(FRAGMENT) @ OUTLINE_SURFACE_BINDING = "sampler2D surface";
+        color: color_attachment();
+    }
+
     /// Baseline: the same geometry writing a constant tone (the cost of rasterizing).
     raster pass BASELINE_FLOOR "baseline floor" {
         vertices: vertex();

@@ -176,6 +176,45 @@ impl ReferenceMesh {
         }
     }
 
+    /// What the outlined hatching pass writes to the outline surface, in f64: per
+    /// pixel centre, the nearest surface's unit normal and inverse view depth
+    /// (the background where the ray meets nothing within the clip range).
+    pub fn surface(&self, camera: &Camera) -> crate::outline::reference::Surface {
+        use crate::outline::reference::{Surface, Texel};
+        let rays = camera.rays();
+        let view_proj = camera.view_proj();
+        let mut texels = Vec::with_capacity((camera.width * camera.height) as usize);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let (origin, dir) = rays.through(f64::from(x), f64::from(y));
+                let hit = self.bvh.nearest(origin, dir, f64::INFINITY).filter(|h| {
+                    let clip = view_proj * (origin + dir * h.at.t).extend(1.0);
+                    clip.z <= clip.w
+                });
+                texels.push(match hit {
+                    None => Texel::Background,
+                    Some(h) => {
+                        let point = self.point(h.triangle, &h.at);
+                        let len = point.normal.length();
+                        Texel::Surface {
+                            normal: if len > 1e-30 {
+                                point.normal / len
+                            } else {
+                                DVec3::Z
+                            },
+                            inv_depth: 1.0 / -(camera.view * point.world.extend(1.0)).z,
+                        }
+                    }
+                });
+            }
+        }
+        Surface {
+            width: camera.width,
+            height: camera.height,
+            texels,
+        }
+    }
+
     /// Renders the mesh seen by `camera` in f64 (`camera.width` x `camera.height`).
     pub fn render(
         &self,
