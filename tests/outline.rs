@@ -16,7 +16,7 @@ use rptam::mesh::{GpuMesh, Mesh, Vertex};
 use rptam::outline::{reference, Outline};
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
-use rptam::style::Style;
+use rptam::style::{Style, StyleFile};
 
 const W: u32 = 96;
 const H: u32 = 72;
@@ -38,6 +38,21 @@ fn render(
     camera: &Camera,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
+    let frame = render_frame(ctx, renderer, mesh, camera, settings);
+    assert_eq!(
+        frame.timings.outline_ms.is_some(),
+        settings.outline.is_some()
+    );
+    frame.image
+}
+
+fn render_frame(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    mesh: &Mesh,
+    camera: &Camera,
+    settings: &HatchSettings,
+) -> rptam::hatch::Frame {
     // SAFETY: every submission that uses it is waited for (the renderer waits).
     let gpu = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, mesh, "mesh").unwrap()) };
     let draw = Draw {
@@ -49,7 +64,6 @@ fn render(
     renderer
         .render(ctx, &draw, &style, camera, settings)
         .unwrap()
-        .image
 }
 
 /// Ink per pixel of a paper-white render.
@@ -144,6 +158,12 @@ fn outlines_match_the_f64_reference() {
             Outline::default(),
         ),
         (
+            "teapot zoomed 3 octaves",
+            teapot.mesh.clone(),
+            teapot.camera(W, H, 3.0, -0.5, 0.2),
+            Outline::default(),
+        ),
+        (
             "teapot orbited, 2.5 px",
             teapot.mesh.clone(),
             teapot.camera(W, H, 0.5, 1.0, 0.3),
@@ -163,7 +183,7 @@ fn outlines_match_the_f64_reference() {
             "{label}: {compared} pixels compared ({:.2}% decidable), {off} off by more than 1/255, ink {ink:.1} (GPU {gpu_ink:.1})",
             100.0 * decidable
         );
-        if off > 0 || std::env::var_os("KEEP").is_some() {
+        if off * 1000 > compared {
             let dir = common::artifact_dir("outline_reference");
             gpu.save(dir.join(format!("{}-gpu.png", label.replace(' ', "_"))))
                 .unwrap();
@@ -181,4 +201,180 @@ fn outlines_match_the_f64_reference() {
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
+}
+
+/// Pixels with at least half ink.
+fn mask(img: &image::RgbaImage) -> Vec<bool> {
+    ink_of(img).iter().map(|&i| i >= 0.5).collect()
+}
+
+/// The fraction of `a`'s line pixels with a line pixel of `b` at most one pixel
+/// away (8-neighbourhood).
+fn matched(a: &[bool], b: &[bool], w: u32, h: u32) -> f64 {
+    let (w, h) = (w as i64, h as i64);
+    let mut total = 0;
+    let mut hit = 0;
+    for y in 0..h {
+        for x in 0..w {
+            if !a[(y * w + x) as usize] {
+                continue;
+            }
+            total += 1;
+            let near = (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    u >= 0 && v >= 0 && u < w && v < h && b[(v * w + u) as usize]
+                })
+            });
+            hit += usize::from(near);
+        }
+    }
+    hit as f64 / total.max(1) as f64
+}
+
+/// Frame-to-frame figures of a sequence of paper-white renders: per step, the
+/// relative change of the total ink and the smaller of the two matched fractions.
+fn steps(frames: &[image::RgbaImage]) -> Vec<(f64, f64)> {
+    frames
+        .windows(2)
+        .map(|p| {
+            let ink = |img: &image::RgbaImage| ink_of(img).iter().sum::<f64>();
+            let (a, b) = (mask(&p[0]), mask(&p[1]));
+            let (w, h) = p[0].dimensions();
+            (
+                (ink(&p[1]) - ink(&p[0])).abs() / ink(&p[0]),
+                matched(&a, &b, w, h).min(matched(&b, &a, w, h)),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn outlines_are_stable_over_an_orbit_and_a_zoom() {
+    let ctx = common::validated_context();
+    let (w, h) = (128, 96);
+    let mut renderer = Renderer::new(&ctx, w, h).unwrap();
+    let teapot = Scene::load(&SceneSource::Teapot { level: 6 }).unwrap();
+    let settings = white(Outline::default());
+    // (label, views (zoom, yaw), largest relative change of the total ink a frame:
+    // under the zoom the teapot grows by 1.4% a frame, and its smallest features,
+    // the spout's rim, a few pixels across, gain lines as they grow).
+    let orbit = (0..8).map(|i| (0.0, f64::from(i) * 0.5f64.to_radians()));
+    let zoom = (0..8).map(|i| (f64::from(i) * 0.02, 0.0));
+    let sequences = [
+        (
+            "orbit, 0.5 degrees a frame",
+            orbit.collect::<Vec<_>>(),
+            0.03,
+        ),
+        ("zoom, 1/50 octave a frame", zoom.collect(), 0.06),
+    ];
+    for (label, views, ink_change) in sequences {
+        let frames: Vec<_> = views
+            .iter()
+            .map(|&(zoom, yaw)| {
+                let camera = teapot.camera(w, h, zoom, yaw, 0.0);
+                render(&ctx, &mut renderer, &teapot.mesh, &camera, &settings)
+            })
+            .collect();
+        let steps = steps(&frames);
+        let worst_ink = steps.iter().map(|s| s.0).fold(0.0, f64::max);
+        let worst_match = steps.iter().map(|s| s.1).fold(1.0, f64::min);
+        println!(
+            "{label}: ink changes by at most {:.2}% a frame; at least {:.2}% of line pixels \
+             have a line pixel within 1 px in the next frame and back",
+            100.0 * worst_ink,
+            100.0 * worst_match
+        );
+        // Popping, a line appearing or vanishing from one frame to the next, leaves
+        // line pixels without a counterpart.
+        assert!(worst_match >= 0.99, "{label}: {steps:?}");
+        assert!(worst_ink <= ink_change, "{label}: {steps:?}");
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
+
+#[test]
+fn outlines_multiply_onto_the_hatching_and_cost_nothing_when_off() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let teapot = Scene::load(&SceneSource::Teapot { level: 6 }).unwrap();
+    let camera = teapot.camera(W, H, 0.0, 0.2, 0.0);
+    let lit = HatchSettings {
+        path: ShadingPath::Coverage,
+        ..HatchSettings::default()
+    };
+    let plain = render(&ctx, &mut renderer, &teapot.mesh, &camera, &lit);
+    let outlined = render(
+        &ctx,
+        &mut renderer,
+        &teapot.mesh,
+        &camera,
+        &HatchSettings {
+            outline: Some(Outline::default()),
+            ..lit
+        },
+    );
+    let line = render(
+        &ctx,
+        &mut renderer,
+        &teapot.mesh,
+        &camera,
+        &white(Outline::default()),
+    );
+    let mut worst = 0;
+    for ((o, p), l) in outlined.pixels().zip(plain.pixels()).zip(line.pixels()) {
+        let expected = (f64::from(p.0[0]) * f64::from(l.0[0]) / 255.0).round() as i32;
+        worst = worst.max((i32::from(o.0[0]) - expected).abs());
+    }
+    assert!(
+        worst <= 1,
+        "outlined = hatching x (1 - ink) within 1/255, worst {worst}"
+    );
+    assert!(line.pixels().filter(|p| p.0[0] < 128).count() > 200);
+    // A frame without outline records no outline pass and equals the plain image.
+    let again = render_frame(&ctx, &mut renderer, &teapot.mesh, &camera, &lit);
+    assert!(again.timings.outline_ms.is_none());
+    assert_eq!(again.image, plain);
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
+
+#[test]
+fn style_files_set_outlines_and_bad_values_are_named() {
+    let layer =
+        r#""layers": [{"seeds": 16, "angle_deg": 0, "stroke_px": [30, 3], "tone_range": [0, 1]}]"#;
+    let text =
+        format!(r#"{{"density": 0.01, "outline": {{"width_px": 2, "crease_deg": 30}}, {layer}}}"#);
+    let file = StyleFile::parse(&text, "s.json").unwrap();
+    let (_, look) = file.build(std::path::Path::new(".")).unwrap();
+    assert_eq!(
+        look.outline,
+        Some(Outline {
+            width_px: 2.0,
+            crease_deg: 30.0
+        })
+    );
+    let text = format!(r#"{{"density": 0.01, "outline": {{}}, {layer}}}"#);
+    let (_, look) = StyleFile::parse(&text, "s.json")
+        .unwrap()
+        .build(std::path::Path::new("."))
+        .unwrap();
+    assert_eq!(look.outline, Some(Outline::default()));
+    for (outline, expected) in [
+        (
+            r#"{"width_px": 20}"#,
+            "invalid style file s.json: outline.width_px: 20 is outside 0.25..=8",
+        ),
+        (
+            r#"{"crease_deg": 0}"#,
+            "invalid style file s.json: outline.crease_deg: 0 is outside (0, 180]",
+        ),
+        (r#"{"colour": 1}"#, "unknown field `colour`"),
+    ] {
+        let text = format!(r#"{{"density": 0.01, "outline": {outline}, {layer}}}"#);
+        let error = StyleFile::parse(&text, "s.json").unwrap_err().to_string();
+        assert!(error.contains(expected), "{error}");
+    }
 }

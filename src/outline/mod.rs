@@ -41,7 +41,7 @@ pub const SURFACE_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// Depth jump (relative to the inverse depth) that makes a silhouette where one
 /// part of the surface is in front of another, on top of twice the local step.
-pub const DEPTH_JUMP: f64 = 0.02;
+pub const DEPTH_JUMP: f64 = 0.01;
 
 /// Widest line, in pixels.
 pub const MAX_WIDTH_PX: f64 = 8.0;
