@@ -116,7 +116,8 @@ fn viewer_renders_the_hatched_teapot_under_xvfb() {
     );
 }
 
-/// 100 resizes in a row, then a minimize and a restore, validation-clean; the
+/// 100 resizes in a row, then a minimize and a restore, validation-clean, with
+/// outlines (the outline surface follows the window's size); the
 /// window really changed size (the viewer counts the resize events it received).
 /// Without a window manager Xvfb does not iconify a window, so the minimize is a
 /// request the viewer survives, not a real loss of the surface.
@@ -138,6 +139,8 @@ fn viewer_survives_100_resizes_and_a_minimize_under_xvfb() {
             "120",
             "--resize-test",
             "100",
+            // Outlined: the outline surface is made again for each new size.
+            "--outline",
         ])
         .env("DISPLAY", &display)
         .env_remove("WAYLAND_DISPLAY")

@@ -11,6 +11,7 @@ use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
 use rptam::mesh::GpuMesh;
+use rptam::outline::{self, Outline};
 use rptam::plane::PlaneView;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style, StyleLook};
@@ -131,6 +132,17 @@ pub struct RenderArgs {
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
     coverage_resolution: u32,
+    /// Draw silhouette and crease lines with the hatching (the style file's
+    /// "outline", or 1.5-pixel lines and creases above 40 degrees).
+    #[arg(long)]
+    outline: bool,
+    /// Outline width in pixels, 0.25 to 8 (implies --outline).
+    #[arg(long, value_parser = super::finite, value_name = "PX")]
+    outline_width: Option<f64>,
+    /// Crease angle of the outline in degrees, above 0 to 180 (180: silhouettes
+    /// only; implies --outline).
+    #[arg(long, value_parser = super::finite, value_name = "DEG")]
+    crease_deg: Option<f64>,
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
     /// K from -16 to 50 on models (beyond 2^50 the f64 camera position no longer
@@ -263,8 +275,34 @@ fn style_and_settings(
     settings.tone_fade = args.tone_fade.unwrap_or(settings.tone_fade);
     settings.lod_fade = args.lod_fade.unwrap_or(settings.lod_fade);
     settings.modulate = args.modulate.unwrap_or(settings.modulate);
+    settings.outline = outline_option(
+        settings.outline,
+        args.outline,
+        args.outline_width,
+        args.crease_deg,
+    )?;
     settings.coverage.validate()?;
     Ok((style, settings))
+}
+
+/// The outline of the command line's --outline, --outline-width and --crease-deg
+/// on top of the style's (`style`).
+pub fn outline_option(
+    style: Option<Outline>,
+    on: bool,
+    width_px: Option<f64>,
+    crease_deg: Option<f64>,
+) -> anyhow::Result<Option<Outline>> {
+    if !on && width_px.is_none() && crease_deg.is_none() {
+        return Ok(style);
+    }
+    let base = style.unwrap_or_default();
+    let outline = Outline {
+        width_px: width_px.unwrap_or(base.width_px),
+        crease_deg: crease_deg.unwrap_or(base.crease_deg),
+    };
+    outline.validate("--outline")?;
+    Ok(Some(outline))
 }
 
 /// Most frames of an animation, and most pixels of all its frames together.
@@ -405,6 +443,12 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         uv_origin,
     };
     if args.method != Method::Rptam {
+        if args.outline || args.outline_width.is_some() || args.crease_deg.is_some() {
+            bail!(
+                "outlines are drawn with the RPTAM hatching: leave out --outline, --outline-width and --crease-deg with --method {:?}",
+                args.method
+            );
+        }
         if args.frames > 1 || with_reference {
             bail!(
                 "--method {:?} renders stills without a reference",
@@ -471,24 +515,35 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     }
     if with_reference {
         let started = std::time::Instant::now();
-        let reference = match &placed {
-            Placed::Plane(view) => rptam::reference::render_plane(
-                &PlaneView {
+        let (mut reference, surface) = match &placed {
+            Placed::Plane(view) => {
+                let view = PlaneView {
                     distance: view.distance * (-args.zoom.from).exp2(),
                     ..*view
-                },
-                &style,
-                renderer.stroke_textures(),
-                &settings,
-                args.width,
-                args.height,
-            ),
+                };
+                let image = rptam::reference::render_plane(
+                    &view,
+                    &style,
+                    renderer.stroke_textures(),
+                    &settings,
+                    args.width,
+                    args.height,
+                );
+                let surface = settings
+                    .outline
+                    .map(|_| outline::reference::plane_surface(&view, &camera));
+                (image, surface)
+            }
             Placed::Model(scene) => {
                 let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, draw.model)?;
                 report["triangles"] = mesh.triangle_count().into();
-                mesh.render(&style, renderer.stroke_textures(), &settings, &camera)
+                let image = mesh.render(&style, renderer.stroke_textures(), &settings, &camera);
+                (image, settings.outline.map(|_| mesh.surface(&camera)))
             }
         };
+        if let (Some(o), Some(surface)) = (&settings.outline, &surface) {
+            outline::reference::apply(&mut reference, &outline::reference::ink(surface, o));
+        }
         let reference_ms = started.elapsed().as_secs_f64() * 1e3;
         let cmp = rptam::reference::compare(&frame.image, &reference);
         report["reference"] = serde_json::to_value(cmp)?;

@@ -4,7 +4,7 @@
 //! positions run out), keys switch the style:
 //! `1`/`2`/`3` presets, `L` layer count, `S` seeds per layer, `T`/`D` tone and
 //! level-of-detail fading, `M` what fading modulates, `B` brute force vs coverage,
-//! `Esc` quits. The title bar shows the GPU time of each pass.
+//! `O` outlines on or off, `Esc` quits. The title bar shows the GPU time of each pass.
 
 use std::path::{Path, PathBuf};
 
@@ -13,10 +13,11 @@ use ash::vk;
 use clap::Args;
 use glam::DMat4;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
-use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Swapchain};
+use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
 use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
+use rptam::outline::Outline;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style, StyleLook};
 use winit::application::ApplicationHandler;
@@ -40,6 +41,15 @@ pub struct ViewArgs {
     /// Seeds per layer.
     #[arg(long, default_value_t = 64)]
     seeds: u64,
+    /// Start with silhouette and crease lines drawn with the hatching (toggle: O).
+    #[arg(long)]
+    outline: bool,
+    /// Outline width in pixels, 0.25 to 8 (implies --outline).
+    #[arg(long, value_parser = super::finite, value_name = "PX")]
+    outline_width: Option<f64>,
+    /// Crease angle of the outline in degrees, above 0 to 180 (implies --outline).
+    #[arg(long, value_parser = super::finite, value_name = "DEG")]
+    crease_deg: Option<f64>,
     /// Window width (1 to 16384).
     #[arg(long, default_value_t = 960)]
     width: u32,
@@ -71,6 +81,8 @@ struct Controls {
     seeds: u64,
     layers: u32,
     settings: HatchSettings,
+    /// The outline the `O` key turns back on.
+    outline: Outline,
     yaw: f64,
     pitch: f64,
     zoom: f64,
@@ -95,6 +107,9 @@ struct Viewer {
     timer: GpuTimer,
     /// Made on the first frame, for the swapchain's format.
     hatcher: Option<Hatcher>,
+    /// The outline surface, made for the swapchain's extent by the first outlined
+    /// frame (and again when the extent changes).
+    surface: Option<Image>,
     mesh: GpuMesh,
     scene: Scene,
     controls: Controls,
@@ -103,7 +118,7 @@ struct Viewer {
     redraws: u32,
     /// Resize events received.
     resizes: u32,
-    last_times: [f64; 3],
+    last_times: [f64; 4],
 }
 
 impl Viewer {
@@ -131,11 +146,14 @@ impl Viewer {
         // SAFETY: the viewer destroys the swapchain before it drops the window, and
         // the context was made with the swapchain's extensions.
         let swapchain = unsafe { Swapchain::new(&ctx, &window, "viewer") }?;
-        let timer = GpuTimer::new(&ctx, 3, "viewer timer")?;
+        let timer = GpuTimer::new(&ctx, 4, "viewer timer")?;
         let hatcher = None;
         let mesh = GpuMesh::new(&ctx, &scene.mesh, "scene")?;
+        let outline =
+            super::render::outline_option(None, args.outline, args.outline_width, args.crease_deg)?;
         let settings = HatchSettings {
             base_color: scene.base_color,
+            outline,
             ..HatchSettings::default()
         };
         let controls = Controls {
@@ -143,6 +161,7 @@ impl Viewer {
             seeds: args.seeds,
             layers: 4,
             settings,
+            outline: outline.unwrap_or_default(),
             yaw: 0.0,
             pitch: 0.0,
             zoom: 0.0,
@@ -155,13 +174,14 @@ impl Viewer {
             window,
             timer,
             hatcher,
+            surface: None,
             mesh,
             scene,
             controls,
             frames: 0,
             redraws: 0,
             resizes: 0,
-            last_times: [0.0; 3],
+            last_times: [0.0; 4],
         };
         let (_, look) = viewer.controls.style()?;
         viewer.controls.settings.apply_look(&look);
@@ -175,9 +195,12 @@ impl Viewer {
             ShadingPath::BruteForce => "B",
         };
         format!(
-            "rptam: {:?} {path}{} x{} layers, tone {:?}, lod {:?}, {:?} | coverage {:.2} + {:.2} ms, hatch {:.2} ms | zoom 2^{:.1}",
+            "rptam: {:?} {path}{} x{} layers, tone {:?}, lod {:?}, {:?}{} | coverage {:.2} + {:.2} ms, hatch {:.2} ms{} | zoom 2^{:.1}",
             c.preset, c.seeds, c.layers, c.settings.tone_fade, c.settings.lod_fade, c.settings.modulate,
-            self.last_times[0], self.last_times[1], self.last_times[2], c.zoom
+            if c.settings.outline.is_some() { ", outlined" } else { "" },
+            self.last_times[0], self.last_times[1], self.last_times[2],
+            if c.settings.outline.is_some() { format!(", outline {:.2} ms", self.last_times[3]) } else { String::new() },
+            c.zoom
         )
     }
 
@@ -196,6 +219,7 @@ impl Viewer {
             uv_origin: [0.0, 0.0],
         };
         let (ctx, hatcher_slot, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
+        let surface_slot = &mut self.surface;
         let (scene, controls) = (&self.scene, &self.controls);
         let shown = self
             .swapchain
@@ -232,6 +256,24 @@ impl Viewer {
                 // SAFETY: `present_frame` waited for the previous frame (slot 0).
                 let prepared =
                     unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &controls.settings)? };
+                let mut attachments = frame.attachments;
+                if prepared.outline.is_some() {
+                    if surface_slot.as_ref().map(|s| s.desc.extent) != Some(extent) {
+                        if let Some(old) = surface_slot.take() {
+                            // SAFETY: `present_frame` waited for the previous frame.
+                            unsafe { old.destroy(ctx) };
+                        }
+                        *surface_slot = Some(rptam::outline::surface_image(
+                            ctx,
+                            extent.width,
+                            extent.height,
+                            "viewer outline surface",
+                        )?);
+                    }
+                    if let Some(surface) = surface_slot.as_ref() {
+                        attachments = attachments.with_surface(surface);
+                    }
+                }
                 let readback = match screenshot {
                     // SAFETY: the frame that writes it is waited for (`Swapchain::wait`)
                     // before the guard is dropped.
@@ -255,19 +297,21 @@ impl Viewer {
                     timer.reset(device, cmd);
                     hatcher.record_coverage(ctx, cmd, &prepared, Some(timer))?;
                     timer.begin(device, cmd, 2);
-                    frame.attachments.begin_rendering(
-                        device,
-                        cmd,
-                        Attachments::EARLIER_FRAMES,
-                        [1.0; 4],
-                    );
+                    attachments.begin_rendering(device, cmd, Attachments::EARLIER_FRAMES, [1.0; 4]);
                     hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
-                    timer.end(device, cmd, 2);
+                    if let Some((_, surface)) = attachments.surface {
+                        device.cmd_end_rendering(cmd);
+                        timer.end(device, cmd, 2);
+                        timer.begin(device, cmd, 3);
+                        attachments.begin_outline_rendering(device, cmd);
+                        hatcher.record_outline(ctx, cmd, &prepared, surface)?;
+                        timer.end(device, cmd, 3);
+                    } else {
+                        timer.end(device, cmd, 2);
+                    }
                     match &readback {
                         Some(buf) => {
-                            frame
-                                .attachments
-                                .end_rendering(device, cmd, ColorUse::TransferSrc);
+                            attachments.end_rendering(device, cmd, ColorUse::TransferSrc);
                             target::copy_color_to_host(device, cmd, color, extent, 0, buf.raw);
                             attachment::color_transition(
                                 device,
@@ -277,15 +321,19 @@ impl Viewer {
                                 ColorUse::Present,
                             );
                         }
-                        None => frame
-                            .attachments
-                            .end_rendering(device, cmd, ColorUse::Present),
+                        None => attachments.end_rendering(device, cmd, ColorUse::Present),
                     }
                 }
-                Ok((prepared.rebuild_coverage, readback, extent, frame.format))
+                Ok((
+                    prepared.rebuild_coverage,
+                    prepared.outline.is_some(),
+                    readback,
+                    extent,
+                    frame.format,
+                ))
             })
             .context("cannot show the frame: a lost device or window surface ends the viewer")?;
-        let Some((rebuilt_coverage, readback, extent, format)) = shown else {
+        let Some((rebuilt_coverage, outlined, readback, extent, format)) = shown else {
             return Ok(());
         };
         self.swapchain.wait(ctx)?;
@@ -295,7 +343,12 @@ impl Viewer {
         } else {
             vec![0.0, 0.0]
         };
-        self.last_times = [coverage[0], coverage[1], hatch];
+        let outline = if outlined {
+            self.timer.read_ms(ctx, 3, 1)?[0]
+        } else {
+            0.0
+        };
+        self.last_times = [coverage[0], coverage[1], hatch, outline];
         self.window.set_title(&self.title());
         if let (Some(path), Some(buf)) = (screenshot, readback) {
             let mut pixels: Vec<u8> = buf.read()?;
@@ -336,6 +389,15 @@ impl Viewer {
                 "t" | "T" => c.settings.tone_fade = next(c.settings.tone_fade),
                 "d" | "D" => c.settings.lod_fade = next(c.settings.lod_fade),
                 "m" | "M" => c.settings.modulate = next(c.settings.modulate),
+                "o" | "O" => {
+                    c.settings.outline = match c.settings.outline {
+                        Some(o) => {
+                            c.outline = o;
+                            None
+                        }
+                        None => Some(c.outline),
+                    }
+                }
                 "b" | "B" => {
                     c.settings.path = if c.settings.path == ShadingPath::Coverage {
                         ShadingPath::BruteForce
@@ -383,6 +445,10 @@ impl Viewer {
         if let Some(hatcher) = self.hatcher.take() {
             // SAFETY: the device is idle here.
             unsafe { hatcher.destroy(&self.ctx) };
+        }
+        if let Some(surface) = self.surface.take() {
+            // SAFETY: the device is idle here.
+            unsafe { surface.destroy(&self.ctx) };
         }
         // SAFETY: every submission that used it was waited for.
         unsafe { self.timer.destroy(&self.ctx) };

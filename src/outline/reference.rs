@@ -182,6 +182,38 @@ pub fn ink(surface: &Surface, outline: &Outline) -> OutlineInk {
     }
 }
 
+/// Draws `ink` onto the hatching's f64 reference: each value times 1 - ink, and
+/// pixels whose outline is undecided are left out of the comparison.
+pub fn apply(image: &mut crate::reference::ReferenceImage, ink: &OutlineInk) {
+    for (i, v) in image.value.iter_mut().enumerate() {
+        *v *= 1.0 - ink.ink[i];
+        image.decidable[i] &= ink.decidable[i];
+    }
+}
+
+/// The surface of the plane of [`crate::plane::PlaneView`] seen by `camera`: its
+/// normal is +z.
+pub fn plane_surface(view: &crate::plane::PlaneView, camera: &crate::camera::Camera) -> Surface {
+    let rays = camera.rays();
+    let mut texels = Vec::with_capacity((camera.width * camera.height) as usize);
+    for y in 0..camera.height {
+        for x in 0..camera.width {
+            texels.push(match view.hit(&rays, f64::from(x), f64::from(y)) {
+                None => Texel::Background,
+                Some(p) => Texel::Surface {
+                    normal: DVec3::Z,
+                    inv_depth: 1.0 / -camera.view.transform_point3(p).z,
+                },
+            });
+        }
+    }
+    Surface {
+        width: camera.width,
+        height: camera.height,
+        texels,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
