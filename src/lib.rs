@@ -31,7 +31,10 @@
 //!    `record_coverage` outside your rendering, `record_draw` inside it, with a
 //!    [`hatch::Draw`] of your own vertex and index buffers ([`mesh::MeshIo`], in the
 //!    [`mesh::Vertex`] layout). Resources replaced by a style change are destroyed
-//!    only once no frame in flight can read them.
+//!    only once no frame in flight can read them. With an outline
+//!    ([`outline::Outline`] in the settings), the hatching's rendering gets the
+//!    outline surface as a second color attachment and `record_outline` follows it
+//!    in a second rendering ([`gpu::Attachments::begin_outline_rendering`]).
 //! 4. **The explicit way: the passes.** [`hatch::StyleResources`] (seeds, strokes,
 //!    layer table, coverage texture; a documented lifetime) plus the passes
 //!    [`coverage::CoverageBuildPass`], [`coverage::CoverageCompactPass`] and
