@@ -384,6 +384,7 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
         mesh: MeshIo::u32(vertex_buffer.buffer, index_buffer.buffer, n),
         model: DMat4::IDENTITY,
         uv_origin: view.uv_origin(),
+        material: None,
     };
     let (camera, settings) = (view.camera(WIDTH, HEIGHT), HatchSettings::default());
     let styles = [Style::cross_hatch(64, 4, 7)?, Style::cross_hatch(64, 3, 9)?];

@@ -13,6 +13,8 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 3) in vec3 in_tangent_u;
 layout(location = 4) in vec3 in_tangent_v;
+layout(location = 5) in vec4 in_color;
+layout(location = 6) in vec3 in_material_uv;
 layout(location = 0) out vec4 out_color;
 #if HATCH_OUTLINE
 // What the outline pass finds edges in: the unit normal and 1 / view depth
@@ -80,7 +82,13 @@ void main() {
     }
 #endif
 
-    float tone = tone_at(in_normal, in_world);
+    // The base colour: frame factor x vertex colour x base colour texture (one mip
+    // level; a negative layer is no texture), as `material_color` in src/reference.rs.
+    vec3 texel = in_material_uv.z < 0.0
+        ? vec3(1.0)
+        : textureLod(base_color_texture, vec3(in_material_uv.xy, floor(in_material_uv.z + 0.5)), 0.0).rgb;
+    vec3 base = frame.base_color.rgb * in_color.rgb * texel;
+    float tone = tone_at(in_normal, in_world, base);
     if (tone <= 0.0) {
         out_color = vec4(1.0);  // paper white: nothing to draw
         return;

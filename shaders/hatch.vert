@@ -9,12 +9,16 @@ layout(location = VERTEX_NORMAL_LOCATION) in vec3 in_normal;
 layout(location = VERTEX_UV_LOCATION) in vec2 in_uv;
 layout(location = VERTEX_TANGENT_U_LOCATION) in vec3 in_tangent_u;
 layout(location = VERTEX_TANGENT_V_LOCATION) in vec3 in_tangent_v;
+layout(location = VERTEX_COLOR_LOCATION) in vec4 in_color;
+layout(location = VERTEX_MATERIAL_UV_LOCATION) in vec3 in_material_uv;
 
 layout(location = 0) out vec3 out_world;
 layout(location = 1) out vec3 out_normal;
 layout(location = 2) out vec2 out_uv;
 layout(location = 3) out vec3 out_tangent_u;
 layout(location = 4) out vec3 out_tangent_v;
+layout(location = 5) out vec4 out_color;
+layout(location = 6) out vec3 out_material_uv;
 
 void main() {
     vec4 world = frame.model * vec4(in_position, 1.0);
@@ -27,5 +31,7 @@ void main() {
     out_uv = in_uv;
     out_tangent_u = linear * in_tangent_u;
     out_tangent_v = linear * in_tangent_v;
+    out_color = in_color;
+    out_material_uv = in_material_uv;
     gl_Position = frame.view_proj * world;
 }

@@ -65,6 +65,7 @@ pub mod gpu;
 pub mod hatch;
 mod input;
 pub mod layout;
+pub mod material;
 pub mod mesh;
 pub mod model;
 pub mod names;

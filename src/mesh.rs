@@ -1,5 +1,6 @@
-//! Triangle meshes with the attributes the hatching needs: position, normal, UV and
-//! the unnormalized tangent frame (dP/du, dP/dv) for the analytic level of detail.
+//! Triangle meshes with the attributes the hatching needs: position, normal, UV, the
+//! unnormalized tangent frame (dP/du, dP/dv) for the analytic level of detail, and
+//! the material inputs of the tone (vertex colour, base colour texture coordinates).
 
 use ash::vk;
 
@@ -9,7 +10,7 @@ use crate::gpu::{Buffer, Context};
 use crate::layout;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
-/// must have for rptam's raster passes. 56 bytes, tightly packed, one binding:
+/// must have for rptam's raster passes. 84 bytes, tightly packed, one binding:
 ///
 /// | location | field | format | offset |
 /// |---|---|---|---|
@@ -18,11 +19,17 @@ use crate::layout;
 /// | 2 | `uv` | `R32G32_SFLOAT` | 24 |
 /// | 3 | `tangent_u` (dP/du) | `R32G32B32_SFLOAT` | 32 |
 /// | 4 | `tangent_v` (dP/dv) | `R32G32B32_SFLOAT` | 44 |
+/// | 5 | `color` (linear RGBA) | `R32G32B32A32_SFLOAT` | 56 |
+/// | 6 | `material_uv` (u, v, layer) | `R32G32B32_SFLOAT` | 72 |
 ///
-/// [`crate::model`] fills tangents for loaded models; a host with other vertex data
-/// converts into this layout once (it is [`bytemuck::Pod`]).
+/// `uv` is the stroke parameterization; `material_uv` addresses the base colour
+/// texture ([`crate::material`]), a negative layer meaning none (white). The tone
+/// uses the luminance of frame base colour x `color` x texture.
+/// [`Vertex::default`] is white with no texture. [`crate::model`] fills tangents and
+/// materials for loaded models; a host with other vertex data converts into this
+/// layout once (it is [`bytemuck::Pod`]).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
     /// Object-space position.
     pub position: [f32; 3],
@@ -34,6 +41,26 @@ pub struct Vertex {
     pub tangent_u: [f32; 3],
     /// dP/dv in object space.
     pub tangent_v: [f32; 3],
+    /// Linear RGBA multiplied into the base colour (a glTF primitive's base colour
+    /// factor times its `COLOR_0`); alpha is not used.
+    pub color: [f32; 4],
+    /// Base colour texture coordinates and array layer (negative: no texture).
+    pub material_uv: [f32; 3],
+}
+
+impl Default for Vertex {
+    /// All zero but the colour (white) and the texture layer (-1: none).
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            normal: [0.0; 3],
+            uv: [0.0; 2],
+            tangent_u: [0.0; 3],
+            tangent_v: [0.0; 3],
+            color: [1.0; 4],
+            material_uv: [0.0, 0.0, -1.0],
+        }
+    }
 }
 
 impl Vertex {
@@ -67,6 +94,16 @@ impl Vertex {
                     layout::VERTEX_TANGENT_V_LOCATION,
                     f3,
                     std::mem::offset_of!(Vertex, tangent_v) as u32,
+                ),
+                (
+                    layout::VERTEX_COLOR_LOCATION,
+                    vk::Format::R32G32B32A32_SFLOAT,
+                    std::mem::offset_of!(Vertex, color) as u32,
+                ),
+                (
+                    layout::VERTEX_MATERIAL_UV_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, material_uv) as u32,
                 ),
             ],
         }

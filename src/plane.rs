@@ -105,6 +105,7 @@ impl PlaneView {
                     uv: [uv.x as f32, uv.y as f32],
                     tangent_u: [t, 0.0, 0.0],
                     tangent_v: [0.0, t, 0.0],
+                    ..Vertex::default()
                 });
             }
         }

@@ -54,8 +54,9 @@ pub fn fade_in(mode: Fade, lo: f64, hi: f64, x: f64) -> f64 {
     }
 }
 
-/// Ink amount from lighting, as `tone_at` in the shader.
-pub fn tone(normal: DVec3, settings: &HatchSettings) -> f64 {
+/// Ink amount from lighting and the surface's colour (`color`, multiplied with the
+/// settings' base colour factor), as `tone_at` in the shader.
+pub fn tone(normal: DVec3, color: DVec3, settings: &HatchSettings) -> f64 {
     let n = if normal.length() > 1e-30 {
         normal.normalize()
     } else {
@@ -63,8 +64,8 @@ pub fn tone(normal: DVec3, settings: &HatchSettings) -> f64 {
     };
     let l = DVec3::from(settings.light());
     let lambert = n.dot(l).max(0.0);
-    let b = settings.base_color;
-    let lum = 0.2126 * b[0] + 0.7152 * b[1] + 0.0722 * b[2];
+    let b = DVec3::from(settings.base_color) * color;
+    let lum = 0.2126 * b.x + 0.7152 * b.y + 0.0722 * b.z;
     (1.0 - lum * (settings.ambient + (1.0 - settings.ambient) * lambert)).clamp(0.0, 1.0)
 }
 
@@ -81,6 +82,9 @@ pub struct SurfacePoint {
     pub tangent_u: DVec3,
     /// dP/dv in world space.
     pub tangent_v: DVec3,
+    /// The surface's colour (linear RGB): the interpolated vertex colour times the
+    /// base colour texture there; the tone multiplies it with the settings' factor.
+    pub color: DVec3,
 }
 
 /// Nesting level M along the seed-space direction `h` from the tangent frame and
@@ -252,7 +256,7 @@ pub fn shade_point_with(
     point: &SurfacePoint,
     footprint: Footprint,
 ) -> f64 {
-    let t = tone(point.normal, settings);
+    let t = tone(point.normal, point.color, settings);
     if t <= 0.0 {
         return 1.0;
     }

@@ -7,6 +7,7 @@ use glam::DVec3;
 
 use crate::camera::{Camera, Lens};
 use crate::error::{Error, Result};
+use crate::material::BaseColorTextures;
 use crate::mesh::Mesh;
 use crate::model::{self, LoadOptions};
 
@@ -27,13 +28,19 @@ pub enum SceneSource {
     },
 }
 
-/// A loaded scene: one mesh (z up), its material color and bounds.
+/// A loaded scene: one mesh (z up), its materials and bounds.
 #[derive(Clone, Debug)]
 pub struct Scene {
-    /// All triangles.
+    /// All triangles (glTF: each vertex with its primitive's base colour factor
+    /// times `COLOR_0`, and its base colour texture coordinates).
     pub mesh: Mesh,
-    /// Base color factor (rgb).
+    /// Base color factor (rgb) of the whole scene, multiplied with the vertex
+    /// colours (the teapot's material; white for glTF, whose vertices carry theirs).
     pub base_color: [f64; 3],
+    /// The glTF model's base colour textures, if it has any.
+    pub textures: Option<BaseColorTextures>,
+    /// The loader's notes on what it could not honour exactly.
+    pub notes: Vec<String>,
     /// Bounding box (min, max).
     pub bounds: ([f64; 3], [f64; 3]),
     /// Triangle primitives that got automatic box charts ([`model::Charts`]).
@@ -53,6 +60,8 @@ impl Scene {
                 Ok(Self {
                     mesh,
                     base_color: [0.9, 0.9, 0.9],
+                    textures: None,
+                    notes: Vec::new(),
                     bounds,
                     charted_primitives: 0,
                     triangle_primitives: 32,
@@ -64,7 +73,9 @@ impl Scene {
                 m.y_up_to_z_up();
                 Ok(Self {
                     mesh: m.mesh,
-                    base_color: m.base_color,
+                    base_color: [1.0; 3],
+                    textures: m.textures,
+                    notes: m.notes,
                     bounds: m.bounds,
                     charted_primitives: m.charted_primitives,
                     triangle_primitives: m.triangle_primitives,

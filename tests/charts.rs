@@ -210,6 +210,7 @@ fn render(
         mesh: gpu.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
+        material: None,
     };
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     renderer
@@ -319,7 +320,7 @@ fn well_parameterized(ctx: &Context, renderer: &mut Renderer, elevation_deg: f64
     let (s, c) = elevation_deg.to_radians().sin_cos();
     let eye = centre + DVec3::new(0.0, -s, c) * 2.0;
     let camera = Camera::look_at(eye, centre, DVec3::X, &lens, W, H);
-    let img = render(ctx, renderer, &quad.mesh, &camera, &uniform_tone());
+    let img = render(ctx, renderer, &white(&quad.mesh), &camera, &uniform_tone());
     let stats = face_stats(&img, &faces(&quad.mesh, &camera));
     assert_eq!(stats.len(), 1, "{stats:?}");
     stats.into_values().next().unwrap()
@@ -355,8 +356,16 @@ fn check_faces(
     Ok(stats.len())
 }
 
-/// Uniform tone on every face (ambient 1): the faces differ only in how they are
-/// parameterized and seen.
+/// `mesh` with white vertex colours: with [`uniform_tone`], every face of every
+/// mesh has the same tone (the Box sample is red, the corpus quad brown).
+fn white(mesh: &Mesh) -> Mesh {
+    let mut mesh = mesh.clone();
+    mesh.vertices.iter_mut().for_each(|v| v.color = [1.0; 4]);
+    mesh
+}
+
+/// Uniform tone on every face (ambient 1) of white meshes: the faces differ only in
+/// how they are parameterized and seen.
 fn uniform_tone() -> HatchSettings {
     HatchSettings {
         ambient: 1.0,
@@ -395,7 +404,7 @@ fn uv_less_shapes_hatch_on_every_visible_face_without_speckle() {
                 lod,
                 ..uniform_tone()
             };
-            let img = render(&ctx, &mut renderer, &scene.mesh, &camera, &settings);
+            let img = render(&ctx, &mut renderer, &white(&scene.mesh), &camera, &settings);
             artifact(&format!("{label} {lod:?}"), &img);
             let faces = check_faces(label, &img, &faces(&scene.mesh, &camera), 60, &good).unwrap();
             assert!(faces >= min_faces, "{label}: {faces} faces checked");
@@ -411,7 +420,13 @@ fn uv_less_shapes_hatch_on_every_visible_face_without_speckle() {
         far: 20.0,
     };
     let camera = Camera::look_at(eye, DVec3::ZERO, DVec3::Z, &lens, W, H);
-    let img = render(&ctx, &mut renderer, &plate.mesh, &camera, &uniform_tone());
+    let img = render(
+        &ctx,
+        &mut renderer,
+        &white(&plate.mesh),
+        &camera,
+        &uniform_tone(),
+    );
     artifact("plate", &img);
     // The top face against the quad seen at the same grazing angle; the front edge,
     // seen nearly head-on, against the head-on quad.
@@ -436,7 +451,7 @@ fn the_speckle_check_flags_a_collapsed_projection() {
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let good = well_parameterized(&ctx, &mut renderer, 90.0);
     let scene = load(write_gltf(&cuboid("box-planar", [0.5; 3])));
-    let mut mesh = scene.mesh.clone();
+    let mut mesh = white(&scene.mesh);
     for v in &mut mesh.vertices {
         v.uv = [v.position[0] + 0.5, v.position[2] + 0.5];
     }

@@ -28,6 +28,7 @@ use rptam::gpu::{barrier, target, Access, Attachments, Buffer, BufferDesc, Image
 use rptam::hatch::{
     frame_params, Draw, HatchPass, HatchSettings, Renderer, ShadingPath, StyleResources,
 };
+use rptam::material::{BaseColorTextures, GpuBaseColor};
 use rptam::mesh::GpuMesh;
 use rptam::outline::{Outline, OutlineIo, OutlinePass};
 use rptam::plane::PlaneView;
@@ -187,7 +188,22 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: view.uv_origin(),
+        material: None,
     };
+    // The host's own material: a 2 x 2 checker (the plane's vertices have no
+    // texture layer, so it is bound but reads as white).
+    let checker = BaseColorTextures {
+        width: 2,
+        height: 2,
+        layers: vec![vec![
+            [255; 4],
+            [40, 40, 40, 255],
+            [40, 40, 40, 255],
+            [255; 4],
+        ]],
+        sampling: Default::default(),
+    };
+    let material = GpuBaseColor::new(&ctx, &checker, "host material").unwrap();
     let mut res = StyleResources::new(&ctx, &style).unwrap();
     res.set_coverage(&ctx, &CoverageDesc::default()).unwrap();
     let params = frame_params(&camera, draw.model, draw.uv_origin, &style, &settings);
@@ -243,19 +259,25 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
                 "strokes",
                 (res.strokes.image.raw, vk::ImageAspectFlags::COLOR),
             ),
+            (
+                "base_color_texture",
+                (material.image.raw, vk::ImageAspectFlags::COLOR),
+            ),
         ]),
         barriers: 0,
     };
-    // The stroke array was left in SHADER_READ_ONLY_OPTIMAL by its upload, which
-    // was waited for: the graph starts from that state.
-    graph.state.insert(
-        "strokes",
-        State {
-            access: Access::NONE,
-            layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-            writes: false,
-        },
-    );
+    // The stroke array and the material were left in SHADER_READ_ONLY_OPTIMAL by
+    // their uploads, which were waited for: the graph starts from that state.
+    for name in ["strokes", "base_color_texture"] {
+        graph.state.insert(
+            name,
+            State {
+                access: Access::NONE,
+                layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                writes: false,
+            },
+        );
+    }
     let submitter = rptam::gpu::Submitter::new(&ctx, "graph").unwrap();
     let mut record_allocations = 0;
     assert_eq!(
@@ -284,7 +306,8 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
                         HatchPass::interface(ShadingPath::Coverage, false),
                     );
                     attachments.begin_rendering_in_layout(device, cmd, [1.0; 4]);
-                    let io = res.hatch_io(frame.raw, draw.mesh, ShadingPath::Coverage);
+                    let io =
+                        res.hatch_io(frame.raw, draw.mesh, material.io(), ShadingPath::Coverage);
                     let (r, n) = allocations(|| hatch.record(&ctx, cmd, &io));
                     r?;
                     record_allocations += n;
@@ -362,6 +385,8 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     unsafe { frame.destroy(&ctx) };
     // SAFETY: the submission was waited for.
     unsafe { res.destroy(&ctx) };
+    // SAFETY: the submission was waited for.
+    unsafe { material.destroy(&ctx) };
     // SAFETY: every submission that used it was waited for.
     unsafe { mesh.destroy(&ctx) };
 }
@@ -385,7 +410,10 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
+        material: None,
     };
+    // The host binds its own (white) base colour texture.
+    let material = GpuBaseColor::new(&ctx, &BaseColorTextures::white(), "host white").unwrap();
     let res = StyleResources::new(&ctx, &style).unwrap();
     let params = frame_params(&camera, draw.model, draw.uv_origin, &style, &settings);
     let frame = Buffer::with_data(
@@ -440,17 +468,23 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
                 "strokes",
                 (res.strokes.image.raw, vk::ImageAspectFlags::COLOR),
             ),
+            (
+                "base_color_texture",
+                (material.image.raw, vk::ImageAspectFlags::COLOR),
+            ),
         ]),
         barriers: 0,
     };
-    graph.state.insert(
-        "strokes",
-        State {
-            access: Access::NONE,
-            layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
-            writes: false,
-        },
-    );
+    for name in ["strokes", "base_color_texture"] {
+        graph.state.insert(
+            name,
+            State {
+                access: Access::NONE,
+                layout: Some(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                writes: false,
+            },
+        );
+    }
     let submitter = rptam::gpu::Submitter::new(&ctx, "graph").unwrap();
     let mut record_allocations = 0;
     submitter
@@ -464,7 +498,8 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
                         HatchPass::interface(ShadingPath::BruteForce, true),
                     );
                     attachments.begin_rendering_in_layout(device, cmd, [1.0; 4]);
-                    let io = res.hatch_io(frame.raw, draw.mesh, ShadingPath::BruteForce);
+                    let io =
+                        res.hatch_io(frame.raw, draw.mesh, material.io(), ShadingPath::BruteForce);
                     let (r, n) = allocations(|| hatch.record(&ctx, cmd, &io));
                     r?;
                     record_allocations += n;
@@ -566,6 +601,7 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
         outline_pass.destroy(&ctx);
         frame.destroy(&ctx);
         res.destroy(&ctx);
+        material.destroy(&ctx);
         mesh.destroy(&ctx);
     }
 }

@@ -33,6 +33,7 @@ fn render(
                 mesh: mesh.io(),
                 model: DMat4::IDENTITY,
                 uv_origin: view.uv_origin(),
+                material: None,
             },
             style,
             &camera,
@@ -251,6 +252,7 @@ fn coverage_is_rebuilt_only_when_the_style_changes() {
                     mesh: mesh.io(),
                     model: DMat4::IDENTITY,
                     uv_origin: view.uv_origin(),
+                    material: None,
                 },
                 style,
                 &camera,
@@ -338,7 +340,7 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
     // stroke would show up as a centre a little away from its previous one; other
     // strokes (appearing, fading) are at least a stroke spacing away.
     let strokes = renderer.stroke_textures().to_vec();
-    let tone = reference::tone(DVec3::Z, &settings);
+    let tone = reference::tone(DVec3::Z, DVec3::ONE, &settings);
     let (mut matched, mut total, mut sliding, mut worst) = (0usize, 0usize, 0usize, 0.0f64);
     for p in 0..40 {
         let uv = base.uv_at(DVec2::new(
@@ -365,6 +367,7 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
                         uv,
                         tangent_u: DVec3::X * t,
                         tangent_v: DVec3::Y * t,
+                        color: DVec3::ONE,
                     };
                     reference::level_analytic(
                         &camera,
@@ -481,6 +484,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
                     mesh: gpu_mesh.io(),
                     model: DMat4::IDENTITY,
                     uv_origin: [0.0, 0.0],
+                    material: None,
                 },
                 &style,
                 &camera,

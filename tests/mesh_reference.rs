@@ -43,6 +43,7 @@ fn compare(
         mesh: mesh.io(),
         model,
         uv_origin: [0.0, 0.0],
+        material: None,
     };
     let gpu = renderer
         .render(ctx, &draw, &style, camera, &settings)

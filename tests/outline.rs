@@ -59,6 +59,7 @@ fn render_frame(
         mesh: gpu.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
+        material: None,
     };
     let style = Style::cross_hatch(16, 2, 3).unwrap();
     renderer
@@ -96,6 +97,7 @@ fn cube() -> Mesh {
                     uv: [(a + 1.0) * 0.5, (b + 1.0) * 0.5],
                     tangent_u: tu,
                     tangent_v: tv,
+                    ..Vertex::default()
                 });
             }
             mesh.indices.extend([0, 1, 2, 0, 2, 3].map(|i| base + i));

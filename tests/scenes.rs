@@ -71,6 +71,7 @@ fn render(
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
+        material: None,
     };
     renderer
         .render(ctx, &draw, &style, &camera, &settings)

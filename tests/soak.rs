@@ -100,6 +100,7 @@ fn soak(frames: u32, style_every: u32, resize_every: u32) -> Vec<Sample> {
                 mesh: mesh.io(),
                 model: DMat4::IDENTITY,
                 uv_origin: view.uv_origin(),
+                material: None,
             },
             style,
             &view.camera(w, h),

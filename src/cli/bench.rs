@@ -209,6 +209,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: [0.0, 0.0],
+        material: None,
     };
     let camera = scene.camera(w, h, 0.0, 0.0, 0.0);
     let settings = HatchSettings {
@@ -368,6 +369,7 @@ fn run_sweep(
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin: view.uv_origin(),
+        material: None,
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mut renderer = unsafe { rptam::gpu::Scoped::new(ctx, Renderer::new(ctx, w, h)?) };

@@ -10,6 +10,7 @@ use rptam::camera::Camera;
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
+use rptam::material::GpuBaseColor;
 use rptam::mesh::GpuMesh;
 use rptam::outline::{self, Outline};
 use rptam::plane::PlaneView;
@@ -409,6 +410,9 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         if let Some(note) = super::charts_note(scene) {
             eprintln!("note: {note}");
         }
+        for note in &scene.notes {
+            eprintln!("note: {note}");
+        }
     }
     let (style, settings) = match &placed {
         Placed::Model(scene) => style_and_settings(args, true, scene.base_color)?,
@@ -434,6 +438,16 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, mesh) };
+    let textures = match &placed {
+        Placed::Model(scene) => scene.textures.as_ref(),
+        Placed::Plane(_) => None,
+    };
+    let material = match textures {
+        Some(t) => Some(GpuBaseColor::new(&ctx, t, "base colour")?),
+        None => None,
+    };
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let material = unsafe { rptam::gpu::Scoped::new(&ctx, material) };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mut renderer =
         unsafe { rptam::gpu::Scoped::new(&ctx, Renderer::new(&ctx, args.width, args.height)?) };
@@ -441,6 +455,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         mesh: mesh.io(),
         model: DMat4::IDENTITY,
         uv_origin,
+        material: material.as_ref().map(GpuBaseColor::io),
     };
     if args.method != Method::Rptam {
         if args.outline || args.outline_width.is_some() || args.crease_deg.is_some() {
@@ -535,7 +550,8 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 (image, surface)
             }
             Placed::Model(scene) => {
-                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, draw.model)?;
+                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, draw.model)?
+                    .with_textures(scene.textures.clone());
                 report["triangles"] = mesh.triangle_count().into();
                 let image = mesh.render(&style, renderer.stroke_textures(), &settings, &camera);
                 (image, settings.outline.map(|_| mesh.surface(&camera)))

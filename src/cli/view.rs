@@ -15,6 +15,7 @@ use glam::DMat4;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
 use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc, ShadingPath};
+use rptam::material::GpuBaseColor;
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
 use rptam::outline::Outline;
@@ -111,6 +112,8 @@ struct Viewer {
     /// frame (and again when the extent changes).
     surface: Option<Image>,
     mesh: GpuMesh,
+    /// The model's base colour textures, if it has any.
+    material: Option<GpuBaseColor>,
     scene: Scene,
     controls: Controls,
     frames: u32,
@@ -133,6 +136,9 @@ impl Viewer {
         if let Some(note) = super::charts_note(&scene) {
             eprintln!("note: {note}");
         }
+        for note in &scene.notes {
+            eprintln!("note: {note}");
+        }
         let attrs = Window::default_attributes()
             .with_title("rptam")
             .with_inner_size(winit::dpi::PhysicalSize::new(args.width, args.height));
@@ -151,6 +157,10 @@ impl Viewer {
         let mesh = GpuMesh::new(&ctx, &scene.mesh, "scene")?;
         let outline =
             super::render::outline_option(None, args.outline, args.outline_width, args.crease_deg)?;
+        let material = match &scene.textures {
+            Some(t) => Some(GpuBaseColor::new(&ctx, t, "base colour")?),
+            None => None,
+        };
         let settings = HatchSettings {
             base_color: scene.base_color,
             outline,
@@ -176,6 +186,7 @@ impl Viewer {
             hatcher,
             surface: None,
             mesh,
+            material,
             scene,
             controls,
             frames: 0,
@@ -217,6 +228,7 @@ impl Viewer {
             mesh: self.mesh.io(),
             model: DMat4::IDENTITY,
             uv_origin: [0.0, 0.0],
+            material: self.material.as_ref().map(GpuBaseColor::io),
         };
         let (ctx, hatcher_slot, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
         let surface_slot = &mut self.surface;
@@ -442,6 +454,10 @@ impl Viewer {
         self.swapchain.destroy(&self.ctx);
         // SAFETY: every submission that used it was waited for.
         unsafe { self.mesh.destroy(&self.ctx) };
+        if let Some(material) = self.material.take() {
+            // SAFETY: every submission that used it was waited for.
+            unsafe { material.destroy(&self.ctx) };
+        }
         if let Some(hatcher) = self.hatcher.take() {
             // SAFETY: the device is idle here.
             unsafe { hatcher.destroy(&self.ctx) };

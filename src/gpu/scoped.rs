@@ -26,6 +26,15 @@ impl<T: Destroy> Destroy for Vec<T> {
     }
 }
 
+impl<T: Destroy> Destroy for Option<T> {
+    unsafe fn destroy(self, ctx: &Context) {
+        if let Some(item) = self {
+            // SAFETY: guaranteed by the caller.
+            unsafe { item.destroy(ctx) };
+        }
+    }
+}
+
 /// Destroys the wrapped object when dropped.
 pub struct Scoped<'a, T: Destroy> {
     ctx: &'a Context,

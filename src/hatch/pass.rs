@@ -8,6 +8,7 @@ use crate::gpu::interface::{Descriptor, PassInterface};
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::Context;
 use crate::layout::passes;
+use crate::material::MaterialIo;
 use crate::mesh::{MeshIo, Vertex};
 use crate::shaders;
 
@@ -41,6 +42,9 @@ pub struct HatchIo {
     pub coverage: Option<HatchCoverageIo>,
     /// The draw: vertex and index buffers (`vertices`, `indices`).
     pub mesh: MeshIo,
+    /// The draw's base colour texture (`base_color_texture`; a 1x1 white one when
+    /// it has none).
+    pub material: MaterialIo,
 }
 
 /// One variant of the forward raster pass that draws the hatching.
@@ -118,6 +122,11 @@ impl HatchPass {
             Descriptor::buffer("seed_table", io.seed_table),
             Descriptor::buffer("seed_strings", io.seed_strings),
             Descriptor::sampled("strokes", io.strokes, io.sampler),
+            Descriptor::sampled(
+                "base_color_texture",
+                io.material.base_color,
+                io.material.sampler,
+            ),
         ];
         let coverage;
         let descriptors: &[Descriptor] = match (self.path, io.coverage) {
@@ -129,6 +138,7 @@ impl HatchPass {
                     base[2],
                     base[3],
                     base[4],
+                    base[5],
                     Descriptor::buffer("coverage_layers", c.layers),
                     Descriptor::buffer("masks", c.masks),
                     Descriptor::buffer("lists", c.lists),

@@ -10,6 +10,7 @@ use crate::camera::Camera;
 use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture};
 use crate::error::{Error, Result};
 use crate::gpu::{target, target::Headless, Context, GpuTimer};
+use crate::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
 use crate::mesh::MeshIo;
 use crate::outline::{Outline, OutlineIo, OutlinePass};
 use crate::stroke::StrokeTexture;
@@ -49,6 +50,9 @@ pub struct Draw {
     /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
     /// [`crate::plane`] for camera-relative UVs).
     pub uv_origin: [f64; 2],
+    /// The base colour texture the vertices' `material_uv` address
+    /// ([`crate::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
+    pub material: Option<MaterialIo>,
 }
 
 /// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
@@ -83,6 +87,8 @@ enum Retired {
 /// [`Renderer`] wraps a hatcher with a headless target, the viewer with a swapchain.
 pub struct Hatcher {
     desc: HatcherDesc,
+    /// What draws without a base colour texture sample.
+    white: GpuBaseColor,
     frames: Vec<FrameBuffer>,
     /// The frame number last prepared in each slot.
     slot_frames: Vec<Option<u64>>,
@@ -123,12 +129,18 @@ impl Hatcher {
                 format!("{} is outside 1..=16", desc.frames_in_flight),
             ));
         }
+        let white = ctx.scoped(GpuBaseColor::new(
+            ctx,
+            &BaseColorTextures::white(),
+            "white base colour",
+        )?);
         let mut frames = ctx.scoped(Vec::new());
         for i in 0..desc.frames_in_flight {
             frames.push(FrameBuffer::new(ctx, &format!("hatch frame {i}"))?);
         }
         Ok(Self {
             desc: *desc,
+            white: crate::gpu::Scoped::into_inner(white),
             frames: crate::gpu::Scoped::into_inner(frames),
             slot_frames: vec![None; desc.frames_in_flight as usize],
             completed: 0,
@@ -341,6 +353,7 @@ impl Hatcher {
         let io = res.hatch_io(
             self.frames[prepared.slot].buffer.raw,
             draw.mesh,
+            draw.material.unwrap_or_else(|| self.white.io()),
             prepared.path,
         );
         // SAFETY: guaranteed by the caller.
@@ -403,6 +416,8 @@ impl Hatcher {
             // SAFETY: guaranteed by the caller.
             unsafe { f.destroy(ctx) };
         }
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.white.destroy(ctx) };
     }
 }
 

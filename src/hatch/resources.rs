@@ -9,6 +9,7 @@ use crate::coverage::{
 use crate::error::Result;
 use crate::gpu::{Buffer, Context, GpuTimer, Scoped};
 use crate::layout::HatchLayer;
+use crate::material::MaterialIo;
 use crate::mesh::MeshIo;
 use crate::seed_gpu::{PackedSeeds, SeedBuffers};
 use crate::stroke::{StrokeArray, StrokeTexture};
@@ -145,8 +146,15 @@ impl StyleResources {
     }
 
     /// What the hatching pass of `path` reads, for one frame's parameter buffer and
-    /// one draw. The coverage variant needs [`Self::set_coverage`] first.
-    pub fn hatch_io(&self, frame: vk::Buffer, mesh: MeshIo, path: ShadingPath) -> HatchIo {
+    /// one draw with its base colour texture. The coverage variant needs
+    /// [`Self::set_coverage`] first.
+    pub fn hatch_io(
+        &self,
+        frame: vk::Buffer,
+        mesh: MeshIo,
+        material: MaterialIo,
+        path: ShadingPath,
+    ) -> HatchIo {
         let coverage = match path {
             ShadingPath::Coverage => self.coverage.as_ref().map(|(_, t)| HatchCoverageIo {
                 layers: t.layers.raw,
@@ -164,6 +172,7 @@ impl StyleResources {
             sampler: self.strokes.sampler,
             coverage,
             mesh,
+            material,
         }
     }
 

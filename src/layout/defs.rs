@@ -78,6 +78,13 @@ shader_constants! {
     VERTEX_TANGENT_U_LOCATION = 3;
     /// Vertex attribute location of `Vertex::tangent_v` (dP/dv).
     VERTEX_TANGENT_V_LOCATION = 4;
+    /// Vertex attribute location of `Vertex::color` (linear RGBA).
+    VERTEX_COLOR_LOCATION = 5;
+    /// Vertex attribute location of `Vertex::material_uv` (u, v, texture layer).
+    VERTEX_MATERIAL_UV_LOCATION = 6;
+    /// Binding of the hatching pass's base colour texture (a 2D array, sRGB; a 1x1
+    /// white one when the draw has none).
+    HATCH_BASE_COLOR_BINDING = 11;
 }
 
 shader_enums! {
@@ -115,7 +122,8 @@ gpu_structs! {
         model: mat4,
         /// Direction towards the light (world, unit) in xyz; ambient term in w.
         light: vec4,
-        /// Base color factor (rgb) multiplied into the lit tone.
+        /// Base color factor (rgb) multiplied with each vertex's colour and the base
+        /// colour texture into the colour whose luminance the light scales.
         base_color: vec4,
         /// Viewport width and height in pixels.
         viewport: vec2,

@@ -72,6 +72,7 @@ pass_interfaces! {
         seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -85,6 +86,7 @@ pass_interfaces! {
         seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
         masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
@@ -101,6 +103,7 @@ pass_interfaces! {
         seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         depth: depth_attachment();
         color: color_attachment();
         surface: color_attachment();
@@ -115,6 +118,7 @@ pass_interfaces! {
         seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
         masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";

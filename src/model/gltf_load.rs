@@ -1,10 +1,11 @@
 //! glTF 2.0 loading: `.gltf` (external or embedded `data:` buffers) and `.glb`.
 //!
 //! The loader never panics: it parses the container and the JSON itself, refuses
-//! every extension in `extensionsRequired` (rptam supports none) before looking at
+//! every extension in `extensionsRequired` but `KHR_texture_transform` before looking at
 //! anything else, lets `gltf::Document::from_json` validate the schema, loads the
 //! buffers itself, and checks every accessor against its buffer view and buffer
-//! before reading a byte. Images are never read or decoded; cameras, animations and
+//! before reading a byte. Only the images of base colour textures are read (PNG or
+//! JPEG, at most 8192 texels a side, into one texture array); cameras, animations and
 //! `extras` are ignored (and not validated).
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
@@ -13,16 +14,17 @@
 //! unless [`LoadOptions::allow_outside_folder`] says otherwise. Error messages repeat
 //! at most 200 characters of any string from the file.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
-use super::{charts, ModelError};
+use super::{charts, textures, ModelError};
 use crate::error::{quote, shorten};
 use crate::input::read_regular_file;
+use crate::material::{BaseColorTextures, Sampling};
 use crate::mesh::{Mesh, Vertex};
 
 /// Where a primitive's stroke parameterization (the UVs the hatching uses) comes from.
@@ -60,10 +62,14 @@ pub struct LoadOptions {
 pub struct Model {
     /// All triangle primitives of all mesh nodes, node transforms applied.
     pub mesh: Mesh,
-    /// The base colour factor (RGB, linear) of the primitives' materials, averaged
-    /// with each primitive's triangle area as weight; the default material counts as
-    /// (1, 1, 1). Base colour textures are ignored.
-    pub base_color: [f64; 3],
+    /// The base colour textures of the primitives' materials, one layer per image
+    /// (the vertices' `material_uv` address them); `None` if no primitive has one.
+    /// Each primitive's base colour factor times its `COLOR_0` is in the vertices'
+    /// `color`.
+    pub textures: Option<BaseColorTextures>,
+    /// What the loader could not honour exactly (for instance two textures with
+    /// different samplers sharing the first one's), one sentence each.
+    pub notes: Vec<String>,
     /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
     pub bounds: ([f64; 3], [f64; 3]),
     /// How many triangle primitives got automatic box charts (no `TEXCOORD_0`, or
@@ -89,6 +95,9 @@ impl Model {
         self.bounds = ([lo[0], -hi[2], lo[1]], [hi[0], -lo[2], hi[1]]);
     }
 }
+
+/// The extensions rptam implements, so a file may require them.
+const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_texture_transform"];
 
 /// Most elements one accessor may have (guards against huge zero-filled accessors).
 const MAX_ACCESSOR_ELEMENTS: usize = 1 << 26;
@@ -144,6 +153,7 @@ pub fn load_bytes(
     let buffers = load_buffers(file, &doc, base, bin, options)?;
     Loader {
         file,
+        base,
         buffers: &buffers,
         options,
         out: Output::default(),
@@ -235,7 +245,11 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             detail: format!("malformed glTF JSON: {}", shorten(&e.to_string())),
         })?;
     if let Some(required) = value.get("extensionsRequired").and_then(|r| r.as_array()) {
-        if let Some(extension) = required.iter().find_map(|e| e.as_str()) {
+        if let Some(extension) = required
+            .iter()
+            .filter_map(|e| e.as_str())
+            .find(|e| !SUPPORTED_EXTENSIONS.contains(e))
+        {
             return Err(ModelError::UnsupportedExtension {
                 file: file.to_string(),
                 extension: crate::error::clip(extension, crate::error::MAX_QUOTED_CHARS),
@@ -505,8 +519,13 @@ fn percent_decode(s: &str) -> Option<String> {
 struct Output {
     vertices: Vec<Vertex>,
     indices: Vec<u32>,
-    colour_sum: DVec3,
     area_sum: f64,
+    /// Per glTF image used as a base colour texture, its layer.
+    image_layers: HashMap<usize, usize>,
+    images: Vec<image::RgbaImage>,
+    /// The first base colour texture's sampler, and whether others differ.
+    sampling: Option<Sampling>,
+    samplers_differ: bool,
     triangle_primitives: usize,
     charted_primitives: usize,
     skipped_primitives: usize,
@@ -514,6 +533,8 @@ struct Output {
 
 struct Loader<'a> {
     file: &'a str,
+    /// The folder relative URIs resolve against.
+    base: &'a Path,
     buffers: &'a [Vec<u8>],
     options: &'a LoadOptions,
     out: Output,
@@ -604,17 +625,28 @@ impl Loader<'_> {
             lo = lo.min(p);
             hi = hi.max(p);
         }
-        let base_color = if out.area_sum > 0.0 && (out.colour_sum / out.area_sum).is_finite() {
-            (out.colour_sum / out.area_sum).to_array()
+        let mut notes = Vec::new();
+        if out.samplers_differ {
+            notes.push(
+                "the base colour textures have different samplers: all are sampled with the first one's wrap and filter modes".to_string(),
+            );
+        }
+        let textures = if out.images.is_empty() {
+            None
         } else {
-            [1.0; 3]
+            let sampling = out.sampling.unwrap_or_default();
+            Some(
+                textures::array(out.images, sampling)
+                    .map_err(|detail| ModelError::TooLarge { file, detail })?,
+            )
         };
         Ok(Model {
             mesh: Mesh {
                 vertices: out.vertices,
                 indices: out.indices,
             },
-            base_color,
+            textures,
+            notes,
             bounds: (lo.to_array(), hi.to_array()),
             charted_primitives: out.charted_primitives,
             triangle_primitives: out.triangle_primitives,
@@ -703,6 +735,8 @@ impl Loader<'_> {
                 "TEXCOORD_0",
             )?;
         }
+        let colors = self.vertex_colors(primitive, location, count)?;
+        let material_uvs = self.material_uvs(primitive, location, count)?;
 
         // Indices.
         let indices: Vec<usize> = match primitive.indices() {
@@ -800,24 +834,28 @@ impl Loader<'_> {
             .map(|n| n.try_normalize().unwrap_or(DVec3::Z))
             .collect();
 
-        let (positions, normals, uvs, triangles) = match texcoords {
-            Some(t) if self.options.charts == Charts::Auto => (positions, normals, t, triangles),
+        let (uvs, triangles, source) = match texcoords {
+            Some(t) if self.options.charts == Charts::Auto => (t, triangles, None),
             _ => {
                 self.out.charted_primitives += 1;
                 let charted = charts::box_charts(&positions, &triangles, det < 0.0);
-                let pick = |v: &[DVec3]| charted.source.iter().map(|&k| v[k]).collect::<Vec<_>>();
-                (
-                    pick(&positions),
-                    pick(&normals),
-                    charted.uvs,
-                    charted.triangles,
-                )
+                (charted.uvs, charted.triangles, Some(charted.source))
             }
         };
+        // Vertices split at chart borders copy their source vertex's attributes.
+        fn pick<T: Copy>(source: &Option<Vec<usize>>, v: Vec<T>) -> Vec<T> {
+            match source {
+                Some(s) => s.iter().map(|&k| v[k]).collect(),
+                None => v,
+            }
+        }
+        let positions = pick(&source, positions);
+        let normals = pick(&source, normals);
+        let colors = pick(&source, colors);
+        let material_uvs = pick(&source, material_uvs);
         let count = positions.len();
         let (tangent_u, tangent_v) = tangent_frame(&positions, &uvs, &triangles);
 
-        // Material colour, weighted by area.
         let area: f64 = triangles
             .iter()
             .map(|t| {
@@ -826,13 +864,7 @@ impl Loader<'_> {
             })
             .filter(|a| a.is_finite())
             .sum();
-        let [r, g, b, _] = primitive
-            .material()
-            .pbr_metallic_roughness()
-            .base_color_factor();
-        let colour = DVec3::new(r.into(), g.into(), b.into());
-        if colour.is_finite() && area.is_finite() {
-            self.out.colour_sum += colour * area;
+        if area.is_finite() {
             self.out.area_sum += area;
         }
 
@@ -858,12 +890,199 @@ impl Loader<'_> {
             uv: uvs[k].as_vec2().to_array(),
             tangent_u: f3(tangent_u[k]),
             tangent_v: f3(tangent_v[k]),
+            color: colors[k],
+            material_uv: material_uvs[k],
         }));
         // base + k < MAX_VERTICES < u32::MAX.
         self.out
             .indices
             .extend(triangles.iter().flatten().map(|&k| (base + k) as u32));
         Ok(())
+    }
+
+    /// Per vertex, the material's base colour factor times `COLOR_0` (VEC3 or VEC4,
+    /// float or normalized integers; without it, white), linear RGBA in [0, 1].
+    fn vertex_colors(
+        &self,
+        primitive: &::gltf::Primitive,
+        location: &str,
+        count: usize,
+    ) -> Result<Vec<[f32; 4]>, ModelError> {
+        let factor = primitive
+            .material()
+            .pbr_metallic_roughness()
+            .base_color_factor()
+            .map(|c| {
+                if c.is_finite() {
+                    c.clamp(0.0, 1.0)
+                } else {
+                    1.0
+                }
+            });
+        let Some(accessor) = primitive.get(&Semantic::Colors(0)) else {
+            return Ok(vec![factor; count]);
+        };
+        let fail = |detail: String| ModelError::Primitive {
+            file: self.file.to_string(),
+            location: location.to_string(),
+            detail,
+        };
+        let dims = match accessor.dimensions() {
+            d @ (Dimensions::Vec3 | Dimensions::Vec4) => d,
+            other => {
+                return Err(fail(format!(
+                    "COLOR_0 accessor {} is {other:?}, expected Vec3 or Vec4",
+                    accessor.index()
+                )))
+            }
+        };
+        if accessor.count() != count {
+            return Err(fail(format!(
+                "COLOR_0 has {} elements, POSITION has {count}",
+                accessor.count()
+            )));
+        }
+        let values = self.read(&accessor, location, "COLOR_0", dims)?;
+        self.check_finite(
+            &values
+                .chunks_exact(dims.multiplicity())
+                .map(|c| c.iter().all(|v| v.is_finite()))
+                .collect::<Vec<_>>(),
+            location,
+            "COLOR_0",
+        )?;
+        Ok(values
+            .chunks_exact(dims.multiplicity())
+            .map(|c| {
+                let mut rgba = factor;
+                for (k, v) in c.iter().enumerate() {
+                    rgba[k] = (factor[k] * *v as f32).clamp(0.0, 1.0);
+                }
+                rgba
+            })
+            .collect())
+    }
+
+    /// Per vertex, the base colour texture's coordinates (its `texCoord` set, with
+    /// `KHR_texture_transform` applied) and layer; `[0, 0, -1]` (no texture) for a
+    /// material without one.
+    fn material_uvs(
+        &mut self,
+        primitive: &::gltf::Primitive,
+        location: &str,
+        count: usize,
+    ) -> Result<Vec<[f32; 3]>, ModelError> {
+        let Some(info) = primitive
+            .material()
+            .pbr_metallic_roughness()
+            .base_color_texture()
+        else {
+            return Ok(vec![[0.0, 0.0, -1.0]; count]);
+        };
+        let transform = info.texture_transform();
+        let set = transform
+            .as_ref()
+            .and_then(|t| t.tex_coord())
+            .unwrap_or(info.tex_coord());
+        let semantic = format!("TEXCOORD_{set}");
+        let fail = |detail: String| ModelError::Primitive {
+            file: self.file.to_string(),
+            location: location.to_string(),
+            detail,
+        };
+        let accessor = primitive.get(&Semantic::TexCoords(set)).ok_or_else(|| {
+            fail(format!(
+                "the material's baseColorTexture reads {semantic}, which the primitive does not have"
+            ))
+        })?;
+        if accessor.count() != count {
+            return Err(fail(format!(
+                "{semantic} has {} elements, POSITION has {count}",
+                accessor.count()
+            )));
+        }
+        let values = self.read(&accessor, location, &semantic, Dimensions::Vec2)?;
+        let layer = self.texture_layer(&info.texture())? as f32;
+        let uvs: Vec<[f32; 3]> = values
+            .chunks_exact(2)
+            .map(|t| {
+                let uv = DVec2::new(t[0], t[1]);
+                let uv = match &transform {
+                    Some(tr) => textures::transform(tr, uv),
+                    None => uv,
+                };
+                [uv.x as f32, uv.y as f32, layer]
+            })
+            .collect();
+        self.check_finite(
+            &uvs.iter()
+                .map(|c| c.iter().all(|v| v.is_finite()))
+                .collect::<Vec<_>>(),
+            location,
+            &semantic,
+        )?;
+        Ok(uvs)
+    }
+
+    /// The array layer of a texture's image, decoding the image the first time.
+    fn texture_layer(&mut self, texture: &::gltf::Texture) -> Result<usize, ModelError> {
+        let sampling = textures::sampling(&texture.sampler());
+        match self.out.sampling {
+            None => self.out.sampling = Some(sampling),
+            Some(first) => self.out.samplers_differ |= first != sampling,
+        }
+        let image = texture.source();
+        if let Some(&layer) = self.out.image_layers.get(&image.index()) {
+            return Ok(layer);
+        }
+        let error = |detail: String| ModelError::Image {
+            file: self.file.to_string(),
+            image: image.index(),
+            name: image
+                .name()
+                .map(|n| format!(" ({})", quote(n)))
+                .unwrap_or_default(),
+            detail,
+        };
+        let decoded = match image.source() {
+            ::gltf::image::Source::View { view, mime_type } => {
+                let bytes = self.view_bytes(&view, &error)?;
+                textures::decode(bytes, Some(mime_type))
+            }
+            ::gltf::image::Source::Uri { uri, mime_type } => {
+                let bytes = if uri.starts_with("data:") {
+                    decode_data_uri(uri, MAX_FILE_BYTES as usize)
+                        .map_err(|e| error(format!("bad data URI: {e}")))?
+                } else if uri.contains(':') {
+                    return Err(error(
+                        "unsupported URI scheme (only relative paths and data URIs)".to_string(),
+                    ));
+                } else {
+                    let relative = percent_decode(uri).ok_or_else(|| {
+                        error("the URI is not valid UTF-8 after percent-decoding".to_string())
+                    })?;
+                    let full = resolve_uri(self.base, &relative, self.options.allow_outside_folder)
+                        .map_err(error)?;
+                    read_regular_file(&full, MAX_FILE_BYTES, false).map_err(|e| {
+                        error(format!(
+                            "cannot read {}: {e}",
+                            quote(&full.display().to_string())
+                        ))
+                    })?
+                };
+                let mime = mime_type.or_else(|| {
+                    uri.strip_prefix("data:")
+                        .and_then(|r| r.split([';', ',']).next())
+                        .filter(|m| m.starts_with("image/"))
+                });
+                textures::decode(&bytes, mime)
+            }
+        }
+        .map_err(error)?;
+        let layer = self.out.images.len();
+        self.out.images.push(decoded);
+        self.out.image_layers.insert(image.index(), layer);
+        Ok(layer)
     }
 
     fn check_finite(&self, ok: &[bool], location: &str, attribute: &str) -> Result<(), ModelError> {

@@ -11,6 +11,7 @@ mod charts;
 mod framing;
 pub mod gltf_load;
 pub mod teapot;
+mod textures;
 
 #[cfg(test)]
 mod tests;
@@ -81,6 +82,18 @@ pub enum ModelError {
         /// Which attribute, or `indices`.
         semantic: String,
         /// The offending numbers.
+        detail: String,
+    },
+    /// A base colour texture's image cannot be read or decoded.
+    #[error("{file}: image {image}{name}: {detail}")]
+    Image {
+        /// The file.
+        file: String,
+        /// The image's index.
+        image: usize,
+        /// ` ("name")` or empty.
+        name: String,
+        /// What went wrong.
         detail: String,
     },
     /// An index refers to a vertex that does not exist.

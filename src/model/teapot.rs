@@ -181,6 +181,7 @@ pub fn tessellate(patches: &[Patch], level: u32) -> Result<Mesh, ModelError> {
                     uv: [u as f32, v as f32],
                     tangent_u: du.as_vec3().to_array(),
                     tangent_v: dv.as_vec3().to_array(),
+                    ..Vertex::default()
                 });
             }
         }

@@ -117,10 +117,12 @@ fn finite(model: &Model) -> bool {
             .all(|x| x.is_finite())
     }) && model.mesh.indices.iter().all(|&i| (i as usize) < v.len())
         && model.mesh.indices.len() % 3 == 0
+        && v.iter()
+            .all(|v| v.color.iter().chain(&v.material_uv).all(|x| x.is_finite()))
         && model
-            .base_color
+            .bounds
+            .0
             .iter()
-            .chain(&model.bounds.0)
             .chain(&model.bounds.1)
             .all(|x| x.is_finite())
 }
@@ -280,10 +282,10 @@ fn good_triangle() {
     assert_eq!(model.mesh.vertices.len(), 4);
     assert_eq!(model.mesh.indices, vec![0, 1, 2, 2, 1, 3]);
     assert_eq!(model.bounds, ([0.0, 0.0, 0.0], [1.0, 1.0, 0.0]));
-    for (got, want) in model.base_color.iter().zip([0.8, 0.6, 0.4]) {
-        assert!((got - want).abs() < 1e-6);
-    }
     for v in &model.mesh.vertices {
+        // The material's base colour factor, no texture.
+        assert_eq!(v.color, [0.8, 0.6, 0.4, 1.0]);
+        assert_eq!(v.material_uv, [0.0, 0.0, -1.0]);
         assert_eq!(v.normal, [0.0, 0.0, 1.0]);
         // P = (u, v, 0).
         assert_eq!(v.tangent_u, [1.0, 0.0, 0.0]);
@@ -299,7 +301,7 @@ fn good_strip() {
     assert_eq!(model.mesh.indices.len(), 4 * 3);
     // translation (1, 2, 3) after scale 2 of x in [0, 2], y in [0, 1], z = 0.
     assert_eq!(model.bounds, ([1.0, 2.0, 3.0], [5.0, 4.0, 3.0]));
-    assert_eq!(model.base_color, [1.0; 3]);
+    assert!(model.mesh.vertices.iter().all(|v| v.color == [1.0; 4]));
     for v in &model.mesh.vertices {
         // Computed normals: the strip is wound counter-clockwise seen from -z.
         assert!((v.normal[2].abs() - 1.0).abs() < 1e-6, "{v:?}");

@@ -2,9 +2,11 @@
 //!
 //! The ray through each pixel centre finds the nearest triangle in a [`Bvh`] over
 //! the world-space triangles; the vertex shader's outputs (world position,
-//! cofactor-transformed normal, UV, model-transformed tangents) are interpolated
-//! with the barycentric coordinates of the 3D hit point, which is what the GPU's
-//! perspective-correct interpolation computes; the point is shaded by
+//! cofactor-transformed normal, UV, model-transformed tangents, vertex colour and
+//! base colour texture coordinates) are interpolated with the barycentric
+//! coordinates of the 3D hit point, which is what the GPU's perspective-correct
+//! interpolation computes; the colour is multiplied with the base colour texture
+//! there ([`BaseColorTextures::sample`], as the GPU's sampler); the point is shaded by
 //! [`shade_point_with`] with the level of detail of `settings.lod`:
 //!
 //! - analytic: from the interpolated tangent frame, as the GPU;
@@ -39,6 +41,7 @@ use crate::bvh::{Bvh, Hit, PlaneHit, Triangle};
 use crate::camera::{Camera, PixelRays};
 use crate::error::{Error, Result};
 use crate::hatch::{HatchSettings, LodMode};
+use crate::material::BaseColorTextures;
 use crate::mesh::Mesh;
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
@@ -55,6 +58,9 @@ pub const EDGE_MARGIN: f64 = 0.25;
 pub struct ReferenceMesh {
     bvh: Bvh,
     vertices: Vec<SurfacePoint>,
+    /// Per vertex, its base colour texture coordinates and layer.
+    material_uvs: Vec<DVec3>,
+    textures: Option<BaseColorTextures>,
     triangles: Vec<[u32; 3]>,
     topology: Topology,
 }
@@ -98,8 +104,10 @@ impl ReferenceMesh {
                 uv: DVec2::new(f64::from(v.uv[0]), f64::from(v.uv[1])),
                 tangent_u: linear * d3(v.tangent_u),
                 tangent_v: linear * d3(v.tangent_v),
+                color: d3([v.color[0], v.color[1], v.color[2]]),
             })
             .collect();
+        let material_uvs = mesh.vertices.iter().map(|v| d3(v.material_uv)).collect();
         let triangles: Vec<[u32; 3]> = mesh
             .indices
             .chunks_exact(3)
@@ -118,9 +126,18 @@ impl ReferenceMesh {
         Ok(Self {
             bvh,
             vertices,
+            material_uvs,
+            textures: None,
             triangles,
             topology,
         })
+    }
+
+    /// The base colour textures the vertices' `material_uv` address (what the GPU
+    /// draw binds; without them, as with the GPU's 1x1 white default, white).
+    pub fn with_textures(mut self, textures: Option<BaseColorTextures>) -> Self {
+        self.textures = textures;
+        self
     }
 
     /// Number of triangles.
@@ -138,7 +155,19 @@ impl ReferenceMesh {
             uv: a.uv * w + b.uv * at.u + c.uv * at.v,
             tangent_u: a.tangent_u * w + b.tangent_u * at.u + c.tangent_u * at.v,
             tangent_v: a.tangent_v * w + b.tangent_v * at.u + c.tangent_v * at.v,
+            color: (a.color * w + b.color * at.u + c.color * at.v) * self.texel(tri, at),
         }
+    }
+
+    /// The base colour texture of triangle `tri` at barycentrics `at`.
+    fn texel(&self, tri: u32, at: &PlaneHit) -> DVec3 {
+        let Some(textures) = &self.textures else {
+            return DVec3::ONE;
+        };
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.material_uvs[i as usize]);
+        let m = a * (1.0 - at.u - at.v) + b * at.u + c * at.v;
+        // The shader rounds the interpolated layer: floor(layer + 0.5).
+        textures.sample([m.x, m.y, if m.z < 0.0 { -1.0 } else { (m.z + 0.5).floor() }])
     }
 
     fn uv(&self, tri: u32, at: &PlaneHit) -> DVec2 {

@@ -46,6 +46,7 @@ pub fn render_plane(
                         uv: view.uv_at(DVec2::new(p.x, p.y)),
                         tangent_u: tu,
                         tangent_v: tv,
+                        color: DVec3::ONE,
                     };
                     shade_point(style, strokes, settings, &camera, &point)
                 }
