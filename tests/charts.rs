@@ -476,6 +476,7 @@ fn charted_shapes_match_the_f64_reference() {
         let scene = load(write_gltf(&shape));
         let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
         let reference_mesh = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+        let faces = faces(&scene.mesh, &camera);
         for lod in [LodMode::Derivatives, LodMode::Analytic] {
             let settings = HatchSettings {
                 lod,
@@ -492,10 +493,95 @@ fn charted_shapes_match_the_f64_reference() {
             println!("{label}: {cmp:?}");
             assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
             assert!(cmp.pixels > cmp.covered / 2, "{label}: {cmp:?}");
+            // At the seams: the decidable pixels next to another chart match too
+            // (strokes end at the seam as in the reference, one chart per pixel).
+            let (mut seam, mut off) = (0, 0);
+            for (i, _) in seam_pixels(&faces).iter().enumerate().filter(|(_, &s)| s) {
+                if reference.decidable[i] {
+                    seam += 1;
+                    let v = f64::from(gpu.as_raw()[4 * i]);
+                    off += usize::from((v - reference.value[i] * 255.0).abs() > 2.0);
+                }
+            }
+            println!("{label}: {seam} decidable seam pixels, {off} off by more than 2/255");
+            assert!(seam > 50 && off * 200 <= seam, "{label}: {off} of {seam}");
         }
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
+}
+
+/// Pixels whose centre shows the surface and whose 3x3 neighbourhood shows
+/// another chart too (a seam between charts; the silhouette is not one).
+fn seam_pixels(faces: &[Option<u8>]) -> Vec<bool> {
+    let (w, h) = (W as usize, H as usize);
+    (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let Some(own) = faces[i] else {
+                return false;
+            };
+            (y.saturating_sub(1)..(y + 2).min(h))
+                .flat_map(|yy| (x.saturating_sub(1)..(x + 2).min(w)).map(move |xx| (xx, yy)))
+                .any(|(xx, yy)| faces[yy * w + xx].is_some_and(|f| f != own))
+        })
+        .collect()
+}
+
+/// No cracks at chart seams: drawn in one constant colour (the floor baseline),
+/// every pixel whose 3x3 neighbourhood is all surface (by f64 ray casts) is drawn,
+/// at the seams too. Split vertices copy their position bits, so both sides of a
+/// seam rasterize the same edge, and the rasterization rules give each pixel centre
+/// to exactly one of the two triangles.
+#[test]
+fn chart_seams_have_no_cracks() {
+    use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
+    let ctx = common::validated_context();
+    let mut baselines = BaselineRenderer::new(&ctx, W, H, &TamDesc::default()).unwrap();
+    let style = Style::cross_hatch(16, 2, 1).unwrap();
+    for shape in [cuboid("box", [0.5; 3]), sphere(), torus()] {
+        let scene = load(write_gltf(&shape));
+        let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
+        // SAFETY: every submission that uses it is waited for (the renderers wait).
+        let mesh = unsafe {
+            rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "shape").unwrap())
+        };
+        let draw = Draw {
+            mesh: mesh.io(),
+            model: DMat4::IDENTITY,
+            uv_origin: [0.0, 0.0],
+            material: None,
+        };
+        let settings = HatchSettings::default();
+        let img = baselines
+            .render(&ctx, BaselineKind::Floor, &draw, &style, &camera, &settings)
+            .unwrap()
+            .image;
+        let faces = faces(&scene.mesh, &camera);
+        let seams = seam_pixels(&faces);
+        let (w, h) = (W as usize, H as usize);
+        let (mut interior, mut at_seams, mut cracks) = (0, 0, 0);
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let all =
+                    (y - 1..y + 2).all(|yy| (x - 1..x + 2).all(|xx| faces[yy * w + xx].is_some()));
+                if !all {
+                    continue;
+                }
+                interior += 1;
+                at_seams += usize::from(seams[y * w + x]);
+                cracks += usize::from(img.get_pixel(x as u32, y as u32).0[0] == 255);
+            }
+        }
+        println!(
+            "{}: {interior} interior pixels, {at_seams} at seams, {cracks} not drawn",
+            shape.name
+        );
+        assert!(at_seams > 50, "{}: seams seen ({at_seams})", shape.name);
+        assert_eq!(cracks, 0, "{}: cracks", shape.name);
+    }
+    common::assert_validation_clean(&ctx);
+    baselines.destroy(&ctx);
 }
 
 /// `Charts::Always` replaces a model's atlas UVs (BoxTextured's) with box charts.

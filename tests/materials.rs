@@ -1,0 +1,348 @@
+//! Materials in the tone: per-primitive base colour factors, `COLOR_0` vertex colours
+//! and base colour textures (sampler, `KHR_texture_transform`) reach the vertices and
+//! the texture array; a textured quad and a vertex-coloured quad show their colours
+//! as lighter and darker hatching on the GPU and in the f64 reference; broken
+//! textures are refused with clear messages.
+
+mod common;
+
+use std::path::Path;
+
+use glam::{DMat4, DVec3};
+use rptam::camera::{Camera, Lens};
+use rptam::gpu::Context;
+use rptam::hatch::{Draw, HatchSettings, Renderer};
+use rptam::material::{Filter, GpuBaseColor, Wrap};
+use rptam::mesh::GpuMesh;
+use rptam::model::gltf_load::load_bytes;
+use rptam::model::{LoadOptions, Model};
+use rptam::reference::ReferenceMesh;
+use rptam::style::Style;
+
+const W: u32 = 160;
+const H: u32 = 120;
+
+fn base64(data: &[u8]) -> String {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in data.chunks(3) {
+        let b = [0, 1, 2].map(|k| *chunk.get(k).unwrap_or(&0));
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// A PNG of `w` x `h` grey levels from `f(x, y)`.
+fn png(w: u32, h: u32, f: impl Fn(u32, u32) -> u8) -> Vec<u8> {
+    let img = image::RgbaImage::from_fn(w, h, |x, y| {
+        let v = f(x, y);
+        image::Rgba([v, v, v, 255])
+    });
+    let mut bytes = Vec::new();
+    img.write_to(
+        &mut std::io::Cursor::new(&mut bytes),
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+    bytes
+}
+
+/// Two unit quads side by side in the z = 0 plane (glTF axes), x in [0, 1] and
+/// [1, 2], facing +z, with TEXCOORD_0 = (x / 2, y) and COLOR_0 from `colors` (per
+/// vertex, 8 vertices) if given; primitive 0 draws the first quad with material 0,
+/// primitive 1 the second with material `second_material` (both over all 8 vertices). `materials` and `extra` are
+/// spliced into the JSON (`extra` after `"meshes"`, e.g. images, textures, samplers).
+fn two_quads(
+    colors: Option<[[f32; 3]; 8]>,
+    materials: &str,
+    second_material: usize,
+    extra: &str,
+) -> Vec<u8> {
+    let mut pos = Vec::new();
+    let mut uv = Vec::new();
+    for q in 0..2 {
+        for (x, y) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let x = x + q as f32;
+            pos.extend([x, y, 0.0f32]);
+            uv.extend([x / 2.0, y]);
+        }
+    }
+    let nrm: Vec<f32> = (0..8).flat_map(|_| [0.0, 0.0, 1.0f32]).collect();
+    let col: Vec<f32> = colors.map_or(Vec::new(), |c| c.iter().flatten().copied().collect());
+    let idx: Vec<u16> = vec![0, 1, 2, 2, 1, 3, 4, 5, 6, 6, 5, 7];
+    let mut bin: Vec<u8> = Vec::new();
+    for f in pos.iter().chain(&nrm).chain(&uv).chain(&col) {
+        bin.extend(f.to_le_bytes());
+    }
+    for i in &idx {
+        bin.extend(i.to_le_bytes());
+    }
+    let (p, n, t, c) = (96, 96, 64, col.len() * 4);
+    let color_attr = if colors.is_some() {
+        r#","COLOR_0":4"#
+    } else {
+        ""
+    };
+    let prim = |first: usize, material: usize| {
+        format!(
+            r#"{{"attributes":{{"POSITION":0,"NORMAL":1,"TEXCOORD_0":2{color_attr}}},"indices":{},"material":{material}}}"#,
+            3 + first
+        )
+    };
+    let color_view = if colors.is_some() {
+        format!(
+            r#",{{"buffer":0,"byteOffset":{},"byteLength":{c}}}"#,
+            p + n + t
+        )
+    } else {
+        String::new()
+    };
+    let color_accessor = if colors.is_some() {
+        r#",{"bufferView":4,"componentType":5126,"count":8,"type":"VEC3"}"#
+    } else {
+        ""
+    };
+    let i0 = p + n + t + c;
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],
+"materials":[{materials}],
+"meshes":[{{"primitives":[{},{}]}}]{extra},
+"buffers":[{{"byteLength":{len},"uri":"data:application/octet-stream;base64,{b64}"}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":{p}}},{{"buffer":0,"byteOffset":{p},"byteLength":{n}}},{{"buffer":0,"byteOffset":{o2},"byteLength":{t}}},{{"buffer":0,"byteOffset":{i0},"byteLength":24}}{color_view}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":8,"type":"VEC3","min":[0,0,0],"max":[2,1,0]}},{{"bufferView":1,"componentType":5126,"count":8,"type":"VEC3"}},{{"bufferView":2,"componentType":5126,"count":8,"type":"VEC2"}},{{"bufferView":3,"componentType":5123,"count":6,"type":"SCALAR"}},{{"bufferView":3,"byteOffset":12,"componentType":5123,"count":6,"type":"SCALAR"}}{color_accessor}]}}"#,
+        prim(0, 0),
+        prim(1, second_material),
+        len = bin.len(),
+        b64 = base64(&bin),
+        o2 = p + n,
+    );
+    // The second primitive's indices accessor is 4; COLOR_0's is 5.
+    json.replace(r#""COLOR_0":4"#, r#""COLOR_0":5"#)
+        .into_bytes()
+}
+
+fn load(bytes: &[u8]) -> Result<Model, String> {
+    load_bytes(
+        "quads.gltf",
+        bytes,
+        false,
+        Path::new("."),
+        &LoadOptions::default(),
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// A texture image: left half black, right half white, `w` texels wide.
+fn halves_png(w: u32) -> String {
+    base64(&png(w, 4, |x, _| if x < w / 2 { 0 } else { 255 }))
+}
+
+#[test]
+fn factors_colours_and_texture_coordinates_reach_the_vertices() {
+    // Two materials: each primitive keeps its own factor.
+    let model = load(&two_quads(
+        None,
+        r#"{"pbrMetallicRoughness":{"baseColorFactor":[0.2,0.4,0.6,1]}},{"pbrMetallicRoughness":{"baseColorFactor":[1,0.5,0.25,1]}}"#,
+        1,
+        "",
+    ))
+    .unwrap();
+    // Both primitives read all 8 vertices of the accessors: each adds its own copy.
+    let v = &model.mesh.vertices;
+    assert_eq!(v.len(), 16);
+    assert!(v[..8].iter().all(|v| v.color == [0.2, 0.4, 0.6, 1.0]));
+    assert!(v[8..].iter().all(|v| v.color == [1.0, 0.5, 0.25, 1.0]));
+    assert!(v.iter().all(|v| v.material_uv[2] == -1.0));
+    assert!(model.textures.is_none());
+    // COLOR_0 times the factor.
+    let mut colors = [[1.0f32; 3]; 8];
+    colors[1] = [0.5, 0.25, 0.0];
+    let model = load(&two_quads(
+        Some(colors),
+        r#"{"pbrMetallicRoughness":{"baseColorFactor":[0.5,1,1,1]}}"#,
+        0,
+        "",
+    ))
+    .unwrap();
+    assert_eq!(model.mesh.vertices[1].color, [0.25, 0.25, 0.0, 1.0]);
+    assert_eq!(model.mesh.vertices[0].color, [0.5, 1.0, 1.0, 1.0]);
+    // A base colour texture with KHR_texture_transform (scale 2, offset (0.25, 0),
+    // no rotation) and a nearest / clamp sampler.
+    let extra = format!(
+        r#","textures":[{{"source":0,"sampler":0}}],"samplers":[{{"magFilter":9728,"wrapS":33071,"wrapT":33648}}],
+"images":[{{"uri":"data:image/png;base64,{}"}}]"#,
+        halves_png(8)
+    );
+    let model = load(&two_quads(
+        None,
+        r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0,"extensions":{"KHR_texture_transform":{"scale":[2,1],"offset":[0.25,0]}}}}}"#,
+        0,
+        &extra,
+    ))
+    .unwrap();
+    let textures = model.textures.as_ref().unwrap();
+    assert_eq!((textures.width, textures.height), (8, 4));
+    assert_eq!(textures.layers.len(), 1);
+    assert_eq!(textures.sampling.filter, Filter::Nearest);
+    assert_eq!(
+        (textures.sampling.wrap_u, textures.sampling.wrap_v),
+        (Wrap::ClampToEdge, Wrap::MirroredRepeat)
+    );
+    // Vertex 5 is (x, y) = (2, 0): TEXCOORD_0 (1, 0), transformed (2.25, 0).
+    assert_eq!(model.mesh.vertices[5].material_uv, [2.25, 0.0, 0.0]);
+    assert!(model.notes.is_empty());
+}
+
+#[test]
+fn broken_textures_are_refused_with_clear_messages() {
+    let texture = |image: &str, material: &str| {
+        let extra = format!(r#","textures":[{{"source":0}}],"images":[{image}]"#);
+        load(&two_quads(None, material, 0, &extra)).unwrap_err()
+    };
+    let textured = r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}"#;
+    let error = texture(r#"{"uri":"data:image/png;base64,iVBORw0KGgo="}"#, textured);
+    assert!(
+        error.starts_with("quads.gltf: image 0: cannot decode the Png image"),
+        "{error}"
+    );
+    let error = texture(r#"{"uri":"data:image/gif;base64,R0lGOD=="}"#, textured);
+    assert!(
+        error.contains("image 0: mimeType \"image/gif\" is not supported (PNG and JPEG are)"),
+        "{error}"
+    );
+    let error = texture(r#"{"uri":"missing.png","name":"logo"}"#, textured);
+    assert!(error.contains("image 0 (\"logo\"): cannot read"), "{error}");
+    let png = format!(r#"{{"uri":"data:image/png;base64,{}"}}"#, halves_png(4));
+    let error = texture(
+        &png,
+        r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0,"texCoord":1}}}"#,
+    );
+    assert!(
+        error.contains(
+            "primitive 0: the material's baseColorTexture reads TEXCOORD_1, which the primitive does not have"
+        ),
+        "{error}"
+    );
+    // Required extensions other than KHR_texture_transform are still refused.
+    let mut required = two_quads(None, "{}", 0, "");
+    let at = required.len() - 1;
+    required.splice(
+        at..at,
+        br#","extensionsRequired":["KHR_texture_transform","KHR_materials_variants"]"#.to_vec(),
+    );
+    let error = load(&required).unwrap_err();
+    assert!(
+        error.contains("requires extension KHR_materials_variants, which rptam does not support"),
+        "{error}"
+    );
+}
+
+/// Renders `model` seen head-on, GPU and f64 reference; checks they agree; returns
+/// the GPU image and the mean ink over the left and the right quad.
+fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &str) -> (f64, f64) {
+    let mut model = model.clone();
+    model.y_up_to_z_up();
+    let lens = Lens {
+        fov_y: 40f64.to_radians(),
+        near: 0.1,
+        far: 10.0,
+    };
+    // The quads span x in [0, 2], z in [0, 1] at y = 0 (z up), facing -y.
+    let centre = DVec3::new(1.0, 0.0, 0.5);
+    let camera = Camera::look_at(centre - DVec3::Y * 3.0, centre, DVec3::Z, &lens, W, H);
+    let settings = HatchSettings {
+        light_dir: [0.0, -1.0, 0.0],
+        ambient: 0.0,
+        base_color: [1.0; 3],
+        ..HatchSettings::default()
+    };
+    // SAFETY (both): every submission that uses them is waited for.
+    let mesh =
+        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &model.mesh, label).unwrap()) };
+    let material = model
+        .textures
+        .as_ref()
+        .map(|t| GpuBaseColor::new(ctx, t, label).unwrap());
+    // SAFETY: as above.
+    let material = unsafe { rptam::gpu::Scoped::new(ctx, material) };
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: [0.0, 0.0],
+        material: material.as_ref().map(GpuBaseColor::io),
+    };
+    let style = Style::cross_hatch(64, 4, 1).unwrap();
+    let gpu = renderer
+        .render(ctx, &draw, &style, &camera, &settings)
+        .unwrap()
+        .image;
+    let reference = ReferenceMesh::new(&model.mesh, DMat4::IDENTITY)
+        .unwrap()
+        .with_textures(model.textures.clone())
+        .render(&style, renderer.stroke_textures(), &settings, &camera);
+    let cmp = common::compare_with_reference("materials", label, &gpu, &reference);
+    println!("{label}: {cmp:?}");
+    assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
+    gpu.save(common::artifact_dir("materials").join(format!("{label}.png")))
+        .unwrap();
+    // Mean ink over the middle of each quad, located by projecting its centre.
+    let ink = |x: f64| {
+        let clip = camera.view_proj() * DVec3::new(x, 0.0, 0.5).extend(1.0);
+        let (px, py) = (
+            (clip.x / clip.w * 0.5 + 0.5) * f64::from(W),
+            (clip.y / clip.w * 0.5 + 0.5) * f64::from(H),
+        );
+        let mut sum = 0.0;
+        let mut n = 0.0;
+        for y in (py as i32 - 12)..(py as i32 + 12) {
+            for x in (px as i32 - 12)..(px as i32 + 12) {
+                sum += 1.0 - f64::from(gpu.get_pixel(x as u32, y as u32).0[0]) / 255.0;
+                n += 1.0;
+            }
+        }
+        sum / n
+    };
+    (ink(0.5), ink(1.5))
+}
+
+/// The quads span the texture's two halves (u = x / 2): the black half hatches
+/// dark, the white half light. The same quads with COLOR_0 black on the left
+/// quad and white on the right show the same.
+#[test]
+fn textures_and_vertex_colours_show_in_the_tone() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let extra = format!(
+        r#","textures":[{{"source":0}}],"images":[{{"uri":"data:image/png;base64,{}"}}]"#,
+        halves_png(64)
+    );
+    let textured = load(&two_quads(
+        None,
+        r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}}"#,
+        0,
+        &extra,
+    ))
+    .unwrap();
+    let (dark, light) = render_quads(&ctx, &mut renderer, &textured, "textured");
+    assert!(
+        dark > 0.5 && light < 0.15,
+        "textured: black half ink {dark:.3}, white half {light:.3}"
+    );
+    let mut colors = [[1.0f32; 3]; 8];
+    colors[..4].fill([0.0; 3]);
+    let coloured = load(&two_quads(Some(colors), "{}", 0, "")).unwrap();
+    let (dark, light) = render_quads(&ctx, &mut renderer, &coloured, "coloured");
+    assert!(
+        dark > 0.5 && light < 0.15,
+        "COLOR_0: black quad ink {dark:.3}, white quad {light:.3}"
+    );
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
