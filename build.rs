@@ -117,10 +117,22 @@ const MODULES: &[Module] = &[
         defines: &[],
     },
     Module {
-        name: "OUTLINE_FRAG",
+        name: "OUTLINE_R1_FRAG",
         source: "outline.frag",
         passes: &["OUTLINE"],
-        defines: &[],
+        defines: &[("OUTLINE_REACH", "1")],
+    },
+    Module {
+        name: "OUTLINE_R2_FRAG",
+        source: "outline.frag",
+        passes: &["OUTLINE"],
+        defines: &[("OUTLINE_REACH", "2")],
+    },
+    Module {
+        name: "OUTLINE_WIDE_FRAG",
+        source: "outline.frag",
+        passes: &["OUTLINE"],
+        defines: &[("OUTLINE_REACH", "0")],
     },
     Module {
         name: "BASELINE_FLOOR_FRAG",

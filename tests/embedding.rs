@@ -431,7 +431,7 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
         target::DEPTH_FORMAT,
     )
     .unwrap();
-    let outline_pass = OutlinePass::new(&ctx, target::COLOR_FORMAT).unwrap();
+    let outline_pass = OutlinePass::new(&ctx, target::COLOR_FORMAT, &outline).unwrap();
     let color = Image::new(
         &ctx,
         &ImageDesc::new_2d(target::COLOR_FORMAT, w, h)

@@ -166,6 +166,15 @@ fn outlines_match_the_f64_reference() {
             Outline::default(),
         ),
         (
+            "teapot, 6 px (the wide lines' module)",
+            teapot.mesh.clone(),
+            teapot.camera(W, H, 0.0, 0.4, 0.0),
+            Outline {
+                width_px: 6.0,
+                crease_deg: 40.0,
+            },
+        ),
+        (
             "teapot orbited, 2.5 px",
             teapot.mesh.clone(),
             teapot.camera(W, H, 0.5, 1.0, 0.3),
@@ -293,6 +302,22 @@ fn outlines_are_stable_over_an_orbit_and_a_zoom() {
         assert!(worst_match >= 0.99, "{label}: {steps:?}");
         assert!(worst_ink <= ink_change, "{label}: {steps:?}");
     }
+    // The metric sees popping: creases switched on and off between two frames of
+    // the same view (crease_deg 20 and 180) fail it.
+    let camera = teapot.camera(w, h, 0.0, 0.0, 0.0);
+    let popping: Vec<_> = [20.0, 180.0]
+        .iter()
+        .map(|&crease_deg| {
+            let outline = Outline {
+                crease_deg,
+                ..Outline::default()
+            };
+            render(&ctx, &mut renderer, &teapot.mesh, &camera, &white(outline))
+        })
+        .collect();
+    let popped = steps(&popping)[0];
+    println!("creases on and off: {popped:?}");
+    assert!(popped.1 < 0.99, "popping detected: {popped:?}");
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
@@ -378,5 +403,93 @@ fn style_files_set_outlines_and_bad_values_are_named() {
         let text = format!(r#"{{"density": 0.01, "outline": {outline}, {layer}}}"#);
         let error = StyleFile::parse(&text, "s.json").unwrap_err().to_string();
         assert!(error.contains(expected), "{error}");
+    }
+}
+
+/// The CLI with the validation layer on (any message fails the command).
+fn rptam() -> std::process::Command {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"));
+    cmd.env("RPTAM_VALIDATION", "1");
+    cmd
+}
+
+#[test]
+fn render_draws_outlines_on_the_gpu_and_the_reference_and_refuses_bad_values() {
+    let dir = common::artifact_dir("outline_cli");
+    let out = dir.join("outlined.png");
+    let small = ["--width", "96", "--height", "72", "--tessellation", "6"];
+    let run = rptam()
+        .args(["render", "--outline", "--crease-deg", "35", "--json"])
+        .args(small)
+        .arg("--reference")
+        .arg(dir.join("reference.png"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON on stdout");
+    assert!(doc["first_frame"]["outline_ms"].is_number(), "{doc}");
+    let within = doc["reference"]["within_2"].as_f64().unwrap();
+    assert!(
+        within >= 0.999,
+        "outlined GPU vs outlined reference: {within}"
+    );
+    // The same through a style file's "outline".
+    let style = dir.join("outlined.json");
+    std::fs::write(
+        &style,
+        r#"{"density": 0.0104167, "outline": {"width_px": 2},
+            "layers": [{"seeds": 16, "angle_deg": 45, "stroke_px": [30, 3], "tone_range": [0, 1]}]}"#,
+    )
+    .unwrap();
+    let run = rptam()
+        .args(["render"])
+        .args(small)
+        .arg("--style")
+        .arg(&style)
+        .arg("--out")
+        .arg(dir.join("style.png"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+
+    let refused = dir.join("refused.png");
+    for (args, expected) in [
+        (
+            &["--outline-width", "20"][..],
+            "--outline.width_px: 20 is outside 0.25..=8",
+        ),
+        (
+            &["--crease-deg", "200"],
+            "--outline.crease_deg: 200 is outside (0, 180]",
+        ),
+        (
+            &["--outline", "--method", "tam"],
+            "outlines are drawn with the RPTAM hatching",
+        ),
+    ] {
+        let run = rptam()
+            .arg("render")
+            .args(small)
+            .args(args)
+            .arg("--out")
+            .arg(&refused)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(
+            !run.status.success() && stderr.contains(expected) && !stderr.contains("panicked"),
+            "{args:?}: {stderr}"
+        );
+        assert!(!refused.exists(), "{args:?} wrote an image");
     }
 }

@@ -502,14 +502,17 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         .context("rendering failed")?;
     let first = frame.timings;
     let mut hatch_ms = vec![frame.timings.hatch_ms];
+    let mut outline_ms: Vec<f64> = frame.timings.outline_ms.into_iter().collect();
     if args.repeat > 1 {
         hatch_ms.clear();
+        outline_ms.clear();
         let bar = indicatif::ProgressBar::new(u64::from(args.repeat - 1));
         for _ in 1..args.repeat {
             frame = renderer
                 .render(&ctx, &draw, &style, &camera, &settings)
                 .context("rendering failed")?;
             hatch_ms.push(frame.timings.hatch_ms);
+            outline_ms.extend(frame.timings.outline_ms);
             bar.inc(1);
         }
         bar.finish_and_clear();
@@ -517,11 +520,14 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     super::check_validation(&ctx)?;
     hatch_ms.sort_by(f64::total_cmp);
     let median_ms = hatch_ms[hatch_ms.len() / 2];
+    outline_ms.sort_by(f64::total_cmp);
+    let outline_median_ms = outline_ms.get(outline_ms.len() / 2).copied();
     let mut report = serde_json::json!({
         "device": ctx.info().name, "driver": ctx.info().driver,
         "width": args.width, "height": args.height, "seeds": style.max_seeds(), "layers": style.layers.len(),
         "path": args.path, "lod": args.lod,
         "first_frame": first, "hatch_ms_median": median_ms, "frames_timed": hatch_ms.len(),
+        "outline": settings.outline, "outline_ms_median": outline_median_ms,
         "ink": mean_ink(&frame.image),
     });
     if let Placed::Model(scene) = &placed {
@@ -591,10 +597,11 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "wrote {} ({}x{}), hatch pass {median_ms:.2} ms (median of {}) on {}",
+            "wrote {} ({}x{}), hatch pass {median_ms:.2} ms{} (median of {}) on {}",
             args.out.display(),
             args.width,
             args.height,
+            outline_median_ms.map_or(String::new(), |ms| format!(", outline pass {ms:.2} ms")),
             hatch_ms.len(),
             ctx.info().name
         );

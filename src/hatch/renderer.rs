@@ -96,7 +96,7 @@ pub struct Hatcher {
     completed: u64,
     next_frame: u64,
     passes: Vec<HatchPass>,
-    outline_pass: Option<OutlinePass>,
+    outline_passes: Vec<OutlinePass>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
     /// Whether the current coverage texture has been recorded for a build.
@@ -146,7 +146,7 @@ impl Hatcher {
             completed: 0,
             next_frame: 0,
             passes: Vec::new(),
-            outline_pass: None,
+            outline_passes: Vec::new(),
             coverage_passes: None,
             style: None,
             coverage_built: false,
@@ -268,8 +268,10 @@ impl Hatcher {
         };
         if let Some(outline) = &settings.outline {
             outline.validate("outline")?;
-            if self.outline_pass.is_none() {
-                self.outline_pass = Some(OutlinePass::new(ctx, self.desc.color_format)?);
+            let reach = outline.reach();
+            if !self.outline_passes.iter().any(|p| p.reach == reach) {
+                let pass = OutlinePass::new(ctx, self.desc.color_format, outline)?;
+                self.outline_passes.push(pass);
             }
         }
         let outlined = settings.outline.is_some();
@@ -376,7 +378,10 @@ impl Hatcher {
         prepared: &Prepared,
         surface: vk::ImageView,
     ) -> Result<()> {
-        let (Some(outline), Some(pass)) = (&prepared.outline, &self.outline_pass) else {
+        let pass = prepared
+            .outline
+            .and_then(|o| self.outline_passes.iter().find(|p| p.reach == o.reach()));
+        let (Some(outline), Some(pass)) = (&prepared.outline, pass) else {
             return Err(Error::invalid(
                 "hatcher",
                 "record_outline for a frame prepared without an outline",
@@ -394,7 +399,7 @@ impl Hatcher {
     pub unsafe fn destroy(mut self, ctx: &Context) {
         self.completed = u64::MAX;
         self.collect_garbage(ctx);
-        if let Some(p) = self.outline_pass {
+        for p in self.outline_passes {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
         }

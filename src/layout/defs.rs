@@ -229,8 +229,7 @@ gpu_structs! {
         /// Depth jump, relative to the inverse depth, that makes a silhouette on top
         /// of twice the local inverse-depth step.
         depth_jump: float,
-        /// Pixels searched around each pixel for edges: ceil(width_px / 2).
-        reach: uint,
+        _pad0: uint,
     }
 
     /// Push constants of the smoke-test triangle: three NDC vertices and a color.

@@ -101,8 +101,15 @@ impl Outline {
             width_px: self.width_px as f32,
             crease_cos: self.crease_deg.to_radians().cos() as f32,
             depth_jump: DEPTH_JUMP as f32,
-            reach: (self.width_px * 0.5).ceil() as u32,
+            _pad0: 0,
         }
+    }
+
+    /// How many pixels around each pixel the edge search reaches:
+    /// ceil(width_px / 2), at least 1. The outline shader has a module for reach 1
+    /// and 2 (lines up to 4 pixels wide) and one for wider lines.
+    pub fn reach(&self) -> u32 {
+        ((self.width_px * 0.5).ceil() as u32).max(1)
     }
 }
 
@@ -126,8 +133,12 @@ pub struct OutlineIo {
 }
 
 /// The outline pass: a fullscreen triangle that multiplies the outline's ink onto
-/// the color attachment.
+/// the color attachment. Its pipeline is made for one reach
+/// ([`Outline::reach`], from the line width): the shader's loops are unrolled for
+/// it.
 pub struct OutlinePass {
+    /// The reach it was made for.
+    pub reach: u32,
     pipeline: GraphicsPipeline,
     sampler: vk::Sampler,
 }
@@ -141,11 +152,18 @@ impl OutlinePass {
         &passes::OUTLINE
     }
 
-    /// Creates the pipeline for a `color_format` attachment.
-    pub fn new(ctx: &Context, color_format: vk::Format) -> Result<Self> {
+    /// Creates the pipeline for a `color_format` attachment and the reach of
+    /// `outline` (its width).
+    pub fn new(ctx: &Context, color_format: vk::Format, outline: &Outline) -> Result<Self> {
+        outline.validate("outline")?;
+        let reach = outline.reach();
         let desc = GraphicsDesc {
             vertex: shaders::OUTLINE_VERT,
-            fragment: shaders::OUTLINE_FRAG,
+            fragment: match reach {
+                1 => shaders::OUTLINE_R1_FRAG,
+                2 => shaders::OUTLINE_R2_FRAG,
+                _ => shaders::OUTLINE_WIDE_FRAG,
+            },
             vertex_layout: VertexLayout::default(),
             color_format,
             depth_format: vk::Format::UNDEFINED,
@@ -163,7 +181,11 @@ impl OutlinePass {
         let sampler = unsafe { ctx.device().create_sampler(&info, None) }.vk("vkCreateSampler")?;
         ctx.debug().name(sampler, "outline sampler");
         match GraphicsPipeline::new(ctx, Self::interface(), &desc) {
-            Ok(pipeline) => Ok(Self { pipeline, sampler }),
+            Ok(pipeline) => Ok(Self {
+                reach,
+                pipeline,
+                sampler,
+            }),
             Err(e) => {
                 // SAFETY: never used.
                 unsafe { ctx.device().destroy_sampler(sampler, None) };
@@ -172,7 +194,8 @@ impl OutlinePass {
         }
     }
 
-    /// Records the outline of `outline`. Allocates nothing.
+    /// Records the outline of `outline`, which must have the pass's reach.
+    /// Allocates nothing.
     ///
     /// # Safety
     /// `cmd` must be recording inside a rendering of one color attachment of the
@@ -187,6 +210,17 @@ impl OutlinePass {
         outline: &Outline,
     ) -> Result<()> {
         let params = outline.params();
+        if outline.reach() != self.reach {
+            return Err(Error::invalid(
+                "outline",
+                format!(
+                    "width {} px needs the pipeline of reach {}, this one has reach {}",
+                    outline.width_px,
+                    outline.reach(),
+                    self.reach
+                ),
+            ));
+        }
         let descriptors = [Descriptor::sampled("surface", io.surface, self.sampler)];
         // SAFETY: guaranteed by the caller.
         unsafe {

@@ -125,11 +125,10 @@ fn edge(s: &Surface, a: (i64, i64), e: (i64, i64), crease_cos: f64, depth_jump: 
 
 /// The outline of `surface`, with the rule and parameters of the GPU pass.
 pub fn ink(surface: &Surface, outline: &Outline) -> OutlineInk {
-    let params = outline.params();
     let crease_cos = outline.crease_deg.to_radians().cos();
     let depth_jump = super::DEPTH_JUMP;
     let half = 0.5 * outline.width_px;
-    let r = i64::from(params.reach);
+    let r = i64::from(outline.reach());
     let (w, h) = (surface.width, surface.height);
     let mut ink = Vec::with_capacity((w * h) as usize);
     let mut decidable = Vec::with_capacity((w * h) as usize);
