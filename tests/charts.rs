@@ -356,11 +356,15 @@ fn check_faces(
     Ok(stats.len())
 }
 
-/// `mesh` with white vertex colours: with [`uniform_tone`], every face of every
-/// mesh has the same tone (the Box sample is red, the corpus quad brown).
+/// `mesh` white, without textures: with [`uniform_tone`], every face of every mesh
+/// has the same tone (the Box sample is red, the corpus quad brown, BoxTextured has
+/// a logo).
 fn white(mesh: &Mesh) -> Mesh {
     let mut mesh = mesh.clone();
-    mesh.vertices.iter_mut().for_each(|v| v.color = [1.0; 4]);
+    for v in &mut mesh.vertices {
+        v.color = [1.0; 4];
+        v.material_uv = [0.0, 0.0, -1.0];
+    }
     mesh
 }
 
@@ -392,11 +396,40 @@ fn uv_less_shapes_hatch_on_every_visible_face_without_speckle() {
         ("torus", write_gltf(&torus()), 3),
         ("Box.gltf sample", box_sample, 3),
     ];
-    for (label, path, min_faces) in shapes {
-        let scene = load(path);
+    let textured = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/BoxTextured.gltf");
+    let samples = [
+        // Its own (atlas) UVs, then box charts instead: both hatch every face.
+        (
+            "BoxTextured.gltf sample",
+            textured.clone(),
+            3,
+            Charts::Auto,
+            0,
+        ),
+        (
+            "BoxTextured.gltf, charts always",
+            textured,
+            3,
+            Charts::Always,
+            1,
+        ),
+    ];
+    let shapes = shapes
+        .into_iter()
+        .map(|(label, path, faces)| (label, path, faces, Charts::Auto, 1))
+        .chain(samples);
+    for (label, path, min_faces, charts, charted) in shapes {
+        let scene = Scene::load(&SceneSource::Gltf {
+            path,
+            options: LoadOptions {
+                charts,
+                ..LoadOptions::default()
+            },
+        })
+        .unwrap();
         assert_eq!(
-            scene.charted_primitives, 1,
-            "{label}: automatic charts were used"
+            scene.charted_primitives, charted,
+            "{label}: automatic charts used or not"
         );
         let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
         for lod in [LodMode::Derivatives, LodMode::Analytic] {

@@ -346,3 +346,46 @@ fn textures_and_vertex_colours_show_in_the_tone() {
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
+
+/// BoxTextured with its embedded PNG corrupted (bytes replaced, data cut out):
+/// every load is a model or an error naming the image, never a panic.
+#[test]
+fn corrupted_texture_images_never_panic() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/BoxTextured.gltf");
+    let text = std::fs::read(&path).unwrap();
+    let marker = b"data:image/png;base64,";
+    let start = text
+        .windows(marker.len())
+        .position(|w| w == marker)
+        .unwrap()
+        + marker.len();
+    let end = start + text[start..].iter().position(|&b| b == b'"').unwrap();
+    let (mut loaded, mut refused) = (0, 0);
+    let mut check = |bytes: &[u8]| match load(bytes) {
+        Ok(model) => {
+            let t = model.textures.unwrap();
+            assert!(t
+                .layers
+                .iter()
+                .all(|l| l.len() == (t.width * t.height) as usize));
+            loaded += 1;
+        }
+        Err(e) => {
+            assert!(e.contains("image 0"), "{e}");
+            refused += 1;
+        }
+    };
+    let step = ((end - start) / 150).max(1);
+    for at in (start..end).step_by(step) {
+        for value in [b'A', b'/', b'z'] {
+            let mut copy = text.clone();
+            copy[at] = value;
+            check(&copy);
+        }
+        let mut cut = text.clone();
+        cut.drain(at..(at + 64).min(end));
+        check(&cut);
+    }
+    println!("{loaded} loaded, {refused} refused");
+    assert!(refused > 0, "some corruptions are refused");
+}

@@ -1,6 +1,7 @@
 //! The glTF/GLB loader on arbitrary bytes (no GPU): errors, never a panic, and a
-//! loaded model is finite with indices in range. Buffer URIs resolve inside an
-//! empty folder, so only `data:` URIs and the GLB chunk supply data.
+//! loaded model is finite with indices in range and whole texture layers. Buffer
+//! URIs resolve inside an empty folder, so only `data:` URIs and the GLB chunk supply
+//! data.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -26,6 +27,12 @@ fuzz_target!(|data: &[u8]| {
             .iter()
             .chain(&v.normal)
             .chain(&v.uv)
+            .chain(&v.color)
+            .chain(&v.material_uv)
             .all(|x| x.is_finite())));
+        if let Some(t) = &model.textures {
+            let texels = (t.width * t.height) as usize;
+            assert!(t.layers.iter().all(|l| l.len() == texels));
+        }
     }
 });
