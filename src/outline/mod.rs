@@ -7,7 +7,7 @@
 //! ([`SURFACE_FORMAT`], cleared to 0: the background). After that rendering,
 //! [`OutlinePass`] draws a fullscreen triangle that finds edges in the surface and
 //! multiplies the line's ink onto the color attachment. The rule (the shader is
-//! `shaders/outline.frag`; [`reference`] evaluates the same rule in f64):
+//! `shaders/outline.frag`; [`mod@reference`] evaluates the same rule in f64):
 //!
 //! - an edge lies on the side shared by two neighbouring pixels when exactly one
 //!   shows the background (a silhouette against the background), when their

@@ -1,5 +1,5 @@
 //! The outline rule of [`super`] in f64, on a surface the f64 mesh reference
-//! found ([`crate::reference::mesh::ReferenceMesh::surface`]).
+//! found ([`crate::reference::ReferenceMesh::surface`]).
 //!
 //! Each edge decision is made with a margin: where a normal's angle is within
 //! [`CREASE_MARGIN`] of the crease threshold, or an inverse-depth jump within
