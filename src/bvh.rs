@@ -262,6 +262,38 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// Calls `f(triangle)` for every triangle whose leaf box is not wholly outside
+    /// one of the half-spaces `n . p + d <= 0` in `planes` (a conservative cull: a
+    /// triangle outside may be visited, one inside always is).
+    pub fn visit_inside(&self, planes: &[(DVec3, f64)], mut f: impl FnMut(u32)) {
+        if self.triangles.is_empty() {
+            return;
+        }
+        let outside = |b: &Aabb| {
+            planes.iter().any(|&(n, d)| {
+                // The box corner farthest inside the half-space.
+                let p = DVec3::select(n.cmpge(DVec3::ZERO), b.lo, b.hi);
+                n.dot(p) + d > 0.0
+            })
+        };
+        let mut stack = vec![0u32];
+        while let Some(n) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            if outside(&node.bounds) {
+                continue;
+            }
+            if node.count > 0 {
+                for &i in &self.order[node.first as usize..(node.first + node.count) as usize] {
+                    f(i);
+                }
+            } else {
+                stack.extend([node.first, node.first + 1]);
+            }
+        }
+    }
+}
+
 /// Grows a box by a little more than the rounding of its corners, so that the slab
 /// test never rejects a ray that hits a triangle lying in one of its faces.
 fn pad(b: Aabb) -> Aabb {

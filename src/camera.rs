@@ -1,6 +1,6 @@
 //! Cameras in f64 (the CPU references use them as they are; the GPU gets f32 copies).
 
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat3, DMat4, DVec3, DVec4};
 
 /// A perspective camera and its viewport.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,11 +54,36 @@ impl Camera {
         self.proj * self.view
     }
 
-    /// Rays through its pixels (the view-projection inverted once for all of them).
+    /// Where the camera is in the world (its view is a rigid motion).
+    pub fn eye(&self) -> DVec3 {
+        -(DMat3::from_mat4(self.view).transpose() * self.view.w_axis.truncate())
+    }
+
+    /// The same camera moved to the origin: its view keeps only the rotation. A
+    /// world point `p` is seen by it at `p - self.eye()`, so meshes given relative
+    /// to the eye keep their precision however close the camera comes.
+    pub fn relative(&self) -> Camera {
+        Camera {
+            view: DMat4::from_mat3(DMat3::from_mat4(self.view)),
+            ..*self
+        }
+    }
+
+    /// The near and far clip distances of its perspective projection.
+    pub fn depth_range(&self) -> (f64, f64) {
+        // perspective_rh (depth 0..1): z_axis.z = f / (n - f), w_axis.z = n f / (n - f).
+        let (zz, wz) = (self.proj.z_axis.z, self.proj.w_axis.z);
+        (wz / zz, wz / (zz + 1.0))
+    }
+
+    /// Rays through its pixels (the eye-relative view-projection inverted once for
+    /// all of them, so that rays stay precise when the camera is near a surface far
+    /// from the origin).
     pub fn rays(&self) -> PixelRays<'_> {
         PixelRays {
             camera: self,
-            inverse: self.view_proj().inverse(),
+            inverse: self.relative().view_proj().inverse(),
+            eye: self.eye(),
         }
     }
 }
@@ -68,6 +93,7 @@ pub struct PixelRays<'a> {
     /// The camera.
     pub camera: &'a Camera,
     inverse: DMat4,
+    eye: DVec3,
 }
 
 impl PixelRays<'_> {
@@ -79,6 +105,6 @@ impl PixelRays<'_> {
         let near = self.inverse * DVec4::new(ndc_x, ndc_y, 0.0, 1.0);
         let far = self.inverse * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
         let (near, far) = (near.truncate() / near.w, far.truncate() / far.w);
-        (near, (far - near).normalize())
+        (self.eye + near, (far - near).normalize())
     }
 }

@@ -80,5 +80,6 @@ pub mod shaders;
 pub mod smoke;
 pub mod stroke;
 pub mod style;
+pub mod view_mesh;
 
 pub use error::{Error, Result};

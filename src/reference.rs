@@ -243,17 +243,29 @@ pub fn shade_point(
     camera: &Camera,
     point: &SurfacePoint,
 ) -> f64 {
-    shade_point_with(style, strokes, settings, camera, point, Footprint::Analytic)
+    shade_point_with(
+        style,
+        strokes,
+        settings,
+        camera,
+        point,
+        DVec2::ZERO,
+        Footprint::Analytic,
+    )
 }
 
 /// Shades one surface point with the level of detail from `footprint` (the
-/// fragment shader's `main`).
+/// fragment shader's `main`). The point's UV is `uv_origin + point.uv`, added in
+/// seed space as the shader adds its origin: each part scaled by the level's power
+/// of two and reduced mod 2 exactly, so a small `point.uv` next to a large origin
+/// keeps all its bits however fine the level.
 pub fn shade_point_with(
     style: &Style,
     strokes: &[StrokeTexture],
     settings: &HatchSettings,
     camera: &Camera,
     point: &SurfacePoint,
+    uv_origin: DVec2,
     footprint: Footprint,
 ) -> f64 {
     let t = tone(point.normal, point.color, settings);
@@ -278,8 +290,9 @@ pub fn shade_point_with(
         };
         let n = level.floor();
         let m = level - n;
-        let mut xs = point.uv * 2f64.powi(-(n as i32));
-        xs -= 2.0 * (xs * 0.5).floor();
+        let scale = 2f64.powi(-(n as i32));
+        let reduce = |x: DVec2| x - 2.0 * (x * 0.5).floor();
+        let xs = reduce(reduce(uv_origin * scale) + reduce(point.uv * scale));
         c = shade_layer(c, layer, stroke, style.density, xs, m, a, settings);
     }
     c

@@ -28,12 +28,14 @@ fn quick_bench_runs_and_its_outputs_parse() {
         "| B64 |",
         "| C64 |",
         "| B64/C64 |",
+        "| C64 camera-relative |",
+        "| C64 camera-relative/C64 |",
     ] {
         assert!(stdout.contains(row), "missing {row} in\n{stdout}");
     }
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(doc["table"].as_array().unwrap().len(), 7);
+    assert_eq!(doc["table"].as_array().unwrap().len(), 8);
     let sweep = doc["sweep"].as_array().unwrap();
     assert!(sweep.len() >= 10);
     // Coverage configurations equal brute force with the same seeds.

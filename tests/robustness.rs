@@ -251,7 +251,7 @@ fn non_finite_and_out_of_range_values_are_refused() {
             &["--scene", "plane", "--uv-scale", "0"],
             &["--uv-scale 0", "expected"],
         ),
-        (&["--zoom", "1000"], &["--zoom 1000", "-16 to 50"]),
+        (&["--zoom", "1000"], &["--zoom 1000", "-24 to 40"]),
         (
             &["--scene", "plane", "--zoom", "1000"],
             &["--zoom 1000", "-64 to 120"],

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use glam::DMat4;
-use rptam::hatch::{Draw, HatchSettings, Renderer};
-use rptam::mesh::GpuMesh;
+use rptam::hatch::{HatchSettings, Renderer};
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
+use rptam::view_mesh::WorldMesh;
 
 const W: u32 = 320;
 
@@ -56,9 +56,7 @@ fn render(
     scene: &Scene,
     light: [f64; 3],
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &scene.mesh, "scene").unwrap()) };
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     let settings = HatchSettings {
         light_dir: light,
@@ -67,15 +65,10 @@ fn render(
         ..HatchSettings::default()
     };
     let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: None,
-    };
     renderer
-        .render(ctx, &draw, &style, &camera, &settings)
+        .render_world(ctx, &world, None, &style, &camera, &settings)
         .unwrap()
+        .0
         .image
 }
 
@@ -355,6 +348,10 @@ fn bad_style_files_and_options_get_clear_errors() {
     for bad in [
         &["--frames", "3", "--out", "x.png"][..],
         &["--zoom", "a:b"],
+        &["--zoom", "41"],
+        &["--zoom", "inf"],
+        &["--zoom", "nan"],
+        &["--zoom", "1e400"],
         &["--seeds", "60"],
         &["--coverage-resolution", "100"],
     ] {

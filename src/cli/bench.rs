@@ -18,6 +18,7 @@ use rptam::plane::PlaneView;
 use rptam::reference;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
+use rptam::view_mesh::WorldMesh;
 use serde::{Deserialize, Serialize};
 
 use super::{plot, GpuArgs};
@@ -144,6 +145,34 @@ fn time_hatch(
     Ok((median(times), build, image))
 }
 
+/// [`time_hatch`] through the camera-relative path (`Renderer::render_world`),
+/// which builds and uploads the frame's view mesh each frame: the median GPU time
+/// of the hatching pass and the median CPU time of building the view mesh.
+#[allow(clippy::too_many_arguments)]
+fn time_hatch_world(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    world: &WorldMesh,
+    style: &Style,
+    camera: &Camera,
+    settings: &HatchSettings,
+    frames: u32,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<(f64, f64)> {
+    renderer.render_world(ctx, world, None, style, camera, settings)?;
+    let (mut gpu, mut cpu) = (Vec::new(), Vec::new());
+    for _ in 0..frames {
+        let started = std::time::Instant::now();
+        let view = world.view_mesh(camera, style, settings.level_limit);
+        cpu.push(started.elapsed().as_secs_f64() * 1e3);
+        drop(view);
+        let (f, _) = renderer.render_world(ctx, world, None, style, camera, settings)?;
+        gpu.push(f.timings.hatch_ms);
+    }
+    bar.inc(1);
+    Ok((median(gpu), median(cpu)))
+}
+
 fn time_baseline(
     ctx: &Context,
     renderer: &mut BaselineRenderer,
@@ -218,7 +247,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         ambient: 0.25,
         ..HatchSettings::default()
     };
-    let rows_total = 9 + if args.sweep { 16 } else { 0 };
+    let rows_total = 10 + if args.sweep { 16 } else { 0 };
     let bar = indicatif::ProgressBar::new(rows_total).with_style(
         indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}, eta {eta}")
             .expect("valid template"),
@@ -264,6 +293,23 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         }
     }
     bar.inc(2);
+    // The same C64 frame through the camera-relative path of every model.
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
+    let (relative_ms, view_mesh_ms) = time_hatch_world(
+        &ctx,
+        &mut renderer,
+        &world,
+        &style64,
+        &camera,
+        &settings,
+        frames,
+        &bar,
+    )?;
+    rows.push(("C64 camera-relative".to_string(), relative_ms));
+    builds.push((
+        "C64 camera-relative: view mesh (CPU)".to_string(),
+        view_mesh_ms,
+    ));
     let ms_of = |name: &str| {
         rows.iter()
             .find(|(n, _)| n == name)
@@ -283,6 +329,11 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         ("C64/TAM", ms_of("C64") / ms_of("TAM"), 1.81 / 0.28),
         ("C64/floor", ms_of("C64") / floor, f64::NAN),
         ("C64/C16", ms_of("C64") / ms_of("C16"), 1.81 / 1.66),
+        (
+            "C64 camera-relative/C64",
+            ms_of("C64 camera-relative") / ms_of("C64"),
+            f64::NAN,
+        ),
     ];
 
     // The sweep on the plane.

@@ -126,8 +126,9 @@ enum Command {
     /// Build the coverage textures (which seeds touch each texel of seed space) on
     /// the GPU and report list lengths, memory and build time; heat map and JSON.
     Coverage(coverage::CoverageArgs),
-    /// Open an interactive window: orbit and zoom the teapot or a glTF model (clean
-    /// to a zoom of about 2^14, where the models' f32 positions run out), switch
+    /// Open an interactive window: orbit and zoom the teapot or a glTF model (from
+    /// 2^-24 to 2^40 without losing precision: each frame's mesh is built
+    /// relative to the camera in f64), switch
     /// presets, layers, seeds, fading and brute force vs coverage with keys; the
     /// title shows each pass's GPU time.
     View(view::ViewArgs),

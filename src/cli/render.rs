@@ -10,12 +10,13 @@ use rptam::camera::Camera;
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
-use rptam::material::GpuBaseColor;
+use rptam::material::{GpuBaseColor, MaterialIo};
 use rptam::mesh::GpuMesh;
 use rptam::outline::{self, Outline};
 use rptam::plane::PlaneView;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style, StyleLook};
+use rptam::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
 
 use super::GpuArgs;
 
@@ -146,9 +147,8 @@ pub struct RenderArgs {
     crease_deg: Option<f64>,
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
-    /// K from -16 to 50 on models (beyond 2^50 the f64 camera position no longer
-    /// differs from the surface point), -64 to 120 on the plane (levels of detail,
-    /// f32 depth).
+    /// K from -24 to 40 on models (beyond 2^40 f64 no longer resolves 1/64 of a
+    /// pixel), -64 to 120 on the plane (levels of detail, f32 depth).
     #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Zoom,
     /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
@@ -159,6 +159,11 @@ pub struct RenderArgs {
     /// the camera stops short of the poles).
     #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
     pitch: f64,
+    /// Models: look at the zoom target from this many degrees away from the surface
+    /// normal there (0 to 89; 80 is a grazing view), instead of the framing view's
+    /// direction.
+    #[arg(long, value_parser = super::finite, value_name = "DEG")]
+    from_normal: Option<f64>,
     /// Frames of the zoom animation (PNG sequence and animated GIF), 1 to 10000, at
     /// most 2^30 pixels in all.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -179,6 +184,11 @@ pub struct RenderArgs {
     /// plus an exact origin (shows where f32 UVs run out of precision).
     #[arg(long)]
     absolute_uv: bool,
+    /// Models: draw the model's own f32 mesh with the world-space camera instead of
+    /// the camera-relative view mesh built per frame (the path before it; shows
+    /// where f32 positions and UVs run out, from about 2^14).
+    #[arg(long)]
+    world_space: bool,
     /// Also write the CPU f64 reference image here (the plane, the teapot or a
     /// model; its level of detail follows --lod on models, is analytic on the plane).
     #[arg(long, value_name = "FILE")]
@@ -214,13 +224,49 @@ impl Placed {
                 ..*view
             }
             .camera(args.width, args.height),
-            Placed::Model(scene) => scene.camera(
-                args.width,
-                args.height,
-                zoom,
-                args.yaw.to_radians(),
-                args.pitch.to_radians(),
-            ),
+            Placed::Model(scene) => {
+                let target = scene.zoom_target(
+                    f64::from(args.width) / f64::from(args.height),
+                    args.yaw.to_radians(),
+                    args.pitch.to_radians(),
+                );
+                match args.from_normal {
+                    Some(deg) => target.tilted(deg),
+                    None => target,
+                }
+                .camera(args.width, args.height, zoom)
+            }
+        }
+    }
+}
+
+/// What a frame draws: a fixed mesh as it is (the plane's quad, or a model with
+/// `--world-space`), or a model's world mesh through the camera-relative path.
+struct Drawn<'a> {
+    fixed: Option<Draw>,
+    world: Option<&'a WorldMesh>,
+    /// The model's base colour textures, if it has any.
+    material: Option<MaterialIo>,
+}
+
+impl Drawn<'_> {
+    /// Renders one frame; for a model also the counts of its view mesh.
+    fn render(
+        &self,
+        ctx: &Context,
+        renderer: &mut Renderer,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> rptam::Result<(rptam::hatch::Frame, Option<ViewCounts>)> {
+        match (&self.fixed, self.world) {
+            (Some(draw), _) => Ok((renderer.render(ctx, draw, style, camera, settings)?, None)),
+            (None, Some(world)) => {
+                let (frame, counts) =
+                    renderer.render_world(ctx, world, self.material, style, camera, settings)?;
+                Ok((frame, Some(counts)))
+            }
+            (None, None) => Err(rptam::Error::invalid("render", "nothing to draw")),
         }
     }
 }
@@ -329,6 +375,9 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     check_range("--yaw", args.yaw, -360.0, 360.0, " degrees")?;
     check_range("--pitch", args.pitch, -90.0, 90.0, " degrees")?;
     check_range("--tilt", args.tilt, -89.0, 89.0, " degrees")?;
+    if let Some(deg) = args.from_normal {
+        check_range("--from-normal", deg, 0.0, 89.0, " degrees")?;
+    }
     check_range("--roll", args.roll, -360.0, 360.0, " degrees")?;
     check_range("--uv-scale", args.uv_scale, 1e-6, 1e6, "")?;
     if args.distance <= 0.0 {
@@ -346,9 +395,9 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
         )
     } else {
         (
-            -16.0,
-            50.0,
-            "out past 2^-16 the model is below a pixel, in past 2^50 the f64 camera position no longer differs from the surface point",
+            rptam::scene::MIN_ZOOM,
+            rptam::scene::MAX_ZOOM,
+            "out past 2^-24 the model is far below a pixel, in past 2^40 f64 no longer resolves 1/64 of a pixel",
         )
     };
     for k in [args.zoom.from, args.zoom.to] {
@@ -423,7 +472,10 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         bail!("--reference and --diff compare a still: leave out --frames");
     }
     let ctx = gpu.context()?;
-    let (mesh, uv_origin) = match &placed {
+    // The plane draws its camera-relative quad; models go through the one
+    // camera-relative path of `rptam::view_mesh`, rebuilt for each frame (unless
+    // --world-space asks for the model's own mesh, to compare).
+    let (fixed_mesh, world) = match &placed {
         Placed::Plane(view) => {
             // The quad spans 64 camera distances around the looked-at point: zoomed
             // out, it is built for the farthest camera, or the view shows its edge.
@@ -431,13 +483,15 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 distance: view.distance * (-args.zoom.from.min(args.zoom.to).min(0.0)).exp2(),
                 ..*view
             };
-            let mesh = GpuMesh::new(&ctx, &farthest.mesh(), "plane")?;
-            (mesh, view.uv_origin())
+            (Some(GpuMesh::new(&ctx, &farthest.mesh(), "plane")?), None)
         }
-        Placed::Model(scene) => (GpuMesh::new(&ctx, &scene.mesh, "model")?, [0.0, 0.0]),
+        Placed::Model(scene) if args.world_space => {
+            (Some(GpuMesh::new(&ctx, &scene.mesh, "model")?), None)
+        }
+        Placed::Model(scene) => (None, Some(WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?)),
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, mesh) };
+    let fixed_mesh = fixed_mesh.map(|m| unsafe { rptam::gpu::Scoped::new(&ctx, m) });
     let textures = match &placed {
         Placed::Model(scene) => scene.textures.as_ref(),
         Placed::Plane(_) => None,
@@ -451,11 +505,19 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mut renderer =
         unsafe { rptam::gpu::Scoped::new(&ctx, Renderer::new(&ctx, args.width, args.height)?) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin,
-        material: material.as_ref().map(GpuBaseColor::io),
+    let material_io = material.as_ref().map(GpuBaseColor::io);
+    let drawn = Drawn {
+        fixed: fixed_mesh.as_ref().map(|m| Draw {
+            mesh: m.io(),
+            model: DMat4::IDENTITY,
+            uv_origin: match &placed {
+                Placed::Plane(view) => view.uv_origin(),
+                Placed::Model(_) => [0.0, 0.0],
+            },
+            material: material_io,
+        }),
+        world: world.as_ref(),
+        material: material_io,
     };
     if args.method != Method::Rptam {
         if args.outline || args.outline_width.is_some() || args.crease_deg.is_some() {
@@ -483,7 +545,17 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             )
         };
         let camera = placed.camera(args, args.zoom.from);
-        let frame = baselines.render(&ctx, kind, &draw, &style, &camera, &settings)?;
+        let frame = match (&drawn.fixed, drawn.world) {
+            (Some(draw), _) => baselines.render(&ctx, kind, draw, &style, &camera, &settings)?,
+            (None, Some(world)) => {
+                let view = world.view_mesh(&camera, &style, settings.level_limit);
+                // SAFETY: `render` waits for the frame that reads it.
+                let gpu = unsafe { rptam::gpu::Scoped::new(&ctx, view.upload(&ctx)?) };
+                let draw = ViewMesh::draw(&gpu, drawn.material);
+                baselines.render(&ctx, kind, &draw, &style, &view.camera, &settings)?
+            }
+            (None, None) => bail!("nothing to draw"),
+        };
         super::check_validation(&ctx)?;
         save(&frame.image, &args.out)?;
         println!(
@@ -494,11 +566,19 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.frames > 1 {
-        return render_animation(&ctx, &mut renderer, &draw, &placed, &style, &settings, args);
+        return render_animation(
+            &ctx,
+            &mut renderer,
+            &drawn,
+            &placed,
+            &style,
+            &settings,
+            args,
+        );
     }
     let camera = placed.camera(args, args.zoom.from);
-    let mut frame = renderer
-        .render(&ctx, &draw, &style, &camera, &settings)
+    let (mut frame, counts) = drawn
+        .render(&ctx, &mut renderer, &style, &camera, &settings)
         .context("rendering failed")?;
     let first = frame.timings;
     let mut hatch_ms = vec![frame.timings.hatch_ms];
@@ -508,9 +588,10 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         outline_ms.clear();
         let bar = indicatif::ProgressBar::new(u64::from(args.repeat - 1));
         for _ in 1..args.repeat {
-            frame = renderer
-                .render(&ctx, &draw, &style, &camera, &settings)
-                .context("rendering failed")?;
+            frame = drawn
+                .render(&ctx, &mut renderer, &style, &camera, &settings)
+                .context("rendering failed")?
+                .0;
             hatch_ms.push(frame.timings.hatch_ms);
             outline_ms.extend(frame.timings.outline_ms);
             bar.inc(1);
@@ -534,6 +615,9 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         report["primitives"] = scene.triangle_primitives.into();
         report["charted_primitives"] = scene.charted_primitives.into();
     }
+    if let Some(counts) = counts {
+        report["view_mesh"] = serde_json::to_value(counts)?;
+    }
     if with_reference {
         let started = std::time::Instant::now();
         let (mut reference, surface) = match &placed {
@@ -556,7 +640,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 (image, surface)
             }
             Placed::Model(scene) => {
-                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, draw.model)?
+                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY)?
                     .with_textures(scene.textures.clone());
                 report["triangles"] = mesh.triangle_count().into();
                 let image = mesh.render(&style, renderer.stroke_textures(), &settings, &camera);
@@ -649,7 +733,7 @@ fn render_smoke(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
 fn render_animation(
     ctx: &Context,
     renderer: &mut Renderer,
-    draw: &Draw,
+    drawn: &Drawn<'_>,
     placed: &Placed,
     style: &Style,
     settings: &HatchSettings,
@@ -692,8 +776,8 @@ fn render_animation(
                 let t = f64::from(i) / f64::from(args.frames - 1);
                 let zoom = args.zoom.from + (args.zoom.to - args.zoom.from) * t;
                 let camera = placed.camera(args, zoom);
-                let frame = renderer
-                    .render(ctx, draw, style, &camera, settings)
+                let (frame, _) = drawn
+                    .render(ctx, renderer, style, &camera, settings)
                     .context("rendering failed")?;
                 rptam::output::save_png(&frame.image, &tmp_dir.join(format!("{i:04}.png")))?;
                 let delay = image::Delay::from_numer_denom_ms(80, 1);

@@ -1,7 +1,8 @@
 //! `rptam view`: an interactive window (winit + a Vulkan swapchain).
 //!
-//! Drag to orbit, scroll to zoom (clean to about 2^14 on models, where their f32
-//! positions run out), keys switch the style:
+//! Drag to orbit, scroll to zoom (from 2^-24 to 2^40, the range where f64 resolves
+//! the pixels: each frame's mesh is built camera-relative, see `rptam::view_mesh`),
+//! keys switch the style:
 //! `1`/`2`/`3` presets, `L` layer count, `S` seeds per layer, `T`/`D` tone and
 //! level-of-detail fading, `M` what fading modulates, `B` brute force vs coverage,
 //! `O` outlines on or off, `Esc` quits. The title bar shows the GPU time of each pass.
@@ -14,13 +15,15 @@ use clap::Args;
 use glam::DMat4;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
-use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc, ShadingPath};
+use rptam::hatch::{HatchSettings, Hatcher, HatcherDesc, ShadingPath};
 use rptam::material::GpuBaseColor;
 use rptam::mesh::GpuMesh;
 use rptam::names::Named;
 use rptam::outline::Outline;
 use rptam::scene::{Scene, SceneSource};
+use rptam::scene::{MAX_ZOOM, MIN_ZOOM};
 use rptam::style::{Preset, Style, StyleLook};
+use rptam::view_mesh::{ViewMesh, WorldMesh};
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
@@ -76,6 +79,11 @@ pub struct ViewArgs {
 
 const SEED_CHOICES: [u64; 3] = [16, 64, 256];
 
+/// `zoom` moved by `octaves`, kept within the models' zoom range.
+fn zoom_by(zoom: f64, octaves: f64) -> f64 {
+    (zoom + octaves).clamp(MIN_ZOOM, MAX_ZOOM)
+}
+
 /// What the user has chosen.
 struct Controls {
     preset: Preset,
@@ -111,7 +119,10 @@ struct Viewer {
     /// The outline surface, made for the swapchain's extent by the first outlined
     /// frame (and again when the extent changes).
     surface: Option<Image>,
-    mesh: GpuMesh,
+    /// The model in f64, from which each frame's camera-relative mesh is built.
+    world: WorldMesh,
+    /// The last frame's view mesh, destroyed once the GPU has finished that frame.
+    mesh: Option<GpuMesh>,
     /// The model's base colour textures, if it has any.
     material: Option<GpuBaseColor>,
     scene: Scene,
@@ -154,7 +165,7 @@ impl Viewer {
         let swapchain = unsafe { Swapchain::new(&ctx, &window, "viewer") }?;
         let timer = GpuTimer::new(&ctx, 4, "viewer timer")?;
         let hatcher = None;
-        let mesh = GpuMesh::new(&ctx, &scene.mesh, "scene")?;
+        let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
         let outline =
             super::render::outline_option(None, args.outline, args.outline_width, args.crease_deg)?;
         let material = match &scene.textures {
@@ -185,7 +196,8 @@ impl Viewer {
             timer,
             hatcher,
             surface: None,
-            mesh,
+            world,
+            mesh: None,
             material,
             scene,
             controls,
@@ -224,15 +236,11 @@ impl Viewer {
             width: size.width,
             height: size.height,
         };
-        let draw = Draw {
-            mesh: self.mesh.io(),
-            model: DMat4::IDENTITY,
-            uv_origin: [0.0, 0.0],
-            material: self.material.as_ref().map(GpuBaseColor::io),
-        };
+        let material = self.material.as_ref().map(GpuBaseColor::io);
         let (ctx, hatcher_slot, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
         let surface_slot = &mut self.surface;
-        let (scene, controls) = (&self.scene, &self.controls);
+        let (scene, controls, world, mesh_slot) =
+            (&self.scene, &self.controls, &self.world, &mut self.mesh);
         let shown = self
             .swapchain
             .present_frame(ctx, window_size, |cmd, frame| {
@@ -265,6 +273,16 @@ impl Viewer {
                 let Some(hatcher) = hatcher_slot.as_mut() else {
                     return Err(rptam::Error::invalid("viewer", "no hatcher"));
                 };
+                // The one path of every mesh: camera-relative, rebuilt per frame.
+                let view = world.view_mesh(&camera, &style, controls.settings.level_limit);
+                if let Some(old) = mesh_slot.take() {
+                    // SAFETY: `present_frame` waited for the previous frame, the
+                    // last to draw it.
+                    unsafe { old.destroy(ctx) };
+                }
+                let mesh = mesh_slot.insert(view.upload(ctx)?);
+                let draw = ViewMesh::draw(mesh, material);
+                let camera = view.camera;
                 // SAFETY: `present_frame` waited for the previous frame (slot 0).
                 let prepared =
                     unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &controls.settings)? };
@@ -419,8 +437,8 @@ impl Viewer {
                 }
                 _ => {}
             },
-            Key::Named(NamedKey::ArrowUp) => c.zoom += 0.25,
-            Key::Named(NamedKey::ArrowDown) => c.zoom -= 0.25,
+            Key::Named(NamedKey::ArrowUp) => c.zoom = zoom_by(c.zoom, 0.25),
+            Key::Named(NamedKey::ArrowDown) => c.zoom = zoom_by(c.zoom, -0.25),
             _ => {}
         }
         Ok(())
@@ -452,8 +470,10 @@ impl Viewer {
     /// the teardown included.
     fn destroy(mut self) -> anyhow::Result<()> {
         self.swapchain.destroy(&self.ctx);
-        // SAFETY: every submission that used it was waited for.
-        unsafe { self.mesh.destroy(&self.ctx) };
+        if let Some(mesh) = self.mesh.take() {
+            // SAFETY: every submission that used it was waited for.
+            unsafe { mesh.destroy(&self.ctx) };
+        }
         if let Some(material) = self.material.take() {
             // SAFETY: every submission that used it was waited for.
             unsafe { material.destroy(&self.ctx) };
@@ -557,7 +577,7 @@ impl ApplicationHandler for App<'_> {
                     MouseScrollDelta::LineDelta(_, y) => f64::from(y),
                     MouseScrollDelta::PixelDelta(p) => p.y / 40.0,
                 };
-                viewer.controls.zoom += 0.25 * steps;
+                viewer.controls.zoom = zoom_by(viewer.controls.zoom, 0.25 * steps);
                 Ok(())
             }
             _ => Ok(()),

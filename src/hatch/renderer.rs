@@ -15,6 +15,7 @@ use crate::mesh::MeshIo;
 use crate::outline::{Outline, OutlineIo, OutlinePass};
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
+use crate::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
 
 /// GPU times of one frame, from timestamps (milliseconds).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
@@ -540,6 +541,37 @@ impl Renderer {
             },
             coverage_rebuilt: rebuild,
         })
+    }
+
+    /// Renders `world` through the camera-relative path of
+    /// [`crate::view_mesh`]: builds the frame's view mesh, uploads it, draws it with
+    /// the eye-relative camera (and the model's `material`, if any) and frees it.
+    /// Also returns the view mesh's counts.
+    pub fn render_world(
+        &mut self,
+        ctx: &Context,
+        world: &WorldMesh,
+        material: Option<MaterialIo>,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<(Frame, ViewCounts)> {
+        let view = world.view_mesh(camera, style, settings.level_limit);
+        // SAFETY: `render` waits for the frame that reads it.
+        let gpu = unsafe { crate::gpu::Scoped::new(ctx, view.upload(ctx)?) };
+        let frame = self.render(
+            ctx,
+            &ViewMesh::draw(&gpu, material),
+            style,
+            &view.camera,
+            settings,
+        )?;
+        let counts = ViewCounts {
+            triangles: view.mesh.indices.len() / 3,
+            visible: view.visible,
+            clipped: view.clipped,
+        };
+        Ok((frame, counts))
     }
 
     /// Destroys everything (its frames are always waited for).

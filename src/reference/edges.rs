@@ -116,28 +116,37 @@ impl Topology {
         Self { chart, edges }
     }
 
-    /// Calls `mark(x, y)` for every pixel whose centre a seam or a contour of the
-    /// view passes within `margin` pixels of (at most half a pixel), where
-    /// `visible(screen, point)` says the edge is in sight there (`screen` in pixels,
-    /// x right and y down, pixel (x, y) covering `[x, x + 1) x [y, y + 1)`; `point`
-    /// the edge's world point nearest the centre).
+    /// Calls `mark(x, y)` for every pixel whose centre a seam passes within
+    /// `seam_margin` pixels of, or a contour of the view within `contour_margin`
+    /// (both at most one pixel), where `visible(screen, point)` says the edge is in
+    /// sight there (`screen` in pixels, x right and y down, pixel (x, y) covering
+    /// `[x, x + 1) x [y, y + 1)`; `point` the edge's world point nearest the centre).
     pub fn mark(
         &self,
         camera: &Camera,
-        margin: f64,
+        seam_margin: f64,
+        contour_margin: f64,
         visible: impl Fn(DVec2, DVec3) -> bool,
         mut mark: impl FnMut(u32, u32),
     ) {
         let eye = camera.view.inverse().transform_point3(DVec3::ZERO);
         let view_proj = camera.view_proj();
         let size = DVec2::new(f64::from(camera.width), f64::from(camera.height));
+        let (w, h) = (i64::from(camera.width), i64::from(camera.height));
         for edge in &self.edges {
-            if let EdgeKind::Smooth(c, d) = edge.kind {
-                let n = (edge.a - eye).cross(edge.b - eye);
-                if n.dot(c - eye) * n.dot(d - eye) <= 0.0 {
-                    continue; // the surface does not fold over this edge in this view
+            let margin = match edge.kind {
+                EdgeKind::Smooth(c, d) => {
+                    let n = (edge.a - eye).cross(edge.b - eye);
+                    if n.dot(c - eye) * n.dot(d - eye) <= 0.0 {
+                        continue; // the surface does not fold over this edge in this view
+                    }
+                    contour_margin
                 }
-            }
+                EdgeKind::Seam => seam_margin,
+            };
+            // A centre within `margin` (at most 1) of the segment lies in a square
+            // it crosses or in one of their neighbours.
+            let reach = if margin < 0.5 { 0 } else { 1 };
             // Clip to the near plane (clip z >= 0); beyond it, w > 0.
             let (mut a, mut b) = (edge.a, edge.b);
             let (mut ca, mut cb) = (view_proj * a.extend(1.0), view_proj * b.extend(1.0));
@@ -156,20 +165,26 @@ impl Topology {
             let screen = |c: glam::DVec4| (c.truncate().truncate() / c.w + 1.0) * 0.5 * size;
             let (sa, sb) = (screen(ca), screen(cb));
             let d = sb - sa;
-            // A centre within `margin` (< 1/2) of the segment lies in a square it
-            // crosses.
-            crossed_pixels(sa, sb, camera.width, camera.height, |x, y| {
-                let centre = DVec2::new(f64::from(x), f64::from(y)) + 0.5;
-                let s = ((centre - sa).dot(d) / d.length_squared()).clamp(0.0, 1.0);
-                let seen = sa + d * s;
-                let gap = seen.distance(centre);
-                if gap.is_nan() || gap > margin {
-                    return;
-                }
-                // Perspective-correct: the 3D point seen at screen fraction s.
-                let l = s / cb.w / ((1.0 - s) / ca.w + s / cb.w);
-                if visible(seen, a + (b - a) * l) {
-                    mark(x, y);
+            crossed_pixels(sa, sb, camera.width, camera.height, |cx, cy| {
+                for (dx, dy) in
+                    (-reach..=reach).flat_map(|dx| (-reach..=reach).map(move |dy| (dx, dy)))
+                {
+                    let (x, y) = (i64::from(cx) + dx, i64::from(cy) + dy);
+                    if !(0..w).contains(&x) || !(0..h).contains(&y) {
+                        continue;
+                    }
+                    let centre = DVec2::new(x as f64, y as f64) + 0.5;
+                    let s = ((centre - sa).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+                    let seen = sa + d * s;
+                    let gap = seen.distance(centre);
+                    if gap.is_nan() || gap > margin {
+                        continue;
+                    }
+                    // Perspective-correct: the 3D point seen at screen fraction s.
+                    let l = s / cb.w / ((1.0 - s) / ca.w + s / cb.w);
+                    if visible(seen, a + (b - a) * l) {
+                        mark(x as u32, y as u32);
+                    }
                 }
             });
         }

@@ -28,9 +28,9 @@
 //!   meets nothing (a silhouette against the background) or a triangle of another
 //!   chart than the centre's (a seam between charts, such as the teapot's patch
 //!   borders, an occlusion by another part, or where two parts intersect), or
-//! - a seam, an open boundary or a contour edge of the view (where the surface folds
-//!   over, so occludes itself) passes within `EDGE_MARGIN` of its centre where that
-//!   edge is in sight (seams inside one chart, such as where a torus's UVs wrap, and
+//! - a seam or an open boundary passes within `EDGE_MARGIN` of its centre, or a
+//!   contour edge of the view (where the surface folds over, so occludes itself)
+//!   within [`CONTOUR_MARGIN`], where that edge is in sight (seams inside one chart, such as where a torus's UVs wrap, and
 //!   occlusions within a chart); see [`super::edges`].
 
 use glam::{DMat3, DMat4, DVec2, DVec3};
@@ -46,11 +46,16 @@ use crate::mesh::Mesh;
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
 
-/// How close to a silhouette or a seam (in pixels, from the pixel's centre) the
-/// comparison leaves a pixel out: far more than the rasterizer's sub-pixel
-/// precision (1/256 px on lavapipe), and a quarter of the one-pixel band the
-/// comparison may leave out.
+/// How close to a seam, a boundary or an edge between charts (in pixels, from the
+/// pixel's centre) the comparison leaves a pixel out: far more than the
+/// rasterizer's sub-pixel precision (1/256 px on lavapipe), and a quarter of the
+/// one-pixel band the comparison may leave out.
 pub const EDGE_MARGIN: f64 = 0.25;
+/// How close to a contour (where the surface folds away from the eye, the outline
+/// included) the comparison leaves a pixel out: half a pixel. Next to a contour the
+/// surface is seen edge-on, so the point a pixel shows, and a 2x2 quad's UV
+/// derivatives, change fast across the pixel and f32 rounding moves them far.
+pub const CONTOUR_MARGIN: f64 = 0.5;
 
 /// A triangle mesh prepared for the f64 reference: its world-space triangles in a
 /// bounding volume hierarchy and, per vertex, the vertex shader's outputs in f64.
@@ -170,37 +175,46 @@ impl ReferenceMesh {
         textures.sample([m.x, m.y, if m.z < 0.0 { -1.0 } else { (m.z + 0.5).floor() }])
     }
 
-    fn uv(&self, tri: u32, at: &PlaneHit) -> DVec2 {
-        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertices[i as usize].uv);
-        a * (1.0 - at.u - at.v) + b * at.u + c * at.v
-    }
-
-    /// The UV of triangle `tri`'s plane (extended beyond the triangle) on the ray
-    /// through pixel position (x, y).
-    fn uv_on_plane(&self, tri: u32, rays: &PixelRays<'_>, x: f64, y: f64) -> Option<DVec2> {
+    /// Where the ray through pixel position (x, y) meets triangle `tri`'s plane
+    /// (extended beyond the triangle), with `rays` of the eye-relative camera and
+    /// the triangle's corners each moved by `-eye` (as the view mesh moves them, so
+    /// that both see the same triangle): differences of nearby points then keep
+    /// their precision however close the camera is.
+    fn on_plane(
+        &self,
+        tri: u32,
+        eye: DVec3,
+        rays: &PixelRays<'_>,
+        x: f64,
+        y: f64,
+    ) -> Option<PlaneHit> {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertices[i as usize].world - eye);
         let (origin, dir) = rays.through(x, y);
-        let at = self.bvh.triangles()[tri as usize].line_hit(origin, dir)?;
-        Some(self.uv(tri, &at))
+        Triangle::new(a, b, c).line_hit(origin, dir)
     }
 
     /// The fine UV derivatives the GPU takes at pixel (x, y) while drawing `tri`:
-    /// differences across the pixel's 2x2 quad, along its row and its column.
-    fn derivatives(&self, tri: u32, rays: &PixelRays<'_>, x: u32, y: u32) -> Footprint {
+    /// differences across the pixel's 2x2 quad, along its row and its column
+    /// (`rays` and `eye` as for [`Self::on_plane`]).
+    fn derivatives(&self, tri: u32, eye: DVec3, rays: &PixelRays<'_>, x: u32, y: u32) -> Footprint {
         let (fx, fy) = (f64::from(x), f64::from(y));
         let (x0, y0) = (f64::from(x & !1), f64::from(y & !1));
-        let diff = |a: Option<DVec2>, b: Option<DVec2>| match (a, b) {
-            (Some(a), Some(b)) => b - a,
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertices[i as usize].uv);
+        // The UV difference from the barycentrics' differences, so that the large
+        // UVs themselves cancel exactly.
+        let diff = |p: Option<PlaneHit>, q: Option<PlaneHit>| match (p, q) {
+            (Some(p), Some(q)) => (b - a) * (q.u - p.u) + (c - a) * (q.v - p.v),
             // The plane runs along the ray: no finite derivative.
             _ => DVec2::ZERO,
         };
         Footprint::Derivatives {
             duv_dx: diff(
-                self.uv_on_plane(tri, rays, x0, fy),
-                self.uv_on_plane(tri, rays, x0 + 1.0, fy),
+                self.on_plane(tri, eye, rays, x0, fy),
+                self.on_plane(tri, eye, rays, x0 + 1.0, fy),
             ),
             duv_dy: diff(
-                self.uv_on_plane(tri, rays, fx, y0),
-                self.uv_on_plane(tri, rays, fx, y0 + 1.0),
+                self.on_plane(tri, eye, rays, fx, y0),
+                self.on_plane(tri, eye, rays, fx, y0 + 1.0),
             ),
         }
     }
@@ -255,6 +269,8 @@ impl ReferenceMesh {
         let (width, height) = (camera.width, camera.height);
         let rays = camera.rays();
         let view_proj = camera.view_proj();
+        let (eye, relative) = (camera.eye(), camera.relative());
+        let relative_rays = relative.rays();
         let in_range = |p: DVec3| {
             let clip = view_proj * p.extend(1.0);
             clip.z <= clip.w
@@ -273,6 +289,7 @@ impl ReferenceMesh {
         self.topology.mark(
             camera,
             EDGE_MARGIN,
+            CONTOUR_MARGIN,
             |screen, point| {
                 let (origin, dir) = rays.through(screen.x - 0.5, screen.y - 0.5);
                 let t = (point - origin).dot(dir);
@@ -302,12 +319,29 @@ impl ReferenceMesh {
                 value.push(match centre {
                     None => 1.0,
                     Some(h) => {
-                        let point = self.point(h.triangle, &h.at);
+                        // The BVH's hit found the triangle; the point is found again
+                        // relative to the eye (as the GPU draws it), which keeps the
+                        // level of detail precise near the surface.
+                        let at = self
+                            .on_plane(h.triangle, eye, &relative_rays, fx, fy)
+                            .unwrap_or(h.at);
+                        let (origin, dir) = relative_rays.through(fx, fy);
+                        // UV relative to the triangle's first corner (exact in f64),
+                        // so that it keeps its bits at the finest levels.
+                        let [a, b, c] = self.triangles[h.triangle as usize]
+                            .map(|i| self.vertices[i as usize].uv);
+                        let point = SurfacePoint {
+                            world: origin + dir * at.t,
+                            uv: (b - a) * at.u + (c - a) * at.v,
+                            ..self.point(h.triangle, &at)
+                        };
                         let footprint = match settings.lod {
                             LodMode::Analytic => Footprint::Analytic,
-                            LodMode::Derivatives => self.derivatives(h.triangle, &rays, x, y),
+                            LodMode::Derivatives => {
+                                self.derivatives(h.triangle, eye, &relative_rays, x, y)
+                            }
                         };
-                        shade_point_with(style, strokes, settings, camera, &point, footprint)
+                        shade_point_with(style, strokes, settings, &relative, &point, a, footprint)
                     }
                 });
             }

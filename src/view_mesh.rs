@@ -1,0 +1,537 @@
+//! The one draw path of every mesh: a camera-relative mesh built in f64 for each
+//! frame, so that zooming towards a surface never runs out of f32 precision.
+//!
+//! A mesh is kept in f64 world space ([`WorldMesh`], with a [`Bvh`] over its
+//! triangles). For each camera, [`WorldMesh::view_mesh`]
+//!
+//! 1. culls the triangles outside a guard band around the view frustum (twice its
+//!    width and height, between its near and far planes) with the BVH;
+//! 2. clips the rest to that band in f64 and cuts pieces whose depth spans more
+//!    than a factor [`DEPTH_SPLIT`] at depths `near * DEPTH_SPLIT^j`, so that no
+//!    emitted vertex lies far off screen and no piece is interpolated across a
+//!    huge range of pixel sizes (the rasterizer interpolates in f32: across a
+//!    triangle whose corners are 2^40 pixels away the attributes would be noise);
+//! 3. writes positions relative to the eye, for [`Camera::relative`] (the camera
+//!    held in f64, moved to the origin), so f32 positions are precise near the eye;
+//! 4. writes UVs relative to a per-piece origin `o` that is a whole number of
+//!    periods `2^(L+1)` of the seed-space tiling at the coarsest level `L` the
+//!    piece can be shaded at (the shader reduces `uv 2^-n` mod 2 at level `n <= L`,
+//!    where `o 2^-n` is even): adding `o` back in seed space is exact and changes
+//!    nothing, so the shader's add-back is the identity and the f32 UVs only carry
+//!    the small remainder. `L` is estimated in f64 at the piece's corners, from the
+//!    tangent frame (analytic LOD) and from the piece's own UV map (derivative LOD),
+//!    with a margin of [`LEVEL_MARGIN`] octaves.
+//!
+//! Clipping and cutting compute a shared edge's new corners from its two ends in
+//! a fixed order, so neighbouring triangles stay watertight. Triangles that need
+//! neither clipping nor a UV origin keep their shared vertices, so at the framing
+//! view the mesh drawn is the model's own (moved to the eye).
+
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+
+use crate::bvh::{Bvh, Triangle};
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::gpu::Context;
+use crate::hatch::Draw;
+use crate::material::MaterialIo;
+use crate::mesh::{GpuMesh, Mesh, Vertex};
+use crate::reference::{level_analytic, level_from_derivatives, SurfacePoint};
+use crate::style::Style;
+
+/// Half width and height of the clipping band around the frustum, in units of the
+/// frustum's own: geometry beyond it is never seen.
+const GUARD_BAND: f64 = 2.0;
+/// Pieces whose depth spans more than this factor are cut at depths
+/// `near * DEPTH_SPLIT^j`.
+pub const DEPTH_SPLIT: f64 = 4.0;
+/// Octaves added to the coarsest level estimated at a piece's corners (the level
+/// inside a piece may exceed that at its corners a little, and the GPU's f32
+/// derivatives jitter).
+pub const LEVEL_MARGIN: f64 = 2.0;
+
+/// A triangle mesh in f64 world space: the vertex shader's outputs per vertex and
+/// a BVH over the triangles.
+#[derive(Clone, Debug)]
+pub struct WorldMesh {
+    /// Per vertex: world position, normal (cofactor-transformed), UV and tangents.
+    pub points: Vec<SurfacePoint>,
+    /// Vertex indices per triangle.
+    pub triangles: Vec<[u32; 3]>,
+    /// The model's vertices as given (their colour and base colour texture
+    /// coordinates go to the view mesh as they are, interpolated where clipped).
+    vertices: Vec<Vertex>,
+    /// Over the world-space triangles (indexed as `triangles`).
+    pub bvh: Bvh,
+}
+
+/// What [`WorldMesh::view_mesh`] built for one camera.
+#[derive(Clone, Debug)]
+pub struct ViewMesh {
+    /// Positions relative to the eye (world axes), UVs relative to per-piece
+    /// origins; drawn with the identity model matrix and a zero UV origin.
+    pub mesh: Mesh,
+    /// The camera to draw it with: [`Camera::relative`].
+    pub camera: Camera,
+    /// Triangles of the model that reached the view (after culling).
+    pub visible: usize,
+    /// Of those, how many were clipped or cut.
+    pub clipped: usize,
+}
+
+/// The sizes of a view mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ViewCounts {
+    /// Triangles drawn.
+    pub triangles: usize,
+    /// Triangles of the model that reached the view (after culling).
+    pub visible: usize,
+    /// Of those, how many were clipped or cut.
+    pub clipped: usize,
+}
+
+impl ViewMesh {
+    /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
+    /// which the near plane clips: a draw needs buffers.
+    pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
+        if self.mesh.indices.is_empty() {
+            let empty = Mesh {
+                vertices: vec![Vertex::default(); 3],
+                indices: vec![0, 1, 2],
+            };
+            return GpuMesh::new(ctx, &empty, "view mesh (nothing in view)");
+        }
+        GpuMesh::new(ctx, &self.mesh, "view mesh")
+    }
+
+    /// The draw of `gpu` (this mesh uploaded) with the model's `material`:
+    /// identity model, zero UV origin.
+    pub fn draw(gpu: &GpuMesh, material: Option<MaterialIo>) -> Draw {
+        Draw {
+            mesh: gpu.io(),
+            model: DMat4::IDENTITY,
+            uv_origin: [0.0, 0.0],
+            material,
+        }
+    }
+}
+
+impl WorldMesh {
+    /// Prepares `mesh` drawn with the `model` matrix. Fails if the index count is
+    /// not a multiple of three or an index is out of range.
+    pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
+        if mesh.indices.len() % 3 != 0 {
+            return Err(Error::invalid(
+                "mesh",
+                format!("{} indices: not a multiple of 3", mesh.indices.len()),
+            ));
+        }
+        if let Some(i) = mesh
+            .indices
+            .iter()
+            .find(|&&i| i as usize >= mesh.vertices.len())
+        {
+            return Err(Error::invalid(
+                "mesh",
+                format!("index {i} is past the vertex count {}", mesh.vertices.len()),
+            ));
+        }
+        // The vertex shader: world = model * p, normal = cofactor(linear) * n,
+        // tangents = linear * t.
+        let linear = DMat3::from_mat4(model);
+        let cofactor = DMat3::from_cols(
+            linear.y_axis.cross(linear.z_axis),
+            linear.z_axis.cross(linear.x_axis),
+            linear.x_axis.cross(linear.y_axis),
+        );
+        let d3 = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
+        let points: Vec<SurfacePoint> = mesh
+            .vertices
+            .iter()
+            .map(|v| SurfacePoint {
+                world: (model * d3(v.position).extend(1.0)).truncate(),
+                normal: cofactor * d3(v.normal),
+                uv: DVec2::new(f64::from(v.uv[0]), f64::from(v.uv[1])),
+                tangent_u: linear * d3(v.tangent_u),
+                tangent_v: linear * d3(v.tangent_v),
+                color: d3([v.color[0], v.color[1], v.color[2]]),
+            })
+            .collect();
+        let triangles: Vec<[u32; 3]> = mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        let bvh = Bvh::new(
+            triangles
+                .iter()
+                .map(|t| {
+                    Triangle::new(
+                        points[t[0] as usize].world,
+                        points[t[1] as usize].world,
+                        points[t[2] as usize].world,
+                    )
+                })
+                .collect(),
+        );
+        Ok(Self {
+            points,
+            triangles,
+            vertices: mesh.vertices.clone(),
+            bvh,
+        })
+    }
+
+    /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.
+    pub fn point(&self, tri: u32, w: DVec3) -> SurfacePoint {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.points[i as usize]);
+        SurfacePoint {
+            world: a.world * w.x + b.world * w.y + c.world * w.z,
+            normal: a.normal * w.x + b.normal * w.y + c.normal * w.z,
+            uv: a.uv * w.x + b.uv * w.y + c.uv * w.z,
+            tangent_u: a.tangent_u * w.x + b.tangent_u * w.y + c.tangent_u * w.z,
+            tangent_v: a.tangent_v * w.x + b.tangent_v * w.y + c.tangent_v * w.z,
+            color: a.color * w.x + b.color * w.y + c.color * w.z,
+        }
+    }
+
+    /// The colour and base colour texture coordinates of triangle `tri` at
+    /// barycentrics `w`, as the rasterizer interpolates them.
+    fn material_at(&self, tri: u32, w: DVec3) -> ([f32; 4], [f32; 3]) {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.vertices[i as usize]);
+        let mix = |x: f32, y: f32, z: f32| {
+            (f64::from(x) * w.x + f64::from(y) * w.y + f64::from(z) * w.z) as f32
+        };
+        (
+            std::array::from_fn(|k| mix(a.color[k], b.color[k], c.color[k])),
+            std::array::from_fn(|k| mix(a.material_uv[k], b.material_uv[k], c.material_uv[k])),
+        )
+    }
+
+    /// The camera-relative mesh to draw with `camera` and `style` (whose layers'
+    /// detail directions and density set the levels of detail), levels clamped to
+    /// +-`level_limit` as the shader clamps them.
+    pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
+        let frame = ViewFrame::new(camera, style, level_limit);
+        let mut out = Emitter {
+            mesh: Mesh::default(),
+            shared: vec![u32::MAX; self.points.len()],
+        };
+        let (mut visible, mut clipped) = (0, 0);
+        let world_planes = frame.world_planes();
+        self.bvh.visit_inside(&world_planes, |t| {
+            let tri = self.triangles[t as usize];
+            let corners = tri.map(|i| self.points[i as usize].world - frame.eye);
+            let dist = |c: DVec3| frame.planes.map(|(n, d)| n.dot(c) + d);
+            let s = corners.map(dist);
+            if (0..6).any(|k| s.iter().all(|s| s[k] > 0.0)) {
+                return; // wholly outside one plane
+            }
+            visible += 1;
+            let inside = s.iter().all(|s| s.iter().all(|&x| x <= 0.0));
+            let depth = corners.map(|c| frame.depth(c));
+            let (lo, hi) = (
+                depth[0].min(depth[1]).min(depth[2]),
+                depth[0].max(depth[1]).max(depth[2]),
+            );
+            let polygon: Vec<Corner> = (0..3)
+                .map(|k| Corner {
+                    rel: corners[k],
+                    bary: DVec3::AXES[k],
+                })
+                .collect();
+            if inside && hi <= lo * DEPTH_SPLIT {
+                let piece = frame.piece(self, t, &polygon);
+                if piece.origin == DVec2::ZERO {
+                    out.shared_triangle(&tri, &corners, self);
+                } else {
+                    out.piece(&piece);
+                }
+                return;
+            }
+            clipped += 1;
+            let mut polygon = polygon;
+            for &(n, d) in &frame.planes {
+                polygon = clip(&polygon, |c| n.dot(c.rel) + d);
+                if polygon.len() < 3 {
+                    return;
+                }
+            }
+            for part in frame.cut_by_depth(polygon) {
+                let piece = frame.piece(self, t, &part);
+                out.piece(&piece);
+            }
+        });
+        ViewMesh {
+            mesh: out.mesh,
+            camera: frame.camera,
+            visible,
+            clipped,
+        }
+    }
+}
+
+/// A corner of a clipped piece: its eye-relative position and its barycentrics
+/// in the model's triangle.
+#[derive(Clone, Copy, Debug)]
+struct Corner {
+    rel: DVec3,
+    bary: DVec3,
+}
+
+/// A piece ready to emit: its corners' vertices (UVs already relative).
+struct Piece {
+    vertices: Vec<Vertex>,
+    origin: DVec2,
+}
+
+/// The camera of one frame, relative to its eye, and the planes of its band.
+struct ViewFrame<'a> {
+    eye: DVec3,
+    camera: Camera,
+    /// Towards the scene (unit).
+    forward: DVec3,
+    near: f64,
+    /// The band's half-spaces `n . rel + d <= 0` (eye-relative world space).
+    planes: [(DVec3, f64); 6],
+    style: &'a Style,
+    level_limit: f64,
+}
+
+impl<'a> ViewFrame<'a> {
+    fn new(camera: &Camera, style: &'a Style, level_limit: f64) -> Self {
+        let eye = camera.eye();
+        let relative = camera.relative();
+        let (near, far) = camera.depth_range();
+        // Rows of the rotation are the view axes in world space.
+        let to_world = DMat3::from_mat4(relative.view).transpose();
+        let (tx, ty) = (
+            GUARD_BAND / camera.proj.x_axis.x.abs(),
+            GUARD_BAND / camera.proj.y_axis.y.abs(),
+        );
+        // In view space (z towards the viewer): z <= -near, -z <= far,
+        // |x| <= tx (-z), |y| <= ty (-z).
+        let view_planes = [
+            (DVec3::Z, near),
+            (-DVec3::Z, -far),
+            (DVec3::new(1.0, 0.0, tx), 0.0),
+            (DVec3::new(-1.0, 0.0, tx), 0.0),
+            (DVec3::new(0.0, 1.0, ty), 0.0),
+            (DVec3::new(0.0, -1.0, ty), 0.0),
+        ];
+        Self {
+            eye,
+            camera: relative,
+            forward: -(to_world * DVec3::Z),
+            near,
+            planes: view_planes.map(|(n, d)| (to_world * n, d)),
+            style,
+            level_limit,
+        }
+    }
+
+    /// The band's planes in world space, for the BVH cull (loosened by more than
+    /// the rounding of the move to the eye).
+    fn world_planes(&self) -> [(DVec3, f64); 6] {
+        let slack = self.eye.abs().max_element() * 1e-12;
+        self.planes
+            .map(|(n, d)| (n, d - n.dot(self.eye) - slack * n.length()))
+    }
+
+    fn depth(&self, rel: DVec3) -> f64 {
+        self.forward.dot(rel)
+    }
+
+    /// `polygon` cut at the depths `near * DEPTH_SPLIT^j` inside its depth range,
+    /// if that range spans more than `DEPTH_SPLIT`.
+    fn cut_by_depth(&self, polygon: Vec<Corner>) -> Vec<Vec<Corner>> {
+        let depths = polygon.iter().map(|c| self.depth(c.rel));
+        let (lo, hi) = depths.fold((f64::INFINITY, 0.0f64), |(lo, hi), d| {
+            (lo.min(d), hi.max(d))
+        });
+        if hi.is_nan() || hi <= lo * DEPTH_SPLIT || lo <= 0.0 {
+            return vec![polygon];
+        }
+        let step = DEPTH_SPLIT.ln();
+        let first = ((lo / self.near).ln() / step).ceil() as i32;
+        let last = ((hi / self.near).ln() / step).floor() as i32;
+        let mut parts = Vec::new();
+        let mut rest = polygon;
+        for j in first..=last {
+            let cut = self.near * DEPTH_SPLIT.powi(j);
+            let forward = self.forward;
+            let front = clip(&rest, |c| forward.dot(c.rel) - cut);
+            let back = clip(&rest, |c| cut - forward.dot(c.rel));
+            if front.len() >= 3 {
+                parts.push(front);
+            }
+            rest = back;
+            if rest.len() < 3 {
+                return parts;
+            }
+        }
+        parts.push(rest);
+        parts
+    }
+
+    /// The vertices of a piece of triangle `tri` with its UV origin.
+    fn piece(&self, mesh: &WorldMesh, tri: u32, corners: &[Corner]) -> Piece {
+        let points: Vec<SurfacePoint> = corners
+            .iter()
+            .map(|c| SurfacePoint {
+                world: c.rel,
+                ..mesh.point(tri, c.bary)
+            })
+            .collect();
+        let level = self.coarsest_level(mesh, tri, &points);
+        let period = (level.floor() + LEVEL_MARGIN + 1.0).exp2();
+        let mut origin = DVec2::ZERO;
+        for k in 0..2 {
+            let (lo, hi) = points
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p.uv[k]), hi.max(p.uv[k]))
+                });
+            // Small UVs are precise as they are; keep the origin zero there, so that
+            // the triangle can share its vertices.
+            if lo.abs().max(hi.abs()) > 4.0 * period {
+                origin[k] = (lo / period).floor() * period;
+            }
+        }
+        let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+        // Relative to the first corner's UV, which cancels exactly against the
+        // origin: the barycentric weights' rounding then scales with the small UV
+        // differences, not with the UVs (at 2^-40 of a UV unit per pixel, 0.5 u of
+        // rounding in 0.5 is already a few hundredths of a pixel, which moves a
+        // stroke's sharp border visibly).
+        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.points[i as usize].uv);
+        let vertices = corners
+            .iter()
+            .zip(&points)
+            .map(|(corner, p)| {
+                let uv = (a - origin) + (b - a) * corner.bary.y + (c - a) * corner.bary.z;
+                let (color, material_uv) = mesh.material_at(tri, corner.bary);
+                Vertex {
+                    position: f3(p.world),
+                    normal: f3(p.normal),
+                    uv: [uv.x as f32, uv.y as f32],
+                    tangent_u: f3(p.tangent_u),
+                    tangent_v: f3(p.tangent_v),
+                    color,
+                    material_uv,
+                }
+            })
+            .collect();
+        Piece { vertices, origin }
+    }
+
+    /// The coarsest level of detail of any layer at the piece's corners, by both
+    /// level-of-detail modes (clamped like the shader's).
+    fn coarsest_level(&self, mesh: &WorldMesh, tri: u32, points: &[SurfacePoint]) -> f64 {
+        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.points[i as usize]);
+        let plane = Triangle::new(a.world - self.eye, b.world - self.eye, c.world - self.eye);
+        let rays = self.camera.rays();
+        let view_proj = self.camera.view_proj();
+        let size = DVec2::new(f64::from(self.camera.width), f64::from(self.camera.height));
+        // UV differences from barycentric differences: the UVs themselves, large
+        // next to a pixel's footprint when zoomed in, cancel exactly.
+        let bary_at = |x: f64, y: f64| {
+            let (origin, dir) = rays.through(x, y);
+            plane.line_hit(origin, dir).map(|h| DVec2::new(h.u, h.v))
+        };
+        let duv = |p: DVec2, q: DVec2| (b.uv - a.uv) * (q.x - p.x) + (c.uv - a.uv) * (q.y - p.y);
+        let density = self.style.density;
+        let mut coarsest = -self.level_limit;
+        for p in points {
+            let clip = view_proj * DVec4::from((p.world, 1.0));
+            let pixel = (clip.truncate().truncate() / clip.w + 1.0) * 0.5 * size - 0.5;
+            let derivatives = match (
+                bary_at(pixel.x, pixel.y),
+                bary_at(pixel.x + 1.0, pixel.y),
+                bary_at(pixel.x, pixel.y + 1.0),
+            ) {
+                (Some(o), Some(x), Some(y)) => Some((duv(o, x), duv(o, y))),
+                _ => None,
+            };
+            for layer in &self.style.layers {
+                let (s, co) = layer.angle_deg.to_radians().sin_cos();
+                let h = DVec2::new(-s, co);
+                let analytic = level_analytic(&self.camera, p, h, density, self.level_limit);
+                coarsest = coarsest.max(analytic);
+                match derivatives {
+                    Some((dx, dy)) => {
+                        let l = level_from_derivatives(dx, dy, h, density, self.level_limit);
+                        coarsest = coarsest.max(l);
+                    }
+                    // The plane runs along the ray: the shader's level is the limit.
+                    None => coarsest = self.level_limit,
+                }
+            }
+        }
+        coarsest
+    }
+}
+
+/// Sutherland-Hodgman: the part of `polygon` where `side(corner) <= 0`. A new
+/// corner on an edge is computed from the edge's ends in a fixed order (by
+/// position), so both triangles sharing the edge get the same point.
+fn clip(polygon: &[Corner], side: impl Fn(&Corner) -> f64) -> Vec<Corner> {
+    let mut out = Vec::with_capacity(polygon.len() + 2);
+    for (i, p) in polygon.iter().enumerate() {
+        let q = &polygon[(i + 1) % polygon.len()];
+        let (sp, sq) = (side(p), side(q));
+        if sp <= 0.0 {
+            out.push(*p);
+        }
+        if (sp <= 0.0) != (sq <= 0.0) {
+            let ((a, sa), (b, sb)) = if p.rel.to_array() < q.rel.to_array() {
+                ((p, sp), (q, sq))
+            } else {
+                ((q, sq), (p, sp))
+            };
+            let t = sa / (sa - sb);
+            out.push(Corner {
+                rel: a.rel + (b.rel - a.rel) * t,
+                bary: a.bary + (b.bary - a.bary) * t,
+            });
+        }
+    }
+    out
+}
+
+/// Collects the output mesh.
+struct Emitter {
+    mesh: Mesh,
+    /// Output index of each model vertex drawn shared, `u32::MAX` if none yet.
+    shared: Vec<u32>,
+}
+
+impl Emitter {
+    fn shared_triangle(&mut self, tri: &[u32; 3], rel: &[DVec3; 3], mesh: &WorldMesh) {
+        for k in 0..3 {
+            let i = tri[k] as usize;
+            if self.shared[i] == u32::MAX {
+                let p = &mesh.points[i];
+                let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+                self.shared[i] = self.mesh.vertices.len() as u32;
+                self.mesh.vertices.push(Vertex {
+                    position: f3(rel[k]),
+                    normal: f3(p.normal),
+                    uv: [p.uv.x as f32, p.uv.y as f32],
+                    tangent_u: f3(p.tangent_u),
+                    tangent_v: f3(p.tangent_v),
+                    ..mesh.vertices[i]
+                });
+            }
+            self.mesh.indices.push(self.shared[i]);
+        }
+    }
+
+    fn piece(&mut self, piece: &Piece) {
+        let base = self.mesh.vertices.len() as u32;
+        self.mesh.vertices.extend_from_slice(&piece.vertices);
+        for k in 1..piece.vertices.len() as u32 - 1 {
+            self.mesh.indices.extend([base, base + k, base + k + 1]);
+        }
+    }
+}
