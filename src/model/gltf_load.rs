@@ -28,10 +28,16 @@ use crate::material::{BaseColorTextures, Sampling};
 use crate::mesh::{Mesh, Vertex};
 
 /// Where a primitive's stroke parameterization (the UVs the hatching uses) comes from.
+///
+/// Box charts: each triangle goes to the chart of the axis its face normal is
+/// closest to (with its sign, six charts) and gets its position projected on that
+/// chart's plane as UV, in model units; vertices are split where charts meet. Side
+/// charts have v up; every chart is oriented and stretches by at most sqrt(3)
+/// (`docs/hatching.md`, "Models without UVs, materials").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Charts {
-    /// `TEXCOORD_0` where the primitive has it, automatic box charts (see
-    /// [`super::charts`]) where it does not.
+    /// `TEXCOORD_0` where the primitive has it, automatic box charts where it does
+    /// not.
     #[default]
     Auto,
     /// Box charts for every primitive, also those with `TEXCOORD_0` (for models
