@@ -198,6 +198,24 @@ fn factors_colours_and_texture_coordinates_reach_the_vertices() {
     // Vertex 5 is (x, y) = (2, 0): TEXCOORD_0 (1, 0), transformed (2.25, 0).
     assert_eq!(model.mesh.vertices[5].material_uv, [2.25, 0.0, 0.0]);
     assert!(model.notes.is_empty());
+    // The extension's own example: offset (0, 1), rotation 90 degrees, scale 0.5
+    // "utilizes only the lower left quadrant of the source image": (u, v) in
+    // [0, 1]^2 goes to (v / 2, 1 - u / 2).
+    let model = load(&two_quads(
+        None,
+        r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0,"extensions":{"KHR_texture_transform":{"offset":[0,1],"rotation":1.57079632679,"scale":[0.5,0.5]}}}}}"#,
+        0,
+        &extra,
+    ))
+    .unwrap();
+    for v in &model.mesh.vertices {
+        let (u, t) = (v.position[0] / 2.0, v.position[1]);
+        let [mu, mv, _] = v.material_uv;
+        assert!(
+            (mu - t / 2.0).abs() < 1e-6 && (mv - (1.0 - u / 2.0)).abs() < 1e-6,
+            "{v:?}"
+        );
+    }
 }
 
 #[test]

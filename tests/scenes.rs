@@ -407,3 +407,39 @@ fn zoom_animation_writes_frames_and_a_gif() {
     use image::AnimationDecoder;
     assert_eq!(decoder.into_frames().count(), 4);
 }
+
+/// A model without UVs renders by default, and the output says that automatic
+/// charts were used (stderr note, JSON field); the retired `--fallback-uv` is still
+/// accepted, with a note; `--charts always` charts a model that has UVs.
+#[test]
+fn models_without_uvs_render_with_automatic_charts_from_the_cli() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("charts-cli.png");
+    let run = |model: &str, extra: &[&str]| {
+        let run = rptam()
+            .args([
+                "render", "--width", "64", "--height", "48", "--json", "--model",
+            ])
+            .arg(data.join(model))
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr).to_string();
+        assert!(run.status.success(), "{model} {extra:?}: {stderr}");
+        let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+        (json["charted_primitives"].as_u64().unwrap(), stderr)
+    };
+    let (charted, stderr) = run("Box.gltf", &[]);
+    assert_eq!(charted, 1);
+    assert!(
+        stderr.contains("note: automatic box charts for 1 of 1 primitives"),
+        "{stderr}"
+    );
+    let (charted, stderr) = run("Box.gltf", &["--fallback-uv"]);
+    assert_eq!(charted, 1);
+    assert!(stderr.contains("--fallback-uv is retired"), "{stderr}");
+    assert_eq!(run("BoxTextured.gltf", &[]).0, 0);
+    assert_eq!(run("BoxTextured.gltf", &["--charts", "always"]).0, 1);
+}
