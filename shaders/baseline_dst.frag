@@ -12,6 +12,7 @@ layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 5) in vec4 in_color;
+layout(location = 6) in vec3 in_material_uv;
 layout(location = 0) out vec4 out_color;
 
 #include "lighting.glsl"
@@ -36,7 +37,7 @@ void main() {
     }
     // The octave blend has less contrast than one octave (the known DST artefact);
     // threshold it against the tone, with a one-pixel ramp.
-    float tone = tone_at(in_normal, in_world, frame.base_color.rgb * in_color.rgb);
+    float tone = tone_at(in_normal, in_world, base_color_at(in_color, in_material_uv));
     float edge = max(fwidth(ink), 1e-3);
     float covered = smoothstep(1.0 - tone - edge, 1.0 - tone + edge, ink);
     out_color = vec4(vec3(1.0 - covered), 1.0);

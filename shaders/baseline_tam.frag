@@ -11,6 +11,7 @@ layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
 layout(location = 5) in vec4 in_color;
+layout(location = 6) in vec3 in_material_uv;
 layout(location = 0) out vec4 out_color;
 
 #include "lighting.glsl"
@@ -18,7 +19,7 @@ layout(location = 0) out vec4 out_color;
 void main() {
     // Sampled in uniform control flow (implicit derivatives choose the mip level).
     vec2 uv = in_uv;
-    float t = tone_at(in_normal, in_world, frame.base_color.rgb * in_color.rgb) * float(TAM_TONES);
+    float t = tone_at(in_normal, in_world, base_color_at(in_color, in_material_uv)) * float(TAM_TONES);
     float lo = floor(t);
     float f = t - lo;
     // Both lookups unconditionally, so the implicit derivatives are defined.

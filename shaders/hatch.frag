@@ -82,13 +82,7 @@ void main() {
     }
 #endif
 
-    // The base colour: frame factor x vertex colour x base colour texture (one mip
-    // level; a negative layer is no texture), as `material_color` in src/reference.rs.
-    vec3 texel = in_material_uv.z < 0.0
-        ? vec3(1.0)
-        : textureLod(base_color_texture, vec3(in_material_uv.xy, floor(in_material_uv.z + 0.5)), 0.0).rgb;
-    vec3 base = frame.base_color.rgb * in_color.rgb * texel;
-    float tone = tone_at(in_normal, in_world, base);
+    float tone = tone_at(in_normal, in_world, base_color_at(in_color, in_material_uv));
     if (tone <= 0.0) {
         out_color = vec4(1.0);  // paper white: nothing to draw
         return;

@@ -267,20 +267,8 @@ fn broken_textures_are_refused_with_clear_messages() {
 fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &str) -> (f64, f64) {
     let mut model = model.clone();
     model.y_up_to_z_up();
-    let lens = Lens {
-        fov_y: 40f64.to_radians(),
-        near: 0.1,
-        far: 10.0,
-    };
-    // The quads span x in [0, 2], z in [0, 1] at y = 0 (z up), facing -y.
-    let centre = DVec3::new(1.0, 0.0, 0.5);
-    let camera = Camera::look_at(centre - DVec3::Y * 3.0, centre, DVec3::Z, &lens, W, H);
-    let settings = HatchSettings {
-        light_dir: [0.0, -1.0, 0.0],
-        ambient: 0.0,
-        base_color: [1.0; 3],
-        ..HatchSettings::default()
-    };
+    let camera = quads_camera();
+    let settings = quad_settings();
     // SAFETY (both): every submission that uses them is waited for.
     let mesh =
         unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &model.mesh, label).unwrap()) };
@@ -310,7 +298,23 @@ fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &s
     assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
     gpu.save(common::artifact_dir("materials").join(format!("{label}.png")))
         .unwrap();
-    // Mean ink over the middle of each quad, located by projecting its centre.
+    quad_inks(&gpu, &camera)
+}
+
+/// The camera that sees both quads head-on, and the mean ink of `img` over the
+/// middle of the left and of the right quad.
+fn quads_camera() -> Camera {
+    let lens = Lens {
+        fov_y: 40f64.to_radians(),
+        near: 0.1,
+        far: 10.0,
+    };
+    // The quads span x in [0, 2], z in [0, 1] at y = 0 (z up), facing -y.
+    let centre = DVec3::new(1.0, 0.0, 0.5);
+    Camera::look_at(centre - DVec3::Y * 3.0, centre, DVec3::Z, &lens, W, H)
+}
+
+fn quad_inks(img: &image::RgbaImage, camera: &Camera) -> (f64, f64) {
     let ink = |x: f64| {
         let clip = camera.view_proj() * DVec3::new(x, 0.0, 0.5).extend(1.0);
         let (px, py) = (
@@ -321,13 +325,60 @@ fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &s
         let mut n = 0.0;
         for y in (py as i32 - 12)..(py as i32 + 12) {
             for x in (px as i32 - 12)..(px as i32 + 12) {
-                sum += 1.0 - f64::from(gpu.get_pixel(x as u32, y as u32).0[0]) / 255.0;
+                sum += 1.0 - f64::from(img.get_pixel(x as u32, y as u32).0[0]) / 255.0;
                 n += 1.0;
             }
         }
         sum / n
     };
     (ink(0.5), ink(1.5))
+}
+
+fn quad_settings() -> HatchSettings {
+    HatchSettings {
+        light_dir: [0.0, -1.0, 0.0],
+        ambient: 0.0,
+        base_color: [1.0; 3],
+        ..HatchSettings::default()
+    }
+}
+
+/// The TAM baseline of `model` (z up already or not: it is turned here).
+fn baseline_quads(ctx: &Context, model: &Model) -> (f64, f64) {
+    use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
+    let mut model = model.clone();
+    model.y_up_to_z_up();
+    let camera = quads_camera();
+    let mut baselines = BaselineRenderer::new(ctx, W, H, &TamDesc::default()).unwrap();
+    // SAFETY (both): every submission that uses them is waited for.
+    let mesh =
+        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &model.mesh, "tam").unwrap()) };
+    let material = model
+        .textures
+        .as_ref()
+        .map(|t| GpuBaseColor::new(ctx, t, "tam").unwrap());
+    // SAFETY: as above.
+    let material = unsafe { rptam::gpu::Scoped::new(ctx, material) };
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: [0.0, 0.0],
+        material: material.as_ref().map(GpuBaseColor::io),
+    };
+    let style = Style::cross_hatch(16, 2, 1).unwrap();
+    let img = baselines
+        .render(
+            ctx,
+            BaselineKind::Tam,
+            &draw,
+            &style,
+            &camera,
+            &quad_settings(),
+        )
+        .unwrap()
+        .image;
+    baselines.destroy(ctx);
+    quad_inks(&img, &camera)
 }
 
 /// The quads span the texture's two halves (u = x / 2): the black half hatches
@@ -352,6 +403,12 @@ fn textures_and_vertex_colours_show_in_the_tone() {
     assert!(
         dark > 0.5 && light < 0.15,
         "textured: black half ink {dark:.3}, white half {light:.3}"
+    );
+    // The TAM and DST baselines read the same tone.
+    let (dark, light) = baseline_quads(&ctx, &textured);
+    assert!(
+        dark > 0.5 && light < 0.15,
+        "textured, TAM: black half ink {dark:.3}, white half {light:.3}"
     );
     let mut colors = [[1.0f32; 3]; 8];
     colors[..4].fill([0.0; 3]);

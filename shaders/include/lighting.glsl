@@ -1,9 +1,20 @@
-// Tone from lighting, shared by the hatching pass and the baselines (TAM, DST,
-// floor). Needs `frame` (a HatchFrame).
+// Tone from lighting and materials, shared by the hatching pass and the TAM and DST
+// baselines. Needs `frame` (a HatchFrame) and `base_color_texture`.
 #ifndef RPTAM_LIGHTING_GLSL
 #define RPTAM_LIGHTING_GLSL
 
 const float TINY = 1e-30;
+
+// The surface's base colour (linear RGB): the frame's factor x the vertex colour x
+// the base colour texture at the vertex's (u, v, layer), one mip level; a negative
+// layer is no texture. Needs `base_color_texture`. Mirrored by the f64 mesh
+// reference (`SurfacePoint::color` times the settings' factor).
+vec3 base_color_at(vec4 color, vec3 material_uv) {
+    vec3 texel = material_uv.z < 0.0
+        ? vec3(1.0)
+        : textureLod(base_color_texture, vec3(material_uv.xy, floor(material_uv.z + 0.5)), 0.0).rgb;
+    return frame.base_color.rgb * color.rgb * texel;
+}
 
 // Ink amount from lighting and the surface's base colour (linear RGB): 0 = paper
 // white, 1 = full strokes.

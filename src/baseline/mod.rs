@@ -16,6 +16,7 @@ use crate::gpu::target::{self, Headless};
 use crate::gpu::Context;
 use crate::hatch::{Draw, FrameBuffer, HatchSettings};
 use crate::layout::passes;
+use crate::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
 use crate::mesh::Vertex;
 use crate::shaders;
 use crate::stroke::{Sampling, StrokeTexture, TextureArray};
@@ -77,8 +78,8 @@ impl BaselinePass {
         })
     }
 
-    /// Records the draw. `texture` is the TAM array or the DST hatch texture
-    /// (ignored by the floor).
+    /// Records the draw. `texture` is the TAM array or the DST hatch texture,
+    /// `material` the draw's base colour texture (both ignored by the floor).
     ///
     /// # Safety
     /// As [`crate::hatch::HatchPass::record`]; `frame` holds a `HatchFrame`.
@@ -88,6 +89,7 @@ impl BaselinePass {
         cmd: vk::CommandBuffer,
         frame: vk::Buffer,
         texture: Option<&TextureArray>,
+        material: MaterialIo,
         draw: &Draw,
     ) -> Result<()> {
         let frame = Descriptor::buffer("frame", frame);
@@ -98,6 +100,11 @@ impl BaselinePass {
                 with_texture = [
                     frame,
                     Descriptor::sampled("baseline_texture", t.image.view, t.sampler),
+                    Descriptor::sampled(
+                        "base_color_texture",
+                        material.base_color,
+                        material.sampler,
+                    ),
                 ];
                 &with_texture
             }
@@ -138,6 +145,8 @@ pub struct BaselineRenderer {
     passes: Vec<BaselinePass>,
     tam: TextureArray,
     dst: TextureArray,
+    /// What draws without a base colour texture sample.
+    white: GpuBaseColor,
 }
 
 /// A rendered baseline frame.
@@ -165,6 +174,11 @@ impl BaselineRenderer {
             Sampling::Tiled,
             "dst hatch",
         )?);
+        let white = ctx.scoped(GpuBaseColor::new(
+            ctx,
+            &BaseColorTextures::white(),
+            "baseline white base colour",
+        )?);
         let headless = ctx.scoped(Headless::new(ctx, width, height, 1, "baseline target")?);
         let frame = FrameBuffer::new(ctx, "baseline frame")?;
         use crate::gpu::Scoped;
@@ -174,6 +188,7 @@ impl BaselineRenderer {
             passes: Vec::new(),
             tam: Scoped::into_inner(tam_array),
             dst: Scoped::into_inner(dst),
+            white: Scoped::into_inner(white),
         })
     }
 
@@ -202,13 +217,14 @@ impl BaselineRenderer {
             BaselineKind::Dst => Some(&self.dst),
         };
         let (pass, frame) = (&self.passes[index], self.frame.buffer.raw);
+        let material = draw.material.unwrap_or_else(|| self.white.io());
         let (image, ms) = self.headless.run(
             ctx,
             0,
             |_| Ok(()),
             |cmd| {
                 // SAFETY: inside the headless target's rendering; all resources are live.
-                unsafe { pass.record(ctx, cmd, frame, texture, draw) }
+                unsafe { pass.record(ctx, cmd, frame, texture, material, draw) }
             },
         )?;
         Ok(BaselineFrame { image, ms })
@@ -224,6 +240,8 @@ impl BaselineRenderer {
         unsafe { self.tam.destroy(ctx) };
         // SAFETY: no pending GPU work uses it (never submitted, or waited for).
         unsafe { self.dst.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.white.destroy(ctx) };
         // SAFETY: no pending GPU work uses it (never submitted, or waited for).
         unsafe { self.frame.destroy(ctx) };
         self.headless.destroy(ctx);

@@ -150,6 +150,7 @@ pass_interfaces! {
         indices: index();
         frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray tam";
+        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -160,6 +161,7 @@ pass_interfaces! {
         indices: index();
         frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray hatch";
+        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         depth: depth_attachment();
         color: color_attachment();
     }
