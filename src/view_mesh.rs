@@ -30,13 +30,13 @@
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 use crate::bvh::{Bvh, Triangle};
-use crate::camera::Camera;
+use crate::camera::{Camera, PixelRays};
 use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::hatch::Draw;
 use crate::material::MaterialIo;
 use crate::mesh::{GpuMesh, Mesh, Vertex};
-use crate::reference::{level_analytic, level_from_derivatives, SurfacePoint};
+use crate::reference::SurfacePoint;
 use crate::style::Style;
 
 /// Half width and height of the clipping band around the frustum, in units of the
@@ -219,6 +219,7 @@ impl WorldMesh {
         };
         let (mut visible, mut clipped) = (0, 0);
         let world_planes = frame.world_planes();
+        let rays = frame.camera.rays();
         self.bvh.visit_inside(&world_planes, |t| {
             let tri = self.triangles[t as usize];
             let corners = tri.map(|i| self.points[i as usize].world - frame.eye);
@@ -234,14 +235,19 @@ impl WorldMesh {
                 depth[0].min(depth[1]).min(depth[2]),
                 depth[0].max(depth[1]).max(depth[2]),
             );
+            let whole = inside && hi <= lo * DEPTH_SPLIT;
+            if whole && frame.needs_no_origin(self, &tri, corners[0]) {
+                out.shared_triangle(&tri, &corners, self);
+                return;
+            }
             let polygon: Vec<Corner> = (0..3)
                 .map(|k| Corner {
                     rel: corners[k],
                     bary: DVec3::AXES[k],
                 })
                 .collect();
-            if inside && hi <= lo * DEPTH_SPLIT {
-                let piece = frame.piece(self, t, &polygon);
+            if whole {
+                let piece = frame.piece(self, &rays, t, &polygon);
                 if piece.origin == DVec2::ZERO {
                     out.shared_triangle(&tri, &corners, self);
                 } else {
@@ -258,7 +264,7 @@ impl WorldMesh {
                 }
             }
             for part in frame.cut_by_depth(polygon) {
-                let piece = frame.piece(self, t, &part);
+                let piece = frame.piece(self, &rays, t, &part);
                 out.piece(&piece);
             }
         });
@@ -296,6 +302,11 @@ struct ViewFrame<'a> {
     planes: [(DVec3, f64); 6],
     style: &'a Style,
     level_limit: f64,
+    /// The relative camera's view-projection and viewport size.
+    view_proj: DMat4,
+    size: DVec2,
+    /// Each layer's detail direction in seed space.
+    detail_dirs: Vec<DVec2>,
 }
 
 impl<'a> ViewFrame<'a> {
@@ -327,6 +338,16 @@ impl<'a> ViewFrame<'a> {
             planes: view_planes.map(|(n, d)| (to_world * n, d)),
             style,
             level_limit,
+            view_proj: relative.view_proj(),
+            size: DVec2::new(f64::from(camera.width), f64::from(camera.height)),
+            detail_dirs: style
+                .layers
+                .iter()
+                .map(|l| {
+                    let (s, c) = l.angle_deg.to_radians().sin_cos();
+                    DVec2::new(-s, c)
+                })
+                .collect(),
         }
     }
 
@@ -375,7 +396,7 @@ impl<'a> ViewFrame<'a> {
     }
 
     /// The vertices of a piece of triangle `tri` with its UV origin.
-    fn piece(&self, mesh: &WorldMesh, tri: u32, corners: &[Corner]) -> Piece {
+    fn piece(&self, mesh: &WorldMesh, rays: &PixelRays<'_>, tri: u32, corners: &[Corner]) -> Piece {
         let points: Vec<SurfacePoint> = corners
             .iter()
             .map(|c| SurfacePoint {
@@ -383,7 +404,7 @@ impl<'a> ViewFrame<'a> {
                 ..mesh.point(tri, c.bary)
             })
             .collect();
-        let level = self.coarsest_level(mesh, tri, &points);
+        let level = self.coarsest_level(mesh, rays, tri, &points);
         let period = (level.floor() + LEVEL_MARGIN + 1.0).exp2();
         let mut origin = DVec2::ZERO;
         for k in 0..2 {
@@ -425,14 +446,43 @@ impl<'a> ViewFrame<'a> {
         Piece { vertices, origin }
     }
 
+    /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its
+    /// UVs as they are, decided cheaply: its UVs are within the bound below which
+    /// [`Self::piece`] keeps the origin zero, for a level that is at most the
+    /// coarsest (the analytic level of the first layer at the first corner).
+    fn needs_no_origin(&self, mesh: &WorldMesh, tri: &[u32; 3], rel: DVec3) -> bool {
+        let (Some(&h), p) = (self.detail_dirs.first(), &mesh.points[tri[0] as usize]) else {
+            return true;
+        };
+        let vp = &self.view_proj;
+        let cp = *vp * DVec4::from((rel, 1.0));
+        let cd = *vp * DVec4::from((p.tangent_u * h.x + p.tangent_v * h.y, 0.0));
+        let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w)
+            / (cp.w * cp.w).max(1e-30);
+        let gt = (dndc * 0.5 * self.size).length().max(1e-30);
+        let level = -gt.log2() - self.style.density.log2();
+        if !level.is_finite() {
+            return false;
+        }
+        let level = level.clamp(-self.level_limit, self.level_limit);
+        let bound = 4.0 * (level.floor() + LEVEL_MARGIN + 1.0).exp2();
+        tri.iter()
+            .all(|&i| mesh.points[i as usize].uv.abs().max_element() <= bound)
+    }
+
     /// The coarsest level of detail of any layer at the piece's corners, by both
-    /// level-of-detail modes (clamped like the shader's).
-    fn coarsest_level(&self, mesh: &WorldMesh, tri: u32, points: &[SurfacePoint]) -> f64 {
+    /// level-of-detail modes (clamped like the shader's): `level_analytic` and
+    /// `level_from_derivatives` of [`crate::reference`], with what does not depend
+    /// on the layer computed once per corner.
+    fn coarsest_level(
+        &self,
+        mesh: &WorldMesh,
+        rays: &PixelRays<'_>,
+        tri: u32,
+        points: &[SurfacePoint],
+    ) -> f64 {
         let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.points[i as usize]);
         let plane = Triangle::new(a.world - self.eye, b.world - self.eye, c.world - self.eye);
-        let rays = self.camera.rays();
-        let view_proj = self.camera.view_proj();
-        let size = DVec2::new(f64::from(self.camera.width), f64::from(self.camera.height));
         // UV differences from barycentric differences: the UVs themselves, large
         // next to a pixel's footprint when zoomed in, cancel exactly.
         let bary_at = |x: f64, y: f64| {
@@ -440,35 +490,45 @@ impl<'a> ViewFrame<'a> {
             plane.line_hit(origin, dir).map(|h| DVec2::new(h.u, h.v))
         };
         let duv = |p: DVec2, q: DVec2| (b.uv - a.uv) * (q.x - p.x) + (c.uv - a.uv) * (q.y - p.y);
-        let density = self.style.density;
-        let mut coarsest = -self.level_limit;
+        let (vp, size, limit) = (&self.view_proj, self.size, self.level_limit);
+        // Levels are compared before taking logarithms: the coarsest level has the
+        // fewest pixels per UV unit (analytic: the least `gt`; derivatives: the
+        // largest `det J / |adj(J) h|`).
+        const TINY: f64 = 1e-30;
+        let cross2 = |p: DVec2, q: DVec2| p.x * q.y - p.y * q.x;
+        let (mut least_gt, mut most_ratio) = (f64::INFINITY, 0.0f64);
         for p in points {
-            let clip = view_proj * DVec4::from((p.world, 1.0));
-            let pixel = (clip.truncate().truncate() / clip.w + 1.0) * 0.5 * size - 0.5;
-            let derivatives = match (
+            let cp = *vp * DVec4::from((p.world, 1.0));
+            let pixel = (cp.truncate().truncate() / cp.w + 1.0) * 0.5 * size - 0.5;
+            let (dx, dy) = match (
                 bary_at(pixel.x, pixel.y),
                 bary_at(pixel.x + 1.0, pixel.y),
                 bary_at(pixel.x, pixel.y + 1.0),
             ) {
-                (Some(o), Some(x), Some(y)) => Some((duv(o, x), duv(o, y))),
-                _ => None,
+                (Some(o), Some(x), Some(y)) => (duv(o, x), duv(o, y)),
+                // The plane runs along the ray: the shader's level is the limit.
+                _ => return limit,
             };
-            for layer in &self.style.layers {
-                let (s, co) = layer.angle_deg.to_radians().sin_cos();
-                let h = DVec2::new(-s, co);
-                let analytic = level_analytic(&self.camera, p, h, density, self.level_limit);
-                coarsest = coarsest.max(analytic);
-                match derivatives {
-                    Some((dx, dy)) => {
-                        let l = level_from_derivatives(dx, dy, h, density, self.level_limit);
-                        coarsest = coarsest.max(l);
-                    }
-                    // The plane runs along the ray: the shader's level is the limit.
-                    None => coarsest = self.level_limit,
-                }
+            let det = cross2(dx, dy).abs().max(TINY);
+            let (ctu, ctv) = (
+                *vp * DVec4::from((p.tangent_u, 0.0)),
+                *vp * DVec4::from((p.tangent_v, 0.0)),
+            );
+            for &h in &self.detail_dirs {
+                let cd = ctu * h.x + ctv * h.y;
+                let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w)
+                    / (cp.w * cp.w).max(TINY);
+                least_gt = least_gt.min((dndc * 0.5 * size).length().max(TINY));
+                let len = DVec2::new(cross2(h, dy), cross2(dx, h)).length().max(TINY);
+                most_ratio = most_ratio.max(det / len);
             }
         }
-        coarsest
+        let level = (-least_gt.log2()).max(most_ratio.log2()) - self.style.density.log2();
+        if level.is_nan() {
+            limit
+        } else {
+            level.clamp(-limit, limit)
+        }
     }
 }
 
