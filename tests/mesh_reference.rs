@@ -189,10 +189,11 @@ fn gltf_torus_matches_the_f64_reference() {
 }
 
 /// At the default view (`rptam render`: the teapot, 800 x 600) the pixels left out
-/// near silhouettes and seams are few: measured 2.31% of the covered pixels (those
-/// whose centre lies within a quarter pixel of the outline, of the borders of the
-/// teapot's 32 patches, each with its own UV square, or of a contour). The mask
-/// does not depend on the style, so a cheap one keeps this fast; no GPU needed.
+/// near silhouettes and seams are few: measured 2.80% of the covered pixels (those
+/// whose centre lies within a quarter pixel of the borders of the teapot's 32
+/// patches, each with its own UV square, or within half a pixel of a contour, the
+/// outline included). The mask does not depend on the style, so a cheap one keeps
+/// this fast; no GPU needed.
 #[test]
 fn few_pixels_are_left_out_at_the_default_view() {
     let (w, h) = (800, 600);
