@@ -34,6 +34,8 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
     HatchLayer layer = layers[l];
     SeedStrings s = strings[l];
     float scale = exp2(m) * frame.density;
+    FadeSlots tone_slots = fade_slots(tone_fade_mode, s.seed_count);
+    FadeSlots lod_slots = fade_slots(lod_fade_mode, s.seed_count);
 #if HATCH_COVERAGE
     {
         CoverageLayer cov = cov_layers[l];
@@ -45,7 +47,7 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
         if (count <= 2u * (frame.coverage_list_words - 1u)) {
             for (uint k = 0u; k < count; ++k) {
                 uint id = (lists[base + 1u + (k >> 1u)] >> (16u * (k & 1u))) & 0xFFFFu;
-                c = shade_seed(c, layer, s, id, xs, m, scale, a);
+                c = shade_seed(c, layer, tone_slots, lod_slots, id, xs, m, scale, a);
             }
         } else {
             uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
@@ -54,14 +56,14 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
                 while (bits != 0u) {
                     uint id = w * 32u + uint(findLSB(bits));
                     bits &= bits - 1u;
-                    c = shade_seed(c, layer, s, id, xs, m, scale, a);
+                    c = shade_seed(c, layer, tone_slots, lod_slots, id, xs, m, scale, a);
                 }
             }
         }
     }
 #else
     for (uint i = 0u; i < s.seed_count; ++i) {
-        c = shade_seed(c, layer, s, i, xs, m, scale, a);
+        c = shade_seed(c, layer, tone_slots, lod_slots, i, xs, m, scale, a);
     }
 #endif
     return c;
@@ -88,10 +90,12 @@ void main() {
         return;
     }
     load_modes();
+    // The calibrated tone: the layers' composite mean ink equals `tone`.
+    float warped = warp_tone(tone);
     float c = 1.0;
     for (uint l = 0u; l < frame.layer_count; ++l) {
         HatchLayer layer = layers[l];
-        float a = clamp((tone - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);
+        float a = clamp((warped - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);
         if (a <= 0.0) {
             continue;  // tone range not reached: this layer costs nothing here
         }
@@ -101,6 +105,7 @@ void main() {
         level = sanitize_level(level);
         float n = floor(level);
         float m = level - n;
+        a = layer_drive(l, a, m);
         // Seed-space position, reduced mod 2 (exact) so the tile parity survives
         // for the persistence test while the magnitude stays small.
         // ldexp scales exactly; each reduction mod 2 is exact; only the final sum
@@ -115,5 +120,6 @@ void main() {
         }
         c = shade_layer(c, l, xs, m, a);
     }
+    c *= 1.0 - fill_ink(tone);
     out_color = vec4(vec3(c), 1.0);
 }

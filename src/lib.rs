@@ -58,6 +58,7 @@
 
 pub mod baseline;
 pub mod bvh;
+pub mod calibration;
 pub mod camera;
 pub mod coverage;
 pub mod error;
@@ -80,6 +81,7 @@ pub mod shaders;
 pub mod smoke;
 pub mod stroke;
 pub mod style;
+pub mod tone_ramp;
 pub mod view_mesh;
 
 pub use error::{Error, Result};

@@ -15,6 +15,7 @@ pub use plane::render_plane;
 
 use glam::{DVec2, DVec3, DVec4};
 
+use crate::calibration::Calibration;
 use crate::camera::Camera;
 use crate::hatch::{Fade, HatchSettings, Modulate};
 use crate::stroke::StrokeTexture;
@@ -45,28 +46,48 @@ fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// How far seed `i` of `N` is through its transition at `x` (a tone or level
-/// fraction), `[lo, hi] = [i, i + 1] / (N + 1)`: `fade_in` of hatching.glsl.
+/// How far a seed is through its transition at `x` (a tone or level fraction),
+/// with `[lo, hi]` its window ([`FadeSlots`]): `fade_in` of hatching.glsl.
 pub fn fade_in(mode: Fade, lo: f64, hi: f64, x: f64) -> f64 {
     match mode {
-        Fade::Sequential => smoothstep(lo, hi, x),
+        Fade::Sequential | Fade::Interleaved => smoothstep(lo, hi, x),
         Fade::Simultaneous => x,
     }
 }
 
-/// Ink amount from lighting and the surface's colour (`color`, multiplied with the
-/// settings' base colour factor), as `tone_at` in the shader.
-pub fn tone(normal: DVec3, color: DVec3, settings: &HatchSettings) -> f64 {
-    let n = if normal.length() > 1e-30 {
+/// Ink amount from lighting at a point with `normal` and colour `color`
+/// (multiplied with the settings' base colour factor), seen along `to_eye` (from
+/// the point to the camera, any length), as `tone_at` in the shader: Lambert with
+/// ambient times the base colour's luminance, plus the Blinn-Phong highlight.
+pub fn tone(normal: DVec3, color: DVec3, to_eye: DVec3, settings: &HatchSettings) -> f64 {
+    const TINY: f64 = 1e-30;
+    let n = if normal.length() > TINY {
         normal.normalize()
     } else {
         DVec3::Z
     };
     let l = DVec3::from(settings.light());
-    let lambert = n.dot(l).max(0.0);
+    let n_l = n.dot(l);
+    let lambert = n_l.max(0.0);
     let b = DVec3::from(settings.base_color) * color;
     let lum = 0.2126 * b.x + 0.7152 * b.y + 0.0722 * b.z;
-    (1.0 - lum * (settings.ambient + (1.0 - settings.ambient) * lambert)).clamp(0.0, 1.0)
+    let mut light = lum * (settings.ambient + (1.0 - settings.ambient) * lambert);
+    let [strength, exponent] = settings.specular;
+    if strength > 0.0 && n_l > 0.0 {
+        let v = if to_eye.length() > TINY {
+            to_eye.normalize()
+        } else {
+            n
+        };
+        let h = l + v;
+        let n_h = if h.length() > TINY {
+            n.dot(h.normalize()).max(0.0)
+        } else {
+            0.0
+        };
+        light += strength * n_h.powf(exponent);
+    }
+    (1.0 - light).clamp(0.0, 1.0)
 }
 
 /// A surface point with its shading frame.
@@ -174,6 +195,135 @@ pub fn shade_layer(
     )
 }
 
+/// What one layer's strokes share at a pixel: the shader's per-layer constants.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LayerShape<'a> {
+    pub layer: &'a LayerStyle,
+    pub stroke: &'a StrokeTexture,
+    /// (sin, cos) of the stroke angle.
+    pub rotation: (f64, f64),
+    /// Seed-space length per pixel at this level fraction: 2^m F.
+    pub scale: f64,
+    pub base_lod: f64,
+    pub max_level: f64,
+    pub tone_slots: FadeSlots,
+    pub lod_slots: FadeSlots,
+}
+
+impl<'a> LayerShape<'a> {
+    pub(crate) fn new(
+        layer: &'a LayerStyle,
+        stroke: &'a StrokeTexture,
+        density: f64,
+        m: f64,
+        settings: &HatchSettings,
+    ) -> Self {
+        let n = layer.seeds.len();
+        Self {
+            layer,
+            stroke,
+            rotation: layer.angle_deg.to_radians().sin_cos(),
+            scale: m.exp2() * density,
+            base_lod: StrokeTexture::lod_for(layer.stroke_px),
+            max_level: (stroke.levels.len() - 1) as f64,
+            tone_slots: FadeSlots::new(settings.tone_fade, n, settings.interleave),
+            lod_slots: FadeSlots::new(settings.lod_fade, n, settings.interleave),
+        }
+    }
+
+    /// How far seed `i` has faded in (`f` of the shader's `shade_seed`), at tone
+    /// fraction `a` and level fraction `m`; `survives`: the seed's cell keeps it at
+    /// the next coarser level.
+    pub(crate) fn fade(
+        &self,
+        i: usize,
+        survives: bool,
+        a: f64,
+        m: f64,
+        settings: &HatchSettings,
+    ) -> f64 {
+        let (lo, hi) = self.tone_slots.window(i);
+        let tone_f = fade_in(settings.tone_fade, lo, hi, a);
+        let lod_f = if survives {
+            1.0
+        } else {
+            let (lo, hi) = self.lod_slots.window(i);
+            1.0 - fade_in(settings.lod_fade, lo, hi, m)
+        };
+        tone_f * lod_f
+    }
+
+    /// The ink alpha of a stroke faded in by `f > 0` at offset `o` from its seed.
+    pub(crate) fn ink(&self, o: DVec2, f: f64, modulate: Modulate) -> f64 {
+        let (s, co) = self.rotation;
+        let mut size_px = DVec2::from(self.layer.stroke_px);
+        let mut opacity = f;
+        let mut lod = self.base_lod;
+        if modulate == Modulate::Size {
+            size_px *= f;
+            opacity = 1.0;
+            lod -= f.log2();
+        }
+        let size = size_px * self.scale;
+        let z = DVec2::new(co * o.x + s * o.y, -s * o.x + co * o.y) / size + 0.5;
+        if !(0.0..=1.0).contains(&z.x) || !(0.0..=1.0).contains(&z.y) {
+            return 0.0;
+        }
+        let edge_px = z.min(1.0 - z) * size_px;
+        let border = (2.0 * edge_px.x.min(edge_px.y)).clamp(0.0, 1.0);
+        let level = (lod + 0.5).floor().clamp(0.0, self.max_level) as usize;
+        opacity * border * self.stroke.sample(level, [z.x, z.y])
+    }
+}
+
+/// Where each seed's transition lies in its fraction ([`fade_in`]'s `[lo, hi]`):
+/// seeds go in batches of `batch` consecutive IDs, batch `j` over
+/// `[j, j + 1] / slots`. Sequential fading is batches of one over `N + 1` slots
+/// (the last one empty); interleaved fading takes `batch = round(interleave N)`
+/// over exactly as many slots as batches, so that fraction of the strokes is in
+/// transition at any moment (`fade_slots` in hatching.glsl).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FadeSlots {
+    batch: usize,
+    slots: f64,
+}
+
+impl FadeSlots {
+    pub(crate) fn new(mode: Fade, n: usize, interleave: f64) -> Self {
+        match mode {
+            // In f32 with floor(x + 0.5), as the shader computes it.
+            Fade::Interleaved => {
+                let batch = ((interleave as f32 * n as f32 + 0.5).floor() as usize).clamp(1, n);
+                Self {
+                    batch,
+                    slots: n.div_ceil(batch) as f64,
+                }
+            }
+            Fade::Sequential | Fade::Simultaneous => Self {
+                batch: 1,
+                slots: (n + 1) as f64,
+            },
+        }
+    }
+
+    pub(crate) fn window(&self, i: usize) -> (f64, f64) {
+        let j = (i / self.batch) as f64;
+        (j / self.slots, (j + 1.0) / self.slots)
+    }
+}
+
+/// How far each seed of `layer` has faded in over tone at tone fraction `a` (the
+/// tone factor of the shader's `shade_seed`), for the fading of `settings`.
+pub fn seed_fades(layer: &LayerStyle, settings: &HatchSettings, a: f64) -> Vec<f64> {
+    let slots = FadeSlots::new(settings.tone_fade, layer.seeds.len(), settings.interleave);
+    (0..layer.seeds.len())
+        .map(|i| {
+            let (lo, hi) = slots.window(i);
+            fade_in(settings.tone_fade, lo, hi, a)
+        })
+        .collect()
+}
+
 /// [`shade_layer`] over the seeds in `seeds` only.
 #[allow(clippy::too_many_arguments)]
 fn shade_layer_range(
@@ -187,12 +337,7 @@ fn shade_layer_range(
     settings: &HatchSettings,
     seeds: std::ops::Range<usize>,
 ) -> f64 {
-    let (s, co) = layer.angle_deg.to_radians().sin_cos();
-    let scale = m.exp2() * density;
-    let n = layer.seeds.len();
-    let n1 = (n + 1) as f64;
-    let base_lod = StrokeTexture::lod_for(layer.stroke_px);
-    let max_level = (stroke.levels.len() - 1) as f64;
+    let shape = LayerShape::new(layer, stroke, density, m, settings);
     for i in seeds {
         let seed = layer.seeds.seed_f64(i);
         let delta = xs - DVec2::from(seed) + 0.5;
@@ -200,46 +345,22 @@ fn shade_layer_range(
         let o = delta - w - 0.5;
         let surv = layer.seeds.survivor_bits(i);
         let survives = w.x.rem_euclid(2.0) as u8 == surv[0] && w.y.rem_euclid(2.0) as u8 == surv[1];
-        let (lo, hi) = (i as f64 / n1, (i + 1) as f64 / n1);
-        let tone_f = fade_in(settings.tone_fade, lo, hi, a);
-        let lod_f = if survives {
-            1.0
-        } else {
-            1.0 - fade_in(settings.lod_fade, lo, hi, m)
-        };
-        let f = tone_f * lod_f;
+        let f = shape.fade(i, survives, a, m, settings);
         if f <= 0.0 {
             continue;
         }
-        let mut size_px = DVec2::from(layer.stroke_px);
-        let mut opacity = f;
-        let mut lod = base_lod;
-        match settings.modulate {
-            Modulate::Size => {
-                size_px *= f;
-                opacity = 1.0;
-                lod -= f.log2();
-            }
-            Modulate::Opacity => {}
-        }
-        let size = size_px * scale;
-        let z = DVec2::new(co * o.x + s * o.y, -s * o.x + co * o.y) / size + 0.5;
-        if !(0.0..=1.0).contains(&z.x) || !(0.0..=1.0).contains(&z.y) {
-            continue;
-        }
-        let edge_px = z.min(1.0 - z) * size_px;
-        let border = (2.0 * edge_px.x.min(edge_px.y)).clamp(0.0, 1.0);
-        let level = (lod + 0.5).floor().clamp(0.0, max_level) as usize;
-        c *= 1.0 - opacity * border * stroke.sample(level, [z.x, z.y]);
+        c *= 1.0 - shape.ink(o, f, settings.modulate);
     }
     c
 }
 
-/// Shades one surface point (the fragment shader's `main` with analytic LOD).
+/// Shades one surface point (the fragment shader's `main` with analytic LOD), with
+/// the style's tone calibration ([`Calibration::of`]).
 pub fn shade_point(
     style: &Style,
     strokes: &[StrokeTexture],
     settings: &HatchSettings,
+    calibration: &Calibration,
     camera: &Camera,
     point: &SurfacePoint,
 ) -> f64 {
@@ -247,6 +368,7 @@ pub fn shade_point(
         style,
         strokes,
         settings,
+        calibration,
         camera,
         point,
         DVec2::ZERO,
@@ -258,24 +380,32 @@ pub fn shade_point(
 /// fragment shader's `main`). The point's UV is `uv_origin + point.uv`, added in
 /// seed space as the shader adds its origin: each part scaled by the level's power
 /// of two and reduced mod 2 exactly, so a small `point.uv` next to a large origin
-/// keeps all its bits however fine the level.
+/// keeps all its bits however fine the level. The tone goes through the style's
+/// calibration ([`Calibration::of`]`(style, strokes, settings)`).
 pub fn shade_point_with(
     style: &Style,
     strokes: &[StrokeTexture],
     settings: &HatchSettings,
+    calibration: &Calibration,
     camera: &Camera,
     point: &SurfacePoint,
     uv_origin: DVec2,
     footprint: Footprint,
 ) -> f64 {
-    let t = tone(point.normal, point.color, settings);
+    let t = tone(
+        point.normal,
+        point.color,
+        camera.eye() - point.world,
+        settings,
+    );
     if t <= 0.0 {
         return 1.0;
     }
+    let t_target = t;
+    let t = calibration.warp(t);
     let mut c = 1.0;
-    for (layer, stroke) in style.layers.iter().zip(strokes) {
-        let [t0, t1] = layer.tone_range;
-        let a = ((t - t0) / (t1 - t0).max(1e-30)).clamp(0.0, 1.0);
+    for (l, (layer, stroke)) in style.layers.iter().zip(strokes).enumerate() {
+        let a = crate::calibration::tone_fraction(t, layer.tone_range);
         if a <= 0.0 {
             continue;
         }
@@ -290,12 +420,13 @@ pub fn shade_point_with(
         };
         let n = level.floor();
         let m = level - n;
+        let a = calibration.drive(l, a, m);
         let scale = 2f64.powi(-(n as i32));
         let reduce = |x: DVec2| x - 2.0 * (x * 0.5).floor();
         let xs = reduce(reduce(uv_origin * scale) + reduce(point.uv * scale));
         c = shade_layer(c, layer, stroke, style.density, xs, m, a, settings);
     }
-    c
+    c * (1.0 - calibration.fill(t_target))
 }
 
 /// How a GPU image compares with a reference, over the decidable pixels.
@@ -407,14 +538,16 @@ pub fn strokes_at(
     tone: f64,
 ) -> Vec<StrokeHit> {
     let mut hits = Vec::new();
+    let calibration = Calibration::of(style, strokes, settings);
+    let tone = calibration.warp(tone);
     for (l, (layer, stroke)) in style.layers.iter().zip(strokes).enumerate() {
-        let [t0, t1] = layer.tone_range;
-        let a = ((tone - t0) / (t1 - t0)).clamp(0.0, 1.0);
+        let a = crate::calibration::tone_fraction(tone, layer.tone_range);
         if a <= 0.0 {
             continue;
         }
         let n = levels[l].floor();
         let m = levels[l] - n;
+        let a = calibration.drive(l, a, m);
         let scale_uv = 2f64.powi(n as i32);
         let xs_full = uv / scale_uv;
         let base = 2.0 * (xs_full * 0.5).floor();

@@ -121,11 +121,13 @@ impl Style {
 /// The named styles (`--preset`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Preset {
-    /// Pencil cross-hatching: 4 layers at 45/135/90/0 degrees, 30 x 3 px strokes.
+    /// Pencil cross-hatching: 4 layers at 45/135/90/0 degrees, 30 x 4 px strokes,
+    /// F = 1/80.
     Pencil,
-    /// Ink cross-hatching: thinner, longer strokes, denser, sequential fading.
+    /// Ink cross-hatching: longer strokes (40 x 4 px), F = 1/96, sequential fading.
     Ink,
-    /// Sparse: 2 layers of long strokes, 16 seeds each.
+    /// Sparse: 2 layers of long strokes, 16 seeds each, with the fill for the dark
+    /// tones.
     Sparse,
 }
 
@@ -147,6 +149,12 @@ pub struct StyleLook {
     pub lod_fade: Fade,
     /// What fading modulates.
     pub modulate: Modulate,
+    /// Fraction of a layer's strokes in transition at any moment for
+    /// [`Fade::Interleaved`] (0..=1; one stroke at least, all at 1).
+    pub interleave: f64,
+    /// A flat wash under the strokes for tones beyond what the strokes reach
+    /// (calibrated tones only).
+    pub tone_fill: bool,
     /// Direction towards the light (`None`: the scene's default light).
     pub light_dir: Option<[f64; 3]>,
     /// Ambient light (`None`: the scene's default).
@@ -163,6 +171,8 @@ impl Default for StyleLook {
             tone_fade: Fade::Simultaneous,
             lod_fade: Fade::Simultaneous,
             modulate: Modulate::Opacity,
+            interleave: 0.25,
+            tone_fill: false,
             light_dir: None,
             ambient: None,
             outline: None,
@@ -174,15 +184,22 @@ impl Preset {
     /// The preset's style (with `seeds` per layer where the preset does not fix it).
     pub fn style(self, seeds_per_layer: u64, rng_seed: u64) -> Result<(Style, StyleLook)> {
         match self {
-            Preset::Pencil => Ok((
-                Style::cross_hatch(seeds_per_layer, 4, rng_seed)?,
-                StyleLook::default(),
-            )),
+            // Stroke sizes and densities are chosen so that the strokes alone
+            // reach a mean ink of 0.95 at tone 1 (docs/styles.md).
+            Preset::Pencil => {
+                let mut style = Style::cross_hatch(seeds_per_layer, 4, rng_seed)?;
+                style.density = 1.0 / 80.0;
+                for l in &mut style.layers {
+                    l.stroke_px = [30.0, 4.0];
+                }
+                style.validate()?;
+                Ok((style, StyleLook::default()))
+            }
             Preset::Ink => {
                 let mut style = Style::cross_hatch(seeds_per_layer, 4, rng_seed)?;
-                style.density = 1.0 / 112.0;
+                style.density = 1.0 / 96.0;
                 for l in &mut style.layers {
-                    l.stroke_px = [40.0, 2.0];
+                    l.stroke_px = [40.0, 4.0];
                 }
                 style.validate()?;
                 Ok((
@@ -201,7 +218,14 @@ impl Preset {
                     l.stroke_px = [48.0, 3.5];
                 }
                 style.validate()?;
-                Ok((style, StyleLook::default()))
+                // Its few strokes reach little ink: the fill shades the dark tones.
+                Ok((
+                    style,
+                    StyleLook {
+                        tone_fill: true,
+                        ..StyleLook::default()
+                    },
+                ))
             }
         }
     }
@@ -239,6 +263,10 @@ struct StyleJson {
     lod_fade: Option<Fade>,
     #[serde(default)]
     modulate: Option<Modulate>,
+    #[serde(default)]
+    interleave: Option<f64>,
+    #[serde(default)]
+    fill: Option<bool>,
     #[serde(default)]
     light_dir: Option<[f64; 3]>,
     #[serde(default)]
@@ -295,6 +323,16 @@ impl StyleFile {
         if let Some(o) = &file.json.outline {
             o.validate(&format!("style file {name}: outline"))?;
         }
+        if let Some(q) = file
+            .json
+            .interleave
+            .filter(|q| !(q.is_finite() && (0.0..=1.0).contains(q)))
+        {
+            return Err(in_file(
+                format!("{name}: interleave"),
+                format!("{q} is outside 0..=1 (the fraction of strokes in transition)"),
+            ));
+        }
         if let Some(l) = file.json.light_dir {
             let len = l.iter().map(|v| v * v).sum::<f64>().sqrt();
             if !(len.is_finite() && len > 0.0) {
@@ -338,6 +376,8 @@ impl StyleFile {
             tone_fade: j.tone_fade.unwrap_or(d.tone_fade),
             lod_fade: j.lod_fade.unwrap_or(d.lod_fade),
             modulate: j.modulate.unwrap_or(d.modulate),
+            interleave: j.interleave.unwrap_or(d.interleave),
+            tone_fill: j.fill.unwrap_or(d.tone_fill),
             light_dir: j.light_dir,
             ambient: j.ambient,
             outline: j.outline,

@@ -204,7 +204,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
         sampling: Default::default(),
     };
     let material = GpuBaseColor::new(&ctx, &checker, "host material").unwrap();
-    let mut res = StyleResources::new(&ctx, &style).unwrap();
+    let mut res = StyleResources::new(&ctx, &style, &settings).unwrap();
     res.set_coverage(&ctx, &CoverageDesc::default()).unwrap();
     let params = frame_params(&camera, draw.model, draw.uv_origin, &style, &settings);
     let frame = Buffer::with_data(
@@ -414,7 +414,7 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
     };
     // The host binds its own (white) base colour texture.
     let material = GpuBaseColor::new(&ctx, &BaseColorTextures::white(), "host white").unwrap();
-    let res = StyleResources::new(&ctx, &style).unwrap();
+    let res = StyleResources::new(&ctx, &style, &settings).unwrap();
     let params = frame_params(&camera, draw.model, draw.uv_origin, &style, &settings);
     let frame = Buffer::with_data(
         &ctx,

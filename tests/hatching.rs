@@ -340,7 +340,7 @@ fn zoom_keeps_strokes_fixed_and_ink_smooth() {
     // stroke would show up as a centre a little away from its previous one; other
     // strokes (appearing, fading) are at least a stroke spacing away.
     let strokes = renderer.stroke_textures().to_vec();
-    let tone = reference::tone(DVec3::Z, DVec3::ONE, &settings);
+    let tone = reference::tone(DVec3::Z, DVec3::ONE, DVec3::Z, &settings);
     let (mut matched, mut total, mut sliding, mut worst) = (0usize, 0usize, 0usize, 0.0f64);
     for p in 0..40 {
         let uv = base.uv_at(DVec2::new(

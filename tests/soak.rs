@@ -20,7 +20,7 @@ use rptam::style::{Preset, Style};
 const SIZES: [(u32, u32); 2] = [(96, 64), (128, 80)];
 
 /// What is measured at the end of a resize period.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 struct Sample {
     /// Frames rendered so far.
     frames: u32,
@@ -31,6 +31,10 @@ struct Sample {
     resident: u64,
     /// gpu-allocator's live allocations, their bytes, its memory blocks and their bytes.
     allocations: usize,
+    /// The live allocations' names, sorted. (The allocator's byte count also holds
+    /// alignment padding, which depends on where earlier frees left gaps: it varies
+    /// by a few bytes per allocation without a leak.)
+    named: Vec<String>,
     allocated_bytes: u64,
     blocks: usize,
     capacity_bytes: u64,
@@ -48,12 +52,15 @@ fn resident_bytes() -> u64 {
 
 fn sample(ctx: &Context, frames: u32, size: usize, style: usize) -> Sample {
     let report = ctx.allocator().generate_report();
+    let mut named: Vec<String> = report.allocations.iter().map(|a| a.name.clone()).collect();
+    named.sort();
     Sample {
         frames,
         size,
         style,
         resident: resident_bytes(),
         allocations: report.allocations.len(),
+        named,
         allocated_bytes: report.total_allocated_bytes,
         blocks: report.blocks.len(),
         capacity_bytes: report.total_capacity_bytes,
@@ -122,26 +129,31 @@ fn soak(frames: u32, style_every: u32, resize_every: u32) -> Vec<Sample> {
 }
 
 /// Every sample equals the first one taken with the same size and style (the same
-/// GPU objects should be alive) in GPU allocations, bytes and blocks; returns the
-/// largest resident growth after the first cycle of sizes (warm-up).
+/// GPU objects should be alive) in GPU allocations (by name), blocks and their
+/// bytes, and in allocated bytes up to alignment padding (256 bytes per
+/// allocation); returns the largest resident growth after the first cycle of sizes
+/// (warm-up).
 fn check_flat(samples: &[Sample]) -> i64 {
     let mut first: std::collections::HashMap<(usize, usize), Sample> = Default::default();
     let mut repeated = 0;
     for s in samples {
-        let gpu = |s: &Sample| (s.allocations, s.allocated_bytes, s.blocks, s.capacity_bytes);
+        let gpu = |s: &Sample| (s.allocations, s.blocks, s.capacity_bytes);
         match first.get(&(s.size, s.style)) {
             Some(f) => {
-                assert_eq!(
-                    gpu(f),
-                    gpu(s),
-                    "GPU memory differs from frame {} to frame {}",
-                    f.frames,
-                    s.frames
+                let context = format!("from frame {} to frame {}", f.frames, s.frames);
+                assert_eq!(gpu(f), gpu(s), "GPU memory differs {context}");
+                assert_eq!(f.named, s.named, "live allocations differ {context}");
+                let slack = 256 * s.allocations as u64;
+                assert!(
+                    f.allocated_bytes.abs_diff(s.allocated_bytes) <= slack,
+                    "allocated bytes differ {context}: {} vs {}",
+                    f.allocated_bytes,
+                    s.allocated_bytes
                 );
                 repeated += 1;
             }
             None => {
-                first.insert((s.size, s.style), *s);
+                first.insert((s.size, s.style), s.clone());
             }
         }
     }

@@ -224,7 +224,12 @@ fn strokes_do_not_slide_while_zooming_into_the_teapot() {
                 position: target.focus + (tri.e1 * s + tri.e2 * t) * (-34f64).exp2(),
                 point,
                 uv: a + (b - a) * bary.y + (c - a) * bary.z,
-                tone: rptam::reference::tone(point.normal, point.color, &settings),
+                tone: rptam::reference::tone(
+                    point.normal,
+                    point.color,
+                    eye0 - point.world,
+                    &settings,
+                ),
                 previous: None,
             }
         })

@@ -35,13 +35,14 @@ float sanitize_level(float m) {
     return (m >= -frame.level_limit && m <= frame.level_limit) ? m : (m < 0.0 ? -frame.level_limit : frame.level_limit);
 }
 
-// How far seed i of N is through its transition at x in [0, 1] (a tone fraction or
-// a level fraction), with [lo, hi] = [i, i + 1] / (N + 1): the one definition of
+// How far a seed is through its transition at x in [0, 1] (a tone fraction or a
+// level fraction), with [lo, hi] its window (`fade_window`): the one definition of
 // the fading modes (`Fade` in src/layout/defs.rs), mirrored by `fade_in` in
 // src/reference.rs.
 float fade_in(uint mode, float lo, float hi, float x) {
     switch (mode) {
     case FADE_SEQUENTIAL:
+    case FADE_INTERLEAVED:
         return smoothstep(lo, hi, x);
     case FADE_SIMULTANEOUS:
     default:
@@ -54,15 +55,81 @@ float fade_in(uint mode, float lo, float hi, float x) {
 uint tone_fade_mode;
 uint lod_fade_mode;
 uint modulate_mode;
+float interleave_fraction;
 
 void load_modes() {
     tone_fade_mode = frame.tone_fade;
     lod_fade_mode = frame.lod_fade;
     modulate_mode = frame.modulate;
+    interleave_fraction = frame.interleave;
+}
+
+// Where the seeds of a layer of n seeds make their transitions: in batches of
+// consecutive IDs, batch j over [j, j + 1] / slots (`FadeSlots` in
+// src/reference.rs). Sequential fading is batches of one over n + 1 slots (the last
+// one empty); interleaved fading puts round(interleave n) strokes in each batch
+// over as many slots as batches, so that fraction of the strokes is in transition
+// at any moment.
+struct FadeSlots {
+    float inv_batch;
+    float slots;
+};
+
+FadeSlots fade_slots(uint mode, uint n) {
+    if (mode == FADE_INTERLEAVED) {
+        uint batch = clamp(uint(floor(interleave_fraction * float(n) + 0.5)), 1u, n);
+        return FadeSlots(1.0 / float(batch), float((n + batch - 1u) / batch));
+    }
+    return FadeSlots(1.0, float(n + 1u));
+}
+
+// The window of seed i. floor((i + 1/2) / batch) is i / batch exactly for the
+// seed counts allowed (at most 1024), without an integer division per seed.
+vec2 fade_window(FadeSlots s, uint i) {
+    float j = floor((float(i) + 0.5) * s.inv_batch);
+    return vec2(j / s.slots, (j + 1.0) / s.slots);
+}
+
+// The tone calibration (src/calibration.rs): linear interpolation in `count`
+// samples over 0..=1 starting at `base`, as `lerp_table` does on the CPU.
+float calibration_lerp(uint base, uint count, float x) {
+    float t = clamp(x, 0.0, 1.0) * float(count - 1u);
+    uint i = min(uint(floor(t)), count - 2u);
+    float f = t - float(i);
+    float lo = calibration[base + i];
+    float hi = calibration[base + i + 1u];
+    return lo + (hi - lo) * f;
+}
+
+// The warped tone t' whose layers' composite mean ink is the target tone. The
+// table starts with the tone where the fill starts, then the warp.
+float warp_tone(float tone) {
+    return calibration_lerp(1u, uint(CALIBRATION_TONE_SAMPLES), tone);
+}
+
+// The fill's ink: 0 up to the most ink the strokes reach, then the rest of the
+// tone (no fill: it starts at 1).
+float fill_ink(float tone) {
+    float from = calibration[0];
+    return clamp((tone - from) / max(1.0 - from, TINY), 0.0, 1.0);
+}
+
+// The drive of layer l at tone fraction a and level fraction m: the fraction at
+// which the layer's mean ink is linear in a at every level fraction.
+float layer_drive(uint l, float a, float m) {
+    uint drives = uint(CALIBRATION_DRIVE_SAMPLES);
+    uint levels = uint(CALIBRATION_LEVEL_SAMPLES);
+    uint base = 1u + uint(CALIBRATION_TONE_SAMPLES) + l * levels * drives;
+    float y = clamp(m, 0.0, 1.0) * float(levels - 1u);
+    uint k = min(uint(floor(y)), levels - 2u);
+    float fy = y - float(k);
+    float lo = calibration_lerp(base + k * drives, drives, a);
+    float hi = calibration_lerp(base + (k + 1u) * drives, drives, a);
+    return lo + (hi - lo) * fy;
 }
 
 // Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
-float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, float m, float scale, float a) {
+float shade_seed(float c, HatchLayer layer, FadeSlots tone_slots, FadeSlots lod_slots, uint i, vec2 xs, float m, float scale, float a) {
     // One load instead of reconstructing from the bit strings: the table holds
     // exactly seed_position() and seed_survivor() (tests/seeds_gpu.rs).
     vec4 entry = seed_table[layer.seed_offset + i];
@@ -72,11 +139,10 @@ float shade_seed(float c, HatchLayer layer, SeedStrings s, uint i, vec2 xs, floa
     vec2 o = delta - w - 0.5;
     uvec2 survivor = uvec2(entry.zw);
     bool survives = uvec2(mod(w, 2.0)) == survivor;
-    float n1 = float(s.seed_count + 1u);
-    float lo = float(i) / n1;
-    float hi = float(i + 1u) / n1;
-    float tone_f = fade_in(tone_fade_mode, lo, hi, a);
-    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, lo, hi, m);
+    vec2 tone_w = fade_window(tone_slots, i);
+    vec2 lod_w = fade_window(lod_slots, i);
+    float tone_f = fade_in(tone_fade_mode, tone_w.x, tone_w.y, a);
+    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, lod_w.x, lod_w.y, m);
     float f = tone_f * lod_f;
     if (f <= 0.0) {
         return c;

@@ -17,13 +17,24 @@ vec3 base_color_at(vec4 color, vec3 material_uv) {
 }
 
 // Ink amount from lighting and the surface's base colour (linear RGB): 0 = paper
-// white, 1 = full strokes.
+// white, 1 = full strokes. Diffuse (Lambert with an ambient term, times the base
+// colour's luminance) plus a Blinn-Phong highlight where the surface faces the
+// light; mirrored by `tone` in src/reference.rs.
 float tone_at(vec3 normal, vec3 world, vec3 base_color) {
     float len = length(normal);
     vec3 n = len > TINY ? normal / len : vec3(0.0, 0.0, 1.0);
-    float lambert = max(dot(n, frame.light.xyz), 0.0);
+    float n_l = dot(n, frame.light.xyz);
+    float lambert = max(n_l, 0.0);
     float lum = dot(base_color, vec3(0.2126, 0.7152, 0.0722));
     float light = lum * (frame.light.w + (1.0 - frame.light.w) * lambert);
+    if (frame.specular.x > 0.0 && n_l > 0.0) {
+        vec3 v = frame.eye.xyz - world;
+        float vlen = length(v);
+        vec3 h = frame.light.xyz + (vlen > TINY ? v / vlen : n);
+        float hlen = length(h);
+        float n_h = hlen > TINY ? max(dot(n, h / hlen), 0.0) : 0.0;
+        light += frame.specular.x * pow(n_h, frame.specular.y);
+    }
     return clamp(1.0 - light, 0.0, 1.0);
 }
 

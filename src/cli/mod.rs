@@ -7,6 +7,7 @@ mod plot;
 mod render;
 mod seeds;
 mod selftest;
+mod tone;
 mod view;
 
 use std::path::{Path, PathBuf};
@@ -128,10 +129,14 @@ enum Command {
     Coverage(coverage::CoverageArgs),
     /// Open an interactive window: orbit and zoom the teapot or a glTF model (from
     /// 2^-24 to 2^40 without losing precision: each frame's mesh is built
-    /// relative to the camera in f64), switch
-    /// presets, layers, seeds, fading and brute force vs coverage with keys; the
-    /// title shows each pass's GPU time.
+    /// relative to the camera in f64), switch presets, layers, seeds, fading,
+    /// calibrated or raw tones and brute force vs coverage with keys; the title
+    /// shows each pass's GPU time.
     View(view::ViewArgs),
+    /// Tone reproduction: render the plane at constant target tones from 0 to 1 and
+    /// measure the mean ink, per preset, fading mode and tone curve (calibrated or
+    /// raw), at several level-of-detail fractions and tilts; table, JSON and plot.
+    Tone(tone::ToneArgs),
     /// Build the self-similar seed sets (quaternary de Bruijn sequences), print
     /// them with their quality scores, and optionally write JSON or a figure.
     Seeds(seeds::SeedsArgs),
@@ -146,6 +151,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Coverage(args) => coverage::run(&cli.gpu, args),
         Command::View(args) => view::run(&cli.gpu, args),
         Command::Bench(args) => bench::run(&cli.gpu, args),
+        Command::Tone(args) => tone::run(&cli.gpu, args),
     }
 }
 

@@ -459,6 +459,109 @@ fn draw(
     Ok(())
 }
 
+/// One line of a tone plot: a series name (its colour) and its points.
+pub struct Curve<'a> {
+    /// The legend entry: lines of one series share a colour.
+    pub series: &'a str,
+    /// (target tone, mean ink) points, in order.
+    pub points: &'a [(f64, f64)],
+}
+
+/// Panels of mean ink against target tone (both 0 to 1), `columns` per row, each
+/// with the ideal diagonal in grey, and one legend of the series.
+pub fn tone_curves(
+    panels: &[(String, Vec<Curve<'_>>)],
+    title: &str,
+    subtitle: &str,
+    columns: u32,
+) -> anyhow::Result<RgbImage> {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // The bytes are a valid TrueType font, checked by the tests.
+        let _ = register_font(FONT, FontStyle::Normal, FONT_BYTES);
+    });
+    let columns = columns.max(1);
+    let rows = (panels.len() as u32).div_ceil(columns);
+    let (width, height) = (360 * columns + 180, 340 * rows + 90);
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    draw_tone_curves(&mut buf, panels, title, subtitle, (width, height), columns)
+        .map_err(|e| anyhow!("drawing the plot: {e}"))?;
+    RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("plot buffer size"))
+}
+
+fn draw_tone_curves(
+    buf: &mut [u8],
+    panels: &[(String, Vec<Curve<'_>>)],
+    title: &str,
+    subtitle: &str,
+    size: (u32, u32),
+    columns: u32,
+) -> DrawResult<()> {
+    let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.margin(10, 10, 10, 10);
+    let root = root.titled(title, (FONT, 22).into_font().color(&INK))?;
+    let root = root.titled(subtitle, (FONT, 13).into_font().color(&INK))?;
+    let mut series: Vec<&str> = Vec::new();
+    for (_, lines) in panels {
+        for l in lines {
+            if !series.contains(&l.series) {
+                series.push(l.series);
+            }
+        }
+    }
+    let (grid_area, legend_area) = root.split_horizontally(size.0.saturating_sub(20 + 160));
+    let rows = (panels.len() as u32).div_ceil(columns) as usize;
+    let cells = grid_area.split_evenly((rows, columns as usize));
+    for ((name, lines), area) in panels.iter().zip(cells) {
+        let mut chart = ChartBuilder::on(&area)
+            .caption(name, (FONT, 16).into_font().color(&INK))
+            .margin(6)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d(0.0f64..1.0, 0.0f64..1.0)?;
+        chart
+            .configure_mesh()
+            .x_desc("target tone")
+            .y_desc("mean ink")
+            .x_labels(6)
+            .y_labels(6)
+            .label_style((FONT, 12).into_font().color(&INK))
+            .axis_desc_style((FONT, 13).into_font().color(&INK))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, 0.0), (1.0, 1.0)],
+            RGBColor(170, 170, 170).stroke_width(1),
+        )))?;
+        for line in lines {
+            let (color, _) =
+                LOOKS[series.iter().position(|s| *s == line.series).unwrap_or(0) % LOOKS.len()];
+            chart.draw_series(std::iter::once(PathElement::new(
+                line.points.to_vec(),
+                color.stroke_width(1),
+            )))?;
+        }
+    }
+    let legend = legend_area.margin(40, 0, 10, 0);
+    for (i, s) in series.iter().enumerate() {
+        let (color, _) = LOOKS[i % LOOKS.len()];
+        let y = 20 * i as i32 + 10;
+        legend.draw(&PathElement::new(
+            vec![(0, y), (24, y)],
+            color.stroke_width(2),
+        ))?;
+        text_at(&legend, s, (32, y), LEGEND_SIZE)?;
+    }
+    let y = 20 * series.len() as i32 + 10;
+    legend.draw(&PathElement::new(
+        vec![(0, y), (24, y)],
+        RGBColor(170, 170, 170).stroke_width(1),
+    ))?;
+    text_at(&legend, "ink = tone", (32, y), LEGEND_SIZE)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

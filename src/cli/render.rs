@@ -9,7 +9,9 @@ use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::camera::Camera;
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
+use rptam::hatch::{
+    Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath, ToneCurve,
+};
 use rptam::material::{GpuBaseColor, MaterialIo};
 use rptam::mesh::GpuMesh;
 use rptam::outline::{self, Outline};
@@ -131,6 +133,25 @@ pub struct RenderArgs {
     /// What fading modulates (default: the style's).
     #[arg(long, value_parser = super::choice::<Modulate>())]
     modulate: Option<Modulate>,
+    /// For interleaved fading: the fraction of a layer's strokes in transition at
+    /// any moment, 0 to 1 (0: one stroke, as sequential; 1: all; default: the
+    /// style's, 0.25).
+    #[arg(long, value_parser = super::finite, value_name = "Q")]
+    interleave: Option<f64>,
+    /// Tone curve: calibrated (the mean ink equals the lighting's tone, computed
+    /// from the style when it is loaded) or raw (tone fractions drive the fading
+    /// directly, the behaviour before calibration).
+    #[arg(long, value_parser = super::choice::<ToneCurve>(), default_value_t = ToneCurve::Calibrated)]
+    tone_curve: ToneCurve,
+    /// Shade the tones beyond what the strokes reach with a flat wash under them,
+    /// so that tone 1 is black (true or false; default: the style's, on for the
+    /// sparse preset).
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set)]
+    fill: Option<bool>,
+    /// Strength of the specular highlight, 0 to 4 (0: none): where it brightens
+    /// the light to 1 the paper stays white.
+    #[arg(long, default_value_t = HatchSettings::default().specular[0], value_parser = super::finite)]
+    specular: f64,
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
     coverage_resolution: u32,
@@ -299,10 +320,15 @@ fn style_and_settings(
                 rptam::layout::MAX_LAYERS
             );
         }
-        style = Style::cross_hatch(seeds, l, args.rng_seed).map(|s| Style {
-            density: style.density,
-            ..s
-        })?;
+        // The preset's density and stroke size, on `l` layers.
+        let stroke_px = style.layers[0].stroke_px;
+        let mut layered = Style::cross_hatch(seeds, l, args.rng_seed)?;
+        layered.density = style.density;
+        for layer in &mut layered.layers {
+            layer.stroke_px = stroke_px;
+        }
+        layered.validate()?;
+        style = layered;
     }
     let mut settings = HatchSettings {
         path: args.path,
@@ -380,6 +406,10 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     }
     check_range("--roll", args.roll, -360.0, 360.0, " degrees")?;
     check_range("--uv-scale", args.uv_scale, 1e-6, 1e6, "")?;
+    check_range("--specular", args.specular, 0.0, 4.0, "")?;
+    if let Some(q) = args.interleave {
+        check_range("--interleave", q, 0.0, 1.0, "")?;
+    }
     if args.distance <= 0.0 {
         bail!(
             "invalid --distance {}: expected a positive number",

@@ -4,8 +4,9 @@
 //! the pixels: each frame's mesh is built camera-relative, see `rptam::view_mesh`),
 //! keys switch the style:
 //! `1`/`2`/`3` presets, `L` layer count, `S` seeds per layer, `T`/`D` tone and
-//! level-of-detail fading, `M` what fading modulates, `B` brute force vs coverage,
-//! `O` outlines on or off, `Esc` quits. The title bar shows the GPU time of each pass.
+//! level-of-detail fading, `I` the interleaved fraction, `M` what fading modulates,
+//! `C` calibrated vs raw tones, `F` the fill, `B` brute force vs coverage, `O`
+//! outlines on or off, `Esc` quits. The title bar shows the GPU time of each pass.
 
 use std::path::{Path, PathBuf};
 
@@ -78,6 +79,8 @@ pub struct ViewArgs {
 }
 
 const SEED_CHOICES: [u64; 3] = [16, 64, 256];
+/// The fractions of strokes in transition the `I` key cycles through (interleaved fading).
+const INTERLEAVE_CHOICES: [f64; 4] = [0.125, 0.25, 0.5, 1.0];
 
 /// `zoom` moved by `octaves`, kept within the models' zoom range.
 fn zoom_by(zoom: f64, octaves: f64) -> f64 {
@@ -218,8 +221,10 @@ impl Viewer {
             ShadingPath::BruteForce => "B",
         };
         format!(
-            "rptam: {:?} {path}{} x{} layers, tone {:?}, lod {:?}, {:?}{} | coverage {:.2} + {:.2} ms, hatch {:.2} ms{} | zoom 2^{:.1}",
-            c.preset, c.seeds, c.layers, c.settings.tone_fade, c.settings.lod_fade, c.settings.modulate,
+            "rptam: {:?} {path}{} x{} layers, tone {:?}, lod {:?}, interleave {}, {:?}, {} tones{}{} | coverage {:.2} + {:.2} ms, hatch {:.2} ms{} | zoom 2^{:.1}",
+            c.preset, c.seeds, c.layers, c.settings.tone_fade, c.settings.lod_fade, c.settings.interleave,
+            c.settings.modulate, c.settings.tone_curve.name(),
+            if c.settings.tone_fill { ", fill" } else { "" },
             if c.settings.outline.is_some() { ", outlined" } else { "" },
             self.last_times[0], self.last_times[1], self.last_times[2],
             if c.settings.outline.is_some() { format!(", outline {:.2} ms", self.last_times[3]) } else { String::new() },
@@ -419,6 +424,15 @@ impl Viewer {
                 "t" | "T" => c.settings.tone_fade = next(c.settings.tone_fade),
                 "d" | "D" => c.settings.lod_fade = next(c.settings.lod_fade),
                 "m" | "M" => c.settings.modulate = next(c.settings.modulate),
+                "i" | "I" => {
+                    let i = INTERLEAVE_CHOICES
+                        .iter()
+                        .position(|&q| q == c.settings.interleave)
+                        .map_or(0, |i| (i + 1) % INTERLEAVE_CHOICES.len());
+                    c.settings.interleave = INTERLEAVE_CHOICES[i];
+                }
+                "c" | "C" => c.settings.tone_curve = next(c.settings.tone_curve),
+                "f" | "F" => c.settings.tone_fill = !c.settings.tone_fill,
                 "o" | "O" => {
                     c.settings.outline = match c.settings.outline {
                         Some(o) => {

@@ -18,6 +18,7 @@ pub use resources::{CoverageUpdate, StyleResources};
 
 use glam::DMat4;
 
+pub use crate::calibration::ToneCurve;
 use crate::camera::Camera;
 use crate::coverage::CoverageDesc;
 pub use crate::layout::LodMode;
@@ -55,6 +56,14 @@ pub struct HatchSettings {
     pub lod_fade: Fade,
     /// What fading modulates.
     pub modulate: Modulate,
+    /// Fraction of a layer's strokes in transition for [`Fade::Interleaved`]
+    /// (0..=1; one stroke at least).
+    pub interleave: f64,
+    /// Calibrated tones (mean ink equals the target tone) or raw tone fractions.
+    pub tone_curve: ToneCurve,
+    /// With calibrated tones: a flat wash under the strokes for the tones beyond
+    /// what the strokes reach, so that tone 1 is full ink.
+    pub tone_fill: bool,
     /// Coverage texture parameters (coverage path only).
     pub coverage: CoverageDesc,
     /// Direction towards the light (world space; normalised here).
@@ -63,6 +72,9 @@ pub struct HatchSettings {
     pub ambient: f64,
     /// Base color factor (rgb) of the material.
     pub base_color: [f64; 3],
+    /// Specular highlight (Blinn-Phong) strength (0: none) and exponent: where it
+    /// brightens the light to 1 the paper stays white.
+    pub specular: [f64; 2],
     /// Largest |M| (nesting level); deeper levels are clamped.
     pub level_limit: f64,
     /// Silhouette and crease lines drawn with the hatching (`None`: none, and no
@@ -79,10 +91,14 @@ impl Default for HatchSettings {
             tone_fade: look.tone_fade,
             lod_fade: look.lod_fade,
             modulate: look.modulate,
+            interleave: look.interleave,
+            tone_curve: ToneCurve::Calibrated,
+            tone_fill: look.tone_fill,
             coverage: CoverageDesc::default(),
             light_dir: [0.3, -0.5, 0.8],
             ambient: 0.15,
             base_color: [0.8, 0.8, 0.8],
+            specular: [0.5, 24.0],
             level_limit: 60.0,
             outline: None,
         }
@@ -99,6 +115,8 @@ impl HatchSettings {
         self.tone_fade = look.tone_fade;
         self.lod_fade = look.lod_fade;
         self.modulate = look.modulate;
+        self.interleave = look.interleave;
+        self.tone_fill = look.tone_fill;
         if let Some(l) = look.light_dir {
             self.light_dir = l;
         }
@@ -159,7 +177,17 @@ pub fn frame_params(
         tone_fade: settings.tone_fade.shader_value(),
         lod_fade: settings.lod_fade.shader_value(),
         modulate: settings.modulate.shader_value(),
-        _pad0: 0,
+        interleave: settings.interleave as f32,
+        eye: {
+            let e = camera.eye();
+            [e.x as f32, e.y as f32, e.z as f32, 1.0]
+        },
+        specular: [
+            settings.specular[0] as f32,
+            settings.specular[1] as f32,
+            0.0,
+            0.0,
+        ],
     }
 }
 

@@ -30,6 +30,8 @@ pub struct HatchIo {
     pub frame: vk::Buffer,
     /// `HatchLayer` per layer (`hatch_layers`).
     pub layers: vk::Buffer,
+    /// The tone calibration table (`calibration`, [`crate::calibration::Calibration::table`]).
+    pub calibration: vk::Buffer,
     /// The seed table ([`crate::seed_gpu::PackedSeeds::table`]).
     pub seed_table: vk::Buffer,
     /// `SeedStrings` per layer.
@@ -127,6 +129,7 @@ impl HatchPass {
                 io.material.base_color,
                 io.material.sampler,
             ),
+            Descriptor::buffer("calibration", io.calibration),
         ];
         let coverage;
         let descriptors: &[Descriptor] = match (self.path, io.coverage) {
@@ -139,6 +142,7 @@ impl HatchPass {
                     base[3],
                     base[4],
                     base[5],
+                    base[6],
                     Descriptor::buffer("coverage_layers", c.layers),
                     Descriptor::buffer("masks", c.masks),
                     Descriptor::buffer("lists", c.lists),

@@ -9,7 +9,7 @@ use super::{CoverageUpdate, FrameBuffer, HatchPass, HatchSettings, ShadingPath, 
 use crate::camera::Camera;
 use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture};
 use crate::error::{Error, Result};
-use crate::gpu::{target, target::Headless, Context, GpuTimer};
+use crate::gpu::{target, target::Headless, Buffer, Context, GpuTimer};
 use crate::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
 use crate::mesh::MeshIo;
 use crate::outline::{Outline, OutlineIo, OutlinePass};
@@ -73,6 +73,7 @@ pub struct HatcherDesc {
 enum Retired {
     Style(Box<StyleResources>),
     Coverage(Box<CoverageTexture>),
+    Calibration(Buffer),
 }
 
 /// Everything needed to hatch meshes into a host's rendering: the pipelines for the
@@ -197,16 +198,26 @@ impl Hatcher {
                 match item {
                     Retired::Style(s) => s.destroy(ctx),
                     Retired::Coverage(t) => t.destroy(ctx),
+                    Retired::Calibration(b) => b.destroy(ctx),
                 }
             }
         }
     }
 
-    fn prepare_style(&mut self, ctx: &Context, style: &Style) -> Result<()> {
-        if self.style.as_ref().is_some_and(|s| s.style() == style) {
+    fn prepare_style(
+        &mut self,
+        ctx: &Context,
+        style: &Style,
+        settings: &HatchSettings,
+    ) -> Result<()> {
+        if let Some(current) = self.style.as_mut().filter(|s| s.style() == style) {
+            // Same style: the calibration follows the fading settings.
+            if let Some(old) = current.set_calibration(ctx, settings)? {
+                self.retire(Retired::Calibration(old));
+            }
             return Ok(());
         }
-        let resources = StyleResources::new(ctx, style)?;
+        let resources = StyleResources::new(ctx, style, settings)?;
         if let Some(old) = self.style.replace(resources) {
             self.retire(Retired::Style(Box::new(old)));
         }
@@ -262,7 +273,7 @@ impl Hatcher {
             self.completed = self.completed.max(frame + 1);
         }
         self.collect_garbage(ctx);
-        self.prepare_style(ctx, style)?;
+        self.prepare_style(ctx, style, settings)?;
         let rebuild_coverage = match settings.path {
             ShadingPath::Coverage => self.prepare_coverage(ctx, &settings.coverage)?,
             ShadingPath::BruteForce => false,

@@ -2,7 +2,10 @@
 
 use ash::vk;
 
-use super::{layer_params, HatchCoverageIo, HatchIo, ShadingPath};
+use std::sync::Arc;
+
+use super::{layer_params, HatchCoverageIo, HatchIo, HatchSettings, ShadingPath};
+use crate::calibration::Calibration;
 use crate::coverage::{
     CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
 };
@@ -27,8 +30,9 @@ pub enum CoverageUpdate {
 }
 
 /// Everything on the GPU that a style determines: the seed buffers (bit strings and
-/// seed table), the stroke texture array, the per-layer table and, for the coverage
-/// path, the coverage texture.
+/// seed table), the stroke texture array, the per-layer table, the tone calibration
+/// table (which also depends on the fading settings) and, for the coverage path,
+/// the coverage texture.
 ///
 /// # Lifetime
 ///
@@ -50,12 +54,14 @@ pub struct StyleResources {
     pub layers: Buffer,
     /// The stroke textures as the GPU samples them (for CPU references).
     pub stroke_textures: Vec<StrokeTexture>,
+    calibration: (Arc<Calibration>, Buffer),
     coverage: Option<(CoverageDesc, CoverageTexture)>,
 }
 
 impl StyleResources {
-    /// Validates `style` and uploads its seeds, strokes and layer table.
-    pub fn new(ctx: &Context, style: &Style) -> Result<Self> {
+    /// Validates `style` and uploads its seeds, strokes, layer table and its tone
+    /// calibration for the fading of `settings`.
+    pub fn new(ctx: &Context, style: &Style, settings: &HatchSettings) -> Result<Self> {
         style.validate()?;
         let textures = style
             .layers
@@ -72,14 +78,42 @@ impl StyleResources {
             vk::BufferUsageFlags::STORAGE_BUFFER,
             "hatch layers",
         )?;
+        let layers = ctx.scoped(layers);
+        let calibration = Calibration::of(style, &textures, settings);
+        let table = calibration_buffer(ctx, &calibration)?;
         Ok(Self {
             style: style.clone(),
             seeds: Scoped::into_inner(seeds),
             strokes: Scoped::into_inner(strokes),
-            layers,
+            layers: Scoped::into_inner(layers),
             stroke_textures: textures,
+            calibration: (calibration, table),
             coverage: None,
         })
+    }
+
+    /// The tone calibration the hatching pass reads.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calibration.0
+    }
+
+    /// Makes the calibration table for the fading of `settings` unless the current
+    /// one is the same. The table it replaces is handed back for the caller to
+    /// destroy once no pending work reads it.
+    pub fn set_calibration(
+        &mut self,
+        ctx: &Context,
+        settings: &HatchSettings,
+    ) -> Result<Option<Buffer>> {
+        let calibration = Calibration::of(&self.style, &self.stroke_textures, settings);
+        if Arc::ptr_eq(&calibration, &self.calibration.0)
+            || calibration.table() == self.calibration.0.table()
+        {
+            return Ok(None);
+        }
+        let table = calibration_buffer(ctx, &calibration)?;
+        let (_, old) = std::mem::replace(&mut self.calibration, (calibration, table));
+        Ok(Some(old))
     }
 
     /// The style these resources were made from.
@@ -166,6 +200,7 @@ impl StyleResources {
         HatchIo {
             frame,
             layers: self.layers.raw,
+            calibration: self.calibration.1.raw,
             seed_table: self.seeds.table.raw,
             seed_strings: self.seeds.strings.raw,
             strokes: self.strokes.image.view,
@@ -191,5 +226,21 @@ impl StyleResources {
         unsafe { self.strokes.destroy(ctx) };
         // SAFETY: guaranteed by the caller.
         unsafe { self.layers.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.calibration.1.destroy(ctx) };
     }
+}
+
+/// Uploads a calibration table, padded to a multiple of 256 bytes like the other
+/// buffers, so that buffers of different styles fit the same allocator blocks
+/// without leaving odd gaps.
+fn calibration_buffer(ctx: &Context, calibration: &Calibration) -> Result<Buffer> {
+    let mut table = calibration.table().to_vec();
+    table.resize(table.len().next_multiple_of(64), 0.0);
+    Buffer::with_data(
+        ctx,
+        &table,
+        vk::BufferUsageFlags::STORAGE_BUFFER,
+        "tone calibration",
+    )
 }

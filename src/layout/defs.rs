@@ -57,6 +57,15 @@ shader_constants! {
     SEED_TABLE_BINDING = 10;
     /// Binding of a baseline's texture (TAM tone array, DST hatch texture).
     BASELINE_TEXTURE_BINDING = 9;
+    /// Binding of the tone calibration table (src/calibration.rs): the tone warp,
+    /// then per layer the drive table.
+    HATCH_CALIBRATION_BINDING = 11;
+    /// Samples of the tone warp over tone 0..=1.
+    CALIBRATION_TONE_SAMPLES = 65;
+    /// Samples of a layer's drive table over its tone fraction 0..=1.
+    CALIBRATION_DRIVE_SAMPLES = 17;
+    /// Samples of a layer's drive table over the level fraction 0..=1.
+    CALIBRATION_LEVEL_SAMPLES = 17;
     /// Tones of the TAM baseline (Praun et al. use about 6).
     TAM_TONES = 6;
     /// Most hatching layers a style may have.
@@ -102,6 +111,9 @@ shader_enums! {
         Simultaneous = 0 => "simultaneous",
         /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
         Sequential = 1 => "sequential",
+        /// Between the two: batches of consecutive seeds, a fixed fraction of the
+        /// strokes (the style's `interleave`) in transition at any moment.
+        Interleaved = 2 => "interleaved",
     }
 
     /// What fading modulates.
@@ -150,7 +162,13 @@ gpu_structs! {
         lod_fade: uint,
         /// [`Modulate`] (`MODULATE_*` in GLSL).
         modulate: uint,
-        _pad0: uint,
+        /// Fraction of a layer's strokes in transition for [`Fade::Interleaved`].
+        interleave: float,
+        /// The camera position (world) in xyz, for the specular highlight.
+        eye: vec4,
+        /// Specular highlight: (strength, Blinn-Phong exponent, 0, 0); strength 0
+        /// turns it off.
+        specular: vec4,
     }
 
     /// Per-layer parameters of the hatching pass.

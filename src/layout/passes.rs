@@ -73,6 +73,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
+        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -87,6 +88,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
+        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
         coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
         masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
@@ -104,6 +106,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
+        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
         depth: depth_attachment();
         color: color_attachment();
         surface: color_attachment();
@@ -119,6 +122,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
+        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
         coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
         masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";

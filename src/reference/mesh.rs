@@ -38,6 +38,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3};
 use super::edges::Topology;
 use super::{shade_point_with, Footprint, ReferenceImage, SurfacePoint};
 use crate::bvh::{Bvh, Hit, PlaneHit, Triangle};
+use crate::calibration::Calibration;
 use crate::camera::{Camera, PixelRays};
 use crate::error::{Error, Result};
 use crate::hatch::{HatchSettings, LodMode};
@@ -258,6 +259,24 @@ impl ReferenceMesh {
         }
     }
 
+    /// The lighting's target tone at each pixel whose centre shows the mesh (row
+    /// major, `None` for the background): what the hatching's mean ink should be.
+    pub fn tones(&self, camera: &Camera, settings: &HatchSettings) -> Vec<Option<f64>> {
+        let rays = camera.rays();
+        let eye = camera.eye();
+        let mut tones = Vec::with_capacity((camera.width * camera.height) as usize);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let (origin, dir) = rays.through(f64::from(x), f64::from(y));
+                tones.push(self.bvh.nearest(origin, dir, f64::INFINITY).map(|h| {
+                    let point = self.point(h.triangle, &h.at);
+                    super::tone(point.normal, point.color, eye - point.world, settings)
+                }));
+            }
+        }
+        tones
+    }
+
     /// Renders the mesh seen by `camera` in f64 (`camera.width` x `camera.height`).
     pub fn render(
         &self,
@@ -284,6 +303,7 @@ impl ReferenceMesh {
                 .filter(|h| in_range(origin + dir * h.at.t))
         };
         let n = (width * height) as usize;
+        let calibration = Calibration::of(style, strokes, settings);
         // Pixels crossed by a seam or contour edge where nothing hides it.
         let mut near_edge = vec![false; n];
         self.topology.mark(
@@ -341,7 +361,16 @@ impl ReferenceMesh {
                                 self.derivatives(h.triangle, eye, &relative_rays, x, y)
                             }
                         };
-                        shade_point_with(style, strokes, settings, &relative, &point, a, footprint)
+                        shade_point_with(
+                            style,
+                            strokes,
+                            settings,
+                            &calibration,
+                            &relative,
+                            &point,
+                            a,
+                            footprint,
+                        )
                     }
                 });
             }

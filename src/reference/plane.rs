@@ -5,6 +5,7 @@
 use glam::{DVec2, DVec3};
 
 use super::{shade_point, ReferenceImage, SurfacePoint};
+use crate::calibration::Calibration;
 use crate::hatch::HatchSettings;
 use crate::plane::PlaneView;
 use crate::stroke::StrokeTexture;
@@ -21,6 +22,7 @@ pub fn render_plane(
 ) -> ReferenceImage {
     let camera = view.camera(width, height);
     let rays = camera.rays();
+    let calibration = Calibration::of(style, strokes, settings);
     let t = 1.0 / view.uv_scale;
     let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
     let mut value = Vec::with_capacity((width * height) as usize);
@@ -48,7 +50,7 @@ pub fn render_plane(
                         tangent_v: tv,
                         color: DVec3::ONE,
                     };
-                    shade_point(style, strokes, settings, &camera, &point)
+                    shade_point(style, strokes, settings, &calibration, &camera, &point)
                 }
             });
         }

@@ -1,0 +1,272 @@
+//! Tone reproduction: with the calibration the mean ink equals the target tone
+//! (the plane at constant tone, every preset and fading mode, several level
+//! fractions and tilts), the GPU matches the f64 reference with it, and on the lit
+//! teapot the ink follows the lighting, with white highlights.
+
+mod common;
+
+use glam::DMat4;
+use rptam::calibration::{Calibration, ToneCurve};
+use rptam::gpu::Context;
+use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Renderer};
+use rptam::mesh::GpuMesh;
+use rptam::names::Named;
+use rptam::plane::PlaneView;
+use rptam::reference::{self, ReferenceMesh};
+use rptam::scene::{Scene, SceneSource};
+use rptam::style::{Preset, Style};
+use rptam::tone_ramp::{self, RampView};
+
+const SIZE: u32 = 320;
+
+fn render_plane(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    plane: &PlaneView,
+    style: &Style,
+    settings: &HatchSettings,
+    (w, h): (u32, u32),
+) -> image::RgbaImage {
+    // SAFETY: every submission that uses it is waited for (the renderer waits).
+    let mesh =
+        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &plane.mesh(), "plane").unwrap()) };
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: plane.uv_origin(),
+        material: None,
+    };
+    renderer
+        .render(ctx, &draw, style, &plane.camera(w, h), settings)
+        .unwrap()
+        .image
+}
+
+/// Every preset and fading mode, at level fractions 0.33 and 0.67 facing and 0.5
+/// at 60 degrees: calibrated mean ink within 0.02 of the target for tones 0 to
+/// 0.95, at least 0.9 at tone 1. The raw curve misses by more (negative control).
+#[test]
+fn calibrated_mean_ink_equals_the_target_tone() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, SIZE, SIZE).unwrap();
+    let views = [
+        RampView {
+            tilt_deg: 0.0,
+            lod_fraction: 0.33,
+        },
+        RampView {
+            tilt_deg: 0.0,
+            lod_fraction: 0.67,
+        },
+        RampView {
+            tilt_deg: 60.0,
+            lod_fraction: 0.5,
+        },
+    ];
+    let tones = [0.0, 0.15, 0.35, 0.55, 0.75, 0.95, 1.0];
+    let mut report = Vec::new();
+    for &preset in Preset::ALL {
+        let (style, look) = preset.style(64, 1).unwrap();
+        for &fade in Fade::ALL {
+            for curve in [ToneCurve::Calibrated, ToneCurve::Raw] {
+                let mut settings = HatchSettings::default();
+                settings.apply_look(&look);
+                settings.tone_fade = fade;
+                settings.lod_fade = fade;
+                settings.tone_curve = curve;
+                // The raw curve only once per preset (the negative control).
+                if curve == ToneCurve::Raw && fade != Fade::Simultaneous {
+                    continue;
+                }
+                let mut worst = 0.0f64;
+                for view in &views {
+                    let plane = view.plane(&style, SIZE);
+                    for &tone in &tones {
+                        let lit = tone_ramp::constant_tone(&settings, tone);
+                        let image =
+                            render_plane(&ctx, &mut renderer, &plane, &style, &lit, (SIZE, SIZE));
+                        let ink = tone_ramp::mean_ink(&image, view.measured_region(&style, SIZE));
+                        let label = format!(
+                            "{} {} {} {view:?} tone {tone}",
+                            preset.name(),
+                            fade.name(),
+                            curve.name()
+                        );
+                        if tone <= 0.95 {
+                            worst = worst.max((ink - tone).abs());
+                        }
+                        if curve == ToneCurve::Calibrated {
+                            if tone <= 0.95 {
+                                assert!((ink - tone).abs() <= 0.02, "{label}: mean ink {ink:.3}");
+                            } else {
+                                assert!(ink >= 0.9, "{label}: mean ink {ink:.3} at full tone");
+                            }
+                        }
+                    }
+                }
+                report.push(format!(
+                    "{} {} {}: worst {worst:.3}",
+                    preset.name(),
+                    fade.name(),
+                    curve.name()
+                ));
+                if curve == ToneCurve::Raw {
+                    assert!(worst > 0.05, "raw curve is off by more: {worst}");
+                }
+            }
+        }
+    }
+    eprintln!("{}", report.join("\n"));
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
+
+/// The GPU equals the f64 reference with the calibration, interleaved fading and
+/// the fill (the reference interpolates the same tables), on a tilted plane with a
+/// tone ramp from the light.
+#[test]
+fn gpu_matches_the_reference_with_calibration_and_interleaved_fading() {
+    let ctx = common::validated_context();
+    let (w, h) = (160, 120);
+    let mut renderer = Renderer::new(&ctx, w, h).unwrap();
+    let plane = PlaneView {
+        tilt_deg: 50.0,
+        ..PlaneView::default()
+    };
+    for (preset, fade, interleave) in [
+        (Preset::Pencil, Fade::Interleaved, 0.25),
+        (Preset::Ink, Fade::Interleaved, 0.6),
+        (Preset::Sparse, Fade::Sequential, 0.25),
+    ] {
+        let (style, look) = preset.style(16, 2).unwrap();
+        let mut settings = HatchSettings::default();
+        settings.apply_look(&look);
+        settings.tone_fade = fade;
+        settings.lod_fade = fade;
+        settings.interleave = interleave;
+        // A light grazing the plane: tones across the whole range, the fill included.
+        settings.light_dir = [0.0, 1.0, 0.25];
+        settings.ambient = 0.0;
+        // The plane's reference takes the level of detail analytically.
+        settings.lod = LodMode::Analytic;
+        let gpu = render_plane(&ctx, &mut renderer, &plane, &style, &settings, (w, h));
+        let reference =
+            reference::render_plane(&plane, &style, renderer.stroke_textures(), &settings, w, h);
+        let label = format!("{} {} {interleave}", preset.name(), fade.name());
+        let cmp = common::compare_with_reference("tone", &label, &gpu, &reference);
+        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
+    }
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
+
+/// Interleaved fading keeps the given fraction of a layer's strokes in transition
+/// at every tone of its range (batches of round(q N) strokes), and its two ends
+/// are one stroke at a time and all strokes at once.
+#[test]
+fn interleaved_fading_keeps_a_constant_fraction_in_transition() {
+    let n = 64usize;
+    let settings = HatchSettings {
+        tone_fade: Fade::Interleaved,
+        ..HatchSettings::default()
+    };
+    for q in [0.0, 0.125, 0.25, 0.5, 1.0] {
+        let settings = HatchSettings {
+            interleave: q,
+            ..settings
+        };
+        let batch = ((q * n as f64).round() as usize).clamp(1, n);
+        let style = Style::cross_hatch(n as u64, 1, 1).unwrap();
+        for step in 1..200 {
+            let a = f64::from(step) / 200.0;
+            let fades = reference::seed_fades(&style.layers[0], &settings, a);
+            let moving = fades.iter().filter(|&&f| f > 0.0 && f < 1.0).count();
+            // Exactly one batch moves, except on a batch boundary.
+            assert!(
+                moving == batch || moving == 0,
+                "q {q} a {a}: {moving} of {n} in transition"
+            );
+        }
+    }
+}
+
+/// The lit teapot: per bin of the lighting's tone, the mean ink of the pixels in
+/// it is within 0.05 of the bin's mean tone, and the highlights (tone 0) are paper
+/// white.
+#[test]
+fn teapot_ink_follows_the_light_with_white_highlights() {
+    let ctx = common::validated_context();
+    let (w, h) = (320, 240);
+    let scene = Scene::load(&SceneSource::Teapot { level: 12 }).unwrap();
+    let camera = scene.camera(w, h, 0.0, 0.0, 0.0);
+    let (style, look) = Preset::Pencil.style(64, 1).unwrap();
+    let mut settings = HatchSettings {
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        base_color: scene.base_color,
+        ..HatchSettings::default()
+    };
+    settings.apply_look(&look);
+    let mut renderer = Renderer::new(&ctx, w, h).unwrap();
+    // SAFETY: every submission that uses it is waited for (the renderer waits).
+    let mesh = unsafe {
+        rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "teapot").unwrap())
+    };
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: [0.0, 0.0],
+        material: None,
+    };
+    let image = renderer
+        .render(&ctx, &draw, &style, &camera, &settings)
+        .unwrap()
+        .image;
+    let reference = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let tones = reference.tones(&camera, &settings);
+    const BINS: usize = 10;
+    let mut sum_tone = [0.0f64; BINS];
+    let mut sum_ink = [0.0f64; BINS];
+    let mut count = [0usize; BINS];
+    let (mut highlight, mut white) = (0usize, 0usize);
+    for (i, tone) in tones.iter().enumerate() {
+        let Some(t) = *tone else { continue };
+        let grey = image.as_raw()[4 * i];
+        if t <= 0.0 {
+            highlight += 1;
+            white += usize::from(grey == 255);
+            continue;
+        }
+        let b = ((t * BINS as f64) as usize).min(BINS - 1);
+        sum_tone[b] += t;
+        sum_ink[b] += 1.0 - f64::from(grey) / 255.0;
+        count[b] += 1;
+    }
+    let mut report = Vec::new();
+    for b in 0..BINS {
+        if count[b] < 400 {
+            continue;
+        }
+        let (t, ink) = (sum_tone[b] / count[b] as f64, sum_ink[b] / count[b] as f64);
+        report.push(format!(
+            "tone {t:.3}: ink {ink:.3} over {} pixels",
+            count[b]
+        ));
+        assert!((ink - t).abs() <= 0.05, "{}", report.join("\n"));
+    }
+    assert!(report.len() >= 4, "too few populated tone bins: {report:?}");
+    assert!(
+        highlight >= 100,
+        "the view shows a highlight ({highlight} pixels)"
+    );
+    assert!(
+        white as f64 >= 0.98 * highlight as f64,
+        "{white} of {highlight} highlight pixels are white"
+    );
+    // The calibration the renderer used is the one the reference computes.
+    let cal = Calibration::of(&style, renderer.stroke_textures(), &settings);
+    assert!(cal.max_ink().unwrap() >= 0.9);
+    eprintln!("{}", report.join("\n"));
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
