@@ -122,7 +122,7 @@ impl Style {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum Preset {
     /// Pencil cross-hatching: 4 layers at 45/135/90/0 degrees, 30 x 4 px strokes,
-    /// F = 1/80.
+    /// F = 1/80, interleaved fading (a quarter of the strokes in transition).
     Pencil,
     /// Ink cross-hatching: longer strokes (40 x 4 px), F = 1/96, sequential fading.
     Ink,
@@ -193,7 +193,16 @@ impl Preset {
                     l.stroke_px = [30.0, 4.0];
                 }
                 style.validate()?;
-                Ok((style, StyleLook::default()))
+                // A quarter of the strokes in transition at a time: whole strokes
+                // that come and go, as in a drawing, without popping.
+                Ok((
+                    style,
+                    StyleLook {
+                        tone_fade: Fade::Interleaved,
+                        lod_fade: Fade::Interleaved,
+                        ..StyleLook::default()
+                    },
+                ))
             }
             Preset::Ink => {
                 let mut style = Style::cross_hatch(seeds_per_layer, 4, rng_seed)?;

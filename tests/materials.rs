@@ -399,9 +399,11 @@ fn textures_and_vertex_colours_show_in_the_tone() {
         &extra,
     ))
     .unwrap();
+    // Full tone: this style's strokes reach a mean ink of about 0.76 (calibrated),
+    // less in a 24-pixel window.
     let (dark, light) = render_quads(&ctx, &mut renderer, &textured, "textured");
     assert!(
-        dark > 0.5 && light < 0.15,
+        dark > 0.4 && light < 0.15,
         "textured: black half ink {dark:.3}, white half {light:.3}"
     );
     // The TAM and DST baselines read the same tone.
@@ -415,7 +417,7 @@ fn textures_and_vertex_colours_show_in_the_tone() {
     let coloured = load(&two_quads(Some(colors), "{}", 0, "")).unwrap();
     let (dark, light) = render_quads(&ctx, &mut renderer, &coloured, "coloured");
     assert!(
-        dark > 0.5 && light < 0.15,
+        dark > 0.4 && light < 0.15,
         "COLOR_0: black quad ink {dark:.3}, white quad {light:.3}"
     );
     common::assert_validation_clean(&ctx);

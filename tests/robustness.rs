@@ -506,33 +506,76 @@ impl Drop for Tmpfs {
     }
 }
 
+/// Bytes of the files under `dir`, each rounded up to 4 KiB pages (tmpfs).
+fn tmpfs_bytes(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let meta = e.metadata().unwrap();
+            if meta.is_dir() {
+                tmpfs_bytes(&e.path()) + 4096
+            } else {
+                meta.len().div_ceil(4096) * 4096
+            }
+        })
+        .sum()
+}
+
 #[test]
 fn a_full_disk_leaves_nothing_behind() {
     let dir = fresh_dir("disk-full");
-    let (still, anim) = (dir.join("still"), dir.join("anim"));
-    std::fs::create_dir_all(&still).unwrap();
-    std::fs::create_dir_all(&anim).unwrap();
-    let Some(fs) = Tmpfs::mount(&still, "48k") else {
+    let (dry, still, anim) = (dir.join("dry"), dir.join("still"), dir.join("anim"));
+    for d in [&dry, &still, &anim] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    // The outputs' sizes, from a dry run on the real disk: the disks below are
+    // sized from them, so the test holds whatever the images compress to.
+    let still_args = ["render", "--width", "512", "--height", "512", "--out"];
+    let anim_args = [
+        "render", "--width", "160", "--height", "120", "--frames", "6", "--zoom", "0:2", "--out",
+    ];
+    assert!(rptam()
+        .args(still_args)
+        .arg(dry.join("big.png"))
+        .status()
+        .unwrap()
+        .success());
+    let still_size = tmpfs_bytes(&dry);
+    std::fs::remove_dir_all(&dry).unwrap();
+    std::fs::create_dir_all(&dry).unwrap();
+    assert!(rptam()
+        .args(anim_args)
+        .arg(dry.join("anim.gif"))
+        .status()
+        .unwrap()
+        .success());
+    let gif_size = std::fs::metadata(dry.join("anim.gif"))
+        .unwrap()
+        .len()
+        .div_ceil(4096)
+        * 4096;
+    let frames_size = tmpfs_bytes(&dry) - gif_size;
+    // A still larger than the disk (half its size).
+    let Some(fs) = Tmpfs::mount(&still, &format!("{}k", still_size / 2048)) else {
         eprintln!("SKIPPED: cannot mount a tmpfs (needs root)");
         return;
     };
-    // A still (about 300 KB) larger than the disk.
     let out = rptam()
-        .args(["render", "--width", "512", "--height", "512", "--out"])
+        .args(still_args)
         .arg(still.join("big.png"))
         .output()
         .unwrap();
     assert_refused(&out, &["big.png", "No space left"]);
     assert!(entries(&still).is_empty(), "{:?}", entries(&still));
     drop(fs);
-    // An animation whose frames (about 260 KB) fit but whose GIF (about 90 KB more)
-    // does not: the GIF fails before the frames folder is put in place.
-    let _fs = Tmpfs::mount(&anim, "300k").expect("mounted once already");
+    // An animation whose frames fit but whose GIF does not (the disk holds the
+    // frames and half the GIF): the GIF fails before the frames folder is put in
+    // place.
+    let size = (frames_size + gif_size / 2) / 1024;
+    let _fs = Tmpfs::mount(&anim, &format!("{size}k")).expect("mounted once already");
     let out = rptam()
-        .args([
-            "render", "--width", "160", "--height", "120", "--frames", "6",
-        ])
-        .args(["--zoom", "0:2", "--out"])
+        .args(anim_args)
         .arg(anim.join("anim.gif"))
         .output()
         .unwrap();

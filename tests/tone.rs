@@ -196,7 +196,7 @@ fn interleaved_fading_keeps_a_constant_fraction_in_transition() {
 #[test]
 fn teapot_ink_follows_the_light_with_white_highlights() {
     let ctx = common::validated_context();
-    let (w, h) = (320, 240);
+    let (w, h) = (480, 360);
     let scene = Scene::load(&SceneSource::Teapot { level: 12 }).unwrap();
     let camera = scene.camera(w, h, 0.0, 0.0, 0.0);
     let (style, look) = Preset::Pencil.style(64, 1).unwrap();
@@ -244,7 +244,7 @@ fn teapot_ink_follows_the_light_with_white_highlights() {
     }
     let mut report = Vec::new();
     for b in 0..BINS {
-        if count[b] < 400 {
+        if count[b] < 1000 {
             continue;
         }
         let (t, ink) = (sum_tone[b] / count[b] as f64, sum_ink[b] / count[b] as f64);

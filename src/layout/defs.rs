@@ -59,7 +59,7 @@ shader_constants! {
     BASELINE_TEXTURE_BINDING = 9;
     /// Binding of the tone calibration table (src/calibration.rs): the tone warp,
     /// then per layer the drive table.
-    HATCH_CALIBRATION_BINDING = 11;
+    HATCH_CALIBRATION_BINDING = 12;
     /// Samples of the tone warp over tone 0..=1.
     CALIBRATION_TONE_SAMPLES = 65;
     /// Samples of a layer's drive table over its tone fraction 0..=1.

@@ -147,6 +147,40 @@ pub mod passes {
     // VERTEX is part of the declaration vocabulary even where no pass uses it alone.
     const _: Stages = VERTEX;
 
+    /// True if two differently named resources of a pass share a binding number
+    /// (the same name may appear twice: one resource accessed twice).
+    const fn bindings_collide(resources: &[PassResource]) -> bool {
+        let mut i = 0;
+        while i < resources.len() {
+            let mut j = i + 1;
+            while j < resources.len() {
+                if let (Some(a), Some(b)) = (resources[i].binding, resources[j].binding) {
+                    if a == b && !str_eq(resources[i].name, resources[j].name) {
+                        return true;
+                    }
+                }
+                j += 1;
+            }
+            i += 1;
+        }
+        false
+    }
+
+    const fn str_eq(a: &str, b: &str) -> bool {
+        let (a, b) = (a.as_bytes(), b.as_bytes());
+        if a.len() != b.len() {
+            return false;
+        }
+        let mut i = 0;
+        while i < a.len() {
+            if a[i] != b[i] {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+
     macro_rules! pass_interfaces {
         ($(
             $(#[$meta:meta])*
@@ -166,6 +200,10 @@ pub mod passes {
                         binding: first(&[$($binding),*]),
                     } ),* ],
                 };
+                const _: () = assert!(
+                    !bindings_collide($name.resources),
+                    concat!("two resources of pass ", stringify!($name), " share a binding number (src/layout/defs.rs)")
+                );
             )*
         };
     }
