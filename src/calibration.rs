@@ -226,12 +226,22 @@ fn drive_table(
     drives: &[f64],
 ) -> (f64, Vec<f32>) {
     // Mean ink over drive, per level fraction.
-    let ink: Vec<Vec<f64>> = (0..LEVELS)
+    let mut ink: Vec<Vec<f64>> = (0..LEVELS)
         .map(|k| {
             let m = k as f64 / (LEVELS - 1) as f64;
             layer_mean_ink(layer, stroke, density, settings, drives, m)
         })
         .collect();
+    // Level fraction 1 is the next level's 0 (the survivors are the next level's
+    // seed set): the two rows must agree, or the drive would jump where the level
+    // crosses an integer. They differ only by the grid's sampling; use their mean.
+    let ends: Vec<f64> = ink[0]
+        .iter()
+        .zip(&ink[LEVELS - 1])
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    ink[0].clone_from(&ends);
+    ink[LEVELS - 1] = ends;
     let k_l = ink.iter().map(|row| row[DRIVES - 1]).fold(1.0, f64::min);
     let mut table = Vec::with_capacity(LEVELS * DRIVES);
     for row in &ink {
@@ -479,7 +489,8 @@ mod tests {
         }
     }
 
-    /// The raw tables are the identity; calibrated tables are monotone.
+    /// The raw tables are the identity; calibrated tables are monotone and
+    /// continuous across integer levels.
     #[test]
     fn tables_are_identity_when_raw_and_monotone_when_calibrated() {
         let style = Style::cross_hatch(16, 2, 1).unwrap();
@@ -499,6 +510,16 @@ mod tests {
             last = w;
         }
         for l in 0..2 {
+            // Continuous where the level crosses an integer: fraction 1 is the
+            // next level's 0.
+            for i in 0..=20 {
+                let a = f64::from(i) / 20.0;
+                assert_eq!(
+                    cal.drive(l, a, 0.0),
+                    cal.drive(l, a, 1.0),
+                    "layer {l} a {a}"
+                );
+            }
             for m in [0.0, 0.3, 0.99] {
                 let mut last = -1.0;
                 for i in 0..=50 {

@@ -382,6 +382,7 @@ pub fn shade_point(
 /// of two and reduced mod 2 exactly, so a small `point.uv` next to a large origin
 /// keeps all its bits however fine the level. The tone goes through the style's
 /// calibration ([`Calibration::of`]`(style, strokes, settings)`).
+#[allow(clippy::too_many_arguments)]
 pub fn shade_point_with(
     style: &Style,
     strokes: &[StrokeTexture],

@@ -406,10 +406,11 @@ fn textures_and_vertex_colours_show_in_the_tone() {
         dark > 0.4 && light < 0.15,
         "textured: black half ink {dark:.3}, white half {light:.3}"
     );
-    // The TAM and DST baselines read the same tone.
+    // The TAM and DST baselines read the same tone (the highlight included, which
+    // lightens the black half a little).
     let (dark, light) = baseline_quads(&ctx, &textured);
     assert!(
-        dark > 0.5 && light < 0.15,
+        dark > 0.4 && light < 0.15,
         "textured, TAM: black half ink {dark:.3}, white half {light:.3}"
     );
     let mut colors = [[1.0f32; 3]; 8];

@@ -19,7 +19,7 @@ use std::path::PathBuf;
 use glam::{DMat4, DVec2, DVec3};
 use rptam::bvh::Triangle;
 use rptam::gpu::Context;
-use rptam::hatch::{HatchSettings, LodMode, Renderer};
+use rptam::hatch::{HatchSettings, LodMode, Renderer, ToneCurve};
 use rptam::reference::{ReferenceMesh, SurfacePoint};
 use rptam::scene::{Scene, SceneSource, ZoomTarget};
 use rptam::style::Style;
@@ -65,11 +65,18 @@ fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str, expect
         .into_iter()
         .zip(expect)
     {
+        // The ladders measure the precision of the camera-relative path, with the
+        // raw tone curve. With the calibrated curve (the default) the same rungs
+        // were measured at 99.85% and up: a few single pixels at stroke ends
+        // (errors up to 66/255) differ more than before; BENCHMARKS.md, "Tone
+        // reproduction". The calibrated shading is compared with the reference on
+        // meshes in tests/mesh_reference.rs and on the plane in tests/tone.rs.
         let settings = HatchSettings {
             lod,
             light_dir: [0.2, -1.0, 1.2],
             ambient: 0.25,
             base_color: scene.base_color,
+            tone_curve: ToneCurve::Raw,
             ..HatchSettings::default()
         };
         for zoom in rungs() {
@@ -195,8 +202,11 @@ fn strokes_do_not_slide_while_zooming_into_the_teapot() {
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let style = Style::cross_hatch(64, 4, 5).unwrap();
     let strokes = vec![rptam::stroke::StrokeTexture::pencil(); style.layers.len()];
+    // No highlight: the fixed points are under it, where the tone leaves too few
+    // strokes to follow.
     let settings = HatchSettings {
         lod: LodMode::Analytic,
+        specular: [0.0, 0.0],
         ..HatchSettings::default()
     };
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
