@@ -201,6 +201,7 @@ enum Kind {
     /// Stage bits (1 compute, 2 vertex, 4 fragment) and the GLSL qualifier.
     Storage(u32, &'static str),
     Sampled(u32),
+    Uniform(u32),
     FixedFunction,
 }
 const COMPUTE: u32 = 1;
@@ -215,6 +216,9 @@ fn storage(stages: u32, qualifier: &'static str) -> Kind {
 }
 fn sampled(stages: u32) -> Kind {
     Kind::Sampled(stages)
+}
+fn uniform(stages: u32) -> Kind {
+    Kind::Uniform(stages)
 }
 fn fill() -> Kind {
     Kind::FixedFunction
@@ -302,6 +306,12 @@ fn pass_declarations(pass: &Pass, stage: u32) -> String {
             }
             Kind::Sampled(stages) if stages & stage != 0 => {
                 let _ = writeln!(glsl, "layout(binding = {binding}) uniform {decl};");
+            }
+            Kind::Uniform(stages) if stages & stage != 0 => {
+                let _ = writeln!(
+                    glsl,
+                    "layout(std140, binding = {binding}) uniform Block_{name} {{ {decl}; }};"
+                );
             }
             _ => {}
         }

@@ -59,6 +59,11 @@ named!(ToneCurve, "tone curve", {
 const TONES: usize = CALIBRATION_TONE_SAMPLES as usize;
 const DRIVES: usize = CALIBRATION_DRIVE_SAMPLES as usize;
 const LEVELS: usize = CALIBRATION_LEVEL_SAMPLES as usize;
+// The largest table fits the uniform buffer the shader declares.
+const _: () = assert!(
+    1 + TONES + crate::layout::MAX_LAYERS as usize * LEVELS * DRIVES
+        <= 4 * crate::layout::CALIBRATION_VEC4S as usize
+);
 
 /// The calibration of one style under one set of fading settings: the table the
 /// hatching pass reads (`calibration[]`), and what it was made from.

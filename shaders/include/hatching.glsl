@@ -90,14 +90,19 @@ vec2 fade_window(FadeSlots s, uint i) {
     return vec2(j / s.slots, (j + 1.0) / s.slots);
 }
 
+// Entry i of the calibration table (a uniform buffer of vec4s, std140).
+float calibration_at(uint i) {
+    return calibration[i >> 2u][i & 3u];
+}
+
 // The tone calibration (src/calibration.rs): linear interpolation in `count`
 // samples over 0..=1 starting at `base`, as `lerp_table` does on the CPU.
 float calibration_lerp(uint base, uint count, float x) {
     float t = clamp(x, 0.0, 1.0) * float(count - 1u);
     uint i = min(uint(floor(t)), count - 2u);
     float f = t - float(i);
-    float lo = calibration[base + i];
-    float hi = calibration[base + i + 1u];
+    float lo = calibration_at(base + i);
+    float hi = calibration_at(base + i + 1u);
     return lo + (hi - lo) * f;
 }
 
@@ -110,7 +115,7 @@ float warp_tone(float tone) {
 // The fill's ink: 0 up to the most ink the strokes reach, then the rest of the
 // tone (no fill: it starts at 1).
 float fill_ink(float tone) {
-    float from = calibration[0];
+    float from = calibration_at(0u);
     return clamp((tone - from) / max(1.0 - from, TINY), 0.0, 1.0);
 }
 

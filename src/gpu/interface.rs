@@ -38,6 +38,10 @@ pub enum ResourceKind {
     Storage(Stages, Usage),
     /// A combined image sampler descriptor, in `SHADER_READ_ONLY_OPTIMAL`.
     Sampled(Stages),
+    /// A uniform buffer descriptor (read only). On lavapipe a uniform buffer is
+    /// gathered with plain loads, where a storage buffer in a fragment shader is
+    /// read one lane at a time: small tables read per pixel belong here.
+    Uniform(Stages),
     /// `vkCmdFillBuffer` (a transfer write) before the pass's shader access.
     Fill,
     /// Vertex buffer reads.
@@ -91,6 +95,7 @@ impl ResourceKind {
         match self {
             Self::Storage(..) => Some(vk::DescriptorType::STORAGE_BUFFER),
             Self::Sampled(_) => Some(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            Self::Uniform(_) => Some(vk::DescriptorType::UNIFORM_BUFFER),
             _ => None,
         }
     }
@@ -124,6 +129,10 @@ impl ResourceKind {
             Self::Sampled(s) => Access {
                 stage: shader_stages(s),
                 access: A::SHADER_SAMPLED_READ,
+            },
+            Self::Uniform(s) => Access {
+                stage: shader_stages(s),
+                access: A::UNIFORM_READ,
             },
             Self::Fill => Access::TRANSFER_WRITE,
             Self::Vertex => Access {
@@ -174,9 +183,9 @@ impl PassInterface {
         self.descriptors()
             .filter_map(|(r, binding)| {
                 let (ty, stages) = match r.kind {
-                    ResourceKind::Storage(s, _) | ResourceKind::Sampled(s) => {
-                        (r.kind.descriptor_type()?, s.0)
-                    }
+                    ResourceKind::Storage(s, _)
+                    | ResourceKind::Sampled(s)
+                    | ResourceKind::Uniform(s) => (r.kind.descriptor_type()?, s.0),
                     _ => return None,
                 };
                 Some(
@@ -277,7 +286,7 @@ pub unsafe fn push_descriptors(
             )));
         }
         match (r.kind, d.handle) {
-            (ResourceKind::Storage(..), Handle::Buffer(buffer)) => {
+            (ResourceKind::Storage(..) | ResourceKind::Uniform(_), Handle::Buffer(buffer)) => {
                 buffers[count][0] = vk::DescriptorBufferInfo {
                     buffer,
                     offset: 0,
@@ -307,6 +316,9 @@ pub unsafe fn push_descriptors(
             ResourceKind::Sampled(_) => w
                 .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                 .image_info(&images[i]),
+            ResourceKind::Uniform(_) => w
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&buffers[i]),
             _ => w
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&buffers[i]),

@@ -231,16 +231,15 @@ impl StyleResources {
     }
 }
 
-/// Uploads a calibration table, padded to a multiple of 256 bytes like the other
-/// buffers, so that buffers of different styles fit the same allocator blocks
-/// without leaving odd gaps.
+/// Uploads a calibration table as the uniform buffer the hatching pass declares
+/// (`CALIBRATION_VEC4S` vec4s, the unused end zero).
 fn calibration_buffer(ctx: &Context, calibration: &Calibration) -> Result<Buffer> {
     let mut table = calibration.table().to_vec();
-    table.resize(table.len().next_multiple_of(64), 0.0);
+    table.resize(4 * crate::layout::CALIBRATION_VEC4S as usize, 0.0);
     Buffer::with_data(
         ctx,
         &table,
-        vk::BufferUsageFlags::STORAGE_BUFFER,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
         "tone calibration",
     )
 }

@@ -57,8 +57,9 @@ shader_constants! {
     SEED_TABLE_BINDING = 10;
     /// Binding of a baseline's texture (TAM tone array, DST hatch texture).
     BASELINE_TEXTURE_BINDING = 9;
-    /// Binding of the tone calibration table (src/calibration.rs): the tone warp,
-    /// then per layer the drive table.
+    /// Binding of the tone calibration table (src/calibration.rs, a uniform buffer
+    /// of `CALIBRATION_VEC4S` vec4s): the fill's start, the tone warp, then per
+    /// layer the drive table.
     HATCH_CALIBRATION_BINDING = 12;
     /// Samples of the tone warp over tone 0..=1.
     CALIBRATION_TONE_SAMPLES = 65;
@@ -66,6 +67,9 @@ shader_constants! {
     CALIBRATION_DRIVE_SAMPLES = 17;
     /// Samples of a layer's drive table over the level fraction 0..=1.
     CALIBRATION_LEVEL_SAMPLES = 17;
+    /// vec4s of the calibration uniform buffer: the fill's start, the tone warp and
+    /// MAX_LAYERS drive tables, four floats to a vec4 (std140).
+    CALIBRATION_VEC4S = 595;
     /// Tones of the TAM baseline (Praun et al. use about 6).
     TAM_TONES = 6;
     /// Most hatching layers a style may have.

@@ -122,6 +122,9 @@ pub mod passes {
     const fn sampled(stages: Stages) -> ResourceKind {
         ResourceKind::Sampled(stages)
     }
+    const fn uniform(stages: Stages) -> ResourceKind {
+        ResourceKind::Uniform(stages)
+    }
     const fn fill() -> ResourceKind {
         ResourceKind::Fill
     }

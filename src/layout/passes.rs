@@ -18,7 +18,8 @@
 //
 // Descriptor kinds: `storage(STAGES, READ | WRITE | READ_WRITE)` with the GLSL
 // block's contents ("uint masks[]"), `sampled(STAGES)` with the GLSL sampler type
-// and name ("sampler2DArray strokes"). Fixed-function accesses: `fill()` (a
+// and name ("sampler2DArray strokes"), `uniform(STAGES)` with the std140 block's
+// contents (a fixed size: "vec4 table[N]"). Fixed-function accesses: `fill()` (a
 // vkCmdFillBuffer before the shader access), `vertex()`, `index()`,
 // `color_attachment()`, `depth_attachment()`. STAGES: COMPUTE, VERTEX, FRAGMENT,
 // VERTEX_FRAGMENT. A resource that appears twice is accessed twice, in that order
@@ -73,7 +74,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
+        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -88,7 +89,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
+        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
         coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
         masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
@@ -106,7 +107,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
+        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
         depth: depth_attachment();
         color: color_attachment();
         surface: color_attachment();
@@ -122,7 +123,7 @@ pass_interfaces! {
         seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: storage(FRAGMENT, READ) @ HATCH_CALIBRATION_BINDING = "float calibration[]";
+        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
         coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
         masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
