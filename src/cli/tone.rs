@@ -207,7 +207,7 @@ fn or_all<T: Copy>(given: &[T], all: &[T]) -> Vec<T> {
 /// Markdown: per configuration the largest error over tones 0 to 0.95 (over all
 /// views) and the ink at tone 1.
 fn print_summary(ramps: &[Ramp], views: &[RampView]) {
-    println!("| preset | fading | tone curve | max abs(ink - tone), tones 0 to 0.95, {} views | ink at tone 1 (min to max) | predicted |", views.len());
+    println!("| preset | fading | tone curve | max abs(ink - tone), tones 0 to 0.95, {} views | ink at tone 1 (min to max) | strokes reach (calibration) |", views.len());
     println!("|---|---|---|---|---|---|");
     for group in
         ramps.chunk_by(|a, b| (a.preset, a.fade, a.tone_curve) == (b.preset, b.fade, b.tone_curve))
