@@ -413,6 +413,15 @@ fn uv_less_shapes_hatch_on_every_visible_face_without_speckle() {
             Charts::Always,
             1,
         ),
+        // The third public sample: its atlas UVs are squeezed (more than 1% of the
+        // area stretched beyond 16:1, up to 10^4:1), so it gets box charts.
+        (
+            "Duck.gltf sample",
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/Duck.gltf"),
+            3,
+            Charts::Auto,
+            1,
+        ),
     ];
     let shapes = shapes
         .into_iter()

@@ -46,9 +46,11 @@ struct GpuArgs {
 #[derive(Args, Debug)]
 struct GltfArgs {
     /// glTF: where the stroke UVs come from. auto: TEXCOORD_0 where a primitive has
-    /// it, automatic box charts (per face, from its normal, in model units) where it
-    /// has none; always: box charts for every primitive, for models whose UVs are a
-    /// texture atlas rather than a parameterization meant for strokes.
+    /// it and it is usable, automatic box charts (per face, from its normal, in
+    /// model units) where it has none or where more than 1% of its area has UVs
+    /// degenerate or stretched beyond 16:1; always: box charts for every primitive,
+    /// for models whose UVs are a texture atlas rather than a parameterization
+    /// meant for strokes.
     #[arg(long, value_parser = choice::<rptam::model::Charts>(), default_value_t = rptam::model::Charts::Auto)]
     charts: rptam::model::Charts,
     /// Retired: primitives without TEXCOORD_0 get automatic charts by default now.
@@ -81,7 +83,7 @@ impl GltfArgs {
 fn charts_note(scene: &rptam::scene::Scene) -> Option<String> {
     (scene.charted_primitives > 0).then(|| {
         format!(
-            "automatic box charts for {} of {} primitives (no TEXCOORD_0, or --charts always)",
+            "automatic box charts for {} of {} primitives (no TEXCOORD_0, UVs stretched beyond 16:1, or --charts always)",
             scene.charted_primitives, scene.triangle_primitives
         )
     })

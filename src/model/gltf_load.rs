@@ -36,8 +36,10 @@ use crate::mesh::{Mesh, Vertex};
 /// (`docs/hatching.md`, "Models without UVs, materials").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Charts {
-    /// `TEXCOORD_0` where the primitive has it, automatic box charts where it does
-    /// not.
+    /// `TEXCOORD_0` where the primitive has it and it is usable for strokes,
+    /// automatic box charts where it has none or where more than 1% of its area
+    /// has UVs that are degenerate or stretched beyond 16:1 (a texture atlas with
+    /// squeezed islands).
     #[default]
     Auto,
     /// Box charts for every primitive, also those with `TEXCOORD_0` (for models
@@ -78,8 +80,8 @@ pub struct Model {
     pub notes: Vec<String>,
     /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
     pub bounds: ([f64; 3], [f64; 3]),
-    /// How many triangle primitives got automatic box charts (no `TEXCOORD_0`, or
-    /// [`Charts::Always`]).
+    /// How many triangle primitives got automatic box charts (no `TEXCOORD_0`,
+    /// overstretched UVs, or [`Charts::Always`]).
     pub charted_primitives: usize,
     /// How many triangle primitives the model has.
     pub triangle_primitives: usize,
@@ -840,8 +842,14 @@ impl Loader<'_> {
             .map(|n| n.try_normalize().unwrap_or(DVec3::Z))
             .collect();
 
+        // Own UVs, unless charts are forced or more than 1% of the area has UVs
+        // that are degenerate or stretched past what strokes can follow.
+        let usable = |t: &Vec<DVec2>| {
+            self.options.charts == Charts::Auto
+                && charts::overstretched_area(&positions, t, &triangles) <= 0.01
+        };
         let (uvs, triangles, source) = match texcoords {
-            Some(t) if self.options.charts == Charts::Auto => (t, triangles, None),
+            Some(t) if usable(&t) => (t, triangles, None),
             _ => {
                 self.out.charted_primitives += 1;
                 let charted = charts::box_charts(&positions, &triangles, det < 0.0);
