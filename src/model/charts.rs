@@ -94,6 +94,57 @@ pub(super) fn box_charts(positions: &[DVec3], triangles: &[[usize; 3]], mirrored
     out
 }
 
+/// Most stretch of a usable stroke parameterization: the ratio of the UV map's
+/// singular values (how much more one UV direction is stretched on the surface than
+/// the other). Box charts stretch by at most sqrt(3).
+pub(super) const MAX_UV_STRETCH: f64 = 16.0;
+
+/// The share of the surface area of `triangles` whose UV map is degenerate or
+/// stretched beyond [`MAX_UV_STRETCH`]: strokes there become streaks or dots, so
+/// such UVs (a texture atlas with squeezed islands) are no parameterization for
+/// hatching.
+pub(super) fn overstretched_area(
+    positions: &[DVec3],
+    uvs: &[DVec2],
+    triangles: &[[usize; 3]],
+) -> f64 {
+    let (mut bad, mut total) = (0.0, 0.0);
+    for t in triangles {
+        let [a, b, c] = t.map(|k| positions[k]);
+        let [ua, ub, uc] = t.map(|k| uvs[k]);
+        let (e1, e2) = (b - a, c - a);
+        let area = 0.5 * e1.cross(e2).length();
+        if area.is_nan() || area <= 0.0 {
+            continue;
+        }
+        total += area;
+        let (d1, d2) = (ub - ua, uc - ua);
+        let det = d1.x * d2.y - d1.y * d2.x;
+        // The UV triangle's area against the one a uniform map would give.
+        let uv_scale = (d1.length() * d2.length()).max(f64::MIN_POSITIVE);
+        if det.abs() <= 1e-9 * uv_scale {
+            bad += area;
+            continue;
+        }
+        // dP/du and dP/dv: [e1 e2] times the inverse of [d1 d2].
+        let pu = (e1 * d2.y - e2 * d1.y) / det;
+        let pv = (e2 * d1.x - e1 * d2.x) / det;
+        // Singular values of [pu pv] from its Gram matrix.
+        let (g11, g12, g22) = (pu.dot(pu), pu.dot(pv), pv.dot(pv));
+        let mean = 0.5 * (g11 + g22);
+        let spread = (0.25 * (g11 - g22).powi(2) + g12 * g12).sqrt();
+        let (hi, lo) = (mean + spread, (mean - spread).max(0.0));
+        if lo.is_nan() || lo <= 0.0 || hi / lo > MAX_UV_STRETCH * MAX_UV_STRETCH {
+            bad += area;
+        }
+    }
+    if total > 0.0 {
+        bad / total
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,56 +198,5 @@ mod tests {
                                                            // Mirrored: the same triangles face the other way.
         let mirrored = box_charts(&p, &tris, true);
         assert_eq!(mirrored.uvs[1], DVec2::new(-1.0, 0.0)); // -z: (-x, y)
-    }
-}
-
-/// Most stretch of a usable stroke parameterization: the ratio of the UV map's
-/// singular values (how much more one UV direction is stretched on the surface than
-/// the other). Box charts stretch by at most sqrt(3).
-pub(super) const MAX_UV_STRETCH: f64 = 16.0;
-
-/// The share of the surface area of `triangles` whose UV map is degenerate or
-/// stretched beyond [`MAX_UV_STRETCH`]: strokes there become streaks or dots, so
-/// such UVs (a texture atlas with squeezed islands) are no parameterization for
-/// hatching.
-pub(super) fn overstretched_area(
-    positions: &[DVec3],
-    uvs: &[DVec2],
-    triangles: &[[usize; 3]],
-) -> f64 {
-    let (mut bad, mut total) = (0.0, 0.0);
-    for t in triangles {
-        let [a, b, c] = t.map(|k| positions[k]);
-        let [ua, ub, uc] = t.map(|k| uvs[k]);
-        let (e1, e2) = (b - a, c - a);
-        let area = 0.5 * e1.cross(e2).length();
-        if !(area > 0.0) {
-            continue;
-        }
-        total += area;
-        let (d1, d2) = (ub - ua, uc - ua);
-        let det = d1.x * d2.y - d1.y * d2.x;
-        // The UV triangle's area against the one a uniform map would give.
-        let uv_scale = (d1.length() * d2.length()).max(f64::MIN_POSITIVE);
-        if det.abs() <= 1e-9 * uv_scale {
-            bad += area;
-            continue;
-        }
-        // dP/du and dP/dv: [e1 e2] times the inverse of [d1 d2].
-        let pu = (e1 * d2.y - e2 * d1.y) / det;
-        let pv = (e2 * d1.x - e1 * d2.x) / det;
-        // Singular values of [pu pv] from its Gram matrix.
-        let (g11, g12, g22) = (pu.dot(pu), pu.dot(pv), pv.dot(pv));
-        let mean = 0.5 * (g11 + g22);
-        let spread = (0.25 * (g11 - g22).powi(2) + g12 * g12).sqrt();
-        let (hi, lo) = (mean + spread, (mean - spread).max(0.0));
-        if !(lo > 0.0) || hi / lo > MAX_UV_STRETCH * MAX_UV_STRETCH {
-            bad += area;
-        }
-    }
-    if total > 0.0 {
-        bad / total
-    } else {
-        0.0
     }
 }
