@@ -199,4 +199,16 @@ mod tests {
         let mirrored = box_charts(&p, &tris, true);
         assert_eq!(mirrored.uvs[1], DVec2::new(-1.0, 0.0)); // -z: (-x, y)
     }
+
+    /// A uniform UV map passes; one squeezed past 16:1 or collapsed does not.
+    #[test]
+    fn overstretched_uvs_are_found() {
+        let p = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)];
+        let tris = [[0, 1, 2], [1, 3, 2]];
+        let uv = |su: f64| -> Vec<DVec2> { p.iter().map(|q| DVec2::new(q.x * su, q.y)).collect() };
+        assert_eq!(overstretched_area(&p, &uv(1.0), &tris), 0.0);
+        assert_eq!(overstretched_area(&p, &uv(1.0 / 8.0), &tris), 0.0);
+        assert_eq!(overstretched_area(&p, &uv(1.0 / 20.0), &tris), 1.0);
+        assert_eq!(overstretched_area(&p, &uv(0.0), &tris), 1.0);
+    }
 }
