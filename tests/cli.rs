@@ -100,3 +100,39 @@ fn missing_driver_says_what_to_install() {
         "{err}"
     );
 }
+
+/// The tone options of `render` reach the image: each of them changes it.
+#[test]
+fn tone_options_change_the_render() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-tone");
+    std::fs::create_dir_all(&dir).unwrap();
+    let render = |name: &str, extra: &[&str]| {
+        let png = dir.join(format!("{name}.png"));
+        let out = rptam()
+            .args(["render", "--width", "96", "--height", "72"])
+            .args(extra)
+            .arg("--out")
+            .arg(&png)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        image::open(&png).unwrap().to_luma8().into_raw()
+    };
+    let default = render("default", &[]);
+    for (name, extra) in [
+        ("raw", &["--tone-curve", "raw"][..]),
+        ("no-highlight", &["--specular", "0"][..]),
+        ("interleave-all", &["--interleave", "1"][..]),
+    ] {
+        assert_ne!(render(name, extra), default, "{name} changes nothing");
+    }
+    // The sparse preset's fill shades its dark side; without it the side is lighter.
+    let sparse = render("sparse", &["--preset", "sparse"]);
+    let unfilled = render("sparse-no-fill", &["--preset", "sparse", "--fill", "false"]);
+    let ink = |img: &[u8]| img.iter().map(|&v| 255.0 - f64::from(v)).sum::<f64>();
+    assert!(ink(&sparse) > ink(&unfilled), "the fill adds ink");
+}

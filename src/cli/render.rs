@@ -348,6 +348,10 @@ fn style_and_settings(
     settings.tone_fade = args.tone_fade.unwrap_or(settings.tone_fade);
     settings.lod_fade = args.lod_fade.unwrap_or(settings.lod_fade);
     settings.modulate = args.modulate.unwrap_or(settings.modulate);
+    settings.interleave = args.interleave.unwrap_or(settings.interleave);
+    settings.tone_fill = args.fill.unwrap_or(settings.tone_fill);
+    settings.tone_curve = args.tone_curve;
+    settings.specular[0] = args.specular;
     settings.outline = outline_option(
         settings.outline,
         args.outline,

@@ -180,7 +180,7 @@ impl Viewer {
             outline,
             ..HatchSettings::default()
         };
-        let controls = Controls {
+        let mut controls = Controls {
             preset: args.preset,
             seeds: args.seeds,
             layers: 4,
@@ -192,6 +192,9 @@ impl Viewer {
             dragging: false,
             last_cursor: None,
         };
+        // The starting preset's fading, as its keys 1/2/3 would set it.
+        let (_, look) = controls.style()?;
+        controls.settings.apply_look(&look);
         let mut viewer = Self {
             ctx,
             swapchain,
