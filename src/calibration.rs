@@ -258,9 +258,10 @@ fn drive_table(
     (k_l, table)
 }
 
-/// What the calibration depends on besides the style.
+/// What the calibration depends on besides the style: two settings with the same
+/// key have the same calibration of a style.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Key {
+pub(crate) struct Key {
     tone_fade: crate::hatch::Fade,
     lod_fade: crate::hatch::Fade,
     modulate: Modulate,
@@ -270,7 +271,8 @@ struct Key {
 }
 
 impl Key {
-    fn of(s: &HatchSettings) -> Self {
+    /// The key of `s`.
+    pub(crate) fn of(s: &HatchSettings) -> Self {
         Self {
             tone_fade: s.tone_fade,
             lod_fade: s.lod_fade,
@@ -372,6 +374,16 @@ pub fn layer_mean_ink(
     let shape = LayerShape::new(layer, stroke, density, m, settings);
     let (s, co) = shape.rotation;
     let half = DVec2::from(layer.stroke_px) * shape.scale * 0.5;
+    // The stroke rectangle around its seed (the same for every seed), and how far
+    // it reaches along y.
+    let reach_y = (s.abs() * half.x + co.abs() * half.y).min(0.5);
+    let (u, v) = (DVec2::new(co, s), DVec2::new(-s, co));
+    let corners = [
+        u * half.x + v * half.y,
+        -u * half.x + v * half.y,
+        -u * half.x - v * half.y,
+        u * half.x - v * half.y,
+    ];
     // Product of (1 - alpha) per cell and drive, cell-major.
     let mut c = vec![1.0f64; g * g * nd];
     let mut fades = vec![0.0f64; nd];
@@ -388,14 +400,6 @@ pub fn layer_mean_ink(
                 continue;
             }
             let centre = seed + DVec2::new(f64::from(cx), f64::from(cy));
-            let reach_y = (s.abs() * half.x + co.abs() * half.y).min(0.5);
-            let (u, v) = (DVec2::new(co, s), DVec2::new(-s, co));
-            let corners = [
-                u * half.x + v * half.y,
-                -u * half.x + v * half.y,
-                -u * half.x - v * half.y,
-                u * half.x - v * half.y,
-            ];
             let y0 = ((centre.y - reach_y) * res_f).floor() as i64 - 1;
             let y1 = ((centre.y + reach_y) * res_f).ceil() as i64 + 1;
             for gy in y0..=y1 {

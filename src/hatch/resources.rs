@@ -5,7 +5,7 @@ use ash::vk;
 use std::sync::Arc;
 
 use super::{layer_params, HatchCoverageIo, HatchIo, HatchSettings, ShadingPath};
-use crate::calibration::Calibration;
+use crate::calibration::{self, Calibration};
 use crate::coverage::{
     CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
 };
@@ -54,8 +54,16 @@ pub struct StyleResources {
     pub layers: Buffer,
     /// The stroke textures as the GPU samples them (for CPU references).
     pub stroke_textures: Vec<StrokeTexture>,
-    calibration: (Arc<Calibration>, Buffer),
+    calibration: CalibrationTable,
     coverage: Option<(CoverageDesc, CoverageTexture)>,
+}
+
+/// The calibration on the GPU, with the settings key it was made for: a frame whose
+/// settings have the same key needs no look-up at all.
+struct CalibrationTable {
+    key: calibration::Key,
+    calibration: Arc<Calibration>,
+    buffer: Buffer,
 }
 
 impl StyleResources {
@@ -80,40 +88,53 @@ impl StyleResources {
         )?;
         let layers = ctx.scoped(layers);
         let calibration = Calibration::of(style, &textures, settings);
-        let table = calibration_buffer(ctx, &calibration)?;
+        let buffer = calibration_buffer(ctx, &calibration)?;
         Ok(Self {
             style: style.clone(),
             seeds: Scoped::into_inner(seeds),
             strokes: Scoped::into_inner(strokes),
             layers: Scoped::into_inner(layers),
             stroke_textures: textures,
-            calibration: (calibration, table),
+            calibration: CalibrationTable {
+                key: calibration::Key::of(settings),
+                calibration,
+                buffer,
+            },
             coverage: None,
         })
     }
 
     /// The tone calibration the hatching pass reads.
     pub fn calibration(&self) -> &Calibration {
-        &self.calibration.0
+        &self.calibration.calibration
     }
 
     /// Makes the calibration table for the fading of `settings` unless the current
     /// one is the same. The table it replaces is handed back for the caller to
-    /// destroy once no pending work reads it.
+    /// destroy once no pending work reads it. Called every frame: settings whose
+    /// calibration key has not changed cost a comparison of a few fields.
     pub fn set_calibration(
         &mut self,
         ctx: &Context,
         settings: &HatchSettings,
     ) -> Result<Option<Buffer>> {
-        let calibration = Calibration::of(&self.style, &self.stroke_textures, settings);
-        if Arc::ptr_eq(&calibration, &self.calibration.0)
-            || calibration.table() == self.calibration.0.table()
-        {
+        let key = calibration::Key::of(settings);
+        if key == self.calibration.key {
             return Ok(None);
         }
-        let table = calibration_buffer(ctx, &calibration)?;
-        let (_, old) = std::mem::replace(&mut self.calibration, (calibration, table));
-        Ok(Some(old))
+        let calibration = Calibration::of(&self.style, &self.stroke_textures, settings);
+        self.calibration.key = key;
+        if calibration.table() == self.calibration.calibration.table() {
+            // Other settings, the same table (e.g. fading modes of the raw curve).
+            self.calibration.calibration = calibration;
+            return Ok(None);
+        }
+        let buffer = calibration_buffer(ctx, &calibration)?;
+        self.calibration.calibration = calibration;
+        Ok(Some(std::mem::replace(
+            &mut self.calibration.buffer,
+            buffer,
+        )))
     }
 
     /// The style these resources were made from.
@@ -200,7 +221,7 @@ impl StyleResources {
         HatchIo {
             frame,
             layers: self.layers.raw,
-            calibration: self.calibration.1.raw,
+            calibration: self.calibration.buffer.raw,
             seed_table: self.seeds.table.raw,
             seed_strings: self.seeds.strings.raw,
             strokes: self.strokes.image.view,
@@ -227,7 +248,7 @@ impl StyleResources {
         // SAFETY: guaranteed by the caller.
         unsafe { self.layers.destroy(ctx) };
         // SAFETY: guaranteed by the caller.
-        unsafe { self.calibration.1.destroy(ctx) };
+        unsafe { self.calibration.buffer.destroy(ctx) };
     }
 }
 
