@@ -39,6 +39,15 @@ fn text_at<CT: CoordTranslate<From = (i32, i32)>>(
     area.draw(&Text::new(s, (x, cy - size * 19 / 100), style))
 }
 
+/// Registers the embedded font with plotters, once per process.
+fn register_embedded_font() {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // The bytes are a valid TrueType font, checked by the tests.
+        let _ = register_font(FONT, FontStyle::Normal, FONT_BYTES);
+    });
+}
+
 /// The size `rptam bench --plot` draws at.
 pub const SIZE: (u32, u32) = (1000, 600);
 
@@ -283,11 +292,7 @@ pub fn time_against_error(
     subtitle: &str,
     (width, height): (u32, u32),
 ) -> anyhow::Result<RgbImage> {
-    static REGISTER: Once = Once::new();
-    REGISTER.call_once(|| {
-        // The bytes are a valid TrueType font, checked by the tests.
-        let _ = register_font(FONT, FontStyle::Normal, FONT_BYTES);
-    });
+    register_embedded_font();
     if points.is_empty() {
         anyhow::bail!("nothing to plot");
     }
@@ -475,11 +480,7 @@ pub fn tone_curves(
     subtitle: &str,
     columns: u32,
 ) -> anyhow::Result<RgbImage> {
-    static REGISTER: Once = Once::new();
-    REGISTER.call_once(|| {
-        // The bytes are a valid TrueType font, checked by the tests.
-        let _ = register_font(FONT, FontStyle::Normal, FONT_BYTES);
-    });
+    register_embedded_font();
     let columns = columns.max(1);
     let rows = (panels.len() as u32).div_ceil(columns);
     let (width, height) = (360 * columns + 180, 340 * rows + 90);
