@@ -93,11 +93,15 @@ void main() {
     // The calibrated tone: the layers' composite mean ink equals `tone`.
     float warped = warp_tone(tone);
     float c = 1.0;
-    for (uint l = 0u; l < frame.layer_count; ++l) {
+    for (uint entry = 0u; entry < frame.layer_count; ++entry) {
+        uint l = (frame.layer_list >> (4u * entry)) & 15u;
         HatchLayer layer = layers[l];
         float a = clamp((warped - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);
         if (a <= 0.0) {
-            continue;  // tone range not reached: this layer costs nothing here
+            // The list ascends in tone_range.x: no later layer is reached either.
+            // A loop exit skips the rest once every lane of the group is out (an
+            // `if` would not: lavapipe runs both sides of a branch).
+            break;
         }
         float level = frame.lod_mode == LOD_MODE_ANALYTIC
             ? level_analytic(in_world, in_tangent_u, in_tangent_v, layer.detail_dir)

@@ -156,6 +156,7 @@ pub fn frame_params(
     let lo = [0, 1].map(|k| (uv_origin[k] - f64::from(hi[k])) as f32);
     let light = settings.light();
     let b = settings.base_color;
+    let layers = shaded_layers(style);
     HatchFrame {
         view_proj: mat4_f32(camera.view_proj()),
         model: mat4_f32(model),
@@ -168,7 +169,7 @@ pub fn frame_params(
         base_color: [b[0] as f32, b[1] as f32, b[2] as f32, 1.0],
         viewport: [camera.width as f32, camera.height as f32],
         density: style.density as f32,
-        layer_count: style.layers.len() as u32,
+        layer_count: layers.len() as u32,
         lod_mode: settings.lod.shader_value(),
         coverage_resolution: settings.coverage.resolution,
         coverage_list_words: settings.coverage.list_words,
@@ -188,7 +189,23 @@ pub fn frame_params(
             0.0,
             0.0,
         ],
+        layer_list: layers
+            .iter()
+            .enumerate()
+            .fold(0, |list, (k, &l)| list | (l as u32) << (4 * k)),
+        ..Default::default()
     }
+}
+
+/// The layers the hatching pass shades, in ascending order of where their tone
+/// range starts (ties in style order): since a layer's tone fraction is zero below
+/// that start, a pixel whose tone does not reach a listed layer reaches none of
+/// the later ones, and the shader stops there.
+pub fn shaded_layers(style: &Style) -> Vec<usize> {
+    let mut layers: Vec<usize> = (0..style.layers.len()).collect();
+    layers
+        .sort_by(|&a, &b| style.layers[a].tone_range[0].total_cmp(&style.layers[b].tone_range[0]));
+    layers
 }
 
 /// The per-layer GPU parameters.
@@ -259,3 +276,43 @@ impl FrameBuffer {
 }
 
 crate::gpu::scoped::impl_destroy!(FrameBuffer);
+
+// `HatchFrame::layer_list` holds every layer in 4 bits.
+const _: () = assert!(crate::layout::MAX_LAYERS <= 8);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shaded_layers_ascend_in_tone_and_pack_into_the_frame() {
+        let (mut style, _) = crate::style::Preset::Pencil.style(16, 1).unwrap();
+        let starts = [0.5, 0.0, 0.75, 0.25];
+        for (l, s) in style.layers.iter_mut().zip(starts) {
+            l.tone_range = [s, s + 0.25];
+        }
+        assert_eq!(shaded_layers(&style), [1, 3, 0, 2]);
+        let lens = crate::camera::Lens {
+            fov_y: 1.0,
+            near: 0.1,
+            far: 10.0,
+        };
+        let camera = Camera::look_at(
+            glam::DVec3::Z,
+            glam::DVec3::ZERO,
+            glam::DVec3::Y,
+            &lens,
+            64,
+            64,
+        );
+        let f = frame_params(
+            &camera,
+            DMat4::IDENTITY,
+            [0.0; 2],
+            &style,
+            &HatchSettings::default(),
+        );
+        assert_eq!(f.layer_count, 4);
+        assert_eq!(f.layer_list, 1 | 3 << 4 | 2 << 12);
+    }
+}

@@ -145,7 +145,7 @@ gpu_structs! {
         viewport: vec2,
         /// Density F: seed-space length per viewport pixel.
         density: float,
-        /// Number of layers in `HatchLayer` (and the coverage tables).
+        /// Number of entries in `layer_list`: the layers shaded this frame.
         layer_count: uint,
         /// [`LodMode`] (`LOD_MODE_*` in GLSL).
         lod_mode: uint,
@@ -173,6 +173,14 @@ gpu_structs! {
         /// Specular highlight: (strength, Blinn-Phong exponent, 0, 0); strength 0
         /// turns it off.
         specular: vec4,
+        /// The layers the pass shades, `layer_count` entries of 4 bits (entry k in
+        /// bits 4k..4k+3), in ascending order of where their tone range starts
+        /// ([`crate::hatch::shaded_layers`]): a pixel stops at the first listed
+        /// layer its tone does not reach, and an unlisted layer costs nothing.
+        layer_list: uint,
+        _pad0: uint,
+        _pad1: uint,
+        _pad2: uint,
     }
 
     /// Per-layer parameters of the hatching pass.
