@@ -9,6 +9,7 @@
 mod edges;
 mod mesh;
 mod plane;
+pub mod work;
 
 pub use mesh::ReferenceMesh;
 pub use plane::render_plane;
@@ -255,6 +256,12 @@ impl<'a> LayerShape<'a> {
 
     /// The ink alpha of a stroke faded in by `f > 0` at offset `o` from its seed.
     pub(crate) fn ink(&self, o: DVec2, f: f64, modulate: Modulate) -> f64 {
+        self.ink_inside(o, f, modulate).unwrap_or(0.0)
+    }
+
+    /// [`Self::ink`] where `o` lies in the stroke's rectangle (the shader samples
+    /// the stroke texture), `None` outside it.
+    pub(crate) fn ink_inside(&self, o: DVec2, f: f64, modulate: Modulate) -> Option<f64> {
         let (s, co) = self.rotation;
         let mut size_px = DVec2::from(self.layer.stroke_px);
         let mut opacity = f;
@@ -267,12 +274,12 @@ impl<'a> LayerShape<'a> {
         let size = size_px * self.scale;
         let z = DVec2::new(co * o.x + s * o.y, -s * o.x + co * o.y) / size + 0.5;
         if !(0.0..=1.0).contains(&z.x) || !(0.0..=1.0).contains(&z.y) {
-            return 0.0;
+            return None;
         }
         let edge_px = z.min(1.0 - z) * size_px;
         let border = (2.0 * edge_px.x.min(edge_px.y)).clamp(0.0, 1.0);
         let level = (lod + 0.5).floor().clamp(0.0, self.max_level) as usize;
-        opacity * border * self.stroke.sample(level, [z.x, z.y])
+        Some(opacity * border * self.stroke.sample(level, [z.x, z.y]))
     }
 }
 

@@ -52,9 +52,11 @@ pub struct BenchArgs {
     /// A tiny, fast run of everything (a smoke test of the tool, not a measurement).
     #[arg(long)]
     quick: bool,
+    #[command(flatten)]
+    cost: super::cost_model::CostArgs,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
+pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once('x')
         .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
@@ -216,6 +218,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     }
     if let (Some(a), Some(b)) = (&args.plot, &args.json) {
         super::check_distinct(&[("--plot", a), ("--json", b)])?;
+    }
+    if args.cost.requested() {
+        return super::cost_model::run(gpu, &args.cost, frames, args.quick, args.json.as_deref());
     }
     let ctx = gpu.context()?;
     let tam = if args.quick {

@@ -1,6 +1,7 @@
 //! Command-line interface: one module per subcommand.
 
 mod bench;
+mod cost_model;
 mod coverage;
 pub mod interrupt;
 mod plot;
@@ -124,7 +125,8 @@ enum Command {
     Selftest(selftest::SelftestArgs),
     /// Benchmark: the paper's Table 1 on the teapot (DST, TAM, B16, C16, B64, C64,
     /// floor, coverage build) and, with --sweep, run time against error on the plane
-    /// with a Pareto plot; markdown on stdout, JSON with --json.
+    /// with a Pareto plot; with --cost-model, ns per pixel, layer, candidate seed and
+    /// textured hit of the coverage path instead; markdown on stdout, JSON with --json.
     Bench(bench::BenchArgs),
     /// Build the coverage textures (which seeds touch each texel of seed space) on
     /// the GPU and report list lengths, memory and build time; heat map and JSON.

@@ -1,0 +1,685 @@
+//! `rptam bench --cost-model`: a cost model of the coverage path's hatching pass
+//! on the driver in use. The plane is rendered at constant tones in
+//! configurations chosen so that four counts vary independently: covered pixels
+//! (the fixed part), reached layers, candidate seeds (listed seeds a pixel
+//! evaluates) and textured hits (seeds whose stroke rectangle contains the pixel).
+//! Each configuration's GPU time (median of the frames of all rounds, the rounds
+//! alternating over the configurations) is fitted to the counts, which are exact
+//! on the CPU ([`rptam::reference::work`], with the coverage the GPU reads), by
+//! non-negative least squares, once with counts per pixel and once per SIMD group
+//! of 8 lanes (lavapipe shades 2x2 quads in pairs, 4x2 pixels, and a loop runs
+//! until every lane is done). A fifth term, a constant per frame, is separated
+//! from the per-pixel part by configurations at half the image size. Both the
+//! median and the fastest frame are fitted (the machine may be shared).
+
+use anyhow::{bail, Context as _};
+use clap::Args;
+use glam::DMat4;
+use rptam::coverage::CoverageDesc;
+use rptam::gpu::Scoped;
+use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer, ShadingPath, ToneCurve};
+use rptam::mesh::GpuMesh;
+use rptam::reference::work::{plane_work, TexelSeeds, WorkImage, WorkTotals};
+use rptam::style::Style;
+use rptam::tone_ramp::{self, RampView};
+use serde::Serialize;
+
+use super::GpuArgs;
+
+/// Options of `rptam bench --cost-model`.
+#[derive(Args, Debug)]
+pub struct CostArgs {
+    /// Instead of Table 1: fit the coverage path's GPU time on the plane to a
+    /// constant per frame and ns per covered pixel, reached layer, candidate seed
+    /// and textured hit (counted exactly on the CPU), counted per pixel and per
+    /// 8-lane group; uses --frames (per round) and --json.
+    #[arg(long, conflicts_with_all = ["sweep", "plot", "replot"])]
+    cost_model: bool,
+    /// Image size of the cost model's configurations (a multiple of 8 x 4: some
+    /// run at half size too).
+    #[arg(long, default_value = "320x200", value_parser = super::bench::parse_size, value_name = "WxH", requires = "cost_model")]
+    cost_resolution: (u32, u32),
+    /// Rounds over all the cost model's configurations (alternating, --frames
+    /// each per round; the median is over all rounds' frames), 1 to 100.
+    #[arg(long, default_value_t = 5, requires = "cost_model", value_name = "N")]
+    cost_rounds: u32,
+}
+
+impl CostArgs {
+    /// Whether `--cost-model` was given.
+    pub fn requested(&self) -> bool {
+        self.cost_model
+    }
+}
+
+/// The SIMD group the second model counts in: lavapipe's 8 lanes with AVX2
+/// (256-bit vectors, also with AVX-512: llvmpipe caps the width at 256), two 2x2
+/// quads side by side.
+const GROUP: (u32, u32) = (4, 2);
+
+/// One configuration: a style variant, a constant tone and a level fraction.
+#[derive(Clone, Debug, Serialize)]
+struct Config {
+    label: String,
+    seeds: u64,
+    /// Stroke length and width at the dense level, px (all layers).
+    stroke_px: [f64; 2],
+    /// The target tone (raw tone curve: the tone fractions drive the fading).
+    tone: f64,
+    /// The plane's level-of-detail fraction at the image centre.
+    lod_fraction: f64,
+    /// Tone ranges moved to [0.5, 1]: the tone reaches no layer.
+    no_layer: bool,
+    /// The image is the --cost-resolution divided by this on each side (1 or
+    /// 2): separates a per-frame constant from the per-pixel fixed part.
+    divisor: u32,
+}
+
+impl Config {
+    fn style(&self) -> anyhow::Result<Style> {
+        let mut style = Style::cross_hatch(self.seeds, 4, 1)?;
+        let n = style.layers.len() as f64;
+        for (i, layer) in style.layers.iter_mut().enumerate() {
+            layer.stroke_px = self.stroke_px;
+            if self.no_layer {
+                layer.tone_range = [0.5 + 0.5 * i as f64 / n, 0.5 + 0.5 * (i + 1) as f64 / n];
+            }
+        }
+        style.validate()?;
+        Ok(style)
+    }
+
+    /// Configurations with the same style share a renderer.
+    fn style_key(&self) -> (u64, [u64; 2], bool) {
+        (self.seeds, self.stroke_px.map(f64::to_bits), self.no_layer)
+    }
+}
+
+/// The configurations: seeds 16/64/256 (candidates) x tones reaching 0-4 layers
+/// (layers; the last one part way, which leaves candidates without hits), stroke
+/// sizes (candidates and hits per candidate) and level fractions (hits per
+/// candidate at the same lists).
+fn configs(quick: bool) -> Vec<Config> {
+    let sized = |seeds, stroke_px: [f64; 2], tone, lod_fraction, no_layer, divisor| Config {
+        label: format!(
+            "{}{seeds}, {}x{} px, tone {tone}, m {lod_fraction}{}",
+            if no_layer { "no layer: " } else { "" },
+            stroke_px[0],
+            stroke_px[1],
+            if divisor > 1 {
+                format!(", image / {divisor}")
+            } else {
+                String::new()
+            }
+        ),
+        seeds,
+        stroke_px,
+        tone,
+        lod_fraction,
+        no_layer,
+        divisor,
+    };
+    let c = |seeds, stroke_px, tone, lod_fraction, no_layer| {
+        sized(seeds, stroke_px, tone, lod_fraction, no_layer, 1)
+    };
+    const STROKE: [f64; 2] = [30.0, 3.0];
+    if quick {
+        return vec![
+            c(16, STROKE, 0.25, 0.5, true),
+            c(16, STROKE, 0.49, 0.5, false),
+            c(64, STROKE, 1.0, 0.5, false),
+            c(64, [15.0, 6.0], 1.0, 0.9, false),
+            sized(64, STROKE, 1.0, 0.5, false, 2),
+        ];
+    }
+    let mut v = Vec::new();
+    for seeds in [16, 64, 256] {
+        v.push(c(seeds, STROKE, 0.25, 0.5, true));
+        // Away from the layer boundaries (0.25, 0.5, 0.75), where f32 and f64
+        // could disagree on a layer being reached.
+        for tone in [0.13, 0.245, 0.49, 0.74, 1.0] {
+            v.push(c(seeds, STROKE, tone, 0.5, false));
+        }
+    }
+    for stroke in [[15.0, 3.0], [45.0, 3.0], [30.0, 1.5], [30.0, 8.0]] {
+        v.push(c(64, stroke, 1.0, 0.5, false));
+    }
+    for m in [0.05, 0.95] {
+        v.push(c(64, STROKE, 1.0, m, false));
+        v.push(c(256, STROKE, 1.0, m, false));
+    }
+    v.push(sized(64, STROKE, 0.25, 0.5, true, 2));
+    v.push(sized(64, STROKE, 1.0, 0.5, false, 2));
+    v.push(sized(256, STROKE, 1.0, 0.5, false, 2));
+    v
+}
+
+/// The settings of every configuration: coverage path, analytic level of detail
+/// (the plane reference's), raw tone curve, lists long enough that no texel
+/// overflows to the bitmask (a fifth kind of work the model leaves out).
+fn settings(tone: f64, list_words: u32) -> HatchSettings {
+    let base = HatchSettings {
+        path: ShadingPath::Coverage,
+        lod: LodMode::Analytic,
+        tone_curve: ToneCurve::Raw,
+        coverage: CoverageDesc {
+            list_words,
+            ..CoverageDesc::default()
+        },
+        ..HatchSettings::default()
+    };
+    tone_ramp::constant_tone(&base, tone)
+}
+
+/// One configuration, measured and counted.
+#[derive(Clone, Debug, Serialize)]
+struct Measured {
+    #[serde(flatten)]
+    config: Config,
+    resolution: (u32, u32),
+    list_words: u32,
+    /// Median GPU time of the hatching pass over all rounds' frames.
+    ms: f64,
+    /// Fastest frame of all rounds (the least disturbed by other load).
+    min_ms: f64,
+    /// Each round's median.
+    round_ms: Vec<f64>,
+    per_pixel: WorkTotals,
+    per_group: WorkTotals,
+    /// Largest |GPU - counted evaluation| over covered pixels, /255 (the counted
+    /// work is the image drawn).
+    max_diff_vs_counted: f64,
+    /// Mean of the same, /255.
+    mean_diff_vs_counted: f64,
+}
+
+/// The model's terms, in order: a constant per frame, then the four counts.
+const TERMS: [&str; 5] = [
+    "per frame",
+    "fixed (per covered pixel)",
+    "per reached layer",
+    "per candidate seed",
+    "per textured hit",
+];
+
+/// A fitted model: ns per unit of each term.
+#[derive(Clone, Debug, Serialize)]
+struct Model {
+    name: &'static str,
+    /// Which time it fits: "median" or "min".
+    time: &'static str,
+    /// ns per frame, covered pixel (or lane), reached layer, candidate seed and
+    /// textured hit ([`TERMS`]).
+    ns: [f64; 5],
+    /// Root mean square of the relative residuals.
+    rms_relative: f64,
+    /// Largest relative residual.
+    max_relative: f64,
+    /// Predicted ms per configuration, in order.
+    predicted_ms: Vec<f64>,
+}
+
+/// `rptam bench --cost-model`.
+pub fn run(
+    gpu: &GpuArgs,
+    args: &CostArgs,
+    frames: u32,
+    quick: bool,
+    json: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    super::check_range("--cost-rounds", args.cost_rounds, 1, 100, "")?;
+    let ((w, h), rounds) = if quick {
+        ((32, 16), 1)
+    } else {
+        (args.cost_resolution, args.cost_rounds)
+    };
+    // Whole SIMD groups at full and at half size.
+    if w % (2 * GROUP.0) != 0 || h % (2 * GROUP.1) != 0 {
+        bail!(
+            "invalid --cost-resolution {w}x{h}: expected a width that is a multiple of {} and a height that is a multiple of {} (whole SIMD groups at half size too)",
+            2 * GROUP.0,
+            2 * GROUP.1
+        );
+    }
+    let configs = configs(quick);
+    let ctx = gpu.context()?;
+    let bar = indicatif::ProgressBar::new((configs.len() as u32 * (rounds + 1)).into()).with_style(
+        indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}, eta {eta}")
+            .expect("valid template"),
+    );
+    bar.set_message("cost model");
+
+    // Everything that does not change between rounds: styles, renderers, meshes,
+    // the counted work (and each configuration's first frame, outside the rounds).
+    struct Prepared<'a> {
+        style: usize,
+        renderer: usize,
+        mesh: Scoped<'a, GpuMesh>,
+        uv_origin: [f64; 2],
+        camera: rptam::camera::Camera,
+        settings: HatchSettings,
+        list_words: u32,
+        size: (u32, u32),
+        work: WorkImage,
+    }
+    type StyleKey = (u64, [u64; 2], bool);
+    type RendererKey = (StyleKey, (u32, u32));
+    let mut styles: Vec<(StyleKey, Style, TexelSeeds)> = Vec::new();
+    let mut renderers: Vec<(RendererKey, Scoped<'_, Renderer>)> = Vec::new();
+    let mut prepared = Vec::new();
+    for config in &configs {
+        let key = config.style_key();
+        let size = (w / config.divisor, h / config.divisor);
+        let style_index = match styles.iter().position(|s| s.0 == key) {
+            Some(i) => i,
+            None => {
+                let style = config.style().context("invalid cost-model style")?;
+                let seeds = TexelSeeds::new(&style, &CoverageDesc::default())?;
+                styles.push((key, style, seeds));
+                styles.len() - 1
+            }
+        };
+        let renderer_index = match renderers.iter().position(|r| r.0 == (key, size)) {
+            Some(i) => i,
+            None => {
+                // SAFETY: every submission that uses it is waited for (the renderer waits).
+                let r = unsafe { Scoped::new(&ctx, Renderer::new(&ctx, size.0, size.1)?) };
+                renderers.push(((key, size), r));
+                renderers.len() - 1
+            }
+        };
+        let (_, style, seeds) = &styles[style_index];
+        let list_words = CoverageDesc::default()
+            .list_words
+            .max(seeds.max_ids().div_ceil(2) as u32 + 1);
+        let settings = settings(config.tone, list_words);
+        let plane = RampView {
+            tilt_deg: 0.0,
+            lod_fraction: config.lod_fraction,
+        }
+        .plane(style, size.1);
+        // SAFETY: every submission that uses it is waited for (the renderer waits).
+        let mesh = unsafe { Scoped::new(&ctx, GpuMesh::new(&ctx, &plane.mesh(), "plane")?) };
+        let camera = plane.camera(size.0, size.1);
+        let renderer = &mut renderers[renderer_index].1;
+        let draw = Draw {
+            mesh: mesh.io(),
+            model: DMat4::IDENTITY,
+            uv_origin: plane.uv_origin(),
+            material: None,
+        };
+        renderer.render(&ctx, &draw, style, &camera, &settings)?;
+        let work = plane_work(
+            &plane,
+            style,
+            renderer.stroke_textures(),
+            &settings,
+            seeds,
+            size.0,
+            size.1,
+        );
+        prepared.push(Prepared {
+            style: style_index,
+            renderer: renderer_index,
+            uv_origin: plane.uv_origin(),
+            mesh,
+            camera,
+            settings,
+            list_words,
+            size,
+            work,
+        });
+        bar.inc(1);
+    }
+
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
+    let mut round_ms: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
+    let mut images = vec![None; configs.len()];
+    for _ in 0..rounds {
+        for (i, p) in prepared.iter().enumerate() {
+            let draw = Draw {
+                mesh: p.mesh.io(),
+                model: DMat4::IDENTITY,
+                uv_origin: p.uv_origin,
+                material: None,
+            };
+            let style = &styles[p.style].1;
+            let renderer = &mut renderers[p.renderer].1;
+            // One warm-up frame after switching configuration.
+            renderer.render(&ctx, &draw, style, &p.camera, &p.settings)?;
+            let mut round = Vec::new();
+            for _ in 0..frames {
+                let f = renderer.render(&ctx, &draw, style, &p.camera, &p.settings)?;
+                round.push(f.timings.hatch_ms);
+                images[i] = Some(f.image);
+            }
+            round_ms[i].push(median(&round));
+            times[i].extend(round);
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    super::check_validation(&ctx)?;
+
+    let measured: Vec<Measured> = configs
+        .iter()
+        .zip(&prepared)
+        .zip(times.iter().zip(round_ms).zip(&images))
+        .map(|((config, p), ((t, rounds), image))| {
+            let (max, mean) = image
+                .as_ref()
+                .map_or((f64::NAN, f64::NAN), |img| difference(img, &p.work));
+            Measured {
+                config: config.clone(),
+                resolution: p.size,
+                list_words: p.list_words,
+                ms: median(t),
+                min_ms: t.iter().copied().fold(f64::INFINITY, f64::min),
+                round_ms: rounds,
+                per_pixel: p.work.totals(),
+                per_group: p.work.group_totals(GROUP.0, GROUP.1),
+                max_diff_vs_counted: max,
+                mean_diff_vs_counted: mean,
+            }
+        })
+        .collect();
+    let counts = |per: WorkTotals| -> [f64; 5] {
+        let [a, b, c, d] = per.to_array();
+        [1.0, a, b, c, d]
+    };
+    let median_ms: Vec<f64> = measured.iter().map(|m| m.ms).collect();
+    let min_ms: Vec<f64> = measured.iter().map(|m| m.min_ms).collect();
+    let pixel_rows: Vec<[f64; 5]> = measured.iter().map(|m| counts(m.per_pixel)).collect();
+    let group_rows: Vec<[f64; 5]> = measured.iter().map(|m| counts(m.per_group)).collect();
+    let models = [
+        fit_model(PER_PIXEL, "median", &pixel_rows, &median_ms),
+        fit_model(PER_GROUP, "median", &group_rows, &median_ms),
+        fit_model(PER_PIXEL, "min", &pixel_rows, &min_ms),
+        fit_model(PER_GROUP, "min", &group_rows, &min_ms),
+    ];
+    let best = models[..2]
+        .iter()
+        .min_by(|a, b| a.rms_relative.total_cmp(&b.rms_relative))
+        .map_or("", |m| m.name);
+
+    let info = ctx.info();
+    print_report(&measured, &models, best, (w, h), frames, rounds, info);
+    if let Some(path) = json {
+        let doc = serde_json::json!({
+            "device": info.name, "driver": info.driver, "resolution": [w, h],
+            "frames": frames, "rounds": rounds, "group": [GROUP.0, GROUP.1],
+            "terms": TERMS, "configs": measured, "models": models, "best_model": best,
+        });
+        super::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+const PER_PIXEL: &str = "per pixel";
+const PER_GROUP: &str = "per 8-lane group (4x2 pixels)";
+
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// Largest and mean |GPU - counted evaluation| over covered pixels, /255.
+fn difference(image: &image::RgbaImage, work: &WorkImage) -> (f64, f64) {
+    let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
+    for ((p, w), v) in image.pixels().zip(&work.pixels).zip(&work.value) {
+        if w.covered {
+            let d = (f64::from(p.0[0]) - v * 255.0).abs();
+            max = max.max(d);
+            sum += d;
+            n += 1;
+        }
+    }
+    (max, sum / n.max(1) as f64)
+}
+
+fn fit_model(name: &'static str, time: &'static str, rows: &[[f64; 5]], ms: &[f64]) -> Model {
+    // Relative least squares: the timing noise grows with the time.
+    let coef = nnls_relative(rows, ms);
+    let predicted_ms: Vec<f64> = rows.iter().map(|r| dot(r, &coef)).collect();
+    let rel: Vec<f64> = predicted_ms
+        .iter()
+        .zip(ms)
+        .map(|(p, t)| (p - t) / t)
+        .collect();
+    Model {
+        name,
+        time,
+        ns: coef.map(|c| c * 1e6),
+        rms_relative: (rel.iter().map(|r| r * r).sum::<f64>() / rel.len().max(1) as f64).sqrt(),
+        max_relative: rel.iter().fold(0.0, |a, r| a.max(r.abs())),
+        predicted_ms,
+    }
+}
+
+fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Non-negative least squares of `t ≈ rows · x` in relative terms (each row
+/// weighted by 1 / t): the best of the unconstrained solutions on every subset of
+/// the terms whose coefficients are all >= 0 (with a handful of terms, trying
+/// every active set is exact and cheap). Rows with t <= 0 are left out.
+fn nnls_relative<const N: usize>(rows: &[[f64; N]], ms: &[f64]) -> [f64; N] {
+    let (a, b): (Vec<[f64; N]>, Vec<f64>) = rows
+        .iter()
+        .zip(ms)
+        .filter(|(_, &t)| t > 0.0 && t.is_finite())
+        .map(|(r, &t)| (r.map(|v| v / t), 1.0))
+        .unzip();
+    let residual =
+        |x: &[f64; N]| -> f64 { a.iter().zip(&b).map(|(r, t)| (dot(r, x) - t).powi(2)).sum() };
+    let mut best = ([0.0; N], residual(&[0.0; N]));
+    for subset in 1u32..(1 << N) {
+        let cols: Vec<usize> = (0..N).filter(|&k| subset >> k & 1 == 1).collect();
+        let Some(sol) = least_squares(&a, &b, &cols) else {
+            continue;
+        };
+        if sol.iter().any(|&v| v < 0.0) {
+            continue;
+        }
+        let mut x = [0.0; N];
+        for (&k, v) in cols.iter().zip(sol) {
+            x[k] = v;
+        }
+        let r = residual(&x);
+        if r < best.1 {
+            best = (x, r);
+        }
+    }
+    best.0
+}
+
+/// Unconstrained least squares on the columns `cols` of `a` (normal equations on
+/// unit-scaled columns, Gaussian elimination with partial pivoting); `None` where
+/// the columns are (nearly) dependent.
+fn least_squares<const N: usize>(a: &[[f64; N]], b: &[f64], cols: &[usize]) -> Option<Vec<f64>> {
+    let n = cols.len();
+    let scale: Vec<f64> = cols
+        .iter()
+        .map(|&k| a.iter().map(|r| r[k] * r[k]).sum::<f64>().sqrt())
+        .collect();
+    if scale.iter().any(|&s| s <= 0.0 || !s.is_finite()) {
+        return None;
+    }
+    // [A^T A | A^T b] on the scaled columns.
+    let mut m = vec![vec![0.0; n + 1]; n];
+    for (r, &t) in a.iter().zip(b) {
+        for i in 0..n {
+            let ai = r[cols[i]] / scale[i];
+            for j in 0..n {
+                m[i][j] += ai * r[cols[j]] / scale[j];
+            }
+            m[i][n] += ai * t;
+        }
+    }
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
+        if m[pivot][col].abs() < 1e-12 {
+            return None;
+        }
+        m.swap(col, pivot);
+        let pivot_row = m[col].clone();
+        for (row, r) in m.iter_mut().enumerate() {
+            if row != col {
+                let f = r[col] / pivot_row[col];
+                for (v, p) in r[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *v -= f * p;
+                }
+            }
+        }
+    }
+    Some((0..n).map(|i| m[i][n] / m[i][i] / scale[i]).collect())
+}
+
+fn print_report(
+    measured: &[Measured],
+    models: &[Model],
+    best: &str,
+    (w, h): (u32, u32),
+    frames: u32,
+    rounds: u32,
+    info: &rptam::gpu::DeviceInfo,
+) {
+    println!(
+        "Cost model of the coverage path's hatching pass: the plane at {w}x{h} (and / 2), tilt 0, 4 layers, raw tone curve, \
+         analytic level of detail, {frames} frames x {rounds} alternating rounds per configuration, on {} ({})\n",
+        info.name, info.driver
+    );
+    println!(
+        "Counts per covered pixel, per pixel and per 8-lane group (every lane pays for the longest lane):\n"
+    );
+    println!("| # | configuration | list words | median ms | min ms | round medians ms | layers | candidates | hits | group layers | group candidates | group hits | max diff vs counted /255 |");
+    println!("|---:|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+    for (i, m) in measured.iter().enumerate() {
+        let (p, g) = (m.per_pixel, m.per_group);
+        let px = p.pixels.max(1.0);
+        let rounds: Vec<String> = m.round_ms.iter().map(|t| format!("{t:.2}")).collect();
+        println!(
+            "| {} | {} | {} | {:.2} | {:.2} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} |",
+            i + 1,
+            m.config.label,
+            m.list_words,
+            m.ms,
+            m.min_ms,
+            rounds.join(" "),
+            p.layers / px,
+            p.candidates / px,
+            p.hits / px,
+            g.layers / px,
+            g.candidates / px,
+            g.hits / px,
+            m.max_diff_vs_counted
+        );
+    }
+    println!("\nFitted cost (non-negative least squares on relative error; per frame in ms, the rest in ns):\n");
+    println!(
+        "| model | time fitted | {} | rms residual | max residual |",
+        TERMS.join(" | ")
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    for m in models {
+        println!(
+            "| {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1}% | {:.1}% |",
+            m.name,
+            m.time,
+            m.ns[0] * 1e-6,
+            m.ns[1],
+            m.ns[2],
+            m.ns[3],
+            m.ns[4],
+            100.0 * m.rms_relative,
+            100.0 * m.max_relative
+        );
+    }
+    let shown: Vec<&Model> = models.iter().filter(|m| m.time == "median").collect();
+    println!("\nResiduals of the median fits per configuration (predicted ms, predicted - measured in % of measured):\n");
+    println!(
+        "| # | median ms | {} |",
+        shown
+            .iter()
+            .map(|m| format!("{} ms | %", m.name))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
+    println!("|---:|---:|{}", "---:|---:|".repeat(shown.len()));
+    for (i, m) in measured.iter().enumerate() {
+        let cells: Vec<String> = shown
+            .iter()
+            .map(|model| {
+                let p = model.predicted_ms[i];
+                format!("{p:.2} | {:+.1}", 100.0 * (p - m.ms) / m.ms)
+            })
+            .collect();
+        println!("| {} | {:.2} | {} |", i + 1, m.ms, cells.join(" | "));
+    }
+    println!("\nBetter fit of the median times (smaller rms residual): {best}");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic rows: a frame constant, then counts in [0, 1e6).
+    fn rows(n: usize) -> Vec<[f64; 5]> {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 1e6
+        };
+        (0..n)
+            .map(|_| [1.0, next(), next(), next(), next()])
+            .collect()
+    }
+
+    #[test]
+    fn the_fit_recovers_known_coefficients() {
+        let truth = [0.4, 30e-6, 5e-6, 12e-6, 40e-6]; // ms per count
+        let a = rows(24);
+        let t: Vec<f64> = a.iter().map(|r| dot(r, &truth)).collect();
+        let x = nnls_relative(&a, &t);
+        for (got, want) in x.iter().zip(truth) {
+            assert!((got - want).abs() <= 1e-9 * want, "{x:?} vs {truth:?}");
+        }
+    }
+
+    #[test]
+    fn the_fit_keeps_coefficients_non_negative() {
+        // The time does not depend on the fourth term, and noise of 0.1% pushes
+        // its unconstrained coefficient around zero: the fit never makes it
+        // negative and still finds the others.
+        let a = rows(24);
+        let truth = [0.4, 30e-6, 5e-6, 0.0, 40e-6];
+        let t: Vec<f64> = a
+            .iter()
+            .enumerate()
+            .map(|(i, r)| dot(r, &truth) * (1.0 + if i % 2 == 0 { 1e-3 } else { -1e-3 }))
+            .collect();
+        let x = nnls_relative(&a, &t);
+        assert!(x.iter().all(|&v| v >= 0.0), "{x:?}");
+        for k in [1, 2, 4] {
+            assert!((x[k] - truth[k]).abs() <= 0.02 * truth[k], "{x:?}");
+        }
+        assert!(x[3] <= 1e-7, "{x:?}");
+        // A term that would need a negative coefficient is dropped.
+        let t: Vec<f64> = a.iter().map(|r| 1.0 + r[1] * 1e-6 - r[3] * 1e-7).collect();
+        let x = nnls_relative(&a, &t);
+        assert_eq!(x[3], 0.0, "{x:?}");
+        assert!(x.iter().all(|&v| v >= 0.0), "{x:?}");
+    }
+
+    #[test]
+    fn dependent_columns_have_no_solution() {
+        let a = vec![[1.0, 2.0], [2.0, 4.0]];
+        assert!(least_squares(&a, &[1.0, 2.0], &[0, 1]).is_none());
+        let x = least_squares(&a, &[1.0, 2.0], &[0]).unwrap();
+        assert!((x[0] - 1.0).abs() < 1e-12);
+    }
+}
