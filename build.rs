@@ -80,6 +80,7 @@ const MODULES: &[Module] = &[
             "HATCH_COVERAGE",
             "HATCH_BRUTE_OUTLINED",
             "HATCH_COVERAGE_OUTLINED",
+            "HATCH_PAPER",
             "BASELINE_FLOOR",
             "BASELINE_TAM",
             "BASELINE_DST",
@@ -135,10 +136,16 @@ const MODULES: &[Module] = &[
         defines: &[("OUTLINE_REACH", "0")],
     },
     Module {
+        name: "HATCH_PAPER_FRAG",
+        source: "baseline_floor.frag",
+        passes: &["HATCH_PAPER"],
+        defines: &[("FLOOR_TONE", "1.0")],
+    },
+    Module {
         name: "BASELINE_FLOOR_FRAG",
         source: "baseline_floor.frag",
         passes: &["BASELINE_FLOOR"],
-        defines: &[],
+        defines: &[("FLOOR_TONE", "0.5")],
     },
     Module {
         name: "BASELINE_TAM_FRAG",

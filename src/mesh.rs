@@ -119,9 +119,86 @@ pub struct Mesh {
     pub indices: Vec<u32>,
 }
 
+/// What a mesh's vertices say about the tone of its pixels: a cone holding the
+/// direction of every vertex normal and the range of the vertex colours. The
+/// hatcher bounds the tone any pixel can have from it and skips the layers no
+/// pixel reaches ([`crate::hatch::Reach`]).
+///
+/// Interpolated normals are positive combinations of the vertex normals, so they
+/// stay inside a cone narrower than a half space; a wider cone is recorded as no
+/// cone (any direction). Interpolated colours stay inside the vertex colours' range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexBounds {
+    /// Unit axis (object space) and cosine of the half angle of a cone holding every
+    /// normal direction; `None`: any direction.
+    pub normal_cone: Option<([f64; 3], f64)>,
+    /// Least vertex colour per channel (rgb).
+    pub color_min: [f64; 3],
+    /// Largest vertex colour per channel (rgb).
+    pub color_max: [f64; 3],
+    /// Whether some vertex samples the base colour texture (`material_uv` layer >= 0).
+    pub textured: bool,
+}
+
+impl VertexBounds {
+    /// The bounds of `vertices`; `None` without vertices or with a value that is not
+    /// finite (then nothing is skipped).
+    pub fn of(vertices: &[Vertex]) -> Option<Self> {
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+        if vertices.is_empty()
+            || !vertices
+                .iter()
+                .all(|v| finite(&v.normal) && finite(&v.color) && finite(&v.material_uv))
+        {
+            return None;
+        }
+        let unit = |v: &Vertex| {
+            let n = v.normal.map(f64::from);
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            // The shader's fallback for a zero normal is a world direction: no cone.
+            (len > 1e-20).then(|| n.map(|x| x / len))
+        };
+        let normal_cone = (|| {
+            let mut sum = [0.0f64; 3];
+            for v in vertices {
+                let n = unit(v)?;
+                (0..3).for_each(|k| sum[k] += n[k]);
+            }
+            let len = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
+            if len < 1e-9 * vertices.len() as f64 {
+                return None;
+            }
+            let axis = sum.map(|x| x / len);
+            let cos = vertices
+                .iter()
+                .filter_map(unit)
+                .map(|n| n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2])
+                .fold(1.0f64, f64::min);
+            // Rounding margin; a cone of half angle 90 degrees or more is not convex.
+            let cos = cos - 1e-9;
+            (cos > 0.0).then_some((axis, cos))
+        })();
+        let mut color_min = [f64::INFINITY; 3];
+        let mut color_max = [f64::NEG_INFINITY; 3];
+        for v in vertices {
+            for k in 0..3 {
+                color_min[k] = color_min[k].min(f64::from(v.color[k]));
+                color_max[k] = color_max[k].max(f64::from(v.color[k]));
+            }
+        }
+        Some(Self {
+            normal_cone,
+            color_min,
+            color_max,
+            textured: vertices.iter().any(|v| v.material_uv[2] >= 0.0),
+        })
+    }
+}
+
 /// The buffers of one indexed draw, owned by whoever made them (a host engine or a
-/// [`GpuMesh`]): vertices in the [`Vertex`] layout, `u16` or `u32` indices.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// [`GpuMesh`]): vertices in the [`Vertex`] layout, `u16` or `u32` indices, and
+/// optionally what the vertices say about the tone ([`VertexBounds`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeshIo {
     /// Vertex buffer (usage `VERTEX_BUFFER`).
     pub vertices: vk::Buffer,
@@ -135,6 +212,9 @@ pub struct MeshIo {
     pub index_type: vk::IndexType,
     /// Indices to draw (a multiple of 3).
     pub index_count: u32,
+    /// Bounds of the drawn vertices ([`VertexBounds::of`]): with them the hatcher
+    /// skips the layers no pixel can reach; `None`: every layer is drawn.
+    pub bounds: Option<VertexBounds>,
 }
 
 impl MeshIo {
@@ -147,7 +227,13 @@ impl MeshIo {
             index_offset: 0,
             index_type: vk::IndexType::UINT32,
             index_count,
+            bounds: None,
         }
+    }
+
+    /// The same draw with the bounds of its vertices.
+    pub fn with_bounds(self, bounds: Option<VertexBounds>) -> Self {
+        Self { bounds, ..self }
     }
 
     /// Binds the buffers and records the indexed draw.
@@ -174,6 +260,8 @@ pub struct GpuMesh {
     pub indices: Buffer,
     /// Number of indices.
     pub index_count: u32,
+    /// What its vertices say about the tone.
+    pub bounds: Option<VertexBounds>,
 }
 
 impl GpuMesh {
@@ -201,12 +289,13 @@ impl GpuMesh {
             vertices: crate::gpu::Scoped::into_inner(vertices),
             indices,
             index_count: mesh.indices.len() as u32,
+            bounds: VertexBounds::of(&mesh.vertices),
         })
     }
 
-    /// Its buffers for a draw.
+    /// Its buffers for a draw, with the bounds of its vertices.
     pub fn io(&self) -> MeshIo {
-        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count)
+        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count).with_bounds(self.bounds)
     }
 
     /// Destroys both buffers.

@@ -28,14 +28,57 @@ fn quick_bench_runs_and_its_outputs_parse() {
         "| B64 |",
         "| C64 |",
         "| B64/C64 |",
+        "| B256 |",
+        "| C256 |",
         "| C64 camera-relative |",
+        "| C64 white |",
+        "| C64 first layer |",
+        "| C64 one-layer style |",
         "| C64 camera-relative/C64 |",
+        "| C256/C16 |",
+        "| C64 white/floor |",
     ] {
         assert!(stdout.contains(row), "missing {row} in\n{stdout}");
     }
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert_eq!(doc["table"].as_array().unwrap().len(), 8);
+    let table = doc["table"].as_array().unwrap();
+    assert_eq!(table.len(), 13);
+    assert!(doc["driver"].as_str().is_some_and(|d| !d.is_empty()));
+    assert!(doc["driver_name"].as_str().is_some_and(|d| !d.is_empty()));
+    // The skip rows count the layers they skipped: the white scene reaches none
+    // (drawn paper white), the first-layer scene one of four.
+    let layers = |name: &str| {
+        let row = table.iter().find(|r| r["name"] == name).unwrap();
+        row["layers"].clone()
+    };
+    assert_eq!(layers("C64 white")["skipped"], 4);
+    assert_eq!(layers("C64 white")["paper"], true);
+    assert_eq!(layers("C64 first layer")["shaded"], 1);
+    assert_eq!(layers("C64 first layer")["skipped"], 3);
+    assert_eq!(layers("C64 one-layer style")["skipped"], 0);
+    assert_eq!(layers("C64")["style"], 4);
+    // Every ratio with a target says whether it was met.
+    let ratios = doc["ratios"].as_array().unwrap();
+    let c256 = ratios.iter().find(|r| r["name"] == "C256/C16").unwrap();
+    assert_eq!(c256["target"]["op"], "<=");
+    assert_eq!(c256["target"]["value"], 1.5);
+    assert!(c256["met"].is_boolean());
+    // --summarize reads it back: a column per driver and resolution.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args(["bench", "--summarize"])
+        .arg(&json)
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(summary.contains("64x48 (2 runs)"), "{summary}");
+    assert!(summary.contains("| C64 white/floor |"), "{summary}");
     let sweep = doc["sweep"].as_array().unwrap();
     assert!(sweep.len() >= 10);
     // Coverage configurations equal brute force with the same seeds.

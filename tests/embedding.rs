@@ -291,12 +291,12 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
                 // SAFETY: `cmd` is recording; every barrier comes from the graph.
                 unsafe {
                     graph.before(device, cmd, CoverageBuildPass::INTERFACE);
-                    let io = coverage.build_io(&res.seeds);
+                    let io = coverage.build_io(&res.seeds, coverage.all_layers());
                     let (r, n) = allocations(|| build.record(&ctx, cmd, &io));
                     r?;
                     record_allocations += n;
                     graph.before(device, cmd, CoverageCompactPass::INTERFACE);
-                    let io = coverage.compact_io();
+                    let io = coverage.compact_io(coverage.all_layers());
                     let (r, n) = allocations(|| compact.record(&ctx, cmd, &io));
                     r?;
                     record_allocations += n;

@@ -210,7 +210,8 @@ impl BaselineRenderer {
                 self.passes.len() - 1
             }
         };
-        self.frame.write(draw, style, camera, settings)?;
+        // The baselines read no layer list.
+        self.frame.write(draw, style, camera, settings, 0)?;
         let texture = match kind {
             BaselineKind::Floor => None,
             BaselineKind::Tam => Some(&self.tam),

@@ -9,14 +9,19 @@ use anyhow::{anyhow, bail, Context as _};
 use clap::Args;
 use glam::DMat4;
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
+use rptam::calibration::Calibration;
 use rptam::camera::Camera;
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer, ShadingPath};
+use rptam::hatch::{
+    layer_mask, shaded_layers, tone_bound, Draw, HatchSettings, LodMode, Reach, Renderer,
+    ShadingPath,
+};
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::reference;
 use rptam::scene::{Scene, SceneSource};
+use rptam::stroke::StrokeTexture;
 use rptam::style::Style;
 use rptam::view_mesh::WorldMesh;
 use serde::{Deserialize, Serialize};
@@ -54,6 +59,15 @@ pub struct BenchArgs {
     quick: bool,
     #[command(flatten)]
     cost: super::cost_model::CostArgs,
+    /// Only these rows of Table 1 (comma-separated names, e.g. FLOOR,C64); the
+    /// ratios of rows left out are NaN.
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    rows: Vec<String>,
+    /// Summarize recorded runs (JSON files of `--json`) instead of measuring: per
+    /// driver and resolution, each row's and ratio's min-max over the runs, as
+    /// markdown (no GPU).
+    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot"])]
+    summarize: Vec<PathBuf>,
 }
 
 pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -70,12 +84,149 @@ pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 /// One row of Table 1.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 struct Row {
     name: String,
     ms: f64,
     paper_ms: Option<f64>,
+    /// Hatching rows: the layers of the style, and what the timed frames skipped.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    layers: Option<RowLayers>,
 }
+
+/// The layers of a hatching row.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct RowLayers {
+    /// Layers of the style.
+    style: u32,
+    /// Layers shaded (some pixel may reach them).
+    shaded: u32,
+    /// Layers skipped: no pixel's tone reaches them (not shaded, coverage not built).
+    skipped: u32,
+    /// Layers whose coverage the warm-up frame built.
+    coverage_built: u32,
+    /// Drawn paper white by the plain pass (nothing reached).
+    paper: bool,
+}
+
+/// A ratio of two rows, with the paper's value and the issue's target.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Ratio {
+    name: String,
+    /// `None` where a row of it was not run (`--rows`).
+    measured: Option<f64>,
+    paper: Option<f64>,
+    target: Option<Target>,
+    /// Whether `measured` meets `target`.
+    met: Option<bool>,
+}
+
+/// A target a ratio must meet: `measured op value`.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct Target {
+    op: TargetOp,
+    value: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+enum TargetOp {
+    #[serde(rename = ">=")]
+    AtLeast,
+    #[serde(rename = "<=")]
+    AtMost,
+}
+
+impl Target {
+    const fn at_least(value: f64) -> Option<Self> {
+        Some(Self {
+            op: TargetOp::AtLeast,
+            value,
+        })
+    }
+    const fn at_most(value: f64) -> Option<Self> {
+        Some(Self {
+            op: TargetOp::AtMost,
+            value,
+        })
+    }
+    fn met(&self, measured: f64) -> bool {
+        match self.op {
+            TargetOp::AtLeast => measured >= self.value,
+            TargetOp::AtMost => measured <= self.value,
+        }
+    }
+}
+
+impl std::fmt::Display for Target {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let op = match self.op {
+            TargetOp::AtLeast => ">=",
+            TargetOp::AtMost => "<=",
+        };
+        write!(f, "{op} {}", self.value)
+    }
+}
+
+/// The ratios of Table 1: (name, numerator row, denominator row, paper, target).
+/// The targets are issue 11's; the paper's values are from its Table 1 (GTX 780).
+type RatioSpec = (
+    &'static str,
+    &'static str,
+    &'static str,
+    Option<f64>,
+    Option<Target>,
+);
+const RATIOS: [RatioSpec; 8] = [
+    (
+        "B64/C64",
+        "B64",
+        "C64",
+        Some(16.6 / 1.81),
+        Target::at_least(10.0),
+    ),
+    (
+        "C64/TAM",
+        "C64",
+        "TAM",
+        Some(1.81 / 0.28),
+        Target::at_most(3.0),
+    ),
+    ("C64/floor", "C64", "FLOOR", None, Target::at_most(5.0)),
+    (
+        "C64/C16",
+        "C64",
+        "C16",
+        Some(1.81 / 1.66),
+        Target::at_most(1.2),
+    ),
+    ("C256/C16", "C256", "C16", None, Target::at_most(1.5)),
+    (
+        "C64 white/floor",
+        ROW_WHITE,
+        "FLOOR",
+        None,
+        Target::at_most(1.2),
+    ),
+    (
+        "C64 first layer/one-layer style",
+        ROW_FIRST_LAYER,
+        ROW_ONE_LAYER,
+        None,
+        Target::at_most(1.3),
+    ),
+    (
+        "C64 camera-relative/C64",
+        "C64 camera-relative",
+        "C64",
+        None,
+        None,
+    ),
+];
+
+/// The rows of the skip scenes (issue 11, item 5).
+const ROW_WHITE: &str = "C64 white";
+const ROW_FIRST_LAYER: &str = "C64 first layer";
+const ROW_ONE_LAYER: &str = "C64 one-layer style";
 
 /// One configuration of the sweep, measured.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -119,6 +270,16 @@ const PAPER: [(&str, f64); 6] = [
     ("C64", 1.81),
 ];
 
+/// What one hatching row measured.
+struct Timed {
+    /// Median GPU time of the hatching pass.
+    ms: f64,
+    /// The warm-up frame's coverage build and compaction.
+    build_ms: Option<f64>,
+    image: image::RgbaImage,
+    layers: RowLayers,
+}
+
 #[allow(clippy::too_many_arguments)]
 fn time_hatch(
     ctx: &Context,
@@ -129,22 +290,35 @@ fn time_hatch(
     settings: &HatchSettings,
     frames: u32,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<(f64, Option<f64>, image::RgbaImage)> {
+) -> anyhow::Result<Timed> {
     let warm = renderer.render(ctx, draw, style, camera, settings)?;
-    let build = warm
+    bar.inc(1);
+    let build_ms = warm
         .timings
         .coverage_build_ms
         .zip(warm.timings.coverage_compact_ms)
         .map(|(a, b)| a + b);
+    let coverage_built = warm.skips.coverage_layers_built;
     let mut times = Vec::new();
-    let mut image = warm.image;
+    let (mut image, mut skips) = (warm.image, warm.skips);
     for _ in 0..frames {
         let f = renderer.render(ctx, draw, style, camera, settings)?;
         times.push(f.timings.hatch_ms);
-        image = f.image;
+        (image, skips) = (f.image, f.skips);
+        bar.inc(1);
     }
-    bar.inc(1);
-    Ok((median(times), build, image))
+    Ok(Timed {
+        ms: median(times),
+        build_ms,
+        image,
+        layers: RowLayers {
+            style: style.layers.len() as u32,
+            shaded: skips.layers_shaded,
+            skipped: skips.layers_skipped,
+            coverage_built,
+            paper: skips.paper,
+        },
+    })
 }
 
 /// [`time_hatch`] through the camera-relative path (`Renderer::render_world`),
@@ -162,6 +336,7 @@ fn time_hatch_world(
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<(f64, f64)> {
     renderer.render_world(ctx, world, None, style, camera, settings)?;
+    bar.inc(1);
     let (mut gpu, mut cpu) = (Vec::new(), Vec::new());
     for _ in 0..frames {
         let started = std::time::Instant::now();
@@ -170,8 +345,8 @@ fn time_hatch_world(
         drop(view);
         let (f, _) = renderer.render_world(ctx, world, None, style, camera, settings)?;
         gpu.push(f.timings.hatch_ms);
+        bar.inc(1);
     }
-    bar.inc(1);
     Ok((median(gpu), median(cpu)))
 }
 
@@ -187,14 +362,62 @@ fn time_baseline(
     let mut image = renderer
         .render(ctx, kind, draw, style, camera, settings)?
         .image;
+    bar.inc(1);
     let mut times = Vec::new();
     for _ in 0..frames {
         let f = renderer.render(ctx, kind, draw, style, camera, settings)?;
         times.push(f.ms);
         image = f.image;
+        bar.inc(1);
     }
-    bar.inc(1);
     Ok((median(times), image))
+}
+
+/// The rows of Table 1, in order: the baselines, the paper's rows and B256/C256,
+/// the camera-relative C64, and the scenes of issue 11's item 5 (a white scene,
+/// a scene whose tone reaches only the first layer, and the same scene drawn with a
+/// style of that layer alone).
+const BASELINE_ROWS: [(&str, BaselineKind); 3] = [
+    ("FLOOR", BaselineKind::Floor),
+    ("DST", BaselineKind::Dst),
+    ("TAM", BaselineKind::Tam),
+];
+const ROW_CAMERA_RELATIVE: &str = "C64 camera-relative";
+
+/// The settings of the first-layer scene: the least ambient term (in steps of
+/// 0.02, from 0.5) at which the hatcher's own tone bound lets no pixel of the
+/// draw reach beyond the style's first layer (the one whose tone range starts
+/// lowest), nor the fill.
+fn first_layer_settings(
+    style: &Style,
+    draw: &Draw,
+    settings: &HatchSettings,
+) -> anyhow::Result<HatchSettings> {
+    let textures = style
+        .layers
+        .iter()
+        .map(|l| StrokeTexture::load(&l.stroke))
+        .collect::<Result<Vec<_>, _>>()?;
+    let first = 1u32 << shaded_layers(style, layer_mask(style.layers.len()))[0];
+    for step in 25..=50 {
+        let s = HatchSettings {
+            ambient: f64::from(step) * 0.02,
+            ..*settings
+        };
+        let calibration = Calibration::of(style, &textures, &s);
+        let reach = Reach::of(style, &calibration, tone_bound(draw, &s));
+        if reach.layers == first && !reach.fill {
+            return Ok(s);
+        }
+    }
+    bail!("no ambient term in 0.5..=1 keeps the scene's tone within the first layer")
+}
+
+/// The machine's load averages (1, 5, 15 minutes), where /proc/loadavg has them.
+fn load_average() -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let mut v = text.split_whitespace().map(|t| t.parse::<f64>().ok());
+    Some([v.next()??, v.next()??, v.next()??])
 }
 
 pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
@@ -205,6 +428,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     };
     if let (Some(json), Some(plot)) = (&args.replot, &args.plot) {
         return replot(json, plot);
+    }
+    if !args.summarize.is_empty() {
+        return summarize(&args.summarize);
     }
     super::check_range("--frames", args.frames, 1, 1000, "")?;
     if args.plot.is_some() && !args.sweep {
@@ -222,6 +448,27 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     if args.cost.requested() {
         return super::cost_model::run(gpu, &args.cost, frames, args.quick, args.json.as_deref());
     }
+    let all_names: Vec<&str> = BASELINE_ROWS
+        .iter()
+        .map(|r| r.0)
+        .chain(["B16", "C16", "B64", "C64", "B256", "C256"])
+        .chain([
+            ROW_CAMERA_RELATIVE,
+            ROW_WHITE,
+            ROW_FIRST_LAYER,
+            ROW_ONE_LAYER,
+        ])
+        .collect();
+    for name in &args.rows {
+        if !all_names.contains(&name.as_str()) {
+            bail!(
+                "invalid --rows {name:?}: expected names of Table 1's rows: {}",
+                all_names.join(", ")
+            );
+        }
+    }
+    let selected = |name: &str| args.rows.is_empty() || args.rows.iter().any(|r| r == name);
+    let load_before = load_average();
     let ctx = gpu.context()?;
     let tam = if args.quick {
         TamDesc {
@@ -252,9 +499,46 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         ambient: 0.25,
         ..HatchSettings::default()
     };
-    let rows_total = 10 + if args.sweep { 16 } else { 0 };
-    let bar = indicatif::ProgressBar::new(rows_total).with_style(
-        indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}, eta {eta}")
+    let style16 = Style::cross_hatch(16, 4, 1)?;
+    let style64 = Style::cross_hatch(64, 4, 1)?;
+    let style256 = Style::cross_hatch(256, 4, 1)?;
+    // The first layer alone, and the scenes of the skip rows: a light that leaves
+    // tone 0 everywhere, and one that leaves only the first layer reachable.
+    let one_layer = Style {
+        layers: style64.layers[..1].to_vec(),
+        ..style64.clone()
+    };
+    let white = HatchSettings {
+        ambient: 1.0,
+        base_color: [1.2; 3],
+        ..settings
+    };
+    let first_layer = first_layer_settings(&style64, &draw, &settings)?;
+    let brute = |s: &HatchSettings| HatchSettings {
+        path: ShadingPath::BruteForce,
+        ..*s
+    };
+    // (name, style and settings); `None`: the camera-relative C64.
+    let hatch_rows: Vec<(&str, Option<(&Style, HatchSettings)>)> = vec![
+        ("B16", Some((&style16, brute(&settings)))),
+        ("C16", Some((&style16, settings))),
+        ("B64", Some((&style64, brute(&settings)))),
+        ("C64", Some((&style64, settings))),
+        ("B256", Some((&style256, brute(&settings)))),
+        ("C256", Some((&style256, settings))),
+        (ROW_CAMERA_RELATIVE, None),
+        (ROW_WHITE, Some((&style64, white))),
+        (ROW_FIRST_LAYER, Some((&style64, first_layer))),
+        (ROW_ONE_LAYER, Some((&one_layer, first_layer))),
+    ];
+    let rows_total = all_names.iter().filter(|n| selected(n)).count()
+        + if args.sweep {
+            sweep_configs().len() + SWEEP_BASELINES.len()
+        } else {
+            0
+        };
+    let bar = indicatif::ProgressBar::new(rows_total as u64 * u64::from(frames + 1)).with_style(
+        indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames, eta {eta}")
             .expect("valid template"),
     );
     bar.set_message("bench");
@@ -263,83 +547,68 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mut baselines =
         unsafe { rptam::gpu::Scoped::new(&ctx, BaselineRenderer::new(&ctx, w, h, &tam)?) };
-    let style16 = Style::cross_hatch(16, 4, 1)?;
-    let style64 = Style::cross_hatch(64, 4, 1)?;
-    let mut rows = Vec::new();
+    let mut table: Vec<Row> = Vec::new();
     let mut builds = Vec::new();
-    for kind in [BaselineKind::Floor, BaselineKind::Dst, BaselineKind::Tam] {
-        let (ms, _) = time_baseline(
-            &ctx,
-            &mut baselines,
-            kind,
-            (&draw, &style16, &camera, &settings),
-            frames,
-            &bar,
-        )?;
-        rows.push((format!("{kind:?}").to_uppercase(), ms));
-    }
-    for (style, n) in [(&style16, 16), (&style64, 64)] {
-        for path in [ShadingPath::BruteForce, ShadingPath::Coverage] {
-            let s = HatchSettings { path, ..settings };
-            let (ms, build, _) =
-                time_hatch(&ctx, &mut renderer, &draw, style, &camera, &s, frames, &bar)?;
-            let name = format!(
-                "{}{n}",
-                if path == ShadingPath::BruteForce {
-                    "B"
-                } else {
-                    "C"
-                }
-            );
-            if let Some(b) = build {
-                builds.push((format!("{name} coverage build + compact"), b));
-            }
-            rows.push((name, ms));
+    let row = |name: &str, ms: f64, layers: Option<RowLayers>| Row {
+        name: name.to_string(),
+        ms,
+        paper_ms: PAPER.iter().find(|p| p.0 == name).map(|p| p.1),
+        layers,
+    };
+    for (name, kind) in BASELINE_ROWS {
+        if selected(name) {
+            let scene = (&draw, &style16, &camera, &settings);
+            let (ms, _) = time_baseline(&ctx, &mut baselines, kind, scene, frames, &bar)?;
+            table.push(row(name, ms, None));
         }
     }
-    bar.inc(2);
-    // The same C64 frame through the camera-relative path of every model.
-    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
-    let (relative_ms, view_mesh_ms) = time_hatch_world(
-        &ctx,
-        &mut renderer,
-        &world,
-        &style64,
-        &camera,
-        &settings,
-        frames,
-        &bar,
-    )?;
-    rows.push(("C64 camera-relative".to_string(), relative_ms));
-    builds.push((
-        "C64 camera-relative: view mesh (CPU)".to_string(),
-        view_mesh_ms,
-    ));
+    for (name, what) in hatch_rows {
+        if !selected(name) {
+            continue;
+        }
+        let Some((style, s)) = what else {
+            // The same C64 frame through the camera-relative path of every model.
+            let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
+            let (relative_ms, view_mesh_ms) = time_hatch_world(
+                &ctx,
+                &mut renderer,
+                &world,
+                &style64,
+                &camera,
+                &settings,
+                frames,
+                &bar,
+            )?;
+            table.push(row(name, relative_ms, None));
+            builds.push((format!("{name}: view mesh (CPU)"), view_mesh_ms));
+            continue;
+        };
+        let t = time_hatch(&ctx, &mut renderer, &draw, style, &camera, &s, frames, &bar)?;
+        if let Some(b) = t.build_ms {
+            builds.push((format!("{name} coverage build + compact"), b));
+        }
+        table.push(row(name, t.ms, Some(t.layers)));
+    }
     let ms_of = |name: &str| {
-        rows.iter()
-            .find(|(n, _)| n == name)
-            .map_or(f64::NAN, |r| r.1)
+        table
+            .iter()
+            .find(|r| r.name == name)
+            .map_or(f64::NAN, |r| r.ms)
     };
     let floor = ms_of("FLOOR");
-    let table: Vec<Row> = rows
+    let ratios: Vec<Ratio> = RATIOS
         .iter()
-        .map(|(name, ms)| Row {
-            name: name.clone(),
-            ms: *ms,
-            paper_ms: PAPER.iter().find(|p| p.0 == name).map(|p| p.1),
+        .map(|&(name, num, den, paper, target)| {
+            let measured = Some(ms_of(num) / ms_of(den)).filter(|m| m.is_finite());
+            Ratio {
+                name: name.to_string(),
+                measured,
+                paper,
+                target,
+                met: target.zip(measured).map(|(t, m)| t.met(m)),
+            }
         })
         .collect();
-    let ratios = [
-        ("B64/C64", ms_of("B64") / ms_of("C64"), 16.6 / 1.81),
-        ("C64/TAM", ms_of("C64") / ms_of("TAM"), 1.81 / 0.28),
-        ("C64/floor", ms_of("C64") / floor, f64::NAN),
-        ("C64/C16", ms_of("C64") / ms_of("C16"), 1.81 / 1.66),
-        (
-            "C64 camera-relative/C64",
-            ms_of("C64 camera-relative") / ms_of("C64"),
-            f64::NAN,
-        ),
-    ];
 
     // The sweep on the plane.
     let mut sweep = Vec::new();
@@ -348,30 +617,50 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     }
     bar.finish_and_clear();
     super::check_validation(&ctx)?;
+    let load_after = load_average();
 
     let info = ctx.info();
-    println!("Table 1 on the teapot, {w}x{h}, 4 layers, median of {frames} frames after one warm-up, on {} ({})\n", info.name, info.driver);
-    println!("| row | ms | x floor | paper ms (GTX 780, 1920x1200) |\n|---|---:|---:|---:|");
+    println!("Table 1 on the teapot, {w}x{h}, 4 layers, median of {frames} frames after one warm-up, on {} ({}: {}, Vulkan {})\n", info.name, info.driver_name, info.driver, info.api_version);
+    println!("| row | ms | x floor | layers shaded / skipped | paper ms (GTX 780, 1920x1200) |\n|---|---:|---:|---:|---:|");
     for r in &table {
         let paper = r.paper_ms.map_or("-".to_string(), |p| format!("{p}"));
+        let layers = r.layers.map_or("-".to_string(), |l| {
+            format!(
+                "{} / {}{}",
+                l.shaded,
+                l.skipped,
+                if l.paper { " (paper white)" } else { "" }
+            )
+        });
         println!(
-            "| {} | {:.2} | {:.2} | {paper} |",
+            "| {} | {:.2} | {:.2} | {layers} | {paper} |",
             r.name,
             r.ms,
             r.ms / floor
         );
     }
     for (name, ms) in &builds {
-        println!("| {name} | {ms:.2} | | |");
+        println!("| {name} | {ms:.2} | | | |");
     }
-    println!("\n| ratio | measured | paper |\n|---|---:|---:|");
-    for (name, ours, paper) in ratios {
-        let paper = if paper.is_nan() {
-            "-".to_string()
-        } else {
-            format!("{paper:.2}")
-        };
-        println!("| {name} | {ours:.2} | {paper} |");
+    println!("\n| ratio | measured | paper | target |\n|---|---:|---:|---:|");
+    for r in &ratios {
+        let paper = r.paper.map_or("-".to_string(), |p| format!("{p:.2}"));
+        let target = r.target.map_or("-".to_string(), |t| {
+            let met = match r.met {
+                Some(true) => " (met)",
+                Some(false) => " (not met)",
+                None => "",
+            };
+            format!("{t}{met}")
+        });
+        let measured = r.measured.map_or("-".to_string(), |m| format!("{m:.2}"));
+        println!("| {} | {measured} | {paper} | {target} |", r.name);
+    }
+    if let Some(l) = load_before.zip(load_after) {
+        println!(
+            "\nLoad average (1, 5, 15 min) before: {:?}, after: {:?}",
+            l.0, l.1
+        );
     }
     if !sweep.is_empty() {
         println!("\nRun time against error on the plane, {sw}x{sh}, tilt 50, 4 layers (error: mean |GPU - f64 reference|, /255)\n");
@@ -397,9 +686,12 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.json {
         let doc = serde_json::json!({
-            "device": info.name, "driver": info.driver, "resolution": [w, h], "frames": frames,
+            "device": info.name, "driver": info.driver, "driver_name": info.driver_name,
+            "api_version": info.api_version,
+            "resolution": [w, h], "frames": frames,
+            "load_average": {"before": load_before, "after": load_after},
             "table": table, "coverage_build_ms": builds.iter().map(|(n, m)| serde_json::json!({"name": n, "ms": m})).collect::<Vec<_>>(),
-            "ratios": ratios.iter().map(|(n, o, p)| serde_json::json!({"name": n, "measured": o, "paper": if p.is_nan() { None } else { Some(p) }})).collect::<Vec<_>>(),
+            "ratios": ratios,
             "sweep": sweep, "sweep_resolution": [sw, sh],
         });
         super::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
@@ -437,7 +729,7 @@ fn run_sweep(
     for config in &configs {
         let (n, settings) = (&config.seeds, &config.settings);
         let style = Style::cross_hatch(*n, 4, 1)?;
-        let (ms, _, image) = time_hatch(
+        let Timed { ms, image, .. } = time_hatch(
             ctx,
             &mut renderer,
             &draw,
@@ -687,4 +979,157 @@ fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
         &doc.device,
         plot,
     )
+}
+
+/// What `--summarize` reads of a `--json` file.
+#[derive(Deserialize)]
+struct RecordedTable {
+    device: String,
+    driver: String,
+    resolution: (u32, u32),
+    table: Vec<Row>,
+    ratios: Vec<Ratio>,
+}
+
+/// The runs of one driver at one resolution.
+struct Group {
+    label: String,
+    pixels: u32,
+    runs: usize,
+    /// Per row (or ratio) name, every run's value.
+    rows: Vec<(String, Vec<f64>)>,
+    ratios: Vec<(String, Vec<f64>)>,
+}
+
+fn collect(into: &mut Vec<(String, Vec<f64>)>, name: &str, value: f64) {
+    match into.iter_mut().find(|(n, _)| n == name) {
+        Some((_, v)) => v.push(value),
+        None => into.push((name.to_string(), vec![value])),
+    }
+}
+
+/// "min-max" of `values` (one value alone as itself).
+fn min_max(values: &[f64]) -> String {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if values.len() == 1 || lo == hi {
+        format!("{lo:.2}")
+    } else {
+        format!("{lo:.2}-{hi:.2}")
+    }
+}
+
+/// `--summarize`: the min-max over runs of every row and ratio, a column per driver
+/// and resolution (the table BENCHMARKS.md carries), with the targets and whether
+/// every run met them.
+fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
+    let mut groups: Vec<Group> = Vec::new();
+    let mut targets: Vec<(String, Option<Target>)> = Vec::new();
+    for path in files {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let doc: RecordedTable = serde_json::from_str(&text).with_context(|| {
+            format!("{} is not the JSON of `rptam bench --json`", path.display())
+        })?;
+        let (w, h) = doc.resolution;
+        // lavapipe's device name adds nothing to its driver's.
+        let label = if doc.device.starts_with("llvmpipe") {
+            format!("{}, {w}x{h}", doc.driver)
+        } else {
+            format!("{} ({}), {w}x{h}", doc.device, doc.driver)
+        };
+        let g = match groups.iter().position(|g| g.label == label) {
+            Some(i) => &mut groups[i],
+            None => {
+                groups.push(Group {
+                    label,
+                    pixels: w * h,
+                    runs: 0,
+                    rows: Vec::new(),
+                    ratios: Vec::new(),
+                });
+                groups.last_mut().expect("just pushed")
+            }
+        };
+        g.runs += 1;
+        for r in &doc.table {
+            collect(&mut g.rows, &r.name, r.ms);
+        }
+        for r in &doc.ratios {
+            if let Some(m) = r.measured {
+                collect(&mut g.ratios, &r.name, m);
+            }
+            if !targets.iter().any(|(n, _)| *n == r.name) {
+                targets.push((r.name.clone(), r.target));
+            }
+        }
+    }
+    // By resolution, then driver.
+    groups.sort_by(|a, b| {
+        let pixels = |g: &Group| g.pixels;
+        pixels(a)
+            .cmp(&pixels(b))
+            .then_with(|| a.label.cmp(&b.label))
+    });
+    let header = |first: &str, extra: &str| {
+        let mut line = format!("| {first} |");
+        let mut rule = "|---|".to_string();
+        for g in &groups {
+            line += &format!(
+                " {} ({} run{}) |",
+                g.label,
+                g.runs,
+                if g.runs == 1 { "" } else { "s" }
+            );
+            rule += "---:|";
+        }
+        if !extra.is_empty() {
+            line += &format!(" {extra} |");
+            rule += "---:|";
+        }
+        println!("{line}\n{rule}");
+    };
+    let cell = |values: Option<&Vec<f64>>| values.map_or("-".to_string(), |v| min_max(v));
+    let mut row_names: Vec<&str> = Vec::new();
+    for g in &groups {
+        for (n, _) in &g.rows {
+            if !row_names.contains(&n.as_str()) {
+                row_names.push(n);
+            }
+        }
+    }
+    println!("Table 1 on the teapot, ms (min-max over the runs)\n");
+    header("row", "");
+    for name in row_names {
+        let mut line = format!("| {name} |");
+        for g in &groups {
+            line += &format!(
+                " {} |",
+                cell(g.rows.iter().find(|(n, _)| n == name).map(|r| &r.1))
+            );
+        }
+        println!("{line}");
+    }
+    println!("\nRatios (min-max over the runs; \"met\": in every run)\n");
+    header("ratio", "target");
+    for (name, target) in &targets {
+        let mut line = format!("| {name} |");
+        for g in &groups {
+            let values = g.ratios.iter().find(|(n, _)| n == name).map(|r| &r.1);
+            let met = match (target, values) {
+                (Some(t), Some(v)) => {
+                    if v.iter().all(|&x| t.met(x)) {
+                        " (met)"
+                    } else {
+                        " (not met)"
+                    }
+                }
+                _ => "",
+            };
+            line += &format!(" {}{met} |", cell(values));
+        }
+        line += &format!(" {} |", target.map_or("-".to_string(), |t| t.to_string()));
+        println!("{line}");
+    }
+    Ok(())
 }

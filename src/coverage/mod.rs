@@ -240,8 +240,17 @@ impl CoverageTexture {
         })
     }
 
-    /// The build pass's inputs and outputs.
-    pub fn build_io(&self, seeds: &SeedBuffers) -> CoverageBuildIo {
+    /// The build pass's inputs and outputs, for the layers of `layers` (bit `l`:
+    /// layer `l`).
+    pub fn build_io(&self, seeds: &SeedBuffers, layers: u32) -> CoverageBuildIo {
+        let texels = u64::from(self.plan.desc.resolution).pow(2);
+        let mut mask_ranges = [(0, 0); crate::layout::MAX_LAYERS as usize];
+        for (range, l) in mask_ranges.iter_mut().zip(&self.plan.layers) {
+            *range = (
+                u64::from(l.mask_offset),
+                texels * u64::from(l.words_per_texel),
+            );
+        }
         CoverageBuildIo {
             seed_words: seeds.words.raw,
             seed_strings: seeds.strings.raw,
@@ -249,29 +258,39 @@ impl CoverageTexture {
             masks: self.masks.raw,
             params: self.plan.params(),
             max_seeds: self.plan.max_seeds(),
+            layers_built: layers,
+            mask_ranges,
         }
     }
 
-    /// The compaction pass's inputs and outputs.
-    pub fn compact_io(&self) -> CoverageCompactIo {
+    /// The compaction pass's inputs and outputs, for the layers of `layers`.
+    pub fn compact_io(&self, layers: u32) -> CoverageCompactIo {
         CoverageCompactIo {
             layers: self.layers.raw,
             masks: self.masks.raw,
             lists: self.lists.raw,
             stats: self.stats.raw,
             params: self.plan.params(),
+            layers_built: layers,
         }
     }
 
-    /// Records both passes with the barrier between them and a final barrier that
-    /// makes masks and lists visible to fragment shaders (the hatching pass) and to
-    /// transfers (readback). With `timer`, region 0 times the build and region 1
-    /// the compaction.
+    /// Every layer of the texture, as a mask for [`Self::record`].
+    pub fn all_layers(&self) -> u32 {
+        crate::hatch::layer_mask(self.plan.layers.len())
+    }
+
+    /// Records both passes for the layers of `layers` (bit `l`: layer `l`; the
+    /// other layers' data is left as it is) with the barrier between them and a
+    /// final barrier that makes masks and lists visible to fragment shaders (the
+    /// hatching pass) and to transfers (readback). With `timer`, region 0 times the
+    /// build and region 1 the compaction.
     ///
     /// # Safety
     /// `cmd` must be recording outside a render pass; `seeds` must hold the plan's
     /// seed strings; earlier readers of the masks, lists and stats must be ordered
     /// before this by the caller.
+    #[allow(clippy::too_many_arguments)]
     pub unsafe fn record(
         &self,
         ctx: &Context,
@@ -280,6 +299,7 @@ impl CoverageTexture {
         build: &CoverageBuildPass,
         compact: &CoverageCompactPass,
         timer: Option<&GpuTimer>,
+        layers: u32,
     ) -> Result<()> {
         let device = ctx.device();
         // SAFETY: guaranteed by the caller; the io structs name this texture's live
@@ -288,7 +308,7 @@ impl CoverageTexture {
             if let Some(t) = timer {
                 t.begin(device, cmd, 0);
             }
-            build.record(ctx, cmd, &self.build_io(seeds))?;
+            build.record(ctx, cmd, &self.build_io(seeds, layers))?;
             if let Some(t) = timer {
                 t.end(device, cmd, 0);
             }
@@ -301,7 +321,7 @@ impl CoverageTexture {
             if let Some(t) = timer {
                 t.begin(device, cmd, 1);
             }
-            compact.record(ctx, cmd, &self.compact_io())?;
+            compact.record(ctx, cmd, &self.compact_io(layers))?;
             if let Some(t) = timer {
                 t.end(device, cmd, 1);
             }
@@ -415,7 +435,8 @@ pub fn build_on_gpu(ctx: &Context, plan: CoveragePlan) -> Result<GpuCoverage> {
         // the readbacks are as large as their sources.
         unsafe {
             timer.reset(device, cmd);
-            texture.record(ctx, cmd, &seeds, &build, &compact, Some(&timer))?;
+            let all = texture.all_layers();
+            texture.record(ctx, cmd, &seeds, &build, &compact, Some(&timer), all)?;
             for (src, dst) in sources.iter().zip(readbacks.iter()) {
                 let region = [vk::BufferCopy {
                     src_offset: 0,

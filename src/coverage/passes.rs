@@ -7,7 +7,7 @@ use crate::gpu::barrier::{self, Access};
 use crate::gpu::interface::{Descriptor, PassInterface};
 use crate::gpu::pipeline::ComputePipeline;
 use crate::gpu::Context;
-use crate::layout::{self, passes, CoverageParams};
+use crate::layout::{self, passes, CoverageParams, CoverageStats, MAX_LAYERS};
 use crate::shaders;
 
 /// What [`CoverageBuildPass::record`] needs: raw buffers and parameters.
@@ -25,10 +25,31 @@ pub struct CoverageBuildIo {
     pub params: CoverageParams,
     /// Largest seed count of any layer (workgroups along x).
     pub max_seeds: u32,
+    /// Which layers to build (bit `l`: layer `l`); the others' masks are left alone.
+    pub layers_built: u32,
+    /// Per layer, the first word and the number of words of its bitmasks.
+    pub mask_ranges: [(u64, u64); MAX_LAYERS as usize],
+}
+
+/// The runs of consecutive set bits of `mask` below bit `count`, as (first, length),
+/// lowest first (allocates nothing).
+pub fn layer_runs(mask: u32, count: u32) -> impl Iterator<Item = (u32, u32)> + Clone {
+    let below = |n: u32| ((1u64 << n.min(32)) - 1) as u32;
+    let mut left = mask & below(count);
+    std::iter::from_fn(move || {
+        if left == 0 {
+            return None;
+        }
+        let first = left.trailing_zeros();
+        let len = (left >> first).trailing_ones();
+        left &= !(below(len) << first);
+        Some((first, len))
+    })
 }
 
 /// Pass 1: clears the bitmasks, then ORs each seed's bit into every texel its
-/// maximal footprint overlaps (`atomicOr`).
+/// maximal footprint overlaps (`atomicOr`), for the layers the io selects (one
+/// clear and one dispatch, based at its first layer, per run of consecutive layers).
 pub struct CoverageBuildPass {
     pipeline: ComputePipeline,
 }
@@ -65,11 +86,17 @@ impl CoverageBuildPass {
             Descriptor::buffer("coverage_layers", io.layers),
             Descriptor::buffer("masks", io.masks),
         ];
-        // SAFETY: guaranteed by the caller.
+        let runs = layer_runs(io.layers_built, io.params.layer_count.min(MAX_LAYERS));
+        // SAFETY: guaranteed by the caller; each run's words lie in the masks.
         unsafe {
             ctx.debug()
                 .begin_label(cmd, "coverage build", [0.9, 0.4, 0.1, 1.0]);
-            device.cmd_fill_buffer(cmd, io.masks, 0, vk::WHOLE_SIZE, 0);
+            for (first, len) in runs.clone() {
+                let start = io.mask_ranges[first as usize].0;
+                let (last_start, last_len) = io.mask_ranges[(first + len - 1) as usize];
+                let words = last_start + last_len - start;
+                device.cmd_fill_buffer(cmd, io.masks, 4 * start, 4 * words, 0);
+            }
             barrier::memory_barrier(
                 device,
                 cmd,
@@ -78,7 +105,9 @@ impl CoverageBuildPass {
             );
             self.pipeline
                 .bind(ctx, cmd, &descriptors, bytemuck::bytes_of(&io.params))?;
-            device.cmd_dispatch(cmd, io.max_seeds, io.params.layer_count, 1);
+            for (first, len) in runs.clone() {
+                device.cmd_dispatch_base(cmd, 0, first, 0, io.max_seeds, len, 1);
+            }
             ctx.debug().end_label(cmd);
         }
         Ok(())
@@ -107,9 +136,12 @@ pub struct CoverageCompactIo {
     pub stats: vk::Buffer,
     /// Push constants.
     pub params: CoverageParams,
+    /// Which layers to compact (bit `l`: layer `l`); the others are left alone.
+    pub layers_built: u32,
 }
 
-/// Pass 2: compacts the bitmasks into ID lists and gathers statistics.
+/// Pass 2: compacts the bitmasks into ID lists and gathers statistics, for the
+/// layers the io selects.
 pub struct CoverageCompactPass {
     pipeline: ComputePipeline,
 }
@@ -147,11 +179,16 @@ impl CoverageCompactPass {
             .params
             .resolution
             .div_ceil(layout::COVERAGE_COMPACT_WORKGROUP);
-        // SAFETY: guaranteed by the caller.
+        let runs = layer_runs(io.layers_built, io.params.layer_count.min(MAX_LAYERS));
+        let stats = std::mem::size_of::<CoverageStats>() as u64;
+        // SAFETY: guaranteed by the caller; the stats hold one entry per layer.
         unsafe {
             ctx.debug()
                 .begin_label(cmd, "coverage compact", [0.9, 0.7, 0.1, 1.0]);
-            device.cmd_fill_buffer(cmd, io.stats, 0, vk::WHOLE_SIZE, 0);
+            for (first, len) in runs.clone() {
+                let (offset, size) = (stats * u64::from(first), stats * u64::from(len));
+                device.cmd_fill_buffer(cmd, io.stats, offset, size, 0);
+            }
             barrier::memory_barrier(
                 device,
                 cmd,
@@ -160,7 +197,9 @@ impl CoverageCompactPass {
             );
             self.pipeline
                 .bind(ctx, cmd, &descriptors, bytemuck::bytes_of(&io.params))?;
-            device.cmd_dispatch(cmd, groups, groups, io.params.layer_count);
+            for (first, len) in runs.clone() {
+                device.cmd_dispatch_base(cmd, 0, 0, first, groups, groups, len);
+            }
             ctx.debug().end_label(cmd);
         }
         Ok(())

@@ -160,6 +160,11 @@ pub struct DeviceInfo {
     pub name: String,
     /// The driver's own description (for lavapipe: the Mesa and LLVM versions).
     pub driver: String,
+    /// The driver's name (`VkPhysicalDeviceDriverProperties::driverName`, e.g.
+    /// "llvmpipe").
+    pub driver_name: String,
+    /// The Vulkan version the device supports, as "major.minor.patch".
+    pub api_version: String,
     /// Nanoseconds per timestamp tick.
     pub timestamp_period_ns: f64,
     /// Limits the passes check their parameters against.
@@ -466,6 +471,16 @@ impl Context {
                 .driver_info_as_c_str()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default(),
+            driver_name: driver
+                .driver_name_as_c_str()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            api_version: format!(
+                "{}.{}.{}",
+                vk::api_version_major(props.api_version),
+                vk::api_version_minor(props.api_version),
+                vk::api_version_patch(props.api_version)
+            ),
             timestamp_period_ns: f64::from(props.limits.timestamp_period),
             limits: props.limits,
         };

@@ -110,7 +110,9 @@ impl ComputePipeline {
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(c"main");
+        // DISPATCH_BASE: passes may dispatch a part of their grid (vkCmdDispatchBase).
         let info = [vk::ComputePipelineCreateInfo::default()
+            .flags(vk::PipelineCreateFlags::DISPATCH_BASE)
             .stage(stage)
             .layout(layout.raw)];
         // SAFETY: the module and layout are live; the module may be destroyed right

@@ -9,11 +9,15 @@
 //! entirely on the brute-force path.
 
 mod pass;
+mod reach;
 mod renderer;
 mod resources;
 
-pub use pass::{HatchCoverageIo, HatchIo, HatchPass};
-pub use renderer::{Draw, Frame, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer};
+pub use pass::{HatchCoverageIo, HatchIo, HatchPass, PaperPass};
+pub use reach::{layer_mask, tone_bound, Reach, REACH_MARGIN};
+pub use renderer::{
+    Draw, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer,
+};
 pub use resources::{CoverageUpdate, StyleResources};
 
 use glam::DMat4;
@@ -156,7 +160,6 @@ pub fn frame_params(
     let lo = [0, 1].map(|k| (uv_origin[k] - f64::from(hi[k])) as f32);
     let light = settings.light();
     let b = settings.base_color;
-    let layers = shaded_layers(style);
     HatchFrame {
         view_proj: mat4_f32(camera.view_proj()),
         model: mat4_f32(model),
@@ -169,7 +172,7 @@ pub fn frame_params(
         base_color: [b[0] as f32, b[1] as f32, b[2] as f32, 1.0],
         viewport: [camera.width as f32, camera.height as f32],
         density: style.density as f32,
-        layer_count: layers.len() as u32,
+        layer_count: 0,
         lod_mode: settings.lod.shader_value(),
         coverage_resolution: settings.coverage.resolution,
         coverage_list_words: settings.coverage.list_words,
@@ -189,20 +192,36 @@ pub fn frame_params(
             0.0,
             0.0,
         ],
-        layer_list: layers
-            .iter()
-            .enumerate()
-            .fold(0, |list, (k, &l)| list | (l as u32) << (4 * k)),
         ..Default::default()
+    }
+    .with_layers(style, layer_mask(style.layers.len()))
+}
+
+impl HatchFrame {
+    /// The frame shading only the layers of `layers` (bit `l`: layer `l`; the
+    /// layers [`Reach`] found some pixel can reach), listed by [`shaded_layers`].
+    pub fn with_layers(self, style: &Style, layers: u32) -> Self {
+        let list = shaded_layers(style, layers);
+        Self {
+            layer_count: list.len() as u32,
+            layer_list: list
+                .iter()
+                .enumerate()
+                .fold(0, |list, (k, &l)| list | (l as u32) << (4 * k)),
+            ..self
+        }
     }
 }
 
-/// The layers the hatching pass shades, in ascending order of where their tone
-/// range starts (ties in style order): since a layer's tone fraction is zero below
-/// that start, a pixel whose tone does not reach a listed layer reaches none of
-/// the later ones, and the shader stops there.
-pub fn shaded_layers(style: &Style) -> Vec<usize> {
-    let mut layers: Vec<usize> = (0..style.layers.len()).collect();
+/// The layers the hatching pass shades: those of `layers` (bit `l`: layer `l`),
+/// in ascending order of where their tone range starts (ties in style order):
+/// since a layer's tone fraction is zero below that start, a pixel whose tone does
+/// not reach a listed layer reaches none of the later ones, and the shader stops
+/// there.
+pub fn shaded_layers(style: &Style, layers: u32) -> Vec<usize> {
+    let mut layers: Vec<usize> = (0..style.layers.len())
+        .filter(|&l| layers >> l & 1 == 1)
+        .collect();
     layers
         .sort_by(|&a, &b| style.layers[a].tone_range[0].total_cmp(&style.layers[b].tone_range[0]));
     layers
@@ -252,16 +271,18 @@ impl FrameBuffer {
         })
     }
 
-    /// Writes the parameters of `draw` seen by `camera`. The GPU must be done with
-    /// the previous frame.
+    /// Writes the parameters of `draw` seen by `camera`, shading the layers of
+    /// `layers` (bit `l`: layer `l`). The GPU must be done with the previous frame.
     pub fn write(
         &mut self,
         draw: &Draw,
         style: &Style,
         camera: &Camera,
         settings: &HatchSettings,
+        layers: u32,
     ) -> crate::Result<()> {
-        let params = frame_params(camera, draw.model, draw.uv_origin, style, settings);
+        let params = frame_params(camera, draw.model, draw.uv_origin, style, settings)
+            .with_layers(style, layers);
         self.buffer.write(0, bytemuck::bytes_of(&params))
     }
 
@@ -291,7 +312,8 @@ mod tests {
         for (l, s) in style.layers.iter_mut().zip(starts) {
             l.tone_range = [s, s + 0.25];
         }
-        assert_eq!(shaded_layers(&style), [1, 3, 0, 2]);
+        assert_eq!(shaded_layers(&style, 0b1111), [1, 3, 0, 2]);
+        assert_eq!(shaded_layers(&style, 0b1010), [1, 3]);
         let lens = crate::camera::Lens {
             fov_y: 1.0,
             near: 0.1,
@@ -314,5 +336,8 @@ mod tests {
         );
         assert_eq!(f.layer_count, 4);
         assert_eq!(f.layer_list, 1 | 3 << 4 | 2 << 12);
+        let f = f.with_layers(&style, 0b0101);
+        assert_eq!(f.layer_count, 2);
+        assert_eq!(f.layer_list, 2 << 4);
     }
 }

@@ -178,4 +178,69 @@ impl HatchPass {
     }
 }
 
-crate::gpu::scoped::impl_destroy!(HatchPass);
+/// The hatching of a frame that no layer and no fill reaches
+/// ([`super::Reach::is_paper`]): the same geometry, vertex shader, attachments and
+/// depth test as [`HatchPass`], writing paper white, which is what the hatching
+/// shader would write at every pixel.
+pub struct PaperPass {
+    pipeline: GraphicsPipeline,
+}
+
+impl PaperPass {
+    /// Its declaration: the frame parameters, the mesh and the attachments.
+    pub const INTERFACE: &'static PassInterface = &passes::HATCH_PAPER;
+
+    /// Creates the pipeline for the given attachment formats (as [`HatchPass::new`]).
+    pub fn new(ctx: &Context, color_format: vk::Format, depth_format: vk::Format) -> Result<Self> {
+        let desc = GraphicsDesc {
+            vertex: shaders::HATCH_VERT,
+            fragment: shaders::HATCH_PAPER_FRAG,
+            vertex_layout: Vertex::layout(),
+            color_format,
+            depth_format,
+            depth_test: depth_format != vk::Format::UNDEFINED,
+            surface_format: vk::Format::UNDEFINED,
+            blend: Blend::Replace,
+        };
+        Ok(Self {
+            pipeline: GraphicsPipeline::new(ctx, Self::INTERFACE, &desc)?,
+        })
+    }
+
+    /// Records the draw. Allocates nothing.
+    ///
+    /// # Safety
+    /// As [`HatchPass::record`]: `frame` holds a `HatchFrame`, `mesh` is live.
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: vk::Buffer,
+        mesh: MeshIo,
+    ) -> Result<()> {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            ctx.debug()
+                .begin_label(cmd, "hatch (paper white)", [0.9, 0.9, 0.9, 1.0]);
+            let bound = self
+                .pipeline
+                .bind(ctx, cmd, &[Descriptor::buffer("frame", frame)]);
+            if bound.is_ok() {
+                mesh.record_draw(ctx.device(), cmd);
+            }
+            ctx.debug().end_label(cmd);
+            bound
+        }
+    }
+
+    /// Destroys the pipeline and its layout.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
+    }
+}
+
+crate::gpu::scoped::impl_destroy!(HatchPass, PaperPass);

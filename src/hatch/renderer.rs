@@ -5,7 +5,10 @@
 use ash::vk;
 use glam::DMat4;
 
-use super::{CoverageUpdate, FrameBuffer, HatchPass, HatchSettings, ShadingPath, StyleResources};
+use super::{
+    CoverageUpdate, FrameBuffer, HatchPass, HatchSettings, PaperPass, Reach, ShadingPath,
+    StyleResources,
+};
 use crate::camera::Camera;
 use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture};
 use crate::error::{Error, Result};
@@ -30,6 +33,20 @@ pub struct FrameTimings {
     pub outline_ms: Option<f64>,
 }
 
+/// What a frame skipped because no pixel needs it ([`Reach`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FrameSkips {
+    /// Layers the frame shades: some pixel may reach them.
+    pub layers_shaded: u32,
+    /// Layers it skips: no pixel's tone reaches them (neither shaded nor built).
+    pub layers_skipped: u32,
+    /// Layers whose coverage this frame built (0 when built before, or on the
+    /// brute-force path).
+    pub coverage_layers_built: u32,
+    /// Drawn paper white by the plain [`PaperPass`]: no layer and no fill reached.
+    pub paper: bool,
+}
+
 /// One rendered frame.
 pub struct Frame {
     /// The image (RGBA8, linear).
@@ -38,6 +55,8 @@ pub struct Frame {
     pub timings: FrameTimings,
     /// True if the coverage passes were recorded for this frame.
     pub coverage_rebuilt: bool,
+    /// What the frame skipped.
+    pub skips: FrameSkips,
 }
 
 /// A mesh placed in the world.
@@ -98,11 +117,13 @@ pub struct Hatcher {
     completed: u64,
     next_frame: u64,
     passes: Vec<HatchPass>,
+    paper_pass: Option<PaperPass>,
     outline_passes: Vec<OutlinePass>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
-    /// Whether the current coverage texture has been recorded for a build.
-    coverage_built: bool,
+    /// The layers of the current coverage texture recorded for a build (bit `l`:
+    /// layer `l`): a layer is built the first frame that reaches it, once.
+    coverage_layers: u32,
     retired: Vec<(u64, Retired)>,
     coverage_builds: u64,
 }
@@ -112,6 +133,12 @@ pub struct Hatcher {
 pub struct Prepared {
     /// The coverage passes must be recorded this frame.
     pub rebuild_coverage: bool,
+    /// The layers whose coverage they build (bit `l`: layer `l`).
+    pub coverage_layers: u32,
+    /// The layers and fill some pixel may reach ([`super::tone_bound`]).
+    pub reach: Reach,
+    /// Drawn with the [`PaperPass`]: nothing reached, no outline.
+    pub paper: bool,
     /// The frame has outlines: the hatching's rendering must have the outline
     /// surface as its second color attachment, and [`Hatcher::record_outline`]
     /// follows it.
@@ -148,10 +175,11 @@ impl Hatcher {
             completed: 0,
             next_frame: 0,
             passes: Vec::new(),
+            paper_pass: None,
             outline_passes: Vec::new(),
             coverage_passes: None,
             style: None,
-            coverage_built: false,
+            coverage_layers: 0,
             retired: Vec::new(),
             coverage_builds: 0,
         })
@@ -165,6 +193,12 @@ impl Hatcher {
     /// How many times the coverage passes have been recorded.
     pub fn coverage_builds(&self) -> u64 {
         self.coverage_builds
+    }
+
+    /// The layers of the current coverage texture recorded for a build (bit `l`:
+    /// layer `l`).
+    pub fn coverage_layers(&self) -> u32 {
+        self.coverage_layers
     }
 
     /// The current style's resources (after the first [`Hatcher::prepare`]).
@@ -221,11 +255,18 @@ impl Hatcher {
         if let Some(old) = self.style.replace(resources) {
             self.retire(Retired::Style(Box::new(old)));
         }
-        self.coverage_built = false;
+        self.coverage_layers = 0;
         Ok(())
     }
 
-    fn prepare_coverage(&mut self, ctx: &Context, desc: &CoverageDesc) -> Result<bool> {
+    /// Makes the coverage texture for `desc` unless it exists; returns the layers of
+    /// `reached` not built yet.
+    fn prepare_coverage(
+        &mut self,
+        ctx: &Context,
+        desc: &CoverageDesc,
+        reached: u32,
+    ) -> Result<u32> {
         if self.coverage_passes.is_none() {
             let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
             let compact = CoverageCompactPass::new(ctx)?;
@@ -238,17 +279,20 @@ impl Hatcher {
             if let Some(old) = replaced {
                 self.retire(Retired::Coverage(old));
             }
-            self.coverage_built = false;
+            self.coverage_layers = 0;
         }
-        Ok(!self.coverage_built)
+        Ok(reached & !self.coverage_layers)
     }
 
     /// Gets frame slot `slot` ready to record: (re)builds the style resources if the
-    /// style changed, plans a coverage rebuild if the style or its parameters
-    /// changed (never on the brute-force path), makes the pipeline of the chosen
-    /// path (and, for outlines, the outlined variant and the outline pass), writes
-    /// the slot's frame parameters, and destroys retired resources that
-    /// no frame in flight can read any more.
+    /// style changed, bounds the tone of the draw's pixels to find the layers some
+    /// pixel can reach ([`super::tone_bound`], [`Reach`]), plans the coverage build
+    /// of the reached layers not built yet (all of them after a change of the style
+    /// or the coverage parameters; never on the brute-force path), makes the
+    /// pipeline of the chosen path (and, for outlines, the outlined variant and the
+    /// outline pass; with nothing reached and no outline, the [`PaperPass`]),
+    /// writes the slot's frame parameters with the reached layers listed, and
+    /// destroys retired resources that no frame in flight can read any more.
     ///
     /// # Safety
     /// The GPU must have finished the last frame recorded with this `slot` (the
@@ -274,9 +318,22 @@ impl Hatcher {
         }
         self.collect_garbage(ctx);
         self.prepare_style(ctx, style, settings)?;
-        let rebuild_coverage = match settings.path {
-            ShadingPath::Coverage => self.prepare_coverage(ctx, &settings.coverage)?,
-            ShadingPath::BruteForce => false,
+        let reach = {
+            let Some(res) = self.style.as_ref() else {
+                return Err(Error::invalid("hatcher", "no style resources"));
+            };
+            Reach::of(
+                res.style(),
+                res.calibration(),
+                super::tone_bound(draw, settings),
+            )
+        };
+        let paper = reach.is_paper() && settings.outline.is_none();
+        let coverage_layers = match settings.path {
+            ShadingPath::Coverage if !paper => {
+                self.prepare_coverage(ctx, &settings.coverage, reach.layers)?
+            }
+            _ => 0,
         };
         if let Some(outline) = &settings.outline {
             outline.validate("outline")?;
@@ -285,6 +342,13 @@ impl Hatcher {
                 let pass = OutlinePass::new(ctx, self.desc.color_format, outline)?;
                 self.outline_passes.push(pass);
             }
+        }
+        if paper && self.paper_pass.is_none() {
+            self.paper_pass = Some(PaperPass::new(
+                ctx,
+                self.desc.color_format,
+                self.desc.depth_format,
+            )?);
         }
         let outlined = settings.outline.is_some();
         let pass = match self
@@ -308,11 +372,14 @@ impl Hatcher {
         let Some(res) = self.style.as_ref() else {
             return Err(Error::invalid("hatcher", "no style resources"));
         };
-        self.frames[slot].write(draw, res.style(), camera, settings)?;
+        self.frames[slot].write(draw, res.style(), camera, settings, reach.layers)?;
         self.slot_frames[slot] = Some(self.next_frame);
         self.next_frame += 1;
         Ok(Prepared {
-            rebuild_coverage,
+            rebuild_coverage: coverage_layers != 0,
+            coverage_layers,
+            reach,
+            paper,
             outline: settings.outline,
             path: settings.path,
             pass,
@@ -339,9 +406,10 @@ impl Hatcher {
         if !prepared.rebuild_coverage {
             return Ok(());
         }
+        let layers = prepared.coverage_layers;
         // SAFETY: guaranteed by the caller.
-        unsafe { res.record_coverage(ctx, cmd, build, compact, timer)? };
-        self.coverage_built = true;
+        unsafe { res.record_coverage(ctx, cmd, build, compact, timer, layers)? };
+        self.coverage_layers |= layers;
         self.coverage_builds += 1;
         Ok(())
     }
@@ -364,8 +432,13 @@ impl Hatcher {
             .style
             .as_ref()
             .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
+        let frame = self.frames[prepared.slot].buffer.raw;
+        if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
+            // SAFETY: guaranteed by the caller.
+            return unsafe { paper.record(ctx, cmd, frame, draw.mesh) };
+        }
         let io = res.hatch_io(
-            self.frames[prepared.slot].buffer.raw,
+            frame,
             draw.mesh,
             draw.material.unwrap_or_else(|| self.white.io()),
             prepared.path,
@@ -416,6 +489,10 @@ impl Hatcher {
             unsafe { p.destroy(ctx) };
         }
         for p in self.passes {
+            // SAFETY: guaranteed by the caller.
+            unsafe { p.destroy(ctx) };
+        }
+        if let Some(p) = self.paper_pass {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
         }
@@ -470,6 +547,11 @@ impl Renderer {
     /// How many times the coverage passes have been recorded.
     pub fn coverage_builds(&self) -> u64 {
         self.hatcher.coverage_builds()
+    }
+
+    /// The layers of the current coverage texture built so far (bit `l`: layer `l`).
+    pub fn coverage_layers(&self) -> u32 {
+        self.hatcher.coverage_layers()
     }
 
     /// The stroke textures of the current style (what the GPU samples).
@@ -537,6 +619,16 @@ impl Renderer {
             (image, hatch_ms, None)
         };
         let rebuild = prepared.rebuild_coverage;
+        let layer_count = self
+            .hatcher
+            .style_resources()
+            .map_or(0, |r| r.style().layers.len() as u32);
+        let skips = FrameSkips {
+            layers_shaded: prepared.reach.count(),
+            layers_skipped: layer_count - prepared.reach.count(),
+            coverage_layers_built: prepared.coverage_layers.count_ones(),
+            paper: prepared.paper,
+        };
         let coverage_ms = if rebuild {
             Some(self.headless.timer.read_ms(ctx, REGION_BUILD, 2)?)
         } else {
@@ -551,6 +643,7 @@ impl Renderer {
                 outline_ms,
             },
             coverage_rebuilt: rebuild,
+            skips,
         })
     }
 

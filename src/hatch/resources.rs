@@ -165,9 +165,10 @@ impl StyleResources {
         })
     }
 
-    /// Records both coverage passes: a barrier ordering earlier fragment reads of
-    /// the coverage before the rebuild, the build, the compaction, and a barrier to
-    /// fragment-shader and transfer reads. With `timer`, region 0 times the build
+    /// Records both coverage passes for the layers of `layers` (bit `l`: layer `l`;
+    /// the others are left as they are): a barrier ordering earlier fragment reads
+    /// of the coverage before the rebuild, the build, the compaction, and a barrier
+    /// to fragment-shader and transfer reads. With `timer`, region 0 times the build
     /// and region 1 the compaction. Does nothing without a coverage texture.
     ///
     /// # Safety
@@ -180,6 +181,7 @@ impl StyleResources {
         build: &CoverageBuildPass,
         compact: &CoverageCompactPass,
         timer: Option<&GpuTimer>,
+        layers: u32,
     ) -> Result<()> {
         let Some((_, texture)) = &self.coverage else {
             return Ok(());
@@ -196,7 +198,7 @@ impl StyleResources {
                     access: vk::AccessFlags2::NONE,
                 },
             );
-            texture.record(ctx, cmd, &self.seeds, build, compact, timer)
+            texture.record(ctx, cmd, &self.seeds, build, compact, timer, layers)
         }
     }
 

@@ -140,6 +140,16 @@ pass_interfaces! {
         color: color_attachment();
     }
 
+    /// The hatching pass of a frame no layer and no fill reaches: the same geometry
+    /// writing paper white (`Reach::is_paper`).
+    raster pass HATCH_PAPER "hatch (paper white)" {
+        vertices: vertex();
+        indices: index();
+        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        depth: depth_attachment();
+        color: color_attachment();
+    }
+
     /// Baseline: the same geometry writing a constant tone (the cost of rasterizing).
     raster pass BASELINE_FLOOR "baseline floor" {
         vertices: vertex();

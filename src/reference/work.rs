@@ -19,7 +19,7 @@ use glam::{DVec2, DVec3};
 use super::{level_analytic, tone, LayerShape, SurfacePoint};
 use crate::calibration::{tone_fraction, Calibration};
 use crate::coverage::{reference::build_masks, CoverageDesc, CoveragePlan};
-use crate::hatch::{shaded_layers, HatchSettings};
+use crate::hatch::{layer_mask, shaded_layers, HatchSettings};
 use crate::plane::PlaneView;
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
@@ -200,7 +200,10 @@ pub fn plane_work(
     let camera = view.camera(width, height);
     let rays = camera.rays();
     let calibration = Calibration::of(style, strokes, settings);
-    let order = shaded_layers(style);
+    // Every layer: the counts stop at the first layer a pixel does not reach, so
+    // they are the same for the hatcher's shorter list of the layers some pixel
+    // reaches (`hatch::Reach`).
+    let order = shaded_layers(style, layer_mask(style.layers.len()));
     let t = 1.0 / view.uv_scale;
     let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
     let n = (width * height) as usize;
