@@ -31,16 +31,17 @@ fn quick_cost_model_runs_and_counts_the_drawn_image() {
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     for text in [
-        "| per pixel | median |",
-        "| per 8-lane group (4x2 pixels) | median |",
-        "Better fit of the median times",
+        "| per pixel | GPU timer |",
+        "| per 8-lane group (4x2 pixels) | GPU timer |",
+        "Better fit of the GPU timer",
     ] {
         assert!(stdout.contains(text), "missing {text:?} in\n{stdout}");
     }
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(!doc["driver"].as_str().unwrap().is_empty());
-    assert_eq!(doc["models"].as_array().unwrap().len(), 4);
+    // Two countings of the GPU timer, and of the rasterizer CPU time on lavapipe.
+    assert!([2, 4].contains(&doc["models"].as_array().unwrap().len()));
     for m in doc["models"].as_array().unwrap() {
         let ns = m["ns"].as_array().unwrap();
         assert_eq!(ns.len(), 5);

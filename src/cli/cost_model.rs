@@ -180,8 +180,9 @@ struct Measured {
     list_words: u32,
     /// Median GPU time of the hatching pass over all rounds' frames.
     ms: f64,
-    /// Fastest frame of all rounds (the least disturbed by other load).
-    min_ms: f64,
+    /// Median CPU time of lavapipe's rasterizer threads per frame, where the
+    /// driver has them (see [`raster_cpu_ns`]).
+    raster_cpu_ms: Option<f64>,
     /// Each round's median.
     round_ms: Vec<f64>,
     per_pixel: WorkTotals,
@@ -206,7 +207,8 @@ const TERMS: [&str; 5] = [
 #[derive(Clone, Debug, Serialize)]
 struct Model {
     name: &'static str,
-    /// Which time it fits: "median" or "min".
+    /// Which time it fits ([`GPU_TIMER`] or [`RASTER_CPU`]), a median per
+    /// configuration.
     time: &'static str,
     /// ns per frame, covered pixel (or lane), reached layer, candidate seed and
     /// textured hit ([`TERMS`]).
@@ -215,6 +217,8 @@ struct Model {
     rms_relative: f64,
     /// Largest relative residual.
     max_relative: f64,
+    /// The time fitted per configuration, in order.
+    measured_ms: Vec<f64>,
     /// Predicted ms per configuration, in order.
     predicted_ms: Vec<f64>,
 }
@@ -333,6 +337,7 @@ pub fn run(
     }
 
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
+    let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut round_ms: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut images = vec![None; configs.len()];
     for _ in 0..rounds {
@@ -349,7 +354,11 @@ pub fn run(
             renderer.render(&ctx, &draw, style, &p.camera, &p.settings)?;
             let mut round = Vec::new();
             for _ in 0..frames {
+                let before = raster_cpu_ns();
                 let f = renderer.render(&ctx, &draw, style, &p.camera, &p.settings)?;
+                if let (Some(a), Some(b)) = (before, raster_cpu_ns()) {
+                    cpu[i].push(b.saturating_sub(a) as f64 * 1e-6);
+                }
                 round.push(f.timings.hatch_ms);
                 images[i] = Some(f.image);
             }
@@ -364,8 +373,8 @@ pub fn run(
     let measured: Vec<Measured> = configs
         .iter()
         .zip(&prepared)
-        .zip(times.iter().zip(round_ms).zip(&images))
-        .map(|((config, p), ((t, rounds), image))| {
+        .zip(times.iter().zip(round_ms).zip(&images).zip(&cpu))
+        .map(|((config, p), (((t, rounds), image), cpu))| {
             let (max, mean) = image
                 .as_ref()
                 .map_or((f64::NAN, f64::NAN), |img| difference(img, &p.work));
@@ -374,7 +383,7 @@ pub fn run(
                 resolution: p.size,
                 list_words: p.list_words,
                 ms: median(t),
-                min_ms: t.iter().copied().fold(f64::INFINITY, f64::min),
+                raster_cpu_ms: (cpu.len() == t.len()).then(|| median(cpu)),
                 round_ms: rounds,
                 per_pixel: p.work.totals(),
                 per_group: p.work.group_totals(GROUP.0, GROUP.1),
@@ -388,27 +397,35 @@ pub fn run(
         [1.0, a, b, c, d]
     };
     let median_ms: Vec<f64> = measured.iter().map(|m| m.ms).collect();
-    let min_ms: Vec<f64> = measured.iter().map(|m| m.min_ms).collect();
+    let cpu_ms: Option<Vec<f64>> = measured.iter().map(|m| m.raster_cpu_ms).collect();
     let pixel_rows: Vec<[f64; 5]> = measured.iter().map(|m| counts(m.per_pixel)).collect();
     let group_rows: Vec<[f64; 5]> = measured.iter().map(|m| counts(m.per_group)).collect();
-    let models = [
-        fit_model(PER_PIXEL, "median", &pixel_rows, &median_ms),
-        fit_model(PER_GROUP, "median", &group_rows, &median_ms),
-        fit_model(PER_PIXEL, "min", &pixel_rows, &min_ms),
-        fit_model(PER_GROUP, "min", &group_rows, &min_ms),
+    let mut models = vec![
+        fit_model(PER_PIXEL, GPU_TIMER, &pixel_rows, &median_ms),
+        fit_model(PER_GROUP, GPU_TIMER, &group_rows, &median_ms),
     ];
-    let best = models[..2]
-        .iter()
-        .min_by(|a, b| a.rms_relative.total_cmp(&b.rms_relative))
-        .map_or("", |m| m.name);
+    if let Some(cpu_ms) = &cpu_ms {
+        models.push(fit_model(PER_PIXEL, RASTER_CPU, &pixel_rows, cpu_ms));
+        models.push(fit_model(PER_GROUP, RASTER_CPU, &group_rows, cpu_ms));
+    }
+    // Per time measured, the counting that fits it better.
+    let best: Vec<(&str, &str)> = models
+        .chunks(2)
+        .filter_map(|pair| {
+            pair.iter()
+                .min_by(|a, b| a.rms_relative.total_cmp(&b.rms_relative))
+                .map(|m| (m.time, m.name))
+        })
+        .collect();
 
     let info = ctx.info();
-    print_report(&measured, &models, best, (w, h), frames, rounds, info);
+    print_report(&measured, &models, &best, (w, h), frames, rounds, info);
     if let Some(path) = json {
         let doc = serde_json::json!({
             "device": info.name, "driver": info.driver, "resolution": [w, h],
             "frames": frames, "rounds": rounds, "group": [GROUP.0, GROUP.1],
-            "terms": TERMS, "configs": measured, "models": models, "best_model": best,
+            "terms": TERMS, "configs": measured, "models": models,
+            "best_model": best.iter().map(|(time, name)| serde_json::json!({"time": time, "model": name})).collect::<Vec<_>>(),
         });
         super::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
@@ -416,6 +433,32 @@ pub fn run(
 }
 
 const PER_PIXEL: &str = "per pixel";
+/// The hatching pass's GPU timer (wall time on lavapipe: disturbed by other load).
+const GPU_TIMER: &str = "GPU timer";
+/// CPU time of lavapipe's rasterizer threads (not counting time others run).
+const RASTER_CPU: &str = "rasterizer CPU";
+
+/// The CPU time so far of this process's lavapipe rasterizer threads (named
+/// `llvmpipe-N`), in ns, from Linux's `/proc/self/task/*/schedstat`; `None`
+/// where there are none (another driver, another system). Unlike the GPU timer
+/// it does not count the time other processes take the cores, so it separates
+/// the costs on a shared machine; it sums the threads (about the wall time times
+/// the threads on an idle machine). A frame's difference covers the hatching
+/// pass (clear and draw: the coverage is not rebuilt between frames of a
+/// configuration); copies run on the driver's queue thread, not counted.
+fn raster_cpu_ns() -> Option<u64> {
+    let mut total = None;
+    for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
+        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+        if !comm.starts_with("llvmpipe-") {
+            continue;
+        }
+        let stat = std::fs::read_to_string(task.path().join("schedstat")).ok()?;
+        let ns: u64 = stat.split_whitespace().next()?.parse().ok()?;
+        total = Some(total.unwrap_or(0) + ns);
+    }
+    total
+}
 const PER_GROUP: &str = "per 8-lane group (4x2 pixels)";
 
 fn median(v: &[f64]) -> f64 {
@@ -453,6 +496,7 @@ fn fit_model(name: &'static str, time: &'static str, rows: &[[f64; 5]], ms: &[f6
         ns: coef.map(|c| c * 1e6),
         rms_relative: (rel.iter().map(|r| r * r).sum::<f64>() / rel.len().max(1) as f64).sqrt(),
         max_relative: rel.iter().fold(0.0, |a, r| a.max(r.abs())),
+        measured_ms: ms.to_vec(),
         predicted_ms,
     }
 }
@@ -540,7 +584,7 @@ fn least_squares<const N: usize>(a: &[[f64; N]], b: &[f64], cols: &[usize]) -> O
 fn print_report(
     measured: &[Measured],
     models: &[Model],
-    best: &str,
+    best: &[(&str, &str)],
     (w, h): (u32, u32),
     frames: u32,
     rounds: u32,
@@ -554,20 +598,20 @@ fn print_report(
     println!(
         "Counts per covered pixel, per pixel and per 8-lane group (every lane pays for the longest lane):\n"
     );
-    println!("| # | configuration | list words | median ms | min ms | round medians ms | layers | candidates | hits | group layers | group candidates | group hits | max diff vs counted /255 |");
+    println!("| # | configuration | list words | GPU timer ms | round medians ms | rasterizer CPU ms | layers | candidates | hits | group layers | group candidates | group hits | max diff vs counted /255 |");
     println!("|---:|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
     for (i, m) in measured.iter().enumerate() {
         let (p, g) = (m.per_pixel, m.per_group);
         let px = p.pixels.max(1.0);
         let rounds: Vec<String> = m.round_ms.iter().map(|t| format!("{t:.2}")).collect();
         println!(
-            "| {} | {} | {} | {:.2} | {:.2} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} |",
+            "| {} | {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} |",
             i + 1,
             m.config.label,
             m.list_words,
             m.ms,
-            m.min_ms,
             rounds.join(" "),
+            m.raster_cpu_ms.map_or("-".into(), |t| format!("{t:.2}")),
             p.layers / px,
             p.candidates / px,
             p.hits / px,
@@ -577,7 +621,7 @@ fn print_report(
             m.max_diff_vs_counted
         );
     }
-    println!("\nFitted cost (non-negative least squares on relative error; per frame in ms, the rest in ns):\n");
+    println!("\nFitted cost (median per configuration, non-negative least squares on relative error; per frame in ms, the rest in ns):\n");
     println!(
         "| model | time fitted | {} | rms residual | max residual |",
         TERMS.join(" | ")
@@ -597,28 +641,29 @@ fn print_report(
             100.0 * m.max_relative
         );
     }
-    let shown: Vec<&Model> = models.iter().filter(|m| m.time == "median").collect();
-    println!("\nResiduals of the median fits per configuration (predicted ms, predicted - measured in % of measured):\n");
+    println!("\nResiduals per configuration (measured and predicted ms, predicted - measured in % of measured):\n");
     println!(
-        "| # | median ms | {} |",
-        shown
+        "| # | {} |",
+        models
             .iter()
-            .map(|m| format!("{} ms | %", m.name))
+            .map(|m| format!("{}, {}: measured | predicted | %", m.time, m.name))
             .collect::<Vec<_>>()
             .join(" | ")
     );
-    println!("|---:|---:|{}", "---:|---:|".repeat(shown.len()));
-    for (i, m) in measured.iter().enumerate() {
-        let cells: Vec<String> = shown
+    println!("|---:|{}", "---:|---:|---:|".repeat(models.len()));
+    for i in 0..measured.len() {
+        let cells: Vec<String> = models
             .iter()
             .map(|model| {
-                let p = model.predicted_ms[i];
-                format!("{p:.2} | {:+.1}", 100.0 * (p - m.ms) / m.ms)
+                let (t, p) = (model.measured_ms[i], model.predicted_ms[i]);
+                format!("{t:.2} | {p:.2} | {:+.1}", 100.0 * (p - t) / t)
             })
             .collect();
-        println!("| {} | {:.2} | {} |", i + 1, m.ms, cells.join(" | "));
+        println!("| {} | {} |", i + 1, cells.join(" | "));
     }
-    println!("\nBetter fit of the median times (smaller rms residual): {best}");
+    for (time, name) in best {
+        println!("\nBetter fit of the {time} (smaller rms residual): {name}");
+    }
 }
 
 #[cfg(test)]
