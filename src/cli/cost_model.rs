@@ -307,7 +307,7 @@ pub fn run(
         let camera = plane.camera(size.0, size.1);
         let renderer = &mut renderers[renderer_index].1;
         let draw = Draw {
-            mesh: mesh.io(),
+            mesh: unbounded(mesh.io()),
             model: DMat4::IDENTITY,
             uv_origin: plane.uv_origin(),
             material: None,
@@ -343,7 +343,7 @@ pub fn run(
     for _ in 0..rounds {
         for (i, p) in prepared.iter().enumerate() {
             let draw = Draw {
-                mesh: p.mesh.io(),
+                mesh: unbounded(p.mesh.io()),
                 model: DMat4::IDENTITY,
                 uv_origin: p.uv_origin,
                 material: None,
@@ -356,6 +356,13 @@ pub fn run(
             for _ in 0..frames {
                 let before = raster_cpu_ns();
                 let f = renderer.render(&ctx, &draw, style, &p.camera, &p.settings)?;
+                if f.skips.layers_skipped > 0 || f.skips.paper || f.coverage_rebuilt {
+                    bail!(
+                        "{}: the frame skipped layers or rebuilt its coverage ({:?}): the cost model needs every layer shaded with the coverage built",
+                        configs[i].label,
+                        f.skips
+                    );
+                }
                 if let (Some(a), Some(b)) = (before, raster_cpu_ns()) {
                     cpu[i].push(b.saturating_sub(a) as f64 * 1e-6);
                 }
@@ -430,6 +437,17 @@ pub fn run(
         super::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
     Ok(())
+}
+
+/// The mesh without its vertex bounds: the hatcher then skips no layer (item 5's
+/// skipping would draw a frame that reaches no layer with the paper pass, not the
+/// hatching shader), so every configuration runs the hatching shader with all
+/// layers listed and each pixel stops at its first unreached layer, as counted.
+fn unbounded(mesh: rptam::mesh::MeshIo) -> rptam::mesh::MeshIo {
+    rptam::mesh::MeshIo {
+        bounds: None,
+        ..mesh
+    }
 }
 
 const PER_PIXEL: &str = "per pixel";
