@@ -209,6 +209,7 @@ enum Kind {
     Storage(u32, &'static str),
     Sampled(u32),
     Uniform(u32),
+    Texel(u32),
     FixedFunction,
 }
 const COMPUTE: u32 = 1;
@@ -226,6 +227,9 @@ fn sampled(stages: u32) -> Kind {
 }
 fn uniform(stages: u32) -> Kind {
     Kind::Uniform(stages)
+}
+fn texel(stages: u32) -> Kind {
+    Kind::Texel(stages)
 }
 fn fill() -> Kind {
     Kind::FixedFunction
@@ -311,7 +315,7 @@ fn pass_declarations(pass: &Pass, stage: u32) -> String {
                     "layout(std430, binding = {binding}) {qualifier}buffer Block_{name} {{ {decl}; }};"
                 );
             }
-            Kind::Sampled(stages) if stages & stage != 0 => {
+            Kind::Sampled(stages) | Kind::Texel(stages) if stages & stage != 0 => {
                 let _ = writeln!(glsl, "layout(binding = {binding}) uniform {decl};");
             }
             Kind::Uniform(stages) if stages & stage != 0 => {

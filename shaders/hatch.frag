@@ -32,10 +32,7 @@ vec2 reduce2(vec2 x) {
 
 float shade_layer(float c, uint l, vec2 xs, float m, float a) {
     HatchLayer layer = layers[l];
-    SeedStrings s = strings[l];
-    float scale = exp2(m) * frame.density;
-    FadeSlots tone_slots = fade_slots(tone_fade_mode, s.seed_count);
-    FadeSlots lod_slots = fade_slots(lod_fade_mode, s.seed_count);
+    LayerShade s = layer_shade(layer, m, a);
 #if HATCH_COVERAGE
     {
         CoverageLayer cov = cov_layers[l];
@@ -43,27 +40,35 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
         uvec2 t = uvec2(floor(fract(xs) * float(res))) & uvec2(res - 1u);
         uint texel = t.y * res + t.x;
         uint base = cov.list_offset + texel * frame.coverage_list_words;
-        uint count = lists[base];
-        if (count <= 2u * (frame.coverage_list_words - 1u)) {
-            for (uint k = 0u; k < count; ++k) {
-                uint id = (lists[base + 1u + (k >> 1u)] >> (16u * (k & 1u))) & 0xFFFFu;
-                c = shade_seed(c, layer, tone_slots, lod_slots, id, xs, m, scale, a);
-            }
-        } else {
-            uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
-            for (uint w = 0u; w < cov.words_per_texel; ++w) {
-                uint bits = masks[mask_base + w];
-                while (bits != 0u) {
-                    uint id = w * 32u + uint(findLSB(bits));
-                    bits &= bits - 1u;
-                    c = shade_seed(c, layer, tone_slots, lod_slots, id, xs, m, scale, a);
+        uint count = texelFetch(lists, int(base)).x;
+        // One loop over the candidates, from the list or, for a texel whose list
+        // overflowed, from its bitmask: lavapipe runs every loop body at least
+        // once for the whole group, so a second loop would cost a seed per layer.
+        bool overflow = count > 2u * (frame.coverage_list_words - 1u);
+        uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
+        uint w = 0u;
+        uint bits = overflow ? texelFetch(masks, int(mask_base)).x : 0u;
+        for (uint k = 0u; k < count; ++k) {
+            uint id;
+            if (overflow) {
+                while (bits == 0u) {
+                    ++w;
+                    bits = texelFetch(masks, int(mask_base + w)).x;
                 }
+                id = w * 32u + uint(findLSB(bits));
+                bits &= bits - 1u;
+            } else {
+                id = (texelFetch(lists, int(base + 1u + (k >> 1u))).x >> (16u * (k & 1u))) & 0xFFFFu;
             }
+            if (beyond_tone(s, id)) {
+                break;  // nor any later ID: a loop exit skips them for real
+            }
+            c = shade_seed(c, s, id, xs);
         }
     }
 #else
-    for (uint i = 0u; i < s.seed_count; ++i) {
-        c = shade_seed(c, layer, tone_slots, lod_slots, i, xs, m, scale, a);
+    for (uint i = 0u; i < layer.seed_count; ++i) {
+        c = shade_seed(c, s, i, xs);
     }
 #endif
     return c;
@@ -90,6 +95,7 @@ void main() {
         return;
     }
     load_modes();
+    LevelFrame lf = level_frame(duv_dx, duv_dy, in_world, in_tangent_u, in_tangent_v);
     // The calibrated tone: the layers' composite mean ink equals `tone`.
     float warped = warp_tone(tone);
     float c = 1.0;
@@ -103,10 +109,7 @@ void main() {
             // `if` would not: lavapipe runs both sides of a branch).
             break;
         }
-        float level = frame.lod_mode == LOD_MODE_ANALYTIC
-            ? level_analytic(in_world, in_tangent_u, in_tangent_v, layer.detail_dir)
-            : level_from_derivatives(duv_dx, duv_dy, layer.detail_dir);
-        level = sanitize_level(level);
+        float level = sanitize_level(level_at(lf, layer.detail_dir));
         float n = floor(level);
         float m = level - n;
         a = layer_drive(l, a, m);

@@ -3,7 +3,7 @@
 //!
 //! Both find each pixel's surface point exactly and shade it here with
 //! [`shade_point`], which repeats `shaders/include/hatching.glsl` step by step,
-//! including the bilinear lookup of the (f16-quantized) stroke texture at the same
+//! including the bilinear lookup of the (8-bit-quantized) stroke texture at the same
 //! mip level.
 
 mod edges;
@@ -110,7 +110,7 @@ pub struct SurfacePoint {
 }
 
 /// Nesting level M along the seed-space direction `h` from the tangent frame and
-/// the projection (the shader's `level_analytic`), clamped like `sanitize_level`.
+/// the projection (the shader's `level_at`), clamped like `sanitize_level`.
 pub fn level_analytic(
     camera: &Camera,
     point: &SurfacePoint,
@@ -135,7 +135,7 @@ pub fn level_analytic(
 }
 
 /// Nesting level M along `h` from the UV derivatives over a pixel quad (the
-/// shader's `level_from_derivatives`), clamped like `sanitize_level`.
+/// shader's `level_at`), clamped like `sanitize_level`.
 pub fn level_from_derivatives(
     duv_dx: DVec2,
     duv_dy: DVec2,

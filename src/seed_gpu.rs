@@ -96,7 +96,14 @@ impl SeedBuffers {
             storage,
             "seed strings",
         )?);
-        let table = Buffer::with_data(ctx, &packed.table, storage, "seed table")?;
+        // The hatching pass reads the table through a texel view (one gather per
+        // seed on lavapipe); the seed check reads it as a storage buffer.
+        let bytes: &[u8] = bytemuck::cast_slice(&packed.table);
+        let desc = BufferDesc::upload(bytes.len().max(16) as u64, storage)
+            .texel_view(vk::Format::R32G32B32A32_SFLOAT);
+        let mut table = ctx.scoped(Buffer::new(ctx, &desc, "seed table")?);
+        table.write(0, bytes)?;
+        let table = Scoped::into_inner(table);
         Ok(Self {
             words: Scoped::into_inner(words),
             strings: Scoped::into_inner(strings),

@@ -210,7 +210,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     let frame = Buffer::with_data(
         &ctx,
         &[params],
-        vk::BufferUsageFlags::STORAGE_BUFFER,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
         "graph frame",
     )
     .unwrap();
@@ -419,7 +419,7 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
     let frame = Buffer::with_data(
         &ctx,
         &[params],
-        vk::BufferUsageFlags::STORAGE_BUFFER,
+        vk::BufferUsageFlags::UNIFORM_BUFFER,
         "graph frame",
     )
     .unwrap();

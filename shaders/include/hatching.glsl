@@ -1,6 +1,6 @@
 // The RPTAM shading of one pixel (docs/method.md sections 3 and 4, the paper's
 // Algorithm 1), shared by the brute-force and the coverage variant of hatch.frag and
-// mirrored in f64 by src/reference.rs. Needs `frame`, `layers`, `strings`,
+// mirrored in f64 by src/reference.rs. Needs `frame`, `layers`,
 // `seed_table`, `strokes` (and for coverage `cov_layers`, `masks`, `lists`).
 #ifndef RPTAM_HATCHING_GLSL
 #define RPTAM_HATCHING_GLSL
@@ -11,23 +11,48 @@ float cross2(vec2 a, vec2 b) {
     return a.x * b.y - a.y * b.x;
 }
 
+// The per-pixel part of the level of detail, shared by every layer (only the
+// detail direction h differs between layers).
+struct LevelFrame {
+    vec2 duv_dx;    // the UV Jacobian J = [duv_dx duv_dy] (derivative LOD)
+    vec2 duv_dy;
+    vec4 cp;        // clip position (analytic LOD)
+    vec4 cu;        // clip-space images of the tangents along u and v (w = 0)
+    vec4 cv;
+    float base;     // the level's h-independent part
+};
+
+LevelFrame level_frame(vec2 duv_dx, vec2 duv_dy, vec3 world, vec3 tangent_u, vec3 tangent_v) {
+    LevelFrame f;
+    f.duv_dx = duv_dx;
+    f.duv_dy = duv_dy;
+    f.cp = frame.view_proj * vec4(world, 1.0);
+    f.cu = frame.view_proj * vec4(tangent_u, 0.0);
+    f.cv = frame.view_proj * vec4(tangent_v, 0.0);
+    f.base = (frame.lod_mode == LOD_MODE_ANALYTIC ? 0.0 : log2(max(abs(cross2(duv_dx, duv_dy)), TINY)))
+        - log2(frame.density);
+    return f;
+}
+
 // Nesting level M = -log2(G T F) along the detail direction h, where G T is the
 // number of viewport pixels per UV unit along h. Computed in the log domain and
 // clamped, so no input (zero, huge or singular derivatives) gives NaN or Inf.
-float level_from_derivatives(vec2 duv_dx, vec2 duv_dy, vec2 h) {
-    // Pixels per UV unit along h = |J^-1 h| with J = [duv_dx duv_dy].
-    float det = abs(cross2(duv_dx, duv_dy));
-    float len = length(vec2(cross2(h, duv_dy), cross2(duv_dx, h)));
-    return log2(max(det, TINY)) - log2(max(len, TINY)) - log2(frame.density);
-}
-
-float level_analytic(vec3 world, vec3 tangent_u, vec3 tangent_v, vec2 h) {
-    vec3 d = tangent_u * h.x + tangent_v * h.y;       // world units per UV unit along h
-    vec4 cp = frame.view_proj * vec4(world, 1.0);
-    vec4 cd = frame.view_proj * vec4(d, 0.0);
-    vec2 dndc = (cd.xy * cp.w - cp.xy * cd.w) / max(cp.w * cp.w, TINY);
-    float gt = length(dndc * 0.5 * frame.viewport);  // pixels per UV unit along h
-    return -log2(max(gt, TINY)) - log2(frame.density);
+// Both modes end in one log2 (lavapipe evaluates both sides of a branch).
+float level_at(LevelFrame f, vec2 h) {
+    float x;
+    if (frame.lod_mode == LOD_MODE_ANALYTIC) {
+        // From the tangent frame and the projection: the clip-space image of
+        // d = tangent_u h.x + tangent_v h.y (world units per UV unit along h),
+        // G T = its length in pixels, and M = -log2(G T) - log2 F.
+        vec4 cd = f.cu * h.x + f.cv * h.y;
+        vec2 dndc = (cd.xy * f.cp.w - f.cp.xy * cd.w) / max(f.cp.w * f.cp.w, TINY);
+        x = length(dndc * 0.5 * frame.viewport);
+    } else {
+        // From the derivatives: G T = |J^-1 h| = |adj(J) h| / |det J|, so
+        // M = log2 |det J| - log2 |adj(J) h| - log2 F.
+        x = length(vec2(cross2(h, f.duv_dy), cross2(f.duv_dx, h)));
+    }
+    return f.base - log2(max(x, TINY));
 }
 
 float sanitize_level(float m) {
@@ -35,19 +60,14 @@ float sanitize_level(float m) {
     return (m >= -frame.level_limit && m <= frame.level_limit) ? m : (m < 0.0 ? -frame.level_limit : frame.level_limit);
 }
 
-// How far a seed is through its transition at x in [0, 1] (a tone fraction or a
-// level fraction), with [lo, hi] its window (`fade_window`): the one definition of
-// the fading modes (`Fade` in src/layout/defs.rs), mirrored by `fade_in` in
-// src/reference.rs.
-float fade_in(uint mode, float lo, float hi, float x) {
-    switch (mode) {
-    case FADE_SEQUENTIAL:
-    case FADE_INTERLEAVED:
-        return smoothstep(lo, hi, x);
-    case FADE_SIMULTANEOUS:
-    default:
-        return x;
-    }
+// How far a seed of batch j is through its transition at x in [0, 1] (a tone
+// fraction or a level fraction), its window being [j, j + 1] / slots and
+// x_slots = x * slots (`FadeSlots`): the one definition of the fading modes (`Fade`
+// in src/layout/defs.rs), mirrored by `fade_in` in src/reference.rs. The
+// smoothstep's (x - lo) / (hi - lo) is x_slots - j, without a division.
+float fade_in(uint mode, float j, float x_slots, float x) {
+    float t = clamp(x_slots - j, 0.0, 1.0);
+    return mode == FADE_SIMULTANEOUS ? x : t * t * (3.0 - 2.0 * t);
 }
 
 // The frame's modes, read once per pixel by `load_modes`: a storage-buffer load in
@@ -56,12 +76,14 @@ uint tone_fade_mode;
 uint lod_fade_mode;
 uint modulate_mode;
 float interleave_fraction;
+float last_stroke_level;  // the stroke texture's coarsest mip level
 
 void load_modes() {
     tone_fade_mode = frame.tone_fade;
     lod_fade_mode = frame.lod_fade;
     modulate_mode = frame.modulate;
     interleave_fraction = frame.interleave;
+    last_stroke_level = float(textureQueryLevels(strokes) - 1);
 }
 
 // Where the seeds of a layer of n seeds make their transitions: in batches of
@@ -83,11 +105,10 @@ FadeSlots fade_slots(uint mode, uint n) {
     return FadeSlots(1.0, float(n + 1u));
 }
 
-// The window of seed i. floor((i + 1/2) / batch) is i / batch exactly for the
-// seed counts allowed (at most 1024), without an integer division per seed.
-vec2 fade_window(FadeSlots s, uint i) {
-    float j = floor((float(i) + 0.5) * s.inv_batch);
-    return vec2(j / s.slots, (j + 1.0) / s.slots);
+// The batch of seed i. floor((i + 1/2) / batch) is i / batch exactly for the seed
+// counts allowed (at most 1024), without an integer division per seed.
+float fade_batch(float inv_batch, uint i) {
+    return floor((float(i) + 0.5) * inv_batch);
 }
 
 // Entry i of the calibration table (a uniform buffer of vec4s, std140).
@@ -133,46 +154,86 @@ float layer_drive(uint l, float a, float m) {
     return lo + (hi - lo) * fy;
 }
 
+// What every seed of one layer shares at one pixel, computed once per layer
+// (`layer_shade`) so that the per-seed work (`shade_seed`) has no division, no
+// log2 and no table look-up beyond the seed's own record.
+struct LayerShade {
+    uint seed_offset;
+    float tone_inv_batch;  // the tone fade's batches (FadeSlots)
+    float tone_x;          // tone fraction a times the tone fade's slots
+    float a;
+    float lod_inv_batch;   // the level fade's batches
+    float lod_x;           // level fraction m times the level fade's slots
+    float m;
+    vec4 rotation;         // R / (stroke size in seed space), row-major
+    vec2 size_px;          // stroke size in pixels at full size
+    float level_base;      // floor(stroke_lod + 1/2)
+    float level_scale;     // 2^-frac(stroke_lod + 1/2)
+    float texture_layer;
+};
+
+LayerShade layer_shade(HatchLayer layer, float m, float a) {
+    LayerShade s;
+    s.seed_offset = layer.seed_offset;
+    FadeSlots tone = fade_slots(tone_fade_mode, layer.seed_count);
+    FadeSlots lod = fade_slots(lod_fade_mode, layer.seed_count);
+    s.tone_inv_batch = tone.inv_batch;
+    s.tone_x = a * tone.slots;
+    s.a = a;
+    s.lod_inv_batch = lod.inv_batch;
+    s.lod_x = m * lod.slots;
+    s.m = m;
+    vec2 size = exp2(m) * frame.density * layer.stroke_px;
+    s.rotation = layer.rotation / vec4(size.x, size.x, size.y, size.y);
+    s.size_px = layer.stroke_px;
+    float l = layer.stroke_lod + 0.5;
+    s.level_base = floor(l);
+    s.level_scale = exp2(s.level_base - l);
+    s.texture_layer = layer.texture_layer;
+    return s;
+}
+
+// True when seed i and every later one have no ink at this tone: their tone
+// windows start beyond it (the same arithmetic as in shade_seed, so such a seed's
+// tone fade is exactly 0). IDs ascend in the coverage lists, so the list loop
+// can stop there.
+bool beyond_tone(LayerShade s, uint i) {
+    return tone_fade_mode != FADE_SIMULTANEOUS && fade_batch(s.tone_inv_batch, i) >= s.tone_x;
+}
+
 // Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
-float shade_seed(float c, HatchLayer layer, FadeSlots tone_slots, FadeSlots lod_slots, uint i, vec2 xs, float m, float scale, float a) {
+float shade_seed(float c, LayerShade s, uint i, vec2 xs) {
     // One load instead of reconstructing from the bit strings: the table holds
     // exactly seed_position() and seed_survivor() (tests/seeds_gpu.rs).
-    vec4 entry = seed_table[layer.seed_offset + i];
-    vec2 seed = entry.xy;
-    vec2 delta = xs - seed + 0.5;
+    vec4 entry = texelFetch(seed_table, int(s.seed_offset + i));
+    vec2 delta = xs - entry.xy + 0.5;
     vec2 w = floor(delta);
     vec2 o = delta - w - 0.5;
-    uvec2 survivor = uvec2(entry.zw);
-    bool survives = uvec2(mod(w, 2.0)) == survivor;
-    vec2 tone_w = fade_window(tone_slots, i);
-    vec2 lod_w = fade_window(lod_slots, i);
-    float tone_f = fade_in(tone_fade_mode, tone_w.x, tone_w.y, a);
-    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, lod_w.x, lod_w.y, m);
+    bool survives = w - 2.0 * floor(w * 0.5) == entry.zw;  // w mod 2, exact
+    float tone_f = fade_in(tone_fade_mode, fade_batch(s.tone_inv_batch, i), s.tone_x, s.a);
+    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, fade_batch(s.lod_inv_batch, i), s.lod_x, s.m);
     float f = tone_f * lod_f;
-    if (f <= 0.0) {
-        return c;
-    }
-    vec2 size_px = layer.stroke_px;
-    float opacity = f;
-    float lod = layer.stroke_lod;
-    if (modulate_mode == MODULATE_SIZE) {
-        size_px *= f;
-        opacity = 1.0;
-        lod -= log2(f);
-    }
-    vec2 size = scale * size_px;
-    vec2 z = vec2(dot(layer.rotation.xy, o), dot(layer.rotation.zw, o)) / size + 0.5;
-    // Written so that a NaN coordinate also counts as outside.
-    if (!(all(greaterThanEqual(z, vec2(0.0))) && all(lessThanEqual(z, vec2(1.0))))) {
+    // Size modulation scales the stroke by f at full opacity.
+    bool by_size = modulate_mode == MODULATE_SIZE;
+    float size_f = by_size ? f : 1.0;
+    float opacity = by_size ? 1.0 : f;
+    vec2 z = vec2(dot(s.rotation.xy, o), dot(s.rotation.zw, o)) / size_f + 0.5;
+    // Written so that a NaN coordinate also counts as outside; f = 0 draws nothing.
+    if (!(f > 0.0 && all(greaterThanEqual(z, vec2(0.0))) && all(lessThanEqual(z, vec2(1.0))))) {
         return c;
     }
     // Coarse mip levels are not zero at the stroke's border; fade the last half
     // pixel to the border so the stroke ends smoothly (antialiased, and stable
     // under rounding of z).
-    vec2 edge_px = min(z, 1.0 - z) * size_px;
+    vec2 edge_px = min(z, 1.0 - z) * (s.size_px * size_f);
     float border = clamp(2.0 * min(edge_px.x, edge_px.y), 0.0, 1.0);
-    float level = clamp(floor(lod + 0.5), 0.0, float(textureQueryLevels(strokes) - 1));
-    float ink = opacity * border * textureLod(strokes, vec3(z, layer.texture_layer), level).r;
+    // The mip level floor(stroke_lod + 1/2 - log2 size_f) from the exponent of
+    // g = size_f 2^-frac(stroke_lod + 1/2) = mant 2^e (mant in [0.5, 1)): floor(-log2 g)
+    // is -e, or 1 - e when mant is exactly 1/2. No log2 polynomial per seed.
+    int e;
+    float mant = frexp(size_f * s.level_scale, e);
+    float level = clamp(s.level_base - float(e) + (mant == 0.5 ? 1.0 : 0.0), 0.0, last_stroke_level);
+    float ink = opacity * border * textureLod(strokes, vec3(z, s.texture_layer), level).r;
     return c * (1.0 - ink);
 }
 

@@ -212,21 +212,24 @@ pub struct CoverageTexture {
 impl CoverageTexture {
     /// Uploads the footprints and creates the outputs of `plan`.
     pub fn new(ctx: &Context, plan: CoveragePlan) -> Result<Self> {
-        let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+        // Read as a storage buffer by the coverage passes and as a uniform array
+        // of MAX_LAYERS entries by the hatching pass: the buffer holds them all.
+        let mut table = plan.layers.clone();
+        table.resize(crate::layout::MAX_LAYERS as usize, CoverageLayer::default());
         let layers = ctx.scoped(Buffer::with_data(
             ctx,
-            &plan.layers,
-            storage,
+            &table,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER,
             "coverage layers",
         )?);
         let masks = ctx.scoped(Buffer::new(
             ctx,
-            &BufferDesc::gpu_storage(4 * plan.mask_words),
+            &BufferDesc::gpu_storage(4 * plan.mask_words).texel_view(vk::Format::R32_UINT),
             "coverage masks",
         )?);
         let lists = ctx.scoped(Buffer::new(
             ctx,
-            &BufferDesc::gpu_storage(4 * plan.list_words),
+            &BufferDesc::gpu_storage(4 * plan.list_words).texel_view(vk::Format::R32_UINT),
             "coverage lists",
         )?);
         let stats_bytes = (std::mem::size_of::<CoverageStats>() * plan.layers.len()) as u64;
@@ -328,7 +331,7 @@ impl CoverageTexture {
             let after = Access {
                 stage: vk::PipelineStageFlags2::FRAGMENT_SHADER
                     | vk::PipelineStageFlags2::ALL_TRANSFER,
-                access: vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ,
+                access: vk::AccessFlags2::SHADER_SAMPLED_READ | vk::AccessFlags2::TRANSFER_READ,
             };
             barrier::memory_barrier(device, cmd, Access::COMPUTE_READ_WRITE, after);
         }

@@ -42,6 +42,10 @@ pub enum ResourceKind {
     /// gathered with plain loads, where a storage buffer in a fragment shader is
     /// read one lane at a time: small tables read per pixel belong here.
     Uniform(Stages),
+    /// A uniform texel buffer descriptor (read only, through the buffer's view,
+    /// [`crate::gpu::BufferDesc::texel_view`]). On lavapipe `texelFetch` of a
+    /// 32-bit texel format is a vector gather: lists read per pixel belong here.
+    Texel(Stages),
     /// `vkCmdFillBuffer` (a transfer write) before the pass's shader access.
     Fill,
     /// Vertex buffer reads.
@@ -96,6 +100,7 @@ impl ResourceKind {
             Self::Storage(..) => Some(vk::DescriptorType::STORAGE_BUFFER),
             Self::Sampled(_) => Some(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
             Self::Uniform(_) => Some(vk::DescriptorType::UNIFORM_BUFFER),
+            Self::Texel(_) => Some(vk::DescriptorType::UNIFORM_TEXEL_BUFFER),
             _ => None,
         }
     }
@@ -126,7 +131,7 @@ impl ResourceKind {
                     Usage::ReadWrite => A::SHADER_STORAGE_READ | A::SHADER_STORAGE_WRITE,
                 },
             },
-            Self::Sampled(s) => Access {
+            Self::Sampled(s) | Self::Texel(s) => Access {
                 stage: shader_stages(s),
                 access: A::SHADER_SAMPLED_READ,
             },
@@ -185,7 +190,8 @@ impl PassInterface {
                 let (ty, stages) = match r.kind {
                     ResourceKind::Storage(s, _)
                     | ResourceKind::Sampled(s)
-                    | ResourceKind::Uniform(s) => (r.kind.descriptor_type()?, s.0),
+                    | ResourceKind::Uniform(s)
+                    | ResourceKind::Texel(s) => (r.kind.descriptor_type()?, s.0),
                     _ => return None,
                 };
                 Some(
@@ -231,6 +237,7 @@ pub struct Descriptor {
 enum Handle {
     Buffer(vk::Buffer),
     Sampled(vk::ImageView, vk::Sampler),
+    Texel(vk::BufferView),
 }
 
 impl Descriptor {
@@ -239,6 +246,15 @@ impl Descriptor {
         Self {
             name,
             handle: Handle::Buffer(buffer),
+        }
+    }
+
+    /// A buffer's texel view ([`crate::gpu::Buffer::view`]) for the resource
+    /// `name`.
+    pub const fn texel(name: &'static str, view: vk::BufferView) -> Self {
+        Self {
+            name,
+            handle: Handle::Texel(view),
         }
     }
 
@@ -277,6 +293,7 @@ pub unsafe fn push_descriptors(
     }
     let mut buffers = [[vk::DescriptorBufferInfo::default()]; MAX_DESCRIPTORS];
     let mut images = [[vk::DescriptorImageInfo::default()]; MAX_DESCRIPTORS];
+    let mut views = [[vk::BufferView::null()]; MAX_DESCRIPTORS];
     let mut count = 0;
     for ((r, _), d) in interface.descriptors().zip(descriptors) {
         if r.name != d.name {
@@ -292,6 +309,9 @@ pub unsafe fn push_descriptors(
                     offset: 0,
                     range: vk::WHOLE_SIZE,
                 };
+            }
+            (ResourceKind::Texel(_), Handle::Texel(view)) => {
+                views[count][0] = view;
             }
             (ResourceKind::Sampled(_), Handle::Sampled(view, sampler)) => {
                 images[count][0] = vk::DescriptorImageInfo {
@@ -319,6 +339,9 @@ pub unsafe fn push_descriptors(
             ResourceKind::Uniform(_) => w
                 .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
                 .buffer_info(&buffers[i]),
+            ResourceKind::Texel(_) => w
+                .descriptor_type(vk::DescriptorType::UNIFORM_TEXEL_BUFFER)
+                .texel_buffer_view(&views[i]),
             _ => w
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&buffers[i]),

@@ -19,6 +19,9 @@ pub struct BufferDesc {
     pub usage: vk::BufferUsageFlags,
     /// Where the memory lives.
     pub location: MemoryLocation,
+    /// The format of the buffer's texel view (`UNDEFINED`: none), for buffers
+    /// shaders read as uniform texel buffers ([`BufferDesc::texel_view`]).
+    pub texel_format: vk::Format,
 }
 
 impl BufferDesc {
@@ -30,6 +33,7 @@ impl BufferDesc {
                 | vk::BufferUsageFlags::TRANSFER_DST
                 | vk::BufferUsageFlags::TRANSFER_SRC,
             location: MemoryLocation::GpuOnly,
+            texel_format: vk::Format::UNDEFINED,
         }
     }
     /// Host-visible buffer the CPU writes and the GPU reads.
@@ -38,6 +42,7 @@ impl BufferDesc {
             size,
             usage,
             location: MemoryLocation::CpuToGpu,
+            texel_format: vk::Format::UNDEFINED,
         }
     }
     /// Host-visible buffer the GPU writes and the CPU reads back.
@@ -46,7 +51,18 @@ impl BufferDesc {
             size,
             usage: vk::BufferUsageFlags::TRANSFER_DST | vk::BufferUsageFlags::STORAGE_BUFFER,
             location: MemoryLocation::GpuToCpu,
+            texel_format: vk::Format::UNDEFINED,
         }
+    }
+
+    /// Also a uniform texel buffer: the buffer gets a view of `format` over all
+    /// of it ([`Buffer::view`]). On lavapipe, `texelFetch` of 32-bit texels is a
+    /// vector gather, where a storage-buffer read in a fragment shader is a loop
+    /// over the lanes.
+    pub fn texel_view(mut self, format: vk::Format) -> Self {
+        self.usage |= vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER;
+        self.texel_format = format;
+        self
     }
 }
 
@@ -56,6 +72,8 @@ pub struct Buffer {
     pub raw: vk::Buffer,
     /// What it was made with.
     pub desc: BufferDesc,
+    /// Its texel view, if `desc.texel_format` names one (else null).
+    pub view: vk::BufferView,
     allocation: Option<Allocation>,
 }
 
@@ -98,9 +116,10 @@ impl Buffer {
         // SAFETY: the allocation satisfies `requirements` and is bound once.
         let bound =
             unsafe { device.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
-        let buffer = Self {
+        let mut buffer = Self {
             raw,
             desc: *desc,
+            view: vk::BufferView::null(),
             allocation: Some(allocation),
         };
         if let Err(result) = bound {
@@ -112,6 +131,29 @@ impl Buffer {
             });
         }
         ctx.debug().name(raw, name);
+        if desc.texel_format != vk::Format::UNDEFINED {
+            let info = vk::BufferViewCreateInfo::default()
+                .buffer(raw)
+                .format(desc.texel_format)
+                .offset(0)
+                .range(vk::WHOLE_SIZE);
+            // SAFETY: `raw` is live with memory bound and texel-buffer usage; the
+            // view is destroyed in `destroy`.
+            match unsafe { device.create_buffer_view(&info, None) } {
+                Ok(view) => {
+                    buffer.view = view;
+                    ctx.debug().name(view, name);
+                }
+                Err(result) => {
+                    // SAFETY: never used by the GPU.
+                    unsafe { buffer.destroy(ctx) };
+                    return Err(Error::Vk {
+                        call: "vkCreateBufferView",
+                        result,
+                    });
+                }
+            }
+        }
         Ok(buffer)
     }
 
@@ -181,8 +223,12 @@ impl Buffer {
             // Freeing can only fail for an allocation of another allocator.
             let _ = ctx.allocator().free(a);
         }
-        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
-        unsafe { ctx.device().destroy_buffer(self.raw, None) };
+        // SAFETY: the caller guarantees the GPU no longer uses the buffer or its
+        // view (destroying a null view is a no-op).
+        unsafe {
+            ctx.device().destroy_buffer_view(self.view, None);
+            ctx.device().destroy_buffer(self.raw, None);
+        }
     }
 }
 

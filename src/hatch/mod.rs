@@ -246,6 +246,7 @@ pub fn layer_params(style: &Style) -> Vec<HatchLayer> {
                 texture_layer: i as f32,
                 stroke_lod: StrokeTexture::lod_for(l.stroke_px) as f32,
                 seed_offset: first,
+                seed_count: l.seeds.len() as u32,
                 ..Default::default()
             }
         })
@@ -264,7 +265,7 @@ impl FrameBuffer {
     pub fn new(ctx: &crate::gpu::Context, name: &str) -> crate::Result<Self> {
         let desc = crate::gpu::BufferDesc::upload(
             std::mem::size_of::<HatchFrame>() as u64,
-            ash::vk::BufferUsageFlags::STORAGE_BUFFER,
+            ash::vk::BufferUsageFlags::UNIFORM_BUFFER,
         );
         Ok(Self {
             buffer: crate::gpu::Buffer::new(ctx, &desc, name)?,

@@ -17,25 +17,24 @@ use crate::shaders;
 pub struct HatchCoverageIo {
     /// Per-layer `CoverageLayer` (`coverage_layers`).
     pub layers: vk::Buffer,
-    /// Bitmasks (read for overflowing texels).
-    pub masks: vk::Buffer,
-    /// ID lists.
-    pub lists: vk::Buffer,
+    /// The bitmasks' texel view (read for overflowing texels).
+    pub masks: vk::BufferView,
+    /// The ID lists' texel view.
+    pub lists: vk::BufferView,
 }
 
 /// What [`HatchPass::record`] needs.
 #[derive(Clone, Copy, Debug)]
 pub struct HatchIo {
-    /// One `HatchFrame`.
+    /// One `HatchFrame`, in a buffer with `UNIFORM_BUFFER` usage.
     pub frame: vk::Buffer,
-    /// `HatchLayer` per layer (`hatch_layers`).
+    /// `HatchLayer` per layer (`hatch_layers`, a uniform buffer of
+    /// [`crate::layout::MAX_LAYERS`] entries).
     pub layers: vk::Buffer,
     /// The tone calibration table (`calibration`, [`crate::calibration::Calibration::table`]).
     pub calibration: vk::Buffer,
-    /// The seed table ([`crate::seed_gpu::PackedSeeds::table`]).
-    pub seed_table: vk::Buffer,
-    /// `SeedStrings` per layer.
-    pub seed_strings: vk::Buffer,
+    /// The seed table's texel view ([`crate::seed_gpu::PackedSeeds::table`]).
+    pub seed_table: vk::BufferView,
     /// Stroke texture array view, in `SHADER_READ_ONLY_OPTIMAL`.
     pub strokes: vk::ImageView,
     /// Its sampler.
@@ -121,8 +120,7 @@ impl HatchPass {
         let base = [
             Descriptor::buffer("frame", io.frame),
             Descriptor::buffer("hatch_layers", io.layers),
-            Descriptor::buffer("seed_table", io.seed_table),
-            Descriptor::buffer("seed_strings", io.seed_strings),
+            Descriptor::texel("seed_table", io.seed_table),
             Descriptor::sampled("strokes", io.strokes, io.sampler),
             Descriptor::sampled(
                 "base_color_texture",
@@ -142,10 +140,9 @@ impl HatchPass {
                     base[3],
                     base[4],
                     base[5],
-                    base[6],
                     Descriptor::buffer("coverage_layers", c.layers),
-                    Descriptor::buffer("masks", c.masks),
-                    Descriptor::buffer("lists", c.lists),
+                    Descriptor::texel("masks", c.masks),
+                    Descriptor::texel("lists", c.lists),
                 ];
                 &coverage
             }

@@ -79,11 +79,14 @@ impl StyleResources {
         let sets: Vec<_> = style.layers.iter().map(|l| l.seeds.clone()).collect();
         let seeds = ctx.scoped(SeedBuffers::new(ctx, &PackedSeeds::new(&sets))?);
         let strokes = ctx.scoped(StrokeArray::new(ctx, &textures)?);
-        let layers: Vec<HatchLayer> = layer_params(style);
+        // The pass declares a uniform array of MAX_LAYERS entries: the buffer
+        // holds them all (unused ones zero).
+        let mut layers: Vec<HatchLayer> = layer_params(style);
+        layers.resize(crate::layout::MAX_LAYERS as usize, HatchLayer::default());
         let layers = Buffer::with_data(
             ctx,
             &layers,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
             "hatch layers",
         )?;
         let layers = ctx.scoped(layers);
@@ -215,8 +218,8 @@ impl StyleResources {
         let coverage = match path {
             ShadingPath::Coverage => self.coverage.as_ref().map(|(_, t)| HatchCoverageIo {
                 layers: t.layers.raw,
-                masks: t.masks.raw,
-                lists: t.lists.raw,
+                masks: t.masks.view,
+                lists: t.lists.view,
             }),
             ShadingPath::BruteForce => None,
         };
@@ -224,8 +227,7 @@ impl StyleResources {
             frame,
             layers: self.layers.raw,
             calibration: self.calibration.buffer.raw,
-            seed_table: self.seeds.table.raw,
-            seed_strings: self.seeds.strings.raw,
+            seed_table: self.seeds.table.view,
             strokes: self.strokes.image.view,
             sampler: self.strokes.sampler,
             coverage,

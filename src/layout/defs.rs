@@ -199,9 +199,10 @@ gpu_structs! {
         stroke_lod: float,
         /// Index of the layer's first seed in the seed table.
         seed_offset: uint,
+        /// Seeds in the layer.
+        seed_count: uint,
         _pad0: uint,
         _pad1: uint,
-        _pad2: uint,
     }
 
     /// Push constants of both coverage passes.

@@ -125,6 +125,9 @@ pub mod passes {
     const fn uniform(stages: Stages) -> ResourceKind {
         ResourceKind::Uniform(stages)
     }
+    const fn texel(stages: Stages) -> ResourceKind {
+        ResourceKind::Texel(stages)
+    }
     const fn fill() -> ResourceKind {
         ResourceKind::Fill
     }

@@ -68,10 +68,9 @@ pass_interfaces! {
     raster pass HATCH_BRUTE "hatch (brute force)" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: storage(FRAGMENT, READ) @ HATCH_LAYERS_BINDING = "HatchLayer layers[]";
-        seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
-        seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
@@ -83,16 +82,15 @@ pass_interfaces! {
     raster pass HATCH_COVERAGE "hatch (coverage)" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: storage(FRAGMENT, READ) @ HATCH_LAYERS_BINDING = "HatchLayer layers[]";
-        seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
-        seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
-        coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
-        masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
-        lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
+        coverage_layers: uniform(FRAGMENT) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[MAX_LAYERS]";
+        masks: texel(FRAGMENT) @ COVERAGE_MASK_BINDING = "usamplerBuffer masks";
+        lists: texel(FRAGMENT) @ COVERAGE_LISTS_BINDING = "usamplerBuffer lists";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -101,10 +99,9 @@ pass_interfaces! {
     raster pass HATCH_BRUTE_OUTLINED "hatch (brute force, outlined)" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: storage(FRAGMENT, READ) @ HATCH_LAYERS_BINDING = "HatchLayer layers[]";
-        seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
-        seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
@@ -117,16 +114,15 @@ pass_interfaces! {
     raster pass HATCH_COVERAGE_OUTLINED "hatch (coverage, outlined)" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: storage(FRAGMENT, READ) @ HATCH_LAYERS_BINDING = "HatchLayer layers[]";
-        seed_table: storage(FRAGMENT, READ) @ SEED_TABLE_BINDING = "vec4 seed_table[]";
-        seed_strings: storage(FRAGMENT, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
         strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
-        coverage_layers: storage(FRAGMENT, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[]";
-        masks: storage(FRAGMENT, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
-        lists: storage(FRAGMENT, READ) @ COVERAGE_LISTS_BINDING = "uint lists[]";
+        coverage_layers: uniform(FRAGMENT) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[MAX_LAYERS]";
+        masks: texel(FRAGMENT) @ COVERAGE_MASK_BINDING = "usamplerBuffer masks";
+        lists: texel(FRAGMENT) @ COVERAGE_LISTS_BINDING = "usamplerBuffer lists";
         depth: depth_attachment();
         color: color_attachment();
         surface: color_attachment();
@@ -154,7 +150,7 @@ pass_interfaces! {
     raster pass BASELINE_FLOOR "baseline floor" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -163,7 +159,7 @@ pass_interfaces! {
     raster pass BASELINE_TAM "baseline tam" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray tam";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         depth: depth_attachment();
@@ -174,7 +170,7 @@ pass_interfaces! {
     raster pass BASELINE_DST "baseline dst" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray hatch";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
         depth: depth_attachment();
