@@ -39,12 +39,12 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
         uint res = frame.coverage_resolution;
         uvec2 t = uvec2(floor(fract(xs) * float(res))) & uvec2(res - 1u);
         uint texel = t.y * res + t.x;
-        uint base = cov.list_offset + texel * frame.coverage_list_words;
+        uint base = cov.list_offset + texel * list_words;
         uint count = texelFetch(lists, int(base)).x;
         // One loop over the candidates, from the list or, for a texel whose list
         // overflowed, from its bitmask: lavapipe runs every loop body at least
         // once for the whole group, so a second loop would cost a seed per layer.
-        bool overflow = count > 2u * (frame.coverage_list_words - 1u);
+        bool overflow = count > 2u * (list_words - 1u);
         uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
         uint w = 0u;
         uint bits = overflow ? texelFetch(masks, int(mask_base)).x : 0u;
@@ -99,7 +99,7 @@ void main() {
     // The calibrated tone: the layers' composite mean ink equals `tone`.
     float warped = warp_tone(tone);
     float c = 1.0;
-    for (uint entry = 0u; entry < frame.layer_count; ++entry) {
+    for (uint entry = 0u; entry < layer_count; ++entry) {
         uint l = (frame.layer_list >> (4u * entry)) & 15u;
         HatchLayer layer = layers[l];
         float a = clamp((warped - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);

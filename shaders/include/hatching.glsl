@@ -11,6 +11,37 @@ float cross2(vec2 a, vec2 b) {
     return a.x * b.y - a.y * b.x;
 }
 
+// The frame's modes, read once per pixel by `load_modes`: a storage-buffer load in
+// a fragment shader is a loop over the lanes on lavapipe, too dear for every seed.
+// Values that steer branches and loops, read through `opaque` once per pixel.
+// Lavapipe (Mesa 22.3) specializes a fragment shader on the uniform-buffer values
+// its branches and loop bounds test, anew at every draw, and its memory grows by
+// megabytes per draw (the soak test catches it). A value that also depends on the
+// fragment position is not inlined: gl_FragCoord.x is never below -1.
+uint opaque(uint x) {
+    return gl_FragCoord.x < -1.0 ? 0u : x;
+}
+
+uint layer_count;
+uint lod_mode;
+uint list_words;
+uint tone_fade_mode;
+uint lod_fade_mode;
+uint modulate_mode;
+float interleave_fraction;
+float last_stroke_level;  // the stroke texture's coarsest mip level
+
+void load_modes() {
+    layer_count = opaque(frame.layer_count);
+    lod_mode = opaque(frame.lod_mode);
+    list_words = opaque(frame.coverage_list_words);
+    tone_fade_mode = opaque(frame.tone_fade);
+    lod_fade_mode = opaque(frame.lod_fade);
+    modulate_mode = opaque(frame.modulate);
+    interleave_fraction = frame.interleave;
+    last_stroke_level = float(textureQueryLevels(strokes) - 1);
+}
+
 // The per-pixel part of the level of detail, shared by every layer (only the
 // detail direction h differs between layers).
 struct LevelFrame {
@@ -29,7 +60,7 @@ LevelFrame level_frame(vec2 duv_dx, vec2 duv_dy, vec3 world, vec3 tangent_u, vec
     f.cp = frame.view_proj * vec4(world, 1.0);
     f.cu = frame.view_proj * vec4(tangent_u, 0.0);
     f.cv = frame.view_proj * vec4(tangent_v, 0.0);
-    f.base = (frame.lod_mode == LOD_MODE_ANALYTIC ? 0.0 : log2(max(abs(cross2(duv_dx, duv_dy)), TINY)))
+    f.base = (lod_mode == LOD_MODE_ANALYTIC ? 0.0 : log2(max(abs(cross2(duv_dx, duv_dy)), TINY)))
         - log2(frame.density);
     return f;
 }
@@ -40,7 +71,7 @@ LevelFrame level_frame(vec2 duv_dx, vec2 duv_dy, vec3 world, vec3 tangent_u, vec
 // Both modes end in one log2 (lavapipe evaluates both sides of a branch).
 float level_at(LevelFrame f, vec2 h) {
     float x;
-    if (frame.lod_mode == LOD_MODE_ANALYTIC) {
+    if (lod_mode == LOD_MODE_ANALYTIC) {
         // From the tangent frame and the projection: the clip-space image of
         // d = tangent_u h.x + tangent_v h.y (world units per UV unit along h),
         // G T = its length in pixels, and M = -log2(G T) - log2 F.
@@ -70,21 +101,6 @@ float fade_in(uint mode, float j, float x_slots, float x) {
     return mode == FADE_SIMULTANEOUS ? x : t * t * (3.0 - 2.0 * t);
 }
 
-// The frame's modes, read once per pixel by `load_modes`: a storage-buffer load in
-// a fragment shader is a loop over the lanes on lavapipe, too dear for every seed.
-uint tone_fade_mode;
-uint lod_fade_mode;
-uint modulate_mode;
-float interleave_fraction;
-float last_stroke_level;  // the stroke texture's coarsest mip level
-
-void load_modes() {
-    tone_fade_mode = frame.tone_fade;
-    lod_fade_mode = frame.lod_fade;
-    modulate_mode = frame.modulate;
-    interleave_fraction = frame.interleave;
-    last_stroke_level = float(textureQueryLevels(strokes) - 1);
-}
 
 // Where the seeds of a layer of n seeds make their transitions: in batches of
 // consecutive IDs, batch j over [j, j + 1] / slots (`FadeSlots` in
