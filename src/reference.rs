@@ -3,7 +3,7 @@
 //!
 //! Both find each pixel's surface point exactly and shade it here with
 //! [`shade_point`], which repeats `shaders/include/hatching.glsl` step by step,
-//! including the bilinear lookup of the (8-bit-quantized) stroke texture at the same
+//! including the bilinear lookup of the (f16-quantized) stroke texture at the same
 //! mip level.
 
 mod edges;

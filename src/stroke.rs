@@ -1,5 +1,5 @@
 //! Stroke textures: the generated default pencil stroke, artist strokes from PNG,
-//! their mip chains (quantized to 8-bit unorm exactly as the GPU stores them), the GPU
+//! their mip chains (quantized to f16 exactly as the GPU stores them), the GPU
 //! texture array, and the bilinear lookup the CPU reference uses.
 
 use std::path::Path;
@@ -18,9 +18,8 @@ pub const STROKE_SIZE: [u32; 2] = [128, 16];
 pub const MAX_STROKE_PNG_SIZE: [u32; 2] = [4096, 4096];
 /// The largest stroke PNG file [`StrokeTexture::from_png`] reads, in bytes.
 pub const MAX_STROKE_FILE_BYTES: u64 = 64 << 20;
-/// Texel format on the GPU: 8-bit unorm ink, linearly filterable everywhere (and on
-/// lavapipe sampled by its 8-bit fixed-point path, where a float format is not).
-pub const STROKE_FORMAT: vk::Format = vk::Format::R8_UNORM;
+/// Texel format on the GPU: 16-bit float ink, linearly filterable everywhere.
+pub const STROKE_FORMAT: vk::Format = vk::Format::R16_SFLOAT;
 
 /// Where a layer's stroke comes from.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,7 +37,7 @@ pub struct StrokeLevel {
     pub width: u32,
     /// Texels across the stroke.
     pub height: u32,
-    /// Ink per texel, already rounded to 8-bit unorm.
+    /// Ink per texel, already rounded to f16.
     pub ink: Vec<f32>,
 }
 
@@ -63,15 +62,56 @@ fn hash(x: u32, y: u32) -> f64 {
     f64::from(h & 0xffff) / 65535.0
 }
 
-/// The 8-bit unorm code of ink `x` (clamped to [0, 1], rounded to nearest).
-pub fn to_unorm8(x: f32) -> u8 {
-    (x.clamp(0.0, 1.0) * 255.0).round() as u8
+/// Rounds to the nearest f16 value (round to nearest even), for inputs in [0, 1].
+pub fn round_to_f16(x: f32) -> f32 {
+    f16_to_f32(f32_to_f16(x))
 }
 
-/// Rounds ink to the nearest value the GPU's 8-bit unorm texel holds, exactly as
-/// the shader reads it back (code / 255).
-pub fn round_to_unorm8(x: f32) -> f32 {
-    f32::from(to_unorm8(x)) / 255.0
+/// f32 -> IEEE half bits, round to nearest even (finite inputs; clamps overflow).
+pub fn f32_to_f16(x: f32) -> u16 {
+    let bits = x.to_bits();
+    let sign = ((bits >> 16) & 0x8000) as u16;
+    let exp = ((bits >> 23) & 0xff) as i32;
+    let mant = bits & 0x7f_ffff;
+    if exp == 0xff {
+        return sign | 0x7c00 | if mant != 0 { 0x200 } else { 0 };
+    }
+    let e = exp - 127 + 15;
+    if e >= 0x1f {
+        return sign | 0x7bff;
+    }
+    if e <= 0 {
+        if e < -10 {
+            return sign;
+        }
+        let m = mant | 0x80_0000;
+        let shift = (14 - e) as u32;
+        let half = 1u32 << (shift - 1);
+        let rest = m & ((1 << shift) - 1);
+        let mut r = m >> shift;
+        if rest > half || (rest == half && r & 1 == 1) {
+            r += 1;
+        }
+        return sign | r as u16;
+    }
+    let rest = mant & 0x1fff;
+    let mut r = ((e as u32) << 10) | (mant >> 13);
+    if rest > 0x1000 || (rest == 0x1000 && r & 1 == 1) {
+        r += 1;
+    }
+    sign | r as u16
+}
+
+/// IEEE half bits -> f32 (exact).
+pub fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = i32::from((h >> 10) & 0x1f);
+    let mant = f32::from(h & 0x3ff);
+    sign * match exp {
+        0 => mant * 2f32.powi(-24),
+        0x1f => f32::INFINITY,
+        e => (1.0 + mant / 1024.0) * 2f32.powi(e - 15),
+    }
 }
 
 impl StrokeTexture {
@@ -182,17 +222,17 @@ impl StrokeTexture {
         }
     }
 
-    /// Builds the mip chain of `level` by 2x2 box filtering, every level rounded to 8-bit unorm.
+    /// Builds the mip chain of `level` by 2x2 box filtering, every level rounded to f16.
     pub fn from_level0(level: StrokeLevel) -> Self {
         Self::from_levels(vec![level])
     }
 
     /// Completes a chain whose first levels are given (each half the size of the
-    /// previous) down to 1 x 1 by 2x2 box filtering; every level rounded to 8-bit unorm.
+    /// previous) down to 1 x 1 by 2x2 box filtering; every level rounded to f16.
     pub fn from_levels(given: Vec<StrokeLevel>) -> Self {
         let mut levels = given;
         for level in &mut levels {
-            level.ink.iter_mut().for_each(|v| *v = round_to_unorm8(*v));
+            level.ink.iter_mut().for_each(|v| *v = round_to_f16(*v));
         }
         Self::complete(levels)
     }
@@ -217,7 +257,7 @@ impl StrokeTexture {
                         sum += f64::from(prev.ink[(py * prev.width + px) as usize]);
                         n += 1.0;
                     }
-                    ink.push(round_to_unorm8((sum / n) as f32));
+                    ink.push(round_to_f16((sum / n) as f32));
                 }
             }
             levels.push(StrokeLevel {
@@ -264,7 +304,7 @@ pub enum Sampling {
     Tiled,
 }
 
-/// Same-size textures with explicit mip chains as one GPU 2D array texture (8-bit unorm),
+/// Same-size textures with explicit mip chains as one GPU 2D array texture (f16),
 /// with its sampler: the strokes of all layers, or a baseline's tone images.
 pub struct TextureArray {
     /// The array image (one layer per texture, full mip chain).
@@ -312,13 +352,13 @@ impl TextureArray {
                 .array(layers, levels),
             name,
         )?);
-        let mut staging_data: Vec<u8> = Vec::new();
+        let mut staging_data: Vec<u16> = Vec::new();
         let mut regions = Vec::new();
         for (layer, tex) in textures.iter().enumerate() {
             for (mip, level) in tex.levels.iter().enumerate() {
                 regions.push(
                     vk::BufferImageCopy::default()
-                        .buffer_offset(staging_data.len() as u64)
+                        .buffer_offset(2 * staging_data.len() as u64)
                         .image_subresource(vk::ImageSubresourceLayers {
                             aspect_mask: vk::ImageAspectFlags::COLOR,
                             mip_level: mip as u32,
@@ -331,9 +371,11 @@ impl TextureArray {
                             depth: 1,
                         }),
                 );
-                staging_data.extend(level.ink.iter().map(|&v| to_unorm8(v)));
+                staging_data.extend(level.ink.iter().map(|&v| f32_to_f16(v)));
                 // Keep every region 4-byte aligned.
-                staging_data.resize(staging_data.len().next_multiple_of(4), 0);
+                if staging_data.len() % 2 == 1 {
+                    staging_data.push(0);
+                }
             }
         }
         let staging = ctx.scoped(Buffer::with_data(
