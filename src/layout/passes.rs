@@ -141,7 +141,7 @@ pass_interfaces! {
     raster pass HATCH_PAPER "hatch (paper white)" {
         vertices: vertex();
         indices: index();
-        frame: storage(VERTEX_FRAGMENT, READ) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         depth: depth_attachment();
         color: color_attachment();
     }
