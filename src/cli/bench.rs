@@ -414,7 +414,7 @@ fn first_layer_settings(
 }
 
 /// The machine's load averages (1, 5, 15 minutes), where /proc/loadavg has them.
-fn load_average() -> Option<[f64; 3]> {
+pub(super) fn load_average() -> Option<[f64; 3]> {
     let text = std::fs::read_to_string("/proc/loadavg").ok()?;
     let mut v = text.split_whitespace().map(|t| t.parse::<f64>().ok());
     Some([v.next()??, v.next()??, v.next()??])

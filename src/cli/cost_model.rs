@@ -336,6 +336,7 @@ pub fn run(
         bar.inc(1);
     }
 
+    let load_before = super::bench::load_average();
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut round_ms: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
@@ -375,6 +376,7 @@ pub fn run(
         }
     }
     bar.finish_and_clear();
+    let load_after = super::bench::load_average();
     super::check_validation(&ctx)?;
 
     let measured: Vec<Measured> = configs
@@ -427,9 +429,17 @@ pub fn run(
 
     let info = ctx.info();
     print_report(&measured, &models, &best, (w, h), frames, rounds, info);
+    if let (Some(a), Some(b)) = (load_before, load_after) {
+        println!(
+            "\nLoad averages (1, 5, 15 min): {:.2} {:.2} {:.2} before the rounds, {:.2} {:.2} {:.2} after",
+            a[0], a[1], a[2], b[0], b[1], b[2]
+        );
+    }
     if let Some(path) = json {
         let doc = serde_json::json!({
-            "device": info.name, "driver": info.driver, "resolution": [w, h],
+            "device": info.name, "driver_name": info.driver_name, "driver": info.driver,
+            "api_version": info.api_version, "resolution": [w, h],
+            "load_average": {"before": load_before, "after": load_after},
             "frames": frames, "rounds": rounds, "group": [GROUP.0, GROUP.1],
             "terms": TERMS, "configs": measured, "models": models,
             "best_model": best.iter().map(|(time, name)| serde_json::json!({"time": time, "model": name})).collect::<Vec<_>>(),
@@ -610,8 +620,8 @@ fn print_report(
 ) {
     println!(
         "Cost model of the coverage path's hatching pass: the plane at {w}x{h} (and / 2), tilt 0, 4 layers, raw tone curve, \
-         analytic level of detail, {frames} frames x {rounds} alternating rounds per configuration, on {} ({})\n",
-        info.name, info.driver
+         analytic level of detail, {frames} frames x {rounds} alternating rounds per configuration, on {} ({}: {}, Vulkan {})\n",
+        info.name, info.driver_name, info.driver, info.api_version
     );
     println!(
         "Counts per covered pixel, per pixel and per 8-lane group (every lane pays for the longest lane):\n"
