@@ -17,8 +17,9 @@ use clap::Args;
 use glam::DMat4;
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Scoped;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer, ShadingPath, ToneCurve};
+use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Renderer, ShadingPath, ToneCurve};
 use rptam::mesh::GpuMesh;
+use rptam::names::Named;
 use rptam::reference::work::{plane_work, TexelSeeds, WorkImage, WorkTotals};
 use rptam::style::Style;
 use rptam::tone_ramp::{self, RampView};
@@ -73,6 +74,10 @@ struct Config {
     /// The image is the --cost-resolution divided by this on each side (1 or
     /// 2): separates a per-frame constant from the per-pixel fixed part.
     divisor: u32,
+    /// Fading over tone: simultaneous (the default look) or sequential, where a
+    /// pixel's list loop stops at the first seed beyond the tone (fewer candidates
+    /// from the same lists).
+    tone_fade: Fade,
 }
 
 impl Config {
@@ -100,28 +105,49 @@ impl Config {
 /// sizes (candidates and hits per candidate) and level fractions (hits per
 /// candidate at the same lists).
 fn configs(quick: bool) -> Vec<Config> {
-    let sized = |seeds, stroke_px: [f64; 2], tone, lod_fraction, no_layer, divisor| Config {
-        label: format!(
-            "{}{seeds}, {}x{} px, tone {tone}, m {lod_fraction}{}",
-            if no_layer { "no layer: " } else { "" },
-            stroke_px[0],
-            stroke_px[1],
-            if divisor > 1 {
-                format!(", image / {divisor}")
-            } else {
-                String::new()
+    let any =
+        |seeds, stroke_px: [f64; 2], tone, lod_fraction, no_layer, divisor, tone_fade: Fade| {
+            Config {
+                label: format!(
+                    "{}{seeds}, {}x{} px, tone {tone}, m {lod_fraction}{}{}",
+                    if no_layer { "no layer: " } else { "" },
+                    stroke_px[0],
+                    stroke_px[1],
+                    if divisor > 1 {
+                        format!(", image / {divisor}")
+                    } else {
+                        String::new()
+                    },
+                    if tone_fade == Fade::Simultaneous {
+                        String::new()
+                    } else {
+                        format!(", {} fade", tone_fade.name())
+                    }
+                ),
+                seeds,
+                stroke_px,
+                tone,
+                lod_fraction,
+                no_layer,
+                divisor,
+                tone_fade,
             }
-        ),
-        seeds,
-        stroke_px,
-        tone,
-        lod_fraction,
-        no_layer,
-        divisor,
+        };
+    let sized = |seeds, stroke_px, tone, lod_fraction, no_layer, divisor| {
+        any(
+            seeds,
+            stroke_px,
+            tone,
+            lod_fraction,
+            no_layer,
+            divisor,
+            Fade::Simultaneous,
+        )
     };
     let c = |seeds, stroke_px, tone, lod_fraction, no_layer| {
         sized(seeds, stroke_px, tone, lod_fraction, no_layer, 1)
     };
+    let sequential = |seeds, tone| any(seeds, STROKE, tone, 0.5, false, 1, Fade::Sequential);
     const STROKE: [f64; 2] = [30.0, 3.0];
     if quick {
         return vec![
@@ -130,6 +156,7 @@ fn configs(quick: bool) -> Vec<Config> {
             c(64, STROKE, 1.0, 0.5, false),
             c(64, [15.0, 6.0], 1.0, 0.9, false),
             sized(64, STROKE, 1.0, 0.5, false, 2),
+            sequential(64, 0.13),
         ];
     }
     let mut v = Vec::new();
@@ -151,14 +178,18 @@ fn configs(quick: bool) -> Vec<Config> {
     v.push(sized(64, STROKE, 0.25, 0.5, true, 2));
     v.push(sized(64, STROKE, 1.0, 0.5, false, 2));
     v.push(sized(256, STROKE, 1.0, 0.5, false, 2));
+    for (seeds, tone) in [(64, 0.13), (64, 0.49), (256, 0.13), (256, 0.74)] {
+        v.push(sequential(seeds, tone));
+    }
     v
 }
 
 /// The settings of every configuration: coverage path, analytic level of detail
 /// (the plane reference's), raw tone curve, lists long enough that no texel
 /// overflows to the bitmask (a fifth kind of work the model leaves out).
-fn settings(tone: f64, list_words: u32) -> HatchSettings {
+fn settings(tone: f64, tone_fade: Fade, list_words: u32) -> HatchSettings {
     let base = HatchSettings {
+        tone_fade,
         path: ShadingPath::Coverage,
         lod: LodMode::Analytic,
         tone_curve: ToneCurve::Raw,
@@ -296,7 +327,7 @@ pub fn run(
         let list_words = CoverageDesc::default()
             .list_words
             .max(seeds.max_ids().div_ceil(2) as u32 + 1);
-        let settings = settings(config.tone, list_words);
+        let settings = settings(config.tone, config.tone_fade, list_words);
         let plane = RampView {
             tilt_deg: 0.0,
             lod_fraction: config.lod_fraction,

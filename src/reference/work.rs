@@ -9,7 +9,8 @@
 //! f64, over the seeds of the CPU mirror of the coverage build
 //! ([`crate::coverage::reference`], bit for bit the GPU's) in the shader's order:
 //! layers as [`crate::hatch::shaded_layers`] lists them, stopping at the first
-//! one whose tone fraction is zero, seeds in ascending ID. Its composite is kept
+//! one whose tone fraction is zero, seeds in ascending ID, stopping at the first
+//! one beyond the tone (`beyond_tone`: its tone fade and every later one's is 0). Its composite is kept
 //! too, so a caller can check that the counted evaluation is the image the GPU drew.
 //! Pixels within f32 rounding of a texel or stroke border may count differently
 //! from the GPU; they are a vanishing fraction.
@@ -19,7 +20,7 @@ use glam::{DVec2, DVec3};
 use super::{level_analytic, tone, LayerShape, SurfacePoint};
 use crate::calibration::{tone_fraction, Calibration};
 use crate::coverage::{reference::build_masks, CoverageDesc, CoveragePlan};
-use crate::hatch::{layer_mask, shaded_layers, HatchSettings};
+use crate::hatch::{layer_mask, shaded_layers, Fade, HatchSettings};
 use crate::plane::PlaneView;
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
@@ -297,6 +298,10 @@ fn pixel_work(
         let mut hits = Vec::new();
         for &id in seeds.at(l, xs) {
             let i = usize::from(id);
+            if beyond_tone(&shape, i, a, settings) {
+                // The shader's loop exit: IDs ascend, no later seed has ink.
+                break;
+            }
             let delta = xs - DVec2::from(layer.seeds.seed_f64(i)) + 0.5;
             let w = delta.floor();
             let o = delta - w - 0.5;
@@ -317,6 +322,13 @@ fn pixel_work(
     (work, c * (1.0 - calibration.fill(target)))
 }
 
+/// The shader's `beyond_tone`: seed `i` and every later one have tone fade 0 at
+/// tone fraction `a` (their batch starts at or beyond it), so the list loop stops.
+fn beyond_tone(shape: &LayerShape<'_>, i: usize, a: f64, settings: &HatchSettings) -> bool {
+    let slots = &shape.tone_slots;
+    settings.tone_fade != Fade::Simultaneous && (i / slots.batch) as f64 >= a * slots.slots
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,6 +338,47 @@ mod tests {
             covered: true,
             layers: layers.iter().map(|s| s.to_vec()).collect(),
         }
+    }
+
+    /// The counted evaluation (listed seeds only, stopping at the first one
+    /// beyond the tone) composites what brute force does, and the loop exit
+    /// really drops seeds part way through a layer's tone.
+    #[test]
+    fn counted_work_is_the_brute_force_image() {
+        let style = Style::cross_hatch(16, 4, 1).unwrap();
+        let strokes: Vec<StrokeTexture> = style
+            .layers
+            .iter()
+            .map(|l| StrokeTexture::load(&l.stroke).unwrap())
+            .collect();
+        let (w, h) = (40, 24);
+        let view = crate::tone_ramp::RampView {
+            tilt_deg: 30.0,
+            lod_fraction: 0.5,
+        }
+        .plane(&style, h);
+        let seeds = TexelSeeds::new(&style, &CoverageDesc::default()).unwrap();
+        let base = HatchSettings {
+            tone_curve: crate::hatch::ToneCurve::Raw,
+            tone_fade: Fade::Sequential,
+            ..HatchSettings::default()
+        };
+        let mut candidates = Vec::new();
+        for tone in [0.13, 0.245] {
+            let settings = crate::tone_ramp::constant_tone(&base, tone);
+            let work = plane_work(&view, &style, &strokes, &settings, &seeds, w, h);
+            let brute = super::super::render_plane(&view, &style, &strokes, &settings, w, h);
+            for (a, b) in work.value.iter().zip(&brute.value) {
+                assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+            }
+            let t = work.totals();
+            assert_eq!(t.layers, t.pixels, "one layer reached");
+            assert!(t.hits > 0.0 && t.hits <= t.candidates);
+            candidates.push(t.candidates);
+        }
+        // Tone fraction 0.52 against 0.98 of the first layer: the same lists,
+        // fewer seeds evaluated before the exit.
+        assert!(candidates[0] < 0.8 * candidates[1], "{candidates:?}");
     }
 
     #[test]
