@@ -508,6 +508,9 @@ fn main() {
             shaderc::TargetEnv::Vulkan,
             shaderc::EnvVersion::Vulkan1_3 as u32,
         );
+        // SPIR-V 1.5: there gl_HelperInvocation is a plain input, which Mesa 22.3's
+        // lavapipe compiles (1.6 makes it a volatile load it rejects).
+        options.set_target_spirv(shaderc::SpirvVersion::V1_5);
         options.set_source_language(shaderc::SourceLanguage::GLSL);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_warnings_as_errors();

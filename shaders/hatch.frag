@@ -90,7 +90,9 @@ void main() {
 #endif
 
     float tone = tone_at(in_normal, in_world, base_color_at(in_color, in_material_uv));
-    if (tone <= 0.0) {
+    // Helper lanes (and on lavapipe the lanes outside the triangle in a block)
+    // stop here: they must not keep the loops of their group running.
+    if (tone <= 0.0 || gl_HelperInvocation) {
         out_color = vec4(1.0);  // paper white: nothing to draw
         return;
     }

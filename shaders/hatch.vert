@@ -3,7 +3,6 @@
 #include "common.glsl"
 #include "pass.glsl"
 
-
 layout(location = VERTEX_POSITION_LOCATION) in vec3 in_position;
 layout(location = VERTEX_NORMAL_LOCATION) in vec3 in_normal;
 layout(location = VERTEX_UV_LOCATION) in vec2 in_uv;
@@ -33,5 +32,8 @@ void main() {
     out_tangent_v = linear * in_tangent_v;
     out_color = in_color;
     out_material_uv = in_material_uv;
-    gl_Position = frame.view_proj * world;
+    // `precise`: the same position in every pass that draws with this shader (the
+    // depth pre-pass and the hatching pass test against each other's depth).
+    precise vec4 position = frame.view_proj * world;
+    gl_Position = position;
 }

@@ -255,3 +255,48 @@ fn the_bound_keeps_a_layer_the_tone_just_reaches() {
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
+
+/// The depth pre-pass lays down depth so that the hatching shades each visible
+/// pixel once; it may not change a pixel: the teapot (whose hidden back faces and
+/// overlapping parts the hatching would otherwise shade), on both paths and from
+/// two sides, is the same image with and without it, bit for bit.
+#[test]
+fn depth_prepass_changes_no_pixel() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let style = Style::cross_hatch(16, 4, 5).unwrap();
+    let scene = Scene::load(&SceneSource::Teapot { level: 6 }).unwrap();
+    let mesh = GpuMesh::new(&ctx, &scene.mesh, "teapot").unwrap();
+    for azimuth in [0.0, 150.0] {
+        let camera = scene.camera(W, H, 0.0, azimuth, 20.0);
+        for path in [ShadingPath::Coverage, ShadingPath::BruteForce] {
+            let draw = Draw {
+                mesh: mesh.io(),
+                model: DMat4::IDENTITY,
+                uv_origin: [0.0; 2],
+                material: None,
+            };
+            let [with, without] = [true, false].map(|depth_prepass| {
+                let settings = HatchSettings {
+                    depth_prepass,
+                    ..lit(0.25, 0.9, path)
+                };
+                renderer
+                    .render(&ctx, &draw, &style, &camera, &settings)
+                    .unwrap()
+                    .image
+            });
+            let diff = max_difference(&with, &without);
+            assert_eq!(
+                diff, 0,
+                "azimuth {azimuth}, {path:?}: max difference {diff}/255"
+            );
+            let ink = with.pixels().filter(|p| p.0[0] < 230).count();
+            assert!(ink > 100, "the view must show strokes ({ink})");
+        }
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+    // SAFETY: every submission that used it was waited for.
+    unsafe { mesh.destroy(&ctx) };
+}

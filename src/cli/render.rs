@@ -152,6 +152,10 @@ pub struct RenderArgs {
     /// the light to 1 the paper stays white.
     #[arg(long, default_value_t = HatchSettings::default().specular[0], value_parser = super::finite)]
     specular: f64,
+    /// Lay down depth with a paper-white pre-pass first, so that the hatching
+    /// shades each visible pixel once (true or false; the same image either way).
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = HatchSettings::default().depth_prepass)]
+    depth_prepass: bool,
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
     coverage_resolution: u32,
@@ -352,6 +356,7 @@ fn style_and_settings(
     settings.tone_fill = args.fill.unwrap_or(settings.tone_fill);
     settings.tone_curve = args.tone_curve;
     settings.specular[0] = args.specular;
+    settings.depth_prepass = args.depth_prepass;
     settings.outline = outline_option(
         settings.outline,
         args.outline,

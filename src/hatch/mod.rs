@@ -84,6 +84,13 @@ pub struct HatchSettings {
     /// Silhouette and crease lines drawn with the hatching (`None`: none, and no
     /// outline pass).
     pub outline: Option<Outline>,
+    /// Lay down the draw's depth first with the paper-white pass, so that the
+    /// hatching shader runs once per visible pixel instead of for every fragment
+    /// that passes the depth test when it is drawn (hidden back faces and parts
+    /// drawn before what covers them). The image is the same: the hatching pass's
+    /// `LESS_OR_EQUAL` test passes exactly where the pre-pass left the nearest
+    /// depth. Frames with outlines do not use it.
+    pub depth_prepass: bool,
 }
 
 impl Default for HatchSettings {
@@ -105,6 +112,7 @@ impl Default for HatchSettings {
             specular: [0.5, 24.0],
             level_limit: 60.0,
             outline: None,
+            depth_prepass: true,
         }
     }
 }

@@ -139,6 +139,8 @@ pub struct Prepared {
     pub reach: Reach,
     /// Drawn with the [`PaperPass`]: nothing reached, no outline.
     pub paper: bool,
+    /// The hatching draw follows a depth pre-pass ([`HatchSettings::depth_prepass`]).
+    pub depth_prepass: bool,
     /// The frame has outlines: the hatching's rendering must have the outline
     /// surface as its second color attachment, and [`Hatcher::record_outline`]
     /// follows it.
@@ -343,7 +345,8 @@ impl Hatcher {
                 self.outline_passes.push(pass);
             }
         }
-        if paper && self.paper_pass.is_none() {
+        let depth_prepass = !paper && settings.depth_prepass && settings.outline.is_none();
+        if (paper || depth_prepass) && self.paper_pass.is_none() {
             self.paper_pass = Some(PaperPass::new(
                 ctx,
                 self.desc.color_format,
@@ -380,6 +383,7 @@ impl Hatcher {
             coverage_layers,
             reach,
             paper,
+            depth_prepass,
             outline: settings.outline,
             path: settings.path,
             pass,
@@ -436,6 +440,11 @@ impl Hatcher {
         if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
             // SAFETY: guaranteed by the caller.
             return unsafe { paper.record(ctx, cmd, frame, draw.mesh) };
+        }
+        if let (true, Some(paper)) = (prepared.depth_prepass, &self.paper_pass) {
+            // The depth pre-pass: the same geometry, vertex shader and depth test.
+            // SAFETY: guaranteed by the caller.
+            unsafe { paper.record(ctx, cmd, frame, draw.mesh)? };
         }
         let io = res.hatch_io(
             frame,
