@@ -2,6 +2,7 @@
 //! the floor and the coverage build), and a sweep of run time against error on the
 //! plane, where the f64 reference exists.
 
+use super::raster_cpu::raster_cpu_ns;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -88,6 +89,10 @@ pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
 struct Row {
     name: String,
     ms: f64,
+    /// Median CPU time of lavapipe's rasterizer threads per frame (`None` on other
+    /// drivers): unlike `ms`, not inflated by other load on a shared machine.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    raster_cpu_ms: Option<f64>,
     paper_ms: Option<f64>,
     /// Hatching rows: the layers of the style, and what the timed frames skipped.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -119,6 +124,9 @@ struct Ratio {
     target: Option<Target>,
     /// Whether `measured` meets `target`.
     met: Option<bool>,
+    /// The same ratio of the rows' rasterizer CPU times (lavapipe only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    measured_raster_cpu: Option<f64>,
 }
 
 /// A target a ratio must meet: `measured op value`.
@@ -261,6 +269,30 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// How the summary names the rows and ratios of rasterizer CPU times.
+const RASTER_CPU: &str = "rasterizer CPU";
+
+/// The rasterizer CPU time of each frame of a row ([`raster_cpu_ns`]).
+#[derive(Default)]
+struct RasterCpu(Vec<f64>);
+
+impl RasterCpu {
+    /// Runs one frame (which waits for its GPU work) and records its time.
+    fn frame<T>(&mut self, render: impl FnOnce() -> rptam::Result<T>) -> rptam::Result<T> {
+        let before = raster_cpu_ns();
+        let frame = render()?;
+        if let (Some(a), Some(b)) = (before, raster_cpu_ns()) {
+            self.0.push(b.saturating_sub(a) as f64 * 1e-6);
+        }
+        Ok(frame)
+    }
+
+    /// The median, if the driver has rasterizer threads.
+    fn median(self) -> Option<f64> {
+        (!self.0.is_empty()).then(|| median(self.0))
+    }
+}
+
 const PAPER: [(&str, f64); 6] = [
     ("DST", 0.54),
     ("TAM", 0.28),
@@ -274,6 +306,8 @@ const PAPER: [(&str, f64); 6] = [
 struct Timed {
     /// Median GPU time of the hatching pass.
     ms: f64,
+    /// Median rasterizer CPU time of a frame.
+    raster_cpu_ms: Option<f64>,
     /// The warm-up frame's coverage build and compaction.
     build_ms: Option<f64>,
     image: image::RgbaImage,
@@ -299,16 +333,17 @@ fn time_hatch(
         .zip(warm.timings.coverage_compact_ms)
         .map(|(a, b)| a + b);
     let coverage_built = warm.skips.coverage_layers_built;
-    let mut times = Vec::new();
+    let (mut times, mut cpu) = (Vec::new(), RasterCpu::default());
     let (mut image, mut skips) = (warm.image, warm.skips);
     for _ in 0..frames {
-        let f = renderer.render(ctx, draw, style, camera, settings)?;
+        let f = cpu.frame(|| renderer.render(ctx, draw, style, camera, settings))?;
         times.push(f.timings.hatch_ms);
         (image, skips) = (f.image, f.skips);
         bar.inc(1);
     }
     Ok(Timed {
         ms: median(times),
+        raster_cpu_ms: cpu.median(),
         build_ms,
         image,
         layers: RowLayers {
@@ -334,20 +369,21 @@ fn time_hatch_world(
     settings: &HatchSettings,
     frames: u32,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<(f64, f64)> {
+) -> anyhow::Result<(f64, f64, Option<f64>)> {
     renderer.render_world(ctx, world, None, style, camera, settings)?;
     bar.inc(1);
-    let (mut gpu, mut cpu) = (Vec::new(), Vec::new());
+    let (mut gpu, mut cpu, mut raster) = (Vec::new(), Vec::new(), RasterCpu::default());
     for _ in 0..frames {
         let started = std::time::Instant::now();
         let view = world.view_mesh(camera, style, settings.level_limit);
         cpu.push(started.elapsed().as_secs_f64() * 1e3);
         drop(view);
-        let (f, _) = renderer.render_world(ctx, world, None, style, camera, settings)?;
+        let (f, _) =
+            raster.frame(|| renderer.render_world(ctx, world, None, style, camera, settings))?;
         gpu.push(f.timings.hatch_ms);
         bar.inc(1);
     }
-    Ok((median(gpu), median(cpu)))
+    Ok((median(gpu), median(cpu), raster.median()))
 }
 
 fn time_baseline(
@@ -357,20 +393,20 @@ fn time_baseline(
     scene: (&Draw, &Style, &Camera, &HatchSettings),
     frames: u32,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<(f64, image::RgbaImage)> {
+) -> anyhow::Result<(f64, Option<f64>, image::RgbaImage)> {
     let (draw, style, camera, settings) = scene;
     let mut image = renderer
         .render(ctx, kind, draw, style, camera, settings)?
         .image;
     bar.inc(1);
-    let mut times = Vec::new();
+    let (mut times, mut cpu) = (Vec::new(), RasterCpu::default());
     for _ in 0..frames {
-        let f = renderer.render(ctx, kind, draw, style, camera, settings)?;
+        let f = cpu.frame(|| renderer.render(ctx, kind, draw, style, camera, settings))?;
         times.push(f.ms);
         image = f.image;
         bar.inc(1);
     }
-    Ok((median(times), image))
+    Ok((median(times), cpu.median(), image))
 }
 
 /// The rows of Table 1, in order: the baselines, the paper's rows and B256/C256,
@@ -549,17 +585,18 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         unsafe { rptam::gpu::Scoped::new(&ctx, BaselineRenderer::new(&ctx, w, h, &tam)?) };
     let mut table: Vec<Row> = Vec::new();
     let mut builds = Vec::new();
-    let row = |name: &str, ms: f64, layers: Option<RowLayers>| Row {
+    let row = |name: &str, ms: f64, raster_cpu_ms: Option<f64>, layers: Option<RowLayers>| Row {
         name: name.to_string(),
         ms,
+        raster_cpu_ms,
         paper_ms: PAPER.iter().find(|p| p.0 == name).map(|p| p.1),
         layers,
     };
     for (name, kind) in BASELINE_ROWS {
         if selected(name) {
             let scene = (&draw, &style16, &camera, &settings);
-            let (ms, _) = time_baseline(&ctx, &mut baselines, kind, scene, frames, &bar)?;
-            table.push(row(name, ms, None));
+            let (ms, cpu, _) = time_baseline(&ctx, &mut baselines, kind, scene, frames, &bar)?;
+            table.push(row(name, ms, cpu, None));
         }
     }
     for (name, what) in hatch_rows {
@@ -569,7 +606,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         let Some((style, s)) = what else {
             // The same C64 frame through the camera-relative path of every model.
             let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
-            let (relative_ms, view_mesh_ms) = time_hatch_world(
+            let (relative_ms, view_mesh_ms, cpu) = time_hatch_world(
                 &ctx,
                 &mut renderer,
                 &world,
@@ -579,7 +616,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
                 frames,
                 &bar,
             )?;
-            table.push(row(name, relative_ms, None));
+            table.push(row(name, relative_ms, cpu, None));
             builds.push((format!("{name}: view mesh (CPU)"), view_mesh_ms));
             continue;
         };
@@ -587,7 +624,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         if let Some(b) = t.build_ms {
             builds.push((format!("{name} coverage build + compact"), b));
         }
-        table.push(row(name, t.ms, Some(t.layers)));
+        table.push(row(name, t.ms, t.raster_cpu_ms, Some(t.layers)));
     }
     let ms_of = |name: &str| {
         table
@@ -600,12 +637,18 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         .iter()
         .map(|&(name, num, den, paper, target)| {
             let measured = Some(ms_of(num) / ms_of(den)).filter(|m| m.is_finite());
+            let cpu_of = |name: &str| table.iter().find(|r| r.name == name)?.raster_cpu_ms;
+            let measured_raster_cpu = cpu_of(num)
+                .zip(cpu_of(den))
+                .map(|(a, b)| a / b)
+                .filter(|m| m.is_finite());
             Ratio {
                 name: name.to_string(),
                 measured,
                 paper,
                 target,
                 met: target.zip(measured).map(|(t, m)| t.met(m)),
+                measured_raster_cpu,
             }
         })
         .collect();
@@ -621,7 +664,11 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
 
     let info = ctx.info();
     println!("Table 1 on the teapot, {w}x{h}, 4 layers, median of {frames} frames after one warm-up, on {} ({}: {}, Vulkan {})\n", info.name, info.driver_name, info.driver, info.api_version);
-    println!("| row | ms | x floor | layers shaded / skipped | paper ms (GTX 780, 1920x1200) |\n|---|---:|---:|---:|---:|");
+    println!("| row | ms | x floor | rasterizer CPU ms | x floor | layers shaded / skipped | paper ms (GTX 780, 1920x1200) |\n|---|---:|---:|---:|---:|---:|---:|");
+    let floor_cpu = table
+        .iter()
+        .find(|r| r.name == "FLOOR")
+        .and_then(|r| r.raster_cpu_ms);
     for r in &table {
         let paper = r.paper_ms.map_or("-".to_string(), |p| format!("{p}"));
         let layers = r.layers.map_or("-".to_string(), |l| {
@@ -632,17 +679,23 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
                 if l.paper { " (paper white)" } else { "" }
             )
         });
+        let (cpu, cpu_floor) = r.raster_cpu_ms.map_or(("-".into(), "-".into()), |c| {
+            (
+                format!("{c:.2}"),
+                floor_cpu.map_or("-".into(), |f| format!("{:.2}", c / f)),
+            )
+        });
         println!(
-            "| {} | {:.2} | {:.2} | {layers} | {paper} |",
+            "| {} | {:.2} | {:.2} | {cpu} | {cpu_floor} | {layers} | {paper} |",
             r.name,
             r.ms,
             r.ms / floor
         );
     }
     for (name, ms) in &builds {
-        println!("| {name} | {ms:.2} | | | |");
+        println!("| {name} | {ms:.2} | | | | | |");
     }
-    println!("\n| ratio | measured | paper | target |\n|---|---:|---:|---:|");
+    println!("\n| ratio | measured | rasterizer CPU | paper | target |\n|---|---:|---:|---:|---:|");
     for r in &ratios {
         let paper = r.paper.map_or("-".to_string(), |p| format!("{p:.2}"));
         let target = r.target.map_or("-".to_string(), |t| {
@@ -654,7 +707,10 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             format!("{t}{met}")
         });
         let measured = r.measured.map_or("-".to_string(), |m| format!("{m:.2}"));
-        println!("| {} | {measured} | {paper} | {target} |", r.name);
+        let cpu = r
+            .measured_raster_cpu
+            .map_or("-".to_string(), |m| format!("{m:.2}"));
+        println!("| {} | {measured} | {cpu} | {paper} | {target} |", r.name);
     }
     if let Some(l) = load_before.zip(load_after) {
         println!(
@@ -770,7 +826,7 @@ fn run_sweep(
         unsafe { rptam::gpu::Scoped::new(ctx, BaselineRenderer::new(ctx, w, h, tam)?) };
     let style = Style::cross_hatch(64, 4, 1)?;
     for kind in SWEEP_BASELINES {
-        let (ms, image) = time_baseline(
+        let (ms, _, image) = time_baseline(
             ctx,
             &mut baselines,
             kind,
@@ -1055,12 +1111,24 @@ fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
         for r in &doc.table {
             collect(&mut g.rows, &r.name, r.ms);
         }
+        // The rasterizer CPU times follow the GPU times, as rows of their own.
+        for r in &doc.table {
+            if let Some(c) = r.raster_cpu_ms {
+                collect(&mut g.rows, &format!("{} ({RASTER_CPU})", r.name), c);
+            }
+        }
         for r in &doc.ratios {
             if let Some(m) = r.measured {
                 collect(&mut g.ratios, &r.name, m);
             }
             if !targets.iter().any(|(n, _)| *n == r.name) {
                 targets.push((r.name.clone(), r.target));
+                targets.push((format!("{} ({RASTER_CPU})", r.name), r.target));
+            }
+        }
+        for r in &doc.ratios {
+            if let Some(m) = r.measured_raster_cpu {
+                collect(&mut g.ratios, &format!("{} ({RASTER_CPU})", r.name), m);
             }
         }
     }

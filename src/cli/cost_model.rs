@@ -12,6 +12,7 @@
 //! from the per-pixel part by configurations at half the image size. Both the
 //! median and the fastest frame are fitted (the machine may be shared).
 
+use super::raster_cpu::raster_cpu_ns;
 use anyhow::{bail, Context as _};
 use clap::Args;
 use glam::DMat4;
@@ -497,27 +498,6 @@ const GPU_TIMER: &str = "GPU timer";
 /// CPU time of lavapipe's rasterizer threads (not counting time others run).
 const RASTER_CPU: &str = "rasterizer CPU";
 
-/// The CPU time so far of this process's lavapipe rasterizer threads (named
-/// `llvmpipe-N`), in ns, from Linux's `/proc/self/task/*/schedstat`; `None`
-/// where there are none (another driver, another system). Unlike the GPU timer
-/// it does not count the time other processes take the cores, so it separates
-/// the costs on a shared machine; it sums the threads (about the wall time times
-/// the threads on an idle machine). A frame's difference covers the hatching
-/// pass (clear and draw: the coverage is not rebuilt between frames of a
-/// configuration); copies run on the driver's queue thread, not counted.
-fn raster_cpu_ns() -> Option<u64> {
-    let mut total = None;
-    for task in std::fs::read_dir("/proc/self/task").ok()?.flatten() {
-        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
-        if !comm.starts_with("llvmpipe-") {
-            continue;
-        }
-        let stat = std::fs::read_to_string(task.path().join("schedstat")).ok()?;
-        let ns: u64 = stat.split_whitespace().next()?.parse().ok()?;
-        total = Some(total.unwrap_or(0) + ns);
-    }
-    total
-}
 const PER_GROUP: &str = "per 8-lane group (4x2 pixels)";
 
 fn median(v: &[f64]) -> f64 {

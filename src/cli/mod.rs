@@ -5,6 +5,7 @@ mod cost_model;
 mod coverage;
 pub mod interrupt;
 mod plot;
+mod raster_cpu;
 mod render;
 mod seeds;
 mod selftest;
