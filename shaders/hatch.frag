@@ -15,6 +15,7 @@ layout(location = 3) in vec3 in_tangent_u;
 layout(location = 4) in vec3 in_tangent_v;
 layout(location = 5) in vec4 in_color;
 layout(location = 6) in vec3 in_material_uv;
+layout(location = 7) flat in vec4 in_uv_origin;
 layout(location = 0) out vec4 out_color;
 #if HATCH_OUTLINE
 // What the outline pass finds edges in: the unit normal and 1 / view depth
@@ -116,11 +117,13 @@ void main() {
         float m = level - n;
         a = layer_drive(l, a, m);
         // Seed-space position, reduced mod 2 (exact) so the tile parity survives
-        // for the persistence test while the magnitude stays small.
-        // ldexp scales exactly; each reduction mod 2 is exact; only the final sum
-        // of three values in [0, 2) rounds.
+        // for the persistence test while the magnitude stays small: the UV plus
+        // the triangle's and the frame's origins (double-floats).
+        // ldexp scales exactly; each reduction mod 2 is exact; only the two final
+        // sums of three values in [0, 2) round.
         int k = -int(n);
         vec2 xs = reduce2(ldexp(uv, ivec2(k)));
+        xs = reduce2(xs + reduce2(ldexp(in_uv_origin.xy, ivec2(k))) + reduce2(ldexp(in_uv_origin.zw, ivec2(k))));
         vec2 origin_hi = reduce2(ldexp(frame.uv_origin.xy, ivec2(k)));
         vec2 origin_lo = reduce2(ldexp(frame.uv_origin.zw, ivec2(k)));
         xs = reduce2(xs + origin_hi + origin_lo);

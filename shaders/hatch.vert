@@ -10,6 +10,7 @@ layout(location = VERTEX_TANGENT_U_LOCATION) in vec3 in_tangent_u;
 layout(location = VERTEX_TANGENT_V_LOCATION) in vec3 in_tangent_v;
 layout(location = VERTEX_COLOR_LOCATION) in vec4 in_color;
 layout(location = VERTEX_MATERIAL_UV_LOCATION) in vec3 in_material_uv;
+layout(location = VERTEX_UV_ORIGIN_LOCATION) in vec4 in_uv_origin;
 
 layout(location = 0) out vec3 out_world;
 layout(location = 1) out vec3 out_normal;
@@ -18,6 +19,8 @@ layout(location = 3) out vec3 out_tangent_u;
 layout(location = 4) out vec3 out_tangent_v;
 layout(location = 5) out vec4 out_color;
 layout(location = 6) out vec3 out_material_uv;
+// The triangle's UV origin, from its first vertex: added back in seed space.
+layout(location = 7) flat out vec4 out_uv_origin;
 
 void main() {
     vec4 world = frame.model * vec4(in_position, 1.0);
@@ -32,6 +35,7 @@ void main() {
     out_tangent_v = linear * in_tangent_v;
     out_color = in_color;
     out_material_uv = in_material_uv;
+    out_uv_origin = in_uv_origin;
     // `precise`: the same position in every pass that draws with this shader (the
     // depth pre-pass and the hatching pass test against each other's depth).
     precise vec4 position = frame.view_proj * world;

@@ -7,8 +7,14 @@
 //! base colour factor times `COLOR_0`) times the base colour texture at the vertex's
 //! [`material_uv`](crate::mesh::Vertex::material_uv) (u, v, layer; a negative layer
 //! reads white). The GPU samples one mip level (no mipmaps: minified textures alias,
-//! which changes the tone, never the strokes' density) with the sampler's filter;
-//! [`BaseColorTextures::sample`] repeats that lookup texel by texel in f64.
+//! which changes the tone, never the strokes' density) and filters it itself
+//! (`base_color_at` in shaders/include/lighting.glsl): it fetches the texels with a
+//! nearest sampler at their centres (so the sampler's wrap modes apply), decodes
+//! sRGB with the formula and interpolates in f32. A driver's own sRGB decode and
+//! filtering are approximations: lavapipe's (Mesa 22.3.6) made the Duck's tone about
+//! 1e-3 darker, which put 0.65% of its pixels beyond 2/255 of the reference, as
+//! fading strokes are that sensitive to tone. [`BaseColorTextures::sample`] repeats
+//! the lookup texel by texel in f64.
 
 use ash::vk;
 use glam::DVec3;
@@ -62,7 +68,7 @@ pub struct BaseColorTextures {
     pub sampling: Sampling,
 }
 
-/// sRGB-encoded 8-bit value to linear, as the GPU's `_SRGB` formats decode it.
+/// sRGB-encoded 8-bit value to linear, as the shader decodes it (`decode_srgb`).
 pub fn srgb_to_linear(v: u8) -> f64 {
     let c = f64::from(v) / 255.0;
     if c <= 0.04045 {
@@ -142,10 +148,26 @@ impl BaseColorTextures {
 /// The views a hatching pass samples the base colour from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MaterialIo {
-    /// A 2D array view of an `R8G8B8A8_SRGB` image in `SHADER_READ_ONLY_OPTIMAL`.
+    /// A 2D array view of an `R8G8B8A8_UNORM` image holding sRGB-encoded texels (the
+    /// shader decodes them; an `_SRGB` view would decode twice), in
+    /// `SHADER_READ_ONLY_OPTIMAL`.
     pub base_color: vk::ImageView,
-    /// Its sampler (single mip level).
+    /// Its sampler: nearest filtering, single mip level, the texture's wrap modes
+    /// (the shader fetches texel centres and filters them itself).
     pub sampler: vk::Sampler,
+    /// How the shader filters the texels.
+    pub filter: Filter,
+}
+
+impl Filter {
+    /// The value of `HatchFrame::base_color.w` for a texture filtered this way (the
+    /// shader's switch): 1 bilinear, 0 nearest.
+    pub fn shader_flag(self) -> f32 {
+        match self {
+            Filter::Linear => 1.0,
+            Filter::Nearest => 0.0,
+        }
+    }
 }
 
 /// [`BaseColorTextures`] on the GPU.
@@ -153,8 +175,10 @@ pub struct GpuBaseColor {
     /// The array image (one layer per texture, one mip level), left in
     /// `SHADER_READ_ONLY_OPTIMAL` by the upload.
     pub image: Image,
-    /// Its sampler.
+    /// Its sampler (nearest, see [`MaterialIo::sampler`]).
     pub sampler: vk::Sampler,
+    /// The texture's filter, applied by the shader.
+    pub filter: Filter,
 }
 
 impl GpuBaseColor {
@@ -177,7 +201,7 @@ impl GpuBaseColor {
         }
         let image = ctx.scoped(Image::new(
             ctx,
-            &ImageDesc::new_2d(vk::Format::R8G8B8A8_SRGB, w, h)
+            &ImageDesc::new_2d(vk::Format::R8G8B8A8_UNORM, w, h)
                 .usage(vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)
                 .array(layers, 1),
             name,
@@ -242,13 +266,9 @@ impl GpuBaseColor {
             Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
             Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
         };
-        let filter = match textures.sampling.filter {
-            Filter::Linear => vk::Filter::LINEAR,
-            Filter::Nearest => vk::Filter::NEAREST,
-        };
         let info = vk::SamplerCreateInfo::default()
-            .mag_filter(filter)
-            .min_filter(filter)
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
             .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
             .address_mode_u(address(textures.sampling.wrap_u))
             .address_mode_v(address(textures.sampling.wrap_v))
@@ -260,6 +280,7 @@ impl GpuBaseColor {
         Ok(Self {
             image: crate::gpu::Scoped::into_inner(image),
             sampler,
+            filter: textures.sampling.filter,
         })
     }
 
@@ -268,6 +289,7 @@ impl GpuBaseColor {
         MaterialIo {
             base_color: self.image.view,
             sampler: self.sampler,
+            filter: self.filter,
         }
     }
 

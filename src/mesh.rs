@@ -10,7 +10,7 @@ use crate::gpu::{Buffer, Context};
 use crate::layout;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
-/// must have for rptam's raster passes. 84 bytes, tightly packed, one binding:
+/// must have for rptam's raster passes. 100 bytes, tightly packed, one binding:
 ///
 /// | location | field | format | offset |
 /// |---|---|---|---|
@@ -21,8 +21,15 @@ use crate::layout;
 /// | 4 | `tangent_v` (dP/dv) | `R32G32B32_SFLOAT` | 44 |
 /// | 5 | `color` (linear RGBA) | `R32G32B32A32_SFLOAT` | 56 |
 /// | 6 | `material_uv` (u, v, layer) | `R32G32B32_SFLOAT` | 72 |
+/// | 7 | `uv_origin` (hi u, hi v, lo u, lo v) | `R32G32B32A32_SFLOAT` | 84 |
 ///
-/// `uv` is the stroke parameterization; `material_uv` addresses the base colour
+/// `uv` is the stroke parameterization, relative to `uv_origin` (a double-float,
+/// hi + lo; zero for absolute UVs), which the fragment shader adds back in seed
+/// space exactly, as the frame's `uv_origin`. The shader takes it from a triangle's
+/// first vertex (`flat`): the vertices of a triangle must carry the same origin.
+/// Small UVs next to an origin keep their f32 bits, so that their screen
+/// derivatives and their position in seed space stay precise at any zoom
+/// ([`crate::view_mesh`] writes them). `material_uv` addresses the base colour
 /// texture ([`crate::material`]), a negative layer meaning none (white). The tone
 /// uses the luminance of frame base colour x `color` x texture.
 /// [`Vertex::default`] is white with no texture. [`crate::model`] fills tangents and
@@ -46,6 +53,19 @@ pub struct Vertex {
     pub color: [f32; 4],
     /// Base colour texture coordinates and array layer (negative: no texture).
     pub material_uv: [f32; 3],
+    /// The origin `uv` is relative to, as a double-float: (hi u, hi v, lo u, lo v).
+    pub uv_origin: [f32; 4],
+}
+
+impl Vertex {
+    /// The vertex's UV in f64: `uv_origin` (hi + lo) plus `uv`.
+    pub fn uv_f64(&self) -> glam::DVec2 {
+        let [hu, hv, lu, lv] = self.uv_origin.map(f64::from);
+        glam::DVec2::new(
+            hu + lu + f64::from(self.uv[0]),
+            hv + lv + f64::from(self.uv[1]),
+        )
+    }
 }
 
 impl Default for Vertex {
@@ -59,6 +79,7 @@ impl Default for Vertex {
             tangent_v: [0.0; 3],
             color: [1.0; 4],
             material_uv: [0.0, 0.0, -1.0],
+            uv_origin: [0.0; 4],
         }
     }
 }
@@ -104,6 +125,11 @@ impl Vertex {
                     layout::VERTEX_MATERIAL_UV_LOCATION,
                     f3,
                     std::mem::offset_of!(Vertex, material_uv) as u32,
+                ),
+                (
+                    layout::VERTEX_UV_ORIGIN_LOCATION,
+                    vk::Format::R32G32B32A32_SFLOAT,
+                    std::mem::offset_of!(Vertex, uv_origin) as u32,
                 ),
             ],
         }

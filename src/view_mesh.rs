@@ -13,19 +13,24 @@
 //!    triangle whose corners are 2^40 pixels away the attributes would be noise);
 //! 3. writes positions relative to the eye, for [`Camera::relative`] (the camera
 //!    held in f64, moved to the origin), so f32 positions are precise near the eye;
-//! 4. writes UVs relative to a per-piece origin `o` that is a whole number of
-//!    periods `2^(L+1)` of the seed-space tiling at the coarsest level `L` the
-//!    piece can be shaded at (the shader reduces `uv 2^-n` mod 2 at level `n <= L`,
-//!    where `o 2^-n` is even): adding `o` back in seed space is exact and changes
-//!    nothing, so the shader's add-back is the identity and the f32 UVs only carry
-//!    the small remainder. `L` is estimated in f64 at the piece's corners, from the
-//!    tangent frame (analytic LOD) and from the piece's own UV map (derivative LOD),
-//!    with a margin of [`LEVEL_MARGIN`] octaves.
+//! 4. writes UVs relative to a per-piece origin, which each vertex carries
+//!    ([`Vertex::uv_origin`], a double-float) and the fragment shader adds back
+//!    exactly in seed space: the corners' f32 UVs are as small as the piece, so
+//!    their interpolation, screen derivatives and seed-space positions stay
+//!    precise. Before the split, whole periods `2^(L+1)` of the seed-space tiling
+//!    at the coarsest level `L` the piece can be shaded at are dropped from the
+//!    UVs (the shader reduces `uv 2^-n` mod 2 at level `n <= L`, where a period
+//!    times `2^-n` is even): that changes nothing in seed space and keeps the origin
+//!    small, so its double-float is exact to far below a pixel. `L` is estimated
+//!    in f64 at the piece's corners, from the tangent frame (analytic LOD) and
+//!    from the piece's own UV map (derivative LOD), with a margin of
+//!    [`LEVEL_MARGIN`] octaves.
 //!
 //! Clipping and cutting compute a shared edge's new corners from its two ends in
 //! a fixed order, so neighbouring triangles stay watertight. Triangles that need
-//! neither clipping nor a UV origin keep their shared vertices, so at the framing
-//! view the mesh drawn is the model's own (moved to the eye).
+//! no clipping and whose UVs are small next to their pixels' footprint
+//! (`SHARED_UV_BOUND`) keep their shared vertices, so at the framing view the
+//! mesh drawn is the model's own (moved to the eye).
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
@@ -45,10 +50,19 @@ const GUARD_BAND: f64 = 2.0;
 /// Pieces whose depth spans more than this factor are cut at depths
 /// `near * DEPTH_SPLIT^j`.
 pub const DEPTH_SPLIT: f64 = 4.0;
-/// Octaves added to the coarsest level estimated at a piece's corners (the level
-/// inside a piece may exceed that at its corners a little, and the GPU's f32
-/// derivatives jitter).
-pub const LEVEL_MARGIN: f64 = 2.0;
+/// Octaves added to the coarsest level estimated at a piece's corners, for the
+/// whole periods its UVs drop: the level inside a piece may exceed that at its
+/// corners (by more than 2 octaves near the horizon of a grazing view, where a
+/// dropped period then moved strokes), and the GPU's f32 derivatives jitter. A
+/// wide margin costs no precision: the piece's own origin is a double-float
+/// (relative error 2^-48) and its corners' UVs are relative to it.
+pub const LEVEL_MARGIN: f64 = 8.0;
+/// A triangle keeps the model's vertices (absolute UVs, shared with its
+/// neighbours) while its UVs are within this many times `2^level` (the first
+/// layer's analytic level at its first corner): the f32 UVs then resolve a
+/// pixel's footprint `density 2^level` to `2^-24 * SHARED_UV_BOUND / density`,
+/// about 10^-4 of it.
+const SHARED_UV_BOUND: f64 = 32.0;
 
 /// A triangle mesh in f64 world space: the vertex shader's outputs per vertex and
 /// a BVH over the triangles.
@@ -151,7 +165,7 @@ impl WorldMesh {
             .map(|v| SurfacePoint {
                 world: (model * d3(v.position).extend(1.0)).truncate(),
                 normal: cofactor * d3(v.normal),
-                uv: DVec2::new(f64::from(v.uv[0]), f64::from(v.uv[1])),
+                uv: v.uv_f64(),
                 tangent_u: linear * d3(v.tangent_u),
                 tangent_v: linear * d3(v.tangent_v),
                 color: d3([v.color[0], v.color[1], v.color[2]]),
@@ -247,12 +261,7 @@ impl WorldMesh {
                 })
                 .collect();
             if whole {
-                let piece = frame.piece(self, &rays, t, &polygon);
-                if piece.origin == DVec2::ZERO {
-                    out.shared_triangle(&tri, &corners, self);
-                } else {
-                    out.piece(&piece);
-                }
+                out.piece(&frame.piece(self, &rays, t, &polygon));
                 return;
             }
             clipped += 1;
@@ -285,10 +294,10 @@ struct Corner {
     bary: DVec3,
 }
 
-/// A piece ready to emit: its corners' vertices (UVs already relative).
+/// A piece ready to emit: its corners' vertices (UVs already relative to the
+/// piece's origin, which they carry).
 struct Piece {
     vertices: Vec<Vertex>,
-    origin: DVec2,
 }
 
 /// The camera of one frame, relative to its eye, and the planes of its band.
@@ -413,24 +422,32 @@ impl<'a> ViewFrame<'a> {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                     (lo.min(p.uv[k]), hi.max(p.uv[k]))
                 });
-            // Small UVs are precise as they are; keep the origin zero there, so that
-            // the triangle can share its vertices.
+            // Small UVs need no whole periods dropped.
             if lo.abs().max(hi.abs()) > 4.0 * period {
                 origin[k] = (lo / period).floor() * period;
             }
         }
         let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
-        // Relative to the first corner's UV, which cancels exactly against the
-        // origin: the barycentric weights' rounding then scales with the small UV
-        // differences, not with the UVs (at 2^-40 of a UV unit per pixel, 0.5 u of
-        // rounding in 0.5 is already a few hundredths of a pixel, which moves a
-        // stroke's sharp border visibly).
+        // The piece's own origin: its first corner's UV less the whole periods, a
+        // double-float the shader adds back exactly. The corners' UVs relative to it
+        // are as small as the piece, so the rasterizer's f32 interpolation keeps
+        // their screen derivatives and seed-space positions precise (relative to
+        // the whole periods alone, a long piece at a grazing view kept UVs of up to
+        // 2^(L+3), too coarse for the finest layer: its level of detail from
+        // derivatives was off by 10^-3 octave, enough to change a fading stroke).
+        // They come from barycentric differences, so the UVs themselves, large
+        // next to a pixel's footprint when zoomed in, cancel exactly.
         let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.points[i as usize].uv);
+        let first = corners[0].bary;
+        let own = (a - origin) + (b - a) * first.y + (c - a) * first.z;
+        let hi = own.as_vec2();
+        let lo = (own - hi.as_dvec2()).as_vec2();
+        let uv_origin = [hi.x, hi.y, lo.x, lo.y];
         let vertices = corners
             .iter()
             .zip(&points)
             .map(|(corner, p)| {
-                let uv = (a - origin) + (b - a) * corner.bary.y + (c - a) * corner.bary.z;
+                let uv = (b - a) * (corner.bary.y - first.y) + (c - a) * (corner.bary.z - first.z);
                 let (color, material_uv) = mesh.material_at(tri, corner.bary);
                 Vertex {
                     position: f3(p.world),
@@ -440,16 +457,16 @@ impl<'a> ViewFrame<'a> {
                     tangent_v: f3(p.tangent_v),
                     color,
                     material_uv,
+                    uv_origin,
                 }
             })
             .collect();
-        Piece { vertices, origin }
+        Piece { vertices }
     }
 
     /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its
-    /// UVs as they are, decided cheaply: its UVs are within the bound below which
-    /// [`Self::piece`] keeps the origin zero, for a level that is at most the
-    /// coarsest (the analytic level of the first layer at the first corner).
+    /// UVs as they are, decided cheaply: they are within [`SHARED_UV_BOUND`] times
+    /// `2^level` at the analytic level of the first layer at the first corner.
     fn needs_no_origin(&self, mesh: &WorldMesh, tri: &[u32; 3], rel: DVec3) -> bool {
         let (Some(&h), p) = (self.detail_dirs.first(), &mesh.points[tri[0] as usize]) else {
             return true;
@@ -465,7 +482,7 @@ impl<'a> ViewFrame<'a> {
             return false;
         }
         let level = level.clamp(-self.level_limit, self.level_limit);
-        let bound = 4.0 * (level.floor() + LEVEL_MARGIN + 1.0).exp2();
+        let bound = SHARED_UV_BOUND * level.floor().exp2();
         tri.iter()
             .all(|&i| mesh.points[i as usize].uv.abs().max_element() <= bound)
     }
@@ -580,6 +597,8 @@ impl Emitter {
                     uv: [p.uv.x as f32, p.uv.y as f32],
                     tangent_u: f3(p.tangent_u),
                     tangent_v: f3(p.tangent_v),
+                    // The UV above is the whole one (origin included).
+                    uv_origin: [0.0; 4],
                     ..mesh.vertices[i]
                 });
             }

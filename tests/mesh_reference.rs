@@ -1,5 +1,6 @@
-//! The hatching pass on triangle meshes (the teapot and a generated glTF model)
-//! against the CPU f64 mesh reference, in both level-of-detail modes.
+//! The hatching pass on triangle meshes (the teapot, a generated glTF model and the
+//! textured Duck) against the CPU f64 mesh reference, in both level-of-detail
+//! modes.
 
 mod common;
 
@@ -9,16 +10,18 @@ use glam::{DMat4, DVec3};
 use rptam::camera::Camera;
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer};
+use rptam::material::GpuBaseColor;
 use rptam::mesh::GpuMesh;
 use rptam::reference::{Comparison, ReferenceMesh};
 use rptam::scene::{Scene, SceneSource};
-use rptam::style::Style;
+use rptam::style::{Preset, Style};
 
 const W: u32 = 160;
 const H: u32 = 120;
 
-/// Renders `scene` with `model` on the GPU and in f64; compares them. Writes the
-/// images under target/ when the comparison fails `ok`.
+/// Renders `scene` with `model` on the GPU and in f64 (with its base colour
+/// textures); compares them. Writes the images under target/ when the comparison
+/// fails `ok`.
 fn compare(
     ctx: &Context,
     renderer: &mut Renderer,
@@ -36,26 +39,47 @@ fn compare(
         base_color: scene.base_color,
         ..HatchSettings::default()
     };
+    compare_styled(
+        ctx, renderer, scene, model, camera, &style, &settings, label,
+    )
+}
+
+/// [`compare`] with a given style and settings.
+#[allow(clippy::too_many_arguments)]
+fn compare_styled(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    scene: &Scene,
+    model: DMat4,
+    camera: &Camera,
+    style: &Style,
+    settings: &HatchSettings,
+    label: &str,
+) -> Comparison {
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mesh =
         unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &scene.mesh, label).unwrap()) };
+    let textures = scene
+        .textures
+        .as_ref()
+        .map(|t| GpuBaseColor::new(ctx, t, label).unwrap());
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let textures = unsafe { rptam::gpu::Scoped::new(ctx, textures) };
     let draw = Draw {
         mesh: mesh.io(),
         model,
         uv_origin: [0.0, 0.0],
-        material: None,
+        material: textures.as_ref().map(GpuBaseColor::io),
     };
     let gpu = renderer
-        .render(ctx, &draw, &style, camera, &settings)
+        .render(ctx, &draw, style, camera, settings)
         .unwrap()
         .image;
     let started = std::time::Instant::now();
-    let reference = ReferenceMesh::new(&scene.mesh, model).unwrap().render(
-        &style,
-        renderer.stroke_textures(),
-        &settings,
-        camera,
-    );
+    let reference = ReferenceMesh::new(&scene.mesh, model)
+        .unwrap()
+        .with_textures(scene.textures.clone())
+        .render(style, renderer.stroke_textures(), settings, camera);
     let ms = started.elapsed().as_secs_f64() * 1e3;
     assert!(
         reference.value.iter().all(|v| v.is_finite()),
@@ -85,6 +109,50 @@ fn teapot_matches_the_f64_reference() {
             DMat4::IDENTITY,
             &camera,
             lod,
+            &label,
+        );
+        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
+
+/// The Duck sample with its base colour texture (and automatic box charts for its
+/// stretched UVs), pencil preset as `rptam render` draws it. The shader decodes
+/// and filters the sRGB texels itself: with the driver's own sRGB sampling
+/// (lavapipe, Mesa 22.3.6) the tone was about 1e-3 darker, which this preset's
+/// fading strokes show: this view measured 99.67% (derivatives) and 99.73%
+/// (analytic) within 2/255, below the tolerance.
+#[test]
+fn textured_duck_matches_the_f64_reference() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let scene = Scene::load(&SceneSource::Gltf {
+        path: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/Duck.gltf"),
+        options: Default::default(),
+    })
+    .unwrap();
+    assert!(scene.textures.is_some(), "the Duck has its texture");
+    let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+    let (style, look) = Preset::Pencil.style(64, 1).unwrap();
+    for lod in [LodMode::Analytic, LodMode::Derivatives] {
+        let mut settings = HatchSettings {
+            lod,
+            light_dir: [0.2, -1.0, 1.2],
+            ambient: 0.25,
+            base_color: scene.base_color,
+            ..HatchSettings::default()
+        };
+        settings.apply_look(&look);
+        let label = format!("textured duck {lod:?}");
+        let cmp = compare_styled(
+            &ctx,
+            &mut renderer,
+            &scene,
+            DMat4::IDENTITY,
+            &camera,
+            &style,
+            &settings,
             &label,
         );
         assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");

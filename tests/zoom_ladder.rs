@@ -4,13 +4,11 @@
 //! mesh reference, in both level-of-detail modes, at the framing view and at a
 //! grazing view 80 degrees from the surface normal.
 //!
-//! Every rung of the analytic level of detail, and of the derivative one on the
-//! teapot's framing view, meets the tolerance (99.9% within 2/255, mean 0.5/255).
-//! Where it does not yet (measured in BENCHMARKS.md, "Zoom on meshes"), the rung is
-//! held to the bound it reaches, so that a regression still fails: the derivative
-//! LOD on the Duck (whose UV map has triangles stretched up to 10^4:1, where f32 UV
-//! derivatives are noise) and at the grazing views, and the Duck's grazing view at
-//! 2^16 (analytic).
+//! Every rung of every ladder meets the tolerance (99.9% within 2/255, mean
+//! 0.5/255), with the calibrated tone curve (measured in BENCHMARKS.md, "Zoom on
+//! meshes"), but one: the teapot's grazing view at 2^0 with derivative LOD, where
+//! 2 or 3 isolated pixels of 1614 (99.81%; 99.88% with the raw curve, as before
+//! this change) differ by up to 9/255; that rung is held to 99.8%.
 
 mod common;
 
@@ -19,7 +17,7 @@ use std::path::PathBuf;
 use glam::{DMat4, DVec2, DVec3};
 use rptam::bvh::Triangle;
 use rptam::gpu::Context;
-use rptam::hatch::{HatchSettings, LodMode, Renderer, ToneCurve};
+use rptam::hatch::{HatchSettings, LodMode, Renderer};
 use rptam::reference::{ReferenceMesh, SurfacePoint};
 use rptam::scene::{Scene, SceneSource, ZoomTarget};
 use rptam::style::Style;
@@ -45,38 +43,31 @@ fn teapot() -> Scene {
     Scene::load(&SceneSource::Teapot { level: 12 }).unwrap()
 }
 
-/// How closely a ladder's rungs must match: the tolerance, or a documented
-/// shortfall (the least fraction within 2/255 that every rung reaches).
-#[derive(Clone, Copy)]
-enum Expect {
-    Tolerance,
-    AtLeast(f64),
-}
+/// A rung held to a documented bound below the tolerance: its LOD mode, zoom and
+/// the least fraction within 2/255.
+type Shortfall = (LodMode, f64, f64);
 
-/// Renders every rung of the ladder towards `target` on the GPU and in f64 and
-/// checks each (`expect[0]` for the analytic LOD, `expect[1]` for derivatives).
-fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str, expect: [Expect; 2]) {
+/// Renders every rung of the ladder towards `target` on the GPU and in f64, in
+/// both level-of-detail modes, and checks each against the tolerance (or its
+/// entry in `shortfalls`).
+fn ladder(
+    ctx: &Context,
+    scene: &Scene,
+    target: &ZoomTarget,
+    label: &str,
+    shortfalls: &[Shortfall],
+) {
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let reference = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let style = Style::cross_hatch(16, 4, 3).unwrap();
     let mut failures = Vec::new();
-    for (lod, expect) in [LodMode::Analytic, LodMode::Derivatives]
-        .into_iter()
-        .zip(expect)
-    {
-        // The ladders measure the precision of the camera-relative path, with the
-        // raw tone curve. With the calibrated curve (the default) the same rungs
-        // were measured at 99.85% and up: a few single pixels at stroke ends
-        // (errors up to 66/255) differ more than before; BENCHMARKS.md, "Tone
-        // reproduction". The calibrated shading is compared with the reference on
-        // meshes in tests/mesh_reference.rs and on the plane in tests/tone.rs.
+    for lod in [LodMode::Analytic, LodMode::Derivatives] {
         let settings = HatchSettings {
             lod,
             light_dir: [0.2, -1.0, 1.2],
             ambient: 0.25,
             base_color: scene.base_color,
-            tone_curve: ToneCurve::Raw,
             ..HatchSettings::default()
         };
         for zoom in rungs() {
@@ -94,11 +85,11 @@ fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str, expect
             println!("{rung}: {cmp:?}, view mesh {counts:?}");
             // Far out, the model may cover no pixel centre at all: then only the
             // background check below applies.
-            let ok = match expect {
-                Expect::Tolerance => common::within_tolerance(&cmp),
-                Expect::AtLeast(f) => cmp.within_2 >= f && cmp.mean_abs <= 0.5,
-            };
-            if !(cmp.pixels == 0 || ok) {
+            let bound = shortfalls
+                .iter()
+                .find(|&&(l, z, _)| l == lod && z == zoom)
+                .map_or(0.999, |s| s.2);
+            if !(cmp.pixels == 0 || (cmp.within_2 >= bound && cmp.mean_abs <= 0.5)) {
                 failures.push(format!("{rung}: {cmp:?}"));
             }
             // Every pixel, background included: those that differ by more than
@@ -109,11 +100,7 @@ fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str, expect
                 .zip(&expected.value)
                 .filter(|(p, v)| (f64::from(p.0[0]) - *v * 255.0).abs() > 2.0)
                 .count();
-            let share = match expect {
-                Expect::Tolerance => 0.001,
-                Expect::AtLeast(f) => 1.0 - f,
-            };
-            let allowed = cmp.excluded + (share * f64::from(W * H)).ceil() as usize;
+            let allowed = cmp.excluded + ((1.0 - bound) * f64::from(W * H)).ceil() as usize;
             if differing > allowed {
                 failures.push(format!(
                     "{rung}: {differing} pixels differ, at most {allowed} may"
@@ -140,7 +127,7 @@ fn teapot_ladder_holds_to_2_40() {
     let ctx = common::validated_context();
     let scene = teapot();
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
-    ladder(&ctx, &scene, &target, "teapot", [Expect::Tolerance; 2]);
+    ladder(&ctx, &scene, &target, "teapot", &[]);
 }
 
 #[test]
@@ -155,7 +142,7 @@ fn teapot_grazing_ladder_holds_to_2_40() {
         &scene,
         &target,
         "teapot grazing",
-        [Expect::Tolerance, Expect::AtLeast(0.998)],
+        &[(LodMode::Derivatives, 0.0, 0.998)],
     );
 }
 
@@ -164,13 +151,7 @@ fn duck_ladder_holds_to_2_40() {
     let ctx = common::validated_context();
     let scene = duck();
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
-    ladder(
-        &ctx,
-        &scene,
-        &target,
-        "duck",
-        [Expect::Tolerance, Expect::AtLeast(0.997)],
-    );
+    ladder(&ctx, &scene, &target, "duck", &[]);
 }
 
 #[test]
@@ -180,20 +161,15 @@ fn duck_grazing_ladder_holds_to_2_40() {
     let target = scene
         .zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0)
         .tilted(80.0);
-    ladder(
-        &ctx,
-        &scene,
-        &target,
-        "duck grazing",
-        [Expect::AtLeast(0.998), Expect::AtLeast(0.997)],
-    );
+    ladder(&ctx, &scene, &target, "duck grazing", &[]);
 }
 
 /// Strokes do not slide: over a zoom sequence on the teapot from 2^0 to 2^32 (steps
 /// of 2^(1/4)), at fixed surface points next to the zoom target, the seed-space
 /// position the camera-relative mesh gives the point (its f32 UVs, relative to
-/// their piece's origin, interpolated at the point and scaled to the point's level
-/// as the shader does) equals the point's own, modulo the tiling, to a tiny
+/// their piece's origin, interpolated at the point, plus that origin, scaled to
+/// the point's level as the shader does) equals the point's own, modulo the
+/// tiling, to a tiny
 /// fraction of a stroke; and a stroke that covers the point in two consecutive
 /// frames has the same centre in both (as `tests/hatching.rs` checks on the plane).
 #[test]
@@ -284,9 +260,15 @@ fn strokes_do_not_slide_while_zooming_into_the_teapot() {
                         f64::INFINITY,
                     )?;
                     let uv2 = |k: usize| DVec2::new(f64::from(v[k].uv[0]), f64::from(v[k].uv[1]));
+                    // Plus the triangle's origin (its first vertex's, as the
+                    // shader takes it), a double-float.
+                    let o = v[0].uv_origin.map(f64::from);
                     Some((
                         h.t,
-                        uv2(0) * (1.0 - h.u - h.v) + uv2(1) * h.u + uv2(2) * h.v,
+                        DVec2::new(o[0] + o[2], o[1] + o[3])
+                            + uv2(0) * (1.0 - h.u - h.v)
+                            + uv2(1) * h.u
+                            + uv2(2) * h.v,
                     ))
                 })
                 .min_by(|x, y| x.0.total_cmp(&y.0))

@@ -5,14 +5,43 @@
 
 const float TINY = 1e-30;
 
+// sRGB-encoded to linear, by the formula (`srgb_to_linear` in src/material.rs).
+vec3 decode_srgb(vec3 e) {
+    return mix(e / 12.92, pow((e + 0.055) / 1.055, vec3(2.4)), greaterThan(e, vec3(0.04045)));
+}
+
+// Texel (x, y) of `layer` (whole numbers, any range: the nearest sampler's wrap
+// modes apply at the texel's centre), decoded.
+vec3 base_texel(vec2 xy, vec2 size, float layer) {
+    return decode_srgb(textureLod(base_color_texture, vec3((xy + 0.5) / size, layer), 0.0).rgb);
+}
+
 // The surface's base colour (linear RGB): the frame's factor x the vertex colour x
 // the base colour texture at the vertex's (u, v, layer), one mip level; a negative
-// layer is no texture. Needs `base_color_texture`. Mirrored by the f64 mesh
-// reference (`SurfacePoint::color` times the settings' factor).
+// layer is no texture. The texture (sRGB-encoded texels in a UNORM view, a nearest
+// sampler) is decoded and filtered here, bilinear or nearest as frame.base_color.w
+// says: drivers decode and filter sRGB approximately (src/material.rs). Needs
+// `base_color_texture`. Mirrored by the f64 mesh reference (`SurfacePoint::color`
+// times the settings' factor, `BaseColorTextures::sample`).
 vec3 base_color_at(vec4 color, vec3 material_uv) {
-    vec3 texel = material_uv.z < 0.0
-        ? vec3(1.0)
-        : textureLod(base_color_texture, vec3(material_uv.xy, floor(material_uv.z + 0.5)), 0.0).rgb;
+    vec3 texel = vec3(1.0);
+    if (material_uv.z >= 0.0) {
+        vec2 size = vec2(textureSize(base_color_texture, 0).xy);
+        float layer = floor(material_uv.z + 0.5);
+        vec2 t = material_uv.xy * size;
+        if (any(isnan(t)) || any(isinf(t))) {
+            texel = base_texel(vec2(0.0), size, layer);
+        } else if (frame.base_color.w > 0.5) {
+            vec2 s = t - 0.5;
+            vec2 i = floor(s);
+            vec2 f = s - i;
+            vec3 top = mix(base_texel(i, size, layer), base_texel(i + vec2(1.0, 0.0), size, layer), f.x);
+            vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), size, layer), base_texel(i + vec2(1.0), size, layer), f.x);
+            texel = mix(top, bottom, f.y);
+        } else {
+            texel = base_texel(floor(t), size, layer);
+        }
+    }
     return frame.base_color.rgb * color.rgb * texel;
 }
 

@@ -27,6 +27,7 @@ use crate::camera::Camera;
 use crate::coverage::CoverageDesc;
 pub use crate::layout::LodMode;
 use crate::layout::{HatchFrame, HatchLayer};
+use crate::material::Filter;
 use crate::names::named;
 use crate::outline::Outline;
 use crate::stroke::StrokeTexture;
@@ -156,7 +157,9 @@ fn mat4_f32(m: DMat4) -> [[f32; 4]; 4] {
 /// The per-frame GPU parameters.
 ///
 /// `uv_origin` is added to the mesh's UVs in seed space (zero for meshes with
-/// absolute UVs); it is passed as a double-float, so it keeps f64 precision.
+/// absolute UVs); it is passed as a double-float, so it keeps f64 precision. The
+/// base colour texture is taken to be filtered bilinearly (`base_color[3]`);
+/// [`FrameBuffer::write`] sets the draw's material's filter.
 pub fn frame_params(
     camera: &Camera,
     model: DMat4,
@@ -290,8 +293,12 @@ impl FrameBuffer {
         settings: &HatchSettings,
         layers: u32,
     ) -> crate::Result<()> {
-        let params = frame_params(camera, draw.model, draw.uv_origin, style, settings)
+        let mut params = frame_params(camera, draw.model, draw.uv_origin, style, settings)
             .with_layers(style, layers);
+        params.base_color[3] = draw
+            .material
+            .map_or(Filter::Linear, |m| m.filter)
+            .shader_flag();
         self.buffer.write(0, bytemuck::bytes_of(&params))
     }
 

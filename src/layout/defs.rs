@@ -95,8 +95,12 @@ shader_constants! {
     VERTEX_COLOR_LOCATION = 5;
     /// Vertex attribute location of `Vertex::material_uv` (u, v, texture layer).
     VERTEX_MATERIAL_UV_LOCATION = 6;
-    /// Binding of the hatching pass's base colour texture (a 2D array, sRGB; a 1x1
-    /// white one when the draw has none).
+    /// Vertex attribute location of `Vertex::uv_origin` (hi, lo: the origin `uv`
+    /// is relative to).
+    VERTEX_UV_ORIGIN_LOCATION = 7;
+    /// Binding of the hatching pass's base colour texture (a 2D array of sRGB-encoded
+    /// texels in a UNORM view, a nearest sampler; a 1x1 white one when the draw has
+    /// none).
     HATCH_BASE_COLOR_BINDING = 11;
 }
 
@@ -139,7 +143,9 @@ gpu_structs! {
         /// Direction towards the light (world, unit) in xyz; ambient term in w.
         light: vec4,
         /// Base color factor (rgb) multiplied with each vertex's colour and the base
-        /// colour texture into the colour whose luminance the light scales.
+        /// colour texture into the colour whose luminance the light scales; w: how
+        /// the shader filters that texture ([`crate::material::Filter::shader_flag`]:
+        /// 1 bilinear, 0 nearest).
         base_color: vec4,
         /// Viewport width and height in pixels.
         viewport: vec2,

@@ -906,6 +906,7 @@ impl Loader<'_> {
             tangent_v: f3(tangent_v[k]),
             color: colors[k],
             material_uv: material_uvs[k],
+            uv_origin: [0.0; 4],
         }));
         // base + k < MAX_VERTICES < u32::MAX.
         self.out

@@ -107,7 +107,7 @@ impl ReferenceMesh {
             .map(|v| SurfacePoint {
                 world: (model * d3(v.position).extend(1.0)).truncate(),
                 normal: cofactor * d3(v.normal),
-                uv: DVec2::new(f64::from(v.uv[0]), f64::from(v.uv[1])),
+                uv: v.uv_f64(),
                 tangent_u: linear * d3(v.tangent_u),
                 tangent_v: linear * d3(v.tangent_v),
                 color: d3([v.color[0], v.color[1], v.color[2]]),
@@ -197,26 +197,48 @@ impl ReferenceMesh {
     /// The fine UV derivatives the GPU takes at pixel (x, y) while drawing `tri`:
     /// differences across the pixel's 2x2 quad, along its row and its column
     /// (`rays` and `eye` as for [`Self::on_plane`]).
+    ///
+    /// The difference is taken between the two points where the rays meet the
+    /// triangle's plane (eye-relative, so both are small and their difference keeps
+    /// its bits), then mapped to UV: differences of the barycentrics themselves
+    /// would lose their bits when zoomed in (barycentrics near 1/3 that move by
+    /// 2^-40 per pixel keep only a dozen), which made the level of detail noisy by
+    /// up to 0.005 octave at 2^36 and beyond.
     fn derivatives(&self, tri: u32, eye: DVec3, rays: &PixelRays<'_>, x: u32, y: u32) -> Footprint {
         let (fx, fy) = (f64::from(x), f64::from(y));
         let (x0, y0) = (f64::from(x & !1), f64::from(y & !1));
-        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertices[i as usize].uv);
-        // The UV difference from the barycentrics' differences, so that the large
-        // UVs themselves cancel exactly.
-        let diff = |p: Option<PlaneHit>, q: Option<PlaneHit>| match (p, q) {
-            (Some(p), Some(q)) => (b - a) * (q.u - p.u) + (c - a) * (q.v - p.v),
+        let [pa, pb, pc] = self.triangles[tri as usize].map(|i| &self.vertices[i as usize]);
+        let (a, e1, e2) = (pa.world - eye, pb.world - pa.world, pc.world - pa.world);
+        let n = e1.cross(e2);
+        // The plane n . p = offset, and per edge the in-plane vector that measures
+        // the barycentric along it: p . m1 / (e1 . m1) for the second corner's.
+        let offset = n.dot(a);
+        let (m1, m2) = (e2.cross(n), n.cross(e1));
+        let (s1, s2) = (e1.dot(m1), e2.dot(m2));
+        let at = |x: f64, y: f64| {
+            let (origin, dir) = rays.through(x, y);
+            let t = (offset - n.dot(origin)) / n.dot(dir);
+            let p = origin + dir * t;
+            p.is_finite().then_some(p)
+        };
+        let (uv_b, uv_c) = (pb.uv - pa.uv, pc.uv - pa.uv);
+        let diff = |p: Option<DVec3>, q: Option<DVec3>| match (p, q) {
+            (Some(p), Some(q)) => {
+                let d = q - p;
+                let (u, v) = (d.dot(m1) / s1, d.dot(m2) / s2);
+                let duv = uv_b * u + uv_c * v;
+                if duv.is_finite() {
+                    duv
+                } else {
+                    DVec2::ZERO
+                }
+            }
             // The plane runs along the ray: no finite derivative.
             _ => DVec2::ZERO,
         };
         Footprint::Derivatives {
-            duv_dx: diff(
-                self.on_plane(tri, eye, rays, x0, fy),
-                self.on_plane(tri, eye, rays, x0 + 1.0, fy),
-            ),
-            duv_dy: diff(
-                self.on_plane(tri, eye, rays, fx, y0),
-                self.on_plane(tri, eye, rays, fx, y0 + 1.0),
-            ),
+            duv_dx: diff(at(x0, fy), at(x0 + 1.0, fy)),
+            duv_dy: diff(at(fx, y0), at(fx, y0 + 1.0)),
         }
     }
 
