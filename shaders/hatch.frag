@@ -26,9 +26,12 @@ layout(location = OUTLINE_SURFACE_LOCATION) out vec4 out_surface;
 
 #include "hatching.glsl"
 
-// x mod 2, exact for finite x.
+// x mod 2, exact for finite x. `precise`, as every step of the seed-space sum
+// below: the compiler may otherwise reassociate the sums across the reductions
+// (lavapipe did once a term was added: the plane at 2^20 fell to 37% within 2/255).
 vec2 reduce2(vec2 x) {
-    return x - 2.0 * floor(x * 0.5);
+    precise vec2 r = x - 2.0 * floor(x * 0.5);
+    return r;
 }
 
 float shade_layer(float c, uint l, vec2 xs, float m, float a) {
@@ -122,10 +125,10 @@ void main() {
         // ldexp scales exactly; each reduction mod 2 is exact; only the two final
         // sums of three values in [0, 2) round.
         int k = -int(n);
-        vec2 xs = reduce2(ldexp(uv, ivec2(k)));
+        precise vec2 xs = reduce2(ldexp(uv, ivec2(k)));
         xs = reduce2(xs + reduce2(ldexp(in_uv_origin.xy, ivec2(k))) + reduce2(ldexp(in_uv_origin.zw, ivec2(k))));
-        vec2 origin_hi = reduce2(ldexp(frame.uv_origin.xy, ivec2(k)));
-        vec2 origin_lo = reduce2(ldexp(frame.uv_origin.zw, ivec2(k)));
+        precise vec2 origin_hi = reduce2(ldexp(frame.uv_origin.xy, ivec2(k)));
+        precise vec2 origin_lo = reduce2(ldexp(frame.uv_origin.zw, ivec2(k)));
         xs = reduce2(xs + origin_hi + origin_lo);
         if (any(isnan(xs)) || any(isinf(xs))) {
             xs = vec2(0.0);  // UVs beyond f32 range at this level

@@ -263,32 +263,53 @@ impl Bvh {
 }
 
 impl Bvh {
-    /// Calls `f(triangle)` for every triangle whose leaf box is not wholly outside
-    /// one of the half-spaces `n . p + d <= 0` in `planes` (a conservative cull: a
-    /// triangle outside may be visited, one inside always is).
-    pub fn visit_inside(&self, planes: &[(DVec3, f64)], mut f: impl FnMut(u32)) {
+    /// Calls `f(triangle, inside)` for every triangle whose leaf box is not wholly
+    /// outside one of the half-spaces `n . p + d <= 0` in `planes` (a conservative
+    /// cull: a triangle outside may be visited, one inside always is). `inside` is
+    /// true when a box holding the triangle lies wholly inside every half-space of
+    /// `inner` (pass tighter planes than `planes`, or the same): those subtrees
+    /// are not tested further, and the caller may skip its own tests.
+    pub fn visit_inside(
+        &self,
+        planes: &[(DVec3, f64)],
+        inner: &[(DVec3, f64)],
+        mut f: impl FnMut(u32, bool),
+    ) {
         if self.triangles.is_empty() {
             return;
         }
-        let outside = |b: &Aabb| {
-            planes.iter().any(|&(n, d)| {
-                // The box corner farthest inside the half-space.
-                let p = DVec3::select(n.cmpge(DVec3::ZERO), b.lo, b.hi);
-                n.dot(p) + d > 0.0
-            })
+        // The box corner farthest inside (`towards`) or outside a half-space.
+        let corner = |b: &Aabb, n: DVec3, towards: bool| {
+            let inward = n.cmpge(DVec3::ZERO);
+            if towards {
+                DVec3::select(inward, b.lo, b.hi)
+            } else {
+                DVec3::select(inward, b.hi, b.lo)
+            }
         };
-        let mut stack = vec![0u32];
-        while let Some(n) = stack.pop() {
+        let mut stack = vec![(0u32, false)];
+        while let Some((n, known_inside)) = stack.pop() {
             let node = &self.nodes[n as usize];
-            if outside(&node.bounds) {
-                continue;
+            let mut inside = known_inside;
+            if !inside {
+                let b = &node.bounds;
+                if planes
+                    .iter()
+                    .any(|&(n, d)| n.dot(corner(b, n, true)) + d > 0.0)
+                {
+                    continue;
+                }
+                inside = inner
+                    .iter()
+                    .all(|&(n, d)| n.dot(corner(b, n, false)) + d <= 0.0);
             }
             if node.count > 0 {
                 for &i in &self.order[node.first as usize..(node.first + node.count) as usize] {
-                    f(i);
+                    f(i, inside);
                 }
             } else {
-                stack.extend([node.first, node.first + 1]);
+                stack.push((node.first, inside));
+                stack.push((node.first + 1, inside));
             }
         }
     }

@@ -228,23 +228,47 @@ impl WorldMesh {
     pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
         let frame = ViewFrame::new(camera, style, level_limit);
         let mut out = Emitter {
-            mesh: Mesh::default(),
+            mesh: Mesh {
+                vertices: Vec::with_capacity(self.points.len()),
+                indices: Vec::with_capacity(3 * self.triangles.len()),
+            },
             shared: vec![u32::MAX; self.points.len()],
         };
         let (mut visible, mut clipped) = (0, 0);
-        let world_planes = frame.world_planes();
+        let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
         let rays = frame.camera.rays();
-        self.bvh.visit_inside(&world_planes, |t| {
+        // Plain loops and indexing below: this runs for every triangle in view, in
+        // every frame (the dev profile does not inline iterator adapters away).
+        self.bvh.visit_inside(&outer, &inner, |t, known_inside| {
             let tri = self.triangles[t as usize];
-            let corners = tri.map(|i| self.points[i as usize].world - frame.eye);
-            let dist = |c: DVec3| frame.planes.map(|(n, d)| n.dot(c) + d);
-            let s = corners.map(dist);
-            if (0..6).any(|k| s.iter().all(|s| s[k] > 0.0)) {
-                return; // wholly outside one plane
+            let mut corners = [DVec3::ZERO; 3];
+            for k in 0..3 {
+                corners[k] = self.points[tri[k] as usize].world - frame.eye;
             }
+            // Inside every plane: known from the BVH box, or tested here.
+            let inside = known_inside || {
+                let (mut all_in, mut any_plane_out) = (true, false);
+                for &(n, d) in &frame.planes {
+                    let mut out_count = 0;
+                    for c in &corners {
+                        if n.dot(*c) + d > 0.0 {
+                            out_count += 1;
+                        }
+                    }
+                    all_in &= out_count == 0;
+                    any_plane_out |= out_count == 3;
+                }
+                if any_plane_out {
+                    return; // wholly outside one plane
+                }
+                all_in
+            };
             visible += 1;
-            let inside = s.iter().all(|s| s.iter().all(|&x| x <= 0.0));
-            let depth = corners.map(|c| frame.depth(c));
+            let depth = [
+                frame.depth(corners[0]),
+                frame.depth(corners[1]),
+                frame.depth(corners[2]),
+            ];
             let (lo, hi) = (
                 depth[0].min(depth[1]).min(depth[2]),
                 depth[0].max(depth[1]).max(depth[2]),
@@ -360,12 +384,12 @@ impl<'a> ViewFrame<'a> {
         }
     }
 
-    /// The band's planes in world space, for the BVH cull (loosened by more than
-    /// the rounding of the move to the eye).
-    fn world_planes(&self) -> [(DVec3, f64); 6] {
+    /// The band's planes in world space, for the BVH cull: loosened (`side` 1) or
+    /// tightened (-1) by more than the rounding of the move to the eye.
+    fn world_planes(&self, side: f64) -> [(DVec3, f64); 6] {
         let slack = self.eye.abs().max_element() * 1e-12;
         self.planes
-            .map(|(n, d)| (n, d - n.dot(self.eye) - slack * n.length()))
+            .map(|(n, d)| (n, d - n.dot(self.eye) - side * slack * n.length()))
     }
 
     fn depth(&self, rel: DVec3) -> f64 {
@@ -477,12 +501,15 @@ impl<'a> ViewFrame<'a> {
         let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w)
             / (cp.w * cp.w).max(1e-30);
         let gt = (dndc * 0.5 * self.size).length().max(1e-30);
-        let level = -gt.log2() - self.style.density.log2();
-        if !level.is_finite() {
+        // 2^level, clamped as the level; then 2^floor(level) from its exponent
+        // bits (no logarithm in the loop over every triangle in view).
+        let footprint = 1.0 / (gt * self.style.density);
+        if footprint.is_nan() {
             return false;
         }
-        let level = level.clamp(-self.level_limit, self.level_limit);
-        let bound = SHARED_UV_BOUND * level.floor().exp2();
+        let limit = self.level_limit.exp2();
+        let footprint = footprint.clamp(1.0 / limit, limit);
+        let bound = SHARED_UV_BOUND * f64::from_bits(footprint.to_bits() & !((1u64 << 52) - 1));
         tri.iter()
             .all(|&i| mesh.points[i as usize].uv.abs().max_element() <= bound)
     }
@@ -589,7 +616,7 @@ impl Emitter {
             let i = tri[k] as usize;
             if self.shared[i] == u32::MAX {
                 let p = &mesh.points[i];
-                let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+                let f3 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
                 self.shared[i] = self.mesh.vertices.len() as u32;
                 self.mesh.vertices.push(Vertex {
                     position: f3(rel[k]),

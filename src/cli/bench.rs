@@ -24,7 +24,7 @@ use rptam::reference;
 use rptam::scene::{Scene, SceneSource};
 use rptam::stroke::StrokeTexture;
 use rptam::style::Style;
-use rptam::view_mesh::WorldMesh;
+use rptam::view_mesh::{ViewMesh, WorldMesh};
 use serde::{Deserialize, Serialize};
 
 use super::{plot, GpuArgs};
@@ -184,7 +184,7 @@ type RatioSpec = (
     Option<f64>,
     Option<Target>,
 );
-const RATIOS: [RatioSpec; 8] = [
+const RATIOS: [RatioSpec; 9] = [
     (
         "B64/C64",
         "B64",
@@ -223,11 +223,18 @@ const RATIOS: [RatioSpec; 8] = [
         Target::at_most(1.3),
     ),
     (
-        "C64 camera-relative/C64",
-        "C64 camera-relative",
-        "C64",
+        "C64 camera-relative/C64 (GPU)",
+        ROW_CAMERA_RELATIVE,
+        ROW_ALTERNATING,
         None,
         None,
+    ),
+    (
+        "C64 camera-relative whole frame/C64",
+        ROW_CAMERA_RELATIVE_FRAME,
+        ROW_ALTERNATING,
+        None,
+        Target::at_most(1.05),
     ),
 ];
 
@@ -356,34 +363,83 @@ fn time_hatch(
     })
 }
 
-/// [`time_hatch`] through the camera-relative path (`Renderer::render_world`),
-/// which builds and uploads the frame's view mesh each frame: the median GPU time
-/// of the hatching pass and the median CPU time of building the view mesh.
+/// What [`time_hatch_world`] measured (medians, ms).
+struct WorldTimes {
+    /// The static draw's hatching pass (GPU).
+    fixed: f64,
+    /// The camera-relative draw's hatching pass (GPU).
+    relative: f64,
+    /// Building the view mesh (CPU).
+    build: f64,
+    /// Uploading it (CPU, waits for the copy).
+    upload: f64,
+    /// The camera-relative frame: its pass, build and upload.
+    frame: f64,
+    /// Lavapipe's rasterizer threads' CPU time per frame, static and
+    /// camera-relative (where the driver has them).
+    fixed_raster_cpu: Option<f64>,
+    relative_raster_cpu: Option<f64>,
+}
+
+/// The same frame drawn, alternately, with the model's static mesh (`draw`) and
+/// through the camera-relative path (the view mesh built and uploaded in each
+/// frame, as `Renderer::render_world` does), so that both see the same load.
 #[allow(clippy::too_many_arguments)]
 fn time_hatch_world(
     ctx: &Context,
     renderer: &mut Renderer,
+    draw: &Draw,
     world: &WorldMesh,
     style: &Style,
     camera: &Camera,
     settings: &HatchSettings,
     frames: u32,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<(f64, f64, Option<f64>)> {
+) -> anyhow::Result<WorldTimes> {
+    renderer.render(ctx, draw, style, camera, settings)?;
     renderer.render_world(ctx, world, None, style, camera, settings)?;
     bar.inc(1);
-    let (mut gpu, mut cpu, mut raster) = (Vec::new(), Vec::new(), RasterCpu::default());
+    let mut t: [Vec<f64>; 5] = Default::default();
+    let (mut fixed_raster, mut relative_raster) = (RasterCpu::default(), RasterCpu::default());
     for _ in 0..frames {
+        let fixed = fixed_raster.frame(|| renderer.render(ctx, draw, style, camera, settings))?;
         let started = std::time::Instant::now();
         let view = world.view_mesh(camera, style, settings.level_limit);
-        cpu.push(started.elapsed().as_secs_f64() * 1e3);
-        drop(view);
-        let (f, _) =
-            raster.frame(|| renderer.render_world(ctx, world, None, style, camera, settings))?;
-        gpu.push(f.timings.hatch_ms);
+        let built = started.elapsed().as_secs_f64() * 1e3;
+        // SAFETY: `render` waits for the frame that reads it.
+        let gpu = unsafe { rptam::gpu::Scoped::new(ctx, view.upload(ctx)?) };
+        let uploaded = started.elapsed().as_secs_f64() * 1e3 - built;
+        let f = relative_raster.frame(|| {
+            renderer.render(
+                ctx,
+                &ViewMesh::draw(&gpu, None),
+                style,
+                &view.camera,
+                settings,
+            )
+        })?;
+        let relative = f.timings.hatch_ms;
+        for (v, x) in t.iter_mut().zip([
+            fixed.timings.hatch_ms,
+            relative,
+            built,
+            uploaded,
+            relative + built + uploaded,
+        ]) {
+            v.push(x);
+        }
         bar.inc(1);
     }
-    Ok((median(gpu), median(cpu), raster.median()))
+    let [fixed, relative, build, upload, frame] = t.map(median);
+    Ok(WorldTimes {
+        fixed,
+        relative,
+        build,
+        upload,
+        frame,
+        fixed_raster_cpu: fixed_raster.median(),
+        relative_raster_cpu: relative_raster.median(),
+    })
 }
 
 fn time_baseline(
@@ -419,6 +475,12 @@ const BASELINE_ROWS: [(&str, BaselineKind); 3] = [
     ("TAM", BaselineKind::Tam),
 ];
 const ROW_CAMERA_RELATIVE: &str = "C64 camera-relative";
+/// The C64 frame with the static mesh, timed alternately with the camera-relative
+/// one.
+const ROW_ALTERNATING: &str = "C64 (alternating with camera-relative)";
+/// The camera-relative C64 frame whole: the pass, building and uploading the view
+/// mesh.
+const ROW_CAMERA_RELATIVE_FRAME: &str = "C64 camera-relative whole frame";
 
 /// The settings of the first-layer scene: the least ambient term (in steps of
 /// 0.02, from 0.5) at which the hatcher's own tone bound lets no pixel of the
@@ -604,11 +666,13 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             continue;
         }
         let Some((style, s)) = what else {
-            // The same C64 frame through the camera-relative path of every model.
+            // The same C64 frame through the camera-relative path of every model,
+            // alternating with the static mesh.
             let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
-            let (relative_ms, view_mesh_ms, cpu) = time_hatch_world(
+            let t = time_hatch_world(
                 &ctx,
                 &mut renderer,
+                &draw,
                 &world,
                 &style64,
                 &camera,
@@ -616,8 +680,11 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
                 frames,
                 &bar,
             )?;
-            table.push(row(name, relative_ms, cpu, None));
-            builds.push((format!("{name}: view mesh (CPU)"), view_mesh_ms));
+            table.push(row(ROW_ALTERNATING, t.fixed, t.fixed_raster_cpu, None));
+            table.push(row(name, t.relative, t.relative_raster_cpu, None));
+            table.push(row(ROW_CAMERA_RELATIVE_FRAME, t.frame, None, None));
+            builds.push((format!("{name}: view mesh build (CPU)"), t.build));
+            builds.push((format!("{name}: view mesh upload (CPU)"), t.upload));
             continue;
         };
         let t = time_hatch(&ctx, &mut renderer, &draw, style, &camera, &s, frames, &bar)?;
