@@ -31,7 +31,9 @@ vec3 base_color_at(vec4 color, vec3 material_uv) {
         vec2 t = material_uv.xy * size;
         if (any(isnan(t)) || any(isinf(t))) {
             texel = base_texel(vec2(0.0), size, layer);
-        } else if (frame.base_color.w > 0.5) {
+        } else if ((gl_FragCoord.x < -1.0 ? 0.0 : frame.base_color.w) > 0.5) {
+            // Read so that lavapipe does not specialize the shader on the uniform
+            // at every draw (see `opaque` in hatching.glsl: it leaks memory).
             vec2 s = t - 0.5;
             vec2 i = floor(s);
             vec2 f = s - i;
