@@ -2,7 +2,7 @@
 //! the floor and the coverage build), and a sweep of run time against error on the
 //! plane, where the f64 reference exists.
 
-use super::raster_cpu::raster_cpu_ns;
+use super::raster_cpu::{raster_cpu_ns, thread_cpu_ns};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -379,6 +379,9 @@ struct WorldTimes {
     /// camera-relative (where the driver has them).
     fixed_raster_cpu: Option<f64>,
     relative_raster_cpu: Option<f64>,
+    /// The camera-relative frame in CPU time: its rasterizer threads' time plus
+    /// this thread's time building and uploading the view mesh.
+    frame_cpu: Option<f64>,
 }
 
 /// The same frame drawn, alternately, with the model's static mesh (`draw`) and
@@ -401,14 +404,20 @@ fn time_hatch_world(
     bar.inc(1);
     let mut t: [Vec<f64>; 5] = Default::default();
     let (mut fixed_raster, mut relative_raster) = (RasterCpu::default(), RasterCpu::default());
+    let mut frame_cpu = Vec::new();
     for _ in 0..frames {
         let fixed = fixed_raster.frame(|| renderer.render(ctx, draw, style, camera, settings))?;
         let started = std::time::Instant::now();
+        let thread_before = thread_cpu_ns();
         let view = world.view_mesh(camera, style, settings.level_limit);
         let built = started.elapsed().as_secs_f64() * 1e3;
         // SAFETY: `render` waits for the frame that reads it.
         let gpu = unsafe { rptam::gpu::Scoped::new(ctx, view.upload(ctx)?) };
         let uploaded = started.elapsed().as_secs_f64() * 1e3 - built;
+        let thread_ms = thread_before
+            .zip(thread_cpu_ns())
+            .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6);
+        let raster_before = relative_raster.0.len();
         let f = relative_raster.frame(|| {
             renderer.render(
                 ctx,
@@ -419,6 +428,9 @@ fn time_hatch_world(
             )
         })?;
         let relative = f.timings.hatch_ms;
+        if let (Some(thread), Some(&raster)) = (thread_ms, relative_raster.0.get(raster_before)) {
+            frame_cpu.push(thread + raster);
+        }
         for (v, x) in t.iter_mut().zip([
             fixed.timings.hatch_ms,
             relative,
@@ -439,6 +451,7 @@ fn time_hatch_world(
         frame,
         fixed_raster_cpu: fixed_raster.median(),
         relative_raster_cpu: relative_raster.median(),
+        frame_cpu: (!frame_cpu.is_empty()).then(|| median(frame_cpu)),
     })
 }
 
@@ -682,7 +695,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             )?;
             table.push(row(ROW_ALTERNATING, t.fixed, t.fixed_raster_cpu, None));
             table.push(row(name, t.relative, t.relative_raster_cpu, None));
-            table.push(row(ROW_CAMERA_RELATIVE_FRAME, t.frame, None, None));
+            table.push(row(ROW_CAMERA_RELATIVE_FRAME, t.frame, t.frame_cpu, None));
             builds.push((format!("{name}: view mesh build (CPU)"), t.build));
             builds.push((format!("{name}: view mesh upload (CPU)"), t.upload));
             continue;

@@ -22,3 +22,12 @@ pub(super) fn raster_cpu_ns() -> Option<u64> {
     }
     total
 }
+
+/// The CPU time so far of the calling thread, in ns (Linux's
+/// `/proc/thread-self/schedstat`); `None` elsewhere. For CPU work done on this
+/// thread beside a frame (building a view mesh), in the same units as
+/// [`raster_cpu_ns`].
+pub(super) fn thread_cpu_ns() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    stat.split_whitespace().next()?.parse().ok()
+}
