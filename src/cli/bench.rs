@@ -792,6 +792,10 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             .map_or("-".to_string(), |m| format!("{m:.2}"));
         println!("| {} | {measured} | {cpu} | {paper} | {target} |", r.name);
     }
+    println!(
+        "\nScenes: standard ambient {}, base colour {:?}; white: ambient {}, base colour {:?}; first layer: ambient {}",
+        settings.ambient, settings.base_color, white.ambient, white.base_color, first_layer.ambient
+    );
     if let Some(l) = load_before.zip(load_after) {
         println!(
             "\nLoad average (1, 5, 15 min) before: {:?}, after: {:?}",
@@ -825,6 +829,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             "device": info.name, "driver": info.driver, "driver_name": info.driver_name,
             "api_version": info.api_version,
             "resolution": [w, h], "frames": frames,
+            "scenes": {"standard": {"ambient": settings.ambient, "base_color": settings.base_color},
+                       "white": {"ambient": white.ambient, "base_color": white.base_color},
+                       "first_layer": {"ambient": first_layer.ambient, "base_color": first_layer.base_color}},
             "load_average": {"before": load_before, "after": load_after},
             "table": table, "coverage_build_ms": builds.iter().map(|(n, m)| serde_json::json!({"name": n, "ms": m})).collect::<Vec<_>>(),
             "ratios": ratios,
