@@ -11,13 +11,12 @@ float cross2(vec2 a, vec2 b) {
     return a.x * b.y - a.y * b.x;
 }
 
-// The frame's modes, read once per pixel by `load_modes`: a storage-buffer load in
-// a fragment shader is a loop over the lanes on lavapipe, too dear for every seed.
-// Values that steer branches and loops, read through `opaque` once per pixel.
-// Lavapipe (Mesa 22.3) specializes a fragment shader on the uniform-buffer values
-// its branches and loop bounds test, anew at every draw, and its memory grows by
-// megabytes per draw (the soak test catches it). A value that also depends on the
-// fragment position is not inlined: gl_FragCoord.x is never below -1.
+// The frame's modes and counts, read once per pixel by `load_modes`. Values that
+// steer branches and loops go through `opaque`: lavapipe (Mesa 22.3) specializes a
+// fragment shader on the uniform-buffer values its branches and loop bounds test,
+// anew at every draw, and its memory grows by megabytes per draw (the soak test
+// catches it). A value that also depends on the fragment position is not inlined:
+// gl_FragCoord.x is never below -1.
 uint opaque(uint x) {
     return gl_FragCoord.x < -1.0 ? 0u : x;
 }
@@ -100,7 +99,6 @@ float fade_in(uint mode, float j, float x_slots, float x) {
     float t = clamp(x_slots - j, 0.0, 1.0);
     return mode == FADE_SIMULTANEOUS ? x : t * t * (3.0 - 2.0 * t);
 }
-
 
 // Where the seeds of a layer of n seeds make their transitions: in batches of
 // consecutive IDs, batch j over [j, j + 1] / slots (`FadeSlots` in

@@ -283,14 +283,25 @@ const RASTER_CPU: &str = "rasterizer CPU";
 #[derive(Default)]
 struct RasterCpu(Vec<f64>);
 
+/// Milliseconds between two CPU-time readings in ns (`None` if either is missing).
+fn cpu_ms(before: Option<u64>, after: Option<u64>) -> Option<f64> {
+    before
+        .zip(after)
+        .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6)
+}
+
+/// Runs one frame (which waits for its GPU work), with its rasterizer CPU time.
+fn raster_timed<T>(render: impl FnOnce() -> rptam::Result<T>) -> rptam::Result<(T, Option<f64>)> {
+    let before = raster_cpu_ns();
+    let frame = render()?;
+    Ok((frame, cpu_ms(before, raster_cpu_ns())))
+}
+
 impl RasterCpu {
-    /// Runs one frame (which waits for its GPU work) and records its time.
+    /// Runs one frame and records its rasterizer CPU time.
     fn frame<T>(&mut self, render: impl FnOnce() -> rptam::Result<T>) -> rptam::Result<T> {
-        let before = raster_cpu_ns();
-        let frame = render()?;
-        if let (Some(a), Some(b)) = (before, raster_cpu_ns()) {
-            self.0.push(b.saturating_sub(a) as f64 * 1e-6);
-        }
+        let (frame, ms) = raster_timed(render)?;
+        self.0.extend(ms);
         Ok(frame)
     }
 
@@ -414,11 +425,8 @@ fn time_hatch_world(
         // SAFETY: `render` waits for the frame that reads it.
         let gpu = unsafe { rptam::gpu::Scoped::new(ctx, view.upload(ctx)?) };
         let uploaded = started.elapsed().as_secs_f64() * 1e3 - built;
-        let thread_ms = thread_before
-            .zip(thread_cpu_ns())
-            .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6);
-        let raster_before = relative_raster.0.len();
-        let f = relative_raster.frame(|| {
+        let thread_ms = cpu_ms(thread_before, thread_cpu_ns());
+        let (f, raster_ms) = raster_timed(|| {
             renderer.render(
                 ctx,
                 &ViewMesh::draw(&gpu, None),
@@ -427,9 +435,10 @@ fn time_hatch_world(
                 settings,
             )
         })?;
+        relative_raster.0.extend(raster_ms);
         let relative = f.timings.hatch_ms;
-        if let (Some(thread), Some(&raster)) = (thread_ms, relative_raster.0.get(raster_before)) {
-            frame_cpu.push(thread + raster);
+        if let Some(cpu) = thread_ms.zip(raster_ms).map(|(t, r)| t + r) {
+            frame_cpu.push(cpu);
         }
         for (v, x) in t.iter_mut().zip([
             fixed.timings.hatch_ms,
