@@ -35,8 +35,9 @@ pub struct ReferenceImage {
     /// Intensity per pixel, row-major, row 0 at the top.
     pub value: Vec<f64>,
     /// False where the comparison leaves the pixel out: it straddles the plane's
-    /// edge; for meshes also background pixels and those within a pixel of a
-    /// silhouette or a UV seam.
+    /// edge; for meshes also background pixels, those within a pixel of a
+    /// silhouette or a UV seam and, with derivative LOD, those the rasterizer may
+    /// give to either of two triangles whose values differ.
     pub decidable: Vec<bool>,
     /// True where the ray through the pixel centre meets the surface.
     pub covered: Vec<bool>,

@@ -6,9 +6,13 @@
 //!
 //! Every rung of every ladder meets the tolerance (99.9% within 2/255, mean
 //! 0.5/255), with the calibrated tone curve (measured in BENCHMARKS.md, "Zoom on
-//! meshes"), but one: the teapot's grazing view at 2^0 with derivative LOD, where
-//! 2 or 3 isolated pixels of 1614 (99.81%; 99.88% with the raw curve, as before
-//! this change) differ by up to 9/255; that rung is held to 99.8%.
+//! meshes"). The last rung below it was the teapot's grazing view at 2^0 with
+//! derivative LOD: 3 of 1614 pixels (99.81%) off by up to 9/255, each with its
+//! centre within 0.0014 px of an edge between two triangles, where the rasterizer
+//! gave it to the triangle across the edge (whose derivatives, so level of detail,
+//! differ) and the f64 ray to the other. The reference now leaves such ties out
+//! (`TIE_MARGIN` in src/reference/mesh.rs, counted with the other exclusions):
+//! 100% of 1593 pixels, 21 more left out.
 
 mod common;
 
@@ -43,20 +47,12 @@ fn teapot() -> Scene {
     Scene::load(&SceneSource::Teapot { level: 12 }).unwrap()
 }
 
-/// A rung held to a documented bound below the tolerance: its LOD mode, zoom and
-/// the least fraction within 2/255.
-type Shortfall = (LodMode, f64, f64);
+/// The least fraction of the compared pixels within 2/255 on every rung.
+const WITHIN_2: f64 = 0.999;
 
 /// Renders every rung of the ladder towards `target` on the GPU and in f64, in
-/// both level-of-detail modes, and checks each against the tolerance (or its
-/// entry in `shortfalls`).
-fn ladder(
-    ctx: &Context,
-    scene: &Scene,
-    target: &ZoomTarget,
-    label: &str,
-    shortfalls: &[Shortfall],
-) {
+/// both level-of-detail modes, and checks each against the tolerance.
+fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str) {
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let reference = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
@@ -85,11 +81,7 @@ fn ladder(
             println!("{rung}: {cmp:?}, view mesh {counts:?}");
             // Far out, the model may cover no pixel centre at all: then only the
             // background check below applies.
-            let bound = shortfalls
-                .iter()
-                .find(|&&(l, z, _)| l == lod && z == zoom)
-                .map_or(0.999, |s| s.2);
-            if !(cmp.pixels == 0 || (cmp.within_2 >= bound && cmp.mean_abs <= 0.5)) {
+            if !(cmp.pixels == 0 || (cmp.within_2 >= WITHIN_2 && cmp.mean_abs <= 0.5)) {
                 failures.push(format!("{rung}: {cmp:?}"));
             }
             // Every pixel, background included: those that differ by more than
@@ -100,7 +92,7 @@ fn ladder(
                 .zip(&expected.value)
                 .filter(|(p, v)| (f64::from(p.0[0]) - *v * 255.0).abs() > 2.0)
                 .count();
-            let allowed = cmp.excluded + ((1.0 - bound) * f64::from(W * H)).ceil() as usize;
+            let allowed = cmp.excluded + ((1.0 - WITHIN_2) * f64::from(W * H)).ceil() as usize;
             if differing > allowed {
                 failures.push(format!(
                     "{rung}: {differing} pixels differ, at most {allowed} may"
@@ -127,7 +119,7 @@ fn teapot_ladder_holds_to_2_40() {
     let ctx = common::validated_context();
     let scene = teapot();
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
-    ladder(&ctx, &scene, &target, "teapot", &[]);
+    ladder(&ctx, &scene, &target, "teapot");
 }
 
 #[test]
@@ -137,13 +129,7 @@ fn teapot_grazing_ladder_holds_to_2_40() {
     let target = scene
         .zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0)
         .tilted(80.0);
-    ladder(
-        &ctx,
-        &scene,
-        &target,
-        "teapot grazing",
-        &[(LodMode::Derivatives, 0.0, 0.998)],
-    );
+    ladder(&ctx, &scene, &target, "teapot grazing");
 }
 
 #[test]
@@ -151,7 +137,7 @@ fn duck_ladder_holds_to_2_40() {
     let ctx = common::validated_context();
     let scene = duck();
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
-    ladder(&ctx, &scene, &target, "duck", &[]);
+    ladder(&ctx, &scene, &target, "duck");
 }
 
 #[test]
@@ -161,7 +147,7 @@ fn duck_grazing_ladder_holds_to_2_40() {
     let target = scene
         .zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0)
         .tilted(80.0);
-    ladder(&ctx, &scene, &target, "duck grazing", &[]);
+    ladder(&ctx, &scene, &target, "duck grazing");
 }
 
 /// Strokes do not slide: over a zoom sequence on the teapot from 2^0 to 2^32 (steps

@@ -17,12 +17,17 @@
 //!
 //! Pixels are left out of the comparison (not decidable) where the background
 //! shows, and where the pixel's centre lies within [`EDGE_MARGIN`] pixels of a
-//! silhouette or a UV seam: only there can the rasterization rules (which sample
-//! lies in which triangle, in f32) and the rays (in f64) disagree on the triangle
-//! the centre shows. Beyond that margin both take the same triangle, and a
-//! pixel's value depends on that triangle alone (the derivative footprint too: the
-//! GPU evaluates a quad's other pixels on the plane of the triangle being drawn, as
-//! the reference does). A pixel is left out when
+//! silhouette or a UV seam: there the rasterization rules (which sample lies in
+//! which triangle, in f32 and on the rasterizer's sub-pixel grid) and the rays (in
+//! f64) may disagree on the triangle the centre shows, and the two show different
+//! surfaces or UVs. They may disagree at any edge, within the rasterizer's
+//! precision of it ([`TIE_MARGIN`]); inside a chart the interpolated outputs are
+//! continuous across the edge, so with analytic LOD either triangle gives the same
+//! value. With derivative LOD they do not: a pixel's footprint is the plane's of the
+//! triangle being drawn (the GPU evaluates a quad's other pixels on that plane, as
+//! the reference does), and the planes of neighbouring triangles of a curved
+//! surface differ, so the level of detail jumps at every edge. A pixel is left out
+//! when
 //!
 //! - a ray through one of four points at `EDGE_MARGIN` diagonally around its centre
 //!   meets nothing (a silhouette against the background) or a triangle of another
@@ -31,7 +36,13 @@
 //! - a seam or an open boundary passes within `EDGE_MARGIN` of its centre, or a
 //!   contour edge of the view (where the surface folds over, so occludes itself)
 //!   within [`CONTOUR_MARGIN`], where that edge is in sight (seams inside one chart, such as where a torus's UVs wrap, and
-//!   occlusions within a chart); see [`super::edges`].
+//!   occlusions within a chart); see [`super::edges`], or
+//! - with derivative LOD, a ray through one of four points at [`TIE_MARGIN`]
+//!   diagonally around its centre meets another triangle, and the pixel shaded by
+//!   that triangle differs from the centre's value by more than [`TIE_TOLERANCE`]
+//!   (the teapot at 80 degrees, 96 x 64, zoom 2^0: 3 pixels within 0.0014 px of an
+//!   edge were off by up to 9/255 before, each matching the value of the triangle
+//!   across the edge).
 
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
@@ -52,6 +63,18 @@ use crate::style::Style;
 /// rasterizer's sub-pixel precision (1/256 px on lavapipe), and a quarter of the
 /// one-pixel band the comparison may leave out.
 pub const EDGE_MARGIN: f64 = 0.25;
+/// How close to an edge between two triangles (in pixels, from the pixel's
+/// centre) the rasterizer may give the pixel to either of them, where the f64 ray
+/// takes one: the rasterizer snaps the corners to its sub-pixel grid (1/256 px on
+/// lavapipe, so each corner moves by at most 1/512 px per axis and an edge, where
+/// it passes a pixel centre between its ends, by at most 0.0028 px) and tests the
+/// centre against the snapped edges. One grid step.
+pub const TIE_MARGIN: f64 = 1.0 / 256.0;
+/// How much the values a pixel within [`TIE_MARGIN`] of an edge takes on either
+/// triangle may differ (as intensities in 0..=1) before the pixel is left out with
+/// derivative LOD: one 8-bit step. Then either triangle's value, rounded to 8
+/// bits, is within the comparison's 2/255 of the other's.
+pub const TIE_TOLERANCE: f64 = 1.0 / 255.0;
 /// How close to a contour (where the surface folds away from the eye, the outline
 /// included) the comparison leaves a pixel out: half a pixel. Next to a contour the
 /// surface is seen edge-on, so the point a pixel shows, and a 2x2 quad's UV
@@ -340,6 +363,40 @@ impl ReferenceMesh {
             |x, y| near_edge[(y * width + x) as usize] = true,
         );
         let chart = |h: &Option<Hit>| h.map(|h| self.topology.chart[h.triangle as usize]);
+        // The value of pixel (x, y) shaded by triangle `tri` (`at`: where its ray
+        // meets it, in case the eye-relative plane is missed).
+        let shade = |tri: u32, at: PlaneHit, x: u32, y: u32| {
+            let (fx, fy) = (f64::from(x), f64::from(y));
+            // The BVH's hit found the triangle; the point is found again relative
+            // to the eye (as the GPU draws it), which keeps the level of detail
+            // precise near the surface.
+            let at = self
+                .on_plane(tri, eye, &relative_rays, fx, fy)
+                .unwrap_or(at);
+            let (origin, dir) = relative_rays.through(fx, fy);
+            // UV relative to the triangle's first corner (exact in f64), so that
+            // it keeps its bits at the finest levels.
+            let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertices[i as usize].uv);
+            let point = SurfacePoint {
+                world: origin + dir * at.t,
+                uv: (b - a) * at.u + (c - a) * at.v,
+                ..self.point(tri, &at)
+            };
+            let footprint = match settings.lod {
+                LodMode::Analytic => Footprint::Analytic,
+                LodMode::Derivatives => self.derivatives(tri, eye, &relative_rays, x, y),
+            };
+            shade_point_with(
+                style,
+                strokes,
+                settings,
+                &calibration,
+                &relative,
+                &point,
+                a,
+                footprint,
+            )
+        };
         let (mut value, mut decidable, mut covered) = (
             Vec::with_capacity(n),
             Vec::with_capacity(n),
@@ -350,51 +407,35 @@ impl ReferenceMesh {
                 let (fx, fy) = (f64::from(x), f64::from(y));
                 let centre = cast(fx, fy);
                 let own = chart(&centre);
-                let around = [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
-                    .map(|(dx, dy)| (fx + dx * EDGE_MARGIN, fy + dy * EDGE_MARGIN));
-                decidable.push(
-                    own.is_some()
-                        && !near_edge[(y * width + x) as usize]
-                        && around.iter().all(|&(sx, sy)| chart(&cast(sx, sy)) == own),
-                );
+                // What the rays through four points at `margin` diagonally around
+                // the centre meet.
+                let around = |margin: f64| {
+                    [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+                        .into_iter()
+                        .map(move |(dx, dy)| cast(fx + dx * margin, fy + dy * margin))
+                };
+                let mut decided = own.is_some()
+                    && !near_edge[(y * width + x) as usize]
+                    && around(EDGE_MARGIN).all(|h| chart(&h) == own);
                 covered.push(centre.is_some());
                 value.push(match centre {
                     None => 1.0,
                     Some(h) => {
-                        // The BVH's hit found the triangle; the point is found again
-                        // relative to the eye (as the GPU draws it), which keeps the
-                        // level of detail precise near the surface.
-                        let at = self
-                            .on_plane(h.triangle, eye, &relative_rays, fx, fy)
-                            .unwrap_or(h.at);
-                        let (origin, dir) = relative_rays.through(fx, fy);
-                        // UV relative to the triangle's first corner (exact in f64),
-                        // so that it keeps its bits at the finest levels.
-                        let [a, b, c] = self.triangles[h.triangle as usize]
-                            .map(|i| self.vertices[i as usize].uv);
-                        let point = SurfacePoint {
-                            world: origin + dir * at.t,
-                            uv: (b - a) * at.u + (c - a) * at.v,
-                            ..self.point(h.triangle, &at)
-                        };
-                        let footprint = match settings.lod {
-                            LodMode::Analytic => Footprint::Analytic,
-                            LodMode::Derivatives => {
-                                self.derivatives(h.triangle, eye, &relative_rays, x, y)
-                            }
-                        };
-                        shade_point_with(
-                            style,
-                            strokes,
-                            settings,
-                            &calibration,
-                            &relative,
-                            &point,
-                            a,
-                            footprint,
-                        )
+                        let v = shade(h.triangle, h.at, x, y);
+                        // With derivative LOD the footprint is the plane's of the
+                        // triangle drawn, so it jumps at every edge: where one
+                        // passes within the rasterizer's precision of the centre,
+                        // the triangle across it may draw the pixel instead.
+                        if decided && settings.lod == LodMode::Derivatives {
+                            decided = around(TIE_MARGIN).flatten().all(|o| {
+                                o.triangle == h.triangle
+                                    || (shade(o.triangle, o.at, x, y) - v).abs() <= TIE_TOLERANCE
+                            });
+                        }
+                        v
                     }
                 });
+                decidable.push(decided);
             }
         }
         ReferenceImage {
