@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::error::Result;
 use crate::gpu::pipeline::VertexLayout;
-use crate::gpu::{Buffer, Context};
+use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::layout;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
@@ -170,53 +170,78 @@ impl VertexBounds {
     /// The bounds of `vertices`; `None` without vertices or with a value that is not
     /// finite (then nothing is skipped).
     pub fn of(vertices: &[Vertex]) -> Option<Self> {
-        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
-        if vertices.is_empty()
-            || !vertices
-                .iter()
-                .all(|v| finite(&v.normal) && finite(&v.color) && finite(&v.material_uv))
-        {
+        if vertices.is_empty() {
             return None;
         }
-        let unit = |v: &Vertex| {
-            let n = v.normal.map(f64::from);
+        // Plain loops: a view mesh's bounds are taken in every frame, and the dev
+        // profile does not inline iterator adapters away.
+        let unit = |n: [f32; 3]| {
+            let n = [f64::from(n[0]), f64::from(n[1]), f64::from(n[2])];
             let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
             // The shader's fallback for a zero normal is a world direction: no cone.
-            (len > 1e-20).then(|| n.map(|x| x / len))
+            (len > 1e-20).then(|| [n[0] / len, n[1] / len, n[2] / len])
         };
-        let normal_cone = (|| {
-            let mut sum = [0.0f64; 3];
-            for v in vertices {
-                let n = unit(v)?;
-                (0..3).for_each(|k| sum[k] += n[k]);
-            }
-            let len = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
-            if len < 1e-9 * vertices.len() as f64 {
+        let mut color_min = [f64::INFINITY; 3];
+        let mut color_max = [f64::NEG_INFINITY; 3];
+        let (mut sum, mut any_zero, mut textured) = ([0.0f64; 3], false, false);
+        for v in vertices {
+            let [r, g, b, a] = v.color;
+            let [mu, mv, layer] = v.material_uv;
+            let [nx, ny, nz] = v.normal;
+            let finite = nx.is_finite()
+                && ny.is_finite()
+                && nz.is_finite()
+                && r.is_finite()
+                && g.is_finite()
+                && b.is_finite()
+                && a.is_finite()
+                && mu.is_finite()
+                && mv.is_finite()
+                && layer.is_finite();
+            if !finite {
                 return None;
             }
-            let axis = sum.map(|x| x / len);
-            let cos = vertices
-                .iter()
-                .filter_map(unit)
-                .map(|n| n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2])
-                .fold(1.0f64, f64::min);
+            match unit(v.normal) {
+                Some(n) => {
+                    sum[0] += n[0];
+                    sum[1] += n[1];
+                    sum[2] += n[2];
+                }
+                None => any_zero = true,
+            }
+            let rgb = [f64::from(r), f64::from(g), f64::from(b)];
+            color_min = [
+                color_min[0].min(rgb[0]),
+                color_min[1].min(rgb[1]),
+                color_min[2].min(rgb[2]),
+            ];
+            color_max = [
+                color_max[0].max(rgb[0]),
+                color_max[1].max(rgb[1]),
+                color_max[2].max(rgb[2]),
+            ];
+            textured |= layer >= 0.0;
+        }
+        let len = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
+        let normal_cone = if any_zero || len < 1e-9 * vertices.len() as f64 {
+            None
+        } else {
+            let axis = [sum[0] / len, sum[1] / len, sum[2] / len];
+            let mut cos = 1.0f64;
+            for v in vertices {
+                if let Some(n) = unit(v.normal) {
+                    cos = cos.min(n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2]);
+                }
+            }
             // Rounding margin; a cone of half angle 90 degrees or more is not convex.
             let cos = cos - 1e-9;
             (cos > 0.0).then_some((axis, cos))
-        })();
-        let mut color_min = [f64::INFINITY; 3];
-        let mut color_max = [f64::NEG_INFINITY; 3];
-        for v in vertices {
-            for k in 0..3 {
-                color_min[k] = color_min[k].min(f64::from(v.color[k]));
-                color_max[k] = color_max[k].max(f64::from(v.color[k]));
-            }
-        }
+        };
         Some(Self {
             normal_cone,
             color_min,
             color_max,
-            textured: vertices.iter().any(|v| v.material_uv[2] >= 0.0),
+            textured,
         })
     }
 }
@@ -317,6 +342,53 @@ impl GpuMesh {
             index_count: mesh.indices.len() as u32,
             bounds: VertexBounds::of(&mesh.vertices),
         })
+    }
+
+    /// Writes `mesh` into these buffers where it fits, else into new ones with room
+    /// to grow (half as large again), so that a mesh rebuilt in every frame, like
+    /// a view mesh, is not reallocated in every frame.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn rewrite(&mut self, ctx: &Context, mesh: &Mesh, name: &str) -> Result<()> {
+        if mesh.indices.is_empty() || mesh.vertices.is_empty() {
+            return Err(crate::Error::invalid(
+                format!("mesh {name:?}"),
+                "has no triangles",
+            ));
+        }
+        let vertices: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+        let indices: &[u8] = bytemuck::cast_slice(&mesh.indices);
+        for (buffer, bytes, usage, what) in [
+            (
+                &mut self.vertices,
+                vertices,
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "vertices",
+            ),
+            (
+                &mut self.indices,
+                indices,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                "indices",
+            ),
+        ] {
+            if bytes.len() as u64 > buffer.desc.size {
+                let size = bytes.len() as u64 + bytes.len() as u64 / 2;
+                let grown = Buffer::new(
+                    ctx,
+                    &BufferDesc::upload(size, usage),
+                    &format!("{name} {what}"),
+                )?;
+                let old = std::mem::replace(buffer, grown);
+                // SAFETY: guaranteed by the caller.
+                unsafe { old.destroy(ctx) };
+            }
+            buffer.write(0, bytes)?;
+        }
+        self.index_count = mesh.indices.len() as u32;
+        self.bounds = VertexBounds::of(&mesh.vertices);
+        Ok(())
     }
 
     /// Its buffers for a draw, with the bounds of its vertices.

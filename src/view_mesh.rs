@@ -72,9 +72,14 @@ pub struct WorldMesh {
     pub points: Vec<SurfacePoint>,
     /// Vertex indices per triangle.
     pub triangles: Vec<[u32; 3]>,
-    /// The model's vertices as given (their colour and base colour texture
-    /// coordinates go to the view mesh as they are, interpolated where clipped).
-    vertices: Vec<Vertex>,
+    /// Per vertex, the view mesh's vertex where a triangle keeps the model's
+    /// vertices (all but the position, which is relative to each frame's eye): the
+    /// outputs above in f32 with the whole UV, and the model's colour and base
+    /// colour texture coordinates (which pieces interpolate where clipped).
+    shared: Vec<Vertex>,
+    /// Per triangle, the largest UV coordinate of its corners (magnitude), for the
+    /// sharing test.
+    uv_extent: Vec<f64>,
     /// Over the world-space triangles (indexed as `triangles`).
     pub bvh: Bvh,
 }
@@ -108,14 +113,42 @@ impl ViewMesh {
     /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
     /// which the near plane clips: a draw needs buffers.
     pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
-        if self.mesh.indices.is_empty() {
-            let empty = Mesh {
-                vertices: vec![Vertex::default(); 3],
-                indices: vec![0, 1, 2],
-            };
-            return GpuMesh::new(ctx, &empty, "view mesh (nothing in view)");
+        GpuMesh::new(ctx, self.drawn(), "view mesh")
+    }
+
+    /// Uploads the mesh into `slot`: into the buffers of the mesh there where they
+    /// have room ([`GpuMesh::rewrite`]), so that a view mesh rebuilt in every frame
+    /// reuses its buffers, else into new ones.
+    ///
+    /// # Safety
+    /// No pending GPU work may use the mesh in `slot`.
+    pub unsafe fn upload_into<'a>(
+        &self,
+        ctx: &Context,
+        slot: &'a mut Option<GpuMesh>,
+    ) -> Result<&'a GpuMesh> {
+        match slot {
+            Some(gpu) => {
+                // SAFETY: guaranteed by the caller.
+                unsafe { gpu.rewrite(ctx, self.drawn(), "view mesh")? };
+                Ok(gpu)
+            }
+            None => Ok(slot.insert(self.upload(ctx)?)),
         }
-        GpuMesh::new(ctx, &self.mesh, "view mesh")
+    }
+
+    /// The mesh to draw: this one, or for a view that shows nothing one triangle at
+    /// the eye, which the near plane clips (a draw needs buffers).
+    fn drawn(&self) -> &Mesh {
+        static NOTHING: std::sync::LazyLock<Mesh> = std::sync::LazyLock::new(|| Mesh {
+            vertices: vec![Vertex::default(); 3],
+            indices: vec![0, 1, 2],
+        });
+        if self.mesh.indices.is_empty() {
+            &NOTHING
+        } else {
+            &self.mesh
+        }
     }
 
     /// The draw of `gpu` (this mesh uploaded) with the model's `material`:
@@ -188,10 +221,34 @@ impl WorldMesh {
                 })
                 .collect(),
         );
+        let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+        let shared = points
+            .iter()
+            .zip(&mesh.vertices)
+            .map(|(p, v)| Vertex {
+                position: [0.0; 3],
+                normal: f3(p.normal),
+                uv: p.uv.as_vec2().to_array(),
+                tangent_u: f3(p.tangent_u),
+                tangent_v: f3(p.tangent_v),
+                // The UV above is the whole one (origin included).
+                uv_origin: [0.0; 4],
+                ..*v
+            })
+            .collect();
+        let uv_extent = triangles
+            .iter()
+            .map(|t| {
+                t.iter()
+                    .map(|&i| points[i as usize].uv.abs().max_element())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
         Ok(Self {
             points,
             triangles,
-            vertices: mesh.vertices.clone(),
+            shared,
+            uv_extent,
             bvh,
         })
     }
@@ -212,7 +269,7 @@ impl WorldMesh {
     /// The colour and base colour texture coordinates of triangle `tri` at
     /// barycentrics `w`, as the rasterizer interpolates them.
     fn material_at(&self, tri: u32, w: DVec3) -> ([f32; 4], [f32; 3]) {
-        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.vertices[i as usize]);
+        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.shared[i as usize]);
         let mix = |x: f32, y: f32, z: f32| {
             (f64::from(x) * w.x + f64::from(y) * w.y + f64::from(z) * w.z) as f32
         };
@@ -241,10 +298,11 @@ impl WorldMesh {
         // every frame (the dev profile does not inline iterator adapters away).
         self.bvh.visit_inside(&outer, &inner, |t, known_inside| {
             let tri = self.triangles[t as usize];
-            let mut corners = [DVec3::ZERO; 3];
-            for k in 0..3 {
-                corners[k] = self.points[tri[k] as usize].world - frame.eye;
-            }
+            let corners = [
+                self.points[tri[0] as usize].world - frame.eye,
+                self.points[tri[1] as usize].world - frame.eye,
+                self.points[tri[2] as usize].world - frame.eye,
+            ];
             // Inside every plane: known from the BVH box, or tested here.
             let inside = known_inside || {
                 let (mut all_in, mut any_plane_out) = (true, false);
@@ -274,7 +332,7 @@ impl WorldMesh {
                 depth[0].max(depth[1]).max(depth[2]),
             );
             let whole = inside && hi <= lo * DEPTH_SPLIT;
-            if whole && frame.needs_no_origin(self, &tri, corners[0]) {
+            if whole && frame.needs_no_origin(self, t, corners[0]) {
                 out.shared_triangle(&tri, &corners, self);
                 return;
             }
@@ -335,6 +393,8 @@ struct ViewFrame<'a> {
     planes: [(DVec3, f64); 6],
     style: &'a Style,
     level_limit: f64,
+    /// `2^level_limit`, the largest footprint of a pixel in UV units.
+    footprint_limit: f64,
     /// The relative camera's view-projection and viewport size.
     view_proj: DMat4,
     size: DVec2,
@@ -371,6 +431,7 @@ impl<'a> ViewFrame<'a> {
             planes: view_planes.map(|(n, d)| (to_world * n, d)),
             style,
             level_limit,
+            footprint_limit: level_limit.exp2(),
             view_proj: relative.view_proj(),
             size: DVec2::new(f64::from(camera.width), f64::from(camera.height)),
             detail_dirs: style
@@ -491,8 +552,9 @@ impl<'a> ViewFrame<'a> {
     /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its
     /// UVs as they are, decided cheaply: they are within [`SHARED_UV_BOUND`] times
     /// `2^level` at the analytic level of the first layer at the first corner.
-    fn needs_no_origin(&self, mesh: &WorldMesh, tri: &[u32; 3], rel: DVec3) -> bool {
-        let (Some(&h), p) = (self.detail_dirs.first(), &mesh.points[tri[0] as usize]) else {
+    fn needs_no_origin(&self, mesh: &WorldMesh, tri: u32, rel: DVec3) -> bool {
+        let first = mesh.triangles[tri as usize][0];
+        let (Some(&h), p) = (self.detail_dirs.first(), &mesh.points[first as usize]) else {
             return true;
         };
         let vp = &self.view_proj;
@@ -507,11 +569,10 @@ impl<'a> ViewFrame<'a> {
         if footprint.is_nan() {
             return false;
         }
-        let limit = self.level_limit.exp2();
+        let limit = self.footprint_limit;
         let footprint = footprint.clamp(1.0 / limit, limit);
         let bound = SHARED_UV_BOUND * f64::from_bits(footprint.to_bits() & !((1u64 << 52) - 1));
-        tri.iter()
-            .all(|&i| mesh.points[i as usize].uv.abs().max_element() <= bound)
+        mesh.uv_extent[tri as usize] <= bound
     }
 
     /// The coarsest level of detail of any layer at the piece's corners, by both
@@ -612,25 +673,22 @@ struct Emitter {
 
 impl Emitter {
     fn shared_triangle(&mut self, tri: &[u32; 3], rel: &[DVec3; 3], mesh: &WorldMesh) {
-        for k in 0..3 {
-            let i = tri[k] as usize;
-            if self.shared[i] == u32::MAX {
-                let p = &mesh.points[i];
-                let f3 = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-                self.shared[i] = self.mesh.vertices.len() as u32;
-                self.mesh.vertices.push(Vertex {
-                    position: f3(rel[k]),
-                    normal: f3(p.normal),
-                    uv: [p.uv.x as f32, p.uv.y as f32],
-                    tangent_u: f3(p.tangent_u),
-                    tangent_v: f3(p.tangent_v),
-                    // The UV above is the whole one (origin included).
-                    uv_origin: [0.0; 4],
-                    ..mesh.vertices[i]
-                });
-            }
-            self.mesh.indices.push(self.shared[i]);
+        // Unrolled: this runs for most triangles in view, in every frame.
+        self.shared_vertex(tri[0], rel[0], mesh);
+        self.shared_vertex(tri[1], rel[1], mesh);
+        self.shared_vertex(tri[2], rel[2], mesh);
+    }
+
+    fn shared_vertex(&mut self, i: u32, rel: DVec3, mesh: &WorldMesh) {
+        let i = i as usize;
+        if self.shared[i] == u32::MAX {
+            self.shared[i] = self.mesh.vertices.len() as u32;
+            self.mesh.vertices.push(Vertex {
+                position: [rel.x as f32, rel.y as f32, rel.z as f32],
+                ..mesh.shared[i]
+            });
         }
+        self.mesh.indices.push(self.shared[i]);
     }
 
     fn piece(&mut self, piece: &Piece) {

@@ -33,11 +33,13 @@ fn quick_bench_runs_and_its_outputs_parse() {
         "| C64 camera-relative |",
         "| C64 (alternating with camera-relative) |",
         "| C64 camera-relative whole frame |",
+        "| C64 camera-relative view mesh |",
         "| C64 white |",
         "| C64 first layer |",
         "| C64 one-layer style |",
         "| C64 camera-relative/C64 (GPU) |",
         "| C64 camera-relative whole frame/C64 |",
+        "| C64 camera-relative view mesh/C64 |",
         "| C256/C16 |",
         "| C64 white/floor |",
     ] {
@@ -46,7 +48,7 @@ fn quick_bench_runs_and_its_outputs_parse() {
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let table = doc["table"].as_array().unwrap();
-    assert_eq!(table.len(), 15);
+    assert_eq!(table.len(), 16);
     assert!(doc["driver"].as_str().is_some_and(|d| !d.is_empty()));
     assert!(doc["driver_name"].as_str().is_some_and(|d| !d.is_empty()));
     // The skip rows count the layers they skipped: the white scene reaches none

@@ -24,7 +24,7 @@ use rptam::reference;
 use rptam::scene::{Scene, SceneSource};
 use rptam::stroke::StrokeTexture;
 use rptam::style::Style;
-use rptam::view_mesh::{ViewMesh, WorldMesh};
+use rptam::view_mesh::WorldMesh;
 use serde::{Deserialize, Serialize};
 
 use super::{plot, GpuArgs};
@@ -184,7 +184,7 @@ type RatioSpec = (
     Option<f64>,
     Option<Target>,
 );
-const RATIOS: [RatioSpec; 9] = [
+const RATIOS: [RatioSpec; 10] = [
     (
         "B64/C64",
         "B64",
@@ -235,6 +235,15 @@ const RATIOS: [RatioSpec; 9] = [
         ROW_ALTERNATING,
         None,
         Target::at_most(1.05),
+    ),
+    // The same target for the part the path adds, without the noise of the pass
+    // (the same triangles drawn the same way, at the eye).
+    (
+        "C64 camera-relative view mesh/C64",
+        ROW_VIEW_MESH,
+        ROW_ALTERNATING,
+        None,
+        Target::at_most(0.05),
     ),
 ];
 
@@ -384,20 +393,25 @@ struct WorldTimes {
     build: f64,
     /// Uploading it (CPU, waits for the copy).
     upload: f64,
+    /// Building and uploading the view mesh (CPU, wall).
+    mesh: f64,
     /// The camera-relative frame: its pass, build and upload.
     frame: f64,
     /// Lavapipe's rasterizer threads' CPU time per frame, static and
     /// camera-relative (where the driver has them).
     fixed_raster_cpu: Option<f64>,
     relative_raster_cpu: Option<f64>,
+    /// This thread's CPU time building and uploading the view mesh.
+    mesh_cpu: Option<f64>,
     /// The camera-relative frame in CPU time: its rasterizer threads' time plus
-    /// this thread's time building and uploading the view mesh.
+    /// `mesh_cpu`.
     frame_cpu: Option<f64>,
 }
 
 /// The same frame drawn, alternately, with the model's static mesh (`draw`) and
 /// through the camera-relative path (the view mesh built and uploaded in each
-/// frame, as `Renderer::render_world` does), so that both see the same load.
+/// frame, as `Renderer::render_world` does: as if the camera moved in every
+/// frame), so that both see the same load.
 #[allow(clippy::too_many_arguments)]
 fn time_hatch_world(
     ctx: &Context,
@@ -413,30 +427,23 @@ fn time_hatch_world(
     renderer.render(ctx, draw, style, camera, settings)?;
     renderer.render_world(ctx, world, None, style, camera, settings)?;
     bar.inc(1);
-    let mut t: [Vec<f64>; 5] = Default::default();
+    let mut t: [Vec<f64>; 6] = Default::default();
     let (mut fixed_raster, mut relative_raster) = (RasterCpu::default(), RasterCpu::default());
-    let mut frame_cpu = Vec::new();
+    let (mut mesh_cpu, mut frame_cpu) = (Vec::new(), Vec::new());
     for _ in 0..frames {
         let fixed = fixed_raster.frame(|| renderer.render(ctx, draw, style, camera, settings))?;
         let started = std::time::Instant::now();
         let thread_before = thread_cpu_ns();
         let view = world.view_mesh(camera, style, settings.level_limit);
         let built = started.elapsed().as_secs_f64() * 1e3;
-        // SAFETY: `render` waits for the frame that reads it.
-        let gpu = unsafe { rptam::gpu::Scoped::new(ctx, view.upload(ctx)?) };
+        let relative_draw = renderer.upload_view(ctx, &view, None)?;
         let uploaded = started.elapsed().as_secs_f64() * 1e3 - built;
         let thread_ms = cpu_ms(thread_before, thread_cpu_ns());
-        let (f, raster_ms) = raster_timed(|| {
-            renderer.render(
-                ctx,
-                &ViewMesh::draw(&gpu, None),
-                style,
-                &view.camera,
-                settings,
-            )
-        })?;
+        let (f, raster_ms) =
+            raster_timed(|| renderer.render(ctx, &relative_draw, style, &view.camera, settings))?;
         relative_raster.0.extend(raster_ms);
         let relative = f.timings.hatch_ms;
+        mesh_cpu.extend(thread_ms);
         if let Some(cpu) = thread_ms.zip(raster_ms).map(|(t, r)| t + r) {
             frame_cpu.push(cpu);
         }
@@ -445,21 +452,24 @@ fn time_hatch_world(
             relative,
             built,
             uploaded,
+            built + uploaded,
             relative + built + uploaded,
         ]) {
             v.push(x);
         }
         bar.inc(1);
     }
-    let [fixed, relative, build, upload, frame] = t.map(median);
+    let [fixed, relative, build, upload, mesh, frame] = t.map(median);
     Ok(WorldTimes {
         fixed,
         relative,
         build,
         upload,
+        mesh,
         frame,
         fixed_raster_cpu: fixed_raster.median(),
         relative_raster_cpu: relative_raster.median(),
+        mesh_cpu: (!mesh_cpu.is_empty()).then(|| median(mesh_cpu)),
         frame_cpu: (!frame_cpu.is_empty()).then(|| median(frame_cpu)),
     })
 }
@@ -503,6 +513,9 @@ const ROW_ALTERNATING: &str = "C64 (alternating with camera-relative)";
 /// The camera-relative C64 frame whole: the pass, building and uploading the view
 /// mesh.
 const ROW_CAMERA_RELATIVE_FRAME: &str = "C64 camera-relative whole frame";
+/// What the camera-relative path adds to a frame on the CPU: building and
+/// uploading the view mesh (its "rasterizer CPU" column is this thread's CPU time).
+const ROW_VIEW_MESH: &str = "C64 camera-relative view mesh";
 
 /// The settings of the first-layer scene: the least ambient term (in steps of
 /// 0.02, from 0.5) at which the hatcher's own tone bound lets no pixel of the
@@ -705,6 +718,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
             table.push(row(ROW_ALTERNATING, t.fixed, t.fixed_raster_cpu, None));
             table.push(row(name, t.relative, t.relative_raster_cpu, None));
             table.push(row(ROW_CAMERA_RELATIVE_FRAME, t.frame, t.frame_cpu, None));
+            table.push(row(ROW_VIEW_MESH, t.mesh, t.mesh_cpu, None));
             builds.push((format!("{name}: view mesh build (CPU)"), t.build));
             builds.push((format!("{name}: view mesh upload (CPU)"), t.upload));
             continue;
@@ -774,11 +788,15 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
                 floor_cpu.map_or("-".into(), |f| format!("{:.2}", c / f)),
             )
         });
+        // "-" where the rows left FLOOR out.
+        let x_floor = if floor.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{:.2}", r.ms / floor)
+        };
         println!(
-            "| {} | {:.2} | {:.2} | {cpu} | {cpu_floor} | {layers} | {paper} |",
-            r.name,
-            r.ms,
-            r.ms / floor
+            "| {} | {:.2} | {x_floor} | {cpu} | {cpu_floor} | {layers} | {paper} |",
+            r.name, r.ms
         );
     }
     for (name, ms) in &builds {

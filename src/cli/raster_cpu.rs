@@ -23,11 +23,20 @@ pub(super) fn raster_cpu_ns() -> Option<u64> {
     total
 }
 
-/// The CPU time so far of the calling thread, in ns (Linux's
-/// `/proc/thread-self/schedstat`); `None` elsewhere. For CPU work done on this
-/// thread beside a frame (building a view mesh), in the same units as
-/// [`raster_cpu_ns`].
+/// The CPU time so far of the calling thread, in ns (`CLOCK_THREAD_CPUTIME_ID`);
+/// `None` where the clock fails. For CPU work done on this thread beside a frame
+/// (building a view mesh), in the same units as [`raster_cpu_ns`]. Not from
+/// `schedstat`: for the running thread that is updated only at scheduler ticks,
+/// so a build of a few milliseconds read from it often took no time at all.
 pub(super) fn thread_cpu_ns() -> Option<u64> {
-    let stat = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    stat.split_whitespace().next()?.parse().ok()
+    let mut now = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `now` is a valid timespec for the call to write.
+    let failed = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut now) } != 0;
+    if failed {
+        return None;
+    }
+    Some(u64::try_from(now.tv_sec).ok()? * 1_000_000_000 + u64::try_from(now.tv_nsec).ok()?)
 }

@@ -14,6 +14,7 @@ use anyhow::{bail, Context as _};
 use ash::vk;
 use clap::Args;
 use glam::DMat4;
+use rptam::camera::Camera;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
 use rptam::hatch::{HatchSettings, Hatcher, HatcherDesc, ShadingPath};
@@ -124,8 +125,10 @@ struct Viewer {
     surface: Option<Image>,
     /// The model in f64, from which each frame's camera-relative mesh is built.
     world: WorldMesh,
-    /// The last frame's view mesh, destroyed once the GPU has finished that frame.
+    /// The last view mesh built, rewritten once the GPU has finished the frame
+    /// that drew it, and what it was built for.
     mesh: Option<GpuMesh>,
+    built: Option<ViewBuilt>,
     /// The model's base colour textures, if it has any.
     material: Option<GpuBaseColor>,
     scene: Scene,
@@ -136,6 +139,14 @@ struct Viewer {
     /// Resize events received.
     resizes: u32,
     last_times: [f64; 4],
+}
+
+/// What the viewer's view mesh was built for: the camera, style and level limit
+/// of the frame (a frame with the same ones draws it again), and the eye-relative
+/// camera to draw it with.
+struct ViewBuilt {
+    key: (Camera, Style, f64),
+    camera: Camera,
 }
 
 impl Viewer {
@@ -204,6 +215,7 @@ impl Viewer {
             surface: None,
             world,
             mesh: None,
+            built: None,
             material,
             scene,
             controls,
@@ -247,8 +259,13 @@ impl Viewer {
         let material = self.material.as_ref().map(GpuBaseColor::io);
         let (ctx, hatcher_slot, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
         let surface_slot = &mut self.surface;
-        let (scene, controls, world, mesh_slot) =
-            (&self.scene, &self.controls, &self.world, &mut self.mesh);
+        let (scene, controls, world, mesh_slot, built_slot) = (
+            &self.scene,
+            &self.controls,
+            &self.world,
+            &mut self.mesh,
+            &mut self.built,
+        );
         let shown = self
             .swapchain
             .present_frame(ctx, window_size, |cmd, frame| {
@@ -281,16 +298,27 @@ impl Viewer {
                 let Some(hatcher) = hatcher_slot.as_mut() else {
                     return Err(rptam::Error::invalid("viewer", "no hatcher"));
                 };
-                // The one path of every mesh: camera-relative, rebuilt per frame.
-                let view = world.view_mesh(&camera, &style, controls.settings.level_limit);
-                if let Some(old) = mesh_slot.take() {
-                    // SAFETY: `present_frame` waited for the previous frame, the
-                    // last to draw it.
-                    unsafe { old.destroy(ctx) };
-                }
-                let mesh = mesh_slot.insert(view.upload(ctx)?);
+                // The one path of every mesh: camera-relative, rebuilt whenever the
+                // camera, the style or the level limit changed.
+                let key = (camera, style.clone(), controls.settings.level_limit);
+                let camera = match (built_slot.as_ref(), mesh_slot.as_ref()) {
+                    (Some(built), Some(_)) if built.key == key => built.camera,
+                    _ => {
+                        let view = world.view_mesh(&camera, &style, key.2);
+                        // SAFETY: `present_frame` waited for the previous frame, the
+                        // last to draw it.
+                        unsafe { view.upload_into(ctx, mesh_slot)? };
+                        *built_slot = Some(ViewBuilt {
+                            key,
+                            camera: view.camera,
+                        });
+                        view.camera
+                    }
+                };
+                let Some(mesh) = mesh_slot.as_ref() else {
+                    return Err(rptam::Error::invalid("viewer", "no view mesh"));
+                };
                 let draw = ViewMesh::draw(mesh, material);
-                let camera = view.camera;
                 // SAFETY: `present_frame` waited for the previous frame (slot 0).
                 let prepared =
                     unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &controls.settings)? };

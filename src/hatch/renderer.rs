@@ -14,7 +14,7 @@ use crate::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc, Cove
 use crate::error::{Error, Result};
 use crate::gpu::{target, target::Headless, Buffer, Context, GpuTimer};
 use crate::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
-use crate::mesh::MeshIo;
+use crate::mesh::{GpuMesh, MeshIo};
 use crate::outline::{Outline, OutlineIo, OutlinePass};
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
@@ -528,6 +528,9 @@ impl Hatcher {
 pub struct Renderer {
     headless: Headless,
     hatcher: Hatcher,
+    /// The buffers of the camera-relative path's view mesh, rewritten in every
+    /// frame ([`Renderer::upload_view`]).
+    view_mesh: Option<GpuMesh>,
 }
 
 const REGION_BUILD: u32 = 0;
@@ -550,6 +553,7 @@ impl Renderer {
         Ok(Self {
             headless: crate::gpu::Scoped::into_inner(headless),
             hatcher,
+            view_mesh: None,
         })
     }
 
@@ -657,9 +661,9 @@ impl Renderer {
     }
 
     /// Renders `world` through the camera-relative path of
-    /// [`crate::view_mesh`]: builds the frame's view mesh, uploads it, draws it with
-    /// the eye-relative camera (and the model's `material`, if any) and frees it.
-    /// Also returns the view mesh's counts.
+    /// [`crate::view_mesh`]: builds the frame's view mesh, uploads it
+    /// ([`Renderer::upload_view`]) and draws it with the eye-relative camera (and
+    /// the model's `material`, if any). Also returns the view mesh's counts.
     pub fn render_world(
         &mut self,
         ctx: &Context,
@@ -670,15 +674,8 @@ impl Renderer {
         settings: &HatchSettings,
     ) -> Result<(Frame, ViewCounts)> {
         let view = world.view_mesh(camera, style, settings.level_limit);
-        // SAFETY: `render` waits for the frame that reads it.
-        let gpu = unsafe { crate::gpu::Scoped::new(ctx, view.upload(ctx)?) };
-        let frame = self.render(
-            ctx,
-            &ViewMesh::draw(&gpu, material),
-            style,
-            &view.camera,
-            settings,
-        )?;
+        let draw = self.upload_view(ctx, &view, material)?;
+        let frame = self.render(ctx, &draw, style, &view.camera, settings)?;
         let counts = ViewCounts {
             triangles: view.mesh.indices.len() / 3,
             visible: view.visible,
@@ -687,10 +684,30 @@ impl Renderer {
         Ok((frame, counts))
     }
 
+    /// Uploads `view` into this renderer's view-mesh buffers, kept from frame to
+    /// frame and grown when a view needs more ([`ViewMesh::upload_into`]), and
+    /// returns its draw with the model's `material`. The draw is valid until the
+    /// next upload; draw it with `view.camera`.
+    pub fn upload_view(
+        &mut self,
+        ctx: &Context,
+        view: &ViewMesh,
+        material: Option<MaterialIo>,
+    ) -> Result<Draw> {
+        // SAFETY: every frame this renderer submits is waited for, so no GPU work
+        // reads the previous view mesh.
+        let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
+        Ok(ViewMesh::draw(gpu, material))
+    }
+
     /// Destroys everything (its frames are always waited for).
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: `render` waits for every frame it submits.
         unsafe { self.hatcher.destroy(ctx) };
+        if let Some(mesh) = self.view_mesh {
+            // SAFETY: as above.
+            unsafe { mesh.destroy(ctx) };
+        }
         self.headless.destroy(ctx);
     }
 }
