@@ -344,13 +344,20 @@ impl GpuMesh {
         })
     }
 
-    /// Writes `mesh` into these buffers where it fits, else into new ones with room
-    /// to grow (half as large again), so that a mesh rebuilt in every frame, like
-    /// a view mesh, is not reallocated in every frame.
+    /// Writes `mesh`, whose vertices lie within `bounds`, into these buffers where
+    /// it fits, else into new ones with room to grow (half as large again), so
+    /// that a mesh rebuilt in every frame, like a view mesh, is not reallocated in
+    /// every frame.
     ///
     /// # Safety
     /// No pending GPU work may use it.
-    pub unsafe fn rewrite(&mut self, ctx: &Context, mesh: &Mesh, name: &str) -> Result<()> {
+    pub unsafe fn rewrite(
+        &mut self,
+        ctx: &Context,
+        mesh: &Mesh,
+        bounds: Option<VertexBounds>,
+        name: &str,
+    ) -> Result<()> {
         if mesh.indices.is_empty() || mesh.vertices.is_empty() {
             return Err(crate::Error::invalid(
                 format!("mesh {name:?}"),
@@ -387,7 +394,7 @@ impl GpuMesh {
             buffer.write(0, bytes)?;
         }
         self.index_count = mesh.indices.len() as u32;
-        self.bounds = VertexBounds::of(&mesh.vertices);
+        self.bounds = bounds;
         Ok(())
     }
 

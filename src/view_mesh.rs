@@ -40,7 +40,7 @@ use crate::error::{Error, Result};
 use crate::gpu::Context;
 use crate::hatch::Draw;
 use crate::material::MaterialIo;
-use crate::mesh::{GpuMesh, Mesh, Vertex};
+use crate::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
 use crate::reference::SurfacePoint;
 use crate::style::Style;
 
@@ -80,6 +80,8 @@ pub struct WorldMesh {
     /// Per triangle, the largest UV coordinate of its corners (magnitude), for the
     /// sharing test.
     uv_extent: Vec<f64>,
+    /// The bounds of `shared`, which hold for every view mesh.
+    bounds: Option<VertexBounds>,
     /// Over the world-space triangles (indexed as `triangles`).
     pub bvh: Bvh,
 }
@@ -96,6 +98,9 @@ pub struct ViewMesh {
     pub visible: usize,
     /// Of those, how many were clipped or cut.
     pub clipped: usize,
+    /// The model's [`VertexBounds`], which hold for every view mesh: its vertices
+    /// interpolate the model's within its triangles (taken once, not per frame).
+    pub bounds: Option<VertexBounds>,
 }
 
 /// The sizes of a view mesh.
@@ -113,7 +118,11 @@ impl ViewMesh {
     /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
     /// which the near plane clips: a draw needs buffers.
     pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
-        GpuMesh::new(ctx, self.drawn(), "view mesh")
+        let gpu = GpuMesh::new(ctx, self.drawn(), "view mesh")?;
+        Ok(GpuMesh {
+            bounds: self.bounds,
+            ..gpu
+        })
     }
 
     /// Uploads the mesh into `slot`: into the buffers of the mesh there where they
@@ -130,7 +139,7 @@ impl ViewMesh {
         match slot {
             Some(gpu) => {
                 // SAFETY: guaranteed by the caller.
-                unsafe { gpu.rewrite(ctx, self.drawn(), "view mesh")? };
+                unsafe { gpu.rewrite(ctx, self.drawn(), self.bounds, "view mesh")? };
                 Ok(gpu)
             }
             None => Ok(slot.insert(self.upload(ctx)?)),
@@ -222,7 +231,7 @@ impl WorldMesh {
                 .collect(),
         );
         let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
-        let shared = points
+        let shared: Vec<Vertex> = points
             .iter()
             .zip(&mesh.vertices)
             .map(|(p, v)| Vertex {
@@ -247,6 +256,7 @@ impl WorldMesh {
         Ok(Self {
             points,
             triangles,
+            bounds: VertexBounds::of(&shared),
             shared,
             uv_extent,
             bvh,
@@ -364,6 +374,7 @@ impl WorldMesh {
             camera: frame.camera,
             visible,
             clipped,
+            bounds: self.bounds,
         }
     }
 }
