@@ -217,6 +217,22 @@ impl Bvh {
         &self.triangles
     }
 
+    /// The same hierarchy with its triangles renumbered in the order its leaves
+    /// hold them, and for each new index the old one. A caller that renumbers its
+    /// own per-triangle data alike then reads that data in memory order while it
+    /// visits the leaves ([`Bvh::visit_inside`]), not scattered over it.
+    pub fn in_leaf_order(self) -> (Self, Vec<u32>) {
+        let old = self.order;
+        let triangles = old.iter().map(|&i| self.triangles[i as usize]).collect();
+        let order = (0..old.len() as u32).collect();
+        let renumbered = Self {
+            triangles,
+            nodes: self.nodes,
+            order,
+        };
+        (renumbered, old)
+    }
+
     /// The nearest triangle along the ray `origin + t dir` with `0 <= t < t_max`
     /// (ties: whichever the traversal meets first).
     pub fn nearest(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {

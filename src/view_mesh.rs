@@ -72,14 +72,18 @@ pub struct WorldMesh {
     pub points: Vec<SurfacePoint>,
     /// Vertex indices per triangle.
     pub triangles: Vec<[u32; 3]>,
+    /// The world positions of `points` alone: the loop over the triangles in view
+    /// reads them in every frame, from 24 bytes a vertex instead of a whole point.
+    positions: Vec<DVec3>,
     /// Per vertex, the view mesh's vertex where a triangle keeps the model's
     /// vertices (all but the position, which is relative to each frame's eye): the
     /// outputs above in f32 with the whole UV, and the model's colour and base
     /// colour texture coordinates (which pieces interpolate where clipped).
     shared: Vec<Vertex>,
-    /// Per triangle, the largest UV coordinate of its corners (magnitude), for the
-    /// sharing test.
-    uv_extent: Vec<f64>,
+    /// Per triangle, the least footprint `2^floor(level)` at which it keeps the
+    /// model's vertices: the least power of two at least its largest UV coordinate
+    /// (magnitude) over [`SHARED_UV_BOUND`].
+    least_shared_footprint: Vec<f64>,
     /// The bounds of `shared`, which hold for every view mesh.
     bounds: Option<VertexBounds>,
     /// Over the world-space triangles (indexed as `triangles`).
@@ -230,6 +234,10 @@ impl WorldMesh {
                 })
                 .collect(),
         );
+        // Triangles renumbered in the BVH's leaf order: the loop over the triangles
+        // in view reads them in memory order (12% of a build before).
+        let (bvh, old) = bvh.in_leaf_order();
+        let triangles: Vec<[u32; 3]> = old.iter().map(|&t| triangles[t as usize]).collect();
         let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
         let shared: Vec<Vertex> = points
             .iter()
@@ -245,20 +253,23 @@ impl WorldMesh {
                 ..*v
             })
             .collect();
-        let uv_extent = triangles
+        let least_shared_footprint = triangles
             .iter()
             .map(|t| {
-                t.iter()
+                let extent = t
+                    .iter()
                     .map(|&i| points[i as usize].uv.abs().max_element())
-                    .fold(0.0, f64::max)
+                    .fold(0.0, f64::max);
+                power_of_two_at_least(extent / SHARED_UV_BOUND)
             })
             .collect();
         Ok(Self {
+            positions: points.iter().map(|p| p.world).collect(),
             points,
             triangles,
             bounds: VertexBounds::of(&shared),
             shared,
-            uv_extent,
+            least_shared_footprint,
             bvh,
         })
     }
@@ -309,9 +320,9 @@ impl WorldMesh {
         self.bvh.visit_inside(&outer, &inner, |t, known_inside| {
             let tri = self.triangles[t as usize];
             let corners = [
-                self.points[tri[0] as usize].world - frame.eye,
-                self.points[tri[1] as usize].world - frame.eye,
-                self.points[tri[2] as usize].world - frame.eye,
+                self.positions[tri[0] as usize] - frame.eye,
+                self.positions[tri[1] as usize] - frame.eye,
+                self.positions[tri[2] as usize] - frame.eye,
             ];
             // Inside every plane: known from the BVH box, or tested here.
             let inside = known_inside || {
@@ -409,6 +420,8 @@ struct ViewFrame<'a> {
     /// The relative camera's view-projection and viewport size.
     view_proj: DMat4,
     size: DVec2,
+    /// The rows of `view_proj` giving clip x, y and w, for the sharing test.
+    clip_rows: [DVec4; 3],
     /// Each layer's detail direction in seed space.
     detail_dirs: Vec<DVec2>,
 }
@@ -444,6 +457,10 @@ impl<'a> ViewFrame<'a> {
             level_limit,
             footprint_limit: level_limit.exp2(),
             view_proj: relative.view_proj(),
+            clip_rows: {
+                let rows = relative.view_proj().transpose();
+                [rows.x_axis, rows.y_axis, rows.w_axis]
+            },
             size: DVec2::new(f64::from(camera.width), f64::from(camera.height)),
             detail_dirs: style
                 .layers
@@ -562,28 +579,43 @@ impl<'a> ViewFrame<'a> {
 
     /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its
     /// UVs as they are, decided cheaply: they are within [`SHARED_UV_BOUND`] times
-    /// `2^level` at the analytic level of the first layer at the first corner.
+    /// `2^floor(level)` at the analytic level of the first layer at the first
+    /// corner (clamped as the shader clamps it), that is, that footprint is at least
+    /// the triangle's `least_shared_footprint`. No square root, division or
+    /// logarithm: this runs for every triangle in view, in every frame.
     fn needs_no_origin(&self, mesh: &WorldMesh, tri: u32, rel: DVec3) -> bool {
         let first = mesh.triangles[tri as usize][0];
         let (Some(&h), p) = (self.detail_dirs.first(), &mesh.points[first as usize]) else {
             return true;
         };
-        let vp = &self.view_proj;
-        let cp = *vp * DVec4::from((rel, 1.0));
-        let cd = *vp * DVec4::from((p.tangent_u * h.x + p.tangent_v * h.y, 0.0));
-        let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w)
-            / (cp.w * cp.w).max(1e-30);
-        let gt = (dndc * 0.5 * self.size).length().max(1e-30);
-        // 2^level, clamped as the level; then 2^floor(level) from its exponent
-        // bits (no logarithm in the loop over every triangle in view).
-        let footprint = 1.0 / (gt * self.style.density);
-        if footprint.is_nan() {
+        // Clip x, y, w of the corner and their derivatives along the detail
+        // direction's world tangent.
+        let [rx, ry, rw] = &self.clip_rows;
+        let t = p.tangent_u * h.x + p.tangent_v * h.y;
+        let (cx, cy, cw) = (
+            rx.truncate().dot(rel) + rx.w,
+            ry.truncate().dot(rel) + ry.w,
+            rw.truncate().dot(rel) + rw.w,
+        );
+        let (dx, dy, dw) = (
+            rx.truncate().dot(t),
+            ry.truncate().dot(t),
+            rw.truncate().dot(t),
+        );
+        // The analytic level's footprint is 1 / (gt density), with gt the pixels
+        // per unit along the detail direction: |num| / w^2, num the derivative of
+        // the normalized position (times w^2) in pixels. The least footprint `q`
+        // is reached where q gt density <= 1, squared: (q density |num|)^2 <= w^4.
+        let num = DVec2::new(dx * cw - cx * dw, dy * cw - cy * dw) * 0.5 * self.size;
+        let w2 = (cw * cw).max(1e-30);
+        let q = mesh.least_shared_footprint[tri as usize];
+        let qd = q * self.style.density;
+        let (lhs, rhs) = (qd * qd * num.length_squared(), w2 * w2);
+        if lhs.is_nan() || rhs.is_nan() {
             return false;
         }
-        let limit = self.footprint_limit;
-        let footprint = footprint.clamp(1.0 / limit, limit);
-        let bound = SHARED_UV_BOUND * f64::from_bits(footprint.to_bits() & !((1u64 << 52) - 1));
-        mesh.uv_extent[tri as usize] <= bound
+        // The footprint is clamped to [1 / limit, limit].
+        q <= self.footprint_limit && (q <= 1.0 / self.footprint_limit || lhs <= rhs)
     }
 
     /// The coarsest level of detail of any layer at the piece's corners, by both
@@ -645,6 +677,22 @@ impl<'a> ViewFrame<'a> {
         } else {
             level.clamp(-limit, limit)
         }
+    }
+}
+
+/// The least power of two at least `x` (0 for `x <= 0`; infinity stays so).
+fn power_of_two_at_least(x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let bits = x.to_bits();
+    let mantissa = (1u64 << 52) - 1;
+    if bits & mantissa == 0 {
+        x
+    } else {
+        // The next exponent up (a subnormal's mantissa carries into the least
+        // normal exponent).
+        f64::from_bits((bits & !mantissa) + (1u64 << 52))
     }
 }
 
