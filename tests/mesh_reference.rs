@@ -260,8 +260,9 @@ fn gltf_torus_matches_the_f64_reference() {
 /// near silhouettes and seams are few: measured 2.80% of the covered pixels (those
 /// whose centre lies within a quarter pixel of the borders of the teapot's 32
 /// patches, each with its own UV square, or within half a pixel of a contour, the
-/// outline included). The mask does not depend on the style, so a cheap one keeps
-/// this fast; no GPU needed.
+/// outline included). With analytic LOD the mask does not depend on the style, so
+/// a cheap one keeps this fast; no GPU needed. The next test checks the tool's own
+/// default render (derivative LOD).
 #[test]
 fn few_pixels_are_left_out_at_the_default_view() {
     let (w, h) = (800, 600);
@@ -295,6 +296,39 @@ fn few_pixels_are_left_out_at_the_default_view() {
         "the teapot fills the view ({covered} pixels)"
     );
     assert!(fraction <= 0.03, "{excluded} of {covered} left out");
+}
+
+/// The same bound at the tool's own default view (the teapot at 800x600, the pencil
+/// preset, derivative LOD): its reference also leaves out the pixels the rasterizer
+/// may give to either of two triangles whose values differ there. Also checks the
+/// default render against it (the comparison's tolerance).
+#[test]
+fn the_default_render_leaves_out_at_most_3_percent() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mesh_reference_default");
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args(["--validation", "render", "--json", "--out"])
+        .arg(dir.join("gpu.png"))
+        .arg("--reference")
+        .arg(dir.join("reference.png"))
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(report["lod"], "derivatives");
+    assert_eq!(
+        (report["width"].as_u64(), report["height"].as_u64()),
+        (Some(800), Some(600))
+    );
+    let cmp = &report["reference"];
+    println!("default render: {cmp}");
+    assert!(cmp["excluded_fraction"].as_f64().unwrap() <= 0.03, "{cmp}");
+    assert!(cmp["within_2"].as_f64().unwrap() >= 0.999, "{cmp}");
+    assert!(cmp["mean_abs"].as_f64().unwrap() <= 0.5, "{cmp}");
 }
 
 /// `rptam render --model FILE --reference REF --diff DIFF --json` writes both images
