@@ -70,7 +70,8 @@ const SHARED_UV_BOUND: f64 = 32.0;
 pub struct WorldMesh {
     /// Per vertex: world position, normal (cofactor-transformed), UV and tangents.
     pub points: Vec<SurfacePoint>,
-    /// Vertex indices per triangle.
+    /// Vertex indices per triangle, in the BVH's leaf order (not the mesh's): the
+    /// triangle numbers of `bvh` and [`WorldMesh::point`].
     pub triangles: Vec<[u32; 3]>,
     /// The world positions of `points` alone: the loop over the triangles in view
     /// reads them in every frame, from 24 bytes a vertex instead of a whole point.
