@@ -150,7 +150,7 @@ pub struct Bvh {
 
 impl Bvh {
     /// Builds the hierarchy over `triangles` (binned SAH; the triangles keep their
-    /// indices in [`Hit::triangle`]).
+    /// indices in [`Hit::triangle`], until [`Bvh::in_leaf_order`] renumbers them).
     pub fn new(triangles: Vec<Triangle>) -> Self {
         let bounds: Vec<Aabb> = triangles.iter().map(Triangle::bounds).collect();
         let centres: Vec<DVec3> = bounds.iter().map(|b| (b.lo + b.hi) * 0.5).collect();
@@ -212,7 +212,8 @@ impl Bvh {
         }
     }
 
-    /// The triangles, in the order given to [`Bvh::new`].
+    /// The triangles, in the order given to [`Bvh::new`] (or after
+    /// [`Bvh::in_leaf_order`], in leaf order).
     pub fn triangles(&self) -> &[Triangle] {
         &self.triangles
     }
@@ -493,6 +494,39 @@ mod tests {
             hits += usize::from(fast.is_some());
         }
         assert!(hits > 1500, "most rays hit something ({hits} of 4000)");
+    }
+
+    /// Renumbered in leaf order, the hierarchy visits its triangles as 0, 1, 2, ...
+    /// and finds the same hits, under the new numbers (`old` maps them back).
+    #[test]
+    fn leaf_order_renumbers_consistently() {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let triangles: Vec<Triangle> = (0..500)
+            .map(|_| {
+                let c = rng.vec(10.0);
+                Triangle::new(c + rng.vec(0.5), c + rng.vec(0.5), c + rng.vec(0.5))
+            })
+            .collect();
+        let before = Bvh::new(triangles.clone());
+        let (after, old) = before.clone().in_leaf_order();
+        let mut seen = Vec::new();
+        let all = [(DVec3::X, -1e9)];
+        after.visit_inside(&all, &all, |t, _| seen.push(t));
+        assert_eq!(seen.len(), triangles.len());
+        seen.sort_unstable();
+        assert!(seen.iter().enumerate().all(|(k, &t)| t as usize == k));
+        for (new, &was) in old.iter().enumerate() {
+            assert_eq!(after.triangles()[new], triangles[was as usize]);
+        }
+        for _ in 0..500 {
+            let (origin, dir) = (rng.vec(15.0), rng.vec(1.0).normalize());
+            let (a, b) = (
+                before.nearest(origin, dir, f64::INFINITY),
+                after.nearest(origin, dir, f64::INFINITY),
+            );
+            assert_eq!(a.map(|h| h.at.t), b.map(|h| h.at.t));
+            assert_eq!(a.map(|h| h.triangle), b.map(|h| old[h.triangle as usize]));
+        }
     }
 
     #[test]

@@ -69,6 +69,9 @@ const SHARED_UV_BOUND: f64 = 32.0;
 #[derive(Clone, Debug)]
 pub struct WorldMesh {
     /// Per vertex: world position, normal (cofactor-transformed), UV and tangents.
+    /// This and the fields below are for reading: the view mesh is built from
+    /// data derived from them in [`WorldMesh::new`] (make a new one for a changed
+    /// mesh).
     pub points: Vec<SurfacePoint>,
     /// Vertex indices per triangle, in the BVH's leaf order (not the mesh's): the
     /// triangle numbers of `bvh` and [`WorldMesh::point`].
@@ -123,11 +126,7 @@ impl ViewMesh {
     /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
     /// which the near plane clips: a draw needs buffers.
     pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
-        let gpu = GpuMesh::new(ctx, self.drawn(), "view mesh")?;
-        Ok(GpuMesh {
-            bounds: self.bounds,
-            ..gpu
-        })
+        GpuMesh::with_bounds(ctx, self.drawn(), self.bounds, "view mesh")
     }
 
     /// Uploads the mesh into `slot`: into the buffers of the mesh there where they
@@ -681,8 +680,12 @@ impl<'a> ViewFrame<'a> {
     }
 }
 
-/// The least power of two at least `x` (0 for `x <= 0`; infinity stays so).
+/// The least power of two at least `x` (0 for `x <= 0`; infinity stays so; NaN
+/// gives NaN, which no footprint is at least).
 fn power_of_two_at_least(x: f64) -> f64 {
+    if x.is_nan() {
+        return x;
+    }
     if x <= 0.0 {
         return 0.0;
     }
@@ -757,5 +760,24 @@ impl Emitter {
         for k in 1..piece.vertices.len() as u32 - 1 {
             self.mesh.indices.extend([base, base + k, base + k + 1]);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::power_of_two_at_least;
+
+    #[test]
+    fn powers_of_two_at_least() {
+        assert_eq!(power_of_two_at_least(0.0), 0.0);
+        assert_eq!(power_of_two_at_least(-3.0), 0.0);
+        assert_eq!(power_of_two_at_least(1.0), 1.0);
+        assert_eq!(power_of_two_at_least(3.0), 4.0);
+        assert_eq!(power_of_two_at_least(0.3), 0.5);
+        assert_eq!(power_of_two_at_least(0.25), 0.25);
+        assert_eq!(power_of_two_at_least(1e-310), f64::MIN_POSITIVE);
+        assert_eq!(power_of_two_at_least(f64::MAX), f64::INFINITY);
+        assert_eq!(power_of_two_at_least(f64::INFINITY), f64::INFINITY);
+        assert!(power_of_two_at_least(f64::NAN).is_nan());
     }
 }

@@ -127,6 +127,9 @@ struct Ratio {
     /// The same ratio of the rows' rasterizer CPU times (lavapipe only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     measured_raster_cpu: Option<f64>,
+    /// Whether `measured_raster_cpu` meets `target`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    met_raster_cpu: Option<bool>,
 }
 
 /// A target a ratio must meet: `measured op value`.
@@ -752,6 +755,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
                 target,
                 met: target.zip(measured).map(|(t, m)| t.met(m)),
                 measured_raster_cpu,
+                met_raster_cpu: target.zip(measured_raster_cpu).map(|(t, m)| t.met(m)),
             }
         })
         .collect();
@@ -805,13 +809,19 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     println!("\n| ratio | measured | rasterizer CPU | paper | target |\n|---|---:|---:|---:|---:|");
     for r in &ratios {
         let paper = r.paper.map_or("-".to_string(), |p| format!("{p:.2}"));
+        // Judged on each column that has the ratio.
         let target = r.target.map_or("-".to_string(), |t| {
-            let met = match r.met {
-                Some(true) => " (met)",
-                Some(false) => " (not met)",
+            let said = |met: Option<bool>| match met {
+                Some(true) => "met",
+                Some(false) => "not met",
                 None => "",
             };
-            format!("{t}{met}")
+            match (said(r.met), said(r.met_raster_cpu)) {
+                ("", "") => format!("{t}"),
+                (wall, "") => format!("{t} ({wall})"),
+                ("", cpu) => format!("{t} ({RASTER_CPU}: {cpu})"),
+                (wall, cpu) => format!("{t} ({wall}; {RASTER_CPU}: {cpu})"),
+            }
         });
         let measured = r.measured.map_or("-".to_string(), |m| format!("{m:.2}"));
         let cpu = r

@@ -8,22 +8,11 @@
 //! signal ends the process at once in any case.
 //!
 //! The handler only touches atomics and calls `_exit`, both async-signal-safe.
-//! (`libc` is not a dependency: the two C functions are declared here.)
 
 use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
 
-#[cfg(unix)]
-extern "C" {
-    fn signal(signum: i32, handler: usize) -> usize;
-    fn _exit(status: i32) -> !;
-}
-
 const SIGINT: i32 = 2;
-#[cfg(unix)]
-const SIGPIPE: i32 = 13;
 const SIGTERM: i32 = 15;
-#[cfg(unix)]
-const SIG_DFL: usize = 0;
 
 /// The first signal received (0: none).
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
@@ -38,7 +27,7 @@ extern "C" fn on_signal(sig: i32) {
     if !first || SECTIONS.load(Ordering::SeqCst) == 0 {
         // SAFETY: _exit(2) is async-signal-safe and ends the process without
         // running any code of this program.
-        unsafe { _exit(128 + sig) }
+        unsafe { libc::_exit(128 + sig) }
     }
 }
 
@@ -51,14 +40,14 @@ pub fn install() {
         // SAFETY: `on_signal` is async-signal-safe (atomics and _exit only); this
         // runs before any other thread exists.
         unsafe {
-            signal(sig, on_signal as extern "C" fn(i32) as usize);
+            libc::signal(sig, on_signal as extern "C" fn(i32) as libc::sighandler_t);
         }
     }
     // SAFETY: SIG_DFL installs no handler code; this runs before any other thread
     // exists.
     #[cfg(unix)]
     unsafe {
-        signal(SIGPIPE, SIG_DFL);
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 

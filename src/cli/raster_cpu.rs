@@ -28,6 +28,7 @@ pub(super) fn raster_cpu_ns() -> Option<u64> {
 /// (building a view mesh), in the same units as [`raster_cpu_ns`]. Not from
 /// `schedstat`: for the running thread that is updated only at scheduler ticks,
 /// so a build of a few milliseconds read from it often took no time at all.
+#[cfg(unix)]
 pub(super) fn thread_cpu_ns() -> Option<u64> {
     let mut now = libc::timespec {
         tv_sec: 0,
@@ -39,4 +40,10 @@ pub(super) fn thread_cpu_ns() -> Option<u64> {
         return None;
     }
     Some(u64::try_from(now.tv_sec).ok()? * 1_000_000_000 + u64::try_from(now.tv_nsec).ok()?)
+}
+
+/// Elsewhere: no thread CPU clock (the rows that need it print "-").
+#[cfg(not(unix))]
+pub(super) fn thread_cpu_ns() -> Option<u64> {
+    None
 }

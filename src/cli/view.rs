@@ -1,7 +1,8 @@
 //! `rptam view`: an interactive window (winit + a Vulkan swapchain).
 //!
 //! Drag to orbit, scroll to zoom (from 2^-24 to 2^40, the range where f64 resolves
-//! the pixels: each frame's mesh is built camera-relative, see `rptam::view_mesh`),
+//! the pixels: the mesh is built camera-relative whenever the camera moves, see
+//! `rptam::view_mesh`),
 //! keys switch the style:
 //! `1`/`2`/`3` presets, `L` layer count, `S` seeds per layer, `T`/`D` tone and
 //! level-of-detail fading, `I` the interleaved fraction, `M` what fading modulates,
@@ -123,7 +124,8 @@ struct Viewer {
     /// The outline surface, made for the swapchain's extent by the first outlined
     /// frame (and again when the extent changes).
     surface: Option<Image>,
-    /// The model in f64, from which each frame's camera-relative mesh is built.
+    /// The model in f64, from which the camera-relative mesh is built whenever the
+    /// camera, style or level limit changes.
     world: WorldMesh,
     /// The last view mesh built, rewritten once the GPU has finished the frame
     /// that drew it, and what it was built for.
@@ -304,6 +306,8 @@ impl Viewer {
                 let camera = match (built_slot.as_ref(), mesh_slot.as_ref()) {
                     (Some(built), Some(_)) if built.key == key => built.camera,
                     _ => {
+                        // Until the new mesh is in place.
+                        *built_slot = None;
                         let view = world.view_mesh(&camera, &style, key.2);
                         // SAFETY: `present_frame` waited for the previous frame, the
                         // last to draw it.
@@ -700,7 +704,9 @@ fn handle_lost_x_connection() {
 
 /// Xlib's handler of a broken connection: the tool's error message and exit code,
 /// and its runtime folder removed. Xlib ends the process when a handler returns,
-/// so this one exits itself.
+/// so this one exits itself. (Also after a winit panic that [`run_guarded`]
+/// catches: dropping the event loop closes the display, which fires this, so its
+/// message replaces winit's.)
 #[cfg(all(unix, not(target_vendor = "apple")))]
 unsafe extern "C" fn lost_x_connection(_display: *mut x11_dl::xlib::Display) -> std::ffi::c_int {
     use std::io::Write as _;
