@@ -1,22 +1,19 @@
 //! `rptam bench --quick`: a smoke test of the benchmark tool (it runs, validation
 //! clean, and its outputs parse). It checks no timing.
 
+mod common;
+
 #[test]
 fn quick_bench_runs_and_its_outputs_parse() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench");
     std::fs::create_dir_all(&dir).unwrap();
     let (json, plot) = (dir.join("bench.json"), dir.join("pareto.png"));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args(["--validation", "bench", "--quick", "--sweep", "--json"])
-        .arg(&json)
-        .arg("--plot")
-        .arg(&plot)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = common::succeeded(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["--validation", "bench", "--quick", "--sweep", "--json"])
+            .arg(&json)
+            .arg("--plot")
+            .arg(&plot),
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     for row in [
@@ -70,16 +67,11 @@ fn quick_bench_runs_and_its_outputs_parse() {
     assert_eq!(c256["target"]["value"], 1.5);
     assert!(c256["met"].is_boolean());
     // --summarize reads it back: a column per driver and resolution.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args(["bench", "--summarize"])
-        .arg(&json)
-        .arg(&json)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = common::succeeded(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["bench", "--summarize"])
+            .arg(&json)
+            .arg(&json),
     );
     let summary = String::from_utf8_lossy(&out.stdout);
     assert!(summary.contains("64x48 (2 runs)"), "{summary}");
@@ -102,17 +94,12 @@ fn quick_bench_runs_and_its_outputs_parse() {
 }
 
 fn replot(json: &std::path::Path, plot: &std::path::Path) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args(["bench", "--replot"])
-        .arg(json)
-        .arg("--plot")
-        .arg(plot)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    common::succeeded(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["bench", "--replot"])
+            .arg(json)
+            .arg("--plot")
+            .arg(plot),
     );
 }
 

@@ -1,21 +1,14 @@
 //! The command-line tool: exit codes, messages and outputs.
 
+mod common;
+
 use std::process::Command;
 
-fn rptam() -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rptam"));
-    cmd.env("RPTAM_VALIDATION", "1");
-    cmd
-}
+use common::rptam;
 
 #[test]
 fn selftest_passes_validation_clean() {
-    let out = rptam().args(["selftest", "--json"]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = common::succeeded(rptam().args(["selftest", "--json"]));
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
     assert_eq!(doc["triangle_wrong_pixels"], 0);
     assert_eq!(doc["atomic_or_wrong_words"], 0);
@@ -41,15 +34,10 @@ fn render_writes_a_png_and_refuses_unwritable_paths() {
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join("out.png");
     let _ = std::fs::remove_file(&png);
-    let out = rptam()
-        .args(["render", "--width", "64", "--height", "32", "--out"])
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    common::succeeded(
+        rptam()
+            .args(["render", "--width", "64", "--height", "32", "--out"])
+            .arg(&png),
     );
     let img = image::open(&png).expect("a readable PNG");
     assert_eq!((img.width(), img.height()), (64, 32));
@@ -108,17 +96,12 @@ fn tone_options_change_the_render() {
     std::fs::create_dir_all(&dir).unwrap();
     let render = |name: &str, extra: &[&str]| {
         let png = dir.join(format!("{name}.png"));
-        let out = rptam()
-            .args(["render", "--width", "96", "--height", "72"])
-            .args(extra)
-            .arg("--out")
-            .arg(&png)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
+        common::succeeded(
+            rptam()
+                .args(["render", "--width", "96", "--height", "72"])
+                .args(extra)
+                .arg("--out")
+                .arg(&png),
         );
         image::open(&png).unwrap().to_luma8().into_raw()
     };

@@ -2,13 +2,14 @@
 //! runs with validation clean, its counts are those of the image the GPU drew,
 //! and its outputs parse). It checks no timing.
 
+mod common;
+
 use std::process::Command;
 
-fn rptam(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args(args)
-        .output()
-        .unwrap()
+fn rptam(args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rptam"));
+    cmd.args(args);
+    cmd
 }
 
 #[test]
@@ -16,19 +17,14 @@ fn quick_cost_model_runs_and_counts_the_drawn_image() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cost-model");
     std::fs::create_dir_all(&dir).unwrap();
     let json = dir.join("cost.json");
-    let out = rptam(&[
+    let out = common::succeeded(&mut rptam(&[
         "--validation",
         "bench",
         "--cost-model",
         "--quick",
         "--json",
         json.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ]));
     let stdout = String::from_utf8_lossy(&out.stdout);
     for text in [
         "| per pixel | GPU timer |",
@@ -74,11 +70,15 @@ fn quick_cost_model_runs_and_counts_the_drawn_image() {
 
 #[test]
 fn cost_model_options_are_checked() {
-    let out = rptam(&["bench", "--cost-model", "--cost-resolution", "30x20"]);
+    let out = rptam(&["bench", "--cost-model", "--cost-resolution", "30x20"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--cost-resolution 30x20"), "{err}");
-    let out = rptam(&["bench", "--cost-model", "--sweep"]);
+    let out = rptam(&["bench", "--cost-model", "--sweep"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--sweep"), "{err}");

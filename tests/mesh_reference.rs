@@ -306,17 +306,12 @@ fn few_pixels_are_left_out_at_the_default_view() {
 fn the_default_render_leaves_out_at_most_3_percent() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mesh_reference_default");
     std::fs::create_dir_all(&dir).unwrap();
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args(["--validation", "render", "--json", "--out"])
-        .arg(dir.join("gpu.png"))
-        .arg("--reference")
-        .arg(dir.join("reference.png"))
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let run = common::succeeded(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["--validation", "render", "--json", "--out"])
+            .arg(dir.join("gpu.png"))
+            .arg("--reference")
+            .arg(dir.join("reference.png")),
     );
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(report["lod"], "derivatives");
@@ -340,24 +335,19 @@ fn cli_reports_the_model_comparison_in_json() {
     let model = dir.join("torus.glb");
     write_torus_glb(&model);
     let (reference, diff) = (dir.join("reference.png"), dir.join("diff.png"));
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args(["--validation", "render", "--width", "96", "--height", "72"])
-        .args(["--seeds", "16", "--lod", "analytic", "--json", "--model"])
-        .arg(&model)
-        .arg("--out")
-        .arg(dir.join("gpu.png"))
-        .arg("--reference")
-        .arg(&reference)
-        .arg("--diff")
-        .arg(&diff)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let run = common::succeeded(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["--validation", "render", "--width", "96", "--height", "72"])
+            .args(["--seeds", "16", "--lod", "analytic", "--json", "--model"])
+            .arg(&model)
+            .arg("--out")
+            .arg(dir.join("gpu.png"))
+            .arg("--reference")
+            .arg(&reference)
+            .arg("--diff")
+            .arg(&diff),
     );
+    let stdout = String::from_utf8_lossy(&run.stdout);
     let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     let cmp = &report["reference"];
     let (pixels, covered, excluded) = (

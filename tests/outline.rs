@@ -8,6 +8,7 @@
 
 mod common;
 
+use common::rptam;
 use glam::{DMat4, DVec3};
 use rptam::camera::{Camera, Lens};
 use rptam::gpu::Context;
@@ -406,31 +407,19 @@ fn style_files_set_outlines_and_bad_values_are_named() {
     }
 }
 
-/// The CLI with the validation layer on (any message fails the command).
-fn rptam() -> std::process::Command {
-    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_rptam"));
-    cmd.env("RPTAM_VALIDATION", "1");
-    cmd
-}
-
 #[test]
 fn render_draws_outlines_on_the_gpu_and_the_reference_and_refuses_bad_values() {
     let dir = common::artifact_dir("outline_cli");
     let out = dir.join("outlined.png");
     let small = ["--width", "96", "--height", "72", "--tessellation", "6"];
-    let run = rptam()
-        .args(["render", "--outline", "--crease-deg", "35", "--json"])
-        .args(small)
-        .arg("--reference")
-        .arg(dir.join("reference.png"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let run = common::succeeded(
+        rptam()
+            .args(["render", "--outline", "--crease-deg", "35", "--json"])
+            .args(small)
+            .arg("--reference")
+            .arg(dir.join("reference.png"))
+            .arg("--out")
+            .arg(&out),
     );
     let doc: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON on stdout");
     assert!(doc["first_frame"]["outline_ms"].is_number(), "{doc}");
@@ -447,19 +436,14 @@ fn render_draws_outlines_on_the_gpu_and_the_reference_and_refuses_bad_values() {
             "layers": [{"seeds": 16, "angle_deg": 45, "stroke_px": [30, 3], "tone_range": [0, 1]}]}"#,
     )
     .unwrap();
-    let run = rptam()
-        .args(["render"])
-        .args(small)
-        .arg("--style")
-        .arg(&style)
-        .arg("--out")
-        .arg(dir.join("style.png"))
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    common::succeeded(
+        rptam()
+            .args(["render"])
+            .args(small)
+            .arg("--style")
+            .arg(&style)
+            .arg("--out")
+            .arg(dir.join("style.png")),
     );
 
     let refused = dir.join("refused.png");

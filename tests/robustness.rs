@@ -3,15 +3,13 @@
 //! clear message naming the input and what was expected, a non-zero exit, no panic,
 //! and nothing left behind.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn rptam() -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rptam"));
-    cmd.env("RPTAM_VALIDATION", "1");
-    cmd
-}
+use common::rptam;
 
 /// A fresh, empty folder for one test.
 fn fresh_dir(name: &str) -> PathBuf {
@@ -51,10 +49,6 @@ fn assert_refused(out: &Output, words: &[&str]) {
     }
 }
 
-fn assert_ok(out: &Output) {
-    assert!(out.status.success(), "{}", stderr(out));
-}
-
 const SMALL: [&str; 5] = ["render", "--width", "32", "--height", "24"];
 
 #[test]
@@ -63,12 +57,7 @@ fn special_files_are_never_replaced() {
     let dir = fresh_dir("special");
 
     // A character device is written in place and stays a device.
-    let out = rptam()
-        .args(SMALL)
-        .args(["--out", "/dev/null"])
-        .output()
-        .unwrap();
-    assert_ok(&out);
+    common::succeeded(rptam().args(SMALL).args(["--out", "/dev/null"]));
     let meta = std::fs::symlink_metadata("/dev/null").unwrap();
     assert!(meta.file_type().is_char_device(), "/dev/null was replaced");
 
@@ -112,13 +101,7 @@ fn special_files_are_never_replaced() {
     std::fs::write(&target, b"old").unwrap();
     let link = dir.join("link.png");
     std::os::unix::fs::symlink("real.png", &link).unwrap();
-    let out = rptam()
-        .args(SMALL)
-        .arg("--out")
-        .arg(&link)
-        .output()
-        .unwrap();
-    assert_ok(&out);
+    common::succeeded(rptam().args(SMALL).arg("--out").arg(&link));
     assert!(std::fs::symlink_metadata(&link)
         .unwrap()
         .file_type()
@@ -292,22 +275,20 @@ fn non_finite_and_out_of_range_values_are_refused() {
 #[test]
 fn negative_angles_parse() {
     let dir = fresh_dir("negative");
-    let out = rptam()
-        .args(SMALL)
-        .args([
-            "--scene", "plane", "--tilt", "-30", "--roll", "-30", "--out",
-        ])
-        .arg(dir.join("n.png"))
-        .output()
-        .unwrap();
-    assert_ok(&out);
-    let out = rptam()
-        .args(SMALL)
-        .args(["--yaw", "-30", "--pitch", "-10", "--zoom", "-1", "--out"])
-        .arg(dir.join("m.png"))
-        .output()
-        .unwrap();
-    assert_ok(&out);
+    common::succeeded(
+        rptam()
+            .args(SMALL)
+            .args([
+                "--scene", "plane", "--tilt", "-30", "--roll", "-30", "--out",
+            ])
+            .arg(dir.join("n.png")),
+    );
+    common::succeeded(
+        rptam()
+            .args(SMALL)
+            .args(["--yaw", "-30", "--pitch", "-10", "--zoom", "-1", "--out"])
+            .arg(dir.join("m.png")),
+    );
 }
 
 #[test]
@@ -445,13 +426,7 @@ fn messages_say_what_is_wrong() {
 
     // A legal 254-byte file name works (the temporary name is short).
     let name = format!("{}.png", "n".repeat(250));
-    let out = rptam()
-        .args(SMALL)
-        .arg("--out")
-        .arg(dir.join(&name))
-        .output()
-        .unwrap();
-    assert_ok(&out);
+    common::succeeded(rptam().args(SMALL).arg("--out").arg(dir.join(&name)));
 
     // A mesh without primitives is not "no meshes".
     let gltf = dir.join("no-primitives.gltf");
@@ -683,18 +658,17 @@ fn ctrl_c_ends_bench_and_seeds_with_130_and_no_output() {
 #[test]
 fn zoomed_out_plane_fills_the_view() {
     let dir = fresh_dir("zoom-out");
-    let out = rptam()
-        .args([
-            "render", "--scene", "plane", "--width", "64", "--height", "48",
-        ])
-        .args(["--seeds", "16", "--lod", "analytic", "--zoom=-8", "--json"])
-        .arg("--out")
-        .arg(dir.join("gpu.png"))
-        .arg("--reference")
-        .arg(dir.join("ref.png"))
-        .output()
-        .unwrap();
-    assert_ok(&out);
+    let out = common::succeeded(
+        rptam()
+            .args([
+                "render", "--scene", "plane", "--width", "64", "--height", "48",
+            ])
+            .args(["--seeds", "16", "--lod", "analytic", "--zoom=-8", "--json"])
+            .arg("--out")
+            .arg(dir.join("gpu.png"))
+            .arg("--reference")
+            .arg(dir.join("ref.png")),
+    );
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let within = report["reference"]["within_2"].as_f64().unwrap();
     assert!(within >= 0.999, "{}", report["reference"]);

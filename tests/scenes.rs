@@ -6,6 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use common::rptam;
 use glam::DMat4;
 use rptam::hatch::{HatchSettings, Renderer};
 use rptam::scene::{Scene, SceneSource};
@@ -13,13 +14,6 @@ use rptam::style::Style;
 use rptam::view_mesh::WorldMesh;
 
 const W: u32 = 320;
-
-/// The CLI with the validation layer on (any message fails the command).
-fn rptam() -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rptam"));
-    cmd.env("RPTAM_VALIDATION", "1");
-    cmd
-}
 const H: u32 = 240;
 
 /// Mean ink (1 - intensity) over the pixels of `img` inside `rect` (x0, y0, x1, y1).
@@ -226,14 +220,13 @@ fn generated_gltf_model_renders_as_a_hatching() {
 }
 
 /// `rptam render --model MODEL --out OUT` at a small size.
-fn render_model(model: &Path, out: &Path) -> std::process::Output {
-    rptam()
-        .args(["render", "--width", "64", "--height", "48", "--model"])
+fn render_model(model: &Path, out: &Path) -> Command {
+    let mut cmd = rptam();
+    cmd.args(["render", "--width", "64", "--height", "48", "--model"])
         .arg(model)
         .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap()
+        .arg(out);
+    cmd
 }
 
 /// Every broken file of tests/corpus gets its own error from `rptam render`: a
@@ -257,7 +250,7 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
             continue;
         }
         let _ = std::fs::remove_file(&out);
-        let run = render_model(&corpus.join(file), &out);
+        let run = render_model(&corpus.join(file), &out).output().unwrap();
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(!run.status.success(), "{file}: must fail");
         assert!(
@@ -278,12 +271,7 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
     );
     // The good files render.
     for file in ["good_triangle.gltf", "good_strip.glb"] {
-        let run = render_model(&corpus.join(file), &out);
-        assert!(
-            run.status.success(),
-            "{file}: {}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        common::succeeded(&mut render_model(&corpus.join(file), &out));
     }
 }
 
@@ -325,25 +313,13 @@ fn bad_style_files_and_options_get_clear_errors() {
     }
     let style = Path::new(env!("CARGO_MANIFEST_DIR")).join("styles/cross-hatch.json");
     let out = dir.join("ok.png");
-    let run = rptam()
-        .args([
-            "--validation",
-            "render",
-            "--width",
-            "96",
-            "--height",
-            "64",
-            "--style",
-        ])
-        .arg(&style)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    common::succeeded(
+        rptam()
+            .args(["--validation", "render", "--width", "96", "--height", "64"])
+            .arg("--style")
+            .arg(&style)
+            .arg("--out")
+            .arg(&out),
     );
     for bad in [
         &["--frames", "3", "--out", "x.png"][..],
@@ -370,31 +346,12 @@ fn zoom_animation_writes_frames_and_a_gif() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let gif = dir.join("zoom.gif");
-    let run = rptam()
-        .args([
-            "--validation",
-            "render",
-            "--width",
-            "96",
-            "--height",
-            "72",
-            "--zoom",
-            "0:2",
-            "--frames",
-            "4",
-            "--seeds",
-            "16",
-            "--tessellation",
-            "6",
-            "--out",
-        ])
-        .arg(&gif)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    common::succeeded(
+        rptam()
+            .args(["--validation", "render", "--width", "96", "--height", "72"])
+            .args(["--zoom", "0:2", "--frames", "4", "--seeds", "16"])
+            .args(["--tessellation", "6", "--out"])
+            .arg(&gif),
     );
     let frames: Vec<_> = std::fs::read_dir(dir.join("zoom-frames"))
         .unwrap()
@@ -416,18 +373,17 @@ fn models_without_uvs_render_with_automatic_charts_from_the_cli() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("charts-cli.png");
     let run = |model: &str, extra: &[&str]| {
-        let run = rptam()
-            .args([
-                "render", "--width", "64", "--height", "48", "--json", "--model",
-            ])
-            .arg(data.join(model))
-            .args(extra)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let run = common::succeeded(
+            rptam()
+                .args([
+                    "render", "--width", "64", "--height", "48", "--json", "--model",
+                ])
+                .arg(data.join(model))
+                .args(extra)
+                .arg("--out")
+                .arg(&out),
+        );
         let stderr = String::from_utf8_lossy(&run.stderr).to_string();
-        assert!(run.status.success(), "{model} {extra:?}: {stderr}");
         let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
         (json["charted_primitives"].as_u64().unwrap(), stderr)
     };

@@ -2,6 +2,8 @@
 //! frames into the swapchain validation-clean, and its screenshot shows the hatched
 //! teapot. Skipped (with a message) only when Xvfb cannot be started.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -68,27 +70,13 @@ fn viewer_renders_the_hatched_teapot_under_xvfb() {
     };
     let shot = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewer.png");
     let _ = std::fs::remove_file(&shot);
-    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args([
-            "--validation",
-            "view",
-            "--width",
-            "320",
-            "--height",
-            "240",
-            "--frames",
-            "6",
-            "--screenshot",
-        ])
-        .arg(&shot)
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "viewer failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = common::succeeded(
+        Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["--validation", "view", "--width", "320", "--height", "240"])
+            .args(["--frames", "6", "--screenshot"])
+            .arg(&shot)
+            .env("DISPLAY", &display)
+            .env_remove("WAYLAND_DISPLAY"),
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("after 6 frames"));
     let img = image::open(Path::new(&shot))
@@ -127,31 +115,20 @@ fn viewer_survives_100_resizes_and_a_minimize_under_xvfb() {
         eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
         return;
     };
-    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
-        .args([
-            "--validation",
-            "view",
-            "--width",
-            "160",
-            "--height",
-            "120",
-            "--frames",
-            "120",
-            "--resize-test",
-            "100",
+    let out = common::succeeded(
+        Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["--validation", "view", "--width", "160", "--height", "120"])
+            .args(["--frames", "120", "--resize-test", "100"])
             // Outlined: the outline surface is made again for each new size.
-            "--outline",
-        ])
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env_remove("XDG_RUNTIME_DIR")
-        .output()
-        .unwrap();
+            .arg("--outline")
+            .env("DISPLAY", &display)
+            .env_remove("WAYLAND_DISPLAY")
+            .env_remove("XDG_RUNTIME_DIR"),
+    );
     let (stdout, stderr) = (
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr),
     );
-    assert!(out.status.success(), "viewer failed:\n{stderr}");
     // No library complains about the runtime folder: the viewer makes a private one.
     assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
     let resizes: u32 = stdout

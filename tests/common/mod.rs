@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
+use std::process::{Command, Output};
 
 use rptam::gpu::{Context, ContextDesc};
 use rptam::reference::{self, Comparison, ReferenceImage};
@@ -26,6 +27,30 @@ pub fn assert_validation_clean(ctx: &Context) {
         messages.len(),
         messages.join("\n")
     );
+}
+
+/// The `rptam` tool with the validation layer on (`RPTAM_VALIDATION=1`: any message
+/// fails the command).
+pub fn rptam() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rptam"));
+    cmd.env("RPTAM_VALIDATION", "1");
+    cmd
+}
+
+/// Runs `cmd` and asserts that it succeeded; on failure the message names the
+/// command, its exit status and its stderr. Returns its output.
+#[track_caller]
+pub fn succeeded(cmd: &mut Command) -> Output {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed ({}):\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
 
 /// A folder under target/ for images that tests write on failure.
