@@ -430,6 +430,7 @@ impl<'a> ViewFrame<'a> {
     fn new(camera: &Camera, style: &'a Style, level_limit: f64) -> Self {
         let eye = camera.eye();
         let relative = camera.relative();
+        let view_proj = relative.view_proj();
         let (near, far) = camera.depth_range();
         // Rows of the rotation are the view axes in world space.
         let to_world = DMat3::from_mat4(relative.view).transpose();
@@ -456,9 +457,9 @@ impl<'a> ViewFrame<'a> {
             style,
             level_limit,
             footprint_limit: level_limit.exp2(),
-            view_proj: relative.view_proj(),
+            view_proj,
             clip_rows: {
-                let rows = relative.view_proj().transpose();
+                let rows = view_proj.transpose();
                 [rows.x_axis, rows.y_axis, rows.w_axis]
             },
             size: DVec2::new(f64::from(camera.width), f64::from(camera.height)),
