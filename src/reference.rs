@@ -12,6 +12,7 @@ mod plane;
 pub mod work;
 
 pub use mesh::ReferenceMesh;
+use plane::plane_point;
 pub use plane::render_plane;
 
 use glam::{DVec2, DVec3, DVec4};
@@ -427,15 +428,25 @@ pub fn shade_point_with(
                 level_from_derivatives(duv_dx, duv_dy, h, density, limit)
             }
         };
-        let n = level.floor();
-        let m = level - n;
+        let (m, xs) = seed_space(level, uv_origin, point.uv);
         let a = calibration.drive(l, a, m);
-        let scale = 2f64.powi(-(n as i32));
-        let reduce = |x: DVec2| x - 2.0 * (x * 0.5).floor();
-        let xs = reduce(reduce(uv_origin * scale) + reduce(point.uv * scale));
         c = shade_layer(c, layer, stroke, style.density, xs, m, a, settings);
     }
     c * (1.0 - calibration.fill(t_target))
+}
+
+/// A layer's level of detail `level` split as the shader splits it: the level
+/// fraction `m`, and the seed-space position of the UV `uv_origin + uv` at the
+/// integer level `n` (`uv 2^-n` reduced mod 2, each part scaled and reduced
+/// exactly, then their sum).
+pub(crate) fn seed_space(level: f64, uv_origin: DVec2, uv: DVec2) -> (f64, DVec2) {
+    let n = level.floor();
+    let scale = 2f64.powi(-(n as i32));
+    let reduce = |x: DVec2| x - 2.0 * (x * 0.5).floor();
+    (
+        level - n,
+        reduce(reduce(uv_origin * scale) + reduce(uv * scale)),
+    )
 }
 
 /// How a GPU image compares with a reference, over the decidable pixels.

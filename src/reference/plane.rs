@@ -23,8 +23,6 @@ pub fn render_plane(
     let camera = view.camera(width, height);
     let rays = camera.rays();
     let calibration = Calibration::of(style, strokes, settings);
-    let t = 1.0 / view.uv_scale;
-    let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
     let mut value = Vec::with_capacity((width * height) as usize);
     let mut decidable = Vec::with_capacity((width * height) as usize);
     let mut covered = Vec::with_capacity((width * height) as usize);
@@ -41,17 +39,14 @@ pub fn render_plane(
             covered.push(centre.is_some());
             value.push(match centre {
                 None => 1.0,
-                Some(p) => {
-                    let point = SurfacePoint {
-                        world: p,
-                        normal: DVec3::Z,
-                        uv: view.uv_at(DVec2::new(p.x, p.y)),
-                        tangent_u: tu,
-                        tangent_v: tv,
-                        color: DVec3::ONE,
-                    };
-                    shade_point(style, strokes, settings, &calibration, &camera, &point)
-                }
+                Some(p) => shade_point(
+                    style,
+                    strokes,
+                    settings,
+                    &calibration,
+                    &camera,
+                    &plane_point(view, p),
+                ),
             });
         }
     }
@@ -61,5 +56,19 @@ pub fn render_plane(
         value,
         decidable,
         covered,
+    }
+}
+
+/// The plane scene's surface point at `p` (on the plane z = 0): its UV and the
+/// tangents `dP/du`, `dP/dv` from the view's UV scale, a white vertex colour.
+pub(super) fn plane_point(view: &PlaneView, p: DVec3) -> SurfacePoint {
+    let t = 1.0 / view.uv_scale;
+    SurfacePoint {
+        world: p,
+        normal: DVec3::Z,
+        uv: view.uv_at(DVec2::new(p.x, p.y)),
+        tangent_u: DVec3::new(t, 0.0, 0.0),
+        tangent_v: DVec3::new(0.0, t, 0.0),
+        color: DVec3::ONE,
     }
 }

@@ -15,9 +15,9 @@
 //! Pixels within f32 rounding of a texel or stroke border may count differently
 //! from the GPU; they are a vanishing fraction.
 
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 
-use super::{level_analytic, tone, LayerShape, SurfacePoint};
+use super::{level_analytic, plane_point, seed_space, tone, LayerShape, SurfacePoint};
 use crate::calibration::{tone_fraction, Calibration};
 use crate::coverage::{reference::build_masks, CoverageDesc, CoveragePlan};
 use crate::hatch::{layer_mask, shaded_layers, Fade, HatchSettings};
@@ -205,8 +205,6 @@ pub fn plane_work(
     // they are the same for the hatcher's shorter list of the layers some pixel
     // reaches (`hatch::Reach`).
     let order = shaded_layers(style, layer_mask(style.layers.len()));
-    let t = 1.0 / view.uv_scale;
-    let (tu, tv) = (DVec3::new(t, 0.0, 0.0), DVec3::new(0.0, t, 0.0));
     let n = (width * height) as usize;
     let (mut pixels, mut value) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for y in 0..height {
@@ -216,14 +214,7 @@ pub fn plane_work(
                 value.push(1.0);
                 continue;
             };
-            let point = SurfacePoint {
-                world: p,
-                normal: DVec3::Z,
-                uv: view.uv_at(DVec2::new(p.x, p.y)),
-                tangent_u: tu,
-                tangent_v: tv,
-                color: DVec3::ONE,
-            };
+            let point = plane_point(view, p);
             let (work, v) = pixel_work(
                 style,
                 strokes,
@@ -288,12 +279,8 @@ fn pixel_work(
             style.density,
             settings.level_limit,
         );
-        let n = level.floor();
-        let m = level - n;
+        let (m, xs) = seed_space(level, DVec2::ZERO, point.uv);
         let a = calibration.drive(l, a, m);
-        let scale = 2f64.powi(-(n as i32));
-        let reduce = |x: DVec2| x - 2.0 * (x * 0.5).floor();
-        let xs = reduce(point.uv * scale);
         let shape = LayerShape::new(layer, &strokes[l], style.density, m, settings);
         let mut hits = Vec::new();
         for &id in seeds.at(l, xs) {
