@@ -1,4 +1,8 @@
-//! Ctrl-C (SIGINT) and SIGTERM.
+//! Ctrl-C (SIGINT), SIGTERM and the other signals whose default action ends the
+//! process and that a program may catch: SIGHUP (the terminal closed), SIGQUIT
+//! (Ctrl-\\), SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGXCPU (a CPU time limit) and
+//! SIGXFSZ (a file size limit; the write then fails with an error instead).
+//! SIGKILL cannot be caught; SIGPIPE keeps its default (see [`install`]).
 //!
 //! A signal ends the process at once with exit code 128 + the signal (130 for
 //! Ctrl-C), which leaves nothing behind as long as no output is being written.
@@ -11,8 +15,20 @@
 
 use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
 
-const SIGINT: i32 = 2;
-const SIGTERM: i32 = 15;
+/// The signals handled, with their names for messages.
+#[cfg(unix)]
+const SIGNALS: [(i32, &str); 10] = [
+    (libc::SIGINT, "SIGINT (Ctrl-C)"),
+    (libc::SIGTERM, "SIGTERM"),
+    (libc::SIGHUP, "SIGHUP"),
+    (libc::SIGQUIT, "SIGQUIT"),
+    (libc::SIGUSR1, "SIGUSR1"),
+    (libc::SIGUSR2, "SIGUSR2"),
+    (libc::SIGALRM, "SIGALRM"),
+    (libc::SIGVTALRM, "SIGVTALRM"),
+    (libc::SIGXCPU, "SIGXCPU"),
+    (libc::SIGXFSZ, "SIGXFSZ"),
+];
 
 /// The first signal received (0: none).
 static RECEIVED: AtomicI32 = AtomicI32::new(0);
@@ -31,12 +47,12 @@ extern "C" fn on_signal(sig: i32) {
     }
 }
 
-/// Installs the handler for SIGINT and SIGTERM, and restores the default SIGPIPE
+/// Installs the handler for the signals of the module documentation, and restores the default SIGPIPE
 /// action so that `rptam seeds | head` ends quietly like any Unix tool instead of
 /// failing on the closed pipe. Call first thing in `main`.
 pub fn install() {
     #[cfg(unix)]
-    for sig in [SIGINT, SIGTERM] {
+    for (sig, _) in SIGNALS {
         // SAFETY: `on_signal` is async-signal-safe (atomics and _exit only); this
         // runs before any other thread exists.
         unsafe {
@@ -65,11 +81,13 @@ pub struct Interrupted(i32);
 
 impl std::fmt::Display for Interrupted {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let name = match self.0 {
-            SIGINT => "SIGINT (Ctrl-C)",
-            SIGTERM => "SIGTERM",
-            _ => "a signal",
-        };
+        #[cfg(unix)]
+        let name = SIGNALS
+            .iter()
+            .find(|(sig, _)| *sig == self.0)
+            .map_or("a signal", |(_, name)| name);
+        #[cfg(not(unix))]
+        let name = "a signal";
         write!(f, "interrupted by {name}; partial outputs were removed")
     }
 }

@@ -3,6 +3,7 @@
 mod bench;
 mod cost_model;
 mod coverage;
+mod frames;
 pub mod interrupt;
 mod plot;
 mod raster_cpu;
@@ -193,6 +194,19 @@ fn check_range<T: PartialOrd + std::fmt::Display>(
         bail!("invalid {option} {value}: expected {lo} to {hi}{unit}");
     }
     Ok(())
+}
+
+/// Longest user string quoted whole in a message, in characters.
+const QUOTE_CHARS: usize = 80;
+
+/// A user string for a message: whole up to [`QUOTE_CHARS`] characters, else its
+/// first ones, "..." and its length in bytes, so that a 100 kB argument does not
+/// fill the terminal.
+fn shorten(s: &str) -> String {
+    match s.char_indices().nth(QUOTE_CHARS) {
+        None => s.to_string(),
+        Some((end, _)) => format!("{}... ({} bytes)", &s[..end], s.len()),
+    }
 }
 
 /// Largest image or window side, in pixels (also Vulkan's guaranteed minimum of

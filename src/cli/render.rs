@@ -91,7 +91,8 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 16, value_name = "N")]
     tessellation: u32,
     /// Where to write the image: a .png, or with --frames > 1 an animated .gif (the
-    /// frames also go to <OUT without extension>-frames/NNNN.png). Other names are
+    /// frames also go to <OUT without extension>-frames/NNNN.png; that folder must
+    /// not exist or hold only frames NNNN.png of this count). Other names are
     /// refused; the folder must exist. A symbolic link is written through, a
     /// character device such as /dev/null in place; FIFOs are refused.
     #[arg(long, short, default_value = "rptam.png", value_name = "FILE")]
@@ -458,6 +459,9 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     super::check_output("--out", &args.out, Some(ext))?;
+    if args.frames > 1 {
+        super::frames::check(&super::frames::frames_dir(&args.out), args.frames)?;
+    }
     let mut outputs = vec![("--out", args.out.as_path())];
     if let Some(p) = &args.reference {
         super::check_output("--reference", p, Some("png"))?;
@@ -765,9 +769,10 @@ fn render_smoke(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Renders the zoom animation: frames to a temporary folder renamed into place at
-/// the end, and the GIF staged beside its target and renamed last, so a failure
-/// (or Ctrl-C, polled between frames) leaves neither partial nor new output.
+/// Renders the zoom animation: frames to a temporary folder put in place at the end
+/// (see [`super::frames`]: nothing rptam did not write is ever replaced or
+/// removed), and the GIF staged beside its target and renamed last, so a failure
+/// (or a signal, polled between frames) leaves neither partial nor new output.
 #[allow(clippy::too_many_arguments)]
 fn render_animation(
     ctx: &Context,
@@ -778,74 +783,45 @@ fn render_animation(
     settings: &HatchSettings,
     args: &RenderArgs,
 ) -> anyhow::Result<()> {
-    let stem = args.out.with_extension("");
-    let frames_dir = PathBuf::from(format!("{}-frames", stem.display()));
-    match std::fs::symlink_metadata(&frames_dir) {
-        Ok(m) if !m.is_dir() => bail!(
-            "cannot write the frames to {}: it exists and is not a folder",
-            frames_dir.display()
-        ),
-        _ => {}
-    }
-    let parent = match frames_dir.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    // A short name, so that a frames folder of any legal name works.
-    let tmp_dir = parent.join(format!(".rptam-{}-frames.tmp", std::process::id()));
     let section = super::interrupt::Section::open();
-    // Not create_dir_all: a missing output folder is an error, as for a still.
-    std::fs::create_dir(&tmp_dir)
-        .with_context(|| format!("cannot create {}", tmp_dir.display()))?;
-    let result = (|| {
-        let bar = indicatif::ProgressBar::new(u64::from(args.frames))
-            .with_style(
-                indicatif::ProgressStyle::with_template(
-                    "{msg} {bar:40} {pos}/{len} frames, eta {eta}",
-                )
+    let mut frames =
+        super::frames::Frames::create(super::frames::frames_dir(&args.out), args.frames)?;
+    let bar = indicatif::ProgressBar::new(u64::from(args.frames))
+        .with_style(
+            indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames, eta {eta}")
                 .expect("valid template"),
-            )
-            .with_message("rendering zoom");
-        let mut gif_bytes = Vec::new();
-        {
-            let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
-            encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
-            for i in 0..args.frames {
-                section.check()?;
-                let t = f64::from(i) / f64::from(args.frames - 1);
-                let zoom = args.zoom.from + (args.zoom.to - args.zoom.from) * t;
-                let camera = placed.camera(args, zoom);
-                let (frame, _) = drawn
-                    .render(ctx, renderer, style, &camera, settings)
-                    .context("rendering failed")?;
-                rptam::output::save_png(&frame.image, &tmp_dir.join(format!("{i:04}.png")))?;
-                let delay = image::Delay::from_numer_denom_ms(80, 1);
-                encoder.encode_frame(image::Frame::from_parts(frame.image, 0, 0, delay))?;
-                bar.inc(1);
-            }
+        )
+        .with_message("rendering zoom");
+    let mut gif_bytes = Vec::new();
+    {
+        let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
+        encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
+        for i in 0..args.frames {
+            section.check()?;
+            let t = f64::from(i) / f64::from(args.frames - 1);
+            let zoom = args.zoom.from + (args.zoom.to - args.zoom.from) * t;
+            let camera = placed.camera(args, zoom);
+            let (frame, _) = drawn
+                .render(ctx, renderer, style, &camera, settings)
+                .context("rendering failed")?;
+            frames.write(&frame.image)?;
+            let delay = image::Delay::from_numer_denom_ms(80, 1);
+            encoder.encode_frame(image::Frame::from_parts(frame.image, 0, 0, delay))?;
+            bar.inc(1);
         }
-        bar.finish_and_clear();
-        super::check_validation(ctx)?;
-        // The GIF first, beside its target: a full disk fails here, before the
-        // frames folder is touched.
-        let gif = rptam::output::stage(&args.out, &gif_bytes)?;
-        section.check()?;
-        if frames_dir.exists() {
-            std::fs::remove_dir_all(&frames_dir)
-                .with_context(|| format!("cannot replace {}", frames_dir.display()))?;
-        }
-        std::fs::rename(&tmp_dir, &frames_dir)
-            .with_context(|| format!("cannot create {}", frames_dir.display()))?;
-        if let Err(e) = gif.commit() {
-            let _ = std::fs::remove_dir_all(&frames_dir);
-            return Err(e.into());
-        }
-        anyhow::Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_dir_all(&tmp_dir);
     }
-    result?;
+    bar.finish_and_clear();
+    super::check_validation(ctx)?;
+    // The GIF first, beside its target: a full disk fails here, before the
+    // frames folder is touched.
+    let gif = rptam::output::stage(&args.out, &gif_bytes)?;
+    section.check()?;
+    let frames_dir = frames.dir().to_path_buf();
+    let placed_frames = frames.commit()?;
+    if let Err(e) = gif.commit() {
+        placed_frames.undo();
+        return Err(e.into());
+    }
     section.check()?;
     println!(
         "wrote {} and {} ({} frames, zoom 2^{} to 2^{})",
