@@ -2,8 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // The outline pass: silhouette and crease lines from the surface image (unit
 // normal, 1 / view depth; 0 where the background shows) that the outlined
-// hatching pass wrote. The rule is src/outline/mod.rs's, and
-// src/outline/reference.rs evaluates the same rule in f64:
+// hatching pass wrote. The rule is src/passes/outline/mod.rs's, and
+// src/reference/outline.rs evaluates the same rule in f64:
 //
 // - an edge lies on the side shared by two neighbouring pixels a and b = a + e
 //   when exactly one of them shows the background (a silhouette against the

@@ -40,7 +40,7 @@
 //!    [`coverage::CoverageBuildPass`], [`coverage::CoverageCompactPass`] and
 //!    [`hatch::HatchPass`], each recorded by an `unsafe fn record` that never
 //!    submits, waits or allocates. Each pass is declared once
-//!    ([`gpu::interface::PassInterface`], in `src/layout/passes.rs`): its layout,
+//!    ([`gpu::interface::PassInterface`], in `src/gpu/layout/passes.rs`): its layout,
 //!    its descriptor writes, its GLSL declarations and the access list
 //!    [`gpu::interface::PassInterface::accesses`] all come from that declaration,
 //!    so a render graph can place every barrier from it (as `tests/embedding.rs`
@@ -56,32 +56,54 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
-pub mod baseline;
-pub mod bvh;
-pub mod calibration;
-pub mod camera;
-pub mod coverage;
-pub mod error;
+pub mod engine;
 pub mod gpu;
-pub mod hatch;
-mod input;
-pub mod layout;
-pub mod material;
-pub mod mesh;
-pub mod model;
-pub mod names;
-pub mod outline;
-pub mod output;
-pub mod plane;
+pub mod method;
+pub mod passes;
 pub mod reference;
 pub mod scene;
-pub mod seed_gpu;
-pub mod seeds;
-pub mod shaders;
-pub mod smoke;
-pub mod stroke;
-pub mod style;
-pub mod tone_ramp;
-pub mod view_mesh;
+pub mod util;
 
-pub use error::{Error, Result};
+pub use util::error::{Error, Result};
+
+// The module paths from before the layer folders, kept so that code written against
+// them still compiles. Hidden from the docs; new code names the layer paths.
+#[doc(hidden)]
+pub use engine::view_mesh;
+#[doc(hidden)]
+pub use gpu::{layout, shaders, smoke};
+#[doc(hidden)]
+pub use method::{calibration, seeds, stroke, style};
+#[doc(hidden)]
+pub use passes::{baseline, seed_gpu};
+#[doc(hidden)]
+pub use reference::tone_ramp;
+#[doc(hidden)]
+pub use scene::{bvh, camera, material, mesh, model, plane};
+#[doc(hidden)]
+pub use util::{error, names, output};
+
+/// The old `coverage` module: the coverage passes and their CPU reference.
+#[doc(hidden)]
+pub mod coverage {
+    pub use crate::passes::coverage::*;
+    pub use crate::reference::coverage as reference;
+}
+
+/// The old `outline` module: the outline pass and its CPU reference.
+#[doc(hidden)]
+pub mod outline {
+    pub use crate::passes::outline::*;
+    pub use crate::reference::outline as reference;
+}
+
+/// The old `hatch` module: the hatching pass, the reach of a draw and the engine.
+#[doc(hidden)]
+pub mod hatch {
+    pub use crate::engine::{
+        CoverageUpdate, Draw, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared,
+        Renderer, StyleResources,
+    };
+    pub use crate::method::reach::{layer_mask, tone_bound, Reach, REACH_MARGIN};
+    pub use crate::passes::hatch::*;
+}

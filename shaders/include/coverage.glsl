@@ -1,5 +1,5 @@
 // The coverage footprint test (docs/method.md section 5), shared by the build pass and
-// mirrored operation for operation in src/coverage/reference.rs. Every intermediate
+// mirrored operation for operation in src/reference/coverage.rs. Every intermediate
 // is `precise` (no fused multiply-add, no reassociation), so the GPU and the CPU
 // mirror round identically and their bitmasks agree exactly.
 #ifndef RPTAM_COVERAGE_GLSL

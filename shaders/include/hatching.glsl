@@ -1,6 +1,6 @@
 // The RPTAM shading of one pixel (docs/method.md sections 3 and 4, the paper's
 // Algorithm 1), shared by the brute-force and the coverage variant of hatch.frag and
-// mirrored in f64 by src/reference.rs. Needs `frame`, `layers`,
+// mirrored in f64 by src/reference/mod.rs. Needs `frame`, `layers`,
 // `seed_table`, `strokes` (and for coverage `cov_layers`, `masks`, `lists`).
 #ifndef RPTAM_HATCHING_GLSL
 #define RPTAM_HATCHING_GLSL
@@ -93,7 +93,7 @@ float sanitize_level(float m) {
 // How far a seed of batch j is through its transition at x in [0, 1] (a tone
 // fraction or a level fraction), its window being [j, j + 1] / slots and
 // x_slots = x * slots (`FadeSlots`): the one definition of the fading modes (`Fade`
-// in src/layout/defs.rs), mirrored by `fade_in` in src/reference.rs. The
+// in src/gpu/layout/defs.rs), mirrored by `fade_in` in src/reference/mod.rs. The
 // smoothstep's (x - lo) / (hi - lo) is x_slots - j, without a division.
 float fade_in(uint mode, float j, float x_slots, float x) {
     float t = clamp(x_slots - j, 0.0, 1.0);
@@ -102,7 +102,7 @@ float fade_in(uint mode, float j, float x_slots, float x) {
 
 // Where the seeds of a layer of n seeds make their transitions: in batches of
 // consecutive IDs, batch j over [j, j + 1] / slots (`FadeSlots` in
-// src/reference.rs). Sequential fading is batches of one over n + 1 slots (the last
+// src/reference/mod.rs). Sequential fading is batches of one over n + 1 slots (the last
 // one empty); interleaved fading puts round(interleave n) strokes in each batch
 // over as many slots as batches, so that fraction of the strokes is in transition
 // at any moment.
@@ -130,7 +130,7 @@ float calibration_at(uint i) {
     return calibration[i >> 2u][i & 3u];
 }
 
-// The tone calibration (src/calibration.rs): linear interpolation in `count`
+// The tone calibration (src/method/calibration.rs): linear interpolation in `count`
 // samples over 0..=1 starting at `base`, as `lerp_table` does on the CPU.
 float calibration_lerp(uint base, uint count, float x) {
     float t = clamp(x, 0.0, 1.0) * float(count - 1u);

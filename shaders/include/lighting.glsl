@@ -5,7 +5,7 @@
 
 const float TINY = 1e-30;
 
-// sRGB-encoded to linear, by the formula (`srgb_to_linear` in src/material.rs).
+// sRGB-encoded to linear, by the formula (`srgb_to_linear` in src/scene/material.rs).
 vec3 decode_srgb(vec3 e) {
     return mix(e / 12.92, pow((e + 0.055) / 1.055, vec3(2.4)), greaterThan(e, vec3(0.04045)));
 }
@@ -20,7 +20,7 @@ vec3 base_texel(vec2 xy, vec2 size, float layer) {
 // the base colour texture at the vertex's (u, v, layer), one mip level; a negative
 // layer is no texture. The texture (sRGB-encoded texels in a UNORM view, a nearest
 // sampler) is decoded and filtered here, bilinear or nearest as frame.base_color.w
-// says: drivers decode and filter sRGB approximately (src/material.rs). Needs
+// says: drivers decode and filter sRGB approximately (src/scene/material.rs). Needs
 // `base_color_texture`. Mirrored by the f64 mesh reference (`SurfacePoint::color`
 // times the settings' factor, `BaseColorTextures::sample`).
 vec3 base_color_at(vec4 color, vec3 material_uv) {
@@ -50,7 +50,7 @@ vec3 base_color_at(vec4 color, vec3 material_uv) {
 // Ink amount from lighting and the surface's base colour (linear RGB): 0 = paper
 // white, 1 = full strokes. Diffuse (Lambert with an ambient term, times the base
 // colour's luminance) plus a Blinn-Phong highlight where the surface faces the
-// light; mirrored by `tone` in src/reference.rs.
+// light; mirrored by `tone` in src/reference/mod.rs.
 float tone_at(vec3 normal, vec3 world, vec3 base_color) {
     float len = length(normal);
     vec3 n = len > TINY ? normal / len : vec3(0.0, 0.0, 1.0);

@@ -60,7 +60,7 @@ pub struct Attachments {
     pub depth_view: vk::ImageView,
     /// The size of both.
     pub extent: vk::Extent2D,
-    /// The outline surface ([`crate::outline::SURFACE_FORMAT`]), image and view:
+    /// The outline surface ([`crate::passes::outline::SURFACE_FORMAT`]), image and view:
     /// the second color attachment of an outlined hatching (`None`: one color
     /// attachment).
     pub surface: Option<(vk::Image, vk::ImageView)>,
@@ -262,7 +262,7 @@ impl Attachments {
 
     /// Begins the outline pass's dynamic rendering: the color image alone, loaded
     /// and stored, viewport and scissor the whole extent. For a host that places its
-    /// own barriers (from [`crate::outline::OutlinePass::interface`]).
+    /// own barriers (from [`crate::passes::outline::OutlinePass::interface`]).
     ///
     /// # Safety
     /// `cmd` must be recording outside a render pass; the color image must be in

@@ -4,7 +4,7 @@
 use ash::vk;
 
 use super::Context;
-use crate::error::{Result, VkResultExt};
+use crate::util::error::{Result, VkResultExt};
 
 /// Records one command buffer, submits it and waits for it.
 pub struct Submitter {

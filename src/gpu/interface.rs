@@ -1,6 +1,6 @@
 //! Pass interfaces: the one declaration of what a pass binds and accesses.
 //!
-//! Every pass is declared once, in `src/layout/passes.rs`, as a [`PassInterface`].
+//! Every pass is declared once, in `src/gpu/layout/passes.rs`, as a [`PassInterface`].
 //! From it come the descriptor set layout ([`PassInterface::set_layout_bindings`]),
 //! the descriptor writes at record time ([`push_descriptors`]), the access list a
 //! host engine places its barriers from ([`PassInterface::accesses`]), and, in
@@ -11,7 +11,7 @@ use ash::vk;
 
 use super::barrier::{Access, ResourceAccess};
 use super::Context;
-use crate::error::{Error, Result};
+use crate::util::error::{Error, Result};
 
 /// Most descriptors one pass binds.
 pub const MAX_DESCRIPTORS: usize = 12;

@@ -8,7 +8,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
 use super::Context;
-use crate::error::{Error, Result, VkResultExt};
+use crate::util::error::{Error, Result, VkResultExt};
 
 /// How to create a [`Buffer`].
 #[derive(Clone, Copy, Debug)]

@@ -6,9 +6,12 @@ pub mod commands;
 pub mod context;
 pub mod debug;
 pub mod interface;
+pub mod layout;
 pub mod memory;
 pub mod pipeline;
 pub mod scoped;
+pub mod shaders;
+pub mod smoke;
 #[cfg(feature = "window")]
 pub mod swapchain;
 pub mod target;

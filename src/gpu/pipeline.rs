@@ -9,7 +9,7 @@ use ash::vk;
 
 use super::interface::{self, Descriptor, PassInterface};
 use super::Context;
-use crate::error::{Error, Result, VkResultExt};
+use crate::util::error::{Error, Result, VkResultExt};
 
 /// A pipeline layout with one push-descriptor set and a push-constant range.
 pub struct Layout {

@@ -20,7 +20,7 @@ use super::attachment::Attachments;
 use super::memory::{Image, ImageDesc};
 use super::target::DEPTH_FORMAT;
 use super::Context;
-use crate::error::{Error, Result, VkResultExt};
+use crate::util::error::{Error, Result, VkResultExt};
 
 /// The images a frame renders to, given to the recording of
 /// [`Swapchain::present_frame`].

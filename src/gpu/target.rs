@@ -6,7 +6,7 @@ use super::attachment::{self, Attachments, ColorUse};
 use super::barrier::{self, Access};
 use super::memory::{Buffer, BufferDesc, Image, ImageDesc};
 use super::Context;
-use crate::error::Result;
+use crate::util::error::Result;
 
 /// Color format of headless targets: 8-bit linear RGBA, so shader output values
 /// arrive in the PNG unchanged (value * 255, rounded).
@@ -23,7 +23,7 @@ pub struct RenderTarget {
     pub color: Image,
     /// The depth attachment (`DEPTH_FORMAT`).
     pub depth: Image,
-    /// The outline surface ([`crate::outline::SURFACE_FORMAT`]), made by the
+    /// The outline surface ([`crate::passes::outline::SURFACE_FORMAT`]), made by the
     /// first outlined frame ([`Self::ensure_surface`]).
     pub surface: Option<Image>,
     readback: Buffer,
@@ -90,7 +90,7 @@ impl RenderTarget {
     pub fn ensure_surface(&mut self, ctx: &Context, name: &str) -> Result<()> {
         if self.surface.is_none() {
             let extent = self.extent();
-            self.surface = Some(crate::outline::surface_image(
+            self.surface = Some(crate::passes::outline::surface_image(
                 ctx,
                 extent.width,
                 extent.height,
@@ -299,7 +299,7 @@ impl Headless {
         outline: impl FnOnce(vk::CommandBuffer, vk::ImageView) -> Result<()>,
     ) -> Result<(image::RgbaImage, f64, f64)> {
         let Some(surface) = &self.target.surface else {
-            return Err(crate::error::Error::invalid(
+            return Err(crate::util::error::Error::invalid(
                 "headless target",
                 "an outlined frame needs the surface (ensure_surface)",
             ));

@@ -3,7 +3,7 @@
 use ash::vk;
 
 use super::Context;
-use crate::error::{Result, VkResultExt};
+use crate::util::error::{Result, VkResultExt};
 
 /// `2 * capacity` timestamp queries; region `i` is bracketed by queries `2i` and `2i+1`.
 pub struct GpuTimer {

@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use glam::{DVec2, DVec3};
 
 use super::SurfacePoint;
-use crate::camera::Camera;
+use crate::scene::camera::Camera;
 
 #[derive(Clone, Debug)]
 enum EdgeKind {

@@ -48,15 +48,15 @@ use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use super::edges::Topology;
 use super::{shade_point_with, Footprint, ReferenceImage, SurfacePoint};
-use crate::bvh::{Bvh, Hit, PlaneHit, Triangle};
-use crate::calibration::Calibration;
-use crate::camera::{Camera, PixelRays};
-use crate::error::{Error, Result};
-use crate::hatch::{HatchSettings, LodMode};
-use crate::material::BaseColorTextures;
-use crate::mesh::Mesh;
-use crate::stroke::StrokeTexture;
-use crate::style::Style;
+use crate::method::calibration::Calibration;
+use crate::method::stroke::StrokeTexture;
+use crate::method::style::Style;
+use crate::passes::hatch::{HatchSettings, LodMode};
+use crate::scene::bvh::{Bvh, Hit, PlaneHit, Triangle};
+use crate::scene::camera::{Camera, PixelRays};
+use crate::scene::material::BaseColorTextures;
+use crate::scene::mesh::Mesh;
+use crate::util::error::{Error, Result};
 
 /// How close to a seam, a boundary or an edge between charts (in pixels, from the
 /// pixel's centre) the comparison leaves a pixel out: far more than the
@@ -95,7 +95,7 @@ pub struct ReferenceMesh {
 }
 
 impl ReferenceMesh {
-    /// Prepares `mesh` drawn with the `model` matrix (the [`crate::hatch::Draw`]'s).
+    /// Prepares `mesh` drawn with the `model` matrix (the [`crate::engine::Draw`]'s).
     /// Fails if the index count is not a multiple of three or an index is out of
     /// range.
     pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
@@ -268,8 +268,8 @@ impl ReferenceMesh {
     /// What the outlined hatching pass writes to the outline surface, in f64: per
     /// pixel centre, the nearest surface's unit normal and inverse view depth
     /// (the background where the ray meets nothing within the clip range).
-    pub fn surface(&self, camera: &Camera) -> crate::outline::reference::Surface {
-        use crate::outline::reference::{Surface, Texel};
+    pub fn surface(&self, camera: &Camera) -> crate::reference::outline::Surface {
+        use crate::reference::outline::{Surface, Texel};
         let rays = camera.rays();
         let view_proj = camera.view_proj();
         let mut texels = Vec::with_capacity((camera.width * camera.height) as usize);

@@ -5,11 +5,11 @@
 use glam::{DVec2, DVec3};
 
 use super::{shade_point, ReferenceImage, SurfacePoint};
-use crate::calibration::Calibration;
-use crate::hatch::HatchSettings;
-use crate::plane::PlaneView;
-use crate::stroke::StrokeTexture;
-use crate::style::Style;
+use crate::method::calibration::Calibration;
+use crate::method::stroke::StrokeTexture;
+use crate::method::style::Style;
+use crate::passes::hatch::HatchSettings;
+use crate::scene::plane::PlaneView;
 
 /// Renders the plane scene in f64.
 pub fn render_plane(

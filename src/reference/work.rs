@@ -7,8 +7,8 @@
 //!
 //! The evaluation is [`super::shade_point_with`]'s (analytic level of detail), in
 //! f64, over the seeds of the CPU mirror of the coverage build
-//! ([`crate::coverage::reference`], bit for bit the GPU's) in the shader's order:
-//! layers as [`crate::hatch::shaded_layers`] lists them, stopping at the first
+//! ([`crate::reference::coverage`], bit for bit the GPU's) in the shader's order:
+//! layers as [`crate::passes::hatch::shaded_layers`] lists them, stopping at the first
 //! one whose tone fraction is zero, seeds in ascending ID, stopping at the first
 //! one beyond the tone (`beyond_tone`: its tone fade and every later one's is 0). Its composite is kept
 //! too, so a caller can check that the counted evaluation is the image the GPU drew.
@@ -18,12 +18,14 @@
 use glam::DVec2;
 
 use super::{level_analytic, plane_point, seed_space, tone, LayerShape, SurfacePoint};
-use crate::calibration::{tone_fraction, Calibration};
-use crate::coverage::{reference::build_masks, CoverageDesc, CoveragePlan};
-use crate::hatch::{layer_mask, shaded_layers, Fade, HatchSettings};
-use crate::plane::PlaneView;
-use crate::stroke::StrokeTexture;
-use crate::style::Style;
+use crate::method::calibration::{tone_fraction, Calibration};
+use crate::method::reach::layer_mask;
+use crate::method::stroke::StrokeTexture;
+use crate::method::style::Style;
+use crate::passes::coverage::{CoverageDesc, CoveragePlan};
+use crate::passes::hatch::{shaded_layers, Fade, HatchSettings};
+use crate::reference::coverage::build_masks;
+use crate::scene::plane::PlaneView;
 
 /// The seeds the coverage texture lists at every texel of every layer, ascending
 /// (the order the shader evaluates them in, from the ID list or, where the list
@@ -245,7 +247,7 @@ fn pixel_work(
     strokes: &[StrokeTexture],
     settings: &HatchSettings,
     calibration: &Calibration,
-    camera: &crate::camera::Camera,
+    camera: &crate::scene::camera::Camera,
     point: &SurfacePoint,
     order: &[usize],
     seeds: &TexelSeeds,
@@ -339,20 +341,20 @@ mod tests {
             .map(|l| StrokeTexture::load(&l.stroke).unwrap())
             .collect();
         let (w, h) = (40, 24);
-        let view = crate::tone_ramp::RampView {
+        let view = crate::reference::tone_ramp::RampView {
             tilt_deg: 30.0,
             lod_fraction: 0.5,
         }
         .plane(&style, h);
         let seeds = TexelSeeds::new(&style, &CoverageDesc::default()).unwrap();
         let base = HatchSettings {
-            tone_curve: crate::hatch::ToneCurve::Raw,
+            tone_curve: crate::passes::hatch::ToneCurve::Raw,
             tone_fade: Fade::Sequential,
             ..HatchSettings::default()
         };
         let mut candidates = Vec::new();
         for tone in [0.13, 0.245] {
-            let settings = crate::tone_ramp::constant_tone(&base, tone);
+            let settings = crate::reference::tone_ramp::constant_tone(&base, tone);
             let work = plane_work(&view, &style, &strokes, &settings, &seeds, w, h);
             let brute = super::super::render_plane(&view, &style, &strokes, &settings, w, h);
             for (a, b) in work.value.iter().zip(&brute.value) {

@@ -1,0 +1,712 @@
+//! [`Hatcher`], which records the hatching into a host's command buffers with any
+//! number of frames in flight, and [`Renderer`], a headless hatcher with its own
+//! target, with the "skip what the scene does not need" rules.
+
+use ash::vk;
+use glam::DMat4;
+
+use super::{CoverageUpdate, StyleResources};
+use crate::engine::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
+use crate::gpu::{target, target::Headless, Buffer, Context, GpuTimer};
+use crate::method::reach::{tone_bound, Reach};
+use crate::method::stroke::StrokeTexture;
+use crate::method::style::Style;
+use crate::passes::coverage::{
+    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture,
+};
+use crate::passes::hatch::{FrameBuffer, HatchPass, HatchSettings, PaperPass, ShadingPath};
+use crate::passes::outline::{Outline, OutlineIo, OutlinePass};
+use crate::scene::camera::Camera;
+use crate::scene::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
+use crate::scene::mesh::{GpuMesh, MeshIo};
+use crate::util::error::{Error, Result};
+
+/// GPU times of one frame, from timestamps (milliseconds).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct FrameTimings {
+    /// Coverage build pass, if it ran this frame.
+    pub coverage_build_ms: Option<f64>,
+    /// Coverage compaction pass, if it ran this frame.
+    pub coverage_compact_ms: Option<f64>,
+    /// The hatching pass (clear and draw).
+    pub hatch_ms: f64,
+    /// The outline pass, if the frame has outlines.
+    pub outline_ms: Option<f64>,
+}
+
+/// What a frame skipped because no pixel needs it ([`Reach`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FrameSkips {
+    /// Layers the frame shades: some pixel may reach them.
+    pub layers_shaded: u32,
+    /// Layers it skips: no pixel's tone reaches them (neither shaded nor built).
+    pub layers_skipped: u32,
+    /// Layers whose coverage this frame built (0 when built before, or on the
+    /// brute-force path).
+    pub coverage_layers_built: u32,
+    /// Drawn paper white by the plain [`PaperPass`]: no layer and no fill reached.
+    pub paper: bool,
+}
+
+/// One rendered frame.
+pub struct Frame {
+    /// The image (RGBA8, linear).
+    pub image: image::RgbaImage,
+    /// GPU times.
+    pub timings: FrameTimings,
+    /// True if the coverage passes were recorded for this frame.
+    pub coverage_rebuilt: bool,
+    /// What the frame skipped.
+    pub skips: FrameSkips,
+}
+
+/// A mesh placed in the world.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    /// The mesh's buffers (rptam's [`crate::scene::mesh::GpuMesh::io`] or a host's own,
+    /// in the [`crate::scene::mesh::Vertex`] layout).
+    pub mesh: MeshIo,
+    /// Object to world.
+    pub model: DMat4,
+    /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
+    /// [`crate::scene::plane`] for camera-relative UVs).
+    pub uv_origin: [f64; 2],
+    /// The base colour texture the vertices' `material_uv` address
+    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
+    pub material: Option<MaterialIo>,
+}
+
+/// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
+/// many frames it keeps in flight.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct HatcherDesc {
+    /// Color attachment format of the rendering the hatching is drawn into.
+    pub color_format: vk::Format,
+    /// Depth attachment format (`UNDEFINED`: no depth attachment, no depth test).
+    pub depth_format: vk::Format,
+    /// Frames the host records ahead of the GPU (1 or more); one per-frame
+    /// parameter buffer each.
+    pub frames_in_flight: u32,
+}
+
+/// Something retired while frames that may still read it were in flight.
+enum Retired {
+    Style(Box<StyleResources>),
+    Coverage(Box<CoverageTexture>),
+    Calibration(Buffer),
+}
+
+/// Everything needed to hatch meshes into a host's rendering: the pipelines for the
+/// host's formats, the style resources (rebuilt only when the style changes), the
+/// coverage texture (rebuilt only when the style or its parameters change, never
+/// built on the brute-force path), and one parameter buffer per frame in flight.
+/// It records into the caller's command buffers and never submits or waits.
+///
+/// Frames: the host numbers its frames in flight `0..frames_in_flight` ("slots")
+/// and calls [`Hatcher::prepare`] for a slot once the GPU has finished the previous
+/// frame recorded in that slot (the host's fence wait). Resources replaced by a
+/// style change are destroyed only after every frame that could read them is done.
+/// [`Renderer`] wraps a hatcher with a headless target, the viewer with a swapchain.
+pub struct Hatcher {
+    desc: HatcherDesc,
+    /// What draws without a base colour texture sample.
+    white: GpuBaseColor,
+    frames: Vec<FrameBuffer>,
+    /// The frame number last prepared in each slot.
+    slot_frames: Vec<Option<u64>>,
+    /// Frames numbered below this are known to be done on the GPU.
+    completed: u64,
+    next_frame: u64,
+    passes: Vec<HatchPass>,
+    paper_pass: Option<PaperPass>,
+    outline_passes: Vec<OutlinePass>,
+    coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
+    style: Option<StyleResources>,
+    /// The layers of the current coverage texture recorded for a build (bit `l`:
+    /// layer `l`): a layer is built the first frame that reaches it, once.
+    coverage_layers: u32,
+    retired: Vec<(u64, Retired)>,
+    coverage_builds: u64,
+}
+
+/// What [`Hatcher::prepare`] decided for one frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Prepared {
+    /// The coverage passes must be recorded this frame.
+    pub rebuild_coverage: bool,
+    /// The layers whose coverage they build (bit `l`: layer `l`).
+    pub coverage_layers: u32,
+    /// The layers and fill some pixel may reach ([`tone_bound`]).
+    pub reach: Reach,
+    /// Drawn with the [`PaperPass`]: nothing reached, no outline.
+    pub paper: bool,
+    /// The hatching draw follows a depth pre-pass ([`HatchSettings::depth_prepass`]).
+    pub depth_prepass: bool,
+    /// The frame has outlines: the hatching's rendering must have the outline
+    /// surface as its second color attachment, and [`Hatcher::record_outline`]
+    /// follows it.
+    pub outline: Option<Outline>,
+    path: ShadingPath,
+    pass: usize,
+    slot: usize,
+}
+
+impl Hatcher {
+    /// Creates one parameter buffer per frame in flight; pipelines and style
+    /// resources are made on demand.
+    pub fn new(ctx: &Context, desc: &HatcherDesc) -> Result<Self> {
+        if desc.frames_in_flight == 0 || desc.frames_in_flight > 16 {
+            return Err(Error::invalid(
+                "frames in flight",
+                format!("{} is outside 1..=16", desc.frames_in_flight),
+            ));
+        }
+        let white = ctx.scoped(GpuBaseColor::new(
+            ctx,
+            &BaseColorTextures::white(),
+            "white base colour",
+        )?);
+        let mut frames = ctx.scoped(Vec::new());
+        for i in 0..desc.frames_in_flight {
+            frames.push(FrameBuffer::new(ctx, &format!("hatch frame {i}"))?);
+        }
+        Ok(Self {
+            desc: *desc,
+            white: crate::gpu::Scoped::into_inner(white),
+            frames: crate::gpu::Scoped::into_inner(frames),
+            slot_frames: vec![None; desc.frames_in_flight as usize],
+            completed: 0,
+            next_frame: 0,
+            passes: Vec::new(),
+            paper_pass: None,
+            outline_passes: Vec::new(),
+            coverage_passes: None,
+            style: None,
+            coverage_layers: 0,
+            retired: Vec::new(),
+            coverage_builds: 0,
+        })
+    }
+
+    /// Its creation parameters.
+    pub fn desc(&self) -> &HatcherDesc {
+        &self.desc
+    }
+
+    /// How many times the coverage passes have been recorded.
+    pub fn coverage_builds(&self) -> u64 {
+        self.coverage_builds
+    }
+
+    /// The layers of the current coverage texture recorded for a build (bit `l`:
+    /// layer `l`).
+    pub fn coverage_layers(&self) -> u32 {
+        self.coverage_layers
+    }
+
+    /// The current style's resources (after the first [`Hatcher::prepare`]).
+    pub fn style_resources(&self) -> Option<&StyleResources> {
+        self.style.as_ref()
+    }
+
+    /// The stroke textures of the current style (what the GPU samples).
+    pub fn stroke_textures(&self) -> &[StrokeTexture] {
+        self.style
+            .as_ref()
+            .map_or(&[], |s| s.stroke_textures.as_slice())
+    }
+
+    fn retire(&mut self, item: Retired) {
+        // The frames recorded so far may read it; the next frame will not.
+        self.retired.push((self.next_frame, item));
+    }
+
+    fn collect_garbage(&mut self, ctx: &Context) {
+        let completed = self.completed;
+        while let Some(i) = self
+            .retired
+            .iter()
+            .position(|(until, _)| *until <= completed)
+        {
+            let (_, item) = self.retired.swap_remove(i);
+            // SAFETY: every frame numbered below `until` has finished on the GPU,
+            // and later frames do not read retired resources.
+            unsafe {
+                match item {
+                    Retired::Style(s) => s.destroy(ctx),
+                    Retired::Coverage(t) => t.destroy(ctx),
+                    Retired::Calibration(b) => b.destroy(ctx),
+                }
+            }
+        }
+    }
+
+    fn prepare_style(
+        &mut self,
+        ctx: &Context,
+        style: &Style,
+        settings: &HatchSettings,
+    ) -> Result<()> {
+        if let Some(current) = self.style.as_mut().filter(|s| s.style() == style) {
+            // Same style: the calibration follows the fading settings.
+            if let Some(old) = current.set_calibration(ctx, settings)? {
+                self.retire(Retired::Calibration(old));
+            }
+            return Ok(());
+        }
+        let resources = StyleResources::new(ctx, style, settings)?;
+        if let Some(old) = self.style.replace(resources) {
+            self.retire(Retired::Style(Box::new(old)));
+        }
+        self.coverage_layers = 0;
+        Ok(())
+    }
+
+    /// Makes the coverage texture for `desc` unless it exists; returns the layers of
+    /// `reached` not built yet.
+    fn prepare_coverage(
+        &mut self,
+        ctx: &Context,
+        desc: &CoverageDesc,
+        reached: u32,
+    ) -> Result<u32> {
+        if self.coverage_passes.is_none() {
+            let build = ctx.scoped(CoverageBuildPass::new(ctx)?);
+            let compact = CoverageCompactPass::new(ctx)?;
+            self.coverage_passes = Some((crate::gpu::Scoped::into_inner(build), compact));
+        }
+        let Some(style) = self.style.as_mut() else {
+            return Err(Error::invalid("hatcher", "no style resources"));
+        };
+        if let CoverageUpdate::Created { replaced } = style.set_coverage(ctx, desc)? {
+            if let Some(old) = replaced {
+                self.retire(Retired::Coverage(old));
+            }
+            self.coverage_layers = 0;
+        }
+        Ok(reached & !self.coverage_layers)
+    }
+
+    /// Gets frame slot `slot` ready to record: (re)builds the style resources if the
+    /// style changed, bounds the tone of the draw's pixels to find the layers some
+    /// pixel can reach ([`tone_bound`], [`Reach`]), plans the coverage build
+    /// of the reached layers not built yet (all of them after a change of the style
+    /// or the coverage parameters; never on the brute-force path), makes the
+    /// pipeline of the chosen path (and, for outlines, the outlined variant and the
+    /// outline pass; with nothing reached and no outline, the [`PaperPass`]),
+    /// writes the slot's frame parameters with the reached layers listed, and
+    /// destroys retired resources that no frame in flight can read any more.
+    ///
+    /// # Safety
+    /// The GPU must have finished the last frame recorded with this `slot` (the
+    /// host waited for its fence), and the host's frames must execute in the order
+    /// they were prepared (one queue, or ordered submissions).
+    pub unsafe fn prepare(
+        &mut self,
+        ctx: &Context,
+        slot: usize,
+        draw: &Draw,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<Prepared> {
+        let Some(previous) = self.slot_frames.get(slot).copied() else {
+            return Err(Error::invalid(
+                "frame slot",
+                format!("{slot} is outside 0..{}", self.desc.frames_in_flight),
+            ));
+        };
+        if let Some(frame) = previous {
+            self.completed = self.completed.max(frame + 1);
+        }
+        self.collect_garbage(ctx);
+        self.prepare_style(ctx, style, settings)?;
+        let reach = {
+            let Some(res) = self.style.as_ref() else {
+                return Err(Error::invalid("hatcher", "no style resources"));
+            };
+            Reach::of(res.style(), res.calibration(), tone_bound(draw, settings))
+        };
+        let paper = reach.is_paper() && settings.outline.is_none();
+        let coverage_layers = match settings.path {
+            ShadingPath::Coverage if !paper => {
+                self.prepare_coverage(ctx, &settings.coverage, reach.layers)?
+            }
+            _ => 0,
+        };
+        if let Some(outline) = &settings.outline {
+            outline.validate("outline")?;
+            let reach = outline.reach();
+            if !self.outline_passes.iter().any(|p| p.reach == reach) {
+                let pass = OutlinePass::new(ctx, self.desc.color_format, outline)?;
+                self.outline_passes.push(pass);
+            }
+        }
+        let depth_prepass = !paper && settings.depth_prepass && settings.outline.is_none();
+        if (paper || depth_prepass) && self.paper_pass.is_none() {
+            self.paper_pass = Some(PaperPass::new(
+                ctx,
+                self.desc.color_format,
+                self.desc.depth_format,
+            )?);
+        }
+        let outlined = settings.outline.is_some();
+        let pass = match self
+            .passes
+            .iter()
+            .position(|p| p.path == settings.path && p.outlined == outlined)
+        {
+            Some(i) => i,
+            None => {
+                let pass = HatchPass::new(
+                    ctx,
+                    settings.path,
+                    outlined,
+                    self.desc.color_format,
+                    self.desc.depth_format,
+                )?;
+                self.passes.push(pass);
+                self.passes.len() - 1
+            }
+        };
+        let Some(res) = self.style.as_ref() else {
+            return Err(Error::invalid("hatcher", "no style resources"));
+        };
+        self.frames[slot].write(draw, res.style(), camera, settings, reach.layers)?;
+        self.slot_frames[slot] = Some(self.next_frame);
+        self.next_frame += 1;
+        Ok(Prepared {
+            rebuild_coverage: coverage_layers != 0,
+            coverage_layers,
+            reach,
+            paper,
+            depth_prepass,
+            outline: settings.outline,
+            path: settings.path,
+            pass,
+            slot,
+        })
+    }
+
+    /// Records the coverage passes if `prepared` asks for them (regions 0 and 1 of
+    /// `timer`), with the barriers before and after.
+    ///
+    /// # Safety
+    /// `cmd` must be recording outside a render pass; `prepared` must come from the
+    /// last [`Hatcher::prepare`] on this hatcher.
+    pub unsafe fn record_coverage(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        timer: Option<&GpuTimer>,
+    ) -> Result<()> {
+        let (Some(res), Some((build, compact))) = (&self.style, &self.coverage_passes) else {
+            return Ok(());
+        };
+        if !prepared.rebuild_coverage {
+            return Ok(());
+        }
+        let layers = prepared.coverage_layers;
+        // SAFETY: guaranteed by the caller.
+        unsafe { res.record_coverage(ctx, cmd, build, compact, timer, layers)? };
+        self.coverage_layers |= layers;
+        self.coverage_builds += 1;
+        Ok(())
+    }
+
+    /// Records the hatching draw of `draw`. Allocates nothing.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside dynamic rendering to attachments of the
+    /// formats in [`HatcherDesc`], viewport and scissor set, after
+    /// [`Hatcher::record_coverage`] for the same `prepared` (in this or an earlier
+    /// command buffer of the same submission order); `draw.mesh` must be live.
+    pub unsafe fn record_draw(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        draw: &Draw,
+    ) -> Result<()> {
+        let res = self
+            .style
+            .as_ref()
+            .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
+        let frame = self.frames[prepared.slot].buffer.raw;
+        if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
+            // SAFETY: guaranteed by the caller.
+            return unsafe { paper.record(ctx, cmd, frame, draw.mesh) };
+        }
+        if let (true, Some(paper)) = (prepared.depth_prepass, &self.paper_pass) {
+            // The depth pre-pass: the same geometry, vertex shader and depth test.
+            // SAFETY: guaranteed by the caller.
+            unsafe { paper.record(ctx, cmd, frame, draw.mesh)? };
+        }
+        let io = res.hatch_io(
+            frame,
+            draw.mesh,
+            draw.material.unwrap_or_else(|| self.white.io()),
+            prepared.path,
+        );
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
+    }
+
+    /// Records the outline pass of a frame whose `prepared` has an outline, reading
+    /// the surface the hatching draw wrote. Allocates nothing.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside the outline rendering (the color attachment
+    /// alone, loaded; see [`crate::gpu::Attachments::begin_outline_rendering`])
+    /// after [`Hatcher::record_draw`] for the same `prepared` into a rendering with
+    /// `surface` as its second color attachment, and the barrier from those writes
+    /// to fragment-shader sampled reads in `SHADER_READ_ONLY_OPTIMAL`.
+    pub unsafe fn record_outline(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        surface: vk::ImageView,
+    ) -> Result<()> {
+        let pass = prepared
+            .outline
+            .and_then(|o| self.outline_passes.iter().find(|p| p.reach == o.reach()));
+        let (Some(outline), Some(pass)) = (&prepared.outline, pass) else {
+            return Err(Error::invalid(
+                "hatcher",
+                "record_outline for a frame prepared without an outline",
+            ));
+        };
+        // SAFETY: guaranteed by the caller.
+        unsafe { pass.record(ctx, cmd, &OutlineIo { surface }, outline) }
+    }
+
+    /// Destroys everything.
+    ///
+    /// # Safety
+    /// No pending GPU work may use the hatcher's resources (the host waited for
+    /// every frame in flight).
+    pub unsafe fn destroy(mut self, ctx: &Context) {
+        self.completed = u64::MAX;
+        self.collect_garbage(ctx);
+        for p in self.outline_passes {
+            // SAFETY: guaranteed by the caller.
+            unsafe { p.destroy(ctx) };
+        }
+        for p in self.passes {
+            // SAFETY: guaranteed by the caller.
+            unsafe { p.destroy(ctx) };
+        }
+        if let Some(p) = self.paper_pass {
+            // SAFETY: guaranteed by the caller.
+            unsafe { p.destroy(ctx) };
+        }
+        if let Some((b, c)) = self.coverage_passes {
+            // SAFETY: guaranteed by the caller.
+            unsafe { b.destroy(ctx) };
+            // SAFETY: guaranteed by the caller.
+            unsafe { c.destroy(ctx) };
+        }
+        if let Some(s) = self.style {
+            // SAFETY: guaranteed by the caller.
+            unsafe { s.destroy(ctx) };
+        }
+        for f in self.frames {
+            // SAFETY: guaranteed by the caller.
+            unsafe { f.destroy(ctx) };
+        }
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.white.destroy(ctx) };
+    }
+}
+
+/// A headless [`Hatcher`]: renders into its own target and reads the image back.
+pub struct Renderer {
+    headless: Headless,
+    hatcher: Hatcher,
+    /// The buffers of the camera-relative path's view mesh, rewritten in every
+    /// frame ([`Renderer::upload_view`]).
+    view_mesh: Option<GpuMesh>,
+}
+
+const REGION_BUILD: u32 = 0;
+const REGION_COMPACT: u32 = 1;
+const REGION_HATCH: u32 = 2;
+const REGION_OUTLINE: u32 = 3;
+
+impl Renderer {
+    /// A renderer for `width` x `height` images.
+    pub fn new(ctx: &Context, width: u32, height: u32) -> Result<Self> {
+        let headless = ctx.scoped(Headless::new(ctx, width, height, 4, "hatch target")?);
+        let hatcher = Hatcher::new(
+            ctx,
+            &HatcherDesc {
+                color_format: target::COLOR_FORMAT,
+                depth_format: target::DEPTH_FORMAT,
+                frames_in_flight: 1,
+            },
+        )?;
+        Ok(Self {
+            headless: crate::gpu::Scoped::into_inner(headless),
+            hatcher,
+            view_mesh: None,
+        })
+    }
+
+    /// How many times the coverage passes have been recorded.
+    pub fn coverage_builds(&self) -> u64 {
+        self.hatcher.coverage_builds()
+    }
+
+    /// The layers of the current coverage texture built so far (bit `l`: layer `l`).
+    pub fn coverage_layers(&self) -> u32 {
+        self.hatcher.coverage_layers()
+    }
+
+    /// The stroke textures of the current style (what the GPU samples).
+    pub fn stroke_textures(&self) -> &[StrokeTexture] {
+        self.hatcher.stroke_textures()
+    }
+
+    /// Renders `draw` with `style` (see [`Hatcher::prepare`] for what is rebuilt
+    /// when) and reads the image back.
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        draw: &Draw,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<Frame> {
+        let extent = self.headless.target.extent();
+        if (camera.width, camera.height) != (extent.width, extent.height) {
+            return Err(Error::invalid(
+                "camera viewport",
+                format!(
+                    "{}x{} differs from the target's {}x{}",
+                    camera.width, camera.height, extent.width, extent.height
+                ),
+            ));
+        }
+        // SAFETY: `Headless::run` waits for each frame, so slot 0's last frame is done.
+        let prepared = unsafe {
+            self.hatcher
+                .prepare(ctx, 0, draw, style, camera, settings)?
+        };
+        if prepared.outline.is_some() {
+            self.headless
+                .target
+                .ensure_surface(ctx, "hatch target surface")?;
+        }
+        let hatcher = std::cell::RefCell::new(&mut self.hatcher);
+        let timer = &self.headless.timer;
+        // SAFETY (every closure): `cmd` is recording outside / inside the headless
+        // target's rendering / its outline rendering; the coverage passes end with
+        // a barrier to fragment reads; every resource is live.
+        let coverage = |cmd| unsafe {
+            hatcher
+                .borrow_mut()
+                .record_coverage(ctx, cmd, &prepared, Some(timer))
+        };
+        let hatch = |cmd| unsafe { hatcher.borrow().record_draw(ctx, cmd, &prepared, draw) };
+        let (image, hatch_ms, outline_ms) = if prepared.outline.is_some() {
+            let (image, hatch_ms, outline_ms) = self.headless.run_outlined(
+                ctx,
+                REGION_HATCH,
+                REGION_OUTLINE,
+                coverage,
+                hatch,
+                |cmd, surface| unsafe {
+                    hatcher
+                        .borrow()
+                        .record_outline(ctx, cmd, &prepared, surface)
+                },
+            )?;
+            (image, hatch_ms, Some(outline_ms))
+        } else {
+            let (image, hatch_ms) = self.headless.run(ctx, REGION_HATCH, coverage, hatch)?;
+            (image, hatch_ms, None)
+        };
+        let rebuild = prepared.rebuild_coverage;
+        let layer_count = self
+            .hatcher
+            .style_resources()
+            .map_or(0, |r| r.style().layers.len() as u32);
+        let skips = FrameSkips {
+            layers_shaded: prepared.reach.count(),
+            layers_skipped: layer_count - prepared.reach.count(),
+            coverage_layers_built: prepared.coverage_layers.count_ones(),
+            paper: prepared.paper,
+        };
+        let coverage_ms = if rebuild {
+            Some(self.headless.timer.read_ms(ctx, REGION_BUILD, 2)?)
+        } else {
+            None
+        };
+        Ok(Frame {
+            image,
+            timings: FrameTimings {
+                coverage_build_ms: coverage_ms.as_ref().map(|t| t[REGION_BUILD as usize]),
+                coverage_compact_ms: coverage_ms.as_ref().map(|t| t[REGION_COMPACT as usize]),
+                hatch_ms,
+                outline_ms,
+            },
+            coverage_rebuilt: rebuild,
+            skips,
+        })
+    }
+
+    /// Renders `world` through the camera-relative path of
+    /// [`crate::engine::view_mesh`]: builds the frame's view mesh, uploads it
+    /// ([`Renderer::upload_view`]) and draws it with the eye-relative camera (and
+    /// the model's `material`, if any). Also returns the view mesh's counts.
+    pub fn render_world(
+        &mut self,
+        ctx: &Context,
+        world: &WorldMesh,
+        material: Option<MaterialIo>,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<(Frame, ViewCounts)> {
+        let view = world.view_mesh(camera, style, settings.level_limit);
+        let draw = self.upload_view(ctx, &view, material)?;
+        let frame = self.render(ctx, &draw, style, &view.camera, settings)?;
+        let counts = ViewCounts {
+            triangles: view.mesh.indices.len() / 3,
+            visible: view.visible,
+            clipped: view.clipped,
+        };
+        Ok((frame, counts))
+    }
+
+    /// Uploads `view` into this renderer's view-mesh buffers, kept from frame to
+    /// frame and grown when a view needs more ([`ViewMesh::upload_into`]), and
+    /// returns its draw with the model's `material`. The draw is valid until the
+    /// next upload; draw it with `view.camera`.
+    pub fn upload_view(
+        &mut self,
+        ctx: &Context,
+        view: &ViewMesh,
+        material: Option<MaterialIo>,
+    ) -> Result<Draw> {
+        // SAFETY: every frame this renderer submits is waited for, so no GPU work
+        // reads the previous view mesh.
+        let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
+        Ok(ViewMesh::draw(gpu, material))
+    }
+
+    /// Destroys everything (its frames are always waited for).
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: `render` waits for every frame it submits.
+        unsafe { self.hatcher.destroy(ctx) };
+        if let Some(mesh) = self.view_mesh {
+            // SAFETY: as above.
+            unsafe { mesh.destroy(ctx) };
+        }
+        self.headless.destroy(ctx);
+    }
+}
+
+crate::gpu::scoped::impl_destroy!(Renderer);

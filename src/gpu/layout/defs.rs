@@ -1,0 +1,313 @@
+// The one source of truth for everything the shaders and the Rust code must agree
+// on: binding numbers, workgroup sizes and GPU struct layouts.
+//
+// This file is `include!`d twice: by the library (src/gpu/layout/mod.rs), where the
+// macros expand to Rust constants and `#[repr(C)]` structs with compile-time layout
+// asserts, and by build.rs, where the same macros expand to GLSL `#define`s and
+// struct declarations (the generated `interface.glsl`). Field types are spelled in
+// GLSL (`uint`, `float`, `vec2`, `vec4`, `uvec4`, `mat4`); std430 rules apply and
+// every field must sit at an offset that is a multiple of its std430 alignment,
+// which the library checks at compile time, so both sides see the same bytes.
+// `shader_enums!` defines the modes the shaders switch on: each becomes a Rust
+// enum (with its names for style files and the command line) and GLSL constants
+// `ENUM_VARIANT` (`FADE_SEQUENTIAL`); a new mode is a new variant here, a case in
+// the shader and in the CPU reference, and a line in the docs.
+// Each macro is invoked once: add new items to the existing blocks.
+
+shader_constants! {
+    /// Workgroup size of the smoke-test atomic OR kernel.
+    SMOKE_OR_WORKGROUP = 64;
+    /// Binding of the smoke-test atomic OR kernel's input values.
+    SMOKE_OR_INPUT_BINDING = 0;
+    /// Binding of the smoke-test atomic OR kernel's output words.
+    SMOKE_OR_OUTPUT_BINDING = 1;
+
+    /// Workgroup size of the seed reconstruction check kernel.
+    SEED_CHECK_WORKGROUP = 64;
+    /// Binding of the packed seed bit strings (all layers).
+    SEED_WORDS_BINDING = 0;
+    /// Binding of the seed check kernel's output.
+    SEED_CHECK_OUTPUT_BINDING = 1;
+
+    /// Invocations per (seed, layer) workgroup of the coverage build pass.
+    COVERAGE_BUILD_WORKGROUP = 64;
+    /// Workgroup side (x and y) of the coverage compaction pass.
+    COVERAGE_COMPACT_WORKGROUP = 8;
+    /// Binding of the per-layer `SeedStrings` table (coverage and hatching passes).
+    SEED_STRINGS_BINDING = 1;
+    /// Binding of the per-layer `CoverageLayer` table.
+    COVERAGE_LAYERS_BINDING = 2;
+    /// Binding of the coverage bitmasks (N bits per texel and layer).
+    COVERAGE_MASK_BINDING = 3;
+    /// Binding of the compacted ID lists.
+    COVERAGE_LISTS_BINDING = 4;
+    /// Binding of the per-layer `CoverageStats`.
+    COVERAGE_STATS_BINDING = 5;
+    /// Largest supported coverage resolution (texels per side).
+    COVERAGE_MAX_RESOLUTION = 1024;
+
+    /// Binding of the hatching pass's `HatchFrame`.
+    HATCH_FRAME_BINDING = 6;
+    /// Binding of the hatching pass's per-layer `HatchLayer` table.
+    HATCH_LAYERS_BINDING = 7;
+    /// Binding of the stroke textures (a 2D array, one layer per hatching layer).
+    HATCH_STROKES_BINDING = 8;
+    /// Binding of the per-seed table of the hatching pass (`vec4` per seed: position,
+    /// survivor bits), precomputed from the bit strings.
+    SEED_TABLE_BINDING = 10;
+    /// Binding of a baseline's texture (TAM tone array, DST hatch texture).
+    BASELINE_TEXTURE_BINDING = 9;
+    /// Binding of the tone calibration table (src/method/calibration.rs, a uniform buffer
+    /// of `CALIBRATION_VEC4S` vec4s): the fill's start, the tone warp, then per
+    /// layer the drive table.
+    HATCH_CALIBRATION_BINDING = 12;
+    /// Samples of the tone warp over tone 0..=1.
+    CALIBRATION_TONE_SAMPLES = 65;
+    /// Samples of a layer's drive table over its tone fraction 0..=1.
+    CALIBRATION_DRIVE_SAMPLES = 17;
+    /// Samples of a layer's drive table over the level fraction 0..=1.
+    CALIBRATION_LEVEL_SAMPLES = 17;
+    /// vec4s of the calibration uniform buffer: the fill's start, the tone warp and
+    /// MAX_LAYERS drive tables, four floats to a vec4 (std140).
+    CALIBRATION_VEC4S = 595;
+    /// Tones of the TAM baseline (Praun et al. use about 6).
+    TAM_TONES = 6;
+    /// Most hatching layers a style may have.
+    MAX_LAYERS = 8;
+
+    /// Binding of the outline pass's surface image (normal and inverse depth per
+    /// pixel, written by the outlined hatching pass).
+    OUTLINE_SURFACE_BINDING = 11;
+    /// Color attachment location of the outline surface in the outlined hatching pass.
+    OUTLINE_SURFACE_LOCATION = 1;
+
+    /// Vertex attribute location of `Vertex::position`.
+    VERTEX_POSITION_LOCATION = 0;
+    /// Vertex attribute location of `Vertex::normal`.
+    VERTEX_NORMAL_LOCATION = 1;
+    /// Vertex attribute location of `Vertex::uv`.
+    VERTEX_UV_LOCATION = 2;
+    /// Vertex attribute location of `Vertex::tangent_u` (dP/du).
+    VERTEX_TANGENT_U_LOCATION = 3;
+    /// Vertex attribute location of `Vertex::tangent_v` (dP/dv).
+    VERTEX_TANGENT_V_LOCATION = 4;
+    /// Vertex attribute location of `Vertex::color` (linear RGBA).
+    VERTEX_COLOR_LOCATION = 5;
+    /// Vertex attribute location of `Vertex::material_uv` (u, v, texture layer).
+    VERTEX_MATERIAL_UV_LOCATION = 6;
+    /// Vertex attribute location of `Vertex::uv_origin` (hi, lo: the origin `uv`
+    /// is relative to).
+    VERTEX_UV_ORIGIN_LOCATION = 7;
+    /// Binding of the hatching pass's base colour texture (a 2D array of sRGB-encoded
+    /// texels in a UNORM view, a nearest sampler; a 1x1 white one when the draw has
+    /// none).
+    HATCH_BASE_COLOR_BINDING = 11;
+}
+
+shader_enums! {
+    /// How the per-pixel level of detail is found.
+    enum LodMode "level-of-detail mode" {
+        /// From screen-space derivatives of UV (works on any mesh).
+        Derivatives = 0 => "derivatives",
+        /// From the tangent frame and the projection, exact at each pixel.
+        Analytic = 1 => "analytic",
+    }
+
+    /// How strokes fade in (over tone) or out (over level of detail).
+    enum Fade "fading" {
+        /// All strokes together: smooth, but many half-transparent strokes.
+        Simultaneous = 0 => "simultaneous",
+        /// One stroke at a time (smoothstep per seed): each stroke drawn or absent.
+        Sequential = 1 => "sequential",
+        /// Between the two: batches of consecutive seeds, a fixed fraction of the
+        /// strokes (the style's `interleave`) in transition at any moment.
+        Interleaved = 2 => "interleaved",
+    }
+
+    /// What fading modulates.
+    enum Modulate "modulation" {
+        /// Stroke opacity.
+        Opacity = 0 => "opacity",
+        /// Stroke size.
+        Size = 1 => "size",
+    }
+}
+
+gpu_structs! {
+    /// Per-frame parameters of the hatching pass.
+    struct HatchFrame {
+        /// World to clip space (Vulkan clip: y down, depth 0..1).
+        view_proj: mat4,
+        /// Object to world space.
+        model: mat4,
+        /// Direction towards the light (world, unit) in xyz; ambient term in w.
+        light: vec4,
+        /// Base color factor (rgb) multiplied with each vertex's colour and the base
+        /// colour texture into the colour whose luminance the light scales; w: how
+        /// the shader filters that texture ([`crate::scene::material::Filter::shader_flag`]:
+        /// 1 bilinear, 0 nearest).
+        base_color: vec4,
+        /// Viewport width and height in pixels.
+        viewport: vec2,
+        /// Density F: seed-space length per viewport pixel.
+        density: float,
+        /// Number of entries in `layer_list`: the layers shaded this frame.
+        layer_count: uint,
+        /// [`LodMode`] (`LOD_MODE_*` in GLSL).
+        lod_mode: uint,
+        /// Coverage resolution (texels per side).
+        coverage_resolution: uint,
+        /// Coverage list words per texel.
+        coverage_list_words: uint,
+        /// Largest |M| (nesting level); levels are clamped to +-this.
+        level_limit: float,
+        /// UV origin added to the mesh's UVs, as a double-float: (hi.x, hi.y, lo.x,
+        /// lo.y). Meshes may carry UVs relative to a point near the camera so that
+        /// deep zooms keep their precision; the origin is added back in seed space,
+        /// exactly (see shaders/hatch.frag).
+        uv_origin: vec4,
+        /// [`Fade`] over tone (`FADE_*` in GLSL).
+        tone_fade: uint,
+        /// [`Fade`] over level of detail.
+        lod_fade: uint,
+        /// [`Modulate`] (`MODULATE_*` in GLSL).
+        modulate: uint,
+        /// Fraction of a layer's strokes in transition for [`Fade::Interleaved`].
+        interleave: float,
+        /// The camera position (world) in xyz, for the specular highlight.
+        eye: vec4,
+        /// Specular highlight: (strength, Blinn-Phong exponent, 0, 0); strength 0
+        /// turns it off.
+        specular: vec4,
+        /// The layers the pass shades, `layer_count` entries of 4 bits (entry k in
+        /// bits 4k..4k+3), in ascending order of where their tone range starts
+        /// ([`crate::passes::hatch::shaded_layers`]): a pixel stops at the first listed
+        /// layer its tone does not reach, and an unlisted layer costs nothing.
+        layer_list: uint,
+        _pad0: uint,
+        _pad1: uint,
+        _pad2: uint,
+    }
+
+    /// Per-layer parameters of the hatching pass.
+    struct HatchLayer {
+        /// Stroke rotation R, row-major (r00, r01, r10, r11): z = R o / size + 1/2.
+        rotation: vec4,
+        /// Stroke size e in pixels at the dense level: (length, width).
+        stroke_px: vec2,
+        /// The tone range [from, to] this layer covers.
+        tone_range: vec2,
+        /// Detail direction h in seed space (unit, perpendicular to the strokes).
+        detail_dir: vec2,
+        /// Layer of the stroke texture array.
+        texture_layer: float,
+        /// log2 of stroke-texture texels per screen pixel at full size.
+        stroke_lod: float,
+        /// Index of the layer's first seed in the seed table.
+        seed_offset: uint,
+        /// Seeds in the layer.
+        seed_count: uint,
+        _pad0: uint,
+        _pad1: uint,
+    }
+
+    /// Push constants of both coverage passes.
+    struct CoverageParams {
+        /// Texels per side of each layer's coverage texture (a power of two).
+        resolution: uint,
+        /// Words per texel of the ID lists: one count word, then IDs two per word.
+        list_words: uint,
+        /// Number of layers.
+        layer_count: uint,
+        _pad0: uint,
+    }
+
+    /// The maximal stroke footprint of one layer in seed space, and where the layer's
+    /// coverage data lives. Footprints are rectangles around each seed with axes
+    /// `dir` (along the stroke) and `(-dir.y, dir.x)` (the detail direction).
+    struct CoverageLayer {
+        /// Unit vector along the stroke, (cos, sin) of the layer angle.
+        dir: vec2,
+        /// Half extents of the maximal footprint along `dir` and across it: `F e`
+        /// (the m = 0 stroke `F e` doubled, halved) plus a rounding margin.
+        half_size: vec2,
+        /// Half extents of the footprint's axis-aligned bounding box.
+        aabb_half: vec2,
+        /// Offset (words) of the layer's bitmasks in the mask buffer.
+        mask_offset: uint,
+        /// Mask words per texel: max(1, N / 32).
+        words_per_texel: uint,
+        /// Offset (words) of the layer's ID lists in the list buffer.
+        list_offset: uint,
+        _pad0: uint,
+        _pad1: uint,
+        _pad2: uint,
+    }
+
+    /// Statistics the compaction pass gathers per layer.
+    struct CoverageStats {
+        /// Sum of list lengths over all texels.
+        total_ids: uint,
+        /// Longest list.
+        max_ids: uint,
+        /// Texels whose list exceeded the capacity (shaded from the bitmask).
+        overflow_texels: uint,
+        /// Texels no stroke touches.
+        empty_texels: uint,
+    }
+
+    /// Push constants of the outline pass (see src/passes/outline/mod.rs for the rule).
+    struct OutlineParams {
+        /// Line width in pixels.
+        width_px: float,
+        /// Cosine of the crease angle: neighbouring normals closer than this to
+        /// opposite make a crease line.
+        crease_cos: float,
+        /// Depth jump, relative to the inverse depth, that makes a silhouette on top
+        /// of twice the local inverse-depth step.
+        depth_jump: float,
+        _pad0: uint,
+    }
+
+    /// Push constants of the smoke-test triangle: three NDC vertices and a color.
+    struct SmokeTriangleParams {
+        color: vec4,
+        v0: vec2,
+        v1: vec2,
+        v2: vec2,
+        _pad: vec2,
+    }
+
+    /// Push constants of the smoke-test atomic OR kernel.
+    struct SmokeOrParams {
+        value_count: uint,
+        word_count: uint,
+        _pad0: uint,
+        _pad1: uint,
+    }
+
+    /// Where one layer's seed strings live in the seed word buffer.
+    struct SeedStrings {
+        /// Seeds in the layer, N = 4^K.
+        seed_count: uint,
+        /// 32-bit words per string: max(1, N / 32).
+        word_count: uint,
+        /// Offset (in words) of the u string.
+        u_offset: uint,
+        /// Offset (in words) of the v string.
+        v_offset: uint,
+    }
+
+    /// Output of the seed check kernel for one seed.
+    struct SeedCheckResult {
+        /// 32-bit windows of the rotated u and v strings.
+        window_u: uint,
+        window_v: uint,
+        /// The survivor bits (u_{i-1}, v_{i-1}) packed as u | v << 1.
+        survivor: uint,
+        _pad0: uint,
+        /// The seed as the shader reconstructs it.
+        position: vec2,
+        _pad1: vec2,
+    }
+}

@@ -1,0 +1,253 @@
+//! The baselines the paper compares against (docs/method.md sections 6 and 7), rendered
+//! by this renderer on the same geometry, lighting and resolution: Tonal Art Maps
+//! (`baseline_tam.frag`, maps from [`tam`]), Dynamic Solid Textures in their 2D form
+//! (`baseline_dst.frag`), and the floor (`baseline_floor.frag`): the same geometry
+//! writing a constant color.
+
+pub mod tam;
+
+use ash::vk;
+
+use crate::engine::Draw;
+use crate::gpu::interface::{Descriptor, PassInterface};
+use crate::gpu::layout::passes;
+use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
+use crate::gpu::shaders;
+use crate::gpu::target::{self, Headless};
+use crate::gpu::Context;
+use crate::method::stroke::{Sampling, StrokeTexture, TextureArray};
+use crate::method::style::Style;
+use crate::passes::hatch::{FrameBuffer, HatchSettings};
+use crate::scene::camera::Camera;
+use crate::scene::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
+use crate::scene::mesh::Vertex;
+use crate::util::error::Result;
+
+/// Which baseline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum BaselineKind {
+    /// Constant color: the cost of rasterizing the scene.
+    Floor,
+    /// Tonal Art Maps.
+    Tam,
+    /// Dynamic Solid Textures, 2D form.
+    Dst,
+}
+
+crate::util::names::named!(BaselineKind, "baseline", {
+    Floor => "floor",
+    Tam => "tam",
+    Dst => "dst",
+});
+
+/// A raster pass drawing one baseline.
+pub struct BaselinePass {
+    /// Which baseline.
+    pub kind: BaselineKind,
+    pipeline: GraphicsPipeline,
+}
+
+impl BaselinePass {
+    /// The declaration of a baseline's pass: its bindings and accesses.
+    pub const fn interface(kind: BaselineKind) -> &'static PassInterface {
+        match kind {
+            BaselineKind::Floor => &passes::BASELINE_FLOOR,
+            BaselineKind::Tam => &passes::BASELINE_TAM,
+            BaselineKind::Dst => &passes::BASELINE_DST,
+        }
+    }
+
+    /// Creates the pipeline for `color_format` (depth: `target::DEPTH_FORMAT`).
+    pub fn new(ctx: &Context, kind: BaselineKind, color_format: vk::Format) -> Result<Self> {
+        let desc = GraphicsDesc {
+            vertex: shaders::HATCH_VERT,
+            fragment: match kind {
+                BaselineKind::Floor => shaders::BASELINE_FLOOR_FRAG,
+                BaselineKind::Tam => shaders::BASELINE_TAM_FRAG,
+                BaselineKind::Dst => shaders::BASELINE_DST_FRAG,
+            },
+            vertex_layout: Vertex::layout(),
+            color_format,
+            depth_format: target::DEPTH_FORMAT,
+            depth_test: true,
+            surface_format: vk::Format::UNDEFINED,
+            blend: Blend::Replace,
+        };
+        Ok(Self {
+            kind,
+            pipeline: GraphicsPipeline::new(ctx, Self::interface(kind), &desc)?,
+        })
+    }
+
+    /// Records the draw. `texture` is the TAM array or the DST hatch texture,
+    /// `material` the draw's base colour texture (both ignored by the floor).
+    ///
+    /// # Safety
+    /// As [`crate::passes::hatch::HatchPass::record`]; `frame` holds a `HatchFrame`.
+    pub unsafe fn record(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        frame: vk::Buffer,
+        texture: Option<&TextureArray>,
+        material: MaterialIo,
+        draw: &Draw,
+    ) -> Result<()> {
+        let frame = Descriptor::buffer("frame", frame);
+        let with_texture;
+        let descriptors: &[Descriptor] = match (self.kind, texture) {
+            (BaselineKind::Floor, _) => std::slice::from_ref(&frame),
+            (_, Some(t)) => {
+                with_texture = [
+                    frame,
+                    Descriptor::sampled("baseline_texture", t.image.view, t.sampler),
+                    Descriptor::sampled(
+                        "base_color_texture",
+                        material.base_color,
+                        material.sampler,
+                    ),
+                ];
+                &with_texture
+            }
+            (kind, None) => {
+                return Err(crate::Error::invalid(
+                    "baseline io",
+                    format!("the {kind:?} baseline needs its texture"),
+                ))
+            }
+        };
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            ctx.debug()
+                .begin_label(cmd, Self::interface(self.kind).name, [0.5, 0.5, 0.9, 1.0]);
+            let bound = self.pipeline.bind(ctx, cmd, descriptors);
+            if bound.is_ok() {
+                draw.mesh.record_draw(ctx.device(), cmd);
+            }
+            ctx.debug().end_label(cmd);
+            bound
+        }
+    }
+
+    /// Destroys the pipeline and its layout.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.pipeline.destroy(ctx) };
+    }
+}
+
+/// Headless rendering of the baselines, with the TAM generated once.
+pub struct BaselineRenderer {
+    headless: Headless,
+    frame: FrameBuffer,
+    passes: Vec<BaselinePass>,
+    tam: TextureArray,
+    dst: TextureArray,
+    /// What draws without a base colour texture sample.
+    white: GpuBaseColor,
+}
+
+/// A rendered baseline frame.
+pub struct BaselineFrame {
+    /// The image.
+    pub image: image::RgbaImage,
+    /// GPU time of the draw (clear included), milliseconds.
+    pub ms: f64,
+}
+
+impl BaselineRenderer {
+    /// Generates the TAM (its mid tone is the DST hatch texture) and the target.
+    pub fn new(ctx: &Context, width: u32, height: u32, tam: &tam::TamDesc) -> Result<Self> {
+        let maps = tam::generate(tam, &StrokeTexture::pencil());
+        let textures = maps.textures();
+        let tam_array = ctx.scoped(TextureArray::with_sampling(
+            ctx,
+            &textures,
+            Sampling::Tiled,
+            "tam",
+        )?);
+        let dst = ctx.scoped(TextureArray::with_sampling(
+            ctx,
+            &textures[2..3],
+            Sampling::Tiled,
+            "dst hatch",
+        )?);
+        let white = ctx.scoped(GpuBaseColor::new(
+            ctx,
+            &BaseColorTextures::white(),
+            "baseline white base colour",
+        )?);
+        let headless = ctx.scoped(Headless::new(ctx, width, height, 1, "baseline target")?);
+        let frame = FrameBuffer::new(ctx, "baseline frame")?;
+        use crate::gpu::Scoped;
+        Ok(Self {
+            headless: Scoped::into_inner(headless),
+            frame,
+            passes: Vec::new(),
+            tam: Scoped::into_inner(tam_array),
+            dst: Scoped::into_inner(dst),
+            white: Scoped::into_inner(white),
+        })
+    }
+
+    /// Renders `kind` (tone and transforms as the hatching would have them).
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        kind: BaselineKind,
+        draw: &Draw,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Result<BaselineFrame> {
+        let index = match self.passes.iter().position(|p| p.kind == kind) {
+            Some(i) => i,
+            None => {
+                self.passes
+                    .push(BaselinePass::new(ctx, kind, target::COLOR_FORMAT)?);
+                self.passes.len() - 1
+            }
+        };
+        // The baselines read no layer list.
+        self.frame.write(draw, style, camera, settings, 0)?;
+        let texture = match kind {
+            BaselineKind::Floor => None,
+            BaselineKind::Tam => Some(&self.tam),
+            BaselineKind::Dst => Some(&self.dst),
+        };
+        let (pass, frame) = (&self.passes[index], self.frame.buffer.raw);
+        let material = draw.material.unwrap_or_else(|| self.white.io());
+        let (image, ms) = self.headless.run(
+            ctx,
+            0,
+            |_| Ok(()),
+            |cmd| {
+                // SAFETY: inside the headless target's rendering; all resources are live.
+                unsafe { pass.record(ctx, cmd, frame, texture, material, draw) }
+            },
+        )?;
+        Ok(BaselineFrame { image, ms })
+    }
+
+    /// Destroys everything.
+    pub fn destroy(self, ctx: &Context) {
+        for p in self.passes {
+            // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+            unsafe { p.destroy(ctx) };
+        }
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.tam.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.dst.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.white.destroy(ctx) };
+        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
+        unsafe { self.frame.destroy(ctx) };
+        self.headless.destroy(ctx);
+    }
+}
+
+crate::gpu::scoped::impl_destroy!(BaselinePass, BaselineRenderer);

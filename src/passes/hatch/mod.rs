@@ -1,0 +1,353 @@
+//! The hatching pass (docs/method.md sections 3 and 4, the paper's Algorithm 1) and an
+//! owning renderer around it.
+//!
+//! [`HatchPass`] is the forward raster pass an engine records; it comes in two
+//! variants of the same shading code (`shaders/include/hatching.glsl`): brute force
+//! evaluates every seed, coverage only the seeds the coverage texture lists. The
+//! [`Renderer`] owns everything for headless use: it rebuilds style resources and the
+//! coverage texture only when the style changes, and skips the coverage passes
+//! entirely on the brute-force path.
+
+mod pass;
+
+pub use pass::{HatchCoverageIo, HatchIo, HatchPass, PaperPass};
+
+use glam::DMat4;
+
+use crate::engine::Draw;
+pub use crate::gpu::layout::LodMode;
+use crate::gpu::layout::{HatchFrame, HatchLayer};
+pub use crate::method::calibration::ToneCurve;
+use crate::method::reach::layer_mask;
+use crate::method::stroke::StrokeTexture;
+pub use crate::method::style::{Fade, Modulate};
+use crate::method::style::{Style, StyleLook};
+use crate::passes::coverage::CoverageDesc;
+use crate::passes::outline::Outline;
+use crate::scene::camera::Camera;
+use crate::scene::material::Filter;
+use crate::util::names::named;
+
+/// Which seeds a pixel evaluates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum ShadingPath {
+    /// Every seed of every layer.
+    BruteForce,
+    /// Only the seeds listed by the coverage texture.
+    Coverage,
+}
+
+named!(ShadingPath, "shading path", {
+    BruteForce => "brute-force",
+    Coverage => "coverage",
+});
+
+/// Everything about a frame that is not the style or the camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HatchSettings {
+    /// Brute force or coverage.
+    pub path: ShadingPath,
+    /// Level-of-detail method.
+    pub lod: LodMode,
+    /// Fading over tone.
+    pub tone_fade: Fade,
+    /// Fading over level of detail.
+    pub lod_fade: Fade,
+    /// What fading modulates.
+    pub modulate: Modulate,
+    /// Fraction of a layer's strokes in transition for [`Fade::Interleaved`]
+    /// (0..=1; one stroke at least).
+    pub interleave: f64,
+    /// Calibrated tones (mean ink equals the target tone) or raw tone fractions.
+    pub tone_curve: ToneCurve,
+    /// With calibrated tones: a flat wash under the strokes for the tones beyond
+    /// what the strokes reach, so that tone 1 is full ink.
+    pub tone_fill: bool,
+    /// Coverage texture parameters (coverage path only).
+    pub coverage: CoverageDesc,
+    /// Direction towards the light (world space; normalised here).
+    pub light_dir: [f64; 3],
+    /// Ambient light in [0, 1].
+    pub ambient: f64,
+    /// Base color factor (rgb) of the material.
+    pub base_color: [f64; 3],
+    /// Specular highlight (Blinn-Phong) strength (0: none) and exponent: where it
+    /// brightens the light to 1 the paper stays white.
+    pub specular: [f64; 2],
+    /// Largest |M| (nesting level); deeper levels are clamped.
+    pub level_limit: f64,
+    /// Silhouette and crease lines drawn with the hatching (`None`: none, and no
+    /// outline pass).
+    pub outline: Option<Outline>,
+    /// Lay down the draw's depth first with the paper-white pass, so that the
+    /// hatching shader runs once per visible pixel instead of for every fragment
+    /// that passes the depth test when it is drawn (hidden back faces and parts
+    /// drawn before what covers them). The image is the same: the hatching pass's
+    /// `LESS_OR_EQUAL` test passes exactly where the pre-pass left the nearest
+    /// depth. Frames with outlines do not use it.
+    pub depth_prepass: bool,
+}
+
+impl Default for HatchSettings {
+    fn default() -> Self {
+        let look = StyleLook::default();
+        Self {
+            path: ShadingPath::Coverage,
+            lod: LodMode::Derivatives,
+            tone_fade: look.tone_fade,
+            lod_fade: look.lod_fade,
+            modulate: look.modulate,
+            interleave: look.interleave,
+            tone_curve: ToneCurve::Calibrated,
+            tone_fill: look.tone_fill,
+            coverage: CoverageDesc::default(),
+            light_dir: [0.3, -0.5, 0.8],
+            ambient: 0.15,
+            base_color: [0.8, 0.8, 0.8],
+            specular: [0.5, 24.0],
+            level_limit: 60.0,
+            outline: None,
+            depth_prepass: true,
+        }
+    }
+}
+
+impl HatchSettings {
+    /// Takes the fading, modulation and (where the style sets them) lighting and
+    /// outline of a style's look.
+    pub fn apply_look(&mut self, look: &StyleLook) {
+        if look.outline.is_some() {
+            self.outline = look.outline;
+        }
+        self.tone_fade = look.tone_fade;
+        self.lod_fade = look.lod_fade;
+        self.modulate = look.modulate;
+        self.interleave = look.interleave;
+        self.tone_fill = look.tone_fill;
+        if let Some(l) = look.light_dir {
+            self.light_dir = l;
+        }
+        if let Some(a) = look.ambient {
+            self.ambient = a;
+        }
+    }
+
+    /// The light direction, normalised (falls back to +z for a zero vector).
+    pub fn light(&self) -> [f64; 3] {
+        let [x, y, z] = self.light_dir;
+        let len = (x * x + y * y + z * z).sqrt();
+        if len > 0.0 && len.is_finite() {
+            [x / len, y / len, z / len]
+        } else {
+            [0.0, 0.0, 1.0]
+        }
+    }
+}
+
+fn mat4_f32(m: DMat4) -> [[f32; 4]; 4] {
+    m.to_cols_array_2d().map(|c| c.map(|v| v as f32))
+}
+
+/// The per-frame GPU parameters.
+///
+/// `uv_origin` is added to the mesh's UVs in seed space (zero for meshes with
+/// absolute UVs); it is passed as a double-float, so it keeps f64 precision. The
+/// base colour texture is taken to be filtered bilinearly (`base_color[3]`);
+/// [`FrameBuffer::write`] sets the draw's material's filter.
+pub fn frame_params(
+    camera: &Camera,
+    model: DMat4,
+    uv_origin: [f64; 2],
+    style: &Style,
+    settings: &HatchSettings,
+) -> HatchFrame {
+    let hi = uv_origin.map(|v| v as f32);
+    let lo = [0, 1].map(|k| (uv_origin[k] - f64::from(hi[k])) as f32);
+    let light = settings.light();
+    let b = settings.base_color;
+    HatchFrame {
+        view_proj: mat4_f32(camera.view_proj()),
+        model: mat4_f32(model),
+        light: [
+            light[0] as f32,
+            light[1] as f32,
+            light[2] as f32,
+            settings.ambient as f32,
+        ],
+        base_color: [b[0] as f32, b[1] as f32, b[2] as f32, 1.0],
+        viewport: [camera.width as f32, camera.height as f32],
+        density: style.density as f32,
+        layer_count: 0,
+        lod_mode: settings.lod.shader_value(),
+        coverage_resolution: settings.coverage.resolution,
+        coverage_list_words: settings.coverage.list_words,
+        level_limit: settings.level_limit as f32,
+        uv_origin: [hi[0], hi[1], lo[0], lo[1]],
+        tone_fade: settings.tone_fade.shader_value(),
+        lod_fade: settings.lod_fade.shader_value(),
+        modulate: settings.modulate.shader_value(),
+        interleave: settings.interleave as f32,
+        eye: {
+            let e = camera.eye();
+            [e.x as f32, e.y as f32, e.z as f32, 1.0]
+        },
+        specular: [
+            settings.specular[0] as f32,
+            settings.specular[1] as f32,
+            0.0,
+            0.0,
+        ],
+        ..Default::default()
+    }
+    .with_layers(style, layer_mask(style.layers.len()))
+}
+
+impl HatchFrame {
+    /// The frame shading only the layers of `layers` (bit `l`: layer `l`; the
+    /// layers [`Reach`] found some pixel can reach), listed by [`shaded_layers`].
+    pub fn with_layers(self, style: &Style, layers: u32) -> Self {
+        let list = shaded_layers(style, layers);
+        Self {
+            layer_count: list.len() as u32,
+            layer_list: list
+                .iter()
+                .enumerate()
+                .fold(0, |list, (k, &l)| list | (l as u32) << (4 * k)),
+            ..self
+        }
+    }
+}
+
+/// The layers the hatching pass shades: those of `layers` (bit `l`: layer `l`),
+/// in ascending order of where their tone range starts (ties in style order):
+/// since a layer's tone fraction is zero below that start, a pixel whose tone does
+/// not reach a listed layer reaches none of the later ones, and the shader stops
+/// there.
+pub fn shaded_layers(style: &Style, layers: u32) -> Vec<usize> {
+    let mut layers: Vec<usize> = (0..style.layers.len())
+        .filter(|&l| layers >> l & 1 == 1)
+        .collect();
+    layers
+        .sort_by(|&a, &b| style.layers[a].tone_range[0].total_cmp(&style.layers[b].tone_range[0]));
+    layers
+}
+
+/// The per-layer GPU parameters.
+pub fn layer_params(style: &Style) -> Vec<HatchLayer> {
+    let mut seed_offset = 0u32;
+    style
+        .layers
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let first = seed_offset;
+            seed_offset += l.seeds.len() as u32;
+            let (s, c) = l.angle_deg.to_radians().sin_cos();
+            HatchLayer {
+                rotation: [c as f32, s as f32, -s as f32, c as f32],
+                stroke_px: [l.stroke_px[0] as f32, l.stroke_px[1] as f32],
+                tone_range: [l.tone_range[0] as f32, l.tone_range[1] as f32],
+                detail_dir: [-s as f32, c as f32],
+                texture_layer: i as f32,
+                stroke_lod: StrokeTexture::lod_for(l.stroke_px) as f32,
+                seed_offset: first,
+                seed_count: l.seeds.len() as u32,
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
+/// The host-visible buffer holding one frame's [`HatchFrame`] (the hatching pass
+/// and the baselines read it).
+pub struct FrameBuffer {
+    /// The buffer.
+    pub buffer: crate::gpu::Buffer,
+}
+
+impl FrameBuffer {
+    /// Creates the buffer.
+    pub fn new(ctx: &crate::gpu::Context, name: &str) -> crate::Result<Self> {
+        let desc = crate::gpu::BufferDesc::upload(
+            std::mem::size_of::<HatchFrame>() as u64,
+            ash::vk::BufferUsageFlags::UNIFORM_BUFFER,
+        );
+        Ok(Self {
+            buffer: crate::gpu::Buffer::new(ctx, &desc, name)?,
+        })
+    }
+
+    /// Writes the parameters of `draw` seen by `camera`, shading the layers of
+    /// `layers` (bit `l`: layer `l`). The GPU must be done with the previous frame.
+    pub fn write(
+        &mut self,
+        draw: &Draw,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+        layers: u32,
+    ) -> crate::Result<()> {
+        let mut params = frame_params(camera, draw.model, draw.uv_origin, style, settings)
+            .with_layers(style, layers);
+        params.base_color[3] = draw
+            .material
+            .map_or(Filter::Linear, |m| m.filter)
+            .shader_flag();
+        self.buffer.write(0, bytemuck::bytes_of(&params))
+    }
+
+    /// Destroys the buffer.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &crate::gpu::Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.buffer.destroy(ctx) };
+    }
+}
+
+crate::gpu::scoped::impl_destroy!(FrameBuffer);
+
+// `HatchFrame::layer_list` holds every layer in 4 bits.
+const _: () = assert!(crate::gpu::layout::MAX_LAYERS <= 8);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shaded_layers_ascend_in_tone_and_pack_into_the_frame() {
+        let (mut style, _) = crate::method::style::Preset::Pencil.style(16, 1).unwrap();
+        let starts = [0.5, 0.0, 0.75, 0.25];
+        for (l, s) in style.layers.iter_mut().zip(starts) {
+            l.tone_range = [s, s + 0.25];
+        }
+        assert_eq!(shaded_layers(&style, 0b1111), [1, 3, 0, 2]);
+        assert_eq!(shaded_layers(&style, 0b1010), [1, 3]);
+        let lens = crate::scene::camera::Lens {
+            fov_y: 1.0,
+            near: 0.1,
+            far: 10.0,
+        };
+        let camera = Camera::look_at(
+            glam::DVec3::Z,
+            glam::DVec3::ZERO,
+            glam::DVec3::Y,
+            &lens,
+            64,
+            64,
+        );
+        let f = frame_params(
+            &camera,
+            DMat4::IDENTITY,
+            [0.0; 2],
+            &style,
+            &HatchSettings::default(),
+        );
+        assert_eq!(f.layer_count, 4);
+        assert_eq!(f.layer_list, 1 | 3 << 4 | 2 << 12);
+        let f = f.with_layers(&style, 0b0101);
+        assert_eq!(f.layer_count, 2);
+        assert_eq!(f.layer_list, 2 << 4);
+    }
+}

@@ -1,0 +1,431 @@
+//! Triangle meshes with the attributes the hatching needs: position, normal, UV, the
+//! unnormalized tangent frame (dP/du, dP/dv) for the analytic level of detail, and
+//! the material inputs of the tone (vertex colour, base colour texture coordinates).
+
+use ash::vk;
+
+use crate::gpu::layout;
+use crate::gpu::pipeline::VertexLayout;
+use crate::gpu::{Buffer, BufferDesc, Context};
+use crate::util::error::Result;
+
+/// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
+/// must have for rptam's raster passes. 100 bytes, tightly packed, one binding:
+///
+/// | location | field | format | offset |
+/// |---|---|---|---|
+/// | 0 | `position` | `R32G32B32_SFLOAT` | 0 |
+/// | 1 | `normal` | `R32G32B32_SFLOAT` | 12 |
+/// | 2 | `uv` | `R32G32_SFLOAT` | 24 |
+/// | 3 | `tangent_u` (dP/du) | `R32G32B32_SFLOAT` | 32 |
+/// | 4 | `tangent_v` (dP/dv) | `R32G32B32_SFLOAT` | 44 |
+/// | 5 | `color` (linear RGBA) | `R32G32B32A32_SFLOAT` | 56 |
+/// | 6 | `material_uv` (u, v, layer) | `R32G32B32_SFLOAT` | 72 |
+/// | 7 | `uv_origin` (hi u, hi v, lo u, lo v) | `R32G32B32A32_SFLOAT` | 84 |
+///
+/// `uv` is the stroke parameterization, relative to `uv_origin` (a double-float,
+/// hi + lo; zero for absolute UVs), which the fragment shader adds back in seed
+/// space exactly, as the frame's `uv_origin`. The shader takes it from a triangle's
+/// first vertex (`flat`): the vertices of a triangle must carry the same origin.
+/// Small UVs next to an origin keep their f32 bits, so that their screen
+/// derivatives and their position in seed space stay precise at any zoom
+/// ([`crate::engine::view_mesh`] writes them). `material_uv` addresses the base colour
+/// texture ([`crate::scene::material`]), a negative layer meaning none (white). The tone
+/// uses the luminance of frame base colour x `color` x texture.
+/// [`Vertex::default`] is white with no texture. [`crate::scene::model`] fills tangents and
+/// materials for loaded models; a host with other vertex data converts into this
+/// layout once (it is [`bytemuck::Pod`]).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    /// Object-space position.
+    pub position: [f32; 3],
+    /// Object-space normal (need not be unit length).
+    pub normal: [f32; 3],
+    /// Surface parameter (u, v).
+    pub uv: [f32; 2],
+    /// dP/du in object space.
+    pub tangent_u: [f32; 3],
+    /// dP/dv in object space.
+    pub tangent_v: [f32; 3],
+    /// Linear RGBA multiplied into the base colour (a glTF primitive's base colour
+    /// factor times its `COLOR_0`); alpha is not used.
+    pub color: [f32; 4],
+    /// Base colour texture coordinates and array layer (negative: no texture).
+    pub material_uv: [f32; 3],
+    /// The origin `uv` is relative to, as a double-float: (hi u, hi v, lo u, lo v).
+    pub uv_origin: [f32; 4],
+}
+
+impl Vertex {
+    /// The vertex's UV in f64: `uv_origin` (hi + lo) plus `uv`.
+    pub fn uv_f64(&self) -> glam::DVec2 {
+        let [hu, hv, lu, lv] = self.uv_origin.map(f64::from);
+        glam::DVec2::new(
+            hu + lu + f64::from(self.uv[0]),
+            hv + lv + f64::from(self.uv[1]),
+        )
+    }
+}
+
+impl Default for Vertex {
+    /// All zero but the colour (white) and the texture layer (-1: none).
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            normal: [0.0; 3],
+            uv: [0.0; 2],
+            tangent_u: [0.0; 3],
+            tangent_v: [0.0; 3],
+            color: [1.0; 4],
+            material_uv: [0.0, 0.0, -1.0],
+            uv_origin: [0.0; 4],
+        }
+    }
+}
+
+impl Vertex {
+    /// The vertex input layout matching the `VERTEX_*_LOCATION` constants.
+    pub fn layout() -> VertexLayout {
+        let f3 = vk::Format::R32G32B32_SFLOAT;
+        VertexLayout {
+            stride: std::mem::size_of::<Vertex>() as u32,
+            attributes: vec![
+                (
+                    layout::VERTEX_POSITION_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, position) as u32,
+                ),
+                (
+                    layout::VERTEX_NORMAL_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, normal) as u32,
+                ),
+                (
+                    layout::VERTEX_UV_LOCATION,
+                    vk::Format::R32G32_SFLOAT,
+                    std::mem::offset_of!(Vertex, uv) as u32,
+                ),
+                (
+                    layout::VERTEX_TANGENT_U_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, tangent_u) as u32,
+                ),
+                (
+                    layout::VERTEX_TANGENT_V_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, tangent_v) as u32,
+                ),
+                (
+                    layout::VERTEX_COLOR_LOCATION,
+                    vk::Format::R32G32B32A32_SFLOAT,
+                    std::mem::offset_of!(Vertex, color) as u32,
+                ),
+                (
+                    layout::VERTEX_MATERIAL_UV_LOCATION,
+                    f3,
+                    std::mem::offset_of!(Vertex, material_uv) as u32,
+                ),
+                (
+                    layout::VERTEX_UV_ORIGIN_LOCATION,
+                    vk::Format::R32G32B32A32_SFLOAT,
+                    std::mem::offset_of!(Vertex, uv_origin) as u32,
+                ),
+            ],
+        }
+    }
+}
+
+/// An indexed triangle list.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// The vertices.
+    pub vertices: Vec<Vertex>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
+}
+
+/// What a mesh's vertices say about the tone of its pixels: a cone holding the
+/// direction of every vertex normal and the range of the vertex colours. The
+/// hatcher bounds the tone any pixel can have from it and skips the layers no
+/// pixel reaches ([`crate::method::reach::Reach`]).
+///
+/// Interpolated normals are positive combinations of the vertex normals, so they
+/// stay inside a cone narrower than a half space; a wider cone is recorded as no
+/// cone (any direction). Interpolated colours stay inside the vertex colours' range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexBounds {
+    /// Unit axis (object space) and cosine of the half angle of a cone holding every
+    /// normal direction; `None`: any direction.
+    pub normal_cone: Option<([f64; 3], f64)>,
+    /// Least vertex colour per channel (rgb).
+    pub color_min: [f64; 3],
+    /// Largest vertex colour per channel (rgb).
+    pub color_max: [f64; 3],
+    /// Whether some vertex samples the base colour texture (`material_uv` layer >= 0).
+    pub textured: bool,
+}
+
+impl VertexBounds {
+    /// The bounds of `vertices`; `None` without vertices or with a value that is not
+    /// finite (then nothing is skipped).
+    pub fn of(vertices: &[Vertex]) -> Option<Self> {
+        if vertices.is_empty() {
+            return None;
+        }
+        // Plain loops: the dev profile does not inline iterator adapters away
+        // (4.5x faster on a 9240-vertex mesh).
+        let unit = |n: [f32; 3]| {
+            let n = [f64::from(n[0]), f64::from(n[1]), f64::from(n[2])];
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            // The shader's fallback for a zero normal is a world direction: no cone.
+            (len > 1e-20).then(|| [n[0] / len, n[1] / len, n[2] / len])
+        };
+        let mut color_min = [f64::INFINITY; 3];
+        let mut color_max = [f64::NEG_INFINITY; 3];
+        let (mut sum, mut any_zero, mut textured) = ([0.0f64; 3], false, false);
+        for v in vertices {
+            let [r, g, b, a] = v.color;
+            let [mu, mv, layer] = v.material_uv;
+            let [nx, ny, nz] = v.normal;
+            let finite = nx.is_finite()
+                && ny.is_finite()
+                && nz.is_finite()
+                && r.is_finite()
+                && g.is_finite()
+                && b.is_finite()
+                && a.is_finite()
+                && mu.is_finite()
+                && mv.is_finite()
+                && layer.is_finite();
+            if !finite {
+                return None;
+            }
+            match unit(v.normal) {
+                Some(n) => {
+                    sum[0] += n[0];
+                    sum[1] += n[1];
+                    sum[2] += n[2];
+                }
+                None => any_zero = true,
+            }
+            let rgb = [f64::from(r), f64::from(g), f64::from(b)];
+            color_min = [
+                color_min[0].min(rgb[0]),
+                color_min[1].min(rgb[1]),
+                color_min[2].min(rgb[2]),
+            ];
+            color_max = [
+                color_max[0].max(rgb[0]),
+                color_max[1].max(rgb[1]),
+                color_max[2].max(rgb[2]),
+            ];
+            textured |= layer >= 0.0;
+        }
+        let len = (sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]).sqrt();
+        let normal_cone = if any_zero || len < 1e-9 * vertices.len() as f64 {
+            None
+        } else {
+            let axis = [sum[0] / len, sum[1] / len, sum[2] / len];
+            let mut cos = 1.0f64;
+            for v in vertices {
+                if let Some(n) = unit(v.normal) {
+                    cos = cos.min(n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2]);
+                }
+            }
+            // Rounding margin; a cone of half angle 90 degrees or more is not convex.
+            let cos = cos - 1e-9;
+            (cos > 0.0).then_some((axis, cos))
+        };
+        Some(Self {
+            normal_cone,
+            color_min,
+            color_max,
+            textured,
+        })
+    }
+}
+
+/// The buffers of one indexed draw, owned by whoever made them (a host engine or a
+/// [`GpuMesh`]): vertices in the [`Vertex`] layout, `u16` or `u32` indices, and
+/// optionally what the vertices say about the tone ([`VertexBounds`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshIo {
+    /// Vertex buffer (usage `VERTEX_BUFFER`).
+    pub vertices: vk::Buffer,
+    /// Byte offset of vertex 0.
+    pub vertex_offset: vk::DeviceSize,
+    /// Index buffer (usage `INDEX_BUFFER`).
+    pub indices: vk::Buffer,
+    /// Byte offset of the first index.
+    pub index_offset: vk::DeviceSize,
+    /// `UINT16` or `UINT32`.
+    pub index_type: vk::IndexType,
+    /// Indices to draw (a multiple of 3).
+    pub index_count: u32,
+    /// Bounds of the drawn vertices ([`VertexBounds::of`]): with them the hatcher
+    /// skips the layers no pixel can reach; `None`: every layer is drawn.
+    pub bounds: Option<VertexBounds>,
+}
+
+impl MeshIo {
+    /// A draw of `index_count` `u32` indices from the start of both buffers.
+    pub fn u32(vertices: vk::Buffer, indices: vk::Buffer, index_count: u32) -> Self {
+        Self {
+            vertices,
+            vertex_offset: 0,
+            indices,
+            index_offset: 0,
+            index_type: vk::IndexType::UINT32,
+            index_count,
+            bounds: None,
+        }
+    }
+
+    /// The same draw with the bounds of its vertices.
+    pub fn with_bounds(self, bounds: Option<VertexBounds>) -> Self {
+        Self { bounds, ..self }
+    }
+
+    /// Binds the buffers and records the indexed draw.
+    ///
+    /// # Safety
+    /// `cmd` must be recording inside rendering with a graphics pipeline bound whose
+    /// vertex input is [`Vertex::layout`]; the buffers must be live and hold
+    /// `index_count` indices of in-range vertices.
+    pub unsafe fn record_draw(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            device.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices], &[self.vertex_offset]);
+            device.cmd_bind_index_buffer(cmd, self.indices, self.index_offset, self.index_type);
+            device.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
+        }
+    }
+}
+
+/// A mesh uploaded to the GPU.
+pub struct GpuMesh {
+    /// Vertex buffer.
+    pub vertices: Buffer,
+    /// Index buffer (u32).
+    pub indices: Buffer,
+    /// Number of indices.
+    pub index_count: u32,
+    /// What its vertices say about the tone.
+    pub bounds: Option<VertexBounds>,
+}
+
+impl GpuMesh {
+    /// Uploads `mesh`.
+    pub fn new(ctx: &Context, mesh: &Mesh, name: &str) -> Result<Self> {
+        Self::with_bounds(ctx, mesh, VertexBounds::of(&mesh.vertices), name)
+    }
+
+    /// Uploads `mesh`, whose vertices lie within `bounds` (known already, as for a
+    /// view mesh, whose model's bounds hold for it).
+    pub fn with_bounds(
+        ctx: &Context,
+        mesh: &Mesh,
+        bounds: Option<VertexBounds>,
+        name: &str,
+    ) -> Result<Self> {
+        if mesh.indices.is_empty() || mesh.vertices.is_empty() {
+            return Err(crate::Error::invalid(
+                format!("mesh {name:?}"),
+                "has no triangles",
+            ));
+        }
+        let vertices = ctx.scoped(Buffer::with_data(
+            ctx,
+            &mesh.vertices,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            &format!("{name} vertices"),
+        )?);
+        let indices = Buffer::with_data(
+            ctx,
+            &mesh.indices,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            &format!("{name} indices"),
+        )?;
+        Ok(Self {
+            vertices: crate::gpu::Scoped::into_inner(vertices),
+            indices,
+            index_count: mesh.indices.len() as u32,
+            bounds,
+        })
+    }
+
+    /// Writes `mesh`, whose vertices lie within `bounds`, into these buffers where
+    /// it fits, else into new ones with room to grow (half as large again), so
+    /// that a mesh rebuilt in every frame, like a view mesh, is not reallocated in
+    /// every frame.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn rewrite(
+        &mut self,
+        ctx: &Context,
+        mesh: &Mesh,
+        bounds: Option<VertexBounds>,
+        name: &str,
+    ) -> Result<()> {
+        // Nothing drawn from it until both buffers hold the new mesh.
+        self.index_count = 0;
+        if mesh.indices.is_empty() || mesh.vertices.is_empty() {
+            return Err(crate::Error::invalid(
+                format!("mesh {name:?}"),
+                "has no triangles",
+            ));
+        }
+        let vertices: &[u8] = bytemuck::cast_slice(&mesh.vertices);
+        let indices: &[u8] = bytemuck::cast_slice(&mesh.indices);
+        for (buffer, bytes, usage, what) in [
+            (
+                &mut self.vertices,
+                vertices,
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "vertices",
+            ),
+            (
+                &mut self.indices,
+                indices,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                "indices",
+            ),
+        ] {
+            if bytes.len() as u64 > buffer.desc.size {
+                let size = bytes.len() as u64 + bytes.len() as u64 / 2;
+                let grown = Buffer::new(
+                    ctx,
+                    &BufferDesc::upload(size, usage),
+                    &format!("{name} {what}"),
+                )?;
+                let old = std::mem::replace(buffer, grown);
+                // SAFETY: guaranteed by the caller.
+                unsafe { old.destroy(ctx) };
+            }
+            buffer.write(0, bytes)?;
+        }
+        self.index_count = mesh.indices.len() as u32;
+        self.bounds = bounds;
+        Ok(())
+    }
+
+    /// Its buffers for a draw, with the bounds of its vertices.
+    pub fn io(&self) -> MeshIo {
+        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count).with_bounds(self.bounds)
+    }
+
+    /// Destroys both buffers.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.vertices.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.indices.destroy(ctx) };
+    }
+}
+
+crate::gpu::scoped::impl_destroy!(GpuMesh);

@@ -1,0 +1,139 @@
+//! The analytic scene: a textured plane under a perspective camera.
+//!
+//! The plane is z = 0 and `uv = (target + p.xy) * uv_scale`. Geometry is
+//! camera-relative (the mesh is centred on the looked-at point), and so are the
+//! mesh's UVs: they are `p.xy * uv_scale`, and `target * uv_scale` is handed to the
+//! shader as the UV origin, which it adds back exactly in seed space. So neither
+//! positions nor UVs lose precision as the camera zooms in.
+
+use glam::{DVec2, DVec3};
+
+use crate::scene::camera::{Camera, Lens, PixelRays};
+use crate::scene::mesh::{Mesh, Vertex};
+
+/// Camera placement over the plane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlaneView {
+    /// Angle between the view axis and the plane normal, degrees (0 = facing).
+    pub tilt_deg: f64,
+    /// Distance from the camera to the looked-at point. Zooming by 2^k divides it by 2^k.
+    pub distance: f64,
+    /// Rotation about the view axis, degrees.
+    pub roll_deg: f64,
+    /// UV units per world unit.
+    pub uv_scale: f64,
+    /// The looked-at point on the plane (world x, y).
+    pub target: DVec2,
+    /// Vertical field of view, degrees.
+    pub fov_y_deg: f64,
+    /// Store absolute UVs in the mesh (origin zero) instead of camera-relative
+    /// ones: shows where f32 UVs run out of precision.
+    pub absolute_uv: bool,
+}
+
+impl Default for PlaneView {
+    fn default() -> Self {
+        Self {
+            tilt_deg: 0.0,
+            distance: 1.3,
+            roll_deg: 0.0,
+            uv_scale: 1.0,
+            target: DVec2::new(0.37, 0.21),
+            fov_y_deg: 45.0,
+            absolute_uv: false,
+        }
+    }
+}
+
+/// Half the side of the plane quad, in units of the camera distance.
+const EXTENT: f64 = 64.0;
+
+impl PlaneView {
+    /// The camera for a `width` x `height` image.
+    pub fn camera(&self, width: u32, height: u32) -> Camera {
+        let tilt = self.tilt_deg.to_radians();
+        let eye = DVec3::new(0.0, -tilt.sin(), tilt.cos()) * self.distance;
+        let forward = -eye.normalize();
+        let up0 = DVec3::new(0.0, tilt.cos(), tilt.sin());
+        let roll = self.roll_deg.to_radians();
+        // Rodrigues rotation of `up0` about the view axis.
+        let up = up0 * roll.cos()
+            + forward.cross(up0) * roll.sin()
+            + forward * forward.dot(up0) * (1.0 - roll.cos());
+        let lens = Lens {
+            fov_y: self.fov_y_deg.to_radians(),
+            near: self.distance * 0.01,
+            far: self.distance * 1000.0,
+        };
+        Camera::look_at(eye, DVec3::ZERO, up, &lens, width, height)
+    }
+
+    /// Half the side of the plane quad.
+    pub fn extent(&self) -> f64 {
+        EXTENT * self.distance
+    }
+
+    /// UV of a plane point given camera-relative.
+    pub fn uv_at(&self, p: DVec2) -> DVec2 {
+        (self.target + p) * self.uv_scale
+    }
+
+    /// The UV origin the mesh's UVs are relative to.
+    pub fn uv_origin(&self) -> [f64; 2] {
+        if self.absolute_uv {
+            [0.0, 0.0]
+        } else {
+            (self.target * self.uv_scale).to_array()
+        }
+    }
+
+    /// The plane quad as a `GRID x GRID` grid of cells. Small triangles keep the
+    /// rasterizer's attribute interpolation precise: interpolation error grows with
+    /// triangle size, and one huge quad loses UV precision long before f32 does.
+    pub fn mesh(&self) -> Mesh {
+        const GRID: u32 = 64;
+        let r = self.extent();
+        let t = (1.0 / self.uv_scale) as f32;
+        let mut vertices = Vec::with_capacity(((GRID + 1) * (GRID + 1)) as usize);
+        for j in 0..=GRID {
+            for i in 0..=GRID {
+                let c = DVec2::new(f64::from(i), f64::from(j)) * (2.0 * r / f64::from(GRID)) - r;
+                let uv = self.uv_at(c) - DVec2::from(self.uv_origin());
+                vertices.push(Vertex {
+                    position: [c.x as f32, c.y as f32, 0.0],
+                    normal: [0.0, 0.0, 1.0],
+                    uv: [uv.x as f32, uv.y as f32],
+                    tangent_u: [t, 0.0, 0.0],
+                    tangent_v: [0.0, t, 0.0],
+                    ..Vertex::default()
+                });
+            }
+        }
+        let mut indices = Vec::with_capacity((6 * GRID * GRID) as usize);
+        for j in 0..GRID {
+            for i in 0..GRID {
+                let a = j * (GRID + 1) + i;
+                let (b, c, d) = (a + 1, a + GRID + 2, a + GRID + 1);
+                indices.extend_from_slice(&[a, b, c, a, c, d]);
+            }
+        }
+        Mesh { vertices, indices }
+    }
+
+    /// Where the ray through pixel (x, y) (sub-pixel offsets allowed) meets the
+    /// quad, camera-relative; `None` if it misses or lies beyond the far plane.
+    pub fn hit(&self, rays: &PixelRays<'_>, x: f64, y: f64) -> Option<DVec3> {
+        let (origin, dir) = rays.through(x, y);
+        if dir.z.abs() < 1e-300 {
+            return None;
+        }
+        let t = -origin.z / dir.z;
+        if t <= 0.0 {
+            return None;
+        }
+        let p = origin + dir * t;
+        let depth = -rays.camera.view.transform_point3(p).z;
+        let r = self.extent();
+        (p.x.abs() <= r && p.y.abs() <= r && depth <= self.distance * 1000.0).then_some(p)
+    }
+}

@@ -1,0 +1,263 @@
+//! Scenes the tools render: the built-in Utah teapot or a glTF model, with a camera
+//! that frames it and zooms towards its surface without limit.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+
+use crate::scene::camera::{Camera, Lens};
+use crate::scene::material::BaseColorTextures;
+use crate::scene::mesh::Mesh;
+use crate::scene::model::{self, LoadOptions};
+use crate::util::error::{Error, Result};
+
+/// Where a scene comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SceneSource {
+    /// The Utah teapot from its 32 Bezier patches, `level x level` quads per patch.
+    Teapot {
+        /// Tessellation level per patch.
+        level: u32,
+    },
+    /// A glTF 2.0 file (`.gltf` or `.glb`).
+    Gltf {
+        /// The file.
+        path: PathBuf,
+        /// How to load it (automatic charts, URIs outside the file's folder).
+        options: LoadOptions,
+    },
+}
+
+/// A loaded scene: one mesh (z up), its materials and bounds.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// All triangles (glTF: each vertex with its primitive's base colour factor
+    /// times `COLOR_0`, and its base colour texture coordinates).
+    pub mesh: Mesh,
+    /// Base color factor (rgb) of the whole scene, multiplied with the vertex
+    /// colours (the teapot's material; white for glTF, whose vertices carry theirs).
+    pub base_color: [f64; 3],
+    /// The glTF model's base colour textures, if it has any.
+    pub textures: Option<BaseColorTextures>,
+    /// The loader's notes on what it could not honour exactly.
+    pub notes: Vec<String>,
+    /// Bounding box (min, max).
+    pub bounds: ([f64; 3], [f64; 3]),
+    /// Triangle primitives that got automatic box charts ([`model::Charts`]).
+    pub charted_primitives: usize,
+    /// Triangle primitives (the teapot counts its 32 patches).
+    pub triangle_primitives: usize,
+}
+
+impl Scene {
+    /// Loads `source`. Errors name the file and what is wrong with it.
+    pub fn load(source: &SceneSource) -> Result<Self> {
+        match source {
+            SceneSource::Teapot { level } => {
+                let mesh = model::teapot::teapot(*level)
+                    .map_err(|e| Error::invalid("teapot", e.to_string()))?;
+                let bounds = bounds_of(&mesh);
+                Ok(Self {
+                    mesh,
+                    base_color: [0.9, 0.9, 0.9],
+                    textures: None,
+                    notes: Vec::new(),
+                    bounds,
+                    charted_primitives: 0,
+                    triangle_primitives: 32,
+                })
+            }
+            SceneSource::Gltf { path, options } => {
+                let mut m = model::load(path, options)
+                    .map_err(|e| Error::invalid("model", e.to_string()))?;
+                m.y_up_to_z_up();
+                Ok(Self {
+                    mesh: m.mesh,
+                    base_color: [1.0; 3],
+                    textures: m.textures,
+                    notes: m.notes,
+                    bounds: m.bounds,
+                    charted_primitives: m.charted_primitives,
+                    triangle_primitives: m.triangle_primitives,
+                })
+            }
+        }
+    }
+
+    /// The camera for a `width` x `height` image: the framing 3/4 view of
+    /// [`model::frame_camera`], orbited by `yaw`/`pitch` radians about the vertical
+    /// and horizontal axes, and moved towards the surface by `zoom` octaves (see
+    /// [`ZoomTarget::camera`]).
+    pub fn camera(&self, width: u32, height: u32, zoom: f64, yaw: f64, pitch: f64) -> Camera {
+        self.zoom_target(f64::from(width) / f64::from(height), yaw, pitch)
+            .camera(width, height, zoom)
+    }
+
+    /// Where the framing view (for an image of aspect ratio `aspect`, orbited by
+    /// `yaw` and `pitch` radians) zooms to: the surface point under the image
+    /// centre.
+    pub fn zoom_target(&self, aspect: f64, yaw: f64, pitch: f64) -> ZoomTarget {
+        let fov_y = 40f64.to_radians();
+        let (eye, target, _, _) = model::frame_camera(self.bounds, fov_y, aspect);
+        let (eye, target) = (DVec3::from_array(eye), DVec3::from_array(target));
+        let (lo, hi) = (
+            DVec3::from_array(self.bounds.0),
+            DVec3::from_array(self.bounds.1),
+        );
+        let radius = ((hi - lo).length() * 0.5).max(1e-6);
+        let offset = eye - target;
+        let distance0 = offset.length();
+        let dir = offset / distance0;
+        // Orbit: yaw about +z, pitch about the horizontal axis, clamped short of the poles.
+        let (az, el) = (
+            dir.y.atan2(dir.x) + yaw,
+            (dir.z.asin() + pitch).clamp(-1.45, 1.45),
+        );
+        let dir = DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+        let eye0 = target + dir * distance0;
+        let hit =
+            ray_hit(&self.mesh, eye0, -dir).filter(|&(t, _)| t > 0.0 && t < distance0 + radius);
+        let (focus, gap0, normal) = match hit {
+            Some((t, n)) => (eye0 - dir * t, t, n),
+            None => (target, distance0, dir),
+        };
+        // frame_camera fits the bounding sphere, which is loose around most models
+        // (the teapot's spout and handle): start closer, at 60% of that distance.
+        ZoomTarget {
+            focus,
+            dir,
+            normal: if normal.dot(dir) < 0.0 {
+                -normal
+            } else {
+                normal
+            },
+            gap: 0.6 * gap0,
+            fov_y,
+            radius,
+        }
+    }
+}
+
+/// Where a camera zooms to: a point of the surface, the direction from it to the
+/// eye, and the eye's distance at zoom 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ZoomTarget {
+    /// The surface point the camera looks at and approaches.
+    pub focus: DVec3,
+    /// Unit direction from `focus` towards the eye.
+    pub dir: DVec3,
+    /// The surface's unit normal at `focus` (the side facing the eye at zoom 0).
+    pub normal: DVec3,
+    /// Distance from the eye to `focus` at zoom 0.
+    pub gap: f64,
+    /// Vertical field of view, radians.
+    pub fov_y: f64,
+    /// Radius of the model's bounding sphere.
+    pub radius: f64,
+}
+
+/// The farthest a model zooms out, in octaves: past it the model is far below a
+/// pixel.
+pub const MIN_ZOOM: f64 = -24.0;
+/// The farthest a model zooms in, in octaves: past it the f64 UVs and camera no
+/// longer resolve 1/64 of a pixel (the GPU image leaves the tolerance of the f64
+/// reference at 2^42: BENCHMARKS.md, "Zoom on meshes").
+pub const MAX_ZOOM: f64 = 40.0;
+
+/// How far the far plane may lie, in units of the distance to the surface: depth
+/// in [0, 1] keeps about 10 bits for the depth test there, with the near plane at
+/// `NEAR` of that distance.
+const FAR: f64 = 2000.0;
+/// The near plane, in units of the distance to the surface.
+const NEAR: f64 = 0.05;
+
+impl ZoomTarget {
+    /// The same target seen from `degrees` away from the surface normal, turned
+    /// from the normal towards the current direction (a grazing view for angles
+    /// near 90).
+    pub fn tilted(&self, degrees: f64) -> ZoomTarget {
+        let n = self.normal;
+        let mut side = self.dir - n * n.dot(self.dir);
+        if side.length() < 1e-9 {
+            side = n.any_orthonormal_vector();
+        }
+        let side = side.normalize();
+        let a = degrees.to_radians();
+        ZoomTarget {
+            dir: (n * a.cos() + side * a.sin()).normalize(),
+            ..*self
+        }
+    }
+
+    /// The camera for a `width` x `height` image, `zoom` octaves towards the
+    /// focus: the distance to it halves per unit of `zoom`, so the camera
+    /// approaches the surface without ever reaching it. Near and far follow that
+    /// distance (the far plane at most [`FAR`] times it, short of the whole model
+    /// once the camera is close).
+    /// `zoom` must lie in [`MIN_ZOOM`, `MAX_ZOOM`] for the image to hold its
+    /// precision.
+    pub fn camera(&self, width: u32, height: u32, zoom: f64) -> Camera {
+        let gap = self.gap * (-zoom).exp2();
+        let lens = Lens {
+            fov_y: self.fov_y,
+            near: gap * NEAR,
+            far: (gap + 3.0 * self.radius).min(gap * FAR),
+        };
+        let up = if self.dir.z.abs() > 0.99 {
+            DVec3::Y
+        } else {
+            DVec3::Z
+        };
+        Camera::look_at(
+            self.focus + self.dir * gap,
+            self.focus,
+            up,
+            &lens,
+            width,
+            height,
+        )
+    }
+}
+
+/// Distance along the ray to the nearest triangle of `mesh` (Moller-Trumbore) and
+/// that triangle's unit normal.
+fn ray_hit(mesh: &Mesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+    let p = |i: u32| {
+        mesh.vertices
+            .get(i as usize)
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+    };
+    let mut best: Option<(f64, DVec3)> = None;
+    for tri in mesh.indices.chunks_exact(3) {
+        let (Some(a), Some(b), Some(c)) = (p(tri[0]), p(tri[1]), p(tri[2])) else {
+            continue;
+        };
+        let (e1, e2) = (b - a, c - a);
+        let q = dir.cross(e2);
+        let det = e1.dot(q);
+        if det.abs() < 1e-14 {
+            continue;
+        }
+        let s = origin - a;
+        let u = s.dot(q) / det;
+        let r = s.cross(e1);
+        let v = dir.dot(r) / det;
+        let t = e2.dot(r) / det;
+        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 && best.is_none_or(|(b, _)| t < b) {
+            best = Some((t, e1.cross(e2).normalize()));
+        }
+    }
+    best
+}
+
+fn bounds_of(mesh: &Mesh) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for v in &mesh.vertices {
+        for k in 0..3 {
+            lo[k] = lo[k].min(f64::from(v.position[k]));
+            hi[k] = hi[k].max(f64::from(v.position[k]));
+        }
+    }
+    (lo, hi)
+}
