@@ -1,6 +1,12 @@
 //! Reading untrusted input files with a bound: regular files only (a device, FIFO
-//! or folder is refused before it is opened, so a FIFO cannot block the reader), at
-//! most a stated number of bytes.
+//! or folder is refused before it is opened, so a FIFO cannot block the reader and
+//! `/dev/zero` is never read), at most a stated number of bytes, checked against
+//! the file's size before anything is read.
+//!
+//! This is the one way rptam reads an input file: models and their buffers and
+//! images (src/model/), style files, stroke PNGs, and the tool's bench JSON
+//! (`bench --summarize`, `--replot`). [`read_regular_file`] gives the bytes,
+//! [`read_text`] UTF-8 text; both leave naming the file to the caller's message.
 
 use std::io::{Error, ErrorKind, Read};
 use std::path::Path;
@@ -8,7 +14,7 @@ use std::path::Path;
 /// At most `limit` bytes of the regular file at `path`. With `whole`, a longer file
 /// is an error; without, only its first `limit` bytes are read (the caller checks
 /// for short files).
-pub(crate) fn read_regular_file(path: &Path, limit: u64, whole: bool) -> std::io::Result<Vec<u8>> {
+pub fn read_regular_file(path: &Path, limit: u64, whole: bool) -> std::io::Result<Vec<u8>> {
     // Checked before opening (a FIFO's open blocks until a writer comes) and again on
     // the open file (the path may have been replaced in between).
     check_regular(&std::fs::metadata(path)?)?;
@@ -28,6 +34,21 @@ pub(crate) fn read_regular_file(path: &Path, limit: u64, whole: bool) -> std::io
     // `take`: the file may grow between the check and the read.
     file.take(limit).read_to_end(&mut data)?;
     Ok(data)
+}
+
+/// The whole regular file at `path` as UTF-8 text, at most `limit` bytes (a longer
+/// file is refused before reading, naming its size and the limit).
+pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
+    let bytes = read_regular_file(path, limit, true)?;
+    String::from_utf8(bytes).map_err(|e| {
+        Error::new(
+            ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text (byte {} is not valid UTF-8)",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
 }
 
 fn check_regular(meta: &std::fs::Metadata) -> std::io::Result<()> {
@@ -92,6 +113,16 @@ mod tests {
             error.to_string(),
             "50 bytes, larger than rptam's limit of 20 bytes"
         );
+        std::fs::write(&file, b"ok\xff").unwrap();
+        let error = read_text(&file, 20).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "not UTF-8 text (byte 2 is not valid UTF-8)"
+        );
+        std::fs::write(&file, b"text").unwrap();
+        assert_eq!(read_text(&file, 20).unwrap(), "text");
+        let error = read_text(Path::new("/dev/zero"), 20).unwrap_err();
+        assert_eq!(error.to_string(), "not a regular file (a character device)");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

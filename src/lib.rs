@@ -64,7 +64,7 @@ pub mod coverage;
 pub mod error;
 pub mod gpu;
 pub mod hatch;
-mod input;
+pub mod input;
 pub mod layout;
 pub mod material;
 pub mod mesh;

@@ -447,8 +447,7 @@ pub const MAX_STYLE_FILE_BYTES: u64 = 1 << 20;
 
 /// A style file's text: a regular file of at most [`MAX_STYLE_FILE_BYTES`].
 fn read_style_text(path: &std::path::Path) -> std::io::Result<String> {
-    let bytes = crate::input::read_regular_file(path, MAX_STYLE_FILE_BYTES, true)?;
-    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    crate::input::read_text(path, MAX_STYLE_FILE_BYTES)
 }
 
 #[cfg(test)]

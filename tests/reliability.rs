@@ -204,3 +204,206 @@ fn other_signals_clean_up_an_animation() {
         );
     }
 }
+
+/// Runs `cmd`, killing it after `limit` (a hang guard, not a timing: a reader that
+/// blocks on a FIFO would otherwise hang the suite). Returns its output and time.
+fn run_guarded(cmd: &mut Command, limit: Duration) -> (Output, Duration) {
+    use std::io::Read as _;
+    let started = Instant::now();
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read while it runs: a full pipe would block it.
+    let drain = |mut pipe: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            pipe.read_to_end(&mut bytes).unwrap();
+            bytes
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "{cmd:?} still running after {limit:?}: {}",
+                String::from_utf8_lossy(&stderr.join().unwrap())
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let took = started.elapsed();
+    let out = Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+    };
+    (out, took)
+}
+
+/// A bench JSON of `rows` table rows (names `row i`), each `ms`, and `points` sweep
+/// points cycling through real configuration labels.
+fn bench_json(rows: usize, ms: f64, points: usize) -> String {
+    let labels = ["B16", "C16", "B64", "C64", "B256", "C256"];
+    let table: Vec<serde_json::Value> = (0..rows)
+        .map(|i| serde_json::json!({"name": format!("row {i}"), "ms": ms, "paper_ms": null}))
+        .collect();
+    let sweep: Vec<serde_json::Value> = (0..points)
+        .map(|i| {
+            serde_json::json!({
+                "label": labels[i % labels.len()],
+                "ms": 1.0 + (i % 977) as f64 * 0.1,
+                "error_vs_reference": 0.1 + (i % 331) as f64 * 0.01,
+                "max_diff_vs_brute_force": null,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "device": "llvmpipe (test)", "driver": "test driver", "frames": 1,
+        "resolution": [64, 48], "sweep_resolution": [64, 48],
+        "table": table, "ratios": [], "sweep": sweep,
+    })
+    .to_string()
+}
+
+/// `bench --summarize` and `--replot` read through the bounded reader: a FIFO and
+/// /dev/zero are refused at once (they blocked forever / read 4-8 GB), a file past
+/// the limit before it is read.
+#[test]
+fn bench_readers_refuse_special_and_huge_files() {
+    let dir = fresh_dir("bench-readers");
+    let fifo = dir.join("fifo.json");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let huge = dir.join("huge.json");
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len((256 << 20) + 1)
+        .unwrap();
+    let plot = dir.join("plot.png");
+    for (input, words) in [
+        (&fifo, &["fifo.json", "not a regular file (a FIFO)"][..]),
+        (
+            &PathBuf::from("/dev/zero"),
+            &["/dev/zero", "not a regular file (a character device)"][..],
+        ),
+        (
+            &huge,
+            &["huge.json", "268435457 bytes", "limit of 268435456 bytes"][..],
+        ),
+    ] {
+        let (out, _) = run_guarded(
+            rptam().args(["bench", "--summarize"]).arg(input),
+            Duration::from_secs(20),
+        );
+        assert_refused(&out, words);
+        let (out, _) = run_guarded(
+            rptam()
+                .args(["bench", "--replot"])
+                .arg(input)
+                .arg("--plot")
+                .arg(&plot),
+            Duration::from_secs(20),
+        );
+        assert_refused(&out, words);
+    }
+    assert_eq!(entries(&dir), ["fifo.json", "huge.json"]);
+}
+
+/// 320,000 sweep points replot (the front and the tag placement were quadratic:
+/// over 120 s); the guard is far above the second or two it takes.
+#[test]
+fn replot_of_a_huge_sweep_is_near_linear() {
+    let dir = fresh_dir("replot-huge");
+    let json = dir.join("sweep.json");
+    std::fs::write(&json, bench_json(1, 1.0, 320_000)).unwrap();
+    let plot = dir.join("plot.png");
+    let (out, took) = run_guarded(
+        rptam()
+            .args(["bench", "--replot"])
+            .arg(&json)
+            .arg("--plot")
+            .arg(&plot),
+        Duration::from_secs(60),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    eprintln!("replot of 320000 points: {took:?}");
+    let img = image::open(&plot).unwrap();
+    assert_eq!((img.width(), img.height()), (1000, 600));
+}
+
+/// `--summarize` escapes markdown in names (a `|` or a newline broke the table),
+/// shortens long ones, refuses negative times, and stays linear in the rows.
+#[test]
+fn summarize_escapes_names_and_refuses_bad_times() {
+    let dir = fresh_dir("summarize");
+    let json = dir.join("run.json");
+    let mut doc: serde_json::Value = serde_json::from_str(&bench_json(2, 3.0, 0)).unwrap();
+    doc["table"][0]["name"] = "a|b\nc *d*".into();
+    doc["table"][1]["name"] = "x".repeat(100_000).into();
+    std::fs::write(&json, doc.to_string()).unwrap();
+    let out = common::succeeded(rptam().args(["bench", "--summarize"]).arg(&json));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("| a\\|b\\u{a}c \\*d\\* | 3.00 |"), "{text}");
+    assert!(text.contains("... (100000 bytes) | 3.00 |"), "{text}");
+    assert!(text.len() < 2000, "{} bytes", text.len());
+
+    doc["table"][0]["ms"] = (-1.0).into();
+    std::fs::write(&json, doc.to_string()).unwrap();
+    let out = rptam()
+        .args(["bench", "--summarize"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_refused(
+        &out,
+        &[
+            "run.json",
+            "the ms of row",
+            "is -1",
+            "expected a finite number, at least 0",
+        ],
+    );
+
+    // Many rows: linear (the name lookups were quadratic).
+    std::fs::write(&json, bench_json(100_000, 1.0, 0)).unwrap();
+    let (out, took) = run_guarded(
+        rptam().args(["bench", "--summarize"]).arg(&json),
+        Duration::from_secs(60),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    eprintln!("summarize of 100000 rows: {took:?}");
+}
+
+/// A sweep label that is not a configuration is refused, quoted short.
+#[test]
+fn replot_quotes_long_labels_short() {
+    let dir = fresh_dir("replot-label");
+    let json = dir.join("sweep.json");
+    let mut doc: serde_json::Value = serde_json::from_str(&bench_json(1, 1.0, 2)).unwrap();
+    doc["sweep"][1]["label"] = "y".repeat(100_000).into();
+    std::fs::write(&json, doc.to_string()).unwrap();
+    let out = rptam()
+        .args(["bench", "--replot"])
+        .arg(&json)
+        .arg("--plot")
+        .arg(dir.join("p.png"))
+        .output()
+        .unwrap();
+    assert_refused(
+        &out,
+        &["is not a configuration of this sweep", "... (100000 bytes)"],
+    );
+    assert!(stderr(&out).len() < 1000, "{}", stderr(&out).len());
+    assert_eq!(entries(&dir), ["sweep.json"]);
+}

@@ -52,7 +52,8 @@ pub struct BenchArgs {
     /// Write the sweep's time-against-error plot (PNG) here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
-    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU).
+    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU;
+    /// a regular file of at most 256 MiB; at most 200 points get a tag).
     #[arg(long, value_name = "FILE", requires = "plot")]
     replot: Option<PathBuf>,
     /// A tiny, fast run of everything (a smoke test of the tool, not a measurement).
@@ -66,7 +67,8 @@ pub struct BenchArgs {
     rows: Vec<String>,
     /// Summarize recorded runs (JSON files of `--json`) instead of measuring: per
     /// driver and resolution, each row's and ratio's min-max over the runs, as
-    /// markdown (no GPU).
+    /// markdown (no GPU; regular files of at most 256 MiB each, times and ratios
+    /// finite and at least 0; names escaped for markdown).
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot"])]
     summarize: Vec<PathBuf>,
 }
@@ -1077,17 +1079,19 @@ fn baseline_label(kind: BaselineKind) -> String {
 }
 
 /// The series and the tag of the sweep point labelled `label`, for the plot.
-fn series_and_tag(label: &str) -> Option<(&'static str, String)> {
-    sweep_configs()
-        .into_iter()
-        .find(|c| c.label == label)
-        .map(|c| (c.series, c.tag))
-        .or_else(|| {
-            SWEEP_BASELINES
-                .into_iter()
-                .find(|&k| baseline_label(k) == label)
-                .map(|k| (SERIES_BASELINES, format!("{k:?}").to_uppercase()))
-        })
+fn series_and_tag() -> std::collections::HashMap<String, (&'static str, String)> {
+    let mut known = std::collections::HashMap::new();
+    for k in SWEEP_BASELINES {
+        known.insert(
+            baseline_label(k),
+            (SERIES_BASELINES, format!("{k:?}").to_uppercase()),
+        );
+    }
+    // The configurations win over a baseline of the same label, as before.
+    for c in sweep_configs() {
+        known.insert(c.label, (c.series, c.tag));
+    }
+    known
 }
 
 /// Draws the sweep's plot (`plot::SIZE`) and writes it to `path` as PNG.
@@ -1098,17 +1102,23 @@ fn write_plot(
     device: &str,
     path: &Path,
 ) -> anyhow::Result<()> {
+    // Built once: a sweep read back may hold any number of points.
+    let known = series_and_tag();
     let named = sweep
         .iter()
         .map(|p| {
-            series_and_tag(&p.label)
-                .ok_or_else(|| anyhow!("{:?} is not a configuration of this sweep", p.label))
+            known.get(&p.label).ok_or_else(|| {
+                anyhow!(
+                    "{:?} is not a configuration of this sweep",
+                    super::shorten(&p.label)
+                )
+            })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let points: Vec<plot::Point<'_>> = sweep
         .iter()
         .zip(&named)
-        .map(|(p, (series, tag))| plot::Point {
+        .map(|(p, &(series, ref tag))| plot::Point {
             ms: p.ms,
             error: p.error_vs_reference,
             series,
@@ -1136,10 +1146,37 @@ struct Recorded {
     sweep_resolution: (u32, u32),
 }
 
+/// The most bytes of a bench JSON file read back (`--summarize`, `--replot`): a
+/// run's file is a few kB, a sweep of 320,000 points about 40 MB.
+const MAX_BENCH_JSON_BYTES: u64 = 256 << 20;
+
+/// The text of a bench JSON file: a regular file (a FIFO or device is refused
+/// before it is opened) of at most [`MAX_BENCH_JSON_BYTES`].
+fn read_bench_json(path: &Path) -> anyhow::Result<String> {
+    rptam::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
+        format!(
+            "reading {} (expected the JSON of `rptam bench --json`, a regular file of at most {MAX_BENCH_JSON_BYTES} bytes)",
+            path.display()
+        )
+    })
+}
+
+/// Fails unless `value` (the `what` of `path`) is a finite time or ratio, at
+/// least 0.
+fn check_measure(path: &Path, what: impl FnOnce() -> String, value: f64) -> anyhow::Result<()> {
+    if !(value.is_finite() && value >= 0.0) {
+        bail!(
+            "{}: {} is {value}: expected a finite number, at least 0",
+            path.display(),
+            what()
+        );
+    }
+    Ok(())
+}
+
 /// `--replot`: the plot of a recorded sweep, without the GPU.
 fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
-    let text =
-        std::fs::read_to_string(json).with_context(|| format!("reading {}", json.display()))?;
+    let text = read_bench_json(json)?;
     let doc: Recorded = serde_json::from_str(&text).with_context(|| {
         format!(
             "{} is not the JSON of `rptam bench --sweep --json`",
@@ -1151,6 +1188,15 @@ fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
             "{} holds no sweep (it was written without --sweep)",
             json.display()
         );
+    }
+    for p in &doc.sweep {
+        let point = || format!("sweep point {:?}", super::shorten(&p.label));
+        check_measure(json, || format!("the ms of {}", point()), p.ms)?;
+        check_measure(
+            json,
+            || format!("the error_vs_reference of {}", point()),
+            p.error_vs_reference,
+        )?;
     }
     write_plot(
         &doc.sweep,
@@ -1174,18 +1220,53 @@ struct RecordedTable {
 /// The runs of one driver at one resolution.
 struct Group {
     label: String,
-    pixels: u32,
+    pixels: u64,
     runs: usize,
     /// Per row (or ratio) name, every run's value.
-    rows: Vec<(String, Vec<f64>)>,
-    ratios: Vec<(String, Vec<f64>)>,
+    rows: Values,
+    ratios: Values,
 }
 
-fn collect(into: &mut Vec<(String, Vec<f64>)>, name: &str, value: f64) {
-    match into.iter_mut().find(|(n, _)| n == name) {
-        Some((_, v)) => v.push(value),
-        None => into.push((name.to_string(), vec![value])),
+/// Values by name, in the order the names first came (a name's lookup is a hash,
+/// so that reading many rows stays linear).
+#[derive(Default)]
+struct Values {
+    names: Vec<(String, Vec<f64>)>,
+    index: std::collections::HashMap<String, usize>,
+}
+
+impl Values {
+    fn push(&mut self, name: &str, value: f64) {
+        match self.index.get(name) {
+            Some(&i) => self.names[i].1.push(value),
+            None => {
+                self.index.insert(name.to_string(), self.names.len());
+                self.names.push((name.to_string(), vec![value]));
+            }
+        }
     }
+
+    fn get(&self, name: &str) -> Option<&Vec<f64>> {
+        self.index.get(name).map(|&i| &self.names[i].1)
+    }
+}
+
+/// `text` for a markdown table cell: the characters markdown gives a meaning
+/// (`|` ends the cell) escaped with a backslash, control characters (a newline
+/// ends the table) shown as `\u{..}`, and at most [`super::shorten`]'s length.
+fn markdown_cell(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in super::shorten(text).chars() {
+        match c {
+            '\\' | '`' | '*' | '_' | '[' | ']' | '<' | '>' | '|' | '#' | '~' | '!' | '&' => {
+                out.push('\\');
+                out.push(c);
+            }
+            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", u32::from(c))),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// "min-max" of `values` (one value alone as itself).
@@ -1205,54 +1286,73 @@ fn min_max(values: &[f64]) -> String {
 fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
     let mut groups: Vec<Group> = Vec::new();
     let mut targets: Vec<(String, Option<Target>)> = Vec::new();
+    let mut target_names = std::collections::HashSet::new();
     for path in files {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text = read_bench_json(path)?;
         let doc: RecordedTable = serde_json::from_str(&text).with_context(|| {
             format!("{} is not the JSON of `rptam bench --json`", path.display())
         })?;
+        for r in &doc.table {
+            let row = || format!("row {:?}", super::shorten(&r.name));
+            check_measure(path, || format!("the ms of {}", row()), r.ms)?;
+            if let Some(c) = r.raster_cpu_ms {
+                check_measure(path, || format!("the raster_cpu_ms of {}", row()), c)?;
+            }
+        }
+        for r in &doc.ratios {
+            let ratio = || format!("ratio {:?}", super::shorten(&r.name));
+            for (field, value) in [
+                ("measured", r.measured),
+                ("measured_raster_cpu", r.measured_raster_cpu),
+            ] {
+                if let Some(v) = value {
+                    check_measure(path, || format!("the {field} of {}", ratio()), v)?;
+                }
+            }
+        }
         let (w, h) = doc.resolution;
+        let (device, driver) = (markdown_cell(&doc.device), markdown_cell(&doc.driver));
         // lavapipe's device name adds nothing to its driver's.
         let label = if doc.device.starts_with("llvmpipe") {
-            format!("{}, {w}x{h}", doc.driver)
+            format!("{driver}, {w}x{h}")
         } else {
-            format!("{} ({}), {w}x{h}", doc.device, doc.driver)
+            format!("{device} ({driver}), {w}x{h}")
         };
         let g = match groups.iter().position(|g| g.label == label) {
             Some(i) => &mut groups[i],
             None => {
                 groups.push(Group {
                     label,
-                    pixels: w * h,
+                    pixels: u64::from(w) * u64::from(h),
                     runs: 0,
-                    rows: Vec::new(),
-                    ratios: Vec::new(),
+                    rows: Values::default(),
+                    ratios: Values::default(),
                 });
                 groups.last_mut().expect("just pushed")
             }
         };
         g.runs += 1;
         for r in &doc.table {
-            collect(&mut g.rows, &r.name, r.ms);
+            g.rows.push(&r.name, r.ms);
         }
         // The rasterizer CPU times follow the GPU times, as rows of their own.
         for r in &doc.table {
             if let Some(c) = r.raster_cpu_ms {
-                collect(&mut g.rows, &format!("{} ({RASTER_CPU})", r.name), c);
+                g.rows.push(&format!("{} ({RASTER_CPU})", r.name), c);
             }
         }
         for r in &doc.ratios {
             if let Some(m) = r.measured {
-                collect(&mut g.ratios, &r.name, m);
+                g.ratios.push(&r.name, m);
             }
-            if !targets.iter().any(|(n, _)| *n == r.name) {
+            if target_names.insert(r.name.clone()) {
                 targets.push((r.name.clone(), r.target));
                 targets.push((format!("{} ({RASTER_CPU})", r.name), r.target));
             }
         }
         for r in &doc.ratios {
             if let Some(m) = r.measured_raster_cpu {
-                collect(&mut g.ratios, &format!("{} ({RASTER_CPU})", r.name), m);
+                g.ratios.push(&format!("{} ({RASTER_CPU})", r.name), m);
             }
         }
     }
@@ -1283,9 +1383,10 @@ fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
     };
     let cell = |values: Option<&Vec<f64>>| values.map_or("-".to_string(), |v| min_max(v));
     let mut row_names: Vec<&str> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for g in &groups {
-        for (n, _) in &g.rows {
-            if !row_names.contains(&n.as_str()) {
+        for (n, _) in &g.rows.names {
+            if seen.insert(n.as_str()) {
                 row_names.push(n);
             }
         }
@@ -1293,21 +1394,18 @@ fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
     println!("Table 1 on the teapot, ms (min-max over the runs)\n");
     header("row", "");
     for name in row_names {
-        let mut line = format!("| {name} |");
+        let mut line = format!("| {} |", markdown_cell(name));
         for g in &groups {
-            line += &format!(
-                " {} |",
-                cell(g.rows.iter().find(|(n, _)| n == name).map(|r| &r.1))
-            );
+            line += &format!(" {} |", cell(g.rows.get(name)));
         }
         println!("{line}");
     }
     println!("\nRatios (min-max over the runs; \"met\": in every run)\n");
     header("ratio", "target");
     for (name, target) in &targets {
-        let mut line = format!("| {name} |");
+        let mut line = format!("| {} |", markdown_cell(name));
         for g in &groups {
-            let values = g.ratios.iter().find(|(n, _)| n == name).map(|r| &r.1);
+            let values = g.ratios.get(name);
             let met = match (target, values) {
                 (Some(t), Some(v)) => {
                     if v.iter().all(|&x| t.met(x)) {

@@ -66,17 +66,38 @@ pub struct Point<'a> {
 /// Indices of the points no other point beats in both coordinates (lower is
 /// better in both), sorted by x.
 pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
-    let mut front: Vec<usize> = (0..points.len())
-        .filter(|&i| {
-            !points.iter().enumerate().any(|(j, q)| {
-                j != i
-                    && q.0 <= points[i].0
-                    && q.1 <= points[i].1
-                    && (q.0 < points[i].0 || q.1 < points[i].1)
-            })
-        })
-        .collect();
-    front.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0));
+    // In x order (then y, then index): a point is on the front if its y is below
+    // every y of the points of smaller x, and it is the lowest of its own x (equal
+    // points do not dominate each other). O(n log n).
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        points[a]
+            .0
+            .total_cmp(&points[b].0)
+            .then(points[a].1.total_cmp(&points[b].1))
+            .then(a.cmp(&b))
+    });
+    let mut front = Vec::new();
+    let mut lowest_before = f64::INFINITY;
+    let mut group = 0;
+    while group < order.len() {
+        let x = points[order[group]].0;
+        let end = group
+            + order[group..]
+                .iter()
+                .take_while(|&&i| points[i].0.total_cmp(&x).is_eq())
+                .count();
+        let y = points[order[group]].1;
+        if group == 0 || y < lowest_before {
+            front.extend(
+                order[group..end]
+                    .iter()
+                    .take_while(|&&i| points[i].1.total_cmp(&y).is_eq()),
+            );
+        }
+        lowest_before = lowest_before.min(y);
+        group = end;
+    }
     front
 }
 
@@ -279,10 +300,59 @@ fn marker<CT: CoordTranslate>(
 }
 
 /// An axis-aligned pixel box: (left, top, right, bottom).
+/// A box of pixels: x from .0 to .2 and y from .1 to .3, the ends excluded.
 type PixelBox = (i32, i32, i32, i32);
 
-fn overlaps(a: PixelBox, b: PixelBox) -> bool {
-    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+/// Most points of a plot that get a tag (front points first): a sweep has a few
+/// dozen; past this many the tags could not be read anyway.
+const MAX_TAGS: usize = 200;
+
+/// The pixels of a region taken by markers and tags.
+struct Taken {
+    bounds: PixelBox,
+    width: usize,
+    pixels: Vec<bool>,
+}
+
+impl Taken {
+    fn new(bounds: PixelBox) -> Self {
+        let width = (bounds.2 - bounds.0).max(0) as usize;
+        let height = (bounds.3 - bounds.1).max(0) as usize;
+        Taken {
+            bounds,
+            width,
+            pixels: vec![false; width * height],
+        }
+    }
+
+    /// The rows and columns of `b` inside the region, relative to it.
+    fn clip(&self, b: PixelBox) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+        let x0 = b.0.clamp(self.bounds.0, self.bounds.2) - self.bounds.0;
+        let x1 = b.2.clamp(self.bounds.0, self.bounds.2) - self.bounds.0;
+        let y0 = b.1.clamp(self.bounds.1, self.bounds.3) - self.bounds.1;
+        let y1 = b.3.clamp(self.bounds.1, self.bounds.3) - self.bounds.1;
+        (
+            x0 as usize..(x1.max(x0)) as usize,
+            y0 as usize..(y1.max(y0)) as usize,
+        )
+    }
+
+    fn mark(&mut self, b: PixelBox) {
+        let (xs, ys) = self.clip(b);
+        for y in ys {
+            self.pixels[y * self.width + xs.start..y * self.width + xs.end].fill(true);
+        }
+    }
+
+    /// Whether any pixel of `b` inside the region is taken.
+    fn any(&self, b: PixelBox) -> bool {
+        let (xs, ys) = self.clip(b);
+        ys.into_iter().any(|y| {
+            self.pixels[y * self.width + xs.start..y * self.width + xs.end]
+                .iter()
+                .any(|&t| t)
+        })
+    }
 }
 
 /// The scatter of `points` (GPU time against error), `width` x `height` pixels.
@@ -370,6 +440,10 @@ fn draw(
             .collect::<Vec<_>>(),
     );
     let area = chart.plotting_area();
+    let mut on_front = vec![false; points.len()];
+    for &i in &front {
+        on_front[i] = true;
+    }
 
     // The front under the markers: a line through its points, each ringed.
     area.draw(&PathElement::new(
@@ -384,28 +458,27 @@ fn draw(
     }
 
     // Tags, placed greedily where they overlap no marker, no other tag and stay
-    // inside the plot; a tag moved away from its point gets a leader line.
+    // inside the plot; a tag moved away from its point gets a leader line. What is
+    // taken is a bitmap of the plot's pixels, so that each test costs the tag's
+    // area, not the number of points; at most MAX_TAGS points get a tag.
     let (px, py) = area.get_pixel_range();
     let bounds = (px.start, py.start, px.end, py.end);
     let centres: Vec<(i32, i32)> = plotted.iter().map(|c| chart.backend_coord(c)).collect();
-    let mut taken: Vec<PixelBox> = centres
-        .iter()
-        .enumerate()
-        .map(|(i, &(x, y))| {
-            let r = if front.contains(&i) { 12 } else { 7 };
-            (x - r, y - r, x + r, y + r)
-        })
-        .collect();
+    let mut taken = Taken::new(bounds);
+    for (i, &(x, y)) in centres.iter().enumerate() {
+        let r = if on_front[i] { 12 } else { 7 };
+        taken.mark((x - r, y - r, x + r, y + r));
+    }
     let tag_font = (FONT, TAG_SIZE).into_font().color(&INK);
     let mut order: Vec<usize> = (0..points.len()).collect();
     // Front points first, so they keep the best places.
-    order.sort_by_key(|i| !front.contains(i));
-    for i in order {
+    order.sort_by_key(|&i| !on_front[i]);
+    for i in order.into_iter().take(MAX_TAGS) {
         let (w, h) = root.estimate_text_size(points[i].tag, &tag_font)?;
         let (w, h) = (w as i32, h as i32);
         let (cx, cy) = centres[i];
         let mut candidates = Vec::new();
-        let near = if front.contains(&i) { 14 } else { 9 };
+        let near = if on_front[i] { 14 } else { 9 };
         for reach in [near, near + 13, near + 29] {
             candidates.extend([
                 (cx + reach, cy - h / 2),
@@ -424,10 +497,10 @@ fn draw(
                 && b.1 >= bounds.1
                 && b.2 <= bounds.2
                 && b.3 <= bounds.3
-                && !taken.iter().any(|&t| overlaps(t, b))
+                && !taken.any(b)
         });
         if let Some((k, (x, y))) = spot {
-            taken.push((x - 1, y - 1, x + w + 1, y + h + 1));
+            taken.mark((x - 1, y - 1, x + w + 1, y + h + 1));
             let base = root.get_base_pixel();
             if k >= 8 {
                 let end = (cx.clamp(x, x + w), cy.clamp(y, y + h));
@@ -577,6 +650,39 @@ mod tests {
             (2.0, 100.0),
         ];
         assert_eq!(pareto_front(&pts), vec![4, 0, 1]);
+    }
+
+    /// The O(n log n) front equals the definition (no other point at most as large
+    /// in both and smaller in one), ties and duplicates included.
+    #[test]
+    fn pareto_front_equals_its_definition() {
+        let brute = |points: &[(f64, f64)]| {
+            let mut front: Vec<usize> = (0..points.len())
+                .filter(|&i| {
+                    !points.iter().enumerate().any(|(j, q)| {
+                        j != i
+                            && q.0 <= points[i].0
+                            && q.1 <= points[i].1
+                            && (q.0 < points[i].0 || q.1 < points[i].1)
+                    })
+                })
+                .collect();
+            front.sort_by(|&a, &b| points[a].0.total_cmp(&points[b].0));
+            front
+        };
+        let mut state = 12345u64;
+        let mut next = |n: u64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) % n) as f64
+        };
+        for size in [1, 2, 3, 5, 8, 20, 60] {
+            for _ in 0..50 {
+                let points: Vec<(f64, f64)> = (0..size).map(|_| (next(6), next(6))).collect();
+                assert_eq!(pareto_front(&points), brute(&points), "{points:?}");
+            }
+        }
     }
 
     #[test]
