@@ -81,7 +81,7 @@ pub use reference::tone_ramp;
 #[doc(hidden)]
 pub use scene::{bvh, camera, material, mesh, model, plane};
 #[doc(hidden)]
-pub use util::{error, names, output};
+pub use util::{error, input, names, output};
 
 /// The old `coverage` module: the coverage passes and their CPU reference.
 #[doc(hidden)]

@@ -2,6 +2,6 @@
 //! all-or-nothing output writes. Imports nothing else from the crate.
 
 pub mod error;
-pub(crate) mod input;
+pub mod input;
 pub mod names;
 pub mod output;
