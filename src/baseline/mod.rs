@@ -1,9 +1,12 @@
 //! The baselines the paper compares against (docs/method.md sections 6 and 7), rendered
-//! by this renderer on the same geometry, lighting and resolution: Tonal Art Maps
-//! (`baseline_tam.frag`, maps from [`tam`]), Dynamic Solid Textures in their 2D form
-//! (`baseline_dst.frag`), and the floor (`baseline_floor.frag`): the same geometry
-//! writing a constant color.
+//! by this renderer on the same geometry, lighting and resolution, and drawn from the
+//! same style as the hatching (its layers' strokes, sizes, angles, tone ranges and
+//! density): Tonal Art Maps (`baseline_tam.frag`, maps from [`tam`]), Dynamic Solid
+//! Textures in their 2D form (`baseline_dst.frag`, textures and tone table from
+//! [`dst`]), and the floor (`baseline_floor.frag`): the same geometry writing a
+//! constant color. Both are calibrated so that their mean ink is the tone.
 
+pub mod dst;
 pub mod tam;
 
 use ash::vk;
@@ -11,6 +14,7 @@ use ash::vk;
 use crate::camera::Camera;
 use crate::error::Result;
 use crate::gpu::interface::{Descriptor, PassInterface};
+use crate::gpu::memory::Buffer;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::target::{self, Headless};
 use crate::gpu::Context;
@@ -78,8 +82,9 @@ impl BaselinePass {
         })
     }
 
-    /// Records the draw. `texture` is the TAM array or the DST hatch texture,
-    /// `material` the draw's base colour texture (both ignored by the floor).
+    /// Records the draw. `texture` is the TAM array or the DST hatch textures with
+    /// the DST's tone table (a uniform buffer the TAM does not read), `material`
+    /// the draw's base colour texture (both ignored by the floor).
     ///
     /// # Safety
     /// As [`crate::hatch::HatchPass::record`]; `frame` holds a `HatchFrame`.
@@ -88,15 +93,29 @@ impl BaselinePass {
         ctx: &Context,
         cmd: vk::CommandBuffer,
         frame: vk::Buffer,
-        texture: Option<&TextureArray>,
+        texture: Option<(&TextureArray, vk::Buffer)>,
         material: MaterialIo,
         draw: &Draw,
     ) -> Result<()> {
         let frame = Descriptor::buffer("frame", frame);
         let with_texture;
+        let with_tone;
         let descriptors: &[Descriptor] = match (self.kind, texture) {
             (BaselineKind::Floor, _) => std::slice::from_ref(&frame),
-            (_, Some(t)) => {
+            (BaselineKind::Dst, Some((t, tone))) => {
+                with_tone = [
+                    frame,
+                    Descriptor::sampled("baseline_texture", t.image.view, t.sampler),
+                    Descriptor::sampled(
+                        "base_color_texture",
+                        material.base_color,
+                        material.sampler,
+                    ),
+                    Descriptor::buffer("tone_table", tone),
+                ];
+                &with_tone
+            }
+            (_, Some((t, _))) => {
                 with_texture = [
                     frame,
                     Descriptor::sampled("baseline_texture", t.image.view, t.sampler),
@@ -138,15 +157,72 @@ impl BaselinePass {
     }
 }
 
-/// Headless rendering of the baselines, with the TAM generated once.
+/// Headless rendering of the baselines, with the TAM and DST textures generated
+/// once per style.
 pub struct BaselineRenderer {
     headless: Headless,
     frame: FrameBuffer,
     passes: Vec<BaselinePass>,
-    tam: TextureArray,
-    dst: TextureArray,
+    desc: tam::TamDesc,
+    made: Option<StyleTextures>,
     /// What draws without a base colour texture sample.
     white: GpuBaseColor,
+}
+
+/// The baselines' textures of one style.
+struct StyleTextures {
+    style: Style,
+    tam: TextureArray,
+    dst: TextureArray,
+    tone: Buffer,
+}
+
+impl StyleTextures {
+    fn new(ctx: &Context, style: &Style, desc: &tam::TamDesc) -> Result<Self> {
+        let strokes = style
+            .layers
+            .iter()
+            .map(|l| StrokeTexture::load(&l.stroke))
+            .collect::<Result<Vec<_>>>()?;
+        let maps = tam::generate(style, &strokes, desc);
+        let dst = dst::Dst::new(style, &strokes);
+        let tam_array = ctx.scoped(TextureArray::with_sampling(
+            ctx,
+            &maps.textures(),
+            Sampling::Tiled,
+            "tam",
+        )?);
+        let dst_array = ctx.scoped(TextureArray::with_sampling(
+            ctx,
+            &dst.textures,
+            Sampling::Tiled,
+            "dst hatch",
+        )?);
+        let tone = Buffer::with_data(
+            ctx,
+            &dst.uniform(),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            "dst tone table",
+        )?;
+        use crate::gpu::Scoped;
+        Ok(Self {
+            style: style.clone(),
+            tam: Scoped::into_inner(tam_array),
+            dst: Scoped::into_inner(dst_array),
+            tone,
+        })
+    }
+
+    /// # Safety
+    /// No pending GPU work may use them.
+    unsafe fn destroy(self, ctx: &Context) {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            self.tam.destroy(ctx);
+            self.dst.destroy(ctx);
+            self.tone.destroy(ctx);
+        }
+    }
 }
 
 /// A rendered baseline frame.
@@ -158,22 +234,9 @@ pub struct BaselineFrame {
 }
 
 impl BaselineRenderer {
-    /// Generates the TAM (its mid tone is the DST hatch texture) and the target.
+    /// Makes the target; the TAM (`tam` says how) and the DST textures are made
+    /// from the style of the first frame that needs them, again when it changes.
     pub fn new(ctx: &Context, width: u32, height: u32, tam: &tam::TamDesc) -> Result<Self> {
-        let maps = tam::generate(tam, &StrokeTexture::pencil());
-        let textures = maps.textures();
-        let tam_array = ctx.scoped(TextureArray::with_sampling(
-            ctx,
-            &textures,
-            Sampling::Tiled,
-            "tam",
-        )?);
-        let dst = ctx.scoped(TextureArray::with_sampling(
-            ctx,
-            &textures[2..3],
-            Sampling::Tiled,
-            "dst hatch",
-        )?);
         let white = ctx.scoped(GpuBaseColor::new(
             ctx,
             &BaseColorTextures::white(),
@@ -186,8 +249,8 @@ impl BaselineRenderer {
             headless: Scoped::into_inner(headless),
             frame,
             passes: Vec::new(),
-            tam: Scoped::into_inner(tam_array),
-            dst: Scoped::into_inner(dst),
+            desc: *tam,
+            made: None,
             white: Scoped::into_inner(white),
         })
     }
@@ -210,12 +273,20 @@ impl BaselineRenderer {
                 self.passes.len() - 1
             }
         };
+        if kind != BaselineKind::Floor && self.made.as_ref().is_none_or(|m| m.style != *style) {
+            if let Some(old) = self.made.take() {
+                // SAFETY: every frame that read them was waited for (`run` waits).
+                unsafe { old.destroy(ctx) };
+            }
+            self.made = Some(StyleTextures::new(ctx, style, &self.desc)?);
+        }
         // The baselines read no layer list.
         self.frame.write(draw, style, camera, settings, 0)?;
+        let made = self.made.as_ref();
         let texture = match kind {
             BaselineKind::Floor => None,
-            BaselineKind::Tam => Some(&self.tam),
-            BaselineKind::Dst => Some(&self.dst),
+            BaselineKind::Tam => made.map(|m| (&m.tam, m.tone.raw)),
+            BaselineKind::Dst => made.map(|m| (&m.dst, m.tone.raw)),
         };
         let (pass, frame) = (&self.passes[index], self.frame.buffer.raw);
         let material = draw.material.unwrap_or_else(|| self.white.io());
@@ -237,10 +308,10 @@ impl BaselineRenderer {
             // SAFETY: no pending GPU work uses it (never submitted, or waited for).
             unsafe { p.destroy(ctx) };
         }
-        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
-        unsafe { self.tam.destroy(ctx) };
-        // SAFETY: no pending GPU work uses it (never submitted, or waited for).
-        unsafe { self.dst.destroy(ctx) };
+        if let Some(made) = self.made {
+            // SAFETY: no pending GPU work uses them (never submitted, or waited for).
+            unsafe { made.destroy(ctx) };
+        }
         // SAFETY: no pending GPU work uses it (never submitted, or waited for).
         unsafe { self.white.destroy(ctx) };
         // SAFETY: no pending GPU work uses it (never submitted, or waited for).

@@ -608,7 +608,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let ctx = gpu.context()?;
     let tam = if args.quick {
         TamDesc {
-            finest: 64,
+            finest: Some(64),
             levels: 2,
             ..TamDesc::default()
         }

@@ -72,6 +72,15 @@ shader_constants! {
     CALIBRATION_VEC4S = 595;
     /// Tones of the TAM baseline (Praun et al. use about 6).
     TAM_TONES = 6;
+    /// Binding of the DST baseline's tone table (src/baseline/dst.rs, a uniform
+    /// buffer of `BASELINE_TONE_VEC4S` vec4s): the layer count, then per layer its
+    /// blend thresholds over the tone.
+    BASELINE_TONE_BINDING = 13;
+    /// Samples of a DST layer's threshold over tone 0..=1.
+    DST_TONE_SAMPLES = 33;
+    /// vec4s of the DST tone table: one for the layer count, then MAX_LAYERS
+    /// layers of DST_TONE_SAMPLES thresholds padded to whole vec4s (9 each).
+    BASELINE_TONE_VEC4S = 73;
     /// Most hatching layers a style may have.
     MAX_LAYERS = 8;
 

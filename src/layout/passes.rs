@@ -173,6 +173,7 @@ pass_interfaces! {
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
         baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray hatch";
         base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
+        tone_table: uniform(FRAGMENT) @ BASELINE_TONE_BINDING = "vec4 baseline_tone[BASELINE_TONE_VEC4S]";
         depth: depth_attachment();
         color: color_attachment();
     }
