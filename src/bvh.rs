@@ -212,6 +212,14 @@ impl Bvh {
         }
     }
 
+    /// The bytes it holds on the heap: its triangles, nodes and order (capacity,
+    /// counted).
+    pub fn heap_bytes(&self) -> usize {
+        self.triangles.capacity() * std::mem::size_of::<Triangle>()
+            + self.nodes.capacity() * std::mem::size_of::<Node>()
+            + self.order.capacity() * std::mem::size_of::<u32>()
+    }
+
     /// The triangles, in the order given to [`Bvh::new`] (or after
     /// [`Bvh::in_leaf_order`], in leaf order).
     pub fn triangles(&self) -> &[Triangle] {

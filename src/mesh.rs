@@ -145,6 +145,15 @@ pub struct Mesh {
     pub indices: Vec<u32>,
 }
 
+impl Mesh {
+    /// The bytes its two lists hold on the heap (their capacity, counted).
+    pub fn heap_bytes(&self) -> usize {
+        std::mem::size_of_val(self.vertices.as_slice())
+            + (self.vertices.capacity() - self.vertices.len()) * std::mem::size_of::<Vertex>()
+            + self.indices.capacity() * std::mem::size_of::<u32>()
+    }
+}
+
 /// What a mesh's vertices say about the tone of its pixels: a cone holding the
 /// direction of every vertex normal and the range of the vertex colours. The
 /// hatcher bounds the tone any pixel can have from it and skips the layers no

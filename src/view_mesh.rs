@@ -111,6 +111,30 @@ pub struct ViewMesh {
     pub bounds: Option<VertexBounds>,
 }
 
+/// The bytes a [`WorldMesh`] holds on the heap, per list (capacities, counted).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct WorldMeshBytes {
+    /// The f64 vertex outputs ([`WorldMesh::points`]).
+    pub points: usize,
+    /// The f64 world positions the per-frame loop reads.
+    pub positions: usize,
+    /// The f32 vertices of triangles that keep the model's.
+    pub shared: usize,
+    /// Vertex indices per triangle.
+    pub triangles: usize,
+    /// The least shared footprint per triangle.
+    pub footprints: usize,
+    /// The BVH: its f64 triangles, nodes and order.
+    pub bvh: usize,
+}
+
+impl WorldMeshBytes {
+    /// All of them.
+    pub fn total(&self) -> usize {
+        self.points + self.positions + self.shared + self.triangles + self.footprints + self.bvh
+    }
+}
+
 /// The sizes of a view mesh.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct ViewCounts {
@@ -272,6 +296,21 @@ impl WorldMesh {
             least_shared_footprint,
             bvh,
         })
+    }
+
+    /// What it holds on the heap, per list.
+    pub fn heap_bytes(&self) -> WorldMeshBytes {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        WorldMeshBytes {
+            points: bytes(&self.points),
+            positions: bytes(&self.positions),
+            shared: bytes(&self.shared),
+            triangles: bytes(&self.triangles),
+            footprints: bytes(&self.least_shared_footprint),
+            bvh: self.bvh.heap_bytes(),
+        }
     }
 
     /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.

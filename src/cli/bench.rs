@@ -21,7 +21,6 @@ use rptam::hatch::{
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::reference;
-use rptam::scene::{Scene, SceneSource};
 use rptam::stroke::StrokeTexture;
 use rptam::style::Style;
 use rptam::view_mesh::WorldMesh;
@@ -69,6 +68,17 @@ pub struct BenchArgs {
     /// markdown (no GPU).
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot"])]
     summarize: Vec<PathBuf>,
+    /// Table 1 on this glTF 2.0 model (.gltf or .glb; drawn without its base
+    /// colour textures) instead of the teapot.
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    #[command(flatten)]
+    gltf: super::GltfArgs,
+    /// Table 1's teapot: quads per patch side (1 to 256; about 64 N^2 triangles).
+    #[arg(long, default_value_t = 16, value_name = "N", conflicts_with = "model")]
+    tessellation: u32,
+    #[command(flatten)]
+    scaling: super::scaling::ScalingArgs,
 }
 
 pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -581,6 +591,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     if let (Some(a), Some(b)) = (&args.plot, &args.json) {
         super::check_distinct(&[("--plot", a), ("--json", b)])?;
     }
+    if args.scaling.requested() {
+        return super::scaling::run(gpu, &args.scaling, frames, (w, h), args.json.as_ref());
+    }
     if args.cost.requested() {
         return super::cost_model::run(gpu, &args.cost, frames, args.quick, args.json.as_deref());
     }
@@ -617,9 +630,8 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     };
 
     // Table 1 on the teapot.
-    let scene = Scene::load(&SceneSource::Teapot {
-        level: if args.quick { 4 } else { 16 },
-    })?;
+    let level = if args.quick { 4 } else { args.tessellation };
+    let scene = super::scaling::bench_scene(args.model.as_deref(), &args.gltf, level)?;
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "teapot")?) };
     let draw = Draw {

@@ -7,6 +7,7 @@ pub mod interrupt;
 mod plot;
 mod raster_cpu;
 mod render;
+mod scaling;
 mod seeds;
 mod selftest;
 mod tone;

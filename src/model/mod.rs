@@ -12,6 +12,7 @@ mod framing;
 pub mod gltf_load;
 pub mod teapot;
 mod textures;
+pub mod torus;
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,424 @@
+//! `rptam bench --scaling`: how load time, memory and frame time grow with the
+//! triangle count, on the teapot and on a generated torus of the same counts.
+//!
+//! Per mesh and size: the load (tessellation, the f64 world mesh with its BVH, the
+//! GPU upload), peak CPU memory (the growth of the process's VmHWM over the size,
+//! after resetting it through /proc/self/clear_refs) and the bytes of every copy
+//! counted from its lists' capacities, the GPU bytes counted from the allocator,
+//! the view mesh's build and upload, and the floor, TAM and C64 (with and without
+//! the depth pre-pass) hatching passes. Variants alternate within each repeat so
+//! that load from other processes hits them alike; medians are reported.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context as _};
+use clap::Args;
+use glam::DMat4;
+use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
+use rptam::gpu::Context;
+use rptam::hatch::{Draw, HatchSettings, Renderer};
+use rptam::mesh::GpuMesh;
+use rptam::scene::{Scene, SceneSource};
+use rptam::style::Style;
+use rptam::view_mesh::{WorldMesh, WorldMeshBytes};
+use serde::Serialize;
+
+use super::GpuArgs;
+
+/// The scaling report's options (part of `rptam bench`).
+#[derive(Args, Debug)]
+pub struct ScalingArgs {
+    /// Instead of Table 1: the scaling report (markdown on stdout, everything with
+    /// --json): per mesh and size, load time, CPU and GPU bytes per triangle, the
+    /// view mesh's build and upload, and the floor, TAM and C64 with and without the
+    /// depth pre-pass.
+    #[arg(long, conflicts_with_all = ["sweep", "plot", "replot", "cost_model"])]
+    scaling: bool,
+    /// Tessellation levels of the scaling report, each 1 to 256: the teapot has
+    /// about 64 L^2 triangles at level L (16: 16k, 64: 262k, 128: 1M, 256: 4M), the
+    /// torus exactly that many.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "16,64,128",
+        value_name = "LEVELS",
+        requires = "scaling"
+    )]
+    scaling_levels: Vec<u32>,
+    /// Meshes of the scaling report (comma-separated: teapot, torus).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "teapot,torus",
+        value_name = "MESHES",
+        requires = "scaling"
+    )]
+    scaling_meshes: Vec<String>,
+}
+
+impl ScalingArgs {
+    /// Whether the scaling report was asked for.
+    pub fn requested(&self) -> bool {
+        self.scaling
+    }
+}
+
+/// The scene of Table 1's rows: the glTF `model` if given, else the teapot at
+/// tessellation `level` (1 to 256).
+pub fn bench_scene(
+    model: Option<&Path>,
+    gltf: &super::GltfArgs,
+    level: u32,
+) -> anyhow::Result<Scene> {
+    super::check_range("--tessellation", level, 1, 256, "")?;
+    let source = match model {
+        Some(path) => SceneSource::Gltf {
+            path: path.to_path_buf(),
+            options: gltf.load_options(),
+        },
+        None => SceneSource::Teapot { level },
+    };
+    Ok(Scene::load(&source)?)
+}
+
+/// One mesh at one size.
+#[derive(Clone, Debug, Serialize)]
+struct SizeReport {
+    mesh: String,
+    level: u32,
+    triangles: usize,
+    vertices: usize,
+    /// Building the model's mesh (tessellation), ms.
+    load_mesh_ms: f64,
+    /// The f64 world mesh and its BVH, ms.
+    load_world_ms: f64,
+    /// Uploading the static mesh, ms.
+    load_upload_ms: f64,
+    /// Counted CPU bytes: the model's mesh, the world mesh (per list), the view mesh.
+    cpu_mesh_bytes: usize,
+    cpu_world_bytes: WorldMeshBytes,
+    cpu_view_bytes: usize,
+    /// Counted GPU bytes (allocator): the static mesh and the view mesh.
+    gpu_mesh_bytes: u64,
+    gpu_view_bytes: u64,
+    /// All counted bytes (CPU and GPU) per triangle.
+    counted_bytes_per_triangle: f64,
+    /// Growth of the process's peak resident memory over this size, bytes (None
+    /// where /proc has no VmHWM).
+    peak_rss_growth_bytes: Option<u64>,
+    /// The view mesh's triangles at the framing view.
+    view_triangles: usize,
+    /// Medians over the repeats, ms.
+    view_build_ms: f64,
+    view_upload_ms: f64,
+    floor_ms: f64,
+    tam_ms: f64,
+    c64_prepass_ms: f64,
+    c64_no_prepass_ms: f64,
+    /// The C64 images with and without the pre-pass are bit-identical.
+    prepass_identical: bool,
+}
+
+/// The process's (VmHWM, VmRSS) in bytes.
+fn memory_status() -> Option<(u64, u64)> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let field = |name: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(name))?;
+        let kb: u64 = line[name.len()..]
+            .trim()
+            .trim_end_matches("kB")
+            .trim()
+            .parse()
+            .ok()?;
+        Some(kb * 1024)
+    };
+    Some((field("VmHWM:")?, field("VmRSS:")?))
+}
+
+/// Resets VmHWM to the current RSS (Linux: "5" to clear_refs); false where that
+/// is not possible, so a peak cannot be attributed to one size.
+fn reset_peak() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+fn gpu_allocated(ctx: &Context) -> u64 {
+    ctx.allocator().generate_report().total_allocated_bytes
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Runs the scaling report: `frames` repeats per size at `resolution`.
+pub fn run(
+    gpu: &GpuArgs,
+    args: &ScalingArgs,
+    frames: u32,
+    resolution: (u32, u32),
+    json: Option<&PathBuf>,
+) -> anyhow::Result<()> {
+    for &level in &args.scaling_levels {
+        super::check_range("--scaling-levels", level, 1, 256, "")?;
+    }
+    for m in &args.scaling_meshes {
+        if m != "teapot" && m != "torus" {
+            bail!("invalid --scaling-meshes {m:?}: expected teapot or torus");
+        }
+    }
+    let (w, h) = resolution;
+    let load_before = super::bench::load_average();
+    let ctx = gpu.context()?;
+    let style16 = Style::cross_hatch(16, 4, 1)?;
+    let style64 = Style::cross_hatch(64, 4, 1)?;
+    // SAFETY: every submission that uses them is waited for (the renderers wait).
+    let mut renderer = unsafe { rptam::gpu::Scoped::new(&ctx, Renderer::new(&ctx, w, h)?) };
+    // SAFETY: as above.
+    let mut baselines = unsafe {
+        rptam::gpu::Scoped::new(
+            &ctx,
+            BaselineRenderer::new(&ctx, w, h, &TamDesc::default())?,
+        )
+    };
+    let mut reports = Vec::new();
+    for mesh_name in &args.scaling_meshes {
+        for &level in &args.scaling_levels {
+            eprintln!("scaling: {mesh_name} level {level}");
+            let report = measure(
+                &ctx,
+                &mut renderer,
+                &mut baselines,
+                (&style16, &style64),
+                mesh_name,
+                level,
+                (w, h, frames),
+            )
+            .with_context(|| format!("{mesh_name} at level {level}"))?;
+            reports.push(report);
+        }
+    }
+    super::check_validation(&ctx)?;
+    let load_after = super::bench::load_average();
+    let info = ctx.info();
+    let profile = if cfg!(debug_assertions) {
+        "dev"
+    } else {
+        "release"
+    };
+    println!(
+        "Scaling at {w}x{h}, median of {frames} alternating repeats, {profile} profile, on {} ({}: {})\n",
+        info.name, info.driver_name, info.driver
+    );
+    println!("| mesh | triangles | load ms (mesh + world + upload) | counted B/tri (CPU mesh, world, view; GPU) | peak RSS growth B/tri | view build ms | view upload ms | floor ms | TAM ms | C64 ms | C64 no pre-pass ms | no pre-pass / pre-pass |");
+    println!("|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &reports {
+        let t = r.triangles.max(1) as f64;
+        let peak = r
+            .peak_rss_growth_bytes
+            .map_or("-".into(), |b| format!("{:.0}", b as f64 / t));
+        println!(
+            "| {} | {} | {:.0} + {:.0} + {:.0} | {:.0} ({:.0}, {:.0}, {:.0}; {:.0}) | {peak} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2}{} |",
+            r.mesh,
+            r.triangles,
+            r.load_mesh_ms,
+            r.load_world_ms,
+            r.load_upload_ms,
+            r.counted_bytes_per_triangle,
+            r.cpu_mesh_bytes as f64 / t,
+            r.cpu_world_bytes.total() as f64 / t,
+            r.cpu_view_bytes as f64 / t,
+            (r.gpu_mesh_bytes + r.gpu_view_bytes) as f64 / t,
+            r.view_build_ms,
+            r.view_upload_ms,
+            r.floor_ms,
+            r.tam_ms,
+            r.c64_prepass_ms,
+            r.c64_no_prepass_ms,
+            r.c64_no_prepass_ms / r.c64_prepass_ms,
+            if r.prepass_identical { "" } else { " (images differ!)" },
+        );
+    }
+    println!("\nWorld mesh bytes per triangle (points, positions, shared, triangles, footprints, BVH):\n");
+    for r in &reports {
+        let t = r.triangles.max(1) as f64;
+        let b = r.cpu_world_bytes;
+        println!(
+            "- {} {}: {:.0}, {:.0}, {:.0}, {:.0}, {:.0}, {:.0}",
+            r.mesh,
+            r.triangles,
+            b.points as f64 / t,
+            b.positions as f64 / t,
+            b.shared as f64 / t,
+            b.triangles as f64 / t,
+            b.footprints as f64 / t,
+            b.bvh as f64 / t
+        );
+    }
+    if let Some(l) = load_before.zip(load_after) {
+        println!(
+            "\nLoad average (1, 5, 15 min) before: {:?}, after: {:?}",
+            l.0, l.1
+        );
+    }
+    if let Some(path) = json {
+        let doc = serde_json::json!({
+            "device": info.name, "driver": info.driver, "driver_name": info.driver_name,
+            "profile": profile, "resolution": [w, h], "frames": frames,
+            "load_average": {"before": load_before, "after": load_after},
+            "scaling": reports,
+        });
+        super::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    if let Some(r) = reports.iter().find(|r| !r.prepass_identical) {
+        bail!(
+            "{} at {} triangles: the C64 images with and without the depth pre-pass differ",
+            r.mesh,
+            r.triangles
+        );
+    }
+    Ok(())
+}
+
+fn measure(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    baselines: &mut BaselineRenderer,
+    (style16, style64): (&Style, &Style),
+    mesh_name: &str,
+    level: u32,
+    (w, h, frames): (u32, u32, u32),
+) -> anyhow::Result<SizeReport> {
+    let peak_known = reset_peak();
+    let rss_before = memory_status().map(|m| m.1);
+    let started = Instant::now();
+    let scene = match mesh_name {
+        "teapot" => Scene::load(&SceneSource::Teapot { level })?,
+        _ => {
+            let mesh = rptam::model::torus::torus(level)?;
+            let r = rptam::model::torus::MAJOR_RADIUS + rptam::model::torus::MINOR_RADIUS;
+            let z = rptam::model::torus::MINOR_RADIUS;
+            Scene {
+                mesh,
+                base_color: [0.9; 3],
+                textures: None,
+                notes: Vec::new(),
+                bounds: ([-r, -r, -z], [r, r, z]),
+                charted_primitives: 0,
+                triangle_primitives: 1,
+            }
+        }
+    };
+    let load_mesh_ms = ms_since(started);
+    let started = Instant::now();
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
+    let load_world_ms = ms_since(started);
+    let gpu_before = gpu_allocated(ctx);
+    let started = Instant::now();
+    // SAFETY: every submission that uses it is waited for (the renderers wait).
+    let mesh = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &scene.mesh, "mesh")?) };
+    let load_upload_ms = ms_since(started);
+    let gpu_mesh_bytes = gpu_allocated(ctx) - gpu_before;
+    let camera = scene.camera(w, h, 0.0, 0.0, 0.0);
+    let settings = HatchSettings {
+        base_color: scene.base_color,
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        ..HatchSettings::default()
+    };
+    let no_prepass = HatchSettings {
+        depth_prepass: false,
+        ..settings
+    };
+    let view = world.view_mesh(&camera, style64, settings.level_limit);
+    let gpu_before = gpu_allocated(ctx);
+    let gpu_view_bytes = {
+        // SAFETY: the upload waits for its copy; destroyed at once, never drawn.
+        let _counted = unsafe { rptam::gpu::Scoped::new(ctx, view.upload(ctx)?) };
+        gpu_allocated(ctx) - gpu_before
+    };
+    let peak_rss_growth_bytes = if peak_known {
+        memory_status()
+            .zip(rss_before)
+            .map(|((hwm, _), before)| hwm.saturating_sub(before))
+    } else {
+        None
+    };
+    let cpu_mesh_bytes = scene.mesh.heap_bytes();
+    let cpu_world_bytes = world.heap_bytes();
+    let cpu_view_bytes = view.mesh.heap_bytes();
+    let triangles = scene.mesh.indices.len() / 3;
+    let counted = cpu_mesh_bytes as u64
+        + cpu_world_bytes.total() as u64
+        + cpu_view_bytes as u64
+        + gpu_mesh_bytes
+        + gpu_view_bytes;
+    let view_triangles = view.mesh.indices.len() / 3;
+    drop(view);
+
+    let draw = Draw {
+        mesh: mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: [0.0, 0.0],
+        material: None,
+    };
+    // Warm-up: pipelines, coverage, the view mesh's buffers.
+    renderer.render(ctx, &draw, style64, &camera, &settings)?;
+    renderer.render(ctx, &draw, style64, &camera, &no_prepass)?;
+    baselines.render(ctx, BaselineKind::Floor, &draw, style16, &camera, &settings)?;
+    baselines.render(ctx, BaselineKind::Tam, &draw, style16, &camera, &settings)?;
+    let v = world.view_mesh(&camera, style64, settings.level_limit);
+    renderer.upload_view(ctx, &v, None)?;
+    drop(v);
+    let mut t: [Vec<f64>; 6] = Default::default();
+    let mut identical = true;
+    for _ in 0..frames {
+        let started = Instant::now();
+        let v = world.view_mesh(&camera, style64, settings.level_limit);
+        t[0].push(ms_since(started));
+        let started = Instant::now();
+        renderer.upload_view(ctx, &v, None)?;
+        t[1].push(ms_since(started));
+        drop(v);
+        let floor =
+            baselines.render(ctx, BaselineKind::Floor, &draw, style16, &camera, &settings)?;
+        t[2].push(floor.ms);
+        let tam = baselines.render(ctx, BaselineKind::Tam, &draw, style16, &camera, &settings)?;
+        t[3].push(tam.ms);
+        let with = renderer.render(ctx, &draw, style64, &camera, &settings)?;
+        t[4].push(with.timings.hatch_ms);
+        let without = renderer.render(ctx, &draw, style64, &camera, &no_prepass)?;
+        t[5].push(without.timings.hatch_ms);
+        identical &= with.image == without.image;
+    }
+    let [view_build_ms, view_upload_ms, floor_ms, tam_ms, c64_prepass_ms, c64_no_prepass_ms] =
+        t.map(median);
+    Ok(SizeReport {
+        mesh: mesh_name.to_string(),
+        level,
+        triangles,
+        vertices: scene.mesh.vertices.len(),
+        load_mesh_ms,
+        load_world_ms,
+        load_upload_ms,
+        cpu_mesh_bytes,
+        cpu_world_bytes,
+        cpu_view_bytes,
+        gpu_mesh_bytes,
+        gpu_view_bytes,
+        counted_bytes_per_triangle: counted as f64 / triangles.max(1) as f64,
+        peak_rss_growth_bytes,
+        view_triangles,
+        view_build_ms,
+        view_upload_ms,
+        floor_ms,
+        tam_ms,
+        c64_prepass_ms,
+        c64_no_prepass_ms,
+        prepass_identical: identical,
+    })
+}
