@@ -72,6 +72,7 @@ pub mod model;
 pub mod names;
 pub mod outline;
 pub mod output;
+pub mod overdraw;
 pub mod plane;
 pub mod reference;
 pub mod scene;

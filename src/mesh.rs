@@ -8,6 +8,7 @@ use crate::error::Result;
 use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::layout;
+use crate::overdraw::Overdraw;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
 /// must have for rptam's raster passes. 100 bytes, tightly packed, one binding:
@@ -275,6 +276,10 @@ pub struct MeshIo {
     /// Bounds of the drawn vertices ([`VertexBounds::of`]): with them the hatcher
     /// skips the layers no pixel can reach; `None`: every layer is drawn.
     pub bounds: Option<VertexBounds>,
+    /// What its geometry costs against the pixels it covers, for this frame's
+    /// camera ([`crate::overdraw`]): with it the hatcher runs the depth pre-pass
+    /// only where that pays; `None`: as the settings say.
+    pub overdraw: Option<Overdraw>,
 }
 
 impl MeshIo {
@@ -288,12 +293,18 @@ impl MeshIo {
             index_type: vk::IndexType::UINT32,
             index_count,
             bounds: None,
+            overdraw: None,
         }
     }
 
     /// The same draw with the bounds of its vertices.
     pub fn with_bounds(self, bounds: Option<VertexBounds>) -> Self {
         Self { bounds, ..self }
+    }
+
+    /// The same draw with the estimate of its overdraw for this frame.
+    pub fn with_overdraw(self, overdraw: Option<Overdraw>) -> Self {
+        Self { overdraw, ..self }
     }
 
     /// Binds the buffers and records the indexed draw.
@@ -322,6 +333,9 @@ pub struct GpuMesh {
     pub index_count: u32,
     /// What its vertices say about the tone.
     pub bounds: Option<VertexBounds>,
+    /// The overdraw estimate of the view it was built for (a view mesh's), given
+    /// to its draws.
+    pub overdraw: Option<Overdraw>,
 }
 
 impl GpuMesh {
@@ -361,6 +375,7 @@ impl GpuMesh {
             indices,
             index_count: mesh.indices.len() as u32,
             bounds,
+            overdraw: None,
         })
     }
 
@@ -422,7 +437,9 @@ impl GpuMesh {
 
     /// Its buffers for a draw, with the bounds of its vertices.
     pub fn io(&self) -> MeshIo {
-        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count).with_bounds(self.bounds)
+        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count)
+            .with_bounds(self.bounds)
+            .with_overdraw(self.overdraw)
     }
 
     /// Destroys both buffers.

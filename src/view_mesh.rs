@@ -41,6 +41,7 @@ use crate::gpu::Context;
 use crate::hatch::Draw;
 use crate::material::MaterialIo;
 use crate::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
+use crate::overdraw::Overdraw;
 use crate::reference::SurfacePoint;
 use crate::style::Style;
 
@@ -109,6 +110,9 @@ pub struct ViewMesh {
     /// The model's [`VertexBounds`], which hold for every view mesh: its vertices
     /// interpolate the model's within its triangles (taken once, not per frame).
     pub bounds: Option<VertexBounds>,
+    /// Its geometry against the pixels it covers, with `camera`: whether the depth
+    /// pre-pass pays ([`crate::hatch::prepass_pays`]).
+    pub overdraw: Overdraw,
 }
 
 /// The bytes a [`WorldMesh`] holds on the heap, per list (capacities, counted).
@@ -150,7 +154,9 @@ impl ViewMesh {
     /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
     /// which the near plane clips: a draw needs buffers.
     pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
-        GpuMesh::with_bounds(ctx, self.drawn(), self.bounds, "view mesh")
+        let mut gpu = GpuMesh::with_bounds(ctx, self.drawn(), self.bounds, "view mesh")?;
+        gpu.overdraw = Some(self.overdraw);
+        Ok(gpu)
     }
 
     /// Uploads the mesh into `slot`: into the buffers of the mesh there where they
@@ -168,6 +174,7 @@ impl ViewMesh {
             Some(gpu) => {
                 // SAFETY: guaranteed by the caller.
                 unsafe { gpu.rewrite(ctx, self.drawn(), self.bounds, "view mesh")? };
+                gpu.overdraw = Some(self.overdraw);
                 Ok(gpu)
             }
             None => Ok(slot.insert(self.upload(ctx)?)),
@@ -419,12 +426,14 @@ impl WorldMesh {
                 out.piece(&piece);
             }
         });
+        let overdraw = Overdraw::of(&out.mesh.vertices, &out.mesh.indices, &frame.camera);
         ViewMesh {
             mesh: out.mesh,
             camera: frame.camera,
             visible,
             clipped,
             bounds: self.bounds,
+            overdraw,
         }
     }
 }

@@ -154,6 +154,8 @@ pub struct RenderArgs {
     specular: f64,
     /// Lay down depth with a paper-white pre-pass first, so that the hatching
     /// shades each visible pixel once (true or false; the same image either way).
+    /// With true it runs in the frames where the estimated overdraw it saves costs
+    /// more than drawing the geometry again (dense meshes seldom pay).
     #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = HatchSettings::default().depth_prepass)]
     depth_prepass: bool,
     /// Coverage texels per side.

@@ -19,6 +19,7 @@ use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, HatchSettings, Renderer};
 use rptam::mesh::GpuMesh;
+use rptam::overdraw::Overdraw;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
 use rptam::view_mesh::{WorldMesh, WorldMeshBytes};
@@ -109,6 +110,9 @@ struct SizeReport {
     peak_rss_growth_bytes: Option<u64>,
     /// The view mesh's triangles at the framing view.
     view_triangles: usize,
+    /// Its overdraw estimate, and whether the pre-pass pays by it (C64's layers).
+    view_overdraw: Overdraw,
+    prepass_pays: bool,
     /// Medians over the repeats, ms.
     view_build_ms: f64,
     view_upload_ms: f64,
@@ -259,6 +263,23 @@ pub fn run(
             b.bvh as f64 / t
         );
     }
+    println!("\nThe view mesh's overdraw estimate (fragments and covered pixels, depth complexity; whether the pre-pass pays by it):\n");
+    for r in &reports {
+        let o = r.view_overdraw;
+        println!(
+            "- {} {}: {:.0} fragments over {:.0} pixels, {:.2}; {}",
+            r.mesh,
+            r.triangles,
+            o.fragments,
+            o.covered,
+            o.depth_complexity(),
+            if r.prepass_pays {
+                "pays"
+            } else {
+                "does not pay"
+            }
+        );
+    }
     if let Some(l) = load_before.zip(load_after) {
         println!(
             "\nLoad average (1, 5, 15 min) before: {:?}, after: {:?}",
@@ -358,6 +379,7 @@ fn measure(
         + gpu_mesh_bytes
         + gpu_view_bytes;
     let view_triangles = view.mesh.indices.len() / 3;
+    let view_overdraw = view.overdraw;
     drop(view);
 
     let draw = Draw {
@@ -376,6 +398,7 @@ fn measure(
     drop(v);
     let mut t: [Vec<f64>; 6] = Default::default();
     let mut identical = true;
+    let mut with_layers = 0;
     for _ in 0..frames {
         let started = Instant::now();
         let v = world.view_mesh(&camera, style64, settings.level_limit);
@@ -394,6 +417,7 @@ fn measure(
         let without = renderer.render(ctx, &draw, style64, &camera, &no_prepass)?;
         t[5].push(without.timings.hatch_ms);
         identical &= with.image == without.image;
+        with_layers = with.skips.layers_shaded;
     }
     let [view_build_ms, view_upload_ms, floor_ms, tam_ms, c64_prepass_ms, c64_no_prepass_ms] =
         t.map(median);
@@ -413,6 +437,8 @@ fn measure(
         counted_bytes_per_triangle: counted as f64 / triangles.max(1) as f64,
         peak_rss_growth_bytes,
         view_triangles,
+        view_overdraw,
+        prepass_pays: rptam::hatch::prepass_pays(&view_overdraw, with_layers),
         view_build_ms,
         view_upload_ms,
         floor_ms,

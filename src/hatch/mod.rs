@@ -9,11 +9,15 @@
 //! entirely on the brute-force path.
 
 mod pass;
+mod prepass;
 mod reach;
 mod renderer;
 mod resources;
 
 pub use pass::{HatchCoverageIo, HatchIo, HatchPass, PaperPass};
+pub use prepass::{
+    hidden_shaded, prepass_pays, DEPTH_FRAGMENT_NS, SHADE_FRAGMENT_NS, SHADE_LAYER_NS, TRIANGLE_NS,
+};
 pub use reach::{layer_mask, tone_bound, Reach, REACH_MARGIN};
 pub use renderer::{
     Draw, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer,
@@ -90,7 +94,9 @@ pub struct HatchSettings {
     /// that passes the depth test when it is drawn (hidden back faces and parts
     /// drawn before what covers them). The image is the same: the hatching pass's
     /// `LESS_OR_EQUAL` test passes exactly where the pre-pass left the nearest
-    /// depth. Frames with outlines do not use it.
+    /// depth. Frames with outlines do not use it, nor frames whose draw carries an
+    /// overdraw estimate ([`crate::mesh::MeshIo::overdraw`], as view meshes do)
+    /// by which it does not pay ([`prepass_pays`]).
     pub depth_prepass: bool,
 }
 

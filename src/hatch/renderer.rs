@@ -57,6 +57,8 @@ pub struct Frame {
     pub coverage_rebuilt: bool,
     /// What the frame skipped.
     pub skips: FrameSkips,
+    /// The hatching followed a depth pre-pass ([`Prepared::depth_prepass`]).
+    pub depth_prepass: bool,
 }
 
 /// A mesh placed in the world.
@@ -139,7 +141,8 @@ pub struct Prepared {
     pub reach: Reach,
     /// Drawn with the [`PaperPass`]: nothing reached, no outline.
     pub paper: bool,
-    /// The hatching draw follows a depth pre-pass ([`HatchSettings::depth_prepass`]).
+    /// The hatching draw follows a depth pre-pass: [`HatchSettings::depth_prepass`],
+    /// where the draw's [`crate::mesh::MeshIo::overdraw`] says it pays.
     pub depth_prepass: bool,
     /// The frame has outlines: the hatching's rendering must have the outline
     /// surface as its second color attachment, and [`Hatcher::record_outline`]
@@ -345,7 +348,15 @@ impl Hatcher {
                 self.outline_passes.push(pass);
             }
         }
-        let depth_prepass = !paper && settings.depth_prepass && settings.outline.is_none();
+        // Where the draw says what its geometry costs against what it covers, the
+        // pre-pass runs only where it pays.
+        let depth_prepass = !paper
+            && settings.depth_prepass
+            && settings.outline.is_none()
+            && draw
+                .mesh
+                .overdraw
+                .is_none_or(|o| super::prepass_pays(&o, reach.count()));
         if (paper || depth_prepass) && self.paper_pass.is_none() {
             self.paper_pass = Some(PaperPass::new(
                 ctx,
@@ -657,6 +668,7 @@ impl Renderer {
             },
             coverage_rebuilt: rebuild,
             skips,
+            depth_prepass: prepared.depth_prepass,
         })
     }
 
