@@ -66,6 +66,56 @@ pub mod util;
 
 pub use util::error::{Error, Result};
 
+// The option names of every layer, checked together (util::names cannot name the
+// layers above it).
+#[cfg(test)]
+mod tests {
+    use crate::gpu::layout::LodMode;
+    use crate::method::settings::ShadingPath;
+    use crate::method::style::{Fade, Modulate, Preset};
+    use crate::passes::baseline::BaselineKind;
+    use crate::util::names::Named;
+
+    fn round_trips<
+        T: Named + std::fmt::Display + std::str::FromStr + PartialEq + std::fmt::Debug,
+    >() {
+        for &v in T::ALL {
+            assert_eq!(v.to_string(), v.name());
+            assert_eq!(v.name().parse::<T>().ok(), Some(v));
+        }
+    }
+
+    #[test]
+    fn every_name_round_trips() {
+        round_trips::<ShadingPath>();
+        round_trips::<LodMode>();
+        round_trips::<Fade>();
+        round_trips::<Modulate>();
+        round_trips::<Preset>();
+        round_trips::<BaselineKind>();
+    }
+
+    #[test]
+    fn names_match_the_style_file_spelling() {
+        // Style files spell fading and modulation with serde's kebab-case names.
+        for &f in Fade::ALL {
+            assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{f}\""));
+        }
+        for &m in Modulate::ALL {
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{m}\""));
+        }
+    }
+
+    #[test]
+    fn unknown_names_list_the_choices() {
+        let e = "zigzag".parse::<ShadingPath>().unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "invalid shading path: `zigzag` is not one of: brute-force, coverage"
+        );
+    }
+}
+
 // The module paths from before the layer folders, kept so that code written against
 // them still compiles. Hidden from the docs; new code names the layer paths.
 #[doc(hidden)]
@@ -73,9 +123,9 @@ pub use engine::view_mesh;
 #[doc(hidden)]
 pub use gpu::{layout, shaders, smoke};
 #[doc(hidden)]
-pub use method::{calibration, seeds, stroke, style};
+pub use method::{seeds, stroke, style};
 #[doc(hidden)]
-pub use passes::{baseline, seed_gpu};
+pub use passes::baseline;
 #[doc(hidden)]
 pub use reference::tone_ramp;
 #[doc(hidden)]
@@ -83,27 +133,52 @@ pub use scene::{bvh, camera, material, mesh, model, plane};
 #[doc(hidden)]
 pub use util::{error, names, output};
 
-/// The old `coverage` module: the coverage passes and their CPU reference.
+/// The old `calibration` module.
 #[doc(hidden)]
-pub mod coverage {
-    pub use crate::passes::coverage::*;
-    pub use crate::reference::coverage as reference;
+pub mod calibration {
+    pub use crate::method::calibration::*;
+    pub use crate::method::settings::ToneCurve;
 }
 
-/// The old `outline` module: the outline pass and its CPU reference.
+/// The old `seed_gpu` module.
+#[doc(hidden)]
+pub mod seed_gpu {
+    pub use crate::method::seeds::PackedSeeds;
+    pub use crate::passes::seed_gpu::*;
+}
+
+/// The old `coverage` module: the coverage passes, their plan and their CPU reference.
+#[doc(hidden)]
+pub mod coverage {
+    pub use crate::method::coverage::{CoverageDesc, CoveragePlan, FOOTPRINT_MARGIN};
+    pub use crate::passes::coverage::*;
+    /// The old `coverage::reference` module.
+    pub mod reference {
+        pub use crate::method::coverage::CoverageData;
+        pub use crate::reference::coverage::*;
+    }
+}
+
+/// The old `outline` module: the outline pass, its settings and its CPU reference.
 #[doc(hidden)]
 pub mod outline {
+    pub use crate::method::style::{Outline, DEPTH_JUMP, MAX_WIDTH_PX};
     pub use crate::passes::outline::*;
     pub use crate::reference::outline as reference;
 }
 
-/// The old `hatch` module: the hatching pass, the reach of a draw and the engine.
+/// The old `hatch` module: the hatching pass, its settings, the reach of a draw and
+/// the engine.
 #[doc(hidden)]
 pub mod hatch {
     pub use crate::engine::{
-        CoverageUpdate, Draw, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared,
-        Renderer, StyleResources,
+        CoverageUpdate, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer,
+        StyleResources,
     };
-    pub use crate::method::reach::{layer_mask, tone_bound, Reach, REACH_MARGIN};
+    pub use crate::gpu::layout::LodMode;
+    pub use crate::method::reach::{layer_mask, shaded_layers, tone_bound, Reach, REACH_MARGIN};
+    pub use crate::method::settings::{HatchSettings, ShadingPath, ToneCurve};
+    pub use crate::method::style::{Fade, Modulate};
     pub use crate::passes::hatch::*;
+    pub use crate::scene::mesh::Draw;
 }

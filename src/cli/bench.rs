@@ -2,7 +2,7 @@
 //! the floor and the coverage build), and a sweep of run time against error on the
 //! plane, where the f64 reference exists.
 
-use super::raster_cpu::{raster_cpu_ns, thread_cpu_ns};
+use super::measure::{cpu_ms, load_average, median, parse_size, raster_cpu_ns, thread_cpu_ns};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -69,19 +69,6 @@ pub struct BenchArgs {
     /// markdown (no GPU).
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot"])]
     summarize: Vec<PathBuf>,
-}
-
-pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once('x')
-        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
-    let p = |t: &str| {
-        t.parse::<u32>()
-            .ok()
-            .filter(|&v| (1..=16384).contains(&v))
-            .ok_or(format!("{t:?} is not a size in 1..=16384"))
-    };
-    Ok((p(w)?, p(h)?))
 }
 
 /// One row of Table 1.
@@ -283,24 +270,12 @@ const SERIES_LISTS: &str = "coverage list size (IDs per list)";
 const SERIES_LOD: &str = "C64, derivative level of detail";
 const SERIES_BASELINES: &str = "TAM, DST (error vs the C64 reference)";
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// How the summary names the rows and ratios of rasterizer CPU times.
 const RASTER_CPU: &str = "rasterizer CPU";
 
 /// The rasterizer CPU time of each frame of a row ([`raster_cpu_ns`]).
 #[derive(Default)]
 struct RasterCpu(Vec<f64>);
-
-/// Milliseconds between two CPU-time readings in ns (`None` if either is missing).
-fn cpu_ms(before: Option<u64>, after: Option<u64>) -> Option<f64> {
-    before
-        .zip(after)
-        .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6)
-}
 
 /// Runs one frame (which waits for its GPU work), with its rasterizer CPU time.
 fn raster_timed<T>(render: impl FnOnce() -> rptam::Result<T>) -> rptam::Result<(T, Option<f64>)> {
@@ -547,13 +522,6 @@ fn first_layer_settings(
         }
     }
     bail!("no ambient term in 0.5..=1 keeps the scene's tone within the first layer")
-}
-
-/// The machine's load averages (1, 5, 15 minutes), where /proc/loadavg has them.
-pub(super) fn load_average() -> Option<[f64; 3]> {
-    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
-    let mut v = text.split_whitespace().map(|t| t.parse::<f64>().ok());
-    Some([v.next()??, v.next()??, v.next()??])
 }
 
 pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {

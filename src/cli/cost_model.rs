@@ -12,7 +12,7 @@
 //! from the per-pixel part by configurations at half the image size. Both the
 //! median and the fastest frame are fitted (the machine may be shared).
 
-use super::raster_cpu::raster_cpu_ns;
+use super::measure::{load_average, median, parse_size, raster_cpu_ns};
 use anyhow::{bail, Context as _};
 use clap::Args;
 use glam::DMat4;
@@ -39,7 +39,7 @@ pub struct CostArgs {
     cost_model: bool,
     /// Image size of the cost model's configurations (a multiple of 8 x 4: some
     /// run at half size too).
-    #[arg(long, default_value = "320x200", value_parser = super::bench::parse_size, value_name = "WxH", requires = "cost_model")]
+    #[arg(long, default_value = "320x200", value_parser = parse_size, value_name = "WxH", requires = "cost_model")]
     cost_resolution: (u32, u32),
     /// Rounds over all the cost model's configurations (alternating, --frames
     /// each per round; the median is over all rounds' frames), 1 to 100.
@@ -368,7 +368,7 @@ pub fn run(
         bar.inc(1);
     }
 
-    let load_before = super::bench::load_average();
+    let load_before = load_average();
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut round_ms: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
@@ -408,7 +408,7 @@ pub fn run(
         }
     }
     bar.finish_and_clear();
-    let load_after = super::bench::load_average();
+    let load_after = load_average();
     super::check_validation(&ctx)?;
 
     let measured: Vec<Measured> = configs
@@ -499,12 +499,6 @@ const GPU_TIMER: &str = "GPU timer";
 const RASTER_CPU: &str = "rasterizer CPU";
 
 const PER_GROUP: &str = "per 8-lane group (4x2 pixels)";
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-}
 
 /// Largest and mean |GPU - counted evaluation| over covered pixels, /255.
 fn difference(image: &image::RgbaImage, work: &WorkImage) -> (f64, f64) {

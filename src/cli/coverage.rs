@@ -7,6 +7,7 @@ use clap::Args;
 use rptam::coverage::{self, CoverageDesc, CoveragePlan, GpuCoverage, LayerStats};
 use rptam::style::Style;
 
+use super::measure::median;
 use super::GpuArgs;
 
 /// Options of `rptam coverage`.
@@ -42,11 +43,6 @@ pub struct CoverageArgs {
     json_stats: bool,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
     super::check_range("--repeat", args.repeat, 1, 1000, "")?;
     super::check_range("--layers", args.layers, 1, rptam::layout::MAX_LAYERS, "")?;
@@ -74,8 +70,8 @@ pub fn run(gpu: &GpuArgs, args: &CoverageArgs) -> anyhow::Result<()> {
         );
     }
     super::check_validation(&ctx)?;
-    let build_ms = median(runs.iter().map(|r| r.build_ms).collect());
-    let compact_ms = median(runs.iter().map(|r| r.compact_ms).collect());
+    let build_ms = median(runs.iter().map(|r| r.build_ms).collect::<Vec<_>>());
+    let compact_ms = median(runs.iter().map(|r| r.compact_ms).collect::<Vec<_>>());
     let result = runs.pop().expect("at least one run");
     let stats: Vec<LayerStats> = result
         .data

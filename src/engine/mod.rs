@@ -5,7 +5,5 @@ mod renderer;
 mod resources;
 pub mod view_mesh;
 
-pub use renderer::{
-    Draw, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer,
-};
+pub use renderer::{Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer};
 pub use resources::{CoverageUpdate, StyleResources};

@@ -3,22 +3,22 @@
 //! target, with the "skip what the scene does not need" rules.
 
 use ash::vk;
-use glam::DMat4;
 
 use super::{CoverageUpdate, StyleResources};
 use crate::engine::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
 use crate::gpu::{target, target::Headless, Buffer, Context, GpuTimer};
+use crate::method::coverage::CoverageDesc;
 use crate::method::reach::{tone_bound, Reach};
+use crate::method::settings::{HatchSettings, ShadingPath};
 use crate::method::stroke::StrokeTexture;
+use crate::method::style::Outline;
 use crate::method::style::Style;
-use crate::passes::coverage::{
-    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoverageTexture,
-};
-use crate::passes::hatch::{FrameBuffer, HatchPass, HatchSettings, PaperPass, ShadingPath};
-use crate::passes::outline::{Outline, OutlineIo, OutlinePass};
+use crate::passes::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageTexture};
+use crate::passes::hatch::{FrameBuffer, HatchPass, PaperPass};
+use crate::passes::outline::{OutlineIo, OutlinePass, SURFACE_FORMAT};
 use crate::scene::camera::Camera;
 use crate::scene::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
-use crate::scene::mesh::{GpuMesh, MeshIo};
+use crate::scene::mesh::{Draw, GpuMesh};
 use crate::util::error::{Error, Result};
 
 /// GPU times of one frame, from timestamps (milliseconds).
@@ -58,22 +58,6 @@ pub struct Frame {
     pub coverage_rebuilt: bool,
     /// What the frame skipped.
     pub skips: FrameSkips,
-}
-
-/// A mesh placed in the world.
-#[derive(Clone, Copy, Debug)]
-pub struct Draw {
-    /// The mesh's buffers (rptam's [`crate::scene::mesh::GpuMesh::io`] or a host's own,
-    /// in the [`crate::scene::mesh::Vertex`] layout).
-    pub mesh: MeshIo,
-    /// Object to world.
-    pub model: DMat4,
-    /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
-    /// [`crate::scene::plane`] for camera-relative UVs).
-    pub uv_origin: [f64; 2],
-    /// The base colour texture the vertices' `material_uv` address
-    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
-    pub material: Option<MaterialIo>,
 }
 
 /// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
@@ -597,7 +581,7 @@ impl Renderer {
         if prepared.outline.is_some() {
             self.headless
                 .target
-                .ensure_surface(ctx, "hatch target surface")?;
+                .ensure_surface(ctx, SURFACE_FORMAT, "hatch target surface")?;
         }
         let hatcher = std::cell::RefCell::new(&mut self.hatcher);
         let timer = &self.headless.timer;

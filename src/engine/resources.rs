@@ -7,13 +7,14 @@ use std::sync::Arc;
 use crate::gpu::layout::HatchLayer;
 use crate::gpu::{Buffer, Context, GpuTimer, Scoped};
 use crate::method::calibration::{self, Calibration};
+use crate::method::coverage::{CoverageDesc, CoveragePlan};
+use crate::method::seeds::PackedSeeds;
+use crate::method::settings::{HatchSettings, ShadingPath};
 use crate::method::stroke::{StrokeArray, StrokeTexture};
 use crate::method::style::Style;
-use crate::passes::coverage::{
-    CoverageBuildPass, CoverageCompactPass, CoverageDesc, CoveragePlan, CoverageTexture,
-};
-use crate::passes::hatch::{layer_params, HatchCoverageIo, HatchIo, HatchSettings, ShadingPath};
-use crate::passes::seed_gpu::{PackedSeeds, SeedBuffers};
+use crate::passes::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageTexture};
+use crate::passes::hatch::{layer_params, HatchCoverageIo, HatchIo};
+use crate::passes::seed_gpu::SeedBuffers;
 use crate::scene::material::MaterialIo;
 use crate::scene::mesh::MeshIo;
 use crate::util::error::Result;

@@ -34,13 +34,13 @@
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
-use crate::engine::Draw;
 use crate::gpu::Context;
+use crate::method::shading::SurfacePoint;
 use crate::method::style::Style;
-use crate::reference::SurfacePoint;
 use crate::scene::bvh::{Bvh, Triangle};
 use crate::scene::camera::{Camera, PixelRays};
 use crate::scene::material::MaterialIo;
+use crate::scene::mesh::Draw;
 use crate::scene::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
 use crate::util::error::{Error, Result};
 

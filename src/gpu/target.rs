@@ -86,16 +86,15 @@ impl RenderTarget {
         Attachments::new(&self.color, &self.depth)
     }
 
-    /// Makes the outline surface unless it exists.
-    pub fn ensure_surface(&mut self, ctx: &Context, name: &str) -> Result<()> {
+    /// Makes the outline surface unless it exists: an image of the target's size in
+    /// `format` (the outline pass's surface format), a color attachment that is also
+    /// sampled.
+    pub fn ensure_surface(&mut self, ctx: &Context, format: vk::Format, name: &str) -> Result<()> {
         if self.surface.is_none() {
             let extent = self.extent();
-            self.surface = Some(crate::passes::outline::surface_image(
-                ctx,
-                extent.width,
-                extent.height,
-                name,
-            )?);
+            let desc = ImageDesc::new_2d(format, extent.width, extent.height)
+                .usage(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED);
+            self.surface = Some(Image::new(ctx, &desc, name)?);
         }
         Ok(())
     }

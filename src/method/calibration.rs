@@ -35,26 +35,12 @@ use glam::DVec2;
 use crate::gpu::layout::{
     CALIBRATION_DRIVE_SAMPLES, CALIBRATION_LEVEL_SAMPLES, CALIBRATION_TONE_SAMPLES,
 };
+use crate::method::settings::HatchSettings;
+use crate::method::settings::ToneCurve;
+use crate::method::shading::LayerShape;
 use crate::method::stroke::StrokeTexture;
+use crate::method::style::Modulate;
 use crate::method::style::{LayerStyle, Style};
-use crate::passes::hatch::{HatchSettings, Modulate};
-use crate::reference::LayerShape;
-use crate::util::names::named;
-
-/// Whether tones are calibrated.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
-pub enum ToneCurve {
-    /// Mean ink equals the target tone (as far as the style can reach).
-    #[default]
-    Calibrated,
-    /// Tone fractions drive the fading directly (uncalibrated).
-    Raw,
-}
-
-named!(ToneCurve, "tone curve", {
-    Calibrated => "calibrated",
-    Raw => "raw",
-});
 
 const TONES: usize = CALIBRATION_TONE_SAMPLES as usize;
 const DRIVES: usize = CALIBRATION_DRIVE_SAMPLES as usize;
@@ -262,8 +248,8 @@ fn drive_table(
 /// key have the same calibration of a style.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Key {
-    tone_fade: crate::passes::hatch::Fade,
-    lod_fade: crate::passes::hatch::Fade,
+    tone_fade: crate::method::style::Fade,
+    lod_fade: crate::method::style::Fade,
     modulate: Modulate,
     interleave: f64,
     curve: ToneCurve,
@@ -460,7 +446,7 @@ pub fn layer_mean_ink(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reference::shade_layer;
+    use crate::method::shading::shade_layer;
 
     /// The grid estimate of a layer's mean ink agrees with brute-force shading of
     /// random points (the reference's `shade_layer`) to within the sampling error.

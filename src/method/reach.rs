@@ -7,11 +7,11 @@
 
 use glam::{DMat3, DMat4, DVec3};
 
-use crate::engine::Draw;
 use crate::gpu::layout::CALIBRATION_TONE_SAMPLES;
 use crate::method::calibration::Calibration;
+use crate::method::settings::HatchSettings;
 use crate::method::style::Style;
-use crate::passes::hatch::HatchSettings;
+use crate::scene::mesh::Draw;
 use crate::scene::mesh::VertexBounds;
 
 /// Added to the tone bound and to the warped tone bound: the shader computes both in
@@ -187,6 +187,20 @@ fn lambert_floor(bounds: &VertexBounds, model: DMat4, light: [f64; 3]) -> f64 {
     }
     // Rounding margin of the acos/cos round trip.
     (angle.cos() - 1e-9).max(0.0)
+}
+
+/// The layers the hatching pass shades: those of `layers` (bit `l`: layer `l`),
+/// in ascending order of where their tone range starts (ties in style order):
+/// since a layer's tone fraction is zero below that start, a pixel whose tone does
+/// not reach a listed layer reaches none of the later ones, and the shader stops
+/// there.
+pub fn shaded_layers(style: &Style, layers: u32) -> Vec<usize> {
+    let mut layers: Vec<usize> = (0..style.layers.len())
+        .filter(|&l| layers >> l & 1 == 1)
+        .collect();
+    layers
+        .sort_by(|&a, &b| style.layers[a].tone_range[0].total_cmp(&style.layers[b].tone_range[0]));
+    layers
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! The artistic parameters of the hatching: density, and per layer its seed set,
 //! stroke angle and stroke size.
 
+use crate::gpu::layout::OutlineParams;
 use crate::method::seeds::{self, SeedSet};
 use crate::method::stroke::StrokeSource;
 use crate::util::error::{quote, shorten, Error, Result};
@@ -139,6 +140,80 @@ named!(Preset, "style preset", {
 
 pub use crate::gpu::layout::{Fade, Modulate};
 
+/// Depth jump (relative to the inverse depth) that makes a silhouette where one
+/// part of the surface is in front of another, on top of twice the local step.
+pub const DEPTH_JUMP: f64 = 0.01;
+
+/// Widest line, in pixels.
+pub const MAX_WIDTH_PX: f64 = 8.0;
+
+/// The outline of a style: line width and crease angle.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outline {
+    /// Line width in pixels (0.25 to 8).
+    #[serde(default = "default_width")]
+    pub width_px: f64,
+    /// Neighbouring normals further apart than this angle (degrees, 0 to 180; 180:
+    /// no creases) make a crease line.
+    #[serde(default = "default_crease")]
+    pub crease_deg: f64,
+}
+
+fn default_width() -> f64 {
+    1.5
+}
+
+fn default_crease() -> f64 {
+    40.0
+}
+
+impl Default for Outline {
+    /// 1.5-pixel lines, creases above 40 degrees.
+    fn default() -> Self {
+        Self {
+            width_px: default_width(),
+            crease_deg: default_crease(),
+        }
+    }
+}
+
+impl Outline {
+    /// Checks the ranges; `what` names the value in the error.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        if !(0.25..=MAX_WIDTH_PX).contains(&self.width_px) {
+            return Err(Error::invalid(
+                format!("{what}.width_px"),
+                format!("{} is outside 0.25..={MAX_WIDTH_PX}", self.width_px),
+            ));
+        }
+        if !(self.crease_deg > 0.0 && self.crease_deg <= 180.0) {
+            return Err(Error::invalid(
+                format!("{what}.crease_deg"),
+                format!("{} is outside (0, 180]", self.crease_deg),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The outline pass's push constants.
+    pub fn params(&self) -> OutlineParams {
+        OutlineParams {
+            width_px: self.width_px as f32,
+            crease_cos: self.crease_deg.to_radians().cos() as f32,
+            depth_jump: DEPTH_JUMP as f32,
+            _pad0: 0,
+        }
+    }
+
+    /// How many pixels around each pixel the edge search reaches:
+    /// ceil(width_px / 2), at least 1. The outline shader has a module for reach 1
+    /// and 2 (lines up to 4 pixels wide) and one for wider lines.
+    pub fn reach(&self) -> u32 {
+        ((self.width_px * 0.5).ceil() as u32).max(1)
+    }
+}
+
 /// Fading modes and lighting a style file may set alongside the layers. The
 /// hatching reads them through `HatchSettings::apply_look`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,7 +235,7 @@ pub struct StyleLook {
     /// Ambient light (`None`: the scene's default).
     pub ambient: Option<f64>,
     /// Silhouette and crease lines (`None`: as the scene or command line says).
-    pub outline: Option<crate::passes::outline::Outline>,
+    pub outline: Option<Outline>,
 }
 
 impl Default for StyleLook {
@@ -281,7 +356,7 @@ struct StyleJson {
     #[serde(default)]
     ambient: Option<f64>,
     #[serde(default)]
-    outline: Option<crate::passes::outline::Outline>,
+    outline: Option<Outline>,
 }
 
 /// A style file parsed and checked (every count, range and field) before any work:

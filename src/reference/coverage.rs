@@ -5,19 +5,8 @@
 //! masks agree bit for bit. The compaction is plain integer work.
 
 use crate::gpu::layout::{CoverageLayer, CoverageStats};
+use crate::method::coverage::{CoverageData, CoveragePlan};
 use crate::method::seeds::window_to_f32;
-use crate::passes::coverage::CoveragePlan;
-
-/// The CPU result of both passes, in the GPU buffers' layout.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CoverageData {
-    /// All layers' bitmasks.
-    pub masks: Vec<u32>,
-    /// All layers' ID lists.
-    pub lists: Vec<u32>,
-    /// Per-layer statistics.
-    pub stats: Vec<CoverageStats>,
-}
 
 /// The shader's `footprint_overlaps_texel`, in f32.
 fn overlaps(layer: &CoverageLayer, c: [f32; 2], cell: [i32; 2], inv_res: f32) -> bool {

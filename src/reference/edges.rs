@@ -18,7 +18,7 @@ use std::collections::HashMap;
 
 use glam::{DVec2, DVec3};
 
-use super::SurfacePoint;
+use crate::method::shading::SurfacePoint;
 use crate::scene::camera::Camera;
 
 #[derive(Clone, Debug)]

@@ -47,11 +47,14 @@
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use super::edges::Topology;
-use super::{shade_point_with, Footprint, ReferenceImage, SurfacePoint};
+use super::shade_point_with;
+use super::ReferenceImage;
+use crate::gpu::layout::LodMode;
 use crate::method::calibration::Calibration;
+use crate::method::settings::HatchSettings;
+use crate::method::shading::{Footprint, SurfacePoint};
 use crate::method::stroke::StrokeTexture;
 use crate::method::style::Style;
-use crate::passes::hatch::{HatchSettings, LodMode};
 use crate::scene::bvh::{Bvh, Hit, PlaneHit, Triangle};
 use crate::scene::camera::{Camera, PixelRays};
 use crate::scene::material::BaseColorTextures;
@@ -95,7 +98,7 @@ pub struct ReferenceMesh {
 }
 
 impl ReferenceMesh {
-    /// Prepares `mesh` drawn with the `model` matrix (the [`crate::engine::Draw`]'s).
+    /// Prepares `mesh` drawn with the `model` matrix (the [`crate::scene::mesh::Draw`]'s).
     /// Fails if the index count is not a multiple of three or an index is out of
     /// range.
     pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
@@ -315,7 +318,12 @@ impl ReferenceMesh {
                 let (origin, dir) = rays.through(f64::from(x), f64::from(y));
                 tones.push(self.bvh.nearest(origin, dir, f64::INFINITY).map(|h| {
                     let point = self.point(h.triangle, &h.at);
-                    super::tone(point.normal, point.color, eye - point.world, settings)
+                    crate::method::shading::tone(
+                        point.normal,
+                        point.color,
+                        eye - point.world,
+                        settings,
+                    )
                 }));
             }
         }

@@ -9,7 +9,7 @@
 
 use glam::DVec3;
 
-use crate::passes::outline::Outline;
+use crate::method::style::Outline;
 
 /// Margin on the cosine in the crease test.
 pub const CREASE_MARGIN: f64 = 1e-4;
@@ -126,7 +126,7 @@ fn edge(s: &Surface, a: (i64, i64), e: (i64, i64), crease_cos: f64, depth_jump: 
 /// The outline of `surface`, with the rule and parameters of the GPU pass.
 pub fn ink(surface: &Surface, outline: &Outline) -> OutlineInk {
     let crease_cos = outline.crease_deg.to_radians().cos();
-    let depth_jump = crate::passes::outline::DEPTH_JUMP;
+    let depth_jump = crate::method::style::DEPTH_JUMP;
     let half = 0.5 * outline.width_px;
     let r = i64::from(outline.reach());
     let (w, h) = (surface.width, surface.height);

@@ -4,11 +4,14 @@
 
 use glam::{DVec2, DVec3};
 
-use super::{shade_point, ReferenceImage, SurfacePoint};
+use super::ReferenceImage;
+
+use super::shade_point;
 use crate::method::calibration::Calibration;
+use crate::method::settings::HatchSettings;
+use crate::method::shading::SurfacePoint;
 use crate::method::stroke::StrokeTexture;
 use crate::method::style::Style;
-use crate::passes::hatch::HatchSettings;
 use crate::scene::plane::PlaneView;
 
 /// Renders the plane scene in f64.

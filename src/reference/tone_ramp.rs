@@ -4,8 +4,8 @@
 
 use glam::DVec2;
 
+use crate::method::settings::HatchSettings;
 use crate::method::style::Style;
-use crate::passes::hatch::HatchSettings;
 use crate::scene::plane::PlaneView;
 
 /// Vertical field of view of the measuring camera, degrees: narrow, so that the

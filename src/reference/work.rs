@@ -8,7 +8,7 @@
 //! The evaluation is [`super::shade_point_with`]'s (analytic level of detail), in
 //! f64, over the seeds of the CPU mirror of the coverage build
 //! ([`crate::reference::coverage`], bit for bit the GPU's) in the shader's order:
-//! layers as [`crate::passes::hatch::shaded_layers`] lists them, stopping at the first
+//! layers as [`crate::method::reach::shaded_layers`] lists them, stopping at the first
 //! one whose tone fraction is zero, seeds in ascending ID, stopping at the first
 //! one beyond the tone (`beyond_tone`: its tone fade and every later one's is 0). Its composite is kept
 //! too, so a caller can check that the counted evaluation is the image the GPU drew.
@@ -17,13 +17,17 @@
 
 use glam::DVec2;
 
-use super::{level_analytic, plane_point, seed_space, tone, LayerShape, SurfacePoint};
+use super::plane_point;
+
 use crate::method::calibration::{tone_fraction, Calibration};
+use crate::method::coverage::{CoverageDesc, CoveragePlan};
 use crate::method::reach::layer_mask;
+use crate::method::reach::shaded_layers;
+use crate::method::settings::HatchSettings;
+use crate::method::shading::{level_analytic, seed_space, tone, LayerShape, SurfacePoint};
 use crate::method::stroke::StrokeTexture;
+use crate::method::style::Fade;
 use crate::method::style::Style;
-use crate::passes::coverage::{CoverageDesc, CoveragePlan};
-use crate::passes::hatch::{shaded_layers, Fade, HatchSettings};
 use crate::reference::coverage::build_masks;
 use crate::scene::plane::PlaneView;
 
@@ -348,7 +352,7 @@ mod tests {
         .plane(&style, h);
         let seeds = TexelSeeds::new(&style, &CoverageDesc::default()).unwrap();
         let base = HatchSettings {
-            tone_curve: crate::passes::hatch::ToneCurve::Raw,
+            tone_curve: crate::method::settings::ToneCurve::Raw,
             tone_fade: Fade::Sequential,
             ..HatchSettings::default()
         };

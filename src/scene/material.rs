@@ -284,7 +284,7 @@ impl GpuBaseColor {
         })
     }
 
-    /// What a [`crate::engine::Draw`] samples.
+    /// What a [`crate::scene::mesh::Draw`] samples.
     pub fn io(&self) -> MaterialIo {
         MaterialIo {
             base_color: self.image.view,

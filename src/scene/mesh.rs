@@ -4,9 +4,12 @@
 
 use ash::vk;
 
+use glam::DMat4;
+
 use crate::gpu::layout;
 use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, BufferDesc, Context};
+use crate::scene::material::MaterialIo;
 use crate::util::error::Result;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
@@ -301,6 +304,22 @@ impl MeshIo {
             device.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
         }
     }
+}
+
+/// A mesh placed in the world.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    /// The mesh's buffers (rptam's [`crate::scene::mesh::GpuMesh::io`] or a host's own,
+    /// in the [`crate::scene::mesh::Vertex`] layout).
+    pub mesh: MeshIo,
+    /// Object to world.
+    pub model: DMat4,
+    /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
+    /// [`crate::scene::plane`] for camera-relative UVs).
+    pub uv_origin: [f64; 2],
+    /// The base colour texture the vertices' `material_uv` address
+    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
+    pub material: Option<MaterialIo>,
 }
 
 /// A mesh uploaded to the GPU.

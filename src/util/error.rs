@@ -67,7 +67,7 @@ pub enum Error {
 
     /// A seed set could not be built.
     #[error(transparent)]
-    Seeds(#[from] crate::method::seeds::SeedError),
+    Seeds(#[from] SeedError),
 
     /// A file could not be read or written.
     #[error("cannot {action} {path}")]
@@ -168,6 +168,66 @@ pub(crate) fn shorten(message: &str) -> String {
     clip(&out, MAX_MESSAGE_CHARS)
 }
 
+// The seed sets' limits and errors live here, beside the crate's error that wraps them
+// (`crate::method::seeds` re-exports them).
+
+/// The smallest supported order K (N = 4 seeds).
+pub const MIN_ORDER: u32 = 1;
+/// The largest supported order K (N = 1024 seeds).
+pub const MAX_ORDER: u32 = 5;
+/// The most candidate sets a selection may compare (best of M): each costs about
+/// 0.1 s at 1024 seeds, so 8 layers of 1024 seeds take about a minute at most.
+pub const MAX_CANDIDATES: u32 = 64;
+
+/// Errors of seed-set construction and selection. Messages name the parameter and the
+/// expected values.
+#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
+pub enum SeedError {
+    /// The seed count is not a power of 4.
+    #[error("seed count {count} is not a power of 4 (expected 4, 16, 64, 256 or 1024)")]
+    NotPowerOfFour {
+        /// The count given.
+        count: u64,
+    },
+    /// The seed count is a power of 4 but outside the supported orders.
+    #[error("seed count {count} is out of range (expected 4, 16, 64, 256 or 1024)")]
+    CountOutOfRange {
+        /// The count given.
+        count: u64,
+    },
+    /// The order K is outside `MIN_ORDER..=MAX_ORDER`.
+    #[error("order K = {order} is out of range (expected {MIN_ORDER} to {MAX_ORDER}, i.e. 4 to 1024 seeds)")]
+    OrderOutOfRange {
+        /// The order given.
+        order: u32,
+    },
+    /// Zero layers were asked for.
+    #[error("layer count must be at least 1 (got 0)")]
+    ZeroLayers,
+    /// Zero candidates were asked for.
+    #[error("candidate count (best of M) must be at least 1 (got 0)")]
+    ZeroCandidates,
+    /// More than [`MAX_CANDIDATES`] candidates were asked for.
+    #[error("candidate count (best of M) {count} is too large (expected 1 to {MAX_CANDIDATES})")]
+    TooManyCandidates {
+        /// The count given.
+        count: u32,
+    },
+    /// A digit passed to [`SeedSet::from_digits`](crate::method::seeds::SeedSet::from_digits) is not in `0..4`.
+    #[error("digit {digit} at position {index} is not a base-4 digit (expected 0, 1, 2 or 3)")]
+    BadDigit {
+        /// Position in the sequence.
+        index: usize,
+        /// The offending value.
+        digit: u8,
+    },
+    /// The digit sequence passed to [`SeedSet::from_digits`](crate::method::seeds::SeedSet::from_digits) has a bad length.
+    #[error("digit sequence length {len} is not a supported power of 4 (expected 4, 16, 64, 256 or 1024)")]
+    BadDigitCount {
+        /// The length given.
+        len: usize,
+    },
+}
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,7 +1,7 @@
 //! Names of the library's option enums, as command lines and files spell them.
 //!
-//! Every option enum ([`ShadingPath`](crate::passes::hatch::ShadingPath),
-//! [`LodMode`](crate::passes::hatch::LodMode), [`Fade`](crate::method::style::Fade),
+//! Every option enum ([`ShadingPath`](crate::method::settings::ShadingPath),
+//! [`LodMode`](crate::gpu::layout::LodMode), [`Fade`](crate::method::style::Fade),
 //! [`Modulate`](crate::method::style::Modulate), [`Preset`](crate::method::style::Preset),
 //! [`BaselineKind`](crate::passes::baseline::BaselineKind)) implements [`Named`]: a list of
 //! its values and a kebab-case name for each, which `Display` writes and `FromStr`
@@ -65,50 +65,3 @@ macro_rules! named {
     };
 }
 pub(crate) use named;
-
-#[cfg(test)]
-mod tests {
-    use super::Named;
-    use crate::method::style::{Fade, Modulate, Preset};
-    use crate::passes::baseline::BaselineKind;
-    use crate::passes::hatch::{LodMode, ShadingPath};
-
-    fn round_trips<
-        T: Named + std::fmt::Display + std::str::FromStr + PartialEq + std::fmt::Debug,
-    >() {
-        for &v in T::ALL {
-            assert_eq!(v.to_string(), v.name());
-            assert_eq!(v.name().parse::<T>().ok(), Some(v));
-        }
-    }
-
-    #[test]
-    fn every_name_round_trips() {
-        round_trips::<ShadingPath>();
-        round_trips::<LodMode>();
-        round_trips::<Fade>();
-        round_trips::<Modulate>();
-        round_trips::<Preset>();
-        round_trips::<BaselineKind>();
-    }
-
-    #[test]
-    fn names_match_the_style_file_spelling() {
-        // Style files spell fading and modulation with serde's kebab-case names.
-        for &f in Fade::ALL {
-            assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{f}\""));
-        }
-        for &m in Modulate::ALL {
-            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{m}\""));
-        }
-    }
-
-    #[test]
-    fn unknown_names_list_the_choices() {
-        let e = "zigzag".parse::<ShadingPath>().unwrap_err().to_string();
-        assert_eq!(
-            e,
-            "invalid shading path: `zigzag` is not one of: brute-force, coverage"
-        );
-    }
-}

@@ -17,74 +17,19 @@
 mod debruijn;
 mod figure;
 mod json;
+mod packed;
 mod quality;
 mod rng;
 #[cfg(test)]
 mod tests;
 
+pub use crate::util::error::{SeedError, MAX_CANDIDATES, MAX_ORDER, MIN_ORDER};
 pub use figure::figure_png;
 pub use json::{to_json, FORMAT_NAME, FORMAT_VERSION};
+pub use packed::PackedSeeds;
 pub use quality::{
     comparison_table, halton, layer_sets, quality, select_best, uniform_random, Quality,
 };
-
-/// The smallest supported order K (N = 4 seeds).
-pub const MIN_ORDER: u32 = 1;
-/// The largest supported order K (N = 1024 seeds).
-pub const MAX_ORDER: u32 = 5;
-/// The most candidate sets a selection may compare (best of M): each costs about
-/// 0.1 s at 1024 seeds, so 8 layers of 1024 seeds take about a minute at most.
-pub const MAX_CANDIDATES: u32 = 64;
-
-/// Errors of seed-set construction and selection. Messages name the parameter and the
-/// expected values.
-#[derive(Debug, thiserror::Error, Clone, PartialEq, Eq)]
-pub enum SeedError {
-    /// The seed count is not a power of 4.
-    #[error("seed count {count} is not a power of 4 (expected 4, 16, 64, 256 or 1024)")]
-    NotPowerOfFour {
-        /// The count given.
-        count: u64,
-    },
-    /// The seed count is a power of 4 but outside the supported orders.
-    #[error("seed count {count} is out of range (expected 4, 16, 64, 256 or 1024)")]
-    CountOutOfRange {
-        /// The count given.
-        count: u64,
-    },
-    /// The order K is outside `MIN_ORDER..=MAX_ORDER`.
-    #[error("order K = {order} is out of range (expected {MIN_ORDER} to {MAX_ORDER}, i.e. 4 to 1024 seeds)")]
-    OrderOutOfRange {
-        /// The order given.
-        order: u32,
-    },
-    /// Zero layers were asked for.
-    #[error("layer count must be at least 1 (got 0)")]
-    ZeroLayers,
-    /// Zero candidates were asked for.
-    #[error("candidate count (best of M) must be at least 1 (got 0)")]
-    ZeroCandidates,
-    /// More than [`MAX_CANDIDATES`] candidates were asked for.
-    #[error("candidate count (best of M) {count} is too large (expected 1 to {MAX_CANDIDATES})")]
-    TooManyCandidates {
-        /// The count given.
-        count: u32,
-    },
-    /// A digit passed to [`SeedSet::from_digits`] is not in `0..4`.
-    #[error("digit {digit} at position {index} is not a base-4 digit (expected 0, 1, 2 or 3)")]
-    BadDigit {
-        /// Position in the sequence.
-        index: usize,
-        /// The offending value.
-        digit: u8,
-    },
-    /// The digit sequence passed to [`SeedSet::from_digits`] has a bad length.
-    #[error("digit sequence length {len} is not a supported power of 4 (expected 4, 16, 64, 256 or 1024)")]
-    BadDigitCount {
-        /// The length given.
-        len: usize,
-    },
-}
 
 /// Checks a candidate count (best of M) against `1..=MAX_CANDIDATES`.
 pub fn check_candidates(candidates: u32) -> Result<(), SeedError> {

@@ -8,18 +8,19 @@ pub mod tam;
 
 use ash::vk;
 
-use crate::engine::Draw;
 use crate::gpu::interface::{Descriptor, PassInterface};
 use crate::gpu::layout::passes;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::shaders;
 use crate::gpu::target::{self, Headless};
 use crate::gpu::Context;
+use crate::method::settings::HatchSettings;
 use crate::method::stroke::{Sampling, StrokeTexture, TextureArray};
 use crate::method::style::Style;
-use crate::passes::hatch::{FrameBuffer, HatchSettings};
+use crate::passes::hatch::FrameBuffer;
 use crate::scene::camera::Camera;
 use crate::scene::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
+use crate::scene::mesh::Draw;
 use crate::scene::mesh::Vertex;
 use crate::util::error::Result;
 

@@ -14,135 +14,14 @@ pub use pass::{HatchCoverageIo, HatchIo, HatchPass, PaperPass};
 
 use glam::DMat4;
 
-use crate::engine::Draw;
-pub use crate::gpu::layout::LodMode;
 use crate::gpu::layout::{HatchFrame, HatchLayer};
-pub use crate::method::calibration::ToneCurve;
-use crate::method::reach::layer_mask;
+use crate::method::reach::{layer_mask, shaded_layers};
+use crate::method::settings::HatchSettings;
 use crate::method::stroke::StrokeTexture;
-pub use crate::method::style::{Fade, Modulate};
-use crate::method::style::{Style, StyleLook};
-use crate::passes::coverage::CoverageDesc;
-use crate::passes::outline::Outline;
+use crate::method::style::Style;
 use crate::scene::camera::Camera;
 use crate::scene::material::Filter;
-use crate::util::names::named;
-
-/// Which seeds a pixel evaluates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
-pub enum ShadingPath {
-    /// Every seed of every layer.
-    BruteForce,
-    /// Only the seeds listed by the coverage texture.
-    Coverage,
-}
-
-named!(ShadingPath, "shading path", {
-    BruteForce => "brute-force",
-    Coverage => "coverage",
-});
-
-/// Everything about a frame that is not the style or the camera.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HatchSettings {
-    /// Brute force or coverage.
-    pub path: ShadingPath,
-    /// Level-of-detail method.
-    pub lod: LodMode,
-    /// Fading over tone.
-    pub tone_fade: Fade,
-    /// Fading over level of detail.
-    pub lod_fade: Fade,
-    /// What fading modulates.
-    pub modulate: Modulate,
-    /// Fraction of a layer's strokes in transition for [`Fade::Interleaved`]
-    /// (0..=1; one stroke at least).
-    pub interleave: f64,
-    /// Calibrated tones (mean ink equals the target tone) or raw tone fractions.
-    pub tone_curve: ToneCurve,
-    /// With calibrated tones: a flat wash under the strokes for the tones beyond
-    /// what the strokes reach, so that tone 1 is full ink.
-    pub tone_fill: bool,
-    /// Coverage texture parameters (coverage path only).
-    pub coverage: CoverageDesc,
-    /// Direction towards the light (world space; normalised here).
-    pub light_dir: [f64; 3],
-    /// Ambient light in [0, 1].
-    pub ambient: f64,
-    /// Base color factor (rgb) of the material.
-    pub base_color: [f64; 3],
-    /// Specular highlight (Blinn-Phong) strength (0: none) and exponent: where it
-    /// brightens the light to 1 the paper stays white.
-    pub specular: [f64; 2],
-    /// Largest |M| (nesting level); deeper levels are clamped.
-    pub level_limit: f64,
-    /// Silhouette and crease lines drawn with the hatching (`None`: none, and no
-    /// outline pass).
-    pub outline: Option<Outline>,
-    /// Lay down the draw's depth first with the paper-white pass, so that the
-    /// hatching shader runs once per visible pixel instead of for every fragment
-    /// that passes the depth test when it is drawn (hidden back faces and parts
-    /// drawn before what covers them). The image is the same: the hatching pass's
-    /// `LESS_OR_EQUAL` test passes exactly where the pre-pass left the nearest
-    /// depth. Frames with outlines do not use it.
-    pub depth_prepass: bool,
-}
-
-impl Default for HatchSettings {
-    fn default() -> Self {
-        let look = StyleLook::default();
-        Self {
-            path: ShadingPath::Coverage,
-            lod: LodMode::Derivatives,
-            tone_fade: look.tone_fade,
-            lod_fade: look.lod_fade,
-            modulate: look.modulate,
-            interleave: look.interleave,
-            tone_curve: ToneCurve::Calibrated,
-            tone_fill: look.tone_fill,
-            coverage: CoverageDesc::default(),
-            light_dir: [0.3, -0.5, 0.8],
-            ambient: 0.15,
-            base_color: [0.8, 0.8, 0.8],
-            specular: [0.5, 24.0],
-            level_limit: 60.0,
-            outline: None,
-            depth_prepass: true,
-        }
-    }
-}
-
-impl HatchSettings {
-    /// Takes the fading, modulation and (where the style sets them) lighting and
-    /// outline of a style's look.
-    pub fn apply_look(&mut self, look: &StyleLook) {
-        if look.outline.is_some() {
-            self.outline = look.outline;
-        }
-        self.tone_fade = look.tone_fade;
-        self.lod_fade = look.lod_fade;
-        self.modulate = look.modulate;
-        self.interleave = look.interleave;
-        self.tone_fill = look.tone_fill;
-        if let Some(l) = look.light_dir {
-            self.light_dir = l;
-        }
-        if let Some(a) = look.ambient {
-            self.ambient = a;
-        }
-    }
-
-    /// The light direction, normalised (falls back to +z for a zero vector).
-    pub fn light(&self) -> [f64; 3] {
-        let [x, y, z] = self.light_dir;
-        let len = (x * x + y * y + z * z).sqrt();
-        if len > 0.0 && len.is_finite() {
-            [x / len, y / len, z / len]
-        } else {
-            [0.0, 0.0, 1.0]
-        }
-    }
-}
+use crate::scene::mesh::Draw;
 
 fn mat4_f32(m: DMat4) -> [[f32; 4]; 4] {
     m.to_cols_array_2d().map(|c| c.map(|v| v as f32))
@@ -216,20 +95,6 @@ impl HatchFrame {
             ..self
         }
     }
-}
-
-/// The layers the hatching pass shades: those of `layers` (bit `l`: layer `l`),
-/// in ascending order of where their tone range starts (ties in style order):
-/// since a layer's tone fraction is zero below that start, a pixel whose tone does
-/// not reach a listed layer reaches none of the later ones, and the shader stops
-/// there.
-pub fn shaded_layers(style: &Style, layers: u32) -> Vec<usize> {
-    let mut layers: Vec<usize> = (0..style.layers.len())
-        .filter(|&l| layers >> l & 1 == 1)
-        .collect();
-    layers
-        .sort_by(|&a, &b| style.layers[a].tone_range[0].total_cmp(&style.layers[b].tone_range[0]));
-    layers
 }
 
 /// The per-layer GPU parameters.

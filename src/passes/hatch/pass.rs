@@ -2,12 +2,12 @@
 
 use ash::vk;
 
-use super::ShadingPath;
 use crate::gpu::interface::{Descriptor, PassInterface};
 use crate::gpu::layout::passes;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::shaders;
 use crate::gpu::Context;
+use crate::method::settings::ShadingPath;
 use crate::scene::material::MaterialIo;
 use crate::scene::mesh::{MeshIo, Vertex};
 use crate::util::error::{Error, Result};
@@ -33,7 +33,7 @@ pub struct HatchIo {
     pub layers: vk::Buffer,
     /// The tone calibration table (`calibration`, [`crate::method::calibration::Calibration::table`]).
     pub calibration: vk::Buffer,
-    /// The seed table's texel view ([`crate::passes::seed_gpu::PackedSeeds::table`]).
+    /// The seed table's texel view ([`crate::method::seeds::PackedSeeds::table`]).
     pub seed_table: vk::BufferView,
     /// Stroke texture array view, in `SHADER_READ_ONLY_OPTIMAL`.
     pub strokes: vk::ImageView,

@@ -28,88 +28,15 @@
 use ash::vk;
 
 use crate::gpu::interface::{Descriptor, PassInterface};
-use crate::gpu::layout::{passes, OutlineParams};
+use crate::gpu::layout::passes;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline, VertexLayout};
 use crate::gpu::shaders;
 use crate::gpu::{Context, Image, ImageDesc};
+use crate::method::style::Outline;
 use crate::util::error::{Error, Result, VkResultExt};
 
 /// Format of the outline surface: unit normal (xyz) and inverse view depth (w).
 pub const SURFACE_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
-
-/// Depth jump (relative to the inverse depth) that makes a silhouette where one
-/// part of the surface is in front of another, on top of twice the local step.
-pub const DEPTH_JUMP: f64 = 0.01;
-
-/// Widest line, in pixels.
-pub const MAX_WIDTH_PX: f64 = 8.0;
-
-/// The outline of a style: line width and crease angle.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Outline {
-    /// Line width in pixels (0.25 to 8).
-    #[serde(default = "default_width")]
-    pub width_px: f64,
-    /// Neighbouring normals further apart than this angle (degrees, 0 to 180; 180:
-    /// no creases) make a crease line.
-    #[serde(default = "default_crease")]
-    pub crease_deg: f64,
-}
-
-fn default_width() -> f64 {
-    1.5
-}
-
-fn default_crease() -> f64 {
-    40.0
-}
-
-impl Default for Outline {
-    /// 1.5-pixel lines, creases above 40 degrees.
-    fn default() -> Self {
-        Self {
-            width_px: default_width(),
-            crease_deg: default_crease(),
-        }
-    }
-}
-
-impl Outline {
-    /// Checks the ranges; `what` names the value in the error.
-    pub fn validate(&self, what: &str) -> Result<()> {
-        if !(0.25..=MAX_WIDTH_PX).contains(&self.width_px) {
-            return Err(Error::invalid(
-                format!("{what}.width_px"),
-                format!("{} is outside 0.25..={MAX_WIDTH_PX}", self.width_px),
-            ));
-        }
-        if !(self.crease_deg > 0.0 && self.crease_deg <= 180.0) {
-            return Err(Error::invalid(
-                format!("{what}.crease_deg"),
-                format!("{} is outside (0, 180]", self.crease_deg),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The outline pass's push constants.
-    pub fn params(&self) -> OutlineParams {
-        OutlineParams {
-            width_px: self.width_px as f32,
-            crease_cos: self.crease_deg.to_radians().cos() as f32,
-            depth_jump: DEPTH_JUMP as f32,
-            _pad0: 0,
-        }
-    }
-
-    /// How many pixels around each pixel the edge search reaches:
-    /// ceil(width_px / 2), at least 1. The outline shader has a module for reach 1
-    /// and 2 (lines up to 4 pixels wide) and one for wider lines.
-    pub fn reach(&self) -> u32 {
-        ((self.width_px * 0.5).ceil() as u32).max(1)
-    }
-}
 
 /// A `width` x `height` outline surface: a color attachment the outline pass
 /// samples.

@@ -1,5 +1,7 @@
-//! CPU time of lavapipe's rasterizer threads: what lavapipe spends on a frame,
-//! which other load on a shared machine does not inflate as it does wall time.
+//! The measurement helpers of the benchmarks: the CPU time of lavapipe's rasterizer
+//! threads (what lavapipe spends on a frame, which other load on a shared machine
+//! does not inflate as it does wall time), medians, the machine's load average and
+//! the `WxH` size option.
 
 /// The CPU time so far of this process's lavapipe rasterizer threads (named
 /// `llvmpipe-N`), in ns, from Linux's `/proc/self/task/*/schedstat`; `None`
@@ -46,4 +48,39 @@ pub(super) fn thread_cpu_ns() -> Option<u64> {
 #[cfg(not(unix))]
 pub(super) fn thread_cpu_ns() -> Option<u64> {
     None
+}
+
+/// Milliseconds between two CPU-time readings in ns (`None` if either is missing).
+pub(super) fn cpu_ms(before: Option<u64>, after: Option<u64>) -> Option<f64> {
+    before
+        .zip(after)
+        .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6)
+}
+
+/// The median (the upper one of an even count; NaN for none) of `v`.
+pub(super) fn median(v: impl AsRef<[f64]>) -> f64 {
+    let mut v = v.as_ref().to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+/// The machine's load averages (1, 5, 15 minutes), where /proc/loadavg has them.
+pub(super) fn load_average() -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let mut v = text.split_whitespace().map(|t| t.parse::<f64>().ok());
+    Some([v.next()??, v.next()??, v.next()??])
+}
+
+/// Parses a `WxH` size option, each side in 1..=16384.
+pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
+    let p = |t: &str| {
+        t.parse::<u32>()
+            .ok()
+            .filter(|&v| (1..=16384).contains(&v))
+            .ok_or(format!("{t:?} is not a size in 1..=16384"))
+    };
+    Ok((p(w)?, p(h)?))
 }
