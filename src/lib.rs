@@ -131,7 +131,7 @@ pub use reference::tone_ramp;
 #[doc(hidden)]
 pub use scene::{bvh, camera, material, mesh, model, plane};
 #[doc(hidden)]
-pub use util::{error, names, output};
+pub use util::{error, input, names, output};
 
 /// The old `calibration` module.
 #[doc(hidden)]
