@@ -15,7 +15,7 @@
 //!
 //! [`HatchSettings::depth_prepass`]: super::HatchSettings::depth_prepass
 
-use crate::scene::overdraw::Overdraw;
+use crate::scene::mesh::Overdraw;
 
 /// The pre-pass's cost per triangle, in nanoseconds (vertex shading, setup and
 /// binning of a triangle; lavapipe).

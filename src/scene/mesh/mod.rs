@@ -2,13 +2,18 @@
 //! unnormalized tangent frame (dP/du, dP/dv) for the analytic level of detail, and
 //! the material inputs of the tone (vertex colour, base colour texture coordinates).
 
+pub mod overdraw;
+
 use ash::vk;
+
+use glam::DMat4;
 
 use crate::gpu::layout;
 use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, BufferDesc, Context};
-use crate::scene::overdraw::Overdraw;
+use crate::scene::material::MaterialIo;
 use crate::util::error::Result;
+pub use overdraw::Overdraw;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
 /// must have for rptam's raster passes. 100 bytes, tightly packed, one binding:
@@ -277,7 +282,7 @@ pub struct MeshIo {
     /// skips the layers no pixel can reach; `None`: every layer is drawn.
     pub bounds: Option<VertexBounds>,
     /// What its geometry costs against the pixels it covers, for this frame's
-    /// camera ([`crate::overdraw`]): with it the hatcher runs the depth pre-pass
+    /// camera ([`overdraw`]): with it the hatcher runs the depth pre-pass
     /// only where that pays; `None`: as the settings say.
     pub overdraw: Option<Overdraw>,
 }
@@ -321,6 +326,22 @@ impl MeshIo {
             device.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
         }
     }
+}
+
+/// A mesh placed in the world.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    /// The mesh's buffers (rptam's [`crate::scene::mesh::GpuMesh::io`] or a host's own,
+    /// in the [`crate::scene::mesh::Vertex`] layout).
+    pub mesh: MeshIo,
+    /// Object to world.
+    pub model: DMat4,
+    /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
+    /// [`crate::scene::plane`] for camera-relative UVs).
+    pub uv_origin: [f64; 2],
+    /// The base colour texture the vertices' `material_uv` address
+    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
+    pub material: Option<MaterialIo>,
 }
 
 /// A mesh uploaded to the GPU.
