@@ -57,6 +57,7 @@
 #![warn(missing_docs)]
 
 pub mod baseline;
+pub mod budget;
 pub mod bvh;
 pub mod calibration;
 pub mod camera;

@@ -407,3 +407,83 @@ fn replot_quotes_long_labels_short() {
     assert!(stderr(&out).len() < 1000, "{}", stderr(&out).len());
     assert_eq!(entries(&dir), ["sweep.json"]);
 }
+
+/// The documented maximum image, a 2^30-pixel GIF and a 2048x2048 cost model are
+/// refused at once, from their arguments, naming what they need and the limit
+/// (they aborted on allocation after 40-110 s under a 6 GB address-space limit).
+#[test]
+fn memory_known_from_the_arguments_is_checked_first() {
+    let dir = fresh_dir("memory");
+    let tool = env!("CARGO_BIN_EXE_rptam");
+    // Under `ulimit -v` of 6 GB: the limit comes from RLIMIT_AS.
+    let (out, took) = timed(
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v 6000000 && exec {tool} render --width 16384 --height 16384 --out {}",
+                dir.join("big.png").display()
+            ))
+            .env("RPTAM_VALIDATION", "1"),
+    );
+    assert_refused(
+        &out,
+        &[
+            "render at 16384x16384 needs about 6442450944 bytes",
+            "more than the memory limit of",
+            "RLIMIT_AS of 6144000000 bytes",
+        ],
+    );
+    assert!(took < Duration::from_secs(5), "refused after {took:?}");
+    // With the default limit (or less, where less memory is available).
+    for (args, words) in [
+        (
+            &[
+                "render", "--width", "16384", "--height", "16384", "--frames", "4", "--out",
+                "big.gif",
+            ][..],
+            &["render of 4 frames at 16384x16384 needs about 10737418240 bytes"][..],
+        ),
+        (
+            &["bench", "--cost-model", "--cost-resolution", "2048x2048"][..],
+            &[
+                "bench --cost-model at --cost-resolution 2048x2048",
+                "needs about",
+            ][..],
+        ),
+    ] {
+        let (out, took) = timed(rptam().args(args).current_dir(&dir));
+        let mut want = words.to_vec();
+        want.push("more than the memory limit of");
+        assert_refused(&out, &want);
+        assert!(
+            took < Duration::from_secs(5),
+            "{args:?} refused after {took:?}"
+        );
+    }
+    // --memory-limit lowers it; a small render fits (the negative control).
+    let out = rptam()
+        .args(["--memory-limit", "64M"])
+        .args(["render", "--width", "2048", "--height", "2048", "--out"])
+        .arg(dir.join("m.png"))
+        .output()
+        .unwrap();
+    assert_refused(
+        &out,
+        &[
+            "needs about 100663296 bytes",
+            "memory limit of 67108864 bytes (64.00 MiB) set by --memory-limit",
+        ],
+    );
+    common::succeeded(
+        rptam()
+            .args(["--memory-limit", "64M"])
+            .args(["render", "--width", "32", "--height", "24", "--out"])
+            .arg(dir.join("small.png")),
+    );
+    let out = rptam()
+        .args(["--memory-limit", "2X", "render"])
+        .output()
+        .unwrap();
+    assert_refused(&out, &["--memory-limit", "expected bytes such as 2G"]);
+    assert_eq!(entries(&dir), ["small.png"]);
+}

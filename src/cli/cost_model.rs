@@ -255,6 +255,37 @@ struct Model {
     predicted_ms: Vec<f64>,
 }
 
+/// Bytes per pixel of one configuration's counted work (`WorkImage`: a
+/// `PixelWork` with a heap list per reached layer of its candidates' hits, and the
+/// intensity): peak RSS grew by 6,345 bytes per pixel of --cost-resolution from
+/// 64x32 to 256x128 over the 33 configurations (lavapipe Mesa 22.3.6), about 200
+/// per configuration's pixel with the renderers'; rounded up.
+const WORK_BYTES_PER_PIXEL: u64 = 224;
+
+/// The memory the cost model needs at `(w, h)`: each configuration's counted work
+/// image, and a renderer per style and image size; checked before any is made.
+fn check_memory(gpu: &GpuArgs, configs: &[Config], (w, h): (u32, u32)) -> anyhow::Result<()> {
+    let pixels = |c: &Config| u64::from(w / c.divisor) * u64::from(h / c.divisor);
+    let work_per_pixel = WORK_BYTES_PER_PIXEL;
+    let mut renderers = std::collections::HashSet::new();
+    let mut bytes = 0u64;
+    for c in configs {
+        bytes += pixels(c) * work_per_pixel;
+        if renderers.insert((c.style_key(), c.divisor)) {
+            bytes += pixels(c) * super::render::STILL_BYTES_PER_PIXEL;
+        }
+    }
+    gpu.budget().check(
+        &format!(
+            "bench --cost-model at --cost-resolution {w}x{h} ({} configurations, {} renderers)",
+            configs.len(),
+            renderers.len()
+        ),
+        bytes,
+    )?;
+    Ok(())
+}
+
 /// `rptam bench --cost-model`.
 pub fn run(
     gpu: &GpuArgs,
@@ -278,6 +309,7 @@ pub fn run(
         );
     }
     let configs = configs(quick);
+    check_memory(gpu, &configs, (w, h))?;
     let ctx = gpu.context()?;
     let bar = indicatif::ProgressBar::new((configs.len() as u32 * (rounds + 1)).into()).with_style(
         indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}, eta {eta}")

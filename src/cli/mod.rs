@@ -43,6 +43,14 @@ struct GpuArgs {
     /// fail if it reports anything. Default: on if $RPTAM_VALIDATION=1.
     #[arg(long, global = true)]
     validation: bool,
+    /// The most memory one job may need, in bytes with an optional suffix K, M, G
+    /// or T (powers of 1024), 64M to 1024T; default 8G. Lowered to the process's
+    /// RLIMIT_AS and RLIMIT_DATA (less 1 GiB for the Vulkan driver) and to the
+    /// system's available memory. Work whose memory is known from the arguments
+    /// (image and animation sizes, the cost model's images) is refused at once
+    /// when it needs more.
+    #[arg(long, global = true, value_name = "BYTES", value_parser = rptam::budget::parse_bytes)]
+    memory_limit: Option<u64>,
 }
 
 /// How glTF models are loaded (`render --model`, `view`).
@@ -109,6 +117,11 @@ impl GpuArgs {
             desc.device.clone_from(&self.device);
         }
         Ok(desc)
+    }
+
+    /// The memory budget of this process (see `--memory-limit`).
+    fn budget(&self) -> rptam::budget::MemoryBudget {
+        rptam::budget::MemoryBudget::for_process(self.memory_limit)
     }
 
     /// Creates the context these options describe.

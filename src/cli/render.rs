@@ -474,8 +474,46 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     super::check_distinct(&outputs)
 }
 
+/// Bytes per pixel of a rendered still: the renderer's colour, depth and readback
+/// images, the CPU image and its PNG encoding (19 bytes measured as the slope of
+/// peak RSS from 512x512 to 2048x2048, lavapipe Mesa 22.3.6; rounded up).
+pub(super) const STILL_BYTES_PER_PIXEL: u64 = 24;
+/// Extra bytes per pixel of `--reference`/`--diff`: the f64 reference with its
+/// masks and the two images (about 20 measured; rounded up).
+const REFERENCE_BYTES_PER_PIXEL: u64 = 32;
+/// Extra bytes per pixel of each frame of an animation for the GIF encoder's
+/// quantization, and per pixel of all frames for the GIF held until it is written
+/// (LZW's worst case, 12-bit codes, rounded up).
+const GIF_FRAME_BYTES_PER_PIXEL: u64 = 8;
+const GIF_BYTES_PER_PIXEL: u64 = 2;
+
+/// The memory a render needs, known from its arguments: checked against the
+/// budget before anything is loaded or allocated.
+fn check_memory(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
+    let pixels = u64::from(args.width) * u64::from(args.height);
+    let with_reference = args.reference.is_some() || args.diff.is_some();
+    let mut per_pixel = STILL_BYTES_PER_PIXEL;
+    if with_reference {
+        per_pixel += REFERENCE_BYTES_PER_PIXEL;
+    }
+    let mut bytes = pixels * per_pixel;
+    let what = if args.frames > 1 {
+        bytes += pixels * GIF_FRAME_BYTES_PER_PIXEL
+            + pixels * u64::from(args.frames) * GIF_BYTES_PER_PIXEL;
+        format!(
+            "render of {} frames at {}x{}",
+            args.frames, args.width, args.height
+        )
+    } else {
+        format!("render at {}x{}", args.width, args.height)
+    };
+    gpu.budget().check(&what, bytes)?;
+    Ok(())
+}
+
 pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     check_args(args)?;
+    check_memory(gpu, args)?;
     // Everything that can fail on bad input is checked before any output is written.
     let placed = match (&args.model, args.scene) {
         (Some(path), _) => Placed::Model(Scene::load(&SceneSource::Gltf {
