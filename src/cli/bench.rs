@@ -610,7 +610,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let ctx = gpu.context()?;
     let tam = if args.quick {
         TamDesc {
-            finest: 64,
+            finest: Some(64),
             levels: 2,
             ..TamDesc::default()
         }
@@ -1153,7 +1153,7 @@ const MAX_BENCH_JSON_BYTES: u64 = 256 << 20;
 /// The text of a bench JSON file: a regular file (a FIFO or device is refused
 /// before it is opened) of at most [`MAX_BENCH_JSON_BYTES`].
 fn read_bench_json(path: &Path) -> anyhow::Result<String> {
-    rptam::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
+    rptam::util::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
         format!(
             "reading {} (expected the JSON of `rptam bench --json`, a regular file of at most {MAX_BENCH_JSON_BYTES} bytes)",
             path.display()

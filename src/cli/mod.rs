@@ -49,7 +49,7 @@ struct GpuArgs {
     /// system's available memory. Work whose memory is known from the arguments
     /// (image and animation sizes, the cost model's images) is refused at once
     /// when it needs more.
-    #[arg(long, global = true, value_name = "BYTES", value_parser = rptam::budget::parse_bytes)]
+    #[arg(long, global = true, value_name = "BYTES", value_parser = rptam::util::budget::parse_bytes)]
     memory_limit: Option<u64>,
 }
 
@@ -120,8 +120,8 @@ impl GpuArgs {
     }
 
     /// The memory budget of this process (see `--memory-limit`).
-    fn budget(&self) -> rptam::budget::MemoryBudget {
-        rptam::budget::MemoryBudget::for_process(self.memory_limit)
+    fn budget(&self) -> rptam::util::budget::MemoryBudget {
+        rptam::util::budget::MemoryBudget::for_process(self.memory_limit)
     }
 
     /// Creates the context these options describe.
