@@ -487,3 +487,163 @@ fn memory_known_from_the_arguments_is_checked_first() {
     assert_refused(&out, &["--memory-limit", "expected bytes such as 2G"]);
     assert_eq!(entries(&dir), ["small.png"]);
 }
+
+/// Options that would change nothing in their context are refused before any work,
+/// naming the option and why (they were accepted and ignored).
+#[test]
+fn options_without_effect_are_refused() {
+    let dir = fresh_dir("no-effect");
+    let out_png = dir.join("x.png");
+    let out = out_png.to_str().unwrap();
+    let gif = dir.join("x.gif");
+    let gif = gif.to_str().unwrap();
+    let plane = ["render", "--scene", "plane", "--out", out];
+    for (args, words) in [
+        (
+            [&plane[..], &["--yaw", "30"]].concat(),
+            vec!["--yaw has no effect on the plane", "--tilt"],
+        ),
+        (
+            [&plane[..], &["--pitch", "10", "--from-normal", "20"]].concat(),
+            vec!["--pitch, --from-normal have no effect on the plane"],
+        ),
+        (
+            [&plane[..], &["--charts", "always"]].concat(),
+            vec!["--charts has no effect on the plane", "glTF models"],
+        ),
+        (
+            vec!["render", "--scene", "smoke", "--frames", "3", "--out", gif],
+            vec!["--frames has no effect on the smoke-test triangle"],
+        ),
+        (
+            vec!["render", "--tilt", "30", "--out", out],
+            vec!["--tilt has no effect on the teapot", "--scene plane"],
+        ),
+        (
+            vec![
+                "render",
+                "--tone-fade",
+                "sequential",
+                "--lod-fade",
+                "sequential",
+                "--interleave",
+                "0.5",
+                "--out",
+                out,
+            ],
+            vec![
+                "--interleave 0.5 has no effect",
+                "fades sequential over tone and sequential over level of detail",
+                "--tone-fade interleaved",
+            ],
+        ),
+        (
+            vec!["seeds", "--compare", "--png", out],
+            vec!["--png has no effect with --compare", "writes no file"],
+        ),
+    ] {
+        let out = rptam().args(&args).output().unwrap();
+        assert_refused(&out, &words);
+        assert!(
+            entries(&dir).is_empty(),
+            "{args:?} left {:?}",
+            entries(&dir)
+        );
+    }
+    // The negative controls: the same options where they act.
+    common::succeeded(rptam().args([
+        "render",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--yaw",
+        "30",
+        "--tone-fade",
+        "interleaved",
+        "--interleave",
+        "0.5",
+        "--out",
+        out,
+    ]));
+    common::succeeded(rptam().args(["seeds", "--compare", "--candidates", "2"]));
+}
+
+/// `seeds --help` states the --candidates range that is accepted (it said 1 to
+/// 1024 while 65 is refused).
+#[test]
+fn seeds_help_states_the_accepted_ranges() {
+    let help = common::succeeded(rptam().args(["seeds", "--help"]));
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(help.contains("(1 to 64)"), "{help}");
+    let out = rptam()
+        .args(["seeds", "--candidates", "65"])
+        .output()
+        .unwrap();
+    assert_refused(&out, &["--candidates 65", "expected 1 to 64"]);
+}
+
+/// `--json` with `--frames` prints each frame's zoom and timings (it printed
+/// nothing).
+#[test]
+fn json_with_frames_reports_every_frame() {
+    let dir = fresh_dir("json-frames");
+    let out = common::succeeded(
+        rptam()
+            .args(ANIM)
+            .arg("--json")
+            .arg("--out")
+            .arg(dir.join("a.gif")),
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let frames = report["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), 3);
+    assert_eq!(frames[2]["zoom"], 1.0);
+    assert!(frames[0]["timings"]["hatch_ms"].as_f64().unwrap() > 0.0);
+}
+
+/// A model's points and lines primitives are not drawn: a note says how many.
+#[test]
+fn points_and_lines_are_noted() {
+    let dir = fresh_dir("points-lines");
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(corpus.join("good_triangle.gltf")).unwrap())
+            .unwrap();
+    let triangles = doc["meshes"][0]["primitives"][0].clone();
+    for mode in [0, 1] {
+        let mut p = triangles.clone();
+        p["mode"] = mode.into();
+        doc["meshes"][0]["primitives"]
+            .as_array_mut()
+            .unwrap()
+            .push(p);
+    }
+    let model = dir.join("mixed.gltf");
+    std::fs::write(&model, doc.to_string()).unwrap();
+    let out = common::succeeded(
+        rptam()
+            .args(["render", "--width", "32", "--height", "24", "--model"])
+            .arg(&model)
+            .arg("--out")
+            .arg(dir.join("m.png")),
+    );
+    let err = stderr(&out);
+    assert!(
+        err.contains("note: 2 of 3 primitives are points or lines, which rptam does not draw"),
+        "{err}"
+    );
+    // The negative control: no note without them.
+    let out = common::succeeded(
+        rptam()
+            .args(["render", "--width", "32", "--height", "24", "--model"])
+            .arg(corpus.join("good_triangle.gltf"))
+            .arg("--out")
+            .arg(dir.join("t.png")),
+    );
+    assert!(
+        !stderr(&out).contains("points or lines"),
+        "{}",
+        stderr(&out)
+    );
+}

@@ -18,6 +18,7 @@ use rptam::outline::{self, Outline};
 use rptam::plane::PlaneView;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style, StyleLook};
+use rptam::util::names::Named as _;
 use rptam::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
 
 use super::GpuArgs;
@@ -223,7 +224,8 @@ pub struct RenderArgs {
     /// the comparison) here.
     #[arg(long, value_name = "FILE")]
     diff: Option<PathBuf>,
-    /// Print timings (and the comparison with the reference) as JSON.
+    /// Print timings (and the comparison with the reference) as JSON; with
+    /// --frames, each frame's zoom, timings and mean ink.
     #[arg(long)]
     json: bool,
     /// Render this many frames of a still and report the median GPU time of the
@@ -354,6 +356,15 @@ fn style_and_settings(
     settings.lod_fade = args.lod_fade.unwrap_or(settings.lod_fade);
     settings.modulate = args.modulate.unwrap_or(settings.modulate);
     settings.interleave = args.interleave.unwrap_or(settings.interleave);
+    if let Some(q) = args.interleave {
+        if settings.tone_fade != Fade::Interleaved && settings.lod_fade != Fade::Interleaved {
+            bail!(
+                "--interleave {q} has no effect: it sets the fraction of strokes in transition of interleaved fading, and this style fades {} over tone and {} over level of detail; add --tone-fade interleaved or --lod-fade interleaved, or leave --interleave out",
+                settings.tone_fade.name(),
+                settings.lod_fade.name()
+            );
+        }
+    }
     settings.tone_fill = args.fill.unwrap_or(settings.tone_fill);
     settings.tone_curve = args.tone_curve;
     settings.specular[0] = args.specular;
@@ -392,6 +403,108 @@ pub fn outline_option(
 const MAX_FRAMES: u32 = 10_000;
 const MAX_ANIMATION_PIXELS: u64 = 1 << 30;
 
+/// Refuses options that would change nothing in this context (issue 27, item 16):
+/// every accepted option changes the output.
+fn check_context(args: &RenderArgs) -> anyhow::Result<()> {
+    let refuse = |options: &[&str], scene: &str, why: &str| -> anyhow::Result<()> {
+        if options.is_empty() {
+            return Ok(());
+        }
+        bail!(
+            "{} {} no effect on {scene}: {why}; leave {} out",
+            options.join(", "),
+            if options.len() == 1 { "has" } else { "have" },
+            if options.len() == 1 { "it" } else { "them" }
+        )
+    };
+    let given = |pairs: &[(&'static str, bool)]| -> Vec<&'static str> {
+        pairs.iter().filter(|p| p.1).map(|p| p.0).collect()
+    };
+    let model_camera = [
+        ("--yaw", args.yaw != 0.0),
+        ("--pitch", args.pitch != 0.0),
+        ("--from-normal", args.from_normal.is_some()),
+    ];
+    let plane_camera = [
+        ("--tilt", args.tilt != 50.0),
+        ("--roll", args.roll != 0.0),
+        ("--distance", args.distance != 1.3),
+        ("--uv-scale", args.uv_scale != 1.0),
+        ("--absolute-uv", args.absolute_uv),
+    ];
+    let gltf = [
+        ("--charts", args.gltf.charts != rptam::model::Charts::Auto),
+        ("--allow-outside-uris", args.gltf.allow_outside_uris),
+    ];
+    match (&args.model, args.scene) {
+        (Some(_), _) => {
+            refuse(
+                &given(&plane_camera),
+                "a model",
+                "they place the plane scene's camera (--scene plane)",
+            )?;
+            refuse(
+                &given(&[("--tessellation", args.tessellation != 16)]),
+                "a model",
+                "it tessellates the teapot",
+            )
+        }
+        (None, SceneKind::Plane) => {
+            refuse(
+                &given(&model_camera),
+                "the plane",
+                "its view is set by --tilt, --roll and --distance",
+            )?;
+            refuse(
+                &given(&[("--world-space", args.world_space)]),
+                "the plane",
+                "it is drawn camera-relative with its own f32 test (--absolute-uv)",
+            )?;
+            refuse(
+                &given(&gltf),
+                "the plane",
+                "they apply to glTF models (--model)",
+            )?;
+            refuse(
+                &given(&[("--tessellation", args.tessellation != 16)]),
+                "the plane",
+                "it tessellates the teapot",
+            )
+        }
+        (None, SceneKind::Teapot) => {
+            refuse(
+                &given(&plane_camera),
+                "the teapot",
+                "they place the plane scene's camera (--scene plane)",
+            )?;
+            refuse(
+                &given(&gltf),
+                "the teapot",
+                "they apply to glTF models (--model)",
+            )
+        }
+        (None, SceneKind::Smoke) => {
+            let mut all = given(&model_camera);
+            all.extend(given(&plane_camera));
+            all.extend(given(&gltf));
+            all.extend(given(&[
+                ("--frames", args.frames > 1),
+                ("--zoom", args.zoom != Zoom { from: 0.0, to: 0.0 }),
+                ("--reference", args.reference.is_some()),
+                ("--diff", args.diff.is_some()),
+                ("--json", args.json),
+                ("--repeat", args.repeat > 1),
+                ("--world-space", args.world_space),
+            ]));
+            refuse(
+                &all,
+                "the smoke-test triangle (--scene smoke)",
+                "it draws one still triangle without a camera",
+            )
+        }
+    }
+}
+
 /// Checks every option that has a range, and every output, before any work.
 fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     use super::check_range;
@@ -426,6 +539,7 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
             args.distance
         );
     }
+    check_context(args)?;
     let plane = args.model.is_none() && args.scene == SceneKind::Plane;
     let (lo, hi, why) = if plane {
         (
@@ -831,6 +945,7 @@ fn render_animation(
         )
         .with_message("rendering zoom");
     let mut gif_bytes = Vec::new();
+    let mut per_frame = Vec::new();
     {
         let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
         encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
@@ -843,6 +958,9 @@ fn render_animation(
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?;
             frames.write(&frame.image)?;
+            per_frame.push(serde_json::json!({
+                "frame": i, "zoom": zoom, "timings": frame.timings, "ink": mean_ink(&frame.image),
+            }));
             let delay = image::Delay::from_numer_denom_ms(80, 1);
             encoder.encode_frame(image::Frame::from_parts(frame.image, 0, 0, delay))?;
             bar.inc(1);
@@ -861,6 +979,15 @@ fn render_animation(
         return Err(e.into());
     }
     section.check()?;
+    if args.json {
+        let report = serde_json::json!({
+            "device": ctx.info().name, "driver": ctx.info().driver,
+            "width": args.width, "height": args.height,
+            "gif": args.out, "frames_dir": frames_dir, "frames": per_frame,
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
     println!(
         "wrote {} and {} ({} frames, zoom 2^{} to 2^{})",
         args.out.display(),

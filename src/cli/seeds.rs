@@ -20,7 +20,7 @@ pub struct SeedsArgs {
     pub layers: u32,
 
     /// Best-of-M selection: score M random de Bruijn sets per layer and keep the best
-    /// (1 to 1024).
+    /// (1 to 64).
     #[arg(long, value_name = "M", default_value_t = 16)]
     pub candidates: u32,
 
@@ -67,6 +67,25 @@ pub fn run(args: &SeedsArgs) -> Result<()> {
         super::check_distinct(&[("--json", a), ("--png", b)])?;
     }
     if args.compare {
+        let ignored: Vec<&str> = [
+            ("--png", args.png.is_some()),
+            ("--json", args.json.is_some()),
+            ("--seeds", args.seeds != 64),
+            ("--layers", args.layers != 4),
+            ("--png-size", args.png_size != 768),
+        ]
+        .iter()
+        .filter(|o| o.1)
+        .map(|o| o.0)
+        .collect();
+        if !ignored.is_empty() {
+            anyhow::bail!(
+                "{} {} no effect with --compare, which prints the comparison table for N = 16, 64 and 256 only (it writes no file); leave {} out",
+                ignored.join(", "),
+                if ignored.len() == 1 { "has" } else { "have" },
+                if ignored.len() == 1 { "it" } else { "them" }
+            );
+        }
         let table = comparison_table(&[2, 3, 4], args.candidates, args.rng_seed)
             .context("building the comparison table")?;
         print!("{table}");

@@ -637,6 +637,13 @@ impl Loader<'_> {
             hi = hi.max(p);
         }
         let mut notes = Vec::new();
+        if out.skipped_primitives > 0 {
+            notes.push(format!(
+                "{} of {} primitives are points or lines, which rptam does not draw (it hatches triangles only)",
+                out.skipped_primitives,
+                out.skipped_primitives + out.triangle_primitives
+            ));
+        }
         if out.samplers_differ {
             notes.push(
                 "the base colour textures have different samplers: all are sampled with the first one's wrap and filter modes".to_string(),
