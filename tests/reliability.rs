@@ -647,3 +647,65 @@ fn points_and_lines_are_noted() {
         stderr(&out)
     );
 }
+
+/// A style of 8 layers of 1024 seeds (best of 64 each), the last layer with `last`
+/// as its stroke or stroke size.
+fn heavy_style(dir: &Path, last: serde_json::Value) -> PathBuf {
+    let mut layers: Vec<serde_json::Value> = (0..8)
+        .map(|i| {
+            serde_json::json!({
+                "seeds": 1024, "candidates": 64, "angle_deg": 45 + 90 * (i % 2),
+                "stroke_px": [30, 3], "tone_range": [i as f64 / 8.0, (i + 1) as f64 / 8.0],
+            })
+        })
+        .collect();
+    for (k, v) in last.as_object().unwrap() {
+        layers[7][k] = v.clone();
+    }
+    let path = dir.join("heavy.json");
+    std::fs::write(
+        &path,
+        serde_json::json!({"density": 0.0104167, "layers": layers}).to_string(),
+    )
+    .unwrap();
+    path
+}
+
+/// A truncated stroke PNG and a stroke too big for its tile are refused before
+/// seed selection (8 layers of 1024 seeds took 125-138 s to refuse them).
+#[test]
+fn strokes_are_checked_before_seed_selection() {
+    let dir = fresh_dir("stroke-first");
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(64, 16, image::Rgba([0, 0, 0, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    std::fs::write(dir.join("cut.png"), &png[..png.len() / 2]).unwrap();
+    for (last, words) in [
+        (
+            serde_json::json!({"stroke": "cut.png"}),
+            &["heavy.json", "layers[7].stroke", "cut.png"][..],
+        ),
+        (
+            serde_json::json!({"stroke_px": [100, 3]}),
+            &[
+                "heavy.json",
+                "layers[7].stroke_px",
+                "does not fit in the seed tile",
+                "below about 0.5",
+            ][..],
+        ),
+    ] {
+        let style = heavy_style(&dir, last);
+        let (out, _) = run_guarded(
+            rptam()
+                .args(["render", "--style"])
+                .arg(&style)
+                .arg("--out")
+                .arg(dir.join("x.png")),
+            Duration::from_secs(30),
+        );
+        assert_refused(&out, words);
+    }
+    assert_eq!(entries(&dir), ["cut.png", "heavy.json"]);
+}

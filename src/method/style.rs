@@ -139,6 +139,57 @@ named!(Preset, "style preset", {
 
 pub use crate::gpu::layout::{Fade, Modulate};
 
+/// Margin (seed-space units) added to footprints so that f32 rounding in the build
+/// and in the shading can never make the coverage miss a stroke. Texels are at
+/// least 1/1024 wide, so the margin adds far less than a texel.
+pub const FOOTPRINT_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// The footprint of a layer's largest stroke in seed space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrokeFit {
+    /// The stroke direction (cos, sin of the layer angle).
+    pub dir: [f64; 2],
+    /// Half length and half width (density F times the stroke size).
+    pub half: [f64; 2],
+    /// Half extents of its axis-aligned box, margin included.
+    pub aabb: [f64; 2],
+}
+
+/// The stroke-fit rule of layer `i`: its largest stroke (F times the stroke size, at
+/// its angle) must fit in a seed tile, or the nearest-instance rule would cut it.
+/// Depends on the style's values only, so it is checked before any seed set is
+/// built (style files) as well as by the coverage plan.
+pub fn stroke_fit(
+    i: usize,
+    density: f64,
+    stroke_px: [f64; 2],
+    angle_deg: f64,
+) -> Result<StrokeFit> {
+    let theta = angle_deg.to_radians();
+    let dir = [theta.cos(), theta.sin()];
+    let half = [density * stroke_px[0], density * stroke_px[1]];
+    let aabb = [
+        half[0] * dir[0].abs() + half[1] * dir[1].abs() + FOOTPRINT_MARGIN,
+        half[0] * dir[1].abs() + half[1] * dir[0].abs() + FOOTPRINT_MARGIN,
+    ];
+    if aabb[0] > 0.5 || aabb[1] > 0.5 {
+        return Err(Error::invalid(
+            format!("layer {i} stroke size"),
+            format!(
+                "the largest stroke (2 F e = {:.3} x {:.3} of a seed tile at {} degrees) does not fit in the \
+                 seed tile, so the nearest-instance rule would cut it: lower the density F ({}) or the \
+                 stroke size {:?} px so that F * length stays below about 0.5",
+                2.0 * half[0],
+                2.0 * half[1],
+                angle_deg,
+                density,
+                stroke_px
+            ),
+        ));
+    }
+    Ok(StrokeFit { dir, half, aabb })
+}
+
 /// Fading modes and lighting a style file may set alongside the layers. The
 /// hatching reads them through `HatchSettings::apply_look`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -355,8 +406,38 @@ impl StyleFile {
     }
 
     /// Builds the seed sets (best of `candidates` per layer) and finds the stroke PNGs,
-    /// relative to `dir` (the file's folder).
+    /// relative to `dir` (the file's folder). The stroke-fit rule and every stroke
+    /// PNG (read and decoded) are checked first: seed selection of 8 layers of 1024
+    /// seeds takes minutes.
     pub fn build(&self, dir: &std::path::Path) -> Result<(Style, StyleLook)> {
+        for (i, l) in self.json.layers.iter().enumerate() {
+            if l.stroke_px.iter().all(|&e| e.is_finite() && e > 0.0)
+                && self.json.density.is_finite()
+                && l.angle_deg.is_finite()
+            {
+                stroke_fit(i, self.json.density, l.stroke_px, l.angle_deg).map_err(|e| {
+                    let why = match e {
+                        Error::InvalidInput { why, .. } => why,
+                        other => other.to_string(),
+                    };
+                    Error::invalid(
+                        format!("style file {}: layers[{i}].stroke_px", self.name),
+                        why,
+                    )
+                })?;
+            }
+            if let Some(p) = l.stroke.as_deref().filter(|&p| p != "pencil") {
+                let full = dir.join(p);
+                if full.is_file() {
+                    crate::method::stroke::StrokeTexture::from_png(&full).map_err(|e| {
+                        Error::invalid(
+                            format!("style file {}: layers[{i}].stroke", self.name),
+                            format!("cannot be used as a stroke: {e}"),
+                        )
+                    })?;
+                }
+            }
+        }
         let style = self.style_with(
             |i, l| {
                 let order = seeds::order_for_count(l.seeds)?;

@@ -26,14 +26,11 @@ pub use passes::{CoverageBuildIo, CoverageBuildPass, CoverageCompactIo, Coverage
 
 use crate::gpu::layout::{CoverageLayer, CoverageParams, CoverageStats};
 use crate::gpu::{barrier, Access, Buffer, BufferDesc, Context, GpuTimer, Scoped};
-use crate::method::style::Style;
+use crate::method::style::{stroke_fit, StrokeFit, Style};
 use crate::passes::seed_gpu::{PackedSeeds, SeedBuffers};
 use crate::util::error::{Error, Result};
 
-/// Margin (seed-space units) added to footprints so that f32 rounding in the build
-/// and in the shading can never make the coverage miss a stroke. Texels are at
-/// least 1/1024 wide, so the margin adds far less than a texel.
-pub const FOOTPRINT_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+pub use crate::method::style::FOOTPRINT_MARGIN;
 
 /// How to build a coverage texture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -107,31 +104,8 @@ impl CoveragePlan {
         let mut layers = Vec::with_capacity(style.layers.len());
         let (mut mask_words, mut list_words) = (0u64, 0u64);
         for (i, layer) in style.layers.iter().enumerate() {
-            let theta = layer.angle_deg.to_radians();
-            let dir = [theta.cos(), theta.sin()];
-            let half = [
-                style.density * layer.stroke_px[0],
-                style.density * layer.stroke_px[1],
-            ];
-            let aabb = [
-                half[0] * dir[0].abs() + half[1] * dir[1].abs() + FOOTPRINT_MARGIN,
-                half[0] * dir[1].abs() + half[1] * dir[0].abs() + FOOTPRINT_MARGIN,
-            ];
-            if aabb[0] > 0.5 || aabb[1] > 0.5 {
-                return Err(Error::invalid(
-                    format!("layer {i} stroke size"),
-                    format!(
-                        "the largest stroke (2 F e = {:.3} x {:.3} of a seed tile at {} degrees) does not fit in the \
-                         seed tile, so the nearest-instance rule would cut it: lower the density F ({}) or the \
-                         stroke size {:?} px so that F * length stays below about 0.5",
-                        2.0 * half[0],
-                        2.0 * half[1],
-                        layer.angle_deg,
-                        style.density,
-                        layer.stroke_px
-                    ),
-                ));
-            }
+            let StrokeFit { dir, half, aabb } =
+                stroke_fit(i, style.density, layer.stroke_px, layer.angle_deg)?;
             let words_per_texel = (layer.seeds.len() as u32 / 32).max(1);
             layers.push(CoverageLayer {
                 dir: [dir[0] as f32, dir[1] as f32],
