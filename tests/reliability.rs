@@ -709,3 +709,32 @@ fn strokes_are_checked_before_seed_selection() {
     }
     assert_eq!(entries(&dir), ["cut.png", "heavy.json"]);
 }
+
+/// Long user strings are quoted short in errors, and an output folder rptam cannot
+/// create files in is found before the work (it was found after rendering).
+#[test]
+fn messages_quote_long_strings_short_and_outputs_are_checked_first() {
+    let long = "y".repeat(100_000);
+    let out = rptam().args(["bench", "--rows", &long]).output().unwrap();
+    assert_refused(&out, &["invalid --rows", "... (100000 bytes)", "FLOOR"]);
+    assert!(stderr(&out).len() < 1000, "{} bytes", stderr(&out).len());
+    let out = rptam()
+        .args(["--device", &long, "selftest"])
+        .output()
+        .unwrap();
+    assert_refused(&out, &["name does not contain"]);
+    assert!(stderr(&out).len() < 2000, "{} bytes", stderr(&out).len());
+    // /proc takes no new files, even from root (a chmod'ed folder would not stop
+    // root).
+    let (out, took) = timed(rptam().args([
+        "render",
+        "--width",
+        "1024",
+        "--height",
+        "1024",
+        "--out",
+        "/proc/x.png",
+    ]));
+    assert_refused(&out, &["--out", "/proc/x.png", "is not writable"]);
+    assert!(took < Duration::from_secs(5), "refused after {took:?}");
+}

@@ -613,7 +613,8 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     for name in &args.rows {
         if !all_names.contains(&name.as_str()) {
             bail!(
-                "invalid --rows {name:?}: expected names of Table 1's rows: {}",
+                "invalid --rows {:?}: expected names of Table 1's rows: {}",
+                super::shorten(name),
                 all_names.join(", ")
             );
         }

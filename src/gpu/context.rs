@@ -351,7 +351,8 @@ impl Context {
             if let Some(f) = &filter {
                 if !name.to_lowercase().contains(f) {
                     report.push(format!(
-                        "{name}: name does not contain {f:?} ({DEVICE_ENV} / --device)"
+                        "{name}: name does not contain {} ({DEVICE_ENV} / --device)",
+                        crate::util::error::quote(f)
                     ));
                     continue;
                 }

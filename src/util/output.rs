@@ -115,6 +115,23 @@ pub fn check(path: &Path) -> Result<()> {
                 &format!("its folder {} does not exist", dir.display()),
             ));
         }
+        // Writable: a temporary file can be made there (and is removed at once), so
+        // that a read-only folder is found before the work, not after it.
+        match create_temp(dir) {
+            Ok((tmp, file)) => {
+                drop(file);
+                let _ = std::fs::remove_file(tmp);
+            }
+            Err(e) => {
+                return Err(refuse(
+                    path,
+                    &format!(
+                        "its folder {} is not writable ({e}): expected a folder rptam may create files in",
+                        dir.display()
+                    ),
+                ))
+            }
+        }
     }
     Ok(())
 }
