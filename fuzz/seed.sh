@@ -3,7 +3,7 @@
 # the glTF corpus, the style files and the PNGs. Run from fuzz/.
 set -e
 mkdir -p corpus/gltf corpus/style corpus/stroke_png
-cp ../tests/corpus/*.gltf ../tests/corpus/*.glb corpus/gltf/
+cp ../tests/corpus/*.gltf ../tests/corpus/*.glb ../tests/corpus/valid/* corpus/gltf/
 cp ../styles/*.json ../tests/corpus/style_*.json corpus/style/
 # (The large figures of docs/images would be cut to -max_len.)
 cp ../tests/corpus/*.png ../docs/images/pareto.png corpus/stroke_png/

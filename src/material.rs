@@ -185,9 +185,18 @@ impl GpuBaseColor {
     /// Uploads `textures` (submits and waits: creation time, not per frame).
     pub fn new(ctx: &Context, textures: &BaseColorTextures, name: &str) -> Result<Self> {
         let (w, h) = (textures.width, textures.height);
-        let layers = textures.layers.len() as u32;
+        let layers = u32::try_from(textures.layers.len()).unwrap_or(u32::MAX);
         if w == 0 || h == 0 || layers == 0 {
             return Err(Error::invalid(name, "an empty base colour texture"));
+        }
+        let max_layers = ctx.info().limits.max_image_array_layers;
+        if layers > max_layers {
+            return Err(Error::invalid(
+                name,
+                format!(
+                    "{layers} base colour images, more than this device's maxImageArrayLayers ({max_layers}): expected at most {max_layers} images"
+                ),
+            ));
         }
         if let Some(k) = textures
             .layers

@@ -467,3 +467,73 @@ fn corrupted_texture_images_never_panic() {
     println!("{loaded} loaded, {refused} refused");
     assert!(refused > 0, "some corruptions are refused");
 }
+
+/// More base colour images than the device's `maxImageArrayLayers` (2048 on
+/// lavapipe): refused with both numbers named, before any Vulkan object exists
+/// (validation stays clean); the limit itself is accepted.
+#[test]
+fn more_images_than_array_layers_are_refused() {
+    use rptam::material::{BaseColorTextures, Sampling};
+    let ctx = common::validated_context();
+    let max = ctx.info().limits.max_image_array_layers as usize;
+    let textures = |n: usize| BaseColorTextures {
+        width: 1,
+        height: 1,
+        layers: vec![vec![[128, 128, 128, 255]]; n],
+        sampling: Sampling::default(),
+    };
+    let error = GpuBaseColor::new(&ctx, &textures(max + 1), "many")
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        error.contains(&format!(
+            "{} base colour images, more than this device's maxImageArrayLayers ({max})",
+            max + 1
+        )),
+        "{error}"
+    );
+    let ok = GpuBaseColor::new(&ctx, &textures(max), "many").unwrap();
+    // SAFETY: nothing used it.
+    unsafe { ok.destroy(&ctx) };
+    common::assert_validation_clean(&ctx);
+}
+
+/// Integer `KHR_texture_transform` offsets leave a REPEAT texture as it is: the
+/// offsets are reduced modulo 1 in f64 (modulo 2 for MIRRORED_REPEAT), so the
+/// texture coordinates equal those of offset 0 to the bit, even at 1e7; CLAMP keeps
+/// the offset (a negative control: there it changes the coordinates).
+#[test]
+fn integer_texture_offsets_leave_repeat_unchanged() {
+    let uvs = |offset: &str, sampler: &str| {
+        let extra = format!(
+            r#","textures":[{{"source":0,"sampler":0}}],"samplers":[{sampler}],"images":[{{"uri":"data:image/png;base64,{}"}}]"#,
+            halves_png(8)
+        );
+        let material = format!(
+            r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0,"extensions":{{"KHR_texture_transform":{{"offset":{offset},"scale":[2,1]}}}}}}}}}}"#
+        );
+        load(&two_quads(None, &material, 0, &extra))
+            .unwrap()
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| v.material_uv)
+            .collect::<Vec<_>>()
+    };
+    let repeat = "{}";
+    let mirrored = r#"{"wrapS":33648,"wrapT":33648}"#;
+    let clamp = r#"{"wrapS":33071,"wrapT":33071}"#;
+    for offset in ["[1e5,-3]", "[1e7,1e7]", "[-123456789,2]"] {
+        assert_eq!(uvs(offset, repeat), uvs("[0,0]", repeat), "{offset}");
+    }
+    assert_eq!(uvs("[1e7,4]", mirrored), uvs("[0,0]", mirrored));
+    assert_eq!(uvs("[3,1]", mirrored), uvs("[1,1]", mirrored));
+    assert_ne!(uvs("[3,1]", mirrored), uvs("[0,0]", mirrored));
+    assert_ne!(uvs("[1e7,0]", clamp), uvs("[0,0]", clamp));
+    // A fractional part stays.
+    let shifted = uvs("[1e5,0.25]", repeat);
+    let base = uvs("[0,0.25]", repeat);
+    assert_eq!(shifted, base);
+    assert_ne!(base, uvs("[0,0]", repeat));
+}

@@ -17,6 +17,8 @@ fuzz_target!(|data: &[u8]| {
             Charts::Auto
         },
         allow_outside_folder: false,
+        // Well under libFuzzer's default RSS limit (2 GB).
+        memory_limit: 256 << 20,
     };
     if let Ok(model) = load_bytes("fuzz.gltf", data, false, &folder, &options) {
         let v = &model.mesh.vertices;

@@ -77,6 +77,7 @@ impl GltfArgs {
         rptam::model::LoadOptions {
             charts: self.charts,
             allow_outside_folder: self.allow_outside_uris,
+            ..Default::default()
         }
     }
 }

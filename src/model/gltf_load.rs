@@ -14,6 +14,7 @@
 //! unless [`LoadOptions::allow_outside_folder`] says otherwise. Error messages repeat
 //! at most 200 characters of any string from the file.
 
+use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -54,7 +55,7 @@ crate::names::named!(Charts, "charts", {
 });
 
 /// How to load a glTF file.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LoadOptions {
     /// Which primitives get automatic box charts.
     pub charts: Charts,
@@ -62,6 +63,149 @@ pub struct LoadOptions {
     /// symbolic links that leave it). When false (the default), such a URI is an
     /// error: a model file is untrusted input.
     pub allow_outside_folder: bool,
+    /// Most bytes the load may allocate: the model's vertices and indices (every
+    /// instance through the nodes), the work arrays of its largest primitive, the
+    /// buffers it reads and the decoded images. Checked from the file's counts and
+    /// sizes before the work (and each image from its header before decoding);
+    /// [`DEFAULT_MEMORY_LIMIT`] by default.
+    pub memory_limit: u64,
+}
+
+/// The default [`LoadOptions::memory_limit`]: 2 GiB.
+pub const DEFAULT_MEMORY_LIMIT: u64 = 2 << 30;
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            charts: Charts::default(),
+            allow_outside_folder: false,
+            memory_limit: DEFAULT_MEMORY_LIMIT,
+        }
+    }
+}
+
+/// What a load may still allocate ([`LoadOptions::memory_limit`]).
+pub(crate) struct Budget {
+    limit: u64,
+    used: std::cell::Cell<u64>,
+}
+
+impl Budget {
+    pub(crate) fn new(limit: u64) -> Self {
+        Self {
+            limit,
+            used: std::cell::Cell::new(0),
+        }
+    }
+
+    /// Takes `bytes` from the budget, or says what (`what()`) would exceed it.
+    pub(crate) fn charge(&self, bytes: u64, what: impl FnOnce() -> String) -> Result<(), String> {
+        let used = self.used.get().saturating_add(bytes);
+        if used > self.limit {
+            return Err(format!(
+                "{} needs {bytes} bytes ({} already taken), more than the memory limit of {} bytes (LoadOptions::memory_limit)",
+                what(),
+                self.used.get(),
+                self.limit
+            ));
+        }
+        self.used.set(used);
+        Ok(())
+    }
+}
+
+/// Bytes per output vertex and per output index of the model, and the work arrays
+/// (f64 attributes, transformed copies, tangents, charts) per vertex and per index
+/// of the primitive being read.
+const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
+const INDEX_BYTES: u64 = 4;
+const WORK_BYTES_PER_VERTEX: u64 = 320;
+const WORK_BYTES_PER_INDEX: u64 = 40;
+
+/// The memory the scene's triangle primitives need (every instance through the
+/// nodes), checked against the budget before any attribute is read; also the vertex
+/// count against [`MAX_VERTICES`].
+fn estimate(file: &str, doc: &::gltf::Document, budget: &Budget) -> Result<(), ModelError> {
+    let too_large = |detail: String| ModelError::TooLarge {
+        file: file.to_string(),
+        detail,
+    };
+    // How often each mesh is drawn, by the same scene choice as `Loader::run`; a
+    // node seen twice (which the traversal refuses) is counted once.
+    let mut instances = vec![0u64; doc.meshes().len()];
+    let scenes: Vec<::gltf::Scene> = match doc.default_scene() {
+        Some(scene) => vec![scene],
+        None => doc.scenes().collect(),
+    };
+    if scenes.is_empty() {
+        instances.fill(1);
+    }
+    for scene in &scenes {
+        let mut seen = HashSet::new();
+        let mut stack: Vec<::gltf::Node> = scene.nodes().collect();
+        while let Some(node) = stack.pop() {
+            if !seen.insert(node.index()) {
+                continue;
+            }
+            if let Some(mesh) = node.mesh() {
+                instances[mesh.index()] += 1;
+            }
+            stack.extend(node.children());
+        }
+    }
+    let (mut vertices, mut indices, mut work) = (0u64, 0u64, 0u64);
+    let mut largest = String::new();
+    for mesh in doc.meshes() {
+        let n = instances[mesh.index()];
+        if n == 0 {
+            continue;
+        }
+        for primitive in mesh.primitives() {
+            if !matches!(
+                primitive.mode(),
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                continue;
+            }
+            let Some(position) = primitive.get(&Semantic::Positions) else {
+                continue;
+            };
+            let v = position.count() as u64;
+            let i = primitive.indices().map_or(v, |a| a.count() as u64);
+            // Box charts split vertices: up to one per index.
+            let charted = primitive.get(&Semantic::TexCoords(0)).is_none();
+            let out = if charted { v.max(i) } else { v };
+            vertices = vertices.saturating_add(n.saturating_mul(out));
+            indices = indices.saturating_add(n.saturating_mul(i));
+            let w = out
+                .saturating_mul(WORK_BYTES_PER_VERTEX)
+                .saturating_add(i.saturating_mul(WORK_BYTES_PER_INDEX));
+            if w > work {
+                work = w;
+                largest = format!(
+                    "mesh {} primitive {} ({v} vertices, {i} indices)",
+                    mesh.index(),
+                    primitive.index()
+                );
+            }
+        }
+    }
+    if vertices > MAX_VERTICES as u64 {
+        return Err(too_large(format!(
+            "the scene has {vertices} vertices (every mesh instance through the nodes), more than rptam's limit of {MAX_VERTICES}"
+        )));
+    }
+    let bytes = vertices
+        .saturating_mul(VERTEX_BYTES)
+        .saturating_add(indices.saturating_mul(INDEX_BYTES))
+        .saturating_add(work);
+    budget
+        .charge(bytes, || {
+            format!(
+                "the scene's {vertices} vertices and {indices} indices (every mesh instance through the nodes; the largest primitive {largest})"
+            )
+        })
+        .map_err(too_large)
 }
 
 /// A loaded model: every triangle of the scene in one mesh, in the file's units and
@@ -105,7 +249,7 @@ impl Model {
 }
 
 /// The extensions rptam implements, so a file may require them.
-const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_texture_transform"];
+const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_texture_transform", "KHR_mesh_quantization"];
 
 /// Most elements one accessor may have (guards against huge zero-filled accessors).
 const MAX_ACCESSOR_ELEMENTS: usize = 1 << 26;
@@ -158,11 +302,20 @@ pub fn load_bytes(
         (bytes, None)
     };
     let doc = parse_document(file, json)?;
-    let buffers = load_buffers(file, &doc, base, bin, options)?;
+    let budget = Budget::new(options.memory_limit);
+    budget
+        .charge(bytes.len() as u64, || "the file itself".to_string())
+        .map_err(|detail| ModelError::TooLarge {
+            file: file.to_string(),
+            detail,
+        })?;
+    estimate(file, &doc, &budget)?;
+    let buffers = Buffers::new(file, &doc, base, bin, options, &budget);
     Loader {
         file,
         base,
         buffers: &buffers,
+        budget: &budget,
         options,
         out: Output::default(),
     }
@@ -295,6 +448,9 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             }
         }
     }
+    // JSON has one number type: `1.0` is as much an integer as `1` (counts, indices,
+    // enums), which gltf-json's typed fields would refuse.
+    integral_floats_to_integers(&mut value);
     let root: ::gltf::json::Root =
         serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
@@ -314,20 +470,88 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             }
         }
     }
-    ::gltf::Document::from_json(root).map_err(|e| match e {
-        ::gltf::Error::Validation(errors) => {
-            let mut text: Vec<String> = errors
-                .iter()
-                .take(8)
-                .map(|(path, err)| shorten(&format!("{path}: {err}")))
-                .collect();
-            if errors.len() > 8 {
-                text.push(format!("and {} more", errors.len() - 8));
+    // gltf-json's validation, less what it refuses and the specification allows: an
+    // accessor without `bufferView` (zeros, or its sparse values), and required
+    // extensions it does not know (checked above against rptam's own list).
+    let mut errors = Vec::new();
+    {
+        use ::gltf::json::validation::{Error, Validate};
+        root.validate(&root, ::gltf::json::Path::new, &mut |path, error| {
+            let path = path().to_string();
+            let allowed = match error {
+                Error::Missing => path.starts_with("accessors[") && path.ends_with("].bufferView"),
+                Error::Unsupported => path.starts_with("extensionsRequired"),
+                _ => false,
+            };
+            if !allowed {
+                errors.push((path, error));
             }
-            invalid(text.join("; "))
+        });
+    }
+    if !errors.is_empty() {
+        let mut text: Vec<String> = errors
+            .iter()
+            .take(8)
+            .map(|(path, err)| shorten(&format!("{path}: {err}")))
+            .collect();
+        if errors.len() > 8 {
+            text.push(format!("and {} more", errors.len() - 8));
         }
-        other => invalid(shorten(&other.to_string())),
-    })
+        return Err(invalid(text.join("; ")));
+    }
+    check_images(&root).map_err(invalid)?;
+    Ok(::gltf::Document::from_json_without_validation(root))
+}
+
+/// Every image has a source the loader can read: a `uri`, or a `bufferView` with its
+/// `mimeType` (the specification requires one of the two, and `mimeType` with a
+/// buffer view); the gltf crate assumes as much when asked for the source.
+fn check_images(root: &::gltf::json::Root) -> Result<(), String> {
+    for (k, image) in root.images.iter().enumerate() {
+        match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (Some(_), None, _) | (None, Some(_), Some(_)) => {}
+            (Some(_), Some(_), _) => {
+                return Err(format!(
+                    "images[{k}]: has both uri and bufferView (expected exactly one)"
+                ))
+            }
+            (None, Some(_), None) => {
+                return Err(format!(
+                    "images[{k}].mimeType: missing (an image in a bufferView needs one: \"image/png\" or \"image/jpeg\")"
+                ))
+            }
+            (None, None, _) => {
+                return Err(format!(
+                    "images[{k}]: has neither uri nor bufferView (expected one of them)"
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Rewrites every number that is an integer written with a fraction or exponent
+/// (`1.0`, `4e2`) as an integer, at any depth. Float fields read integers as well,
+/// so only the JSON's spelling changes.
+fn integral_floats_to_integers(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            // Beyond 2^53 not every integer is a double; those stay as they are.
+            if x.fract() == 0.0 && x.abs() <= 9007199254740992.0 {
+                *value = if x < 0.0 {
+                    serde_json::Value::from(x as i64)
+                } else {
+                    serde_json::Value::from(x as u64)
+                };
+            }
+        }
+        serde_json::Value::Object(object) => {
+            object.values_mut().for_each(integral_floats_to_integers)
+        }
+        serde_json::Value::Array(array) => array.iter_mut().for_each(integral_floats_to_integers),
+        _ => {}
+    }
 }
 
 /// Removes every `extras` member, at any depth (serde_json limits the depth to 128).
@@ -342,50 +566,92 @@ fn remove_extras(value: &mut serde_json::Value) {
     }
 }
 
-fn load_buffers(
-    file: &str,
-    doc: &::gltf::Document,
-    base: &Path,
-    bin: Option<&[u8]>,
-    options: &LoadOptions,
-) -> Result<Vec<Vec<u8>>, ModelError> {
-    doc.buffers()
-        .map(|buffer| {
-            let uri = match buffer.source() {
-                ::gltf::buffer::Source::Uri(uri) => Some(uri),
-                ::gltf::buffer::Source::Bin => None,
-            };
-            let error = |detail: String| ModelError::Buffer {
-                file: file.to_string(),
-                buffer: buffer.index(),
-                name: match uri {
-                    Some(u) if !u.starts_with("data:") => format!(" ({})", quote(u)),
-                    Some(_) => " (data URI)".to_string(),
-                    None => " (GLB binary chunk)".to_string(),
-                },
-                detail,
-            };
-            let length = buffer.length();
-            if length as u64 > MAX_FILE_BYTES {
-                return Err(error(format!(
-                    "byteLength {length} is larger than rptam's limit of {MAX_FILE_BYTES} bytes"
-                )));
-            }
-            let data = match uri {
-                None => bin
-                    .map(|b| b[..length.min(b.len())].to_vec())
-                    .ok_or_else(|| {
-                        error("the file has no GLB binary chunk to refer to".to_string())
-                    })?,
-                Some(uri) if uri.starts_with("data:") => {
+/// The file's buffers, each read the first time an accessor or an image reads it:
+/// a buffer nothing reads is never loaded (nor its file opened), and a GLB without
+/// a BIN chunk, or with a shorter one, is fine as long as nothing reads past it.
+struct Buffers<'a> {
+    file: &'a str,
+    base: &'a Path,
+    bin: Option<&'a [u8]>,
+    options: &'a LoadOptions,
+    budget: &'a Budget,
+    loaded: Vec<std::cell::OnceCell<Cow<'a, [u8]>>>,
+}
+
+impl<'a> Buffers<'a> {
+    fn new(
+        file: &'a str,
+        doc: &::gltf::Document,
+        base: &'a Path,
+        bin: Option<&'a [u8]>,
+        options: &'a LoadOptions,
+        budget: &'a Budget,
+    ) -> Self {
+        Self {
+            file,
+            base,
+            bin,
+            options,
+            budget,
+            loaded: (0..doc.buffers().len())
+                .map(|_| std::cell::OnceCell::new())
+                .collect(),
+        }
+    }
+
+    /// The buffer's first `byteLength` bytes, read now if they were not yet.
+    fn get(&self, buffer: &::gltf::Buffer) -> Result<&[u8], ModelError> {
+        let Some(cell) = self.loaded.get(buffer.index()) else {
+            // The document was validated: every buffer view names a buffer.
+            return Ok(&[]);
+        };
+        if let Some(data) = cell.get() {
+            return Ok(data);
+        }
+        let data = self.load(buffer)?;
+        Ok(cell.get_or_init(|| data))
+    }
+
+    fn load(&self, buffer: &::gltf::Buffer) -> Result<Cow<'a, [u8]>, ModelError> {
+        let (file, base, bin, options) = (self.file, self.base, self.bin, self.options);
+        let uri = match buffer.source() {
+            ::gltf::buffer::Source::Uri(uri) => Some(uri),
+            ::gltf::buffer::Source::Bin => None,
+        };
+        let error = |detail: String| ModelError::Buffer {
+            file: file.to_string(),
+            buffer: buffer.index(),
+            name: match uri {
+                Some(u) if !u.starts_with("data:") => format!(" ({})", quote(u)),
+                Some(_) => " (data URI)".to_string(),
+                None => " (GLB binary chunk)".to_string(),
+            },
+            detail,
+        };
+        let length = buffer.length();
+        if length as u64 > MAX_FILE_BYTES {
+            return Err(error(format!(
+                "byteLength {length} is larger than rptam's limit of {MAX_FILE_BYTES} bytes"
+            )));
+        }
+        let data: Cow<'a, [u8]> = match uri {
+            None => Cow::Borrowed(bin.map(|b| &b[..length.min(b.len())]).ok_or_else(|| {
+                error("the file has no GLB binary chunk to refer to".to_string())
+            })?),
+            Some(uri) => {
+                self.budget
+                    .charge(length as u64, || format!("buffer {}", buffer.index()))
+                    .map_err(|e| ModelError::TooLarge {
+                        file: file.to_string(),
+                        detail: e,
+                    })?;
+                Cow::Owned(if uri.starts_with("data:") {
                     decode_data_uri(uri, length).map_err(|e| error(format!("bad data URI: {e}")))?
-                }
-                Some(uri) if uri.contains(':') => {
+                } else if uri.contains(':') {
                     return Err(error(
                         "unsupported URI scheme (only relative paths and data URIs)".to_string(),
-                    ))
-                }
-                Some(uri) => {
+                    ));
+                } else {
                     let relative = percent_decode(uri).ok_or_else(|| {
                         error("the URI is not valid UTF-8 after percent-decoding".to_string())
                     })?;
@@ -397,17 +663,19 @@ fn load_buffers(
                             quote(&full.display().to_string())
                         ))
                     })?
-                }
-            };
-            if data.len() < length {
-                return Err(error(format!(
-                    "has {} bytes, but its byteLength is {length}",
-                    data.len(),
-                )));
+                })
             }
-            Ok(data)
-        })
-        .collect()
+        };
+        // A GLB's BIN chunk may be shorter than its byteLength: views past its end
+        // are refused when read (`view_bytes`).
+        if data.len() < length && uri.is_some() {
+            return Err(error(format!(
+                "has {} bytes, but its byteLength is {length}",
+                data.len(),
+            )));
+        }
+        Ok(data)
+    }
 }
 
 /// The file a relative URI names, checked to be inside `base` (after resolving `..`
@@ -534,6 +802,8 @@ struct Output {
     /// The first base colour texture's sampler, and whether others differ.
     sampling: Option<Sampling>,
     samplers_differ: bool,
+    /// Base colour textures without `source`, by index.
+    sourceless_textures: std::collections::BTreeSet<usize>,
     triangle_primitives: usize,
     charted_primitives: usize,
     skipped_primitives: usize,
@@ -543,7 +813,9 @@ struct Loader<'a> {
     file: &'a str,
     /// The folder relative URIs resolve against.
     base: &'a Path,
-    buffers: &'a [Vec<u8>],
+    buffers: &'a Buffers<'a>,
+    /// What the load may still allocate.
+    budget: &'a Budget,
     options: &'a LoadOptions,
     out: Output,
 }
@@ -634,6 +906,17 @@ impl Loader<'_> {
             hi = hi.max(p);
         }
         let mut notes = Vec::new();
+        if !out.sourceless_textures.is_empty() {
+            let list: Vec<String> = out
+                .sourceless_textures
+                .iter()
+                .map(|k| k.to_string())
+                .collect();
+            notes.push(format!(
+                "textures {} have no source (their image comes from an extension rptam does not read): the primitives using them as base colour texture get none",
+                list.join(", ")
+            ));
+        }
         if out.samplers_differ {
             notes.push(
                 "the base colour textures have different samplers: all are sampled with the first one's wrap and filter modes".to_string(),
@@ -716,14 +999,13 @@ impl Loader<'_> {
             let Some(accessor) = primitive.get(&semantic) else {
                 return Ok(None);
             };
-            let data = self.read(&accessor, location, label, dims)?;
             if accessor.count() != count {
                 return Err(fail(format!(
                     "{label} has {} elements, POSITION has {count}",
                     accessor.count()
                 )));
             }
-            Ok(Some(data))
+            Ok(Some(self.read(&accessor, location, label, dims)?))
         };
         let normals = read_attribute(Semantic::Normals, "NORMAL", Dimensions::Vec3)?
             .map(|n| n.chunks_exact(3).map(DVec3::from_slice).collect::<Vec<_>>());
@@ -951,6 +1233,20 @@ impl Loader<'_> {
                 )))
             }
         };
+        // glTF 2.0, meshes: COLOR_n is float, normalized unsigned byte or normalized
+        // unsigned short.
+        let allowed = match accessor.data_type() {
+            DataType::F32 => true,
+            DataType::U8 | DataType::U16 => accessor.normalized(),
+            _ => false,
+        };
+        if !allowed {
+            return Err(fail(format!(
+                "COLOR_0 accessor {} has component type {}; expected float, normalized unsigned byte or normalized unsigned short",
+                accessor.index(),
+                component_name(accessor.data_type(), accessor.normalized())
+            )));
+        }
         if accessor.count() != count {
             return Err(fail(format!(
                 "COLOR_0 has {} elements, POSITION has {count}",
@@ -1016,39 +1312,73 @@ impl Loader<'_> {
                 accessor.count()
             )));
         }
+        let Some(layer) = self.texture_layer(&info.texture())? else {
+            return Ok(vec![[0.0, 0.0, -1.0]; count]);
+        };
+        let layer = layer as f32;
         let values = self.read(&accessor, location, &semantic, Dimensions::Vec2)?;
-        let layer = self.texture_layer(&info.texture())? as f32;
+        self.check_finite(
+            &values.iter().map(|v| v.is_finite()).collect::<Vec<_>>(),
+            location,
+            &semantic,
+        )
+        .map_err(|e| match e {
+            // `values` holds two numbers per vertex.
+            ModelError::NonFinite {
+                file,
+                location,
+                attribute,
+                vertex,
+            } => ModelError::NonFinite {
+                file,
+                location,
+                attribute,
+                vertex: vertex / 2,
+            },
+            other => other,
+        })?;
+        // The wrap modes the texture array is sampled with (the first texture's).
+        let sampling = self.out.sampling.unwrap_or_default();
         let uvs: Vec<[f32; 3]> = values
             .chunks_exact(2)
             .map(|t| {
                 let uv = DVec2::new(t[0], t[1]);
                 let uv = match &transform {
-                    Some(tr) => textures::transform(tr, uv),
+                    Some(tr) => textures::transform(tr, uv, sampling),
                     None => uv,
                 };
                 [uv.x as f32, uv.y as f32, layer]
             })
             .collect();
-        self.check_finite(
-            &uvs.iter()
-                .map(|c| c.iter().all(|v| v.is_finite()))
-                .collect::<Vec<_>>(),
-            location,
-            &semantic,
-        )?;
+        if let (Some(vertex), Some(tr)) = (
+            uvs.iter().position(|c| !c.iter().all(|v| v.is_finite())),
+            &transform,
+        ) {
+            return Err(fail(format!(
+                "{semantic} of vertex {vertex} overflows under the base colour texture's KHR_texture_transform (offset {:?}, rotation {}, scale {:?}): the result is beyond the range of 32-bit floats (expected a transform that keeps texture coordinates finite)",
+                tr.offset(),
+                tr.rotation(),
+                tr.scale()
+            )));
+        }
         Ok(uvs)
     }
 
-    /// The array layer of a texture's image, decoding the image the first time.
-    fn texture_layer(&mut self, texture: &::gltf::Texture) -> Result<usize, ModelError> {
+    /// The array layer of a texture's image, decoding the image the first time;
+    /// `None` for a texture without `source` (its image comes from an extension
+    /// rptam does not read: the primitive gets no base colour texture, with a note).
+    fn texture_layer(&mut self, texture: &::gltf::Texture) -> Result<Option<usize>, ModelError> {
+        let Some(image) = texture.source() else {
+            self.out.sourceless_textures.insert(texture.index());
+            return Ok(None);
+        };
         let sampling = textures::sampling(&texture.sampler());
         match self.out.sampling {
             None => self.out.sampling = Some(sampling),
             Some(first) => self.out.samplers_differ |= first != sampling,
         }
-        let image = texture.source();
         if let Some(&layer) = self.out.image_layers.get(&image.index()) {
-            return Ok(layer);
+            return Ok(Some(layer));
         }
         let error = |detail: String| ModelError::Image {
             file: self.file.to_string(),
@@ -1059,10 +1389,12 @@ impl Loader<'_> {
                 .unwrap_or_default(),
             detail,
         };
+        // `check_images` made sure that each image has a uri or a buffer view with
+        // a mimeType (the gltf crate's `Image::source` panics otherwise).
         let decoded = match image.source() {
             ::gltf::image::Source::View { view, mime_type } => {
                 let bytes = self.view_bytes(&view, &error)?;
-                textures::decode(bytes, Some(mime_type))
+                textures::decode(bytes, Some(mime_type), self.budget)
             }
             ::gltf::image::Source::Uri { uri, mime_type } => {
                 let bytes = if uri.starts_with("data:") {
@@ -1090,14 +1422,14 @@ impl Loader<'_> {
                         .and_then(|r| r.split([';', ',']).next())
                         .filter(|m| m.starts_with("image/"))
                 });
-                textures::decode(&bytes, mime)
+                textures::decode(&bytes, mime, self.budget)
             }
         }
         .map_err(error)?;
         let layer = self.out.images.len();
         self.out.images.push(decoded);
         self.out.image_layers.insert(image.index(), layer);
-        Ok(layer)
+        Ok(Some(layer))
     }
 
     fn check_finite(&self, ok: &[bool], location: &str, attribute: &str) -> Result<(), ModelError> {
@@ -1151,6 +1483,12 @@ impl Loader<'_> {
             });
         }
         let ty = accessor.data_type();
+        if let Err(expected) = attribute_type(semantic, ty, accessor.normalized()) {
+            return Err(fail(format!(
+                "has component type {}; expected {expected}",
+                component_name(ty, accessor.normalized())
+            )));
+        }
         let size = ty.size();
         let element = size * dims;
         let mut values = vec![0.0f64; count * dims];
@@ -1241,11 +1579,8 @@ impl Loader<'_> {
     ) -> Result<&'b [u8], ModelError> {
         let buffer = view.buffer();
         let declared = buffer.length();
-        let data = self
-            .buffers
-            .get(buffer.index())
-            .map(|d| &d[..declared.min(d.len())])
-            .unwrap_or(&[]);
+        let data = self.buffers.get(&buffer)?;
+        let data = &data[..declared.min(data.len())];
         let end = view.offset().checked_add(view.length());
         match end {
             Some(end) if end <= data.len() => Ok(&data[view.offset()..end]),
@@ -1258,6 +1593,50 @@ impl Loader<'_> {
                 data.len()
             ))),
         }
+    }
+}
+
+/// Whether a vertex attribute may have this component type: glTF 2.0's float (and
+/// normalized unsigned byte and short for texture coordinates), and what
+/// `KHR_mesh_quantization` adds (integers, plain or normalized, for positions and
+/// texture coordinates; normalized signed ones for normals). The others (indices,
+/// `COLOR_0`) are checked where they are read. `Err` says what is expected.
+fn attribute_type(semantic: &str, ty: DataType, normalized: bool) -> Result<(), &'static str> {
+    let ok = match (semantic, ty) {
+        (_, DataType::F32) => true,
+        ("POSITION", DataType::U32) => false,
+        ("POSITION", _) => true,
+        ("NORMAL", DataType::I8 | DataType::I16) => normalized,
+        ("NORMAL", _) => false,
+        (t, DataType::U32) if t.starts_with("TEXCOORD_") => false,
+        (t, DataType::U8 | DataType::U16) if t.starts_with("TEXCOORD_") => true,
+        (t, DataType::I8 | DataType::I16) if t.starts_with("TEXCOORD_") => true,
+        _ => true,
+    };
+    if ok {
+        return Ok(());
+    }
+    Err(match semantic {
+        "POSITION" => "float, or with KHR_mesh_quantization a byte or short (signed or unsigned, normalized or not)",
+        "NORMAL" => "float, or with KHR_mesh_quantization a normalized signed byte or short",
+        _ => "float, a normalized unsigned byte or short, or with KHR_mesh_quantization a byte or short (signed or unsigned, normalized or not)",
+    })
+}
+
+/// A component type as the specification names it (`normalized unsigned byte`).
+fn component_name(ty: DataType, normalized: bool) -> String {
+    let name = match ty {
+        DataType::I8 => "signed byte",
+        DataType::U8 => "unsigned byte",
+        DataType::I16 => "signed short",
+        DataType::U16 => "unsigned short",
+        DataType::U32 => "unsigned int",
+        DataType::F32 => "float",
+    };
+    if normalized {
+        format!("normalized {name}")
+    } else {
+        name.to_string()
     }
 }
 

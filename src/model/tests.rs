@@ -14,6 +14,7 @@ fn corpus(name: &str) -> PathBuf {
 const STRICT: LoadOptions = LoadOptions {
     charts: Charts::Auto,
     allow_outside_folder: false,
+    memory_limit: gltf_load::DEFAULT_MEMORY_LIMIT,
 };
 
 /// File and a substring its error must contain (the same table as the README).
@@ -102,6 +103,45 @@ const BROKEN: &[(&str, &str)] = &[
     (
         "zero_matrix.gltf",
         "every triangle has zero area after the node transforms",
+    ),
+    // Memory amplification, refused from the counts before any work.
+    (
+        "sparse_2_26_positions.gltf",
+        "too large: the scene's 67108864 vertices and 67108864 indices (every mesh instance through the nodes; the largest primitive mesh 0 primitive 0 (67108864 vertices, 67108864 indices)) needs 31138512896 bytes",
+    ),
+    (
+        "instances_64_of_2_24.gltf",
+        "too large: the scene has 1073741824 vertices (every mesh instance through the nodes), more than rptam's limit of 268435456",
+    ),
+    (
+        "indices_67m.gltf",
+        "too large: the scene's 4 vertices and 67108863 indices",
+    ),
+    // Images: sizes from the header, before decoding; sources the gltf crate
+    // would panic on.
+    (
+        "jpeg_header_8000.gltf",
+        "image 0: its header claims 8000 x 8000 texels, more than its 700 bytes can hold (and a JPEG needs at least a bit per 8 x 8 block)",
+    ),
+    (
+        "png_8193_wide.gltf",
+        "image 0: is 8193 x 1 texels; expected at most 8192 a side",
+    ),
+    (
+        "image_view_without_mime.gltf",
+        "invalid glTF: images[0].mimeType: missing (an image in a bufferView needs one",
+    ),
+    (
+        "color_0_plain_bytes.gltf",
+        "mesh 0 (\"quad\") primitive 0: COLOR_0 accessor 4 has component type unsigned byte; expected float, normalized unsigned byte or normalized unsigned short",
+    ),
+    (
+        "texture_transform_overflow.gltf",
+        "primitive 0: TEXCOORD_0 of vertex 3 overflows under the base colour texture's KHR_texture_transform (offset [0.0, 0.0], rotation 0.7, scale [3e38, 3e38])",
+    ),
+    (
+        "image_without_source.gltf",
+        "invalid glTF: images[0]: has neither uri nor bufferView (expected one of them)",
     ),
 ];
 
@@ -205,6 +245,7 @@ fn allow_outside_folder_still_refuses_devices() {
     let allow = LoadOptions {
         charts: Charts::Auto,
         allow_outside_folder: true,
+        ..STRICT
     };
     let error = load(&corpus("buffer_dev_zero.gltf"), &allow)
         .unwrap_err()
@@ -360,4 +401,87 @@ fn y_up_to_z_up_rotates_everything() {
             [a.tangent_v[0], -a.tangent_v[2], a.tangent_v[1]]
         );
     }
+}
+
+/// Spec-valid files the loader once refused (`tests/corpus/valid/`): each loads with
+/// default options; tests/spec_corpus.rs renders them.
+#[test]
+fn spec_valid_files_load() {
+    let valid = |name: &str| {
+        load(&corpus(&format!("valid/{name}")), &STRICT).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let good = load(&corpus("good_triangle.gltf"), &STRICT).unwrap();
+    // Integers written as floats, and GLBs whose BIN chunk is absent or shorter than
+    // a buffer nothing reads past: the same model as good_triangle.
+    for name in [
+        "integral_floats.gltf",
+        "glb_without_bin.glb",
+        "glb_short_bin.glb",
+        "unused_buffers.gltf",
+    ] {
+        assert_eq!(valid(name), good, "{name}");
+    }
+    // Sparse positions over zeros: vertex 0 at the origin, the others from the
+    // sparse values, which here equal good_triangle's.
+    assert_eq!(valid("sparse_without_buffer_view.gltf"), good);
+    // Zero normals (no bufferView): face normals instead, the quad's +z.
+    let zeros = valid("zeros_without_buffer_view.gltf");
+    assert!(zeros
+        .mesh
+        .vertices
+        .iter()
+        .all(|v| v.normal == [0.0, 0.0, 1.0]));
+    // A texture without source: no texture, and a note that says so.
+    let webp = valid("texture_from_extension.gltf");
+    assert!(webp.textures.is_none());
+    assert!(webp.mesh.vertices.iter().all(|v| v.material_uv[2] == -1.0));
+    assert_eq!(webp.notes.len(), 1, "{:?}", webp.notes);
+    assert!(
+        webp.notes[0].contains("textures 0 have no source"),
+        "{:?}",
+        webp.notes
+    );
+    // KHR_mesh_quantization: shorts under a node scale of 1/1000, normalized bytes
+    // and shorts; the same quad (to f32 rounding of 1000 * 0.001).
+    let quantized = valid("quantized.gltf");
+    for (q, g) in quantized.mesh.vertices.iter().zip(&good.mesh.vertices) {
+        for k in 0..3 {
+            assert!((q.position[k] - g.position[k]).abs() < 1e-6, "{q:?} {g:?}");
+        }
+        assert_eq!((q.normal, q.uv), (g.normal, g.uv));
+    }
+    // Images in buffer views, 8 and 16 bits per channel: the same checker.
+    for name in ["image_in_buffer_view.glb", "png_16_bit.glb"] {
+        let t = valid(name).textures.unwrap();
+        assert_eq!((t.width, t.height, t.layers.len()), (4, 4, 1), "{name}");
+        for (k, texel) in t.layers[0].iter().enumerate() {
+            let v = if (k % 4 + k / 4) % 2 == 1 { 255 } else { 40 };
+            assert_eq!(*texel, [v, v, v, 255], "{name} texel {k}");
+        }
+    }
+}
+
+/// The memory limit is a limit: a lower one refuses what the default accepts, with
+/// both numbers named; a higher one accepts what the default refuses.
+#[test]
+fn memory_limit_is_honoured() {
+    let low = LoadOptions {
+        memory_limit: 2000,
+        ..STRICT
+    };
+    let error = load(&corpus("good_triangle.gltf"), &low)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("more than the memory limit of 2000 bytes"),
+        "{error}"
+    );
+    assert!(load(&corpus("good_triangle.gltf"), &STRICT).is_ok());
+    // The 67M-index primitive: refused at once under the default...
+    let start = std::time::Instant::now();
+    let error = load(&corpus("indices_67m.gltf"), &STRICT)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("more than the memory limit"), "{error}");
+    println!("refused in {:?}", start.elapsed());
 }
