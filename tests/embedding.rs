@@ -201,6 +201,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
             [40, 40, 40, 255],
             [255; 4],
         ]],
+        sizes: vec![[2, 2]],
         sampling: Default::default(),
     };
     let material = GpuBaseColor::new(&ctx, &checker, "host material").unwrap();

@@ -265,6 +265,19 @@ fn broken_textures_are_refused_with_clear_messages() {
 /// Renders `model` seen head-on, GPU and f64 reference; checks they agree; returns
 /// the GPU image and the mean ink over the left and the right quad.
 fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &str) -> (f64, f64) {
+    quad_inks(
+        &render_quads_image(ctx, renderer, model, label),
+        &quads_camera(),
+    )
+}
+
+/// [`render_quads`]'s GPU image (checked against the reference).
+fn render_quads_image(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    model: &Model,
+    label: &str,
+) -> image::RgbaImage {
     let mut model = model.clone();
     model.y_up_to_z_up();
     let camera = quads_camera();
@@ -298,7 +311,7 @@ fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &s
     assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
     gpu.save(common::artifact_dir("materials").join(format!("{label}.png")))
         .unwrap();
-    quad_inks(&gpu, &camera)
+    gpu
 }
 
 /// The camera that sees both quads head-on, and the mean ink of `img` over the
@@ -476,11 +489,13 @@ fn more_images_than_array_layers_are_refused() {
     use rptam::material::{BaseColorTextures, Sampling};
     let ctx = common::validated_context();
     let max = ctx.info().limits.max_image_array_layers as usize;
-    let textures = |n: usize| BaseColorTextures {
-        width: 1,
-        height: 1,
-        layers: vec![vec![[128, 128, 128, 255]]; n],
-        sampling: Sampling::default(),
+    let textures = |n: usize| {
+        BaseColorTextures::uniform(
+            1,
+            1,
+            vec![vec![[128, 128, 128, 255]]; n],
+            Sampling::default(),
+        )
     };
     let error = GpuBaseColor::new(&ctx, &textures(max + 1), "many")
         .err()
@@ -536,4 +551,52 @@ fn integer_texture_offsets_leave_repeat_unchanged() {
     let base = uvs("[0,0.25]", repeat);
     assert_eq!(shifted, base);
     assert_ne!(base, uvs("[0,0]", repeat));
+}
+
+/// Each image keeps its own size: a NEAREST-sampled 2 x 2 checker on the left quad
+/// renders the same whether the right quad shows the checker too or a 16 x 16
+/// gradient (once, every image was resized bilinearly to the largest, which blurred
+/// the checker). GPU and reference agree on both.
+#[test]
+fn a_small_image_keeps_its_size_next_to_a_larger_one() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let checker = base64(&png(2, 2, |x, y| if (x + y) % 2 == 0 { 20 } else { 235 }));
+    let gradient = base64(&png(16, 16, |x, y| (x * 16 + y) as u8));
+    let model = |second: &str| {
+        let extra = format!(
+            r#","samplers":[{{"magFilter":9728}}],"textures":[{{"source":0,"sampler":0}},{{"source":1,"sampler":0}}],"images":[{{"uri":"data:image/png;base64,{checker}"}},{{"uri":"data:image/png;base64,{second}"}}]"#
+        );
+        load(&two_quads(
+            None,
+            r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}},{"pbrMetallicRoughness":{"baseColorTexture":{"index":1}}}"#,
+            1,
+            &extra,
+        ))
+        .unwrap()
+    };
+    let alone = model(&checker);
+    let mixed = model(&gradient);
+    let t = mixed.textures.as_ref().unwrap();
+    assert_eq!((t.width, t.height), (16, 16));
+    assert_eq!(t.sizes, vec![[2, 2], [16, 16]]);
+    let a = render_quads_image(&ctx, &mut renderer, &alone, "checker alone");
+    let b = render_quads_image(&ctx, &mut renderer, &mixed, "checker and gradient");
+    // The left quad's pixels: x < W / 2 (the quads meet at the image's centre).
+    let left = |img: &image::RgbaImage| -> Vec<[u8; 4]> {
+        img.enumerate_pixels()
+            .filter(|(x, _, _)| *x < W / 2 - 2)
+            .map(|(_, _, p)| p.0)
+            .collect()
+    };
+    let differ = left(&a)
+        .iter()
+        .zip(left(&b))
+        .filter(|(p, q)| **p != *q)
+        .count();
+    assert_eq!(differ, 0, "{differ} pixels of the checker quad changed");
+    // The right quads differ (a negative control: the comparison sees images).
+    assert_ne!(a, b);
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
 }

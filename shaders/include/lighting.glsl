@@ -10,38 +10,66 @@ vec3 decode_srgb(vec3 e) {
     return mix(e / 12.92, pow((e + 0.055) / 1.055, vec3(2.4)), greaterThan(e, vec3(0.04045)));
 }
 
-// Texel (x, y) of `layer` (whole numbers, any range: the nearest sampler's wrap
-// modes apply at the texel's centre), decoded.
-vec3 base_texel(vec2 xy, vec2 size, float layer) {
-    return decode_srgb(textureLod(base_color_texture, vec3((xy + 0.5) / size, layer), 0.0).rgb);
+// A layer's image size (x, y) and wrap modes (z along u, w along v: 0 repeat, 1
+// clamp to edge, 2 mirrored repeat), from the first texel of the row under the
+// layers' images (written by `GpuBaseColor::new`, src/scene/material.rs): each
+// image keeps its own size in its layer.
+ivec4 layer_info(int layer) {
+    int row = textureSize(base_color_texture, 0).y - 1;
+    uvec4 b = uvec4(round(texelFetch(base_color_texture, ivec3(0, row, layer), 0) * 255.0));
+    return ivec4(int(b.r | ((b.g & 31u) << 8)) + 1, int(b.b | ((b.a & 31u) << 8)) + 1,
+                 int(b.g >> 6), int(b.a >> 6));
+}
+
+// Index `i` (a whole number) wrapped into 0..n-1 by `mode` (as `sample` in
+// src/scene/material.rs: rem_euclid, clamp, mirror).
+int wrap_texel(float i, int n, int mode) {
+    int k = int(clamp(i, -1073741824.0, 1073741824.0));
+    if (mode == 1) {
+        return clamp(k, 0, n - 1);
+    }
+    int period = mode == 2 ? 2 * n : n;
+    // Both operands of % non-negative (GLSL leaves negative ones undefined).
+    int m = k >= 0 ? k % period : period - 1 - ((-k - 1) % period);
+    return m < n ? m : period - 1 - m;
+}
+
+// Texel (x, y) of `layer` (whole numbers, any range: the layer's wrap modes
+// apply over its image's size), decoded.
+vec3 base_texel(vec2 xy, ivec4 info, float layer) {
+    ivec2 t = ivec2(wrap_texel(xy.x, info.x, info.z), wrap_texel(xy.y, info.y, info.w));
+    return decode_srgb(texelFetch(base_color_texture, ivec3(t, int(layer)), 0).rgb);
 }
 
 // The surface's base colour (linear RGB): the frame's factor x the vertex colour x
 // the base colour texture at the vertex's (u, v, layer), one mip level; a negative
-// layer is no texture. The texture (sRGB-encoded texels in a UNORM view, a nearest
-// sampler) is decoded and filtered here, bilinear or nearest as frame.base_color.w
-// says: drivers decode and filter sRGB approximately (src/scene/material.rs). Needs
-// `base_color_texture`. Mirrored by the f64 mesh reference (`SurfacePoint::color`
-// times the settings' factor, `BaseColorTextures::sample`).
+// layer is no texture. The texture (sRGB-encoded texels in a UNORM view) is fetched
+// texel by texel, wrapped over its image's own size, decoded and filtered here,
+// bilinear or nearest as frame.base_color.w says: drivers decode and filter sRGB
+// approximately (src/scene/material.rs). Needs `base_color_texture`. Mirrored by the
+// f64 mesh reference (`SurfacePoint::color` times the settings' factor,
+// `BaseColorTextures::sample`).
 vec3 base_color_at(vec4 color, vec3 material_uv) {
     vec3 texel = vec3(1.0);
     if (material_uv.z >= 0.0) {
-        vec2 size = vec2(textureSize(base_color_texture, 0).xy);
-        float layer = floor(material_uv.z + 0.5);
+        // Clamped to the array, as the CPU lookup does.
+        float layer = min(floor(material_uv.z + 0.5), float(textureSize(base_color_texture, 0).z - 1));
+        ivec4 info = layer_info(int(layer));
+        vec2 size = vec2(info.xy);
         vec2 t = material_uv.xy * size;
         if (any(isnan(t)) || any(isinf(t))) {
-            texel = base_texel(vec2(0.0), size, layer);
+            texel = base_texel(vec2(0.0), info, layer);
         } else if ((gl_FragCoord.x < -1.0 ? 0.0 : frame.base_color.w) > 0.5) {
             // Read so that lavapipe does not specialize the shader on the uniform
             // at every draw (see `opaque` in hatching.glsl: it leaks memory).
             vec2 s = t - 0.5;
             vec2 i = floor(s);
             vec2 f = s - i;
-            vec3 top = mix(base_texel(i, size, layer), base_texel(i + vec2(1.0, 0.0), size, layer), f.x);
-            vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), size, layer), base_texel(i + vec2(1.0), size, layer), f.x);
+            vec3 top = mix(base_texel(i, info, layer), base_texel(i + vec2(1.0, 0.0), info, layer), f.x);
+            vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), info, layer), base_texel(i + vec2(1.0), info, layer), f.x);
             texel = mix(top, bottom, f.y);
         } else {
-            texel = base_texel(floor(t), size, layer);
+            texel = base_texel(floor(t), info, layer);
         }
     }
     return frame.base_color.rgb * color.rgb * texel;

@@ -55,15 +55,23 @@ pub struct Sampling {
     pub filter: Filter,
 }
 
-/// Base colour images, all `width` x `height`, as sRGB-encoded RGBA8 (alpha unused).
+/// Base colour images as sRGB-encoded RGBA8 (alpha unused), one per layer of a
+/// `width` x `height` array; each image keeps its own size ([`Self::sizes`]) in the
+/// top-left corner of its layer, and is sampled over that size alone (texture
+/// coordinates in [0, 1] span the image, the wrap modes repeat the image): a 2 x 2
+/// checker next to a 1024 x 1024 photograph stays a checker.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BaseColorTextures {
-    /// Texels per row.
+    /// Texels per row of a layer (at least every image's width).
     pub width: u32,
-    /// Rows.
+    /// Rows of a layer (at least every image's height).
     pub height: u32,
-    /// One image per layer, row-major, row 0 at v = 0.
+    /// One image per layer, `width` x `height` texels row-major, row 0 at v = 0;
+    /// outside its own size, padding that is never sampled.
     pub layers: Vec<Vec<[u8; 4]>>,
+    /// Each layer's image size `[width, height]`, at least 1 and at most the
+    /// array's.
+    pub sizes: Vec<[u32; 2]>,
     /// How every layer is sampled.
     pub sampling: Sampling,
 }
@@ -85,19 +93,39 @@ impl BaseColorTextures {
             width: 1,
             height: 1,
             layers: vec![vec![[255; 4]]],
+            sizes: vec![[1, 1]],
             sampling: Sampling::default(),
         }
     }
 
+    /// Images of one size each, one per layer (`width` x `height` texels each).
+    pub fn uniform(width: u32, height: u32, layers: Vec<Vec<[u8; 4]>>, sampling: Sampling) -> Self {
+        let sizes = vec![[width, height]; layers.len()];
+        Self {
+            width,
+            height,
+            layers,
+            sizes,
+            sampling,
+        }
+    }
+
     /// The linear RGB the GPU samples at `(u, v, layer)`: white for a negative
-    /// layer; else the sRGB-decoded texels, filtered (bilinear or nearest) with the
-    /// wrap modes, like a sampler with `unnormalizedCoordinates` off.
+    /// layer; else the layer's image's sRGB-decoded texels, filtered (bilinear or
+    /// nearest) with the wrap modes over the image's own size.
     pub fn sample(&self, uvl: [f64; 3]) -> DVec3 {
         if uvl[2].is_nan() || uvl[2] < 0.0 {
             return DVec3::ONE;
         }
-        let layer = &self.layers[(uvl[2].round() as usize).min(self.layers.len() - 1)];
-        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        let k = (uvl[2].round() as usize).min(self.layers.len() - 1);
+        let layer = &self.layers[k];
+        let [iw, ih] = self
+            .sizes
+            .get(k)
+            .copied()
+            .unwrap_or([self.width, self.height]);
+        let (w, h) = (i64::from(iw), i64::from(ih));
+        let row = i64::from(self.width);
         let wrap = |i: i64, n: i64, mode: Wrap| -> i64 {
             match mode {
                 Wrap::Repeat => i.rem_euclid(n),
@@ -117,7 +145,7 @@ impl BaseColorTextures {
                 wrap(x, w, self.sampling.wrap_u),
                 wrap(y, h, self.sampling.wrap_v),
             );
-            let t = layer[(y * w + x) as usize];
+            let t = layer[(y * row + x) as usize];
             DVec3::new(
                 srgb_to_linear(t[0]),
                 srgb_to_linear(t[1]),
@@ -208,14 +236,56 @@ impl GpuBaseColor {
                 format!("layer {k} does not hold {w} x {h} texels"),
             ));
         }
+        if textures.sizes.len() != textures.layers.len() {
+            return Err(Error::invalid(
+                name,
+                format!("{} image sizes for {layers} layers", textures.sizes.len()),
+            ));
+        }
+        if let Some(k) = textures
+            .sizes
+            .iter()
+            .position(|&[iw, ih]| iw == 0 || ih == 0 || iw > w || ih > h || iw > 8192 || ih > 8192)
+        {
+            return Err(Error::invalid(
+                name,
+                format!(
+                    "layer {k}'s image is {:?}; expected 1 to {w} x {h} (and at most 8192 a side)",
+                    textures.sizes[k]
+                ),
+            ));
+        }
+        // One more row per layer: its first texel says the image's size and the
+        // wrap modes (`layer_info` in shaders/include/lighting.glsl).
         let image = ctx.scoped(Image::new(
             ctx,
-            &ImageDesc::new_2d(vk::Format::R8G8B8A8_UNORM, w, h)
+            &ImageDesc::new_2d(vk::Format::R8G8B8A8_UNORM, w, h + 1)
                 .usage(vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)
                 .array(layers, 1),
             name,
         )?);
-        let data: Vec<[u8; 4]> = textures.layers.concat();
+        let wrap_code = |wrap: Wrap| match wrap {
+            Wrap::Repeat => 0u8,
+            Wrap::ClampToEdge => 1,
+            Wrap::MirroredRepeat => 2,
+        };
+        let (cu, cv) = (
+            wrap_code(textures.sampling.wrap_u),
+            wrap_code(textures.sampling.wrap_v),
+        );
+        let mut data: Vec<[u8; 4]> =
+            Vec::with_capacity((w as usize) * (h as usize + 1) * textures.layers.len());
+        for (layer, &[iw, ih]) in textures.layers.iter().zip(&textures.sizes) {
+            data.extend_from_slice(layer);
+            let (mw, mh) = (iw - 1, ih - 1);
+            data.push([
+                (mw & 255) as u8,
+                (mw >> 8) as u8 | cu << 6,
+                (mh & 255) as u8,
+                (mh >> 8) as u8 | cv << 6,
+            ]);
+            data.extend(std::iter::repeat_n([0u8; 4], w as usize - 1));
+        }
         let staging = ctx.scoped(Buffer::with_data(
             ctx,
             &data,
@@ -231,7 +301,7 @@ impl GpuBaseColor {
             })
             .image_extent(vk::Extent3D {
                 width: w,
-                height: h,
+                height: h + 1,
                 depth: 1,
             });
         let submitter = ctx.scoped(Submitter::new(ctx, "base colour upload")?);
@@ -326,6 +396,7 @@ mod tests {
             width: 2,
             height: 1,
             layers: vec![vec![[0, 0, 0, 255], [255, 255, 255, 255]]],
+            sizes: vec![[2, 1]],
             sampling: Sampling::default(),
         };
         assert_eq!(t.sample([0.25, 0.5, 0.0]), DVec3::ZERO);
@@ -342,5 +413,40 @@ mod tests {
         t.sampling.filter = Filter::Nearest;
         assert_eq!(t.sample([0.49, 0.5, 0.0]), DVec3::ZERO);
         assert!((srgb_to_linear(188) - 0.5).abs() < 0.005);
+    }
+
+    #[test]
+    fn each_layer_is_sampled_over_its_own_size() {
+        // Layer 1 holds a 2 x 1 image (black, white) in a 4 x 2 array; its padding
+        // (grey) is never read, whatever the coordinates.
+        let grey = [128, 128, 128, 255];
+        let mut padded = vec![grey; 8];
+        padded[0] = [0, 0, 0, 255];
+        padded[1] = [255; 4];
+        let mut t = BaseColorTextures {
+            width: 4,
+            height: 2,
+            layers: vec![vec![[255; 4]; 8], padded],
+            sizes: vec![[4, 2], [2, 1]],
+            sampling: Sampling::default(),
+        };
+        let grey_linear = srgb_to_linear(128);
+        for filter in [Filter::Nearest, Filter::Linear] {
+            t.sampling.filter = filter;
+            for k in 0..200 {
+                let uv = [k as f64 * 0.037 - 3.0, k as f64 * 0.051 - 4.0];
+                let c = t.sample([uv[0], uv[1], 1.0]);
+                assert!((c.x - grey_linear).abs() > 0.1 || filter == Filter::Linear);
+                assert!(c.x >= 0.0 && c.x <= 1.0);
+            }
+        }
+        t.sampling.filter = Filter::Nearest;
+        assert_eq!(t.sample([0.25, 0.9, 1.0]), DVec3::ZERO);
+        assert_eq!(t.sample([0.75, 0.1, 1.0]), DVec3::ONE);
+        assert_eq!(t.sample([1.25, 7.5, 1.0]), DVec3::ZERO);
+        t.sampling.filter = Filter::Linear;
+        // Halfway between the image's two texel centres (not the array's).
+        assert!((t.sample([0.5, 0.5, 1.0]).x - 0.5).abs() < 1e-12);
+        assert!((t.sample([0.0, 0.5, 1.0]).x - 0.5).abs() < 1e-12);
     }
 }

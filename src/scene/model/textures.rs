@@ -136,8 +136,9 @@ pub(super) fn transform(
     )
 }
 
-/// One array of the decoded images: all resized (bilinear) to the largest width and
-/// height among them, so that one sampler and one binding serve every layer.
+/// One array of the decoded images: each keeps its own size, in the top-left corner
+/// of a layer as large as the largest width and height among them (the rest is
+/// padding, never sampled), so that one sampler and one binding serve every layer.
 pub(super) fn array(
     images: Vec<image::RgbaImage>,
     sampling: Sampling,
@@ -147,25 +148,32 @@ pub(super) fn array(
     let texels = u64::from(width) * u64::from(height) * images.len() as u64;
     if texels > MAX_TEXELS {
         return Err(format!(
-            "{} base colour images, resized to the largest width and height among them ({width} x {height}) for one texture array, are {texels} texels, more than rptam's limit of {MAX_TEXELS}",
+            "{} base colour images in one texture array, each layer as large as the largest width and height among them ({width} x {height}), are {texels} texels, more than rptam's limit of {MAX_TEXELS}",
             images.len()
         ));
     }
+    let sizes = images.iter().map(|i| [i.width(), i.height()]).collect();
     let layers = images
         .into_iter()
         .map(|img| {
-            let img = if img.dimensions() == (width, height) {
-                img
-            } else {
-                image::imageops::resize(&img, width, height, image::imageops::FilterType::Triangle)
-            };
-            img.pixels().map(|p| p.0).collect()
+            if img.dimensions() == (width, height) {
+                return img.pixels().map(|p| p.0).collect();
+            }
+            let mut layer = vec![[0u8; 4]; (width as usize) * (height as usize)];
+            for (y, row) in img.rows().enumerate() {
+                let at = y * width as usize;
+                for (slot, p) in layer[at..].iter_mut().zip(row) {
+                    *slot = p.0;
+                }
+            }
+            layer
         })
         .collect();
     Ok(BaseColorTextures {
         width,
         height,
         layers,
+        sizes,
         sampling,
     })
 }
