@@ -1,10 +1,12 @@
 //! glTF 2.0 loading: `.gltf` (external or embedded `data:` buffers) and `.glb`.
 //!
 //! The loader never panics: it parses the container and the JSON itself, refuses
-//! every extension in `extensionsRequired` but `KHR_texture_transform` before looking at
-//! anything else, lets `gltf::Document::from_json` validate the schema, loads the
-//! buffers itself, and checks every accessor against its buffer view and buffer
-//! before reading a byte. Only the images of base colour textures are read (PNG or
+//! every extension in `extensionsRequired` but those it implements (`KHR_texture_transform`,
+//! `KHR_mesh_quantization`, `EXT_meshopt_compression`) before looking at
+//! anything else, runs gltf-json's schema validation less what glTF 2.0 allows and
+//! it refuses (docs/gltf.md), checks the memory the scene needs from its counts,
+//! loads each buffer itself when an accessor or image first reads it, and checks
+//! every accessor against its buffer view and buffer before reading a byte. Only the images of base colour textures are read (PNG or
 //! JPEG, at most 8192 texels a side, into one texture array); cameras, animations and
 //! `extras` are ignored (and not validated).
 //!
@@ -22,7 +24,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
-use super::{charts, textures, ModelError};
+use super::{charts, meshopt_views, textures, ModelError};
 use crate::scene::material::{BaseColorTextures, Sampling};
 use crate::scene::mesh::{Mesh, Vertex};
 use crate::util::error::{quote, shorten};
@@ -249,7 +251,11 @@ impl Model {
 }
 
 /// The extensions rptam implements, so a file may require them.
-const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_texture_transform", "KHR_mesh_quantization"];
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_texture_transform",
+    "KHR_mesh_quantization",
+    "EXT_meshopt_compression",
+];
 
 /// Most elements one accessor may have (guards against huge zero-filled accessors).
 const MAX_ACCESSOR_ELEMENTS: usize = 1 << 26;
@@ -301,7 +307,7 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let doc = parse_document(file, json)?;
+    let (doc, compressed) = parse_document(file, json)?;
     let budget = Budget::new(options.memory_limit);
     budget
         .charge(bytes.len() as u64, || "the file itself".to_string())
@@ -310,7 +316,7 @@ pub fn load_bytes(
             detail,
         })?;
     estimate(file, &doc, &budget)?;
-    let buffers = Buffers::new(file, &doc, base, bin, options, &budget);
+    let buffers = Buffers::new(file, &doc, base, bin, options, &budget, compressed);
     Loader {
         file,
         base,
@@ -399,7 +405,10 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
 }
 
 /// JSON syntax, then required extensions, then the schema.
-fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelError> {
+fn parse_document(
+    file: &str,
+    json: &[u8],
+) -> Result<(::gltf::Document, Vec<Option<meshopt_views::MeshoptView>>), ModelError> {
     let value: serde_json::Value =
         serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
             file: file.to_string(),
@@ -454,6 +463,7 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
     // JSON has one number type: `1.0` is as much an integer as `1` (counts, indices,
     // enums), which gltf-json's typed fields would refuse.
     integral_floats_to_integers(&mut value);
+    let compressed = meshopt_views::parse(&value).map_err(invalid)?;
     let root: ::gltf::json::Root =
         serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
@@ -503,7 +513,22 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
         return Err(invalid(text.join("; ")));
     }
     check_images(&root).map_err(invalid)?;
-    Ok(::gltf::Document::from_json_without_validation(root))
+    if let Some((k, m)) = compressed
+        .iter()
+        .enumerate()
+        .find_map(|(k, m)| m.as_ref().map(|m| (k, m)))
+        .filter(|(_, m)| m.buffer >= root.buffers.len())
+    {
+        return Err(invalid(format!(
+            "bufferViews[{k}].extensions.EXT_meshopt_compression.buffer: buffer {} does not exist ({} buffers)",
+            m.buffer,
+            root.buffers.len()
+        )));
+    }
+    Ok((
+        ::gltf::Document::from_json_without_validation(root),
+        compressed,
+    ))
 }
 
 /// Every image has a source the loader can read: a `uri`, or a `bufferView` with its
@@ -574,24 +599,31 @@ fn remove_extras(value: &mut serde_json::Value) {
 /// a BIN chunk, or with a shorter one, is fine as long as nothing reads past it.
 struct Buffers<'a> {
     file: &'a str,
+    doc: &'a ::gltf::Document,
     base: &'a Path,
     bin: Option<&'a [u8]>,
     options: &'a LoadOptions,
     budget: &'a Budget,
     loaded: Vec<std::cell::OnceCell<Cow<'a, [u8]>>>,
+    /// Per buffer view, its `EXT_meshopt_compression` source, and the decoded bytes
+    /// once read.
+    compressed: Vec<Option<meshopt_views::MeshoptView>>,
+    decoded: Vec<std::cell::OnceCell<Vec<u8>>>,
 }
 
 impl<'a> Buffers<'a> {
     fn new(
         file: &'a str,
-        doc: &::gltf::Document,
+        doc: &'a ::gltf::Document,
         base: &'a Path,
         bin: Option<&'a [u8]>,
         options: &'a LoadOptions,
         budget: &'a Budget,
+        compressed: Vec<Option<meshopt_views::MeshoptView>>,
     ) -> Self {
         Self {
             file,
+            doc,
             base,
             bin,
             options,
@@ -599,7 +631,77 @@ impl<'a> Buffers<'a> {
             loaded: (0..doc.buffers().len())
                 .map(|_| std::cell::OnceCell::new())
                 .collect(),
+            decoded: (0..compressed.len())
+                .map(|_| std::cell::OnceCell::new())
+                .collect(),
+            compressed,
         }
+    }
+
+    /// The decoded bytes of a buffer view that `EXT_meshopt_compression` compresses
+    /// (decoded the first time), or `None` for a plain one.
+    fn decoded_view(
+        &self,
+        view: &::gltf::buffer::View,
+        oob: &dyn Fn(String) -> ModelError,
+    ) -> Result<Option<&[u8]>, ModelError> {
+        let (Some(Some(m)), Some(cell)) = (
+            self.compressed.get(view.index()),
+            self.decoded.get(view.index()),
+        ) else {
+            return Ok(None);
+        };
+        if let Some(data) = cell.get() {
+            return Ok(Some(data));
+        }
+        let what = || format!("buffer view {} (EXT_meshopt_compression)", view.index());
+        let fail = |detail: String| oob(format!("{}: {detail}", what()));
+        let size = m
+            .count
+            .checked_mul(m.stride)
+            .filter(|&n| n as u64 <= MAX_FILE_BYTES)
+            .ok_or_else(|| {
+                fail(format!(
+                    "{} elements of {} bytes are more than rptam's limit of {MAX_FILE_BYTES} bytes",
+                    m.count, m.stride
+                ))
+            })?;
+        if size < view.length() {
+            return Err(fail(format!(
+                "decodes to {} elements of {} bytes ({size} bytes), less than its byteLength {}",
+                m.count,
+                m.stride,
+                view.length()
+            )));
+        }
+        self.budget
+            .charge(size as u64, what)
+            .map_err(|detail| ModelError::TooLarge {
+                file: self.file.to_string(),
+                detail,
+            })?;
+        let Some(source) = self.doc.buffers().nth(m.buffer) else {
+            return Err(fail(format!("buffer {} does not exist", m.buffer)));
+        };
+        let data = self.get(&source)?;
+        let data = &data[..source.length().min(data.len())];
+        let encoded = m
+            .offset
+            .checked_add(m.length)
+            .filter(|&end| end <= data.len())
+            .map(|end| &data[m.offset..end])
+            .ok_or_else(|| {
+                fail(format!(
+                    "its compressed bytes {} to {} extend past the end of buffer {} ({} bytes)",
+                    m.offset,
+                    m.offset.saturating_add(m.length),
+                    m.buffer,
+                    data.len()
+                ))
+            })?;
+        let mut decoded = meshopt_views::decode(m, encoded).map_err(fail)?;
+        decoded.truncate(view.length());
+        Ok(Some(cell.get_or_init(|| decoded)))
     }
 
     /// The buffer's first `byteLength` bytes, read now if they were not yet.
@@ -1580,6 +1682,9 @@ impl Loader<'_> {
         view: &::gltf::buffer::View,
         oob: &dyn Fn(String) -> ModelError,
     ) -> Result<&'b [u8], ModelError> {
+        if let Some(data) = self.buffers.decoded_view(view, oob)? {
+            return Ok(data);
+        }
         let buffer = view.buffer();
         let declared = buffer.length();
         let data = self.buffers.get(&buffer)?;

@@ -10,6 +10,7 @@
 mod charts;
 mod framing;
 pub mod gltf_load;
+mod meshopt_views;
 pub mod teapot;
 mod textures;
 

@@ -485,3 +485,124 @@ fn memory_limit_is_honoured() {
     assert!(error.contains("more than the memory limit"), "{error}");
     println!("refused in {:?}", start.elapsed());
 }
+
+/// `good_triangle.gltf` with its four buffer views compressed by meshoptimizer
+/// (`EXT_meshopt_compression`, required): the attributes as ATTRIBUTES, the indices
+/// as TRIANGLES, in buffer 0; the views on a fallback buffer 1 without data.
+/// `edit` changes the JSON before it is written.
+fn meshopt_triangle(edit: impl Fn(&mut serde_json::Value)) -> Vec<u8> {
+    let text = std::fs::read(corpus("good_triangle.gltf")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_slice(&text).unwrap();
+    let uri = doc["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let data =
+        gltf_load::decode_base64(uri.split(',').nth(1).unwrap().as_bytes(), 1 << 20).unwrap();
+    let mut packed = Vec::new();
+    let mut views = Vec::new();
+    for (k, (stride, count)) in [(12usize, 4usize), (12, 4), (8, 4), (2, 6)]
+        .into_iter()
+        .enumerate()
+    {
+        let view = &doc["bufferViews"][k];
+        let at = view["byteOffset"].as_u64().unwrap() as usize;
+        let bytes = &data[at..at + stride * count];
+        let encoded = match stride {
+            12 => meshopt::encode_vertex_buffer(
+                &bytes
+                    .chunks_exact(12)
+                    .map(|c| <[u8; 12]>::try_from(c).unwrap())
+                    .collect::<Vec<_>>(),
+            ),
+            8 => meshopt::encode_vertex_buffer(
+                &bytes
+                    .chunks_exact(8)
+                    .map(|c| <[u8; 8]>::try_from(c).unwrap())
+                    .collect::<Vec<_>>(),
+            ),
+            _ => meshopt::encode_index_buffer(
+                &bytes
+                    .chunks_exact(2)
+                    .map(|c| u32::from(u16::from_le_bytes([c[0], c[1]])))
+                    .collect::<Vec<_>>(),
+                4,
+            ),
+        }
+        .unwrap();
+        let mode = if stride == 2 {
+            "TRIANGLES"
+        } else {
+            "ATTRIBUTES"
+        };
+        views.push(serde_json::json!({
+            "buffer": 1, "byteOffset": at, "byteLength": stride * count,
+            "extensions": {"EXT_meshopt_compression": {
+                "buffer": 0, "byteOffset": packed.len(), "byteLength": encoded.len(),
+                "byteStride": stride, "count": count, "mode": mode}}
+        }));
+        packed.extend_from_slice(&encoded);
+        while packed.len() % 4 != 0 {
+            packed.push(0);
+        }
+    }
+    let b64 = {
+        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = String::new();
+        for chunk in packed.chunks(3) {
+            let b = [0, 1, 2].map(|k| u32::from(*chunk.get(k).unwrap_or(&0)));
+            let n = (b[0] << 16) | (b[1] << 8) | b[2];
+            for k in 0..4 {
+                out.push(if k <= chunk.len() {
+                    T[(n >> (18 - 6 * k) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        out
+    };
+    doc["buffers"] = serde_json::json!([
+        {"byteLength": packed.len(), "uri": format!("data:application/octet-stream;base64,{b64}")},
+        {"byteLength": data.len(), "extensions": {"EXT_meshopt_compression": {"fallback": true}}}
+    ]);
+    doc["bufferViews"] = serde_json::Value::Array(views);
+    doc["extensionsUsed"] = serde_json::json!(["EXT_meshopt_compression"]);
+    doc["extensionsRequired"] = serde_json::json!(["EXT_meshopt_compression"]);
+    edit(&mut doc);
+    serde_json::to_vec(&doc).unwrap()
+}
+
+#[test]
+fn meshopt_compressed_views_decode() {
+    let load_json =
+        |bytes: &[u8]| load_bytes("meshopt.gltf", bytes, false, Path::new("."), &STRICT);
+    let good = load(&corpus("good_triangle.gltf"), &STRICT).unwrap();
+    let model = load_json(&meshopt_triangle(|_| {})).unwrap();
+    assert_eq!(model, good);
+    // Broken compressed data, a wrong mode, a filter the stride does not suit and a
+    // count that is not whole triangles: refused with the view named.
+    type Edit<'a> = &'a dyn Fn(&mut serde_json::Value);
+    let cases: [(Edit, &str); 4] = [
+        (
+            &|d| d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteLength"] = 5.into(),
+            "buffer view 0 (EXT_meshopt_compression): the compressed bytes do not decode to 4 elements of 12 bytes",
+        ),
+        (
+            &|d| d["bufferViews"][1]["extensions"]["EXT_meshopt_compression"]["mode"] = "STRIPS".into(),
+            "bufferViews[1].extensions.EXT_meshopt_compression.mode: \"STRIPS\" (expected ATTRIBUTES, TRIANGLES or INDICES)",
+        ),
+        (
+            &|d| d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["filter"] = "OCTAHEDRAL".into(),
+            "buffer view 0 (EXT_meshopt_compression): filter Octahedral with mode Attributes and byteStride 12",
+        ),
+        (
+            &|d| {
+                d["bufferViews"][3]["extensions"]["EXT_meshopt_compression"]["count"] = 5.into();
+                d["bufferViews"][3]["byteLength"] = 10.into();
+            },
+            "count 5 is not a whole number of triangles",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let error = load_json(&meshopt_triangle(edit)).unwrap_err().to_string();
+        assert!(error.contains(expected), "{error}\nlacks {expected}");
+    }
+}
