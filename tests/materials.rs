@@ -232,7 +232,7 @@ fn broken_textures_are_refused_with_clear_messages() {
     );
     let error = texture(r#"{"uri":"data:image/gif;base64,R0lGOD=="}"#, textured);
     assert!(
-        error.contains("image 0: mimeType \"image/gif\" is not supported (PNG and JPEG are)"),
+        error.contains("image 0: mimeType \"image/gif\" is not supported (PNG, JPEG and WebP are)"),
         "{error}"
     );
     let error = texture(r#"{"uri":"missing.png","name":"logo"}"#, textured);

@@ -290,13 +290,14 @@ def valid():
                 doc[k] = walk(doc[k])
     put("integral_floats.gltf", quad(extra=as_floats))
 
-    # A texture whose image an extension supplies (no `source`): no texture, a note.
-    def webp_texture(doc):
-        doc["extensionsUsed"] = ["EXT_texture_webp"]
-        doc["images"] = [{"uri": "not_read.webp", "mimeType": "image/webp"}]
-        doc["textures"] = [{"extensions": {"EXT_texture_webp": {"source": 0}}}]
+    # A texture whose image an extension rptam does not read supplies (no `source`):
+    # no texture, a note.
+    def basisu_texture(doc):
+        doc["extensionsUsed"] = ["KHR_texture_basisu"]
+        doc["images"] = [{"uri": "not_read.ktx2", "mimeType": "image/ktx2"}]
+        doc["textures"] = [{"extensions": {"KHR_texture_basisu": {"source": 0}}}]
         doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
-    put("texture_from_extension.gltf", quad(extra=webp_texture))
+    put("texture_from_extension.gltf", quad(extra=basisu_texture))
 
     # Buffers nothing reads: a missing file and a 1.5 GB one (never opened).
     def unused_buffers(doc):

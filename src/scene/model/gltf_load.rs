@@ -2,12 +2,13 @@
 //!
 //! The loader never panics: it parses the container and the JSON itself, refuses
 //! every extension in `extensionsRequired` but those it implements (`KHR_texture_transform`,
-//! `KHR_mesh_quantization`, `EXT_meshopt_compression`) before looking at
+//! `KHR_mesh_quantization`, `EXT_meshopt_compression`, `EXT_texture_webp`) before looking at
 //! anything else, runs gltf-json's schema validation less what glTF 2.0 allows and
 //! it refuses (docs/gltf.md), checks the memory the scene needs from its counts,
 //! loads each buffer itself when an accessor or image first reads it, and checks
-//! every accessor against its buffer view and buffer before reading a byte. Only the images of base colour textures are read (PNG or
-//! JPEG, at most 8192 texels a side, into one texture array); cameras, animations and
+//! every accessor against its buffer view and buffer before reading a byte. Only the
+//! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
+//! side, into one texture array, each at its own size); cameras, animations and
 //! `extras` are ignored (and not validated).
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
@@ -253,6 +254,7 @@ impl Model {
 /// The extensions rptam implements, so a file may require them.
 const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
+    "EXT_texture_webp",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
 ];
@@ -307,7 +309,7 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let (doc, compressed) = parse_document(file, json)?;
+    let (doc, compressed, webp_sources) = parse_document(file, json)?;
     let budget = Budget::new(options.memory_limit);
     budget
         .charge(bytes.len() as u64, || "the file itself".to_string())
@@ -321,6 +323,7 @@ pub fn load_bytes(
         file,
         base,
         buffers: &buffers,
+        webp_sources,
         budget: &budget,
         options,
         out: Output::default(),
@@ -405,10 +408,20 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
 }
 
 /// JSON syntax, then required extensions, then the schema.
+/// Per texture, the image its `EXT_texture_webp` extension names.
+type WebpSources = Vec<Option<usize>>;
+
 fn parse_document(
     file: &str,
     json: &[u8],
-) -> Result<(::gltf::Document, Vec<Option<meshopt_views::MeshoptView>>), ModelError> {
+) -> Result<
+    (
+        ::gltf::Document,
+        Vec<Option<meshopt_views::MeshoptView>>,
+        WebpSources,
+    ),
+    ModelError,
+> {
     let value: serde_json::Value =
         serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
             file: file.to_string(),
@@ -464,6 +477,7 @@ fn parse_document(
     // enums), which gltf-json's typed fields would refuse.
     integral_floats_to_integers(&mut value);
     let compressed = meshopt_views::parse(&value).map_err(invalid)?;
+    let webp_sources = webp_sources(&value).map_err(invalid)?;
     let root: ::gltf::json::Root =
         serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
@@ -525,10 +539,47 @@ fn parse_document(
             root.buffers.len()
         )));
     }
+    if let Some((k, image)) = webp_sources
+        .iter()
+        .enumerate()
+        .find_map(|(k, s)| s.map(|s| (k, s)))
+        .filter(|&(_, s)| s >= root.images.len())
+    {
+        return Err(invalid(format!(
+            "textures[{k}].extensions.EXT_texture_webp.source: image {image} does not exist ({} images)",
+            root.images.len()
+        )));
+    }
     Ok((
         ::gltf::Document::from_json_without_validation(root),
         compressed,
+        webp_sources,
     ))
+}
+
+/// Per texture of the raw document, the `source` of its `EXT_texture_webp` object.
+fn webp_sources(root: &serde_json::Value) -> Result<WebpSources, String> {
+    let Some(textures) = root.get("textures").and_then(|t| t.as_array()) else {
+        return Ok(Vec::new());
+    };
+    textures
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let Some(ext) = t.get("extensions").and_then(|e| e.get("EXT_texture_webp")) else {
+                return Ok(None);
+            };
+            ext.get("source")
+                .and_then(|s| s.as_u64())
+                .and_then(|s| usize::try_from(s).ok())
+                .map(Some)
+                .ok_or_else(|| {
+                    format!(
+                        "textures[{k}].extensions.EXT_texture_webp.source: missing or not an image index"
+                    )
+                })
+        })
+        .collect()
 }
 
 /// Every image has a source the loader can read: a `uri`, or a `bufferView` with its
@@ -919,6 +970,8 @@ struct Loader<'a> {
     /// The folder relative URIs resolve against.
     base: &'a Path,
     buffers: &'a Buffers<'a>,
+    /// Per texture, its `EXT_texture_webp` image.
+    webp_sources: WebpSources,
     /// What the load may still allocate.
     budget: &'a Budget,
     options: &'a LoadOptions,
@@ -1473,7 +1526,14 @@ impl Loader<'_> {
     /// `None` for a texture without `source` (its image comes from an extension
     /// rptam does not read: the primitive gets no base colour texture, with a note).
     fn texture_layer(&mut self, texture: &::gltf::Texture) -> Result<Option<usize>, ModelError> {
-        let Some(image) = texture.source() else {
+        // EXT_texture_webp's image first (`source` is then a fallback, or absent).
+        let webp = self
+            .webp_sources
+            .get(texture.index())
+            .copied()
+            .flatten()
+            .and_then(|k| self.buffers.doc.images().nth(k));
+        let Some(image) = webp.or_else(|| texture.source()) else {
             self.out.sourceless_textures.insert(texture.index());
             return Ok(None);
         };

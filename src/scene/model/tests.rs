@@ -606,3 +606,61 @@ fn meshopt_compressed_views_decode() {
         assert!(error.contains(expected), "{error}\nlacks {expected}");
     }
 }
+
+/// `EXT_texture_webp`: a lossless WebP checker as the texture's extension image
+/// (no `source`; and with a PNG `source` as fallback, the WebP wins): its texels
+/// exactly; the extension may be required.
+#[test]
+fn webp_textures_decode() {
+    let checker = image::RgbaImage::from_fn(4, 2, |x, y| {
+        let v = if (x + y) % 2 == 0 { 30 } else { 220 };
+        image::Rgba([v, v / 2, 255 - v, 255])
+    });
+    let mut webp = Vec::new();
+    checker
+        .write_with_encoder(image::codecs::webp::WebPEncoder::new_lossless(&mut webp))
+        .unwrap();
+    let grey = image::RgbaImage::from_pixel(1, 1, image::Rgba([128, 128, 128, 255]));
+    let mut png = Vec::new();
+    grey.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let b64 = |data: &[u8]| {
+        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = String::new();
+        for chunk in data.chunks(3) {
+            let b = [0, 1, 2].map(|k| u32::from(*chunk.get(k).unwrap_or(&0)));
+            let n = (b[0] << 16) | (b[1] << 8) | b[2];
+            for k in 0..4 {
+                out.push(if k <= chunk.len() {
+                    T[(n >> (18 - 6 * k) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        out
+    };
+    let text = std::fs::read(corpus("good_triangle.gltf")).unwrap();
+    for fallback in [false, true] {
+        let mut doc: serde_json::Value = serde_json::from_slice(&text).unwrap();
+        doc["extensionsUsed"] = serde_json::json!(["EXT_texture_webp"]);
+        doc["extensionsRequired"] = serde_json::json!(["EXT_texture_webp"]);
+        doc["images"] = serde_json::json!([
+            {"uri": format!("data:image/webp;base64,{}", b64(&webp))},
+            {"uri": format!("data:image/png;base64,{}", b64(&png))}
+        ]);
+        doc["textures"] = serde_json::json!([{"extensions": {"EXT_texture_webp": {"source": 0}}}]);
+        if fallback {
+            doc["textures"][0]["source"] = 1.into();
+        }
+        doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] =
+            serde_json::json!({"index": 0});
+        let bytes = serde_json::to_vec(&doc).unwrap();
+        let model = load_bytes("webp.gltf", &bytes, false, Path::new("."), &STRICT).unwrap();
+        let t = model.textures.expect("the WebP texture");
+        assert_eq!(t.sizes, vec![[4, 2]], "fallback {fallback}");
+        let texels: Vec<[u8; 4]> = checker.pixels().map(|p| p.0).collect();
+        assert_eq!(t.layers[0], texels, "fallback {fallback}");
+        assert!(model.notes.is_empty(), "{:?}", model.notes);
+    }
+}

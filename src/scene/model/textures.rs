@@ -18,7 +18,7 @@ const PNG_MAX_RATIO: u64 = 1040;
 /// one bit (a DC code), 512 pixels per byte.
 const JPEG_MAX_PIXELS_PER_BYTE: u64 = 512;
 
-/// Decodes a PNG or JPEG image (`mime` from the file, else sniffed) to RGBA8.
+/// Decodes a PNG, JPEG or WebP image (`mime` from the file, else sniffed) to RGBA8.
 ///
 /// Before decoding, from the header: each side at most [`MAX_IMAGE_SIDE`], a size
 /// that the file's bytes can hold (a header may claim 8000 x 8000 texels in 700
@@ -32,15 +32,18 @@ pub(super) fn decode(
     let format = match mime {
         Some("image/png") => image::ImageFormat::Png,
         Some("image/jpeg") => image::ImageFormat::Jpeg,
+        Some("image/webp") => image::ImageFormat::WebP,
         Some(other) => {
             return Err(format!(
-                "mimeType {} is not supported (PNG and JPEG are)",
+                "mimeType {} is not supported (PNG, JPEG and WebP are)",
                 crate::util::error::quote(other)
             ))
         }
         None => match image::guess_format(bytes) {
-            Ok(f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg)) => f,
-            _ => return Err("is neither a PNG nor a JPEG image".to_string()),
+            Ok(
+                f @ (image::ImageFormat::Png | image::ImageFormat::Jpeg | image::ImageFormat::WebP),
+            ) => f,
+            _ => return Err("is not a PNG, JPEG or WebP image".to_string()),
         },
     };
     let cannot = |e: image::ImageError| format!("cannot decode the {format:?} image: {e}");
@@ -74,8 +77,10 @@ pub(super) fn decode(
                 format!("{raw} bytes of rows, and deflate packs at most 1032 bytes in one")
             })
         }
-        _ => (w64 * h64 > JPEG_MAX_PIXELS_PER_BYTE * n)
+        image::ImageFormat::Jpeg => (w64 * h64 > JPEG_MAX_PIXELS_PER_BYTE * n)
             .then(|| "and a JPEG needs at least a bit per 8 x 8 block".to_string()),
+        // WebP's arithmetic coder has no such bound: the memory limit alone.
+        _ => None,
     };
     if let Some(why) = short {
         return Err(format!(
