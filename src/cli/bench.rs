@@ -2,7 +2,7 @@
 //! the floor and the coverage build), and a sweep of run time against error on the
 //! plane, where the f64 reference exists.
 
-use super::raster_cpu::{raster_cpu_ns, thread_cpu_ns};
+use super::measure::{cpu_ms, load_average, median, parse_size, raster_cpu_ns, thread_cpu_ns};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -21,7 +21,6 @@ use rptam::hatch::{
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::reference;
-use rptam::scene::{Scene, SceneSource};
 use rptam::stroke::StrokeTexture;
 use rptam::style::Style;
 use rptam::view_mesh::WorldMesh;
@@ -52,7 +51,8 @@ pub struct BenchArgs {
     /// Write the sweep's time-against-error plot (PNG) here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
-    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU).
+    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU;
+    /// a regular file of at most 256 MiB; at most 200 points get a tag).
     #[arg(long, value_name = "FILE", requires = "plot")]
     replot: Option<PathBuf>,
     /// A tiny, fast run of everything (a smoke test of the tool, not a measurement).
@@ -66,22 +66,21 @@ pub struct BenchArgs {
     rows: Vec<String>,
     /// Summarize recorded runs (JSON files of `--json`) instead of measuring: per
     /// driver and resolution, each row's and ratio's min-max over the runs, as
-    /// markdown (no GPU).
+    /// markdown (no GPU; regular files of at most 256 MiB each, times and ratios
+    /// finite and at least 0; names escaped for markdown).
     #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot"])]
     summarize: Vec<PathBuf>,
-}
-
-pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once('x')
-        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
-    let p = |t: &str| {
-        t.parse::<u32>()
-            .ok()
-            .filter(|&v| (1..=16384).contains(&v))
-            .ok_or(format!("{t:?} is not a size in 1..=16384"))
-    };
-    Ok((p(w)?, p(h)?))
+    /// Table 1 on this glTF 2.0 model (.gltf or .glb; drawn without its base
+    /// colour textures) instead of the teapot.
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    #[command(flatten)]
+    gltf: super::GltfArgs,
+    /// Table 1's teapot: quads per patch side (1 to 256; about 64 N^2 triangles).
+    #[arg(long, default_value_t = 16, value_name = "N", conflicts_with = "model")]
+    tessellation: u32,
+    #[command(flatten)]
+    scaling: super::scaling::ScalingArgs,
 }
 
 /// One row of Table 1.
@@ -283,24 +282,12 @@ const SERIES_LISTS: &str = "coverage list size (IDs per list)";
 const SERIES_LOD: &str = "C64, derivative level of detail";
 const SERIES_BASELINES: &str = "TAM, DST (error vs the C64 reference)";
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// How the summary names the rows and ratios of rasterizer CPU times.
 const RASTER_CPU: &str = "rasterizer CPU";
 
 /// The rasterizer CPU time of each frame of a row ([`raster_cpu_ns`]).
 #[derive(Default)]
 struct RasterCpu(Vec<f64>);
-
-/// Milliseconds between two CPU-time readings in ns (`None` if either is missing).
-fn cpu_ms(before: Option<u64>, after: Option<u64>) -> Option<f64> {
-    before
-        .zip(after)
-        .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6)
-}
 
 /// Runs one frame (which waits for its GPU work), with its rasterizer CPU time.
 fn raster_timed<T>(render: impl FnOnce() -> rptam::Result<T>) -> rptam::Result<(T, Option<f64>)> {
@@ -549,13 +536,6 @@ fn first_layer_settings(
     bail!("no ambient term in 0.5..=1 keeps the scene's tone within the first layer")
 }
 
-/// The machine's load averages (1, 5, 15 minutes), where /proc/loadavg has them.
-pub(super) fn load_average() -> Option<[f64; 3]> {
-    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
-    let mut v = text.split_whitespace().map(|t| t.parse::<f64>().ok());
-    Some([v.next()??, v.next()??, v.next()??])
-}
-
 pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let (frames, (w, h), (sw, sh)) = if args.quick {
         (1, (64, 48), (48, 32))
@@ -580,6 +560,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     }
     if let (Some(a), Some(b)) = (&args.plot, &args.json) {
         super::check_distinct(&[("--plot", a), ("--json", b)])?;
+    }
+    if args.scaling.requested() {
+        return super::scaling::run(gpu, &args.scaling, frames, (w, h), args.json.as_ref());
     }
     if args.cost.requested() {
         return super::cost_model::run(gpu, &args.cost, frames, args.quick, args.json.as_deref());
@@ -608,7 +591,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let ctx = gpu.context()?;
     let tam = if args.quick {
         TamDesc {
-            finest: 64,
+            finest: Some(64),
             levels: 2,
             ..TamDesc::default()
         }
@@ -617,9 +600,8 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     };
 
     // Table 1 on the teapot.
-    let scene = Scene::load(&SceneSource::Teapot {
-        level: if args.quick { 4 } else { 16 },
-    })?;
+    let level = if args.quick { 4 } else { args.tessellation };
+    let scene = super::scaling::bench_scene(args.model.as_deref(), &args.gltf, level)?;
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "teapot")?) };
     let draw = Draw {
@@ -1077,17 +1059,19 @@ fn baseline_label(kind: BaselineKind) -> String {
 }
 
 /// The series and the tag of the sweep point labelled `label`, for the plot.
-fn series_and_tag(label: &str) -> Option<(&'static str, String)> {
-    sweep_configs()
-        .into_iter()
-        .find(|c| c.label == label)
-        .map(|c| (c.series, c.tag))
-        .or_else(|| {
-            SWEEP_BASELINES
-                .into_iter()
-                .find(|&k| baseline_label(k) == label)
-                .map(|k| (SERIES_BASELINES, format!("{k:?}").to_uppercase()))
-        })
+fn series_and_tag() -> std::collections::HashMap<String, (&'static str, String)> {
+    let mut known = std::collections::HashMap::new();
+    for k in SWEEP_BASELINES {
+        known.insert(
+            baseline_label(k),
+            (SERIES_BASELINES, format!("{k:?}").to_uppercase()),
+        );
+    }
+    // The configurations win over a baseline of the same label, as before.
+    for c in sweep_configs() {
+        known.insert(c.label, (c.series, c.tag));
+    }
+    known
 }
 
 /// Draws the sweep's plot (`plot::SIZE`) and writes it to `path` as PNG.
@@ -1098,17 +1082,23 @@ fn write_plot(
     device: &str,
     path: &Path,
 ) -> anyhow::Result<()> {
+    // Built once: a sweep read back may hold any number of points.
+    let known = series_and_tag();
     let named = sweep
         .iter()
         .map(|p| {
-            series_and_tag(&p.label)
-                .ok_or_else(|| anyhow!("{:?} is not a configuration of this sweep", p.label))
+            known.get(&p.label).ok_or_else(|| {
+                anyhow!(
+                    "{:?} is not a configuration of this sweep",
+                    super::shorten(&p.label)
+                )
+            })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let points: Vec<plot::Point<'_>> = sweep
         .iter()
         .zip(&named)
-        .map(|(p, (series, tag))| plot::Point {
+        .map(|(p, &(series, ref tag))| plot::Point {
             ms: p.ms,
             error: p.error_vs_reference,
             series,
@@ -1136,10 +1126,37 @@ struct Recorded {
     sweep_resolution: (u32, u32),
 }
 
+/// The most bytes of a bench JSON file read back (`--summarize`, `--replot`): a
+/// run's file is a few kB, a sweep of 320,000 points about 40 MB.
+const MAX_BENCH_JSON_BYTES: u64 = 256 << 20;
+
+/// The text of a bench JSON file: a regular file (a FIFO or device is refused
+/// before it is opened) of at most [`MAX_BENCH_JSON_BYTES`].
+fn read_bench_json(path: &Path) -> anyhow::Result<String> {
+    rptam::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
+        format!(
+            "reading {} (expected the JSON of `rptam bench --json`, a regular file of at most {MAX_BENCH_JSON_BYTES} bytes)",
+            path.display()
+        )
+    })
+}
+
+/// Fails unless `value` (the `what` of `path`) is a finite time or ratio, at
+/// least 0.
+fn check_measure(path: &Path, what: impl FnOnce() -> String, value: f64) -> anyhow::Result<()> {
+    if !(value.is_finite() && value >= 0.0) {
+        bail!(
+            "{}: {} is {value}: expected a finite number, at least 0",
+            path.display(),
+            what()
+        );
+    }
+    Ok(())
+}
+
 /// `--replot`: the plot of a recorded sweep, without the GPU.
 fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
-    let text =
-        std::fs::read_to_string(json).with_context(|| format!("reading {}", json.display()))?;
+    let text = read_bench_json(json)?;
     let doc: Recorded = serde_json::from_str(&text).with_context(|| {
         format!(
             "{} is not the JSON of `rptam bench --sweep --json`",
@@ -1151,6 +1168,15 @@ fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
             "{} holds no sweep (it was written without --sweep)",
             json.display()
         );
+    }
+    for p in &doc.sweep {
+        let point = || format!("sweep point {:?}", super::shorten(&p.label));
+        check_measure(json, || format!("the ms of {}", point()), p.ms)?;
+        check_measure(
+            json,
+            || format!("the error_vs_reference of {}", point()),
+            p.error_vs_reference,
+        )?;
     }
     write_plot(
         &doc.sweep,
@@ -1174,18 +1200,53 @@ struct RecordedTable {
 /// The runs of one driver at one resolution.
 struct Group {
     label: String,
-    pixels: u32,
+    pixels: u64,
     runs: usize,
     /// Per row (or ratio) name, every run's value.
-    rows: Vec<(String, Vec<f64>)>,
-    ratios: Vec<(String, Vec<f64>)>,
+    rows: Values,
+    ratios: Values,
 }
 
-fn collect(into: &mut Vec<(String, Vec<f64>)>, name: &str, value: f64) {
-    match into.iter_mut().find(|(n, _)| n == name) {
-        Some((_, v)) => v.push(value),
-        None => into.push((name.to_string(), vec![value])),
+/// Values by name, in the order the names first came (a name's lookup is a hash,
+/// so that reading many rows stays linear).
+#[derive(Default)]
+struct Values {
+    names: Vec<(String, Vec<f64>)>,
+    index: std::collections::HashMap<String, usize>,
+}
+
+impl Values {
+    fn push(&mut self, name: &str, value: f64) {
+        match self.index.get(name) {
+            Some(&i) => self.names[i].1.push(value),
+            None => {
+                self.index.insert(name.to_string(), self.names.len());
+                self.names.push((name.to_string(), vec![value]));
+            }
+        }
     }
+
+    fn get(&self, name: &str) -> Option<&Vec<f64>> {
+        self.index.get(name).map(|&i| &self.names[i].1)
+    }
+}
+
+/// `text` for a markdown table cell: the characters markdown gives a meaning
+/// (`|` ends the cell) escaped with a backslash, control characters (a newline
+/// ends the table) shown as `\u{..}`, and at most [`super::shorten`]'s length.
+fn markdown_cell(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in super::shorten(text).chars() {
+        match c {
+            '\\' | '`' | '*' | '_' | '[' | ']' | '<' | '>' | '|' | '#' | '~' | '!' | '&' => {
+                out.push('\\');
+                out.push(c);
+            }
+            c if c.is_control() => out.push_str(&format!("\\u{{{:x}}}", u32::from(c))),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// "min-max" of `values` (one value alone as itself).
@@ -1205,54 +1266,73 @@ fn min_max(values: &[f64]) -> String {
 fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
     let mut groups: Vec<Group> = Vec::new();
     let mut targets: Vec<(String, Option<Target>)> = Vec::new();
+    let mut target_names = std::collections::HashSet::new();
     for path in files {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text = read_bench_json(path)?;
         let doc: RecordedTable = serde_json::from_str(&text).with_context(|| {
             format!("{} is not the JSON of `rptam bench --json`", path.display())
         })?;
+        for r in &doc.table {
+            let row = || format!("row {:?}", super::shorten(&r.name));
+            check_measure(path, || format!("the ms of {}", row()), r.ms)?;
+            if let Some(c) = r.raster_cpu_ms {
+                check_measure(path, || format!("the raster_cpu_ms of {}", row()), c)?;
+            }
+        }
+        for r in &doc.ratios {
+            let ratio = || format!("ratio {:?}", super::shorten(&r.name));
+            for (field, value) in [
+                ("measured", r.measured),
+                ("measured_raster_cpu", r.measured_raster_cpu),
+            ] {
+                if let Some(v) = value {
+                    check_measure(path, || format!("the {field} of {}", ratio()), v)?;
+                }
+            }
+        }
         let (w, h) = doc.resolution;
+        let (device, driver) = (markdown_cell(&doc.device), markdown_cell(&doc.driver));
         // lavapipe's device name adds nothing to its driver's.
         let label = if doc.device.starts_with("llvmpipe") {
-            format!("{}, {w}x{h}", doc.driver)
+            format!("{driver}, {w}x{h}")
         } else {
-            format!("{} ({}), {w}x{h}", doc.device, doc.driver)
+            format!("{device} ({driver}), {w}x{h}")
         };
         let g = match groups.iter().position(|g| g.label == label) {
             Some(i) => &mut groups[i],
             None => {
                 groups.push(Group {
                     label,
-                    pixels: w * h,
+                    pixels: u64::from(w) * u64::from(h),
                     runs: 0,
-                    rows: Vec::new(),
-                    ratios: Vec::new(),
+                    rows: Values::default(),
+                    ratios: Values::default(),
                 });
                 groups.last_mut().expect("just pushed")
             }
         };
         g.runs += 1;
         for r in &doc.table {
-            collect(&mut g.rows, &r.name, r.ms);
+            g.rows.push(&r.name, r.ms);
         }
         // The rasterizer CPU times follow the GPU times, as rows of their own.
         for r in &doc.table {
             if let Some(c) = r.raster_cpu_ms {
-                collect(&mut g.rows, &format!("{} ({RASTER_CPU})", r.name), c);
+                g.rows.push(&format!("{} ({RASTER_CPU})", r.name), c);
             }
         }
         for r in &doc.ratios {
             if let Some(m) = r.measured {
-                collect(&mut g.ratios, &r.name, m);
+                g.ratios.push(&r.name, m);
             }
-            if !targets.iter().any(|(n, _)| *n == r.name) {
+            if target_names.insert(r.name.clone()) {
                 targets.push((r.name.clone(), r.target));
                 targets.push((format!("{} ({RASTER_CPU})", r.name), r.target));
             }
         }
         for r in &doc.ratios {
             if let Some(m) = r.measured_raster_cpu {
-                collect(&mut g.ratios, &format!("{} ({RASTER_CPU})", r.name), m);
+                g.ratios.push(&format!("{} ({RASTER_CPU})", r.name), m);
             }
         }
     }
@@ -1283,9 +1363,10 @@ fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
     };
     let cell = |values: Option<&Vec<f64>>| values.map_or("-".to_string(), |v| min_max(v));
     let mut row_names: Vec<&str> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for g in &groups {
-        for (n, _) in &g.rows {
-            if !row_names.contains(&n.as_str()) {
+        for (n, _) in &g.rows.names {
+            if seen.insert(n.as_str()) {
                 row_names.push(n);
             }
         }
@@ -1293,21 +1374,18 @@ fn summarize(files: &[PathBuf]) -> anyhow::Result<()> {
     println!("Table 1 on the teapot, ms (min-max over the runs)\n");
     header("row", "");
     for name in row_names {
-        let mut line = format!("| {name} |");
+        let mut line = format!("| {} |", markdown_cell(name));
         for g in &groups {
-            line += &format!(
-                " {} |",
-                cell(g.rows.iter().find(|(n, _)| n == name).map(|r| &r.1))
-            );
+            line += &format!(" {} |", cell(g.rows.get(name)));
         }
         println!("{line}");
     }
     println!("\nRatios (min-max over the runs; \"met\": in every run)\n");
     header("ratio", "target");
     for (name, target) in &targets {
-        let mut line = format!("| {name} |");
+        let mut line = format!("| {} |", markdown_cell(name));
         for g in &groups {
-            let values = g.ratios.iter().find(|(n, _)| n == name).map(|r| &r.1);
+            let values = g.ratios.get(name);
             let met = match (target, values) {
                 (Some(t), Some(v)) => {
                     if v.iter().all(|&x| t.met(x)) {

@@ -2,12 +2,18 @@
 //! unnormalized tangent frame (dP/du, dP/dv) for the analytic level of detail, and
 //! the material inputs of the tone (vertex colour, base colour texture coordinates).
 
+pub mod overdraw;
+
 use ash::vk;
+
+use glam::DMat4;
 
 use crate::gpu::layout;
 use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, BufferDesc, Context};
+use crate::scene::material::MaterialIo;
 use crate::util::error::Result;
+pub use overdraw::Overdraw;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
 /// must have for rptam's raster passes. 100 bytes, tightly packed, one binding:
@@ -145,6 +151,15 @@ pub struct Mesh {
     pub indices: Vec<u32>,
 }
 
+impl Mesh {
+    /// The bytes its two lists hold on the heap (their capacity, counted).
+    pub fn heap_bytes(&self) -> usize {
+        std::mem::size_of_val(self.vertices.as_slice())
+            + (self.vertices.capacity() - self.vertices.len()) * std::mem::size_of::<Vertex>()
+            + self.indices.capacity() * std::mem::size_of::<u32>()
+    }
+}
+
 /// What a mesh's vertices say about the tone of its pixels: a cone holding the
 /// direction of every vertex normal and the range of the vertex colours. The
 /// hatcher bounds the tone any pixel can have from it and skips the layers no
@@ -266,6 +281,10 @@ pub struct MeshIo {
     /// Bounds of the drawn vertices ([`VertexBounds::of`]): with them the hatcher
     /// skips the layers no pixel can reach; `None`: every layer is drawn.
     pub bounds: Option<VertexBounds>,
+    /// What its geometry costs against the pixels it covers, for this frame's
+    /// camera ([`overdraw`]): with it the hatcher runs the depth pre-pass
+    /// only where that pays; `None`: as the settings say.
+    pub overdraw: Option<Overdraw>,
 }
 
 impl MeshIo {
@@ -279,12 +298,18 @@ impl MeshIo {
             index_type: vk::IndexType::UINT32,
             index_count,
             bounds: None,
+            overdraw: None,
         }
     }
 
     /// The same draw with the bounds of its vertices.
     pub fn with_bounds(self, bounds: Option<VertexBounds>) -> Self {
         Self { bounds, ..self }
+    }
+
+    /// The same draw with the estimate of its overdraw for this frame.
+    pub fn with_overdraw(self, overdraw: Option<Overdraw>) -> Self {
+        Self { overdraw, ..self }
     }
 
     /// Binds the buffers and records the indexed draw.
@@ -303,6 +328,22 @@ impl MeshIo {
     }
 }
 
+/// A mesh placed in the world.
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    /// The mesh's buffers (rptam's [`crate::scene::mesh::GpuMesh::io`] or a host's own,
+    /// in the [`crate::scene::mesh::Vertex`] layout).
+    pub mesh: MeshIo,
+    /// Object to world.
+    pub model: DMat4,
+    /// Added to the mesh's UVs in seed space (zero for absolute UVs; see
+    /// [`crate::scene::plane`] for camera-relative UVs).
+    pub uv_origin: [f64; 2],
+    /// The base colour texture the vertices' `material_uv` address
+    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
+    pub material: Option<MaterialIo>,
+}
+
 /// A mesh uploaded to the GPU.
 pub struct GpuMesh {
     /// Vertex buffer.
@@ -313,6 +354,9 @@ pub struct GpuMesh {
     pub index_count: u32,
     /// What its vertices say about the tone.
     pub bounds: Option<VertexBounds>,
+    /// The overdraw estimate of the view it was built for (a view mesh's), given
+    /// to its draws.
+    pub overdraw: Option<Overdraw>,
 }
 
 impl GpuMesh {
@@ -352,6 +396,7 @@ impl GpuMesh {
             indices,
             index_count: mesh.indices.len() as u32,
             bounds,
+            overdraw: None,
         })
     }
 
@@ -413,7 +458,9 @@ impl GpuMesh {
 
     /// Its buffers for a draw, with the bounds of its vertices.
     pub fn io(&self) -> MeshIo {
-        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count).with_bounds(self.bounds)
+        MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count)
+            .with_bounds(self.bounds)
+            .with_overdraw(self.overdraw)
     }
 
     /// Destroys both buffers.
