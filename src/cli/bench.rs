@@ -60,6 +60,8 @@ pub struct BenchArgs {
     quick: bool,
     #[command(flatten)]
     cost: super::cost_model::CostArgs,
+    #[command(flatten)]
+    coherence: super::coherence::CoherenceArgs,
     /// Only these rows of Table 1 (comma-separated names, e.g. FLOOR,C64); the
     /// ratios of rows left out are NaN.
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
@@ -580,6 +582,9 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     }
     if let (Some(a), Some(b)) = (&args.plot, &args.json) {
         super::check_distinct(&[("--plot", a), ("--json", b)])?;
+    }
+    if args.coherence.requested() {
+        return super::coherence::run(gpu, &args.coherence, args.quick, args.json.as_deref());
     }
     if args.cost.requested() {
         return super::cost_model::run(gpu, &args.cost, frames, args.quick, args.json.as_deref());

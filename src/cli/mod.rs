@@ -1,6 +1,7 @@
 //! Command-line interface: one module per subcommand.
 
 mod bench;
+mod coherence;
 mod cost_model;
 mod coverage;
 pub mod interrupt;

@@ -304,6 +304,36 @@ impl ReferenceMesh {
         }
     }
 
+    /// What each pixel centre shows, row major: the nearest surface point (world,
+    /// f64) within the clip range and the lighting's target tone there; `None` for
+    /// the background. The exact correspondence between frames: a point seen in
+    /// two frames is where each frame's camera projects it.
+    pub fn surface_points(
+        &self,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Vec<Option<(DVec3, f64)>> {
+        let rays = camera.rays();
+        let eye = camera.eye();
+        let view_proj = camera.view_proj();
+        let mut points = Vec::with_capacity((camera.width * camera.height) as usize);
+        for y in 0..camera.height {
+            for x in 0..camera.width {
+                let (origin, dir) = rays.through(f64::from(x), f64::from(y));
+                let hit = self.bvh.nearest(origin, dir, f64::INFINITY).filter(|h| {
+                    let clip = view_proj * (origin + dir * h.at.t).extend(1.0);
+                    clip.z <= clip.w
+                });
+                points.push(hit.map(|h| {
+                    let point = self.point(h.triangle, &h.at);
+                    let tone = super::tone(point.normal, point.color, eye - point.world, settings);
+                    (point.world, tone)
+                }));
+            }
+        }
+        points
+    }
+
     /// The lighting's target tone at each pixel whose centre shows the mesh (row
     /// major, `None` for the background): what the hatching's mean ink should be.
     pub fn tones(&self, camera: &Camera, settings: &HatchSettings) -> Vec<Option<f64>> {

@@ -1,0 +1,859 @@
+//! `rptam bench --coherence`: the three temporal-coherence criteria of the paper
+//! (strokes keep their size on screen, move with the surface, never pop), the tone
+//! error and the time per frame, for rptam, TAM and DST drawn from one style, on
+//! the plane, the teapot and a glTF model (the Duck) under orbit, pan, zoom and
+//! light motion. What each figure means: [`metrics`].
+
+pub mod metrics;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use clap::Args;
+use glam::{DMat4, DVec2, DVec3};
+use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
+use rptam::camera::Camera;
+use rptam::gpu::{Context, Scoped};
+use rptam::hatch::{Draw, HatchSettings, Renderer};
+use rptam::material::GpuBaseColor;
+use rptam::mesh::GpuMesh;
+use rptam::plane::PlaneView;
+use rptam::reference::ReferenceMesh;
+use rptam::scene::{Scene, SceneSource};
+use rptam::style::{Preset, Style};
+use rptam::view_mesh::{ViewMesh, WorldMesh};
+
+use metrics::{Continuity, Extent, Shot, ToneBin};
+
+/// Options of `rptam bench --coherence`.
+#[derive(Args, Debug)]
+pub struct CoherenceArgs {
+    /// Instead of Table 1: measure flatness (stroke length and width over a
+    /// two-octave zoom and across a tilted plane's depth), motion coherence,
+    /// temporal continuity, tone error per tone bin and time per frame, for rptam,
+    /// TAM and DST on the plane, the teapot and the Duck under orbit, pan, zoom and
+    /// light motion; uses --json, --quick.
+    #[arg(long, conflicts_with_all = ["sweep", "plot", "replot", "cost_model"])]
+    coherence: bool,
+    /// Image size of the animations (16x16 to 1920x1200).
+    #[arg(long, default_value = "160x120", value_parser = super::bench::parse_size, value_name = "WxH", requires = "coherence")]
+    coherence_resolution: (u32, u32),
+    /// Steps per animation (2 to 64; each animation renders steps + 1 frames).
+    #[arg(long, default_value_t = 6, requires = "coherence")]
+    coherence_steps: u32,
+    /// Side of the square flatness images, pixels (64 to 1024).
+    #[arg(long, default_value_t = 192, requires = "coherence")]
+    flatness_size: u32,
+    /// The glTF model of the third scene [default: tests/data/Duck.gltf, left out
+    /// with a note when it is not there].
+    #[arg(long, value_name = "FILE", requires = "coherence")]
+    coherence_model: Option<PathBuf>,
+    /// The style all three methods draw (a style file) [default: the pencil preset,
+    /// 64 seeds].
+    #[arg(long, value_name = "FILE", requires = "coherence")]
+    coherence_style: Option<PathBuf>,
+    /// The scenes measured (comma-separated, of plane, teapot, duck).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "plane,teapot,duck",
+        value_name = "NAMES",
+        requires = "coherence"
+    )]
+    coherence_scenes: Vec<String>,
+    /// Write the report as markdown here.
+    #[arg(long, value_name = "FILE", requires = "coherence")]
+    coherence_markdown: Option<PathBuf>,
+}
+
+impl CoherenceArgs {
+    /// Whether `--coherence` was given.
+    pub fn requested(&self) -> bool {
+        self.coherence
+    }
+}
+
+/// The methods compared.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// This project's hatching.
+    Rptam,
+    /// Tonal Art Maps.
+    Tam,
+    /// Dynamic Solid Textures.
+    Dst,
+}
+
+const METHODS: [Method; 3] = [Method::Rptam, Method::Tam, Method::Dst];
+
+/// The animations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Motion {
+    /// The camera turns about the model (the plane: rolls about the view axis).
+    Orbit,
+    /// The camera slides sideways (the plane: its target moves).
+    Pan,
+    /// The camera moves towards the surface.
+    Zoom,
+    /// The light turns; the camera stays.
+    Light,
+}
+
+const MOTIONS: [Motion; 4] = [Motion::Orbit, Motion::Pan, Motion::Zoom, Motion::Light];
+
+/// What one step of each motion does (slow: a few pixels per step).
+const ORBIT_DEG_PER_STEP: f64 = 0.75;
+const PAN_PX_PER_STEP: f64 = 2.0;
+const ZOOM_OCTAVES_PER_STEP: f64 = 1.0 / 32.0;
+const LIGHT_DEG_PER_STEP: f64 = 2.0;
+
+/// The flatness zoom: two octaves in quarter-octave steps.
+const FLATNESS_OCTAVES: f64 = 2.0;
+const FLATNESS_STEPS: u32 = 8;
+/// The tilted plane of the flatness measurement, and its depth bands.
+const FLATNESS_TILT_DEG: f64 = 60.0;
+const FLATNESS_BANDS: u32 = 4;
+
+/// One animation's figures.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AnimationResult {
+    /// Method.
+    pub method: Method,
+    /// Scene name.
+    pub scene: String,
+    /// Motion.
+    pub motion: Motion,
+    /// Frames rendered (steps + 1).
+    pub frames: usize,
+    /// Continuity and motion coherence (`None` if no pixel was seen twice).
+    pub continuity: Option<Continuity>,
+    /// Tone error per bin over all frames.
+    pub tone_bins: Vec<ToneBin>,
+    /// Largest |ink - target| over the bins.
+    pub tone_error: f64,
+    /// Median GPU time per frame, ms (rptam: coverage build included when it ran).
+    pub ms_median: f64,
+}
+
+/// Flatness of one method.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FlatnessResult {
+    /// Method.
+    pub method: Method,
+    /// Stroke extent at each zoom step (image centre), facing plane.
+    pub zoom: Vec<Option<Extent>>,
+    /// Stroke extent in each depth band (top = far) of the tilted plane.
+    pub tilt: Vec<Option<Extent>>,
+    /// Max / min stroke length over the zoom.
+    pub zoom_length: f64,
+    /// Max / min stroke width over the zoom.
+    pub zoom_width: f64,
+    /// Max / min stroke length across the depth bands.
+    pub tilt_length: f64,
+    /// Max / min stroke width across the depth bands.
+    pub tilt_width: f64,
+    /// Mean ink against target on the facing plane at constant tones.
+    pub tones: Vec<ToneBin>,
+    /// Largest |ink - target| of `tones`.
+    pub tone_error: f64,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Report {
+    /// Device name.
+    pub device: String,
+    /// Driver.
+    pub driver: String,
+    /// Load average (1, 5, 15 min) before and after.
+    pub load_before: Option<[f64; 3]>,
+    /// Load average after.
+    pub load_after: Option<[f64; 3]>,
+    /// Animation image size.
+    pub resolution: (u32, u32),
+    /// Steps per animation.
+    pub steps: u32,
+    /// Flatness image side.
+    pub flatness_size: u32,
+    /// The style: layers and density.
+    pub style: String,
+    /// Flatness per method (first layer of the style alone).
+    pub flatness: Vec<FlatnessResult>,
+    /// Per method, scene and motion.
+    pub animations: Vec<AnimationResult>,
+    /// What was left out, and why.
+    pub notes: Vec<String>,
+}
+
+/// A scene as the measurement draws it.
+enum Subject {
+    Plane(PlaneView),
+    Model(Box<Model>),
+}
+
+/// A model scene: the scene, its world mesh (drawn) and its f64 reference (the
+/// correspondence).
+struct Model {
+    name: String,
+    scene: Scene,
+    world: WorldMesh,
+    reference: ReferenceMesh,
+}
+
+impl Subject {
+    fn name(&self) -> &str {
+        match self {
+            Subject::Plane(_) => "plane",
+            Subject::Model(m) => &m.name,
+        }
+    }
+}
+
+/// One frame of an animation: what the camera and the light are.
+#[derive(Clone, Copy, Debug)]
+struct Pose {
+    /// Plane: the view; models: unused.
+    plane: PlaneView,
+    /// Models: the camera.
+    camera: Option<Camera>,
+    settings: HatchSettings,
+}
+
+/// Renders the methods and keeps the GPU objects.
+struct Methods<'a> {
+    ctx: &'a Context,
+    renderer: Renderer,
+    baselines: BaselineRenderer,
+    size: (u32, u32),
+}
+
+impl Methods<'_> {
+    /// Renders `pose` of `subject` with `method`: the ink image and GPU ms.
+    fn render(
+        &mut self,
+        method: Method,
+        subject: &Subject,
+        material: Option<rptam::material::MaterialIo>,
+        style: &Style,
+        pose: &Pose,
+    ) -> anyhow::Result<(Vec<f64>, f64)> {
+        let ctx = self.ctx;
+        let kind = match method {
+            Method::Rptam => None,
+            Method::Tam => Some(BaselineKind::Tam),
+            Method::Dst => Some(BaselineKind::Dst),
+        };
+        let (image, ms) = match subject {
+            Subject::Plane(_) => {
+                let view = &pose.plane;
+                let (w, h) = self.size;
+                // SAFETY: every submission that uses it is waited for (the renderers wait).
+                let mesh = unsafe { Scoped::new(ctx, GpuMesh::new(ctx, &view.mesh(), "plane")?) };
+                let draw = Draw {
+                    mesh: mesh.io(),
+                    model: DMat4::IDENTITY,
+                    uv_origin: view.uv_origin(),
+                    material: None,
+                };
+                let camera = view.camera(w, h);
+                match kind {
+                    None => {
+                        let f = self
+                            .renderer
+                            .render(ctx, &draw, style, &camera, &pose.settings)?;
+                        (f.image, frame_ms(&f.timings))
+                    }
+                    Some(k) => {
+                        let f =
+                            self.baselines
+                                .render(ctx, k, &draw, style, &camera, &pose.settings)?;
+                        (f.image, f.ms)
+                    }
+                }
+            }
+            Subject::Model(m) => {
+                let world = &m.world;
+                let camera = pose.camera.context("a model pose has a camera")?;
+                match kind {
+                    None => {
+                        let (f, _) = self.renderer.render_world(
+                            ctx,
+                            world,
+                            material,
+                            style,
+                            &camera,
+                            &pose.settings,
+                        )?;
+                        (f.image, frame_ms(&f.timings))
+                    }
+                    Some(k) => {
+                        let view = world.view_mesh(&camera, style, pose.settings.level_limit);
+                        // SAFETY: `render` waits for the frame that reads it.
+                        let gpu = unsafe { Scoped::new(ctx, view.upload(ctx)?) };
+                        let draw = ViewMesh::draw(&gpu, material);
+                        let f = self.baselines.render(
+                            ctx,
+                            k,
+                            &draw,
+                            style,
+                            &view.camera,
+                            &pose.settings,
+                        )?;
+                        (f.image, f.ms)
+                    }
+                }
+            }
+        };
+        let ink = image
+            .pixels()
+            .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
+            .collect();
+        Ok((ink, ms))
+    }
+}
+
+fn frame_ms(t: &rptam::hatch::FrameTimings) -> f64 {
+    t.hatch_ms + t.coverage_build_ms.unwrap_or(0.0) + t.coverage_compact_ms.unwrap_or(0.0)
+}
+
+/// The exact surface points of `pose` (the correspondence), `w x h`.
+fn points(
+    subject: &Subject,
+    pose: &Pose,
+    (w, h): (u32, u32),
+) -> (Camera, DVec3, Vec<Option<(DVec3, f64)>>) {
+    match subject {
+        Subject::Plane(_) => {
+            let view = &pose.plane;
+            let camera = view.camera(w, h);
+            let rays = camera.rays();
+            let offset = view.target.extend(0.0);
+            let eye = camera.eye();
+            let mut points = Vec::with_capacity((w * h) as usize);
+            for y in 0..h {
+                for x in 0..w {
+                    points.push(view.hit(&rays, f64::from(x), f64::from(y)).map(|p| {
+                        let tone =
+                            rptam::reference::tone(DVec3::Z, DVec3::ONE, eye - p, &pose.settings);
+                        (p + offset, tone)
+                    }));
+                }
+            }
+            (camera, offset, points)
+        }
+        Subject::Model(m) => {
+            let reference = &m.reference;
+            let camera = pose.camera.expect("a model pose has a camera");
+            (
+                camera,
+                DVec3::ZERO,
+                reference.surface_points(&camera, &pose.settings),
+            )
+        }
+    }
+}
+
+/// The base settings: the bench's light (a ramp of tones over curved surfaces).
+fn base_settings(look: &rptam::style::StyleLook, base_color: [f64; 3]) -> HatchSettings {
+    let mut s = HatchSettings {
+        base_color,
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        ..HatchSettings::default()
+    };
+    s.apply_look(look);
+    s
+}
+
+fn rotate_z(v: [f64; 3], deg: f64) -> [f64; 3] {
+    let (s, c) = deg.to_radians().sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
+}
+
+/// The pose at step `i` of `motion`.
+fn pose(
+    subject: &Subject,
+    motion: Motion,
+    i: u32,
+    settings: &HatchSettings,
+    (w, h): (u32, u32),
+) -> Pose {
+    let step = f64::from(i);
+    let light = |s: &HatchSettings| HatchSettings {
+        light_dir: if motion == Motion::Light {
+            rotate_z(s.light_dir, LIGHT_DEG_PER_STEP * step)
+        } else {
+            s.light_dir
+        },
+        ..*s
+    };
+    match subject {
+        Subject::Plane(base) => {
+            let mut view = *base;
+            // World units per pixel at the looked-at point.
+            let px = 2.0 * view.distance * (view.fov_y_deg.to_radians() * 0.5).tan() / f64::from(h);
+            match motion {
+                Motion::Orbit => view.roll_deg += ORBIT_DEG_PER_STEP * step,
+                Motion::Pan => view.target += DVec2::new(PAN_PX_PER_STEP * px * step, 0.0),
+                Motion::Zoom => view.distance *= (-ZOOM_OCTAVES_PER_STEP * step).exp2(),
+                Motion::Light => {}
+            }
+            Pose {
+                plane: view,
+                camera: None,
+                settings: light(settings),
+            }
+        }
+        Subject::Model(m) => {
+            let scene = &m.scene;
+            let (yaw, zoom) = match motion {
+                Motion::Orbit => ((ORBIT_DEG_PER_STEP * step).to_radians(), 0.0),
+                Motion::Zoom => (0.0, ZOOM_OCTAVES_PER_STEP * step),
+                _ => (0.0, 0.0),
+            };
+            let mut camera = scene.camera(w, h, zoom, yaw, 0.0);
+            if motion == Motion::Pan {
+                // Sideways in view space by PAN_PX_PER_STEP pixels at the looked-at
+                // point's depth.
+                let target = scene.zoom_target(f64::from(w) / f64::from(h), 0.0, 0.0);
+                let depth = target.gap;
+                let px = 2.0 * depth * (1.0 / camera.proj.y_axis.y.abs()) / f64::from(h);
+                camera.view =
+                    DMat4::from_translation(DVec3::new(-PAN_PX_PER_STEP * px * step, 0.0, 0.0))
+                        * camera.view;
+            }
+            Pose {
+                plane: PlaneView::default(),
+                camera: Some(camera),
+                settings: light(settings),
+            }
+        }
+    }
+}
+
+fn load_model(path: &Path, name: &str) -> anyhow::Result<Subject> {
+    let scene = Scene::load(&SceneSource::Gltf {
+        path: path.to_path_buf(),
+        options: Default::default(),
+    })?;
+    subject_of(scene, name)
+}
+
+fn subject_of(scene: Scene, name: &str) -> anyhow::Result<Subject> {
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
+    let reference =
+        ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY)?.with_textures(scene.textures.clone());
+    Ok(Subject::Model(Box::new(Model {
+        name: name.to_string(),
+        scene,
+        world,
+        reference,
+    })))
+}
+
+/// Runs the measurement.
+pub fn run(
+    gpu: &super::GpuArgs,
+    args: &CoherenceArgs,
+    quick: bool,
+    json: Option<&Path>,
+) -> anyhow::Result<()> {
+    let ((w, h), steps, side) = if quick {
+        ((48, 36), 2, 64)
+    } else {
+        (
+            args.coherence_resolution,
+            args.coherence_steps,
+            args.flatness_size,
+        )
+    };
+    super::check_range("--coherence-resolution width", w, 16, 1920, " pixels")?;
+    super::check_range("--coherence-resolution height", h, 16, 1200, " pixels")?;
+    super::check_range("--coherence-steps", steps, 2, 64, "")?;
+    super::check_range("--flatness-size", side, 64, 1024, " pixels")?;
+    if let Some(path) = json {
+        super::check_output("--json", path, None)?;
+    }
+    if let Some(path) = &args.coherence_markdown {
+        super::check_output("--coherence-markdown", path, Some("md"))?;
+        if let Some(j) = json {
+            super::check_distinct(&[("--json", j), ("--coherence-markdown", path)])?;
+        }
+    }
+    let (style, look) = match &args.coherence_style {
+        Some(path) => Style::from_file(path)?,
+        None => Preset::Pencil.style(64, 1)?,
+    };
+    for name in &args.coherence_scenes {
+        if !["plane", "teapot", "duck"].contains(&name.as_str()) {
+            anyhow::bail!("invalid --coherence-scenes {name:?}: expected plane, teapot or duck");
+        }
+    }
+    let wanted = |name: &str| args.coherence_scenes.iter().any(|s| s == name);
+    let mut notes = Vec::new();
+    let mut subjects = Vec::new();
+    if wanted("plane") {
+        subjects.push(Subject::Plane(PlaneView {
+            tilt_deg: 50.0,
+            ..PlaneView::default()
+        }));
+    }
+    if wanted("teapot") {
+        subjects.push(subject_of(
+            Scene::load(&SceneSource::Teapot {
+                level: if quick { 2 } else { 8 },
+            })?,
+            "teapot",
+        )?);
+    }
+    let model = args
+        .coherence_model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("tests/data/Duck.gltf"));
+    let duck = wanted("duck");
+    if duck && (args.coherence_model.is_some() || model.exists()) {
+        subjects.push(
+            load_model(&model, "duck")
+                .with_context(|| format!("--coherence-model {}", model.display()))?,
+        );
+    } else if duck {
+        notes.push(format!(
+            "no {}: the Duck left out (give --coherence-model)",
+            model.display()
+        ));
+    }
+    let load_before = super::bench::load_average();
+    let ctx = gpu.context()?;
+    let tam = if quick {
+        TamDesc {
+            finest: Some(64),
+            levels: 2,
+            ..TamDesc::default()
+        }
+    } else {
+        TamDesc::default()
+    };
+    let total = (METHODS.len() * subjects.len() * MOTIONS.len()) as u64 * u64::from(steps + 1)
+        + METHODS.len() as u64 * u64::from(FLATNESS_STEPS + 2 + 5);
+    let bar = indicatif::ProgressBar::new(total).with_style(
+        indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames, eta {eta}")
+            .expect("valid template"),
+    );
+    bar.set_message("coherence");
+    // SAFETY: every submission that uses them is waited for (the renderers wait).
+    let renderer = unsafe { Scoped::new(&ctx, Renderer::new(&ctx, w, h)?) };
+    // SAFETY: as above.
+    let baselines = unsafe { Scoped::new(&ctx, BaselineRenderer::new(&ctx, w, h, &tam)?) };
+    let mut methods = Methods {
+        ctx: &ctx,
+        renderer: Scoped::into_inner(renderer),
+        baselines: Scoped::into_inner(baselines),
+        size: (w, h),
+    };
+    let result = measure(&mut methods, &subjects, &style, &look, steps, &bar);
+    let flat = result.and_then(|animations| {
+        flatness(&ctx, &style, &look, side, &tam, &bar).map(|f| (animations, f))
+    });
+    methods.renderer.destroy(&ctx);
+    methods.baselines.destroy(&ctx);
+    bar.finish_and_clear();
+    let (animations, flatness) = flat?;
+    super::check_validation(&ctx)?;
+    let report = Report {
+        device: ctx.info().name.clone(),
+        driver: ctx.info().driver.clone(),
+        load_before,
+        load_after: super::bench::load_average(),
+        resolution: (w, h),
+        steps,
+        flatness_size: side,
+        style: format!(
+            "{} layers, F = 1/{:.0}, strokes {}",
+            style.layers.len(),
+            1.0 / style.density,
+            style
+                .layers
+                .iter()
+                .map(|l| format!(
+                    "{}x{} px at {} deg",
+                    l.stroke_px[0], l.stroke_px[1], l.angle_deg
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        flatness,
+        animations,
+        notes,
+    };
+    let markdown = markdown(&report);
+    if let Some(path) = &args.coherence_markdown {
+        rptam::output::write_atomic(path, markdown.as_bytes())?;
+    }
+    if let Some(path) = json {
+        rptam::output::write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    } else {
+        println!("{markdown}");
+    }
+    Ok(())
+}
+
+fn measure(
+    methods: &mut Methods<'_>,
+    subjects: &[Subject],
+    style: &Style,
+    look: &rptam::style::StyleLook,
+    steps: u32,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<AnimationResult>> {
+    let size = methods.size;
+    let mut results = Vec::new();
+    for subject in subjects {
+        let (base_color, textures) = match subject {
+            Subject::Plane(_) => (HatchSettings::default().base_color, None),
+            Subject::Model(m) => (m.scene.base_color, m.scene.textures.as_ref()),
+        };
+        let material = match textures {
+            Some(t) => Some(GpuBaseColor::new(methods.ctx, t, "base colour")?),
+            None => None,
+        };
+        // SAFETY: every submission that uses it is waited for (the renderers wait).
+        let material = unsafe { Scoped::new(methods.ctx, material) };
+        let io = material.as_ref().map(GpuBaseColor::io);
+        let settings = base_settings(look, base_color);
+        for motion in MOTIONS {
+            let poses: Vec<Pose> = (0..=steps)
+                .map(|i| pose(subject, motion, i, &settings, size))
+                .collect();
+            let correspondence: Vec<_> = poses.iter().map(|p| points(subject, p, size)).collect();
+            for method in METHODS {
+                let mut shots = Vec::new();
+                let mut times = Vec::new();
+                for (p, (camera, offset, pts)) in poses.iter().zip(&correspondence) {
+                    let (ink, ms) = methods.render(method, subject, io, style, p)?;
+                    times.push(ms);
+                    shots.push(Shot {
+                        ink,
+                        camera: *camera,
+                        offset: *offset,
+                        points: pts.clone(),
+                    });
+                    bar.inc(1);
+                }
+                let bins = metrics::tone_bins(&shots);
+                times.sort_by(f64::total_cmp);
+                results.push(AnimationResult {
+                    method,
+                    scene: subject.name().to_string(),
+                    motion,
+                    frames: shots.len(),
+                    continuity: metrics::continuity(&shots),
+                    tone_error: metrics::tone_error(&bins),
+                    tone_bins: bins,
+                    ms_median: times[times.len() / 2],
+                });
+            }
+        }
+    }
+    Ok(results)
+}
+
+/// Flatness on the plane with the style's first layer alone, and the tone at
+/// constant tones on the facing plane.
+fn flatness(
+    ctx: &Context,
+    style: &Style,
+    look: &rptam::style::StyleLook,
+    side: u32,
+    tam: &TamDesc,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<FlatnessResult>> {
+    let one = Style {
+        layers: style.layers[..1].to_vec(),
+        ..style.clone()
+    };
+    let settings = base_settings(look, HatchSettings::default().base_color);
+    // One tone, reached by the first layer alone: mid of its range.
+    let r = one.layers[0].tone_range;
+    let mid_tone = 0.5 * (r[0] + r[1]).min(1.0);
+    let lit = rptam::tone_ramp::constant_tone(&settings, mid_tone.clamp(0.2, 0.5));
+    // SAFETY: every submission that uses them is waited for (the renderers wait).
+    let renderer = unsafe { Scoped::new(ctx, Renderer::new(ctx, side, side)?) };
+    // SAFETY: as above.
+    let baselines = unsafe { Scoped::new(ctx, BaselineRenderer::new(ctx, side, side, tam)?) };
+    let mut methods = Methods {
+        ctx,
+        renderer: Scoped::into_inner(renderer),
+        baselines: Scoped::into_inner(baselines),
+        size: (side, side),
+    };
+    let result = (|| -> anyhow::Result<Vec<FlatnessResult>> {
+        let mut out = Vec::new();
+        let plane = Subject::Plane(PlaneView::default());
+        // The facing plane at level fraction 0 to start (the distance where one UV
+        // unit spans 1/F pixels at the centre).
+        let facing = rptam::tone_ramp::RampView {
+            tilt_deg: 0.0,
+            lod_fraction: 0.0,
+        }
+        .plane(&one, side);
+        let facing = PlaneView {
+            fov_y_deg: 30.0,
+            distance: facing.distance * (5f64.to_radians().tan() / 15f64.to_radians().tan()),
+            ..facing
+        };
+        let centre = (side / 4, side / 4, 3 * side / 4, 3 * side / 4);
+        for method in METHODS {
+            let mut zoom = Vec::new();
+            for i in 0..=FLATNESS_STEPS {
+                let view = PlaneView {
+                    distance: facing.distance
+                        * (FLATNESS_OCTAVES * f64::from(i) / f64::from(FLATNESS_STEPS)).exp2(),
+                    ..facing
+                };
+                let pose = Pose {
+                    plane: view,
+                    camera: None,
+                    settings: lit,
+                };
+                let (ink, _) = methods.render(method, &plane, None, &one, &pose)?;
+                zoom.push(metrics::stroke_extent(&ink, side, centre));
+                bar.inc(1);
+            }
+            let tilted = PlaneView {
+                tilt_deg: FLATNESS_TILT_DEG,
+                ..facing
+            };
+            let pose = Pose {
+                plane: tilted,
+                camera: None,
+                settings: lit,
+            };
+            let (ink, _) = methods.render(method, &plane, None, &one, &pose)?;
+            bar.inc(1);
+            let band = side / FLATNESS_BANDS;
+            let tilt: Vec<Option<Extent>> = (0..FLATNESS_BANDS)
+                .map(|b| {
+                    metrics::stroke_extent(
+                        &ink,
+                        side,
+                        (side / 8, b * band, side - side / 8, (b + 1) * band),
+                    )
+                })
+                .collect();
+            let ratio = |v: &[Option<Extent>], f: fn(&Extent) -> f64| -> f64 {
+                let values: Vec<f64> = v.iter().map(|e| e.as_ref().map_or(f64::NAN, f)).collect();
+                if values.iter().any(|x| !x.is_finite()) {
+                    f64::NAN
+                } else {
+                    metrics::spread(&values)
+                }
+            };
+            out.push(FlatnessResult {
+                method,
+                zoom_length: ratio(&zoom, |e| e.length),
+                zoom_width: ratio(&zoom, |e| e.width),
+                tilt_length: ratio(&tilt, |e| e.length),
+                tilt_width: ratio(&tilt, |e| e.width),
+                tone_error: f64::NAN,
+                zoom,
+                tilt,
+                tones: Vec::new(),
+            });
+        }
+        // After all methods' flatness (one style change for the baselines).
+        for result in &mut out {
+            let method = result.method;
+            // Tone at constant tones on the facing plane (the whole style).
+            let mut tones = Vec::new();
+            let ramp = rptam::tone_ramp::RampView {
+                tilt_deg: 0.0,
+                lod_fraction: 0.5,
+            };
+            let view = ramp.plane(style, side);
+            for t in [0.15, 0.35, 0.55, 0.75, 0.95] {
+                let pose = Pose {
+                    plane: view,
+                    camera: None,
+                    settings: rptam::tone_ramp::constant_tone(&settings, t),
+                };
+                let (ink, _) = methods.render(method, &plane, None, style, &pose)?;
+                let (rw, rh) = ramp.measured_region(style, side);
+                let (x0, y0) = ((side - rw) / 2, (side - rh) / 2);
+                let mut sum = 0.0;
+                for y in y0..y0 + rh {
+                    for x in x0..x0 + rw {
+                        sum += ink[(y * side + x) as usize];
+                    }
+                }
+                let n = (rw * rh) as usize;
+                tones.push(ToneBin {
+                    from: t,
+                    pixels: n,
+                    target: t,
+                    ink: sum / n as f64,
+                });
+                bar.inc(1);
+            }
+            result.tone_error = metrics::tone_error(&tones);
+            result.tones = tones;
+        }
+        Ok(out)
+    })();
+    methods.renderer.destroy(ctx);
+    methods.baselines.destroy(ctx);
+    result
+}
+
+fn fmt(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "-".to_string()
+    }
+}
+
+/// The report as markdown tables.
+pub fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "Temporal coherence, {} ({}), animations {}x{} with {} steps, flatness {}x{}; style: {}; load average before {:?}, after {:?}.\n\n",
+        r.device, r.driver, r.resolution.0, r.resolution.1, r.steps, r.flatness_size, r.flatness_size, r.style, r.load_before, r.load_after
+    ));
+    s.push_str("Flatness (first layer alone; max/min, 1 is ideal) and tone (facing plane, constant tones):\n\n");
+    s.push_str("| method | length over 2-octave zoom | width over zoom | length across depth | width across depth | tone error (max over 0.15..0.95) |\n|---|---|---|---|---|---|\n");
+    for f in &r.flatness {
+        s.push_str(&format!(
+            "| {:?} | {} | {} | {} | {} | {} |\n",
+            f.method,
+            fmt(f.zoom_length, 2),
+            fmt(f.zoom_width, 2),
+            fmt(f.tilt_length, 2),
+            fmt(f.tilt_width, 2),
+            fmt(f.tone_error, 3)
+        ));
+    }
+    s.push_str("\nAnimations: motion coherence (warped residual / unrelated, 0 ideal; glued: the same for the first frame glued to the surface, what resampling alone costs), change per step (median, ink), largest step / median (1 ideal), two steps / one (2 = proportional), tone error (max over tone bins), GPU ms per frame (median):\n\n");
+    s.push_str("| scene | motion | method | coherence | glued | change | max/median | 2-step/1-step | tone error | ms |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for a in &r.animations {
+        let c = a.continuity;
+        s.push_str(&format!(
+            "| {} | {:?} | {:?} | {} | {} | {} | {} | {} | {} | {} |\n",
+            a.scene,
+            a.motion,
+            a.method,
+            c.map_or("-".into(), |c| fmt(c.motion_coherence, 3)),
+            c.map_or("-".into(), |c| fmt(c.glued_coherence, 3)),
+            c.map_or("-".into(), |c| fmt(c.median_change, 4)),
+            c.map_or("-".into(), |c| fmt(c.max_over_median, 2)),
+            c.map_or("-".into(), |c| fmt(c.scaling, 2)),
+            fmt(a.tone_error, 3),
+            fmt(a.ms_median, 2)
+        ));
+    }
+    for n in &r.notes {
+        s.push_str(&format!("\nNote: {n}\n"));
+    }
+    s
+}
