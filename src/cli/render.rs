@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _};
 use clap::{Args, ValueEnum};
-use glam::DMat4;
+use glam::{DMat4, DVec3};
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::camera::Camera;
 use rptam::coverage::CoverageDesc;
@@ -47,14 +47,29 @@ enum Method {
     Floor,
 }
 
-/// A zoom, in octaves: `K` or an animation `FROM:TO`.
+/// An animated parameter (zoom in octaves, angles in degrees, pan in pixels): `K`
+/// (a still value) or an animation `FROM:TO` over --frames.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Zoom {
+struct Span {
     from: f64,
     to: f64,
 }
 
-fn parse_zoom(s: &str) -> Result<Zoom, String> {
+impl Span {
+    /// The value at `t` (0 = first frame, 1 = last).
+    fn at(&self, t: f64) -> f64 {
+        self.from + (self.to - self.from) * t
+    }
+
+    fn check(&self, option: &str, lo: f64, hi: f64, unit: &str) -> anyhow::Result<()> {
+        for k in [self.from, self.to] {
+            super::check_range(option, k, lo, hi, unit)?;
+        }
+        Ok(())
+    }
+}
+
+fn parse_span(s: &str) -> Result<Span, String> {
     let num = |t: &str| {
         t.trim()
             .parse::<f64>()
@@ -63,11 +78,11 @@ fn parse_zoom(s: &str) -> Result<Zoom, String> {
             .ok_or(format!("{t:?} is not a finite number"))
     };
     match s.split_once(':') {
-        Some((a, b)) => Ok(Zoom {
+        Some((a, b)) => Ok(Span {
             from: num(a)?,
             to: num(b)?,
         }),
-        None => num(s).map(|k| Zoom { from: k, to: k }),
+        None => num(s).map(|k| Span { from: k, to: k }),
     }
 }
 
@@ -175,31 +190,38 @@ pub struct RenderArgs {
     /// --frames. Models: the camera approaches the surface under the image centre.
     /// K from -24 to 40 on models (beyond 2^40 f64 no longer resolves 1/64 of a
     /// pixel), -64 to 120 on the plane (levels of detail, f32 depth).
-    #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
-    zoom: Zoom,
+    #[arg(long, default_value = "0", value_parser = parse_span, allow_hyphen_values = true, value_name = "K|FROM:TO")]
+    zoom: Span,
     /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
-    /// 360).
-    #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
-    yaw: f64,
+    /// 360), or animate the orbit FROM:TO with --frames.
+    #[arg(long, default_value = "0", value_parser = parse_span, allow_hyphen_values = true, value_name = "DEG|FROM:TO")]
+    yaw: Span,
     /// Models: orbit the framing camera up (positive) or down, degrees (-90 to 90;
-    /// the camera stops short of the poles).
-    #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
-    pitch: f64,
+    /// the camera stops short of the poles), or animate FROM:TO with --frames.
+    #[arg(long, default_value = "0", value_parser = parse_span, allow_hyphen_values = true, value_name = "DEG|FROM:TO")]
+    pitch: Span,
+    /// Slide the camera sideways by this many pixels (measured at the looked-at
+    /// point; positive: the view moves right, the scene left), -10000 to 10000, or
+    /// animate a pan FROM:TO with --frames. Not with --reference or --diff.
+    #[arg(long, default_value = "0", value_parser = parse_span, allow_hyphen_values = true, value_name = "PX|FROM:TO")]
+    pan: Span,
     /// Models: look at the zoom target from this many degrees away from the surface
     /// normal there (0 to 89; 80 is a grazing view), instead of the framing view's
     /// direction.
     #[arg(long, value_parser = super::finite, value_name = "DEG")]
     from_normal: Option<f64>,
-    /// Frames of the zoom animation (PNG sequence and animated GIF), 1 to 10000, at
-    /// most 2^30 pixels in all.
+    /// Frames of the animation of --zoom, --yaw, --pitch, --roll and --pan given as
+    /// FROM:TO (PNG sequence and animated GIF), 1 to 10000, at most 2^30 pixels in
+    /// all.
     #[arg(long, default_value_t = 1, value_name = "N")]
     frames: u32,
     /// Plane: tilt of the view from the plane normal, degrees (-89 to 89).
     #[arg(long, default_value_t = 50.0, value_parser = super::finite, allow_negative_numbers = true)]
     tilt: f64,
-    /// Plane: roll about the view axis, degrees (-360 to 360).
-    #[arg(long, default_value_t = 0.0, value_parser = super::finite, allow_negative_numbers = true)]
-    roll: f64,
+    /// Plane: roll about the view axis, degrees (-360 to 360), or animate FROM:TO
+    /// with --frames.
+    #[arg(long, default_value = "0", value_parser = parse_span, allow_hyphen_values = true, value_name = "DEG|FROM:TO")]
+    roll: Span,
     /// Plane: camera distance (positive).
     #[arg(long, default_value_t = 1.3, value_parser = super::finite)]
     distance: f64,
@@ -243,27 +265,46 @@ enum Placed {
 }
 
 impl Placed {
-    fn camera(&self, args: &RenderArgs, zoom: f64) -> Camera {
-        match self {
-            Placed::Plane(view) => PlaneView {
-                distance: view.distance * (-zoom).exp2(),
-                ..*view
+    /// The camera at animation time `t` (0: the first frame, 1: the last; a still
+    /// is `t = 0`), every --zoom, --yaw, --pitch, --roll and --pan at its value then.
+    fn camera(&self, args: &RenderArgs, t: f64) -> Camera {
+        let zoom = args.zoom.at(t);
+        let (camera, depth) = match self {
+            Placed::Plane(view) => {
+                let view = PlaneView {
+                    distance: view.distance * (-zoom).exp2(),
+                    roll_deg: args.roll.at(t),
+                    ..*view
+                };
+                (view.camera(args.width, args.height), view.distance)
             }
-            .camera(args.width, args.height),
             Placed::Model(scene) => {
                 let target = scene.zoom_target(
                     f64::from(args.width) / f64::from(args.height),
-                    args.yaw.to_radians(),
-                    args.pitch.to_radians(),
+                    args.yaw.at(t).to_radians(),
+                    args.pitch.at(t).to_radians(),
                 );
-                match args.from_normal {
+                let target = match args.from_normal {
                     Some(deg) => target.tilted(deg),
                     None => target,
-                }
-                .camera(args.width, args.height, zoom)
+                };
+                let gap = target.gap * (-zoom).exp2();
+                (target.camera(args.width, args.height, zoom), gap)
             }
-        }
+        };
+        pan(camera, args.pan.at(t), depth)
     }
+}
+
+/// `camera` slid sideways (along its view's x axis) by `px` pixels measured at
+/// view depth `depth`.
+fn pan(mut camera: Camera, px: f64, depth: f64) -> Camera {
+    if px != 0.0 {
+        // proj.y_axis.y is +-1 / tan(fov_y / 2).
+        let per_px = 2.0 * depth / camera.proj.y_axis.y.abs() / f64::from(camera.height);
+        camera.view = DMat4::from_translation(DVec3::new(-px * per_px, 0.0, 0.0)) * camera.view;
+    }
+    camera
 }
 
 /// What a frame draws: a fixed mesh as it is (the plane's quad, or a model with
@@ -408,13 +449,15 @@ fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     check_range("--repeat", args.repeat, 1, 100_000, "")?;
-    check_range("--yaw", args.yaw, -360.0, 360.0, " degrees")?;
-    check_range("--pitch", args.pitch, -90.0, 90.0, " degrees")?;
+    args.yaw.check("--yaw", -360.0, 360.0, " degrees")?;
+    args.pitch.check("--pitch", -90.0, 90.0, " degrees")?;
+    args.pan.check("--pan", -10_000.0, 10_000.0, " pixels")?;
+
     check_range("--tilt", args.tilt, -89.0, 89.0, " degrees")?;
     if let Some(deg) = args.from_normal {
         check_range("--from-normal", deg, 0.0, 89.0, " degrees")?;
     }
-    check_range("--roll", args.roll, -360.0, 360.0, " degrees")?;
+    args.roll.check("--roll", -360.0, 360.0, " degrees")?;
     check_range("--uv-scale", args.uv_scale, 1e-6, 1e6, "")?;
     check_range("--specular", args.specular, 0.0, 4.0, "")?;
     if let Some(q) = args.interleave {
@@ -488,7 +531,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         (None, SceneKind::Plane) => {
             let view = PlaneView {
                 tilt_deg: args.tilt,
-                roll_deg: args.roll,
+                roll_deg: args.roll.from,
                 distance: args.distance,
                 uv_scale: args.uv_scale,
                 absolute_uv: args.absolute_uv,
@@ -511,6 +554,9 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         Placed::Plane(_) => style_and_settings(args, false, HatchSettings::default().base_color)?,
     };
     let with_reference = args.reference.is_some() || args.diff.is_some();
+    if with_reference && (args.pan.from != 0.0 || args.pan.to != 0.0) {
+        bail!("--reference and --diff render the unpanned view: leave out --pan");
+    }
     if with_reference && args.frames > 1 {
         bail!("--reference and --diff compare a still: leave out --frames");
     }
@@ -587,7 +633,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 BaselineRenderer::new(&ctx, args.width, args.height, &TamDesc::default())?,
             )
         };
-        let camera = placed.camera(args, args.zoom.from);
+        let camera = placed.camera(args, 0.0);
         let frame = match (&drawn.fixed, drawn.world) {
             (Some(draw), _) => baselines.render(&ctx, kind, draw, &style, &camera, &settings)?,
             (None, Some(world)) => {
@@ -619,7 +665,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             args,
         );
     }
-    let camera = placed.camera(args, args.zoom.from);
+    let camera = placed.camera(args, 0.0);
     let (mut frame, counts) = drawn
         .render(&ctx, &mut renderer, &style, &camera, &settings)
         .context("rendering failed")?;
@@ -791,7 +837,7 @@ fn render_animation(
             indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len} frames, eta {eta}")
                 .expect("valid template"),
         )
-        .with_message("rendering zoom");
+        .with_message("rendering animation");
     let mut gif_bytes = Vec::new();
     {
         let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
@@ -799,8 +845,7 @@ fn render_animation(
         for i in 0..args.frames {
             section.check()?;
             let t = f64::from(i) / f64::from(args.frames - 1);
-            let zoom = args.zoom.from + (args.zoom.to - args.zoom.from) * t;
-            let camera = placed.camera(args, zoom);
+            let camera = placed.camera(args, t);
             let (frame, _) = drawn
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?;
