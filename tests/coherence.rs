@@ -62,3 +62,63 @@ fn coherence_bench_writes_every_method_scene_and_motion() {
     assert!(text.contains("| plane | Orbit | Rptam |"), "{text}");
     assert!(text.contains("Mesa") || text.contains("driver"), "{text}");
 }
+
+/// `--knobs --quick`: every configuration on every axis it has, the fronts, and
+/// the plots redrawn from the JSON without a GPU.
+#[test]
+fn knobs_report_fronts_and_replot() {
+    let dir = common::artifact_dir("coherence_knobs");
+    let json = dir.join("knobs.json");
+    for f in std::fs::read_dir(&dir).unwrap().flatten() {
+        let _ = std::fs::remove_file(f.path());
+    }
+    common::succeeded(common::rptam().args([
+        "--validation",
+        "bench",
+        "--coherence",
+        "--knobs",
+        "--quick",
+        "--json",
+        json.to_str().unwrap(),
+    ]));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let points = report["points"].as_array().unwrap();
+    assert!(points.len() >= 10, "{points:?}");
+    for label in ["rptam", "brute force", "TAM", "DST"] {
+        assert!(
+            points.iter().any(|p| p["label"] == label),
+            "{label} missing"
+        );
+    }
+    // Exact modes stay exact: brute force and coverage draw the same error.
+    let error = |label: &str| {
+        points.iter().find(|p| p["label"] == label).unwrap()["reference_error"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(error("rptam"), error("brute force"));
+    assert!(points.iter().find(|p| p["label"] == "TAM").unwrap()["reference_error"].is_null());
+    let fronts = report["fronts"].as_array().unwrap();
+    assert_eq!(fronts.len(), 5);
+    assert!(fronts.iter().all(|f| !f[1].as_array().unwrap().is_empty()));
+    // The plots from the recorded JSON (no GPU).
+    common::succeeded(common::rptam().args([
+        "bench",
+        "--coherence",
+        "--coherence-replot",
+        json.to_str().unwrap(),
+        "--coherence-plot",
+        dir.to_str().unwrap(),
+    ]));
+    for axis in [
+        "motion_coherence",
+        "continuity",
+        "tone_error",
+        "reference_error",
+    ] {
+        let png = dir.join(format!("front-{axis}.png"));
+        let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        assert!(img.width() >= 800);
+    }
+}

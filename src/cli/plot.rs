@@ -360,6 +360,24 @@ pub fn time_against_error(
     points: &[Point<'_>],
     title: &str,
     subtitle: &str,
+    size: (u32, u32),
+) -> anyhow::Result<RgbImage> {
+    time_against(
+        points,
+        title,
+        subtitle,
+        ("error: mean |GPU − f64 reference|", "1/255"),
+        size,
+    )
+}
+
+/// The scatter of `points` (GPU time against an error axis named `y`: its
+/// description and unit), `width` x `height` pixels.
+pub fn time_against(
+    points: &[Point<'_>],
+    title: &str,
+    subtitle: &str,
+    y: (&str, &str),
     (width, height): (u32, u32),
 ) -> anyhow::Result<RgbImage> {
     register_embedded_font();
@@ -367,7 +385,7 @@ pub fn time_against_error(
         anyhow::bail!("nothing to plot");
     }
     let mut buf = vec![255u8; width as usize * height as usize * 3];
-    draw(&mut buf, points, title, subtitle, (width, height))
+    draw(&mut buf, points, title, subtitle, y, (width, height))
         .map_err(|e| anyhow!("drawing the plot: {e}"))?;
     RgbImage::from_raw(width, height, buf).ok_or_else(|| anyhow!("plot buffer size"))
 }
@@ -377,6 +395,7 @@ fn draw(
     points: &[Point<'_>],
     title: &str,
     subtitle: &str,
+    (y_desc, y_unit): (&str, &str),
     size: (u32, u32),
 ) -> DrawResult<()> {
     let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
@@ -416,10 +435,7 @@ fn draw(
     chart
         .configure_mesh()
         .x_desc(format!("GPU time per frame {}", xa.describe("ms")))
-        .y_desc(format!(
-            "error: mean |GPU − f64 reference| {}",
-            ya.describe("1/255")
-        ))
+        .y_desc(format!("{y_desc} {}", ya.describe(y_unit)))
         .x_label_formatter(&|t| xa.label(*t))
         .y_label_formatter(&|t| ya.label(*t))
         .label_style((FONT, 14).into_font().color(&INK))

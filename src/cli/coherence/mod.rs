@@ -4,6 +4,7 @@
 //! the plane, the teapot and a glTF model (the Duck) under orbit, pan, zoom and
 //! light motion. What each figure means: [`metrics`].
 
+pub mod knobs;
 pub mod metrics;
 
 use std::path::{Path, PathBuf};
@@ -64,6 +65,65 @@ pub struct CoherenceArgs {
     /// Write the report as markdown here.
     #[arg(long, value_name = "FILE", requires = "coherence")]
     coherence_markdown: Option<PathBuf>,
+    /// Instead of the scenes: the knobs that trade error for time (seeds, layers,
+    /// coverage resolution, level of detail, fading), TAM and DST, each on every
+    /// error axis on the plane, and per axis the front (docs/coherence.md).
+    #[arg(long, requires = "coherence")]
+    knobs: bool,
+    /// With --knobs: write one plot per error axis (front-AXIS.png) into this
+    /// existing folder.
+    #[arg(long, value_name = "DIR", requires = "coherence")]
+    coherence_plot: Option<PathBuf>,
+    /// Draw the --coherence-plot plots of a --knobs run recorded with --json
+    /// instead of measuring (no GPU).
+    #[arg(long, value_name = "FILE", requires = "coherence_plot")]
+    coherence_replot: Option<PathBuf>,
+}
+
+/// What `--knobs` writes as JSON.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct KnobsReport {
+    /// Device name.
+    pub device: String,
+    /// Driver.
+    pub driver: String,
+    /// Load average (1, 5, 15 min) before.
+    pub load_before: Option<[f64; 3]>,
+    /// Load average after.
+    pub load_after: Option<[f64; 3]>,
+    /// Animation image size.
+    pub resolution: (u32, u32),
+    /// The configurations' figures.
+    pub points: Vec<knobs::KnobPoint>,
+    /// Per error axis, the configurations on the front.
+    pub fronts: Vec<(String, Vec<String>)>,
+}
+
+fn knobs_subtitle(r: &KnobsReport) -> String {
+    let load = r
+        .load_before
+        .map_or("load average unknown".to_string(), |l| {
+            format!("load average {:.1} {:.1} {:.1}", l[0], l[1], l[2])
+        });
+    format!(
+        "{}, {}x{}, {load}",
+        r.driver, r.resolution.0, r.resolution.1
+    )
+}
+
+fn replot(json: &Path, dir: &Path) -> anyhow::Result<()> {
+    const MAX_JSON_BYTES: u64 = 16 << 20;
+    let text = rptam::input::read_text(json, MAX_JSON_BYTES).with_context(|| {
+        format!(
+            "reading {} (expected the JSON of a --knobs run, a regular file of at most {MAX_JSON_BYTES} bytes)",
+            json.display()
+        )
+    })?;
+    let report: KnobsReport = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not the JSON of a --knobs run", json.display()))?;
+    knobs::plot(&report.points, &knobs_subtitle(&report), dir)?;
+    println!("wrote the plots into {}", dir.display());
+    Ok(())
 }
 
 impl CoherenceArgs {
@@ -460,6 +520,20 @@ pub fn run(
     quick: bool,
     json: Option<&Path>,
 ) -> anyhow::Result<()> {
+    if let (Some(json), Some(dir)) = (&args.coherence_replot, &args.coherence_plot) {
+        return replot(json, dir);
+    }
+    if let Some(dir) = &args.coherence_plot {
+        if !args.knobs {
+            anyhow::bail!("--coherence-plot needs --knobs");
+        }
+        if !dir.is_dir() {
+            anyhow::bail!(
+                "invalid --coherence-plot {}: expected an existing folder",
+                dir.display()
+            );
+        }
+    }
     let ((w, h), steps, side) = if quick {
         ((48, 36), 2, 64)
     } else {
@@ -552,6 +626,20 @@ pub fn run(
         baselines: Scoped::into_inner(baselines),
         size: (w, h),
     };
+    if args.knobs {
+        return run_knobs(
+            &ctx,
+            methods,
+            &style,
+            &look,
+            (steps, side),
+            &tam,
+            load_before,
+            args,
+            json,
+            &bar,
+        );
+    }
     let result = measure(&mut methods, &subjects, &style, &look, steps, &bar);
     let flat = result.and_then(|animations| {
         flatness(&ctx, &style, &look, side, &tam, &bar).map(|f| (animations, f))
@@ -595,6 +683,70 @@ pub fn run(
         rptam::output::write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
     } else {
         println!("{markdown}");
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_knobs(
+    ctx: &Context,
+    mut methods: Methods<'_>,
+    style: &Style,
+    look: &rptam::style::StyleLook,
+    (steps, side): (u32, u32),
+    tam: &TamDesc,
+    load_before: Option<[f64; 3]>,
+    args: &CoherenceArgs,
+    json: Option<&Path>,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<()> {
+    bar.set_length(13 * (2 * u64::from(steps + 1) + u64::from(FLATNESS_STEPS + 1)));
+    // SAFETY: every submission that uses them is waited for (the renderers wait).
+    let renderer = unsafe { Scoped::new(ctx, Renderer::new(ctx, side, side)?) };
+    // SAFETY: as above.
+    let baselines = unsafe { Scoped::new(ctx, BaselineRenderer::new(ctx, side, side, tam)?) };
+    let mut flat = Methods {
+        ctx,
+        renderer: Scoped::into_inner(renderer),
+        baselines: Scoped::into_inner(baselines),
+        size: (side, side),
+    };
+    let methods_size = methods.size;
+    let points = knobs::measure(&mut methods, &mut flat, style, look, steps, side, bar);
+    for m in [methods, flat] {
+        m.renderer.destroy(ctx);
+        m.baselines.destroy(ctx);
+    }
+    bar.finish_and_clear();
+    let points = points?;
+    super::check_validation(ctx)?;
+    let report = KnobsReport {
+        device: ctx.info().name.clone(),
+        driver: ctx.info().driver.clone(),
+        load_before,
+        load_after: super::bench::load_average(),
+        resolution: methods_size,
+        fronts: knobs::fronts(&points),
+        points,
+    };
+    let text = format!(
+        "Knobs on the plane, {} ({}), load average before {:?}, after {:?}:\n\n{}",
+        report.device,
+        report.driver,
+        report.load_before,
+        report.load_after,
+        knobs::markdown(&report.points)
+    );
+    if let Some(path) = &args.coherence_markdown {
+        rptam::output::write_atomic(path, text.as_bytes())?;
+    }
+    if let Some(dir) = &args.coherence_plot {
+        knobs::plot(&report.points, &knobs_subtitle(&report), dir)?;
+    }
+    if let Some(path) = json {
+        rptam::output::write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    } else {
+        println!("{text}");
     }
     Ok(())
 }
@@ -659,6 +811,61 @@ fn measure(
     Ok(results)
 }
 
+/// The facing plane of the flatness zoom for `one` (a one-layer style) at its
+/// nearest: level fraction 0 at the centre (one UV unit spans 1/F pixels).
+fn flatness_view(one: &Style, side: u32) -> PlaneView {
+    let facing = rptam::tone_ramp::RampView {
+        tilt_deg: 0.0,
+        lod_fraction: 0.0,
+    }
+    .plane(one, side);
+    PlaneView {
+        fov_y_deg: 30.0,
+        distance: facing.distance * (5f64.to_radians().tan() / 15f64.to_radians().tan()),
+        ..facing
+    }
+}
+
+/// The flatness lighting of `one`: a constant tone its layer reaches, mid-range.
+fn flatness_light(one: &Style, settings: &HatchSettings) -> HatchSettings {
+    let r = one.layers[0].tone_range;
+    let mid_tone = 0.5 * (r[0] + r[1]).min(1.0);
+    rptam::tone_ramp::constant_tone(settings, mid_tone.clamp(0.2, 0.5))
+}
+
+/// The stroke extent at the centre of each step of the two-octave zoom of the
+/// facing plane, drawn by `method` with `one` (a one-layer style).
+fn zoom_extents(
+    methods: &mut Methods<'_>,
+    method: Method,
+    one: &Style,
+    settings: &HatchSettings,
+    side: u32,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<Option<Extent>>> {
+    let plane = Subject::Plane(PlaneView::default());
+    let facing = flatness_view(one, side);
+    let lit = flatness_light(one, settings);
+    let centre = (side / 4, side / 4, 3 * side / 4, 3 * side / 4);
+    let mut zoom = Vec::new();
+    for i in 0..=FLATNESS_STEPS {
+        let view = PlaneView {
+            distance: facing.distance
+                * (FLATNESS_OCTAVES * f64::from(i) / f64::from(FLATNESS_STEPS)).exp2(),
+            ..facing
+        };
+        let pose = Pose {
+            plane: view,
+            camera: None,
+            settings: lit,
+        };
+        let (ink, _) = methods.render(method, &plane, None, one, &pose)?;
+        zoom.push(metrics::stroke_extent(&ink, side, centre));
+        bar.inc(1);
+    }
+    Ok(zoom)
+}
+
 /// Flatness on the plane with the style's first layer alone, and the tone at
 /// constant tones on the facing plane.
 fn flatness(
@@ -674,10 +881,7 @@ fn flatness(
         ..style.clone()
     };
     let settings = base_settings(look, HatchSettings::default().base_color);
-    // One tone, reached by the first layer alone: mid of its range.
-    let r = one.layers[0].tone_range;
-    let mid_tone = 0.5 * (r[0] + r[1]).min(1.0);
-    let lit = rptam::tone_ramp::constant_tone(&settings, mid_tone.clamp(0.2, 0.5));
+    let lit = flatness_light(&one, &settings);
     // SAFETY: every submission that uses them is waited for (the renderers wait).
     let renderer = unsafe { Scoped::new(ctx, Renderer::new(ctx, side, side)?) };
     // SAFETY: as above.
@@ -691,36 +895,9 @@ fn flatness(
     let result = (|| -> anyhow::Result<Vec<FlatnessResult>> {
         let mut out = Vec::new();
         let plane = Subject::Plane(PlaneView::default());
-        // The facing plane at level fraction 0 to start (the distance where one UV
-        // unit spans 1/F pixels at the centre).
-        let facing = rptam::tone_ramp::RampView {
-            tilt_deg: 0.0,
-            lod_fraction: 0.0,
-        }
-        .plane(&one, side);
-        let facing = PlaneView {
-            fov_y_deg: 30.0,
-            distance: facing.distance * (5f64.to_radians().tan() / 15f64.to_radians().tan()),
-            ..facing
-        };
-        let centre = (side / 4, side / 4, 3 * side / 4, 3 * side / 4);
+        let facing = flatness_view(&one, side);
         for method in METHODS {
-            let mut zoom = Vec::new();
-            for i in 0..=FLATNESS_STEPS {
-                let view = PlaneView {
-                    distance: facing.distance
-                        * (FLATNESS_OCTAVES * f64::from(i) / f64::from(FLATNESS_STEPS)).exp2(),
-                    ..facing
-                };
-                let pose = Pose {
-                    plane: view,
-                    camera: None,
-                    settings: lit,
-                };
-                let (ink, _) = methods.render(method, &plane, None, &one, &pose)?;
-                zoom.push(metrics::stroke_extent(&ink, side, centre));
-                bar.inc(1);
-            }
+            let zoom = zoom_extents(&mut methods, method, &one, &settings, side, bar)?;
             let tilted = PlaneView {
                 tilt_deg: FLATNESS_TILT_DEG,
                 ..facing
