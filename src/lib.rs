@@ -101,6 +101,10 @@ pub mod outline {
 #[doc(hidden)]
 pub mod hatch {
     pub use crate::engine::{
+        hidden_shaded, prepass_pays, DEPTH_FRAGMENT_NS, SHADE_FRAGMENT_NS, SHADE_LAYER_NS,
+        TRIANGLE_NS,
+    };
+    pub use crate::engine::{
         CoverageUpdate, Draw, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared,
         Renderer, StyleResources,
     };

@@ -84,7 +84,9 @@ pub struct HatchSettings {
     /// that passes the depth test when it is drawn (hidden back faces and parts
     /// drawn before what covers them). The image is the same: the hatching pass's
     /// `LESS_OR_EQUAL` test passes exactly where the pre-pass left the nearest
-    /// depth. Frames with outlines do not use it.
+    /// depth. Frames with outlines do not use it, nor frames whose draw carries an
+    /// overdraw estimate ([`crate::mesh::MeshIo::overdraw`], as view meshes do)
+    /// by which it does not pay ([`prepass_pays`]).
     pub depth_prepass: bool,
 }
 
