@@ -37,7 +37,7 @@ pub struct CoherenceArgs {
     #[arg(long, conflicts_with_all = ["sweep", "plot", "replot", "cost_model"])]
     coherence: bool,
     /// Image size of the animations (16x16 to 1920x1200).
-    #[arg(long, default_value = "160x120", value_parser = super::bench::parse_size, value_name = "WxH", requires = "coherence")]
+    #[arg(long, default_value = "160x120", value_parser = super::measure::parse_size, value_name = "WxH", requires = "coherence")]
     coherence_resolution: (u32, u32),
     /// Steps per animation (2 to 64; each animation renders steps + 1 frames).
     #[arg(long, default_value_t = 6, requires = "coherence")]
@@ -598,7 +598,7 @@ pub fn run(
             model.display()
         ));
     }
-    let load_before = super::bench::load_average();
+    let load_before = super::measure::load_average();
     let ctx = gpu.context()?;
     let tam = if quick {
         TamDesc {
@@ -653,7 +653,7 @@ pub fn run(
         device: ctx.info().name.clone(),
         driver: ctx.info().driver.clone(),
         load_before,
-        load_after: super::bench::load_average(),
+        load_after: super::measure::load_average(),
         resolution: (w, h),
         steps,
         flatness_size: side,
@@ -724,7 +724,7 @@ fn run_knobs(
         device: ctx.info().name.clone(),
         driver: ctx.info().driver.clone(),
         load_before,
-        load_after: super::bench::load_average(),
+        load_after: super::measure::load_average(),
         resolution: methods_size,
         fronts: knobs::fronts(&points),
         points,
