@@ -19,7 +19,7 @@ use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, HatchSettings, Renderer};
 use rptam::mesh::GpuMesh;
-use rptam::overdraw::Overdraw;
+use rptam::scene::overdraw::Overdraw;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
 use rptam::view_mesh::{WorldMesh, WorldMeshBytes};
@@ -438,7 +438,7 @@ fn measure(
         peak_rss_growth_bytes,
         view_triangles,
         view_overdraw,
-        prepass_pays: rptam::hatch::prepass_pays(&view_overdraw, with_layers),
+        prepass_pays: rptam::method::prepass::prepass_pays(&view_overdraw, with_layers),
         view_build_ms,
         view_upload_ms,
         floor_ms,

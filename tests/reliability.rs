@@ -1,0 +1,409 @@
+//! Issue 27's reliability items on the tool: outputs never delete what rptam did not
+//! write, every handled signal cleans up, every input read with a bound, memory
+//! budgets checked from the arguments, options that would change nothing refused,
+//! checks before the work. Inputs are generated here; each failure must name the
+//! input, the limit and what was expected, exit non-zero and leave nothing behind.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::rptam;
+
+/// A fresh, empty folder for one test.
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("reliability")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The names in `dir`, sorted.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts a clean refusal: a non-zero exit code (not a signal), no panic, and
+/// every one of `words` in the message.
+#[track_caller]
+fn assert_refused(out: &Output, words: &[&str]) {
+    let err = stderr(out);
+    assert!(!out.status.success(), "expected a failure:\n{err}");
+    assert!(out.status.code().is_some(), "ended by a signal: {err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("memory allocation"),
+        "{err}"
+    );
+    for w in words {
+        assert!(err.contains(w), "{w:?} missing from: {err}");
+    }
+}
+
+/// Runs `cmd` and returns its output and how long it took.
+fn timed(cmd: &mut Command) -> (Output, Duration) {
+    let started = Instant::now();
+    let out = cmd.output().unwrap();
+    (out, started.elapsed())
+}
+
+const ANIM: [&str; 9] = [
+    "render", "--width", "24", "--height", "16", "--frames", "3", "--zoom", "0:1",
+];
+
+/// A frames folder that holds anything this animation would not overwrite is
+/// refused before rendering, and nothing in it (nor the folder) is touched.
+#[test]
+fn frames_never_replace_what_rptam_did_not_write() {
+    let dir = fresh_dir("frames-foreign");
+    let frames = dir.join("a-frames");
+    std::fs::create_dir_all(frames.join("sub")).unwrap();
+    std::fs::write(frames.join("sub").join("keep.txt"), b"mine").unwrap();
+    std::fs::write(frames.join("notes.txt"), b"mine").unwrap();
+    let (out, took) = timed(rptam().args(ANIM).arg("--out").arg(dir.join("a.gif")));
+    assert_refused(
+        &out,
+        &["a-frames", "would not overwrite", "0000.png to 0002.png"],
+    );
+    assert!(took < Duration::from_secs(5), "refused after {took:?}");
+    assert_eq!(entries(&dir), ["a-frames"]);
+    assert_eq!(entries(&frames), ["notes.txt", "sub"]);
+    assert_eq!(entries(&frames.join("sub")), ["keep.txt"]);
+
+    // A frame of a longer former run is not one this run writes: refused too.
+    std::fs::remove_dir_all(&frames).unwrap();
+    std::fs::create_dir(&frames).unwrap();
+    std::fs::write(frames.join("0003.png"), b"old").unwrap();
+    let out = rptam()
+        .args(ANIM)
+        .arg("--out")
+        .arg(dir.join("a.gif"))
+        .output()
+        .unwrap();
+    assert_refused(&out, &["a file 0003.png", "would not overwrite"]);
+    assert_eq!(entries(&frames), ["0003.png"]);
+
+    // A symbolic link as the frames folder is not followed.
+    std::fs::remove_dir_all(&frames).unwrap();
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    std::os::unix::fs::symlink(&elsewhere, &frames).unwrap();
+    let out = rptam()
+        .args(ANIM)
+        .arg("--out")
+        .arg(dir.join("a.gif"))
+        .output()
+        .unwrap();
+    assert_refused(&out, &["a-frames", "symbolic link"]);
+    assert!(entries(&elsewhere).is_empty());
+}
+
+/// The folder a command runs in, named as the frames folder from inside it, is
+/// refused (it held the command's own working folder).
+#[test]
+fn frames_never_remove_the_working_folder() {
+    let dir = fresh_dir("frames-cwd");
+    let inner = dir.join("cwd-frames").join("inner");
+    std::fs::create_dir_all(&inner).unwrap();
+    let out = rptam()
+        .args(ANIM)
+        .args(["--out", "../../cwd.gif"])
+        .current_dir(&inner)
+        .output()
+        .unwrap();
+    assert_refused(&out, &["cwd-frames", "a folder inner"]);
+    assert!(inner.is_dir());
+    assert_eq!(entries(&dir), ["cwd-frames"]);
+}
+
+/// Frames of a former run of the same count are replaced; a fresh folder holds
+/// exactly the frames (the negative control of the refusals above).
+#[test]
+fn frames_of_a_former_run_are_replaced() {
+    let dir = fresh_dir("frames-rerun");
+    let frames = dir.join("a-frames");
+    common::succeeded(rptam().args(ANIM).arg("--out").arg(dir.join("a.gif")));
+    assert_eq!(entries(&dir), ["a-frames", "a.gif"]);
+    assert_eq!(entries(&frames), ["0000.png", "0001.png", "0002.png"]);
+    std::fs::write(frames.join("0001.png"), b"old").unwrap();
+    std::fs::remove_file(frames.join("0002.png")).unwrap();
+    common::succeeded(rptam().args(ANIM).arg("--out").arg(dir.join("a.gif")));
+    assert_eq!(entries(&dir), ["a-frames", "a.gif"]);
+    assert_eq!(entries(&frames), ["0000.png", "0001.png", "0002.png"]);
+    let replaced = image::open(frames.join("0001.png")).unwrap();
+    assert_eq!((replaced.width(), replaced.height()), (24, 16));
+}
+
+/// Starts an animation, waits until some frames are on disk, sends `signal`.
+fn interrupt_animation(dir: &Path, signal: &str) -> Output {
+    let child = rptam()
+        .args([
+            "render", "--width", "48", "--height", "32", "--frames", "2000",
+        ])
+        .args(["--zoom", "0:4", "--out"])
+        .arg(dir.join("anim.gif"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let frames_on_disk = || {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().is_dir())
+            .map(|e| std::fs::read_dir(e.path()).map_or(0, |d| d.count()))
+            .sum::<usize>()
+    };
+    while frames_on_disk() < 5 {
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "no frames appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let sent = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    child.wait_with_output().unwrap()
+}
+
+/// Every catchable signal that would end the process cleans up the frames' folder
+/// (SIGINT and SIGTERM are in tests/robustness.rs).
+#[test]
+fn other_signals_clean_up_an_animation() {
+    for (signal, name, number) in [
+        ("-HUP", "SIGHUP", 1),
+        ("-QUIT", "SIGQUIT", 3),
+        ("-USR1", "SIGUSR1", 10),
+        ("-ALRM", "SIGALRM", 14),
+    ] {
+        let dir = fresh_dir(&format!("interrupt{signal}"));
+        let out = interrupt_animation(&dir, signal);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(128 + number), "{signal}: {err}");
+        assert!(err.contains(&format!("interrupted by {name}")), "{err}");
+        assert!(
+            entries(&dir).is_empty(),
+            "{signal} left {:?}",
+            entries(&dir)
+        );
+    }
+}
+
+/// Runs `cmd`, killing it after `limit` (a hang guard, not a timing: a reader that
+/// blocks on a FIFO would otherwise hang the suite). Returns its output and time.
+fn run_guarded(cmd: &mut Command, limit: Duration) -> (Output, Duration) {
+    use std::io::Read as _;
+    let started = Instant::now();
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read while it runs: a full pipe would block it.
+    let drain = |mut pipe: Box<dyn std::io::Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            pipe.read_to_end(&mut bytes).unwrap();
+            bytes
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "{cmd:?} still running after {limit:?}: {}",
+                String::from_utf8_lossy(&stderr.join().unwrap())
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let took = started.elapsed();
+    let out = Output {
+        status,
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
+    };
+    (out, took)
+}
+
+/// A bench JSON of `rows` table rows (names `row i`), each `ms`, and `points` sweep
+/// points cycling through real configuration labels.
+fn bench_json(rows: usize, ms: f64, points: usize) -> String {
+    let labels = ["B16", "C16", "B64", "C64", "B256", "C256"];
+    let table: Vec<serde_json::Value> = (0..rows)
+        .map(|i| serde_json::json!({"name": format!("row {i}"), "ms": ms, "paper_ms": null}))
+        .collect();
+    let sweep: Vec<serde_json::Value> = (0..points)
+        .map(|i| {
+            serde_json::json!({
+                "label": labels[i % labels.len()],
+                "ms": 1.0 + (i % 977) as f64 * 0.1,
+                "error_vs_reference": 0.1 + (i % 331) as f64 * 0.01,
+                "max_diff_vs_brute_force": null,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "device": "llvmpipe (test)", "driver": "test driver", "frames": 1,
+        "resolution": [64, 48], "sweep_resolution": [64, 48],
+        "table": table, "ratios": [], "sweep": sweep,
+    })
+    .to_string()
+}
+
+/// `bench --summarize` and `--replot` read through the bounded reader: a FIFO and
+/// /dev/zero are refused at once (they blocked forever / read 4-8 GB), a file past
+/// the limit before it is read.
+#[test]
+fn bench_readers_refuse_special_and_huge_files() {
+    let dir = fresh_dir("bench-readers");
+    let fifo = dir.join("fifo.json");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let huge = dir.join("huge.json");
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len((256 << 20) + 1)
+        .unwrap();
+    let plot = dir.join("plot.png");
+    for (input, words) in [
+        (&fifo, &["fifo.json", "not a regular file (a FIFO)"][..]),
+        (
+            &PathBuf::from("/dev/zero"),
+            &["/dev/zero", "not a regular file (a character device)"][..],
+        ),
+        (
+            &huge,
+            &["huge.json", "268435457 bytes", "limit of 268435456 bytes"][..],
+        ),
+    ] {
+        let (out, _) = run_guarded(
+            rptam().args(["bench", "--summarize"]).arg(input),
+            Duration::from_secs(20),
+        );
+        assert_refused(&out, words);
+        let (out, _) = run_guarded(
+            rptam()
+                .args(["bench", "--replot"])
+                .arg(input)
+                .arg("--plot")
+                .arg(&plot),
+            Duration::from_secs(20),
+        );
+        assert_refused(&out, words);
+    }
+    assert_eq!(entries(&dir), ["fifo.json", "huge.json"]);
+}
+
+/// 320,000 sweep points replot (the front and the tag placement were quadratic:
+/// over 120 s); the guard is far above the second or two it takes.
+#[test]
+fn replot_of_a_huge_sweep_is_near_linear() {
+    let dir = fresh_dir("replot-huge");
+    let json = dir.join("sweep.json");
+    std::fs::write(&json, bench_json(1, 1.0, 320_000)).unwrap();
+    let plot = dir.join("plot.png");
+    let (out, took) = run_guarded(
+        rptam()
+            .args(["bench", "--replot"])
+            .arg(&json)
+            .arg("--plot")
+            .arg(&plot),
+        Duration::from_secs(60),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    eprintln!("replot of 320000 points: {took:?}");
+    let img = image::open(&plot).unwrap();
+    assert_eq!((img.width(), img.height()), (1000, 600));
+}
+
+/// `--summarize` escapes markdown in names (a `|` or a newline broke the table),
+/// shortens long ones, refuses negative times, and stays linear in the rows.
+#[test]
+fn summarize_escapes_names_and_refuses_bad_times() {
+    let dir = fresh_dir("summarize");
+    let json = dir.join("run.json");
+    let mut doc: serde_json::Value = serde_json::from_str(&bench_json(2, 3.0, 0)).unwrap();
+    doc["table"][0]["name"] = "a|b\nc *d*".into();
+    doc["table"][1]["name"] = "x".repeat(100_000).into();
+    std::fs::write(&json, doc.to_string()).unwrap();
+    let out = common::succeeded(rptam().args(["bench", "--summarize"]).arg(&json));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("| a\\|b\\u{a}c \\*d\\* | 3.00 |"), "{text}");
+    assert!(text.contains("... (100000 bytes) | 3.00 |"), "{text}");
+    assert!(text.len() < 2000, "{} bytes", text.len());
+
+    doc["table"][0]["ms"] = (-1.0).into();
+    std::fs::write(&json, doc.to_string()).unwrap();
+    let out = rptam()
+        .args(["bench", "--summarize"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert_refused(
+        &out,
+        &[
+            "run.json",
+            "the ms of row",
+            "is -1",
+            "expected a finite number, at least 0",
+        ],
+    );
+
+    // Many rows: linear (the name lookups were quadratic).
+    std::fs::write(&json, bench_json(100_000, 1.0, 0)).unwrap();
+    let (out, took) = run_guarded(
+        rptam().args(["bench", "--summarize"]).arg(&json),
+        Duration::from_secs(60),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    eprintln!("summarize of 100000 rows: {took:?}");
+}
+
+/// A sweep label that is not a configuration is refused, quoted short.
+#[test]
+fn replot_quotes_long_labels_short() {
+    let dir = fresh_dir("replot-label");
+    let json = dir.join("sweep.json");
+    let mut doc: serde_json::Value = serde_json::from_str(&bench_json(1, 1.0, 2)).unwrap();
+    doc["sweep"][1]["label"] = "y".repeat(100_000).into();
+    std::fs::write(&json, doc.to_string()).unwrap();
+    let out = rptam()
+        .args(["bench", "--replot"])
+        .arg(&json)
+        .arg("--plot")
+        .arg(dir.join("p.png"))
+        .output()
+        .unwrap();
+    assert_refused(
+        &out,
+        &["is not a configuration of this sweep", "... (100000 bytes)"],
+    );
+    assert!(stderr(&out).len() < 1000, "{}", stderr(&out).len());
+    assert_eq!(entries(&dir), ["sweep.json"]);
+}
