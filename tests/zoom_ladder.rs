@@ -185,7 +185,7 @@ fn strokes_do_not_slide_while_zooming_into_the_teapot() {
         tone: f64,
         previous: Option<Vec<rptam::reference::StrokeHit>>,
     }
-    let [a, b, c] = world.triangles[hit.triangle as usize].map(|i| world.points[i as usize].uv);
+    let [a, b, c] = world.triangles[hit.triangle as usize].map(|i| world.vertex_point(i).uv);
     let mut fixed: Vec<Fixed> = (0..12)
         .map(|p| {
             // Points within 2^-34 triangle edges of the target: in view at 2^32.

@@ -247,17 +247,16 @@ pub fn run(
             if r.prepass_identical { "" } else { " (images differ!)" },
         );
     }
-    println!("\nWorld mesh bytes per triangle (points, positions, shared, triangles, footprints, BVH):\n");
+    println!("\nWorld mesh bytes per triangle (f32 source vertices, f64 positions, triangles, footprints, BVH):\n");
     for r in &reports {
         let t = r.triangles.max(1) as f64;
         let b = r.cpu_world_bytes;
         println!(
-            "- {} {}: {:.0}, {:.0}, {:.0}, {:.0}, {:.0}, {:.0}",
+            "- {} {}: {:.0}, {:.0}, {:.0}, {:.0}, {:.0}",
             r.mesh,
             r.triangles,
-            b.points as f64 / t,
+            b.source as f64 / t,
             b.positions as f64 / t,
-            b.shared as f64 / t,
             b.triangles as f64 / t,
             b.footprints as f64 / t,
             b.bvh as f64 / t

@@ -65,34 +65,47 @@ pub const LEVEL_MARGIN: f64 = 8.0;
 /// about 10^-4 of it.
 const SHARED_UV_BOUND: f64 = 32.0;
 
-/// A triangle mesh in f64 world space: the vertex shader's outputs per vertex and
-/// a BVH over the triangles.
+/// A triangle mesh in f64 world space: the vertex shader's outputs per vertex
+/// (derived on demand from the model's f32 vertices and its matrix, in f64) and a
+/// BVH over the triangles.
 #[derive(Clone, Debug)]
 pub struct WorldMesh {
-    /// Per vertex: world position, normal (cofactor-transformed), UV and tangents.
-    /// This and the fields below are for reading: the view mesh is built from
-    /// data derived from them in [`WorldMesh::new`] (make a new one for a changed
-    /// mesh).
-    pub points: Vec<SurfacePoint>,
+    /// The model's vertices as given (object space, f32): the vertex outputs
+    /// ([`WorldMesh::vertex_point`]) and the view mesh's vertices where a triangle
+    /// keeps the model's are computed from them in each use, with the same f64
+    /// arithmetic each time, instead of being stored (136 + 100 bytes a vertex).
+    /// This and the fields below are for reading (make a new mesh for a changed
+    /// one).
+    source: Vec<Vertex>,
+    /// The vertex shader's transforms of the model matrix (which gave
+    /// `positions`): its linear part for tangents, that part's cofactor matrix for
+    /// normals.
+    linear: DMat3,
+    cofactor: DMat3,
     /// Vertex indices per triangle, in the BVH's leaf order (not the mesh's): the
     /// triangle numbers of `bvh` and [`WorldMesh::point`].
     pub triangles: Vec<[u32; 3]>,
-    /// The world positions of `points` alone: the loop over the triangles in view
-    /// reads them in every frame, from 24 bytes a vertex instead of a whole point.
+    /// The world positions of the vertices: the loop over the triangles in view
+    /// reads them in every frame.
     positions: Vec<DVec3>,
-    /// Per vertex, the view mesh's vertex where a triangle keeps the model's
-    /// vertices (all but the position, which is relative to each frame's eye): the
-    /// outputs above in f32 with the whole UV, and the model's colour and base
-    /// colour texture coordinates (which pieces interpolate where clipped).
-    shared: Vec<Vertex>,
     /// Per triangle, the least footprint `2^floor(level)` at which it keeps the
     /// model's vertices: the least power of two at least its largest UV coordinate
     /// (magnitude) over [`SHARED_UV_BOUND`].
     least_shared_footprint: Vec<f64>,
-    /// The bounds of `shared`, which hold for every view mesh.
+    /// The bounds of the vertices drawn shared ([`WorldMesh::shared_vertex`]),
+    /// which hold for every view mesh.
     bounds: Option<VertexBounds>,
     /// Over the world-space triangles (indexed as `triangles`).
     pub bvh: Bvh,
+}
+
+fn d3(a: [f32; 3]) -> DVec3 {
+    DVec3::from_array(a.map(f64::from))
+}
+
+/// The vertex shader's world position of `v`: `model * p` in f64.
+fn world_position(model: &DMat4, v: &Vertex) -> DVec3 {
+    (*model * d3(v.position).extend(1.0)).truncate()
 }
 
 /// What [`WorldMesh::view_mesh`] built for one camera.
@@ -118,12 +131,10 @@ pub struct ViewMesh {
 /// The bytes a [`WorldMesh`] holds on the heap, per list (capacities, counted).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct WorldMeshBytes {
-    /// The f64 vertex outputs ([`WorldMesh::points`]).
-    pub points: usize,
+    /// The model's f32 vertices.
+    pub source: usize,
     /// The f64 world positions the per-frame loop reads.
     pub positions: usize,
-    /// The f32 vertices of triangles that keep the model's.
-    pub shared: usize,
     /// Vertex indices per triangle.
     pub triangles: usize,
     /// The least shared footprint per triangle.
@@ -135,7 +146,7 @@ pub struct WorldMeshBytes {
 impl WorldMeshBytes {
     /// All of them.
     pub fn total(&self) -> usize {
-        self.points + self.positions + self.shared + self.triangles + self.footprints + self.bvh
+        self.source + self.positions + self.triangles + self.footprints + self.bvh
     }
 }
 
@@ -235,18 +246,10 @@ impl WorldMesh {
             linear.z_axis.cross(linear.x_axis),
             linear.x_axis.cross(linear.y_axis),
         );
-        let d3 = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
-        let points: Vec<SurfacePoint> = mesh
+        let positions: Vec<DVec3> = mesh
             .vertices
             .iter()
-            .map(|v| SurfacePoint {
-                world: (model * d3(v.position).extend(1.0)).truncate(),
-                normal: cofactor * d3(v.normal),
-                uv: v.uv_f64(),
-                tangent_u: linear * d3(v.tangent_u),
-                tangent_v: linear * d3(v.tangent_v),
-                color: d3([v.color[0], v.color[1], v.color[2]]),
-            })
+            .map(|v| world_position(&model, v))
             .collect();
         let triangles: Vec<[u32; 3]> = mesh
             .indices
@@ -258,9 +261,9 @@ impl WorldMesh {
                 .iter()
                 .map(|t| {
                     Triangle::new(
-                        points[t[0] as usize].world,
-                        points[t[1] as usize].world,
-                        points[t[2] as usize].world,
+                        positions[t[0] as usize],
+                        positions[t[1] as usize],
+                        positions[t[2] as usize],
                     )
                 })
                 .collect(),
@@ -269,40 +272,77 @@ impl WorldMesh {
         // in view reads them in memory order (12% of a build before).
         let (bvh, old) = bvh.in_leaf_order();
         let triangles: Vec<[u32; 3]> = old.iter().map(|&t| triangles[t as usize]).collect();
-        let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
-        let shared: Vec<Vertex> = points
-            .iter()
-            .zip(&mesh.vertices)
-            .map(|(p, v)| Vertex {
-                position: [0.0; 3],
-                normal: f3(p.normal),
-                uv: p.uv.as_vec2().to_array(),
-                tangent_u: f3(p.tangent_u),
-                tangent_v: f3(p.tangent_v),
-                // The UV above is the whole one (origin included).
-                uv_origin: [0.0; 4],
-                ..*v
-            })
+        let mut world = Self {
+            source: mesh.vertices.clone(),
+            linear,
+            cofactor,
+            positions,
+            triangles,
+            least_shared_footprint: Vec::new(),
+            bounds: None,
+            bvh,
+        };
+        // The bounds over the shared vertices (their list dropped at once: the
+        // normal cone's axis depends on all of them).
+        let shared: Vec<Vertex> = (0..world.source.len() as u32)
+            .map(|i| world.shared_vertex(i))
             .collect();
-        let least_shared_footprint = triangles
+        world.bounds = VertexBounds::of(&shared);
+        world.least_shared_footprint = world
+            .triangles
             .iter()
             .map(|t| {
                 let extent = t
                     .iter()
-                    .map(|&i| points[i as usize].uv.abs().max_element())
+                    .map(|&i| world.source[i as usize].uv_f64().abs().max_element())
                     .fold(0.0, f64::max);
                 power_of_two_at_least(extent / SHARED_UV_BOUND)
             })
             .collect();
-        Ok(Self {
-            positions: points.iter().map(|p| p.world).collect(),
-            points,
-            triangles,
-            bounds: VertexBounds::of(&shared),
-            shared,
-            least_shared_footprint,
-            bvh,
-        })
+        Ok(world)
+    }
+
+    /// The model's vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.source.len()
+    }
+
+    /// The vertex shader's outputs at vertex `i` in f64: world = model * p,
+    /// normal = cofactor(linear) * n, tangents = linear * t.
+    pub fn vertex_point(&self, i: u32) -> SurfacePoint {
+        let v = &self.source[i as usize];
+        SurfacePoint {
+            world: self.positions[i as usize],
+            normal: self.cofactor * d3(v.normal),
+            uv: v.uv_f64(),
+            tangent_u: self.linear * d3(v.tangent_u),
+            tangent_v: self.linear * d3(v.tangent_v),
+            color: d3([v.color[0], v.color[1], v.color[2]]),
+        }
+    }
+
+    /// The tangents of [`WorldMesh::vertex_point`] alone.
+    fn vertex_tangents(&self, i: u32) -> (DVec3, DVec3) {
+        let v = &self.source[i as usize];
+        (self.linear * d3(v.tangent_u), self.linear * d3(v.tangent_v))
+    }
+
+    /// The view mesh's vertex `i` where a triangle keeps the model's vertices, but
+    /// for its position (relative to each frame's eye): the outputs in f32 with
+    /// the whole UV, and the model's colour and base colour texture coordinates.
+    fn shared_vertex(&self, i: u32) -> Vertex {
+        let p = self.vertex_point(i);
+        let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+        Vertex {
+            position: [0.0; 3],
+            normal: f3(p.normal),
+            uv: p.uv.as_vec2().to_array(),
+            tangent_u: f3(p.tangent_u),
+            tangent_v: f3(p.tangent_v),
+            // The UV above is the whole one (origin included).
+            uv_origin: [0.0; 4],
+            ..self.source[i as usize]
+        }
     }
 
     /// What it holds on the heap, per list.
@@ -311,9 +351,8 @@ impl WorldMesh {
             v.capacity() * std::mem::size_of::<T>()
         }
         WorldMeshBytes {
-            points: bytes(&self.points),
+            source: bytes(&self.source),
             positions: bytes(&self.positions),
-            shared: bytes(&self.shared),
             triangles: bytes(&self.triangles),
             footprints: bytes(&self.least_shared_footprint),
             bvh: self.bvh.heap_bytes(),
@@ -322,7 +361,7 @@ impl WorldMesh {
 
     /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.
     pub fn point(&self, tri: u32, w: DVec3) -> SurfacePoint {
-        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.points[i as usize]);
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertex_point(i));
         SurfacePoint {
             world: a.world * w.x + b.world * w.y + c.world * w.z,
             normal: a.normal * w.x + b.normal * w.y + c.normal * w.z,
@@ -336,7 +375,7 @@ impl WorldMesh {
     /// The colour and base colour texture coordinates of triangle `tri` at
     /// barycentrics `w`, as the rasterizer interpolates them.
     fn material_at(&self, tri: u32, w: DVec3) -> ([f32; 4], [f32; 3]) {
-        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.shared[i as usize]);
+        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.source[i as usize]);
         let mix = |x: f32, y: f32, z: f32| {
             (f64::from(x) * w.x + f64::from(y) * w.y + f64::from(z) * w.z) as f32
         };
@@ -353,10 +392,10 @@ impl WorldMesh {
         let frame = ViewFrame::new(camera, style, level_limit);
         let mut out = Emitter {
             mesh: Mesh {
-                vertices: Vec::with_capacity(self.points.len()),
+                vertices: Vec::with_capacity(self.source.len()),
                 indices: Vec::with_capacity(3 * self.triangles.len()),
             },
-            shared: vec![u32::MAX; self.points.len()],
+            shared: vec![u32::MAX; self.source.len()],
         };
         let (mut visible, mut clipped) = (0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
@@ -599,7 +638,7 @@ impl<'a> ViewFrame<'a> {
         // derivatives was off by 10^-3 octave, enough to change a fading stroke).
         // They come from barycentric differences, so the UVs themselves, large
         // next to a pixel's footprint when zoomed in, cancel exactly.
-        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.points[i as usize].uv);
+        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.source[i as usize].uv_f64());
         let first = corners[0].bary;
         let own = (a - origin) + (b - a) * first.y + (c - a) * first.z;
         let hi = own.as_vec2();
@@ -634,13 +673,14 @@ impl<'a> ViewFrame<'a> {
     /// logarithm: this runs for every triangle in view, in every frame.
     fn needs_no_origin(&self, mesh: &WorldMesh, tri: u32, rel: DVec3) -> bool {
         let first = mesh.triangles[tri as usize][0];
-        let (Some(&h), p) = (self.detail_dirs.first(), &mesh.points[first as usize]) else {
+        let Some(&h) = self.detail_dirs.first() else {
             return true;
         };
+        let (tangent_u, tangent_v) = mesh.vertex_tangents(first);
         // Clip x, y, w of the corner and their derivatives along the detail
         // direction's world tangent.
         let [rx, ry, rw] = &self.clip_rows;
-        let t = p.tangent_u * h.x + p.tangent_v * h.y;
+        let t = tangent_u * h.x + tangent_v * h.y;
         let (cx, cy, cw) = (
             rx.truncate().dot(rel) + rx.w,
             ry.truncate().dot(rel) + ry.w,
@@ -678,7 +718,7 @@ impl<'a> ViewFrame<'a> {
         tri: u32,
         points: &[SurfacePoint],
     ) -> f64 {
-        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.points[i as usize]);
+        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.vertex_point(i));
         let plane = Triangle::new(a.world - self.eye, b.world - self.eye, c.world - self.eye);
         // UV differences from barycentric differences: the UVs themselves, large
         // next to a pixel's footprint when zoomed in, cancel exactly.
@@ -797,7 +837,7 @@ impl Emitter {
             self.shared[i] = self.mesh.vertices.len() as u32;
             self.mesh.vertices.push(Vertex {
                 position: [rel.x as f32, rel.y as f32, rel.z as f32],
-                ..mesh.shared[i]
+                ..mesh.shared_vertex(i as u32)
             });
         }
         self.mesh.indices.push(self.shared[i]);
@@ -814,7 +854,31 @@ impl Emitter {
 
 #[cfg(test)]
 mod tests {
-    use super::power_of_two_at_least;
+    use super::{power_of_two_at_least, WorldMesh};
+    use crate::scene::mesh::Vertex;
+
+    /// The world mesh's bytes, counted: the model's f32 vertices and f64 positions,
+    /// 20 bytes a triangle of indices and footprints, and the BVH; at most 280
+    /// bytes a triangle on the dense torus (the f64 vertex outputs and the f32
+    /// shared vertices it kept before made it 340).
+    #[test]
+    fn world_mesh_bytes_are_counted_and_bounded() {
+        let mesh = crate::scene::model::torus::torus(16).unwrap();
+        let world = WorldMesh::new(&mesh, glam::DMat4::IDENTITY).unwrap();
+        let (v, t) = (mesh.vertices.len(), mesh.indices.len() / 3);
+        let b = world.heap_bytes();
+        assert_eq!(b.source, v * std::mem::size_of::<Vertex>());
+        assert_eq!(b.positions, v * 24);
+        assert_eq!((b.triangles, b.footprints), (t * 12, t * 8));
+        // Its triangles alone are 72 bytes each (three f64 corners), its nodes more.
+        assert!(b.bvh >= t * 72, "{b:?}");
+        let per_triangle = b.total() as f64 / t as f64;
+        assert!(
+            per_triangle <= 280.0,
+            "{per_triangle} bytes a triangle: {b:?}"
+        );
+        assert_eq!(world.vertex_count(), v);
+    }
 
     #[test]
     fn powers_of_two_at_least() {
