@@ -78,10 +78,10 @@ pub struct WorldMesh {
     /// one).
     source: Vec<Vertex>,
     /// The vertex shader's transforms of the model matrix (which gave
-    /// `positions`): its linear part for tangents, that part's cofactor matrix for
-    /// normals.
-    linear: DMat3,
-    cofactor: DMat3,
+    /// `positions`), as columns: its linear part for tangents, that part's
+    /// cofactor matrix for normals.
+    linear: [[f64; 3]; 3],
+    cofactor: [[f64; 3]; 3],
     /// Vertex indices per triangle, in the BVH's leaf order (not the mesh's): the
     /// triangle numbers of `bvh` and [`WorldMesh::point`].
     pub triangles: Vec<[u32; 3]>,
@@ -101,6 +101,17 @@ pub struct WorldMesh {
 
 fn d3(a: [f32; 3]) -> DVec3 {
     DVec3::from_array(a.map(f64::from))
+}
+
+/// `m * v` for the columns `m`, in glam's order of operations (so the same bits
+/// as `DMat3 * DVec3`): `(c0 v.x + c1 v.y) + c2 v.z`.
+fn mat_vec(m: &[[f64; 3]; 3], v: [f32; 3]) -> [f64; 3] {
+    let [x, y, z] = [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
+    [
+        m[0][0] * x + m[1][0] * y + m[2][0] * z,
+        m[0][1] * x + m[1][1] * y + m[2][1] * z,
+        m[0][2] * x + m[1][2] * y + m[2][2] * z,
+    ]
 }
 
 /// The vertex shader's world position of `v`: `model * p` in f64.
@@ -274,8 +285,8 @@ impl WorldMesh {
         let triangles: Vec<[u32; 3]> = old.iter().map(|&t| triangles[t as usize]).collect();
         let mut world = Self {
             source: mesh.vertices.clone(),
-            linear,
-            cofactor,
+            linear: linear.to_cols_array_2d(),
+            cofactor: cofactor.to_cols_array_2d(),
             positions,
             triangles,
             least_shared_footprint: Vec::new(),
@@ -313,10 +324,10 @@ impl WorldMesh {
         let v = &self.source[i as usize];
         SurfacePoint {
             world: self.positions[i as usize],
-            normal: self.cofactor * d3(v.normal),
+            normal: DVec3::from_array(mat_vec(&self.cofactor, v.normal)),
             uv: v.uv_f64(),
-            tangent_u: self.linear * d3(v.tangent_u),
-            tangent_v: self.linear * d3(v.tangent_v),
+            tangent_u: DVec3::from_array(mat_vec(&self.linear, v.tangent_u)),
+            tangent_v: DVec3::from_array(mat_vec(&self.linear, v.tangent_v)),
             color: d3([v.color[0], v.color[1], v.color[2]]),
         }
     }
@@ -324,21 +335,28 @@ impl WorldMesh {
     /// The tangents of [`WorldMesh::vertex_point`] alone.
     fn vertex_tangents(&self, i: u32) -> (DVec3, DVec3) {
         let v = &self.source[i as usize];
-        (self.linear * d3(v.tangent_u), self.linear * d3(v.tangent_v))
+        (
+            DVec3::from_array(mat_vec(&self.linear, v.tangent_u)),
+            DVec3::from_array(mat_vec(&self.linear, v.tangent_v)),
+        )
     }
 
     /// The view mesh's vertex `i` where a triangle keeps the model's vertices, but
     /// for its position (relative to each frame's eye): the outputs in f32 with
     /// the whole UV, and the model's colour and base colour texture coordinates.
     fn shared_vertex(&self, i: u32) -> Vertex {
-        let p = self.vertex_point(i);
-        let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+        // Plain arithmetic (no glam), the same as `vertex_point`'s: this runs for
+        // each vertex of the view mesh in every frame, and the dev profile does
+        // not inline glam's operators.
+        let v = &self.source[i as usize];
+        let f3 = |a: [f64; 3]| [a[0] as f32, a[1] as f32, a[2] as f32];
+        let uv = v.uv_f64();
         Vertex {
             position: [0.0; 3],
-            normal: f3(p.normal),
-            uv: p.uv.as_vec2().to_array(),
-            tangent_u: f3(p.tangent_u),
-            tangent_v: f3(p.tangent_v),
+            normal: f3(mat_vec(&self.cofactor, v.normal)),
+            uv: [uv.x as f32, uv.y as f32],
+            tangent_u: f3(mat_vec(&self.linear, v.tangent_u)),
+            tangent_v: f3(mat_vec(&self.linear, v.tangent_v)),
             // The UV above is the whole one (origin included).
             uv_origin: [0.0; 4],
             ..self.source[i as usize]

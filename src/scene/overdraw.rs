@@ -8,8 +8,6 @@
 //! one (a host's own buffers, a static mesh) keeps the pre-pass as the settings
 //! say.
 
-use glam::DVec4;
-
 use crate::scene::camera::Camera;
 use crate::scene::mesh::Vertex;
 
@@ -37,21 +35,20 @@ impl Overdraw {
     /// the view mesh is clipped to the near plane, so it has none).
     pub fn of(vertices: &[Vertex], indices: &[u32], camera: &Camera) -> Self {
         let (w, h) = (f64::from(camera.width), f64::from(camera.height));
-        let view_proj = camera.view_proj();
-        // Pixel position per vertex; `None` at or behind the eye.
-        let screen: Vec<Option<[f64; 2]>> = vertices
-            .iter()
-            .map(|v| {
-                let p = view_proj
-                    * DVec4::new(
-                        f64::from(v.position[0]),
-                        f64::from(v.position[1]),
-                        f64::from(v.position[2]),
-                        1.0,
-                    );
-                (p.w > 0.0).then(|| [(p.x / p.w + 1.0) * 0.5 * w, (p.y / p.w + 1.0) * 0.5 * h])
-            })
-            .collect();
+        // Clip x, y and w: rows 0, 1 and 3 of the view-projection.
+        let m = camera.view_proj().transpose().to_cols_array_2d();
+        let (rx, ry, rw) = (m[0], m[1], m[3]);
+        // Pixel position per vertex; `None` at or behind the eye. Plain loops and
+        // arithmetic: this runs for every vertex of a view mesh in every frame,
+        // and the dev profile does not inline glam's operators.
+        let mut screen: Vec<Option<[f64; 2]>> = Vec::with_capacity(vertices.len());
+        for v in vertices {
+            let [x, y, z] = v.position.map(f64::from);
+            let cx = rx[0] * x + rx[1] * y + rx[2] * z + rx[3];
+            let cy = ry[0] * x + ry[1] * y + ry[2] * z + ry[3];
+            let cw = rw[0] * x + rw[1] * y + rw[2] * z + rw[3];
+            screen.push((cw > 0.0).then(|| [(cx / cw + 1.0) * 0.5 * w, (cy / cw + 1.0) * 0.5 * h]));
+        }
         let (cols, rows) = (
             camera.width.div_ceil(CELL) as usize,
             camera.height.div_ceil(CELL) as usize,
@@ -81,13 +78,24 @@ impl Overdraw {
             } else {
                 0.0
             };
-            // The cells the box [x0, x1) x [y0, y1) touches.
-            let first = |x: f64, n: usize| ((x / cell) as usize).min(n - 1);
-            let last = |x: f64, n: usize| (((x / cell).ceil() as usize).max(1) - 1).min(n - 1);
-            for r in first(cy0, rows)..=last(cy1, rows) {
-                for k in first(cx0, cols)..=last(cx1, cols) {
+            // The cells the box [x0, x1) x [y0, y1) touches (plain comparisons and
+            // loops: the dev profile does not inline `min` and range iterators).
+            let (k0, k1) = (
+                cell_at(cx0 / cell, cols),
+                cell_at((cx1 / cell).ceil() - 1.0, cols),
+            );
+            let (r0, r1) = (
+                cell_at(cy0 / cell, rows),
+                cell_at((cy1 / cell).ceil() - 1.0, rows),
+            );
+            let mut r = r0;
+            while r <= r1 {
+                let mut k = k0;
+                while k <= k1 {
                     cells[r * cols + k] = true;
+                    k += 1;
                 }
+                r += 1;
             }
         }
         let marked = cells.iter().filter(|&&c| c).count() as f64;
@@ -105,6 +113,17 @@ impl Overdraw {
         } else {
             1.0
         }
+    }
+}
+
+/// The cell index `x` (a cell coordinate, rounded down) clamped to `0..n`.
+fn cell_at(x: f64, n: usize) -> usize {
+    // `as` saturates: negative and NaN give 0.
+    let k = x as usize;
+    if k >= n {
+        n - 1
+    } else {
+        k
     }
 }
 
