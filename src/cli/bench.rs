@@ -2,7 +2,7 @@
 //! the floor and the coverage build), and a sweep of run time against error on the
 //! plane, where the f64 reference exists.
 
-use super::raster_cpu::{raster_cpu_ns, thread_cpu_ns};
+use super::measure::{cpu_ms, load_average, median, parse_size, raster_cpu_ns, thread_cpu_ns};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -81,19 +81,6 @@ pub struct BenchArgs {
     tessellation: u32,
     #[command(flatten)]
     scaling: super::scaling::ScalingArgs,
-}
-
-pub(super) fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once('x')
-        .ok_or_else(|| format!("{s:?} is not WIDTHxHEIGHT"))?;
-    let p = |t: &str| {
-        t.parse::<u32>()
-            .ok()
-            .filter(|&v| (1..=16384).contains(&v))
-            .ok_or(format!("{t:?} is not a size in 1..=16384"))
-    };
-    Ok((p(w)?, p(h)?))
 }
 
 /// One row of Table 1.
@@ -295,24 +282,12 @@ const SERIES_LISTS: &str = "coverage list size (IDs per list)";
 const SERIES_LOD: &str = "C64, derivative level of detail";
 const SERIES_BASELINES: &str = "TAM, DST (error vs the C64 reference)";
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// How the summary names the rows and ratios of rasterizer CPU times.
 const RASTER_CPU: &str = "rasterizer CPU";
 
 /// The rasterizer CPU time of each frame of a row ([`raster_cpu_ns`]).
 #[derive(Default)]
 struct RasterCpu(Vec<f64>);
-
-/// Milliseconds between two CPU-time readings in ns (`None` if either is missing).
-fn cpu_ms(before: Option<u64>, after: Option<u64>) -> Option<f64> {
-    before
-        .zip(after)
-        .map(|(a, b)| b.saturating_sub(a) as f64 * 1e-6)
-}
 
 /// Runs one frame (which waits for its GPU work), with its rasterizer CPU time.
 fn raster_timed<T>(render: impl FnOnce() -> rptam::Result<T>) -> rptam::Result<(T, Option<f64>)> {
@@ -561,13 +536,6 @@ fn first_layer_settings(
     bail!("no ambient term in 0.5..=1 keeps the scene's tone within the first layer")
 }
 
-/// The machine's load averages (1, 5, 15 minutes), where /proc/loadavg has them.
-pub(super) fn load_average() -> Option<[f64; 3]> {
-    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
-    let mut v = text.split_whitespace().map(|t| t.parse::<f64>().ok());
-    Some([v.next()??, v.next()??, v.next()??])
-}
-
 pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let (frames, (w, h), (sw, sh)) = if args.quick {
         (1, (64, 48), (48, 32))
@@ -613,7 +581,8 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     for name in &args.rows {
         if !all_names.contains(&name.as_str()) {
             bail!(
-                "invalid --rows {name:?}: expected names of Table 1's rows: {}",
+                "invalid --rows {:?}: expected names of Table 1's rows: {}",
+                super::shorten(name),
                 all_names.join(", ")
             );
         }
@@ -623,7 +592,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let ctx = gpu.context()?;
     let tam = if args.quick {
         TamDesc {
-            finest: 64,
+            finest: Some(64),
             levels: 2,
             ..TamDesc::default()
         }
@@ -1165,7 +1134,7 @@ const MAX_BENCH_JSON_BYTES: u64 = 256 << 20;
 /// The text of a bench JSON file: a regular file (a FIFO or device is refused
 /// before it is opened) of at most [`MAX_BENCH_JSON_BYTES`].
 fn read_bench_json(path: &Path) -> anyhow::Result<String> {
-    rptam::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
+    rptam::util::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
         format!(
             "reading {} (expected the JSON of `rptam bench --json`, a regular file of at most {MAX_BENCH_JSON_BYTES} bytes)",
             path.display()

@@ -12,7 +12,7 @@
 //! from the per-pixel part by configurations at half the image size. Both the
 //! median and the fastest frame are fitted (the machine may be shared).
 
-use super::raster_cpu::raster_cpu_ns;
+use super::measure::{load_average, median, parse_size, raster_cpu_ns};
 use anyhow::{bail, Context as _};
 use clap::Args;
 use glam::DMat4;
@@ -39,7 +39,7 @@ pub struct CostArgs {
     cost_model: bool,
     /// Image size of the cost model's configurations (a multiple of 8 x 4: some
     /// run at half size too).
-    #[arg(long, default_value = "320x200", value_parser = super::bench::parse_size, value_name = "WxH", requires = "cost_model")]
+    #[arg(long, default_value = "320x200", value_parser = parse_size, value_name = "WxH", requires = "cost_model")]
     cost_resolution: (u32, u32),
     /// Rounds over all the cost model's configurations (alternating, --frames
     /// each per round; the median is over all rounds' frames), 1 to 100.
@@ -255,6 +255,37 @@ struct Model {
     predicted_ms: Vec<f64>,
 }
 
+/// Bytes per pixel of one configuration's counted work (`WorkImage`: a
+/// `PixelWork` with a heap list per reached layer of its candidates' hits, and the
+/// intensity): peak RSS grew by 6,345 bytes per pixel of --cost-resolution from
+/// 64x32 to 256x128 over the 33 configurations (lavapipe Mesa 22.3.6), about 200
+/// per configuration's pixel with the renderers'; rounded up.
+const WORK_BYTES_PER_PIXEL: u64 = 224;
+
+/// The memory the cost model needs at `(w, h)`: each configuration's counted work
+/// image, and a renderer per style and image size; checked before any is made.
+fn check_memory(gpu: &GpuArgs, configs: &[Config], (w, h): (u32, u32)) -> anyhow::Result<()> {
+    let pixels = |c: &Config| u64::from(w / c.divisor) * u64::from(h / c.divisor);
+    let work_per_pixel = WORK_BYTES_PER_PIXEL;
+    let mut renderers = std::collections::HashSet::new();
+    let mut bytes = 0u64;
+    for c in configs {
+        bytes += pixels(c) * work_per_pixel;
+        if renderers.insert((c.style_key(), c.divisor)) {
+            bytes += pixels(c) * super::render::STILL_BYTES_PER_PIXEL;
+        }
+    }
+    gpu.budget().check(
+        &format!(
+            "bench --cost-model at --cost-resolution {w}x{h} ({} configurations, {} renderers)",
+            configs.len(),
+            renderers.len()
+        ),
+        bytes,
+    )?;
+    Ok(())
+}
+
 /// `rptam bench --cost-model`.
 pub fn run(
     gpu: &GpuArgs,
@@ -278,6 +309,7 @@ pub fn run(
         );
     }
     let configs = configs(quick);
+    check_memory(gpu, &configs, (w, h))?;
     let ctx = gpu.context()?;
     let bar = indicatif::ProgressBar::new((configs.len() as u32 * (rounds + 1)).into()).with_style(
         indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}, eta {eta}")
@@ -368,7 +400,7 @@ pub fn run(
         bar.inc(1);
     }
 
-    let load_before = super::bench::load_average();
+    let load_before = load_average();
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut cpu: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
     let mut round_ms: Vec<Vec<f64>> = vec![Vec::new(); configs.len()];
@@ -408,7 +440,7 @@ pub fn run(
         }
     }
     bar.finish_and_clear();
-    let load_after = super::bench::load_average();
+    let load_after = load_average();
     super::check_validation(&ctx)?;
 
     let measured: Vec<Measured> = configs
@@ -499,12 +531,6 @@ const GPU_TIMER: &str = "GPU timer";
 const RASTER_CPU: &str = "rasterizer CPU";
 
 const PER_GROUP: &str = "per 8-lane group (4x2 pixels)";
-
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-}
 
 /// Largest and mean |GPU - counted evaluation| over covered pixels, /255.
 fn difference(image: &image::RgbaImage, work: &WorkImage) -> (f64, f64) {

@@ -13,9 +13,9 @@
 //! (see BENCHMARKS.md): on hardware GPUs geometry is far cheaper next to the
 //! hatching shader, so the rule errs towards the pre-pass there.
 //!
-//! [`HatchSettings::depth_prepass`]: crate::passes::hatch::HatchSettings::depth_prepass
+//! [`HatchSettings::depth_prepass`]: super::HatchSettings::depth_prepass
 
-use crate::scene::overdraw::Overdraw;
+use crate::scene::mesh::Overdraw;
 
 /// The pre-pass's cost per triangle, in nanoseconds (vertex shading, setup and
 /// binning of a triangle; lavapipe).
