@@ -753,7 +753,11 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     let load_after = load_average();
 
     let info = ctx.info();
-    println!("Table 1 on the teapot, {w}x{h}, 4 layers, median of {frames} frames after one warm-up, on {} ({}: {}, Vulkan {})\n", info.name, info.driver_name, info.driver, info.api_version);
+    let scene_name = match &args.model {
+        Some(path) => format!("{}", path.display()),
+        None => format!("the teapot (tessellation {level})"),
+    };
+    println!("Table 1 on {scene_name}, {w}x{h}, 4 layers, median of {frames} frames after one warm-up, on {} ({}: {}, Vulkan {})\n", info.name, info.driver_name, info.driver, info.api_version);
     println!("| row | ms | x floor | rasterizer CPU ms | x floor | layers shaded / skipped | paper ms (GTX 780, 1920x1200) |\n|---|---:|---:|---:|---:|---:|---:|");
     let floor_cpu = table
         .iter()
