@@ -127,7 +127,7 @@ pub struct Prepared {
     /// Drawn with the [`PaperPass`]: nothing reached, no outline.
     pub paper: bool,
     /// The hatching draw follows a depth pre-pass: [`HatchSettings::depth_prepass`],
-    /// where the draw's [`crate::mesh::MeshIo::overdraw`] says it pays.
+    /// where the draw's [`crate::scene::mesh::MeshIo::overdraw`] says it pays.
     pub depth_prepass: bool,
     /// The frame has outlines: the hatching's rendering must have the outline
     /// surface as its second color attachment, and [`Hatcher::record_outline`]
