@@ -232,7 +232,7 @@ fn broken_textures_are_refused_with_clear_messages() {
     );
     let error = texture(r#"{"uri":"data:image/gif;base64,R0lGOD=="}"#, textured);
     assert!(
-        error.contains("image 0: mimeType \"image/gif\" is not supported (PNG and JPEG are)"),
+        error.contains("image 0: mimeType \"image/gif\" is not supported (PNG, JPEG and WebP are)"),
         "{error}"
     );
     let error = texture(r#"{"uri":"missing.png","name":"logo"}"#, textured);
@@ -265,6 +265,19 @@ fn broken_textures_are_refused_with_clear_messages() {
 /// Renders `model` seen head-on, GPU and f64 reference; checks they agree; returns
 /// the GPU image and the mean ink over the left and the right quad.
 fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &str) -> (f64, f64) {
+    quad_inks(
+        &render_quads_image(ctx, renderer, model, label),
+        &quads_camera(),
+    )
+}
+
+/// [`render_quads`]'s GPU image (checked against the reference).
+fn render_quads_image(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    model: &Model,
+    label: &str,
+) -> image::RgbaImage {
     let mut model = model.clone();
     model.y_up_to_z_up();
     let camera = quads_camera();
@@ -298,7 +311,7 @@ fn render_quads(ctx: &Context, renderer: &mut Renderer, model: &Model, label: &s
     assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
     gpu.save(common::artifact_dir("materials").join(format!("{label}.png")))
         .unwrap();
-    quad_inks(&gpu, &camera)
+    gpu
 }
 
 /// The camera that sees both quads head-on, and the mean ink of `img` over the
@@ -466,4 +479,124 @@ fn corrupted_texture_images_never_panic() {
     }
     println!("{loaded} loaded, {refused} refused");
     assert!(refused > 0, "some corruptions are refused");
+}
+
+/// More base colour images than the device's `maxImageArrayLayers` (2048 on
+/// lavapipe): refused with both numbers named, before any Vulkan object exists
+/// (validation stays clean); the limit itself is accepted.
+#[test]
+fn more_images_than_array_layers_are_refused() {
+    use rptam::material::{BaseColorTextures, Sampling};
+    let ctx = common::validated_context();
+    let max = ctx.info().limits.max_image_array_layers as usize;
+    let textures = |n: usize| {
+        BaseColorTextures::uniform(
+            1,
+            1,
+            vec![vec![[128, 128, 128, 255]]; n],
+            Sampling::default(),
+        )
+    };
+    let error = GpuBaseColor::new(&ctx, &textures(max + 1), "many")
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        error.contains(&format!(
+            "{} base colour images, more than this device's maxImageArrayLayers ({max})",
+            max + 1
+        )),
+        "{error}"
+    );
+    let ok = GpuBaseColor::new(&ctx, &textures(max), "many").unwrap();
+    // SAFETY: nothing used it.
+    unsafe { ok.destroy(&ctx) };
+    common::assert_validation_clean(&ctx);
+}
+
+/// Integer `KHR_texture_transform` offsets leave a REPEAT texture as it is: the
+/// offsets are reduced modulo 1 in f64 (modulo 2 for MIRRORED_REPEAT), so the
+/// texture coordinates equal those of offset 0 to the bit, even at 1e7; CLAMP keeps
+/// the offset (a negative control: there it changes the coordinates).
+#[test]
+fn integer_texture_offsets_leave_repeat_unchanged() {
+    let uvs = |offset: &str, sampler: &str| {
+        let extra = format!(
+            r#","textures":[{{"source":0,"sampler":0}}],"samplers":[{sampler}],"images":[{{"uri":"data:image/png;base64,{}"}}]"#,
+            halves_png(8)
+        );
+        let material = format!(
+            r#"{{"pbrMetallicRoughness":{{"baseColorTexture":{{"index":0,"extensions":{{"KHR_texture_transform":{{"offset":{offset},"scale":[2,1]}}}}}}}}}}"#
+        );
+        load(&two_quads(None, &material, 0, &extra))
+            .unwrap()
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| v.material_uv)
+            .collect::<Vec<_>>()
+    };
+    let repeat = "{}";
+    let mirrored = r#"{"wrapS":33648,"wrapT":33648}"#;
+    let clamp = r#"{"wrapS":33071,"wrapT":33071}"#;
+    for offset in ["[1e5,-3]", "[1e7,1e7]", "[-123456789,2]"] {
+        assert_eq!(uvs(offset, repeat), uvs("[0,0]", repeat), "{offset}");
+    }
+    assert_eq!(uvs("[1e7,4]", mirrored), uvs("[0,0]", mirrored));
+    assert_eq!(uvs("[3,1]", mirrored), uvs("[1,1]", mirrored));
+    assert_ne!(uvs("[3,1]", mirrored), uvs("[0,0]", mirrored));
+    assert_ne!(uvs("[1e7,0]", clamp), uvs("[0,0]", clamp));
+    // A fractional part stays.
+    let shifted = uvs("[1e5,0.25]", repeat);
+    let base = uvs("[0,0.25]", repeat);
+    assert_eq!(shifted, base);
+    assert_ne!(base, uvs("[0,0]", repeat));
+}
+
+/// Each image keeps its own size: a NEAREST-sampled 2 x 2 checker on the left quad
+/// renders the same whether the right quad shows the checker too or a 16 x 16
+/// gradient (once, every image was resized bilinearly to the largest, which blurred
+/// the checker). GPU and reference agree on both.
+#[test]
+fn a_small_image_keeps_its_size_next_to_a_larger_one() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let checker = base64(&png(2, 2, |x, y| if (x + y) % 2 == 0 { 20 } else { 235 }));
+    let gradient = base64(&png(16, 16, |x, y| (x * 16 + y) as u8));
+    let model = |second: &str| {
+        let extra = format!(
+            r#","samplers":[{{"magFilter":9728}}],"textures":[{{"source":0,"sampler":0}},{{"source":1,"sampler":0}}],"images":[{{"uri":"data:image/png;base64,{checker}"}},{{"uri":"data:image/png;base64,{second}"}}]"#
+        );
+        load(&two_quads(
+            None,
+            r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}},{"pbrMetallicRoughness":{"baseColorTexture":{"index":1}}}"#,
+            1,
+            &extra,
+        ))
+        .unwrap()
+    };
+    let alone = model(&checker);
+    let mixed = model(&gradient);
+    let t = mixed.textures.as_ref().unwrap();
+    assert_eq!((t.width, t.height), (16, 16));
+    assert_eq!(t.sizes, vec![[2, 2], [16, 16]]);
+    let a = render_quads_image(&ctx, &mut renderer, &alone, "checker alone");
+    let b = render_quads_image(&ctx, &mut renderer, &mixed, "checker and gradient");
+    // The left quad's pixels: x < W / 2 (the quads meet at the image's centre).
+    let left = |img: &image::RgbaImage| -> Vec<[u8; 4]> {
+        img.enumerate_pixels()
+            .filter(|(x, _, _)| *x < W / 2 - 2)
+            .map(|(_, _, p)| p.0)
+            .collect()
+    };
+    let differ = left(&a)
+        .iter()
+        .zip(left(&b))
+        .filter(|(p, q)| **p != *q)
+        .count();
+    assert_eq!(differ, 0, "{differ} pixels of the checker quad changed");
+    // The right quads differ (a negative control: the comparison sees images).
+    assert_ne!(a, b);
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
 }
