@@ -23,11 +23,12 @@ use std::sync::Mutex;
 use anyhow::{bail, Context as _};
 use ash::vk;
 use glam::DMat4;
+use rptam::engine::{Hatcher, HatcherDesc};
 use rptam::gpu::{Context, Requirements};
-use rptam::hatch::{Draw, HatchSettings, Hatcher, HatcherDesc};
-use rptam::mesh::MeshIo;
-use rptam::plane::PlaneView;
-use rptam::style::Style;
+use rptam::method::settings::HatchSettings;
+use rptam::method::style::Style;
+use rptam::scene::mesh::{Draw, MeshIo};
+use rptam::scene::plane::PlaneView;
 
 const WIDTH: u32 = 480;
 const HEIGHT: u32 = 320;

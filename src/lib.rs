@@ -9,6 +9,23 @@
 //! caller's command buffer and never submit, wait or allocate while recording.
 //! Everything GPU-side has a CPU reference next to it.
 //!
+//! # Layers
+//!
+//! One module per layer, lowest first; a layer names only the layers below it
+//! (`scripts/check-layers.sh` checks this in CI):
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`gpu`] | the thin Vulkan backend; the GPU struct layouts and the pass declarations ([`gpu::layout`]) |
+//! | [`scene`] | what is drawn: meshes and [`scene::mesh::Draw`], the BVH, camera, analytic plane, materials, model loading |
+//! | [`method`] | the method without a GPU: seeds, strokes, styles, settings, the coverage plan, the CPU mirror of the shading, the calibration, the reach of a draw |
+//! | [`passes`] | the GPU passes an engine records: seed buffers, coverage, hatching, outline, baselines |
+//! | [`engine`] | what a host drives: [`engine::Hatcher`], [`engine::Renderer`], the per-style resources, the view mesh |
+//! | [`reference`](mod@reference) | the CPU f64 renderers every GPU result is compared with (beside `engine`, above `method`) |
+//!
+//! Below them a hidden `util` layer (the error type, option names, bounded reads,
+//! output files); above them the `rptam` tool (`src/cli/`, a separate binary).
+//!
 //! # Guide: the passes in your engine
 //!
 //! This is the flow of `examples/host_engine.rs`, which plays a host engine with
@@ -20,25 +37,25 @@
 //!    physical, device, family, queue, debug_utils_enabled) }`. (Headless tools use
 //!    [`gpu::Context::new`] instead, which owns everything and can turn on the
 //!    validation layer with synchronization validation.)
-//! 2. **Style.** A [`style::Style`] holds the density `F` and per layer a de Bruijn
-//!    [`seeds::SeedSet`], stroke angle, size, tone range and stroke texture
-//!    ([`style::Style::cross_hatch`], [`style::Preset`], [`style::Style::from_file`]).
-//! 3. **The easy way: [`hatch::Hatcher`].** Made once with a [`hatch::HatcherDesc`]
+//! 2. **Style.** A [`method::style::Style`] holds the density `F` and per layer a de Bruijn
+//!    [`method::seeds::SeedSet`], stroke angle, size, tone range and stroke texture
+//!    ([`method::style::Style::cross_hatch`], [`method::style::Preset`], [`method::style::Style::from_file`]).
+//! 3. **The easy way: [`engine::Hatcher`].** Made once with a [`engine::HatcherDesc`]
 //!    (your color and depth formats, your number of frames in flight). Per frame,
 //!    after waiting for that frame slot's fence: `prepare` (rebuilds the style
 //!    resources only when the style changes and plans the coverage build only when
 //!    the style or coverage parameters change; never on the brute-force path),
 //!    `record_coverage` outside your rendering, `record_draw` inside it, with a
-//!    [`hatch::Draw`] of your own vertex and index buffers ([`mesh::MeshIo`], in the
-//!    [`mesh::Vertex`] layout). Resources replaced by a style change are destroyed
+//!    [`scene::mesh::Draw`] of your own vertex and index buffers ([`scene::mesh::MeshIo`], in the
+//!    [`scene::mesh::Vertex`] layout). Resources replaced by a style change are destroyed
 //!    only once no frame in flight can read them. With an outline
-//!    ([`outline::Outline`] in the settings), the hatching's rendering gets the
+//!    ([`method::style::Outline`] in the settings), the hatching's rendering gets the
 //!    outline surface as a second color attachment and `record_outline` follows it
 //!    in a second rendering ([`gpu::Attachments::begin_outline_rendering`]).
-//! 4. **The explicit way: the passes.** [`hatch::StyleResources`] (seeds, strokes,
+//! 4. **The explicit way: the passes.** [`engine::StyleResources`] (seeds, strokes,
 //!    layer table, coverage texture; a documented lifetime) plus the passes
-//!    [`coverage::CoverageBuildPass`], [`coverage::CoverageCompactPass`] and
-//!    [`hatch::HatchPass`], each recorded by an `unsafe fn record` that never
+//!    [`passes::coverage::CoverageBuildPass`], [`passes::coverage::CoverageCompactPass`] and
+//!    [`passes::hatch::HatchPass`], each recorded by an `unsafe fn record` that never
 //!    submits, waits or allocates. Each pass is declared once
 //!    ([`gpu::interface::PassInterface`], in `src/gpu/layout/passes.rs`): its layout,
 //!    its descriptor writes, its GLSL declarations and the access list
@@ -47,7 +64,7 @@
 //!    does); [`gpu::barrier`] has sync2 helpers otherwise.
 //! 5. **Submit** yourself. Nothing in rptam waits or submits while recording.
 //!
-//! Without an engine, [`hatch::Renderer`] does all of this headless.
+//! Without an engine, [`engine::Renderer`] does all of this headless.
 //!
 //! The method and its formulas: `docs/hatching.md`, `docs/coverage.md`,
 //! `docs/seeds.md`, and `docs/method.md` for the paper's method in this project's
@@ -56,13 +73,23 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 #![warn(missing_docs)]
 
-pub mod engine;
-pub mod gpu;
-pub mod method;
-pub mod passes;
-pub mod reference;
-pub mod scene;
+// The layers, lowest first (README, "Layout"; scripts/check-layers.sh keeps a lower
+// layer from naming a higher one). Each type has one documented path, in the layer
+// that defines it; the crate root adds only `Error` and `Result`.
+#[doc(hidden)]
 pub mod util;
+
+pub mod gpu;
+
+pub mod scene;
+
+pub mod method;
+
+pub mod passes;
+
+pub mod engine;
+
+pub mod reference;
 
 pub use util::error::{Error, Result};
 

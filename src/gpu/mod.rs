@@ -10,7 +10,9 @@ pub mod layout;
 pub mod memory;
 pub mod pipeline;
 pub mod scoped;
+#[doc(hidden)]
 pub mod shaders;
+#[doc(hidden)]
 pub mod smoke;
 #[cfg(feature = "window")]
 pub mod swapchain;

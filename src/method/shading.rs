@@ -16,7 +16,7 @@ fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 }
 
 /// How far a seed is through its transition at `x` (a tone or level fraction),
-/// with `[lo, hi]` its window ([`FadeSlots`]): `fade_in` of hatching.glsl.
+/// with `[lo, hi]` its window (`FadeSlots`): `fade_in` of hatching.glsl.
 pub fn fade_in(mode: Fade, lo: f64, hi: f64, x: f64) -> f64 {
     match mode {
         Fade::Sequential | Fade::Interleaved => smoothstep(lo, hi, x),

@@ -138,6 +138,7 @@ named!(Preset, "style preset", {
     Sparse => "sparse",
 });
 
+#[doc(hidden)]
 pub use crate::gpu::layout::{Fade, Modulate};
 
 /// Depth jump (relative to the inverse depth) that makes a silhouette where one

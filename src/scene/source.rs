@@ -192,7 +192,7 @@ impl ZoomTarget {
     /// The camera for a `width` x `height` image, `zoom` octaves towards the
     /// focus: the distance to it halves per unit of `zoom`, so the camera
     /// approaches the surface without ever reaching it. Near and far follow that
-    /// distance (the far plane at most [`FAR`] times it, short of the whole model
+    /// distance (the far plane at most `FAR` times it, short of the whole model
     /// once the camera is close).
     /// `zoom` must lie in [`MIN_ZOOM`, `MAX_ZOOM`] for the image to hold its
     /// precision.

@@ -190,7 +190,7 @@ gpu_structs! {
         specular: vec4,
         /// The layers the pass shades, `layer_count` entries of 4 bits (entry k in
         /// bits 4k..4k+3), in ascending order of where their tone range starts
-        /// ([`crate::passes::hatch::shaded_layers`]): a pixel stops at the first listed
+        /// ([`crate::method::reach::shaded_layers`]): a pixel stops at the first listed
         /// layer its tone does not reach, and an unlisted layer costs nothing.
         layer_list: uint,
         _pad0: uint,

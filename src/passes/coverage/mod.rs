@@ -15,7 +15,7 @@
 //! would be cut by the nearest-instance rule of the shading; they are refused with
 //! an error naming the layer and the parameters to change.
 //!
-//! [`reference`](mod@reference) mirrors both passes on the CPU, operation for operation, so tests
+//! [`reference`](crate::reference::coverage) mirrors both passes on the CPU, operation for operation, so tests
 //! compare the GPU results exactly.
 
 mod passes;

@@ -1,10 +1,10 @@
-//! The hatching pass (docs/method.md sections 3 and 4, the paper's Algorithm 1) and an
-//! owning renderer around it.
+//! The hatching pass (docs/method.md sections 3 and 4, the paper's Algorithm 1) and its
+//! per-frame parameters.
 //!
 //! [`HatchPass`] is the forward raster pass an engine records; it comes in two
 //! variants of the same shading code (`shaders/include/hatching.glsl`): brute force
 //! evaluates every seed, coverage only the seeds the coverage texture lists. The
-//! [`Renderer`] owns everything for headless use: it rebuilds style resources and the
+//! [`Renderer`](crate::engine::Renderer) owns everything for headless use: it rebuilds style resources and the
 //! coverage texture only when the style changes, and skips the coverage passes
 //! entirely on the brute-force path.
 
@@ -83,7 +83,8 @@ pub fn frame_params(
 
 impl HatchFrame {
     /// The frame shading only the layers of `layers` (bit `l`: layer `l`; the
-    /// layers [`Reach`] found some pixel can reach), listed by [`shaded_layers`].
+    /// layers [`Reach`](crate::method::reach::Reach) found some pixel can reach), listed by
+    /// [`shaded_layers`].
     pub fn with_layers(self, style: &Style, layers: u32) -> Self {
         let list = shaded_layers(style, layers);
         Self {

@@ -176,7 +176,7 @@ impl HatchPass {
 }
 
 /// The hatching of a frame that no layer and no fill reaches
-/// ([`super::Reach::is_paper`]): the same geometry, vertex shader, attachments and
+/// ([`crate::method::reach::Reach::is_paper`]): the same geometry, vertex shader, attachments and
 /// depth test as [`HatchPass`], writing paper white, which is what the hatching
 /// shader would write at every pixel.
 pub struct PaperPass {

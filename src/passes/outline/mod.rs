@@ -7,13 +7,13 @@
 //! ([`SURFACE_FORMAT`], cleared to 0: the background). After that rendering,
 //! [`OutlinePass`] draws a fullscreen triangle that finds edges in the surface and
 //! multiplies the line's ink onto the color attachment. The rule (the shader is
-//! `shaders/outline.frag`; [`mod@reference`] evaluates the same rule in f64):
+//! `shaders/outline.frag`; [`reference`](crate::reference::outline) evaluates the same rule in f64):
 //!
 //! - an edge lies on the side shared by two neighbouring pixels when exactly one
 //!   shows the background (a silhouette against the background), when their
 //!   normals are further apart than the crease angle (a crease), or when the
 //!   inverse depth jumps between them by more than twice the smaller step on
-//!   either side plus [`DEPTH_JUMP`] times the larger inverse depth (a silhouette
+//!   either side plus [`DEPTH_JUMP`](crate::method::style::DEPTH_JUMP) times the larger inverse depth (a silhouette
 //!   in front of other geometry; on a plane the inverse depth is affine in screen
 //!   space, so steps equal the jump, and no plane is ever marked however steeply
 //!   it is seen);
