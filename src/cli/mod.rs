@@ -8,6 +8,7 @@ pub mod interrupt;
 mod measure;
 mod plot;
 mod render;
+mod scaling;
 mod seeds;
 mod selftest;
 mod tone;
