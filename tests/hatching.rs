@@ -72,21 +72,35 @@ fn analytic(tone_fade: Fade, lod_fade: Fade, modulate: Modulate) -> HatchSetting
 }
 
 /// Tolerance with the analytic level of detail: at least 99.9% of pixels within
-/// 2/255 and a mean absolute error of at most 0.5/255.
-#[test]
-fn gpu_matches_f64_reference_over_views_and_fading_modes() {
+/// 2/255 and a mean absolute error of at most 0.5/255, for each of `cases` (a label,
+/// the view, the settings). The cases are split over several tests so that their
+/// f64 references run in parallel.
+fn gpu_matches_f64_reference(cases: &[(String, PlaneView, HatchSettings)]) {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 3).unwrap();
+    for (label, view, settings) in cases {
+        let cmp = compare(&ctx, &mut renderer, view, &style, settings, label);
+        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
+
+/// Facing, tilted and rolled views, simultaneous fading.
+#[test]
+fn gpu_matches_f64_reference_over_views() {
     let base = PlaneView::default();
-    let mut views = vec![
-        ("facing".to_string(), base),
+    let simultaneous = analytic(Fade::Simultaneous, Fade::Simultaneous, Modulate::Opacity);
+    gpu_matches_f64_reference(&[
+        ("facing".to_string(), base, simultaneous),
         (
             "tilt 80".into(),
             PlaneView {
                 tilt_deg: 80.0,
                 ..base
             },
+            simultaneous,
         ),
         (
             "tilt 45 roll 30".into(),
@@ -95,46 +109,49 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
                 roll_deg: 30.0,
                 ..base
             },
+            simultaneous,
         ),
-    ];
-    for k in [-12, -8, -4, 4, 8, 12] {
-        views.push((
-            format!("zoom 2^{k}"),
-            PlaneView {
+    ]);
+}
+
+/// Zoomed out and in by 2^4 to 2^12 on a plane tilted by 30 degrees.
+#[test]
+fn gpu_matches_f64_reference_over_zooms() {
+    let base = PlaneView::default();
+    let simultaneous = analytic(Fade::Simultaneous, Fade::Simultaneous, Modulate::Opacity);
+    let cases: Vec<_> = [-12, -8, -4, 4, 8, 12]
+        .into_iter()
+        .map(|k| {
+            let view = PlaneView {
                 tilt_deg: 30.0,
                 distance: base.distance * (-f64::from(k)).exp2(),
                 ..base
-            },
-        ));
-    }
-    let simultaneous = analytic(Fade::Simultaneous, Fade::Simultaneous, Modulate::Opacity);
-    for (label, view) in &views {
-        let cmp = compare(&ctx, &mut renderer, view, &style, &simultaneous, label);
-        assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
-    }
+            };
+            (format!("zoom 2^{k}"), view, simultaneous)
+        })
+        .collect();
+    gpu_matches_f64_reference(&cases);
+}
+
+/// Every combination of tone fading, level-of-detail fading and modulation on a
+/// tilted, rolled plane.
+#[test]
+fn gpu_matches_f64_reference_over_fading_modes() {
     let tilted = PlaneView {
         tilt_deg: 55.0,
         roll_deg: 10.0,
-        ..base
+        ..PlaneView::default()
     };
+    let mut cases = Vec::new();
     for tone_fade in [Fade::Simultaneous, Fade::Sequential] {
         for lod_fade in [Fade::Simultaneous, Fade::Sequential] {
             for modulate in [Modulate::Opacity, Modulate::Size] {
                 let label = format!("{tone_fade:?} tone, {lod_fade:?} lod, {modulate:?}");
-                let cmp = compare(
-                    &ctx,
-                    &mut renderer,
-                    &tilted,
-                    &style,
-                    &analytic(tone_fade, lod_fade, modulate),
-                    &label,
-                );
-                assert!(common::within_tolerance(&cmp), "{label}: {cmp:?}");
+                cases.push((label, tilted, analytic(tone_fade, lod_fade, modulate)));
             }
         }
     }
-    common::assert_validation_clean(&ctx);
-    renderer.destroy(&ctx);
+    gpu_matches_f64_reference(&cases);
 }
 
 /// The derivative level of detail differentiates UV over a 2x2 pixel quad, while

@@ -42,11 +42,11 @@ fn render_plane(
         .image
 }
 
-/// Every preset and fading mode, at level fractions 0.33 and 0.67 facing and 0.5
-/// at 60 degrees: calibrated mean ink within 0.02 of the target for tones 0 to
-/// 0.95, at least 0.9 at tone 1. The raw curve misses by more (negative control).
-#[test]
-fn calibrated_mean_ink_equals_the_target_tone() {
+/// One preset and fading mode, at level fractions 0.33 and 0.67 facing and 0.5 at
+/// 60 degrees: calibrated mean ink within 0.02 of the target for tones 0 to 0.95,
+/// at least 0.9 at tone 1. With simultaneous fading the raw curve is rendered too
+/// and misses by more (negative control, once per preset).
+fn calibrated_mean_ink_equals_the_target_tone(preset: Preset, fade: Fade) {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, SIZE, SIZE).unwrap();
     let views = [
@@ -65,60 +65,96 @@ fn calibrated_mean_ink_equals_the_target_tone() {
     ];
     let tones = [0.0, 0.15, 0.35, 0.55, 0.75, 0.95, 1.0];
     let mut report = Vec::new();
-    for &preset in Preset::ALL {
-        let (style, look) = preset.style(64, 1).unwrap();
-        for &fade in Fade::ALL {
-            for curve in [ToneCurve::Calibrated, ToneCurve::Raw] {
-                let mut settings = HatchSettings::default();
-                settings.apply_look(&look);
-                settings.tone_fade = fade;
-                settings.lod_fade = fade;
-                settings.tone_curve = curve;
-                // The raw curve only once per preset (the negative control).
-                if curve == ToneCurve::Raw && fade != Fade::Simultaneous {
-                    continue;
-                }
-                let mut worst = 0.0f64;
-                for view in &views {
-                    let plane = view.plane(&style, SIZE);
-                    for &tone in &tones {
-                        let lit = tone_ramp::constant_tone(&settings, tone);
-                        let image =
-                            render_plane(&ctx, &mut renderer, &plane, &style, &lit, (SIZE, SIZE));
-                        let ink = tone_ramp::mean_ink(&image, view.measured_region(&style, SIZE));
-                        let label = format!(
-                            "{} {} {} {view:?} tone {tone}",
-                            preset.name(),
-                            fade.name(),
-                            curve.name()
-                        );
-                        if tone <= 0.95 {
-                            worst = worst.max((ink - tone).abs());
-                        }
-                        if curve == ToneCurve::Calibrated {
-                            if tone <= 0.95 {
-                                assert!((ink - tone).abs() <= 0.02, "{label}: mean ink {ink:.3}");
-                            } else {
-                                assert!(ink >= 0.9, "{label}: mean ink {ink:.3} at full tone");
-                            }
-                        }
-                    }
-                }
-                report.push(format!(
-                    "{} {} {}: worst {worst:.3}",
+    let (style, look) = preset.style(64, 1).unwrap();
+    for curve in [ToneCurve::Calibrated, ToneCurve::Raw] {
+        let mut settings = HatchSettings::default();
+        settings.apply_look(&look);
+        settings.tone_fade = fade;
+        settings.lod_fade = fade;
+        settings.tone_curve = curve;
+        // The raw curve only once per preset (the negative control).
+        if curve == ToneCurve::Raw && fade != Fade::Simultaneous {
+            continue;
+        }
+        let mut worst = 0.0f64;
+        for view in &views {
+            let plane = view.plane(&style, SIZE);
+            for &tone in &tones {
+                let lit = tone_ramp::constant_tone(&settings, tone);
+                let image = render_plane(&ctx, &mut renderer, &plane, &style, &lit, (SIZE, SIZE));
+                let ink = tone_ramp::mean_ink(&image, view.measured_region(&style, SIZE));
+                let label = format!(
+                    "{} {} {} {view:?} tone {tone}",
                     preset.name(),
                     fade.name(),
                     curve.name()
-                ));
-                if curve == ToneCurve::Raw {
-                    assert!(worst > 0.05, "raw curve is off by more: {worst}");
+                );
+                if tone <= 0.95 {
+                    worst = worst.max((ink - tone).abs());
+                }
+                if curve == ToneCurve::Calibrated {
+                    if tone <= 0.95 {
+                        assert!((ink - tone).abs() <= 0.02, "{label}: mean ink {ink:.3}");
+                    } else {
+                        assert!(ink >= 0.9, "{label}: mean ink {ink:.3} at full tone");
+                    }
                 }
             }
+        }
+        report.push(format!(
+            "{} {} {}: worst {worst:.3}",
+            preset.name(),
+            fade.name(),
+            curve.name()
+        ));
+        if curve == ToneCurve::Raw {
+            assert!(worst > 0.05, "raw curve is off by more: {worst}");
         }
     }
     eprintln!("{}", report.join("\n"));
     renderer.destroy(&ctx);
     common::assert_validation_clean(&ctx);
+}
+
+/// One test per preset and fading mode (so they run in parallel), named
+/// `calibrated_mean_ink_<preset>_<fade>`.
+macro_rules! calibrated_mean_ink_tests {
+    ($($name:ident: $preset:ident, $fade:ident;)*) => {
+        $(
+            #[test]
+            fn $name() {
+                calibrated_mean_ink_equals_the_target_tone(Preset::$preset, Fade::$fade);
+            }
+        )*
+
+        /// The tests above cover every preset and every fading mode.
+        #[test]
+        fn calibrated_mean_ink_covers_every_preset_and_fading_mode() {
+            let tested = [$((Preset::$preset, Fade::$fade)),*];
+            for &preset in Preset::ALL {
+                for &fade in Fade::ALL {
+                    assert!(
+                        tested.contains(&(preset, fade)),
+                        "no calibrated mean ink test for {} {}",
+                        preset.name(),
+                        fade.name()
+                    );
+                }
+            }
+        }
+    };
+}
+
+calibrated_mean_ink_tests! {
+    calibrated_mean_ink_pencil_simultaneous: Pencil, Simultaneous;
+    calibrated_mean_ink_pencil_sequential: Pencil, Sequential;
+    calibrated_mean_ink_pencil_interleaved: Pencil, Interleaved;
+    calibrated_mean_ink_ink_simultaneous: Ink, Simultaneous;
+    calibrated_mean_ink_ink_sequential: Ink, Sequential;
+    calibrated_mean_ink_ink_interleaved: Ink, Interleaved;
+    calibrated_mean_ink_sparse_simultaneous: Sparse, Simultaneous;
+    calibrated_mean_ink_sparse_sequential: Sparse, Sequential;
+    calibrated_mean_ink_sparse_interleaved: Sparse, Interleaved;
 }
 
 /// The GPU equals the f64 reference with the calibration, interleaved fading and

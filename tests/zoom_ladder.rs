@@ -50,15 +50,16 @@ fn teapot() -> Scene {
 /// The least fraction of the compared pixels within 2/255 on every rung.
 const WITHIN_2: f64 = 0.999;
 
-/// Renders every rung of the ladder towards `target` on the GPU and in f64, in
-/// both level-of-detail modes, and checks each against the tolerance.
-fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str) {
+/// Renders every rung of the ladder towards `target` on the GPU and in f64, in the
+/// level-of-detail mode `lod`, and checks each against the tolerance. (Each model,
+/// view and mode is its own test, so that their f64 references run in parallel.)
+fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str, lod: LodMode) {
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let reference = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let style = Style::cross_hatch(16, 4, 3).unwrap();
     let mut failures = Vec::new();
-    for lod in [LodMode::Analytic, LodMode::Derivatives] {
+    {
         let settings = HatchSettings {
             lod,
             light_dir: [0.2, -1.0, 1.2],
@@ -114,40 +115,76 @@ fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str) {
     renderer.destroy(ctx);
 }
 
-#[test]
-fn teapot_ladder_holds_to_2_40() {
+fn teapot_ladder(lod: LodMode) {
     let ctx = common::validated_context();
     let scene = teapot();
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
-    ladder(&ctx, &scene, &target, "teapot");
+    ladder(&ctx, &scene, &target, "teapot", lod);
 }
 
-#[test]
-fn teapot_grazing_ladder_holds_to_2_40() {
+fn teapot_grazing_ladder(lod: LodMode) {
     let ctx = common::validated_context();
     let scene = teapot();
     let target = scene
         .zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0)
         .tilted(80.0);
-    ladder(&ctx, &scene, &target, "teapot grazing");
+    ladder(&ctx, &scene, &target, "teapot grazing", lod);
 }
 
-#[test]
-fn duck_ladder_holds_to_2_40() {
+fn duck_ladder(lod: LodMode) {
     let ctx = common::validated_context();
     let scene = duck();
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
-    ladder(&ctx, &scene, &target, "duck");
+    ladder(&ctx, &scene, &target, "duck", lod);
 }
 
-#[test]
-fn duck_grazing_ladder_holds_to_2_40() {
+fn duck_grazing_ladder(lod: LodMode) {
     let ctx = common::validated_context();
     let scene = duck();
     let target = scene
         .zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0)
         .tilted(80.0);
-    ladder(&ctx, &scene, &target, "duck grazing");
+    ladder(&ctx, &scene, &target, "duck grazing", lod);
+}
+
+#[test]
+fn teapot_ladder_holds_to_2_40_analytic() {
+    teapot_ladder(LodMode::Analytic);
+}
+
+#[test]
+fn teapot_ladder_holds_to_2_40_derivatives() {
+    teapot_ladder(LodMode::Derivatives);
+}
+
+#[test]
+fn teapot_grazing_ladder_holds_to_2_40_analytic() {
+    teapot_grazing_ladder(LodMode::Analytic);
+}
+
+#[test]
+fn teapot_grazing_ladder_holds_to_2_40_derivatives() {
+    teapot_grazing_ladder(LodMode::Derivatives);
+}
+
+#[test]
+fn duck_ladder_holds_to_2_40_analytic() {
+    duck_ladder(LodMode::Analytic);
+}
+
+#[test]
+fn duck_ladder_holds_to_2_40_derivatives() {
+    duck_ladder(LodMode::Derivatives);
+}
+
+#[test]
+fn duck_grazing_ladder_holds_to_2_40_analytic() {
+    duck_grazing_ladder(LodMode::Analytic);
+}
+
+#[test]
+fn duck_grazing_ladder_holds_to_2_40_derivatives() {
+    duck_grazing_ladder(LodMode::Derivatives);
 }
 
 /// Strokes do not slide: over a zoom sequence on the teapot from 2^0 to 2^32 (steps
