@@ -19,7 +19,7 @@ use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, HatchSettings, Renderer};
 use rptam::mesh::GpuMesh;
-use rptam::scene::overdraw::Overdraw;
+use rptam::scene::mesh::Overdraw;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
 use rptam::view_mesh::{WorldMesh, WorldMeshBytes};
@@ -176,7 +176,7 @@ pub fn run(
         }
     }
     let (w, h) = resolution;
-    let load_before = super::bench::load_average();
+    let load_before = super::measure::load_average();
     let ctx = gpu.context()?;
     let style16 = Style::cross_hatch(16, 4, 1)?;
     let style64 = Style::cross_hatch(64, 4, 1)?;
@@ -207,7 +207,7 @@ pub fn run(
         }
     }
     super::check_validation(&ctx)?;
-    let load_after = super::bench::load_average();
+    let load_after = super::measure::load_average();
     let info = ctx.info();
     let profile = if cfg!(debug_assertions) {
         "dev"

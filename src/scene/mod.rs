@@ -7,7 +7,6 @@ pub mod camera;
 pub mod material;
 pub mod mesh;
 pub mod model;
-pub mod overdraw;
 pub mod plane;
 mod source;
 

@@ -1,9 +1,9 @@
 //! What a draw's geometry costs the rasterizer against what it covers: its triangle
 //! count, its summed on-screen area and an estimate of the pixels it covers, from
 //! which the hatcher decides per frame whether the depth pre-pass pays
-//! ([`crate::engine::prepass_pays`]).
+//! (`crate::engine::prepass_pays`).
 //!
-//! The view mesh ([`crate::view_mesh`]) is built on the CPU for each camera, so its
+//! The view mesh ([`crate::engine::view_mesh`]) is built on the CPU for each camera, so its
 //! estimate comes with it at the cost of one projection per vertex; a draw without
 //! one (a host's own buffers, a static mesh) keeps the pre-pass as the settings
 //! say.
