@@ -738,3 +738,79 @@ fn messages_quote_long_strings_short_and_outputs_are_checked_first() {
     assert_refused(&out, &["--out", "/proc/x.png", "is not writable"]);
     assert!(took < Duration::from_secs(5), "refused after {took:?}");
 }
+
+/// A glTF of `copies` coincident copies of one triangle (indices 0 1 2 repeated).
+fn coincident_model(dir: &Path, copies: usize) -> PathBuf {
+    let floats = |v: &[f32]| v.iter().flat_map(|f| f.to_le_bytes()).collect::<Vec<u8>>();
+    let mut data = floats(&[0., 0., 0., 1., 0., 0., 0., 1., 0.]);
+    data.extend(floats(&[0., 0., 1., 0., 0., 1., 0., 0., 1.]));
+    data.extend(floats(&[0., 0., 1., 0., 0., 1.]));
+    let indices: Vec<u8> = (0..copies)
+        .flat_map(|_| [0u32, 1, 2])
+        .flat_map(u32::to_le_bytes)
+        .collect();
+    data.extend(&indices);
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3}]}],
+        "buffers": [{"byteLength": data.len(), "uri": format!("coincident-{copies}.bin")}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 72, "byteLength": 24},
+            {"buffer": 0, "byteOffset": 96, "byteLength": indices.len()},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5125, "count": 3 * copies, "type": "SCALAR"},
+        ],
+    });
+    std::fs::write(dir.join(format!("coincident-{copies}.bin")), &data).unwrap();
+    let path = dir.join(format!("coincident-{copies}.gltf"));
+    std::fs::write(&path, doc.to_string()).unwrap();
+    path
+}
+
+/// Coincident triangles: with the depth pre-pass written one step behind the
+/// surface and a LESS test, the first copy at a pixel shades and the rest fail
+/// the depth test before shading (2000 copies took 10 s, one copy 0.04 s, at
+/// 160x120). The image equals one copy's, with and without the pre-pass. This
+/// checks the image; the work saved is measured (docs/hatching.md), not counted.
+#[test]
+fn coincident_triangles_render_as_one() {
+    let dir = fresh_dir("coincident");
+    let render = |model: &Path, prepass: &str, name: &str| {
+        let png = dir.join(name);
+        common::succeeded(
+            rptam()
+                .args([
+                    "render",
+                    "--width",
+                    "160",
+                    "--height",
+                    "120",
+                    "--depth-prepass",
+                    prepass,
+                ])
+                .arg("--model")
+                .arg(model)
+                .arg("--out")
+                .arg(&png),
+        );
+        image::open(&png).unwrap().to_rgba8()
+    };
+    let one = render(&coincident_model(&dir, 1), "true", "one.png");
+    let many = coincident_model(&dir, 2000);
+    assert!(one.pixels().any(|p| p.0[0] < 200), "the triangle shows");
+    assert!(
+        render(&many, "true", "many.png") == one,
+        "with the pre-pass"
+    );
+    assert!(
+        render(&many, "false", "many-no-prepass.png") == one,
+        "without"
+    );
+}

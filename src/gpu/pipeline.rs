@@ -216,8 +216,14 @@ pub struct GraphicsDesc<'a> {
     pub color_format: vk::Format,
     /// Depth attachment format (`UNDEFINED` for none).
     pub depth_format: vk::Format,
-    /// Enable depth test and write (LESS_OR_EQUAL).
+    /// Enable depth test and write (LESS: of fragments at equal depth the first
+    /// drawn wins).
     pub depth_test: bool,
+    /// A depth pre-pass: depth is written two resolvable steps behind the surface
+    /// (a constant depth bias), so that in the next pass the first fragment at the
+    /// surface's own depth passes LESS, writes that depth, and every later one at
+    /// the same depth (coincident triangles) fails before it is shaded.
+    pub depth_bias: bool,
     /// Format of a second color attachment (`UNDEFINED` for none), written as is.
     pub surface_format: vk::Format,
     /// How the fragment color meets the first color attachment.
@@ -360,13 +366,15 @@ fn create_graphics(
         .polygon_mode(vk::PolygonMode::FILL)
         .cull_mode(vk::CullModeFlags::NONE)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-        .line_width(1.0);
+        .line_width(1.0)
+        .depth_bias_enable(desc.depth_bias)
+        .depth_bias_constant_factor(if desc.depth_bias { 2.0 } else { 0.0 });
     let multisample = vk::PipelineMultisampleStateCreateInfo::default()
         .rasterization_samples(vk::SampleCountFlags::TYPE_1);
     let depth = vk::PipelineDepthStencilStateCreateInfo::default()
         .depth_test_enable(desc.depth_test)
         .depth_write_enable(desc.depth_test)
-        .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        .depth_compare_op(vk::CompareOp::LESS);
     let replace = vk::PipelineColorBlendAttachmentState::default()
         .color_write_mask(vk::ColorComponentFlags::RGBA);
     let first = match desc.blend {

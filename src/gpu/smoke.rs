@@ -26,6 +26,7 @@ impl TrianglePass {
             color_format: target::COLOR_FORMAT,
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
+            depth_bias: false,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
         };

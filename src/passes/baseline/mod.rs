@@ -75,6 +75,7 @@ impl BaselinePass {
             color_format,
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
+            depth_bias: false,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
         };

@@ -95,6 +95,7 @@ impl HatchPass {
             color_format,
             depth_format,
             depth_test: depth_format != vk::Format::UNDEFINED,
+            depth_bias: false,
             surface_format: if outlined {
                 crate::passes::outline::SURFACE_FORMAT
             } else {
@@ -196,6 +197,7 @@ impl PaperPass {
             color_format,
             depth_format,
             depth_test: depth_format != vk::Format::UNDEFINED,
+            depth_bias: true,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
         };

@@ -93,6 +93,7 @@ impl OutlinePass {
             color_format,
             depth_format: vk::Format::UNDEFINED,
             depth_test: false,
+            depth_bias: false,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Multiply,
         };
