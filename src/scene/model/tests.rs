@@ -387,6 +387,43 @@ fn corrupted_good_files_never_panic() {
     }
 }
 
+/// The spec-valid corpus and a meshopt-compressed file, each byte replaced in turn
+/// (sparse accessors, quantized attributes, images in buffer views, a short BIN
+/// chunk, compressed views): a model with finite values, or an error; never a panic.
+#[test]
+fn corrupted_valid_files_never_panic() {
+    let dir = corpus("valid");
+    let mut files: Vec<(String, Vec<u8>)> = [
+        "sparse_without_buffer_view.gltf",
+        "quantized.gltf",
+        "image_in_buffer_view.glb",
+        "glb_short_bin.glb",
+    ]
+    .iter()
+    .map(|n| (n.to_string(), std::fs::read(dir.join(n)).unwrap()))
+    .collect();
+    files.push(("meshopt.gltf".to_string(), meshopt_triangle(|_| {})));
+    let (mut loaded, mut refused) = (0, 0);
+    for (name, bytes) in &files {
+        let glb = name.ends_with(".glb");
+        for at in 0..bytes.len() {
+            for value in [0u8, b'9', 0xff] {
+                let mut copy = bytes.clone();
+                copy[at] = value;
+                match load_bytes(name, &copy, glb, &dir, &STRICT) {
+                    Ok(model) => {
+                        assert!(finite(&model), "{name} with byte {at} = {value}");
+                        loaded += 1;
+                    }
+                    Err(_) => refused += 1,
+                }
+            }
+        }
+    }
+    println!("{loaded} loaded, {refused} refused");
+    assert!(loaded > 0 && refused > 0);
+}
+
 #[test]
 fn y_up_to_z_up_rotates_everything() {
     let mut model = load(&corpus("good_strip.glb"), &STRICT).unwrap();
