@@ -128,7 +128,12 @@ const WORK_BYTES_PER_INDEX: u64 = 40;
 /// The memory the scene's triangle primitives need (every instance through the
 /// nodes), checked against the budget before any attribute is read; also the vertex
 /// count against [`MAX_VERTICES`].
-fn estimate(file: &str, doc: &::gltf::Document, budget: &Budget) -> Result<(), ModelError> {
+fn estimate(
+    file: &str,
+    doc: &::gltf::Document,
+    charts: Charts,
+    budget: &Budget,
+) -> Result<(), ModelError> {
     let too_large = |detail: String| ModelError::TooLarge {
         file: file.to_string(),
         detail,
@@ -176,7 +181,8 @@ fn estimate(file: &str, doc: &::gltf::Document, budget: &Budget) -> Result<(), M
             let v = position.count() as u64;
             let i = primitive.indices().map_or(v, |a| a.count() as u64);
             // Box charts split vertices: up to one per index.
-            let charted = primitive.get(&Semantic::TexCoords(0)).is_none();
+            let charted =
+                charts == Charts::Always || primitive.get(&Semantic::TexCoords(0)).is_none();
             let out = if charted { v.max(i) } else { v };
             vertices = vertices.saturating_add(n.saturating_mul(out));
             indices = indices.saturating_add(n.saturating_mul(i));
@@ -317,7 +323,7 @@ pub fn load_bytes(
             file: file.to_string(),
             detail,
         })?;
-    estimate(file, &doc, &budget)?;
+    estimate(file, &doc, options.charts, &budget)?;
     let buffers = Buffers::new(file, &doc, base, bin, options, &budget, compressed);
     Loader {
         file,
