@@ -581,7 +581,8 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     for name in &args.rows {
         if !all_names.contains(&name.as_str()) {
             bail!(
-                "invalid --rows {name:?}: expected names of Table 1's rows: {}",
+                "invalid --rows {:?}: expected names of Table 1's rows: {}",
+                super::shorten(name),
                 all_names.join(", ")
             );
         }
@@ -1133,7 +1134,7 @@ const MAX_BENCH_JSON_BYTES: u64 = 256 << 20;
 /// The text of a bench JSON file: a regular file (a FIFO or device is refused
 /// before it is opened) of at most [`MAX_BENCH_JSON_BYTES`].
 fn read_bench_json(path: &Path) -> anyhow::Result<String> {
-    rptam::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
+    rptam::util::input::read_text(path, MAX_BENCH_JSON_BYTES).with_context(|| {
         format!(
             "reading {} (expected the JSON of `rptam bench --json`, a regular file of at most {MAX_BENCH_JSON_BYTES} bytes)",
             path.display()

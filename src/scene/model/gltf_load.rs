@@ -1070,6 +1070,13 @@ impl Loader<'_> {
             hi = hi.max(p);
         }
         let mut notes = Vec::new();
+        if out.skipped_primitives > 0 {
+            notes.push(format!(
+                "{} of {} primitives are points or lines, which rptam does not draw (it hatches triangles only)",
+                out.skipped_primitives,
+                out.skipped_primitives + out.triangle_primitives
+            ));
+        }
         if !out.sourceless_textures.is_empty() {
             let list: Vec<String> = out
                 .sourceless_textures
