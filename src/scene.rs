@@ -32,8 +32,20 @@ pub enum SceneSource {
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// All triangles (glTF: each vertex with its primitive's base colour factor
-    /// times `COLOR_0`, and its base colour texture coordinates).
+    /// times `COLOR_0`, and its base colour texture coordinates), positions in the
+    /// scene frame rounded to f32 (for drawing the model's own mesh; the
+    /// camera-relative path takes `positions`).
     pub mesh: Mesh,
+    /// The vertices' positions in f64 in the scene frame: for a glTF model, the
+    /// node transforms from the file's doubles times its positions, relative to
+    /// `origin` ([`model::Model::positions`]); for the teapot, its f32
+    /// tessellation. `WorldMesh::of_scene`, `ReferenceMesh::of_scene`, the bounds
+    /// and the framing use these.
+    pub positions: Vec<DVec3>,
+    /// The scene frame's origin in the file's world coordinates (z up): zero for
+    /// the teapot, [`model::Model::origin`] for a glTF model. Cameras and every
+    /// position rptam reports are in the scene frame, relative to it.
+    pub origin: [f64; 3],
     /// Base color factor (rgb) of the whole scene, multiplied with the vertex
     /// colours (the teapot's material; white for glTF, whose vertices carry theirs).
     pub base_color: [f64; 3],
@@ -56,9 +68,16 @@ impl Scene {
             SceneSource::Teapot { level } => {
                 let mesh = model::teapot::teapot(*level)
                     .map_err(|e| Error::invalid("teapot", e.to_string()))?;
-                let bounds = bounds_of(&mesh);
+                let positions: Vec<DVec3> = mesh
+                    .vertices
+                    .iter()
+                    .map(|v| DVec3::from_array(v.position.map(f64::from)))
+                    .collect();
+                let bounds = bounds_of(&positions);
                 Ok(Self {
                     mesh,
+                    positions,
+                    origin: [0.0; 3],
                     base_color: [0.9, 0.9, 0.9],
                     textures: None,
                     notes: Vec::new(),
@@ -73,6 +92,8 @@ impl Scene {
                 m.y_up_to_z_up();
                 Ok(Self {
                     mesh: m.mesh,
+                    positions: m.positions,
+                    origin: m.origin,
                     base_color: [1.0; 3],
                     textures: m.textures,
                     notes: m.notes,
@@ -115,8 +136,8 @@ impl Scene {
         );
         let dir = DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
         let eye0 = target + dir * distance0;
-        let hit =
-            ray_hit(&self.mesh, eye0, -dir).filter(|&(t, _)| t > 0.0 && t < distance0 + radius);
+        let hit = ray_hit(&self.mesh, &self.positions, eye0, -dir)
+            .filter(|&(t, _)| t > 0.0 && t < distance0 + radius);
         let (focus, gap0, normal) = match hit {
             Some((t, n)) => (eye0 - dir * t, t, n),
             None => (target, distance0, dir),
@@ -221,12 +242,8 @@ impl ZoomTarget {
 
 /// Distance along the ray to the nearest triangle of `mesh` (Moller-Trumbore) and
 /// that triangle's unit normal.
-fn ray_hit(mesh: &Mesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
-    let p = |i: u32| {
-        mesh.vertices
-            .get(i as usize)
-            .map(|v| DVec3::from_array(v.position.map(f64::from)))
-    };
+fn ray_hit(mesh: &Mesh, positions: &[DVec3], origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+    let p = |i: u32| positions.get(i as usize).copied();
     let mut best: Option<(f64, DVec3)> = None;
     for tri in mesh.indices.chunks_exact(3) {
         let (Some(a), Some(b), Some(c)) = (p(tri[0]), p(tri[1]), p(tri[2])) else {
@@ -250,14 +267,11 @@ fn ray_hit(mesh: &Mesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
     best
 }
 
-fn bounds_of(mesh: &Mesh) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for v in &mesh.vertices {
-        for k in 0..3 {
-            lo[k] = lo[k].min(f64::from(v.position[k]));
-            hi[k] = hi[k].max(f64::from(v.position[k]));
-        }
-    }
-    (lo, hi)
+fn bounds_of(positions: &[DVec3]) -> ([f64; 3], [f64; 3]) {
+    let (lo, hi) = positions
+        .iter()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
+            (lo.min(p), hi.max(p))
+        });
+    (lo.to_array(), hi.to_array())
 }

@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::rptam;
-use glam::DMat4;
 use rptam::hatch::{HatchSettings, Renderer};
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
@@ -50,7 +49,7 @@ fn render(
     scene: &Scene,
     light: [f64; 3],
 ) -> image::RgbaImage {
-    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let world = WorldMesh::of_scene(scene).unwrap();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     let settings = HatchSettings {
         light_dir: light,

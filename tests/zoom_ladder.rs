@@ -43,6 +43,16 @@ fn duck() -> Scene {
     .unwrap()
 }
 
+/// The Duck moved 6.4e6 units away (Earth-centred coordinates) by an extra root
+/// node: drawn in the scene frame, relative to its first mesh node's translation.
+fn far_duck() -> Scene {
+    Scene::load(&SceneSource::Gltf {
+        path: common::duck_offset_gltf("zoom_ladder", 6.4e6, None),
+        options: Default::default(),
+    })
+    .unwrap()
+}
+
 fn teapot() -> Scene {
     Scene::load(&SceneSource::Teapot { level: 12 }).unwrap()
 }
@@ -54,8 +64,9 @@ const WITHIN_2: f64 = 0.999;
 /// both level-of-detail modes, and checks each against the tolerance.
 fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str) {
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
-    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
-    let reference = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let world = WorldMesh::of_scene(scene).unwrap();
+    let reference =
+        ReferenceMesh::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY).unwrap();
     let style = Style::cross_hatch(16, 4, 3).unwrap();
     let mut failures = Vec::new();
     for lod in [LodMode::Analytic, LodMode::Derivatives] {
@@ -150,6 +161,15 @@ fn duck_grazing_ladder_holds_to_2_40() {
     ladder(&ctx, &scene, &target, "duck grazing");
 }
 
+#[test]
+fn duck_ladder_at_6_4e6_holds_to_2_40() {
+    let ctx = common::validated_context();
+    let scene = far_duck();
+    assert!(scene.origin[0] == 6.4e6, "{:?}", scene.origin);
+    let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
+    ladder(&ctx, &scene, &target, "duck at 6.4e6");
+}
+
 /// Strokes do not slide: over a zoom sequence on the teapot from 2^0 to 2^32 (steps
 /// of 2^(1/4)), at fixed surface points next to the zoom target, the seed-space
 /// position the camera-relative mesh gives the point (its f32 UVs, relative to
@@ -160,8 +180,17 @@ fn duck_grazing_ladder_holds_to_2_40() {
 /// frames has the same centre in both (as `tests/hatching.rs` checks on the plane).
 #[test]
 fn strokes_do_not_slide_while_zooming_into_the_teapot() {
-    let scene = teapot();
-    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    strokes_do_not_slide(&teapot(), "teapot");
+}
+
+/// The same on the Duck 6.4e6 units from the origin.
+#[test]
+fn strokes_do_not_slide_while_zooming_into_the_duck_at_6_4e6() {
+    strokes_do_not_slide(&far_duck(), "duck at 6.4e6");
+}
+
+fn strokes_do_not_slide(scene: &Scene, label: &str) {
+    let world = WorldMesh::of_scene(scene).unwrap();
     let style = Style::cross_hatch(64, 4, 5).unwrap();
     let strokes = vec![rptam::stroke::StrokeTexture::pencil(); style.layers.len()];
     // No highlight: the fixed points are under it, where the tone leaves too few
@@ -295,17 +324,17 @@ fn strokes_do_not_slide_while_zooming_into_the_teapot() {
             f.previous = Some(hits);
         }
     }
-    println!("teapot zoom 2^0..2^32: seed-space position within {max_xs_error:e} stroke widths; {matched} of {total} stroke hits persist, {sliding} slid");
+    println!("{label} zoom 2^0..2^32: seed-space position within {max_xs_error:e} stroke widths; {matched} of {total} stroke hits persist, {sliding} slid");
     assert!(
         max_xs_error < 1e-3,
-        "the view mesh moves the point by {max_xs_error} stroke widths in seed space"
+        "{label}: the view mesh moves the point by {max_xs_error} stroke widths in seed space"
     );
     assert!(
         total > 200 && matched as f64 > 0.6 * total as f64,
-        "most strokes persist between frames: {matched}/{total}"
+        "{label}: most strokes persist between frames: {matched}/{total}"
     );
     assert_eq!(
         sliding, 0,
-        "strokes moved by less than a tenth of their length"
+        "{label}: strokes moved by less than a tenth of their length"
     );
 }

@@ -706,7 +706,7 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
         let Some((style, s)) = what else {
             // The same C64 frame through the camera-relative path of every model,
             // alternating with the static mesh.
-            let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
+            let world = WorldMesh::of_scene(&scene)?;
             let t = time_hatch_world(
                 &ctx,
                 &mut renderer,

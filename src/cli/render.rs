@@ -527,7 +527,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         Placed::Model(scene) if args.world_space => {
             (Some(GpuMesh::new(&ctx, &scene.mesh, "model")?), None)
         }
-        Placed::Model(scene) => (None, Some(WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?)),
+        Placed::Model(scene) => (None, Some(WorldMesh::of_scene(scene)?)),
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let fixed_mesh = fixed_mesh.map(|m| unsafe { rptam::gpu::Scoped::new(&ctx, m) });
@@ -653,6 +653,9 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     if let Placed::Model(scene) = &placed {
         report["primitives"] = scene.triangle_primitives.into();
         report["charted_primitives"] = scene.charted_primitives.into();
+        // The scene frame's origin in the file's world (z up): cameras and bounds
+        // are relative to it.
+        report["origin"] = serde_json::to_value(scene.origin)?;
     }
     if let Some(counts) = counts {
         report["view_mesh"] = serde_json::to_value(counts)?;
@@ -679,8 +682,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 (image, surface)
             }
             Placed::Model(scene) => {
-                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY)?
-                    .with_textures(scene.textures.clone());
+                let mesh = rptam::reference::ReferenceMesh::of_scene(scene)?;
                 report["triangles"] = mesh.triangle_count().into();
                 let image = mesh.render(&style, renderer.stroke_textures(), &settings, &camera);
                 (image, settings.outline.map(|_| mesh.surface(&camera)))

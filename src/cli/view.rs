@@ -14,7 +14,6 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context as _};
 use ash::vk;
 use clap::Args;
-use glam::DMat4;
 use rptam::camera::Camera;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
@@ -181,7 +180,7 @@ impl Viewer {
         let swapchain = unsafe { Swapchain::new(&ctx, &window, "viewer") }?;
         let timer = GpuTimer::new(&ctx, 4, "viewer timer")?;
         let hatcher = None;
-        let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?;
+        let world = WorldMesh::of_scene(&scene)?;
         let outline =
             super::render::outline_option(None, args.outline, args.outline_width, args.crease_deg)?;
         let material = match &scene.textures {

@@ -21,6 +21,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
+use super::placement::{self, LocalTransform, Placement};
 use super::{charts, textures, ModelError};
 use crate::error::{quote, shorten};
 use crate::input::read_regular_file;
@@ -68,8 +69,21 @@ pub struct LoadOptions {
 /// axes (glTF is +y up; [`Model::y_up_to_z_up`] turns it to rptam's +z up).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
-    /// All triangle primitives of all mesh nodes, node transforms applied.
+    /// All triangle primitives of all mesh nodes, node transforms applied, in the
+    /// model frame (relative to `origin`); positions rounded to f32 (see
+    /// `positions`).
     pub mesh: Mesh,
+    /// The vertices' positions in f64, in the model frame: each node's transform
+    /// from the JSON's doubles (composed with double-double translations) times the
+    /// accessor's position, less `origin`. The camera-relative path, the reference
+    /// and the framing take these, so a model far from the file's origin is drawn
+    /// as precisely as at it.
+    pub positions: Vec<DVec3>,
+    /// The model frame's origin in the file's world coordinates: the translation of
+    /// the first mesh node reached (zero without scenes). A model whose nodes are
+    /// translated by 6.4e6 (Earth-centred coordinates) has vertices near zero and
+    /// this near 6.4e6.
+    pub origin: [f64; 3],
     /// The base colour textures of the primitives' materials, one layer per image
     /// (the vertices' `material_uv` address them); `None` if no primitive has one.
     /// Each primitive's base colour factor times its `COLOR_0` is in the vertices'
@@ -78,7 +92,7 @@ pub struct Model {
     /// What the loader could not honour exactly (for instance two textures with
     /// different samplers sharing the first one's), one sentence each.
     pub notes: Vec<String>,
-    /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
+    /// The axis-aligned bounding box `(min, max)` of `positions` (model frame).
     pub bounds: ([f64; 3], [f64; 3]),
     /// How many triangle primitives got automatic box charts (no `TEXCOORD_0`,
     /// overstretched UVs, or [`Charts::Always`]).
@@ -90,7 +104,7 @@ pub struct Model {
 impl Model {
     /// Turns glTF's +y-up axes into rptam's +z-up ones (the teapot's, and
     /// [`frame_camera`](super::frame_camera)'s): a rotation by +90 degrees about x,
-    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents and bounds.
+    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents, bounds and the origin.
     pub fn y_up_to_z_up(&mut self) {
         let r = |v: [f32; 3]| [v[0], -v[2], v[1]];
         for v in &mut self.mesh.vertices {
@@ -99,6 +113,11 @@ impl Model {
             v.tangent_u = r(v.tangent_u);
             v.tangent_v = r(v.tangent_v);
         }
+        for p in &mut self.positions {
+            *p = DVec3::new(p.x, -p.z, p.y);
+        }
+        let o = self.origin;
+        self.origin = [o[0], -o[2], o[1]];
         let (lo, hi) = self.bounds;
         self.bounds = ([lo[0], -hi[2], lo[1]], [hi[0], -lo[2], hi[1]]);
     }
@@ -157,13 +176,15 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let doc = parse_document(file, json)?;
+    let (doc, transforms) = parse_document(file, json)?;
     let buffers = load_buffers(file, &doc, base, bin, options)?;
     Loader {
         file,
         base,
         buffers: &buffers,
         options,
+        transforms: &transforms,
+        anchor: None,
         out: Output::default(),
     }
     .run(&doc)
@@ -246,7 +267,12 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
 }
 
 /// JSON syntax, then required extensions, then the schema.
-fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelError> {
+/// Also returns each node's transform read from the JSON as f64
+/// ([`placement::local_transforms`]).
+fn parse_document(
+    file: &str,
+    json: &[u8],
+) -> Result<(::gltf::Document, Vec<LocalTransform>), ModelError> {
     let value: serde_json::Value =
         serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
             file: file.to_string(),
@@ -295,6 +321,7 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             }
         }
     }
+    let nodes = value.get("nodes").cloned();
     let root: ::gltf::json::Root =
         serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
@@ -314,7 +341,7 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             }
         }
     }
-    ::gltf::Document::from_json(root).map_err(|e| match e {
+    let document = ::gltf::Document::from_json(root).map_err(|e| match e {
         ::gltf::Error::Validation(errors) => {
             let mut text: Vec<String> = errors
                 .iter()
@@ -327,7 +354,11 @@ fn parse_document(file: &str, json: &[u8]) -> Result<::gltf::Document, ModelErro
             invalid(text.join("; "))
         }
         other => invalid(shorten(&other.to_string())),
-    })
+    })?;
+    let transforms = nodes
+        .map(|n| placement::local_transforms(&n))
+        .unwrap_or_default();
+    Ok((document, transforms))
 }
 
 /// Removes every `extras` member, at any depth (serde_json limits the depth to 128).
@@ -526,6 +557,8 @@ fn percent_decode(s: &str) -> Option<String> {
 #[derive(Default)]
 struct Output {
     vertices: Vec<Vertex>,
+    /// The vertices' positions in f64, relative to the anchor.
+    positions: Vec<DVec3>,
     indices: Vec<u32>,
     area_sum: f64,
     /// Per glTF image used as a base colour texture, its layer.
@@ -545,6 +578,11 @@ struct Loader<'a> {
     base: &'a Path,
     buffers: &'a [Vec<u8>],
     options: &'a LoadOptions,
+    /// Each node's transform from the JSON's doubles.
+    transforms: &'a [LocalTransform],
+    /// The model frame's origin in the file's world: the translation of the first
+    /// mesh node reached (see [`placement`]).
+    anchor: Option<DVec3>,
     out: Output,
 }
 
@@ -567,8 +605,8 @@ impl Loader<'_> {
         for scene in &scenes {
             let mut seen = HashSet::new();
             // Depth first, in file order (the stack pops the last pushed first).
-            let mut stack: Vec<(::gltf::Node, DMat4)> =
-                scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+            let mut stack: Vec<(::gltf::Node, Placement)> =
+                scene.nodes().map(|n| (n, Placement::IDENTITY)).collect();
             stack.reverse();
             while let Some((node, parent)) = stack.pop() {
                 let node_error = |detail: &str| ModelError::Node {
@@ -581,14 +619,18 @@ impl Loader<'_> {
                         "is reached twice (a cycle, or a node with two parents)",
                     ));
                 }
-                let local =
-                    DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-                let world = parent * local;
+                let local = self
+                    .transforms
+                    .get(node.index())
+                    .copied()
+                    .unwrap_or_default();
+                let world = parent.then(&local);
                 if !world.is_finite() {
                     return Err(node_error("its transform is not finite"));
                 }
                 if let Some(mesh) = node.mesh() {
-                    self.mesh(&mesh, world)?;
+                    let anchor = *self.anchor.get_or_insert(world.translation());
+                    self.mesh(&mesh, world.relative_to(anchor))?;
                 }
                 let first = stack.len();
                 stack.extend(node.children().map(|c| (c, world)));
@@ -628,8 +670,7 @@ impl Loader<'_> {
             });
         }
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for v in &out.vertices {
-            let p = glam::Vec3::from_array(v.position).as_dvec3();
+        for &p in &out.positions {
             lo = lo.min(p);
             hi = hi.max(p);
         }
@@ -653,6 +694,8 @@ impl Loader<'_> {
                 vertices: out.vertices,
                 indices: out.indices,
             },
+            positions: out.positions,
+            origin: self.anchor.unwrap_or(DVec3::ZERO).to_array(),
             textures,
             notes,
             bounds: (lo.to_array(), hi.to_array()),
@@ -898,6 +941,7 @@ impl Loader<'_> {
                 [0.0; 3]
             }
         };
+        self.out.positions.extend_from_slice(&positions);
         self.out.vertices.extend((0..count).map(|k| Vertex {
             position: positions[k].as_vec3().to_array(),
             normal: f3(normals[k]),

@@ -10,6 +10,7 @@
 mod charts;
 mod framing;
 pub mod gltf_load;
+mod placement;
 pub mod teapot;
 mod textures;
 

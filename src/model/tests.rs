@@ -299,8 +299,13 @@ fn good_strip() {
     assert!(finite(&model));
     assert_eq!(model.mesh.vertices.len(), 6);
     assert_eq!(model.mesh.indices.len(), 4 * 3);
-    // translation (1, 2, 3) after scale 2 of x in [0, 2], y in [0, 1], z = 0.
-    assert_eq!(model.bounds, ([1.0, 2.0, 3.0], [5.0, 4.0, 3.0]));
+    // translation (1, 2, 3) after scale 2 of x in [0, 2], y in [0, 1], z = 0: the
+    // translation is the model frame's origin, the bounds relative to it.
+    assert_eq!(model.origin, [1.0, 2.0, 3.0]);
+    assert_eq!(model.bounds, ([0.0, 0.0, 0.0], [4.0, 2.0, 0.0]));
+    for (v, p) in model.mesh.vertices.iter().zip(&model.positions) {
+        assert_eq!(v.position, p.as_vec3().to_array());
+    }
     assert!(model.mesh.vertices.iter().all(|v| v.color == [1.0; 4]));
     for v in &model.mesh.vertices {
         // Computed normals: the strip is wound counter-clockwise seen from -z.
@@ -351,8 +356,13 @@ fn y_up_to_z_up_rotates_everything() {
     let mut model = load(&corpus("good_strip.glb"), &STRICT).unwrap();
     let before = model.clone();
     model.y_up_to_z_up();
-    // World y in [2, 4], z = 3 becomes z in [2, 4], y = -3.
-    assert_eq!(model.bounds, ([1.0, -3.0, 2.0], [5.0, -3.0, 4.0]));
+    // Model-frame y in [0, 2], z = 0 becomes z in [0, 2], y = 0; the origin
+    // (1, 2, 3) becomes (1, -3, 2).
+    assert_eq!(model.bounds, ([0.0, 0.0, 0.0], [4.0, 0.0, 2.0]));
+    assert_eq!(model.origin, [1.0, -3.0, 2.0]);
+    for (a, b) in before.positions.iter().zip(&model.positions) {
+        assert_eq!(*b, glam::DVec3::new(a.x, -a.z, a.y));
+    }
     for (a, b) in before.mesh.vertices.iter().zip(&model.mesh.vertices) {
         assert_eq!(b.position, [a.position[0], -a.position[2], a.position[1]]);
         assert_eq!(

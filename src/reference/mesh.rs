@@ -55,6 +55,7 @@ use crate::error::{Error, Result};
 use crate::hatch::{HatchSettings, LodMode};
 use crate::material::BaseColorTextures;
 use crate::mesh::Mesh;
+use crate::scene::Scene;
 use crate::stroke::StrokeTexture;
 use crate::style::Style;
 
@@ -99,6 +100,38 @@ impl ReferenceMesh {
     /// Fails if the index count is not a multiple of three or an index is out of
     /// range.
     pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
+        let positions: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect();
+        Self::with_positions(mesh, &positions, model)
+    }
+
+    /// The reference of `scene`: its mesh with its f64 positions and its base
+    /// colour textures.
+    pub fn of_scene(scene: &Scene) -> Result<Self> {
+        Ok(
+            Self::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY)?
+                .with_textures(scene.textures.clone()),
+        )
+    }
+
+    /// [`Self::new`] with the vertices' positions in f64 (`positions[i]` for
+    /// `mesh.vertices[i]`, whose own f32 position is not read): a model placed far
+    /// from the origin by f64 node transforms keeps its shape. Fails also if the
+    /// counts differ.
+    pub fn with_positions(mesh: &Mesh, positions: &[DVec3], model: DMat4) -> Result<Self> {
+        if positions.len() != mesh.vertices.len() {
+            return Err(Error::invalid(
+                "mesh",
+                format!(
+                    "{} f64 positions for {} vertices",
+                    positions.len(),
+                    mesh.vertices.len()
+                ),
+            ));
+        }
         if mesh.indices.len() % 3 != 0 {
             return Err(Error::invalid(
                 "mesh",
@@ -127,8 +160,9 @@ impl ReferenceMesh {
         let vertices: Vec<SurfacePoint> = mesh
             .vertices
             .iter()
-            .map(|v| SurfacePoint {
-                world: (model * d3(v.position).extend(1.0)).truncate(),
+            .zip(positions)
+            .map(|(v, &p)| SurfacePoint {
+                world: (model * p.extend(1.0)).truncate(),
                 normal: cofactor * d3(v.normal),
                 uv: v.uv_f64(),
                 tangent_u: linear * d3(v.tangent_u),

@@ -89,3 +89,33 @@ pub fn compare_with_reference(
     }
     cmp
 }
+
+/// Writes the Duck (tests/data/Duck.gltf) under an extra root node translated by
+/// `(o, o/2, -o/4)` (the file's axes, y up) to `artifact_dir(test)`, with a second
+/// instance of its node tree `spacing` further along x (Duck node units, before its
+/// 0.01 scale) where given, and returns the file's path.
+pub fn duck_offset_gltf(test: &str, offset: f64, spacing: Option<f64>) -> PathBuf {
+    let source = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/Duck.gltf");
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(source).unwrap()).unwrap();
+    let nodes = json["nodes"].as_array_mut().unwrap();
+    let duck_root = nodes[0].clone();
+    let mut children = vec![serde_json::json!(0)];
+    if let Some(dx) = spacing {
+        // A second copy of the Duck's node tree (nodes may not share parents).
+        nodes.push(serde_json::json!({"mesh": 0, "translation": [dx, 0.0, 0.0]}));
+        let mut copy = duck_root;
+        copy["children"] = serde_json::json!([nodes.len() - 1]);
+        nodes.push(copy);
+        children.push(serde_json::json!(nodes.len() - 1));
+    }
+    nodes.push(serde_json::json!({
+        "children": children,
+        "translation": [offset, offset * 0.5, -offset * 0.25],
+    }));
+    let root = nodes.len() - 1;
+    json["scenes"] = serde_json::json!([{ "nodes": [root] }]);
+    let path = artifact_dir(test).join(format!("duck-{offset:e}-{spacing:?}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    path
+}
