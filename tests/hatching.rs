@@ -137,10 +137,11 @@ fn gpu_matches_f64_reference_over_views_and_fading_modes() {
     renderer.destroy(&ctx);
 }
 
-/// The derivative level of detail differentiates UV over a 2x2 pixel quad, while
-/// the reference uses the exact Jacobian at the pixel centre; under strong
-/// perspective the level differs slightly, so stroke edges move by a fraction of a
-/// pixel. Looser bound, stated: 97% within 2/255, mean error at most 1/255.
+/// The derivative level of detail differentiates UV over a 2x2 pixel quad, and so
+/// does the reference (the quad's rays meet the plane in f64): the standard
+/// tolerance at every tilt, strong perspective included (before, the reference
+/// took the exact Jacobian at the pixel centre, and the bound was 97% within
+/// 2/255, mean at most 1/255).
 #[test]
 fn derivative_lod_is_close_to_the_reference() {
     let ctx = common::validated_context();
@@ -163,10 +164,7 @@ fn derivative_lod_is_close_to_the_reference() {
             &settings,
             &format!("derivatives tilt {tilt}"),
         );
-        assert!(
-            cmp.within_2 >= 0.97 && cmp.mean_abs <= 1.0,
-            "tilt {tilt}: {cmp:?}"
-        );
+        assert!(common::within_tolerance(&cmp), "tilt {tilt}: {cmp:?}");
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);

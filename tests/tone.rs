@@ -147,7 +147,7 @@ fn gpu_matches_the_reference_with_calibration_and_interleaved_fading() {
         // A light grazing the plane: tones across the whole range, the fill included.
         settings.light_dir = [0.0, 1.0, 0.25];
         settings.ambient = 0.0;
-        // The plane's reference takes the level of detail analytically.
+        // Analytic level of detail (the plane's reference follows either mode).
         settings.lod = LodMode::Analytic;
         let gpu = render_plane(&ctx, &mut renderer, &plane, &style, &settings, (w, h));
         let reference =

@@ -216,7 +216,7 @@ pub struct RenderArgs {
     #[arg(long)]
     world_space: bool,
     /// Also write the CPU f64 reference image here (the plane, the teapot or a
-    /// model; its level of detail follows --lod on models, is analytic on the plane).
+    /// model; its level of detail follows --lod, derivatives included).
     #[arg(long, value_name = "FILE")]
     reference: Option<PathBuf>,
     /// Also write a difference image (GPU vs reference, x8; green: pixels left out of
