@@ -114,19 +114,32 @@ impl Scene {
             .camera(width, height, zoom)
     }
 
+    /// The scene's bounding sphere `(centre, radius)`: about the centre of the
+    /// bounding box, through the farthest vertex (tighter than the box's
+    /// circumscribed sphere, and it holds every vertex).
+    pub fn bounding_sphere(&self) -> (DVec3, f64) {
+        let centre = (DVec3::from_array(self.bounds.0) + DVec3::from_array(self.bounds.1)) * 0.5;
+        let radius = self
+            .positions
+            .iter()
+            .map(|p| p.distance(centre))
+            .fold(0.0, f64::max);
+        (centre, radius)
+    }
+
     /// Where the framing view (for an image of aspect ratio `aspect`, orbited by
     /// `yaw` and `pitch` radians) zooms to: the surface point under the image
-    /// centre.
+    /// centre; where the ray through the centre misses the model (a torus seen
+    /// through its hole), the visible surface point nearest to that ray.
+    ///
+    /// At zoom 0 the camera is the framing view of [`model::frame_camera`] of the
+    /// [`Scene::bounding_sphere`]: the whole sphere in view, its outline at
+    /// [`model::framing::FIT`] of the way to the nearer border, at any orbit.
     pub fn zoom_target(&self, aspect: f64, yaw: f64, pitch: f64) -> ZoomTarget {
         let fov_y = 40f64.to_radians();
-        let (eye, target, _, _) = model::frame_camera(self.bounds, fov_y, aspect);
-        let (eye, target) = (DVec3::from_array(eye), DVec3::from_array(target));
-        let (lo, hi) = (
-            DVec3::from_array(self.bounds.0),
-            DVec3::from_array(self.bounds.1),
-        );
-        let radius = ((hi - lo).length() * 0.5).max(1e-6);
-        let offset = eye - target;
+        let (centre, radius) = self.bounding_sphere();
+        let (eye, _, _) = model::frame_camera(centre.to_array(), radius, fov_y, aspect);
+        let offset = DVec3::from_array(eye) - centre;
         let distance0 = offset.length();
         let dir = offset / distance0;
         // Orbit: yaw about +z, pitch about the horizontal axis, clamped short of the poles.
@@ -135,15 +148,37 @@ impl Scene {
             (dir.z.asin() + pitch).clamp(-1.45, 1.45),
         );
         let dir = DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
-        let eye0 = target + dir * distance0;
-        let hit = ray_hit(&self.mesh, &self.positions, eye0, -dir)
-            .filter(|&(t, _)| t > 0.0 && t < distance0 + radius);
-        let (focus, gap0, normal) = match hit {
-            Some((t, n)) => (eye0 - dir * t, t, n),
-            None => (target, distance0, dir),
+        let eye0 = centre + dir * distance0;
+        let hit = |to: DVec3| {
+            ray_hit(&self.mesh, &self.positions, eye0, to)
+                .filter(|&(t, _)| t > 0.0 && t < distance0 + radius)
         };
-        // frame_camera fits the bounding sphere, which is loose around most models
-        // (the teapot's spout and handle): start closer, at 60% of that distance.
+        let (focus, gap, normal, lateral) = match hit(-dir) {
+            Some((t, n)) => (eye0 - dir * t, t, n, DVec3::ZERO),
+            None => match nearest_to_ray(&self.mesh, &self.positions, eye0, -dir) {
+                // That point lies on an outline: aim 2% of the radius past it,
+                // away from the ray, into the surface, and take the visible
+                // surface along that line (or along the line to the point).
+                Some(near) => {
+                    let v = near - eye0;
+                    let away = (v - dir * v.dot(dir))
+                        .try_normalize()
+                        .unwrap_or(DVec3::ZERO);
+                    let inside = (near + away * (0.02 * radius) - eye0).normalize();
+                    let to = (near - eye0).normalize();
+                    let (point, n) = match hit(inside)
+                        .map(|h| (inside, h))
+                        .or(hit(to).map(|h| (to, h)))
+                    {
+                        Some((line, (t, n))) => (eye0 + line * t, n),
+                        None => (near, -to),
+                    };
+                    let gap = (eye0 - point).dot(dir);
+                    (point, gap, n, eye0 - point - dir * gap)
+                }
+                None => (centre, distance0, dir, DVec3::ZERO),
+            },
+        };
         ZoomTarget {
             focus,
             dir,
@@ -152,15 +187,19 @@ impl Scene {
             } else {
                 normal
             },
-            gap: 0.6 * gap0,
+            gap,
+            lateral,
             fov_y,
             radius,
         }
     }
 }
 
-/// Where a camera zooms to: a point of the surface, the direction from it to the
-/// eye, and the eye's distance at zoom 0.
+/// Where a camera zooms to: a point of the surface, the direction the camera
+/// looks along (reversed), and the eye's offset from the point at zoom 0. The eye
+/// moves straight towards the focus, looking along `-dir`: at zoom `z` it is at
+/// `focus + (dir gap + lateral) 2^-z`, so the focus keeps its place in the image
+/// (the image centre where `lateral` is zero).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ZoomTarget {
     /// The surface point the camera looks at and approaches.
@@ -169,8 +208,12 @@ pub struct ZoomTarget {
     pub dir: DVec3,
     /// The surface's unit normal at `focus` (the side facing the eye at zoom 0).
     pub normal: DVec3,
-    /// Distance from the eye to `focus` at zoom 0.
+    /// Distance from the eye to `focus` along the view axis at zoom 0.
     pub gap: f64,
+    /// The eye's offset from `focus` across the view axis at zoom 0: zero where
+    /// the ray through the image centre meets the model, else the offset of the
+    /// visible surface point nearest to that ray.
+    pub lateral: DVec3,
     /// Vertical field of view, radians.
     pub fov_y: f64,
     /// Radius of the model's bounding sphere.
@@ -195,7 +238,7 @@ const NEAR: f64 = 0.05;
 impl ZoomTarget {
     /// The same target seen from `degrees` away from the surface normal, turned
     /// from the normal towards the current direction (a grazing view for angles
-    /// near 90).
+    /// near 90), with the focus at the image centre.
     pub fn tilted(&self, degrees: f64) -> ZoomTarget {
         let n = self.normal;
         let mut side = self.dir - n * n.dot(self.dir);
@@ -206,6 +249,7 @@ impl ZoomTarget {
         let a = degrees.to_radians();
         ZoomTarget {
             dir: (n * a.cos() + side * a.sin()).normalize(),
+            lateral: DVec3::ZERO,
             ..*self
         }
     }
@@ -218,25 +262,20 @@ impl ZoomTarget {
     /// `zoom` must lie in [`MIN_ZOOM`, `MAX_ZOOM`] for the image to hold its
     /// precision.
     pub fn camera(&self, width: u32, height: u32, zoom: f64) -> Camera {
-        let gap = self.gap * (-zoom).exp2();
+        let scale = (-zoom).exp2();
+        let (gap, lateral) = (self.gap * scale, self.lateral * scale);
         let lens = Lens {
             fov_y: self.fov_y,
             near: gap * NEAR,
-            far: (gap + 3.0 * self.radius).min(gap * FAR),
+            far: (gap + lateral.length() + 3.0 * self.radius).min(gap * FAR),
         };
         let up = if self.dir.z.abs() > 0.99 {
             DVec3::Y
         } else {
             DVec3::Z
         };
-        Camera::look_at(
-            self.focus + self.dir * gap,
-            self.focus,
-            up,
-            &lens,
-            width,
-            height,
-        )
+        let eye = self.focus + self.dir * gap + lateral;
+        Camera::look_at(eye, eye - self.dir * gap, up, &lens, width, height)
     }
 }
 
@@ -265,6 +304,50 @@ fn ray_hit(mesh: &Mesh, positions: &[DVec3], origin: DVec3, dir: DVec3) -> Optio
         }
     }
     best
+}
+
+/// The point of `mesh`'s edges nearest to the ray from `origin` along unit `dir`
+/// (ahead of the origin; nearer along the ray where equally near). Where the ray
+/// meets no triangle, the nearest point of every triangle lies on its edges.
+fn nearest_to_ray(mesh: &Mesh, positions: &[DVec3], origin: DVec3, dir: DVec3) -> Option<DVec3> {
+    let mut best: Option<(f64, f64, DVec3)> = None;
+    for tri in mesh.indices.chunks_exact(3) {
+        let corners = [tri[0], tri[1], tri[2]].map(|i| positions.get(i as usize).copied());
+        let [Some(a), Some(b), Some(c)] = corners else {
+            continue;
+        };
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            // The segment's point nearest to the line, then clamped ahead of the
+            // origin.
+            let e = q - p;
+            let w = p - origin;
+            let (ee, ed, we, wd) = (e.dot(e), e.dot(dir), w.dot(e), w.dot(dir));
+            let denom = ee - ed * ed;
+            let mut u = if denom > 1e-300 {
+                ((ed * wd - we) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            if (w + e * u).dot(dir) < 0.0 {
+                // Behind the eye: the segment's point nearest to the origin.
+                u = if ee > 0.0 {
+                    (-we / ee).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+            }
+            let point = p + e * u;
+            let along = (point - origin).dot(dir);
+            if !(along > 0.0) {
+                continue;
+            }
+            let across = (point - origin - dir * along).length();
+            if best.is_none_or(|(d, t, _)| (across, along) < (d, t)) {
+                best = Some((across, along, point));
+            }
+        }
+    }
+    best.map(|(_, _, p)| p)
 }
 
 fn bounds_of(positions: &[DVec3]) -> ([f64; 3], [f64; 3]) {

@@ -90,6 +90,97 @@ pub fn compare_with_reference(
     cmp
 }
 
+/// Writes `tests/data/<model>.gltf` with its scene's nodes put under one extra root
+/// node `root` (a glTF node's JSON without `children`, e.g. a translation or a
+/// scale) to `artifact_dir(test)/<name>.gltf`, and returns the path.
+pub fn wrapped_gltf(test: &str, model: &str, root: serde_json::Value, name: &str) -> PathBuf {
+    let source = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/{model}.gltf"));
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(source).unwrap()).unwrap();
+    let scene = json.get("scene").and_then(|s| s.as_u64()).unwrap_or(0) as usize;
+    let children = json["scenes"][scene]["nodes"].clone();
+    let nodes = json["nodes"].as_array_mut().unwrap();
+    let mut root = root;
+    root["children"] = children;
+    nodes.push(root);
+    let index = nodes.len() - 1;
+    json["scenes"] = serde_json::json!([{ "nodes": [index] }]);
+    json["scene"] = serde_json::json!(0);
+    let path = artifact_dir(test).join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    path
+}
+
+/// Writes a glTF file of one primitive (`mode` 4: triangles, 5: a strip) with the
+/// f32 `positions` and u32 `indices` in an embedded buffer, no normals or UVs
+/// (the loader computes both), under one node `node` (its JSON, `mesh` added) to
+/// `artifact_dir(test)/<name>.gltf`, and returns the path.
+pub fn mesh_gltf(
+    test: &str,
+    name: &str,
+    positions: &[[f32; 3]],
+    indices: &[u32],
+    mode: u32,
+    node: serde_json::Value,
+) -> PathBuf {
+    let mut bin: Vec<u8> = Vec::new();
+    for f in positions.iter().flatten() {
+        bin.extend(f.to_le_bytes());
+    }
+    for i in indices {
+        bin.extend(i.to_le_bytes());
+    }
+    let (lo, hi) = positions.iter().fold(
+        ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+        |(lo, hi), p| {
+            (
+                [0, 1, 2].map(|k| lo[k].min(p[k])),
+                [0, 1, 2].map(|k| hi[k].max(p[k])),
+            )
+        },
+    );
+    let vb = positions.len() * 12;
+    let mut node = node;
+    node["mesh"] = serde_json::json!(0);
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [node],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1, "mode": mode}]}],
+        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": vb},
+            {"buffer": 0, "byteOffset": vb, "byteLength": indices.len() * 4}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": positions.len(), "type": "VEC3", "min": lo, "max": hi},
+            {"bufferView": 1, "componentType": 5125, "count": indices.len(), "type": "SCALAR"}
+        ]
+    });
+    let path = artifact_dir(test).join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    path
+}
+
+/// Standard base64 with padding.
+pub fn base64(data: &[u8]) -> String {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for chunk in data.chunks(3) {
+        let b = [0, 1, 2].map(|k| *chunk.get(k).unwrap_or(&0));
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= chunk.len() {
+                out.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
 /// Writes the Duck (tests/data/Duck.gltf) under an extra root node translated by
 /// `(o, o/2, -o/4)` (the file's axes, y up) to `artifact_dir(test)`, with a second
 /// instance of its node tree `spacing` further along x (Duck node units, before its

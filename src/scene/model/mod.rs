@@ -8,7 +8,7 @@
 //! it applies, the mesh, the primitive and the problem.
 
 mod charts;
-mod framing;
+pub mod framing;
 pub mod gltf_load;
 mod placement;
 pub mod teapot;
