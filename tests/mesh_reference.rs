@@ -257,12 +257,15 @@ fn gltf_torus_matches_the_f64_reference() {
 }
 
 /// At the default view (`rptam render`: the teapot, 800 x 600) the pixels left out
-/// near silhouettes and seams are few: measured 2.80% of the covered pixels (those
+/// near silhouettes and seams are few: measured 3.70% of the covered pixels (those
 /// whose centre lies within a quarter pixel of the borders of the teapot's 32
 /// patches, each with its own UV square, or within half a pixel of a contour, the
 /// outline included). With analytic LOD the mask does not depend on the style, so
 /// a cheap one keeps this fast; no GPU needed. The next test checks the tool's own
-/// default render (derivative LOD).
+/// default render (derivative LOD). Since the default view frames the whole
+/// bounding sphere (issue 23 item 4) the teapot covers 72,608 pixels instead of
+/// over 100,000, so the bands along its edges weigh more: 2.80% and 2.95% before,
+/// now 3.70% and 3.91%; the bound is 4.5%.
 #[test]
 fn few_pixels_are_left_out_at_the_default_view() {
     let (w, h) = (800, 600);
@@ -292,10 +295,10 @@ fn few_pixels_are_left_out_at_the_default_view() {
         started.elapsed().as_secs_f64() * 1e3
     );
     assert!(
-        covered > 100_000,
+        covered > 60_000,
         "the teapot fills the view ({covered} pixels)"
     );
-    assert!(fraction <= 0.03, "{excluded} of {covered} left out");
+    assert!(fraction <= 0.045, "{excluded} of {covered} left out");
 }
 
 /// The same bound at the tool's own default view (the teapot at 800x600, the pencil
@@ -303,7 +306,7 @@ fn few_pixels_are_left_out_at_the_default_view() {
 /// may give to either of two triangles whose values differ there. Also checks the
 /// default render against it (the comparison's tolerance).
 #[test]
-fn the_default_render_leaves_out_at_most_3_percent() {
+fn the_default_render_leaves_out_at_most_4_5_percent() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mesh_reference_default");
     std::fs::create_dir_all(&dir).unwrap();
     let run = common::succeeded(
@@ -321,7 +324,7 @@ fn the_default_render_leaves_out_at_most_3_percent() {
     );
     let cmp = &report["reference"];
     println!("default render: {cmp}");
-    assert!(cmp["excluded_fraction"].as_f64().unwrap() <= 0.03, "{cmp}");
+    assert!(cmp["excluded_fraction"].as_f64().unwrap() <= 0.045, "{cmp}");
     assert!(cmp["within_2"].as_f64().unwrap() >= 0.999, "{cmp}");
     assert!(cmp["mean_abs"].as_f64().unwrap() <= 0.5, "{cmp}");
 }

@@ -174,7 +174,14 @@ pub struct RenderArgs {
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
     /// K from -24 to 40 on models (beyond 2^40 f64 no longer resolves 1/64 of a
-    /// pixel), -64 to 120 on the plane (levels of detail, f32 depth).
+    /// pixel), -64 to 120 on the plane (levels of detail, f32 depth); within
+    /// those, refused where the scene's precision runs out, with the limit named:
+    /// on models where a pixel at the zoom target spans fewer than 64 f64
+    /// spacings of its coordinates (about 2^39.9 on the Duck 120 pixels high), on
+    /// the plane the same for its UVs in the 48 bits of its UV origin and a camera
+    /// distance x 2^-K within 1e-15 to 1e15 (at the default --distance, 2^-49.5 to
+    /// 2^36.6 at 120 pixels high, 2^33.6 at 960).
+    /// A still that shows no pixel of the model is refused.
     #[arg(long, default_value = "0", value_parser = parse_zoom, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Zoom,
     /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
@@ -276,6 +283,14 @@ struct Drawn<'a> {
 }
 
 impl Drawn<'_> {
+    /// Whether the frame seen by `camera` shows any pixel of what it draws: a
+    /// model's world mesh meets the ray through some pixel centre
+    /// ([`WorldMesh::covers_a_pixel`]); the plane's quad and `--world-space`
+    /// meshes are taken to (the plane's zoom range keeps it in view).
+    fn covers_a_pixel(&self, camera: &Camera) -> bool {
+        self.world.is_none_or(|w| w.covers_a_pixel(camera))
+    }
+
     /// Renders one frame; for a model also the counts of its view mesh.
     fn render(
         &self,
@@ -295,6 +310,67 @@ impl Drawn<'_> {
             (None, None) => Err(rptam::Error::invalid("render", "nothing to draw")),
         }
     }
+}
+
+/// Refuses a still whose camera shows no pixel of the model (before anything is
+/// written).
+fn check_in_view(drawn: &Drawn<'_>, camera: &Camera, args: &RenderArgs) -> anyhow::Result<()> {
+    if !drawn.covers_a_pixel(camera) {
+        bail!(
+            "nothing to see: no pixel centre of the {}x{} image meets the model at --zoom {} (with --yaw {}, --pitch {}); nothing written. Zoom in, or change --yaw, --pitch or --from-normal",
+            args.width,
+            args.height,
+            args.zoom.from,
+            args.yaw,
+            args.pitch
+        );
+    }
+    Ok(())
+}
+
+/// Refuses zooms beyond what the scene's precision proves: the plane's
+/// [`PlaneView::zoom_range`], a model's [`rptam::scene::ZoomTarget::precise_zoom_limit`].
+fn check_precision(args: &RenderArgs, placed: &Placed) -> anyhow::Result<()> {
+    let zooms = [args.zoom.from, args.zoom.to];
+    match placed {
+        Placed::Plane(view) => {
+            let (lo, hi) = view.zoom_range(args.height);
+            let (near, far) = rptam::scene::plane::PLANE_DISTANCE;
+            for k in zooms {
+                if !(lo..=hi).contains(&k) {
+                    bail!(
+                        "invalid --zoom {k} with --distance {} at height {}: the plane holds its precision from 2^{lo:.1} to 2^{hi:.1} (the camera distance times 2^-zoom within {near:e} to {far:e}, where f32 positions and their squares stay normal; and a pixel spanning at least {} spacings of its UV in the {} bits of the mesh's UV origin, so that it resolves 1/64 of a pixel)",
+                        args.distance,
+                        args.height,
+                        rptam::scene::PRECISION_ULPS,
+                        rptam::scene::plane::UV_ORIGIN_BITS
+                    );
+                }
+            }
+        }
+        Placed::Model(scene) => {
+            let target = scene.zoom_target(
+                f64::from(args.width) / f64::from(args.height),
+                args.yaw.to_radians(),
+                args.pitch.to_radians(),
+            );
+            let target = match args.from_normal {
+                Some(deg) => target.tilted(deg),
+                None => target,
+            };
+            let limit = target.precise_zoom_limit(args.height);
+            for k in zooms {
+                if k > limit {
+                    bail!(
+                        "invalid --zoom {k}: at this model's zoom target (coordinates up to {:.3e} units from the model frame's origin) f64 resolves 1/64 of a pixel of a {}-pixel-high image only up to 2^{limit:.1}",
+                        target.focus.abs().max_element(),
+                        args.height
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn style_and_settings(
@@ -498,6 +574,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }
         (None, SceneKind::Smoke) => return render_smoke(gpu, args),
     };
+    check_precision(args, &placed)?;
     if let Placed::Model(scene) = &placed {
         if let Some(note) = super::charts_note(scene) {
             eprintln!("note: {note}");
@@ -588,6 +665,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             )
         };
         let camera = placed.camera(args, args.zoom.from);
+        check_in_view(&drawn, &camera, args)?;
         let frame = match (&drawn.fixed, drawn.world) {
             (Some(draw), _) => baselines.render(&ctx, kind, draw, &style, &camera, &settings)?,
             (None, Some(world)) => {
@@ -620,6 +698,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     let camera = placed.camera(args, args.zoom.from);
+    check_in_view(&drawn, &camera, args)?;
     let (mut frame, counts) = drawn
         .render(&ctx, &mut renderer, &style, &camera, &settings)
         .context("rendering failed")?;
@@ -795,6 +874,8 @@ fn render_animation(
         )
         .with_message("rendering zoom");
     let mut gif_bytes = Vec::new();
+    // Frames that show no pixel of the model.
+    let mut blank = Vec::new();
     {
         let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
         encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
@@ -803,6 +884,9 @@ fn render_animation(
             let t = f64::from(i) / f64::from(args.frames - 1);
             let zoom = args.zoom.from + (args.zoom.to - args.zoom.from) * t;
             let camera = placed.camera(args, zoom);
+            if !drawn.covers_a_pixel(&camera) {
+                blank.push(i);
+            }
             let (frame, _) = drawn
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?;
@@ -814,6 +898,23 @@ fn render_animation(
     }
     bar.finish_and_clear();
     super::check_validation(ctx)?;
+    if blank.len() == args.frames as usize {
+        bail!(
+            "no frame shows the model: no pixel centre of the {}x{} images meets it from --zoom {} to {} (nothing written)",
+            args.width,
+            args.height,
+            args.zoom.from,
+            args.zoom.to
+        );
+    }
+    if !blank.is_empty() {
+        eprintln!(
+            "note: {} of {} frames show no pixel of the model (the first: frame {})",
+            blank.len(),
+            args.frames,
+            blank[0]
+        );
+    }
     // The GIF first, beside its target: a full disk fails here, before the
     // frames folder is touched.
     let gif = rptam::output::stage(&args.out, &gif_bytes)?;

@@ -304,6 +304,27 @@ impl WorldMesh {
         })
     }
 
+    /// Whether the model meets the ray through some pixel centre of `camera`'s
+    /// image (ahead of its near plane): whether a render draws any pixel of it
+    /// (up to the rasterizer's ties at edges). Pixels are tried coarse to fine
+    /// (every 64th row and column, then every 16th, 4th, all), so a model in view
+    /// is found after a few rays; a view that shows nothing costs one ray per
+    /// pixel.
+    pub fn covers_a_pixel(&self, camera: &Camera) -> bool {
+        let rays = camera.rays();
+        for step in [64u32, 16, 4, 1] {
+            for y in (0..camera.height).step_by(step as usize) {
+                for x in (0..camera.width).step_by(step as usize) {
+                    let (origin, dir) = rays.through(f64::from(x), f64::from(y));
+                    if self.bvh.nearest(origin, dir, f64::INFINITY).is_some() {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.
     pub fn point(&self, tri: u32, w: DVec3) -> SurfacePoint {
         let [a, b, c] = self.triangles[tri as usize].map(|i| &self.points[i as usize]);

@@ -10,4 +10,4 @@ pub mod model;
 pub mod plane;
 mod source;
 
-pub use source::{Scene, SceneSource, ZoomTarget, MAX_ZOOM, MIN_ZOOM};
+pub use source::{Scene, SceneSource, ZoomTarget, MAX_ZOOM, MIN_ZOOM, PRECISION_ULPS};

@@ -45,6 +45,14 @@ impl Default for PlaneView {
     }
 }
 
+/// The camera distances (after the zoom) the plane is drawn at: f32 positions of
+/// up to 64 distances and their squares stay normal numbers.
+pub const PLANE_DISTANCE: (f64, f64) = (1e-15, 1e15);
+
+/// The bits of the plane mesh's UV origin, a double-float of two f32 (hi + lo,
+/// 24 + 24 bits), which the shader adds back in seed space.
+pub const UV_ORIGIN_BITS: u32 = 48;
+
 /// Half the side of the plane quad, in units of the camera distance.
 const EXTENT: f64 = 64.0;
 
@@ -71,6 +79,34 @@ impl PlaneView {
     /// Half the side of the plane quad.
     pub fn extent(&self) -> f64 {
         EXTENT * self.distance
+    }
+
+    /// The range of zooms, in octaves, this view can be drawn at in a
+    /// `height`-pixel image without leaving what it can prove:
+    ///
+    /// - in: the mesh's UV origin resolves 1/64 of a pixel: a pixel's UV
+    ///   footprint at the looked-at point, `distance 2^-zoom 2 tan(fov_y / 2) /
+    ///   height` times the UV scale, spans 64 spacings of its UV `|target|
+    ///   uv_scale` in [`UV_ORIGIN_BITS`] bits (the shader's double-float origin;
+    ///   the f64 reference has 52). The default view 120 pixels high: 2^36.6;
+    ///   measured against the reference there: 100% within 2/255 at 2^36,
+    ///   99.95% at 2^38, 98.7% at 2^39, 91.4% at 2^40.5;
+    /// - both ways: the camera distance `distance 2^-zoom` stays within
+    ///   [`PLANE_DISTANCE`] (the quad's f32 positions, 64 distances across, and
+    ///   the shader's squares of them stay normal f32 numbers; past them the
+    ///   image was flat grey, then blank).
+    ///
+    /// Returns `(least, greatest)`; empty (least > greatest) where no zoom is.
+    pub fn zoom_range(&self, height: u32) -> (f64, f64) {
+        let (near, far) = PLANE_DISTANCE;
+        let pixel = 2.0 * (self.fov_y_deg.to_radians() * 0.5).tan() / f64::from(height.max(1));
+        let uv = self.target.abs().max_element().max(pixel);
+        let spacing = (-f64::from(UV_ORIGIN_BITS)).exp2();
+        let precise =
+            (self.distance * pixel / (super::source::PRECISION_ULPS * spacing * uv)).log2();
+        let least = (self.distance / far).log2();
+        let greatest = precise.min((self.distance / near).log2());
+        (least, greatest)
     }
 
     /// UV of a plane point given camera-relative.

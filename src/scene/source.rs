@@ -235,7 +235,35 @@ const FAR: f64 = 2000.0;
 /// The near plane, in units of the distance to the surface.
 const NEAR: f64 = 0.05;
 
+/// The finest a pixel may be next to the coordinates it is computed from, in units
+/// of their f64 spacing: 64 spacings (2^-52 of the largest coordinate each), so
+/// that f64 resolves 1/64 of a pixel.
+pub const PRECISION_ULPS: f64 = 64.0;
+
 impl ZoomTarget {
+    /// The largest zoom, in octaves, at which f64 resolves 1/64 of a pixel at the
+    /// focus in a `height`-pixel image: where a pixel there (the distance times
+    /// `2 tan(fov_y / 2) / height`) still spans [`PRECISION_ULPS`] f64 spacings of
+    /// the largest coordinate in play (the focus's, in the scene frame). A model
+    /// near its frame's origin gets about 40 (the Duck at 160 x 120: 40.3); one
+    /// whose surface lies far from its frame's origin (a part placed 1e6 of its
+    /// size away from the first mesh node) gets 20 less. At most [`MAX_ZOOM`].
+    pub fn precise_zoom_limit(&self, height: u32) -> f64 {
+        let pixel = self.gap * 2.0 * (self.fov_y * 0.5).tan() / f64::from(height.max(1));
+        // Zoomed in, the eye is as far from the frame's origin as the focus.
+        let scale = self
+            .focus
+            .abs()
+            .max_element()
+            .max(self.gap * 2f64.powi(-60));
+        let limit = (pixel / (PRECISION_ULPS * f64::EPSILON * scale)).log2();
+        if limit.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            limit.min(MAX_ZOOM)
+        }
+    }
+
     /// The same target seen from `degrees` away from the surface normal, turned
     /// from the normal towards the current direction (a grazing view for angles
     /// near 90), with the focus at the image centre.
@@ -338,7 +366,7 @@ fn nearest_to_ray(mesh: &Mesh, positions: &[DVec3], origin: DVec3, dir: DVec3) -
             }
             let point = p + e * u;
             let along = (point - origin).dot(dir);
-            if !(along > 0.0) {
+            if along.is_nan() || along <= 0.0 {
                 continue;
             }
             let across = (point - origin - dir * along).length();
