@@ -366,3 +366,42 @@ fn cli_reports_the_model_comparison_in_json() {
         assert_eq!(image::image_dimensions(image).unwrap(), (96, 72));
     }
 }
+
+/// The tie margin follows the rasterizer's sub-pixel precision: lavapipe reports 8
+/// bits (the default margin, 1/256 px); a device with Vulkan's least, 4 bits, snaps
+/// corners 16 times further, and its reference leaves out more pixels near edges
+/// with derivative LOD (the teapot at 96 x 64, the grazing view of the zoom
+/// ladder's first rung, where ties were found). The GPU only reports its bits.
+#[test]
+fn the_tie_margin_follows_the_sub_pixel_bits() {
+    let ctx = common::validated_context();
+    assert_eq!(ctx.info().limits.sub_pixel_precision_bits, 8, "lavapipe");
+    let scene = Scene::load(&SceneSource::Teapot { level: 12 }).unwrap();
+    let camera = scene
+        .zoom_target(96.0 / 64.0, 0.0, 0.0)
+        .tilted(80.0)
+        .camera(96, 64, 0.0);
+    let style = Style::cross_hatch(16, 4, 3).unwrap();
+    let strokes = vec![rptam::stroke::StrokeTexture::pencil(); 4];
+    let settings = HatchSettings {
+        lod: LodMode::Derivatives,
+        ..HatchSettings::default()
+    };
+    let mesh = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let excluded = |m: ReferenceMesh| {
+        let r = m.render(&style, &strokes, &settings, &camera);
+        r.covered
+            .iter()
+            .zip(&r.decidable)
+            .filter(|&(&c, &d)| c && !d)
+            .count()
+    };
+    let (default, eight, four) = (
+        excluded(mesh.clone()),
+        excluded(mesh.clone().with_sub_pixel_bits(8)),
+        excluded(mesh.with_sub_pixel_bits(4)),
+    );
+    println!("left out: default {default}, 8 bits {eight}, 4 bits {four}");
+    assert_eq!(default, eight);
+    assert!(four > eight, "4 bits: {four}, 8 bits: {eight}");
+}

@@ -108,12 +108,15 @@ impl Views {
                 &self.settings,
             )
             .unwrap();
-        let reference = ReferenceMesh::of_scene(scene).unwrap().render(
-            &self.style,
-            self.renderer.stroke_textures(),
-            &self.settings,
-            &camera,
-        );
+        let reference = ReferenceMesh::of_scene(scene)
+            .unwrap()
+            .with_sub_pixel_bits(self.ctx.info().limits.sub_pixel_precision_bits)
+            .render(
+                &self.style,
+                self.renderer.stroke_textures(),
+                &self.settings,
+                &camera,
+            );
         let cmp = common::compare_with_reference("offset_ladder", label, &frame.image, &reference);
         (frame.image, cmp)
     }

@@ -65,8 +65,9 @@ const WITHIN_2: f64 = 0.999;
 fn ladder(ctx: &Context, scene: &Scene, target: &ZoomTarget, label: &str) {
     let mut renderer = Renderer::new(ctx, W, H).unwrap();
     let world = WorldMesh::of_scene(scene).unwrap();
-    let reference =
-        ReferenceMesh::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY).unwrap();
+    let reference = ReferenceMesh::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY)
+        .unwrap()
+        .with_sub_pixel_bits(ctx.info().limits.sub_pixel_precision_bits);
     let style = Style::cross_hatch(16, 4, 3).unwrap();
     let mut failures = Vec::new();
     for lod in [LodMode::Analytic, LodMode::Derivatives] {

@@ -765,7 +765,8 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 (image, surface)
             }
             Placed::Model(scene) => {
-                let mesh = rptam::reference::ReferenceMesh::of_scene(scene)?;
+                let mesh = rptam::reference::ReferenceMesh::of_scene(scene)?
+                    .with_sub_pixel_bits(ctx.info().limits.sub_pixel_precision_bits);
                 report["triangles"] = mesh.triangle_count().into();
                 let image = mesh.render(&style, renderer.stroke_textures(), &settings, &camera);
                 (image, settings.outline.map(|_| mesh.surface(&camera)))

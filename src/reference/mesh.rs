@@ -69,7 +69,9 @@ pub const EDGE_MARGIN: f64 = 0.25;
 /// takes one: the rasterizer snaps the corners to its sub-pixel grid (1/256 px on
 /// lavapipe, so each corner moves by at most 1/512 px per axis and an edge, where
 /// it passes a pixel centre between its ends, by at most 0.0028 px) and tests the
-/// centre against the snapped edges. One grid step.
+/// centre against the snapped edges. One grid step, `2^-subPixelPrecisionBits`:
+/// this default is lavapipe's 8 bits; [`ReferenceMesh::with_sub_pixel_bits`] takes
+/// the device's (Vulkan requires at least 4).
 pub const TIE_MARGIN: f64 = 1.0 / 256.0;
 /// How much the values a pixel within [`TIE_MARGIN`] of an edge takes on either
 /// triangle may differ (as intensities in 0..=1) before the pixel is left out with
@@ -93,6 +95,8 @@ pub struct ReferenceMesh {
     textures: Option<BaseColorTextures>,
     triangles: Vec<[u32; 3]>,
     topology: Topology,
+    /// One step of the rasterizer's sub-pixel grid ([`TIE_MARGIN`] by default).
+    tie_margin: f64,
 }
 
 impl ReferenceMesh {
@@ -193,7 +197,17 @@ impl ReferenceMesh {
             textures: None,
             triangles,
             topology,
+            tie_margin: TIE_MARGIN,
         })
+    }
+
+    /// The tie margin of a rasterizer with `bits` bits of sub-pixel precision (the
+    /// device's `VkPhysicalDeviceLimits::subPixelPrecisionBits`): one step of its
+    /// grid, `2^-bits` pixels. Fewer bits snap corners further, so more pixels
+    /// near edges are left out with derivative LOD. `bits` is clamped to 1..=16.
+    pub fn with_sub_pixel_bits(mut self, bits: u32) -> Self {
+        self.tie_margin = (-f64::from(bits.clamp(1, 16))).exp2();
+        self
     }
 
     /// The base colour textures the vertices' `material_uv` address (what the GPU
@@ -461,7 +475,7 @@ impl ReferenceMesh {
                         // passes within the rasterizer's precision of the centre,
                         // the triangle across it may draw the pixel instead.
                         if decided && settings.lod == LodMode::Derivatives {
-                            decided = around(TIE_MARGIN).flatten().all(|o| {
+                            decided = around(self.tie_margin).flatten().all(|o| {
                                 o.triangle == h.triangle
                                     || (shade(o.triangle, o.at, x, y) - v).abs() <= TIE_TOLERANCE
                             });
