@@ -198,7 +198,10 @@ fn teapot_ink_follows_the_light_with_white_highlights() {
     let ctx = common::validated_context();
     let (w, h) = (480, 360);
     let scene = Scene::load(&SceneSource::Teapot { level: 12 }).unwrap();
-    let camera = scene.camera(w, h, 0.0, 0.0, 0.0);
+    // Half an octave and more in from the framing view, which fits the whole
+    // bounding sphere: the teapot as large as the earlier default view drew it,
+    // where this test was measured.
+    let camera = scene.camera(w, h, 0.7, 0.0, 0.0);
     let (style, look) = Preset::Pencil.style(64, 1).unwrap();
     let mut settings = HatchSettings {
         light_dir: [0.2, -1.0, 1.2],

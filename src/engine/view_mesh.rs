@@ -101,7 +101,10 @@ pub struct ViewMesh {
     /// Positions relative to the eye (world axes), UVs relative to per-piece
     /// origins; drawn with the identity model matrix and a zero UV origin.
     pub mesh: Mesh,
-    /// The camera to draw it with: [`Camera::relative`].
+    /// The camera to draw it with: [`Camera::relative`], its depth range scaled
+    /// as the positions are where the view is beyond 2^50 or below 2^-50 units
+    /// deep (then `mesh`'s positions and tangents are scaled by a power of two:
+    /// the same image, within f32's range for the shaders' squares).
     pub camera: Camera,
     /// Triangles of the model that reached the view (after culling).
     pub visible: usize,
@@ -431,13 +434,49 @@ impl WorldMesh {
                 out.piece(&piece);
             }
         });
+        let (mut mesh, mut camera) = (out.mesh, frame.camera);
+        let scale = drawn_scale(camera.depth_range().1);
+        if scale != 1.0 {
+            // A power of two: exact in f32 (the f64 positions rounded once).
+            let s = scale as f32;
+            for v in &mut mesh.vertices {
+                for k in 0..3 {
+                    v.position[k] *= s;
+                    v.tangent_u[k] *= s;
+                    v.tangent_v[k] *= s;
+                }
+            }
+            // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with the
+            // depths, z_axis.z = f / (n - f) does not.
+            camera.proj.w_axis.z *= scale;
+        }
         ViewMesh {
-            mesh: out.mesh,
-            camera: frame.camera,
+            mesh,
+            camera,
             visible,
             clipped,
             bounds: self.bounds,
         }
+    }
+}
+
+/// Far planes within `2^±DRAWN_OCTAVES` are drawn at their own scale; beyond, the
+/// view mesh is scaled by a power of two (see [`drawn_scale`]).
+const DRAWN_OCTAVES: f64 = 50.0;
+
+/// The power of two a view mesh whose far plane lies at `far` is drawn scaled by:
+/// 1 within `2^±50`, else `2^-k` with `2^k` nearest `far`. The shaders square
+/// eye-relative positions (lengths, normalization) in f32, which overflows past
+/// about 1.8e19 and loses its normal numbers below 1.1e-19: a 1e25-unit model
+/// was drawn with broken lighting. Positions and tangents scaled together, and the
+/// projection's depth range with them, give the same image (the levels of detail
+/// compare projected tangents with pixels; normals and the light are directions).
+fn drawn_scale(far: f64) -> f64 {
+    let octaves = far.log2();
+    if octaves.is_finite() && octaves.abs() > DRAWN_OCTAVES {
+        (-octaves.round()).exp2()
+    } else {
+        1.0
     }
 }
 

@@ -70,6 +70,7 @@ fn project(chart: usize, p: DVec3) -> DVec2 {
 /// coordinates themselves (no per-primitive offset), so triangles of one chart in
 /// different primitives still meet without a jump.
 pub(super) fn box_charts(positions: &[DVec3], triangles: &[[usize; 3]], mirrored: bool) -> Charted {
+    let scale = chart_scale(positions);
     let mut index: HashMap<(usize, usize), usize> = HashMap::new();
     let mut out = Charted {
         source: Vec::new(),
@@ -83,7 +84,7 @@ pub(super) fn box_charts(positions: &[DVec3], triangles: &[[usize; 3]], mirrored
         let mut corner = |k: usize| {
             *index.entry((k, chart)).or_insert_with(|| {
                 out.source.push(k);
-                let uv = project(chart, positions[k]);
+                let uv = project(chart, positions[k]) * scale;
                 out.uvs.push(if uv.is_finite() { uv } else { DVec2::ZERO });
                 out.source.len() - 1
             })
@@ -92,6 +93,32 @@ pub(super) fn box_charts(positions: &[DVec3], triangles: &[[usize; 3]], mirrored
         out.triangles.push(tri);
     }
     out
+}
+
+/// Octaves of size within which box charts are in model units: a primitive whose
+/// radius is beyond `2^±CHART_OCTAVES` units gets its charts divided by the power
+/// of two nearest its radius.
+pub(super) const CHART_OCTAVES: f64 = 20.0;
+
+/// The factor box charts of `positions` are scaled by: 1 for a primitive of
+/// `2^-20` to `2^20` units (the UVs in model units), else `2^-k` with `2^k` the
+/// power of two nearest its radius (half its box diagonal). A 1e25-unit model in
+/// model units needs levels of detail near 2^80, past the shader's clamp of 2^60,
+/// and its strokes alias into grey noise; scaled, its UVs span about one unit and
+/// it is hatched as a 1-unit model. A power of two: exact.
+fn chart_scale(positions: &[DVec3]) -> f64 {
+    let (lo, hi) = positions
+        .iter()
+        .filter(|p| p.is_finite())
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
+            (lo.min(p), hi.max(p))
+        });
+    let octaves = ((hi - lo).length() * 0.5).log2();
+    if octaves.is_finite() && octaves.abs() > CHART_OCTAVES {
+        (-octaves.round()).exp2()
+    } else {
+        1.0
+    }
 }
 
 /// Most stretch of a usable stroke parameterization: the ratio of the UV map's

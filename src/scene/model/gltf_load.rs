@@ -32,7 +32,9 @@ use crate::util::input::read_regular_file;
 ///
 /// Box charts: each triangle goes to the chart of the axis its face normal is
 /// closest to (with its sign, six charts) and gets its position projected on that
-/// chart's plane as UV, in model units; vertices are split where charts meet. Side
+/// chart's plane as UV, in model units (divided by the power of two nearest the
+/// primitive's radius where that is beyond 2^20 or below 2^-20 units); vertices are
+/// split where charts meet. Side
 /// charts have v up; every chart is oriented and stretches by at most sqrt(3)
 /// (`docs/hatching.md`, "Models without UVs, materials").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
