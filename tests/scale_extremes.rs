@@ -139,3 +139,65 @@ fn a_speck_next_to_the_whole_model_matches_the_reference() {
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
+
+/// A vertex at 3.4e38 (issue 27 item 8): listed but unused, it does not move the
+/// framing (the bounding sphere holds the vertices the triangles use), and the
+/// triangle renders and matches the reference; used in a sliver triangle 1 unit
+/// wide and 3.4e38 long, nothing covers a pixel centre and the tool says so
+/// (non-zero, nothing written) instead of writing a blank image.
+#[test]
+fn a_vertex_at_3_4e38() {
+    let positions = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [3.4e38, 0.0, 0.0],
+    ];
+    let dir = common::artifact_dir("scale_extremes");
+    let unused = common::mesh_gltf(
+        "scale_extremes",
+        "far-unused",
+        &positions,
+        &[0, 1, 2],
+        4,
+        serde_json::json!({}),
+    );
+    let output = common::succeeded(
+        common::rptam()
+            .args([
+                "render", "--width", "160", "--height", "120", "--json", "--model",
+            ])
+            .arg(&unused)
+            .arg("--out")
+            .arg(dir.join("far-unused.png"))
+            .arg("--reference")
+            .arg(dir.join("far-unused-reference.png")),
+    );
+    let report: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let cmp = &report["reference"];
+    assert!(cmp["within_2"].as_f64().unwrap() >= 0.999, "{cmp}");
+    assert!(cmp["pixels"].as_u64().unwrap() > 160 * 120 / 20, "{cmp}");
+    let sliver = common::mesh_gltf(
+        "scale_extremes",
+        "far-sliver",
+        &positions,
+        &[0, 1, 2, 1, 3, 2],
+        4,
+        serde_json::json!({}),
+    );
+    let out = dir.join("far-sliver.png");
+    let _ = std::fs::remove_file(&out);
+    let output = common::rptam()
+        .args(["render", "--width", "160", "--height", "120", "--model"])
+        .arg(&sliver)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        !output.status.success() && stderr.contains("nothing to see"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}

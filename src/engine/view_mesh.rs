@@ -365,6 +365,7 @@ impl WorldMesh {
                 indices: Vec::with_capacity(3 * self.triangles.len()),
             },
             shared: vec![u32::MAX; self.points.len()],
+            scale: frame.scale,
         };
         let (mut visible, mut clipped) = (0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
@@ -434,14 +435,13 @@ impl WorldMesh {
                 out.piece(&piece);
             }
         });
-        let (mut mesh, mut camera) = (out.mesh, frame.camera);
-        let scale = drawn_scale(camera.depth_range().1);
+        let (mut mesh, mut camera, scale) = (out.mesh, frame.camera, frame.scale);
         if scale != 1.0 {
-            // A power of two: exact in f32 (the f64 positions rounded once).
+            // Positions were scaled in f64 before rounding to f32; tangents here (a
+            // power of two: exact).
             let s = scale as f32;
             for v in &mut mesh.vertices {
                 for k in 0..3 {
-                    v.position[k] *= s;
                     v.tangent_u[k] *= s;
                     v.tangent_v[k] *= s;
                 }
@@ -497,6 +497,8 @@ struct Piece {
 /// The camera of one frame, relative to its eye, and the planes of its band.
 struct ViewFrame<'a> {
     eye: DVec3,
+    /// The power of two positions are drawn scaled by ([`drawn_scale`]).
+    scale: f64,
     camera: Camera,
     /// Towards the scene (unit).
     forward: DVec3,
@@ -540,6 +542,7 @@ impl<'a> ViewFrame<'a> {
         ];
         Self {
             eye,
+            scale: drawn_scale(far),
             camera: relative,
             forward: -(to_world * DVec3::Z),
             near,
@@ -654,7 +657,7 @@ impl<'a> ViewFrame<'a> {
                 let uv = (b - a) * (corner.bary.y - first.y) + (c - a) * (corner.bary.z - first.z);
                 let (color, material_uv) = mesh.material_at(tri, corner.bary);
                 Vertex {
-                    position: f3(p.world),
+                    position: f3(p.world * self.scale),
                     normal: f3(p.normal),
                     uv: [uv.x as f32, uv.y as f32],
                     tangent_u: f3(p.tangent_u),
@@ -823,6 +826,8 @@ struct Emitter {
     mesh: Mesh,
     /// Output index of each model vertex drawn shared, `u32::MAX` if none yet.
     shared: Vec<u32>,
+    /// The positions' scale ([`drawn_scale`]).
+    scale: f64,
 }
 
 impl Emitter {
@@ -835,6 +840,7 @@ impl Emitter {
 
     fn shared_vertex(&mut self, i: u32, rel: DVec3, mesh: &WorldMesh) {
         let i = i as usize;
+        let rel = rel * self.scale;
         if self.shared[i] == u32::MAX {
             self.shared[i] = self.mesh.vertices.len() as u32;
             self.mesh.vertices.push(Vertex {

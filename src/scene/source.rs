@@ -115,15 +115,21 @@ impl Scene {
     }
 
     /// The scene's bounding sphere `(centre, radius)`: about the centre of the
-    /// bounding box, through the farthest vertex (tighter than the box's
+    /// bounding box of the vertices its triangles use, through the farthest one (tighter than the box's
     /// circumscribed sphere, and it holds every vertex).
     pub fn bounding_sphere(&self) -> (DVec3, f64) {
-        let centre = (DVec3::from_array(self.bounds.0) + DVec3::from_array(self.bounds.1)) * 0.5;
-        let radius = self
-            .positions
-            .iter()
-            .map(|p| p.distance(centre))
-            .fold(0.0, f64::max);
+        // Of the vertices the triangles use (a file may list others).
+        let used = || {
+            self.mesh
+                .indices
+                .iter()
+                .filter_map(|&i| self.positions.get(i as usize).copied())
+        };
+        let (lo, hi) = used().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p), hi.max(p))
+        });
+        let centre = (lo + hi) * 0.5;
+        let radius = used().map(|p| p.distance(centre)).fold(0.0, f64::max);
         (centre, radius)
     }
 
