@@ -34,13 +34,14 @@
 
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
-use crate::engine::Draw;
 use crate::gpu::Context;
+use crate::method::shading::SurfacePoint;
 use crate::method::style::Style;
-use crate::reference::SurfacePoint;
 use crate::scene::bvh::{Bvh, Triangle};
 use crate::scene::camera::{Camera, PixelRays};
 use crate::scene::material::MaterialIo;
+use crate::scene::mesh::Draw;
+use crate::scene::mesh::Overdraw;
 use crate::scene::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
 use crate::scene::Scene;
 use crate::util::error::{Error, Result};
@@ -113,6 +114,33 @@ pub struct ViewMesh {
     /// The model's [`VertexBounds`], which hold for every view mesh: its vertices
     /// interpolate the model's within its triangles (taken once, not per frame).
     pub bounds: Option<VertexBounds>,
+    /// Its geometry against the pixels it covers, with `camera`: whether the depth
+    /// pre-pass pays ([`crate::hatch::prepass_pays`]).
+    pub overdraw: Overdraw,
+}
+
+/// The bytes a [`WorldMesh`] holds on the heap, per list (capacities, counted).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct WorldMeshBytes {
+    /// The f64 vertex outputs ([`WorldMesh::points`]).
+    pub points: usize,
+    /// The f64 world positions the per-frame loop reads.
+    pub positions: usize,
+    /// The f32 vertices of triangles that keep the model's.
+    pub shared: usize,
+    /// Vertex indices per triangle.
+    pub triangles: usize,
+    /// The least shared footprint per triangle.
+    pub footprints: usize,
+    /// The BVH: its f64 triangles, nodes and order.
+    pub bvh: usize,
+}
+
+impl WorldMeshBytes {
+    /// All of them.
+    pub fn total(&self) -> usize {
+        self.points + self.positions + self.shared + self.triangles + self.footprints + self.bvh
+    }
 }
 
 /// The sizes of a view mesh.
@@ -130,7 +158,9 @@ impl ViewMesh {
     /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
     /// which the near plane clips: a draw needs buffers.
     pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
-        GpuMesh::with_bounds(ctx, self.drawn(), self.bounds, "view mesh")
+        let mut gpu = GpuMesh::with_bounds(ctx, self.drawn(), self.bounds, "view mesh")?;
+        gpu.overdraw = Some(self.overdraw);
+        Ok(gpu)
     }
 
     /// Uploads the mesh into `slot`: into the buffers of the mesh there where they
@@ -148,6 +178,7 @@ impl ViewMesh {
             Some(gpu) => {
                 // SAFETY: guaranteed by the caller.
                 unsafe { gpu.rewrite(ctx, self.drawn(), self.bounds, "view mesh")? };
+                gpu.overdraw = Some(self.overdraw);
                 Ok(gpu)
             }
             None => Ok(slot.insert(self.upload(ctx)?)),
@@ -328,6 +359,21 @@ impl WorldMesh {
         false
     }
 
+    /// What it holds on the heap, per list.
+    pub fn heap_bytes(&self) -> WorldMeshBytes {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        WorldMeshBytes {
+            points: bytes(&self.points),
+            positions: bytes(&self.positions),
+            shared: bytes(&self.shared),
+            triangles: bytes(&self.triangles),
+            footprints: bytes(&self.least_shared_footprint),
+            bvh: self.bvh.heap_bytes(),
+        }
+    }
+
     /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.
     pub fn point(&self, tri: u32, w: DVec3) -> SurfacePoint {
         let [a, b, c] = self.triangles[tri as usize].map(|i| &self.points[i as usize]);
@@ -450,12 +496,14 @@ impl WorldMesh {
             // depths, z_axis.z = f / (n - f) does not.
             camera.proj.w_axis.z *= scale;
         }
+        let overdraw = Overdraw::of(&mesh.vertices, &mesh.indices, &camera);
         ViewMesh {
             mesh,
             camera,
             visible,
             clipped,
             bounds: self.bounds,
+            overdraw,
         }
     }
 }

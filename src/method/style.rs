@@ -1,6 +1,7 @@
 //! The artistic parameters of the hatching: density, and per layer its seed set,
 //! stroke angle and stroke size.
 
+use crate::gpu::layout::OutlineParams;
 use crate::method::seeds::{self, SeedSet};
 use crate::method::stroke::StrokeSource;
 use crate::util::error::{quote, shorten, Error, Result};
@@ -139,6 +140,131 @@ named!(Preset, "style preset", {
 
 pub use crate::gpu::layout::{Fade, Modulate};
 
+/// Depth jump (relative to the inverse depth) that makes a silhouette where one
+/// part of the surface is in front of another, on top of twice the local step.
+pub const DEPTH_JUMP: f64 = 0.01;
+
+/// Widest line, in pixels.
+pub const MAX_WIDTH_PX: f64 = 8.0;
+
+/// The outline of a style: line width and crease angle.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outline {
+    /// Line width in pixels (0.25 to 8).
+    #[serde(default = "default_width")]
+    pub width_px: f64,
+    /// Neighbouring normals further apart than this angle (degrees, 0 to 180; 180:
+    /// no creases) make a crease line.
+    #[serde(default = "default_crease")]
+    pub crease_deg: f64,
+}
+
+fn default_width() -> f64 {
+    1.5
+}
+
+fn default_crease() -> f64 {
+    40.0
+}
+
+impl Default for Outline {
+    /// 1.5-pixel lines, creases above 40 degrees.
+    fn default() -> Self {
+        Self {
+            width_px: default_width(),
+            crease_deg: default_crease(),
+        }
+    }
+}
+
+impl Outline {
+    /// Checks the ranges; `what` names the value in the error.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        if !(0.25..=MAX_WIDTH_PX).contains(&self.width_px) {
+            return Err(Error::invalid(
+                format!("{what}.width_px"),
+                format!("{} is outside 0.25..={MAX_WIDTH_PX}", self.width_px),
+            ));
+        }
+        if !(self.crease_deg > 0.0 && self.crease_deg <= 180.0) {
+            return Err(Error::invalid(
+                format!("{what}.crease_deg"),
+                format!("{} is outside (0, 180]", self.crease_deg),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The outline pass's push constants.
+    pub fn params(&self) -> OutlineParams {
+        OutlineParams {
+            width_px: self.width_px as f32,
+            crease_cos: self.crease_deg.to_radians().cos() as f32,
+            depth_jump: DEPTH_JUMP as f32,
+            _pad0: 0,
+        }
+    }
+
+    /// How many pixels around each pixel the edge search reaches:
+    /// ceil(width_px / 2), at least 1. The outline shader has a module for reach 1
+    /// and 2 (lines up to 4 pixels wide) and one for wider lines.
+    pub fn reach(&self) -> u32 {
+        ((self.width_px * 0.5).ceil() as u32).max(1)
+    }
+}
+
+/// Margin (seed-space units) added to footprints so that f32 rounding in the build
+/// and in the shading can never make the coverage miss a stroke. Texels are at
+/// least 1/1024 wide, so the margin adds far less than a texel.
+pub const FOOTPRINT_MARGIN: f64 = 1.0 / (1u64 << 20) as f64;
+
+/// The footprint of a layer's largest stroke in seed space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrokeFit {
+    /// The stroke direction (cos, sin of the layer angle).
+    pub dir: [f64; 2],
+    /// Half length and half width (density F times the stroke size).
+    pub half: [f64; 2],
+    /// Half extents of its axis-aligned box, margin included.
+    pub aabb: [f64; 2],
+}
+
+/// The stroke-fit rule of layer `i`: its largest stroke (F times the stroke size, at
+/// its angle) must fit in a seed tile, or the nearest-instance rule would cut it.
+/// Depends on the style's values only, so it is checked before any seed set is
+/// built (style files) as well as by the coverage plan.
+pub fn stroke_fit(
+    i: usize,
+    density: f64,
+    stroke_px: [f64; 2],
+    angle_deg: f64,
+) -> Result<StrokeFit> {
+    let theta = angle_deg.to_radians();
+    let dir = [theta.cos(), theta.sin()];
+    let half = [density * stroke_px[0], density * stroke_px[1]];
+    let aabb = [
+        half[0] * dir[0].abs() + half[1] * dir[1].abs() + FOOTPRINT_MARGIN,
+        half[0] * dir[1].abs() + half[1] * dir[0].abs() + FOOTPRINT_MARGIN,
+    ];
+    if aabb[0] > 0.5 || aabb[1] > 0.5 {
+        return Err(Error::invalid(
+            format!("layer {i} stroke size"),
+            format!(
+                "the largest stroke (2 F e = {:.3} x {:.3} of a seed tile at {} degrees) does not fit in the \
+                 seed tile, so the nearest-instance rule would cut it: lower the density F ({}) or the \
+                 stroke size {:?} px so that F * length stays below about 0.5",
+                2.0 * half[0],
+                2.0 * half[1],
+                angle_deg,
+                density,
+                stroke_px
+            ),
+        ));
+    }
+    Ok(StrokeFit { dir, half, aabb })
+}
+
 /// Fading modes and lighting a style file may set alongside the layers. The
 /// hatching reads them through `HatchSettings::apply_look`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,7 +286,7 @@ pub struct StyleLook {
     /// Ambient light (`None`: the scene's default).
     pub ambient: Option<f64>,
     /// Silhouette and crease lines (`None`: as the scene or command line says).
-    pub outline: Option<crate::passes::outline::Outline>,
+    pub outline: Option<Outline>,
 }
 
 impl Default for StyleLook {
@@ -281,7 +407,7 @@ struct StyleJson {
     #[serde(default)]
     ambient: Option<f64>,
     #[serde(default)]
-    outline: Option<crate::passes::outline::Outline>,
+    outline: Option<Outline>,
 }
 
 /// A style file parsed and checked (every count, range and field) before any work:
@@ -355,8 +481,38 @@ impl StyleFile {
     }
 
     /// Builds the seed sets (best of `candidates` per layer) and finds the stroke PNGs,
-    /// relative to `dir` (the file's folder).
+    /// relative to `dir` (the file's folder). The stroke-fit rule and every stroke
+    /// PNG (read and decoded) are checked first: seed selection of 8 layers of 1024
+    /// seeds takes minutes.
     pub fn build(&self, dir: &std::path::Path) -> Result<(Style, StyleLook)> {
+        for (i, l) in self.json.layers.iter().enumerate() {
+            if l.stroke_px.iter().all(|&e| e.is_finite() && e > 0.0)
+                && self.json.density.is_finite()
+                && l.angle_deg.is_finite()
+            {
+                stroke_fit(i, self.json.density, l.stroke_px, l.angle_deg).map_err(|e| {
+                    let why = match e {
+                        Error::InvalidInput { why, .. } => why,
+                        other => other.to_string(),
+                    };
+                    Error::invalid(
+                        format!("style file {}: layers[{i}].stroke_px", self.name),
+                        why,
+                    )
+                })?;
+            }
+            if let Some(p) = l.stroke.as_deref().filter(|&p| p != "pencil") {
+                let full = dir.join(p);
+                if full.is_file() {
+                    crate::method::stroke::StrokeTexture::from_png(&full).map_err(|e| {
+                        Error::invalid(
+                            format!("style file {}: layers[{i}].stroke", self.name),
+                            format!("cannot be used as a stroke: {e}"),
+                        )
+                    })?;
+                }
+            }
+        }
         let style = self.style_with(
             |i, l| {
                 let order = seeds::order_for_count(l.seeds)?;
@@ -447,8 +603,7 @@ pub const MAX_STYLE_FILE_BYTES: u64 = 1 << 20;
 
 /// A style file's text: a regular file of at most [`MAX_STYLE_FILE_BYTES`].
 fn read_style_text(path: &std::path::Path) -> std::io::Result<String> {
-    let bytes = crate::util::input::read_regular_file(path, MAX_STYLE_FILE_BYTES, true)?;
-    String::from_utf8(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    crate::util::input::read_text(path, MAX_STYLE_FILE_BYTES)
 }
 
 #[cfg(test)]

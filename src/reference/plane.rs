@@ -7,11 +7,14 @@
 
 use glam::{DVec2, DVec3};
 
-use super::{shade_point_with, Footprint, ReferenceImage, SurfacePoint};
+use super::{shade_point_with, ReferenceImage};
+use crate::gpu::layout::LodMode;
 use crate::method::calibration::Calibration;
+use crate::method::settings::HatchSettings;
+use crate::method::shading::Footprint;
+use crate::method::shading::SurfacePoint;
 use crate::method::stroke::StrokeTexture;
 use crate::method::style::Style;
-use crate::passes::hatch::{HatchSettings, LodMode};
 use crate::scene::camera::PixelRays;
 use crate::scene::plane::PlaneView;
 

@@ -62,6 +62,27 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// A scene of one mesh at the origin (one primitive, no textures or notes),
+    /// its f64 positions its vertices' and its bounds theirs.
+    pub fn from_mesh(mesh: Mesh, base_color: [f64; 3]) -> Self {
+        let positions: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect();
+        Self {
+            bounds: bounds_of(&positions),
+            positions,
+            origin: [0.0; 3],
+            mesh,
+            base_color,
+            textures: None,
+            notes: Vec::new(),
+            charted_primitives: 0,
+            triangle_primitives: 1,
+        }
+    }
+
     /// Loads `source`. Errors name the file and what is wrong with it.
     pub fn load(source: &SceneSource) -> Result<Self> {
         match source {

@@ -13,6 +13,7 @@ pub mod gltf_load;
 mod placement;
 pub mod teapot;
 mod textures;
+pub mod torus;
 
 #[cfg(test)]
 mod tests;
