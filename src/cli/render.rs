@@ -250,7 +250,7 @@ const MODEL_LIGHT: [f64; 3] = [0.2, -1.0, 1.2];
 /// A scene ready to draw: its mesh on the GPU and how to place the camera.
 enum Placed {
     Plane(PlaneView),
-    Model(Scene),
+    Model(Box<Scene>),
 }
 
 impl Placed {
@@ -708,13 +708,13 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     check_memory(gpu, args)?;
     // Everything that can fail on bad input is checked before any output is written.
     let placed = match (&args.model, args.scene) {
-        (Some(path), _) => Placed::Model(Scene::load(&SceneSource::Gltf {
+        (Some(path), _) => Placed::Model(Box::new(Scene::load(&SceneSource::Gltf {
             path: path.clone(),
             options: args.gltf.load_options(),
-        })?),
-        (None, SceneKind::Teapot) => Placed::Model(Scene::load(&SceneSource::Teapot {
+        })?)),
+        (None, SceneKind::Teapot) => Placed::Model(Box::new(Scene::load(&SceneSource::Teapot {
             level: args.tessellation,
-        })?),
+        })?)),
         (None, SceneKind::Plane) => {
             let view = PlaneView {
                 tilt_deg: args.tilt,

@@ -1,11 +1,14 @@
 //! glTF 2.0 loading: `.gltf` (external or embedded `data:` buffers) and `.glb`.
 //!
 //! The loader never panics: it parses the container and the JSON itself, refuses
-//! every extension in `extensionsRequired` but `KHR_texture_transform` before looking at
-//! anything else, lets `gltf::Document::from_json` validate the schema, loads the
-//! buffers itself, and checks every accessor against its buffer view and buffer
-//! before reading a byte. Only the images of base colour textures are read (PNG or
-//! JPEG, at most 8192 texels a side, into one texture array); cameras, animations and
+//! every extension in `extensionsRequired` but those it implements (`KHR_texture_transform`,
+//! `KHR_mesh_quantization`, `EXT_meshopt_compression`, `EXT_texture_webp`) before looking at
+//! anything else, runs gltf-json's schema validation less what glTF 2.0 allows and
+//! it refuses (docs/gltf.md), checks the memory the scene needs from its counts,
+//! loads each buffer itself when an accessor or image first reads it, and checks
+//! every accessor against its buffer view and buffer before reading a byte. Only the
+//! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
+//! side, into one texture array, each at its own size); cameras, animations and
 //! `extras` are ignored (and not validated).
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
@@ -14,6 +17,7 @@
 //! unless [`LoadOptions::allow_outside_folder`] says otherwise. Error messages repeat
 //! at most 200 characters of any string from the file.
 
+use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
@@ -22,7 +26,7 @@ use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use super::placement::{self, LocalTransform, Placement};
-use super::{charts, textures, ModelError};
+use super::{charts, meshopt_views, textures, ModelError};
 use crate::scene::material::{BaseColorTextures, Sampling};
 use crate::scene::mesh::{Mesh, Vertex};
 use crate::util::error::{quote, shorten};
@@ -57,7 +61,7 @@ crate::util::names::named!(Charts, "charts", {
 });
 
 /// How to load a glTF file.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LoadOptions {
     /// Which primitives get automatic box charts.
     pub charts: Charts,
@@ -65,6 +69,149 @@ pub struct LoadOptions {
     /// symbolic links that leave it). When false (the default), such a URI is an
     /// error: a model file is untrusted input.
     pub allow_outside_folder: bool,
+    /// Most bytes the load may allocate: the model's vertices and indices (every
+    /// instance through the nodes), the work arrays of its largest primitive, the
+    /// buffers it reads and the decoded images. Checked from the file's counts and
+    /// sizes before the work (and each image from its header before decoding);
+    /// [`DEFAULT_MEMORY_LIMIT`] by default.
+    pub memory_limit: u64,
+}
+
+/// The default [`LoadOptions::memory_limit`]: 2 GiB.
+pub const DEFAULT_MEMORY_LIMIT: u64 = 2 << 30;
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            charts: Charts::default(),
+            allow_outside_folder: false,
+            memory_limit: DEFAULT_MEMORY_LIMIT,
+        }
+    }
+}
+
+/// What a load may still allocate ([`LoadOptions::memory_limit`]).
+pub(crate) struct Budget {
+    limit: u64,
+    used: std::cell::Cell<u64>,
+}
+
+impl Budget {
+    pub(crate) fn new(limit: u64) -> Self {
+        Self {
+            limit,
+            used: std::cell::Cell::new(0),
+        }
+    }
+
+    /// Takes `bytes` from the budget, or says what (`what()`) would exceed it.
+    pub(crate) fn charge(&self, bytes: u64, what: impl FnOnce() -> String) -> Result<(), String> {
+        let used = self.used.get().saturating_add(bytes);
+        if used > self.limit {
+            return Err(format!(
+                "{} needs {bytes} bytes ({} already taken), more than the memory limit of {} bytes (LoadOptions::memory_limit)",
+                what(),
+                self.used.get(),
+                self.limit
+            ));
+        }
+        self.used.set(used);
+        Ok(())
+    }
+}
+
+/// Bytes per output vertex and per output index of the model, and the work arrays
+/// (f64 attributes, transformed copies, tangents, charts) per vertex and per index
+/// of the primitive being read.
+const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
+const INDEX_BYTES: u64 = 4;
+const WORK_BYTES_PER_VERTEX: u64 = 320;
+const WORK_BYTES_PER_INDEX: u64 = 40;
+
+/// The memory the scene's triangle primitives need (every instance through the
+/// nodes), checked against the budget before any attribute is read; also the vertex
+/// count against [`MAX_VERTICES`].
+fn estimate(file: &str, doc: &::gltf::Document, budget: &Budget) -> Result<(), ModelError> {
+    let too_large = |detail: String| ModelError::TooLarge {
+        file: file.to_string(),
+        detail,
+    };
+    // How often each mesh is drawn, by the same scene choice as `Loader::run`; a
+    // node seen twice (which the traversal refuses) is counted once.
+    let mut instances = vec![0u64; doc.meshes().len()];
+    let scenes: Vec<::gltf::Scene> = match doc.default_scene() {
+        Some(scene) => vec![scene],
+        None => doc.scenes().collect(),
+    };
+    if scenes.is_empty() {
+        instances.fill(1);
+    }
+    for scene in &scenes {
+        let mut seen = HashSet::new();
+        let mut stack: Vec<::gltf::Node> = scene.nodes().collect();
+        while let Some(node) = stack.pop() {
+            if !seen.insert(node.index()) {
+                continue;
+            }
+            if let Some(mesh) = node.mesh() {
+                instances[mesh.index()] += 1;
+            }
+            stack.extend(node.children());
+        }
+    }
+    let (mut vertices, mut indices, mut work) = (0u64, 0u64, 0u64);
+    let mut largest = String::new();
+    for mesh in doc.meshes() {
+        let n = instances[mesh.index()];
+        if n == 0 {
+            continue;
+        }
+        for primitive in mesh.primitives() {
+            if !matches!(
+                primitive.mode(),
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                continue;
+            }
+            let Some(position) = primitive.get(&Semantic::Positions) else {
+                continue;
+            };
+            let v = position.count() as u64;
+            let i = primitive.indices().map_or(v, |a| a.count() as u64);
+            // Box charts split vertices: up to one per index.
+            let charted = primitive.get(&Semantic::TexCoords(0)).is_none();
+            let out = if charted { v.max(i) } else { v };
+            vertices = vertices.saturating_add(n.saturating_mul(out));
+            indices = indices.saturating_add(n.saturating_mul(i));
+            let w = out
+                .saturating_mul(WORK_BYTES_PER_VERTEX)
+                .saturating_add(i.saturating_mul(WORK_BYTES_PER_INDEX));
+            if w > work {
+                work = w;
+                largest = format!(
+                    "mesh {} primitive {} ({v} vertices, {i} indices)",
+                    mesh.index(),
+                    primitive.index()
+                );
+            }
+        }
+    }
+    if vertices > MAX_VERTICES as u64 {
+        return Err(too_large(format!(
+            "the scene has {vertices} vertices (every mesh instance through the nodes), more than rptam's limit of {MAX_VERTICES}"
+        )));
+    }
+    let bytes = vertices
+        .saturating_mul(VERTEX_BYTES)
+        .saturating_add(indices.saturating_mul(INDEX_BYTES))
+        .saturating_add(work);
+    budget
+        .charge(bytes, || {
+            format!(
+                "the scene's {vertices} vertices and {indices} indices (every mesh instance through the nodes; the largest primitive {largest})"
+            )
+        })
+        .map_err(too_large)
 }
 
 /// A loaded model: every triangle of the scene in one mesh, in the file's units and
@@ -126,7 +273,12 @@ impl Model {
 }
 
 /// The extensions rptam implements, so a file may require them.
-const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_texture_transform"];
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_texture_transform",
+    "EXT_texture_webp",
+    "KHR_mesh_quantization",
+    "EXT_meshopt_compression",
+];
 
 /// Most elements one accessor may have (guards against huge zero-filled accessors).
 const MAX_ACCESSOR_ELEMENTS: usize = 1 << 26;
@@ -178,12 +330,28 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let (doc, transforms) = parse_document(file, json)?;
-    let buffers = load_buffers(file, &doc, base, bin, options)?;
+    let (doc, compressed, webp_sources) = parse_document(file, json)?;
+    // The nodes' transforms as the JSON's doubles (gltf-json reads them as f32),
+    // from the JSON parse_document has validated.
+    let transforms = serde_json::from_slice::<serde_json::Value>(json)
+        .ok()
+        .and_then(|v| v.get("nodes").map(placement::local_transforms))
+        .unwrap_or_default();
+    let budget = Budget::new(options.memory_limit);
+    budget
+        .charge(bytes.len() as u64, || "the file itself".to_string())
+        .map_err(|detail| ModelError::TooLarge {
+            file: file.to_string(),
+            detail,
+        })?;
+    estimate(file, &doc, &budget)?;
+    let buffers = Buffers::new(file, &doc, base, bin, options, &budget, compressed);
     Loader {
         file,
         base,
         buffers: &buffers,
+        webp_sources,
+        budget: &budget,
         options,
         transforms: &transforms,
         anchor: None,
@@ -269,12 +437,20 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
 }
 
 /// JSON syntax, then required extensions, then the schema.
-/// Also returns each node's transform read from the JSON as f64
-/// ([`placement::local_transforms`]).
+/// Per texture, the image its `EXT_texture_webp` extension names.
+type WebpSources = Vec<Option<usize>>;
+
 fn parse_document(
     file: &str,
     json: &[u8],
-) -> Result<(::gltf::Document, Vec<LocalTransform>), ModelError> {
+) -> Result<
+    (
+        ::gltf::Document,
+        Vec<Option<meshopt_views::MeshoptView>>,
+        WebpSources,
+    ),
+    ModelError,
+> {
     let value: serde_json::Value =
         serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
             file: file.to_string(),
@@ -326,7 +502,11 @@ fn parse_document(
             }
         }
     }
-    let nodes = value.get("nodes").cloned();
+    // JSON has one number type: `1.0` is as much an integer as `1` (counts, indices,
+    // enums), which gltf-json's typed fields would refuse.
+    integral_floats_to_integers(&mut value);
+    let compressed = meshopt_views::parse(&value).map_err(invalid)?;
+    let webp_sources = webp_sources(&value).map_err(invalid)?;
     let root: ::gltf::json::Root =
         serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
@@ -346,24 +526,140 @@ fn parse_document(
             }
         }
     }
-    let document = ::gltf::Document::from_json(root).map_err(|e| match e {
-        ::gltf::Error::Validation(errors) => {
-            let mut text: Vec<String> = errors
-                .iter()
-                .take(8)
-                .map(|(path, err)| shorten(&format!("{path}: {err}")))
-                .collect();
-            if errors.len() > 8 {
-                text.push(format!("and {} more", errors.len() - 8));
+    // gltf-json's validation, less what it refuses and the specification allows: an
+    // accessor without `bufferView` (zeros, or its sparse values), and required
+    // extensions it does not know (checked above against rptam's own list).
+    let mut errors = Vec::new();
+    {
+        use ::gltf::json::validation::{Error, Validate};
+        root.validate(&root, ::gltf::json::Path::new, &mut |path, error| {
+            let path = path().to_string();
+            let allowed = match error {
+                Error::Missing => path.starts_with("accessors[") && path.ends_with("].bufferView"),
+                Error::Unsupported => path.starts_with("extensionsRequired"),
+                _ => false,
+            };
+            if !allowed {
+                errors.push((path, error));
             }
-            invalid(text.join("; "))
+        });
+    }
+    if !errors.is_empty() {
+        let mut text: Vec<String> = errors
+            .iter()
+            .take(8)
+            .map(|(path, err)| shorten(&format!("{path}: {err}")))
+            .collect();
+        if errors.len() > 8 {
+            text.push(format!("and {} more", errors.len() - 8));
         }
-        other => invalid(shorten(&other.to_string())),
-    })?;
-    let transforms = nodes
-        .map(|n| placement::local_transforms(&n))
-        .unwrap_or_default();
-    Ok((document, transforms))
+        return Err(invalid(text.join("; ")));
+    }
+    check_images(&root).map_err(invalid)?;
+    if let Some((k, m)) = compressed
+        .iter()
+        .enumerate()
+        .find_map(|(k, m)| m.as_ref().map(|m| (k, m)))
+        .filter(|(_, m)| m.buffer >= root.buffers.len())
+    {
+        return Err(invalid(format!(
+            "bufferViews[{k}].extensions.EXT_meshopt_compression.buffer: buffer {} does not exist ({} buffers)",
+            m.buffer,
+            root.buffers.len()
+        )));
+    }
+    if let Some((k, image)) = webp_sources
+        .iter()
+        .enumerate()
+        .find_map(|(k, s)| s.map(|s| (k, s)))
+        .filter(|&(_, s)| s >= root.images.len())
+    {
+        return Err(invalid(format!(
+            "textures[{k}].extensions.EXT_texture_webp.source: image {image} does not exist ({} images)",
+            root.images.len()
+        )));
+    }
+    Ok((
+        ::gltf::Document::from_json_without_validation(root),
+        compressed,
+        webp_sources,
+    ))
+}
+
+/// Per texture of the raw document, the `source` of its `EXT_texture_webp` object.
+fn webp_sources(root: &serde_json::Value) -> Result<WebpSources, String> {
+    let Some(textures) = root.get("textures").and_then(|t| t.as_array()) else {
+        return Ok(Vec::new());
+    };
+    textures
+        .iter()
+        .enumerate()
+        .map(|(k, t)| {
+            let Some(ext) = t.get("extensions").and_then(|e| e.get("EXT_texture_webp")) else {
+                return Ok(None);
+            };
+            ext.get("source")
+                .and_then(|s| s.as_u64())
+                .and_then(|s| usize::try_from(s).ok())
+                .map(Some)
+                .ok_or_else(|| {
+                    format!(
+                        "textures[{k}].extensions.EXT_texture_webp.source: missing or not an image index"
+                    )
+                })
+        })
+        .collect()
+}
+
+/// Every image has a source the loader can read: a `uri`, or a `bufferView` with its
+/// `mimeType` (the specification requires one of the two, and `mimeType` with a
+/// buffer view); the gltf crate assumes as much when asked for the source.
+fn check_images(root: &::gltf::json::Root) -> Result<(), String> {
+    for (k, image) in root.images.iter().enumerate() {
+        match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (Some(_), None, _) | (None, Some(_), Some(_)) => {}
+            (Some(_), Some(_), _) => {
+                return Err(format!(
+                    "images[{k}]: has both uri and bufferView (expected exactly one)"
+                ))
+            }
+            (None, Some(_), None) => {
+                return Err(format!(
+                    "images[{k}].mimeType: missing (an image in a bufferView needs one: \"image/png\" or \"image/jpeg\")"
+                ))
+            }
+            (None, None, _) => {
+                return Err(format!(
+                    "images[{k}]: has neither uri nor bufferView (expected one of them)"
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Rewrites every number that is an integer written with a fraction or exponent
+/// (`1.0`, `4e2`) as an integer, at any depth. Float fields read integers as well,
+/// so only the JSON's spelling changes.
+fn integral_floats_to_integers(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            // Beyond 2^53 not every integer is a double; those stay as they are.
+            if x.fract() == 0.0 && x.abs() <= 9007199254740992.0 {
+                *value = if x < 0.0 {
+                    serde_json::Value::from(x as i64)
+                } else {
+                    serde_json::Value::from(x as u64)
+                };
+            }
+        }
+        serde_json::Value::Object(object) => {
+            object.values_mut().for_each(integral_floats_to_integers)
+        }
+        serde_json::Value::Array(array) => array.iter_mut().for_each(integral_floats_to_integers),
+        _ => {}
+    }
 }
 
 /// Removes every `extras` member, at any depth (serde_json limits the depth to 128).
@@ -378,50 +674,169 @@ fn remove_extras(value: &mut serde_json::Value) {
     }
 }
 
-fn load_buffers(
-    file: &str,
-    doc: &::gltf::Document,
-    base: &Path,
-    bin: Option<&[u8]>,
-    options: &LoadOptions,
-) -> Result<Vec<Vec<u8>>, ModelError> {
-    doc.buffers()
-        .map(|buffer| {
-            let uri = match buffer.source() {
-                ::gltf::buffer::Source::Uri(uri) => Some(uri),
-                ::gltf::buffer::Source::Bin => None,
-            };
-            let error = |detail: String| ModelError::Buffer {
-                file: file.to_string(),
-                buffer: buffer.index(),
-                name: match uri {
-                    Some(u) if !u.starts_with("data:") => format!(" ({})", quote(u)),
-                    Some(_) => " (data URI)".to_string(),
-                    None => " (GLB binary chunk)".to_string(),
-                },
+/// The file's buffers, each read the first time an accessor or an image reads it:
+/// a buffer nothing reads is never loaded (nor its file opened), and a GLB without
+/// a BIN chunk, or with a shorter one, is fine as long as nothing reads past it.
+struct Buffers<'a> {
+    file: &'a str,
+    doc: &'a ::gltf::Document,
+    base: &'a Path,
+    bin: Option<&'a [u8]>,
+    options: &'a LoadOptions,
+    budget: &'a Budget,
+    loaded: Vec<std::cell::OnceCell<Cow<'a, [u8]>>>,
+    /// Per buffer view, its `EXT_meshopt_compression` source, and the decoded bytes
+    /// once read.
+    compressed: Vec<Option<meshopt_views::MeshoptView>>,
+    decoded: Vec<std::cell::OnceCell<Vec<u8>>>,
+}
+
+impl<'a> Buffers<'a> {
+    fn new(
+        file: &'a str,
+        doc: &'a ::gltf::Document,
+        base: &'a Path,
+        bin: Option<&'a [u8]>,
+        options: &'a LoadOptions,
+        budget: &'a Budget,
+        compressed: Vec<Option<meshopt_views::MeshoptView>>,
+    ) -> Self {
+        Self {
+            file,
+            doc,
+            base,
+            bin,
+            options,
+            budget,
+            loaded: (0..doc.buffers().len())
+                .map(|_| std::cell::OnceCell::new())
+                .collect(),
+            decoded: (0..compressed.len())
+                .map(|_| std::cell::OnceCell::new())
+                .collect(),
+            compressed,
+        }
+    }
+
+    /// The decoded bytes of a buffer view that `EXT_meshopt_compression` compresses
+    /// (decoded the first time), or `None` for a plain one.
+    fn decoded_view(
+        &self,
+        view: &::gltf::buffer::View,
+        oob: &dyn Fn(String) -> ModelError,
+    ) -> Result<Option<&[u8]>, ModelError> {
+        let (Some(Some(m)), Some(cell)) = (
+            self.compressed.get(view.index()),
+            self.decoded.get(view.index()),
+        ) else {
+            return Ok(None);
+        };
+        if let Some(data) = cell.get() {
+            return Ok(Some(data));
+        }
+        let what = || format!("buffer view {} (EXT_meshopt_compression)", view.index());
+        let fail = |detail: String| oob(format!("{}: {detail}", what()));
+        let size = m
+            .count
+            .checked_mul(m.stride)
+            .filter(|&n| n as u64 <= MAX_FILE_BYTES)
+            .ok_or_else(|| {
+                fail(format!(
+                    "{} elements of {} bytes are more than rptam's limit of {MAX_FILE_BYTES} bytes",
+                    m.count, m.stride
+                ))
+            })?;
+        if size < view.length() {
+            return Err(fail(format!(
+                "decodes to {} elements of {} bytes ({size} bytes), less than its byteLength {}",
+                m.count,
+                m.stride,
+                view.length()
+            )));
+        }
+        self.budget
+            .charge(size as u64, what)
+            .map_err(|detail| ModelError::TooLarge {
+                file: self.file.to_string(),
                 detail,
-            };
-            let length = buffer.length();
-            if length as u64 > MAX_FILE_BYTES {
-                return Err(error(format!(
-                    "byteLength {length} is larger than rptam's limit of {MAX_FILE_BYTES} bytes"
-                )));
-            }
-            let data = match uri {
-                None => bin
-                    .map(|b| b[..length.min(b.len())].to_vec())
-                    .ok_or_else(|| {
-                        error("the file has no GLB binary chunk to refer to".to_string())
-                    })?,
-                Some(uri) if uri.starts_with("data:") => {
+            })?;
+        let Some(source) = self.doc.buffers().nth(m.buffer) else {
+            return Err(fail(format!("buffer {} does not exist", m.buffer)));
+        };
+        let data = self.get(&source)?;
+        let data = &data[..source.length().min(data.len())];
+        let encoded = m
+            .offset
+            .checked_add(m.length)
+            .filter(|&end| end <= data.len())
+            .map(|end| &data[m.offset..end])
+            .ok_or_else(|| {
+                fail(format!(
+                    "its compressed bytes {} to {} extend past the end of buffer {} ({} bytes)",
+                    m.offset,
+                    m.offset.saturating_add(m.length),
+                    m.buffer,
+                    data.len()
+                ))
+            })?;
+        let mut decoded = meshopt_views::decode(m, encoded).map_err(fail)?;
+        decoded.truncate(view.length());
+        Ok(Some(cell.get_or_init(|| decoded)))
+    }
+
+    /// The buffer's first `byteLength` bytes, read now if they were not yet.
+    fn get(&self, buffer: &::gltf::Buffer) -> Result<&[u8], ModelError> {
+        let Some(cell) = self.loaded.get(buffer.index()) else {
+            // The document was validated: every buffer view names a buffer.
+            return Ok(&[]);
+        };
+        if let Some(data) = cell.get() {
+            return Ok(data);
+        }
+        let data = self.load(buffer)?;
+        Ok(cell.get_or_init(|| data))
+    }
+
+    fn load(&self, buffer: &::gltf::Buffer) -> Result<Cow<'a, [u8]>, ModelError> {
+        let (file, base, bin, options) = (self.file, self.base, self.bin, self.options);
+        let uri = match buffer.source() {
+            ::gltf::buffer::Source::Uri(uri) => Some(uri),
+            ::gltf::buffer::Source::Bin => None,
+        };
+        let error = |detail: String| ModelError::Buffer {
+            file: file.to_string(),
+            buffer: buffer.index(),
+            name: match uri {
+                Some(u) if !u.starts_with("data:") => format!(" ({})", quote(u)),
+                Some(_) => " (data URI)".to_string(),
+                None => " (GLB binary chunk)".to_string(),
+            },
+            detail,
+        };
+        let length = buffer.length();
+        if length as u64 > MAX_FILE_BYTES {
+            return Err(error(format!(
+                "byteLength {length} is larger than rptam's limit of {MAX_FILE_BYTES} bytes"
+            )));
+        }
+        let data: Cow<'a, [u8]> = match uri {
+            None => Cow::Borrowed(bin.map(|b| &b[..length.min(b.len())]).ok_or_else(|| {
+                error("the file has no GLB binary chunk to refer to".to_string())
+            })?),
+            Some(uri) => {
+                self.budget
+                    .charge(length as u64, || format!("buffer {}", buffer.index()))
+                    .map_err(|e| ModelError::TooLarge {
+                        file: file.to_string(),
+                        detail: e,
+                    })?;
+                Cow::Owned(if uri.starts_with("data:") {
                     decode_data_uri(uri, length).map_err(|e| error(format!("bad data URI: {e}")))?
-                }
-                Some(uri) if uri.contains(':') => {
+                } else if uri.contains(':') {
                     return Err(error(
                         "unsupported URI scheme (only relative paths and data URIs)".to_string(),
-                    ))
-                }
-                Some(uri) => {
+                    ));
+                } else {
                     let relative = percent_decode(uri).ok_or_else(|| {
                         error("the URI is not valid UTF-8 after percent-decoding".to_string())
                     })?;
@@ -433,17 +848,19 @@ fn load_buffers(
                             quote(&full.display().to_string())
                         ))
                     })?
-                }
-            };
-            if data.len() < length {
-                return Err(error(format!(
-                    "has {} bytes, but its byteLength is {length}",
-                    data.len(),
-                )));
+                })
             }
-            Ok(data)
-        })
-        .collect()
+        };
+        // A GLB's BIN chunk may be shorter than its byteLength: views past its end
+        // are refused when read (`view_bytes`).
+        if data.len() < length && uri.is_some() {
+            return Err(error(format!(
+                "has {} bytes, but its byteLength is {length}",
+                data.len(),
+            )));
+        }
+        Ok(data)
+    }
 }
 
 /// The file a relative URI names, checked to be inside `base` (after resolving `..`
@@ -572,6 +989,8 @@ struct Output {
     /// The first base colour texture's sampler, and whether others differ.
     sampling: Option<Sampling>,
     samplers_differ: bool,
+    /// Base colour textures without `source`, by index.
+    sourceless_textures: std::collections::BTreeSet<usize>,
     triangle_primitives: usize,
     charted_primitives: usize,
     skipped_primitives: usize,
@@ -581,7 +1000,11 @@ struct Loader<'a> {
     file: &'a str,
     /// The folder relative URIs resolve against.
     base: &'a Path,
-    buffers: &'a [Vec<u8>],
+    buffers: &'a Buffers<'a>,
+    /// Per texture, its `EXT_texture_webp` image.
+    webp_sources: WebpSources,
+    /// What the load may still allocate.
+    budget: &'a Budget,
     options: &'a LoadOptions,
     /// Each node's transform from the JSON's doubles.
     transforms: &'a [LocalTransform],
@@ -687,6 +1110,17 @@ impl Loader<'_> {
                 out.skipped_primitives + out.triangle_primitives
             ));
         }
+        if !out.sourceless_textures.is_empty() {
+            let list: Vec<String> = out
+                .sourceless_textures
+                .iter()
+                .map(|k| k.to_string())
+                .collect();
+            notes.push(format!(
+                "textures {} have no source (their image comes from an extension rptam does not read): the primitives using them as base colour texture get none",
+                list.join(", ")
+            ));
+        }
         if out.samplers_differ {
             notes.push(
                 "the base colour textures have different samplers: all are sampled with the first one's wrap and filter modes".to_string(),
@@ -771,14 +1205,13 @@ impl Loader<'_> {
             let Some(accessor) = primitive.get(&semantic) else {
                 return Ok(None);
             };
-            let data = self.read(&accessor, location, label, dims)?;
             if accessor.count() != count {
                 return Err(fail(format!(
                     "{label} has {} elements, POSITION has {count}",
                     accessor.count()
                 )));
             }
-            Ok(Some(data))
+            Ok(Some(self.read(&accessor, location, label, dims)?))
         };
         let normals = read_attribute(Semantic::Normals, "NORMAL", Dimensions::Vec3)?
             .map(|n| n.chunks_exact(3).map(DVec3::from_slice).collect::<Vec<_>>());
@@ -1007,6 +1440,20 @@ impl Loader<'_> {
                 )))
             }
         };
+        // glTF 2.0, meshes: COLOR_n is float, normalized unsigned byte or normalized
+        // unsigned short.
+        let allowed = match accessor.data_type() {
+            DataType::F32 => true,
+            DataType::U8 | DataType::U16 => accessor.normalized(),
+            _ => false,
+        };
+        if !allowed {
+            return Err(fail(format!(
+                "COLOR_0 accessor {} has component type {}; expected float, normalized unsigned byte or normalized unsigned short",
+                accessor.index(),
+                component_name(accessor.data_type(), accessor.normalized())
+            )));
+        }
         if accessor.count() != count {
             return Err(fail(format!(
                 "COLOR_0 has {} elements, POSITION has {count}",
@@ -1072,39 +1519,80 @@ impl Loader<'_> {
                 accessor.count()
             )));
         }
+        let Some(layer) = self.texture_layer(&info.texture())? else {
+            return Ok(vec![[0.0, 0.0, -1.0]; count]);
+        };
+        let layer = layer as f32;
         let values = self.read(&accessor, location, &semantic, Dimensions::Vec2)?;
-        let layer = self.texture_layer(&info.texture())? as f32;
+        self.check_finite(
+            &values.iter().map(|v| v.is_finite()).collect::<Vec<_>>(),
+            location,
+            &semantic,
+        )
+        .map_err(|e| match e {
+            // `values` holds two numbers per vertex.
+            ModelError::NonFinite {
+                file,
+                location,
+                attribute,
+                vertex,
+            } => ModelError::NonFinite {
+                file,
+                location,
+                attribute,
+                vertex: vertex / 2,
+            },
+            other => other,
+        })?;
+        // The wrap modes the texture array is sampled with (the first texture's).
+        let sampling = self.out.sampling.unwrap_or_default();
         let uvs: Vec<[f32; 3]> = values
             .chunks_exact(2)
             .map(|t| {
                 let uv = DVec2::new(t[0], t[1]);
                 let uv = match &transform {
-                    Some(tr) => textures::transform(tr, uv),
+                    Some(tr) => textures::transform(tr, uv, sampling),
                     None => uv,
                 };
                 [uv.x as f32, uv.y as f32, layer]
             })
             .collect();
-        self.check_finite(
-            &uvs.iter()
-                .map(|c| c.iter().all(|v| v.is_finite()))
-                .collect::<Vec<_>>(),
-            location,
-            &semantic,
-        )?;
+        if let (Some(vertex), Some(tr)) = (
+            uvs.iter().position(|c| !c.iter().all(|v| v.is_finite())),
+            &transform,
+        ) {
+            return Err(fail(format!(
+                "{semantic} of vertex {vertex} overflows under the base colour texture's KHR_texture_transform (offset {:?}, rotation {}, scale {:?}): the result is beyond the range of 32-bit floats (expected a transform that keeps texture coordinates finite)",
+                tr.offset(),
+                tr.rotation(),
+                tr.scale()
+            )));
+        }
         Ok(uvs)
     }
 
-    /// The array layer of a texture's image, decoding the image the first time.
-    fn texture_layer(&mut self, texture: &::gltf::Texture) -> Result<usize, ModelError> {
+    /// The array layer of a texture's image, decoding the image the first time;
+    /// `None` for a texture without `source` (its image comes from an extension
+    /// rptam does not read: the primitive gets no base colour texture, with a note).
+    fn texture_layer(&mut self, texture: &::gltf::Texture) -> Result<Option<usize>, ModelError> {
+        // EXT_texture_webp's image first (`source` is then a fallback, or absent).
+        let webp = self
+            .webp_sources
+            .get(texture.index())
+            .copied()
+            .flatten()
+            .and_then(|k| self.buffers.doc.images().nth(k));
+        let Some(image) = webp.or_else(|| texture.source()) else {
+            self.out.sourceless_textures.insert(texture.index());
+            return Ok(None);
+        };
         let sampling = textures::sampling(&texture.sampler());
         match self.out.sampling {
             None => self.out.sampling = Some(sampling),
             Some(first) => self.out.samplers_differ |= first != sampling,
         }
-        let image = texture.source();
         if let Some(&layer) = self.out.image_layers.get(&image.index()) {
-            return Ok(layer);
+            return Ok(Some(layer));
         }
         let error = |detail: String| ModelError::Image {
             file: self.file.to_string(),
@@ -1115,10 +1603,12 @@ impl Loader<'_> {
                 .unwrap_or_default(),
             detail,
         };
+        // `check_images` made sure that each image has a uri or a buffer view with
+        // a mimeType (the gltf crate's `Image::source` panics otherwise).
         let decoded = match image.source() {
             ::gltf::image::Source::View { view, mime_type } => {
                 let bytes = self.view_bytes(&view, &error)?;
-                textures::decode(bytes, Some(mime_type))
+                textures::decode(bytes, Some(mime_type), self.budget)
             }
             ::gltf::image::Source::Uri { uri, mime_type } => {
                 let bytes = if uri.starts_with("data:") {
@@ -1146,14 +1636,14 @@ impl Loader<'_> {
                         .and_then(|r| r.split([';', ',']).next())
                         .filter(|m| m.starts_with("image/"))
                 });
-                textures::decode(&bytes, mime)
+                textures::decode(&bytes, mime, self.budget)
             }
         }
         .map_err(error)?;
         let layer = self.out.images.len();
         self.out.images.push(decoded);
         self.out.image_layers.insert(image.index(), layer);
-        Ok(layer)
+        Ok(Some(layer))
     }
 
     fn check_finite(&self, ok: &[bool], location: &str, attribute: &str) -> Result<(), ModelError> {
@@ -1207,6 +1697,12 @@ impl Loader<'_> {
             });
         }
         let ty = accessor.data_type();
+        if let Err(expected) = attribute_type(semantic, ty, accessor.normalized()) {
+            return Err(fail(format!(
+                "has component type {}; expected {expected}",
+                component_name(ty, accessor.normalized())
+            )));
+        }
         let size = ty.size();
         let element = size * dims;
         let mut values = vec![0.0f64; count * dims];
@@ -1295,13 +1791,13 @@ impl Loader<'_> {
         view: &::gltf::buffer::View,
         oob: &dyn Fn(String) -> ModelError,
     ) -> Result<&'b [u8], ModelError> {
+        if let Some(data) = self.buffers.decoded_view(view, oob)? {
+            return Ok(data);
+        }
         let buffer = view.buffer();
         let declared = buffer.length();
-        let data = self
-            .buffers
-            .get(buffer.index())
-            .map(|d| &d[..declared.min(d.len())])
-            .unwrap_or(&[]);
+        let data = self.buffers.get(&buffer)?;
+        let data = &data[..declared.min(data.len())];
         let end = view.offset().checked_add(view.length());
         match end {
             Some(end) if end <= data.len() => Ok(&data[view.offset()..end]),
@@ -1314,6 +1810,50 @@ impl Loader<'_> {
                 data.len()
             ))),
         }
+    }
+}
+
+/// Whether a vertex attribute may have this component type: glTF 2.0's float (and
+/// normalized unsigned byte and short for texture coordinates), and what
+/// `KHR_mesh_quantization` adds (integers, plain or normalized, for positions and
+/// texture coordinates; normalized signed ones for normals). The others (indices,
+/// `COLOR_0`) are checked where they are read. `Err` says what is expected.
+fn attribute_type(semantic: &str, ty: DataType, normalized: bool) -> Result<(), &'static str> {
+    let ok = match (semantic, ty) {
+        (_, DataType::F32) => true,
+        ("POSITION", DataType::U32) => false,
+        ("POSITION", _) => true,
+        ("NORMAL", DataType::I8 | DataType::I16) => normalized,
+        ("NORMAL", _) => false,
+        (t, DataType::U32) if t.starts_with("TEXCOORD_") => false,
+        (t, DataType::U8 | DataType::U16) if t.starts_with("TEXCOORD_") => true,
+        (t, DataType::I8 | DataType::I16) if t.starts_with("TEXCOORD_") => true,
+        _ => true,
+    };
+    if ok {
+        return Ok(());
+    }
+    Err(match semantic {
+        "POSITION" => "float, or with KHR_mesh_quantization a byte or short (signed or unsigned, normalized or not)",
+        "NORMAL" => "float, or with KHR_mesh_quantization a normalized signed byte or short",
+        _ => "float, a normalized unsigned byte or short, or with KHR_mesh_quantization a byte or short (signed or unsigned, normalized or not)",
+    })
+}
+
+/// A component type as the specification names it (`normalized unsigned byte`).
+fn component_name(ty: DataType, normalized: bool) -> String {
+    let name = match ty {
+        DataType::I8 => "signed byte",
+        DataType::U8 => "unsigned byte",
+        DataType::I16 => "signed short",
+        DataType::U16 => "unsigned short",
+        DataType::U32 => "unsigned int",
+        DataType::F32 => "float",
+    };
+    if normalized {
+        format!("normalized {name}")
+    } else {
+        name.to_string()
     }
 }
 

@@ -10,6 +10,7 @@
 mod charts;
 pub mod framing;
 pub mod gltf_load;
+mod meshopt_views;
 mod placement;
 pub mod teapot;
 mod textures;

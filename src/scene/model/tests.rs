@@ -14,6 +14,7 @@ fn corpus(name: &str) -> PathBuf {
 const STRICT: LoadOptions = LoadOptions {
     charts: Charts::Auto,
     allow_outside_folder: false,
+    memory_limit: gltf_load::DEFAULT_MEMORY_LIMIT,
 };
 
 /// File and a substring its error must contain (the same table as the README).
@@ -102,6 +103,45 @@ const BROKEN: &[(&str, &str)] = &[
     (
         "zero_matrix.gltf",
         "every triangle has zero area after the node transforms",
+    ),
+    // Memory amplification, refused from the counts before any work.
+    (
+        "sparse_2_26_positions.gltf",
+        "too large: the scene's 67108864 vertices and 67108864 indices (every mesh instance through the nodes; the largest primitive mesh 0 primitive 0 (67108864 vertices, 67108864 indices)) needs 31138512896 bytes",
+    ),
+    (
+        "instances_64_of_2_24.gltf",
+        "too large: the scene has 1073741824 vertices (every mesh instance through the nodes), more than rptam's limit of 268435456",
+    ),
+    (
+        "indices_67m.gltf",
+        "too large: the scene's 4 vertices and 67108863 indices",
+    ),
+    // Images: sizes from the header, before decoding; sources the gltf crate
+    // would panic on.
+    (
+        "jpeg_header_8000.gltf",
+        "image 0: its header claims 8000 x 8000 texels, more than its 700 bytes can hold (and a JPEG needs at least a bit per 8 x 8 block)",
+    ),
+    (
+        "png_8193_wide.gltf",
+        "image 0: is 8193 x 1 texels; expected at most 8192 a side",
+    ),
+    (
+        "image_view_without_mime.gltf",
+        "invalid glTF: images[0].mimeType: missing (an image in a bufferView needs one",
+    ),
+    (
+        "color_0_plain_bytes.gltf",
+        "mesh 0 (\"quad\") primitive 0: COLOR_0 accessor 4 has component type unsigned byte; expected float, normalized unsigned byte or normalized unsigned short",
+    ),
+    (
+        "texture_transform_overflow.gltf",
+        "primitive 0: TEXCOORD_0 of vertex 3 overflows under the base colour texture's KHR_texture_transform (offset [0.0, 0.0], rotation 0.7, scale [3e38, 3e38])",
+    ),
+    (
+        "image_without_source.gltf",
+        "invalid glTF: images[0]: has neither uri nor bufferView (expected one of them)",
     ),
 ];
 
@@ -205,6 +245,7 @@ fn allow_outside_folder_still_refuses_devices() {
     let allow = LoadOptions {
         charts: Charts::Auto,
         allow_outside_folder: true,
+        ..STRICT
     };
     let error = load(&corpus("buffer_dev_zero.gltf"), &allow)
         .unwrap_err()
@@ -369,5 +410,267 @@ fn y_up_to_z_up_rotates_everything() {
             b.tangent_v,
             [a.tangent_v[0], -a.tangent_v[2], a.tangent_v[1]]
         );
+    }
+}
+
+/// Spec-valid files the loader once refused (`tests/corpus/valid/`): each loads with
+/// default options; tests/spec_corpus.rs renders them.
+#[test]
+fn spec_valid_files_load() {
+    let valid = |name: &str| {
+        load(&corpus(&format!("valid/{name}")), &STRICT).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let good = load(&corpus("good_triangle.gltf"), &STRICT).unwrap();
+    // Integers written as floats, and GLBs whose BIN chunk is absent or shorter than
+    // a buffer nothing reads past: the same model as good_triangle.
+    for name in [
+        "integral_floats.gltf",
+        "glb_without_bin.glb",
+        "glb_short_bin.glb",
+        "unused_buffers.gltf",
+    ] {
+        assert_eq!(valid(name), good, "{name}");
+    }
+    // Sparse positions over zeros: vertex 0 at the origin, the others from the
+    // sparse values, which here equal good_triangle's.
+    assert_eq!(valid("sparse_without_buffer_view.gltf"), good);
+    // Zero normals (no bufferView): face normals instead, the quad's +z.
+    let zeros = valid("zeros_without_buffer_view.gltf");
+    assert!(zeros
+        .mesh
+        .vertices
+        .iter()
+        .all(|v| v.normal == [0.0, 0.0, 1.0]));
+    // A texture without source: no texture, and a note that says so.
+    let webp = valid("texture_from_extension.gltf");
+    assert!(webp.textures.is_none());
+    assert!(webp.mesh.vertices.iter().all(|v| v.material_uv[2] == -1.0));
+    assert_eq!(webp.notes.len(), 1, "{:?}", webp.notes);
+    assert!(
+        webp.notes[0].contains("textures 0 have no source"),
+        "{:?}",
+        webp.notes
+    );
+    // KHR_mesh_quantization: shorts under a node scale of 1/1000, normalized bytes
+    // and shorts; the same quad (to f32 rounding of 1000 * 0.001).
+    let quantized = valid("quantized.gltf");
+    for (q, g) in quantized.mesh.vertices.iter().zip(&good.mesh.vertices) {
+        for k in 0..3 {
+            assert!((q.position[k] - g.position[k]).abs() < 1e-6, "{q:?} {g:?}");
+        }
+        assert_eq!((q.normal, q.uv), (g.normal, g.uv));
+    }
+    // Images in buffer views, 8 and 16 bits per channel: the same checker.
+    for name in ["image_in_buffer_view.glb", "png_16_bit.glb"] {
+        let t = valid(name).textures.unwrap();
+        assert_eq!((t.width, t.height, t.layers.len()), (4, 4, 1), "{name}");
+        for (k, texel) in t.layers[0].iter().enumerate() {
+            let v = if (k % 4 + k / 4) % 2 == 1 { 255 } else { 40 };
+            assert_eq!(*texel, [v, v, v, 255], "{name} texel {k}");
+        }
+    }
+}
+
+/// The memory limit is a limit: a lower one refuses what the default accepts, with
+/// both numbers named; a higher one accepts what the default refuses.
+#[test]
+fn memory_limit_is_honoured() {
+    let low = LoadOptions {
+        memory_limit: 2000,
+        ..STRICT
+    };
+    let error = load(&corpus("good_triangle.gltf"), &low)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("more than the memory limit of 2000 bytes"),
+        "{error}"
+    );
+    assert!(load(&corpus("good_triangle.gltf"), &STRICT).is_ok());
+    // The 67M-index primitive: refused at once under the default...
+    let start = std::time::Instant::now();
+    let error = load(&corpus("indices_67m.gltf"), &STRICT)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("more than the memory limit"), "{error}");
+    println!("refused in {:?}", start.elapsed());
+}
+
+/// `good_triangle.gltf` with its four buffer views compressed by meshoptimizer
+/// (`EXT_meshopt_compression`, required): the attributes as ATTRIBUTES, the indices
+/// as TRIANGLES, in buffer 0; the views on a fallback buffer 1 without data.
+/// `edit` changes the JSON before it is written.
+fn meshopt_triangle(edit: impl Fn(&mut serde_json::Value)) -> Vec<u8> {
+    let text = std::fs::read(corpus("good_triangle.gltf")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_slice(&text).unwrap();
+    let uri = doc["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let data =
+        gltf_load::decode_base64(uri.split(',').nth(1).unwrap().as_bytes(), 1 << 20).unwrap();
+    let mut packed = Vec::new();
+    let mut views = Vec::new();
+    for (k, (stride, count)) in [(12usize, 4usize), (12, 4), (8, 4), (2, 6)]
+        .into_iter()
+        .enumerate()
+    {
+        let view = &doc["bufferViews"][k];
+        let at = view["byteOffset"].as_u64().unwrap() as usize;
+        let bytes = &data[at..at + stride * count];
+        let encoded = match stride {
+            12 => meshopt::encode_vertex_buffer(
+                &bytes
+                    .chunks_exact(12)
+                    .map(|c| <[u8; 12]>::try_from(c).unwrap())
+                    .collect::<Vec<_>>(),
+            ),
+            8 => meshopt::encode_vertex_buffer(
+                &bytes
+                    .chunks_exact(8)
+                    .map(|c| <[u8; 8]>::try_from(c).unwrap())
+                    .collect::<Vec<_>>(),
+            ),
+            _ => meshopt::encode_index_buffer(
+                &bytes
+                    .chunks_exact(2)
+                    .map(|c| u32::from(u16::from_le_bytes([c[0], c[1]])))
+                    .collect::<Vec<_>>(),
+                4,
+            ),
+        }
+        .unwrap();
+        let mode = if stride == 2 {
+            "TRIANGLES"
+        } else {
+            "ATTRIBUTES"
+        };
+        views.push(serde_json::json!({
+            "buffer": 1, "byteOffset": at, "byteLength": stride * count,
+            "extensions": {"EXT_meshopt_compression": {
+                "buffer": 0, "byteOffset": packed.len(), "byteLength": encoded.len(),
+                "byteStride": stride, "count": count, "mode": mode}}
+        }));
+        packed.extend_from_slice(&encoded);
+        while packed.len() % 4 != 0 {
+            packed.push(0);
+        }
+    }
+    let b64 = {
+        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = String::new();
+        for chunk in packed.chunks(3) {
+            let b = [0, 1, 2].map(|k| u32::from(*chunk.get(k).unwrap_or(&0)));
+            let n = (b[0] << 16) | (b[1] << 8) | b[2];
+            for k in 0..4 {
+                out.push(if k <= chunk.len() {
+                    T[(n >> (18 - 6 * k) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        out
+    };
+    doc["buffers"] = serde_json::json!([
+        {"byteLength": packed.len(), "uri": format!("data:application/octet-stream;base64,{b64}")},
+        {"byteLength": data.len(), "extensions": {"EXT_meshopt_compression": {"fallback": true}}}
+    ]);
+    doc["bufferViews"] = serde_json::Value::Array(views);
+    doc["extensionsUsed"] = serde_json::json!(["EXT_meshopt_compression"]);
+    doc["extensionsRequired"] = serde_json::json!(["EXT_meshopt_compression"]);
+    edit(&mut doc);
+    serde_json::to_vec(&doc).unwrap()
+}
+
+#[test]
+fn meshopt_compressed_views_decode() {
+    let load_json =
+        |bytes: &[u8]| load_bytes("meshopt.gltf", bytes, false, Path::new("."), &STRICT);
+    let good = load(&corpus("good_triangle.gltf"), &STRICT).unwrap();
+    let model = load_json(&meshopt_triangle(|_| {})).unwrap();
+    assert_eq!(model, good);
+    // Broken compressed data, a wrong mode, a filter the stride does not suit and a
+    // count that is not whole triangles: refused with the view named.
+    type Edit<'a> = &'a dyn Fn(&mut serde_json::Value);
+    let cases: [(Edit, &str); 4] = [
+        (
+            &|d| d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteLength"] = 5.into(),
+            "buffer view 0 (EXT_meshopt_compression): the compressed bytes do not decode to 4 elements of 12 bytes",
+        ),
+        (
+            &|d| d["bufferViews"][1]["extensions"]["EXT_meshopt_compression"]["mode"] = "STRIPS".into(),
+            "bufferViews[1].extensions.EXT_meshopt_compression.mode: \"STRIPS\" (expected ATTRIBUTES, TRIANGLES or INDICES)",
+        ),
+        (
+            &|d| d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["filter"] = "OCTAHEDRAL".into(),
+            "buffer view 0 (EXT_meshopt_compression): filter Octahedral with mode Attributes and byteStride 12",
+        ),
+        (
+            &|d| {
+                d["bufferViews"][3]["extensions"]["EXT_meshopt_compression"]["count"] = 5.into();
+                d["bufferViews"][3]["byteLength"] = 10.into();
+            },
+            "count 5 is not a whole number of triangles",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let error = load_json(&meshopt_triangle(edit)).unwrap_err().to_string();
+        assert!(error.contains(expected), "{error}\nlacks {expected}");
+    }
+}
+
+/// `EXT_texture_webp`: a lossless WebP checker as the texture's extension image
+/// (no `source`; and with a PNG `source` as fallback, the WebP wins): its texels
+/// exactly; the extension may be required.
+#[test]
+fn webp_textures_decode() {
+    let checker = image::RgbaImage::from_fn(4, 2, |x, y| {
+        let v = if (x + y) % 2 == 0 { 30 } else { 220 };
+        image::Rgba([v, v / 2, 255 - v, 255])
+    });
+    let mut webp = Vec::new();
+    checker
+        .write_with_encoder(image::codecs::webp::WebPEncoder::new_lossless(&mut webp))
+        .unwrap();
+    let grey = image::RgbaImage::from_pixel(1, 1, image::Rgba([128, 128, 128, 255]));
+    let mut png = Vec::new();
+    grey.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let b64 = |data: &[u8]| {
+        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = String::new();
+        for chunk in data.chunks(3) {
+            let b = [0, 1, 2].map(|k| u32::from(*chunk.get(k).unwrap_or(&0)));
+            let n = (b[0] << 16) | (b[1] << 8) | b[2];
+            for k in 0..4 {
+                out.push(if k <= chunk.len() {
+                    T[(n >> (18 - 6 * k) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        out
+    };
+    let text = std::fs::read(corpus("good_triangle.gltf")).unwrap();
+    for fallback in [false, true] {
+        let mut doc: serde_json::Value = serde_json::from_slice(&text).unwrap();
+        doc["extensionsUsed"] = serde_json::json!(["EXT_texture_webp"]);
+        doc["extensionsRequired"] = serde_json::json!(["EXT_texture_webp"]);
+        doc["images"] = serde_json::json!([
+            {"uri": format!("data:image/webp;base64,{}", b64(&webp))},
+            {"uri": format!("data:image/png;base64,{}", b64(&png))}
+        ]);
+        doc["textures"] = serde_json::json!([{"extensions": {"EXT_texture_webp": {"source": 0}}}]);
+        if fallback {
+            doc["textures"][0]["source"] = 1.into();
+        }
+        doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] =
+            serde_json::json!({"index": 0});
+        let bytes = serde_json::to_vec(&doc).unwrap();
+        let model = load_bytes("webp.gltf", &bytes, false, Path::new("."), &STRICT).unwrap();
+        let t = model.textures.expect("the WebP texture");
+        assert_eq!(t.sizes, vec![[4, 2]], "fallback {fallback}");
+        let texels: Vec<[u8; 4]> = checker.pixels().map(|p| p.0).collect();
+        assert_eq!(t.layers[0], texels, "fallback {fallback}");
+        assert!(model.notes.is_empty(), "{:?}", model.notes);
     }
 }
