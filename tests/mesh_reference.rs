@@ -257,12 +257,15 @@ fn gltf_torus_matches_the_f64_reference() {
 }
 
 /// At the default view (`rptam render`: the teapot, 800 x 600) the pixels left out
-/// near silhouettes and seams are few: measured 2.80% of the covered pixels (those
+/// near silhouettes and seams are few: measured 3.70% of the covered pixels (those
 /// whose centre lies within a quarter pixel of the borders of the teapot's 32
 /// patches, each with its own UV square, or within half a pixel of a contour, the
 /// outline included). With analytic LOD the mask does not depend on the style, so
 /// a cheap one keeps this fast; no GPU needed. The next test checks the tool's own
-/// default render (derivative LOD).
+/// default render (derivative LOD). Since the default view frames the whole
+/// bounding sphere (issue 23 item 4) the teapot covers 72,608 pixels instead of
+/// over 100,000, so the bands along its edges weigh more: 2.80% and 2.95% before,
+/// now 3.70% and 3.91%; the bound is 4.5%.
 #[test]
 fn few_pixels_are_left_out_at_the_default_view() {
     let (w, h) = (800, 600);
@@ -292,10 +295,10 @@ fn few_pixels_are_left_out_at_the_default_view() {
         started.elapsed().as_secs_f64() * 1e3
     );
     assert!(
-        covered > 100_000,
+        covered > 60_000,
         "the teapot fills the view ({covered} pixels)"
     );
-    assert!(fraction <= 0.03, "{excluded} of {covered} left out");
+    assert!(fraction <= 0.045, "{excluded} of {covered} left out");
 }
 
 /// The same bound at the tool's own default view (the teapot at 800x600, the pencil
@@ -303,7 +306,7 @@ fn few_pixels_are_left_out_at_the_default_view() {
 /// may give to either of two triangles whose values differ there. Also checks the
 /// default render against it (the comparison's tolerance).
 #[test]
-fn the_default_render_leaves_out_at_most_3_percent() {
+fn the_default_render_leaves_out_at_most_4_5_percent() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mesh_reference_default");
     std::fs::create_dir_all(&dir).unwrap();
     let run = common::succeeded(
@@ -321,7 +324,7 @@ fn the_default_render_leaves_out_at_most_3_percent() {
     );
     let cmp = &report["reference"];
     println!("default render: {cmp}");
-    assert!(cmp["excluded_fraction"].as_f64().unwrap() <= 0.03, "{cmp}");
+    assert!(cmp["excluded_fraction"].as_f64().unwrap() <= 0.045, "{cmp}");
     assert!(cmp["within_2"].as_f64().unwrap() >= 0.999, "{cmp}");
     assert!(cmp["mean_abs"].as_f64().unwrap() <= 0.5, "{cmp}");
 }
@@ -362,4 +365,43 @@ fn cli_reports_the_model_comparison_in_json() {
     for image in [&reference, &diff] {
         assert_eq!(image::image_dimensions(image).unwrap(), (96, 72));
     }
+}
+
+/// The tie margin follows the rasterizer's sub-pixel precision: lavapipe reports 8
+/// bits (the default margin, 1/256 px); a device with Vulkan's least, 4 bits, snaps
+/// corners 16 times further, and its reference leaves out more pixels near edges
+/// with derivative LOD (the teapot at 96 x 64, the grazing view of the zoom
+/// ladder's first rung, where ties were found). The GPU only reports its bits.
+#[test]
+fn the_tie_margin_follows_the_sub_pixel_bits() {
+    let ctx = common::validated_context();
+    assert_eq!(ctx.info().limits.sub_pixel_precision_bits, 8, "lavapipe");
+    let scene = Scene::load(&SceneSource::Teapot { level: 12 }).unwrap();
+    let camera = scene
+        .zoom_target(96.0 / 64.0, 0.0, 0.0)
+        .tilted(80.0)
+        .camera(96, 64, 0.0);
+    let style = Style::cross_hatch(16, 4, 3).unwrap();
+    let strokes = vec![rptam::stroke::StrokeTexture::pencil(); 4];
+    let settings = HatchSettings {
+        lod: LodMode::Derivatives,
+        ..HatchSettings::default()
+    };
+    let mesh = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let excluded = |m: ReferenceMesh| {
+        let r = m.render(&style, &strokes, &settings, &camera);
+        r.covered
+            .iter()
+            .zip(&r.decidable)
+            .filter(|&(&c, &d)| c && !d)
+            .count()
+    };
+    let (default, eight, four) = (
+        excluded(mesh.clone()),
+        excluded(mesh.clone().with_sub_pixel_bits(8)),
+        excluded(mesh.with_sub_pixel_bits(4)),
+    );
+    println!("left out: default {default}, 8 bits {eight}, 4 bits {four}");
+    assert_eq!(default, eight);
+    assert!(four > eight, "4 bits: {four}, 8 bits: {eight}");
 }

@@ -19,19 +19,7 @@ const W: u32 = 160;
 const H: u32 = 120;
 
 fn torus_scene(level: u32) -> Scene {
-    let (r, z) = (
-        rptam::model::torus::MAJOR_RADIUS + rptam::model::torus::MINOR_RADIUS,
-        rptam::model::torus::MINOR_RADIUS,
-    );
-    Scene {
-        mesh: rptam::model::torus::torus(level).unwrap(),
-        base_color: [0.9; 3],
-        textures: None,
-        notes: Vec::new(),
-        bounds: ([-r, -r, -z], [r, r, z]),
-        charted_primitives: 0,
-        triangle_primitives: 1,
-    }
+    Scene::from_mesh(rptam::model::torus::torus(level).unwrap(), [0.9; 3])
 }
 
 /// Renders the torus at `level` through the camera-relative path as the hatcher

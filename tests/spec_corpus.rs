@@ -47,8 +47,10 @@ fn every_spec_valid_file_renders() {
             near: 0.1,
             far: 10.0,
         };
-        let (eye, target, near, far) =
-            rptam::model::frame_camera(scene.bounds, lens.fov_y, f64::from(W) / f64::from(H));
+        let (centre, radius) = scene.bounding_sphere();
+        let target = centre.to_array();
+        let (eye, near, far) =
+            rptam::model::frame_camera(target, radius, lens.fov_y, f64::from(W) / f64::from(H));
         let lens = Lens { near, far, ..lens };
         let camera = Camera::look_at(
             DVec3::from_array(eye),

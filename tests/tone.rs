@@ -183,7 +183,7 @@ fn gpu_matches_the_reference_with_calibration_and_interleaved_fading() {
         // A light grazing the plane: tones across the whole range, the fill included.
         settings.light_dir = [0.0, 1.0, 0.25];
         settings.ambient = 0.0;
-        // The plane's reference takes the level of detail analytically.
+        // Analytic level of detail (the plane's reference follows either mode).
         settings.lod = LodMode::Analytic;
         let gpu = render_plane(&ctx, &mut renderer, &plane, &style, &settings, (w, h));
         let reference =
@@ -234,7 +234,10 @@ fn teapot_ink_follows_the_light_with_white_highlights() {
     let ctx = common::validated_context();
     let (w, h) = (480, 360);
     let scene = Scene::load(&SceneSource::Teapot { level: 12 }).unwrap();
-    let camera = scene.camera(w, h, 0.0, 0.0, 0.0);
+    // Half an octave and more in from the framing view, which fits the whole
+    // bounding sphere: the teapot as large as the earlier default view drew it,
+    // where this test was measured.
+    let camera = scene.camera(w, h, 0.7, 0.0, 0.0);
     let (style, look) = Preset::Pencil.style(64, 1).unwrap();
     let mut settings = HatchSettings {
         light_dir: [0.2, -1.0, 1.2],

@@ -197,7 +197,14 @@ pub struct RenderArgs {
     /// Zoom in by 2^K (negative K zooms out), or animate from 2^FROM to 2^TO with
     /// --frames. Models: the camera approaches the surface under the image centre.
     /// K from -24 to 40 on models (beyond 2^40 f64 no longer resolves 1/64 of a
-    /// pixel), -64 to 120 on the plane (levels of detail, f32 depth).
+    /// pixel), -64 to 120 on the plane (levels of detail, f32 depth); within
+    /// those, refused where the scene's precision runs out, with the limit named:
+    /// on models where a pixel at the zoom target spans fewer than 64 f64
+    /// spacings of its coordinates (about 2^39.9 on the Duck 120 pixels high), on
+    /// the plane the same for its UVs in the 48 bits of its UV origin and a camera
+    /// distance x 2^-K within 1e-15 to 1e15 (at the default --distance, 2^-49.5 to
+    /// 2^36.6 at 120 pixels high, 2^33.6 at 960).
+    /// A still that shows no pixel of the model is refused.
     #[arg(long, default_value = "0", value_parser = parse_span, allow_hyphen_values = true, value_name = "K|FROM:TO")]
     zoom: Span,
     /// Models: orbit the framing camera about the vertical axis, degrees (-360 to
@@ -246,7 +253,7 @@ pub struct RenderArgs {
     #[arg(long)]
     world_space: bool,
     /// Also write the CPU f64 reference image here (the plane, the teapot or a
-    /// model; its level of detail follows --lod on models, is analytic on the plane).
+    /// model; its level of detail follows --lod, derivatives included).
     #[arg(long, value_name = "FILE")]
     reference: Option<PathBuf>,
     /// Also write a difference image (GPU vs reference, x8; green: pixels left out of
@@ -270,7 +277,7 @@ const MODEL_LIGHT: [f64; 3] = [0.2, -1.0, 1.2];
 /// A scene ready to draw: its mesh on the GPU and how to place the camera.
 enum Placed {
     Plane(PlaneView),
-    Model(Scene),
+    Model(Box<Scene>),
 }
 
 impl Placed {
@@ -326,6 +333,14 @@ struct Drawn<'a> {
 }
 
 impl Drawn<'_> {
+    /// Whether the frame seen by `camera` shows any pixel of what it draws: a
+    /// model's world mesh meets the ray through some pixel centre
+    /// ([`WorldMesh::covers_a_pixel`]); the plane's quad and `--world-space`
+    /// meshes are taken to (the plane's zoom range keeps it in view).
+    fn covers_a_pixel(&self, camera: &Camera) -> bool {
+        self.world.is_none_or(|w| w.covers_a_pixel(camera))
+    }
+
     /// Renders one frame; for a model also the counts of its view mesh.
     fn render(
         &self,
@@ -345,6 +360,67 @@ impl Drawn<'_> {
             (None, None) => Err(rptam::Error::invalid("render", "nothing to draw")),
         }
     }
+}
+
+/// Refuses a still whose camera shows no pixel of the model (before anything is
+/// written).
+fn check_in_view(drawn: &Drawn<'_>, camera: &Camera, args: &RenderArgs) -> anyhow::Result<()> {
+    if !drawn.covers_a_pixel(camera) {
+        bail!(
+            "nothing to see: no pixel centre of the {}x{} image meets the model at --zoom {} (with --yaw {}, --pitch {}); nothing written. Zoom in, or change --yaw, --pitch or --from-normal",
+            args.width,
+            args.height,
+            args.zoom.from,
+            args.yaw.from,
+            args.pitch.from
+        );
+    }
+    Ok(())
+}
+
+/// Refuses zooms beyond what the scene's precision proves: the plane's
+/// [`PlaneView::zoom_range`], a model's [`rptam::scene::ZoomTarget::precise_zoom_limit`].
+fn check_precision(args: &RenderArgs, placed: &Placed) -> anyhow::Result<()> {
+    let zooms = [args.zoom.from, args.zoom.to];
+    match placed {
+        Placed::Plane(view) => {
+            let (lo, hi) = view.zoom_range(args.height);
+            let (near, far) = rptam::scene::plane::PLANE_DISTANCE;
+            for k in zooms {
+                if !(lo..=hi).contains(&k) {
+                    bail!(
+                        "invalid --zoom {k} with --distance {} at height {}: the plane holds its precision from 2^{lo:.1} to 2^{hi:.1} (the camera distance times 2^-zoom within {near:e} to {far:e}, where f32 positions and their squares stay normal; and a pixel spanning at least {} spacings of its UV in the {} bits of the mesh's UV origin, so that it resolves 1/64 of a pixel)",
+                        args.distance,
+                        args.height,
+                        rptam::scene::PRECISION_ULPS,
+                        rptam::scene::plane::UV_ORIGIN_BITS
+                    );
+                }
+            }
+        }
+        Placed::Model(scene) => {
+            let target = scene.zoom_target(
+                f64::from(args.width) / f64::from(args.height),
+                args.yaw.from.to_radians(),
+                args.pitch.from.to_radians(),
+            );
+            let target = match args.from_normal {
+                Some(deg) => target.tilted(deg),
+                None => target,
+            };
+            let limit = target.precise_zoom_limit(args.height);
+            for k in zooms {
+                if k > limit {
+                    bail!(
+                        "invalid --zoom {k}: at this model's zoom target (coordinates up to {:.3e} units from the model frame's origin) f64 resolves 1/64 of a pixel of a {}-pixel-high image only up to 2^{limit:.1}",
+                        target.focus.abs().max_element(),
+                        args.height
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn style_and_settings(
@@ -681,13 +757,13 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     check_memory(gpu, args)?;
     // Everything that can fail on bad input is checked before any output is written.
     let placed = match (&args.model, args.scene) {
-        (Some(path), _) => Placed::Model(Scene::load(&SceneSource::Gltf {
+        (Some(path), _) => Placed::Model(Box::new(Scene::load(&SceneSource::Gltf {
             path: path.clone(),
             options: args.gltf.load_options(),
-        })?),
-        (None, SceneKind::Teapot) => Placed::Model(Scene::load(&SceneSource::Teapot {
+        })?)),
+        (None, SceneKind::Teapot) => Placed::Model(Box::new(Scene::load(&SceneSource::Teapot {
             level: args.tessellation,
-        })?),
+        })?)),
         (None, SceneKind::Plane) => {
             let view = PlaneView {
                 tilt_deg: args.tilt,
@@ -701,6 +777,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }
         (None, SceneKind::Smoke) => return render_smoke(gpu, args),
     };
+    check_precision(args, &placed)?;
     if let Placed::Model(scene) = &placed {
         if let Some(note) = super::charts_note(scene) {
             eprintln!("note: {note}");
@@ -737,7 +814,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         Placed::Model(scene) if args.world_space => {
             (Some(GpuMesh::new(&ctx, &scene.mesh, "model")?), None)
         }
-        Placed::Model(scene) => (None, Some(WorldMesh::new(&scene.mesh, DMat4::IDENTITY)?)),
+        Placed::Model(scene) => (None, Some(WorldMesh::of_scene(scene)?)),
     };
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let fixed_mesh = fixed_mesh.map(|m| unsafe { rptam::gpu::Scoped::new(&ctx, m) });
@@ -794,6 +871,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             )
         };
         let camera = placed.camera(args, 0.0);
+        check_in_view(&drawn, &camera, args)?;
         let frame = match (&drawn.fixed, drawn.world) {
             (Some(draw), _) => baselines.render(&ctx, kind, draw, &style, &camera, &settings)?,
             (None, Some(world)) => {
@@ -826,6 +904,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     let camera = placed.camera(args, 0.0);
+    check_in_view(&drawn, &camera, args)?;
     let (mut frame, counts) = drawn
         .render(&ctx, &mut renderer, &style, &camera, &settings)
         .context("rendering failed")?;
@@ -863,6 +942,9 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     if let Placed::Model(scene) = &placed {
         report["primitives"] = scene.triangle_primitives.into();
         report["charted_primitives"] = scene.charted_primitives.into();
+        // The scene frame's origin in the file's world (z up): cameras and bounds
+        // are relative to it.
+        report["origin"] = serde_json::to_value(scene.origin)?;
     }
     if let Some(counts) = counts {
         report["view_mesh"] = serde_json::to_value(counts)?;
@@ -889,8 +971,8 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
                 (image, surface)
             }
             Placed::Model(scene) => {
-                let mesh = rptam::reference::ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY)?
-                    .with_textures(scene.textures.clone());
+                let mesh = rptam::reference::ReferenceMesh::of_scene(scene)?
+                    .with_sub_pixel_bits(ctx.info().limits.sub_pixel_precision_bits);
                 report["triangles"] = mesh.triangle_count().into();
                 let image = mesh.render(&style, renderer.stroke_textures(), &settings, &camera);
                 (image, settings.outline.map(|_| mesh.surface(&camera)))
@@ -999,6 +1081,8 @@ fn render_animation(
         )
         .with_message("rendering animation");
     let mut gif_bytes = Vec::new();
+    // Frames that show no pixel of the model.
+    let mut blank = Vec::new();
     let mut per_frame = Vec::new();
     {
         let mut encoder = image::codecs::gif::GifEncoder::new_with_speed(&mut gif_bytes, 10);
@@ -1007,6 +1091,9 @@ fn render_animation(
             section.check()?;
             let t = f64::from(i) / f64::from(args.frames - 1);
             let camera = placed.camera(args, t);
+            if !drawn.covers_a_pixel(&camera) {
+                blank.push(i);
+            }
             let (frame, _) = drawn
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?;
@@ -1021,6 +1108,23 @@ fn render_animation(
     }
     bar.finish_and_clear();
     super::check_validation(ctx)?;
+    if blank.len() == args.frames as usize {
+        bail!(
+            "no frame shows the model: no pixel centre of the {}x{} images meets it from --zoom {} to {} (nothing written)",
+            args.width,
+            args.height,
+            args.zoom.from,
+            args.zoom.to
+        );
+    }
+    if !blank.is_empty() {
+        eprintln!(
+            "note: {} of {} frames show no pixel of the model (the first: frame {})",
+            blank.len(),
+            args.frames,
+            blank[0]
+        );
+    }
     // The GIF first, beside its target: a full disk fails here, before the
     // frames folder is touched.
     let gif = rptam::output::stage(&args.out, &gif_bytes)?;

@@ -320,17 +320,7 @@ fn measure(
         "teapot" => Scene::load(&SceneSource::Teapot { level })?,
         _ => {
             let mesh = rptam::model::torus::torus(level)?;
-            let r = rptam::model::torus::MAJOR_RADIUS + rptam::model::torus::MINOR_RADIUS;
-            let z = rptam::model::torus::MINOR_RADIUS;
-            Scene {
-                mesh,
-                base_color: [0.9; 3],
-                textures: None,
-                notes: Vec::new(),
-                bounds: ([-r, -r, -z], [r, r, z]),
-                charted_primitives: 0,
-                triangle_primitives: 1,
-            }
+            Scene::from_mesh(mesh, [0.9; 3])
         }
     };
     let load_mesh_ms = ms_since(started);

@@ -43,6 +43,7 @@ use crate::scene::material::MaterialIo;
 use crate::scene::mesh::Draw;
 use crate::scene::mesh::Overdraw;
 use crate::scene::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
+use crate::scene::Scene;
 use crate::util::error::{Error, Result};
 
 /// Half width and height of the clipping band around the frustum, in units of the
@@ -114,18 +115,16 @@ fn mat_vec(m: &[[f64; 3]; 3], v: [f32; 3]) -> [f64; 3] {
     ]
 }
 
-/// The vertex shader's world position of `v`: `model * p` in f64.
-fn world_position(model: &DMat4, v: &Vertex) -> DVec3 {
-    (*model * d3(v.position).extend(1.0)).truncate()
-}
-
 /// What [`WorldMesh::view_mesh`] built for one camera.
 #[derive(Clone, Debug)]
 pub struct ViewMesh {
     /// Positions relative to the eye (world axes), UVs relative to per-piece
     /// origins; drawn with the identity model matrix and a zero UV origin.
     pub mesh: Mesh,
-    /// The camera to draw it with: [`Camera::relative`].
+    /// The camera to draw it with: [`Camera::relative`], its depth range scaled
+    /// as the positions are where the view is beyond 2^50 or below 2^-50 units
+    /// deep (then `mesh`'s positions and tangents are scaled by a power of two:
+    /// the same image, within f32's range for the shaders' squares).
     pub camera: Camera,
     /// Triangles of the model that reached the view (after culling).
     pub visible: usize,
@@ -233,6 +232,34 @@ impl WorldMesh {
     /// Prepares `mesh` drawn with the `model` matrix. Fails if the index count is
     /// not a multiple of three or an index is out of range.
     pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
+        let positions: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect();
+        Self::with_positions(mesh, &positions, model)
+    }
+
+    /// The camera-relative mesh of `scene`: its mesh with its f64 positions.
+    pub fn of_scene(scene: &Scene) -> Result<Self> {
+        Self::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY)
+    }
+
+    /// [`Self::new`] with the vertices' positions in f64 (`positions[i]` for
+    /// `mesh.vertices[i]`, whose own f32 position is not read): a model placed far
+    /// from the origin by f64 node transforms keeps its shape. Fails also if the
+    /// counts differ.
+    pub fn with_positions(mesh: &Mesh, positions: &[DVec3], model: DMat4) -> Result<Self> {
+        if positions.len() != mesh.vertices.len() {
+            return Err(Error::invalid(
+                "mesh",
+                format!(
+                    "{} f64 positions for {} vertices",
+                    positions.len(),
+                    mesh.vertices.len()
+                ),
+            ));
+        }
         if mesh.indices.len() % 3 != 0 {
             return Err(Error::invalid(
                 "mesh",
@@ -257,10 +284,9 @@ impl WorldMesh {
             linear.z_axis.cross(linear.x_axis),
             linear.x_axis.cross(linear.y_axis),
         );
-        let positions: Vec<DVec3> = mesh
-            .vertices
+        let positions: Vec<DVec3> = positions
             .iter()
-            .map(|v| world_position(&model, v))
+            .map(|&p| (model * p.extend(1.0)).truncate())
             .collect();
         let triangles: Vec<[u32; 3]> = mesh
             .indices
@@ -363,6 +389,27 @@ impl WorldMesh {
         }
     }
 
+    /// Whether the model meets the ray through some pixel centre of `camera`'s
+    /// image (ahead of its near plane): whether a render draws any pixel of it
+    /// (up to the rasterizer's ties at edges). Pixels are tried coarse to fine
+    /// (every 64th row and column, then every 16th, 4th, all), so a model in view
+    /// is found after a few rays; a view that shows nothing costs one ray per
+    /// pixel.
+    pub fn covers_a_pixel(&self, camera: &Camera) -> bool {
+        let rays = camera.rays();
+        for step in [64u32, 16, 4, 1] {
+            for y in (0..camera.height).step_by(step as usize) {
+                for x in (0..camera.width).step_by(step as usize) {
+                    let (origin, dir) = rays.through(f64::from(x), f64::from(y));
+                    if self.bvh.nearest(origin, dir, f64::INFINITY).is_some() {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// What it holds on the heap, per list.
     pub fn heap_bytes(&self) -> WorldMeshBytes {
         fn bytes<T>(v: &Vec<T>) -> usize {
@@ -414,6 +461,7 @@ impl WorldMesh {
                 indices: Vec::with_capacity(3 * self.triangles.len()),
             },
             shared: vec![u32::MAX; self.source.len()],
+            scale: frame.scale,
         };
         let (mut visible, mut clipped) = (0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
@@ -483,15 +531,50 @@ impl WorldMesh {
                 out.piece(&piece);
             }
         });
-        let overdraw = Overdraw::of(&out.mesh.vertices, &out.mesh.indices, &frame.camera);
+        let (mut mesh, mut camera, scale) = (out.mesh, frame.camera, frame.scale);
+        if scale != 1.0 {
+            // Positions were scaled in f64 before rounding to f32; tangents here (a
+            // power of two: exact).
+            let s = scale as f32;
+            for v in &mut mesh.vertices {
+                for k in 0..3 {
+                    v.tangent_u[k] *= s;
+                    v.tangent_v[k] *= s;
+                }
+            }
+            // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with the
+            // depths, z_axis.z = f / (n - f) does not.
+            camera.proj.w_axis.z *= scale;
+        }
+        let overdraw = Overdraw::of(&mesh.vertices, &mesh.indices, &camera);
         ViewMesh {
-            mesh: out.mesh,
-            camera: frame.camera,
+            mesh,
+            camera,
             visible,
             clipped,
             bounds: self.bounds,
             overdraw,
         }
+    }
+}
+
+/// Far planes within `2^±DRAWN_OCTAVES` are drawn at their own scale; beyond, the
+/// view mesh is scaled by a power of two (see [`drawn_scale`]).
+const DRAWN_OCTAVES: f64 = 50.0;
+
+/// The power of two a view mesh whose far plane lies at `far` is drawn scaled by:
+/// 1 within `2^±50`, else `2^-k` with `2^k` nearest `far`. The shaders square
+/// eye-relative positions (lengths, normalization) in f32, which overflows past
+/// about 1.8e19 and loses its normal numbers below 1.1e-19: a 1e25-unit model
+/// was drawn with broken lighting. Positions and tangents scaled together, and the
+/// projection's depth range with them, give the same image (the levels of detail
+/// compare projected tangents with pixels; normals and the light are directions).
+fn drawn_scale(far: f64) -> f64 {
+    let octaves = far.log2();
+    if octaves.is_finite() && octaves.abs() > DRAWN_OCTAVES {
+        (-octaves.round()).exp2()
+    } else {
+        1.0
     }
 }
 
@@ -512,6 +595,8 @@ struct Piece {
 /// The camera of one frame, relative to its eye, and the planes of its band.
 struct ViewFrame<'a> {
     eye: DVec3,
+    /// The power of two positions are drawn scaled by ([`drawn_scale`]).
+    scale: f64,
     camera: Camera,
     /// Towards the scene (unit).
     forward: DVec3,
@@ -555,6 +640,7 @@ impl<'a> ViewFrame<'a> {
         ];
         Self {
             eye,
+            scale: drawn_scale(far),
             camera: relative,
             forward: -(to_world * DVec3::Z),
             near,
@@ -669,7 +755,7 @@ impl<'a> ViewFrame<'a> {
                 let uv = (b - a) * (corner.bary.y - first.y) + (c - a) * (corner.bary.z - first.z);
                 let (color, material_uv) = mesh.material_at(tri, corner.bary);
                 Vertex {
-                    position: f3(p.world),
+                    position: f3(p.world * self.scale),
                     normal: f3(p.normal),
                     uv: [uv.x as f32, uv.y as f32],
                     tangent_u: f3(p.tangent_u),
@@ -839,6 +925,8 @@ struct Emitter {
     mesh: Mesh,
     /// Output index of each model vertex drawn shared, `u32::MAX` if none yet.
     shared: Vec<u32>,
+    /// The positions' scale ([`drawn_scale`]).
+    scale: f64,
 }
 
 impl Emitter {
@@ -851,6 +939,7 @@ impl Emitter {
 
     fn shared_vertex(&mut self, i: u32, rel: DVec3, mesh: &WorldMesh) {
         let i = i as usize;
+        let rel = rel * self.scale;
         if self.shared[i] == u32::MAX {
             self.shared[i] = self.mesh.vertices.len() as u32;
             self.mesh.vertices.push(Vertex {

@@ -59,6 +59,7 @@ use crate::scene::bvh::{Bvh, Hit, PlaneHit, Triangle};
 use crate::scene::camera::{Camera, PixelRays};
 use crate::scene::material::BaseColorTextures;
 use crate::scene::mesh::Mesh;
+use crate::scene::Scene;
 use crate::util::error::{Error, Result};
 
 /// How close to a seam, a boundary or an edge between charts (in pixels, from the
@@ -71,7 +72,9 @@ pub const EDGE_MARGIN: f64 = 0.25;
 /// takes one: the rasterizer snaps the corners to its sub-pixel grid (1/256 px on
 /// lavapipe, so each corner moves by at most 1/512 px per axis and an edge, where
 /// it passes a pixel centre between its ends, by at most 0.0028 px) and tests the
-/// centre against the snapped edges. One grid step.
+/// centre against the snapped edges. One grid step, `2^-subPixelPrecisionBits`:
+/// this default is lavapipe's 8 bits; [`ReferenceMesh::with_sub_pixel_bits`] takes
+/// the device's (Vulkan requires at least 4).
 pub const TIE_MARGIN: f64 = 1.0 / 256.0;
 /// How much the values a pixel within [`TIE_MARGIN`] of an edge takes on either
 /// triangle may differ (as intensities in 0..=1) before the pixel is left out with
@@ -95,6 +98,8 @@ pub struct ReferenceMesh {
     textures: Option<BaseColorTextures>,
     triangles: Vec<[u32; 3]>,
     topology: Topology,
+    /// One step of the rasterizer's sub-pixel grid ([`TIE_MARGIN`] by default).
+    tie_margin: f64,
 }
 
 impl ReferenceMesh {
@@ -102,6 +107,38 @@ impl ReferenceMesh {
     /// Fails if the index count is not a multiple of three or an index is out of
     /// range.
     pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
+        let positions: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect();
+        Self::with_positions(mesh, &positions, model)
+    }
+
+    /// The reference of `scene`: its mesh with its f64 positions and its base
+    /// colour textures.
+    pub fn of_scene(scene: &Scene) -> Result<Self> {
+        Ok(
+            Self::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY)?
+                .with_textures(scene.textures.clone()),
+        )
+    }
+
+    /// [`Self::new`] with the vertices' positions in f64 (`positions[i]` for
+    /// `mesh.vertices[i]`, whose own f32 position is not read): a model placed far
+    /// from the origin by f64 node transforms keeps its shape. Fails also if the
+    /// counts differ.
+    pub fn with_positions(mesh: &Mesh, positions: &[DVec3], model: DMat4) -> Result<Self> {
+        if positions.len() != mesh.vertices.len() {
+            return Err(Error::invalid(
+                "mesh",
+                format!(
+                    "{} f64 positions for {} vertices",
+                    positions.len(),
+                    mesh.vertices.len()
+                ),
+            ));
+        }
         if mesh.indices.len() % 3 != 0 {
             return Err(Error::invalid(
                 "mesh",
@@ -130,8 +167,9 @@ impl ReferenceMesh {
         let vertices: Vec<SurfacePoint> = mesh
             .vertices
             .iter()
-            .map(|v| SurfacePoint {
-                world: (model * d3(v.position).extend(1.0)).truncate(),
+            .zip(positions)
+            .map(|(v, &p)| SurfacePoint {
+                world: (model * p.extend(1.0)).truncate(),
                 normal: cofactor * d3(v.normal),
                 uv: v.uv_f64(),
                 tangent_u: linear * d3(v.tangent_u),
@@ -162,7 +200,17 @@ impl ReferenceMesh {
             textures: None,
             triangles,
             topology,
+            tie_margin: TIE_MARGIN,
         })
+    }
+
+    /// The tie margin of a rasterizer with `bits` bits of sub-pixel precision (the
+    /// device's `VkPhysicalDeviceLimits::subPixelPrecisionBits`): one step of its
+    /// grid, `2^-bits` pixels. Fewer bits snap corners further, so more pixels
+    /// near edges are left out with derivative LOD. `bits` is clamped to 1..=16.
+    pub fn with_sub_pixel_bits(mut self, bits: u32) -> Self {
+        self.tie_margin = (-f64::from(bits.clamp(1, 16))).exp2();
+        self
     }
 
     /// The base colour textures the vertices' `material_uv` address (what the GPU
@@ -465,7 +513,7 @@ impl ReferenceMesh {
                         // passes within the rasterizer's precision of the centre,
                         // the triangle across it may draw the pixel instead.
                         if decided && settings.lod == LodMode::Derivatives {
-                            decided = around(TIE_MARGIN).flatten().all(|o| {
+                            decided = around(self.tie_margin).flatten().all(|o| {
                                 o.triangle == h.triangle
                                     || (shade(o.triangle, o.at, x, y) - v).abs() <= TIE_TOLERANCE
                             });

@@ -32,8 +32,20 @@ pub enum SceneSource {
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// All triangles (glTF: each vertex with its primitive's base colour factor
-    /// times `COLOR_0`, and its base colour texture coordinates).
+    /// times `COLOR_0`, and its base colour texture coordinates), positions in the
+    /// scene frame rounded to f32 (for drawing the model's own mesh; the
+    /// camera-relative path takes `positions`).
     pub mesh: Mesh,
+    /// The vertices' positions in f64 in the scene frame: for a glTF model, the
+    /// node transforms from the file's doubles times its positions, relative to
+    /// `origin` ([`model::Model::positions`]); for the teapot, its f32
+    /// tessellation. `WorldMesh::of_scene`, `ReferenceMesh::of_scene`, the bounds
+    /// and the framing use these.
+    pub positions: Vec<DVec3>,
+    /// The scene frame's origin in the file's world coordinates (z up): zero for
+    /// the teapot, [`model::Model::origin`] for a glTF model. Cameras and every
+    /// position rptam reports are in the scene frame, relative to it.
+    pub origin: [f64; 3],
     /// Base color factor (rgb) of the whole scene, multiplied with the vertex
     /// colours (the teapot's material; white for glTF, whose vertices carry theirs).
     pub base_color: [f64; 3],
@@ -50,15 +62,43 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// A scene of one mesh at the origin (one primitive, no textures or notes),
+    /// its f64 positions its vertices' and its bounds theirs.
+    pub fn from_mesh(mesh: Mesh, base_color: [f64; 3]) -> Self {
+        let positions: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect();
+        Self {
+            bounds: bounds_of(&positions),
+            positions,
+            origin: [0.0; 3],
+            mesh,
+            base_color,
+            textures: None,
+            notes: Vec::new(),
+            charted_primitives: 0,
+            triangle_primitives: 1,
+        }
+    }
+
     /// Loads `source`. Errors name the file and what is wrong with it.
     pub fn load(source: &SceneSource) -> Result<Self> {
         match source {
             SceneSource::Teapot { level } => {
                 let mesh = model::teapot::teapot(*level)
                     .map_err(|e| Error::invalid("teapot", e.to_string()))?;
-                let bounds = bounds_of(&mesh);
+                let positions: Vec<DVec3> = mesh
+                    .vertices
+                    .iter()
+                    .map(|v| DVec3::from_array(v.position.map(f64::from)))
+                    .collect();
+                let bounds = bounds_of(&positions);
                 Ok(Self {
                     mesh,
+                    positions,
+                    origin: [0.0; 3],
                     base_color: [0.9, 0.9, 0.9],
                     textures: None,
                     notes: Vec::new(),
@@ -73,6 +113,8 @@ impl Scene {
                 m.y_up_to_z_up();
                 Ok(Self {
                     mesh: m.mesh,
+                    positions: m.positions,
+                    origin: m.origin,
                     base_color: [1.0; 3],
                     textures: m.textures,
                     notes: m.notes,
@@ -93,19 +135,38 @@ impl Scene {
             .camera(width, height, zoom)
     }
 
+    /// The scene's bounding sphere `(centre, radius)`: about the centre of the
+    /// bounding box of the vertices its triangles use, through the farthest one (tighter than the box's
+    /// circumscribed sphere, and it holds every vertex).
+    pub fn bounding_sphere(&self) -> (DVec3, f64) {
+        // Of the vertices the triangles use (a file may list others).
+        let used = || {
+            self.mesh
+                .indices
+                .iter()
+                .filter_map(|&i| self.positions.get(i as usize).copied())
+        };
+        let (lo, hi) = used().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p), hi.max(p))
+        });
+        let centre = (lo + hi) * 0.5;
+        let radius = used().map(|p| p.distance(centre)).fold(0.0, f64::max);
+        (centre, radius)
+    }
+
     /// Where the framing view (for an image of aspect ratio `aspect`, orbited by
     /// `yaw` and `pitch` radians) zooms to: the surface point under the image
-    /// centre.
+    /// centre; where the ray through the centre misses the model (a torus seen
+    /// through its hole), the visible surface point nearest to that ray.
+    ///
+    /// At zoom 0 the camera is the framing view of [`model::frame_camera`] of the
+    /// [`Scene::bounding_sphere`]: the whole sphere in view, its outline at
+    /// [`model::framing::FIT`] of the way to the nearer border, at any orbit.
     pub fn zoom_target(&self, aspect: f64, yaw: f64, pitch: f64) -> ZoomTarget {
         let fov_y = 40f64.to_radians();
-        let (eye, target, _, _) = model::frame_camera(self.bounds, fov_y, aspect);
-        let (eye, target) = (DVec3::from_array(eye), DVec3::from_array(target));
-        let (lo, hi) = (
-            DVec3::from_array(self.bounds.0),
-            DVec3::from_array(self.bounds.1),
-        );
-        let radius = ((hi - lo).length() * 0.5).max(1e-6);
-        let offset = eye - target;
+        let (centre, radius) = self.bounding_sphere();
+        let (eye, _, _) = model::frame_camera(centre.to_array(), radius, fov_y, aspect);
+        let offset = DVec3::from_array(eye) - centre;
         let distance0 = offset.length();
         let dir = offset / distance0;
         // Orbit: yaw about +z, pitch about the horizontal axis, clamped short of the poles.
@@ -114,15 +175,37 @@ impl Scene {
             (dir.z.asin() + pitch).clamp(-1.45, 1.45),
         );
         let dir = DVec3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
-        let eye0 = target + dir * distance0;
-        let hit =
-            ray_hit(&self.mesh, eye0, -dir).filter(|&(t, _)| t > 0.0 && t < distance0 + radius);
-        let (focus, gap0, normal) = match hit {
-            Some((t, n)) => (eye0 - dir * t, t, n),
-            None => (target, distance0, dir),
+        let eye0 = centre + dir * distance0;
+        let hit = |to: DVec3| {
+            ray_hit(&self.mesh, &self.positions, eye0, to)
+                .filter(|&(t, _)| t > 0.0 && t < distance0 + radius)
         };
-        // frame_camera fits the bounding sphere, which is loose around most models
-        // (the teapot's spout and handle): start closer, at 60% of that distance.
+        let (focus, gap, normal, lateral) = match hit(-dir) {
+            Some((t, n)) => (eye0 - dir * t, t, n, DVec3::ZERO),
+            None => match nearest_to_ray(&self.mesh, &self.positions, eye0, -dir) {
+                // That point lies on an outline: aim 2% of the radius past it,
+                // away from the ray, into the surface, and take the visible
+                // surface along that line (or along the line to the point).
+                Some(near) => {
+                    let v = near - eye0;
+                    let away = (v - dir * v.dot(dir))
+                        .try_normalize()
+                        .unwrap_or(DVec3::ZERO);
+                    let inside = (near + away * (0.02 * radius) - eye0).normalize();
+                    let to = (near - eye0).normalize();
+                    let (point, n) = match hit(inside)
+                        .map(|h| (inside, h))
+                        .or(hit(to).map(|h| (to, h)))
+                    {
+                        Some((line, (t, n))) => (eye0 + line * t, n),
+                        None => (near, -to),
+                    };
+                    let gap = (eye0 - point).dot(dir);
+                    (point, gap, n, eye0 - point - dir * gap)
+                }
+                None => (centre, distance0, dir, DVec3::ZERO),
+            },
+        };
         ZoomTarget {
             focus,
             dir,
@@ -131,15 +214,19 @@ impl Scene {
             } else {
                 normal
             },
-            gap: 0.6 * gap0,
+            gap,
+            lateral,
             fov_y,
             radius,
         }
     }
 }
 
-/// Where a camera zooms to: a point of the surface, the direction from it to the
-/// eye, and the eye's distance at zoom 0.
+/// Where a camera zooms to: a point of the surface, the direction the camera
+/// looks along (reversed), and the eye's offset from the point at zoom 0. The eye
+/// moves straight towards the focus, looking along `-dir`: at zoom `z` it is at
+/// `focus + (dir gap + lateral) 2^-z`, so the focus keeps its place in the image
+/// (the image centre where `lateral` is zero).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ZoomTarget {
     /// The surface point the camera looks at and approaches.
@@ -148,8 +235,12 @@ pub struct ZoomTarget {
     pub dir: DVec3,
     /// The surface's unit normal at `focus` (the side facing the eye at zoom 0).
     pub normal: DVec3,
-    /// Distance from the eye to `focus` at zoom 0.
+    /// Distance from the eye to `focus` along the view axis at zoom 0.
     pub gap: f64,
+    /// The eye's offset from `focus` across the view axis at zoom 0: zero where
+    /// the ray through the image centre meets the model, else the offset of the
+    /// visible surface point nearest to that ray.
+    pub lateral: DVec3,
     /// Vertical field of view, radians.
     pub fov_y: f64,
     /// Radius of the model's bounding sphere.
@@ -171,10 +262,38 @@ const FAR: f64 = 2000.0;
 /// The near plane, in units of the distance to the surface.
 const NEAR: f64 = 0.05;
 
+/// The finest a pixel may be next to the coordinates it is computed from, in units
+/// of their f64 spacing: 64 spacings (2^-52 of the largest coordinate each), so
+/// that f64 resolves 1/64 of a pixel.
+pub const PRECISION_ULPS: f64 = 64.0;
+
 impl ZoomTarget {
+    /// The largest zoom, in octaves, at which f64 resolves 1/64 of a pixel at the
+    /// focus in a `height`-pixel image: where a pixel there (the distance times
+    /// `2 tan(fov_y / 2) / height`) still spans [`PRECISION_ULPS`] f64 spacings of
+    /// the largest coordinate in play (the focus's, in the scene frame). A model
+    /// near its frame's origin gets about 40 (the Duck at 160 x 120: 40.3); one
+    /// whose surface lies far from its frame's origin (a part placed 1e6 of its
+    /// size away from the first mesh node) gets 20 less. At most [`MAX_ZOOM`].
+    pub fn precise_zoom_limit(&self, height: u32) -> f64 {
+        let pixel = self.gap * 2.0 * (self.fov_y * 0.5).tan() / f64::from(height.max(1));
+        // Zoomed in, the eye is as far from the frame's origin as the focus.
+        let scale = self
+            .focus
+            .abs()
+            .max_element()
+            .max(self.gap * 2f64.powi(-60));
+        let limit = (pixel / (PRECISION_ULPS * f64::EPSILON * scale)).log2();
+        if limit.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            limit.min(MAX_ZOOM)
+        }
+    }
+
     /// The same target seen from `degrees` away from the surface normal, turned
     /// from the normal towards the current direction (a grazing view for angles
-    /// near 90).
+    /// near 90), with the focus at the image centre.
     pub fn tilted(&self, degrees: f64) -> ZoomTarget {
         let n = self.normal;
         let mut side = self.dir - n * n.dot(self.dir);
@@ -185,6 +304,7 @@ impl ZoomTarget {
         let a = degrees.to_radians();
         ZoomTarget {
             dir: (n * a.cos() + side * a.sin()).normalize(),
+            lateral: DVec3::ZERO,
             ..*self
         }
     }
@@ -197,36 +317,27 @@ impl ZoomTarget {
     /// `zoom` must lie in [`MIN_ZOOM`, `MAX_ZOOM`] for the image to hold its
     /// precision.
     pub fn camera(&self, width: u32, height: u32, zoom: f64) -> Camera {
-        let gap = self.gap * (-zoom).exp2();
+        let scale = (-zoom).exp2();
+        let (gap, lateral) = (self.gap * scale, self.lateral * scale);
         let lens = Lens {
             fov_y: self.fov_y,
             near: gap * NEAR,
-            far: (gap + 3.0 * self.radius).min(gap * FAR),
+            far: (gap + lateral.length() + 3.0 * self.radius).min(gap * FAR),
         };
         let up = if self.dir.z.abs() > 0.99 {
             DVec3::Y
         } else {
             DVec3::Z
         };
-        Camera::look_at(
-            self.focus + self.dir * gap,
-            self.focus,
-            up,
-            &lens,
-            width,
-            height,
-        )
+        let eye = self.focus + self.dir * gap + lateral;
+        Camera::look_at(eye, eye - self.dir * gap, up, &lens, width, height)
     }
 }
 
 /// Distance along the ray to the nearest triangle of `mesh` (Moller-Trumbore) and
 /// that triangle's unit normal.
-fn ray_hit(mesh: &Mesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
-    let p = |i: u32| {
-        mesh.vertices
-            .get(i as usize)
-            .map(|v| DVec3::from_array(v.position.map(f64::from)))
-    };
+fn ray_hit(mesh: &Mesh, positions: &[DVec3], origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
+    let p = |i: u32| positions.get(i as usize).copied();
     let mut best: Option<(f64, DVec3)> = None;
     for tri in mesh.indices.chunks_exact(3) {
         let (Some(a), Some(b), Some(c)) = (p(tri[0]), p(tri[1]), p(tri[2])) else {
@@ -250,14 +361,55 @@ fn ray_hit(mesh: &Mesh, origin: DVec3, dir: DVec3) -> Option<(f64, DVec3)> {
     best
 }
 
-fn bounds_of(mesh: &Mesh) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for v in &mesh.vertices {
-        for k in 0..3 {
-            lo[k] = lo[k].min(f64::from(v.position[k]));
-            hi[k] = hi[k].max(f64::from(v.position[k]));
+/// The point of `mesh`'s edges nearest to the ray from `origin` along unit `dir`
+/// (ahead of the origin; nearer along the ray where equally near). Where the ray
+/// meets no triangle, the nearest point of every triangle lies on its edges.
+fn nearest_to_ray(mesh: &Mesh, positions: &[DVec3], origin: DVec3, dir: DVec3) -> Option<DVec3> {
+    let mut best: Option<(f64, f64, DVec3)> = None;
+    for tri in mesh.indices.chunks_exact(3) {
+        let corners = [tri[0], tri[1], tri[2]].map(|i| positions.get(i as usize).copied());
+        let [Some(a), Some(b), Some(c)] = corners else {
+            continue;
+        };
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            // The segment's point nearest to the line, then clamped ahead of the
+            // origin.
+            let e = q - p;
+            let w = p - origin;
+            let (ee, ed, we, wd) = (e.dot(e), e.dot(dir), w.dot(e), w.dot(dir));
+            let denom = ee - ed * ed;
+            let mut u = if denom > 1e-300 {
+                ((ed * wd - we) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            if (w + e * u).dot(dir) < 0.0 {
+                // Behind the eye: the segment's point nearest to the origin.
+                u = if ee > 0.0 {
+                    (-we / ee).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+            }
+            let point = p + e * u;
+            let along = (point - origin).dot(dir);
+            if along.is_nan() || along <= 0.0 {
+                continue;
+            }
+            let across = (point - origin - dir * along).length();
+            if best.is_none_or(|(d, t, _)| (across, along) < (d, t)) {
+                best = Some((across, along, point));
+            }
         }
     }
-    (lo, hi)
+    best.map(|(_, _, p)| p)
+}
+
+fn bounds_of(positions: &[DVec3]) -> ([f64; 3], [f64; 3]) {
+    let (lo, hi) = positions
+        .iter()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
+            (lo.min(p), hi.max(p))
+        });
+    (lo.to_array(), hi.to_array())
 }

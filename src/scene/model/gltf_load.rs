@@ -25,6 +25,7 @@ use ::gltf::accessor::{DataType, Dimensions};
 use ::gltf::mesh::{Mode, Semantic};
 use glam::{DMat3, DMat4, DVec2, DVec3};
 
+use super::placement::{self, LocalTransform, Placement};
 use super::{charts, meshopt_views, textures, ModelError};
 use crate::scene::material::{BaseColorTextures, Sampling};
 use crate::scene::mesh::{Mesh, Vertex};
@@ -35,7 +36,9 @@ use crate::util::input::read_regular_file;
 ///
 /// Box charts: each triangle goes to the chart of the axis its face normal is
 /// closest to (with its sign, six charts) and gets its position projected on that
-/// chart's plane as UV, in model units; vertices are split where charts meet. Side
+/// chart's plane as UV, in model units (divided by the power of two nearest the
+/// primitive's radius where that is beyond 2^20 or below 2^-20 units); vertices are
+/// split where charts meet. Side
 /// charts have v up; every chart is oriented and stretches by at most sqrt(3)
 /// (`docs/hatching.md`, "Models without UVs, materials").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -221,8 +224,21 @@ fn estimate(
 /// axes (glTF is +y up; [`Model::y_up_to_z_up`] turns it to rptam's +z up).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Model {
-    /// All triangle primitives of all mesh nodes, node transforms applied.
+    /// All triangle primitives of all mesh nodes, node transforms applied, in the
+    /// model frame (relative to `origin`); positions rounded to f32 (see
+    /// `positions`).
     pub mesh: Mesh,
+    /// The vertices' positions in f64, in the model frame: each node's transform
+    /// from the JSON's doubles (composed with double-double translations) times the
+    /// accessor's position, less `origin`. The camera-relative path, the reference
+    /// and the framing take these, so a model far from the file's origin is drawn
+    /// as precisely as at it.
+    pub positions: Vec<DVec3>,
+    /// The model frame's origin in the file's world coordinates: the translation of
+    /// the first mesh node reached (zero without scenes). A model whose nodes are
+    /// translated by 6.4e6 (Earth-centred coordinates) has vertices near zero and
+    /// this near 6.4e6.
+    pub origin: [f64; 3],
     /// The base colour textures of the primitives' materials, one layer per image
     /// (the vertices' `material_uv` address them); `None` if no primitive has one.
     /// Each primitive's base colour factor times its `COLOR_0` is in the vertices'
@@ -231,7 +247,7 @@ pub struct Model {
     /// What the loader could not honour exactly (for instance two textures with
     /// different samplers sharing the first one's), one sentence each.
     pub notes: Vec<String>,
-    /// The axis-aligned bounding box `(min, max)` of the mesh's positions.
+    /// The axis-aligned bounding box `(min, max)` of `positions` (model frame).
     pub bounds: ([f64; 3], [f64; 3]),
     /// How many triangle primitives got automatic box charts (no `TEXCOORD_0`,
     /// overstretched UVs, or [`Charts::Always`]).
@@ -243,7 +259,7 @@ pub struct Model {
 impl Model {
     /// Turns glTF's +y-up axes into rptam's +z-up ones (the teapot's, and
     /// [`frame_camera`](super::frame_camera)'s): a rotation by +90 degrees about x,
-    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents and bounds.
+    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents, bounds and the origin.
     pub fn y_up_to_z_up(&mut self) {
         let r = |v: [f32; 3]| [v[0], -v[2], v[1]];
         for v in &mut self.mesh.vertices {
@@ -252,6 +268,11 @@ impl Model {
             v.tangent_u = r(v.tangent_u);
             v.tangent_v = r(v.tangent_v);
         }
+        for p in &mut self.positions {
+            *p = DVec3::new(p.x, -p.z, p.y);
+        }
+        let o = self.origin;
+        self.origin = [o[0], -o[2], o[1]];
         let (lo, hi) = self.bounds;
         self.bounds = ([lo[0], -hi[2], lo[1]], [hi[0], -lo[2], hi[1]]);
     }
@@ -316,6 +337,12 @@ pub fn load_bytes(
         (bytes, None)
     };
     let (doc, compressed, webp_sources) = parse_document(file, json)?;
+    // The nodes' transforms as the JSON's doubles (gltf-json reads them as f32),
+    // from the JSON parse_document has validated.
+    let transforms = serde_json::from_slice::<serde_json::Value>(json)
+        .ok()
+        .and_then(|v| v.get("nodes").map(placement::local_transforms))
+        .unwrap_or_default();
     let budget = Budget::new(options.memory_limit);
     budget
         .charge(bytes.len() as u64, || "the file itself".to_string())
@@ -332,6 +359,8 @@ pub fn load_bytes(
         webp_sources,
         budget: &budget,
         options,
+        transforms: &transforms,
+        anchor: None,
         out: Output::default(),
     }
     .run(&doc)
@@ -956,6 +985,8 @@ fn percent_decode(s: &str) -> Option<String> {
 #[derive(Default)]
 struct Output {
     vertices: Vec<Vertex>,
+    /// The vertices' positions in f64, relative to the anchor.
+    positions: Vec<DVec3>,
     indices: Vec<u32>,
     area_sum: f64,
     /// Per glTF image used as a base colour texture, its layer.
@@ -981,6 +1012,11 @@ struct Loader<'a> {
     /// What the load may still allocate.
     budget: &'a Budget,
     options: &'a LoadOptions,
+    /// Each node's transform from the JSON's doubles.
+    transforms: &'a [LocalTransform],
+    /// The model frame's origin in the file's world: the translation of the first
+    /// mesh node reached (see [`placement`]).
+    anchor: Option<DVec3>,
     out: Output,
 }
 
@@ -1003,8 +1039,8 @@ impl Loader<'_> {
         for scene in &scenes {
             let mut seen = HashSet::new();
             // Depth first, in file order (the stack pops the last pushed first).
-            let mut stack: Vec<(::gltf::Node, DMat4)> =
-                scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+            let mut stack: Vec<(::gltf::Node, Placement)> =
+                scene.nodes().map(|n| (n, Placement::IDENTITY)).collect();
             stack.reverse();
             while let Some((node, parent)) = stack.pop() {
                 let node_error = |detail: &str| ModelError::Node {
@@ -1017,14 +1053,18 @@ impl Loader<'_> {
                         "is reached twice (a cycle, or a node with two parents)",
                     ));
                 }
-                let local =
-                    DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
-                let world = parent * local;
+                let local = self
+                    .transforms
+                    .get(node.index())
+                    .copied()
+                    .unwrap_or_default();
+                let world = parent.then(&local);
                 if !world.is_finite() {
                     return Err(node_error("its transform is not finite"));
                 }
                 if let Some(mesh) = node.mesh() {
-                    self.mesh(&mesh, world)?;
+                    let anchor = *self.anchor.get_or_insert(world.translation());
+                    self.mesh(&mesh, world.relative_to(anchor))?;
                 }
                 let first = stack.len();
                 stack.extend(node.children().map(|c| (c, world)));
@@ -1064,8 +1104,7 @@ impl Loader<'_> {
             });
         }
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for v in &out.vertices {
-            let p = glam::Vec3::from_array(v.position).as_dvec3();
+        for &p in &out.positions {
             lo = lo.min(p);
             hi = hi.max(p);
         }
@@ -1107,6 +1146,8 @@ impl Loader<'_> {
                 vertices: out.vertices,
                 indices: out.indices,
             },
+            positions: out.positions,
+            origin: self.anchor.unwrap_or(DVec3::ZERO).to_array(),
             textures,
             notes,
             bounds: (lo.to_array(), hi.to_array()),
@@ -1351,6 +1392,7 @@ impl Loader<'_> {
                 [0.0; 3]
             }
         };
+        self.out.positions.extend_from_slice(&positions);
         self.out.vertices.extend((0..count).map(|k| Vertex {
             position: positions[k].as_vec3().to_array(),
             normal: f3(normals[k]),

@@ -8,9 +8,10 @@
 //! it applies, the mesh, the primitive and the problem.
 
 mod charts;
-mod framing;
+pub mod framing;
 pub mod gltf_load;
 mod meshopt_views;
+mod placement;
 pub mod teapot;
 mod textures;
 pub mod torus;
