@@ -236,10 +236,16 @@ fn broken_model_files_get_specific_errors_from_the_cli() {
     let table = std::fs::read_to_string(corpus.join("README.md")).unwrap();
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("corpus-out.png");
     let mut checked = 0;
-    for line in table
-        .lines()
-        .filter(|l| l.starts_with("| `") && l.contains(".gl"))
-    {
+    // Rows of the tables headed "| file | expected error substring |" only (the
+    // tables of spec-valid and good files list what they hold instead).
+    let mut in_error_table = false;
+    let rows = table.lines().filter(|l| {
+        if l.starts_with("| file |") {
+            in_error_table = l.contains("expected error");
+        }
+        in_error_table
+    });
+    for line in rows.filter(|l| l.starts_with("| `") && l.contains(".gl")) {
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
         let file = cells[1].split('`').nth(1).unwrap();
         let Some(expected) = cells[2].split('`').nth(1) else {

@@ -607,7 +607,12 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
 
     // Table 1 on the teapot.
     let level = if args.quick { 4 } else { args.tessellation };
-    let scene = super::scaling::bench_scene(args.model.as_deref(), &args.gltf, level)?;
+    let scene = super::scaling::bench_scene(
+        args.model.as_deref(),
+        &args.gltf,
+        level,
+        gpu.budget().limit(),
+    )?;
     // SAFETY: every submission that uses it is waited for (the renderers wait).
     let mesh = unsafe { rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "teapot")?) };
     let draw = Draw {

@@ -50,7 +50,8 @@ struct GpuArgs {
     /// RLIMIT_AS and RLIMIT_DATA (less 1 GiB for the Vulkan driver) and to the
     /// system's available memory. Work whose memory is known from the arguments
     /// (image and animation sizes, the cost model's images) is refused at once
-    /// when it needs more.
+    /// when it needs more. A glTF model's load is held to the smaller of this and
+    /// 2 GiB, counted from the file's sizes before anything is read.
     #[arg(long, global = true, value_name = "BYTES", value_parser = rptam::util::budget::parse_bytes)]
     memory_limit: Option<u64>,
 }
@@ -77,8 +78,12 @@ struct GltfArgs {
 }
 
 impl GltfArgs {
-    /// The loader's options (with a note on stderr for the retired --fallback-uv).
-    fn load_options(&self) -> rptam::model::LoadOptions {
+    /// The loader's options (with a note on stderr for the retired --fallback-uv);
+    /// `memory_limit` is the process's budget (`--memory-limit`): the loader checks
+    /// its counted sizes against the smaller of it and the loader's own default
+    /// cap ([`rptam::model::gltf_load::DEFAULT_MEMORY_LIMIT`], 2 GiB) before it
+    /// allocates.
+    fn load_options(&self, memory_limit: u64) -> rptam::model::LoadOptions {
         if self.fallback_uv {
             eprintln!(
                 "note: --fallback-uv is retired and has no effect: primitives without \
@@ -88,7 +93,7 @@ impl GltfArgs {
         rptam::model::LoadOptions {
             charts: self.charts,
             allow_outside_folder: self.allow_outside_uris,
-            ..Default::default()
+            memory_limit: memory_limit.min(rptam::model::gltf_load::DEFAULT_MEMORY_LIMIT),
         }
     }
 }

@@ -759,7 +759,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
     let placed = match (&args.model, args.scene) {
         (Some(path), _) => Placed::Model(Box::new(Scene::load(&SceneSource::Gltf {
             path: path.clone(),
-            options: args.gltf.load_options(),
+            options: args.gltf.load_options(gpu.budget().limit()),
         })?)),
         (None, SceneKind::Teapot) => Placed::Model(Box::new(Scene::load(&SceneSource::Teapot {
             level: args.tessellation,

@@ -71,12 +71,13 @@ pub fn bench_scene(
     model: Option<&Path>,
     gltf: &super::GltfArgs,
     level: u32,
+    memory_limit: u64,
 ) -> anyhow::Result<Scene> {
     super::check_range("--tessellation", level, 1, 256, "")?;
     let source = match model {
         Some(path) => SceneSource::Gltf {
             path: path.to_path_buf(),
-            options: gltf.load_options(),
+            options: gltf.load_options(memory_limit),
         },
         None => SceneSource::Teapot { level },
     };

@@ -155,7 +155,7 @@ impl Viewer {
         let scene = Scene::load(&match &args.model {
             Some(path) => SceneSource::Gltf {
                 path: path.clone(),
-                options: args.gltf.load_options(),
+                options: args.gltf.load_options(gpu.budget().limit()),
             },
             None => SceneSource::Teapot { level: 12 },
         })?;

@@ -354,6 +354,9 @@ mod tests {
         let base = HatchSettings {
             tone_curve: crate::method::settings::ToneCurve::Raw,
             tone_fade: Fade::Sequential,
+            // The counted evaluation takes the analytic level of detail; the plane
+            // reference follows `lod`, so both use that one.
+            lod: crate::gpu::layout::LodMode::Analytic,
             ..HatchSettings::default()
         };
         let mut candidates = Vec::new();
