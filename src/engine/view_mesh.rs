@@ -42,9 +42,9 @@ use crate::scene::camera::{Camera, PixelRays};
 use crate::scene::material::MaterialIo;
 use crate::scene::mesh::Draw;
 use crate::scene::mesh::Overdraw;
-use crate::scene::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
+use crate::scene::mesh::{vertex_transform, GpuMesh, Mesh, Vertex, VertexBounds};
 use crate::scene::Scene;
-use crate::util::error::{Error, Result};
+use crate::util::error::Result;
 
 /// Half width and height of the clipping band around the frustum, in units of the
 /// frustum's own: geometry beyond it is never seen.
@@ -250,40 +250,8 @@ impl WorldMesh {
     /// from the origin by f64 node transforms keeps its shape. Fails also if the
     /// counts differ.
     pub fn with_positions(mesh: &Mesh, positions: &[DVec3], model: DMat4) -> Result<Self> {
-        if positions.len() != mesh.vertices.len() {
-            return Err(Error::invalid(
-                "mesh",
-                format!(
-                    "{} f64 positions for {} vertices",
-                    positions.len(),
-                    mesh.vertices.len()
-                ),
-            ));
-        }
-        if mesh.indices.len() % 3 != 0 {
-            return Err(Error::invalid(
-                "mesh",
-                format!("{} indices: not a multiple of 3", mesh.indices.len()),
-            ));
-        }
-        if let Some(i) = mesh
-            .indices
-            .iter()
-            .find(|&&i| i as usize >= mesh.vertices.len())
-        {
-            return Err(Error::invalid(
-                "mesh",
-                format!("index {i} is past the vertex count {}", mesh.vertices.len()),
-            ));
-        }
-        // The vertex shader: world = model * p, normal = cofactor(linear) * n,
-        // tangents = linear * t.
-        let linear = DMat3::from_mat4(model);
-        let cofactor = DMat3::from_cols(
-            linear.y_axis.cross(linear.z_axis),
-            linear.z_axis.cross(linear.x_axis),
-            linear.x_axis.cross(linear.y_axis),
-        );
+        mesh.check_triangles(positions.len())?;
+        let (linear, cofactor) = vertex_transform(model);
         let positions: Vec<DVec3> = positions
             .iter()
             .map(|&p| (model * p.extend(1.0)).truncate())

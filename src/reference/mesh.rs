@@ -44,7 +44,7 @@
 //!   edge were off by up to 9/255 before, each matching the value of the triangle
 //!   across the edge).
 
-use glam::{DMat3, DMat4, DVec2, DVec3};
+use glam::{DMat4, DVec2, DVec3};
 
 use super::edges::Topology;
 use super::shade_point_with;
@@ -58,9 +58,9 @@ use crate::method::style::Style;
 use crate::scene::bvh::{Bvh, Hit, PlaneHit, Triangle};
 use crate::scene::camera::{Camera, PixelRays};
 use crate::scene::material::BaseColorTextures;
-use crate::scene::mesh::Mesh;
+use crate::scene::mesh::{vertex_transform, Mesh};
 use crate::scene::Scene;
-use crate::util::error::{Error, Result};
+use crate::util::error::Result;
 
 /// How close to a seam, a boundary or an edge between charts (in pixels, from the
 /// pixel's centre) the comparison leaves a pixel out: far more than the
@@ -129,40 +129,8 @@ impl ReferenceMesh {
     /// from the origin by f64 node transforms keeps its shape. Fails also if the
     /// counts differ.
     pub fn with_positions(mesh: &Mesh, positions: &[DVec3], model: DMat4) -> Result<Self> {
-        if positions.len() != mesh.vertices.len() {
-            return Err(Error::invalid(
-                "mesh",
-                format!(
-                    "{} f64 positions for {} vertices",
-                    positions.len(),
-                    mesh.vertices.len()
-                ),
-            ));
-        }
-        if mesh.indices.len() % 3 != 0 {
-            return Err(Error::invalid(
-                "mesh",
-                format!("{} indices: not a multiple of 3", mesh.indices.len()),
-            ));
-        }
-        if let Some(i) = mesh
-            .indices
-            .iter()
-            .find(|&&i| i as usize >= mesh.vertices.len())
-        {
-            return Err(Error::invalid(
-                "mesh",
-                format!("index {i} is past the vertex count {}", mesh.vertices.len()),
-            ));
-        }
-        // The vertex shader: world = model * p, normal = cofactor(linear) * n,
-        // tangents = linear * t.
-        let linear = DMat3::from_mat4(model);
-        let cofactor = DMat3::from_cols(
-            linear.y_axis.cross(linear.z_axis),
-            linear.z_axis.cross(linear.x_axis),
-            linear.x_axis.cross(linear.y_axis),
-        );
+        mesh.check_triangles(positions.len())?;
+        let (linear, cofactor) = vertex_transform(model);
         let d3 = |a: [f32; 3]| DVec3::from_array(a.map(f64::from));
         let vertices: Vec<SurfacePoint> = mesh
             .vertices

@@ -6,13 +6,13 @@ pub mod overdraw;
 
 use ash::vk;
 
-use glam::DMat4;
+use glam::{DMat3, DMat4};
 
 use crate::gpu::layout;
 use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::scene::material::MaterialIo;
-use crate::util::error::Result;
+use crate::util::error::{Error, Result};
 pub use overdraw::Overdraw;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
@@ -152,6 +152,39 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// Checks what a triangle mesh drawn from `positions` (one per vertex, in f64)
+    /// needs: as many positions as vertices, whole triangles and every index
+    /// naming a vertex. The camera-relative mesh and the f64 reference take their
+    /// positions this way.
+    pub fn check_triangles(&self, positions: usize) -> Result<()> {
+        if positions != self.vertices.len() {
+            return Err(Error::invalid(
+                "mesh",
+                format!(
+                    "{positions} f64 positions for {} vertices",
+                    self.vertices.len()
+                ),
+            ));
+        }
+        if self.indices.len() % 3 != 0 {
+            return Err(Error::invalid(
+                "mesh",
+                format!("{} indices: not a multiple of 3", self.indices.len()),
+            ));
+        }
+        if let Some(i) = self
+            .indices
+            .iter()
+            .find(|&&i| i as usize >= self.vertices.len())
+        {
+            return Err(Error::invalid(
+                "mesh",
+                format!("index {i} is past the vertex count {}", self.vertices.len()),
+            ));
+        }
+        Ok(())
+    }
+
     /// The bytes its two lists hold on the heap (their capacity, counted).
     pub fn heap_bytes(&self) -> usize {
         std::mem::size_of_val(self.vertices.as_slice())
@@ -285,6 +318,19 @@ pub struct MeshIo {
     /// camera ([`overdraw`]): with it the hatcher runs the depth pre-pass
     /// only where that pays; `None`: as the settings say.
     pub overdraw: Option<Overdraw>,
+}
+
+/// The vertex shader's transform of a vertex in f64: world = model * p, normal =
+/// cofactor(linear) * n, tangents = linear * t, with `linear` the upper 3x3 of
+/// `model`. Returns (linear, cofactor).
+pub fn vertex_transform(model: DMat4) -> (DMat3, DMat3) {
+    let linear = DMat3::from_mat4(model);
+    let cofactor = DMat3::from_cols(
+        linear.y_axis.cross(linear.z_axis),
+        linear.z_axis.cross(linear.x_axis),
+        linear.x_axis.cross(linear.y_axis),
+    );
+    (linear, cofactor)
 }
 
 impl MeshIo {
