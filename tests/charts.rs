@@ -16,6 +16,8 @@
 
 mod common;
 
+use common::base64;
+
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -170,23 +172,6 @@ fn write_gltf(shape: &Shape) -> PathBuf {
     let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{}.gltf", shape.name));
     std::fs::write(&path, json).unwrap();
     path
-}
-
-fn base64(data: &[u8]) -> String {
-    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in data.chunks(3) {
-        let b = [0, 1, 2].map(|k| *chunk.get(k).unwrap_or(&0));
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
 }
 
 fn load(path: PathBuf) -> Scene {

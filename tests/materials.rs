@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::base64;
+
 use std::path::Path;
 
 use glam::{DMat4, DVec3};
@@ -21,23 +23,6 @@ use rptam::style::Style;
 
 const W: u32 = 160;
 const H: u32 = 120;
-
-fn base64(data: &[u8]) -> String {
-    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in data.chunks(3) {
-        let b = [0, 1, 2].map(|k| *chunk.get(k).unwrap_or(&0));
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(T[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
 
 /// A PNG of `w` x `h` grey levels from `f(x, y)`.
 fn png(w: u32, h: u32, f: impl Fn(u32, u32) -> u8) -> Vec<u8> {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use common::rptam;
+use common::{interrupt_animation, rptam};
 
 /// A fresh, empty folder for one test.
 fn fresh_dir(name: &str) -> PathBuf {
@@ -556,42 +556,6 @@ fn a_full_disk_leaves_nothing_behind() {
         .unwrap();
     assert_refused(&out, &["anim.gif", "No space left"]);
     assert!(entries(&anim).is_empty(), "{:?}", entries(&anim));
-}
-
-/// Starts an animation, waits until some frames are on disk, sends `signal`.
-fn interrupt_animation(dir: &Path, signal: &str) -> Output {
-    let child = rptam()
-        .args([
-            "render", "--width", "48", "--height", "32", "--frames", "2000",
-        ])
-        .args(["--zoom", "0:4", "--out"])
-        .arg(dir.join("anim.gif"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    let frames_on_disk = || {
-        std::fs::read_dir(dir)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.path().is_dir())
-            .map(|e| std::fs::read_dir(e.path()).map_or(0, |d| d.count()))
-            .sum::<usize>()
-    };
-    while frames_on_disk() < 5 {
-        assert!(
-            started.elapsed() < Duration::from_secs(120),
-            "no frames appeared"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let sent = Command::new("kill")
-        .args([signal, &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    child.wait_with_output().unwrap()
 }
 
 #[test]

@@ -3,8 +3,9 @@
 
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 use rptam::gpu::{Context, ContextDesc};
 use rptam::reference::{self, Comparison, ReferenceImage};
@@ -209,4 +210,40 @@ pub fn duck_offset_gltf(test: &str, offset: f64, spacing: Option<f64>) -> PathBu
     let path = artifact_dir(test).join(format!("duck-{offset:e}-{spacing:?}.gltf"));
     std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
     path
+}
+
+/// Starts an animation, waits until some frames are on disk, sends `signal`.
+pub fn interrupt_animation(dir: &Path, signal: &str) -> Output {
+    let child = rptam()
+        .args([
+            "render", "--width", "48", "--height", "32", "--frames", "2000",
+        ])
+        .args(["--zoom", "0:4", "--out"])
+        .arg(dir.join("anim.gif"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let frames_on_disk = || {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().is_dir())
+            .map(|e| std::fs::read_dir(e.path()).map_or(0, |d| d.count()))
+            .sum::<usize>()
+    };
+    while frames_on_disk() < 5 {
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "no frames appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let sent = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    child.wait_with_output().unwrap()
 }
