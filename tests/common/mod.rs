@@ -108,7 +108,7 @@ pub fn wrapped_gltf(test: &str, model: &str, root: serde_json::Value, name: &str
     json["scenes"] = serde_json::json!([{ "nodes": [index] }]);
     json["scene"] = serde_json::json!(0);
     let path = artifact_dir(test).join(format!("{name}.gltf"));
-    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    write_whole(&path, &serde_json::to_vec(&json).unwrap());
     path
 }
 
@@ -160,8 +160,20 @@ pub fn mesh_gltf(
         ]
     });
     let path = artifact_dir(test).join(format!("{name}.gltf"));
-    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    write_whole(&path, &serde_json::to_vec(&json).unwrap());
     path
+}
+
+/// Writes `bytes` to `path` so that a reader sees the old file or the whole new
+/// one, never a part: tests of one binary run in parallel and several may write
+/// the same file (the origin model), so each writes its own temporary (named by
+/// process and thread) and renames it into place.
+fn write_whole(path: &Path, bytes: &[u8]) {
+    let thread = format!("{:?}", std::thread::current().id());
+    let digits: String = thread.chars().filter(char::is_ascii_digit).collect();
+    let partial = path.with_extension(format!("{}-{digits}.partial", std::process::id()));
+    std::fs::write(&partial, bytes).unwrap();
+    std::fs::rename(&partial, path).unwrap();
 }
 
 /// Standard base64 with padding.
@@ -208,7 +220,7 @@ pub fn duck_offset_gltf(test: &str, offset: f64, spacing: Option<f64>) -> PathBu
     let root = nodes.len() - 1;
     json["scenes"] = serde_json::json!([{ "nodes": [root] }]);
     let path = artifact_dir(test).join(format!("duck-{offset:e}-{spacing:?}.gltf"));
-    std::fs::write(&path, serde_json::to_vec(&json).unwrap()).unwrap();
+    write_whole(&path, &serde_json::to_vec(&json).unwrap());
     path
 }
 
