@@ -1,0 +1,405 @@
+//! The viewer's window and Vulkan objects, and the drawing of one frame.
+
+use std::path::Path;
+
+use anyhow::Context as _;
+use ash::vk;
+use rptam::camera::Camera;
+use rptam::gpu::attachment::{self, Attachments, ColorUse};
+use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
+use rptam::hatch::{HatchSettings, Hatcher, HatcherDesc, ShadingPath};
+use rptam::material::GpuBaseColor;
+use rptam::mesh::GpuMesh;
+use rptam::names::Named;
+use rptam::scene::{Scene, SceneSource};
+use rptam::style::Style;
+use rptam::view_mesh::{ViewMesh, WorldMesh};
+use winit::event_loop::ActiveEventLoop;
+use winit::window::Window;
+
+use super::controls::Controls;
+use super::ViewArgs;
+use crate::cli::GpuArgs;
+
+/// The window and every Vulkan object of the viewer.
+pub(super) struct Viewer {
+    ctx: Context,
+    /// Made from `window`: destroyed before it (`destroy`).
+    pub(super) swapchain: Swapchain,
+    pub(super) window: Window,
+    timer: GpuTimer,
+    /// Made on the first frame, for the swapchain's format.
+    hatcher: Option<Hatcher>,
+    /// The outline surface, made for the swapchain's extent by the first outlined
+    /// frame (and again when the extent changes).
+    surface: Option<Image>,
+    /// The model in f64, from which the camera-relative mesh is built whenever the
+    /// camera, style or level limit changes.
+    world: WorldMesh,
+    /// The last view mesh built, rewritten once the GPU has finished the frame
+    /// that drew it, and what it was built for.
+    mesh: Option<GpuMesh>,
+    built: Option<ViewBuilt>,
+    /// The model's base colour textures, if it has any.
+    material: Option<GpuBaseColor>,
+    scene: Scene,
+    pub(super) controls: Controls,
+    pub(super) frames: u32,
+    /// Redraws asked for (shown or not: a minimized window shows none).
+    redraws: u32,
+    /// Resize events received.
+    pub(super) resizes: u32,
+    last_times: [f64; 4],
+}
+
+/// What the viewer's view mesh was built for: the camera, style and level limit
+/// of the frame (a frame with the same ones draws it again), and the eye-relative
+/// camera to draw it with.
+struct ViewBuilt {
+    key: (Camera, Style, f64),
+    camera: Camera,
+}
+
+impl Viewer {
+    pub(super) fn new(
+        event_loop: &ActiveEventLoop,
+        gpu: &GpuArgs,
+        args: &ViewArgs,
+    ) -> anyhow::Result<Self> {
+        let scene = Scene::load(&match &args.model {
+            Some(path) => SceneSource::Gltf {
+                path: path.clone(),
+                options: args.gltf.load_options(gpu.budget().limit()),
+            },
+            None => SceneSource::Teapot { level: 12 },
+        })?;
+        if let Some(note) = crate::cli::charts_note(&scene) {
+            eprintln!("note: {note}");
+        }
+        for note in &scene.notes {
+            eprintln!("note: {note}");
+        }
+        let attrs = Window::default_attributes()
+            .with_title("rptam")
+            .with_inner_size(winit::dpi::PhysicalSize::new(args.width, args.height));
+        let window = event_loop
+            .create_window(attrs)
+            .context("cannot open a window")?;
+        let mut desc = gpu.desc()?;
+        desc.optional_instance_extensions = Swapchain::INSTANCE_EXTENSIONS.to_vec();
+        desc.device_extensions = Swapchain::DEVICE_EXTENSIONS.to_vec();
+        let ctx = Context::new(&desc).context("cannot set up Vulkan")?;
+        // SAFETY: the viewer destroys the swapchain before it drops the window, and
+        // the context was made with the swapchain's extensions.
+        let swapchain = unsafe { Swapchain::new(&ctx, &window, "viewer") }?;
+        let timer = GpuTimer::new(&ctx, 4, "viewer timer")?;
+        let hatcher = None;
+        let world = WorldMesh::of_scene(&scene)?;
+        let outline = crate::cli::render::outline_option(
+            None,
+            args.outline,
+            args.outline_width,
+            args.crease_deg,
+        )?;
+        let material = match &scene.textures {
+            Some(t) => Some(GpuBaseColor::new(&ctx, t, "base colour")?),
+            None => None,
+        };
+        let settings = HatchSettings {
+            base_color: scene.base_color,
+            outline,
+            ..HatchSettings::default()
+        };
+        let mut controls = Controls {
+            preset: args.preset,
+            seeds: args.seeds,
+            layers: 4,
+            settings,
+            outline: outline.unwrap_or_default(),
+            yaw: 0.0,
+            pitch: 0.0,
+            zoom: 0.0,
+            dragging: false,
+            last_cursor: None,
+        };
+        // The starting preset's fading, as its keys 1/2/3 would set it.
+        let (_, look) = controls.style()?;
+        controls.settings.apply_look(&look);
+        let mut viewer = Self {
+            ctx,
+            swapchain,
+            window,
+            timer,
+            hatcher,
+            surface: None,
+            world,
+            mesh: None,
+            built: None,
+            material,
+            scene,
+            controls,
+            frames: 0,
+            redraws: 0,
+            resizes: 0,
+            last_times: [0.0; 4],
+        };
+        let (_, look) = viewer.controls.style()?;
+        viewer.controls.settings.apply_look(&look);
+        Ok(viewer)
+    }
+
+    fn title(&self) -> String {
+        let c = &self.controls;
+        let path = match c.settings.path {
+            ShadingPath::Coverage => "C",
+            ShadingPath::BruteForce => "B",
+        };
+        format!(
+            "rptam: {:?} {path}{} x{} layers, tone {:?}, lod {:?}, interleave {}, {:?}, {} tones{}{} | coverage {:.2} + {:.2} ms, hatch {:.2} ms{} | zoom 2^{:.1}",
+            c.preset, c.seeds, c.layers, c.settings.tone_fade, c.settings.lod_fade, c.settings.interleave,
+            c.settings.modulate, c.settings.tone_curve.name(),
+            if c.settings.tone_fill { ", fill" } else { "" },
+            if c.settings.outline.is_some() { ", outlined" } else { "" },
+            self.last_times[0], self.last_times[1], self.last_times[2],
+            if c.settings.outline.is_some() { format!(", outline {:.2} ms", self.last_times[3]) } else { String::new() },
+            c.zoom
+        )
+    }
+
+    /// Renders and presents one frame; with `screenshot`, also saves it. With
+    /// `lose_device` the frame fails as on a lost device (`--lose-device-at`).
+    pub(super) fn draw(
+        &mut self,
+        screenshot: Option<&Path>,
+        lose_device: bool,
+    ) -> anyhow::Result<()> {
+        let (style, _) = self.controls.style()?;
+        let size = self.window.inner_size();
+        let window_size = vk::Extent2D {
+            width: size.width,
+            height: size.height,
+        };
+        let material = self.material.as_ref().map(GpuBaseColor::io);
+        let (ctx, hatcher_slot, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
+        let surface_slot = &mut self.surface;
+        let (scene, controls, world, mesh_slot, built_slot) = (
+            &self.scene,
+            &self.controls,
+            &self.world,
+            &mut self.mesh,
+            &mut self.built,
+        );
+        let shown = self
+            .swapchain
+            .present_frame(ctx, window_size, |cmd, frame| {
+                if lose_device {
+                    return Err(rptam::Error::Vk {
+                        call: "vkQueueSubmit2",
+                        result: vk::Result::ERROR_DEVICE_LOST,
+                    });
+                }
+                let (extent, color) = (frame.attachments.extent, frame.attachments.color);
+                let camera = scene.camera(
+                    extent.width,
+                    extent.height,
+                    controls.zoom,
+                    controls.yaw,
+                    controls.pitch,
+                );
+                if hatcher_slot.as_ref().map(|h| h.desc().color_format) != Some(frame.format) {
+                    if let Some(old) = hatcher_slot.take() {
+                        // SAFETY: `present_frame` waited for the previous frame.
+                        unsafe { old.destroy(ctx) };
+                    }
+                    let desc = HatcherDesc {
+                        color_format: frame.format,
+                        depth_format: target::DEPTH_FORMAT,
+                        frames_in_flight: 1,
+                    };
+                    *hatcher_slot = Some(Hatcher::new(ctx, &desc)?);
+                }
+                let Some(hatcher) = hatcher_slot.as_mut() else {
+                    return Err(rptam::Error::invalid("viewer", "no hatcher"));
+                };
+                // The one path of every mesh: camera-relative, rebuilt whenever the
+                // camera, the style or the level limit changed.
+                let key = (camera, style.clone(), controls.settings.level_limit);
+                let camera = match (built_slot.as_ref(), mesh_slot.as_ref()) {
+                    (Some(built), Some(_)) if built.key == key => built.camera,
+                    _ => {
+                        // Until the new mesh is in place.
+                        *built_slot = None;
+                        let view = world.view_mesh(&camera, &style, key.2);
+                        // SAFETY: `present_frame` waited for the previous frame, the
+                        // last to draw it.
+                        unsafe { view.upload_into(ctx, mesh_slot)? };
+                        *built_slot = Some(ViewBuilt {
+                            key,
+                            camera: view.camera,
+                        });
+                        view.camera
+                    }
+                };
+                let Some(mesh) = mesh_slot.as_ref() else {
+                    return Err(rptam::Error::invalid("viewer", "no view mesh"));
+                };
+                let draw = ViewMesh::draw(mesh, material);
+                // SAFETY: `present_frame` waited for the previous frame (slot 0).
+                let prepared =
+                    unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &controls.settings)? };
+                let mut attachments = frame.attachments;
+                if prepared.outline.is_some() {
+                    if surface_slot.as_ref().map(|s| s.desc.extent) != Some(extent) {
+                        if let Some(old) = surface_slot.take() {
+                            // SAFETY: `present_frame` waited for the previous frame.
+                            unsafe { old.destroy(ctx) };
+                        }
+                        *surface_slot = Some(rptam::outline::surface_image(
+                            ctx,
+                            extent.width,
+                            extent.height,
+                            "viewer outline surface",
+                        )?);
+                    }
+                    if let Some(surface) = surface_slot.as_ref() {
+                        attachments = attachments.with_surface(surface);
+                    }
+                }
+                let readback = match screenshot {
+                    // SAFETY: the frame that writes it is waited for (`Swapchain::wait`)
+                    // before the guard is dropped.
+                    Some(_) => Some(unsafe {
+                        rptam::gpu::Scoped::new(
+                            ctx,
+                            Buffer::new(
+                                ctx,
+                                &BufferDesc::readback(u64::from(extent.width * extent.height * 4)),
+                                "screenshot",
+                            )?,
+                        )
+                    }),
+                    None => None,
+                };
+                let device = ctx.device();
+                // SAFETY: `cmd` is recording; every handle is live; the attachments go
+                // from their earlier frames to rendering, then to present (through a
+                // transfer for a screenshot), as `present_frame` requires.
+                unsafe {
+                    timer.reset(device, cmd);
+                    hatcher.record_coverage(ctx, cmd, &prepared, Some(timer))?;
+                    timer.begin(device, cmd, 2);
+                    attachments.begin_rendering(device, cmd, Attachments::EARLIER_FRAMES, [1.0; 4]);
+                    hatcher.record_draw(ctx, cmd, &prepared, &draw)?;
+                    if let Some((_, surface)) = attachments.surface {
+                        device.cmd_end_rendering(cmd);
+                        timer.end(device, cmd, 2);
+                        timer.begin(device, cmd, 3);
+                        attachments.begin_outline_rendering(device, cmd);
+                        hatcher.record_outline(ctx, cmd, &prepared, surface)?;
+                        timer.end(device, cmd, 3);
+                    } else {
+                        timer.end(device, cmd, 2);
+                    }
+                    match &readback {
+                        Some(buf) => {
+                            attachments.end_rendering(device, cmd, ColorUse::TransferSrc);
+                            target::copy_color_to_host(device, cmd, color, extent, 0, buf.raw);
+                            attachment::color_transition(
+                                device,
+                                cmd,
+                                color,
+                                ColorUse::TransferSrc,
+                                ColorUse::Present,
+                            );
+                        }
+                        None => attachments.end_rendering(device, cmd, ColorUse::Present),
+                    }
+                }
+                Ok((
+                    prepared.rebuild_coverage,
+                    prepared.outline.is_some(),
+                    readback,
+                    extent,
+                    frame.format,
+                ))
+            })
+            .context("cannot show the frame: a lost device or window surface ends the viewer")?;
+        let Some((rebuilt_coverage, outlined, readback, extent, format)) = shown else {
+            return Ok(());
+        };
+        self.swapchain.wait(ctx)?;
+        let hatch = self.timer.read_ms(ctx, 2, 1)?[0];
+        let coverage = if rebuilt_coverage {
+            self.timer.read_ms(ctx, 0, 2)?
+        } else {
+            vec![0.0, 0.0]
+        };
+        let outline = if outlined {
+            self.timer.read_ms(ctx, 3, 1)?[0]
+        } else {
+            0.0
+        };
+        self.last_times = [coverage[0], coverage[1], hatch, outline];
+        self.window.set_title(&self.title());
+        if let (Some(path), Some(buf)) = (screenshot, readback) {
+            let mut pixels: Vec<u8> = buf.read()?;
+            if format == vk::Format::B8G8R8A8_UNORM {
+                pixels.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
+            }
+            let img = image::RgbaImage::from_raw(extent.width, extent.height, pixels)
+                .context("screenshot size")?;
+            crate::cli::interrupt::save_png(&img, path)?;
+        }
+        ctx.check_validation()
+            .context("the validation layer reported problems")?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// One step of `--resize-test`: a new size for each of the first `n` redraws
+    /// (shrinking and growing by up to 45 pixels), then minimize, then restore.
+    pub(super) fn resize_test(&mut self, n: u32, (width, height): (u32, u32)) {
+        let r = self.redraws;
+        self.redraws += 1;
+        if r < n {
+            let d = 5 * (r % 10);
+            let size = winit::dpi::PhysicalSize::new(
+                width.saturating_sub(d).max(1),
+                height.saturating_sub(d).max(1),
+            );
+            let _ = self.window.request_inner_size(size);
+        } else if r == n {
+            self.window.set_minimized(true);
+        } else if r == n + 5 {
+            self.window.set_minimized(false);
+            let _ = self
+                .window
+                .request_inner_size(winit::dpi::PhysicalSize::new(width, height));
+        }
+    }
+
+    /// Destroys everything, then fails if validation (when on) reported anything,
+    /// the teardown included.
+    pub(super) fn destroy(mut self) -> anyhow::Result<()> {
+        self.swapchain.destroy(&self.ctx);
+        if let Some(mesh) = self.mesh.take() {
+            // SAFETY: every submission that used it was waited for.
+            unsafe { mesh.destroy(&self.ctx) };
+        }
+        if let Some(material) = self.material.take() {
+            // SAFETY: every submission that used it was waited for.
+            unsafe { material.destroy(&self.ctx) };
+        }
+        if let Some(hatcher) = self.hatcher.take() {
+            // SAFETY: the device is idle here.
+            unsafe { hatcher.destroy(&self.ctx) };
+        }
+        if let Some(surface) = self.surface.take() {
+            // SAFETY: the device is idle here.
+            unsafe { surface.destroy(&self.ctx) };
+        }
+        // SAFETY: every submission that used it was waited for.
+        unsafe { self.timer.destroy(&self.ctx) };
+        crate::cli::check_validation(&self.ctx)
+    }
+}
