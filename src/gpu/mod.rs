@@ -18,6 +18,7 @@ pub mod smoke;
 pub mod swapchain;
 pub mod target;
 pub mod timer;
+mod upload;
 
 pub use attachment::{Attachments, ColorUse};
 pub use barrier::{Access, ResourceAccess};

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use ash::vk;
 
-use crate::gpu::{barrier, Access, Buffer, Context, Image, ImageDesc, Submitter};
+use crate::gpu::{Context, Image, ImageDesc};
 use crate::util::error::{Error, Result, VkResultExt};
 
 /// Width and height of every stroke texture (artist strokes are resampled to it).
@@ -344,13 +344,6 @@ impl TextureArray {
             ));
         }
         let layers = textures.len() as u32;
-        let image = ctx.scoped(Image::new(
-            ctx,
-            &ImageDesc::new_2d(STROKE_FORMAT, w, h)
-                .usage(vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)
-                .array(layers, levels),
-            name,
-        )?);
         let mut staging_data: Vec<u16> = Vec::new();
         let mut regions = Vec::new();
         for (layer, tex) in textures.iter().enumerate() {
@@ -377,48 +370,15 @@ impl TextureArray {
                 }
             }
         }
-        let staging = ctx.scoped(Buffer::with_data(
+        let image = ctx.scoped(Image::upload(
             ctx,
+            &ImageDesc::new_2d(STROKE_FORMAT, w, h)
+                .usage(vk::ImageUsageFlags::SAMPLED)
+                .array(layers, levels),
             &staging_data,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            "stroke staging",
+            &regions,
+            name,
         )?);
-        let submitter = ctx.scoped(Submitter::new(ctx, "stroke upload")?);
-        submitter.run(ctx, |cmd| {
-            let device = ctx.device();
-            // SAFETY: recording outside a render pass; the image and staging buffer
-            // are live and the regions lie within both.
-            unsafe {
-                barrier::image_barrier(
-                    device,
-                    cmd,
-                    image.raw,
-                    image.full_range(),
-                    Access::NONE,
-                    vk::ImageLayout::UNDEFINED,
-                    Access::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                );
-                device.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &regions,
-                );
-                barrier::image_barrier(
-                    device,
-                    cmd,
-                    image.raw,
-                    image.full_range(),
-                    Access::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    Access::FRAGMENT_SAMPLED,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                );
-            }
-            Ok(())
-        })?;
         let (mip, address) = match sampling {
             Sampling::Stroke => (
                 vk::SamplerMipmapMode::NEAREST,

@@ -19,7 +19,7 @@
 use ash::vk;
 use glam::DVec3;
 
-use crate::gpu::{barrier, Access, Buffer, Context, Image, ImageDesc, Submitter};
+use crate::gpu::{Context, Image, ImageDesc};
 use crate::util::error::{Error, Result, VkResultExt};
 
 /// How texture coordinates outside [0, 1] wrap (glTF `wrapS` / `wrapT`).
@@ -257,13 +257,6 @@ impl GpuBaseColor {
         }
         // One more row per layer: its first texel says the image's size and the
         // wrap modes (`layer_info` in shaders/include/lighting.glsl).
-        let image = ctx.scoped(Image::new(
-            ctx,
-            &ImageDesc::new_2d(vk::Format::R8G8B8A8_UNORM, w, h + 1)
-                .usage(vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)
-                .array(layers, 1),
-            name,
-        )?);
         let wrap_code = |wrap: Wrap| match wrap {
             Wrap::Repeat => 0u8,
             Wrap::ClampToEdge => 1,
@@ -286,12 +279,6 @@ impl GpuBaseColor {
             ]);
             data.extend(std::iter::repeat_n([0u8; 4], w as usize - 1));
         }
-        let staging = ctx.scoped(Buffer::with_data(
-            ctx,
-            &data,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            &format!("{name} staging"),
-        )?);
         let region = vk::BufferImageCopy::default()
             .image_subresource(vk::ImageSubresourceLayers {
                 aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -304,42 +291,15 @@ impl GpuBaseColor {
                 height: h + 1,
                 depth: 1,
             });
-        let submitter = ctx.scoped(Submitter::new(ctx, "base colour upload")?);
-        submitter.run(ctx, |cmd| {
-            let device = ctx.device();
-            // SAFETY: recording outside a render pass; the image and the staging
-            // buffer are live and the region covers exactly both.
-            unsafe {
-                barrier::image_barrier(
-                    device,
-                    cmd,
-                    image.raw,
-                    image.full_range(),
-                    Access::NONE,
-                    vk::ImageLayout::UNDEFINED,
-                    Access::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                );
-                device.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    image.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                );
-                barrier::image_barrier(
-                    device,
-                    cmd,
-                    image.raw,
-                    image.full_range(),
-                    Access::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    Access::FRAGMENT_SAMPLED,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                );
-            }
-            Ok(())
-        })?;
+        let image = ctx.scoped(Image::upload(
+            ctx,
+            &ImageDesc::new_2d(vk::Format::R8G8B8A8_UNORM, w, h + 1)
+                .usage(vk::ImageUsageFlags::SAMPLED)
+                .array(layers, 1),
+            &data,
+            &[region],
+            name,
+        )?);
         let address = |wrap: Wrap| match wrap {
             Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
             Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
