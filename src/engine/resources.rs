@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::gpu::layout::HatchLayer;
 use crate::gpu::{Buffer, Context, GpuTimer, Scoped};
-use crate::method::calibration::{self, Calibration};
+use crate::method::calibration::{Calibration, CalibrationSource};
 use crate::method::coverage::{CoverageDesc, CoveragePlan};
 use crate::method::seeds::PackedSeeds;
 use crate::method::settings::{HatchSettings, ShadingPath};
@@ -59,10 +59,9 @@ pub struct StyleResources {
     coverage: Option<(CoverageDesc, CoverageTexture)>,
 }
 
-/// The calibration on the GPU, with the settings key it was made for: a frame whose
-/// settings have the same key needs no look-up at all.
+/// The calibration on the GPU, and the style's entry in the calibration cache.
 struct CalibrationTable {
-    key: calibration::Key,
+    source: CalibrationSource,
     calibration: Arc<Calibration>,
     buffer: Buffer,
 }
@@ -94,7 +93,8 @@ impl StyleResources {
             "hatch layers",
         )?;
         let layers = ctx.scoped(layers);
-        let calibration = Calibration::of(style, &textures, settings);
+        let source = CalibrationSource::of(style, &textures);
+        let calibration = source.get(settings);
         let buffer = calibration_buffer(ctx, &calibration)?;
         Ok(Self {
             style: style.clone(),
@@ -103,7 +103,7 @@ impl StyleResources {
             layers: Scoped::into_inner(layers),
             stroke_textures: textures,
             calibration: CalibrationTable {
-                key: calibration::Key::of(settings),
+                source,
                 calibration,
                 buffer,
             },
@@ -118,19 +118,17 @@ impl StyleResources {
 
     /// Makes the calibration table for the fading of `settings` unless the current
     /// one is the same. The table it replaces is handed back for the caller to
-    /// destroy once no pending work reads it. Called every frame: settings whose
-    /// calibration key has not changed cost a comparison of a few fields.
+    /// destroy once no pending work reads it. Called every frame: a calibration
+    /// made before costs a look-up among the style's few in the cache.
     pub fn set_calibration(
         &mut self,
         ctx: &Context,
         settings: &HatchSettings,
     ) -> Result<Option<Buffer>> {
-        let key = calibration::Key::of(settings);
-        if key == self.calibration.key {
+        let calibration = self.calibration.source.get(settings);
+        if Arc::ptr_eq(&calibration, &self.calibration.calibration) {
             return Ok(None);
         }
-        let calibration = Calibration::of(&self.style, &self.stroke_textures, settings);
-        self.calibration.key = key;
         if calibration.table() == self.calibration.calibration.table() {
             // Other settings, the same table (e.g. fading modes of the raw curve).
             self.calibration.calibration = calibration;

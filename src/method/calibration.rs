@@ -83,24 +83,10 @@ impl Calibration {
 
     /// The calibration of `style` drawn with `strokes` (what the GPU samples) and
     /// the fading of `settings`, or the identity for [`ToneCurve::Raw`]. Computed
-    /// once per style and settings, then shared (the last few are kept).
+    /// once per style and settings, then shared: [`CalibrationSource::of`], then
+    /// [`CalibrationSource::get`].
     pub fn of(style: &Style, strokes: &[StrokeTexture], settings: &HatchSettings) -> Arc<Self> {
-        type Entry = (Style, Vec<StrokeTexture>, Key, Arc<Calibration>);
-        static CACHE: Mutex<Vec<Entry>> = Mutex::new(Vec::new());
-        let key = Key::of(settings);
-        let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, _, _, c)) = cache
-            .iter()
-            .find(|(s, t, k, _)| *k == key && s == style && t.as_slice() == strokes)
-        {
-            return c.clone();
-        }
-        let c = Arc::new(Self::compute(style, strokes, settings));
-        if cache.len() >= 8 {
-            cache.remove(0);
-        }
-        cache.push((style.clone(), strokes.to_vec(), key, c.clone()));
-        c
+        CalibrationSource::of(style, strokes).get(settings)
     }
 
     /// [`Calibration::of`] without the cache.
@@ -244,10 +230,84 @@ fn drive_table(
     (k_l, table)
 }
 
+/// The calibration cache: the styles calibrated last, each drawn with its stroke
+/// textures, and their calibrations by fading settings. One for the process, so
+/// that every renderer and CPU reference of a style shares its calibrations.
+static SOURCES: Mutex<Vec<CalibrationSource>> = Mutex::new(Vec::new());
+
+/// How many styles [`SOURCES`] keeps, and how many calibrations of each.
+const KEPT: usize = 8;
+
+/// A style drawn with its stroke textures, and the calibrations of it made so far
+/// (the last few, by fading key): its entry in the calibration cache. Whoever
+/// draws one style for long (`StyleResources`) holds it, so that its look-ups
+/// skip comparing the style and the textures.
+#[derive(Clone)]
+pub struct CalibrationSource(Arc<Source>);
+
+struct Source {
+    style: Style,
+    strokes: Vec<StrokeTexture>,
+    calibrations: Mutex<Vec<(Key, Arc<Calibration>)>>,
+}
+
+impl CalibrationSource {
+    /// The cache's entry of `style` drawn with `strokes`, made if it has none
+    /// (dropping the entry used longest ago when it holds [`KEPT`]).
+    pub fn of(style: &Style, strokes: &[StrokeTexture]) -> Self {
+        let mut sources = SOURCES.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(i) = sources
+            .iter()
+            .position(|s| s.0.style == *style && s.0.strokes.as_slice() == strokes)
+        {
+            let source = sources.remove(i);
+            sources.push(source.clone());
+            return source;
+        }
+        let source = Self(Arc::new(Source {
+            style: style.clone(),
+            strokes: strokes.to_vec(),
+            calibrations: Mutex::new(Vec::new()),
+        }));
+        if sources.len() >= KEPT {
+            sources.remove(0);
+        }
+        sources.push(source.clone());
+        source
+    }
+
+    /// The calibration for the fading of `settings`: the one made before for
+    /// settings of the same key, else computed now ([`Calibration::compute`]) and
+    /// kept (the last [`KEPT`]).
+    pub fn get(&self, settings: &HatchSettings) -> Arc<Calibration> {
+        let key = Key::of(settings);
+        // Held while computing: another thread asking for the same calibration
+        // waits for this one instead of computing it again.
+        let mut calibrations = self
+            .0
+            .calibrations
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        if let Some((_, c)) = calibrations.iter().find(|(k, _)| *k == key) {
+            return c.clone();
+        }
+        let c = Arc::new(Calibration::compute(
+            &self.0.style,
+            &self.0.strokes,
+            settings,
+        ));
+        if calibrations.len() >= KEPT {
+            calibrations.remove(0);
+        }
+        calibrations.push((key, c.clone()));
+        c
+    }
+}
+
 /// What the calibration depends on besides the style: two settings with the same
 /// key have the same calibration of a style.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Key {
+struct Key {
     tone_fade: crate::method::style::Fade,
     lod_fade: crate::method::style::Fade,
     modulate: Modulate,
@@ -258,7 +318,7 @@ pub(crate) struct Key {
 
 impl Key {
     /// The key of `s`.
-    pub(crate) fn of(s: &HatchSettings) -> Self {
+    fn of(s: &HatchSettings) -> Self {
         Self {
             tone_fade: s.tone_fade,
             lod_fade: s.lod_fade,
