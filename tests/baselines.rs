@@ -4,11 +4,9 @@
 
 mod common;
 
-use glam::DMat4;
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings};
-use rptam::mesh::GpuMesh;
+use rptam::hatch::HatchSettings;
 use rptam::plane::PlaneView;
 use rptam::style::{Preset, Style};
 use rptam::tone_ramp::{self, RampView};
@@ -23,15 +21,8 @@ fn render(
     style: &Style,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderer waits).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &plane.mesh(), "plane").unwrap()) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: plane.uv_origin(),
-        material: None,
-    };
+    let mesh = common::Uploaded::plane(ctx, plane);
+    let draw = mesh.draw();
     baselines
         .render(ctx, kind, &draw, style, &plane.camera(SIZE, SIZE), settings)
         .unwrap()

@@ -25,8 +25,8 @@ use glam::{DMat4, DVec3};
 use rptam::bvh::{Bvh, Triangle};
 use rptam::camera::{Camera, Lens};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer};
-use rptam::mesh::{GpuMesh, Mesh};
+use rptam::hatch::{HatchSettings, LodMode, Renderer};
+use rptam::mesh::Mesh;
 use rptam::model::{Charts, LoadOptions};
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
@@ -189,14 +189,8 @@ fn render(
     camera: &Camera,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let gpu = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, mesh, "shape").unwrap()) };
-    let draw = Draw {
-        mesh: gpu.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: None,
-    };
+    let gpu = common::Uploaded::new(ctx, mesh, None, "shape");
+    let draw = gpu.draw();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     renderer
         .render(ctx, &draw, &style, camera, settings)
@@ -569,16 +563,8 @@ fn chart_seams_have_no_cracks() {
     for shape in [cuboid("box", [0.5; 3]), sphere(), torus()] {
         let scene = load(write_gltf(&shape));
         let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
-        // SAFETY: every submission that uses it is waited for (the renderers wait).
-        let mesh = unsafe {
-            rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "shape").unwrap())
-        };
-        let draw = Draw {
-            mesh: mesh.io(),
-            model: DMat4::IDENTITY,
-            uv_origin: [0.0, 0.0],
-            material: None,
-        };
+        let mesh = common::Uploaded::new(&ctx, &scene.mesh, None, "shape");
+        let draw = mesh.draw();
         let settings = HatchSettings::default();
         let img = baselines
             .render(&ctx, BaselineKind::Floor, &draw, &style, &camera, &settings)

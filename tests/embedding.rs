@@ -21,13 +21,10 @@ use std::cell::Cell;
 use std::collections::HashMap;
 
 use ash::vk;
-use glam::DMat4;
 use rptam::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageDesc};
 use rptam::gpu::interface::PassInterface;
 use rptam::gpu::{barrier, target, Access, Attachments, Buffer, BufferDesc, Image, ImageDesc};
-use rptam::hatch::{
-    frame_params, Draw, HatchPass, HatchSettings, Renderer, ShadingPath, StyleResources,
-};
+use rptam::hatch::{frame_params, HatchPass, HatchSettings, Renderer, ShadingPath, StyleResources};
 use rptam::material::{BaseColorTextures, GpuBaseColor};
 use rptam::mesh::GpuMesh;
 use rptam::outline::{Outline, OutlineIo, OutlinePass};
@@ -184,12 +181,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     };
     let camera = view.camera(w, h);
     let mesh = GpuMesh::new(&ctx, &view.mesh(), "plane").unwrap();
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: view.uv_origin(),
-        material: None,
-    };
+    let draw = common::draw(mesh.io(), view.uv_origin());
     // The host's own material: a 2 x 2 checker (the plane's vertices have no
     // texture layer, so it is bound but reads as white).
     let checker = BaseColorTextures {
@@ -407,12 +399,7 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
     let scene = rptam::scene::Scene::load(&rptam::scene::SceneSource::Teapot { level: 4 }).unwrap();
     let camera = scene.camera(w, h, 0.0, 0.3, 0.0);
     let mesh = GpuMesh::new(&ctx, &scene.mesh, "teapot").unwrap();
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: None,
-    };
+    let draw = common::draw(mesh.io(), [0.0, 0.0]);
     // The host binds its own (white) base colour texture.
     let material = GpuBaseColor::new(&ctx, &BaseColorTextures::white(), "host white").unwrap();
     let res = StyleResources::new(&ctx, &style, &settings).unwrap();

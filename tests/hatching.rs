@@ -3,10 +3,10 @@
 
 mod common;
 
-use glam::{DMat4, DVec2, DVec3};
+use glam::{DVec2, DVec3};
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
+use rptam::hatch::{Fade, HatchSettings, LodMode, Modulate, Renderer, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::reference::{self, Comparison};
@@ -22,23 +22,10 @@ fn render(
     style: &Style,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &view.mesh(), "plane").unwrap()) };
+    let mesh = common::Uploaded::plane(ctx, view);
     let camera = view.camera(W, H);
     renderer
-        .render(
-            ctx,
-            &Draw {
-                mesh: mesh.io(),
-                model: DMat4::IDENTITY,
-                uv_origin: view.uv_origin(),
-                material: None,
-            },
-            style,
-            &camera,
-            settings,
-        )
+        .render(ctx, &mesh.draw(), style, &camera, settings)
         .unwrap()
         .image
 }
@@ -263,12 +250,7 @@ fn coverage_is_rebuilt_only_when_the_style_changes() {
         renderer
             .render(
                 &ctx,
-                &Draw {
-                    mesh: mesh.io(),
-                    model: DMat4::IDENTITY,
-                    uv_origin: view.uv_origin(),
-                    material: None,
-                },
+                &common::draw(mesh.io(), view.uv_origin()),
                 style,
                 &camera,
                 settings,
@@ -495,12 +477,7 @@ fn extreme_views_and_degenerate_uvs_stay_finite() {
         let img = renderer
             .render(
                 &ctx,
-                &Draw {
-                    mesh: gpu_mesh.io(),
-                    model: DMat4::IDENTITY,
-                    uv_origin: [0.0, 0.0],
-                    material: None,
-                },
+                &common::draw(gpu_mesh.io(), [0.0, 0.0]),
                 &style,
                 &camera,
                 &s,

@@ -13,9 +13,8 @@ use std::path::Path;
 use glam::{DMat4, DVec3};
 use rptam::camera::{Camera, Lens};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, Renderer};
+use rptam::hatch::{HatchSettings, Renderer};
 use rptam::material::{Filter, GpuBaseColor, Wrap};
-use rptam::mesh::GpuMesh;
 use rptam::model::gltf_load::load_bytes;
 use rptam::model::{LoadOptions, Model};
 use rptam::reference::ReferenceMesh;
@@ -267,21 +266,8 @@ fn render_quads_image(
     model.y_up_to_z_up();
     let camera = quads_camera();
     let settings = quad_settings();
-    // SAFETY (both): every submission that uses them is waited for.
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &model.mesh, label).unwrap()) };
-    let material = model
-        .textures
-        .as_ref()
-        .map(|t| GpuBaseColor::new(ctx, t, label).unwrap());
-    // SAFETY: as above.
-    let material = unsafe { rptam::gpu::Scoped::new(ctx, material) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: material.as_ref().map(GpuBaseColor::io),
-    };
+    let mesh = common::Uploaded::new(ctx, &model.mesh, model.textures.as_ref(), label);
+    let draw = mesh.draw();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     let gpu = renderer
         .render(ctx, &draw, &style, &camera, &settings)
@@ -348,21 +334,8 @@ fn baseline_quads(ctx: &Context, model: &Model) -> (f64, f64) {
     model.y_up_to_z_up();
     let camera = quads_camera();
     let mut baselines = BaselineRenderer::new(ctx, W, H, &TamDesc::default()).unwrap();
-    // SAFETY (both): every submission that uses them is waited for.
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &model.mesh, "tam").unwrap()) };
-    let material = model
-        .textures
-        .as_ref()
-        .map(|t| GpuBaseColor::new(ctx, t, "tam").unwrap());
-    // SAFETY: as above.
-    let material = unsafe { rptam::gpu::Scoped::new(ctx, material) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: material.as_ref().map(GpuBaseColor::io),
-    };
+    let mesh = common::Uploaded::new(ctx, &model.mesh, model.textures.as_ref(), "tam");
+    let draw = mesh.draw();
     let style = Style::cross_hatch(16, 2, 1).unwrap();
     let img = baselines
         .render(

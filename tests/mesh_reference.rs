@@ -9,9 +9,7 @@ use std::path::{Path, PathBuf};
 use glam::{DMat4, DVec3};
 use rptam::camera::Camera;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer};
-use rptam::material::GpuBaseColor;
-use rptam::mesh::GpuMesh;
+use rptam::hatch::{HatchSettings, LodMode, Renderer};
 use rptam::reference::{Comparison, ReferenceMesh};
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style};
@@ -56,21 +54,8 @@ fn compare_styled(
     settings: &HatchSettings,
     label: &str,
 ) -> Comparison {
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &scene.mesh, label).unwrap()) };
-    let textures = scene
-        .textures
-        .as_ref()
-        .map(|t| GpuBaseColor::new(ctx, t, label).unwrap());
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let textures = unsafe { rptam::gpu::Scoped::new(ctx, textures) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model,
-        uv_origin: [0.0, 0.0],
-        material: textures.as_ref().map(GpuBaseColor::io),
-    };
+    let mesh = common::Uploaded::new(ctx, &scene.mesh, scene.textures.as_ref(), label);
+    let draw = mesh.draw_with_model(model);
     let gpu = renderer
         .render(ctx, &draw, style, camera, settings)
         .unwrap()

@@ -12,8 +12,8 @@ use common::rptam;
 use glam::{DMat4, DVec3};
 use rptam::camera::{Camera, Lens};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, Renderer, ShadingPath};
-use rptam::mesh::{GpuMesh, Mesh, Vertex};
+use rptam::hatch::{HatchSettings, Renderer, ShadingPath};
+use rptam::mesh::{Mesh, Vertex};
 use rptam::outline::{reference, Outline};
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
@@ -54,14 +54,8 @@ fn render_frame(
     camera: &Camera,
     settings: &HatchSettings,
 ) -> rptam::hatch::Frame {
-    // SAFETY: every submission that uses it is waited for (the renderer waits).
-    let gpu = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, mesh, "mesh").unwrap()) };
-    let draw = Draw {
-        mesh: gpu.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: None,
-    };
+    let gpu = common::Uploaded::new(ctx, mesh, None, "mesh");
+    let draw = gpu.draw();
     let style = Style::cross_hatch(16, 2, 3).unwrap();
     renderer
         .render(ctx, &draw, &style, camera, settings)

@@ -7,11 +7,10 @@
 
 mod common;
 
-use glam::DMat4;
 use rptam::calibration::Calibration;
 use rptam::camera::Camera;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, Frame, HatchSettings, Renderer, ShadingPath};
+use rptam::hatch::{Frame, HatchSettings, Renderer, ShadingPath};
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::reference::max_difference;
@@ -61,12 +60,10 @@ impl Shot {
         settings: &HatchSettings,
     ) -> Frame {
         let io = self.mesh.io();
-        let draw = Draw {
-            mesh: if bounded { io } else { io.with_bounds(None) },
-            model: DMat4::IDENTITY,
-            uv_origin: self.uv_origin,
-            material: None,
-        };
+        let draw = common::draw(
+            if bounded { io } else { io.with_bounds(None) },
+            self.uv_origin,
+        );
         renderer
             .render(ctx, &draw, style, &self.camera, settings)
             .unwrap()
@@ -270,12 +267,7 @@ fn depth_prepass_changes_no_pixel() {
     for azimuth in [0.0, 150.0] {
         let camera = scene.camera(W, H, 0.0, azimuth, 20.0);
         for path in [ShadingPath::Coverage, ShadingPath::BruteForce] {
-            let draw = Draw {
-                mesh: mesh.io(),
-                model: DMat4::IDENTITY,
-                uv_origin: [0.0; 2],
-                material: None,
-            };
+            let draw = common::draw(mesh.io(), [0.0; 2]);
             let [with, without] = [true, false].map(|depth_prepass| {
                 let settings = HatchSettings {
                     depth_prepass,

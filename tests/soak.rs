@@ -9,9 +9,8 @@
 
 mod common;
 
-use glam::DMat4;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, Renderer};
+use rptam::hatch::{HatchSettings, Renderer};
 use rptam::mesh::GpuMesh;
 use rptam::plane::PlaneView;
 use rptam::style::{Preset, Style};
@@ -103,12 +102,7 @@ fn soak(frames: u32, style_every: u32, resize_every: u32) -> Vec<Sample> {
         let r = renderer.as_mut().unwrap();
         r.render(
             &ctx,
-            &Draw {
-                mesh: mesh.io(),
-                model: DMat4::IDENTITY,
-                uv_origin: view.uv_origin(),
-                material: None,
-            },
+            &common::draw(mesh.io(), view.uv_origin()),
             style,
             &view.camera(w, h),
             &settings,

@@ -11,9 +11,7 @@ use std::path::PathBuf;
 
 use glam::{DMat4, DVec3};
 use rptam::camera::{Camera, Lens};
-use rptam::hatch::{Draw, HatchSettings, Renderer};
-use rptam::material::GpuBaseColor;
-use rptam::mesh::GpuMesh;
+use rptam::hatch::{HatchSettings, Renderer};
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
@@ -60,22 +58,8 @@ fn every_spec_valid_file_renders() {
             W,
             H,
         );
-        // SAFETY (both): every submission that uses them is waited for.
-        let mesh = unsafe {
-            rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, &label).unwrap())
-        };
-        let material = scene
-            .textures
-            .as_ref()
-            .map(|t| GpuBaseColor::new(&ctx, t, &label).unwrap());
-        // SAFETY: as above.
-        let material = unsafe { rptam::gpu::Scoped::new(&ctx, material) };
-        let draw = Draw {
-            mesh: mesh.io(),
-            model: DMat4::IDENTITY,
-            uv_origin: [0.0, 0.0],
-            material: material.as_ref().map(GpuBaseColor::io),
-        };
+        let mesh = common::Uploaded::new(&ctx, &scene.mesh, scene.textures.as_ref(), &label);
+        let draw = mesh.draw();
         let gpu = renderer
             .render(&ctx, &draw, &style, &camera, &settings)
             .unwrap()

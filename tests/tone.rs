@@ -8,8 +8,7 @@ mod common;
 use glam::DMat4;
 use rptam::calibration::{Calibration, ToneCurve};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, Fade, HatchSettings, LodMode, Renderer};
-use rptam::mesh::GpuMesh;
+use rptam::hatch::{Fade, HatchSettings, LodMode, Renderer};
 use rptam::names::Named;
 use rptam::plane::PlaneView;
 use rptam::reference::{self, ReferenceMesh};
@@ -27,15 +26,8 @@ fn render_plane(
     settings: &HatchSettings,
     (w, h): (u32, u32),
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderer waits).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &plane.mesh(), "plane").unwrap()) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: plane.uv_origin(),
-        material: None,
-    };
+    let mesh = common::Uploaded::plane(ctx, plane);
+    let draw = mesh.draw();
     renderer
         .render(ctx, &draw, style, &plane.camera(w, h), settings)
         .unwrap()
@@ -247,16 +239,8 @@ fn teapot_ink_follows_the_light_with_white_highlights() {
     };
     settings.apply_look(&look);
     let mut renderer = Renderer::new(&ctx, w, h).unwrap();
-    // SAFETY: every submission that uses it is waited for (the renderer waits).
-    let mesh = unsafe {
-        rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "teapot").unwrap())
-    };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: None,
-    };
+    let mesh = common::Uploaded::new(&ctx, &scene.mesh, None, "teapot");
+    let draw = mesh.draw();
     let image = renderer
         .render(&ctx, &draw, &style, &camera, &settings)
         .unwrap()

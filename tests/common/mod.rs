@@ -259,3 +259,73 @@ pub fn interrupt_animation(dir: &Path, signal: &str) -> Output {
     assert!(sent.success());
     child.wait_with_output().unwrap()
 }
+
+/// The draw of `mesh` where it is (identity model) with seed-space UV origin
+/// `uv_origin` and no base colour texture (the hatcher's white).
+pub fn draw(mesh: rptam::mesh::MeshIo, uv_origin: [f64; 2]) -> rptam::hatch::Draw {
+    rptam::hatch::Draw {
+        mesh,
+        model: glam::DMat4::IDENTITY,
+        uv_origin,
+        material: None,
+    }
+}
+
+/// A mesh and its base colour textures (if it has any) on the GPU for a test's
+/// draws; both are destroyed when it is dropped.
+pub struct Uploaded<'a> {
+    /// The mesh.
+    pub mesh: rptam::gpu::Scoped<'a, rptam::mesh::GpuMesh>,
+    material: rptam::gpu::Scoped<'a, Option<rptam::material::GpuBaseColor>>,
+    uv_origin: [f64; 2],
+}
+
+impl<'a> Uploaded<'a> {
+    /// Uploads `mesh` and `textures` (names `label`), drawn at UV origin zero.
+    pub fn new(
+        ctx: &'a Context,
+        mesh: &rptam::mesh::Mesh,
+        textures: Option<&rptam::material::BaseColorTextures>,
+        label: &str,
+    ) -> Self {
+        use rptam::material::GpuBaseColor;
+        use rptam::mesh::GpuMesh;
+        // SAFETY (both): every submission that uses them is waited for (the
+        // renderers wait) before the test drops them.
+        let mesh = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, mesh, label).unwrap()) };
+        let material = textures.map(|t| GpuBaseColor::new(ctx, t, label).unwrap());
+        // SAFETY: as above.
+        let material = unsafe { rptam::gpu::Scoped::new(ctx, material) };
+        Self {
+            mesh,
+            material,
+            uv_origin: [0.0, 0.0],
+        }
+    }
+
+    /// Uploads the plane of `view` (named "plane"), drawn at the view's UV origin.
+    pub fn plane(ctx: &'a Context, view: &rptam::plane::PlaneView) -> Self {
+        Self {
+            uv_origin: view.uv_origin(),
+            ..Self::new(ctx, &view.mesh(), None, "plane")
+        }
+    }
+
+    /// Its draw where it is (identity model).
+    pub fn draw(&self) -> rptam::hatch::Draw {
+        self.draw_with_model(glam::DMat4::IDENTITY)
+    }
+
+    /// Its draw placed by `model` (object to world).
+    pub fn draw_with_model(&self, model: glam::DMat4) -> rptam::hatch::Draw {
+        rptam::hatch::Draw {
+            mesh: self.mesh.io(),
+            model,
+            uv_origin: self.uv_origin,
+            material: self
+                .material
+                .as_ref()
+                .map(rptam::material::GpuBaseColor::io),
+        }
+    }
+}
