@@ -2,8 +2,10 @@
 //!
 //! This program plays the host engine. Everything is the host's own: instance
 //! (with the validation layer, synchronization validation and its own message
-//! callback), device, queue, attachment formats, vertex and index buffers, and two
-//! frames in flight, each with its own render target, command buffer and fence.
+//! callback), device, queue, attachment formats, vertex and index buffers in the
+//! engine's own 48-byte vertex ([`EngineVertex`]: position, normal, UV and a glTF
+//! tangent with sign, described to rptam by a `VertexFormat`), and two frames in
+//! flight, each with its own render target, command buffer and fence.
 //! rptam borrows the device through `Context::from_raw`, and its [`Hatcher`]
 //! records the coverage and hatching passes into the host's command buffers between
 //! the host's own work (a clear, and an overlay drawn after the hatching). The host
@@ -12,7 +14,7 @@
 //! argument).
 //!
 //! The rptam-specific code is in the blocks that start with a `// rptam:` comment
-//! (33 lines in all, comments included); the rest is what any Vulkan host
+//! (53 lines in all, comments and markers included); the rest is what any Vulkan host
 //! already has.
 //!
 //! Run: `cargo run --example host_engine [OUT.png]`
@@ -24,10 +26,11 @@ use anyhow::{bail, Context as _};
 use ash::vk;
 use glam::DMat4;
 use rptam::engine::{Hatcher, HatcherDesc};
+use rptam::gpu::layout::LodMode;
 use rptam::gpu::{Context, Requirements};
 use rptam::method::settings::HatchSettings;
 use rptam::method::style::Style;
-use rptam::scene::mesh::{Draw, MeshIo};
+use rptam::scene::mesh::{Draw, MeshIo, VertexFormat};
 use rptam::scene::plane::PlaneView;
 
 const WIDTH: u32 = 480;
@@ -38,6 +41,20 @@ const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
 const FRAMES_IN_FLIGHT: usize = 2;
 /// Frames the host renders (the style changes at frame 2).
 const FRAMES: usize = 4;
+
+/// The engine's vertex, as glTF keeps it: 48 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct EngineVertex {
+    /// Object-space position.
+    pub position: [f32; 3],
+    /// Object-space normal.
+    pub normal: [f32; 3],
+    /// Texture coordinates.
+    pub uv: [f32; 2],
+    /// Unit tangent along +u; w: the bitangent's sign.
+    pub tangent: [f32; 4],
+}
 
 /// The host's own validation message log.
 static MESSAGES: Mutex<Vec<String>> = Mutex::new(Vec::new());
@@ -352,14 +369,26 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
         roll_deg: 15.0,
         ..PlaneView::default()
     };
+    // The engine's ground plane in its own vertices (made here from rptam's
+    // analytic plane, whose u runs along world x: tangent +x, bitangent +y).
     let plane = view.mesh();
+    let vertices: Vec<EngineVertex> = plane
+        .vertices
+        .iter()
+        .map(|v| EngineVertex {
+            position: v.position,
+            normal: v.normal,
+            uv: v.uv,
+            tangent: [1.0, 0.0, 0.0, 1.0],
+        })
+        .collect();
     let vertex_buffer = host_buffer(
         &instance,
         physical,
         &device,
         vk::BufferUsageFlags::VERTEX_BUFFER,
-        bytemuck::cast_slice(&plane.vertices),
-        std::mem::size_of_val(plane.vertices.as_slice()) as u64,
+        bytemuck::cast_slice(&vertices),
+        std::mem::size_of_val(vertices.as_slice()) as u64,
     )?;
     let index_buffer = host_buffer(
         &instance,
@@ -381,13 +410,27 @@ pub fn run(out: &std::path::Path) -> anyhow::Result<Vec<String>> {
     };
     let mut hatcher = Hatcher::new(&ctx, &desc)?;
     let n = plane.indices.len() as u32;
+    // Where the engine's vertex keeps each attribute (no vertex colour, texture or
+    // UV origin: rptam reads its defaults for those).
+    let format = VertexFormat::gltf(
+        std::mem::size_of::<EngineVertex>() as u32,
+        std::mem::offset_of!(EngineVertex, position) as u32,
+        std::mem::offset_of!(EngineVertex, normal) as u32,
+        std::mem::offset_of!(EngineVertex, uv) as u32,
+        std::mem::offset_of!(EngineVertex, tangent) as u32,
+    );
     let draw = Draw {
-        mesh: MeshIo::u32(vertex_buffer.buffer, index_buffer.buffer, n),
+        mesh: MeshIo::u32(vertex_buffer.buffer, index_buffer.buffer, n).with_format(format),
         model: DMat4::IDENTITY,
         uv_origin: view.uv_origin(),
         material: None,
     };
-    let (camera, settings) = (view.camera(WIDTH, HEIGHT), HatchSettings::default());
+    // The analytic level of detail reads the tangent frame.
+    let settings = HatchSettings {
+        lod: LodMode::Analytic,
+        ..HatchSettings::default()
+    };
+    let camera = view.camera(WIDTH, HEIGHT);
     let styles = [Style::cross_hatch(64, 4, 7)?, Style::cross_hatch(64, 3, 9)?];
     // rptam: (more in the frame loop and the teardown)
 

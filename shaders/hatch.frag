@@ -86,6 +86,26 @@ void main() {
     }
     vec2 duv_dx = dFdxFine(uv);
     vec2 duv_dy = dFdyFine(uv);
+#if TANGENT_SIGNED
+    // The vertices give the frame's directions (a glTF tangent); its lengths, world
+    // units per UV unit, are the triangle's: P is affine in uv on a triangle, so
+    // [dP/dx dP/dy] = [dP/du dP/dv] J for the quad's differences, J = [duv_dx duv_dy]
+    // (src/scene/mesh/format.rs).
+    vec3 tangent_u, tangent_v;
+    {
+        vec3 dp_dx = dFdxFine(in_world);
+        vec3 dp_dy = dFdyFine(in_world);
+        float det = cross2(duv_dx, duv_dy);
+        float inv = abs(det) > TINY ? 1.0 / det : 0.0;
+        vec3 fu = (dp_dx * duv_dy.y - dp_dy * duv_dx.y) * inv;
+        vec3 fv = (dp_dy * duv_dx.x - dp_dx * duv_dy.x) * inv;
+        tangent_u = in_tangent_u * (length(fu) / max(length(in_tangent_u), TINY));
+        tangent_v = in_tangent_v * (length(fv) / max(length(in_tangent_v), TINY));
+    }
+#else
+    vec3 tangent_u = in_tangent_u;
+    vec3 tangent_v = in_tangent_v;
+#endif
 #if HATCH_OUTLINE
     {
         float len = length(in_normal);
@@ -101,7 +121,7 @@ void main() {
         return;
     }
     load_modes();
-    LevelFrame lf = level_frame(duv_dx, duv_dy, in_world, in_tangent_u, in_tangent_v);
+    LevelFrame lf = level_frame(duv_dx, duv_dy, in_world, tangent_u, tangent_v);
     // The calibrated tone: the layers' composite mean ink equals `tone`.
     float warped = warp_tone(tone);
     float c = 1.0;

@@ -103,8 +103,10 @@ pub struct Hatcher {
     /// Frames numbered below this are known to be done on the GPU.
     completed: u64,
     next_frame: u64,
+    /// The hatching pipelines made so far, one per variant and vertex format.
     passes: Vec<HatchPass>,
-    paper_pass: Option<PaperPass>,
+    /// The paper-white pipelines (also the depth pre-pass), one per vertex format.
+    paper_passes: Vec<PaperPass>,
     outline_passes: Vec<OutlinePass>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
@@ -135,6 +137,7 @@ pub struct Prepared {
     pub outline: Option<Outline>,
     path: ShadingPath,
     pass: usize,
+    paper_pass: Option<usize>,
     slot: usize,
 }
 
@@ -165,7 +168,7 @@ impl Hatcher {
             completed: 0,
             next_frame: 0,
             passes: Vec::new(),
-            paper_pass: None,
+            paper_passes: Vec::new(),
             outline_passes: Vec::new(),
             coverage_passes: None,
             style: None,
@@ -338,25 +341,31 @@ impl Hatcher {
                 .mesh
                 .overdraw
                 .is_none_or(|o| super::prepass_pays(&o, reach.count()));
-        if (paper || depth_prepass) && self.paper_pass.is_none() {
-            self.paper_pass = Some(PaperPass::new(
-                ctx,
-                self.desc.color_format,
-                self.desc.depth_format,
-            )?);
-        }
+        let format = draw.mesh.format;
+        let paper_pass = match self.paper_passes.iter().position(|p| *p.format() == format) {
+            Some(i) => Some(i),
+            None if paper || depth_prepass => {
+                self.paper_passes.push(PaperPass::with_format(
+                    ctx,
+                    &format,
+                    self.desc.color_format,
+                    self.desc.depth_format,
+                )?);
+                Some(self.paper_passes.len() - 1)
+            }
+            None => None,
+        };
         let outlined = settings.outline.is_some();
-        let pass = match self
-            .passes
-            .iter()
-            .position(|p| p.path == settings.path && p.outlined == outlined)
-        {
+        let pass = match self.passes.iter().position(|p| {
+            p.path == settings.path && p.outlined == outlined && *p.format() == format
+        }) {
             Some(i) => i,
             None => {
-                let pass = HatchPass::new(
+                let pass = HatchPass::with_format(
                     ctx,
                     settings.path,
                     outlined,
+                    &format,
                     self.desc.color_format,
                     self.desc.depth_format,
                 )?;
@@ -379,6 +388,7 @@ impl Hatcher {
             outline: settings.outline,
             path: settings.path,
             pass,
+            paper_pass,
             slot,
         })
     }
@@ -429,11 +439,12 @@ impl Hatcher {
             .as_ref()
             .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
         let frame = self.frames[prepared.slot].buffer.raw;
-        if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
+        let paper_pass = prepared.paper_pass.map(|i| &self.paper_passes[i]);
+        if let (true, Some(paper)) = (prepared.paper, paper_pass) {
             // SAFETY: guaranteed by the caller.
             return unsafe { paper.record(ctx, cmd, frame, draw.mesh) };
         }
-        if let (true, Some(paper)) = (prepared.depth_prepass, &self.paper_pass) {
+        if let (true, Some(paper)) = (prepared.depth_prepass, paper_pass) {
             // The depth pre-pass: the same geometry, vertex shader and depth test.
             // SAFETY: guaranteed by the caller.
             unsafe { paper.record(ctx, cmd, frame, draw.mesh)? };
@@ -493,7 +504,7 @@ impl Hatcher {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
         }
-        if let Some(p) = self.paper_pass {
+        for p in self.paper_passes {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
         }

@@ -194,14 +194,20 @@ impl ComputePipeline {
     }
 }
 
-/// Vertex input of a graphics pipeline: one interleaved binding.
+/// Vertex input of a graphics pipeline: one interleaved binding (0), and
+/// optionally a second one read at instance rate (one value for the whole draw).
 #[derive(Clone, Debug, Default)]
 pub struct VertexLayout {
     /// Bytes per vertex (0: no vertex buffer, positions come from `gl_VertexIndex`).
     pub stride: u32,
-    /// `(location, format, offset)` of each attribute.
-    pub attributes: Vec<(u32, vk::Format, u32)>,
+    /// `(location, format, offset)` of each attribute of binding 0.
+    pub attributes: Vec<VertexAttribute>,
+    /// `(binding, stride, attributes)` of a binding read at instance rate.
+    pub defaults_binding: Option<(u32, u32, Vec<VertexAttribute>)>,
 }
+
+/// `(location, format, offset)` of one vertex attribute.
+pub type VertexAttribute = (u32, vk::Format, u32);
 
 /// Creation parameters of a graphics pipeline for dynamic rendering into a
 /// headless or host target.
@@ -334,23 +340,30 @@ fn create_graphics(
             .name(c"main"),
     ];
     let vl = &desc.vertex_layout;
-    let bindings = [vk::VertexInputBindingDescription {
+    let mut bindings = vec![vk::VertexInputBindingDescription {
         binding: 0,
         stride: vl.stride,
         input_rate: vk::VertexInputRate::VERTEX,
     }];
-    let attributes: Vec<_> = vl
-        .attributes
-        .iter()
-        .map(
-            |&(location, format, offset)| vk::VertexInputAttributeDescription {
+    let attribute = |binding: u32| {
+        move |&(location, format, offset): &(u32, vk::Format, u32)| {
+            vk::VertexInputAttributeDescription {
                 location,
-                binding: 0,
+                binding,
                 format,
                 offset,
-            },
-        )
-        .collect();
+            }
+        }
+    };
+    let mut attributes: Vec<_> = vl.attributes.iter().map(attribute(0)).collect();
+    if let Some((binding, stride, defaults)) = &vl.defaults_binding {
+        bindings.push(vk::VertexInputBindingDescription {
+            binding: *binding,
+            stride: *stride,
+            input_rate: vk::VertexInputRate::INSTANCE,
+        });
+        attributes.extend(defaults.iter().map(attribute(*binding)));
+    }
     let mut vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
     if vl.stride > 0 {
         vertex_input = vertex_input

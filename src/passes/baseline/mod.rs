@@ -24,8 +24,7 @@ use crate::method::style::Style;
 use crate::passes::hatch::FrameBuffer;
 use crate::scene::camera::Camera;
 use crate::scene::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
-use crate::scene::mesh::Draw;
-use crate::scene::mesh::Vertex;
+use crate::scene::mesh::{Draw, VertexFormat, VertexInput};
 use crate::util::error::Result;
 
 /// Which baseline.
@@ -49,6 +48,7 @@ crate::util::names::named!(BaselineKind, "baseline", {
 pub struct BaselinePass {
     /// Which baseline.
     pub kind: BaselineKind,
+    input: VertexInput,
     pipeline: GraphicsPipeline,
 }
 
@@ -62,8 +62,10 @@ impl BaselinePass {
         }
     }
 
-    /// Creates the pipeline for `color_format` (depth: `target::DEPTH_FORMAT`).
+    /// Creates the pipeline for `color_format` (depth: `target::DEPTH_FORMAT`),
+    /// drawing rptam's [`crate::scene::mesh::Vertex`] ([`VertexFormat::RPTAM`]).
     pub fn new(ctx: &Context, kind: BaselineKind, color_format: vk::Format) -> Result<Self> {
+        let input = VertexInput::new(ctx, &VertexFormat::RPTAM, "baseline")?;
         let desc = GraphicsDesc {
             vertex: shaders::HATCH_VERT,
             fragment: match kind {
@@ -71,7 +73,7 @@ impl BaselinePass {
                 BaselineKind::Tam => shaders::BASELINE_TAM_FRAG,
                 BaselineKind::Dst => shaders::BASELINE_DST_FRAG,
             },
-            vertex_layout: Vertex::layout(),
+            vertex_layout: input.layout(),
             color_format,
             depth_format: target::DEPTH_FORMAT,
             depth_test: true,
@@ -79,9 +81,18 @@ impl BaselinePass {
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
         };
+        let pipeline = match GraphicsPipeline::new(ctx, Self::interface(kind), &desc) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: nothing used it.
+                unsafe { input.destroy(ctx) };
+                return Err(e);
+            }
+        };
         Ok(Self {
             kind,
-            pipeline: GraphicsPipeline::new(ctx, Self::interface(kind), &desc)?,
+            input,
+            pipeline,
         })
     }
 
@@ -141,22 +152,24 @@ impl BaselinePass {
         unsafe {
             ctx.debug()
                 .begin_label(cmd, Self::interface(self.kind).name, [0.5, 0.5, 0.9, 1.0]);
-            let bound = self.pipeline.bind(ctx, cmd, descriptors);
-            if bound.is_ok() {
-                draw.mesh.record_draw(ctx.device(), cmd);
-            }
+            let drawn = self
+                .pipeline
+                .bind(ctx, cmd, descriptors)
+                .and_then(|()| self.input.record_draw(ctx.device(), cmd, &draw.mesh));
             ctx.debug().end_label(cmd);
-            bound
+            drawn
         }
     }
 
-    /// Destroys the pipeline and its layout.
+    /// Destroys the pipeline, its layout and its vertex input.
     ///
     /// # Safety
     /// No pending GPU work may use it.
     pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: guaranteed by the caller.
         unsafe { self.pipeline.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.input.destroy(ctx) };
     }
 }
 

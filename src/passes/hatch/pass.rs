@@ -9,7 +9,7 @@ use crate::gpu::shaders;
 use crate::gpu::Context;
 use crate::method::settings::ShadingPath;
 use crate::scene::material::MaterialIo;
-use crate::scene::mesh::{MeshIo, Vertex};
+use crate::scene::mesh::{MeshIo, VertexFormat, VertexInput};
 use crate::util::error::{Error, Result};
 
 /// The coverage buffers the coverage variant reads.
@@ -54,6 +54,7 @@ pub struct HatchPass {
     pub path: ShadingPath,
     /// Whether it also writes the outline surface (a second color attachment).
     pub outlined: bool,
+    input: VertexInput,
     pipeline: GraphicsPipeline,
 }
 
@@ -73,9 +74,9 @@ impl HatchPass {
     }
 
     /// Creates the pipeline of one variant for the given attachment formats
-    /// (`depth_format` `UNDEFINED`: no depth attachment, no depth test). The
-    /// outlined variant renders to a second color attachment of
-    /// [`crate::passes::outline::SURFACE_FORMAT`].
+    /// (`depth_format` `UNDEFINED`: no depth attachment, no depth test), drawing
+    /// rptam's [`crate::scene::mesh::Vertex`]. The outlined variant renders to a
+    /// second color attachment of [`crate::passes::outline::SURFACE_FORMAT`].
     pub fn new(
         ctx: &Context,
         path: ShadingPath,
@@ -83,15 +84,41 @@ impl HatchPass {
         color_format: vk::Format,
         depth_format: vk::Format,
     ) -> Result<Self> {
+        Self::with_format(
+            ctx,
+            path,
+            outlined,
+            &VertexFormat::RPTAM,
+            color_format,
+            depth_format,
+        )
+    }
+
+    /// As [`HatchPass::new`], drawing vertices in `format` (a host's own vertex
+    /// buffers, see [`crate::scene::mesh::format`]).
+    pub fn with_format(
+        ctx: &Context,
+        path: ShadingPath,
+        outlined: bool,
+        format: &VertexFormat,
+        color_format: vk::Format,
+        depth_format: vk::Format,
+    ) -> Result<Self> {
+        let input = VertexInput::new(ctx, format, "hatch")?;
+        let signed = format.signed_tangent();
         let desc = GraphicsDesc {
-            vertex: shaders::HATCH_VERT,
-            fragment: match (path, outlined) {
-                (ShadingPath::BruteForce, false) => shaders::HATCH_BRUTE_FRAG,
-                (ShadingPath::Coverage, false) => shaders::HATCH_COVERAGE_FRAG,
-                (ShadingPath::BruteForce, true) => shaders::HATCH_BRUTE_OUTLINED_FRAG,
-                (ShadingPath::Coverage, true) => shaders::HATCH_COVERAGE_OUTLINED_FRAG,
+            vertex: vertex_shader(format),
+            fragment: match (path, outlined, signed) {
+                (ShadingPath::BruteForce, false, false) => shaders::HATCH_BRUTE_FRAG,
+                (ShadingPath::Coverage, false, false) => shaders::HATCH_COVERAGE_FRAG,
+                (ShadingPath::BruteForce, true, false) => shaders::HATCH_BRUTE_OUTLINED_FRAG,
+                (ShadingPath::Coverage, true, false) => shaders::HATCH_COVERAGE_OUTLINED_FRAG,
+                (ShadingPath::BruteForce, false, true) => shaders::HATCH_BRUTE_SIGNED_FRAG,
+                (ShadingPath::Coverage, false, true) => shaders::HATCH_COVERAGE_SIGNED_FRAG,
+                (ShadingPath::BruteForce, true, true) => shaders::HATCH_BRUTE_OUTLINED_SIGNED_FRAG,
+                (ShadingPath::Coverage, true, true) => shaders::HATCH_COVERAGE_OUTLINED_SIGNED_FRAG,
             },
-            vertex_layout: Vertex::layout(),
+            vertex_layout: input.layout(),
             color_format,
             depth_format,
             depth_test: depth_format != vk::Format::UNDEFINED,
@@ -103,11 +130,25 @@ impl HatchPass {
             },
             blend: Blend::Replace,
         };
+        let pipeline = match GraphicsPipeline::new(ctx, Self::interface(path, outlined), &desc) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: nothing used it.
+                unsafe { input.destroy(ctx) };
+                return Err(e);
+            }
+        };
         Ok(Self {
             path,
             outlined,
-            pipeline: GraphicsPipeline::new(ctx, Self::interface(path, outlined), &desc)?,
+            input,
+            pipeline,
         })
+    }
+
+    /// The vertex format it draws.
+    pub fn format(&self) -> &VertexFormat {
+        &self.input.format
     }
 
     /// Records the draw. Allocates nothing.
@@ -157,22 +198,33 @@ impl HatchPass {
         // SAFETY: guaranteed by the caller.
         unsafe {
             ctx.debug().begin_label(cmd, "hatch", [0.2, 0.2, 0.2, 1.0]);
-            let bound = self.pipeline.bind(ctx, cmd, descriptors);
-            if bound.is_ok() {
-                io.mesh.record_draw(ctx.device(), cmd);
-            }
+            let drawn = self
+                .pipeline
+                .bind(ctx, cmd, descriptors)
+                .and_then(|()| self.input.record_draw(ctx.device(), cmd, &io.mesh));
             ctx.debug().end_label(cmd);
-            bound
+            drawn
         }
     }
 
-    /// Destroys the pipeline and its layout.
+    /// Destroys the pipeline, its layout and the vertex defaults.
     ///
     /// # Safety
     /// No pending GPU work may use it.
     pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: guaranteed by the caller.
         unsafe { self.pipeline.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.input.destroy(ctx) };
+    }
+}
+
+/// The raster passes' vertex shader for `format`'s tangent.
+pub(crate) fn vertex_shader(format: &VertexFormat) -> &'static [u32] {
+    if format.signed_tangent() {
+        shaders::HATCH_SIGNED_VERT
+    } else {
+        shaders::HATCH_VERT
     }
 }
 
@@ -181,6 +233,7 @@ impl HatchPass {
 /// depth test as [`HatchPass`], writing paper white, which is what the hatching
 /// shader would write at every pixel.
 pub struct PaperPass {
+    input: VertexInput,
     pipeline: GraphicsPipeline,
 }
 
@@ -190,10 +243,21 @@ impl PaperPass {
 
     /// Creates the pipeline for the given attachment formats (as [`HatchPass::new`]).
     pub fn new(ctx: &Context, color_format: vk::Format, depth_format: vk::Format) -> Result<Self> {
+        Self::with_format(ctx, &VertexFormat::RPTAM, color_format, depth_format)
+    }
+
+    /// As [`PaperPass::new`], drawing vertices in `format`.
+    pub fn with_format(
+        ctx: &Context,
+        format: &VertexFormat,
+        color_format: vk::Format,
+        depth_format: vk::Format,
+    ) -> Result<Self> {
+        let input = VertexInput::new(ctx, format, "paper")?;
         let desc = GraphicsDesc {
-            vertex: shaders::HATCH_VERT,
+            vertex: vertex_shader(format),
             fragment: shaders::HATCH_PAPER_FRAG,
-            vertex_layout: Vertex::layout(),
+            vertex_layout: input.layout(),
             color_format,
             depth_format,
             depth_test: depth_format != vk::Format::UNDEFINED,
@@ -201,9 +265,20 @@ impl PaperPass {
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
         };
-        Ok(Self {
-            pipeline: GraphicsPipeline::new(ctx, Self::INTERFACE, &desc)?,
-        })
+        let pipeline = match GraphicsPipeline::new(ctx, Self::INTERFACE, &desc) {
+            Ok(p) => p,
+            Err(e) => {
+                // SAFETY: nothing used it.
+                unsafe { input.destroy(ctx) };
+                return Err(e);
+            }
+        };
+        Ok(Self { input, pipeline })
+    }
+
+    /// The vertex format it draws.
+    pub fn format(&self) -> &VertexFormat {
+        &self.input.format
     }
 
     /// Records the draw. Allocates nothing.
@@ -221,24 +296,24 @@ impl PaperPass {
         unsafe {
             ctx.debug()
                 .begin_label(cmd, "hatch (paper white)", [0.9, 0.9, 0.9, 1.0]);
-            let bound = self
+            let drawn = self
                 .pipeline
-                .bind(ctx, cmd, &[Descriptor::buffer("frame", frame)]);
-            if bound.is_ok() {
-                mesh.record_draw(ctx.device(), cmd);
-            }
+                .bind(ctx, cmd, &[Descriptor::buffer("frame", frame)])
+                .and_then(|()| self.input.record_draw(ctx.device(), cmd, &mesh));
             ctx.debug().end_label(cmd);
-            bound
+            drawn
         }
     }
 
-    /// Destroys the pipeline and its layout.
+    /// Destroys the pipeline, its layout and the vertex defaults.
     ///
     /// # Safety
     /// No pending GPU work may use it.
     pub unsafe fn destroy(self, ctx: &Context) {
         // SAFETY: guaranteed by the caller.
         unsafe { self.pipeline.destroy(ctx) };
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.input.destroy(ctx) };
     }
 }
 

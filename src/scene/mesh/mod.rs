@@ -1,18 +1,20 @@
 //! Triangle meshes with the attributes the hatching needs: position, normal, UV, the
 //! unnormalized tangent frame (dP/du, dP/dv) for the analytic level of detail, and
 //! the material inputs of the tone (vertex colour, base colour texture coordinates).
+//! [`Vertex`] is rptam's own vertex; a host's vertex buffers are drawn in their own
+//! layout, described by a [`VertexFormat`] ([`format`]).
 
+pub mod format;
 pub mod overdraw;
 
 use ash::vk;
 
 use glam::{DMat3, DMat4};
 
-use crate::gpu::layout;
-use crate::gpu::pipeline::VertexLayout;
 use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::scene::material::MaterialIo;
 use crate::util::error::{Error, Result};
+pub use format::{Attribute, Tangent, VertexFormat, VertexInput};
 pub use overdraw::Overdraw;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
@@ -39,8 +41,8 @@ pub use overdraw::Overdraw;
 /// texture ([`crate::scene::material`]), a negative layer meaning none (white). The tone
 /// uses the luminance of frame base colour x `color` x texture.
 /// [`Vertex::default`] is white with no texture. [`crate::scene::model`] fills tangents and
-/// materials for loaded models; a host with other vertex data converts into this
-/// layout once (it is [`bytemuck::Pod`]).
+/// materials for loaded models. It is one [`VertexFormat`] ([`VertexFormat::RPTAM`]);
+/// a host draws its own vertex buffers in their own format ([`format`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
@@ -86,58 +88,6 @@ impl Default for Vertex {
             color: [1.0; 4],
             material_uv: [0.0, 0.0, -1.0],
             uv_origin: [0.0; 4],
-        }
-    }
-}
-
-impl Vertex {
-    /// The vertex input layout matching the `VERTEX_*_LOCATION` constants.
-    pub fn layout() -> VertexLayout {
-        let f3 = vk::Format::R32G32B32_SFLOAT;
-        VertexLayout {
-            stride: std::mem::size_of::<Vertex>() as u32,
-            attributes: vec![
-                (
-                    layout::VERTEX_POSITION_LOCATION,
-                    f3,
-                    std::mem::offset_of!(Vertex, position) as u32,
-                ),
-                (
-                    layout::VERTEX_NORMAL_LOCATION,
-                    f3,
-                    std::mem::offset_of!(Vertex, normal) as u32,
-                ),
-                (
-                    layout::VERTEX_UV_LOCATION,
-                    vk::Format::R32G32_SFLOAT,
-                    std::mem::offset_of!(Vertex, uv) as u32,
-                ),
-                (
-                    layout::VERTEX_TANGENT_U_LOCATION,
-                    f3,
-                    std::mem::offset_of!(Vertex, tangent_u) as u32,
-                ),
-                (
-                    layout::VERTEX_TANGENT_V_LOCATION,
-                    f3,
-                    std::mem::offset_of!(Vertex, tangent_v) as u32,
-                ),
-                (
-                    layout::VERTEX_COLOR_LOCATION,
-                    vk::Format::R32G32B32A32_SFLOAT,
-                    std::mem::offset_of!(Vertex, color) as u32,
-                ),
-                (
-                    layout::VERTEX_MATERIAL_UV_LOCATION,
-                    f3,
-                    std::mem::offset_of!(Vertex, material_uv) as u32,
-                ),
-                (
-                    layout::VERTEX_UV_ORIGIN_LOCATION,
-                    vk::Format::R32G32B32A32_SFLOAT,
-                    std::mem::offset_of!(Vertex, uv_origin) as u32,
-                ),
-            ],
         }
     }
 }
@@ -295,12 +245,16 @@ impl VertexBounds {
 }
 
 /// The buffers of one indexed draw, owned by whoever made them (a host engine or a
-/// [`GpuMesh`]): vertices in the [`Vertex`] layout, `u16` or `u32` indices, and
-/// optionally what the vertices say about the tone ([`VertexBounds`]).
+/// [`GpuMesh`]): vertices in the layout its [`VertexFormat`] describes (rptam's
+/// [`Vertex`] or the host's own), `u16` or `u32` indices, and optionally what the
+/// vertices say about the tone ([`VertexBounds`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MeshIo {
     /// Vertex buffer (usage `VERTEX_BUFFER`).
     pub vertices: vk::Buffer,
+    /// Where each attribute sits in a vertex ([`VertexFormat::RPTAM`] for
+    /// [`Vertex`]s).
+    pub format: VertexFormat,
     /// Byte offset of vertex 0.
     pub vertex_offset: vk::DeviceSize,
     /// Index buffer (usage `INDEX_BUFFER`).
@@ -334,10 +288,12 @@ pub fn vertex_transform(model: DMat4) -> (DMat3, DMat3) {
 }
 
 impl MeshIo {
-    /// A draw of `index_count` `u32` indices from the start of both buffers.
+    /// A draw of `index_count` `u32` indices from the start of both buffers, the
+    /// vertices being [`Vertex`]s.
     pub fn u32(vertices: vk::Buffer, indices: vk::Buffer, index_count: u32) -> Self {
         Self {
             vertices,
+            format: VertexFormat::RPTAM,
             vertex_offset: 0,
             indices,
             index_offset: 0,
@@ -353,24 +309,14 @@ impl MeshIo {
         Self { bounds, ..self }
     }
 
+    /// The same draw of vertices in `format`.
+    pub fn with_format(self, format: VertexFormat) -> Self {
+        Self { format, ..self }
+    }
+
     /// The same draw with the estimate of its overdraw for this frame.
     pub fn with_overdraw(self, overdraw: Option<Overdraw>) -> Self {
         Self { overdraw, ..self }
-    }
-
-    /// Binds the buffers and records the indexed draw.
-    ///
-    /// # Safety
-    /// `cmd` must be recording inside rendering with a graphics pipeline bound whose
-    /// vertex input is [`Vertex::layout`]; the buffers must be live and hold
-    /// `index_count` indices of in-range vertices.
-    pub unsafe fn record_draw(&self, device: &ash::Device, cmd: vk::CommandBuffer) {
-        // SAFETY: guaranteed by the caller.
-        unsafe {
-            device.cmd_bind_vertex_buffers(cmd, 0, &[self.vertices], &[self.vertex_offset]);
-            device.cmd_bind_index_buffer(cmd, self.indices, self.index_offset, self.index_type);
-            device.cmd_draw_indexed(cmd, self.index_count, 1, 0, 0, 0);
-        }
     }
 }
 
@@ -378,7 +324,7 @@ impl MeshIo {
 #[derive(Clone, Copy, Debug)]
 pub struct Draw {
     /// The mesh's buffers (rptam's [`crate::scene::mesh::GpuMesh::io`] or a host's own,
-    /// in the [`crate::scene::mesh::Vertex`] layout).
+    /// in the layout its [`MeshIo::format`] describes).
     pub mesh: MeshIo,
     /// Object to world.
     pub model: DMat4,
