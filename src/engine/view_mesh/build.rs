@@ -1,0 +1,140 @@
+//! The loop over the triangles in view that builds a [`ViewMesh`] for one camera.
+
+use glam::DVec3;
+
+use super::clip::clip;
+use super::emit::Emitter;
+use super::frame::{Corner, ViewFrame};
+use super::{ViewMesh, WorldMesh, DEPTH_SPLIT};
+use crate::method::style::Style;
+use crate::scene::camera::Camera;
+use crate::scene::mesh::{Mesh, Overdraw};
+
+impl WorldMesh {
+    /// The camera-relative mesh to draw with `camera` and `style` (whose layers'
+    /// detail directions and density set the levels of detail), levels clamped to
+    /// +-`level_limit` as the shader clamps them.
+    pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
+        let frame = ViewFrame::new(camera, style, level_limit);
+        let mut out = Emitter {
+            mesh: Mesh {
+                vertices: Vec::with_capacity(self.source.len()),
+                indices: Vec::with_capacity(3 * self.triangles.len()),
+            },
+            shared: vec![u32::MAX; self.source.len()],
+            scale: frame.scale,
+        };
+        let (mut visible, mut clipped) = (0, 0);
+        let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
+        let rays = frame.camera.rays();
+        // Plain loops and indexing below: this runs for every triangle in view, in
+        // every frame (the dev profile does not inline iterator adapters away).
+        self.bvh.visit_inside(&outer, &inner, |t, known_inside| {
+            let tri = self.triangles[t as usize];
+            let corners = [
+                self.positions[tri[0] as usize] - frame.eye,
+                self.positions[tri[1] as usize] - frame.eye,
+                self.positions[tri[2] as usize] - frame.eye,
+            ];
+            // Inside every plane: known from the BVH box, or tested here.
+            let inside = known_inside || {
+                let (mut all_in, mut any_plane_out) = (true, false);
+                for &(n, d) in &frame.planes {
+                    let mut out_count = 0;
+                    for c in &corners {
+                        if n.dot(*c) + d > 0.0 {
+                            out_count += 1;
+                        }
+                    }
+                    all_in &= out_count == 0;
+                    any_plane_out |= out_count == 3;
+                }
+                if any_plane_out {
+                    return; // wholly outside one plane
+                }
+                all_in
+            };
+            visible += 1;
+            let depth = [
+                frame.depth(corners[0]),
+                frame.depth(corners[1]),
+                frame.depth(corners[2]),
+            ];
+            let (lo, hi) = (
+                depth[0].min(depth[1]).min(depth[2]),
+                depth[0].max(depth[1]).max(depth[2]),
+            );
+            let whole = inside && hi <= lo * DEPTH_SPLIT;
+            if whole && frame.needs_no_origin(self, t, corners[0]) {
+                out.shared_triangle(&tri, &corners, self);
+                return;
+            }
+            let polygon: Vec<Corner> = (0..3)
+                .map(|k| Corner {
+                    rel: corners[k],
+                    bary: DVec3::AXES[k],
+                })
+                .collect();
+            if whole {
+                out.piece(&frame.piece(self, &rays, t, &polygon));
+                return;
+            }
+            clipped += 1;
+            let mut polygon = polygon;
+            for &(n, d) in &frame.planes {
+                polygon = clip(&polygon, |c| n.dot(c.rel) + d);
+                if polygon.len() < 3 {
+                    return;
+                }
+            }
+            for part in frame.cut_by_depth(polygon) {
+                let piece = frame.piece(self, &rays, t, &part);
+                out.piece(&piece);
+            }
+        });
+        let (mut mesh, mut camera, scale) = (out.mesh, frame.camera, frame.scale);
+        if scale != 1.0 {
+            // Positions were scaled in f64 before rounding to f32; tangents here (a
+            // power of two: exact).
+            let s = scale as f32;
+            for v in &mut mesh.vertices {
+                for k in 0..3 {
+                    v.tangent_u[k] *= s;
+                    v.tangent_v[k] *= s;
+                }
+            }
+            // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with the
+            // depths, z_axis.z = f / (n - f) does not.
+            camera.proj.w_axis.z *= scale;
+        }
+        let overdraw = Overdraw::of(&mesh.vertices, &mesh.indices, &camera);
+        ViewMesh {
+            mesh,
+            camera,
+            visible,
+            clipped,
+            bounds: self.bounds,
+            overdraw,
+        }
+    }
+}
+
+/// Far planes within `2^±DRAWN_OCTAVES` are drawn at their own scale; beyond, the
+/// view mesh is scaled by a power of two (see [`drawn_scale`]).
+const DRAWN_OCTAVES: f64 = 50.0;
+
+/// The power of two a view mesh whose far plane lies at `far` is drawn scaled by:
+/// 1 within `2^±50`, else `2^-k` with `2^k` nearest `far`. The shaders square
+/// eye-relative positions (lengths, normalization) in f32, which overflows past
+/// about 1.8e19 and loses its normal numbers below 1.1e-19: a 1e25-unit model
+/// was drawn with broken lighting. Positions and tangents scaled together, and the
+/// projection's depth range with them, give the same image (the levels of detail
+/// compare projected tangents with pixels; normals and the light are directions).
+pub(super) fn drawn_scale(far: f64) -> f64 {
+    let octaves = far.log2();
+    if octaves.is_finite() && octaves.abs() > DRAWN_OCTAVES {
+        (-octaves.round()).exp2()
+    } else {
+        1.0
+    }
+}

@@ -1,0 +1,314 @@
+//! One frame's camera relative to its eye: the guard band's planes, the cut by
+//! depth, and each clipped piece's vertices with its UV origin.
+
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
+
+use super::build::drawn_scale;
+use super::clip::clip;
+use super::{WorldMesh, DEPTH_SPLIT, GUARD_BAND, LEVEL_MARGIN};
+use crate::method::shading::SurfacePoint;
+use crate::method::style::Style;
+use crate::scene::bvh::Triangle;
+use crate::scene::camera::{Camera, PixelRays};
+use crate::scene::mesh::Vertex;
+
+/// A corner of a clipped piece: its eye-relative position and its barycentrics
+/// in the model's triangle.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Corner {
+    pub(super) rel: DVec3,
+    pub(super) bary: DVec3,
+}
+
+/// A piece ready to emit: its corners' vertices (UVs already relative to the
+/// piece's origin, which they carry).
+pub(super) struct Piece {
+    pub(super) vertices: Vec<Vertex>,
+}
+
+/// The camera of one frame, relative to its eye, and the planes of its band.
+pub(super) struct ViewFrame<'a> {
+    pub(super) eye: DVec3,
+    /// The power of two positions are drawn scaled by ([`drawn_scale`]).
+    pub(super) scale: f64,
+    pub(super) camera: Camera,
+    /// Towards the scene (unit).
+    forward: DVec3,
+    near: f64,
+    /// The band's half-spaces `n . rel + d <= 0` (eye-relative world space).
+    pub(super) planes: [(DVec3, f64); 6],
+    style: &'a Style,
+    level_limit: f64,
+    /// `2^level_limit`, the largest footprint of a pixel in UV units.
+    footprint_limit: f64,
+    /// The relative camera's view-projection and viewport size.
+    view_proj: DMat4,
+    size: DVec2,
+    /// The rows of `view_proj` giving clip x, y and w, for the sharing test.
+    clip_rows: [DVec4; 3],
+    /// Each layer's detail direction in seed space.
+    detail_dirs: Vec<DVec2>,
+}
+
+impl<'a> ViewFrame<'a> {
+    pub(super) fn new(camera: &Camera, style: &'a Style, level_limit: f64) -> Self {
+        let eye = camera.eye();
+        let relative = camera.relative();
+        let view_proj = relative.view_proj();
+        let (near, far) = camera.depth_range();
+        // Rows of the rotation are the view axes in world space.
+        let to_world = DMat3::from_mat4(relative.view).transpose();
+        let (tx, ty) = (
+            GUARD_BAND / camera.proj.x_axis.x.abs(),
+            GUARD_BAND / camera.proj.y_axis.y.abs(),
+        );
+        // In view space (z towards the viewer): z <= -near, -z <= far,
+        // |x| <= tx (-z), |y| <= ty (-z).
+        let view_planes = [
+            (DVec3::Z, near),
+            (-DVec3::Z, -far),
+            (DVec3::new(1.0, 0.0, tx), 0.0),
+            (DVec3::new(-1.0, 0.0, tx), 0.0),
+            (DVec3::new(0.0, 1.0, ty), 0.0),
+            (DVec3::new(0.0, -1.0, ty), 0.0),
+        ];
+        Self {
+            eye,
+            scale: drawn_scale(far),
+            camera: relative,
+            forward: -(to_world * DVec3::Z),
+            near,
+            planes: view_planes.map(|(n, d)| (to_world * n, d)),
+            style,
+            level_limit,
+            footprint_limit: level_limit.exp2(),
+            view_proj,
+            clip_rows: {
+                let rows = view_proj.transpose();
+                [rows.x_axis, rows.y_axis, rows.w_axis]
+            },
+            size: DVec2::new(f64::from(camera.width), f64::from(camera.height)),
+            detail_dirs: style
+                .layers
+                .iter()
+                .map(|l| {
+                    let (s, c) = l.angle_deg.to_radians().sin_cos();
+                    DVec2::new(-s, c)
+                })
+                .collect(),
+        }
+    }
+
+    /// The band's planes in world space, for the BVH cull: loosened (`side` 1) or
+    /// tightened (-1) by more than the rounding of the move to the eye.
+    pub(super) fn world_planes(&self, side: f64) -> [(DVec3, f64); 6] {
+        let slack = self.eye.abs().max_element() * 1e-12;
+        self.planes
+            .map(|(n, d)| (n, d - n.dot(self.eye) - side * slack * n.length()))
+    }
+
+    pub(super) fn depth(&self, rel: DVec3) -> f64 {
+        self.forward.dot(rel)
+    }
+
+    /// `polygon` cut at the depths `near * DEPTH_SPLIT^j` inside its depth range,
+    /// if that range spans more than `DEPTH_SPLIT`.
+    pub(super) fn cut_by_depth(&self, polygon: Vec<Corner>) -> Vec<Vec<Corner>> {
+        let depths = polygon.iter().map(|c| self.depth(c.rel));
+        let (lo, hi) = depths.fold((f64::INFINITY, 0.0f64), |(lo, hi), d| {
+            (lo.min(d), hi.max(d))
+        });
+        if hi.is_nan() || hi <= lo * DEPTH_SPLIT || lo <= 0.0 {
+            return vec![polygon];
+        }
+        let step = DEPTH_SPLIT.ln();
+        let first = ((lo / self.near).ln() / step).ceil() as i32;
+        let last = ((hi / self.near).ln() / step).floor() as i32;
+        let mut parts = Vec::new();
+        let mut rest = polygon;
+        for j in first..=last {
+            let cut = self.near * DEPTH_SPLIT.powi(j);
+            let forward = self.forward;
+            let front = clip(&rest, |c| forward.dot(c.rel) - cut);
+            let back = clip(&rest, |c| cut - forward.dot(c.rel));
+            if front.len() >= 3 {
+                parts.push(front);
+            }
+            rest = back;
+            if rest.len() < 3 {
+                return parts;
+            }
+        }
+        parts.push(rest);
+        parts
+    }
+
+    /// The vertices of a piece of triangle `tri` with its UV origin.
+    pub(super) fn piece(
+        &self,
+        mesh: &WorldMesh,
+        rays: &PixelRays<'_>,
+        tri: u32,
+        corners: &[Corner],
+    ) -> Piece {
+        let points: Vec<SurfacePoint> = corners
+            .iter()
+            .map(|c| SurfacePoint {
+                world: c.rel,
+                ..mesh.point(tri, c.bary)
+            })
+            .collect();
+        let level = self.coarsest_level(mesh, rays, tri, &points);
+        let period = (level.floor() + LEVEL_MARGIN + 1.0).exp2();
+        let mut origin = DVec2::ZERO;
+        for k in 0..2 {
+            let (lo, hi) = points
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p.uv[k]), hi.max(p.uv[k]))
+                });
+            // Small UVs need no whole periods dropped.
+            if lo.abs().max(hi.abs()) > 4.0 * period {
+                origin[k] = (lo / period).floor() * period;
+            }
+        }
+        let f3 = |v: DVec3| v.to_array().map(|x| x as f32);
+        // The piece's own origin: its first corner's UV less the whole periods, a
+        // double-float the shader adds back exactly. The corners' UVs relative to it
+        // are as small as the piece, so the rasterizer's f32 interpolation keeps
+        // their screen derivatives and seed-space positions precise (relative to
+        // the whole periods alone, a long piece at a grazing view kept UVs of up to
+        // 2^(L+3), too coarse for the finest layer: its level of detail from
+        // derivatives was off by 10^-3 octave, enough to change a fading stroke).
+        // They come from barycentric differences, so the UVs themselves, large
+        // next to a pixel's footprint when zoomed in, cancel exactly.
+        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.source[i as usize].uv_f64());
+        let first = corners[0].bary;
+        let own = (a - origin) + (b - a) * first.y + (c - a) * first.z;
+        let hi = own.as_vec2();
+        let lo = (own - hi.as_dvec2()).as_vec2();
+        let uv_origin = [hi.x, hi.y, lo.x, lo.y];
+        let vertices = corners
+            .iter()
+            .zip(&points)
+            .map(|(corner, p)| {
+                let uv = (b - a) * (corner.bary.y - first.y) + (c - a) * (corner.bary.z - first.z);
+                let (color, material_uv) = mesh.material_at(tri, corner.bary);
+                Vertex {
+                    position: f3(p.world * self.scale),
+                    normal: f3(p.normal),
+                    uv: [uv.x as f32, uv.y as f32],
+                    tangent_u: f3(p.tangent_u),
+                    tangent_v: f3(p.tangent_v),
+                    color,
+                    material_uv,
+                    uv_origin,
+                }
+            })
+            .collect();
+        Piece { vertices }
+    }
+
+    /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its
+    /// UVs as they are, decided cheaply: they are within [`SHARED_UV_BOUND`](super::SHARED_UV_BOUND) times
+    /// `2^floor(level)` at the analytic level of the first layer at the first
+    /// corner (clamped as the shader clamps it), that is, that footprint is at least
+    /// the triangle's `least_shared_footprint`. No square root, division or
+    /// logarithm: this runs for every triangle in view, in every frame.
+    pub(super) fn needs_no_origin(&self, mesh: &WorldMesh, tri: u32, rel: DVec3) -> bool {
+        let first = mesh.triangles[tri as usize][0];
+        let Some(&h) = self.detail_dirs.first() else {
+            return true;
+        };
+        let (tangent_u, tangent_v) = mesh.vertex_tangents(first);
+        // Clip x, y, w of the corner and their derivatives along the detail
+        // direction's world tangent.
+        let [rx, ry, rw] = &self.clip_rows;
+        let t = tangent_u * h.x + tangent_v * h.y;
+        let (cx, cy, cw) = (
+            rx.truncate().dot(rel) + rx.w,
+            ry.truncate().dot(rel) + ry.w,
+            rw.truncate().dot(rel) + rw.w,
+        );
+        let (dx, dy, dw) = (
+            rx.truncate().dot(t),
+            ry.truncate().dot(t),
+            rw.truncate().dot(t),
+        );
+        // The analytic level's footprint is 1 / (gt density), with gt the pixels
+        // per unit along the detail direction: |num| / w^2, num the derivative of
+        // the normalized position (times w^2) in pixels. The least footprint `q`
+        // is reached where q gt density <= 1, squared: (q density |num|)^2 <= w^4.
+        let num = DVec2::new(dx * cw - cx * dw, dy * cw - cy * dw) * 0.5 * self.size;
+        let w2 = (cw * cw).max(1e-30);
+        let q = mesh.least_shared_footprint[tri as usize];
+        let qd = q * self.style.density;
+        let (lhs, rhs) = (qd * qd * num.length_squared(), w2 * w2);
+        if lhs.is_nan() || rhs.is_nan() {
+            return false;
+        }
+        // The footprint is clamped to [1 / limit, limit].
+        q <= self.footprint_limit && (q <= 1.0 / self.footprint_limit || lhs <= rhs)
+    }
+
+    /// The coarsest level of detail of any layer at the piece's corners, by both
+    /// level-of-detail modes (clamped like the shader's): `level_analytic` and
+    /// `level_from_derivatives` of [`crate::reference`], with what does not depend
+    /// on the layer computed once per corner.
+    fn coarsest_level(
+        &self,
+        mesh: &WorldMesh,
+        rays: &PixelRays<'_>,
+        tri: u32,
+        points: &[SurfacePoint],
+    ) -> f64 {
+        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.vertex_point(i));
+        let plane = Triangle::new(a.world - self.eye, b.world - self.eye, c.world - self.eye);
+        // UV differences from barycentric differences: the UVs themselves, large
+        // next to a pixel's footprint when zoomed in, cancel exactly.
+        let bary_at = |x: f64, y: f64| {
+            let (origin, dir) = rays.through(x, y);
+            plane.line_hit(origin, dir).map(|h| DVec2::new(h.u, h.v))
+        };
+        let duv = |p: DVec2, q: DVec2| (b.uv - a.uv) * (q.x - p.x) + (c.uv - a.uv) * (q.y - p.y);
+        let (vp, size, limit) = (&self.view_proj, self.size, self.level_limit);
+        // Levels are compared before taking logarithms: the coarsest level has the
+        // fewest pixels per UV unit (analytic: the least `gt`; derivatives: the
+        // largest `det J / |adj(J) h|`).
+        const TINY: f64 = 1e-30;
+        let cross2 = |p: DVec2, q: DVec2| p.x * q.y - p.y * q.x;
+        let (mut least_gt, mut most_ratio) = (f64::INFINITY, 0.0f64);
+        for p in points {
+            let cp = *vp * DVec4::from((p.world, 1.0));
+            let pixel = (cp.truncate().truncate() / cp.w + 1.0) * 0.5 * size - 0.5;
+            let (dx, dy) = match (
+                bary_at(pixel.x, pixel.y),
+                bary_at(pixel.x + 1.0, pixel.y),
+                bary_at(pixel.x, pixel.y + 1.0),
+            ) {
+                (Some(o), Some(x), Some(y)) => (duv(o, x), duv(o, y)),
+                // The plane runs along the ray: the shader's level is the limit.
+                _ => return limit,
+            };
+            let det = cross2(dx, dy).abs().max(TINY);
+            let (ctu, ctv) = (
+                *vp * DVec4::from((p.tangent_u, 0.0)),
+                *vp * DVec4::from((p.tangent_v, 0.0)),
+            );
+            for &h in &self.detail_dirs {
+                let cd = ctu * h.x + ctv * h.y;
+                let dndc = (cd.truncate().truncate() * cp.w - cp.truncate().truncate() * cd.w)
+                    / (cp.w * cp.w).max(TINY);
+                least_gt = least_gt.min((dndc * 0.5 * size).length().max(TINY));
+                let len = DVec2::new(cross2(h, dy), cross2(dx, h)).length().max(TINY);
+                most_ratio = most_ratio.max(det / len);
+            }
+        }
+        let level = (-least_gt.log2()).max(most_ratio.log2()) - self.style.density.log2();
+        if level.is_nan() {
+            limit
+        } else {
+            level.clamp(-limit, limit)
+        }
+    }
+}

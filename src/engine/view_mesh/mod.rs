@@ -1,0 +1,162 @@
+//! The one draw path of every mesh: a camera-relative mesh built in f64 for each
+//! frame, so that zooming towards a surface never runs out of f32 precision.
+//!
+//! A mesh is kept in f64 world space ([`WorldMesh`], with a [`Bvh`](crate::scene::bvh::Bvh) over its
+//! triangles). For each camera, [`WorldMesh::view_mesh`]
+//!
+//! 1. culls the triangles outside a guard band around the view frustum (twice its
+//!    width and height, between its near and far planes) with the BVH;
+//! 2. clips the rest to that band in f64 and cuts pieces whose depth spans more
+//!    than a factor [`DEPTH_SPLIT`] at depths `near * DEPTH_SPLIT^j`, so that no
+//!    emitted vertex lies far off screen and no piece is interpolated across a
+//!    huge range of pixel sizes (the rasterizer interpolates in f32: across a
+//!    triangle whose corners are 2^40 pixels away the attributes would be noise);
+//! 3. writes positions relative to the eye, for [`Camera::relative`] (the camera
+//!    held in f64, moved to the origin), so f32 positions are precise near the eye;
+//! 4. writes UVs relative to a per-piece origin, which each vertex carries
+//!    ([`Vertex::uv_origin`], a double-float) and the fragment shader adds back
+//!    exactly in seed space: the corners' f32 UVs are as small as the piece, so
+//!    their interpolation, screen derivatives and seed-space positions stay
+//!    precise. Before the split, whole periods `2^(L+1)` of the seed-space tiling
+//!    at the coarsest level `L` the piece can be shaded at are dropped from the
+//!    UVs (the shader reduces `uv 2^-n` mod 2 at level `n <= L`, where a period
+//!    times `2^-n` is even): that changes nothing in seed space and keeps the origin
+//!    small, so its double-float is exact to far below a pixel. `L` is estimated
+//!    in f64 at the piece's corners, from the tangent frame (analytic LOD) and
+//!    from the piece's own UV map (derivative LOD), with a margin of
+//!    [`LEVEL_MARGIN`] octaves.
+//!
+//! Clipping and cutting compute a shared edge's new corners from its two ends in
+//! a fixed order, so neighbouring triangles stay watertight. Triangles that need
+//! no clipping and whose UVs are small next to their pixels' footprint
+//! (`SHARED_UV_BOUND`) keep their shared vertices, so at the framing view the
+//! mesh drawn is the model's own (moved to the eye).
+
+mod build;
+mod clip;
+mod emit;
+mod frame;
+mod world;
+
+pub use world::{WorldMesh, WorldMeshBytes};
+
+use glam::DMat4;
+
+use crate::gpu::Context;
+use crate::scene::camera::Camera;
+use crate::scene::material::MaterialIo;
+use crate::scene::mesh::Draw;
+use crate::scene::mesh::Overdraw;
+use crate::scene::mesh::{GpuMesh, Mesh, Vertex, VertexBounds};
+use crate::util::error::Result;
+
+/// Half width and height of the clipping band around the frustum, in units of the
+/// frustum's own: geometry beyond it is never seen.
+const GUARD_BAND: f64 = 2.0;
+/// Pieces whose depth spans more than this factor are cut at depths
+/// `near * DEPTH_SPLIT^j`.
+pub const DEPTH_SPLIT: f64 = 4.0;
+/// Octaves added to the coarsest level estimated at a piece's corners, for the
+/// whole periods its UVs drop: the level inside a piece may exceed that at its
+/// corners (by more than 2 octaves near the horizon of a grazing view, where a
+/// dropped period then moved strokes), and the GPU's f32 derivatives jitter. A
+/// wide margin costs no precision: the piece's own origin is a double-float
+/// (relative error 2^-48) and its corners' UVs are relative to it.
+pub const LEVEL_MARGIN: f64 = 8.0;
+/// A triangle keeps the model's vertices (absolute UVs, shared with its
+/// neighbours) while its UVs are within this many times `2^level` (the first
+/// layer's analytic level at its first corner): the f32 UVs then resolve a
+/// pixel's footprint `density 2^level` to `2^-24 * SHARED_UV_BOUND / density`,
+/// about 10^-4 of it.
+const SHARED_UV_BOUND: f64 = 32.0;
+
+/// What [`WorldMesh::view_mesh`] built for one camera.
+#[derive(Clone, Debug)]
+pub struct ViewMesh {
+    /// Positions relative to the eye (world axes), UVs relative to per-piece
+    /// origins; drawn with the identity model matrix and a zero UV origin.
+    pub mesh: Mesh,
+    /// The camera to draw it with: [`Camera::relative`], its depth range scaled
+    /// as the positions are where the view is beyond 2^50 or below 2^-50 units
+    /// deep (then `mesh`'s positions and tangents are scaled by a power of two:
+    /// the same image, within f32's range for the shaders' squares).
+    pub camera: Camera,
+    /// Triangles of the model that reached the view (after culling).
+    pub visible: usize,
+    /// Of those, how many were clipped or cut.
+    pub clipped: usize,
+    /// The model's [`VertexBounds`], which hold for every view mesh: its vertices
+    /// interpolate the model's within its triangles (taken once, not per frame).
+    pub bounds: Option<VertexBounds>,
+    /// Its geometry against the pixels it covers, with `camera`: whether the depth
+    /// pre-pass pays ([`crate::engine::prepass_pays`]).
+    pub overdraw: Overdraw,
+}
+
+/// The sizes of a view mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ViewCounts {
+    /// Triangles drawn.
+    pub triangles: usize,
+    /// Triangles of the model that reached the view (after culling).
+    pub visible: usize,
+    /// Of those, how many were clipped or cut.
+    pub clipped: usize,
+}
+
+impl ViewMesh {
+    /// Uploads the mesh. A view that shows nothing gets one triangle at the eye,
+    /// which the near plane clips: a draw needs buffers.
+    pub fn upload(&self, ctx: &Context) -> Result<GpuMesh> {
+        let mut gpu = GpuMesh::with_bounds(ctx, self.drawn(), self.bounds, "view mesh")?;
+        gpu.overdraw = Some(self.overdraw);
+        Ok(gpu)
+    }
+
+    /// Uploads the mesh into `slot`: into the buffers of the mesh there where they
+    /// have room ([`GpuMesh::rewrite`]), so that a view mesh rebuilt in every frame
+    /// reuses its buffers, else into new ones.
+    ///
+    /// # Safety
+    /// No pending GPU work may use the mesh in `slot`.
+    pub unsafe fn upload_into<'a>(
+        &self,
+        ctx: &Context,
+        slot: &'a mut Option<GpuMesh>,
+    ) -> Result<&'a GpuMesh> {
+        match slot {
+            Some(gpu) => {
+                // SAFETY: guaranteed by the caller.
+                unsafe { gpu.rewrite(ctx, self.drawn(), self.bounds, "view mesh")? };
+                gpu.overdraw = Some(self.overdraw);
+                Ok(gpu)
+            }
+            None => Ok(slot.insert(self.upload(ctx)?)),
+        }
+    }
+
+    /// The mesh to draw: this one, or for a view that shows nothing one triangle at
+    /// the eye, which the near plane clips (a draw needs buffers).
+    fn drawn(&self) -> &Mesh {
+        static NOTHING: std::sync::LazyLock<Mesh> = std::sync::LazyLock::new(|| Mesh {
+            vertices: vec![Vertex::default(); 3],
+            indices: vec![0, 1, 2],
+        });
+        if self.mesh.indices.is_empty() {
+            &NOTHING
+        } else {
+            &self.mesh
+        }
+    }
+
+    /// The draw of `gpu` (this mesh uploaded) with the model's `material`:
+    /// identity model, zero UV origin.
+    pub fn draw(gpu: &GpuMesh, material: Option<MaterialIo>) -> Draw {
+        Draw {
+            mesh: gpu.io(),
+            model: DMat4::IDENTITY,
+            uv_origin: [0.0, 0.0],
+            material,
+        }
+    }
+}

@@ -1,0 +1,337 @@
+//! The mesh in f64 world space: the model's vertices, their world positions, the
+//! BVH over the triangles, and the vertex outputs derived from them on use.
+
+use glam::{DMat4, DVec3};
+
+use super::SHARED_UV_BOUND;
+use crate::method::shading::SurfacePoint;
+use crate::scene::bvh::{Bvh, Triangle};
+use crate::scene::camera::Camera;
+use crate::scene::mesh::{vertex_transform, Mesh, Vertex, VertexBounds};
+use crate::scene::Scene;
+use crate::util::error::Result;
+
+/// A triangle mesh in f64 world space: the vertex shader's outputs per vertex
+/// (derived on demand from the model's f32 vertices and its matrix, in f64) and a
+/// BVH over the triangles.
+#[derive(Clone, Debug)]
+pub struct WorldMesh {
+    /// The model's vertices as given (object space, f32): the vertex outputs
+    /// ([`WorldMesh::vertex_point`]) and the view mesh's vertices where a triangle
+    /// keeps the model's are computed from them in each use, with the same f64
+    /// arithmetic each time, instead of being stored (136 + 100 bytes a vertex).
+    /// This and the fields below are for reading (make a new mesh for a changed
+    /// one).
+    pub(super) source: Vec<Vertex>,
+    /// The vertex shader's transforms of the model matrix (which gave
+    /// `positions`), as columns: its linear part for tangents, that part's
+    /// cofactor matrix for normals.
+    linear: [[f64; 3]; 3],
+    cofactor: [[f64; 3]; 3],
+    /// Vertex indices per triangle, in the BVH's leaf order (not the mesh's): the
+    /// triangle numbers of `bvh` and [`WorldMesh::point`].
+    pub triangles: Vec<[u32; 3]>,
+    /// The world positions of the vertices: the loop over the triangles in view
+    /// reads them in every frame.
+    pub(super) positions: Vec<DVec3>,
+    /// Per triangle, the least footprint `2^floor(level)` at which it keeps the
+    /// model's vertices: the least power of two at least its largest UV coordinate
+    /// (magnitude) over [`SHARED_UV_BOUND`].
+    pub(super) least_shared_footprint: Vec<f64>,
+    /// The bounds of the vertices drawn shared ([`WorldMesh::shared_vertex`]),
+    /// which hold for every view mesh.
+    pub(super) bounds: Option<VertexBounds>,
+    /// Over the world-space triangles (indexed as `triangles`).
+    pub bvh: Bvh,
+}
+
+fn d3(a: [f32; 3]) -> DVec3 {
+    DVec3::from_array(a.map(f64::from))
+}
+
+/// `m * v` for the columns `m`, in glam's order of operations (so the same bits
+/// as `DMat3 * DVec3`): `(c0 v.x + c1 v.y) + c2 v.z`.
+fn mat_vec(m: &[[f64; 3]; 3], v: [f32; 3]) -> [f64; 3] {
+    let [x, y, z] = [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
+    [
+        m[0][0] * x + m[1][0] * y + m[2][0] * z,
+        m[0][1] * x + m[1][1] * y + m[2][1] * z,
+        m[0][2] * x + m[1][2] * y + m[2][2] * z,
+    ]
+}
+
+/// The bytes a [`WorldMesh`] holds on the heap, per list (capacities, counted).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct WorldMeshBytes {
+    /// The model's f32 vertices.
+    pub source: usize,
+    /// The f64 world positions the per-frame loop reads.
+    pub positions: usize,
+    /// Vertex indices per triangle.
+    pub triangles: usize,
+    /// The least shared footprint per triangle.
+    pub footprints: usize,
+    /// The BVH: its f64 triangles, nodes and order.
+    pub bvh: usize,
+}
+
+impl WorldMeshBytes {
+    /// All of them.
+    pub fn total(&self) -> usize {
+        self.source + self.positions + self.triangles + self.footprints + self.bvh
+    }
+}
+
+impl WorldMesh {
+    /// Prepares `mesh` drawn with the `model` matrix. Fails if the index count is
+    /// not a multiple of three or an index is out of range.
+    pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
+        let positions: Vec<DVec3> = mesh
+            .vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect();
+        Self::with_positions(mesh, &positions, model)
+    }
+
+    /// The camera-relative mesh of `scene`: its mesh with its f64 positions.
+    pub fn of_scene(scene: &Scene) -> Result<Self> {
+        Self::with_positions(&scene.mesh, &scene.positions, DMat4::IDENTITY)
+    }
+
+    /// [`Self::new`] with the vertices' positions in f64 (`positions[i]` for
+    /// `mesh.vertices[i]`, whose own f32 position is not read): a model placed far
+    /// from the origin by f64 node transforms keeps its shape. Fails also if the
+    /// counts differ.
+    pub fn with_positions(mesh: &Mesh, positions: &[DVec3], model: DMat4) -> Result<Self> {
+        mesh.check_triangles(positions.len())?;
+        let (linear, cofactor) = vertex_transform(model);
+        let positions: Vec<DVec3> = positions
+            .iter()
+            .map(|&p| (model * p.extend(1.0)).truncate())
+            .collect();
+        let triangles: Vec<[u32; 3]> = mesh
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
+        let bvh = Bvh::new(
+            triangles
+                .iter()
+                .map(|t| {
+                    Triangle::new(
+                        positions[t[0] as usize],
+                        positions[t[1] as usize],
+                        positions[t[2] as usize],
+                    )
+                })
+                .collect(),
+        );
+        // Triangles renumbered in the BVH's leaf order: the loop over the triangles
+        // in view reads them in memory order (12% of a build before).
+        let (bvh, old) = bvh.in_leaf_order();
+        let triangles: Vec<[u32; 3]> = old.iter().map(|&t| triangles[t as usize]).collect();
+        let mut world = Self {
+            source: mesh.vertices.clone(),
+            linear: linear.to_cols_array_2d(),
+            cofactor: cofactor.to_cols_array_2d(),
+            positions,
+            triangles,
+            least_shared_footprint: Vec::new(),
+            bounds: None,
+            bvh,
+        };
+        // The bounds over the shared vertices (their list dropped at once: the
+        // normal cone's axis depends on all of them).
+        let shared: Vec<Vertex> = (0..world.source.len() as u32)
+            .map(|i| world.shared_vertex(i))
+            .collect();
+        world.bounds = VertexBounds::of(&shared);
+        world.least_shared_footprint = world
+            .triangles
+            .iter()
+            .map(|t| {
+                let extent = t
+                    .iter()
+                    .map(|&i| world.source[i as usize].uv_f64().abs().max_element())
+                    .fold(0.0, f64::max);
+                power_of_two_at_least(extent / SHARED_UV_BOUND)
+            })
+            .collect();
+        Ok(world)
+    }
+
+    /// The model's vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.source.len()
+    }
+
+    /// The vertex shader's outputs at vertex `i` in f64: world = model * p,
+    /// normal = cofactor(linear) * n, tangents = linear * t.
+    pub fn vertex_point(&self, i: u32) -> SurfacePoint {
+        let v = &self.source[i as usize];
+        SurfacePoint {
+            world: self.positions[i as usize],
+            normal: DVec3::from_array(mat_vec(&self.cofactor, v.normal)),
+            uv: v.uv_f64(),
+            tangent_u: DVec3::from_array(mat_vec(&self.linear, v.tangent_u)),
+            tangent_v: DVec3::from_array(mat_vec(&self.linear, v.tangent_v)),
+            color: d3([v.color[0], v.color[1], v.color[2]]),
+        }
+    }
+
+    /// The tangents of [`WorldMesh::vertex_point`] alone.
+    pub(super) fn vertex_tangents(&self, i: u32) -> (DVec3, DVec3) {
+        let v = &self.source[i as usize];
+        (
+            DVec3::from_array(mat_vec(&self.linear, v.tangent_u)),
+            DVec3::from_array(mat_vec(&self.linear, v.tangent_v)),
+        )
+    }
+
+    /// The view mesh's vertex `i` where a triangle keeps the model's vertices, but
+    /// for its position (relative to each frame's eye): the outputs in f32 with
+    /// the whole UV, and the model's colour and base colour texture coordinates.
+    pub(super) fn shared_vertex(&self, i: u32) -> Vertex {
+        // Plain arithmetic (no glam), the same as `vertex_point`'s: this runs for
+        // each vertex of the view mesh in every frame, and the dev profile does
+        // not inline glam's operators.
+        let v = &self.source[i as usize];
+        let f3 = |a: [f64; 3]| [a[0] as f32, a[1] as f32, a[2] as f32];
+        let uv = v.uv_f64();
+        Vertex {
+            position: [0.0; 3],
+            normal: f3(mat_vec(&self.cofactor, v.normal)),
+            uv: [uv.x as f32, uv.y as f32],
+            tangent_u: f3(mat_vec(&self.linear, v.tangent_u)),
+            tangent_v: f3(mat_vec(&self.linear, v.tangent_v)),
+            // The UV above is the whole one (origin included).
+            uv_origin: [0.0; 4],
+            ..self.source[i as usize]
+        }
+    }
+
+    /// Whether the model meets the ray through some pixel centre of `camera`'s
+    /// image (ahead of its near plane): whether a render draws any pixel of it
+    /// (up to the rasterizer's ties at edges). Pixels are tried coarse to fine
+    /// (every 64th row and column, then every 16th, 4th, all), so a model in view
+    /// is found after a few rays; a view that shows nothing costs one ray per
+    /// pixel.
+    pub fn covers_a_pixel(&self, camera: &Camera) -> bool {
+        let rays = camera.rays();
+        for step in [64u32, 16, 4, 1] {
+            for y in (0..camera.height).step_by(step as usize) {
+                for x in (0..camera.width).step_by(step as usize) {
+                    let (origin, dir) = rays.through(f64::from(x), f64::from(y));
+                    if self.bvh.nearest(origin, dir, f64::INFINITY).is_some() {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// What it holds on the heap, per list.
+    pub fn heap_bytes(&self) -> WorldMeshBytes {
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        WorldMeshBytes {
+            source: bytes(&self.source),
+            positions: bytes(&self.positions),
+            triangles: bytes(&self.triangles),
+            footprints: bytes(&self.least_shared_footprint),
+            bvh: self.bvh.heap_bytes(),
+        }
+    }
+
+    /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.
+    pub fn point(&self, tri: u32, w: DVec3) -> SurfacePoint {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertex_point(i));
+        SurfacePoint {
+            world: a.world * w.x + b.world * w.y + c.world * w.z,
+            normal: a.normal * w.x + b.normal * w.y + c.normal * w.z,
+            uv: a.uv * w.x + b.uv * w.y + c.uv * w.z,
+            tangent_u: a.tangent_u * w.x + b.tangent_u * w.y + c.tangent_u * w.z,
+            tangent_v: a.tangent_v * w.x + b.tangent_v * w.y + c.tangent_v * w.z,
+            color: a.color * w.x + b.color * w.y + c.color * w.z,
+        }
+    }
+
+    /// The colour and base colour texture coordinates of triangle `tri` at
+    /// barycentrics `w`, as the rasterizer interpolates them.
+    pub(super) fn material_at(&self, tri: u32, w: DVec3) -> ([f32; 4], [f32; 3]) {
+        let [a, b, c] = self.triangles[tri as usize].map(|i| &self.source[i as usize]);
+        let mix = |x: f32, y: f32, z: f32| {
+            (f64::from(x) * w.x + f64::from(y) * w.y + f64::from(z) * w.z) as f32
+        };
+        (
+            std::array::from_fn(|k| mix(a.color[k], b.color[k], c.color[k])),
+            std::array::from_fn(|k| mix(a.material_uv[k], b.material_uv[k], c.material_uv[k])),
+        )
+    }
+}
+
+/// The least power of two at least `x` (0 for `x <= 0`; infinity stays so; NaN
+/// gives NaN, which no footprint is at least).
+fn power_of_two_at_least(x: f64) -> f64 {
+    if x.is_nan() {
+        return x;
+    }
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let bits = x.to_bits();
+    let mantissa = (1u64 << 52) - 1;
+    if bits & mantissa == 0 {
+        x
+    } else {
+        // The next exponent up (a subnormal's mantissa carries into the least
+        // normal exponent).
+        f64::from_bits((bits & !mantissa) + (1u64 << 52))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{power_of_two_at_least, WorldMesh};
+    use crate::scene::mesh::Vertex;
+
+    /// The world mesh's bytes, counted: the model's f32 vertices and f64 positions,
+    /// 20 bytes a triangle of indices and footprints, and the BVH; at most 280
+    /// bytes a triangle on the dense torus (the f64 vertex outputs and the f32
+    /// shared vertices it kept before made it 340).
+    #[test]
+    fn world_mesh_bytes_are_counted_and_bounded() {
+        let mesh = crate::scene::model::torus::torus(16).unwrap();
+        let world = WorldMesh::new(&mesh, glam::DMat4::IDENTITY).unwrap();
+        let (v, t) = (mesh.vertices.len(), mesh.indices.len() / 3);
+        let b = world.heap_bytes();
+        assert_eq!(b.source, v * std::mem::size_of::<Vertex>());
+        assert_eq!(b.positions, v * 24);
+        assert_eq!((b.triangles, b.footprints), (t * 12, t * 8));
+        // Its triangles alone are 72 bytes each (three f64 corners), its nodes more.
+        assert!(b.bvh >= t * 72, "{b:?}");
+        let per_triangle = b.total() as f64 / t as f64;
+        assert!(
+            per_triangle <= 280.0,
+            "{per_triangle} bytes a triangle: {b:?}"
+        );
+        assert_eq!(world.vertex_count(), v);
+    }
+
+    #[test]
+    fn powers_of_two_at_least() {
+        assert_eq!(power_of_two_at_least(0.0), 0.0);
+        assert_eq!(power_of_two_at_least(-3.0), 0.0);
+        assert_eq!(power_of_two_at_least(1.0), 1.0);
+        assert_eq!(power_of_two_at_least(3.0), 4.0);
+        assert_eq!(power_of_two_at_least(0.3), 0.5);
+        assert_eq!(power_of_two_at_least(0.25), 0.25);
+        assert_eq!(power_of_two_at_least(1e-310), f64::MIN_POSITIVE);
+        assert_eq!(power_of_two_at_least(f64::MAX), f64::INFINITY);
+        assert_eq!(power_of_two_at_least(f64::INFINITY), f64::INFINITY);
+        assert!(power_of_two_at_least(f64::NAN).is_nan());
+    }
+}
