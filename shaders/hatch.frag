@@ -8,6 +8,13 @@
 #include "common.glsl"
 #include "pass.glsl"
 
+// The depth test runs before this shader (it writes no depth and never
+// discards, so the image is the same): a fragment hidden by the depth pre-pass,
+// or a coincident copy of one already drawn, is never shaded, and the precise
+// occlusion query that counts the draw's passing fragments counts exactly the
+// invocations (gpu::stats).
+layout(early_fragment_tests) in;
+
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;

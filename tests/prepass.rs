@@ -11,6 +11,7 @@ mod common;
 use glam::DMat4;
 use rptam::hatch::{HatchSettings, Renderer};
 use rptam::reference::max_difference;
+use rptam::scene::mesh::{Draw, GpuMesh};
 use rptam::scene::Scene;
 use rptam::style::Style;
 use rptam::view_mesh::WorldMesh;
@@ -81,4 +82,119 @@ fn dense_torus_skips_the_prepass() {
         !decided_and_forced(32),
         "65k triangles: the pre-pass does not pay"
     );
+}
+
+/// `copies` copies of a square of side 2 in the plane z = 0 (two triangles, drawn
+/// in index order), copy `k` lifted by `k * step` towards the viewer of the
+/// framing view (which looks down on z = 0 from above).
+fn stacked_squares(copies: u32, step: f32) -> Scene {
+    let mut mesh = rptam::scene::mesh::Mesh {
+        vertices: Vec::new(),
+        indices: Vec::new(),
+    };
+    for k in 0..copies {
+        let z = k as f32 * step;
+        let base = mesh.vertices.len() as u32;
+        for (x, y) in [(-1.0f32, -1.0f32), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            mesh.vertices.push(rptam::scene::mesh::Vertex {
+                position: [x, y, z],
+                normal: [0.0, 0.0, 1.0],
+                uv: [x, y],
+                tangent_u: [1.0, 0.0, 0.0],
+                tangent_v: [0.0, 1.0, 0.0],
+                ..Default::default()
+            });
+        }
+        mesh.indices.extend([0, 1, 2, 0, 2, 3].map(|i| base + i));
+    }
+    Scene::from_mesh(mesh, [0.9; 3])
+}
+
+/// Renders `scene` with the pre-pass forced on or off, through the
+/// camera-relative path (`view_mesh`, which draws the triangles in the order of
+/// its BVH) or as the scene's own mesh (in index order); returns the image and
+/// the fragments the hatching shaded (counted by a precise occlusion query: those
+/// passing the depth test, which runs before the hatching shader).
+fn shaded(scene: &Scene, prepass: bool, view_mesh: bool) -> (image::RgbaImage, u64) {
+    let ctx = common::validated_context();
+    assert!(
+        ctx.info().precise_occlusion,
+        "the test device must count fragments (occlusionQueryPrecise)"
+    );
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let style = Style::cross_hatch(16, 4, 1).unwrap();
+    let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+    let settings = HatchSettings {
+        depth_prepass: prepass,
+        ..HatchSettings::default()
+    };
+    // SAFETY: every submission that uses it is waited for (the renderer waits).
+    let own = unsafe {
+        rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "squares").unwrap())
+    };
+    let frame = if view_mesh {
+        let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+        let view = world.view_mesh(&camera, &style, settings.level_limit);
+        let mut draw = renderer.upload_view(&ctx, &view, None).unwrap();
+        // Without an overdraw estimate the settings decide.
+        draw.mesh.overdraw = None;
+        renderer.render(&ctx, &draw, &style, &view.camera, &settings)
+    } else {
+        let draw = Draw {
+            mesh: own.io(),
+            model: DMat4::IDENTITY,
+            uv_origin: [0.0, 0.0],
+            material: None,
+        };
+        renderer.render(&ctx, &draw, &style, &camera, &settings)
+    }
+    .unwrap();
+    assert_eq!(frame.depth_prepass, prepass);
+    common::assert_validation_clean(&ctx);
+    drop(own);
+    renderer.destroy(&ctx);
+    (frame.image, frame.fragments_shaded.unwrap())
+}
+
+/// Coincident triangles (issue 27, item 7): the pre-pass writes depth two steps
+/// behind the surface and the hatching tests LESS, so at each pixel the first of
+/// any number of coincident copies is shaded and the others fail the depth test
+/// before shading. Counted, not timed: 200 coincident copies of a square shade
+/// exactly as many fragments as one copy (with a pre-pass writing the surface's
+/// own depth and an EQUAL test, as before the fix, they shaded 200 times as many),
+/// and the image is the same. Both draw paths.
+#[test]
+fn coincident_copies_shade_each_pixel_once() {
+    for view_mesh in [true, false] {
+        let (one_image, one) = shaded(&stacked_squares(1, 0.0), true, view_mesh);
+        assert!(
+            one > 1000 && one <= u64::from(W * H),
+            "one square covers part of the view: {one} fragments"
+        );
+        let (many_image, many) = shaded(&stacked_squares(200, 0.0), true, view_mesh);
+        assert_eq!(many, one, "200 coincident copies shade what one does");
+        assert_eq!(max_difference(&many_image, &one_image), 0);
+    }
+}
+
+/// The negative control: the counter counts every fragment shaded, hidden ones
+/// included. 50 copies stacked towards the viewer, drawn far to near (the
+/// scene's own mesh, in index order), each pass the depth test over the last:
+/// without the pre-pass they shade over 25 times (31 on lavapipe: the copies
+/// shift on screen) what the pre-pass lets through
+/// (the nearest copy alone), for the same image.
+#[test]
+fn stacked_copies_without_prepass_shade_every_copy() {
+    let scene = stacked_squares(50, 0.01);
+    let (with_image, with) = shaded(&scene, true, false);
+    let (without_image, without) = shaded(&scene, false, false);
+    assert!(
+        with > 1000 && with <= u64::from(W * H),
+        "the pre-pass shades each pixel once: {with}"
+    );
+    assert!(
+        without > 25 * with,
+        "without the pre-pass every copy is shaded: {without} vs {with}"
+    );
+    assert_eq!(max_difference(&with_image, &without_image), 0);
 }

@@ -742,7 +742,8 @@ fn coincident_model(dir: &Path, copies: usize) -> PathBuf {
 /// surface and a LESS test, the first copy at a pixel shades and the rest fail
 /// the depth test before shading (2000 copies took 10 s, one copy 0.04 s, at
 /// 160x120). The image equals one copy's, with and without the pre-pass. This
-/// checks the image; the work saved is measured (docs/hatching.md), not counted.
+/// checks the image through the CLI; tests/prepass.rs counts the fragments shaded
+/// (`coincident_copies_shade_each_pixel_once`).
 #[test]
 fn coincident_triangles_render_as_one() {
     let dir = fresh_dir("coincident");

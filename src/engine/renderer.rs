@@ -6,7 +6,7 @@ use ash::vk;
 
 use super::{CoverageUpdate, StyleResources};
 use crate::engine::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
-use crate::gpu::{target, target::Headless, Buffer, Context, GpuTimer};
+use crate::gpu::{target, target::Headless, Buffer, Context, FragmentCounter, GpuTimer};
 use crate::method::coverage::CoverageDesc;
 use crate::method::reach::{tone_bound, Reach};
 use crate::method::settings::{HatchSettings, ShadingPath};
@@ -60,6 +60,11 @@ pub struct Frame {
     pub skips: FrameSkips,
     /// The hatching followed a depth pre-pass ([`Prepared::depth_prepass`]).
     pub depth_prepass: bool,
+    /// Fragments shaded by the draw that coloured the surface (the hatching, or
+    /// the paper; not the depth pre-pass): those that passed its depth test, run
+    /// before the fragment shader ([`crate::gpu::FragmentCounter`]); `None` where
+    /// the device does not count them ([`crate::gpu::DeviceInfo::precise_occlusion`]).
+    pub fragments_shaded: Option<u64>,
 }
 
 /// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
@@ -424,28 +429,58 @@ impl Hatcher {
         prepared: &Prepared,
         draw: &Draw,
     ) -> Result<()> {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.record_draw_counted(ctx, cmd, prepared, draw, None) }
+    }
+
+    /// [`Hatcher::record_draw`], with the draw that colours the surface (the
+    /// hatching, or the paper of a frame that skips it; not the depth pre-pass)
+    /// counted by query `i` of `counter`, where given.
+    ///
+    /// # Safety
+    /// As [`Hatcher::record_draw`]; query `i` of `counter` must be reset and not
+    /// begun since.
+    pub unsafe fn record_draw_counted(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        draw: &Draw,
+        counter: Option<(&FragmentCounter, u32)>,
+    ) -> Result<()> {
         let res = self
             .style
             .as_ref()
             .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
         let frame = self.frames[prepared.slot].buffer.raw;
-        if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
-            // SAFETY: guaranteed by the caller.
-            return unsafe { paper.record(ctx, cmd, frame, draw.mesh) };
-        }
-        if let (true, Some(paper)) = (prepared.depth_prepass, &self.paper_pass) {
+        let device = ctx.device();
+        if let (true, Some(paper)) = (prepared.depth_prepass && !prepared.paper, &self.paper_pass) {
             // The depth pre-pass: the same geometry, vertex shader and depth test.
             // SAFETY: guaranteed by the caller.
             unsafe { paper.record(ctx, cmd, frame, draw.mesh)? };
         }
-        let io = res.hatch_io(
-            frame,
-            draw.mesh,
-            draw.material.unwrap_or_else(|| self.white.io()),
-            prepared.path,
-        );
-        // SAFETY: guaranteed by the caller.
-        unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
+        if let Some((counter, i)) = counter {
+            // SAFETY: guaranteed by the caller; ended below in the same rendering.
+            unsafe { counter.begin(device, cmd, i) };
+        }
+        let recorded = if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
+            // SAFETY: guaranteed by the caller.
+            unsafe { paper.record(ctx, cmd, frame, draw.mesh) }
+        } else {
+            let io = res.hatch_io(
+                frame,
+                draw.mesh,
+                draw.material.unwrap_or_else(|| self.white.io()),
+                prepared.path,
+            );
+            // SAFETY: guaranteed by the caller.
+            unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
+        };
+        if let Some((counter, i)) = counter {
+            // SAFETY: begun above in this rendering.
+            unsafe { counter.end(device, cmd, i) };
+        }
+        recorded
     }
 
     /// Records the outline pass of a frame whose `prepared` has an outline, reading
@@ -604,7 +639,12 @@ impl Renderer {
                 .borrow_mut()
                 .record_coverage(ctx, cmd, &prepared, Some(timer))
         };
-        let hatch = |cmd| unsafe { hatcher.borrow().record_draw(ctx, cmd, &prepared, draw) };
+        let counter = self.headless.counter.as_ref().map(|c| (c, REGION_HATCH));
+        let hatch = |cmd| unsafe {
+            hatcher
+                .borrow()
+                .record_draw_counted(ctx, cmd, &prepared, draw, counter)
+        };
         let (image, hatch_ms, outline_ms) = if prepared.outline.is_some() {
             let (image, hatch_ms, outline_ms) = self.headless.run_outlined(
                 ctx,
@@ -634,6 +674,10 @@ impl Renderer {
             coverage_layers_built: prepared.coverage_layers.count_ones(),
             paper: prepared.paper,
         };
+        let fragments_shaded = match &self.headless.counter {
+            Some(c) => Some(c.read(ctx, REGION_HATCH)?),
+            None => None,
+        };
         let coverage_ms = if rebuild {
             Some(self.headless.timer.read_ms(ctx, REGION_BUILD, 2)?)
         } else {
@@ -650,6 +694,7 @@ impl Renderer {
             coverage_rebuilt: rebuild,
             skips,
             depth_prepass: prepared.depth_prepass,
+            fragments_shaded,
         })
     }
 

@@ -169,6 +169,11 @@ pub struct DeviceInfo {
     pub timestamp_period_ns: f64,
     /// Limits the passes check their parameters against.
     pub limits: vk::PhysicalDeviceLimits,
+    /// The `occlusionQueryPrecise` feature is enabled: the headless renderer
+    /// counts the fragments its hatching draw shades
+    /// ([`crate::gpu::FragmentCounter`]). Enabled by [`Context::new`] where the
+    /// device offers it; false for a borrowed device ([`Context::from_raw`]).
+    pub precise_occlusion: bool,
 }
 
 /// The instance-level objects a context owns only when it created them.
@@ -306,7 +311,7 @@ impl Context {
         };
 
         match Self::create_device(&instance, desc) {
-            Ok((physical, device, queue_family)) => {
+            Ok((physical, device, queue_family, precise)) => {
                 // SAFETY: the queue family and index were used to create the device.
                 let queue = unsafe { device.get_device_queue(queue_family, 0) };
                 let debug_device =
@@ -321,6 +326,7 @@ impl Context {
                     debug_device,
                     log,
                     Some(owned),
+                    precise,
                 )
             }
             Err(e) => {
@@ -333,7 +339,7 @@ impl Context {
     fn create_device(
         instance: &ash::Instance,
         desc: &ContextDesc,
-    ) -> Result<(vk::PhysicalDevice, ash::Device, u32)> {
+    ) -> Result<(vk::PhysicalDevice, ash::Device, u32, bool)> {
         // SAFETY: plain query on a live instance.
         let physicals =
             unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
@@ -373,14 +379,19 @@ impl Context {
                 .chain(&desc.device_extensions)
                 .map(|e| e.as_ptr())
                 .collect();
+            // SAFETY: `physical` was enumerated from `instance`.
+            let offered = unsafe { instance.get_physical_device_features(physical) };
+            let precise = offered.occlusion_query_precise == vk::TRUE;
+            let core = vk::PhysicalDeviceFeatures::default().occlusion_query_precise(precise);
             let info = vk::DeviceCreateInfo::default()
                 .queue_create_infos(&queues)
                 .enabled_extension_names(&exts)
+                .enabled_features(&core)
                 .push_next(&mut f13);
             // SAFETY: the device was checked for every feature enabled here.
             let device =
                 unsafe { instance.create_device(physical, &info, None) }.vk("vkCreateDevice")?;
-            return Ok((physical, device, family));
+            return Ok((physical, device, family, precise));
         }
         Err(Error::NoSuitableDevice(report.join("; ")))
     }
@@ -424,6 +435,7 @@ impl Context {
             debug_device,
             Arc::new(MessageLog::default()),
             None,
+            false,
         )
     }
 
@@ -437,6 +449,7 @@ impl Context {
         debug_device: Option<ash::ext::debug_utils::Device>,
         log: Arc<MessageLog>,
         owned: Option<OwnedInstance>,
+        precise_occlusion: bool,
     ) -> Result<Self> {
         let allocator = Allocator::new(&AllocatorCreateDesc {
             instance: instance.clone(),
@@ -484,6 +497,7 @@ impl Context {
             ),
             timestamp_period_ns: f64::from(props.limits.timestamp_period),
             limits: props.limits,
+            precise_occlusion,
         };
         let push_descriptor = ash::khr::push_descriptor::Device::new(&instance, &device);
         Ok(Self {

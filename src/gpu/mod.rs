@@ -14,6 +14,7 @@ pub mod scoped;
 pub mod shaders;
 #[doc(hidden)]
 pub mod smoke;
+pub mod stats;
 #[cfg(feature = "window")]
 pub mod swapchain;
 pub mod target;
@@ -25,6 +26,7 @@ pub use commands::Submitter;
 pub use context::{Context, ContextDesc, DeviceInfo, Requirements};
 pub use memory::{Buffer, BufferDesc, Image, ImageDesc};
 pub use scoped::{Destroy, Scoped};
+pub use stats::FragmentCounter;
 #[cfg(feature = "window")]
 pub use swapchain::{Swapchain, SwapchainFrame};
 pub use target::RenderTarget;

@@ -104,6 +104,7 @@ impl_destroy!(
     super::Image,
     super::Submitter,
     super::GpuTimer,
+    super::FragmentCounter,
     super::RenderTarget,
 );
 

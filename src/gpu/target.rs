@@ -241,11 +241,16 @@ pub struct Headless {
     pub target: RenderTarget,
     /// Timestamps; region `draw_region` of [`Headless::run`] times the rendering.
     pub timer: super::GpuTimer,
+    /// Fragment-shader invocation queries where the device counts them
+    /// ([`super::DeviceInfo::precise_occlusion`]), reset with the timer before
+    /// every frame; the draws inside the rendering bracket what they count.
+    pub counter: Option<super::FragmentCounter>,
     submitter: super::Submitter,
 }
 
 impl Headless {
-    /// A `width` x `height` target with a timer of `regions` regions.
+    /// A `width` x `height` target with a timer of `regions` regions and, where
+    /// the device counts them, as many fragment-counter queries.
     pub fn new(ctx: &Context, width: u32, height: u32, regions: u32, name: &str) -> Result<Self> {
         let target = ctx.scoped(RenderTarget::new(ctx, width, height, name)?);
         let timer = ctx.scoped(super::GpuTimer::new(
@@ -253,10 +258,20 @@ impl Headless {
             regions,
             &format!("{name} timer"),
         )?);
+        let counter = if ctx.info().precise_occlusion {
+            Some(ctx.scoped(super::FragmentCounter::new(
+                ctx,
+                regions,
+                &format!("{name} fragment counter"),
+            )?))
+        } else {
+            None
+        };
         let submitter = super::Submitter::new(ctx, name)?;
         Ok(Self {
             target: super::Scoped::into_inner(target),
             timer: super::Scoped::into_inner(timer),
+            counter: counter.map(super::Scoped::into_inner),
             submitter,
         })
     }
@@ -333,6 +348,9 @@ impl Headless {
             // readback orders the attachment writes before the host reads them.
             unsafe {
                 timer.reset(device, cmd);
+                if let Some(counter) = &self.counter {
+                    counter.reset(device, cmd);
+                }
                 before(cmd)?;
                 timer.begin(device, cmd, draw_region);
                 attachments.begin_rendering(device, cmd, Attachments::EARLIER_FRAMES, [1.0; 4]);
@@ -366,6 +384,10 @@ impl Headless {
         self.submitter.destroy(ctx);
         // SAFETY: no pending GPU work uses it (never submitted, or waited for).
         unsafe { self.timer.destroy(ctx) };
+        if let Some(counter) = self.counter {
+            // SAFETY: as above.
+            unsafe { counter.destroy(ctx) };
+        }
         // SAFETY: no pending GPU work uses it (never submitted, or waited for).
         unsafe { self.target.destroy(ctx) };
     }
