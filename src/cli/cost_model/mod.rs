@@ -12,6 +12,9 @@
 //! from the per-pixel part by configurations at half the image size. Both the
 //! median and the fastest frame are fitted (the machine may be shared).
 
+mod fit;
+mod report;
+
 use super::measure::{load_average, median, parse_size, raster_cpu_ns};
 use anyhow::{bail, Context as _};
 use clap::Args;
@@ -27,6 +30,8 @@ use rptam::tone_ramp::{self, RampView};
 use serde::Serialize;
 
 use super::GpuArgs;
+use fit::fit_model;
+use report::print_report;
 
 /// Options of `rptam bench --cost-model`.
 #[derive(Args, Debug)]
@@ -234,26 +239,6 @@ const TERMS: [&str; 5] = [
     "per candidate seed",
     "per textured hit",
 ];
-
-/// A fitted model: ns per unit of each term.
-#[derive(Clone, Debug, Serialize)]
-struct Model {
-    name: &'static str,
-    /// Which time it fits ([`GPU_TIMER`] or [`RASTER_CPU`]), a median per
-    /// configuration.
-    time: &'static str,
-    /// ns per frame, covered pixel (or lane), reached layer, candidate seed and
-    /// textured hit ([`TERMS`]).
-    ns: [f64; 5],
-    /// Root mean square of the relative residuals.
-    rms_relative: f64,
-    /// Largest relative residual.
-    max_relative: f64,
-    /// The time fitted per configuration, in order.
-    measured_ms: Vec<f64>,
-    /// Predicted ms per configuration, in order.
-    predicted_ms: Vec<f64>,
-}
 
 /// Bytes per pixel of one configuration's counted work (`WorkImage`: a
 /// `PixelWork` with a heap list per reached layer of its candidates' hits, and the
@@ -544,252 +529,4 @@ fn difference(image: &image::RgbaImage, work: &WorkImage) -> (f64, f64) {
         }
     }
     (max, sum / n.max(1) as f64)
-}
-
-fn fit_model(name: &'static str, time: &'static str, rows: &[[f64; 5]], ms: &[f64]) -> Model {
-    // Relative least squares: the timing noise grows with the time.
-    let coef = nnls_relative(rows, ms);
-    let predicted_ms: Vec<f64> = rows.iter().map(|r| dot(r, &coef)).collect();
-    let rel: Vec<f64> = predicted_ms
-        .iter()
-        .zip(ms)
-        .map(|(p, t)| (p - t) / t)
-        .collect();
-    Model {
-        name,
-        time,
-        ns: coef.map(|c| c * 1e6),
-        rms_relative: (rel.iter().map(|r| r * r).sum::<f64>() / rel.len().max(1) as f64).sqrt(),
-        max_relative: rel.iter().fold(0.0, |a, r| a.max(r.abs())),
-        measured_ms: ms.to_vec(),
-        predicted_ms,
-    }
-}
-
-fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Non-negative least squares of `t ≈ rows · x` in relative terms (each row
-/// weighted by 1 / t): the best of the unconstrained solutions on every subset of
-/// the terms whose coefficients are all >= 0 (with a handful of terms, trying
-/// every active set is exact and cheap). Rows with t <= 0 are left out.
-fn nnls_relative<const N: usize>(rows: &[[f64; N]], ms: &[f64]) -> [f64; N] {
-    let (a, b): (Vec<[f64; N]>, Vec<f64>) = rows
-        .iter()
-        .zip(ms)
-        .filter(|(_, &t)| t > 0.0 && t.is_finite())
-        .map(|(r, &t)| (r.map(|v| v / t), 1.0))
-        .unzip();
-    let residual =
-        |x: &[f64; N]| -> f64 { a.iter().zip(&b).map(|(r, t)| (dot(r, x) - t).powi(2)).sum() };
-    let mut best = ([0.0; N], residual(&[0.0; N]));
-    for subset in 1u32..(1 << N) {
-        let cols: Vec<usize> = (0..N).filter(|&k| subset >> k & 1 == 1).collect();
-        let Some(sol) = least_squares(&a, &b, &cols) else {
-            continue;
-        };
-        if sol.iter().any(|&v| v < 0.0) {
-            continue;
-        }
-        let mut x = [0.0; N];
-        for (&k, v) in cols.iter().zip(sol) {
-            x[k] = v;
-        }
-        let r = residual(&x);
-        if r < best.1 {
-            best = (x, r);
-        }
-    }
-    best.0
-}
-
-/// Unconstrained least squares on the columns `cols` of `a` (normal equations on
-/// unit-scaled columns, Gaussian elimination with partial pivoting); `None` where
-/// the columns are (nearly) dependent.
-fn least_squares<const N: usize>(a: &[[f64; N]], b: &[f64], cols: &[usize]) -> Option<Vec<f64>> {
-    let n = cols.len();
-    let scale: Vec<f64> = cols
-        .iter()
-        .map(|&k| a.iter().map(|r| r[k] * r[k]).sum::<f64>().sqrt())
-        .collect();
-    if scale.iter().any(|&s| s <= 0.0 || !s.is_finite()) {
-        return None;
-    }
-    // [A^T A | A^T b] on the scaled columns.
-    let mut m = vec![vec![0.0; n + 1]; n];
-    for (r, &t) in a.iter().zip(b) {
-        for i in 0..n {
-            let ai = r[cols[i]] / scale[i];
-            for j in 0..n {
-                m[i][j] += ai * r[cols[j]] / scale[j];
-            }
-            m[i][n] += ai * t;
-        }
-    }
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&i, &j| m[i][col].abs().total_cmp(&m[j][col].abs()))?;
-        if m[pivot][col].abs() < 1e-12 {
-            return None;
-        }
-        m.swap(col, pivot);
-        let pivot_row = m[col].clone();
-        for (row, r) in m.iter_mut().enumerate() {
-            if row != col {
-                let f = r[col] / pivot_row[col];
-                for (v, p) in r[col..].iter_mut().zip(&pivot_row[col..]) {
-                    *v -= f * p;
-                }
-            }
-        }
-    }
-    Some((0..n).map(|i| m[i][n] / m[i][i] / scale[i]).collect())
-}
-
-fn print_report(
-    measured: &[Measured],
-    models: &[Model],
-    best: &[(&str, &str)],
-    (w, h): (u32, u32),
-    frames: u32,
-    rounds: u32,
-    info: &rptam::gpu::DeviceInfo,
-) {
-    println!(
-        "Cost model of the coverage path's hatching pass: the plane at {w}x{h} (and / 2), tilt 0, 4 layers, raw tone curve, \
-         analytic level of detail, {frames} frames x {rounds} alternating rounds per configuration, on {} ({}: {}, Vulkan {})\n",
-        info.name, info.driver_name, info.driver, info.api_version
-    );
-    println!(
-        "Counts per covered pixel, per pixel and per 8-lane group (every lane pays for the longest lane):\n"
-    );
-    println!("| # | configuration | list words | GPU timer ms | round medians ms | rasterizer CPU ms | layers | candidates | hits | group layers | group candidates | group hits | max diff vs counted /255 |");
-    println!("|---:|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|");
-    for (i, m) in measured.iter().enumerate() {
-        let (p, g) = (m.per_pixel, m.per_group);
-        let px = p.pixels.max(1.0);
-        let rounds: Vec<String> = m.round_ms.iter().map(|t| format!("{t:.2}")).collect();
-        println!(
-            "| {} | {} | {} | {:.2} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} |",
-            i + 1,
-            m.config.label,
-            m.list_words,
-            m.ms,
-            rounds.join(" "),
-            m.raster_cpu_ms.map_or("-".into(), |t| format!("{t:.2}")),
-            p.layers / px,
-            p.candidates / px,
-            p.hits / px,
-            g.layers / px,
-            g.candidates / px,
-            g.hits / px,
-            m.max_diff_vs_counted
-        );
-    }
-    println!("\nFitted cost (median per configuration, non-negative least squares on relative error; per frame in ms, the rest in ns):\n");
-    println!(
-        "| model | time fitted | {} | rms residual | max residual |",
-        TERMS.join(" | ")
-    );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
-    for m in models {
-        println!(
-            "| {} | {} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1}% | {:.1}% |",
-            m.name,
-            m.time,
-            m.ns[0] * 1e-6,
-            m.ns[1],
-            m.ns[2],
-            m.ns[3],
-            m.ns[4],
-            100.0 * m.rms_relative,
-            100.0 * m.max_relative
-        );
-    }
-    println!("\nResiduals per configuration (measured and predicted ms, predicted - measured in % of measured):\n");
-    println!(
-        "| # | {} |",
-        models
-            .iter()
-            .map(|m| format!("{}, {}: measured | predicted | %", m.time, m.name))
-            .collect::<Vec<_>>()
-            .join(" | ")
-    );
-    println!("|---:|{}", "---:|---:|---:|".repeat(models.len()));
-    for i in 0..measured.len() {
-        let cells: Vec<String> = models
-            .iter()
-            .map(|model| {
-                let (t, p) = (model.measured_ms[i], model.predicted_ms[i]);
-                format!("{t:.2} | {p:.2} | {:+.1}", 100.0 * (p - t) / t)
-            })
-            .collect();
-        println!("| {} | {} |", i + 1, cells.join(" | "));
-    }
-    for (time, name) in best {
-        println!("\nBetter fit of the {time} (smaller rms residual): {name}");
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Deterministic rows: a frame constant, then counts in [0, 1e6).
-    fn rows(n: usize) -> Vec<[f64; 5]> {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 1e6
-        };
-        (0..n)
-            .map(|_| [1.0, next(), next(), next(), next()])
-            .collect()
-    }
-
-    #[test]
-    fn the_fit_recovers_known_coefficients() {
-        let truth = [0.4, 30e-6, 5e-6, 12e-6, 40e-6]; // ms per count
-        let a = rows(24);
-        let t: Vec<f64> = a.iter().map(|r| dot(r, &truth)).collect();
-        let x = nnls_relative(&a, &t);
-        for (got, want) in x.iter().zip(truth) {
-            assert!((got - want).abs() <= 1e-9 * want, "{x:?} vs {truth:?}");
-        }
-    }
-
-    #[test]
-    fn the_fit_keeps_coefficients_non_negative() {
-        // The time does not depend on the fourth term, and noise of 0.1% pushes
-        // its unconstrained coefficient around zero: the fit never makes it
-        // negative and still finds the others.
-        let a = rows(24);
-        let truth = [0.4, 30e-6, 5e-6, 0.0, 40e-6];
-        let t: Vec<f64> = a
-            .iter()
-            .enumerate()
-            .map(|(i, r)| dot(r, &truth) * (1.0 + if i % 2 == 0 { 1e-3 } else { -1e-3 }))
-            .collect();
-        let x = nnls_relative(&a, &t);
-        assert!(x.iter().all(|&v| v >= 0.0), "{x:?}");
-        for k in [1, 2, 4] {
-            assert!((x[k] - truth[k]).abs() <= 0.02 * truth[k], "{x:?}");
-        }
-        assert!(x[3] <= 1e-7, "{x:?}");
-        // A term that would need a negative coefficient is dropped.
-        let t: Vec<f64> = a.iter().map(|r| 1.0 + r[1] * 1e-6 - r[3] * 1e-7).collect();
-        let x = nnls_relative(&a, &t);
-        assert_eq!(x[3], 0.0, "{x:?}");
-        assert!(x.iter().all(|&v| v >= 0.0), "{x:?}");
-    }
-
-    #[test]
-    fn dependent_columns_have_no_solution() {
-        let a = vec![[1.0, 2.0], [2.0, 4.0]];
-        assert!(least_squares(&a, &[1.0, 2.0], &[0, 1]).is_none());
-        let x = least_squares(&a, &[1.0, 2.0], &[0]).unwrap();
-        assert!((x[0] - 1.0).abs() < 1e-12);
-    }
 }
