@@ -52,7 +52,9 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
         uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
         uint w = 0u;
         uint bits = overflow ? texelFetch(masks, int(mask_base)).x : 0u;
-        for (uint k = 0u; k < count; ++k) {
+        // The candidate cap keeps the lowest IDs (Shortcuts; all by default).
+        uint listed = min(count, candidate_cap);
+        for (uint k = 0u; k < listed; ++k) {
             uint id;
             if (overflow) {
                 while (bits == 0u) {
@@ -68,11 +70,17 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
                 break;  // nor any later ID: a loop exit skips them for real
             }
             c = shade_seed(c, s, id, xs);
+            if (c <= stop_brightness) {
+                break;  // saturated (Shortcuts; never by default)
+            }
         }
     }
 #else
     for (uint i = 0u; i < layer.seed_count; ++i) {
         c = shade_seed(c, s, i, xs);
+        if (c <= stop_brightness) {
+            break;
+        }
     }
 #endif
     return c;
@@ -109,10 +117,11 @@ void main() {
         uint l = (frame.layer_list >> (4u * entry)) & 15u;
         HatchLayer layer = layers[l];
         float a = clamp((warped - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);
-        if (a <= 0.0) {
+        if (a <= 0.0 || c <= stop_brightness) {
             // The list ascends in tone_range.x: no later layer is reached either.
             // A loop exit skips the rest once every lane of the group is out (an
-            // `if` would not: lavapipe runs both sides of a branch).
+            // `if` would not: lavapipe runs both sides of a branch). A saturated
+            // pixel stops too (Shortcuts).
             break;
         }
         float level = sanitize_level(level_at(lf, layer.detail_dir));

@@ -21,7 +21,13 @@ uint opaque(uint x) {
     return gl_FragCoord.x < -1.0 ? 0u : x;
 }
 
+float opaque_float(float x) {
+    return gl_FragCoord.x < -1.0 ? 0.0 : x;
+}
+
 uint layer_count;
+uint candidate_cap;     // listed candidates per layer (Shortcuts; all by default)
+float stop_brightness;  // a pixel stops at this brightness (Shortcuts; -1: never)
 uint lod_mode;
 uint list_words;
 uint tone_fade_mode;
@@ -34,6 +40,8 @@ void load_modes() {
     layer_count = opaque(frame.layer_count);
     lod_mode = opaque(frame.lod_mode);
     list_words = opaque(frame.coverage_list_words);
+    candidate_cap = opaque(frame.candidate_cap);
+    stop_brightness = opaque_float(frame.stop_brightness);
     tone_fade_mode = opaque(frame.tone_fade);
     lod_fade_mode = opaque(frame.lod_fade);
     modulate_mode = opaque(frame.modulate);

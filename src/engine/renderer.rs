@@ -306,6 +306,7 @@ impl Hatcher {
         if let Some(frame) = previous {
             self.completed = self.completed.max(frame + 1);
         }
+        settings.shortcuts.validate()?;
         self.collect_garbage(ctx);
         self.prepare_style(ctx, style, settings)?;
         let reach = {

@@ -6,6 +6,7 @@ use crate::gpu::layout::{Fade, LodMode, Modulate};
 use crate::method::coverage::CoverageDesc;
 use crate::method::style::{Outline, StyleLook};
 
+use crate::util::error::{Error, Result};
 use crate::util::names::named;
 
 /// Which seeds a pixel evaluates.
@@ -68,6 +69,59 @@ pub struct HatchSettings {
     /// overdraw estimate ([`crate::scene::mesh::MeshIo::overdraw`], as view meshes do)
     /// by which it does not pay (`crate::engine::prepass_pays`).
     pub depth_prepass: bool,
+    /// Approximations that trade error for time (none by default: exact).
+    pub shortcuts: Shortcuts,
+}
+
+/// Approximations that trade error for time, off by default: then the coverage
+/// path draws exactly what brute force draws. Their error is measured against the
+/// f64 reference (which knows nothing of them) by `rptam bench --sweep`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Shortcuts {
+    /// On the coverage path, at most this many listed candidates per layer and
+    /// pixel: the lowest IDs of the texel's list are kept, the highest dropped
+    /// (1..=1024; `None`: every listed candidate). Brute force ignores it.
+    pub candidate_cap: Option<u32>,
+    /// A pixel stops shading (the rest of its seeds and layers skipped) once its
+    /// ink reaches this, i.e. its paper brightness is at most 1 - this (0 < ink
+    /// <= 1; `None`: never). Both paths stop at the same seed, so they still agree.
+    pub saturation: Option<f64>,
+}
+
+/// The largest [`Shortcuts::candidate_cap`] (the most seeds a layer may have).
+pub const MAX_CANDIDATE_CAP: u32 = 1024;
+
+impl Shortcuts {
+    /// Checks the values.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(cap) = self.candidate_cap {
+            if !(1..=MAX_CANDIDATE_CAP).contains(&cap) {
+                return Err(Error::invalid(
+                    "candidate cap",
+                    format!("{cap} is outside 1..={MAX_CANDIDATE_CAP}"),
+                ));
+            }
+        }
+        if let Some(ink) = self.saturation {
+            if !(ink > 0.0 && ink <= 1.0) {
+                return Err(Error::invalid(
+                    "saturation",
+                    format!("{ink} is outside 0 < ink <= 1"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The GPU's candidate cap (`u32::MAX`: none).
+    pub fn shader_candidate_cap(&self) -> u32 {
+        self.candidate_cap.unwrap_or(u32::MAX)
+    }
+
+    /// The GPU's stop brightness: 1 - the saturation ink (-1: never stop).
+    pub fn shader_stop_brightness(&self) -> f32 {
+        self.saturation.map_or(-1.0, |ink| (1.0 - ink) as f32)
+    }
 }
 
 impl Default for HatchSettings {
@@ -90,6 +144,7 @@ impl Default for HatchSettings {
             level_limit: 60.0,
             outline: None,
             depth_prepass: true,
+            shortcuts: Shortcuts::default(),
         }
     }
 }

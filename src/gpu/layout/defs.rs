@@ -193,9 +193,13 @@ gpu_structs! {
         /// ([`crate::method::reach::shaded_layers`]): a pixel stops at the first listed
         /// layer its tone does not reach, and an unlisted layer costs nothing.
         layer_list: uint,
+        /// At most this many listed candidates per layer on the coverage path
+        /// (the lowest IDs of the list; `u32::MAX`: all, exact).
+        candidate_cap: uint,
+        /// A pixel stops shading once its paper brightness is at most this (its
+        /// ink saturated; -1: never, exact).
+        stop_brightness: float,
         _pad0: uint,
-        _pad1: uint,
-        _pad2: uint,
     }
 
     /// Per-layer parameters of the hatching pass.

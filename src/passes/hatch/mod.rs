@@ -76,6 +76,8 @@ pub fn frame_params(
             0.0,
             0.0,
         ],
+        candidate_cap: settings.shortcuts.shader_candidate_cap(),
+        stop_brightness: settings.shortcuts.shader_stop_brightness(),
         ..Default::default()
     }
     .with_layers(style, layer_mask(style.layers.len()))
