@@ -8,12 +8,17 @@ fn quick_bench_runs_and_its_outputs_parse() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench");
     std::fs::create_dir_all(&dir).unwrap();
     let (json, plot) = (dir.join("bench.json"), dir.join("pareto.png"));
+    let fronts_dir = dir.join("fronts");
+    let _ = std::fs::remove_dir_all(&fronts_dir);
+    std::fs::create_dir_all(&fronts_dir).unwrap();
     let out = common::succeeded(
         std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
             .args(["--validation", "bench", "--quick", "--sweep", "--json"])
             .arg(&json)
             .arg("--plot")
-            .arg(&plot),
+            .arg(&plot)
+            .arg("--fronts-plot")
+            .arg(&fronts_dir),
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     for row in [
@@ -91,6 +96,82 @@ fn quick_bench_runs_and_its_outputs_parse() {
     let again = dir.join("pareto-again.png");
     replot(&json, &again);
     assert_eq!(image::open(&again).unwrap(), img);
+    fronts_report_every_axis_and_replot(&doc["fronts"], &json, &fronts_dir);
+}
+
+/// The fronts of `--sweep`: every configuration on every axis it has, exact
+/// modes exact, the approximations off the exact error, one front per axis, and
+/// the plots drawn and redrawn from the JSON without a GPU.
+fn fronts_report_every_axis_and_replot(
+    report: &serde_json::Value,
+    json: &std::path::Path,
+    dir: &std::path::Path,
+) {
+    let points = report["points"].as_array().unwrap();
+    assert!(points.len() >= 15, "{points:?}");
+    for label in [
+        "rptam",
+        "brute force",
+        "cap 2 candidates",
+        "stop at ink 0.7",
+        "TAM",
+        "DST",
+    ] {
+        assert!(
+            points.iter().any(|p| p["label"] == label),
+            "{label} missing"
+        );
+    }
+    assert_eq!(report["rounds"], 3);
+    for p in points {
+        assert_eq!(p["round_ms"].as_array().unwrap().len(), 3, "{p}");
+        assert!(p["ms"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    let error = |label: &str| {
+        points.iter().find(|p| p["label"] == label).unwrap()["reference_error"]
+            .as_f64()
+            .unwrap()
+    };
+    // Exact modes stay exact: brute force, coverage and its exact knobs draw the
+    // same error; the approximations do not (negative control).
+    assert_eq!(error("rptam"), error("brute force"));
+    assert_eq!(error("rptam"), error("lists of 2 IDs"));
+    assert!(error("cap 2 candidates") > error("rptam") + 1.0);
+    assert!(points.iter().find(|p| p["label"] == "TAM").unwrap()["reference_error"].is_null());
+    let fronts = report["fronts"].as_array().unwrap();
+    assert_eq!(fronts.len(), 5);
+    assert!(fronts.iter().all(|f| !f[1].as_array().unwrap().is_empty()));
+    let axes = [
+        "motion_coherence",
+        "continuity",
+        "tone_error",
+        "reference_error",
+    ];
+    let drawn: Vec<_> = axes
+        .iter()
+        .map(|axis| std::fs::read(dir.join(format!("front-{axis}.png"))).unwrap())
+        .collect();
+    // The plots from the recorded JSON (no GPU): the same images.
+    for axis in axes {
+        std::fs::remove_file(dir.join(format!("front-{axis}.png"))).unwrap();
+    }
+    common::succeeded(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rptam"))
+            .args(["bench", "--replot"])
+            .arg(json)
+            .arg("--fronts-plot")
+            .arg(dir),
+    );
+    for (axis, before) in axes.iter().zip(drawn) {
+        let png = dir.join(format!("front-{axis}.png"));
+        let img = image::open(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+        assert!(img.width() >= 800);
+        assert_eq!(
+            image::load_from_memory(&before).unwrap(),
+            img,
+            "{axis} redrawn"
+        );
+    }
 }
 
 fn replot(json: &std::path::Path, plot: &std::path::Path) {

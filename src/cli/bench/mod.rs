@@ -20,6 +20,8 @@ use super::GpuArgs;
 
 /// Options of `rptam bench`.
 #[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("plot_or_fronts").args(["plot", "fronts_plot"]).multiple(true)))]
+#[command(group(clap::ArgGroup::new("coherence_or_sweep").args(["coherence", "sweep"]).multiple(true)))]
 pub struct BenchArgs {
     /// Image size of the Table 1 rows (the paper used 1920x1200).
     #[arg(long, default_value = "640x400", value_parser = parse_size, value_name = "WxH")]
@@ -28,10 +30,25 @@ pub struct BenchArgs {
     /// 1000).
     #[arg(long, default_value_t = 5)]
     frames: u32,
-    /// Also sweep run time against error on the plane (seeds, coverage resolution,
-    /// list size, level of detail, baselines).
+    /// Also measure run time against error on the plane: the sweep of the error
+    /// against the f64 reference (seeds, coverage resolution, list size, level of
+    /// detail, baselines), then the fronts: every knob that trades error for time
+    /// (seeds, layers, coverage resolution and list size, candidate caps, saturation
+    /// stops, level of detail, fading), TAM and DST, each on every error axis
+    /// (motion coherence, continuity, tone error, flatness, reference error; sizes
+    /// from --coherence-resolution, --coherence-steps, --flatness-size, the style
+    /// from --coherence-style), timed in --sweep-rounds rounds of --frames frames
+    /// that alternate over the configurations.
     #[arg(long)]
     sweep: bool,
+    /// Timing rounds of the fronts (1 to 50), alternating over the configurations;
+    /// each configuration's time is the median of its rounds' medians.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    sweep_rounds: u32,
+    /// Write the fronts' plots, one per error axis (front-AXIS.png), into this
+    /// existing folder (with --sweep, or with --replot).
+    #[arg(long, value_name = "DIR")]
+    fronts_plot: Option<PathBuf>,
     /// Image size of the sweep.
     #[arg(long, default_value = "320x200", value_parser = parse_size, value_name = "WxH")]
     sweep_resolution: (u32, u32),
@@ -41,9 +58,10 @@ pub struct BenchArgs {
     /// Write the sweep's time-against-error plot (PNG) here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
-    /// Draw the --plot of a sweep recorded with --json instead of measuring (no GPU;
-    /// a regular file of at most 256 MiB; at most 200 points get a tag).
-    #[arg(long, value_name = "FILE", requires = "plot")]
+    /// Draw the --plot (and the --fronts-plot) of a sweep recorded with --json
+    /// instead of measuring (no GPU; a regular file of at most 256 MiB; at most 200
+    /// points get a tag).
+    #[arg(long, value_name = "FILE", requires = "plot_or_fronts")]
     replot: Option<PathBuf>,
     /// A tiny, fast run of everything (a smoke test of the tool, not a measurement).
     #[arg(long)]
@@ -60,7 +78,7 @@ pub struct BenchArgs {
     /// driver and resolution, each row's and ratio's min-max over the runs, as
     /// markdown (no GPU; regular files of at most 256 MiB each, times and ratios
     /// finite and at least 0; names escaped for markdown).
-    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot"])]
+    #[arg(long, value_name = "FILE", num_args = 1.., conflicts_with_all = ["replot", "sweep", "json", "plot", "fronts_plot"])]
     summarize: Vec<PathBuf>,
     /// Table 1 on this glTF 2.0 model (.gltf or .glb; drawn without its base
     /// colour textures) instead of the teapot.
@@ -84,15 +102,28 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     } else {
         (args.frames, args.resolution, args.sweep_resolution)
     };
-    if let (Some(json), Some(plot)) = (&args.replot, &args.plot) {
-        return sweep::replot(json, plot);
+    if let Some(json) = &args.replot {
+        if let Some(plot) = &args.plot {
+            sweep::replot(json, plot)?;
+        }
+        if let Some(dir) = &args.fronts_plot {
+            sweep::replot_fronts(json, dir)?;
+        }
+        return Ok(());
     }
     if !args.summarize.is_empty() {
         return summary::summarize(&args.summarize);
     }
     super::check_range("--frames", args.frames, 1, 1000, "")?;
+    super::check_range("--sweep-rounds", args.sweep_rounds, 1, 50, "")?;
     if args.plot.is_some() && !args.sweep {
         bail!("--plot needs --sweep");
+    }
+    if let Some(dir) = &args.fronts_plot {
+        if !args.sweep {
+            bail!("--fronts-plot needs --sweep (or --replot)");
+        }
+        sweep::check_folder(dir)?;
     }
     if let Some(path) = &args.plot {
         super::check_output("--plot", path, Some("png"))?;

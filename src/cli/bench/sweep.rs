@@ -18,6 +18,7 @@ use rptam::reference;
 use rptam::style::Style;
 use serde::{Deserialize, Serialize};
 
+use crate::cli::coherence::{self, knobs, KnobsReport};
 use crate::cli::plot;
 
 /// One configuration of the sweep, measured.
@@ -365,4 +366,53 @@ pub(super) fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
         &doc.device,
         plot,
     )
+}
+
+/// Fails unless `dir` (of --fronts-plot) is an existing folder.
+pub(super) fn check_folder(dir: &Path) -> anyhow::Result<()> {
+    if !dir.is_dir() {
+        bail!(
+            "invalid --fronts-plot {}: expected an existing folder",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// What `--replot --fronts-plot` reads of a `--json` file.
+#[derive(Deserialize)]
+struct RecordedFronts {
+    #[serde(default)]
+    fronts: Option<KnobsReport>,
+}
+
+/// `--replot --fronts-plot`: the fronts' plots of a recorded sweep, without the GPU.
+pub(super) fn replot_fronts(json: &Path, dir: &Path) -> anyhow::Result<()> {
+    check_folder(dir)?;
+    let text = read_bench_json(json)?;
+    let doc: RecordedFronts = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not the JSON of `rptam bench --sweep --json`",
+            json.display()
+        )
+    })?;
+    let Some(fronts) = doc.fronts else {
+        bail!(
+            "{} holds no fronts (it was written without --sweep)",
+            json.display()
+        );
+    };
+    for p in &fronts.points {
+        // NaN (written as null) is no figure; the rest must be finite and >= 0.
+        let point = || format!("fronts point {:?}", crate::cli::shorten(&p.label));
+        check_measure(json, || format!("the ms of {}", point()), p.ms)?;
+        for (axis, _, _) in knobs::AXES {
+            if let Some(v) = p.axis(axis) {
+                check_measure(json, || format!("the {axis} of {}", point()), v)?;
+            }
+        }
+    }
+    coherence::plot_fronts(&fronts, dir)?;
+    println!("wrote the fronts' plots into {}", dir.display());
+    Ok(())
 }

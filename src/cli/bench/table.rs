@@ -444,6 +444,17 @@ pub(super) fn run(
         sweep = run_sweep(&ctx, (sw, sh), frames, &tam, &bar)?;
     }
     bar.finish_and_clear();
+    let fronts = if args.sweep {
+        let timing = (frames, args.sweep_rounds);
+        Some(crate::cli::coherence::fronts(
+            &ctx,
+            &args.coherence,
+            args.quick,
+            timing,
+        )?)
+    } else {
+        None
+    };
     crate::cli::check_validation(&ctx)?;
     let load_after = load_average();
 
@@ -527,6 +538,12 @@ pub(super) fn run(
             write_plot(&sweep, (sw, sh), frames, &info.name, path)?;
         }
     }
+    if let Some(f) = &fronts {
+        println!("\n{}", crate::cli::coherence::fronts_markdown(f));
+        if let Some(dir) = &args.fronts_plot {
+            crate::cli::coherence::plot_fronts(f, dir)?;
+        }
+    }
     if let Some(path) = &args.json {
         let doc = serde_json::json!({
             "device": info.name, "driver": info.driver, "driver_name": info.driver_name,
@@ -538,7 +555,7 @@ pub(super) fn run(
             "load_average": {"before": load_before, "after": load_after},
             "table": table, "coverage_build_ms": builds.iter().map(|(n, m)| serde_json::json!({"name": n, "ms": m})).collect::<Vec<_>>(),
             "ratios": ratios,
-            "sweep": sweep, "sweep_resolution": [sw, sh],
+            "sweep": sweep, "sweep_resolution": [sw, sh], "fronts": fronts,
         });
         crate::cli::interrupt::write(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }

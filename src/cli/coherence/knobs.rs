@@ -1,4 +1,4 @@
-//! `rptam bench --coherence --knobs`: configurations that trade error for time,
+//! The fronts of `rptam bench --sweep`: configurations that trade error for time,
 //! each measured on every error axis of the coherence measurement and timed, and
 //! per axis the front of the configurations nothing beats in both (rptam's knobs,
 //! TAM and DST together).
@@ -15,11 +15,13 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use rptam::hatch::{Fade, HatchSettings, LodMode, ShadingPath};
+use rptam::method::settings::Shortcuts;
 use rptam::plane::PlaneView;
 use rptam::style::{Style, StyleLook};
 
 use super::metrics::{self, Shot};
 use super::{Method, Methods, Motion, Subject};
+use crate::cli::measure::median;
 
 /// One configuration's figures.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
@@ -28,9 +30,13 @@ pub struct KnobPoint {
     pub label: String,
     /// rptam, tam or dst.
     pub method: String,
-    /// Median GPU time per frame, ms.
+    /// GPU time per frame, ms: the median over the timing rounds of each round's
+    /// median (the rounds alternate over the configurations).
     #[serde(deserialize_with = "nan_if_null")]
     pub ms: f64,
+    /// Each timing round's median, ms.
+    #[serde(default)]
+    pub round_ms: Vec<f64>,
     /// Motion coherence (0 ideal).
     #[serde(deserialize_with = "nan_if_null")]
     pub motion_coherence: f64,
@@ -156,6 +162,15 @@ fn configs(style: &Style, base: &HatchSettings) -> anyhow::Result<Vec<Config>> {
     };
     let mut low_coverage = *base;
     low_coverage.coverage.resolution = 32;
+    let mut short_lists = *base;
+    short_lists.coverage.list_words = 2;
+    let shortcut = |candidate_cap, saturation| HatchSettings {
+        shortcuts: Shortcuts {
+            candidate_cap,
+            saturation,
+        },
+        ..*base
+    };
     let brute = HatchSettings {
         path: ShadingPath::BruteForce,
         ..*base
@@ -190,6 +205,11 @@ fn configs(style: &Style, base: &HatchSettings) -> anyhow::Result<Vec<Config>> {
         rptam("16 seeds", with_seeds(16)?, *base),
         rptam("2 layers", two_layers, *base),
         rptam("coverage 32", style.clone(), low_coverage),
+        rptam("lists of 2 IDs", style.clone(), short_lists),
+        rptam("cap 6 candidates", style.clone(), shortcut(Some(6), None)),
+        rptam("cap 2 candidates", style.clone(), shortcut(Some(2), None)),
+        rptam("stop at ink 0.9", style.clone(), shortcut(None, Some(0.9))),
+        rptam("stop at ink 0.7", style.clone(), shortcut(None, Some(0.7))),
         rptam("analytic LOD", style.clone(), analytic),
         rptam("derivative LOD", style.clone(), derivatives),
         rptam("sequential fade", style.clone(), sequential),
@@ -210,6 +230,11 @@ fn configs(style: &Style, base: &HatchSettings) -> anyhow::Result<Vec<Config>> {
     ])
 }
 
+/// How many configurations [`measure`] measures with `style`.
+pub(super) fn config_count(style: &Style) -> anyhow::Result<usize> {
+    Ok(configs(style, &HatchSettings::default())?.len())
+}
+
 /// Measures every configuration.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn measure(
@@ -219,6 +244,7 @@ pub(super) fn measure(
     look: &StyleLook,
     steps: u32,
     side: u32,
+    timing: (u32, u32),
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<Vec<KnobPoint>> {
     let size = methods.size;
@@ -228,8 +254,8 @@ pub(super) fn measure(
         ..PlaneView::default()
     });
     let mut points = Vec::new();
-    for config in configs(style, &base)? {
-        let mut times = Vec::new();
+    let configs = configs(style, &base)?;
+    for config in &configs {
         let mut runs = Vec::new();
         let mut bins_shots = Vec::new();
         let mut first_ink = None;
@@ -238,12 +264,11 @@ pub(super) fn measure(
             for i in 0..=steps {
                 let pose = super::pose(&subject, motion, i, &config.settings, size);
                 let (camera, offset, pts) = super::points(&subject, &pose, size);
-                let (ink, ms) =
+                let (ink, _) =
                     methods.render(config.method, &subject, None, &config.style, &pose)?;
                 if first_ink.is_none() {
                     first_ink = Some((ink.clone(), pose.plane));
                 }
-                times.push(ms);
                 shots.push(Shot {
                     ink,
                     camera,
@@ -277,13 +302,13 @@ pub(super) fn measure(
             }
             _ => None,
         };
-        let flatness = flatness_of(flat, &config, side, bar)?;
-        times.sort_by(f64::total_cmp);
+        let flatness = flatness_of(flat, config, side, bar)?;
         let bins = metrics::tone_bins(&bins_shots);
         points.push(KnobPoint {
             label: config.label.clone(),
             method: format!("{:?}", config.method).to_lowercase(),
-            ms: times[times.len() / 2],
+            ms: f64::NAN,
+            round_ms: Vec::new(),
             motion_coherence: runs.iter().map(|c| c.motion_coherence).sum::<f64>()
                 / runs.len() as f64,
             continuity: runs.iter().map(|c| c.max_over_median).fold(0.0, f64::max),
@@ -292,7 +317,40 @@ pub(super) fn measure(
             reference_error,
         });
     }
+    time_rounds(methods, &subject, &configs, &mut points, timing, bar)?;
     Ok(points)
+}
+
+/// Times every configuration on the first frame of the zoom in `rounds` rounds
+/// that alternate over the configurations (so that each sees the same load): per
+/// round and configuration a warm-up frame (it builds the coverage), then `frames`
+/// timed frames, their median; the figure is the median of the rounds' medians.
+fn time_rounds(
+    methods: &mut Methods<'_>,
+    subject: &Subject,
+    configs: &[Config],
+    points: &mut [KnobPoint],
+    (frames, rounds): (u32, u32),
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<()> {
+    let size = methods.size;
+    for _ in 0..rounds {
+        for (config, point) in configs.iter().zip(points.iter_mut()) {
+            let pose = super::pose(subject, Motion::Zoom, 0, &config.settings, size);
+            methods.render(config.method, subject, None, &config.style, &pose)?;
+            let mut times = Vec::new();
+            for _ in 0..frames {
+                let (_, ms) = methods.render(config.method, subject, None, &config.style, &pose)?;
+                times.push(ms);
+            }
+            point.round_ms.push(median(times));
+            bar.inc(1);
+        }
+    }
+    for p in points.iter_mut() {
+        p.ms = median(&p.round_ms);
+    }
+    Ok(())
 }
 
 /// Flatness of one configuration: its first layer alone over the two-octave zoom.
@@ -377,6 +435,7 @@ mod tests {
             label: label.into(),
             method: "rptam".into(),
             ms,
+            round_ms: vec![ms],
             motion_coherence: e,
             continuity: 1.0,
             tone_error: e,

@@ -36,22 +36,23 @@ pub struct CoherenceArgs {
     /// light motion; uses --json, --quick.
     #[arg(long, conflicts_with_all = ["sweep", "plot", "replot", "cost_model"])]
     coherence: bool,
-    /// Image size of the animations (16x16 to 1920x1200).
-    #[arg(long, default_value = "160x120", value_parser = super::measure::parse_size, value_name = "WxH", requires = "coherence")]
+    /// Image size of the animations (16x16 to 1920x1200; --coherence and the
+    /// fronts of --sweep).
+    #[arg(long, default_value = "160x120", value_parser = super::measure::parse_size, value_name = "WxH", requires = "coherence_or_sweep")]
     coherence_resolution: (u32, u32),
     /// Steps per animation (2 to 64; each animation renders steps + 1 frames).
-    #[arg(long, default_value_t = 6, requires = "coherence")]
+    #[arg(long, default_value_t = 6, requires = "coherence_or_sweep")]
     coherence_steps: u32,
     /// Side of the square flatness images, pixels (64 to 1024).
-    #[arg(long, default_value_t = 192, requires = "coherence")]
+    #[arg(long, default_value_t = 192, requires = "coherence_or_sweep")]
     flatness_size: u32,
     /// The glTF model of the third scene [default: tests/data/Duck.gltf, left out
     /// with a note when it is not there].
     #[arg(long, value_name = "FILE", requires = "coherence")]
     coherence_model: Option<PathBuf>,
-    /// The style all three methods draw (a style file) [default: the pencil preset,
-    /// 64 seeds].
-    #[arg(long, value_name = "FILE", requires = "coherence")]
+    /// The style all three methods draw (a style file; --coherence and the fronts
+    /// of --sweep) [default: the pencil preset, 64 seeds].
+    #[arg(long, value_name = "FILE", requires = "coherence_or_sweep")]
     coherence_style: Option<PathBuf>,
     /// The scenes measured (comma-separated, of plane, teapot, duck).
     #[arg(
@@ -65,22 +66,9 @@ pub struct CoherenceArgs {
     /// Write the report as markdown here.
     #[arg(long, value_name = "FILE", requires = "coherence")]
     coherence_markdown: Option<PathBuf>,
-    /// Instead of the scenes: the knobs that trade error for time (seeds, layers,
-    /// coverage resolution, level of detail, fading), TAM and DST, each on every
-    /// error axis on the plane, and per axis the front (docs/coherence.md).
-    #[arg(long, requires = "coherence")]
-    knobs: bool,
-    /// With --knobs: write one plot per error axis (front-AXIS.png) into this
-    /// existing folder.
-    #[arg(long, value_name = "DIR", requires = "coherence")]
-    coherence_plot: Option<PathBuf>,
-    /// Draw the --coherence-plot plots of a --knobs run recorded with --json
-    /// instead of measuring (no GPU).
-    #[arg(long, value_name = "FILE", requires = "coherence_plot")]
-    coherence_replot: Option<PathBuf>,
 }
 
-/// What `--knobs` writes as JSON.
+/// The fronts of `bench --sweep` (its JSON's `fronts`).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct KnobsReport {
     /// Device name.
@@ -93,6 +81,12 @@ pub struct KnobsReport {
     pub load_after: Option<[f64; 3]>,
     /// Animation image size.
     pub resolution: (u32, u32),
+    /// Timed frames per configuration and round.
+    #[serde(default)]
+    pub frames: u32,
+    /// Timing rounds (alternating over the configurations).
+    #[serde(default)]
+    pub rounds: u32,
     /// The configurations' figures.
     pub points: Vec<knobs::KnobPoint>,
     /// Per error axis, the configurations on the front.
@@ -111,19 +105,23 @@ fn knobs_subtitle(r: &KnobsReport) -> String {
     )
 }
 
-fn replot(json: &Path, dir: &Path) -> anyhow::Result<()> {
-    const MAX_JSON_BYTES: u64 = 16 << 20;
-    let text = rptam::input::read_text(json, MAX_JSON_BYTES).with_context(|| {
-        format!(
-            "reading {} (expected the JSON of a --knobs run, a regular file of at most {MAX_JSON_BYTES} bytes)",
-            json.display()
-        )
-    })?;
-    let report: KnobsReport = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not the JSON of a --knobs run", json.display()))?;
-    knobs::plot(&report.points, &knobs_subtitle(&report), dir)?;
-    println!("wrote the plots into {}", dir.display());
-    Ok(())
+/// Writes the fronts' plots, one per error axis (`front-AXIS.png`), into `dir`.
+pub fn plot_fronts(report: &KnobsReport, dir: &Path) -> anyhow::Result<()> {
+    knobs::plot(&report.points, &knobs_subtitle(report), dir)
+}
+
+/// The knobs table and the fronts as markdown, with the machine and its load.
+pub fn fronts_markdown(report: &KnobsReport) -> String {
+    format!(
+        "Run time against every error axis on the plane, {}x{}, {} ({}), load average before {:?}, after {:?}:\n\n{}",
+        report.resolution.0,
+        report.resolution.1,
+        report.device,
+        report.driver,
+        report.load_before,
+        report.load_after,
+        knobs::markdown(&report.points)
+    )
 }
 
 impl CoherenceArgs {
@@ -520,33 +518,7 @@ pub fn run(
     quick: bool,
     json: Option<&Path>,
 ) -> anyhow::Result<()> {
-    if let (Some(json), Some(dir)) = (&args.coherence_replot, &args.coherence_plot) {
-        return replot(json, dir);
-    }
-    if let Some(dir) = &args.coherence_plot {
-        if !args.knobs {
-            anyhow::bail!("--coherence-plot needs --knobs");
-        }
-        if !dir.is_dir() {
-            anyhow::bail!(
-                "invalid --coherence-plot {}: expected an existing folder",
-                dir.display()
-            );
-        }
-    }
-    let ((w, h), steps, side) = if quick {
-        ((48, 36), 2, 64)
-    } else {
-        (
-            args.coherence_resolution,
-            args.coherence_steps,
-            args.flatness_size,
-        )
-    };
-    super::check_range("--coherence-resolution width", w, 16, 1920, " pixels")?;
-    super::check_range("--coherence-resolution height", h, 16, 1200, " pixels")?;
-    super::check_range("--coherence-steps", steps, 2, 64, "")?;
-    super::check_range("--flatness-size", side, 64, 1024, " pixels")?;
+    let ((w, h), steps, side) = sizes(args, quick)?;
     if let Some(path) = json {
         super::check_output("--json", path, None)?;
     }
@@ -556,10 +528,7 @@ pub fn run(
             super::check_distinct(&[("--json", j), ("--coherence-markdown", path)])?;
         }
     }
-    let (style, look) = match &args.coherence_style {
-        Some(path) => Style::from_file(path)?,
-        None => Preset::Pencil.style(64, 1)?,
-    };
+    let (style, look) = style_of(args)?;
     for name in &args.coherence_scenes {
         if !["plane", "teapot", "duck"].contains(&name.as_str()) {
             anyhow::bail!("invalid --coherence-scenes {name:?}: expected plane, teapot or duck");
@@ -600,15 +569,7 @@ pub fn run(
     }
     let load_before = super::measure::load_average();
     let ctx = gpu.context()?;
-    let tam = if quick {
-        TamDesc {
-            finest: Some(64),
-            levels: 2,
-            ..TamDesc::default()
-        }
-    } else {
-        TamDesc::default()
-    };
+    let tam = tam_desc(quick);
     let total = (METHODS.len() * subjects.len() * MOTIONS.len()) as u64 * u64::from(steps + 1)
         + METHODS.len() as u64 * u64::from(FLATNESS_STEPS + 2 + 5);
     let bar = indicatif::ProgressBar::new(total).with_style(
@@ -626,20 +587,6 @@ pub fn run(
         baselines: Scoped::into_inner(baselines),
         size: (w, h),
     };
-    if args.knobs {
-        return run_knobs(
-            &ctx,
-            methods,
-            &style,
-            &look,
-            (steps, side),
-            &tam,
-            load_before,
-            args,
-            json,
-            &bar,
-        );
-    }
     let result = measure(&mut methods, &subjects, &style, &look, steps, &bar);
     let flat = result.and_then(|animations| {
         flatness(&ctx, &style, &look, side, &tam, &bar).map(|f| (animations, f))
@@ -687,32 +634,100 @@ pub fn run(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_knobs(
-    ctx: &Context,
-    mut methods: Methods<'_>,
-    style: &Style,
-    look: &rptam::style::StyleLook,
-    (steps, side): (u32, u32),
-    tam: &TamDesc,
-    load_before: Option<[f64; 3]>,
-    args: &CoherenceArgs,
-    json: Option<&Path>,
-    bar: &indicatif::ProgressBar,
-) -> anyhow::Result<()> {
-    bar.set_length(13 * (2 * u64::from(steps + 1) + u64::from(FLATNESS_STEPS + 1)));
-    // SAFETY: every submission that uses them is waited for (the renderers wait).
-    let renderer = unsafe { Scoped::new(ctx, Renderer::new(ctx, side, side)?) };
-    // SAFETY: as above.
-    let baselines = unsafe { Scoped::new(ctx, BaselineRenderer::new(ctx, side, side, tam)?) };
-    let mut flat = Methods {
-        ctx,
-        renderer: Scoped::into_inner(renderer),
-        baselines: Scoped::into_inner(baselines),
-        size: (side, side),
+/// The animation size, steps and flatness side of `args` (`quick`: tiny), checked.
+fn sizes(args: &CoherenceArgs, quick: bool) -> anyhow::Result<((u32, u32), u32, u32)> {
+    let ((w, h), steps, side) = if quick {
+        ((48, 36), 2, 64)
+    } else {
+        (
+            args.coherence_resolution,
+            args.coherence_steps,
+            args.flatness_size,
+        )
     };
-    let methods_size = methods.size;
-    let points = knobs::measure(&mut methods, &mut flat, style, look, steps, side, bar);
+    super::check_range("--coherence-resolution width", w, 16, 1920, " pixels")?;
+    super::check_range("--coherence-resolution height", h, 16, 1200, " pixels")?;
+    super::check_range("--coherence-steps", steps, 2, 64, "")?;
+    super::check_range("--flatness-size", side, 64, 1024, " pixels")?;
+    Ok(((w, h), steps, side))
+}
+
+/// The style all methods draw: `--coherence-style` or the pencil preset.
+fn style_of(args: &CoherenceArgs) -> anyhow::Result<(Style, rptam::style::StyleLook)> {
+    Ok(match &args.coherence_style {
+        Some(path) => Style::from_file(path)?,
+        None => Preset::Pencil.style(64, 1)?,
+    })
+}
+
+fn tam_desc(quick: bool) -> TamDesc {
+    if quick {
+        TamDesc {
+            finest: Some(64),
+            levels: 2,
+            ..TamDesc::default()
+        }
+    } else {
+        TamDesc::default()
+    }
+}
+
+/// The fronts of `bench --sweep`: every knob configuration, TAM and DST on the
+/// tilted plane, measured on every error axis ([`knobs`]) and timed in `rounds`
+/// alternating rounds of `frames` frames.
+pub fn fronts(
+    ctx: &Context,
+    args: &CoherenceArgs,
+    quick: bool,
+    (frames, rounds): (u32, u32),
+) -> anyhow::Result<KnobsReport> {
+    let ((w, h), steps, side) = sizes(args, quick)?;
+    let (style, look) = style_of(args)?;
+    let tam = tam_desc(quick);
+    let load_before = super::measure::load_average();
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("{msg} {bar:40} {pos}/{len}, eta {eta}")
+            .expect("valid template"),
+    );
+    bar.set_message("fronts");
+    let configs = knobs::config_count(&style)? as u64;
+    bar.set_length(
+        configs * (2 * u64::from(steps + 1) + u64::from(FLATNESS_STEPS + 1))
+            + configs * u64::from(rounds),
+    );
+    let new = |size: (u32, u32)| -> anyhow::Result<Methods<'_>> {
+        // SAFETY: every submission that uses them is waited for (the renderers wait).
+        let renderer = unsafe { Scoped::new(ctx, Renderer::new(ctx, size.0, size.1)?) };
+        // SAFETY: as above.
+        let baselines =
+            unsafe { Scoped::new(ctx, BaselineRenderer::new(ctx, size.0, size.1, &tam)?) };
+        Ok(Methods {
+            ctx,
+            renderer: Scoped::into_inner(renderer),
+            baselines: Scoped::into_inner(baselines),
+            size,
+        })
+    };
+    let mut methods = new((w, h))?;
+    let mut flat = match new((side, side)) {
+        Ok(f) => f,
+        Err(e) => {
+            methods.renderer.destroy(ctx);
+            methods.baselines.destroy(ctx);
+            return Err(e);
+        }
+    };
+    let timing = (frames, rounds);
+    let points = knobs::measure(
+        &mut methods,
+        &mut flat,
+        &style,
+        &look,
+        steps,
+        side,
+        timing,
+        &bar,
+    );
     for m in [methods, flat] {
         m.renderer.destroy(ctx);
         m.baselines.destroy(ctx);
@@ -720,35 +735,17 @@ fn run_knobs(
     bar.finish_and_clear();
     let points = points?;
     super::check_validation(ctx)?;
-    let report = KnobsReport {
+    Ok(KnobsReport {
         device: ctx.info().name.clone(),
         driver: ctx.info().driver.clone(),
         load_before,
         load_after: super::measure::load_average(),
-        resolution: methods_size,
+        resolution: (w, h),
+        frames,
+        rounds,
         fronts: knobs::fronts(&points),
         points,
-    };
-    let text = format!(
-        "Knobs on the plane, {} ({}), load average before {:?}, after {:?}:\n\n{}",
-        report.device,
-        report.driver,
-        report.load_before,
-        report.load_after,
-        knobs::markdown(&report.points)
-    );
-    if let Some(path) = &args.coherence_markdown {
-        rptam::output::write_atomic(path, text.as_bytes())?;
-    }
-    if let Some(dir) = &args.coherence_plot {
-        knobs::plot(&report.points, &knobs_subtitle(&report), dir)?;
-    }
-    if let Some(path) = json {
-        rptam::output::write_atomic(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
-    } else {
-        println!("{text}");
-    }
-    Ok(())
+    })
 }
 
 fn measure(
