@@ -11,7 +11,7 @@ mod common;
 use glam::DMat4;
 use rptam::hatch::{HatchSettings, Renderer};
 use rptam::reference::max_difference;
-use rptam::scene::mesh::{Draw, GpuMesh};
+use rptam::scene::mesh::GpuMesh;
 use rptam::scene::Scene;
 use rptam::style::Style;
 use rptam::view_mesh::WorldMesh;
@@ -140,12 +140,7 @@ fn shaded(scene: &Scene, prepass: bool, view_mesh: bool) -> (image::RgbaImage, u
         draw.mesh.overdraw = None;
         renderer.render(&ctx, &draw, &style, &view.camera, &settings)
     } else {
-        let draw = Draw {
-            mesh: own.io(),
-            model: DMat4::IDENTITY,
-            uv_origin: [0.0, 0.0],
-            material: None,
-        };
+        let draw = common::draw(own.io(), [0.0, 0.0]);
         renderer.render(&ctx, &draw, &style, &camera, &settings)
     }
     .unwrap();

@@ -4,10 +4,8 @@
 
 mod common;
 
-use glam::DMat4;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer, ShadingPath};
-use rptam::mesh::GpuMesh;
+use rptam::hatch::{HatchSettings, LodMode, Renderer, ShadingPath};
 use rptam::method::settings::{Shortcuts, MAX_CANDIDATE_CAP};
 use rptam::plane::PlaneView;
 use rptam::reference;
@@ -31,15 +29,8 @@ fn render(
     settings: &HatchSettings,
 ) -> rptam::Result<image::RgbaImage> {
     let view = view();
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &view.mesh(), "plane").unwrap()) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: view.uv_origin(),
-        material: None,
-    };
+    let mesh = common::Uploaded::plane(ctx, &view);
+    let draw = mesh.draw();
     Ok(renderer
         .render(ctx, &draw, style, &view.camera(W, H), settings)?
         .image)
