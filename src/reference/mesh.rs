@@ -451,47 +451,42 @@ impl ReferenceMesh {
                 footprint,
             )
         };
-        let (mut value, mut decidable, mut covered) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
-        for y in 0..height {
-            for x in 0..width {
-                let (fx, fy) = (f64::from(x), f64::from(y));
-                let centre = cast(fx, fy);
-                let own = chart(&centre);
-                // What the rays through four points at `margin` diagonally around
-                // the centre meet.
-                let around = |margin: f64| {
-                    [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
-                        .into_iter()
-                        .map(move |(dx, dy)| cast(fx + dx * margin, fy + dy * margin))
-                };
-                let mut decided = own.is_some()
-                    && !near_edge[(y * width + x) as usize]
-                    && around(EDGE_MARGIN).all(|h| chart(&h) == own);
-                covered.push(centre.is_some());
-                value.push(match centre {
-                    None => 1.0,
-                    Some(h) => {
-                        let v = shade(h.triangle, h.at, x, y);
-                        // With derivative LOD the footprint is the plane's of the
-                        // triangle drawn, so it jumps at every edge: where one
-                        // passes within the rasterizer's precision of the centre,
-                        // the triangle across it may draw the pixel instead.
-                        if decided && settings.lod == LodMode::Derivatives {
-                            decided = around(self.tie_margin).flatten().all(|o| {
-                                o.triangle == h.triangle
-                                    || (shade(o.triangle, o.at, x, y) - v).abs() <= TIE_TOLERANCE
-                            });
-                        }
-                        v
+        let pixels = super::rows::pixels(width, height, |x, y| {
+            let (fx, fy) = (f64::from(x), f64::from(y));
+            let centre = cast(fx, fy);
+            let own = chart(&centre);
+            // What the rays through four points at `margin` diagonally around
+            // the centre meet.
+            let around = |margin: f64| {
+                [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+                    .into_iter()
+                    .map(move |(dx, dy)| cast(fx + dx * margin, fy + dy * margin))
+            };
+            let mut decided = own.is_some()
+                && !near_edge[(y * width + x) as usize]
+                && around(EDGE_MARGIN).all(|h| chart(&h) == own);
+            let value = match centre {
+                None => 1.0,
+                Some(h) => {
+                    let v = shade(h.triangle, h.at, x, y);
+                    // With derivative LOD the footprint is the plane's of the
+                    // triangle drawn, so it jumps at every edge: where one
+                    // passes within the rasterizer's precision of the centre,
+                    // the triangle across it may draw the pixel instead.
+                    if decided && settings.lod == LodMode::Derivatives {
+                        decided = around(self.tie_margin).flatten().all(|o| {
+                            o.triangle == h.triangle
+                                || (shade(o.triangle, o.at, x, y) - v).abs() <= TIE_TOLERANCE
+                        });
                     }
-                });
-                decidable.push(decided);
-            }
-        }
+                    v
+                }
+            };
+            (value, decided, centre.is_some())
+        });
+        let value = pixels.iter().map(|p| p.0).collect();
+        let decidable = pixels.iter().map(|p| p.1).collect();
+        let covered = pixels.iter().map(|p| p.2).collect();
         ReferenceImage {
             width,
             height,

@@ -11,6 +11,7 @@ mod edges;
 mod mesh;
 pub mod outline;
 mod plane;
+mod rows;
 #[doc(hidden)]
 pub mod tone_ramp;
 pub mod work;

@@ -30,38 +30,34 @@ pub fn render_plane(
     let camera = view.camera(width, height);
     let rays = camera.rays();
     let calibration = Calibration::of(style, strokes, settings);
-    let mut value = Vec::with_capacity((width * height) as usize);
-    let mut decidable = Vec::with_capacity((width * height) as usize);
-    let mut covered = Vec::with_capacity((width * height) as usize);
-    for y in 0..height {
-        for x in 0..width {
-            let (fx, fy) = (f64::from(x), f64::from(y));
-            let centre = view.hit(&rays, fx, fy);
-            let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
-            decidable.push(
-                corners.iter().all(|(dx, dy)| {
-                    view.hit(&rays, fx + dx, fy + dy).is_some() == centre.is_some()
-                }),
-            );
-            covered.push(centre.is_some());
-            value.push(match centre {
-                None => 1.0,
-                Some(p) => shade_point_with(
-                    style,
-                    strokes,
-                    settings,
-                    &calibration,
-                    &camera,
-                    &plane_point(view, p),
-                    DVec2::ZERO,
-                    match settings.lod {
-                        LodMode::Analytic => Footprint::Analytic,
-                        LodMode::Derivatives => quad_derivatives(view, &rays, x, y),
-                    },
-                ),
-            });
-        }
-    }
+    let pixels = super::rows::pixels(width, height, |x, y| {
+        let (fx, fy) = (f64::from(x), f64::from(y));
+        let centre = view.hit(&rays, fx, fy);
+        let corners = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)];
+        let decidable = corners
+            .iter()
+            .all(|(dx, dy)| view.hit(&rays, fx + dx, fy + dy).is_some() == centre.is_some());
+        let value = match centre {
+            None => 1.0,
+            Some(p) => shade_point_with(
+                style,
+                strokes,
+                settings,
+                &calibration,
+                &camera,
+                &plane_point(view, p),
+                DVec2::ZERO,
+                match settings.lod {
+                    LodMode::Analytic => Footprint::Analytic,
+                    LodMode::Derivatives => quad_derivatives(view, &rays, x, y),
+                },
+            ),
+        };
+        (value, decidable, centre.is_some())
+    });
+    let value = pixels.iter().map(|p| p.0).collect();
+    let decidable = pixels.iter().map(|p| p.1).collect();
+    let covered = pixels.iter().map(|p| p.2).collect();
     ReferenceImage {
         width,
         height,
