@@ -75,10 +75,9 @@ fn dst_mean_ink_equals_the_tone_with_the_ink_preset() {
     tone_case(BaselineKind::Dst, Preset::Ink);
 }
 
-/// A layer's angle and its stroke size reach the TAM's and the DST's images; the
+/// A layer's angle and its stroke size reach the image of baseline `kind`; the
 /// same style twice gives the same image (so the difference is the style's).
-#[test]
-fn baselines_follow_the_style_layers() {
+fn baseline_follows_the_style_layers(kind: BaselineKind) {
     let ctx = common::validated_context();
     let mut baselines = BaselineRenderer::new(
         &ctx,
@@ -97,7 +96,7 @@ fn baselines_follow_the_style_layers() {
     bigger.layers[0].stroke_px = [45.0, 6.0];
     let plane = PlaneView::default();
     let lit = tone_ramp::constant_tone(&HatchSettings::default(), 0.4);
-    for kind in [BaselineKind::Tam, BaselineKind::Dst] {
+    {
         let base = render(&ctx, &mut baselines, kind, &plane, &style, &lit);
         let other = render(&ctx, &mut baselines, kind, &plane, &turned, &lit);
         let wider = render(&ctx, &mut baselines, kind, &plane, &bigger, &lit);
@@ -117,4 +116,14 @@ fn baselines_follow_the_style_layers() {
     }
     baselines.destroy(&ctx);
     common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn tam_follows_the_style_layers() {
+    baseline_follows_the_style_layers(BaselineKind::Tam);
+}
+
+#[test]
+fn dst_follows_the_style_layers() {
+    baseline_follows_the_style_layers(BaselineKind::Dst);
 }

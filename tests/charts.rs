@@ -485,15 +485,14 @@ fn the_speckle_check_flags_a_collapsed_projection() {
     renderer.destroy(&ctx);
 }
 
-/// The charted box, sphere and torus match the f64 mesh reference in both
-/// level-of-detail modes (the reference reads the same charts from the same mesh,
-/// and leaves the pixels at chart seams out like any UV seam).
-#[test]
-fn charted_shapes_match_the_f64_reference() {
+/// The charted `shape` (box, sphere, torus: one test each) matches the f64 mesh
+/// reference in both level-of-detail modes (the reference reads the same charts
+/// from the same mesh, and leaves the pixels at chart seams out like any UV seam).
+fn charted_shape_matches_the_f64_reference(shape: Shape) {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
-    for shape in [cuboid("box", [0.5; 3]), sphere(), torus()] {
+    {
         let scene = load(write_gltf(&shape));
         let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
         let reference_mesh = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
@@ -530,6 +529,21 @@ fn charted_shapes_match_the_f64_reference() {
     }
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
+}
+
+#[test]
+fn charted_box_matches_the_f64_reference() {
+    charted_shape_matches_the_f64_reference(cuboid("box", [0.5; 3]));
+}
+
+#[test]
+fn charted_sphere_matches_the_f64_reference() {
+    charted_shape_matches_the_f64_reference(sphere());
+}
+
+#[test]
+fn charted_torus_matches_the_f64_reference() {
+    charted_shape_matches_the_f64_reference(torus());
 }
 
 /// Pixels whose centre shows the surface and whose 3x3 neighbourhood shows

@@ -86,12 +86,10 @@ fn gpu_matches_cpu_reference_exactly() {
     common::assert_validation_clean(&ctx);
 }
 
-/// Independent of the footprint code: evaluate the stroke coordinates of docs/method.md
-/// section 4 in f64 at random points and levels; every seed whose stroke covers the
-/// point must be listed in the point's texel.
-#[test]
-fn coverage_is_conservative() {
-    let ctx = common::validated_context();
+/// The random points of [`coverage_is_conservative`]'s cases: 4000 points of three
+/// draws each per case, one sequence over the cases (case `k` starts `12000 k`
+/// draws in).
+fn conservative_points(case: usize) -> impl FnMut() -> f64 {
     let mut rng = 0x1234_5678_9abc_def0_u64;
     let mut next = move || {
         rng ^= rng << 13;
@@ -99,11 +97,26 @@ fn coverage_is_conservative() {
         rng ^= rng << 17;
         (rng >> 11) as f64 / (1u64 << 53) as f64
     };
-    for (n, stroke, density, resolution) in [
+    for _ in 0..case * 3 * 4000 {
+        next();
+    }
+    next
+}
+
+/// Independent of the footprint code: evaluate the stroke coordinates of docs/method.md
+/// section 4 in f64 at random points and levels; every seed whose stroke covers the
+/// point must be listed in the point's texel. One test per case (`case` 0, 1, 2), so
+/// that they run in parallel.
+fn coverage_is_conservative(case: usize) {
+    let ctx = common::validated_context();
+    let mut next = conservative_points(case);
+    let cases = [
         (16u32, [30.0, 2.0], 1.0 / 96.0, 32u32),
         (64, [30.0, 2.0], 1.0 / 96.0, 64),
         (256, [24.0, 3.0], 1.0 / 80.0, 128),
-    ] {
+    ];
+    {
+        let (n, stroke, density, resolution) = cases[case];
         let style = style(n, &[0.0, 33.0, 45.0, 90.0, 161.0], stroke, density, 7);
         let plan = CoveragePlan::new(
             &style,
@@ -144,6 +157,21 @@ fn coverage_is_conservative() {
         );
     }
     common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn coverage_is_conservative_16_seeds() {
+    coverage_is_conservative(0);
+}
+
+#[test]
+fn coverage_is_conservative_64_seeds() {
+    coverage_is_conservative(1);
+}
+
+#[test]
+fn coverage_is_conservative_256_seeds() {
+    coverage_is_conservative(2);
 }
 
 #[test]
