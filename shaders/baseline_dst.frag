@@ -10,12 +10,7 @@
 // layer's blend is thresholded against its tone threshold (the table calibrated so
 // that the mean ink is the tone), with a one-pixel ramp; the layers' inks compose.
 
-layout(location = 0) in vec3 in_world;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
-layout(location = 5) in vec4 in_color;
-layout(location = 6) in vec3 in_material_uv;
-layout(location = 7) flat in vec4 in_uv_origin;
+#include "varyings.glsl"
 layout(location = 0) out vec4 out_color;
 
 #include "lighting.glsl"

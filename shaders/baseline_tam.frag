@@ -11,12 +11,7 @@
 // triangle's and the frame's origins, reduced mod 2 (the period divides it), with
 // the derivatives of the mesh's own UV (the origins are constant).
 
-layout(location = 0) in vec3 in_world;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
-layout(location = 5) in vec4 in_color;
-layout(location = 6) in vec3 in_material_uv;
-layout(location = 7) flat in vec4 in_uv_origin;
+#include "varyings.glsl"
 layout(location = 0) out vec4 out_color;
 
 #include "lighting.glsl"

@@ -15,14 +15,7 @@
 // invocations (gpu::stats).
 layout(early_fragment_tests) in;
 
-layout(location = 0) in vec3 in_world;
-layout(location = 1) in vec3 in_normal;
-layout(location = 2) in vec2 in_uv;
-layout(location = 3) in vec3 in_tangent_u;
-layout(location = 4) in vec3 in_tangent_v;
-layout(location = 5) in vec4 in_color;
-layout(location = 6) in vec3 in_material_uv;
-layout(location = 7) flat in vec4 in_uv_origin;
+#include "varyings.glsl"
 layout(location = 0) out vec4 out_color;
 #if HATCH_OUTLINE
 // What the outline pass finds edges in: the unit normal and 1 / view depth

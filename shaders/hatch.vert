@@ -17,15 +17,7 @@ layout(location = VERTEX_COLOR_LOCATION) in vec4 in_color;
 layout(location = VERTEX_MATERIAL_UV_LOCATION) in vec3 in_material_uv;
 layout(location = VERTEX_UV_ORIGIN_LOCATION) in vec4 in_uv_origin;
 
-layout(location = 0) out vec3 out_world;
-layout(location = 1) out vec3 out_normal;
-layout(location = 2) out vec2 out_uv;
-layout(location = 3) out vec3 out_tangent_u;
-layout(location = 4) out vec3 out_tangent_v;
-layout(location = 5) out vec4 out_color;
-layout(location = 6) out vec3 out_material_uv;
-// The triangle's UV origin, from its first vertex: added back in seed space.
-layout(location = 7) flat out vec4 out_uv_origin;
+#include "varyings.glsl"
 
 void main() {
     vec4 world = frame.model * vec4(in_position, 1.0);

@@ -12,6 +12,9 @@
 // enum (with its names for style files and the command line) and GLSL constants
 // `ENUM_VARIANT` (`FADE_SEQUENTIAL`); a new mode is a new variant here, a case in
 // the shader and in the CPU reference, and a line in the docs.
+// `shader_varyings!` declares what the raster passes' vertex shader hands their
+// fragment shaders, in location order: build.rs generates both sides' declarations
+// (`varyings.glsl`: `out_NAME` in a vertex shader, `in_NAME` in a fragment shader).
 // Each macro is invoked once: add new items to the existing blocks.
 
 shader_constants! {
@@ -111,6 +114,25 @@ shader_constants! {
     /// texels in a UNORM view, a nearest sampler; a 1x1 white one when the draw has
     /// none).
     HATCH_BASE_COLOR_BINDING = 11;
+}
+
+shader_varyings! {
+    /// World position.
+    smooth world: vec3;
+    /// World normal, unnormalized (the cofactor transform of the vertex normal).
+    smooth normal: vec3;
+    /// The mesh's UV, relative to `uv_origin`.
+    smooth uv: vec2;
+    /// World dP/du (or, for a glTF tangent, its direction).
+    smooth tangent_u: vec3;
+    /// World dP/dv (or, for a glTF tangent, the bitangent's direction).
+    smooth tangent_v: vec3;
+    /// The vertex colour.
+    smooth color: vec4;
+    /// Base colour texture coordinates and layer.
+    smooth material_uv: vec3;
+    /// The triangle's UV origin, from its first vertex: added back in seed space.
+    flat uv_origin: vec4;
 }
 
 shader_enums! {

@@ -95,6 +95,11 @@ macro_rules! shader_enums {
     };
 }
 
+// The varyings only concern the shaders: build.rs generates their declarations.
+macro_rules! shader_varyings {
+    ($($tokens:tt)*) => {};
+}
+
 include!("defs.rs");
 
 /// Every pass's declaration ([`crate::gpu::interface::PassInterface`]), from
