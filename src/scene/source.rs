@@ -59,6 +59,9 @@ pub struct Scene {
     pub charted_primitives: usize,
     /// Triangle primitives (the teapot counts its 32 patches).
     pub triangle_primitives: usize,
+    /// What poses a glTF model with animations, skins or morph targets
+    /// ([`model::Model::rig`]); `mesh` and `positions` are its rest pose.
+    pub rig: Option<std::sync::Arc<model::animation::Rig>>,
 }
 
 impl Scene {
@@ -80,6 +83,7 @@ impl Scene {
             notes: Vec::new(),
             charted_primitives: 0,
             triangle_primitives: 1,
+            rig: None,
         }
     }
 
@@ -105,6 +109,7 @@ impl Scene {
                     bounds,
                     charted_primitives: 0,
                     triangle_primitives: 32,
+                    rig: None,
                 })
             }
             SceneSource::Gltf { path, options } => {
@@ -121,8 +126,27 @@ impl Scene {
                     bounds: m.bounds,
                     charted_primitives: m.charted_primitives,
                     triangle_primitives: m.triangle_primitives,
+                    rig: m.rig,
                 })
             }
+        }
+    }
+
+    /// The mesh and f64 positions (scene frame) at `time` seconds of `animation`
+    /// (an index into the rig's animations; `None`: the rest pose); `None` for a
+    /// scene without a rig, which does not move.
+    pub fn posed(&self, animation: Option<usize>, time: f64) -> Option<(Mesh, Vec<DVec3>)> {
+        let pose = self.rig.as_ref()?.pose(animation, time);
+        Some((pose.mesh(&self.mesh), pose.positions))
+    }
+
+    /// Puts the scene in the pose of [`Self::posed`] (mesh, positions and bounds);
+    /// a scene without a rig stays as it is.
+    pub fn set_pose(&mut self, animation: Option<usize>, time: f64) {
+        if let Some((mesh, positions)) = self.posed(animation, time) {
+            self.bounds = bounds_of(&positions);
+            self.mesh = mesh;
+            self.positions = positions;
         }
     }
 

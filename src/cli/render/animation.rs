@@ -5,6 +5,9 @@ use rptam::gpu::Context;
 use rptam::hatch::{HatchSettings, Renderer};
 use rptam::style::Style;
 
+use glam::DMat4;
+use rptam::view_mesh::WorldMesh;
+
 use super::args::RenderArgs;
 use super::{mean_ink, Drawn, Placed};
 
@@ -18,6 +21,7 @@ pub(super) fn render_animation(
     renderer: &mut Renderer,
     drawn: &Drawn<'_>,
     placed: &Placed,
+    animation: Option<usize>,
     style: &Style,
     settings: &HatchSettings,
     args: &RenderArgs,
@@ -42,6 +46,25 @@ pub(super) fn render_animation(
             section.check()?;
             let t = f64::from(i) / f64::from(args.frames - 1);
             let camera = placed.camera(args, t);
+            // --time FROM:TO: this frame's pose through the camera-relative path.
+            let time = args.time.map(|span| span.at(t));
+            let posed = match (placed, animation, time) {
+                (Placed::Model(scene), Some(a), Some(time)) => scene
+                    .posed(Some(a), time)
+                    .map(|(mesh, positions)| {
+                        WorldMesh::with_positions(&mesh, &positions, DMat4::IDENTITY)
+                    })
+                    .transpose()?,
+                _ => None,
+            };
+            let drawn = match &posed {
+                Some(world) => Drawn {
+                    fixed: None,
+                    world: Some(world),
+                    material: drawn.material,
+                },
+                None => Drawn { ..*drawn },
+            };
             if !drawn.covers_a_pixel(&camera) {
                 blank.push(i);
             }
@@ -50,7 +73,7 @@ pub(super) fn render_animation(
                 .context("rendering failed")?;
             frames.write(&frame.image)?;
             per_frame.push(serde_json::json!({
-                "frame": i, "zoom": args.zoom.at(t), "timings": frame.timings, "ink": mean_ink(&frame.image),
+                "frame": i, "zoom": args.zoom.at(t), "time": time, "timings": frame.timings, "ink": mean_ink(&frame.image),
             }));
             let delay = image::Delay::from_numer_denom_ms(80, 1);
             encoder.encode_frame(image::Frame::from_parts(frame.image, 0, 0, delay))?;

@@ -212,6 +212,18 @@ pub struct RenderArgs {
     /// direction.
     #[arg(long, value_parser = crate::cli::finite, value_name = "DEG")]
     pub(super) from_normal: Option<f64>,
+    /// glTF models with animations: render the pose at T seconds of the animation
+    /// (--animation; the file's first by default), or animate it FROM:TO over
+    /// --frames (the camera keeps the rest pose's framing). Node TRS animations
+    /// (step, linear, cubic spline), skins and morph targets are applied in f64;
+    /// before the first key the first value holds, after the last the last. -1e9
+    /// to 1e9 seconds. Without it, the rest pose (skins and default morph weights
+    /// applied).
+    #[arg(long, value_parser = parse_span, allow_hyphen_values = true, value_name = "T|FROM:TO")]
+    pub(super) time: Option<Span>,
+    /// Which animation --time plays: its name, or its index (0: the file's first).
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub(super) animation: Option<String>,
     /// Frames of the animation of --zoom, --yaw, --pitch, --roll and --pan given as
     /// FROM:TO (PNG sequence and animated GIF), 1 to 10000, at most 2^30 pixels in
     /// all.
@@ -294,6 +306,8 @@ fn check_context(args: &RenderArgs) -> anyhow::Result<()> {
     let gltf = [
         ("--charts", args.gltf.charts != rptam::model::Charts::Auto),
         ("--allow-outside-uris", args.gltf.allow_outside_uris),
+        ("--time", args.time.is_some()),
+        ("--animation", args.animation.is_some()),
     ];
     match (&args.model, args.scene) {
         (Some(_), _) => {
@@ -384,6 +398,22 @@ pub(super) fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     args.yaw.check("--yaw", -360.0, 360.0, " degrees")?;
     args.pitch.check("--pitch", -90.0, 90.0, " degrees")?;
     args.pan.check("--pan", -10_000.0, 10_000.0, " pixels")?;
+    if let Some(time) = &args.time {
+        time.check("--time", -1e9, 1e9, " seconds")?;
+        if time.from != time.to && args.frames < 2 {
+            bail!(
+                "--time {}:{} animates the model: give --frames N (2 or more)",
+                time.from,
+                time.to
+            );
+        }
+        if args.world_space && time.from != time.to {
+            bail!("--world-space draws the model's own mesh, which does not move: leave it out with --time FROM:TO");
+        }
+    }
+    if args.animation.is_some() && args.time.is_none() {
+        bail!("--animation picks the animation that --time poses: give --time T or FROM:TO");
+    }
 
     check_range("--tilt", args.tilt, -89.0, 89.0, " degrees")?;
     if let Some(deg) = args.from_normal {

@@ -121,6 +121,19 @@ impl Drawn<'_> {
     }
 }
 
+/// The animation --time plays (--animation, else the first), or why there is none.
+fn pick_animation(scene: &Scene, args: &RenderArgs) -> anyhow::Result<usize> {
+    let model = args
+        .model
+        .as_ref()
+        .map_or(String::new(), |m| m.display().to_string());
+    let Some(rig) = scene.rig.as_ref().filter(|r| !r.animations().is_empty()) else {
+        bail!("{model}: --time: the model has no animations");
+    };
+    rig.find(args.animation.as_deref().unwrap_or("0"))
+        .map_err(|e| anyhow::anyhow!("{model}: --animation: {e}"))
+}
+
 /// Refuses a still whose camera shows no pixel of the model (before anything is
 /// written).
 fn check_in_view(drawn: &Drawn<'_>, camera: &Camera, args: &RenderArgs) -> anyhow::Result<()> {
@@ -307,6 +320,21 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }
         (None, SceneKind::Smoke) => return render_smoke(gpu, args),
     };
+    // --time: a still is posed here (framed as posed); an animation keeps the rest
+    // pose for the camera and poses each frame.
+    let mut placed = placed;
+    let animation = match (&mut placed, &args.time) {
+        (Placed::Model(scene), Some(time)) => {
+            let a = pick_animation(scene, args)?;
+            if time.from == time.to {
+                scene.set_pose(Some(a), time.from);
+                None
+            } else {
+                Some(a)
+            }
+        }
+        _ => None,
+    };
     check_precision(args, &placed)?;
     if let Placed::Model(scene) = &placed {
         if let Some(note) = super::charts_note(scene) {
@@ -428,6 +456,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             &mut renderer,
             &drawn,
             &placed,
+            animation,
             &style,
             &settings,
             args,

@@ -7,6 +7,7 @@
 //! any input: every failure is a [`ModelError`] whose message names the file and, where
 //! it applies, the mesh, the primitive and the problem.
 
+pub mod animation;
 mod charts;
 pub mod framing;
 pub mod gltf_load;
@@ -135,6 +136,17 @@ pub enum ModelError {
         /// Mesh and primitive.
         location: String,
         /// What is wrong.
+        detail: String,
+    },
+    /// Broken animation or skin data: non-increasing key times, a joint past its
+    /// skin, an output of the wrong size, ...
+    #[error("{file}: {location}: {detail}")]
+    Animation {
+        /// The file.
+        file: String,
+        /// The animation, sampler and accessor, or the skin, mesh and primitive.
+        location: String,
+        /// What is wrong and what is expected.
         detail: String,
     },
     /// A problem with the node hierarchy (cycle, shared node, too deep).

@@ -35,7 +35,41 @@ impl Default for LocalTransform {
 /// length); anything else reads as NaN, which the loader refuses as a transform
 /// that is not finite. A rotation is normalized (glTF requires a unit quaternion;
 /// the JSON's decimal digits leave it off by rounding).
+#[cfg(test)]
 pub(super) fn local_transforms(nodes: &serde_json::Value) -> Vec<LocalTransform> {
+    local_transforms_of(&node_transforms(nodes))
+}
+
+/// [`local_transforms`] of what [`node_transforms`] read.
+pub(super) fn local_transforms_of(nodes: &[NodeTransform]) -> Vec<LocalTransform> {
+    nodes
+        .iter()
+        .map(|t| match *t {
+            NodeTransform::Matrix(m) => m,
+            NodeTransform::Trs { t, r, s } => LocalTransform::from_trs(t, r, s),
+        })
+        .collect()
+}
+
+/// A node's transform as the JSON states it: a matrix, or the translation,
+/// rotation (normalized) and scale that an animation may replace one by one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum NodeTransform {
+    /// `matrix` (which no animation targets).
+    Matrix(LocalTransform),
+    /// `translation`, `rotation` and `scale` (their defaults where absent).
+    Trs {
+        /// The translation.
+        t: DVec3,
+        /// The unit rotation (NaN where the JSON's has length zero or is not finite).
+        r: DQuat,
+        /// The scale.
+        s: DVec3,
+    },
+}
+
+/// [`local_transforms`] before the TRS are multiplied out.
+pub(super) fn node_transforms(nodes: &serde_json::Value) -> Vec<NodeTransform> {
     let Some(nodes) = nodes.as_array() else {
         return Vec::new();
     };
@@ -51,32 +85,44 @@ pub(super) fn local_transforms(nodes: &serde_json::Value) -> Vec<LocalTransform>
         .iter()
         .map(|node| {
             if let Some(m) = numbers(node, "matrix", 16) {
-                return LocalTransform {
+                return NodeTransform::Matrix(LocalTransform {
                     linear: DMat3::from_cols(
                         DVec3::new(m[0], m[1], m[2]),
                         DVec3::new(m[4], m[5], m[6]),
                         DVec3::new(m[8], m[9], m[10]),
                     ),
                     translation: DVec3::new(m[12], m[13], m[14]),
-                };
+                });
             }
             let t = numbers(node, "translation", 3).map_or(DVec3::ZERO, |t| DVec3::from_slice(&t));
             let s = numbers(node, "scale", 3).map_or(DVec3::ONE, |s| DVec3::from_slice(&s));
             let r = numbers(node, "rotation", 4).map_or(DQuat::IDENTITY, |r| {
-                let q = DQuat::from_xyzw(r[0], r[1], r[2], r[3]);
-                let len = q.length();
-                if len > 0.0 && len.is_finite() {
-                    q / len
-                } else {
-                    DQuat::from_xyzw(f64::NAN, f64::NAN, f64::NAN, f64::NAN)
-                }
+                unit_quat(DQuat::from_xyzw(r[0], r[1], r[2], r[3]))
             });
-            LocalTransform {
-                linear: DMat3::from_quat(r) * DMat3::from_diagonal(s),
-                translation: t,
-            }
+            NodeTransform::Trs { t, r, s }
         })
         .collect()
+}
+
+/// `q` normalized (glTF requires a unit quaternion; decimal digits and quantized
+/// animation outputs leave it off by rounding); NaN if it has no direction.
+pub(super) fn unit_quat(q: DQuat) -> DQuat {
+    let len = q.length();
+    if len > 0.0 && len.is_finite() {
+        q / len
+    } else {
+        DQuat::from_xyzw(f64::NAN, f64::NAN, f64::NAN, f64::NAN)
+    }
+}
+
+impl LocalTransform {
+    /// The transform of a translation, rotation and scale: `T * R * S`.
+    pub(super) fn from_trs(t: DVec3, r: DQuat, s: DVec3) -> Self {
+        Self {
+            linear: DMat3::from_quat(r) * DMat3::from_diagonal(s),
+            translation: t,
+        }
+    }
 }
 
 /// `a + b` exactly: the rounded sum and its error.

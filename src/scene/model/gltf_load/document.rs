@@ -10,17 +10,16 @@ use crate::util::error::{quote, shorten};
 /// Per texture, the image its `EXT_texture_webp` extension names.
 pub(super) type WebpSources = Vec<Option<usize>>;
 
-pub(super) fn parse_document(
-    file: &str,
-    json: &[u8],
-) -> Result<
-    (
-        ::gltf::Document,
-        Vec<Option<meshopt_views::MeshoptView>>,
-        WebpSources,
-    ),
-    ModelError,
-> {
+/// What [`parse_document`] returns: the document, its meshopt-compressed views, its
+/// WebP sources, and the `animations` JSON that gltf-json does not see.
+pub(super) type Parsed = (
+    ::gltf::Document,
+    Vec<Option<meshopt_views::MeshoptView>>,
+    WebpSources,
+    Option<serde_json::Value>,
+);
+
+pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelError> {
     let value: serde_json::Value =
         serde_json::from_slice(json).map_err(|e| ModelError::Malformed {
             file: file.to_string(),
@@ -60,12 +59,14 @@ pub(super) fn parse_document(
     // rptam ignores cameras and animations, so their schema errors must not reject a
     // model (Khronos' Duck.gltf has a camera without the required `type`): each camera
     // becomes a valid placeholder (node references stay valid), animations are dropped.
+    // rptam reads the animations itself (gltf_load::rig), after the document.
     let mut value = value;
+    let mut animations = None;
     // `extras` may hold any JSON; gltf-json without its `extras` feature only takes
     // objects there, and rptam reads none of them.
     remove_extras(&mut value);
     if let Some(object) = value.as_object_mut() {
-        object.remove("animations");
+        animations = object.remove("animations");
         if let Some(cameras) = object.get_mut("cameras").and_then(|c| c.as_array_mut()) {
             for camera in cameras {
                 *camera = serde_json::json!({"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}});
@@ -153,6 +154,7 @@ pub(super) fn parse_document(
         ::gltf::Document::from_json_without_validation(root),
         compressed,
         webp_sources,
+        animations,
     ))
 }
 

@@ -34,7 +34,7 @@ pub(super) fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
 /// Per-vertex dP/du and dP/dv: each triangle's solution of
 /// `[e1 e2] = [dP/du dP/dv] [[du1 du2] [dv1 dv2]]`, averaged with the triangle's UV
 /// area as weight. Triangles with a (near) singular UV mapping are left out.
-pub(super) fn tangent_frame(
+pub(in crate::scene::model) fn tangent_frame(
     positions: &[DVec3],
     uvs: &[DVec2],
     triangles: &[[usize; 3]],

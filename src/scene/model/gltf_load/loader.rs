@@ -48,6 +48,8 @@ pub(super) struct Loader<'a> {
     /// mesh node reached (see [`placement`]).
     pub(super) anchor: Option<DVec3>,
     pub(super) out: Output,
+    /// What posing needs, for a file with animations, skins or morph targets.
+    pub(super) rig: Option<RigCapture>,
 }
 
 impl Loader<'_> {
@@ -63,10 +65,13 @@ impl Loader<'_> {
         };
         if scenes.is_empty() {
             for mesh in doc.meshes() {
-                self.mesh(&mesh, DMat4::IDENTITY)?;
+                self.mesh(&mesh, DMat4::IDENTITY, None)?;
             }
         }
         for scene in &scenes {
+            if let Some(rig) = &mut self.rig {
+                rig.roots.extend(scene.nodes().map(|n| n.index()));
+            }
             let mut seen = HashSet::new();
             // Depth first, in file order (the stack pops the last pushed first).
             let mut stack: Vec<(::gltf::Node, Placement)> =
@@ -94,14 +99,28 @@ impl Loader<'_> {
                 }
                 if let Some(mesh) = node.mesh() {
                     let anchor = *self.anchor.get_or_insert(world.translation());
-                    self.mesh(&mesh, world.relative_to(anchor))?;
+                    self.mesh(&mesh, world.relative_to(anchor), Some(&node))?;
                 }
                 let first = stack.len();
                 stack.extend(node.children().map(|c| (c, world)));
                 stack[first..].reverse();
             }
         }
-        self.finish()
+        let rig = match self.rig.take() {
+            Some(capture) => Some(self.build_rig(doc, capture, self.out.vertices.len())?),
+            None => None,
+        };
+        let mut model = self.finish()?;
+        if let Some(rig) = rig {
+            // The rest pose as the specification draws it: skins applied with the
+            // nodes' own transforms, morph targets with their default weights.
+            let pose = rig.pose(None, 0.0);
+            model.mesh = pose.mesh(&model.mesh);
+            model.bounds = pose.bounds();
+            model.positions = pose.positions;
+            model.rig = Some(std::sync::Arc::new(rig));
+        }
+        Ok(model)
     }
 
     pub(super) fn finish(self) -> Result<Model, ModelError> {
@@ -183,10 +202,16 @@ impl Loader<'_> {
             bounds: (lo.to_array(), hi.to_array()),
             charted_primitives: out.charted_primitives,
             triangle_primitives: out.triangle_primitives,
+            rig: None,
         })
     }
 
-    pub(super) fn mesh(&mut self, mesh: &::gltf::Mesh, world: DMat4) -> Result<(), ModelError> {
+    pub(super) fn mesh(
+        &mut self,
+        mesh: &::gltf::Mesh,
+        world: DMat4,
+        node: Option<&::gltf::Node>,
+    ) -> Result<(), ModelError> {
         for primitive in mesh.primitives() {
             let name = mesh
                 .name()
@@ -197,7 +222,7 @@ impl Loader<'_> {
                 mesh.index(),
                 primitive.index()
             );
-            self.primitive(&primitive, &location, world)?;
+            self.primitive(&primitive, &location, world, node)?;
         }
         Ok(())
     }

@@ -36,6 +36,7 @@ mod geometry;
 mod glb;
 mod loader;
 mod primitive;
+mod rig;
 #[cfg(test)]
 mod tests;
 mod uri;
@@ -44,9 +45,11 @@ use accessor::component_name;
 use buffers::Buffers;
 use document::parse_document;
 use document::WebpSources;
-use geometry::{tangent_frame, triangulate};
+pub(in crate::scene::model) use geometry::tangent_frame;
+use geometry::triangulate;
 use glb::split_glb;
 use loader::{Loader, Output};
+use rig::RigCapture;
 #[cfg(test)]
 pub(super) use uri::decode_base64;
 use uri::{decode_data_uri, percent_decode, resolve_uri};
@@ -273,6 +276,10 @@ pub struct Model {
     pub charted_primitives: usize,
     /// How many triangle primitives the model has.
     pub triangle_primitives: usize,
+    /// What poses the model at a time of one of its animations, for a file with
+    /// animations, skins or morph targets (the mesh above is then its rest pose:
+    /// skins applied, morph targets at their default weights).
+    pub rig: Option<std::sync::Arc<crate::scene::model::animation::Rig>>,
 }
 
 impl Model {
@@ -292,6 +299,9 @@ impl Model {
         }
         let o = self.origin;
         self.origin = [o[0], -o[2], o[1]];
+        if let Some(rig) = &mut self.rig {
+            std::sync::Arc::make_mut(rig).z_up = true;
+        }
         let (lo, hi) = self.bounds;
         self.bounds = ([lo[0], -hi[2], lo[1]], [hi[0], -lo[2], hi[1]]);
     }
@@ -355,13 +365,20 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let (doc, compressed, webp_sources) = parse_document(file, json)?;
+    let (doc, compressed, webp_sources, animations) = parse_document(file, json)?;
     // The nodes' transforms as the JSON's doubles (gltf-json reads them as f32),
     // from the JSON parse_document has validated.
-    let transforms = serde_json::from_slice::<serde_json::Value>(json)
+    let nodes = serde_json::from_slice::<serde_json::Value>(json)
         .ok()
-        .and_then(|v| v.get("nodes").map(placement::local_transforms))
+        .and_then(|v| v.get("nodes").map(placement::node_transforms))
         .unwrap_or_default();
+    let transforms = placement::local_transforms_of(&nodes);
+    let rig = rig::needs_rig(&doc, animations.as_ref()).then(|| RigCapture {
+        nodes,
+        animations,
+        instances: Vec::new(),
+        roots: Vec::new(),
+    });
     let budget = Budget::new(options.memory_limit);
     budget
         .charge(bytes.len() as u64, || "the file itself".to_string())
@@ -381,6 +398,7 @@ pub fn load_bytes(
         transforms: &transforms,
         anchor: None,
         out: Output::default(),
+        rig,
     }
     .run(&doc)
 }

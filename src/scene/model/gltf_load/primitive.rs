@@ -6,6 +6,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3};
 
 use super::*;
 use crate::scene::mesh::Vertex;
+use crate::scene::model::animation::Instance;
 use crate::scene::model::{charts, textures, ModelError};
 use crate::util::error::quote;
 use crate::util::input::read_regular_file;
@@ -16,6 +17,7 @@ impl Loader<'_> {
         primitive: &::gltf::Primitive,
         location: &str,
         world: DMat4,
+        node: Option<&::gltf::Node>,
     ) -> Result<(), ModelError> {
         let file = self.file;
         let fail = |detail: String| ModelError::Primitive {
@@ -119,6 +121,28 @@ impl Loader<'_> {
             )));
         }
         let triangles = triangulate(primitive.mode(), &indices);
+        // What posing needs: the accessor's data before the node transform.
+        let rigged = match (&self.rig, node) {
+            (Some(_), Some(node)) => {
+                let skin = match node.skin() {
+                    Some(skin) => Some((
+                        skin.index(),
+                        self.influences(primitive, location, count, &skin)?,
+                    )),
+                    None => None,
+                };
+                let targets = self.morph_targets(primitive, location, count)?;
+                Some((
+                    node.index(),
+                    skin,
+                    targets,
+                    positions.clone(),
+                    normals.clone(),
+                    triangles.clone(),
+                ))
+            }
+            _ => None,
+        };
 
         // Transform.
         let positions: Vec<DVec3> = positions
@@ -231,6 +255,29 @@ impl Loader<'_> {
                 [0.0; 3]
             }
         };
+        if let (Some(rig), Some((node, skin, targets, local, local_normals, faces))) =
+            (&mut self.rig, rigged)
+        {
+            let (skin, (joints, weights, influences)) = match skin {
+                Some((s, influences)) => (Some(s), influences),
+                None => (None, (Vec::new(), Vec::new(), 0)),
+            };
+            rig.instances.push(Instance {
+                node,
+                skin,
+                base,
+                positions: local,
+                normals: local_normals,
+                targets,
+                joints,
+                weights,
+                influences,
+                faces,
+                source,
+                uvs: uvs.clone(),
+                triangles: triangles.clone(),
+            });
+        }
         self.out.positions.extend_from_slice(&positions);
         self.out.vertices.extend((0..count).map(|k| Vertex {
             position: positions[k].as_vec3().to_array(),
