@@ -8,6 +8,13 @@
 #include "common.glsl"
 #include "pass.glsl"
 
+// The depth test runs before this shader (it writes no depth and never
+// discards, so the image is the same): a fragment hidden by the depth pre-pass,
+// or a coincident copy of one already drawn, is never shaded, and the precise
+// occlusion query that counts the draw's passing fragments counts exactly the
+// invocations (gpu::stats).
+layout(early_fragment_tests) in;
+
 layout(location = 0) in vec3 in_world;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
@@ -52,7 +59,9 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
         uint mask_base = cov.mask_offset + texel * cov.words_per_texel;
         uint w = 0u;
         uint bits = overflow ? texelFetch(masks, int(mask_base)).x : 0u;
-        for (uint k = 0u; k < count; ++k) {
+        // The candidate cap keeps the lowest IDs (Shortcuts; all by default).
+        uint listed = min(count, candidate_cap);
+        for (uint k = 0u; k < listed; ++k) {
             uint id;
             if (overflow) {
                 while (bits == 0u) {
@@ -68,11 +77,17 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
                 break;  // nor any later ID: a loop exit skips them for real
             }
             c = shade_seed(c, s, id, xs);
+            if (c <= stop_brightness) {
+                break;  // saturated (Shortcuts; never by default)
+            }
         }
     }
 #else
     for (uint i = 0u; i < layer.seed_count; ++i) {
         c = shade_seed(c, s, i, xs);
+        if (c <= stop_brightness) {
+            break;
+        }
     }
 #endif
     return c;
@@ -86,6 +101,26 @@ void main() {
     }
     vec2 duv_dx = dFdxFine(uv);
     vec2 duv_dy = dFdyFine(uv);
+#if TANGENT_SIGNED
+    // The vertices give the frame's directions (a glTF tangent); its lengths, world
+    // units per UV unit, are the triangle's: P is affine in uv on a triangle, so
+    // [dP/dx dP/dy] = [dP/du dP/dv] J for the quad's differences, J = [duv_dx duv_dy]
+    // (src/scene/mesh/format.rs).
+    vec3 tangent_u, tangent_v;
+    {
+        vec3 dp_dx = dFdxFine(in_world);
+        vec3 dp_dy = dFdyFine(in_world);
+        float det = cross2(duv_dx, duv_dy);
+        float inv = abs(det) > TINY ? 1.0 / det : 0.0;
+        vec3 fu = (dp_dx * duv_dy.y - dp_dy * duv_dx.y) * inv;
+        vec3 fv = (dp_dy * duv_dx.x - dp_dx * duv_dy.x) * inv;
+        tangent_u = in_tangent_u * (length(fu) / max(length(in_tangent_u), TINY));
+        tangent_v = in_tangent_v * (length(fv) / max(length(in_tangent_v), TINY));
+    }
+#else
+    vec3 tangent_u = in_tangent_u;
+    vec3 tangent_v = in_tangent_v;
+#endif
 #if HATCH_OUTLINE
     {
         float len = length(in_normal);
@@ -101,7 +136,7 @@ void main() {
         return;
     }
     load_modes();
-    LevelFrame lf = level_frame(duv_dx, duv_dy, in_world, in_tangent_u, in_tangent_v);
+    LevelFrame lf = level_frame(duv_dx, duv_dy, in_world, tangent_u, tangent_v);
     // The calibrated tone: the layers' composite mean ink equals `tone`.
     float warped = warp_tone(tone);
     float c = 1.0;
@@ -109,10 +144,11 @@ void main() {
         uint l = (frame.layer_list >> (4u * entry)) & 15u;
         HatchLayer layer = layers[l];
         float a = clamp((warped - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);
-        if (a <= 0.0) {
+        if (a <= 0.0 || c <= stop_brightness) {
             // The list ascends in tone_range.x: no later layer is reached either.
             // A loop exit skips the rest once every lane of the group is out (an
-            // `if` would not: lavapipe runs both sides of a branch).
+            // `if` would not: lavapipe runs both sides of a branch). A saturated
+            // pixel stops too (Shortcuts).
             break;
         }
         float level = sanitize_level(level_at(lf, layer.detail_dir));
