@@ -8,7 +8,7 @@ use super::frame::{Corner, ViewFrame};
 use super::{ViewMesh, WorldMesh, DEPTH_SPLIT};
 use crate::method::style::Style;
 use crate::scene::camera::Camera;
-use crate::scene::mesh::{Mesh, Overdraw};
+use crate::scene::mesh::{Mesh, OverdrawCounter};
 
 impl WorldMesh {
     /// The camera-relative mesh to draw with `camera` and `style` (whose layers'
@@ -16,6 +16,12 @@ impl WorldMesh {
     /// +-`level_limit` as the shader clamps them.
     pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
         let frame = ViewFrame::new(camera, style, level_limit);
+        let mut drawn_camera = frame.camera;
+        if frame.scale != 1.0 {
+            // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with the
+            // depths, z_axis.z = f / (n - f) does not.
+            drawn_camera.proj.w_axis.z *= frame.scale;
+        }
         let mut out = Emitter {
             mesh: Mesh {
                 vertices: Vec::with_capacity(self.source.len()),
@@ -23,6 +29,8 @@ impl WorldMesh {
             },
             shared: vec![u32::MAX; self.source.len()],
             scale: frame.scale,
+            overdraw: OverdrawCounter::new(&drawn_camera),
+            screen: Vec::with_capacity(self.source.len()),
         };
         let (mut visible, mut clipped) = (0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
@@ -92,7 +100,7 @@ impl WorldMesh {
                 out.piece(&piece);
             }
         });
-        let (mut mesh, mut camera, scale) = (out.mesh, frame.camera, frame.scale);
+        let (mut mesh, scale) = (out.mesh, frame.scale);
         if scale != 1.0 {
             // Positions were scaled in f64 before rounding to f32; tangents here (a
             // power of two: exact).
@@ -103,18 +111,14 @@ impl WorldMesh {
                     v.tangent_v[k] *= s;
                 }
             }
-            // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with the
-            // depths, z_axis.z = f / (n - f) does not.
-            camera.proj.w_axis.z *= scale;
         }
-        let overdraw = Overdraw::of(&mesh.vertices, &mesh.indices, &camera);
         ViewMesh {
             mesh,
-            camera,
+            camera: drawn_camera,
             visible,
             clipped,
             bounds: self.bounds,
-            overdraw,
+            overdraw: out.overdraw.finish(),
         }
     }
 }
@@ -136,5 +140,72 @@ pub(super) fn drawn_scale(far: f64) -> f64 {
         (-octaves.round()).exp2()
     } else {
         1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DMat4, DVec3};
+
+    use crate::method::style::Style;
+    use crate::scene::camera::{Camera, Lens};
+    use crate::scene::mesh::Overdraw;
+    use crate::scene::model::torus::torus;
+
+    /// The estimate counted while the view mesh is emitted equals a second pass
+    /// over the finished mesh ([`Overdraw::of`]) to the bit: at the framing view
+    /// (shared vertices), close and grazing (clipped and cut pieces), behind the
+    /// model (nothing in view), and a model 2^60 units large (positions scaled).
+    #[test]
+    fn folded_overdraw_equals_a_second_pass() {
+        let mesh = torus(8).unwrap();
+        let style = Style::cross_hatch(16, 4, 1).unwrap();
+        let lens = |near: f64, far: f64| Lens {
+            fov_y: 0.8,
+            near,
+            far,
+        };
+        let s = 2f64.powi(60);
+        let cases = [
+            (1.0, DVec3::new(0.3, 0.8, 3.0), DVec3::ZERO, lens(0.1, 10.0)),
+            (
+                1.0,
+                DVec3::new(1.2, 0.05, 0.1),
+                DVec3::new(-1.0, 0.0, -0.2),
+                lens(1e-3, 10.0),
+            ),
+            (
+                1.0,
+                DVec3::new(0.0, 0.0, 5.0),
+                DVec3::new(0.0, 0.0, 9.0),
+                lens(0.1, 10.0),
+            ),
+            (
+                s,
+                DVec3::new(0.3, 0.8, 3.0) * s,
+                DVec3::ZERO,
+                lens(0.1 * s, 10.0 * s),
+            ),
+        ];
+        let mut pieces = 0;
+        for (k, (size, eye, target, lens)) in cases.into_iter().enumerate() {
+            let world =
+                super::WorldMesh::new(&mesh, DMat4::from_scale(DVec3::splat(size))).unwrap();
+            let camera = Camera::look_at(eye, target, DVec3::Y, &lens, 96, 64);
+            let view = world.view_mesh(&camera, &style, 12.0);
+            let again = Overdraw::of(&view.mesh.vertices, &view.mesh.indices, &view.camera);
+            assert_eq!(view.overdraw, again, "case {k}");
+            assert_eq!(
+                view.overdraw.triangles as usize,
+                view.mesh.indices.len() / 3
+            );
+            if k == 2 {
+                assert_eq!(view.overdraw, Overdraw::default(), "nothing in view");
+            } else {
+                assert!(view.overdraw.covered > 0.0, "case {k}: {:?}", view.overdraw);
+            }
+            pieces += view.clipped;
+        }
+        assert!(pieces > 0, "some triangles were clipped or cut");
     }
 }

@@ -14,6 +14,7 @@ use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::scene::material::MaterialIo;
 use crate::util::error::{Error, Result};
 pub use overdraw::Overdraw;
+pub(crate) use overdraw::OverdrawCounter;
 
 /// One vertex, as the vertex shader reads it: the layout a host's vertex buffer
 /// must have for rptam's raster passes. 100 bytes, tightly packed, one binding:

@@ -34,76 +34,19 @@ impl Overdraw {
     /// identity model (triangles with a corner at or behind the eye count nothing:
     /// the view mesh is clipped to the near plane, so it has none).
     pub fn of(vertices: &[Vertex], indices: &[u32], camera: &Camera) -> Self {
-        let (w, h) = (f64::from(camera.width), f64::from(camera.height));
-        // Clip x, y and w: rows 0, 1 and 3 of the view-projection.
-        let m = camera.view_proj().transpose().to_cols_array_2d();
-        let (rx, ry, rw) = (m[0], m[1], m[3]);
-        // Pixel position per vertex; `None` at or behind the eye. Plain loops and
-        // arithmetic: this runs for every vertex of a view mesh in every frame,
-        // and the dev profile does not inline glam's operators.
-        let mut screen: Vec<Option<[f64; 2]>> = Vec::with_capacity(vertices.len());
-        for v in vertices {
-            let [x, y, z] = v.position.map(f64::from);
-            let cx = rx[0] * x + rx[1] * y + rx[2] * z + rx[3];
-            let cy = ry[0] * x + ry[1] * y + ry[2] * z + ry[3];
-            let cw = rw[0] * x + rw[1] * y + rw[2] * z + rw[3];
-            screen.push((cw > 0.0).then(|| [(cx / cw + 1.0) * 0.5 * w, (cy / cw + 1.0) * 0.5 * h]));
-        }
-        let (cols, rows) = (
-            camera.width.div_ceil(CELL) as usize,
-            camera.height.div_ceil(CELL) as usize,
-        );
-        let mut cells = vec![false; cols * rows];
-        let mut fragments = 0.0;
-        let cell = f64::from(CELL);
+        let mut counter = OverdrawCounter::new(camera);
+        let screen: Vec<Option<[f64; 2]>> = vertices
+            .iter()
+            .map(|v| counter.project(v.position))
+            .collect();
         for t in indices.chunks_exact(3) {
-            let (Some(a), Some(b), Some(c)) = (
+            counter.triangle(
                 screen[t[0] as usize],
                 screen[t[1] as usize],
                 screen[t[2] as usize],
-            ) else {
-                continue;
-            };
-            let area = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs();
-            let (x0, x1) = (a[0].min(b[0]).min(c[0]), a[0].max(b[0]).max(c[0]));
-            let (y0, y1) = (a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
-            let (cx0, cx1, cy0, cy1) = (x0.max(0.0), x1.min(w), y0.max(0.0), y1.min(h));
-            if cx0 >= cx1 || cy0 >= cy1 {
-                continue;
-            }
-            let box_area = (x1 - x0) * (y1 - y0);
-            let inside = (cx1 - cx0) * (cy1 - cy0);
-            fragments += if box_area > 0.0 {
-                area * inside / box_area
-            } else {
-                0.0
-            };
-            // The cells the box [x0, x1) x [y0, y1) touches (plain comparisons and
-            // loops: the dev profile does not inline `min` and range iterators).
-            let (k0, k1) = (
-                cell_at(cx0 / cell, cols),
-                cell_at((cx1 / cell).ceil() - 1.0, cols),
             );
-            let (r0, r1) = (
-                cell_at(cy0 / cell, rows),
-                cell_at((cy1 / cell).ceil() - 1.0, rows),
-            );
-            let mut r = r0;
-            while r <= r1 {
-                let mut k = k0;
-                while k <= k1 {
-                    cells[r * cols + k] = true;
-                    k += 1;
-                }
-                r += 1;
-            }
         }
-        let marked = cells.iter().filter(|&&c| c).count() as f64;
-        Self {
-            triangles: (indices.len() / 3) as u64,
-            fragments,
-            covered: (marked * cell * cell).min(w * h),
-        }
+        counter.finish()
     }
 
     /// Fragments per covered pixel (1 where nothing is covered).
@@ -113,6 +56,146 @@ impl Overdraw {
         } else {
             1.0
         }
+    }
+}
+
+/// [`Overdraw::of`] one triangle at a time, for a mesh being built (the view mesh
+/// counts its triangles as it emits them, without a second pass over its
+/// vertices): [`OverdrawCounter::project`] each vertex's position once, pass each
+/// triangle's three projections to [`OverdrawCounter::triangle`] in index order,
+/// then [`OverdrawCounter::finish`]. The same arithmetic in the same order as
+/// [`Overdraw::of`], so the same estimate to the bit.
+#[derive(Clone, Debug)]
+pub(crate) struct OverdrawCounter {
+    /// The viewport's size in pixels.
+    size: [f64; 2],
+    /// Rows 0, 1 and 3 of the view-projection: clip x, y and w.
+    rows: [[f64; 4]; 3],
+    /// Cells per row and column of the viewport.
+    grid: [usize; 2],
+    /// Per cell, whether some triangle's bounding box touches it.
+    cells: Vec<bool>,
+    fragments: f64,
+    triangles: u64,
+}
+
+impl OverdrawCounter {
+    /// An empty count for draws with `camera` and the identity model.
+    pub(crate) fn new(camera: &Camera) -> Self {
+        let m = camera.view_proj().transpose().to_cols_array_2d();
+        let grid = [
+            camera.width.div_ceil(CELL) as usize,
+            camera.height.div_ceil(CELL) as usize,
+        ];
+        Self {
+            size: [f64::from(camera.width), f64::from(camera.height)],
+            rows: [m[0], m[1], m[3]],
+            grid,
+            cells: vec![false; grid[0] * grid[1]],
+            fragments: 0.0,
+            triangles: 0,
+        }
+    }
+
+    /// The pixel position of a vertex at `position`; `None` at or behind the eye.
+    pub(crate) fn project(&self, position: [f32; 3]) -> Option<[f64; 2]> {
+        // Plain arithmetic: this runs for every vertex of a view mesh in every
+        // frame, and the dev profile does not inline glam's operators.
+        let [x, y, z] = [
+            f64::from(position[0]),
+            f64::from(position[1]),
+            f64::from(position[2]),
+        ];
+        let [rx, ry, rw] = &self.rows;
+        let cx = rx[0] * x + rx[1] * y + rx[2] * z + rx[3];
+        let cy = ry[0] * x + ry[1] * y + ry[2] * z + ry[3];
+        let cw = rw[0] * x + rw[1] * y + rw[2] * z + rw[3];
+        if cw > 0.0 {
+            let [w, h] = self.size;
+            Some([(cx / cw + 1.0) * 0.5 * w, (cy / cw + 1.0) * 0.5 * h])
+        } else {
+            None
+        }
+    }
+
+    /// Counts one triangle with its corners' projections.
+    pub(crate) fn triangle(
+        &mut self,
+        a: Option<[f64; 2]>,
+        b: Option<[f64; 2]>,
+        c: Option<[f64; 2]>,
+    ) {
+        self.triangles += 1;
+        let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+            return;
+        };
+        let [w, h] = self.size;
+        let [cols, rows] = self.grid;
+        let cell = f64::from(CELL);
+        let area = 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs();
+        let (x0, x1) = (a[0].min(b[0]).min(c[0]), a[0].max(b[0]).max(c[0]));
+        let (y0, y1) = (a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
+        let (cx0, cx1, cy0, cy1) = (x0.max(0.0), x1.min(w), y0.max(0.0), y1.min(h));
+        if cx0 >= cx1 || cy0 >= cy1 {
+            return;
+        }
+        let box_area = (x1 - x0) * (y1 - y0);
+        let inside = (cx1 - cx0) * (cy1 - cy0);
+        self.fragments += if box_area > 0.0 {
+            area * inside / box_area
+        } else {
+            0.0
+        };
+        // The cells the box [x0, x1) x [y0, y1) touches (plain comparisons and
+        // loops: the dev profile does not inline `min` and range iterators; a
+        // product with the cell's inverse, a power of two, is the quotient).
+        let per_cell = 1.0 / cell;
+        let (k0, k1) = (
+            cell_at(cx0 * per_cell, cols),
+            last_cell_before(cx1 * per_cell, cols),
+        );
+        let (r0, r1) = (
+            cell_at(cy0 * per_cell, rows),
+            last_cell_before(cy1 * per_cell, rows),
+        );
+        let mut r = r0;
+        while r <= r1 {
+            let mut k = k0;
+            while k <= k1 {
+                self.cells[r * cols + k] = true;
+                k += 1;
+            }
+            r += 1;
+        }
+    }
+
+    /// The estimate of the triangles counted.
+    pub(crate) fn finish(self) -> Overdraw {
+        let cell = f64::from(CELL);
+        let marked = self.cells.iter().filter(|&&c| c).count() as f64;
+        let [w, h] = self.size;
+        Overdraw {
+            triangles: self.triangles,
+            fragments: self.fragments,
+            covered: (marked * cell * cell).min(w * h),
+        }
+    }
+}
+
+/// `ceil(x) - 1` for `x > 0` (the last cell a box ending at cell coordinate `x`
+/// touches) clamped to `0..n`, without the call to `ceil` the dev profile makes.
+fn last_cell_before(x: f64, n: usize) -> usize {
+    // `as` saturates; below, `k as f64 < x` unless `x` is a whole number.
+    let k = x as usize;
+    let k = if (k as f64) < x {
+        k
+    } else {
+        k.saturating_sub(1)
+    };
+    if k >= n {
+        n - 1
+    } else {
+        k
     }
 }
 
@@ -178,5 +261,26 @@ mod tests {
         // Behind the eye: nothing.
         let (v4, i4) = square(0.5, -1.0, 0);
         assert_eq!(Overdraw::of(&v4, &i4, &camera).fragments, 0.0);
+    }
+
+    /// The last cell before a box's end is `ceil(x) - 1`, clamped, at whole and
+    /// fractional cell coordinates, past the grid and at infinity.
+    #[test]
+    fn last_cell_is_the_ceiling_less_one() {
+        for x in [
+            1e-300,
+            0.25,
+            1.0,
+            1.5,
+            2.0,
+            3.999,
+            7.0,
+            7.5,
+            8.0,
+            40.0,
+            f64::INFINITY,
+        ] {
+            assert_eq!(last_cell_before(x, 8), cell_at(x.ceil() - 1.0, 8), "{x}");
+        }
     }
 }
