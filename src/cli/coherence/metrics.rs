@@ -12,10 +12,12 @@
 //!   and how it scales with the step (the residual over two steps against one:
 //!   2 when the change is proportional to the step, 1 when a step's change does
 //!   not shrink with the step, as a pop or flicker);
-//! - **flatness**: the stroke length and width in pixels, from the image's
-//!   autocorrelation along and across the stroke direction (the direction along
+//! - **flatness**: the stroke length and width in pixels, from the autocorrelation
+//!   of the image's optical density (-ln of the brightness, which adds up where
+//!   strokes overlap) along and across the stroke direction (the direction along
 //!   which it stays highest), twice the lag where it falls to one half (exact for
-//!   randomly placed solid rectangles, whose autocorrelation falls linearly);
+//!   randomly placed rectangles of partial ink at any density, whose
+//!   autocorrelation falls linearly);
 //! - **tone error** per bin of the target tone: |mean ink - mean target|.
 
 use glam::{DVec3, DVec4};
@@ -311,6 +313,9 @@ pub struct Extent {
     pub angle_deg: f64,
 }
 
+/// The darkest brightness [`stroke_extent`] distinguishes (half a step of 8 bits).
+const MIN_BRIGHTNESS: f64 = 0.5 / 255.0;
+
 /// The lag (pixels) at which the stroke direction is searched: past a stroke's
 /// width, short of its length.
 const PROBE_LAG: f64 = 6.0;
@@ -320,7 +325,17 @@ const PROBE_LAG: f64 = 6.0;
 pub fn stroke_extent(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> Option<Extent> {
     let (x0, y0, x1, y1) = rect;
     let w = width as usize;
-    let at = |x: usize, y: usize| ink[y * w + x];
+    // Optical density: ink composites by multiplying the paper's brightness
+    // (c *= 1 - alpha), so -ln(1 - ink) adds up over overlapping strokes, and the
+    // autocorrelation of a sum of randomly placed strokes is their covariogram at
+    // any density. On the ink itself overlaps saturate, and the same strokes read
+    // shorter the denser they lie (30 px strokes read 34 px at 5% cover, 23 px at
+    // 100%).
+    let density: Vec<f64> = ink
+        .iter()
+        .map(|&i| -(1.0 - i).clamp(MIN_BRIGHTNESS, 1.0).ln())
+        .collect();
+    let at = |x: usize, y: usize| density[y * w + x];
     let mean = {
         let mut s = 0.0;
         for y in y0..y1 {
@@ -580,6 +595,20 @@ mod tests {
 
     /// Random solid rectangles of a known size at a known angle.
     fn rectangles(len: f64, width: f64, angle_deg: f64, size: u32) -> Vec<f64> {
+        strokes(len, width, angle_deg, size, 0.25, 1.0)
+    }
+
+    /// Random rectangles of a known size at a known angle covering `cover` of
+    /// the image (counting overlaps), each of ink `alpha`, composited as the
+    /// renderers do (brightness *= 1 - alpha).
+    fn strokes(
+        len: f64,
+        width: f64,
+        angle_deg: f64,
+        size: u32,
+        cover: f64,
+        alpha: f64,
+    ) -> Vec<f64> {
         let mut ink = vec![0.0; (size * size) as usize];
         let (s, c) = angle_deg.to_radians().sin_cos();
         let mut state = 12345u64;
@@ -589,7 +618,7 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        let count = (0.25 * f64::from(size * size) / (len * width)) as usize;
+        let count = (cover * f64::from(size * size) / (len * width)) as usize;
         for _ in 0..count {
             let (cx, cy) = (next() * f64::from(size), next() * f64::from(size));
             let r = len.max(width) as i64;
@@ -598,7 +627,8 @@ mod tests {
                     let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
                     let (a, b) = (c * dx + s * dy, -s * dx + c * dy);
                     if a.abs() <= len / 2.0 && b.abs() <= width / 2.0 {
-                        ink[(y as u32 * size + x as u32) as usize] = 1.0;
+                        let i = &mut ink[(y as u32 * size + x as u32) as usize];
+                        *i = 1.0 - (1.0 - *i) * (1.0 - alpha);
                     }
                 }
             }
@@ -628,6 +658,26 @@ mod tests {
         let long = stroke_extent(&rectangles(30.0, 4.0, 30.0, size), size, (0, 0, size, size));
         let ratio = long.unwrap().length / short.unwrap().length;
         assert!((ratio - 2.0).abs() < 0.3, "{ratio}");
+    }
+
+    /// Strokes of partial ink read their size at any density (their optical
+    /// densities add up); solid strokes saturate where they overlap and read
+    /// shorter when dense (the negative control: the estimator can fail).
+    #[test]
+    fn stroke_extent_does_not_depend_on_the_density() {
+        let size = 256;
+        let extent = |cover, alpha| {
+            let ink = strokes(30.0, 4.0, 45.0, size, cover, alpha);
+            stroke_extent(&ink, size, (0, 0, size, size)).unwrap()
+        };
+        let (sparse, dense) = (extent(0.25, 0.7), extent(2.0, 0.7));
+        for e in [sparse, dense] {
+            assert!((e.length / 30.0 - 1.0).abs() < 0.05, "{e:?}");
+            assert!((e.width / 4.0 - 1.0).abs() < 0.12, "{e:?}");
+        }
+        assert!((dense.length / sparse.length - 1.0).abs() < 0.03);
+        let solid = extent(2.0, 1.0);
+        assert!(solid.length < 0.8 * 30.0, "{solid:?}");
     }
 
     #[test]
