@@ -16,81 +16,16 @@ use crate::util::error::{Error, Result};
 /// Most descriptors one pass binds.
 pub const MAX_DESCRIPTORS: usize = 12;
 
-/// Shader stages a descriptor is visible to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Stages(pub vk::ShaderStageFlags);
+pub use super::layout::decl::{
+    PassInterface, PassKind, PassResource, PushConstants, ResourceKind, Stages, Usage,
+};
+use super::layout::decl::{COMPUTE, FRAGMENT, VERTEX};
 
-/// How a shader uses a storage buffer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Usage {
-    /// `readonly`.
-    Read,
-    /// `writeonly`.
-    Write,
-    /// Read and written (atomics included).
-    ReadWrite,
-}
-
-/// What a pass does with one resource.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ResourceKind {
-    /// A storage buffer descriptor.
-    Storage(Stages, Usage),
-    /// A combined image sampler descriptor, in `SHADER_READ_ONLY_OPTIMAL`.
-    Sampled(Stages),
-    /// A uniform buffer descriptor (read only). On lavapipe a uniform buffer is
-    /// gathered with plain loads, where a storage buffer in a fragment shader is
-    /// read one lane at a time: small tables read per pixel belong here.
-    Uniform(Stages),
-    /// A uniform texel buffer descriptor (read only, through the buffer's view,
-    /// [`crate::gpu::BufferDesc::texel_view`]). On lavapipe `texelFetch` of a
-    /// 32-bit texel format is a vector gather: lists read per pixel belong here.
-    Texel(Stages),
-    /// `vkCmdFillBuffer` (a transfer write) before the pass's shader access.
-    Fill,
-    /// Vertex buffer reads.
-    Vertex,
-    /// Index buffer reads.
-    Index,
-    /// The color attachment of the caller's dynamic rendering (read by blending and
-    /// load ops, written).
-    ColorAttachment,
-    /// The depth attachment of the caller's dynamic rendering (tested and written).
-    DepthAttachment,
-}
-
-/// One resource of a pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct PassResource {
-    /// Its name: the field of the pass's `Io` that holds it, and the same name in
-    /// every pass that touches the same resource.
-    pub name: &'static str,
-    /// How the pass uses it.
-    pub kind: ResourceKind,
-    /// The descriptor binding, for descriptors.
-    pub binding: Option<u32>,
-}
-
-/// Whether a pass is a compute dispatch or a draw.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PassKind {
-    /// Recorded outside rendering.
-    Compute,
-    /// Recorded inside the caller's dynamic rendering.
-    Raster,
-}
-
-/// The declaration of one pass.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct PassInterface {
-    /// Debug name (pipeline names and command-buffer labels).
-    pub name: &'static str,
-    /// Compute or raster.
-    pub kind: PassKind,
-    /// Push-constant bytes (0: none).
-    pub push_constant_bytes: u32,
-    /// Every resource, in the order the pass accesses them.
-    pub resources: &'static [PassResource],
+impl Stages {
+    /// As Vulkan flags.
+    pub const fn flags(self) -> vk::ShaderStageFlags {
+        vk::ShaderStageFlags::from_raw(self.0)
+    }
 }
 
 impl ResourceKind {
@@ -111,13 +46,13 @@ impl ResourceKind {
         use vk::PipelineStageFlags2 as P;
         let shader_stages = |s: Stages| {
             let mut p = P::NONE;
-            if s.0.contains(vk::ShaderStageFlags::VERTEX) {
+            if s.contains(VERTEX) {
                 p |= P::VERTEX_SHADER;
             }
-            if s.0.contains(vk::ShaderStageFlags::FRAGMENT) {
+            if s.contains(FRAGMENT) {
                 p |= P::FRAGMENT_SHADER;
             }
-            if s.0.contains(vk::ShaderStageFlags::COMPUTE) {
+            if s.contains(COMPUTE) {
                 p |= P::COMPUTE_SHADER;
             }
             p
@@ -187,13 +122,7 @@ impl PassInterface {
     pub fn set_layout_bindings(&self) -> Vec<vk::DescriptorSetLayoutBinding<'static>> {
         self.descriptors()
             .filter_map(|(r, binding)| {
-                let (ty, stages) = match r.kind {
-                    ResourceKind::Storage(s, _)
-                    | ResourceKind::Sampled(s)
-                    | ResourceKind::Uniform(s)
-                    | ResourceKind::Texel(s) => (r.kind.descriptor_type()?, s.0),
-                    _ => return None,
-                };
+                let (ty, stages) = (r.kind.descriptor_type()?, r.kind.stages()?.flags());
                 Some(
                     vk::DescriptorSetLayoutBinding::default()
                         .binding(binding)

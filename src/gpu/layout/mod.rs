@@ -102,128 +102,20 @@ macro_rules! shader_varyings {
 
 include!("defs.rs");
 
+#[macro_use]
+pub(crate) mod decl;
+
 /// Every pass's declaration ([`crate::gpu::interface::PassInterface`]), from
-/// `passes.rs`; build.rs turns the same file into the shaders' declarations.
+/// `passes.rs` by the interpreter in `decl.rs`, which build.rs also includes to
+/// write the shaders' declarations from the same constants.
 pub mod passes {
+    use super::decl::*;
     use super::*;
-    use crate::gpu::interface::{
-        PassInterface, PassKind, PassResource, ResourceKind, Stages, Usage,
-    };
-    use ash::vk;
 
-    const COMPUTE: Stages = Stages(vk::ShaderStageFlags::COMPUTE);
-    const VERTEX: Stages = Stages(vk::ShaderStageFlags::VERTEX);
-    const FRAGMENT: Stages = Stages(vk::ShaderStageFlags::FRAGMENT);
-    const VERTEX_FRAGMENT: Stages = Stages(vk::ShaderStageFlags::from_raw(
-        vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-    ));
-    const READ: Usage = Usage::Read;
-    const WRITE: Usage = Usage::Write;
-    const READ_WRITE: Usage = Usage::ReadWrite;
-
-    const fn storage(stages: Stages, usage: Usage) -> ResourceKind {
-        ResourceKind::Storage(stages, usage)
-    }
-    const fn sampled(stages: Stages) -> ResourceKind {
-        ResourceKind::Sampled(stages)
-    }
-    const fn uniform(stages: Stages) -> ResourceKind {
-        ResourceKind::Uniform(stages)
-    }
-    const fn texel(stages: Stages) -> ResourceKind {
-        ResourceKind::Texel(stages)
-    }
-    const fn fill() -> ResourceKind {
-        ResourceKind::Fill
-    }
-    const fn vertex() -> ResourceKind {
-        ResourceKind::Vertex
-    }
-    const fn index() -> ResourceKind {
-        ResourceKind::Index
-    }
-    const fn color_attachment() -> ResourceKind {
-        ResourceKind::ColorAttachment
-    }
-    const fn depth_attachment() -> ResourceKind {
-        ResourceKind::DepthAttachment
-    }
-    const fn first(bindings: &[u32]) -> Option<u32> {
-        if bindings.is_empty() {
-            None
-        } else {
-            Some(bindings[0])
-        }
-    }
-    // VERTEX is part of the declaration vocabulary even where no pass uses it alone.
-    const _: Stages = VERTEX;
-
-    /// True if two differently named resources of a pass share a binding number
-    /// (the same name may appear twice: one resource accessed twice).
-    const fn bindings_collide(resources: &[PassResource]) -> bool {
-        let mut i = 0;
-        while i < resources.len() {
-            let mut j = i + 1;
-            while j < resources.len() {
-                if let (Some(a), Some(b)) = (resources[i].binding, resources[j].binding) {
-                    if a == b && !str_eq(resources[i].name, resources[j].name) {
-                        return true;
-                    }
-                }
-                j += 1;
-            }
-            i += 1;
-        }
-        false
-    }
-
-    const fn str_eq(a: &str, b: &str) -> bool {
-        let (a, b) = (a.as_bytes(), b.as_bytes());
-        if a.len() != b.len() {
-            return false;
-        }
-        let mut i = 0;
-        while i < a.len() {
-            if a[i] != b[i] {
-                return false;
-            }
-            i += 1;
-        }
-        true
-    }
-
-    macro_rules! pass_interfaces {
-        ($(
-            $(#[$meta:meta])*
-            $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
-                $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
-            }
-        )*) => {
-            $(
-                $(#[$meta])*
-                pub const $name: PassInterface = PassInterface {
-                    name: $label,
-                    kind: pass_kind!($kind),
-                    push_constant_bytes: 0 $( + core::mem::size_of::<$pty>() as u32 )?,
-                    resources: &[ $( PassResource {
-                        name: stringify!($res),
-                        kind: $rkind($($arg),*),
-                        binding: first(&[$($binding),*]),
-                    } ),* ],
-                };
-                const _: () = assert!(
-                    !bindings_collide($name.resources),
-                    concat!("two resources of pass ", stringify!($name), " share a binding number (src/gpu/layout/defs.rs)")
-                );
-            )*
-        };
-    }
-    macro_rules! pass_kind {
-        (compute) => {
-            PassKind::Compute
-        };
-        (raster) => {
-            PassKind::Raster
+    /// The push constants' size: the library has the GPU structs.
+    macro_rules! push_bytes {
+        ($ty:ident) => {
+            core::mem::size_of::<$ty>() as u32
         };
     }
 

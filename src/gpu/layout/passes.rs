@@ -1,12 +1,13 @@
 // The one declaration of every pass: what it binds, in which stages, and how it
 // accesses each resource, in the order the pass makes the accesses.
 //
-// This file is `include!`d twice, like defs.rs: by the library (src/gpu/layout/mod.rs),
-// where each pass becomes a `PassInterface` constant from which the descriptor set
-// layout, the descriptor writes and the exported access list are derived; and by
-// build.rs, where each pass becomes the GLSL declarations of its bindings and push
-// constants (the `pass.glsl` a shader includes), so the shaders never write a
-// binding themselves.
+// This file is `include!`d twice, and read by one interpreter both times: the
+// `pass_interfaces!` macro of decl.rs turns each pass into a `PassInterface`
+// constant, in the library (src/gpu/layout/mod.rs), where the descriptor set
+// layout, the descriptor writes and the exported access list are derived from it,
+// and in build.rs, where the same constants become the GLSL declarations of each
+// pass's bindings and push constants (the `pass.glsl` a shader includes), so the
+// shaders never write a binding themselves.
 //
 // Syntax, one pass:
 //

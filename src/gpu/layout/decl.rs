@@ -1,0 +1,275 @@
+// The pass declaration's vocabulary and its one interpreter, `pass_interfaces!`.
+//
+// This file is used twice, as the same Rust: as the library's module
+// `gpu::layout::decl` (where `gpu::interface` adds the Vulkan side: descriptor
+// types, stage flags, accesses, set layouts) and `include!`d by build.rs (which
+// writes each pass's GLSL declarations, `pass.glsl`, from the same constants). So
+// both read one `PassInterface` per pass, built by one macro from passes.rs, and
+// there is one kind enum. Nothing here names Vulkan or the rest of the crate: the
+// build script has neither. The invoker defines `push_bytes!` (the size of a push
+// constant struct: the library has the structs, the build script only their names).
+
+/// Shader stages a descriptor is visible to: Vulkan's `VkShaderStageFlagBits`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Stages(pub u32);
+
+/// The compute stage.
+pub const COMPUTE: Stages = Stages(0x20);
+/// The vertex stage.
+pub const VERTEX: Stages = Stages(0x1);
+/// The fragment stage.
+pub const FRAGMENT: Stages = Stages(0x10);
+/// The vertex and fragment stages.
+pub const VERTEX_FRAGMENT: Stages = Stages(VERTEX.0 | FRAGMENT.0);
+
+impl Stages {
+    /// True if it includes every stage of `other`.
+    pub const fn contains(self, other: Stages) -> bool {
+        self.0 & other.0 == other.0
+    }
+}
+
+/// How a shader uses a storage buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Usage {
+    /// `readonly`.
+    Read,
+    /// `writeonly`.
+    Write,
+    /// Read and written (atomics included).
+    ReadWrite,
+}
+
+/// `readonly` storage.
+pub const READ: Usage = Usage::Read;
+/// `writeonly` storage.
+pub const WRITE: Usage = Usage::Write;
+/// Read and written storage.
+pub const READ_WRITE: Usage = Usage::ReadWrite;
+
+/// What a pass does with one resource.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ResourceKind {
+    /// A storage buffer descriptor.
+    Storage(Stages, Usage),
+    /// A combined image sampler descriptor, in `SHADER_READ_ONLY_OPTIMAL`.
+    Sampled(Stages),
+    /// A uniform buffer descriptor (read only). On lavapipe a uniform buffer is
+    /// gathered with plain loads, where a storage buffer in a fragment shader is
+    /// read one lane at a time: small tables read per pixel belong here.
+    Uniform(Stages),
+    /// A uniform texel buffer descriptor (read only, through the buffer's view,
+    /// `BufferDesc::texel_view`). On lavapipe `texelFetch` of a 32-bit texel
+    /// format is a vector gather: lists read per pixel belong here.
+    Texel(Stages),
+    /// `vkCmdFillBuffer` (a transfer write) before the pass's shader access.
+    Fill,
+    /// Vertex buffer reads.
+    Vertex,
+    /// Index buffer reads.
+    Index,
+    /// The color attachment of the caller's dynamic rendering (read by blending and
+    /// load ops, written).
+    ColorAttachment,
+    /// The depth attachment of the caller's dynamic rendering (tested and written).
+    DepthAttachment,
+}
+
+impl ResourceKind {
+    /// The stages that see it, for descriptors.
+    pub const fn stages(self) -> Option<Stages> {
+        match self {
+            Self::Storage(s, _) | Self::Sampled(s) | Self::Uniform(s) | Self::Texel(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// A storage buffer seen by `stages`, used as `usage`.
+pub const fn storage(stages: Stages, usage: Usage) -> ResourceKind {
+    ResourceKind::Storage(stages, usage)
+}
+/// A combined image sampler seen by `stages`.
+pub const fn sampled(stages: Stages) -> ResourceKind {
+    ResourceKind::Sampled(stages)
+}
+/// A uniform buffer seen by `stages`.
+pub const fn uniform(stages: Stages) -> ResourceKind {
+    ResourceKind::Uniform(stages)
+}
+/// A uniform texel buffer seen by `stages`.
+pub const fn texel(stages: Stages) -> ResourceKind {
+    ResourceKind::Texel(stages)
+}
+/// A `vkCmdFillBuffer` before the shader access.
+pub const fn fill() -> ResourceKind {
+    ResourceKind::Fill
+}
+/// Vertex buffer reads.
+pub const fn vertex() -> ResourceKind {
+    ResourceKind::Vertex
+}
+/// Index buffer reads.
+pub const fn index() -> ResourceKind {
+    ResourceKind::Index
+}
+/// The color attachment.
+pub const fn color_attachment() -> ResourceKind {
+    ResourceKind::ColorAttachment
+}
+/// The depth attachment.
+pub const fn depth_attachment() -> ResourceKind {
+    ResourceKind::DepthAttachment
+}
+
+/// One resource of a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PassResource {
+    /// Its name: the field of the pass's `Io` that holds it, and the same name in
+    /// every pass that touches the same resource.
+    pub name: &'static str,
+    /// How the pass uses it.
+    pub kind: ResourceKind,
+    /// The descriptor binding, for descriptors.
+    pub binding: Option<u32>,
+    /// What the shaders declare for a descriptor (a block's contents, a sampler's
+    /// type and name); empty for the others.
+    pub glsl: &'static str,
+}
+
+/// Whether a pass is a compute dispatch or a draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PassKind {
+    /// Recorded outside rendering.
+    Compute,
+    /// Recorded inside the caller's dynamic rendering.
+    Raster,
+}
+
+/// The push constants of a pass: the variable the shaders see and its struct.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PushConstants {
+    /// The GLSL variable.
+    pub var: &'static str,
+    /// The GPU struct (src/gpu/layout/defs.rs).
+    pub ty: &'static str,
+}
+
+/// The declaration of one pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PassInterface {
+    /// Debug name (pipeline names and command-buffer labels).
+    pub name: &'static str,
+    /// Compute or raster.
+    pub kind: PassKind,
+    /// Push-constant bytes (0: none).
+    pub push_constant_bytes: u32,
+    /// The push constants, if any.
+    pub push: Option<PushConstants>,
+    /// Every resource, in the order the pass accesses them.
+    pub resources: &'static [PassResource],
+}
+
+/// The first of zero or one bindings.
+pub const fn first_binding(bindings: &[u32]) -> Option<u32> {
+    if bindings.is_empty() {
+        None
+    } else {
+        Some(bindings[0])
+    }
+}
+
+/// The first of zero or one push constant declarations.
+pub const fn first_push(push: &[PushConstants]) -> Option<PushConstants> {
+    if push.is_empty() {
+        None
+    } else {
+        Some(push[0])
+    }
+}
+
+/// The first of zero or one GLSL declarations, else "".
+pub const fn first_glsl(glsl: &[&'static str]) -> &'static str {
+    if glsl.is_empty() {
+        ""
+    } else {
+        glsl[0]
+    }
+}
+
+/// True if two differently named resources of a pass share a binding number
+/// (the same name may appear twice: one resource accessed twice).
+pub const fn bindings_collide(resources: &[PassResource]) -> bool {
+    let mut i = 0;
+    while i < resources.len() {
+        let mut j = i + 1;
+        while j < resources.len() {
+            if let (Some(a), Some(b)) = (resources[i].binding, resources[j].binding) {
+                if a == b && !str_eq(resources[i].name, resources[j].name) {
+                    return true;
+                }
+            }
+            j += 1;
+        }
+        i += 1;
+    }
+    false
+}
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The interpreter of passes.rs: each pass becomes a `PassInterface` constant
+/// (checked at compile time for colliding bindings), and `ALL_PASSES` lists them
+/// with their names.
+macro_rules! pass_interfaces {
+    ($(
+        $(#[$meta:meta])*
+        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
+            $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
+        }
+    )*) => {
+        $(
+            $(#[$meta])*
+            pub const $name: PassInterface = PassInterface {
+                name: $label,
+                kind: pass_kind!($kind),
+                push_constant_bytes: 0 $( + push_bytes!($pty) )?,
+                push: first_push(&[$( PushConstants { var: stringify!($pvar), ty: stringify!($pty) } )?]),
+                resources: &[ $( PassResource {
+                    name: stringify!($res),
+                    kind: $rkind($($arg),*),
+                    binding: first_binding(&[$($binding),*]),
+                    glsl: first_glsl(&[$($glsl)?]),
+                } ),* ],
+            };
+            const _: () = assert!(
+                !bindings_collide($name.resources),
+                concat!("two resources of pass ", stringify!($name), " share a binding number (src/gpu/layout/defs.rs)")
+            );
+        )*
+        /// Every pass, with the name of its constant.
+        pub const ALL_PASSES: &[(&str, &PassInterface)] = &[ $( (stringify!($name), &$name) ),* ];
+    };
+}
+
+macro_rules! pass_kind {
+    (compute) => {
+        PassKind::Compute
+    };
+    (raster) => {
+        PassKind::Raster
+    };
+}
