@@ -68,8 +68,9 @@ impl Builder {
     }
 }
 
-/// Columns of the strip (x from 0 to 4 in steps of 0.5, y 0 and 1).
+/// Columns of the strip (x from 0 to 4 in steps of 0.5) and its rows (y 0 to 2).
 const COLUMNS: usize = 9;
+const ROWS: usize = 3;
 
 /// The strip's vertices (z = 0), its triangles, UVs (x, y) and joint weights
 /// (joint 1's weight x / 4).
@@ -78,7 +79,7 @@ fn strip() -> (Vec<[f32; 3]>, Vec<u32>, Vec<f32>, Vec<f32>) {
     let mut uv = Vec::new();
     let mut w = Vec::new();
     for c in 0..COLUMNS {
-        for r in 0..2 {
+        for r in 0..ROWS {
             let x = 0.5 * c as f32;
             p.push([x, r as f32, 0.0]);
             uv.extend([x, r as f32]);
@@ -86,16 +87,20 @@ fn strip() -> (Vec<[f32; 3]>, Vec<u32>, Vec<f32>, Vec<f32>) {
         }
     }
     let mut i = Vec::new();
+    let rows = ROWS as u32;
     for c in 0..COLUMNS as u32 - 1 {
-        let (a, b, d, e) = (2 * c, 2 * c + 1, 2 * c + 2, 2 * c + 3);
-        i.extend([a, d, b, b, d, e]);
+        for r in 0..rows - 1 {
+            let (a, b) = (rows * c + r, rows * c + r + 1);
+            let (d, e) = (a + rows, b + rows);
+            i.extend([a, d, b, b, d, e]);
+        }
     }
     (p, i, uv, w)
 }
 
 /// The test file: a skinned strip (node 0, translated by 100 in x, which the skin
 /// ignores) on joints node 1 (root) and node 2 (child at x = 2), and a quad
-/// (node 3 at z = 5) with one morph target raising its last vertex by 1 (default
+/// (node 3 at y = -2) with one morph target raising its last vertex by 1 (default
 /// weight 0.25). Animations: 0 "bend" (node 2 rotates to 90 degrees about z,
 /// LINEAR, t 0 to 1), 1 "slide" (node 1 STEP translations y 0, 1, 2 at t 0, 1,
 /// 2), 2 "grow" (node 3 CUBICSPLINE scale 1 to 2, out-tangent 2 at the first
@@ -165,7 +170,7 @@ fn rig_json(edit: impl FnOnce(&mut Value, &mut Builder)) -> Value {
             {"mesh": 0, "skin": 0, "translation": [100.0, 0.0, 0.0]},
             {"children": [2]},
             {"translation": [2.0, 0.0, 0.0]},
-            {"mesh": 1, "translation": [0.0, 0.0, 5.0]}
+            {"mesh": 1, "translation": [0.0, -2.0, 0.0]}
         ],
         "skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
         "meshes": [
@@ -204,7 +209,7 @@ fn bent(k: usize, angle: f64) -> DVec3 {
     p * (1.0 - w1) + rotated * w1
 }
 
-const STRIP: usize = 2 * COLUMNS;
+const STRIP: usize = ROWS * COLUMNS;
 
 fn world(model: &Model, positions: &[DVec3], k: usize) -> DVec3 {
     positions[k] + DVec3::from_array(model.origin)
@@ -278,7 +283,7 @@ fn node_animations_step_linear_and_cubic() {
     let quad = STRIP;
     let p = world(&model, &pose.positions, quad + 3);
     // The last quad vertex (1, 1, 0.25 by the default morph weight), scaled.
-    let expected = DVec3::new(1.75, 1.75, 5.0 + 0.25 * 1.75);
+    let expected = DVec3::new(1.75, -2.0 + 1.75, 0.25 * 1.75);
     assert!((p - expected).length() < 1e-12, "{p} vs {expected}");
 }
 
@@ -287,14 +292,14 @@ fn morph_weights_animate() {
     let model = load_rig("morph");
     let rig = model.rig.clone().unwrap();
     // Rest: the mesh's default weight 0.25.
-    assert!((world(&model, &model.positions, STRIP + 3).z - 5.25).abs() < 1e-12);
+    assert!((world(&model, &model.positions, STRIP + 3).z - 0.25).abs() < 1e-12);
     let morph = rig.find("morph").unwrap();
     for (time, w) in [(0.0, 0.0), (0.25, 0.25), (0.5, 0.5), (1.0, 1.0), (2.0, 1.0)] {
         let pose = rig.pose(Some(morph), time);
         let z = world(&model, &pose.positions, STRIP + 3).z;
-        assert!((z - (5.0 + w)).abs() < 1e-12, "t {time}: z {z}");
+        assert!((z - w).abs() < 1e-12, "t {time}: z {z}");
         // The other vertices stay.
-        assert!((world(&model, &pose.positions, STRIP).z - 5.0).abs() < 1e-12);
+        assert!(world(&model, &pose.positions, STRIP).z.abs() < 1e-12);
     }
 }
 
@@ -468,4 +473,271 @@ fn render_time_still_and_animation() {
         .output()
         .unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--time"));
+}
+
+/// GPU rendering of posed scenes (the camera-relative path) and their f64
+/// reference, one validated context.
+struct Gpu {
+    ctx: rptam::gpu::Context,
+    renderer: rptam::hatch::Renderer,
+    style: rptam::style::Style,
+    settings: rptam::hatch::HatchSettings,
+}
+
+const W: u32 = 160;
+const H: u32 = 120;
+
+impl Gpu {
+    fn new() -> Self {
+        let ctx = common::validated_context();
+        let renderer = rptam::hatch::Renderer::new(&ctx, W, H).unwrap();
+        Self {
+            ctx,
+            renderer,
+            style: rptam::style::Style::cross_hatch(16, 4, 3).unwrap(),
+            settings: rptam::hatch::HatchSettings {
+                light_dir: [0.2, -1.0, 1.2],
+                ambient: 0.25,
+                base_color: [1.0; 3],
+                ..rptam::hatch::HatchSettings::default()
+            },
+        }
+    }
+
+    /// The GPU image of `mesh` (f64 `positions`) from `camera`, and the f64
+    /// reference's comparison with it.
+    fn render(
+        &mut self,
+        mesh: &rptam::mesh::Mesh,
+        positions: &[DVec3],
+        camera: &rptam::camera::Camera,
+        label: &str,
+    ) -> (image::RgbaImage, rptam::reference::Comparison) {
+        let world =
+            rptam::view_mesh::WorldMesh::with_positions(mesh, positions, DMat4::IDENTITY).unwrap();
+        let (frame, _) = self
+            .renderer
+            .render_world(&self.ctx, &world, None, &self.style, camera, &self.settings)
+            .unwrap();
+        let reference =
+            rptam::reference::ReferenceMesh::with_positions(mesh, positions, DMat4::IDENTITY)
+                .unwrap()
+                .with_sub_pixel_bits(self.ctx.info().limits.sub_pixel_precision_bits)
+                .render(
+                    &self.style,
+                    self.renderer.stroke_textures(),
+                    &self.settings,
+                    camera,
+                );
+        let cmp = common::compare_with_reference("posing", label, &frame.image, &reference);
+        common::assert_validation_clean(&self.ctx);
+        (frame.image, cmp)
+    }
+}
+
+fn rig_scene(name: &str) -> rptam::scene::Scene {
+    rptam::scene::Scene::load(&rptam::scene::SceneSource::Gltf {
+        path: write(name, &rig_json(|_, _| {})),
+        options: Default::default(),
+    })
+    .unwrap()
+}
+
+/// A camera facing the strip and the quad (the scene's x-z plane, z up, seen
+/// from -y).
+fn framing(scene: &rptam::scene::Scene) -> rptam::camera::Camera {
+    let o = DVec3::from_array(scene.origin);
+    let target = DVec3::new(2.0, 0.0, 0.6) - o;
+    let lens = rptam::camera::Lens {
+        fov_y: 60f64.to_radians(),
+        near: 0.1,
+        far: 100.0,
+    };
+    rptam::camera::Camera::look_at(
+        target - DVec3::new(0.5, 3.8, 0.0),
+        target,
+        DVec3::Z,
+        &lens,
+        W,
+        H,
+    )
+}
+
+#[test]
+fn posed_meshes_match_the_f64_reference() {
+    let scene = rig_scene("gpu_reference");
+    let camera = framing(&scene);
+    let mut gpu = Gpu::new();
+    let (rest, _) = gpu.render(&scene.mesh, &scene.positions, &camera, "rest");
+    for (animation, time) in [("bend", 0.75), ("grow", 0.5), ("morph", 1.0)] {
+        let a = scene.rig.as_ref().unwrap().find(animation).unwrap();
+        let (mesh, positions) = scene.posed(Some(a), time).unwrap();
+        let (image, cmp) = gpu.render(&mesh, &positions, &camera, animation);
+        assert!(
+            common::within_tolerance(&cmp),
+            "{animation} at {time}: {cmp:?}"
+        );
+        assert!(cmp.covered > 1000, "{animation}: {cmp:?}");
+        // The pose shows: the rest pose's image differs.
+        let differ = image
+            .pixels()
+            .zip(rest.pixels())
+            .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) > 8)
+            .count();
+        assert!(differ > 200, "{animation}: only {differ} pixels changed");
+    }
+}
+
+/// Per pixel centre, the triangle and barycentrics (of its 2nd and 3rd vertex) the
+/// ray meets first, on `positions`.
+fn hits(
+    camera: &rptam::camera::Camera,
+    mesh: &rptam::mesh::Mesh,
+    positions: &[DVec3],
+) -> Vec<Option<(usize, f64, f64)>> {
+    let inv = camera.view_proj().inverse();
+    let eye = camera.eye();
+    let tris: Vec<[usize; 3]> = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+        .collect();
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let ndc = |z: f64| {
+                let p = inv
+                    * glam::DVec4::new(
+                        (f64::from(x) + 0.5) / f64::from(W) * 2.0 - 1.0,
+                        (f64::from(y) + 0.5) / f64::from(H) * 2.0 - 1.0,
+                        z,
+                        1.0,
+                    );
+                p.truncate() / p.w
+            };
+            let dir = (ndc(0.5) - eye).normalize();
+            let mut best: Option<(f64, usize, f64, f64)> = None;
+            for (k, t) in tris.iter().enumerate() {
+                let [a, b, c] = t.map(|i| positions[i]);
+                let (e1, e2) = (b - a, c - a);
+                let p = dir.cross(e2);
+                let det = e1.dot(p);
+                if det.abs() < 1e-14 {
+                    continue;
+                }
+                let s = eye - a;
+                let u = s.dot(p) / det;
+                let q = s.cross(e1);
+                let v = dir.dot(q) / det;
+                let d = e2.dot(q) / det;
+                if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && d > 0.0 && best.is_none_or(|b| d < b.0) {
+                    best = Some((d, k, u, v));
+                }
+            }
+            out.push(best.map(|(_, k, u, v)| (k, u, v)));
+        }
+    }
+    out
+}
+
+/// Mean |ink(t1) - ink(t0) at the surface point| over pixels that show the surface
+/// in both (`points_t0` places each t1 pixel's material point in frame t0), and
+/// the same with frame t0 sampled [`SHIFT`] away (unrelated patterns): their
+/// ratio is the motion coherence of the metrics of `rptam bench --coherence`.
+const SHIFT: (f64, f64) = (23.0, 13.0);
+
+fn coherence(
+    camera: &rptam::camera::Camera,
+    t0: &image::RgbaImage,
+    t1: &image::RgbaImage,
+    covered0: &[Option<(usize, f64, f64)>],
+    hits1: &[Option<(usize, f64, f64)>],
+    mesh: &rptam::mesh::Mesh,
+    points_t0: &[DVec3],
+) -> (f64, usize) {
+    let ink =
+        |img: &image::RgbaImage, x: u32, y: u32| 1.0 - f64::from(img.get_pixel(x, y).0[0]) / 255.0;
+    let sample = |x: f64, y: f64| -> Option<f64> {
+        let (x0, y0) = (x.floor(), y.floor());
+        if x0 < 0.0 || y0 < 0.0 || x0 + 1.0 >= f64::from(W) || y0 + 1.0 >= f64::from(H) {
+            return None;
+        }
+        let (xi, yi) = (x0 as u32, y0 as u32);
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            covered0[((yi + dy) * W + xi + dx) as usize]?;
+        }
+        let (fx, fy) = (x - x0, y - y0);
+        Some(
+            (ink(t0, xi, yi) * (1.0 - fx) + ink(t0, xi + 1, yi) * fx) * (1.0 - fy)
+                + (ink(t0, xi, yi + 1) * (1.0 - fx) + ink(t0, xi + 1, yi + 1) * fx) * fy,
+        )
+    };
+    let vp = camera.view_proj();
+    let (mut same, mut other, mut n) = (0.0, 0.0, 0usize);
+    for (i, hit) in hits1.iter().enumerate() {
+        let Some((k, u, v)) = *hit else { continue };
+        let t = &mesh.indices[3 * k..3 * k + 3];
+        let p = points_t0[t[0] as usize] * (1.0 - u - v)
+            + points_t0[t[1] as usize] * u
+            + points_t0[t[2] as usize] * v;
+        let clip = vp * p.extend(1.0);
+        let x = (clip.x / clip.w + 1.0) * 0.5 * f64::from(W) - 0.5;
+        let y = (clip.y / clip.w + 1.0) * 0.5 * f64::from(H) - 0.5;
+        let (Some(a), Some(b)) = (sample(x, y), sample(x + SHIFT.0, y + SHIFT.1)) else {
+            continue;
+        };
+        let here = ink(t1, i as u32 % W, i as u32 / W);
+        same += (here - a).abs();
+        other += (here - b).abs();
+        n += 1;
+    }
+    (same / other.max(1e-12), n)
+}
+
+#[test]
+fn strokes_move_with_the_skinned_surface() {
+    let scene = rig_scene("gpu_coherence");
+    let camera = framing(&scene);
+    let bend = scene.rig.as_ref().unwrap().find("bend").unwrap();
+    let mut gpu = Gpu::new();
+    let (mesh0, p0) = scene.posed(Some(bend), 0.5).unwrap();
+    let (mesh1, p1) = scene.posed(Some(bend), 0.6).unwrap();
+    let (img0, _) = gpu.render(&mesh0, &p0, &camera, "coherence0");
+    let (img1, _) = gpu.render(&mesh1, &p1, &camera, "coherence1");
+    let hits0 = hits(&camera, &mesh0, &p0);
+    let hits1 = hits(&camera, &mesh1, &p1);
+    // Warped by the skin's known motion (each material point's position at t0).
+    let (warped, n) = coherence(&camera, &img0, &img1, &hits0, &hits1, &mesh1, &p0);
+    // Negative control: as if the surface had not moved (the t1 positions).
+    let (still, m) = coherence(&camera, &img0, &img1, &hits0, &hits1, &mesh1, &p1);
+    // The rigid reference: the quad scaled by a node animation (a similarity, its
+    // strokes glued to its UVs); the same measure for that known motion.
+    let grow = scene.rig.as_ref().unwrap().find("grow").unwrap();
+    let (mesh2, p2) = scene.posed(Some(grow), 0.5).unwrap();
+    let (mesh3, p3) = scene.posed(Some(grow), 0.55).unwrap();
+    let (img2, _) = gpu.render(&mesh2, &p2, &camera, "rigid0");
+    let (img3, _) = gpu.render(&mesh3, &p3, &camera, "rigid1");
+    let (rigid, r) = coherence(
+        &camera,
+        &img2,
+        &img3,
+        &hits(&camera, &mesh2, &p2),
+        &hits(&camera, &mesh3, &p3),
+        &mesh3,
+        &p2,
+    );
+    eprintln!("motion coherence: skinned {warped:.3} over {n} pixels, unwarped {still:.3} over {m}, rigid {rigid:.3} over {r}");
+    assert!(n > 500 && m > 500 && r > 500, "{n} {m} {r}");
+    // Measured (lavapipe): skinned 0.14, unwarped 0.51, rigid 0.03. The skinned
+    // residual is above the rigid one by the level of detail following the blend's
+    // stretch; far below the unwarped one.
+    assert!(
+        warped < 0.3,
+        "skinned strokes do not follow the surface: {warped}"
+    );
+    assert!(
+        still > 2.5 * warped,
+        "negative control: unwarped {still} vs warped {warped}"
+    );
+    assert!(warped < rigid + 0.2, "skinned {warped} vs rigid {rigid}");
 }
