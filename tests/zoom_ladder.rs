@@ -250,8 +250,8 @@ fn strokes_do_not_slide(scene: &Scene, label: &str) {
     let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
     let camera0 = target.camera(W, H, 0.0);
     let (eye0, dir0) = (camera0.eye(), (target.focus - camera0.eye()).normalize());
-    let hit = world.bvh.nearest(eye0, dir0, f64::INFINITY).unwrap();
-    let tri = world.bvh.triangles()[hit.triangle as usize];
+    let hit = world.nearest(eye0, dir0, f64::INFINITY).unwrap();
+    let tri = world.triangle(hit.triangle);
     let w0 = DVec3::new(1.0 - hit.at.u - hit.at.v, hit.at.u, hit.at.v);
     let (mut max_xs_error, mut matched, mut total, mut sliding) = (0.0f64, 0usize, 0usize, 0usize);
     struct Fixed {

@@ -144,17 +144,89 @@ const TRAVERSAL_COST: f64 = 1.0;
 #[derive(Clone, Debug)]
 pub struct Bvh {
     triangles: Vec<Triangle>,
+    tree: BvhTree,
+}
+
+/// The hierarchy of a [`Bvh`] without the triangles, for an owner that keeps
+/// their corners itself and passes each triangle to the queries as they need it
+/// (the camera-relative mesh's f64 positions and indices, 72 bytes a triangle
+/// fewer than a copy of them).
+#[derive(Clone, Debug)]
+pub struct BvhTree {
     nodes: Vec<Node>,
+    /// The triangles of the leaves, in leaf order: a leaf holds
+    /// `order[first..first + count]`, or `first..first + count` where the list is
+    /// empty (after [`BvhTree::in_leaf_order`] the order is the identity, not
+    /// stored).
     order: Vec<u32>,
+    /// Triangles in the hierarchy.
+    len: usize,
 }
 
 impl Bvh {
     /// Builds the hierarchy over `triangles` (binned SAH; the triangles keep their
     /// indices in [`Hit::triangle`], until [`Bvh::in_leaf_order`] renumbers them).
     pub fn new(triangles: Vec<Triangle>) -> Self {
-        let bounds: Vec<Aabb> = triangles.iter().map(Triangle::bounds).collect();
+        let tree = BvhTree::new(&triangles);
+        Self { triangles, tree }
+    }
+
+    /// The bytes it holds on the heap: its triangles, nodes and order (capacity,
+    /// counted).
+    pub fn heap_bytes(&self) -> usize {
+        self.triangles.capacity() * std::mem::size_of::<Triangle>() + self.tree.heap_bytes()
+    }
+
+    /// The triangles, in the order given to [`Bvh::new`] (or after
+    /// [`Bvh::in_leaf_order`], in leaf order).
+    pub fn triangles(&self) -> &[Triangle] {
+        &self.triangles
+    }
+
+    /// The same hierarchy with its triangles renumbered in the order its leaves
+    /// hold them, and for each new index the old one. A caller that renumbers its
+    /// own per-triangle data alike then reads that data in memory order while it
+    /// visits the leaves ([`Bvh::visit_inside`]), not scattered over it.
+    pub fn in_leaf_order(self) -> (Self, Vec<u32>) {
+        let (tree, old) = self.tree.in_leaf_order();
+        let triangles = old.iter().map(|&i| self.triangles[i as usize]).collect();
+        (Self { triangles, tree }, old)
+    }
+
+    /// The nearest triangle along the ray `origin + t dir` with `0 <= t < t_max`
+    /// (ties: whichever the traversal meets first).
+    pub fn nearest(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {
+        self.tree
+            .nearest(|i| self.triangles[i as usize], origin, dir, t_max)
+    }
+
+    /// [`BvhTree::visit_inside`] of its hierarchy.
+    pub fn visit_inside(
+        &self,
+        planes: &[(DVec3, f64)],
+        inner: &[(DVec3, f64)],
+        f: impl FnMut(u32, bool),
+    ) {
+        self.tree.visit_inside(planes, inner, f);
+    }
+}
+
+impl BvhTree {
+    /// Builds the hierarchy over `triangles` as [`Bvh::new`] does (the same
+    /// nodes), keeping only the nodes and the order.
+    pub fn new(triangles: &[Triangle]) -> Self {
+        Self::from_bounds(triangles.iter().map(Triangle::bounds).collect())
+    }
+
+    /// [`BvhTree::new`] over the `count` triangles `triangle(0..count)`, without a
+    /// list of them.
+    pub fn over(count: u32, triangle: impl Fn(u32) -> Triangle) -> Self {
+        Self::from_bounds((0..count).map(|i| triangle(i).bounds()).collect())
+    }
+
+    fn from_bounds(bounds: Vec<Aabb>) -> Self {
         let centres: Vec<DVec3> = bounds.iter().map(|b| (b.lo + b.hi) * 0.5).collect();
-        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
+        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
         let mut nodes = vec![Node {
             bounds: Aabb::EMPTY,
             first: 0,
@@ -205,47 +277,59 @@ impl Bvh {
             pending.push((left, start, mid));
             pending.push((left + 1, mid, end));
         }
-        Self {
-            triangles,
-            nodes,
-            order,
-        }
+        let len = order.len();
+        Self { nodes, order, len }
     }
 
-    /// The bytes it holds on the heap: its triangles, nodes and order (capacity,
-    /// counted).
+    /// The bytes it holds on the heap: its nodes and order (capacity, counted).
     pub fn heap_bytes(&self) -> usize {
-        self.triangles.capacity() * std::mem::size_of::<Triangle>()
-            + self.nodes.capacity() * std::mem::size_of::<Node>()
+        self.nodes.capacity() * std::mem::size_of::<Node>()
             + self.order.capacity() * std::mem::size_of::<u32>()
     }
 
-    /// The triangles, in the order given to [`Bvh::new`] (or after
-    /// [`Bvh::in_leaf_order`], in leaf order).
-    pub fn triangles(&self) -> &[Triangle] {
-        &self.triangles
+    /// The triangles in the hierarchy.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether it holds no triangle.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
     }
 
     /// The same hierarchy with its triangles renumbered in the order its leaves
-    /// hold them, and for each new index the old one. A caller that renumbers its
-    /// own per-triangle data alike then reads that data in memory order while it
-    /// visits the leaves ([`Bvh::visit_inside`]), not scattered over it.
+    /// hold them, and for each new index the old one (see [`Bvh::in_leaf_order`]);
+    /// its order, then the identity, is no longer stored.
     pub fn in_leaf_order(self) -> (Self, Vec<u32>) {
-        let old = self.order;
-        let triangles = old.iter().map(|&i| self.triangles[i as usize]).collect();
-        let order = (0..old.len() as u32).collect();
+        let old = if self.order.is_empty() {
+            (0..self.len as u32).collect()
+        } else {
+            self.order
+        };
         let renumbered = Self {
-            triangles,
             nodes: self.nodes,
-            order,
+            order: Vec::new(),
+            len: self.len,
         };
         (renumbered, old)
     }
 
+    /// The triangles of a leaf, `first..first + count` in leaf order.
+    fn leaf(&self, node: &Node) -> std::ops::Range<usize> {
+        node.first as usize..(node.first + node.count) as usize
+    }
+
     /// The nearest triangle along the ray `origin + t dir` with `0 <= t < t_max`
-    /// (ties: whichever the traversal meets first).
-    pub fn nearest(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {
-        if self.triangles.is_empty() {
+    /// (ties: whichever the traversal meets first), with `triangle(i)` the
+    /// triangle numbered `i`.
+    pub fn nearest(
+        &self,
+        triangle: impl Fn(u32) -> Triangle,
+        origin: DVec3,
+        dir: DVec3,
+        t_max: f64,
+    ) -> Option<Hit> {
+        if self.is_empty() {
             return None;
         }
         let inv_dir = dir.recip();
@@ -262,9 +346,13 @@ impl Bvh {
             }
             let node = &self.nodes[n as usize];
             if node.count > 0 {
-                let leaf = &self.order[node.first as usize..(node.first + node.count) as usize];
-                for &i in leaf {
-                    if let Some(at) = self.triangles[i as usize].ray_hit(origin, dir, t_best) {
+                for k in self.leaf(node) {
+                    let i = if self.order.is_empty() {
+                        k as u32
+                    } else {
+                        self.order[k]
+                    };
+                    if let Some(at) = triangle(i).ray_hit(origin, dir, t_best) {
                         t_best = at.t;
                         best = Some(Hit { triangle: i, at });
                     }
@@ -285,9 +373,7 @@ impl Bvh {
         }
         best
     }
-}
 
-impl Bvh {
     /// Calls `f(triangle, inside)` for every triangle whose leaf box is not wholly
     /// outside one of the half-spaces `n . p + d <= 0` in `planes` (a conservative
     /// cull: a triangle outside may be visited, one inside always is). `inside` is
@@ -300,7 +386,7 @@ impl Bvh {
         inner: &[(DVec3, f64)],
         mut f: impl FnMut(u32, bool),
     ) {
-        if self.triangles.is_empty() {
+        if self.is_empty() {
             return;
         }
         // The box corner farthest inside (`towards`) or outside a half-space.
@@ -329,8 +415,19 @@ impl Bvh {
                     .all(|&(n, d)| n.dot(corner(b, n, false)) + d <= 0.0);
             }
             if node.count > 0 {
-                for &i in &self.order[node.first as usize..(node.first + node.count) as usize] {
-                    f(i, inside);
+                // Plain loops: this runs for every triangle in view, in every
+                // frame (the dev profile does not inline iterator adapters away).
+                let (first, end) = (node.first, node.first + node.count);
+                if self.order.is_empty() {
+                    let mut i = first;
+                    while i < end {
+                        f(i, inside);
+                        i += 1;
+                    }
+                } else {
+                    for &i in &self.order[first as usize..end as usize] {
+                        f(i, inside);
+                    }
                 }
             } else {
                 stack.push((node.first, inside));
@@ -480,7 +577,7 @@ mod tests {
             }
         }
         let bvh = Bvh::new(triangles);
-        assert!(bvh.nodes.len() > 100, "the hierarchy is split");
+        assert!(bvh.tree.nodes.len() > 100, "the hierarchy is split");
         let mut hits = 0;
         for k in 0..4000 {
             let origin = rng.vec(15.0);

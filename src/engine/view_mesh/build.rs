@@ -37,7 +37,7 @@ impl WorldMesh {
         let rays = frame.camera.rays();
         // Plain loops and indexing below: this runs for every triangle in view, in
         // every frame (the dev profile does not inline iterator adapters away).
-        self.bvh.visit_inside(&outer, &inner, |t, known_inside| {
+        self.tree.visit_inside(&outer, &inner, |t, known_inside| {
             let tri = self.triangles[t as usize];
             let corners = [
                 self.positions[tri[0] as usize] - frame.eye,

@@ -1,7 +1,7 @@
 //! The one draw path of every mesh: a camera-relative mesh built in f64 for each
 //! frame, so that zooming towards a surface never runs out of f32 precision.
 //!
-//! A mesh is kept in f64 world space ([`WorldMesh`], with a [`Bvh`](crate::scene::bvh::Bvh) over its
+//! A mesh is kept in f64 world space ([`WorldMesh`], with a BVH over its
 //! triangles). For each camera, [`WorldMesh::view_mesh`]
 //!
 //! 1. culls the triangles outside a guard band around the view frustum (twice its

@@ -5,7 +5,7 @@ use glam::{DMat4, DVec3};
 
 use super::SHARED_UV_BOUND;
 use crate::method::shading::SurfacePoint;
-use crate::scene::bvh::{Bvh, Triangle};
+use crate::scene::bvh::{BvhTree, Hit, Triangle};
 use crate::scene::camera::Camera;
 use crate::scene::mesh::{vertex_transform, Mesh, Vertex, VertexBounds};
 use crate::scene::Scene;
@@ -29,7 +29,8 @@ pub struct WorldMesh {
     linear: [[f64; 3]; 3],
     cofactor: [[f64; 3]; 3],
     /// Vertex indices per triangle, in the BVH's leaf order (not the mesh's): the
-    /// triangle numbers of `bvh` and [`WorldMesh::point`].
+    /// triangle numbers of the BVH ([`WorldMesh::nearest`]) and
+    /// [`WorldMesh::point`].
     pub triangles: Vec<[u32; 3]>,
     /// The world positions of the vertices: the loop over the triangles in view
     /// reads them in every frame.
@@ -41,8 +42,10 @@ pub struct WorldMesh {
     /// The bounds of the vertices drawn shared ([`WorldMesh::shared_vertex`]),
     /// which hold for every view mesh.
     pub(super) bounds: Option<VertexBounds>,
-    /// Over the world-space triangles (indexed as `triangles`).
-    pub bvh: Bvh,
+    /// A BVH over the world-space triangles (indexed as `triangles`), which it
+    /// builds from `positions` where a query needs one ([`WorldMesh::triangle`]):
+    /// a copy of them would be 72 bytes a triangle.
+    pub(super) tree: BvhTree,
 }
 
 fn d3(a: [f32; 3]) -> DVec3 {
@@ -71,7 +74,8 @@ pub struct WorldMeshBytes {
     pub triangles: usize,
     /// The least shared footprint per triangle.
     pub footprints: usize,
-    /// The BVH: its f64 triangles, nodes and order.
+    /// The BVH: its nodes (its triangles are read from the positions; its order
+    /// is the identity, not stored).
     pub bvh: usize,
 }
 
@@ -115,22 +119,19 @@ impl WorldMesh {
             .chunks_exact(3)
             .map(|t| [t[0], t[1], t[2]])
             .collect();
-        let bvh = Bvh::new(
-            triangles
-                .iter()
-                .map(|t| {
-                    Triangle::new(
-                        positions[t[0] as usize],
-                        positions[t[1] as usize],
-                        positions[t[2] as usize],
-                    )
-                })
-                .collect(),
-        );
+        let tree = BvhTree::over(triangles.len() as u32, |t| {
+            let t = triangles[t as usize];
+            Triangle::new(
+                positions[t[0] as usize],
+                positions[t[1] as usize],
+                positions[t[2] as usize],
+            )
+        });
         // Triangles renumbered in the BVH's leaf order: the loop over the triangles
         // in view reads them in memory order (12% of a build before).
-        let (bvh, old) = bvh.in_leaf_order();
+        let (tree, old) = tree.in_leaf_order();
         let triangles: Vec<[u32; 3]> = old.iter().map(|&t| triangles[t as usize]).collect();
+        drop(old);
         let mut world = Self {
             source: mesh.vertices.clone(),
             linear: linear.to_cols_array_2d(),
@@ -139,7 +140,7 @@ impl WorldMesh {
             triangles,
             least_shared_footprint: Vec::new(),
             bounds: None,
-            bvh,
+            tree,
         };
         // The bounds over the shared vertices (their list dropped at once: the
         // normal cone's axis depends on all of them).
@@ -223,13 +224,30 @@ impl WorldMesh {
             for y in (0..camera.height).step_by(step as usize) {
                 for x in (0..camera.width).step_by(step as usize) {
                     let (origin, dir) = rays.through(f64::from(x), f64::from(y));
-                    if self.bvh.nearest(origin, dir, f64::INFINITY).is_some() {
+                    if self.nearest(origin, dir, f64::INFINITY).is_some() {
                         return true;
                     }
                 }
             }
         }
         false
+    }
+
+    /// Triangle `tri` (numbered as [`WorldMesh::triangles`]) in world space.
+    pub fn triangle(&self, tri: u32) -> Triangle {
+        let [a, b, c] = self.triangles[tri as usize];
+        Triangle::new(
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        )
+    }
+
+    /// The nearest triangle along the ray `origin + t dir` with `0 <= t < t_max`
+    /// (ties: whichever the traversal meets first), numbered as
+    /// [`WorldMesh::triangles`].
+    pub fn nearest(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {
+        self.tree.nearest(|t| self.triangle(t), origin, dir, t_max)
     }
 
     /// What it holds on the heap, per list.
@@ -242,7 +260,7 @@ impl WorldMesh {
             positions: bytes(&self.positions),
             triangles: bytes(&self.triangles),
             footprints: bytes(&self.least_shared_footprint),
-            bvh: self.bvh.heap_bytes(),
+            bvh: self.tree.heap_bytes(),
         }
     }
 
@@ -299,9 +317,10 @@ mod tests {
     use crate::scene::mesh::Vertex;
 
     /// The world mesh's bytes, counted: the model's f32 vertices and f64 positions,
-    /// 20 bytes a triangle of indices and footprints, and the BVH; at most 280
-    /// bytes a triangle on the dense torus (the f64 vertex outputs and the f32
-    /// shared vertices it kept before made it 340).
+    /// 20 bytes a triangle of indices and footprints, and the BVH's nodes; at most
+    /// 210 bytes a triangle on the dense torus (the f64 vertex outputs and the f32
+    /// shared vertices it kept before made it 340, the BVH's copy of the triangles
+    /// and its order 270).
     #[test]
     fn world_mesh_bytes_are_counted_and_bounded() {
         let mesh = crate::scene::model::torus::torus(16).unwrap();
@@ -311,14 +330,50 @@ mod tests {
         assert_eq!(b.source, v * std::mem::size_of::<Vertex>());
         assert_eq!(b.positions, v * 24);
         assert_eq!((b.triangles, b.footprints), (t * 12, t * 8));
-        // Its triangles alone are 72 bytes each (three f64 corners), its nodes more.
-        assert!(b.bvh >= t * 72, "{b:?}");
+        // Its nodes alone: 56 bytes each (f64 bounds), at least one a triangle
+        // pair (leaves of at most 2 split from 8), at most two a triangle.
+        assert!(b.bvh >= t / 2 * 56 && b.bvh <= t * 2 * 56, "{b:?}");
         let per_triangle = b.total() as f64 / t as f64;
         assert!(
-            per_triangle <= 280.0,
+            per_triangle <= 210.0,
             "{per_triangle} bytes a triangle: {b:?}"
         );
         assert_eq!(world.vertex_count(), v);
+    }
+
+    /// The hierarchy without its triangles answers as a [`Bvh`] holding them: the
+    /// same nearest hits along rays through the torus and the same triangles
+    /// visited, in the same order, inside a box of planes.
+    #[test]
+    fn tree_over_positions_answers_as_a_bvh_with_triangles() {
+        use crate::scene::bvh::Bvh;
+        use glam::DVec3;
+        let mesh = crate::scene::model::torus::torus(6).unwrap();
+        let world = WorldMesh::new(&mesh, glam::DMat4::from_rotation_x(0.3)).unwrap();
+        let n = world.triangles.len() as u32;
+        let bvh = Bvh::new((0..n).map(|t| world.triangle(t)).collect());
+        let mut hits = 0;
+        for k in 0..200 {
+            let a = f64::from(k) * 0.37;
+            let origin = DVec3::new(3.0 * a.cos(), 0.5 * (a * 1.3).sin(), 3.0 * a.sin());
+            let dir = DVec3::new(-origin.x, 0.1 * a.cos(), -origin.z + 0.2 * a.sin());
+            let hit = world.nearest(origin, dir, f64::INFINITY);
+            assert_eq!(hit, bvh.nearest(origin, dir, f64::INFINITY), "ray {k}");
+            hits += usize::from(hit.is_some());
+        }
+        assert!(hits > 50, "{hits} of 200 rays hit the torus");
+        let planes = [(DVec3::X, -0.2), (-DVec3::Y, -0.1), (DVec3::Z, 0.3)];
+        let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+        world
+            .tree
+            .visit_inside(&planes, &planes, |t, i| ours.push((t, i)));
+        bvh.visit_inside(&planes, &planes, |t, i| theirs.push((t, i)));
+        assert!(
+            !ours.is_empty() && ours.len() < n as usize,
+            "{}",
+            ours.len()
+        );
+        assert_eq!(ours, theirs);
     }
 
     #[test]
