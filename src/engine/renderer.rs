@@ -6,7 +6,7 @@ use ash::vk;
 
 use super::{CoverageUpdate, StyleResources};
 use crate::engine::view_mesh::{ViewCounts, ViewMesh, WorldMesh};
-use crate::gpu::{target, target::Headless, Buffer, Context, GpuTimer};
+use crate::gpu::{target, target::Headless, Buffer, Context, FragmentCounter, GpuTimer};
 use crate::method::coverage::CoverageDesc;
 use crate::method::reach::{tone_bound, Reach};
 use crate::method::settings::{HatchSettings, ShadingPath};
@@ -60,6 +60,11 @@ pub struct Frame {
     pub skips: FrameSkips,
     /// The hatching followed a depth pre-pass ([`Prepared::depth_prepass`]).
     pub depth_prepass: bool,
+    /// Fragments shaded by the draw that coloured the surface (the hatching, or
+    /// the paper; not the depth pre-pass): those that passed its depth test, run
+    /// before the fragment shader ([`crate::gpu::FragmentCounter`]); `None` where
+    /// the device does not count them ([`crate::gpu::DeviceInfo::precise_occlusion`]).
+    pub fragments_shaded: Option<u64>,
 }
 
 /// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
@@ -103,8 +108,10 @@ pub struct Hatcher {
     /// Frames numbered below this are known to be done on the GPU.
     completed: u64,
     next_frame: u64,
+    /// The hatching pipelines made so far, one per variant and vertex format.
     passes: Vec<HatchPass>,
-    paper_pass: Option<PaperPass>,
+    /// The paper-white pipelines (also the depth pre-pass), one per vertex format.
+    paper_passes: Vec<PaperPass>,
     outline_passes: Vec<OutlinePass>,
     coverage_passes: Option<(CoverageBuildPass, CoverageCompactPass)>,
     style: Option<StyleResources>,
@@ -135,6 +142,7 @@ pub struct Prepared {
     pub outline: Option<Outline>,
     path: ShadingPath,
     pass: usize,
+    paper_pass: Option<usize>,
     slot: usize,
 }
 
@@ -165,7 +173,7 @@ impl Hatcher {
             completed: 0,
             next_frame: 0,
             passes: Vec::new(),
-            paper_pass: None,
+            paper_passes: Vec::new(),
             outline_passes: Vec::new(),
             coverage_passes: None,
             style: None,
@@ -306,6 +314,7 @@ impl Hatcher {
         if let Some(frame) = previous {
             self.completed = self.completed.max(frame + 1);
         }
+        settings.shortcuts.validate()?;
         self.collect_garbage(ctx);
         self.prepare_style(ctx, style, settings)?;
         let reach = {
@@ -338,25 +347,31 @@ impl Hatcher {
                 .mesh
                 .overdraw
                 .is_none_or(|o| super::prepass_pays(&o, reach.count()));
-        if (paper || depth_prepass) && self.paper_pass.is_none() {
-            self.paper_pass = Some(PaperPass::new(
-                ctx,
-                self.desc.color_format,
-                self.desc.depth_format,
-            )?);
-        }
+        let format = draw.mesh.format;
+        let paper_pass = match self.paper_passes.iter().position(|p| *p.format() == format) {
+            Some(i) => Some(i),
+            None if paper || depth_prepass => {
+                self.paper_passes.push(PaperPass::with_format(
+                    ctx,
+                    &format,
+                    self.desc.color_format,
+                    self.desc.depth_format,
+                )?);
+                Some(self.paper_passes.len() - 1)
+            }
+            None => None,
+        };
         let outlined = settings.outline.is_some();
-        let pass = match self
-            .passes
-            .iter()
-            .position(|p| p.path == settings.path && p.outlined == outlined)
-        {
+        let pass = match self.passes.iter().position(|p| {
+            p.path == settings.path && p.outlined == outlined && *p.format() == format
+        }) {
             Some(i) => i,
             None => {
-                let pass = HatchPass::new(
+                let pass = HatchPass::with_format(
                     ctx,
                     settings.path,
                     outlined,
+                    &format,
                     self.desc.color_format,
                     self.desc.depth_format,
                 )?;
@@ -379,6 +394,7 @@ impl Hatcher {
             outline: settings.outline,
             path: settings.path,
             pass,
+            paper_pass,
             slot,
         })
     }
@@ -424,28 +440,59 @@ impl Hatcher {
         prepared: &Prepared,
         draw: &Draw,
     ) -> Result<()> {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.record_draw_counted(ctx, cmd, prepared, draw, None) }
+    }
+
+    /// [`Hatcher::record_draw`], with the draw that colours the surface (the
+    /// hatching, or the paper of a frame that skips it; not the depth pre-pass)
+    /// counted by query `i` of `counter`, where given.
+    ///
+    /// # Safety
+    /// As [`Hatcher::record_draw`]; query `i` of `counter` must be reset and not
+    /// begun since.
+    pub unsafe fn record_draw_counted(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        draw: &Draw,
+        counter: Option<(&FragmentCounter, u32)>,
+    ) -> Result<()> {
         let res = self
             .style
             .as_ref()
             .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
         let frame = self.frames[prepared.slot].buffer.raw;
-        if let (true, Some(paper)) = (prepared.paper, &self.paper_pass) {
-            // SAFETY: guaranteed by the caller.
-            return unsafe { paper.record(ctx, cmd, frame, draw.mesh) };
-        }
-        if let (true, Some(paper)) = (prepared.depth_prepass, &self.paper_pass) {
+        let device = ctx.device();
+        let paper_pass = prepared.paper_pass.map(|i| &self.paper_passes[i]);
+        if let (true, Some(paper)) = (prepared.depth_prepass && !prepared.paper, paper_pass) {
             // The depth pre-pass: the same geometry, vertex shader and depth test.
             // SAFETY: guaranteed by the caller.
             unsafe { paper.record(ctx, cmd, frame, draw.mesh)? };
         }
-        let io = res.hatch_io(
-            frame,
-            draw.mesh,
-            draw.material.unwrap_or_else(|| self.white.io()),
-            prepared.path,
-        );
-        // SAFETY: guaranteed by the caller.
-        unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
+        if let Some((counter, i)) = counter {
+            // SAFETY: guaranteed by the caller; ended below in the same rendering.
+            unsafe { counter.begin(device, cmd, i) };
+        }
+        let recorded = if let (true, Some(paper)) = (prepared.paper, paper_pass) {
+            // SAFETY: guaranteed by the caller.
+            unsafe { paper.record(ctx, cmd, frame, draw.mesh) }
+        } else {
+            let io = res.hatch_io(
+                frame,
+                draw.mesh,
+                draw.material.unwrap_or_else(|| self.white.io()),
+                prepared.path,
+            );
+            // SAFETY: guaranteed by the caller.
+            unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
+        };
+        if let Some((counter, i)) = counter {
+            // SAFETY: begun above in this rendering.
+            unsafe { counter.end(device, cmd, i) };
+        }
+        recorded
     }
 
     /// Records the outline pass of a frame whose `prepared` has an outline, reading
@@ -493,7 +540,7 @@ impl Hatcher {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
         }
-        if let Some(p) = self.paper_pass {
+        for p in self.paper_passes {
             // SAFETY: guaranteed by the caller.
             unsafe { p.destroy(ctx) };
         }
@@ -604,7 +651,12 @@ impl Renderer {
                 .borrow_mut()
                 .record_coverage(ctx, cmd, &prepared, Some(timer))
         };
-        let hatch = |cmd| unsafe { hatcher.borrow().record_draw(ctx, cmd, &prepared, draw) };
+        let counter = self.headless.counter.as_ref().map(|c| (c, REGION_HATCH));
+        let hatch = |cmd| unsafe {
+            hatcher
+                .borrow()
+                .record_draw_counted(ctx, cmd, &prepared, draw, counter)
+        };
         let (image, hatch_ms, outline_ms) = if prepared.outline.is_some() {
             let (image, hatch_ms, outline_ms) = self.headless.run_outlined(
                 ctx,
@@ -634,6 +686,10 @@ impl Renderer {
             coverage_layers_built: prepared.coverage_layers.count_ones(),
             paper: prepared.paper,
         };
+        let fragments_shaded = match &self.headless.counter {
+            Some(c) => Some(c.read(ctx, REGION_HATCH)?),
+            None => None,
+        };
         let coverage_ms = if rebuild {
             Some(self.headless.timer.read_ms(ctx, REGION_BUILD, 2)?)
         } else {
@@ -650,6 +706,7 @@ impl Renderer {
             coverage_rebuilt: rebuild,
             skips,
             depth_prepass: prepared.depth_prepass,
+            fragments_shaded,
         })
     }
 

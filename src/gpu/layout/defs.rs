@@ -12,6 +12,9 @@
 // enum (with its names for style files and the command line) and GLSL constants
 // `ENUM_VARIANT` (`FADE_SEQUENTIAL`); a new mode is a new variant here, a case in
 // the shader and in the CPU reference, and a line in the docs.
+// `shader_varyings!` declares what the raster passes' vertex shader hands their
+// fragment shaders, in location order: build.rs generates both sides' declarations
+// (`varyings.glsl`: `out_NAME` in a vertex shader, `in_NAME` in a fragment shader).
 // Each macro is invoked once: add new items to the existing blocks.
 
 shader_constants! {
@@ -113,6 +116,25 @@ shader_constants! {
     HATCH_BASE_COLOR_BINDING = 11;
 }
 
+shader_varyings! {
+    /// World position.
+    smooth world: vec3;
+    /// World normal, unnormalized (the cofactor transform of the vertex normal).
+    smooth normal: vec3;
+    /// The mesh's UV, relative to `uv_origin`.
+    smooth uv: vec2;
+    /// World dP/du (or, for a glTF tangent, its direction).
+    smooth tangent_u: vec3;
+    /// World dP/dv (or, for a glTF tangent, the bitangent's direction).
+    smooth tangent_v: vec3;
+    /// The vertex colour.
+    smooth color: vec4;
+    /// Base colour texture coordinates and layer.
+    smooth material_uv: vec3;
+    /// The triangle's UV origin, from its first vertex: added back in seed space.
+    flat uv_origin: vec4;
+}
+
 shader_enums! {
     /// How the per-pixel level of detail is found.
     enum LodMode "level-of-detail mode" {
@@ -193,9 +215,13 @@ gpu_structs! {
         /// ([`crate::method::reach::shaded_layers`]): a pixel stops at the first listed
         /// layer its tone does not reach, and an unlisted layer costs nothing.
         layer_list: uint,
+        /// At most this many listed candidates per layer on the coverage path
+        /// (the lowest IDs of the list; `u32::MAX`: all, exact).
+        candidate_cap: uint,
+        /// A pixel stops shading once its paper brightness is at most this (its
+        /// ink saturated; -1: never, exact).
+        stop_brightness: float,
         _pad0: uint,
-        _pad1: uint,
-        _pad2: uint,
     }
 
     /// Per-layer parameters of the hatching pass.
