@@ -84,10 +84,20 @@ fn dst_mean_ink_equals_the_tone_with_the_ink_preset() {
     tone_case(BaselineKind::Dst, Preset::Ink);
 }
 
-/// A layer's angle and its stroke size reach the TAM's and the DST's images; the
-/// same style twice gives the same image (so the difference is the style's).
 #[test]
-fn baselines_follow_the_style_layers() {
+fn tam_follows_the_style_layers() {
+    follows_the_style_layers(BaselineKind::Tam);
+}
+
+#[test]
+fn dst_follows_the_style_layers() {
+    follows_the_style_layers(BaselineKind::Dst);
+}
+
+/// A layer's angle and its stroke size reach the baseline's images; the same
+/// style twice gives the same image (so the difference is the style's). One test
+/// per baseline, so that they run in parallel.
+fn follows_the_style_layers(kind: BaselineKind) {
     let ctx = common::validated_context();
     let mut baselines = BaselineRenderer::new(
         &ctx,
@@ -106,23 +116,21 @@ fn baselines_follow_the_style_layers() {
     bigger.layers[0].stroke_px = [45.0, 6.0];
     let plane = PlaneView::default();
     let lit = tone_ramp::constant_tone(&HatchSettings::default(), 0.4);
-    for kind in [BaselineKind::Tam, BaselineKind::Dst] {
-        let base = render(&ctx, &mut baselines, kind, &plane, &style, &lit);
-        let other = render(&ctx, &mut baselines, kind, &plane, &turned, &lit);
-        let wider = render(&ctx, &mut baselines, kind, &plane, &bigger, &lit);
-        let again = render(&ctx, &mut baselines, kind, &plane, &style, &lit);
-        assert_eq!(base, again, "{kind:?}: the same style draws the same image");
-        for (what, image) in [("angle", &other), ("stroke size", &wider)] {
-            let changed = base
-                .pixels()
-                .zip(image.pixels())
-                .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) > 32)
-                .count();
-            assert!(
-                changed > (SIZE * SIZE / 20) as usize,
-                "{kind:?}: changing a layer's {what} changed {changed} pixels"
-            );
-        }
+    let base = render(&ctx, &mut baselines, kind, &plane, &style, &lit);
+    let other = render(&ctx, &mut baselines, kind, &plane, &turned, &lit);
+    let wider = render(&ctx, &mut baselines, kind, &plane, &bigger, &lit);
+    let again = render(&ctx, &mut baselines, kind, &plane, &style, &lit);
+    assert_eq!(base, again, "{kind:?}: the same style draws the same image");
+    for (what, image) in [("angle", &other), ("stroke size", &wider)] {
+        let changed = base
+            .pixels()
+            .zip(image.pixels())
+            .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) > 32)
+            .count();
+        assert!(
+            changed > (SIZE * SIZE / 20) as usize,
+            "{kind:?}: changing a layer's {what} changed {changed} pixels"
+        );
     }
     baselines.destroy(&ctx);
     common::assert_validation_clean(&ctx);
