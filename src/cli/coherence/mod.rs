@@ -843,7 +843,10 @@ fn zoom_extents(
     let plane = Subject::Plane(PlaneView::default());
     let facing = flatness_view(one, side);
     let lit = flatness_light(one, settings);
-    let centre = (side / 4, side / 4, 3 * side / 4, 3 * side / 4);
+    // All but a margin of the image: the extent of a window of a few strokes is
+    // noisy (the middle half read rptam's fixed-size strokes 1.26x apart over the
+    // zoom, this one 1.15x).
+    let centre = (side / 16, side / 16, 15 * side / 16, 15 * side / 16);
     let mut zoom = Vec::new();
     for i in 0..=FLATNESS_STEPS {
         let view = PlaneView {
