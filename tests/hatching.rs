@@ -120,25 +120,32 @@ fn gpu_matches_f64_reference_over_zooms() {
     gpu_matches_f64_reference(&cases);
 }
 
-/// Every combination of tone fading, level-of-detail fading and modulation on a
-/// tilted, rolled plane.
-#[test]
-fn gpu_matches_f64_reference_over_fading_modes() {
+/// Every combination of level-of-detail fading and modulation with tone fading
+/// `tone_fade` on a tilted, rolled plane (one test per tone fading).
+fn gpu_matches_f64_reference_over_fading_modes(tone_fade: Fade) {
     let tilted = PlaneView {
         tilt_deg: 55.0,
         roll_deg: 10.0,
         ..PlaneView::default()
     };
     let mut cases = Vec::new();
-    for tone_fade in [Fade::Simultaneous, Fade::Sequential] {
-        for lod_fade in [Fade::Simultaneous, Fade::Sequential] {
-            for modulate in [Modulate::Opacity, Modulate::Size] {
-                let label = format!("{tone_fade:?} tone, {lod_fade:?} lod, {modulate:?}");
-                cases.push((label, tilted, analytic(tone_fade, lod_fade, modulate)));
-            }
+    for lod_fade in [Fade::Simultaneous, Fade::Sequential] {
+        for modulate in [Modulate::Opacity, Modulate::Size] {
+            let label = format!("{tone_fade:?} tone, {lod_fade:?} lod, {modulate:?}");
+            cases.push((label, tilted, analytic(tone_fade, lod_fade, modulate)));
         }
     }
     gpu_matches_f64_reference(&cases);
+}
+
+#[test]
+fn gpu_matches_f64_reference_over_fading_modes_simultaneous_tone() {
+    gpu_matches_f64_reference_over_fading_modes(Fade::Simultaneous);
+}
+
+#[test]
+fn gpu_matches_f64_reference_over_fading_modes_sequential_tone() {
+    gpu_matches_f64_reference_over_fading_modes(Fade::Sequential);
 }
 
 /// The derivative level of detail differentiates UV over a 2x2 pixel quad, and so
