@@ -1,4 +1,6 @@
-//! Compiles the shaders of the shader table ([`MODULES`]) to SPIR-V with shaderc.
+//! Compiles the shader modules the pass declaration lists (`shader_modules!` in
+//! src/gpu/layout/passes.rs, each named by the passes it is compiled against) to
+//! SPIR-V with shaderc.
 //!
 //! - `#include "x.glsl"` resolves from `shaders/include/`. Two includes are
 //!   generated here: `interface.glsl` from `src/gpu/layout/defs.rs` (binding numbers,
@@ -9,9 +11,10 @@
 //!   the build. A third, `varyings.glsl`, declares what the raster passes' vertex
 //!   shader hands their fragment shaders (`shader_varyings!` in defs.rs), as
 //!   outputs or inputs by the module's stage, numbered in declaration order.
-//! - One source file can make several modules (variants): each table row names its
-//!   source, its pass and its macro definitions. Every file in `shaders/` must
-//!   appear in the table.
+//! - One source file can make several modules (variants): each row of the module
+//!   table names its source and its macro definitions, and each pass names the
+//!   modules compiled against it. Every file in `shaders/` must appear in the
+//!   table, every row must be named by a pass.
 //! - Every entry and include file gets its own `cargo:rerun-if-changed` (no globs).
 //! - Warnings are errors; failures are reported as `path:line: message`.
 //! - Output goes only to `OUT_DIR`: `shaders.rs` holds each module as a `&[u32]`
@@ -21,215 +24,6 @@
 use shaderc_debian as _;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-/// One compiled module: a row of the shader table.
-struct Module {
-    /// The Rust constant in `rptam::shaders`.
-    name: &'static str,
-    /// Source file in `shaders/`.
-    source: &'static str,
-    /// Passes whose declarations it is compiled against. A module shared by several
-    /// passes (the vertex shader of every raster pass) needs the same declarations
-    /// for its stage in each; the build checks that.
-    passes: &'static [&'static str],
-    /// Macro definitions.
-    defines: &'static [(&'static str, &'static str)],
-}
-
-/// The shader table.
-const MODULES: &[Module] = &[
-    Module {
-        name: "SMOKE_TRIANGLE_VERT",
-        source: "smoke_triangle.vert",
-        passes: &["SMOKE_TRIANGLE"],
-        defines: &[],
-    },
-    Module {
-        name: "SMOKE_TRIANGLE_FRAG",
-        source: "smoke_triangle.frag",
-        passes: &["SMOKE_TRIANGLE"],
-        defines: &[],
-    },
-    Module {
-        name: "SMOKE_OR_COMP",
-        source: "smoke_or.comp",
-        passes: &["SMOKE_OR"],
-        defines: &[],
-    },
-    Module {
-        name: "SEED_CHECK_COMP",
-        source: "seed_check.comp",
-        passes: &["SEED_CHECK"],
-        defines: &[],
-    },
-    Module {
-        name: "COVERAGE_BUILD_COMP",
-        source: "coverage_build.comp",
-        passes: &["COVERAGE_BUILD"],
-        defines: &[],
-    },
-    Module {
-        name: "COVERAGE_COMPACT_COMP",
-        source: "coverage_compact.comp",
-        passes: &["COVERAGE_COMPACT"],
-        defines: &[],
-    },
-    Module {
-        name: "HATCH_VERT",
-        source: "hatch.vert",
-        passes: &[
-            "HATCH_BRUTE",
-            "HATCH_COVERAGE",
-            "HATCH_BRUTE_OUTLINED",
-            "HATCH_COVERAGE_OUTLINED",
-            "HATCH_PAPER",
-            "BASELINE_FLOOR",
-            "BASELINE_TAM",
-            "BASELINE_DST",
-        ],
-        defines: &[("TANGENT_SIGNED", "0")],
-    },
-    Module {
-        name: "HATCH_SIGNED_VERT",
-        source: "hatch.vert",
-        passes: &[
-            "HATCH_BRUTE",
-            "HATCH_COVERAGE",
-            "HATCH_BRUTE_OUTLINED",
-            "HATCH_COVERAGE_OUTLINED",
-            "HATCH_PAPER",
-        ],
-        defines: &[("TANGENT_SIGNED", "1")],
-    },
-    Module {
-        name: "HATCH_BRUTE_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_BRUTE_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "HATCH_BRUTE_OUTLINED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_BRUTE_OUTLINED_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_OUTLINED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_OUTLINED_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "OUTLINE_VERT",
-        source: "outline.vert",
-        passes: &["OUTLINE"],
-        defines: &[],
-    },
-    Module {
-        name: "OUTLINE_R1_FRAG",
-        source: "outline.frag",
-        passes: &["OUTLINE"],
-        defines: &[("OUTLINE_REACH", "1")],
-    },
-    Module {
-        name: "OUTLINE_R2_FRAG",
-        source: "outline.frag",
-        passes: &["OUTLINE"],
-        defines: &[("OUTLINE_REACH", "2")],
-    },
-    Module {
-        name: "OUTLINE_WIDE_FRAG",
-        source: "outline.frag",
-        passes: &["OUTLINE"],
-        defines: &[("OUTLINE_REACH", "0")],
-    },
-    Module {
-        name: "HATCH_PAPER_FRAG",
-        source: "baseline_floor.frag",
-        passes: &["HATCH_PAPER"],
-        defines: &[("FLOOR_TONE", "1.0")],
-    },
-    Module {
-        name: "BASELINE_FLOOR_FRAG",
-        source: "baseline_floor.frag",
-        passes: &["BASELINE_FLOOR"],
-        defines: &[("FLOOR_TONE", "0.5")],
-    },
-    Module {
-        name: "BASELINE_TAM_FRAG",
-        source: "baseline_tam.frag",
-        passes: &["BASELINE_TAM"],
-        defines: &[],
-    },
-    Module {
-        name: "BASELINE_DST_FRAG",
-        source: "baseline_dst.frag",
-        passes: &["BASELINE_DST"],
-        defines: &[],
-    },
-];
 
 // The build-script half of the interface macros: they turn the definitions into
 // GLSL text instead of Rust items (the library half is in src/gpu/layout/mod.rs).
@@ -309,7 +103,9 @@ fn varying_declarations(stage: Stages) -> String {
 mod decl {
     include!("src/gpu/layout/decl.rs");
 }
-use decl::{PassInterface, PassKind, ResourceKind, Stages, Usage, COMPUTE, FRAGMENT, VERTEX};
+use decl::{
+    PassInterface, PassKind, ResourceKind, ShaderModule, Stages, Usage, COMPUTE, FRAGMENT, VERTEX,
+};
 
 /// Every pass's declaration, as the library's `gpu::layout::passes`.
 mod passes {
@@ -325,6 +121,15 @@ mod passes {
     }
 
     include!("src/gpu/layout/passes.rs");
+}
+
+/// The passes that name `module`, in declaration order.
+fn passes_of(module: &ShaderModule) -> Vec<&'static str> {
+    passes::ALL_PASSES
+        .iter()
+        .filter(|(_, p)| p.modules.contains(&module.name))
+        .map(|(n, _)| *n)
+        .collect()
 }
 
 /// The stages a pass's shaders run in.
@@ -483,9 +288,9 @@ fn main() {
     entries.sort();
     for p in &entries {
         let file = p.file_name().unwrap().to_string_lossy();
-        if !MODULES.iter().any(|m| m.source == file) {
+        if !passes::SHADER_MODULES.iter().any(|m| m.source == file) {
             failures.push(format!(
-                "shaders/{file}: not in build.rs's shader table (MODULES)"
+                "shaders/{file}: not in the shader module table (src/gpu/layout/passes.rs)"
             ));
         }
     }
@@ -506,10 +311,28 @@ fn main() {
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut rust =
         String::from("// Generated by build.rs: SPIR-V of every module of the shader table.\n");
-    for module in MODULES {
+    for (name, pass) in passes {
+        for module in pass.modules {
+            if !passes::SHADER_MODULES.iter().any(|m| m.name == *module) {
+                failures.push(format!(
+                    "src/gpu/layout/passes.rs: pass {name} names shader module {module}, \
+                     which the module table lacks"
+                ));
+            }
+        }
+    }
+    for module in passes::SHADER_MODULES {
         let path = shader_dir.join(module.source);
         let stage = stage_of(&path);
-        for name in module.passes {
+        let module_passes = passes_of(module);
+        if module_passes.is_empty() {
+            failures.push(format!(
+                "src/gpu/layout/passes.rs: no pass names shader module {}",
+                module.name
+            ));
+            continue;
+        }
+        for name in &module_passes {
             if passes
                 .iter()
                 .any(|(n, p)| n == name && !pass_stages(p).contains(stage))
@@ -521,8 +344,7 @@ fn main() {
                 ));
             }
         }
-        let declarations: Vec<String> = module
-            .passes
+        let declarations: Vec<String> = module_passes
             .iter()
             .map(|name| {
                 let (_, pass) = passes.iter().find(|(n, _)| n == name).unwrap_or_else(|| {
@@ -538,13 +360,13 @@ fn main() {
         if declarations.iter().any(|d| *d != declarations[0]) {
             failures.push(format!(
                 "shader table: {} is shared by passes {:?}, whose declarations differ for its stage",
-                module.name, module.passes
+                module.name, module_passes
             ));
             continue;
         }
         let pass_glsl = format!(
             "// Generated by build.rs from src/gpu/layout/passes.rs: {}.\n{}\n",
-            module.passes.join(", "),
+            module_passes.join(", "),
             declarations[0]
         );
         let Ok(source) = std::fs::read_to_string(&path) else {
@@ -614,7 +436,7 @@ fn main() {
                     "/// SPIR-V of `shaders/{}` {}for pass {}.\npub static {}: &[u32] = &{words:?};",
                     module.source,
                     if defines.is_empty() { String::new() } else { format!("with `{}` ", defines.join(" ")) },
-                    module.passes.join(", "),
+                    module_passes.join(", "),
                     module.name
                 );
             }

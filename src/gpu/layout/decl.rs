@@ -168,6 +168,21 @@ pub struct PassInterface {
     pub push: Option<PushConstants>,
     /// Every resource, in the order the pass accesses them.
     pub resources: &'static [PassResource],
+    /// The shader modules compiled against its declarations (names of the
+    /// module table, `SHADER_MODULES`: the constants of `rptam::shaders`).
+    pub modules: &'static [&'static str],
+}
+
+/// One compiled shader module: a constant of `rptam::shaders`, built from a
+/// source file of `shaders/` with macro definitions (its variant).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ShaderModule {
+    /// The constant's name.
+    pub name: &'static str,
+    /// Source file in `shaders/`.
+    pub source: &'static str,
+    /// Macro definitions `(name, value)`.
+    pub defines: &'static [(&'static str, &'static str)],
 }
 
 /// The first of zero or one bindings.
@@ -237,7 +252,8 @@ const fn str_eq(a: &str, b: &str) -> bool {
 macro_rules! pass_interfaces {
     ($(
         $(#[$meta:meta])*
-        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
+        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))?
+            shaders($($module:ident),* $(,)?) {
             $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
         }
     )*) => {
@@ -254,6 +270,7 @@ macro_rules! pass_interfaces {
                     binding: first_binding(&[$($binding),*]),
                     glsl: first_glsl(&[$($glsl)?]),
                 } ),* ],
+                modules: &[ $( stringify!($module) ),* ],
             };
             const _: () = assert!(
                 !bindings_collide($name.resources),
@@ -262,6 +279,18 @@ macro_rules! pass_interfaces {
         )*
         /// Every pass, with the name of its constant.
         pub const ALL_PASSES: &[(&str, &PassInterface)] = &[ $( (stringify!($name), &$name) ),* ];
+    };
+}
+
+/// The interpreter of the shader module table: `SHADER_MODULES`, in order.
+macro_rules! shader_modules {
+    ($( $(#[$meta:meta])* $name:ident = $source:literal $( ( $($def:ident = $val:literal),+ $(,)? ) )? ; )*) => {
+        /// Every shader module, in build order.
+        pub const SHADER_MODULES: &[ShaderModule] = &[ $( ShaderModule {
+            name: stringify!($name),
+            source: $source,
+            defines: &[ $( $( (stringify!($def), $val) ),+ )? ],
+        } ),* ];
     };
 }
 

@@ -12,10 +12,18 @@
 // Syntax, one pass:
 //
 //     /// doc
-//     compute|raster pass NAME "debug name" push(var: PushStruct) {  // push optional
+//     compute|raster pass NAME "debug name" push(var: PushStruct)  // push optional
+//         shaders(MODULE, ...) {  // the modules compiled against it
 //         resource: kind(args) @ BINDING = "glsl";  // a descriptor
 //         resource: kind(args);                   // a fixed-function access
 //     }
+//
+// The modules are rows of the shader module table at the end of this file,
+// `NAME = "source" (MACRO = "value", ...);`: one constant of `rptam::shaders` per
+// row, a source file compiled once per variant. A module named by several passes
+// (the raster passes' vertex shader) must see the same declarations for its stage
+// in each; build.rs checks that, that every row is named by a pass and that every
+// file in `shaders/` has a row.
 //
 // Descriptor kinds: `storage(STAGES, READ | WRITE | READ_WRITE)` with the GLSL
 // block's contents ("uint masks[]"), `sampled(STAGES)` with the GLSL sampler type
@@ -29,26 +37,30 @@
 
 pass_interfaces! {
     /// Smoke test: a flat triangle from push constants.
-    raster pass SMOKE_TRIANGLE "smoke triangle" push(p: SmokeTriangleParams) {
+    raster pass SMOKE_TRIANGLE "smoke triangle" push(p: SmokeTriangleParams)
+        shaders(SMOKE_TRIANGLE_VERT, SMOKE_TRIANGLE_FRAG) {
         depth: depth_attachment();
         color: color_attachment();
     }
 
     /// Smoke test: `atomicOr` of one bit per input value.
-    compute pass SMOKE_OR "smoke atomic or" push(p: SmokeOrParams) {
+    compute pass SMOKE_OR "smoke atomic or" push(p: SmokeOrParams)
+        shaders(SMOKE_OR_COMP) {
         values: storage(COMPUTE, READ) @ SMOKE_OR_INPUT_BINDING = "uint values[]";
         words: storage(COMPUTE, READ_WRITE) @ SMOKE_OR_OUTPUT_BINDING = "uint words[]";
     }
 
     /// Reconstructs the seeds of one layer from their bit strings.
-    compute pass SEED_CHECK "seed check" push(strings: SeedStrings) {
+    compute pass SEED_CHECK "seed check" push(strings: SeedStrings)
+        shaders(SEED_CHECK_COMP) {
         seed_words: storage(COMPUTE, READ) @ SEED_WORDS_BINDING = "uint seed_words[]";
         results: storage(COMPUTE, WRITE) @ SEED_CHECK_OUTPUT_BINDING = "SeedCheckResult results[]";
     }
 
     /// Coverage pass 1: clears the bitmasks, then ORs each seed's bit into every
     /// texel its maximal footprint overlaps.
-    compute pass COVERAGE_BUILD "coverage build" push(params: CoverageParams) {
+    compute pass COVERAGE_BUILD "coverage build" push(params: CoverageParams)
+        shaders(COVERAGE_BUILD_COMP) {
         seed_words: storage(COMPUTE, READ) @ SEED_WORDS_BINDING = "uint seed_words[]";
         seed_strings: storage(COMPUTE, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
         coverage_layers: storage(COMPUTE, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer layers[]";
@@ -57,7 +69,8 @@ pass_interfaces! {
     }
 
     /// Coverage pass 2: compacts the bitmasks into ID lists, gathering statistics.
-    compute pass COVERAGE_COMPACT "coverage compact" push(params: CoverageParams) {
+    compute pass COVERAGE_COMPACT "coverage compact" push(params: CoverageParams)
+        shaders(COVERAGE_COMPACT_COMP) {
         coverage_layers: storage(COMPUTE, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer layers[]";
         masks: storage(COMPUTE, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
         lists: storage(COMPUTE, WRITE) @ COVERAGE_LISTS_BINDING = "uint lists[]";
@@ -66,7 +79,8 @@ pass_interfaces! {
     }
 
     /// The hatching pass, brute force: every seed of every layer.
-    raster pass HATCH_BRUTE "hatch (brute force)" {
+    raster pass HATCH_BRUTE "hatch (brute force)"
+        shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_BRUTE_FRAG, HATCH_BRUTE_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -80,7 +94,8 @@ pass_interfaces! {
     }
 
     /// The hatching pass, coverage: only the seeds the coverage texture lists.
-    raster pass HATCH_COVERAGE "hatch (coverage)" {
+    raster pass HATCH_COVERAGE "hatch (coverage)"
+        shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_COVERAGE_FRAG, HATCH_COVERAGE_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -97,7 +112,8 @@ pass_interfaces! {
     }
 
     /// The hatching pass, brute force, also writing the outline surface.
-    raster pass HATCH_BRUTE_OUTLINED "hatch (brute force, outlined)" {
+    raster pass HATCH_BRUTE_OUTLINED "hatch (brute force, outlined)"
+        shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_BRUTE_OUTLINED_FRAG, HATCH_BRUTE_OUTLINED_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -112,7 +128,8 @@ pass_interfaces! {
     }
 
     /// The hatching pass, coverage, also writing the outline surface.
-    raster pass HATCH_COVERAGE_OUTLINED "hatch (coverage, outlined)" {
+    raster pass HATCH_COVERAGE_OUTLINED "hatch (coverage, outlined)"
+        shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_COVERAGE_OUTLINED_FRAG, HATCH_COVERAGE_OUTLINED_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -132,14 +149,16 @@ pass_interfaces! {
     /// Outlines: silhouettes and creases found in the surface the outlined hatching
     /// pass wrote, multiplied onto the color attachment (a fullscreen triangle in
     /// the caller's second rendering, color only, loaded).
-    raster pass OUTLINE "outline" push(params: OutlineParams) {
+    raster pass OUTLINE "outline" push(params: OutlineParams)
+        shaders(OUTLINE_VERT, OUTLINE_R1_FRAG, OUTLINE_R2_FRAG, OUTLINE_WIDE_FRAG) {
         surface: sampled(FRAGMENT) @ OUTLINE_SURFACE_BINDING = "sampler2D surface";
         color: color_attachment();
     }
 
     /// The hatching pass of a frame no layer and no fill reaches: the same geometry
     /// writing paper white (`Reach::is_paper`).
-    raster pass HATCH_PAPER "hatch (paper white)" {
+    raster pass HATCH_PAPER "hatch (paper white)"
+        shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_PAPER_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -148,7 +167,8 @@ pass_interfaces! {
     }
 
     /// Baseline: the same geometry writing a constant tone (the cost of rasterizing).
-    raster pass BASELINE_FLOOR "baseline floor" {
+    raster pass BASELINE_FLOOR "baseline floor"
+        shaders(HATCH_VERT, BASELINE_FLOOR_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -157,7 +177,8 @@ pass_interfaces! {
     }
 
     /// Baseline: Tonal Art Maps.
-    raster pass BASELINE_TAM "baseline tam" {
+    raster pass BASELINE_TAM "baseline tam"
+        shaders(HATCH_VERT, BASELINE_TAM_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -168,7 +189,8 @@ pass_interfaces! {
     }
 
     /// Baseline: Dynamic Solid Textures, 2D form.
-    raster pass BASELINE_DST "baseline dst" {
+    raster pass BASELINE_DST "baseline dst"
+        shaders(HATCH_VERT, BASELINE_DST_FRAG) {
         vertices: vertex();
         indices: index();
         frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
@@ -178,4 +200,31 @@ pass_interfaces! {
         depth: depth_attachment();
         color: color_attachment();
     }
+}
+
+shader_modules! {
+    SMOKE_TRIANGLE_VERT = "smoke_triangle.vert";
+    SMOKE_TRIANGLE_FRAG = "smoke_triangle.frag";
+    SMOKE_OR_COMP = "smoke_or.comp";
+    SEED_CHECK_COMP = "seed_check.comp";
+    COVERAGE_BUILD_COMP = "coverage_build.comp";
+    COVERAGE_COMPACT_COMP = "coverage_compact.comp";
+    HATCH_VERT = "hatch.vert" (TANGENT_SIGNED = "0");
+    HATCH_SIGNED_VERT = "hatch.vert" (TANGENT_SIGNED = "1");
+    HATCH_BRUTE_FRAG = "hatch.frag" (HATCH_COVERAGE = "0", HATCH_OUTLINE = "0", TANGENT_SIGNED = "0");
+    HATCH_BRUTE_SIGNED_FRAG = "hatch.frag" (HATCH_COVERAGE = "0", HATCH_OUTLINE = "0", TANGENT_SIGNED = "1");
+    HATCH_COVERAGE_FRAG = "hatch.frag" (HATCH_COVERAGE = "1", HATCH_OUTLINE = "0", TANGENT_SIGNED = "0");
+    HATCH_COVERAGE_SIGNED_FRAG = "hatch.frag" (HATCH_COVERAGE = "1", HATCH_OUTLINE = "0", TANGENT_SIGNED = "1");
+    HATCH_BRUTE_OUTLINED_FRAG = "hatch.frag" (HATCH_COVERAGE = "0", HATCH_OUTLINE = "1", TANGENT_SIGNED = "0");
+    HATCH_BRUTE_OUTLINED_SIGNED_FRAG = "hatch.frag" (HATCH_COVERAGE = "0", HATCH_OUTLINE = "1", TANGENT_SIGNED = "1");
+    HATCH_COVERAGE_OUTLINED_FRAG = "hatch.frag" (HATCH_COVERAGE = "1", HATCH_OUTLINE = "1", TANGENT_SIGNED = "0");
+    HATCH_COVERAGE_OUTLINED_SIGNED_FRAG = "hatch.frag" (HATCH_COVERAGE = "1", HATCH_OUTLINE = "1", TANGENT_SIGNED = "1");
+    OUTLINE_VERT = "outline.vert";
+    OUTLINE_R1_FRAG = "outline.frag" (OUTLINE_REACH = "1");
+    OUTLINE_R2_FRAG = "outline.frag" (OUTLINE_REACH = "2");
+    OUTLINE_WIDE_FRAG = "outline.frag" (OUTLINE_REACH = "0");
+    HATCH_PAPER_FRAG = "baseline_floor.frag" (FLOOR_TONE = "1.0");
+    BASELINE_FLOOR_FRAG = "baseline_floor.frag" (FLOOR_TONE = "0.5");
+    BASELINE_TAM_FRAG = "baseline_tam.frag";
+    BASELINE_DST_FRAG = "baseline_dst.frag";
 }
