@@ -3,7 +3,7 @@
 //! SPIR-V with shaderc.
 //!
 //! - `#include "x.glsl"` resolves from `shaders/include/`. Two includes are
-//!   generated here: `interface.glsl` from `src/gpu/layout/defs.rs` (binding numbers,
+//!   generated here: `interface.glsl` from `src/gpu/layout/defs.rs` (vertex locations,
 //!   workgroup sizes, GPU structs) and `pass.glsl` from `src/gpu/layout/passes.rs` (the
 //!   declarations of the bindings and push constants of the module's pass, for the
 //!   module's stage). Both files are compiled into the library too, so the Rust and
@@ -30,8 +30,6 @@ use std::path::{Path, PathBuf};
 macro_rules! shader_constants {
     ($( $(#[$meta:meta])* $name:ident = $value:expr; )*) => {
         const SHADER_CONSTANTS: &[(&str, u32)] = &[ $( (stringify!($name), $value) ),* ];
-        // The binding numbers the pass declarations name (the rest go to GLSL only).
-        $( #[allow(dead_code)] const $name: u32 = $value; )*
     };
 }
 
@@ -110,7 +108,6 @@ use decl::{
 /// Every pass's declaration, as the library's `gpu::layout::passes`.
 mod passes {
     use super::decl::*;
-    use super::*;
 
     /// The build script has the push constant structs by name only (the size
     /// is the library's concern).

@@ -130,7 +130,9 @@ pub struct PassResource {
     pub name: &'static str,
     /// How the pass uses it.
     pub kind: ResourceKind,
-    /// The descriptor binding, for descriptors.
+    /// The descriptor binding, for descriptors: the pass's descriptors are
+    /// numbered in declaration order from 0 (a name declared twice keeps its
+    /// first number).
     pub binding: Option<u32>,
     /// What the shaders declare for a descriptor (a block's contents, a sampler's
     /// type and name); empty for the others.
@@ -185,13 +187,34 @@ pub struct ShaderModule {
     pub defines: &'static [(&'static str, &'static str)],
 }
 
-/// The first of zero or one bindings.
-pub const fn first_binding(bindings: &[u32]) -> Option<u32> {
-    if bindings.is_empty() {
-        None
-    } else {
-        Some(bindings[0])
+/// `resources` with their descriptors numbered in declaration order (a name
+/// already numbered keeps its number): the binding numbers of a pass.
+pub const fn number_bindings<const N: usize>(
+    mut resources: [PassResource; N],
+) -> [PassResource; N] {
+    let mut next = 0;
+    let mut i = 0;
+    while i < N {
+        if resources[i].kind.stages().is_some() {
+            let mut j = 0;
+            let mut earlier = None;
+            while j < i {
+                if resources[j].binding.is_some() && str_eq(resources[j].name, resources[i].name) {
+                    earlier = resources[j].binding;
+                }
+                j += 1;
+            }
+            resources[i].binding = match earlier {
+                Some(b) => Some(b),
+                None => {
+                    next += 1;
+                    Some(next - 1)
+                }
+            };
+        }
+        i += 1;
     }
+    resources
 }
 
 /// The first of zero or one push constant declarations.
@@ -212,25 +235,6 @@ pub const fn first_glsl(glsl: &[&'static str]) -> &'static str {
     }
 }
 
-/// True if two differently named resources of a pass share a binding number
-/// (the same name may appear twice: one resource accessed twice).
-pub const fn bindings_collide(resources: &[PassResource]) -> bool {
-    let mut i = 0;
-    while i < resources.len() {
-        let mut j = i + 1;
-        while j < resources.len() {
-            if let (Some(a), Some(b)) = (resources[i].binding, resources[j].binding) {
-                if a == b && !str_eq(resources[i].name, resources[j].name) {
-                    return true;
-                }
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    false
-}
-
 const fn str_eq(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
     if a.len() != b.len() {
@@ -246,15 +250,15 @@ const fn str_eq(a: &str, b: &str) -> bool {
     true
 }
 
-/// The interpreter of passes.rs: each pass becomes a `PassInterface` constant
-/// (checked at compile time for colliding bindings), and `ALL_PASSES` lists them
+/// The interpreter of passes.rs: each pass becomes a `PassInterface` constant,
+/// its descriptors numbered in declaration order, and `ALL_PASSES` lists them
 /// with their names.
 macro_rules! pass_interfaces {
     ($(
         $(#[$meta:meta])*
         $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))?
             shaders($($module:ident),* $(,)?) {
-            $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
+            $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(= $glsl:literal)? ; )*
         }
     )*) => {
         $(
@@ -264,18 +268,14 @@ macro_rules! pass_interfaces {
                 kind: pass_kind!($kind),
                 push_constant_bytes: 0 $( + push_bytes!($pty) )?,
                 push: first_push(&[$( PushConstants { var: stringify!($pvar), ty: stringify!($pty) } )?]),
-                resources: &[ $( PassResource {
+                resources: &number_bindings([ $( PassResource {
                     name: stringify!($res),
                     kind: $rkind($($arg),*),
-                    binding: first_binding(&[$($binding),*]),
+                    binding: None,
                     glsl: first_glsl(&[$($glsl)?]),
-                } ),* ],
+                } ),* ]),
                 modules: &[ $( stringify!($module) ),* ],
             };
-            const _: () = assert!(
-                !bindings_collide($name.resources),
-                concat!("two resources of pass ", stringify!($name), " share a binding number (src/gpu/layout/defs.rs)")
-            );
         )*
         /// Every pass, with the name of its constant.
         pub const ALL_PASSES: &[(&str, &PassInterface)] = &[ $( (stringify!($name), &$name) ),* ];

@@ -1,5 +1,6 @@
 // The one source of truth for everything the shaders and the Rust code must agree
-// on: binding numbers, workgroup sizes and GPU struct layouts.
+// on: workgroup sizes, table sizes, vertex locations and GPU struct layouts (binding
+// numbers follow from the order of the pass declarations, passes.rs).
 //
 // This file is `include!`d twice: by the library (src/gpu/layout/mod.rs), where the
 // macros expand to Rust constants and `#[repr(C)]` structs with compile-time layout
@@ -20,50 +21,17 @@
 shader_constants! {
     /// Workgroup size of the smoke-test atomic OR kernel.
     SMOKE_OR_WORKGROUP = 64;
-    /// Binding of the smoke-test atomic OR kernel's input values.
-    SMOKE_OR_INPUT_BINDING = 0;
-    /// Binding of the smoke-test atomic OR kernel's output words.
-    SMOKE_OR_OUTPUT_BINDING = 1;
 
     /// Workgroup size of the seed reconstruction check kernel.
     SEED_CHECK_WORKGROUP = 64;
-    /// Binding of the packed seed bit strings (all layers).
-    SEED_WORDS_BINDING = 0;
-    /// Binding of the seed check kernel's output.
-    SEED_CHECK_OUTPUT_BINDING = 1;
 
     /// Invocations per (seed, layer) workgroup of the coverage build pass.
     COVERAGE_BUILD_WORKGROUP = 64;
     /// Workgroup side (x and y) of the coverage compaction pass.
     COVERAGE_COMPACT_WORKGROUP = 8;
-    /// Binding of the per-layer `SeedStrings` table (coverage and hatching passes).
-    SEED_STRINGS_BINDING = 1;
-    /// Binding of the per-layer `CoverageLayer` table.
-    COVERAGE_LAYERS_BINDING = 2;
-    /// Binding of the coverage bitmasks (N bits per texel and layer).
-    COVERAGE_MASK_BINDING = 3;
-    /// Binding of the compacted ID lists.
-    COVERAGE_LISTS_BINDING = 4;
-    /// Binding of the per-layer `CoverageStats`.
-    COVERAGE_STATS_BINDING = 5;
     /// Largest supported coverage resolution (texels per side).
     COVERAGE_MAX_RESOLUTION = 1024;
 
-    /// Binding of the hatching pass's `HatchFrame`.
-    HATCH_FRAME_BINDING = 6;
-    /// Binding of the hatching pass's per-layer `HatchLayer` table.
-    HATCH_LAYERS_BINDING = 7;
-    /// Binding of the stroke textures (a 2D array, one layer per hatching layer).
-    HATCH_STROKES_BINDING = 8;
-    /// Binding of the per-seed table of the hatching pass (`vec4` per seed: position,
-    /// survivor bits), precomputed from the bit strings.
-    SEED_TABLE_BINDING = 10;
-    /// Binding of a baseline's texture (TAM tone array, DST hatch texture).
-    BASELINE_TEXTURE_BINDING = 9;
-    /// Binding of the tone calibration table (src/method/calibration.rs, a uniform buffer
-    /// of `CALIBRATION_VEC4S` vec4s): the fill's start, the tone warp, then per
-    /// layer the drive table.
-    HATCH_CALIBRATION_BINDING = 12;
     /// Samples of the tone warp over tone 0..=1.
     CALIBRATION_TONE_SAMPLES = 65;
     /// Samples of a layer's drive table over its tone fraction 0..=1.
@@ -75,10 +43,6 @@ shader_constants! {
     CALIBRATION_VEC4S = 595;
     /// Tones of the TAM baseline (Praun et al. use about 6).
     TAM_TONES = 6;
-    /// Binding of the DST baseline's tone table (src/baseline/dst.rs, a uniform
-    /// buffer of `BASELINE_TONE_VEC4S` vec4s): the layer count, then per layer its
-    /// blend thresholds over the tone.
-    BASELINE_TONE_BINDING = 13;
     /// Samples of a DST layer's threshold over tone 0..=1.
     DST_TONE_SAMPLES = 33;
     /// vec4s of the DST tone table: one for the layer count, then MAX_LAYERS
@@ -87,9 +51,6 @@ shader_constants! {
     /// Most hatching layers a style may have.
     MAX_LAYERS = 8;
 
-    /// Binding of the outline pass's surface image (normal and inverse depth per
-    /// pixel, written by the outlined hatching pass).
-    OUTLINE_SURFACE_BINDING = 11;
     /// Color attachment location of the outline surface in the outlined hatching pass.
     OUTLINE_SURFACE_LOCATION = 1;
 
@@ -110,10 +71,6 @@ shader_constants! {
     /// Vertex attribute location of `Vertex::uv_origin` (hi, lo: the origin `uv`
     /// is relative to).
     VERTEX_UV_ORIGIN_LOCATION = 7;
-    /// Binding of the hatching pass's base colour texture (a 2D array of sRGB-encoded
-    /// texels in a UNORM view, a nearest sampler; a 1x1 white one when the draw has
-    /// none).
-    HATCH_BASE_COLOR_BINDING = 11;
 }
 
 shader_varyings! {

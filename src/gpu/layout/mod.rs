@@ -1,4 +1,5 @@
-//! Binding numbers, workgroup sizes and GPU struct layouts, defined once.
+//! Workgroup sizes, table sizes, vertex locations and GPU struct layouts, defined
+//! once; the pass declarations (binding numbers in their order) in `passes.rs`.
 //!
 //! The definitions live in `defs.rs`, which build.rs also includes to generate the
 //! shaders' `interface.glsl`. Here they become Rust constants and `#[repr(C)]`,
@@ -120,4 +121,38 @@ pub mod passes {
     }
 
     include!("passes.rs");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::passes;
+
+    #[test]
+    fn bindings_follow_declaration_order() {
+        // The mask buffer is filled (no descriptor), then bound: one binding.
+        let build: Vec<_> = passes::COVERAGE_BUILD
+            .resources
+            .iter()
+            .map(|r| (r.name, r.binding))
+            .collect();
+        assert_eq!(
+            build,
+            [
+                ("seed_words", Some(0)),
+                ("seed_strings", Some(1)),
+                ("coverage_layers", Some(2)),
+                ("masks", None),
+                ("masks", Some(3)),
+            ]
+        );
+        // Every pass: descriptors numbered 0, 1, ... in order, nothing else bound.
+        for (name, pass) in passes::ALL_PASSES {
+            let bindings: Vec<u32> = pass.descriptors().map(|(_, b)| b).collect();
+            let expected: Vec<u32> = (0..bindings.len() as u32).collect();
+            assert_eq!(bindings, expected, "{name}");
+            for r in pass.resources {
+                assert_eq!(r.binding.is_some(), r.kind.stages().is_some(), "{name}");
+            }
+        }
+    }
 }

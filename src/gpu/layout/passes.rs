@@ -14,7 +14,7 @@
 //     /// doc
 //     compute|raster pass NAME "debug name" push(var: PushStruct)  // push optional
 //         shaders(MODULE, ...) {  // the modules compiled against it
-//         resource: kind(args) @ BINDING = "glsl";  // a descriptor
+//         resource: kind(args) = "glsl";  // a descriptor (bindings: in this order)
 //         resource: kind(args);                   // a fixed-function access
 //     }
 //
@@ -46,36 +46,36 @@ pass_interfaces! {
     /// Smoke test: `atomicOr` of one bit per input value.
     compute pass SMOKE_OR "smoke atomic or" push(p: SmokeOrParams)
         shaders(SMOKE_OR_COMP) {
-        values: storage(COMPUTE, READ) @ SMOKE_OR_INPUT_BINDING = "uint values[]";
-        words: storage(COMPUTE, READ_WRITE) @ SMOKE_OR_OUTPUT_BINDING = "uint words[]";
+        values: storage(COMPUTE, READ) = "uint values[]";
+        words: storage(COMPUTE, READ_WRITE) = "uint words[]";
     }
 
     /// Reconstructs the seeds of one layer from their bit strings.
     compute pass SEED_CHECK "seed check" push(strings: SeedStrings)
         shaders(SEED_CHECK_COMP) {
-        seed_words: storage(COMPUTE, READ) @ SEED_WORDS_BINDING = "uint seed_words[]";
-        results: storage(COMPUTE, WRITE) @ SEED_CHECK_OUTPUT_BINDING = "SeedCheckResult results[]";
+        seed_words: storage(COMPUTE, READ) = "uint seed_words[]";
+        results: storage(COMPUTE, WRITE) = "SeedCheckResult results[]";
     }
 
     /// Coverage pass 1: clears the bitmasks, then ORs each seed's bit into every
     /// texel its maximal footprint overlaps.
     compute pass COVERAGE_BUILD "coverage build" push(params: CoverageParams)
         shaders(COVERAGE_BUILD_COMP) {
-        seed_words: storage(COMPUTE, READ) @ SEED_WORDS_BINDING = "uint seed_words[]";
-        seed_strings: storage(COMPUTE, READ) @ SEED_STRINGS_BINDING = "SeedStrings strings[]";
-        coverage_layers: storage(COMPUTE, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer layers[]";
+        seed_words: storage(COMPUTE, READ) = "uint seed_words[]";
+        seed_strings: storage(COMPUTE, READ) = "SeedStrings strings[]";
+        coverage_layers: storage(COMPUTE, READ) = "CoverageLayer layers[]";
         masks: fill();
-        masks: storage(COMPUTE, READ_WRITE) @ COVERAGE_MASK_BINDING = "uint masks[]";
+        masks: storage(COMPUTE, READ_WRITE) = "uint masks[]";
     }
 
     /// Coverage pass 2: compacts the bitmasks into ID lists, gathering statistics.
     compute pass COVERAGE_COMPACT "coverage compact" push(params: CoverageParams)
         shaders(COVERAGE_COMPACT_COMP) {
-        coverage_layers: storage(COMPUTE, READ) @ COVERAGE_LAYERS_BINDING = "CoverageLayer layers[]";
-        masks: storage(COMPUTE, READ) @ COVERAGE_MASK_BINDING = "uint masks[]";
-        lists: storage(COMPUTE, WRITE) @ COVERAGE_LISTS_BINDING = "uint lists[]";
+        coverage_layers: storage(COMPUTE, READ) = "CoverageLayer layers[]";
+        masks: storage(COMPUTE, READ) = "uint masks[]";
+        lists: storage(COMPUTE, WRITE) = "uint lists[]";
         stats: fill();
-        stats: storage(COMPUTE, READ_WRITE) @ COVERAGE_STATS_BINDING = "CoverageStats stats[]";
+        stats: storage(COMPUTE, READ_WRITE) = "CoverageStats stats[]";
     }
 
     /// The hatching pass, brute force: every seed of every layer.
@@ -83,12 +83,12 @@ pass_interfaces! {
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_BRUTE_FRAG, HATCH_BRUTE_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
-        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
-        strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
-        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) = "samplerBuffer seed_table";
+        strokes: sampled(FRAGMENT) = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
+        calibration: uniform(FRAGMENT) = "vec4 calibration[CALIBRATION_VEC4S]";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -98,15 +98,15 @@ pass_interfaces! {
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_COVERAGE_FRAG, HATCH_COVERAGE_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
-        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
-        strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
-        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
-        coverage_layers: uniform(FRAGMENT) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[MAX_LAYERS]";
-        masks: texel(FRAGMENT) @ COVERAGE_MASK_BINDING = "usamplerBuffer masks";
-        lists: texel(FRAGMENT) @ COVERAGE_LISTS_BINDING = "usamplerBuffer lists";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) = "samplerBuffer seed_table";
+        strokes: sampled(FRAGMENT) = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
+        calibration: uniform(FRAGMENT) = "vec4 calibration[CALIBRATION_VEC4S]";
+        coverage_layers: uniform(FRAGMENT) = "CoverageLayer cov_layers[MAX_LAYERS]";
+        masks: texel(FRAGMENT) = "usamplerBuffer masks";
+        lists: texel(FRAGMENT) = "usamplerBuffer lists";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -116,12 +116,12 @@ pass_interfaces! {
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_BRUTE_OUTLINED_FRAG, HATCH_BRUTE_OUTLINED_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
-        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
-        strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
-        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) = "samplerBuffer seed_table";
+        strokes: sampled(FRAGMENT) = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
+        calibration: uniform(FRAGMENT) = "vec4 calibration[CALIBRATION_VEC4S]";
         depth: depth_attachment();
         color: color_attachment();
         surface: color_attachment();
@@ -132,15 +132,15 @@ pass_interfaces! {
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_COVERAGE_OUTLINED_FRAG, HATCH_COVERAGE_OUTLINED_SIGNED_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        hatch_layers: uniform(FRAGMENT) @ HATCH_LAYERS_BINDING = "HatchLayer layers[MAX_LAYERS]";
-        seed_table: texel(FRAGMENT) @ SEED_TABLE_BINDING = "samplerBuffer seed_table";
-        strokes: sampled(FRAGMENT) @ HATCH_STROKES_BINDING = "sampler2DArray strokes";
-        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        calibration: uniform(FRAGMENT) @ HATCH_CALIBRATION_BINDING = "vec4 calibration[CALIBRATION_VEC4S]";
-        coverage_layers: uniform(FRAGMENT) @ COVERAGE_LAYERS_BINDING = "CoverageLayer cov_layers[MAX_LAYERS]";
-        masks: texel(FRAGMENT) @ COVERAGE_MASK_BINDING = "usamplerBuffer masks";
-        lists: texel(FRAGMENT) @ COVERAGE_LISTS_BINDING = "usamplerBuffer lists";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
+        hatch_layers: uniform(FRAGMENT) = "HatchLayer layers[MAX_LAYERS]";
+        seed_table: texel(FRAGMENT) = "samplerBuffer seed_table";
+        strokes: sampled(FRAGMENT) = "sampler2DArray strokes";
+        base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
+        calibration: uniform(FRAGMENT) = "vec4 calibration[CALIBRATION_VEC4S]";
+        coverage_layers: uniform(FRAGMENT) = "CoverageLayer cov_layers[MAX_LAYERS]";
+        masks: texel(FRAGMENT) = "usamplerBuffer masks";
+        lists: texel(FRAGMENT) = "usamplerBuffer lists";
         depth: depth_attachment();
         color: color_attachment();
         surface: color_attachment();
@@ -151,7 +151,7 @@ pass_interfaces! {
     /// the caller's second rendering, color only, loaded).
     raster pass OUTLINE "outline" push(params: OutlineParams)
         shaders(OUTLINE_VERT, OUTLINE_R1_FRAG, OUTLINE_R2_FRAG, OUTLINE_WIDE_FRAG) {
-        surface: sampled(FRAGMENT) @ OUTLINE_SURFACE_BINDING = "sampler2D surface";
+        surface: sampled(FRAGMENT) = "sampler2D surface";
         color: color_attachment();
     }
 
@@ -161,7 +161,7 @@ pass_interfaces! {
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_PAPER_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -171,7 +171,7 @@ pass_interfaces! {
         shaders(HATCH_VERT, BASELINE_FLOOR_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -181,9 +181,9 @@ pass_interfaces! {
         shaders(HATCH_VERT, BASELINE_TAM_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray tam";
-        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
+        baseline_texture: sampled(FRAGMENT) = "sampler2DArray tam";
+        base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
         depth: depth_attachment();
         color: color_attachment();
     }
@@ -193,10 +193,10 @@ pass_interfaces! {
         shaders(HATCH_VERT, BASELINE_DST_FRAG) {
         vertices: vertex();
         indices: index();
-        frame: uniform(VERTEX_FRAGMENT) @ HATCH_FRAME_BINDING = "HatchFrame frame";
-        baseline_texture: sampled(FRAGMENT) @ BASELINE_TEXTURE_BINDING = "sampler2DArray hatch";
-        base_color_texture: sampled(FRAGMENT) @ HATCH_BASE_COLOR_BINDING = "sampler2DArray base_color_texture";
-        tone_table: uniform(FRAGMENT) @ BASELINE_TONE_BINDING = "vec4 baseline_tone[BASELINE_TONE_VEC4S]";
+        frame: uniform(VERTEX_FRAGMENT) = "HatchFrame frame";
+        baseline_texture: sampled(FRAGMENT) = "sampler2DArray hatch";
+        base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
+        tone_table: uniform(FRAGMENT) = "vec4 baseline_tone[BASELINE_TONE_VEC4S]";
         depth: depth_attachment();
         color: color_attachment();
     }
