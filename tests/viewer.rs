@@ -201,3 +201,72 @@ fn viewer_reports_a_lost_device() {
         "{stderr}"
     );
 }
+
+/// The viewer poses an animated model (issue 25): paused at two times of its
+/// "bend" animation (--time), the screenshots differ where the strip bends; an
+/// unknown animation is refused.
+#[test]
+fn viewer_poses_an_animation_at_the_time_asked() {
+    let Some((_server, display)) = start_xvfb() else {
+        eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
+        return;
+    };
+    let dir = common::artifact_dir("viewer_animation");
+    let model = dir.join("rig.gltf");
+    std::fs::write(
+        &model,
+        serde_json::to_vec(&common::rig::rig_json(|_, _| {})).unwrap(),
+    )
+    .unwrap();
+    let shot = |time: &str| {
+        let path = dir.join(format!("t{time}.png"));
+        let _ = std::fs::remove_file(&path);
+        common::succeeded(
+            Command::new(env!("CARGO_BIN_EXE_rptam"))
+                .args(["--validation", "view", "--width", "160", "--height", "120"])
+                .args([
+                    "--animation",
+                    "bend",
+                    "--time",
+                    time,
+                    "--frames",
+                    "2",
+                    "--screenshot",
+                ])
+                .arg(&path)
+                .arg(&model)
+                .env("DISPLAY", &display)
+                .env_remove("WAYLAND_DISPLAY"),
+        );
+        image::open(&path).expect("a screenshot").to_rgba8()
+    };
+    let (rest, bent) = (shot("0"), shot("1"));
+    let differ = rest
+        .pixels()
+        .zip(bent.pixels())
+        .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) > 64)
+        .count();
+    assert!(
+        differ > 100,
+        "only {differ} pixels differ between t 0 and t 1"
+    );
+    // Negative control: the same time twice gives the same picture.
+    let again = shot("1");
+    let same = bent
+        .pixels()
+        .zip(again.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(same, 0, "t 1 twice differs in {same} pixels");
+    let out = Command::new(env!("CARGO_BIN_EXE_rptam"))
+        .args(["view", "--animation", "walk", "--frames", "1"])
+        .arg(&model)
+        .env("DISPLAY", &display)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("no animation is named or numbered"),
+        "{stderr}"
+    );
+}

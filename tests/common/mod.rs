@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+pub mod rig;
+
 use rptam::gpu::{Context, ContextDesc};
 use rptam::reference::{self, Comparison, ReferenceImage};
 

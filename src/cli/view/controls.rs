@@ -18,8 +18,51 @@ pub(super) fn zoom_by(zoom: f64, octaves: f64) -> f64 {
     (zoom + octaves).clamp(MIN_ZOOM, MAX_ZOOM)
 }
 
+/// Where the model's animation is: `Space` plays and pauses it, the left and
+/// right arrows scrub by a twentieth of its length (pausing it), `Home` goes back
+/// to its start; playing, it loops.
+pub(super) struct Playback {
+    pub(super) animation: usize,
+    pub(super) start: f64,
+    pub(super) end: f64,
+    pub(super) time: f64,
+    pub(super) playing: bool,
+    /// When `time` was last advanced while playing.
+    pub(super) clock: Option<std::time::Instant>,
+}
+
+impl Playback {
+    /// Advances a playing animation by the wall-clock time since the last call,
+    /// looping from its end to its start.
+    pub(super) fn advance(&mut self) {
+        let now = std::time::Instant::now();
+        if self.playing {
+            if let Some(last) = self.clock {
+                let length = self.end - self.start;
+                let t = self.time + (now - last).as_secs_f64();
+                self.time = if length > 0.0 && t > self.end {
+                    self.start + (t - self.start) % length
+                } else {
+                    t.min(self.end)
+                };
+            }
+            self.clock = Some(now);
+        } else {
+            self.clock = None;
+        }
+    }
+
+    fn scrub(&mut self, steps: f64) {
+        self.playing = false;
+        let step = (self.end - self.start) / 20.0;
+        self.time = (self.time + steps * step).clamp(self.start, self.end);
+    }
+}
+
 /// What the user has chosen.
 pub(super) struct Controls {
+    /// The model's animation, if it has one.
+    pub(super) playback: Option<Playback>,
     pub(super) preset: Preset,
     pub(super) seeds: u64,
     pub(super) layers: u32,
@@ -92,6 +135,26 @@ impl Controls {
                 }
                 _ => {}
             },
+            Key::Named(NamedKey::Space) => {
+                if let Some(p) = &mut c.playback {
+                    p.playing = !p.playing;
+                }
+            }
+            Key::Named(NamedKey::ArrowLeft) => {
+                if let Some(p) = &mut c.playback {
+                    p.scrub(-1.0);
+                }
+            }
+            Key::Named(NamedKey::ArrowRight) => {
+                if let Some(p) = &mut c.playback {
+                    p.scrub(1.0);
+                }
+            }
+            Key::Named(NamedKey::Home) => {
+                if let Some(p) = &mut c.playback {
+                    p.time = p.start;
+                }
+            }
             Key::Named(NamedKey::ArrowUp) => c.zoom = zoom_by(c.zoom, 0.25),
             Key::Named(NamedKey::ArrowDown) => c.zoom = zoom_by(c.zoom, -0.25),
             _ => {}

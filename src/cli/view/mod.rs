@@ -55,6 +55,15 @@ pub struct ViewArgs {
     /// Crease angle of the outline in degrees, above 0 to 180 (implies --outline).
     #[arg(long, value_parser = super::finite, value_name = "DEG")]
     crease_deg: Option<f64>,
+    /// A model with animations: the one to play, by name or index (default: the
+    /// file's first). Space plays and pauses, the left and right arrows scrub,
+    /// Home restarts.
+    #[arg(long, value_name = "NAME|INDEX")]
+    animation: Option<String>,
+    /// Start the animation paused at T seconds (-1e9 to 1e9); without it, it
+    /// plays from its start.
+    #[arg(long, value_parser = super::finite, allow_negative_numbers = true, value_name = "T")]
+    time: Option<f64>,
     /// Window width (1 to 16384).
     #[arg(long, default_value_t = 960)]
     width: u32,
@@ -82,6 +91,9 @@ pub struct ViewArgs {
 fn check_args(args: &ViewArgs) -> anyhow::Result<()> {
     super::check_range("--width", args.width, 1, super::MAX_SIDE, " pixels")?;
     super::check_range("--height", args.height, 1, super::MAX_SIDE, " pixels")?;
+    if let Some(t) = args.time {
+        super::check_range("--time", t, -1e9, 1e9, " seconds")?;
+    }
     if args.frames == Some(0) {
         bail!("invalid --frames 0: expected at least 1");
     }

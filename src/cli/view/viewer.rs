@@ -17,7 +17,7 @@ use rptam::view_mesh::{ViewMesh, WorldMesh};
 use winit::event_loop::ActiveEventLoop;
 use winit::window::Window;
 
-use super::controls::Controls;
+use super::controls::{Controls, Playback};
 use super::ViewArgs;
 use crate::cli::GpuArgs;
 
@@ -43,6 +43,8 @@ pub(super) struct Viewer {
     /// The model's base colour textures, if it has any.
     material: Option<GpuBaseColor>,
     scene: Scene,
+    /// The animation time `world` is posed at (`None`: the rest pose).
+    posed_at: Option<f64>,
     pub(super) controls: Controls,
     pub(super) frames: u32,
     /// Redraws asked for (shown or not: a minimized window shows none).
@@ -110,7 +112,36 @@ impl Viewer {
             outline,
             ..HatchSettings::default()
         };
+        let playback = match &scene.rig {
+            Some(rig) if !rig.animations().is_empty() => {
+                let model = args
+                    .model
+                    .as_ref()
+                    .map_or(String::new(), |m| m.display().to_string());
+                let a = rig
+                    .find(args.animation.as_deref().unwrap_or("0"))
+                    .map_err(|e| anyhow::anyhow!("{model}: --animation: {e}"))?;
+                let (start, end) = (rig.animations()[a].start, rig.animations()[a].end);
+                Some(Playback {
+                    animation: a,
+                    start,
+                    end,
+                    time: args.time.unwrap_or(start),
+                    playing: args.time.is_none(),
+                    clock: None,
+                })
+            }
+            _ => {
+                if args.animation.is_some() || args.time.is_some() {
+                    anyhow::bail!(
+                        "--animation and --time play a model's animation: this one has none"
+                    );
+                }
+                None
+            }
+        };
         let mut controls = Controls {
+            playback,
             preset: args.preset,
             seeds: args.seeds,
             layers: 4,
@@ -137,6 +168,7 @@ impl Viewer {
             built: None,
             material,
             scene,
+            posed_at: None,
             controls,
             frames: 0,
             redraws: 0,
@@ -163,7 +195,15 @@ impl Viewer {
             self.last_times[0], self.last_times[1], self.last_times[2],
             if c.settings.outline.is_some() { format!(", outline {:.2} ms", self.last_times[3]) } else { String::new() },
             c.zoom
-        )
+        ) + &c.playback.as_ref().map_or(String::new(), |p| {
+            format!(
+                " | t {:.2} of {:.2} to {:.2} s{}",
+                p.time,
+                p.start,
+                p.end,
+                if p.playing { "" } else { ", paused (Space)" }
+            )
+        })
     }
 
     /// Renders and presents one frame; with `screenshot`, also saves it. With
@@ -174,6 +214,18 @@ impl Viewer {
         lose_device: bool,
     ) -> anyhow::Result<()> {
         let (style, _) = self.controls.style()?;
+        // The animation's pose: the f64 model posed again when its time moved.
+        if let Some(p) = &mut self.controls.playback {
+            p.advance();
+            if self.posed_at != Some(p.time) {
+                if let Some((mesh, positions)) = self.scene.posed(Some(p.animation), p.time) {
+                    self.world =
+                        WorldMesh::with_positions(&mesh, &positions, glam::DMat4::IDENTITY)?;
+                    self.built = None;
+                }
+                self.posed_at = Some(p.time);
+            }
+        }
         let size = self.window.inner_size();
         let window_size = vk::Extent2D {
             width: size.width,
