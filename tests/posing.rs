@@ -564,3 +564,29 @@ fn strokes_move_with_the_skinned_surface() {
     );
     assert!(warped < rigid + 0.2, "skinned {warped} vs rigid {rigid}");
 }
+
+/// The offset ladder's precision holds while posing: the rig under a root node
+/// translated by (1e12, 5e11, -2.5e11) poses, relative to its model frame, as the
+/// rig at the origin does (skin and node animation alike), within 1e-9 units where
+/// f64 alone spaces its numbers 1.2e-4 apart.
+#[test]
+fn far_from_the_origin_poses_as_at_it() {
+    let near = load_rig("near");
+    let far_json = rig_json(|root, _| {
+        let nodes = root["nodes"].as_array_mut().unwrap();
+        nodes.push(json!({"translation": [1e12, 5e11, -2.5e11], "children": [0, 1, 3]}));
+        root["scenes"] = json!([{"nodes": [4]}]);
+    });
+    let far = load(&write("far", &far_json), &LoadOptions::default()).unwrap();
+    assert_eq!(far.origin, [1e12 + 100.0, 5e11, -2.5e11]);
+    for (animation, time) in [(None, 0.0), (Some(0), 0.7), (Some(2), 0.3)] {
+        let a = near.rig.as_ref().unwrap().pose(animation, time);
+        let b = far.rig.as_ref().unwrap().pose(animation, time);
+        for (k, (p, q)) in a.positions.iter().zip(&b.positions).enumerate() {
+            assert!(
+                (*p - *q).length() < 1e-9,
+                "{animation:?} at {time}, vertex {k}: {p} vs {q}"
+            );
+        }
+    }
+}

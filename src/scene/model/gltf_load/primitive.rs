@@ -132,6 +132,17 @@ impl Loader<'_> {
                     None => None,
                 };
                 let targets = self.morph_targets(primitive, location, count)?;
+                // Kept beside the mesh for posing: the accessor's positions and
+                // normals, the influences, the targets and the triangles twice.
+                let influences = skin.as_ref().map_or(0, |s| s.1 .2) as u64;
+                let bytes = count as u64 * (48 + 12 * influences + 48 * targets.len() as u64)
+                    + triangles.len() as u64 * 48;
+                self.budget
+                    .charge(bytes, || format!("{location}: the data to pose it"))
+                    .map_err(|detail| ModelError::TooLarge {
+                        file: file.to_string(),
+                        detail,
+                    })?;
                 Some((
                     node.index(),
                     skin,
