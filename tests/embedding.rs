@@ -193,9 +193,7 @@ fn barriers_from_exported_accesses_only_are_sync_clean() {
     // The host's own material: a 2 x 2 checker (the plane's vertices have no
     // texture layer, so it is bound but reads as white).
     let checker = BaseColorTextures {
-        width: 2,
-        height: 2,
-        layers: vec![vec![
+        images: vec![vec![
             [255; 4],
             [40, 40, 40, 255],
             [40, 40, 40, 255],

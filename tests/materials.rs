@@ -173,8 +173,8 @@ fn factors_colours_and_texture_coordinates_reach_the_vertices() {
     ))
     .unwrap();
     let textures = model.textures.as_ref().unwrap();
-    assert_eq!((textures.width, textures.height), (8, 4));
-    assert_eq!(textures.layers.len(), 1);
+    assert_eq!(textures.sizes, vec![[8, 4]]);
+    assert_eq!(textures.images.len(), 1);
     assert_eq!(textures.sampling.filter, Filter::Nearest);
     assert_eq!(
         (textures.sampling.wrap_u, textures.sampling.wrap_v),
@@ -440,10 +440,7 @@ fn corrupted_texture_images_never_panic() {
     let mut check = |bytes: &[u8]| match load(bytes) {
         Ok(model) => {
             let t = model.textures.unwrap();
-            assert!(t
-                .layers
-                .iter()
-                .all(|l| l.len() == (t.width * t.height) as usize));
+            assert!(t.check("corrupted").is_ok());
             loaded += 1;
         }
         Err(e) => {
@@ -467,36 +464,179 @@ fn corrupted_texture_images_never_panic() {
 }
 
 /// More base colour images than the device's `maxImageArrayLayers` (2048 on
-/// lavapipe): refused with both numbers named, before any Vulkan object exists
-/// (validation stays clean); the limit itself is accepted.
+/// lavapipe) once needed more layers than it has; packed, 2100 images of one
+/// texel each take 4201 texels (two rows of one layer). Each quad of a grid
+/// shows its own image's grey, and GPU and f64 reference agree on all of them
+/// (a shifted offset or a wrong row would read a neighbour's grey).
 #[test]
-fn more_images_than_array_layers_are_refused() {
+fn more_images_than_array_layers_are_packed() {
     use rptam::material::{BaseColorTextures, Sampling};
+    use rptam::mesh::{Mesh, Vertex};
     let ctx = common::validated_context();
-    let max = ctx.info().limits.max_image_array_layers as usize;
-    let textures = |n: usize| {
-        BaseColorTextures::uniform(
-            1,
-            1,
-            vec![vec![[128, 128, 128, 255]]; n],
-            Sampling::default(),
+    let n = 2100u32;
+    assert!(n > ctx.info().limits.max_image_array_layers);
+    let grey = |k: u32| ((k * 37) % 256) as u8;
+    let textures = BaseColorTextures::uniform(
+        1,
+        1,
+        (0..n)
+            .map(|k| vec![[grey(k), grey(k), grey(k), 255]])
+            .collect(),
+        Sampling::default(),
+    );
+    // A 42 x 50 grid of unit quads in z = 0, facing +z; quad k samples image k.
+    let mut mesh = Mesh {
+        vertices: Vec::new(),
+        indices: Vec::new(),
+    };
+    for k in 0..n {
+        let (x, y) = ((k % 42) as f32, (k / 42) as f32);
+        let base = mesh.vertices.len() as u32;
+        for (dx, dy) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)] {
+            mesh.vertices.push(Vertex {
+                position: [x + dx, y + dy, 0.0],
+                normal: [0.0, 0.0, 1.0],
+                uv: [x + dx, y + dy],
+                tangent_u: [1.0, 0.0, 0.0],
+                tangent_v: [0.0, 1.0, 0.0],
+                material_uv: [0.5, 0.5, k as f32],
+                ..Vertex::default()
+            });
+        }
+        mesh.indices.extend([0, 1, 2, 0, 2, 3].map(|i| base + i));
+    }
+    let lens = Lens {
+        fov_y: 40f64.to_radians(),
+        near: 1.0,
+        far: 400.0,
+    };
+    let centre = DVec3::new(21.0, 25.0, 0.0);
+    let camera = Camera::look_at(centre + DVec3::Z * 70.0, centre, DVec3::Y, &lens, W, H);
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let settings = quad_settings();
+    let settings = HatchSettings {
+        light_dir: [0.0, 0.0, 1.0],
+        ..settings
+    };
+    // SAFETY (both): every submission that uses them is waited for.
+    let gpu_mesh =
+        unsafe { rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &mesh, "grid").unwrap()) };
+    let material = unsafe {
+        rptam::gpu::Scoped::new(
+            &ctx,
+            GpuBaseColor::new(&ctx, &textures, "2100 images").unwrap(),
         )
     };
-    let error = GpuBaseColor::new(&ctx, &textures(max + 1), "many")
-        .err()
-        .expect("refused")
-        .to_string();
-    assert!(
-        error.contains(&format!(
-            "{} base colour images, more than this device's maxImageArrayLayers ({max})",
-            max + 1
-        )),
-        "{error}"
+    let extent = material.image.desc.extent;
+    assert_eq!(
+        (
+            extent.width,
+            extent.height,
+            material.image.desc.array_layers
+        ),
+        (4096, 2, 1),
+        "1 + 2 x 2100 + 2100 texels"
     );
-    let ok = GpuBaseColor::new(&ctx, &textures(max), "many").unwrap();
-    // SAFETY: nothing used it.
-    unsafe { ok.destroy(&ctx) };
+    let draw = Draw {
+        mesh: gpu_mesh.io(),
+        model: DMat4::IDENTITY,
+        uv_origin: [0.0, 0.0],
+        material: Some(material.io()),
+    };
+    let style = Style::cross_hatch(64, 4, 1).unwrap();
+    let gpu = renderer
+        .render(&ctx, &draw, &style, &camera, &settings)
+        .unwrap()
+        .image;
+    let reference = ReferenceMesh::new(&mesh, DMat4::IDENTITY)
+        .unwrap()
+        .with_textures(Some(textures.clone()))
+        .render(&style, renderer.stroke_textures(), &settings, &camera);
+    let cmp = common::compare_with_reference("materials", "2100 images", &gpu, &reference);
+    assert!(common::within_tolerance(&cmp), "{cmp:?}");
+    // A negative control: the same grid with every image white reads differently.
+    let white =
+        BaseColorTextures::uniform(1, 1, vec![vec![[255; 4]]; n as usize], Sampling::default());
+    let blank = ReferenceMesh::new(&mesh, DMat4::IDENTITY)
+        .unwrap()
+        .with_textures(Some(white))
+        .render(&style, renderer.stroke_textures(), &settings, &camera);
+    let cmp = rptam::reference::compare(&gpu, &blank);
+    assert!(cmp.within_2 < 0.9, "the greys show: {cmp:?}");
+    drop((gpu_mesh, material));
     common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
+
+/// An 8192 x 1 image next to a 1 x 8192 one (issue 27, item 18): once both were
+/// padded to 8192 x 8192 layers (134217728 texels, refused); packed, they take
+/// 16384 texels (five rows of 4096). The left quad shows the wide image's 16
+/// stripes across u, the right one the tall image's 16 stripes across v, GPU and
+/// reference in agreement.
+#[test]
+fn a_wide_and_a_tall_image_are_packed_without_padding() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let stripes = |i: u32| if (i / 512) % 2 == 0 { 30 } else { 225 };
+    let wide = base64(&png(8192, 1, |x, _| stripes(x)));
+    let tall = base64(&png(1, 8192, |_, y| stripes(y)));
+    let extra = format!(
+        r#","textures":[{{"source":0}},{{"source":1}}],"images":[{{"uri":"data:image/png;base64,{wide}"}},{{"uri":"data:image/png;base64,{tall}"}}]"#
+    );
+    let started = std::time::Instant::now();
+    let model = load(&two_quads(
+        None,
+        r#"{"pbrMetallicRoughness":{"baseColorTexture":{"index":0}}},{"pbrMetallicRoughness":{"baseColorTexture":{"index":1}}}"#,
+        1,
+        &extra,
+    ))
+    .unwrap();
+    let t = model.textures.as_ref().unwrap();
+    assert_eq!(t.sizes, vec![[8192, 1], [1, 8192]]);
+    assert_eq!(t.texels(), 16384);
+    let material = GpuBaseColor::new(&ctx, t, "wide and tall").unwrap();
+    let extent = material.image.desc.extent;
+    assert_eq!(
+        (
+            extent.width,
+            extent.height,
+            material.image.desc.array_layers
+        ),
+        (4096, 5, 1)
+    );
+    // SAFETY: nothing used it.
+    unsafe { material.destroy(&ctx) };
+    let img = render_quads_image(&ctx, &mut renderer, &model, "wide and tall");
+    println!("loaded, packed and rendered in {:?}", started.elapsed());
+    // Ink along a row of the left quad alternates (stripes across u), along a
+    // column it does not; the right quad the other way round.
+    let camera = quads_camera();
+    let at = |x: f64, z: f64| {
+        let clip = camera.view_proj() * DVec3::new(x, 0.0, z).extend(1.0);
+        let (px, py) = (
+            (clip.x / clip.w * 0.5 + 0.5) * f64::from(W),
+            (clip.y / clip.w * 0.5 + 0.5) * f64::from(H),
+        );
+        (px as u32, py as u32)
+    };
+    let ink = |(x0, y0): (u32, u32), (x1, y1): (u32, u32)| {
+        let mut sum = 0.0;
+        for y in y0.min(y1)..=y0.max(y1) {
+            for x in x0.min(x1)..=x0.max(x1) {
+                sum += 255.0 - f64::from(img.get_pixel(x, y).0[0]);
+            }
+        }
+        sum
+    };
+    // Bands one stripe wide (u in [0, 1/16] on the left quad: x in [0, 1/8]).
+    let left_dark = ink(at(0.02, 0.1), at(0.10, 0.9));
+    let left_light = ink(at(0.15, 0.1), at(0.23, 0.9));
+    let right_dark = ink(at(1.1, 0.01), at(1.9, 0.05));
+    let right_light = ink(at(1.1, 0.075), at(1.9, 0.115));
+    assert!(left_dark > 1.5 * left_light, "{left_dark} {left_light}");
+    assert!(right_dark > 1.5 * right_light, "{right_dark} {right_light}");
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
 }
 
 /// Integer `KHR_texture_transform` offsets leave a REPEAT texture as it is: the
@@ -563,7 +703,6 @@ fn a_small_image_keeps_its_size_next_to_a_larger_one() {
     let alone = model(&checker);
     let mixed = model(&gradient);
     let t = mixed.textures.as_ref().unwrap();
-    assert_eq!((t.width, t.height), (16, 16));
     assert_eq!(t.sizes, vec![[2, 2], [16, 16]]);
     let a = render_quads_image(&ctx, &mut renderer, &alone, "checker alone");
     let b = render_quads_image(&ctx, &mut renderer, &mixed, "checker and gradient");

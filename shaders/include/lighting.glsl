@@ -10,15 +10,45 @@ vec3 decode_srgb(vec3 e) {
     return mix(e / 12.92, pow((e + 0.055) / 1.055, vec3(2.4)), greaterThan(e, vec3(0.04045)));
 }
 
-// A layer's image size (x, y) and wrap modes (z along u, w along v: 0 repeat, 1
-// clamp to edge, 2 mirrored repeat), from the first texel of the row under the
-// layers' images (written by `GpuBaseColor::new`, src/scene/material.rs): each
-// image keeps its own size in its layer.
-ivec4 layer_info(int layer) {
-    int row = textureSize(base_color_texture, 0).y - 1;
-    uvec4 b = uvec4(round(texelFetch(base_color_texture, ivec3(0, row, layer), 0) * 255.0));
-    return ivec4(int(b.r | ((b.g & 31u) << 8)) + 1, int(b.b | ((b.a & 31u) << 8)) + 1,
-                 int(b.g >> 6), int(b.a >> 6));
+// The base colour images are packed one after another, row-major each, into one
+// store of texels read in order along the rows of the array's layers, layer
+// after layer (written by `GpuBaseColor::new`, src/scene/material.rs): no image
+// is padded to another's size, so an 8192 x 1 image next to a 1 x 8192 one takes
+// 16384 texels. Texel 0 holds the image count, texels 1 + 2k and 2 + 2k image k's
+// offset and its size and wrap modes.
+vec4 packed_texel(int i) {
+    ivec3 size = textureSize(base_color_texture, 0);
+    int per_layer = size.x * size.y;
+    int layer = i / per_layer;
+    int r = i - layer * per_layer;
+    return texelFetch(base_color_texture, ivec3(r % size.x, r / size.x, layer), 0);
+}
+
+// Texel `i`'s bytes (the UNORM value times 255 is exact).
+uvec4 packed_bytes(int i) {
+    return uvec4(round(packed_texel(i) * 255.0));
+}
+
+// Texel `i`'s bytes as a little-endian 32-bit number (below 2^31).
+int packed_word(int i) {
+    uvec4 b = packed_bytes(i);
+    return int(b.r | (b.g << 8) | (b.b << 16) | (b.a << 24));
+}
+
+// Image k: its size (x, y), wrap modes (z along u, w along v: 0 repeat, 1 clamp
+// to edge, 2 mirrored repeat) and the index of its texel (0, 0) in the store.
+struct ImageInfo {
+    ivec4 size_wrap;
+    int offset;
+};
+
+ImageInfo image_info(int image) {
+    uvec4 b = packed_bytes(2 + 2 * image);
+    ImageInfo info;
+    info.size_wrap = ivec4(int(b.r | ((b.g & 31u) << 8)) + 1, int(b.b | ((b.a & 31u) << 8)) + 1,
+                           int(b.g >> 6), int(b.a >> 6));
+    info.offset = packed_word(1 + 2 * image);
+    return info;
 }
 
 // Index `i` (a whole number) wrapped into 0..n-1 by `mode` (as `sample` in
@@ -34,16 +64,17 @@ int wrap_texel(float i, int n, int mode) {
     return m < n ? m : period - 1 - m;
 }
 
-// Texel (x, y) of `layer` (whole numbers, any range: the layer's wrap modes
-// apply over its image's size), decoded.
-vec3 base_texel(vec2 xy, ivec4 info, float layer) {
-    ivec2 t = ivec2(wrap_texel(xy.x, info.x, info.z), wrap_texel(xy.y, info.y, info.w));
-    return decode_srgb(texelFetch(base_color_texture, ivec3(t, int(layer)), 0).rgb);
+// Texel (x, y) of an image (whole numbers, any range: the image's wrap modes
+// apply over its size), decoded.
+vec3 base_texel(vec2 xy, ImageInfo info) {
+    ivec4 s = info.size_wrap;
+    ivec2 t = ivec2(wrap_texel(xy.x, s.x, s.z), wrap_texel(xy.y, s.y, s.w));
+    return decode_srgb(packed_texel(info.offset + t.y * s.x + t.x).rgb);
 }
 
 // The surface's base colour (linear RGB): the frame's factor x the vertex colour x
-// the base colour texture at the vertex's (u, v, layer), one mip level; a negative
-// layer is no texture. The texture (sRGB-encoded texels in a UNORM view) is fetched
+// the base colour texture at the vertex's (u, v, image), one mip level; a negative
+// image is no texture. The texture (sRGB-encoded texels in a UNORM view) is fetched
 // texel by texel, wrapped over its image's own size, decoded and filtered here,
 // bilinear or nearest as frame.base_color.w says: drivers decode and filter sRGB
 // approximately (src/scene/material.rs). Needs `base_color_texture`. Mirrored by the
@@ -52,24 +83,24 @@ vec3 base_texel(vec2 xy, ivec4 info, float layer) {
 vec3 base_color_at(vec4 color, vec3 material_uv) {
     vec3 texel = vec3(1.0);
     if (material_uv.z >= 0.0) {
-        // Clamped to the array, as the CPU lookup does.
-        float layer = min(floor(material_uv.z + 0.5), float(textureSize(base_color_texture, 0).z - 1));
-        ivec4 info = layer_info(int(layer));
-        vec2 size = vec2(info.xy);
+        // Clamped to the images, as the CPU lookup does.
+        float image = min(floor(material_uv.z + 0.5), float(packed_word(0) - 1));
+        ImageInfo info = image_info(int(image));
+        vec2 size = vec2(info.size_wrap.xy);
         vec2 t = material_uv.xy * size;
         if (any(isnan(t)) || any(isinf(t))) {
-            texel = base_texel(vec2(0.0), info, layer);
+            texel = base_texel(vec2(0.0), info);
         } else if ((gl_FragCoord.x < -1.0 ? 0.0 : frame.base_color.w) > 0.5) {
             // Read so that lavapipe does not specialize the shader on the uniform
             // at every draw (see `opaque` in hatching.glsl: it leaks memory).
             vec2 s = t - 0.5;
             vec2 i = floor(s);
             vec2 f = s - i;
-            vec3 top = mix(base_texel(i, info, layer), base_texel(i + vec2(1.0, 0.0), info, layer), f.x);
-            vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), info, layer), base_texel(i + vec2(1.0), info, layer), f.x);
+            vec3 top = mix(base_texel(i, info), base_texel(i + vec2(1.0, 0.0), info), f.x);
+            vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), info), base_texel(i + vec2(1.0), info), f.x);
             texel = mix(top, bottom, f.y);
         } else {
-            texel = base_texel(floor(t), info, layer);
+            texel = base_texel(floor(t), info);
         }
     }
     return frame.base_color.rgb * color.rgb * texel;

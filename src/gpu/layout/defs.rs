@@ -102,7 +102,7 @@ shader_constants! {
     VERTEX_TANGENT_V_LOCATION = 4;
     /// Vertex attribute location of `Vertex::color` (linear RGBA).
     VERTEX_COLOR_LOCATION = 5;
-    /// Vertex attribute location of `Vertex::material_uv` (u, v, texture layer).
+    /// Vertex attribute location of `Vertex::material_uv` (u, v, texture image).
     VERTEX_MATERIAL_UV_LOCATION = 6;
     /// Vertex attribute location of `Vertex::uv_origin` (hi, lo: the origin `uv`
     /// is relative to).

@@ -26,7 +26,7 @@ pub use overdraw::Overdraw;
 /// | 3 | `tangent_u` (dP/du) | `R32G32B32_SFLOAT` | 32 |
 /// | 4 | `tangent_v` (dP/dv) | `R32G32B32_SFLOAT` | 44 |
 /// | 5 | `color` (linear RGBA) | `R32G32B32A32_SFLOAT` | 56 |
-/// | 6 | `material_uv` (u, v, layer) | `R32G32B32_SFLOAT` | 72 |
+/// | 6 | `material_uv` (u, v, image) | `R32G32B32_SFLOAT` | 72 |
 /// | 7 | `uv_origin` (hi u, hi v, lo u, lo v) | `R32G32B32A32_SFLOAT` | 84 |
 ///
 /// `uv` is the stroke parameterization, relative to `uv_origin` (a double-float,
@@ -36,7 +36,7 @@ pub use overdraw::Overdraw;
 /// Small UVs next to an origin keep their f32 bits, so that their screen
 /// derivatives and their position in seed space stay precise at any zoom
 /// ([`crate::engine::view_mesh`] writes them). `material_uv` addresses the base colour
-/// texture ([`crate::scene::material`]), a negative layer meaning none (white). The tone
+/// texture ([`crate::scene::material`]), a negative image index meaning none (white). The tone
 /// uses the luminance of frame base colour x `color` x texture.
 /// [`Vertex::default`] is white with no texture. [`crate::scene::model`] fills tangents and
 /// materials for loaded models; a host with other vertex data converts into this
@@ -57,7 +57,7 @@ pub struct Vertex {
     /// Linear RGBA multiplied into the base colour (a glTF primitive's base colour
     /// factor times its `COLOR_0`); alpha is not used.
     pub color: [f32; 4],
-    /// Base colour texture coordinates and array layer (negative: no texture).
+    /// Base colour texture coordinates and image index (negative: no texture).
     pub material_uv: [f32; 3],
     /// The origin `uv` is relative to, as a double-float: (hi u, hi v, lo u, lo v).
     pub uv_origin: [f32; 4],
@@ -75,7 +75,7 @@ impl Vertex {
 }
 
 impl Default for Vertex {
-    /// All zero but the colour (white) and the texture layer (-1: none).
+    /// All zero but the colour (white) and the texture image (-1: none).
     fn default() -> Self {
         Self {
             position: [0.0; 3],
@@ -210,7 +210,7 @@ pub struct VertexBounds {
     pub color_min: [f64; 3],
     /// Largest vertex colour per channel (rgb).
     pub color_max: [f64; 3],
-    /// Whether some vertex samples the base colour texture (`material_uv` layer >= 0).
+    /// Whether some vertex samples the base colour texture (`material_uv` image >= 0).
     pub textured: bool,
 }
 

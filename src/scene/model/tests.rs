@@ -500,8 +500,12 @@ fn spec_valid_files_load() {
     // Images in buffer views, 8 and 16 bits per channel: the same checker.
     for name in ["image_in_buffer_view.glb", "png_16_bit.glb"] {
         let t = valid(name).textures.unwrap();
-        assert_eq!((t.width, t.height, t.layers.len()), (4, 4, 1), "{name}");
-        for (k, texel) in t.layers[0].iter().enumerate() {
+        assert_eq!(
+            (t.sizes.clone(), t.images.len()),
+            (vec![[4, 4]], 1),
+            "{name}"
+        );
+        for (k, texel) in t.images[0].iter().enumerate() {
             let v = if (k % 4 + k / 4) % 2 == 1 { 255 } else { 40 };
             assert_eq!(*texel, [v, v, v, 255], "{name} texel {k}");
         }
@@ -707,7 +711,7 @@ fn webp_textures_decode() {
         let t = model.textures.expect("the WebP texture");
         assert_eq!(t.sizes, vec![[4, 2]], "fallback {fallback}");
         let texels: Vec<[u8; 4]> = checker.pixels().map(|p| p.0).collect();
-        assert_eq!(t.layers[0], texels, "fallback {fallback}");
+        assert_eq!(t.images[0], texels, "fallback {fallback}");
         assert!(model.notes.is_empty(), "{:?}", model.notes);
     }
 }

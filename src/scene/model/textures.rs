@@ -1,15 +1,11 @@
 //! Base colour textures of glTF materials: decoding the images (PNG, JPEG; bounded),
-//! the glTF sampler, `KHR_texture_transform`, and the one texture array the model's
+//! the glTF sampler, `KHR_texture_transform`, and the one set of images the model's
 //! primitives share.
 
 use glam::DVec2;
 
 use crate::scene::material::{BaseColorTextures, Filter, Sampling, Wrap};
-
-/// Largest width or height of a base colour image.
-pub const MAX_IMAGE_SIDE: u32 = 8192;
-/// Most texels of a model's base colour array (all layers).
-pub const MAX_TEXELS: u64 = 1 << 26;
+use crate::scene::material::{MAX_IMAGE_SIDE, MAX_TEXELS};
 
 /// Most decoded bytes per byte of a PNG file: deflate's largest ratio (two bits for
 /// a 258-byte match, 1032:1) and some slack.
@@ -141,43 +137,29 @@ pub(super) fn transform(
     )
 }
 
-/// One array of the decoded images: each keeps its own size, in the top-left corner
-/// of a layer as large as the largest width and height among them (the rest is
-/// padding, never sampled), so that one sampler and one binding serve every layer.
+/// The decoded images, each of its own size (the GPU packs them without padding,
+/// [`crate::scene::material::GpuBaseColor::new`]), at most [`MAX_TEXELS`] in all.
 pub(super) fn array(
     images: Vec<image::RgbaImage>,
     sampling: Sampling,
 ) -> Result<BaseColorTextures, String> {
-    let width = images.iter().map(|i| i.width()).max().unwrap_or(1);
-    let height = images.iter().map(|i| i.height()).max().unwrap_or(1);
-    let texels = u64::from(width) * u64::from(height) * images.len() as u64;
+    let texels: u64 = images
+        .iter()
+        .map(|i| u64::from(i.width()) * u64::from(i.height()))
+        .sum();
     if texels > MAX_TEXELS {
         return Err(format!(
-            "{} base colour images in one texture array, each layer as large as the largest width and height among them ({width} x {height}), are {texels} texels, more than rptam's limit of {MAX_TEXELS}",
+            "{} base colour images of {texels} texels in all; expected at most {MAX_TEXELS} (rptam's limit)",
             images.len()
         ));
     }
     let sizes = images.iter().map(|i| [i.width(), i.height()]).collect();
-    let layers = images
+    let images = images
         .into_iter()
-        .map(|img| {
-            if img.dimensions() == (width, height) {
-                return img.pixels().map(|p| p.0).collect();
-            }
-            let mut layer = vec![[0u8; 4]; (width as usize) * (height as usize)];
-            for (y, row) in img.rows().enumerate() {
-                let at = y * width as usize;
-                for (slot, p) in layer[at..].iter_mut().zip(row) {
-                    *slot = p.0;
-                }
-            }
-            layer
-        })
+        .map(|img| img.pixels().map(|p| p.0).collect())
         .collect();
     Ok(BaseColorTextures {
-        width,
-        height,
-        layers,
+        images,
         sizes,
         sampling,
     })

@@ -8,7 +8,7 @@
 //! loads each buffer itself when an accessor or image first reads it, and checks
 //! every accessor against its buffer view and buffer before reading a byte. Only the
 //! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
-//! side, into one texture array, each at its own size); cameras, animations and
+//! side, each at its own size); cameras, animations and
 //! `extras` are ignored (and not validated).
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
