@@ -26,7 +26,21 @@ pub struct Lens {
     pub far: f64,
 }
 
+/// The default key light of a model, in view space (x right, y up, z towards the
+/// viewer): above, to the left of and in front of the camera, 55 degrees off the
+/// line of sight. A surface facing the camera gets cos 55 = 0.57 of it (a mid
+/// tone), one facing the light (paper white) is seen at a slant, so a model turned
+/// towards the viewer shows a range of tones. ([`Camera::view_to_world`] turns it
+/// into the world's direction of a camera.)
+pub const KEY_LIGHT: [f64; 3] = [-0.5, 0.7, 0.6];
+
 impl Camera {
+    /// The direction `dir` of this camera's view space (x right, y up, z towards
+    /// the viewer) in the world.
+    pub fn view_to_world(&self, dir: [f64; 3]) -> [f64; 3] {
+        (DMat3::from_mat4(self.view).transpose() * DVec3::from_array(dir)).to_array()
+    }
+
     /// A camera at `eye` looking at `target` with `up`, through `lens`, for a
     /// `width` x `height` viewport.
     pub fn look_at(

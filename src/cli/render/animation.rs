@@ -45,6 +45,7 @@ pub(super) fn render_animation(
             if !drawn.covers_a_pixel(&camera) {
                 blank.push(i);
             }
+            let settings = &drawn.lit(settings, &camera);
             let (frame, _) = drawn
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?;

@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{bail, Context as _};
 use glam::{DMat4, DVec3};
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
-use rptam::camera::Camera;
+use rptam::camera::{Camera, KEY_LIGHT};
 use rptam::coverage::CoverageDesc;
 use rptam::gpu::Context;
 use rptam::hatch::{Draw, Fade, HatchSettings, Renderer};
@@ -29,9 +29,6 @@ pub use args::RenderArgs;
 pub(super) use args::STILL_BYTES_PER_PIXEL;
 use args::{check_args, check_memory, Method, SceneKind};
 use still::render_still;
-
-/// The default light for models: from the upper front left of the framing view.
-const MODEL_LIGHT: [f64; 3] = [0.2, -1.0, 1.2];
 
 /// A scene ready to draw: its mesh on the GPU and how to place the camera.
 enum Placed {
@@ -89,9 +86,23 @@ struct Drawn<'a> {
     world: Option<&'a WorldMesh>,
     /// The model's base colour textures, if it has any.
     material: Option<MaterialIo>,
+    /// The light follows the view ([`KEY_LIGHT`]): a model whose style sets no
+    /// light of its own.
+    key_light: bool,
 }
 
 impl Drawn<'_> {
+    /// `settings` for the frame of `camera`: with the key light of that view
+    /// where the light follows it ([`KEY_LIGHT`], above, left of and in front of
+    /// the camera), so that a model facing the camera is never paper white.
+    fn lit(&self, settings: &HatchSettings, camera: &Camera) -> HatchSettings {
+        let mut lit = *settings;
+        if self.key_light {
+            lit.light_dir = camera.view_to_world(KEY_LIGHT);
+        }
+        lit
+    }
+
     /// Whether the frame seen by `camera` shows any pixel of what it draws: a
     /// model's world mesh meets the ray through some pixel centre
     /// ([`WorldMesh::covers_a_pixel`]); the plane's quad and `--world-space`
@@ -186,7 +197,7 @@ fn style_and_settings(
     args: &RenderArgs,
     model: bool,
     base_color: [f64; 3],
-) -> anyhow::Result<(Style, HatchSettings)> {
+) -> anyhow::Result<(Style, HatchSettings, bool)> {
     let seeds = args.seeds.unwrap_or(64);
     let (mut style, look): (Style, StyleLook) = match &args.style {
         Some(path) => {
@@ -231,9 +242,9 @@ fn style_and_settings(
         ..HatchSettings::default()
     };
     if model {
-        settings.light_dir = MODEL_LIGHT;
         settings.ambient = 0.25;
     }
+    let key_light = model && look.light_dir.is_none();
     settings.apply_look(&look);
     settings.tone_fade = args.tone_fade.unwrap_or(settings.tone_fade);
     settings.lod_fade = args.lod_fade.unwrap_or(settings.lod_fade);
@@ -259,7 +270,7 @@ fn style_and_settings(
         args.crease_deg,
     )?;
     settings.coverage.validate()?;
-    Ok((style, settings))
+    Ok((style, settings, key_light))
 }
 
 /// The outline of the command line's --outline, --outline-width and --crease-deg
@@ -316,7 +327,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
             eprintln!("note: {note}");
         }
     }
-    let (style, settings) = match &placed {
+    let (style, settings, key_light) = match &placed {
         Placed::Model(scene) => style_and_settings(args, true, scene.base_color)?,
         Placed::Plane(_) => style_and_settings(args, false, HatchSettings::default().base_color)?,
     };
@@ -374,6 +385,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }),
         world: world.as_ref(),
         material: material_io,
+        key_light,
     };
     if args.method != Method::Rptam {
         if args.outline || args.outline_width.is_some() || args.crease_deg.is_some() {
@@ -402,6 +414,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         };
         let camera = placed.camera(args, 0.0);
         check_in_view(&drawn, &camera, args)?;
+        let settings = drawn.lit(&settings, &camera);
         let frame = match (&drawn.fixed, drawn.world) {
             (Some(draw), _) => baselines.render(&ctx, kind, draw, &style, &camera, &settings)?,
             (None, Some(world)) => {
@@ -454,6 +467,9 @@ where
 }
 
 /// Mean ink (1 - intensity) of an image.
+/// What `render` says of a model whose visible surface came out paper white.
+const PAPER_WHITE_NOTE: &str = "the visible surface is paper white everywhere: no pixel of the model is dark enough for a stroke (the light falls on what the camera sees almost head-on, on a bright base colour); light it from another side with a --style file's light_dir (a direction towards the light, in the model's z-up frame), lower its ambient, or turn the view with --yaw and --pitch";
+
 fn mean_ink(image: &image::RgbaImage) -> f64 {
     image
         .pixels()

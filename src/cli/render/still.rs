@@ -8,7 +8,7 @@ use rptam::plane::PlaneView;
 use rptam::style::Style;
 
 use super::args::RenderArgs;
-use super::{check_in_view, mean_ink, save, Drawn, Placed};
+use super::{check_in_view, mean_ink, save, Drawn, Placed, PAPER_WHITE_NOTE};
 
 /// Renders the still (`--repeat` times, the median timed), compares it with the f64
 /// reference when --reference or --diff asks, and writes the image and the report.
@@ -24,6 +24,7 @@ pub(super) fn render_still(
     let with_reference = args.reference.is_some() || args.diff.is_some();
     let camera = placed.camera(args, 0.0);
     check_in_view(drawn, &camera, args)?;
+    let settings = &drawn.lit(settings, &camera);
     let (mut frame, counts) = drawn
         .render(ctx, renderer, style, &camera, settings)
         .context("rendering failed")?;
@@ -125,6 +126,11 @@ pub(super) fn render_still(
                 100.0 * cmp.excluded_fraction
             );
         }
+    }
+    let paper = matches!(placed, Placed::Model(_)) && mean_ink(&frame.image) == 0.0;
+    report["paper_white"] = paper.into();
+    if paper {
+        eprintln!("note: {PAPER_WHITE_NOTE}");
     }
     save(&frame.image, &args.out)?;
     if args.json {

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use ash::vk;
-use rptam::camera::Camera;
+use rptam::camera::{Camera, KEY_LIGHT};
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
 use rptam::hatch::{HatchSettings, Hatcher, HatcherDesc, ShadingPath};
@@ -108,6 +108,7 @@ impl Viewer {
         let settings = HatchSettings {
             base_color: scene.base_color,
             outline,
+            ambient: 0.25,
             ..HatchSettings::default()
         };
         let mut controls = Controls {
@@ -244,9 +245,14 @@ impl Viewer {
                     return Err(rptam::Error::invalid("viewer", "no view mesh"));
                 };
                 let draw = ViewMesh::draw(mesh, material);
+                // The key light of this view, as `render` lights a model.
+                let settings = HatchSettings {
+                    light_dir: camera.view_to_world(KEY_LIGHT),
+                    ..controls.settings
+                };
                 // SAFETY: `present_frame` waited for the previous frame (slot 0).
                 let prepared =
-                    unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &controls.settings)? };
+                    unsafe { hatcher.prepare(ctx, 0, &draw, &style, &camera, &settings)? };
                 let mut attachments = frame.attachments;
                 if prepared.outline.is_some() {
                     if surface_slot.as_ref().map(|s| s.desc.extent) != Some(extent) {
