@@ -3,6 +3,7 @@
 use ::gltf::mesh::Semantic;
 
 use super::*;
+use crate::scene::model::placement::{self, NodeTransform};
 use crate::scene::model::{meshopt_views, ModelError};
 use crate::util::error::{quote, shorten};
 
@@ -11,12 +12,15 @@ use crate::util::error::{quote, shorten};
 pub(super) type WebpSources = Vec<Option<usize>>;
 
 /// What [`parse_document`] returns: the document, its meshopt-compressed views, its
-/// WebP sources, and the `animations` JSON that gltf-json does not see.
+/// WebP sources, the `animations` JSON that gltf-json does not see, and each
+/// node's transform as the JSON's doubles (gltf-json reads them as f32), read from
+/// the same parse of the JSON.
 pub(super) type Parsed = (
     ::gltf::Document,
     Vec<Option<meshopt_views::MeshoptView>>,
     WebpSources,
     Option<serde_json::Value>,
+    Vec<NodeTransform>,
 );
 
 pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelError> {
@@ -78,6 +82,12 @@ pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelErr
     integral_floats_to_integers(&mut value);
     let compressed = meshopt_views::parse(&value).map_err(invalid)?;
     let webp_sources = webp_sources(&value).map_err(invalid)?;
+    // Read before the schema is checked, and only used where it passed (a member
+    // that is not an array of numbers reads as NaN, refused by the loader).
+    let nodes = value
+        .get("nodes")
+        .map(placement::node_transforms)
+        .unwrap_or_default();
     let root: ::gltf::json::Root =
         serde_json::from_value(value).map_err(|e| invalid(shorten(&e.to_string())))?;
     // gltf-json's own validation indexes `accessors` with POSITION unchecked (a panic).
@@ -155,6 +165,7 @@ pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelErr
         compressed,
         webp_sources,
         animations,
+        nodes,
     ))
 }
 

@@ -365,13 +365,7 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let (doc, compressed, webp_sources, animations) = parse_document(file, json)?;
-    // The nodes' transforms as the JSON's doubles (gltf-json reads them as f32),
-    // from the JSON parse_document has validated.
-    let nodes = serde_json::from_slice::<serde_json::Value>(json)
-        .ok()
-        .and_then(|v| v.get("nodes").map(placement::node_transforms))
-        .unwrap_or_default();
+    let (doc, compressed, webp_sources, animations, nodes) = parse_document(file, json)?;
     let transforms = placement::local_transforms_of(&nodes);
     let rig = rig::needs_rig(&doc, animations.as_ref()).then(|| RigCapture {
         nodes,
