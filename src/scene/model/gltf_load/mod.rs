@@ -8,7 +8,7 @@
 //! loads each buffer itself when an accessor or image first reads it, and checks
 //! every accessor against its buffer view and buffer before reading a byte. Only the
 //! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
-//! side, into one texture array, each at its own size); cameras, animations and
+//! side, each at its own size); cameras, animations and
 //! `extras` are ignored (and not validated).
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
@@ -365,13 +365,7 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let (doc, compressed, webp_sources, animations) = parse_document(file, json)?;
-    // The nodes' transforms as the JSON's doubles (gltf-json reads them as f32),
-    // from the JSON parse_document has validated.
-    let nodes = serde_json::from_slice::<serde_json::Value>(json)
-        .ok()
-        .and_then(|v| v.get("nodes").map(placement::node_transforms))
-        .unwrap_or_default();
+    let (doc, compressed, webp_sources, animations, nodes) = parse_document(file, json)?;
     let transforms = placement::local_transforms_of(&nodes);
     let rig = rig::needs_rig(&doc, animations.as_ref()).then(|| RigCapture {
         nodes,
