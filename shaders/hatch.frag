@@ -77,17 +77,11 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
                 break;  // nor any later ID: a loop exit skips them for real
             }
             c = shade_seed(c, s, id, xs);
-            if (c <= stop_brightness) {
-                break;  // saturated (Shortcuts; never by default)
-            }
         }
     }
 #else
     for (uint i = 0u; i < layer.seed_count; ++i) {
         c = shade_seed(c, s, i, xs);
-        if (c <= stop_brightness) {
-            break;
-        }
     }
 #endif
     return c;
@@ -128,7 +122,9 @@ void main() {
             // The list ascends in tone_range.x: no later layer is reached either.
             // A loop exit skips the rest once every lane of the group is out (an
             // `if` would not: lavapipe runs both sides of a branch). A saturated
-            // pixel stops too (Shortcuts).
+            // pixel stops too (Shortcuts), at a layer's start only: a test per
+            // seed made brute force's uniform seed loop divergent (B64 and C256
+            // 10% more rasterizer CPU with the stop off).
             break;
         }
         float level = sanitize_level(level_at(lf, layer.detail_dir));

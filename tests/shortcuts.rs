@@ -125,7 +125,7 @@ fn candidate_cap_keeps_the_lowest_ids_and_drops_ink_only_below_the_list() {
 }
 
 #[test]
-fn saturation_stops_both_paths_at_the_same_seed() {
+fn saturation_stops_both_paths_at_the_same_layer() {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 5).unwrap();

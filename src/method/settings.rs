@@ -82,9 +82,9 @@ pub struct Shortcuts {
     /// pixel: the lowest IDs of the texel's list are kept, the highest dropped
     /// (1..=1024; `None`: every listed candidate). Brute force ignores it.
     pub candidate_cap: Option<u32>,
-    /// A pixel stops shading (the rest of its seeds and layers skipped) once its
-    /// ink reaches this, i.e. its paper brightness is at most 1 - this (0 < ink
-    /// <= 1; `None`: never). Both paths stop at the same seed, so they still agree.
+    /// A pixel skips its remaining layers once its ink reaches this at a layer's
+    /// start, i.e. its paper brightness is at most 1 - this (0 < ink <= 1;
+    /// `None`: never). Both paths stop at the same layer, so they still agree.
     pub saturation: Option<f64>,
 }
 
