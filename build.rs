@@ -6,7 +6,9 @@
 //!   declarations of the bindings and push constants of the module's pass, for the
 //!   module's stage). Both files are compiled into the library too, so the Rust and
 //!   GLSL sides cannot disagree; a shader that writes a `binding =` itself fails
-//!   the build.
+//!   the build. A third, `varyings.glsl`, declares what the raster passes' vertex
+//!   shader hands their fragment shaders (`shader_varyings!` in defs.rs), as
+//!   outputs or inputs by the module's stage, numbered in declaration order.
 //! - One source file can make several modules (variants): each table row names its
 //!   source, its pass and its macro definitions. Every file in `shaders/` must
 //!   appear in the table.
@@ -85,31 +87,99 @@ const MODULES: &[Module] = &[
             "BASELINE_TAM",
             "BASELINE_DST",
         ],
-        defines: &[],
+        defines: &[("TANGENT_SIGNED", "0")],
+    },
+    Module {
+        name: "HATCH_SIGNED_VERT",
+        source: "hatch.vert",
+        passes: &[
+            "HATCH_BRUTE",
+            "HATCH_COVERAGE",
+            "HATCH_BRUTE_OUTLINED",
+            "HATCH_COVERAGE_OUTLINED",
+            "HATCH_PAPER",
+        ],
+        defines: &[("TANGENT_SIGNED", "1")],
     },
     Module {
         name: "HATCH_BRUTE_FRAG",
         source: "hatch.frag",
         passes: &["HATCH_BRUTE"],
-        defines: &[("HATCH_COVERAGE", "0"), ("HATCH_OUTLINE", "0")],
+        defines: &[
+            ("HATCH_COVERAGE", "0"),
+            ("HATCH_OUTLINE", "0"),
+            ("TANGENT_SIGNED", "0"),
+        ],
+    },
+    Module {
+        name: "HATCH_BRUTE_SIGNED_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_BRUTE"],
+        defines: &[
+            ("HATCH_COVERAGE", "0"),
+            ("HATCH_OUTLINE", "0"),
+            ("TANGENT_SIGNED", "1"),
+        ],
     },
     Module {
         name: "HATCH_COVERAGE_FRAG",
         source: "hatch.frag",
         passes: &["HATCH_COVERAGE"],
-        defines: &[("HATCH_COVERAGE", "1"), ("HATCH_OUTLINE", "0")],
+        defines: &[
+            ("HATCH_COVERAGE", "1"),
+            ("HATCH_OUTLINE", "0"),
+            ("TANGENT_SIGNED", "0"),
+        ],
+    },
+    Module {
+        name: "HATCH_COVERAGE_SIGNED_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_COVERAGE"],
+        defines: &[
+            ("HATCH_COVERAGE", "1"),
+            ("HATCH_OUTLINE", "0"),
+            ("TANGENT_SIGNED", "1"),
+        ],
     },
     Module {
         name: "HATCH_BRUTE_OUTLINED_FRAG",
         source: "hatch.frag",
         passes: &["HATCH_BRUTE_OUTLINED"],
-        defines: &[("HATCH_COVERAGE", "0"), ("HATCH_OUTLINE", "1")],
+        defines: &[
+            ("HATCH_COVERAGE", "0"),
+            ("HATCH_OUTLINE", "1"),
+            ("TANGENT_SIGNED", "0"),
+        ],
+    },
+    Module {
+        name: "HATCH_BRUTE_OUTLINED_SIGNED_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_BRUTE_OUTLINED"],
+        defines: &[
+            ("HATCH_COVERAGE", "0"),
+            ("HATCH_OUTLINE", "1"),
+            ("TANGENT_SIGNED", "1"),
+        ],
     },
     Module {
         name: "HATCH_COVERAGE_OUTLINED_FRAG",
         source: "hatch.frag",
         passes: &["HATCH_COVERAGE_OUTLINED"],
-        defines: &[("HATCH_COVERAGE", "1"), ("HATCH_OUTLINE", "1")],
+        defines: &[
+            ("HATCH_COVERAGE", "1"),
+            ("HATCH_OUTLINE", "1"),
+            ("TANGENT_SIGNED", "0"),
+        ],
+    },
+    Module {
+        name: "HATCH_COVERAGE_OUTLINED_SIGNED_FRAG",
+        source: "hatch.frag",
+        passes: &["HATCH_COVERAGE_OUTLINED"],
+        defines: &[
+            ("HATCH_COVERAGE", "1"),
+            ("HATCH_OUTLINE", "1"),
+            ("TANGENT_SIGNED", "1"),
+        ],
     },
     Module {
         name: "OUTLINE_VERT",
@@ -166,6 +236,8 @@ const MODULES: &[Module] = &[
 macro_rules! shader_constants {
     ($( $(#[$meta:meta])* $name:ident = $value:expr; )*) => {
         const SHADER_CONSTANTS: &[(&str, u32)] = &[ $( (stringify!($name), $value) ),* ];
+        // The binding numbers the pass declarations name (the rest go to GLSL only).
+        $( #[allow(dead_code)] const $name: u32 = $value; )*
     };
 }
 
@@ -200,125 +272,103 @@ macro_rules! gpu_structs {
     };
 }
 
+macro_rules! shader_varyings {
+    ($( $(#[$meta:meta])* $interpolation:ident $name:ident : $ty:ident ; )*) => {
+        /// (interpolation qualifier, name, GLSL type) of every varying, in location order.
+        const SHADER_VARYINGS: &[(&str, &str, &str)] = &[
+            $( (stringify!($interpolation), stringify!($name), stringify!($ty)) ),*
+        ];
+    };
+}
+
 include!("src/gpu/layout/defs.rs");
 
-/// The build-script view of a pass resource (see src/gpu/layout/passes.rs).
-#[derive(Clone, Copy, PartialEq)]
-enum Kind {
-    /// Stage bits (1 compute, 2 vertex, 4 fragment) and the GLSL qualifier.
-    Storage(u32, &'static str),
-    Sampled(u32),
-    Uniform(u32),
-    Texel(u32),
-    FixedFunction,
-}
-const COMPUTE: u32 = 1;
-const VERTEX: u32 = 2;
-const FRAGMENT: u32 = 4;
-const VERTEX_FRAGMENT: u32 = VERTEX | FRAGMENT;
-const READ: &str = "readonly ";
-const WRITE: &str = "writeonly ";
-const READ_WRITE: &str = "";
-fn storage(stages: u32, qualifier: &'static str) -> Kind {
-    Kind::Storage(stages, qualifier)
-}
-fn sampled(stages: u32) -> Kind {
-    Kind::Sampled(stages)
-}
-fn uniform(stages: u32) -> Kind {
-    Kind::Uniform(stages)
-}
-fn texel(stages: u32) -> Kind {
-    Kind::Texel(stages)
-}
-fn fill() -> Kind {
-    Kind::FixedFunction
-}
-fn vertex() -> Kind {
-    Kind::FixedFunction
-}
-fn index() -> Kind {
-    Kind::FixedFunction
-}
-fn color_attachment() -> Kind {
-    Kind::FixedFunction
-}
-fn depth_attachment() -> Kind {
-    Kind::FixedFunction
-}
-
-/// One pass: name, push constants (variable, struct) and resources
-/// (name, kind, binding constant, GLSL).
-struct Pass {
-    name: &'static str,
-    stages: u32,
-    push: Option<(&'static str, &'static str)>,
-    resources: Vec<(&'static str, Kind, Option<&'static str>, &'static str)>,
-}
-
-fn first<T: Copy>(items: &[T]) -> Option<T> {
-    items.first().copied()
-}
-
-macro_rules! pass_interfaces {
-    ($(
-        $(#[$meta:meta])*
-        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
-            $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
-        }
-    )*) => {
-        fn passes() -> Vec<Pass> {
-            vec![ $( Pass {
-                name: stringify!($name),
-                stages: pass_stages!($kind),
-                push: first(&[$( (stringify!($pvar), stringify!($pty)) )?]),
-                resources: vec![ $( (
-                    stringify!($res),
-                    $rkind($($arg),*),
-                    first(&[$(stringify!($binding))?]),
-                    first(&[$($glsl)?]).unwrap_or(""),
-                ) ),* ],
-            } ),* ]
-        }
+/// The varyings' declarations seen from `stage`: outputs of a vertex shader, inputs
+/// of a fragment shader, numbered in declaration order.
+fn varying_declarations(stage: Stages) -> String {
+    let (direction, prefix) = if stage == VERTEX {
+        ("out", "out")
+    } else {
+        ("in", "in")
     };
-}
-macro_rules! pass_stages {
-    (compute) => {
-        COMPUTE
-    };
-    (raster) => {
-        VERTEX_FRAGMENT
-    };
-}
-
-include!("src/gpu/layout/passes.rs");
-
-/// The GLSL declarations of `pass` seen from `stage` (one of the stage bits).
-fn pass_declarations(pass: &Pass, stage: u32) -> String {
-    let mut glsl = format!(
-        "// Generated by build.rs from src/gpu/layout/passes.rs: pass {}.\n\
-         #include \"interface.glsl\"\n",
-        pass.name
-    );
-    if let Some((var, ty)) = pass.push {
+    let mut glsl =
+        String::from("// Generated by build.rs from src/gpu/layout/defs.rs (shader_varyings!).\n");
+    for (location, (interpolation, name, ty)) in SHADER_VARYINGS.iter().enumerate() {
         let _ = writeln!(
             glsl,
-            "layout(push_constant, std430) uniform Push {{ {ty} {var}; }};"
+            "layout(location = {location}) {interpolation} {direction} {ty} {prefix}_{name};"
         );
     }
-    for (name, kind, binding, decl) in &pass.resources {
-        let Some(binding) = binding else { continue };
-        match *kind {
-            Kind::Storage(stages, qualifier) if stages & stage != 0 => {
+    glsl
+}
+
+/// The pass declaration's vocabulary and interpreter, the library's
+/// `gpu::layout::decl` (some of it only the library uses).
+#[macro_use]
+#[allow(dead_code)]
+mod decl {
+    include!("src/gpu/layout/decl.rs");
+}
+use decl::{PassInterface, PassKind, ResourceKind, Stages, Usage, COMPUTE, FRAGMENT, VERTEX};
+
+/// Every pass's declaration, as the library's `gpu::layout::passes`.
+mod passes {
+    use super::decl::*;
+    use super::*;
+
+    /// The build script has the push constant structs by name only (the size
+    /// is the library's concern).
+    macro_rules! push_bytes {
+        ($ty:ident) => {
+            0
+        };
+    }
+
+    include!("src/gpu/layout/passes.rs");
+}
+
+/// The stages a pass's shaders run in.
+fn pass_stages(pass: &PassInterface) -> Stages {
+    match pass.kind {
+        PassKind::Compute => COMPUTE,
+        PassKind::Raster => decl::VERTEX_FRAGMENT,
+    }
+}
+
+/// The GLSL declarations of pass `name` seen from `stage`.
+fn pass_declarations(name: &str, pass: &PassInterface, stage: Stages) -> String {
+    let mut glsl = format!(
+        "// Generated by build.rs from src/gpu/layout/passes.rs: pass {name}.\n\
+         #include \"interface.glsl\"\n"
+    );
+    if let Some(push) = pass.push {
+        let _ = writeln!(
+            glsl,
+            "layout(push_constant, std430) uniform Push {{ {} {}; }};",
+            push.ty, push.var
+        );
+    }
+    for r in pass.resources {
+        let Some(binding) = r.binding else { continue };
+        let (name, decl) = (r.name, r.glsl);
+        match r.kind {
+            ResourceKind::Storage(stages, usage) if stages.contains(stage) => {
+                let qualifier = match usage {
+                    Usage::Read => "readonly ",
+                    Usage::Write => "writeonly ",
+                    Usage::ReadWrite => "",
+                };
                 let _ = writeln!(
                     glsl,
                     "layout(std430, binding = {binding}) {qualifier}buffer Block_{name} {{ {decl}; }};"
                 );
             }
-            Kind::Sampled(stages) | Kind::Texel(stages) if stages & stage != 0 => {
+            ResourceKind::Sampled(stages) | ResourceKind::Texel(stages)
+                if stages.contains(stage) =>
+            {
                 let _ = writeln!(glsl, "layout(binding = {binding}) uniform {decl};");
             }
-            Kind::Uniform(stages) if stages & stage != 0 => {
+            ResourceKind::Uniform(stages) if stages.contains(stage) => {
                 let _ = writeln!(
                     glsl,
                     "layout(std140, binding = {binding}) uniform Block_{name} {{ {decl}; }};"
@@ -385,7 +435,7 @@ fn format_errors(text: &str) -> String {
         .join("\n")
 }
 
-fn stage_of(path: &Path) -> u32 {
+fn stage_of(path: &Path) -> Stages {
     match path.extension().and_then(|e| e.to_str()) {
         Some("comp") => COMPUTE,
         Some("vert") => VERTEX,
@@ -417,11 +467,12 @@ fn main() {
     let include_dir = shader_dir.join("include");
     println!("cargo:rerun-if-changed=src/gpu/layout/defs.rs");
     println!("cargo:rerun-if-changed=src/gpu/layout/passes.rs");
+    println!("cargo:rerun-if-changed=src/gpu/layout/decl.rs");
     println!("cargo:rerun-if-changed=shaders");
     println!("cargo:rerun-if-changed=shaders/include");
 
     let interface = generated_interface();
-    let passes = passes();
+    let passes = passes::ALL_PASSES;
     let mut failures = Vec::new();
 
     let mut entries: Vec<PathBuf> = std::fs::read_dir(&shader_dir)
@@ -461,7 +512,7 @@ fn main() {
         for name in module.passes {
             if passes
                 .iter()
-                .any(|p| p.name == *name && p.stages & stage == 0)
+                .any(|(n, p)| n == name && !pass_stages(p).contains(stage))
             {
                 failures.push(format!(
                     "shader table: {} is a {} shader, which pass {name} has no stage for",
@@ -474,10 +525,10 @@ fn main() {
             .passes
             .iter()
             .map(|name| {
-                let pass = passes.iter().find(|p| p.name == *name).unwrap_or_else(|| {
+                let (_, pass) = passes.iter().find(|(n, _)| n == name).unwrap_or_else(|| {
                     panic!("shader table: no pass {name} in src/gpu/layout/passes.rs")
                 });
-                pass_declarations(pass, stage)
+                pass_declarations(name, pass, stage)
                     .lines()
                     .skip(1)
                     .collect::<Vec<_>>()
@@ -522,6 +573,9 @@ fn main() {
             let generated = match name {
                 "interface.glsl" => Some(interface.clone()),
                 "pass.glsl" => Some(pass_glsl.clone()),
+                "varyings.glsl" if stage == VERTEX || stage == FRAGMENT => {
+                    Some(varying_declarations(stage))
+                }
                 _ => None,
             };
             if let Some(content) = generated {
