@@ -62,12 +62,14 @@ pub(super) fn render_animation(
                     fixed: None,
                     world: Some(world),
                     material: drawn.material,
+                    key_light: drawn.key_light,
                 },
                 None => Drawn { ..*drawn },
             };
             if !drawn.covers_a_pixel(&camera) {
                 blank.push(i);
             }
+            let settings = &drawn.lit(settings, &camera);
             let (frame, _) = drawn
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?;
