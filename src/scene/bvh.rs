@@ -131,6 +131,73 @@ struct Node {
     count: u32,
 }
 
+/// A [`Node`] as a [`BvhTree`] keeps it: its box relative to the tree's origin in
+/// f32, rounded outward (32 bytes, not 56). The tree is built in f64; the boxes
+/// only grow, so every cull stays conservative and the tree's shape, and with it
+/// the order of visits, is the same.
+#[derive(Clone, Copy, Debug)]
+struct PackedNode {
+    lo: [f32; 3],
+    hi: [f32; 3],
+    first: u32,
+    count: u32,
+}
+
+/// `x` rounded to an f32 at most (`up` false) or at least (`up` true) `x`.
+fn f32_outward(x: f64, up: bool) -> f32 {
+    let f = x as f32;
+    let (beyond, step) = if up {
+        (f64::from(f) < x, 1.0f32)
+    } else {
+        (f64::from(f) > x, -1.0f32)
+    };
+    if !beyond {
+        return f;
+    }
+    // The next f32 towards `step` (f is finite here: an infinite one is beyond
+    // any finite `x` in the outward direction).
+    if f == 0.0 {
+        return step * f32::from_bits(1);
+    }
+    let bits = f.to_bits();
+    if (f > 0.0) == up {
+        f32::from_bits(bits + 1)
+    } else {
+        f32::from_bits(bits - 1)
+    }
+}
+
+impl PackedNode {
+    /// `node` with its box relative to `origin`, rounded outward: beyond the f64
+    /// subtraction's rounding too (`2^-52` of the magnitudes, more than it).
+    fn new(node: &Node, origin: DVec3) -> Self {
+        let err = (node.bounds.lo.abs().max(node.bounds.hi.abs()) + origin.abs()) * f64::EPSILON;
+        let (lo, hi) = (node.bounds.lo - origin - err, node.bounds.hi - origin + err);
+        Self {
+            lo: lo.to_array().map(|x| f32_outward(x, false)),
+            hi: hi.to_array().map(|x| f32_outward(x, true)),
+            first: node.first,
+            count: node.count,
+        }
+    }
+
+    /// Its box, relative to the tree's origin.
+    fn bounds(&self) -> Aabb {
+        Aabb {
+            lo: DVec3::new(
+                f64::from(self.lo[0]),
+                f64::from(self.lo[1]),
+                f64::from(self.lo[2]),
+            ),
+            hi: DVec3::new(
+                f64::from(self.hi[0]),
+                f64::from(self.hi[1]),
+                f64::from(self.hi[2]),
+            ),
+        }
+    }
+}
+
 /// Triangles per leaf below which a node is not split.
 const LEAF_SIZE: usize = 2;
 /// Triangles per leaf above which a node is always split.
@@ -153,7 +220,9 @@ pub struct Bvh {
 /// fewer than a copy of them).
 #[derive(Clone, Debug)]
 pub struct BvhTree {
-    nodes: Vec<Node>,
+    nodes: Vec<PackedNode>,
+    /// The point the nodes' boxes are relative to: the root box's centre.
+    origin: DVec3,
     /// The triangles of the leaves, in leaf order: a leaf holds
     /// `order[first..first + count]`, or `first..first + count` where the list is
     /// empty (after [`BvhTree::in_leaf_order`] the order is the identity, not
@@ -278,12 +347,24 @@ impl BvhTree {
             pending.push((left + 1, mid, end));
         }
         let len = order.len();
-        Self { nodes, order, len }
+        let root = &nodes[0].bounds;
+        let origin = if len == 0 {
+            DVec3::ZERO
+        } else {
+            (root.lo + root.hi) * 0.5
+        };
+        let nodes = nodes.iter().map(|n| PackedNode::new(n, origin)).collect();
+        Self {
+            nodes,
+            origin,
+            order,
+            len,
+        }
     }
 
     /// The bytes it holds on the heap: its nodes and order (capacity, counted).
     pub fn heap_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<Node>()
+        self.nodes.capacity() * std::mem::size_of::<PackedNode>()
             + self.order.capacity() * std::mem::size_of::<u32>()
     }
 
@@ -308,6 +389,7 @@ impl BvhTree {
         };
         let renumbered = Self {
             nodes: self.nodes,
+            origin: self.origin,
             order: Vec::new(),
             len: self.len,
         };
@@ -315,7 +397,7 @@ impl BvhTree {
     }
 
     /// The triangles of a leaf, `first..first + count` in leaf order.
-    fn leaf(&self, node: &Node) -> std::ops::Range<usize> {
+    fn leaf(&self, node: &PackedNode) -> std::ops::Range<usize> {
         node.first as usize..(node.first + node.count) as usize
     }
 
@@ -333,11 +415,13 @@ impl BvhTree {
             return None;
         }
         let inv_dir = dir.recip();
+        // The boxes are relative to the tree's origin (the triangles are not).
+        let from = origin - self.origin;
         let mut best: Option<Hit> = None;
         let mut t_best = t_max;
         // (node, entry distance) still to visit, the nearest on top.
         let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
-        if let Some(t) = self.nodes[0].bounds.entry(origin, inv_dir, t_best) {
+        if let Some(t) = self.nodes[0].bounds().entry(from, inv_dir, t_best) {
             stack.push((0, t));
         }
         while let Some((n, t_entry)) = stack.pop() {
@@ -360,8 +444,8 @@ impl BvhTree {
                 continue;
             }
             let (a, b) = (node.first, node.first + 1);
-            let ta = self.nodes[a as usize].bounds.entry(origin, inv_dir, t_best);
-            let tb = self.nodes[b as usize].bounds.entry(origin, inv_dir, t_best);
+            let ta = self.nodes[a as usize].bounds().entry(from, inv_dir, t_best);
+            let tb = self.nodes[b as usize].bounds().entry(from, inv_dir, t_best);
             // Push the farther child first so that the nearer one is visited next.
             match (ta, tb) {
                 (Some(ta), Some(tb)) if ta <= tb => stack.extend([(b, tb), (a, ta)]),
@@ -398,12 +482,25 @@ impl BvhTree {
                 DVec3::select(inward, b.hi, b.lo)
             }
         };
+        // The planes moved to the tree's origin, `n . (origin + c) + d = n . c + d'`,
+        // widened by more than the rounding of `d'` (2^-50 of its terms): loosened
+        // for the cull, tightened for the inside test, so both stay conservative.
+        let moved = |planes: &[(DVec3, f64)], side: f64| -> Vec<(DVec3, f64)> {
+            planes
+                .iter()
+                .map(|&(n, d)| {
+                    let slack = ((n * self.origin).abs().element_sum() + d.abs()) * 2f64.powi(-50);
+                    (n, d + n.dot(self.origin) + side * slack)
+                })
+                .collect()
+        };
+        let (planes, inner) = (moved(planes, -1.0), moved(inner, 1.0));
         let mut stack = vec![(0u32, false)];
         while let Some((n, known_inside)) = stack.pop() {
             let node = &self.nodes[n as usize];
             let mut inside = known_inside;
             if !inside {
-                let b = &node.bounds;
+                let b = &node.bounds();
                 if planes
                     .iter()
                     .any(|&(n, d)| n.dot(corner(b, n, true)) + d > 0.0)
@@ -559,6 +656,104 @@ mod tests {
     /// triangles of mixed sizes (some sharing edges, some degenerate), random rays.
     #[test]
     fn nearest_hit_equals_brute_force() {
+        nearest_matches_brute_force(DVec3::ZERO, 1.0);
+    }
+
+    /// Far from the origin (2^30 units: f32 steps of 64 there) the f32 boxes,
+    /// relative to the tree's origin, still cull nothing they must keep.
+    #[test]
+    fn nearest_hit_equals_brute_force_far_from_the_origin() {
+        nearest_matches_brute_force(DVec3::new(1.0, -0.5, 0.25) * 2f64.powi(30), 1.0);
+    }
+
+    /// Every triangle inside all of a box of planes is visited, and one reported
+    /// inside is, near the origin and far from it.
+    #[test]
+    fn visits_every_triangle_inside() {
+        for (offset, scale) in [(DVec3::ZERO, 1.0), (DVec3::splat(3.0 * 2f64.powi(30)), 1.0)] {
+            let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+            let triangles: Vec<Triangle> = (0..3000)
+                .map(|_| {
+                    let c = rng.vec(10.0);
+                    let [a, b, d] = [rng.vec(0.3), rng.vec(0.3), rng.vec(0.3)]
+                        .map(|e| offset + (c + e) * scale);
+                    Triangle::new(a, b, d)
+                })
+                .collect();
+            let bvh = Bvh::new(triangles.clone());
+            let planes: Vec<(DVec3, f64)> = [DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Z]
+                .iter()
+                .map(|&n| (n, -n.dot(offset) - 4.0 * scale))
+                .collect();
+            let side = |p: DVec3| {
+                planes
+                    .iter()
+                    .map(|&(n, d)| n.dot(p) + d)
+                    .fold(f64::MIN, f64::max)
+            };
+            let mut visited = vec![None; triangles.len()];
+            bvh.visit_inside(&planes, &planes, |t, inside| {
+                visited[t as usize] = Some(inside)
+            });
+            let (mut inside_count, mut culled) = (0, 0);
+            for (t, tri) in triangles.iter().enumerate() {
+                let corners = [tri.a, tri.a + tri.e1, tri.a + tri.e2];
+                let worst = corners.map(side).into_iter().fold(f64::MIN, f64::max);
+                if worst < 0.0 {
+                    inside_count += 1;
+                    assert!(visited[t].is_some(), "triangle {t} inside is visited");
+                }
+                if visited[t] == Some(true) {
+                    assert!(
+                        worst <= 1e-9 * scale,
+                        "triangle {t} reported inside: {worst}"
+                    );
+                }
+                culled += usize::from(visited[t].is_none());
+            }
+            assert!(
+                inside_count > 100 && culled > 100,
+                "{inside_count} inside, {culled} culled"
+            );
+        }
+    }
+
+    /// Outward rounding to f32 gives the nearest f32 on the asked side (exact
+    /// values kept; zero, tiny, negative and beyond f32's range).
+    #[test]
+    fn f32_rounded_outward() {
+        for x in [
+            0.0,
+            1.0,
+            0.1,
+            -0.1,
+            1e-50,
+            -1e-50,
+            3.0e38,
+            1e39,
+            -1e39,
+            2f64.powi(40) + 1.0,
+        ] {
+            let (lo, hi) = (f32_outward(x, false), f32_outward(x, true));
+            assert!(f64::from(lo) <= x && f64::from(hi) >= x, "{x}: {lo} {hi}");
+            if f64::from(x as f32) == x {
+                assert_eq!((lo, hi), (x as f32, x as f32), "{x}");
+            } else if x.abs() < f64::from(f32::MAX) {
+                // Neighbours: one f32 step apart (signed zeros are one point).
+                let ord = |f: f32| {
+                    let b = f.to_bits();
+                    if b >> 31 == 1 {
+                        -i64::from(b & 0x7fff_ffff)
+                    } else {
+                        i64::from(b)
+                    }
+                };
+                assert_eq!(ord(hi) - ord(lo), 1, "{x}: {lo} {hi}");
+            }
+        }
+    }
+
+    fn nearest_matches_brute_force(offset: DVec3, scale: f64) {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let mut triangles = Vec::new();
         for k in 0..600 {
@@ -569,18 +764,25 @@ mod tests {
                 centre + rng.vec(size),
                 centre + rng.vec(size),
             );
+            let d = b + c - a;
+            let [a, b, c, d] = [a, b, c, d].map(|p| offset + p * scale);
             triangles.push(Triangle::new(a, b, c));
             if k % 7 == 0 {
-                // A neighbour across the edge b-c, and a degenerate sliver.
-                triangles.push(Triangle::new(c, b, b + c - a));
-                triangles.push(Triangle::new(a, b, (a + b) * 0.5));
+                // A neighbour across the edge b-c, and a degenerate sliver (near the
+                // origin only: far from it the sliver's midpoint rounds off its
+                // line, and Möller–Trumbore's hits with the tiny determinant are
+                // noise the brute force does not reject either).
+                triangles.push(Triangle::new(c, b, d));
+                if offset == DVec3::ZERO {
+                    triangles.push(Triangle::new(a, b, (a + b) * 0.5));
+                }
             }
         }
         let bvh = Bvh::new(triangles);
         assert!(bvh.tree.nodes.len() > 100, "the hierarchy is split");
         let mut hits = 0;
         for k in 0..4000 {
-            let origin = rng.vec(15.0);
+            let origin = offset + rng.vec(15.0) * scale;
             // Aim half the rays at triangle corners, so many meet edges and vertices.
             let dir = if k % 2 == 0 {
                 let t = &bvh.triangles()[k % bvh.triangles().len()];
@@ -588,7 +790,11 @@ mod tests {
             } else {
                 rng.vec(1.0).normalize()
             };
-            let t_max = if k % 5 == 0 { 8.0 } else { f64::INFINITY };
+            let t_max = if k % 5 == 0 {
+                8.0 * scale
+            } else {
+                f64::INFINITY
+            };
             let fast = bvh.nearest(origin, dir, t_max);
             let slow = nearest_brute_force(&bvh, origin, dir, t_max);
             assert_eq!(

@@ -318,9 +318,9 @@ mod tests {
 
     /// The world mesh's bytes, counted: the model's f32 vertices and f64 positions,
     /// 20 bytes a triangle of indices and footprints, and the BVH's nodes; at most
-    /// 210 bytes a triangle on the dense torus (the f64 vertex outputs and the f32
+    /// 130 bytes a triangle on the dense torus (the f64 vertex outputs and the f32
     /// shared vertices it kept before made it 340, the BVH's copy of the triangles
-    /// and its order 270).
+    /// and its order 270, its f64 boxes 195).
     #[test]
     fn world_mesh_bytes_are_counted_and_bounded() {
         let mesh = crate::scene::model::torus::torus(16).unwrap();
@@ -330,12 +330,12 @@ mod tests {
         assert_eq!(b.source, v * std::mem::size_of::<Vertex>());
         assert_eq!(b.positions, v * 24);
         assert_eq!((b.triangles, b.footprints), (t * 12, t * 8));
-        // Its nodes alone: 56 bytes each (f64 bounds), at least one a triangle
+        // Its nodes alone: 32 bytes each (f32 boxes), at least one a triangle
         // pair (leaves of at most 2 split from 8), at most two a triangle.
-        assert!(b.bvh >= t / 2 * 56 && b.bvh <= t * 2 * 56, "{b:?}");
+        assert!(b.bvh >= t / 2 * 32 && b.bvh <= t * 2 * 32, "{b:?}");
         let per_triangle = b.total() as f64 / t as f64;
         assert!(
-            per_triangle <= 210.0,
+            per_triangle <= 130.0,
             "{per_triangle} bytes a triangle: {b:?}"
         );
         assert_eq!(world.vertex_count(), v);
