@@ -4,11 +4,9 @@
 
 mod common;
 
-use glam::DMat4;
 use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings};
-use rptam::mesh::GpuMesh;
+use rptam::hatch::HatchSettings;
 use rptam::plane::PlaneView;
 use rptam::style::{Preset, Style};
 use rptam::tone_ramp::{self, RampView};
@@ -23,15 +21,8 @@ fn render(
     style: &Style,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderer waits).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &plane.mesh(), "plane").unwrap()) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: plane.uv_origin(),
-        material: None,
-    };
+    let mesh = common::Uploaded::plane(ctx, plane);
+    let draw = mesh.draw();
     baselines
         .render(ctx, kind, &draw, style, &plane.camera(SIZE, SIZE), settings)
         .unwrap()
@@ -84,10 +75,9 @@ fn dst_mean_ink_equals_the_tone_with_the_ink_preset() {
     tone_case(BaselineKind::Dst, Preset::Ink);
 }
 
-/// A layer's angle and its stroke size reach the TAM's and the DST's images; the
+/// A layer's angle and its stroke size reach the image of baseline `kind`; the
 /// same style twice gives the same image (so the difference is the style's).
-#[test]
-fn baselines_follow_the_style_layers() {
+fn baseline_follows_the_style_layers(kind: BaselineKind) {
     let ctx = common::validated_context();
     let mut baselines = BaselineRenderer::new(
         &ctx,
@@ -106,7 +96,7 @@ fn baselines_follow_the_style_layers() {
     bigger.layers[0].stroke_px = [45.0, 6.0];
     let plane = PlaneView::default();
     let lit = tone_ramp::constant_tone(&HatchSettings::default(), 0.4);
-    for kind in [BaselineKind::Tam, BaselineKind::Dst] {
+    {
         let base = render(&ctx, &mut baselines, kind, &plane, &style, &lit);
         let other = render(&ctx, &mut baselines, kind, &plane, &turned, &lit);
         let wider = render(&ctx, &mut baselines, kind, &plane, &bigger, &lit);
@@ -126,4 +116,14 @@ fn baselines_follow_the_style_layers() {
     }
     baselines.destroy(&ctx);
     common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn tam_follows_the_style_layers() {
+    baseline_follows_the_style_layers(BaselineKind::Tam);
+}
+
+#[test]
+fn dst_follows_the_style_layers() {
+    baseline_follows_the_style_layers(BaselineKind::Dst);
 }

@@ -25,8 +25,8 @@ use glam::{DMat4, DVec3};
 use rptam::bvh::{Bvh, Triangle};
 use rptam::camera::{Camera, Lens};
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer};
-use rptam::mesh::{GpuMesh, Mesh};
+use rptam::hatch::{HatchSettings, LodMode, Renderer};
+use rptam::mesh::Mesh;
 use rptam::model::{Charts, LoadOptions};
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
@@ -189,14 +189,8 @@ fn render(
     camera: &Camera,
     settings: &HatchSettings,
 ) -> image::RgbaImage {
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let gpu = unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, mesh, "shape").unwrap()) };
-    let draw = Draw {
-        mesh: gpu.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: [0.0, 0.0],
-        material: None,
-    };
+    let gpu = common::Uploaded::new(ctx, mesh, None, "shape");
+    let draw = gpu.draw();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
     renderer
         .render(ctx, &draw, &style, camera, settings)
@@ -491,15 +485,14 @@ fn the_speckle_check_flags_a_collapsed_projection() {
     renderer.destroy(&ctx);
 }
 
-/// The charted box, sphere and torus match the f64 mesh reference in both
-/// level-of-detail modes (the reference reads the same charts from the same mesh,
-/// and leaves the pixels at chart seams out like any UV seam).
-#[test]
-fn charted_shapes_match_the_f64_reference() {
+/// The charted `shape` (box, sphere, torus: one test each) matches the f64 mesh
+/// reference in both level-of-detail modes (the reference reads the same charts
+/// from the same mesh, and leaves the pixels at chart seams out like any UV seam).
+fn charted_shape_matches_the_f64_reference(shape: Shape) {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 1).unwrap();
-    for shape in [cuboid("box", [0.5; 3]), sphere(), torus()] {
+    {
         let scene = load(write_gltf(&shape));
         let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
         let reference_mesh = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
@@ -538,6 +531,21 @@ fn charted_shapes_match_the_f64_reference() {
     renderer.destroy(&ctx);
 }
 
+#[test]
+fn charted_box_matches_the_f64_reference() {
+    charted_shape_matches_the_f64_reference(cuboid("box", [0.5; 3]));
+}
+
+#[test]
+fn charted_sphere_matches_the_f64_reference() {
+    charted_shape_matches_the_f64_reference(sphere());
+}
+
+#[test]
+fn charted_torus_matches_the_f64_reference() {
+    charted_shape_matches_the_f64_reference(torus());
+}
+
 /// Pixels whose centre shows the surface and whose 3x3 neighbourhood shows
 /// another chart too (a seam between charts; the silhouette is not one).
 fn seam_pixels(faces: &[Option<u8>]) -> Vec<bool> {
@@ -569,16 +577,8 @@ fn chart_seams_have_no_cracks() {
     for shape in [cuboid("box", [0.5; 3]), sphere(), torus()] {
         let scene = load(write_gltf(&shape));
         let camera = scene.camera(W, H, 0.0, 0.3, 0.1);
-        // SAFETY: every submission that uses it is waited for (the renderers wait).
-        let mesh = unsafe {
-            rptam::gpu::Scoped::new(&ctx, GpuMesh::new(&ctx, &scene.mesh, "shape").unwrap())
-        };
-        let draw = Draw {
-            mesh: mesh.io(),
-            model: DMat4::IDENTITY,
-            uv_origin: [0.0, 0.0],
-            material: None,
-        };
+        let mesh = common::Uploaded::new(&ctx, &scene.mesh, None, "shape");
+        let draw = mesh.draw();
         let settings = HatchSettings::default();
         let img = baselines
             .render(&ctx, BaselineKind::Floor, &draw, &style, &camera, &settings)

@@ -4,10 +4,8 @@
 
 mod common;
 
-use glam::DMat4;
 use rptam::gpu::Context;
-use rptam::hatch::{Draw, HatchSettings, LodMode, Renderer, ShadingPath};
-use rptam::mesh::GpuMesh;
+use rptam::hatch::{HatchSettings, LodMode, Renderer, ShadingPath};
 use rptam::method::settings::{Shortcuts, MAX_CANDIDATE_CAP};
 use rptam::plane::PlaneView;
 use rptam::reference;
@@ -31,15 +29,8 @@ fn render(
     settings: &HatchSettings,
 ) -> rptam::Result<image::RgbaImage> {
     let view = view();
-    // SAFETY: every submission that uses it is waited for (the renderers wait).
-    let mesh =
-        unsafe { rptam::gpu::Scoped::new(ctx, GpuMesh::new(ctx, &view.mesh(), "plane").unwrap()) };
-    let draw = Draw {
-        mesh: mesh.io(),
-        model: DMat4::IDENTITY,
-        uv_origin: view.uv_origin(),
-        material: None,
-    };
+    let mesh = common::Uploaded::plane(ctx, &view);
+    let draw = mesh.draw();
     Ok(renderer
         .render(ctx, &draw, style, &view.camera(W, H), settings)?
         .image)
@@ -125,7 +116,7 @@ fn candidate_cap_keeps_the_lowest_ids_and_drops_ink_only_below_the_list() {
 }
 
 #[test]
-fn saturation_stops_both_paths_at_the_same_seed() {
+fn saturation_stops_both_paths_at_the_same_layer() {
     let ctx = common::validated_context();
     let mut renderer = Renderer::new(&ctx, W, H).unwrap();
     let style = Style::cross_hatch(64, 4, 5).unwrap();

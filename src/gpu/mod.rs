@@ -19,6 +19,7 @@ pub mod stats;
 pub mod swapchain;
 pub mod target;
 pub mod timer;
+mod upload;
 
 pub use attachment::{Attachments, ColorUse};
 pub use barrier::{Access, ResourceAccess};
