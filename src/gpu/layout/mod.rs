@@ -1,4 +1,5 @@
-//! Binding numbers, workgroup sizes and GPU struct layouts, defined once.
+//! Workgroup sizes, table sizes, vertex locations and GPU struct layouts, defined
+//! once; the pass declarations (binding numbers in their order) in `passes.rs`.
 //!
 //! The definitions live in `defs.rs`, which build.rs also includes to generate the
 //! shaders' `interface.glsl`. Here they become Rust constants and `#[repr(C)]`,
@@ -102,130 +103,56 @@ macro_rules! shader_varyings {
 
 include!("defs.rs");
 
+#[macro_use]
+pub(crate) mod decl;
+
 /// Every pass's declaration ([`crate::gpu::interface::PassInterface`]), from
-/// `passes.rs`; build.rs turns the same file into the shaders' declarations.
+/// `passes.rs` by the interpreter in `decl.rs`, which build.rs also includes to
+/// write the shaders' declarations from the same constants.
 pub mod passes {
+    use super::decl::*;
     use super::*;
-    use crate::gpu::interface::{
-        PassInterface, PassKind, PassResource, ResourceKind, Stages, Usage,
-    };
-    use ash::vk;
 
-    const COMPUTE: Stages = Stages(vk::ShaderStageFlags::COMPUTE);
-    const VERTEX: Stages = Stages(vk::ShaderStageFlags::VERTEX);
-    const FRAGMENT: Stages = Stages(vk::ShaderStageFlags::FRAGMENT);
-    const VERTEX_FRAGMENT: Stages = Stages(vk::ShaderStageFlags::from_raw(
-        vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
-    ));
-    const READ: Usage = Usage::Read;
-    const WRITE: Usage = Usage::Write;
-    const READ_WRITE: Usage = Usage::ReadWrite;
-
-    const fn storage(stages: Stages, usage: Usage) -> ResourceKind {
-        ResourceKind::Storage(stages, usage)
-    }
-    const fn sampled(stages: Stages) -> ResourceKind {
-        ResourceKind::Sampled(stages)
-    }
-    const fn uniform(stages: Stages) -> ResourceKind {
-        ResourceKind::Uniform(stages)
-    }
-    const fn texel(stages: Stages) -> ResourceKind {
-        ResourceKind::Texel(stages)
-    }
-    const fn fill() -> ResourceKind {
-        ResourceKind::Fill
-    }
-    const fn vertex() -> ResourceKind {
-        ResourceKind::Vertex
-    }
-    const fn index() -> ResourceKind {
-        ResourceKind::Index
-    }
-    const fn color_attachment() -> ResourceKind {
-        ResourceKind::ColorAttachment
-    }
-    const fn depth_attachment() -> ResourceKind {
-        ResourceKind::DepthAttachment
-    }
-    const fn first(bindings: &[u32]) -> Option<u32> {
-        if bindings.is_empty() {
-            None
-        } else {
-            Some(bindings[0])
-        }
-    }
-    // VERTEX is part of the declaration vocabulary even where no pass uses it alone.
-    const _: Stages = VERTEX;
-
-    /// True if two differently named resources of a pass share a binding number
-    /// (the same name may appear twice: one resource accessed twice).
-    const fn bindings_collide(resources: &[PassResource]) -> bool {
-        let mut i = 0;
-        while i < resources.len() {
-            let mut j = i + 1;
-            while j < resources.len() {
-                if let (Some(a), Some(b)) = (resources[i].binding, resources[j].binding) {
-                    if a == b && !str_eq(resources[i].name, resources[j].name) {
-                        return true;
-                    }
-                }
-                j += 1;
-            }
-            i += 1;
-        }
-        false
-    }
-
-    const fn str_eq(a: &str, b: &str) -> bool {
-        let (a, b) = (a.as_bytes(), b.as_bytes());
-        if a.len() != b.len() {
-            return false;
-        }
-        let mut i = 0;
-        while i < a.len() {
-            if a[i] != b[i] {
-                return false;
-            }
-            i += 1;
-        }
-        true
-    }
-
-    macro_rules! pass_interfaces {
-        ($(
-            $(#[$meta:meta])*
-            $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
-                $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
-            }
-        )*) => {
-            $(
-                $(#[$meta])*
-                pub const $name: PassInterface = PassInterface {
-                    name: $label,
-                    kind: pass_kind!($kind),
-                    push_constant_bytes: 0 $( + core::mem::size_of::<$pty>() as u32 )?,
-                    resources: &[ $( PassResource {
-                        name: stringify!($res),
-                        kind: $rkind($($arg),*),
-                        binding: first(&[$($binding),*]),
-                    } ),* ],
-                };
-                const _: () = assert!(
-                    !bindings_collide($name.resources),
-                    concat!("two resources of pass ", stringify!($name), " share a binding number (src/gpu/layout/defs.rs)")
-                );
-            )*
-        };
-    }
-    macro_rules! pass_kind {
-        (compute) => {
-            PassKind::Compute
-        };
-        (raster) => {
-            PassKind::Raster
+    /// The push constants' size: the library has the GPU structs.
+    macro_rules! push_bytes {
+        ($ty:ident) => {
+            core::mem::size_of::<$ty>() as u32
         };
     }
 
     include!("passes.rs");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::passes;
+
+    #[test]
+    fn bindings_follow_declaration_order() {
+        // The mask buffer is filled (no descriptor), then bound: one binding.
+        let build: Vec<_> = passes::COVERAGE_BUILD
+            .resources
+            .iter()
+            .map(|r| (r.name, r.binding))
+            .collect();
+        assert_eq!(
+            build,
+            [
+                ("seed_words", Some(0)),
+                ("seed_strings", Some(1)),
+                ("coverage_layers", Some(2)),
+                ("masks", None),
+                ("masks", Some(3)),
+            ]
+        );
+        // Every pass: descriptors numbered 0, 1, ... in order, nothing else bound.
+        for (name, pass) in passes::ALL_PASSES {
+            let bindings: Vec<u32> = pass.descriptors().map(|(_, b)| b).collect();
+            let expected: Vec<u32> = (0..bindings.len() as u32).collect();
+            assert_eq!(bindings, expected, "{name}");
+            for r in pass.resources {
+                assert_eq!(r.binding.is_some(), r.kind.stages().is_some(), "{name}");
+            }
+        }
+    }
 }
