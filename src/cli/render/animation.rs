@@ -120,12 +120,16 @@ pub(super) fn render_animation(
         return Ok(());
     }
     println!(
-        "wrote {} and {} ({} frames, zoom 2^{} to 2^{})",
+        "wrote {} and {} ({} frames, zoom 2^{} to 2^{}{})",
         args.out.display(),
         frames_dir.display(),
         args.frames,
         args.zoom.from,
-        args.zoom.to
+        args.zoom.to,
+        args.time.map_or(String::new(), |t| format!(
+            ", time {} to {} s",
+            t.from, t.to
+        ))
     );
     Ok(())
 }
