@@ -8,8 +8,10 @@
 //! loads each buffer itself when an accessor or image first reads it, and checks
 //! every accessor against its buffer view and buffer before reading a byte. Only the
 //! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
-//! side, into one texture array, each at its own size); cameras, animations and
-//! `extras` are ignored (and not validated).
+//! side, into one texture array, each at its own size); cameras and `extras` are
+//! ignored (and not validated). Animations, skins and morph targets are read and
+//! checked by `rig` into the model's [`Rig`](crate::scene::model::animation::Rig)
+//! (docs/gltf.md, "Animation, skins and morph targets").
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
 //! `byteLength` (from the GLB chunk, a `data:` URI or a file); a file URI must name a
