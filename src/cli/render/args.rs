@@ -224,7 +224,7 @@ pub struct RenderArgs {
     /// Which animation --time plays: its name, or its index (0: the file's first).
     #[arg(long, value_name = "NAME|INDEX")]
     pub(super) animation: Option<String>,
-    /// Frames of the animation of --zoom, --yaw, --pitch, --roll and --pan given as
+    /// Frames of the animation of --zoom, --yaw, --pitch, --roll, --pan and --time given as
     /// FROM:TO (PNG sequence and animated GIF), 1 to 10000, at most 2^30 pixels in
     /// all.
     #[arg(long, default_value_t = 1, value_name = "N")]
