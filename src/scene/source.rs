@@ -8,6 +8,7 @@ use glam::DVec3;
 use crate::scene::camera::{Camera, Lens};
 use crate::scene::material::BaseColorTextures;
 use crate::scene::mesh::Mesh;
+use crate::scene::model::cameras::{FileCamera, Projection};
 use crate::scene::model::{self, LoadOptions};
 use crate::util::error::{Error, Result};
 
@@ -62,6 +63,8 @@ pub struct Scene {
     /// What poses a glTF model with animations, skins or morph targets
     /// ([`model::Model::rig`]); `mesh` and `positions` are its rest pose.
     pub rig: Option<std::sync::Arc<model::animation::Rig>>,
+    /// A glTF file's cameras ([`Scene::file_camera`]; none for the teapot).
+    pub cameras: Vec<FileCamera>,
 }
 
 impl Scene {
@@ -84,6 +87,7 @@ impl Scene {
             charted_primitives: 0,
             triangle_primitives: 1,
             rig: None,
+            cameras: Vec::new(),
         }
     }
 
@@ -110,6 +114,7 @@ impl Scene {
                     charted_primitives: 0,
                     triangle_primitives: 32,
                     rig: None,
+                    cameras: Vec::new(),
                 })
             }
             SceneSource::Gltf { path, options } => {
@@ -127,6 +132,7 @@ impl Scene {
                     charted_primitives: m.charted_primitives,
                     triangle_primitives: m.triangle_primitives,
                     rig: m.rig,
+                    cameras: m.cameras,
                 })
             }
         }
@@ -157,6 +163,65 @@ impl Scene {
     pub fn camera(&self, width: u32, height: u32, zoom: f64, yaw: f64, pitch: f64) -> Camera {
         self.zoom_target(f64::from(width) / f64::from(height), yaw, pitch)
             .camera(width, height, zoom)
+    }
+
+    /// The view through the file's camera `index` (its place in the glTF
+    /// `cameras`) for a `width` x `height` image: where the first node of the
+    /// scene that uses it puts it, with its `yfov`, `znear` and `zfar` (infinite:
+    /// out to past the bounding sphere) and the image's aspect ratio. Errors name
+    /// the camera and what is wrong: no such camera, no node placing it, an
+    /// orthographic one (rptam draws perspective views only: its clipping, depth
+    /// split and reference follow rays from one eye), or fields it cannot read.
+    pub fn file_camera(&self, index: usize, width: u32, height: u32) -> Result<Camera> {
+        let what = format!("camera {index}");
+        let camera = self.cameras.get(index).ok_or_else(|| {
+            Error::invalid(
+                &what,
+                if self.cameras.is_empty() {
+                    "the model has no cameras".to_string()
+                } else {
+                    format!(
+                        "the model has {} camera(s); expected 0 to {}",
+                        self.cameras.len(),
+                        self.cameras.len() - 1
+                    )
+                },
+            )
+        })?;
+        let (yfov, znear, zfar) = match &camera.projection {
+            Projection::Perspective {
+                yfov, znear, zfar, ..
+            } => (*yfov, *znear, *zfar),
+            Projection::Orthographic { .. } => {
+                return Err(Error::invalid(
+                    &what,
+                    "is orthographic; rptam draws perspective cameras only (its clipping, depth split and f64 reference trace rays from one eye)",
+                ))
+            }
+            Projection::Invalid(why) => return Err(Error::invalid(&what, why.clone())),
+        };
+        let Some(place) = camera.placement else {
+            return Err(Error::invalid(
+                &what,
+                "no node of the scene uses it, so it has no place to look from",
+            ));
+        };
+        let eye = DVec3::from_array(place.eye);
+        let (centre, radius) = self.bounding_sphere();
+        let far = zfar.unwrap_or_else(|| (eye.distance(centre) + 2.0 * radius).max(4.0 * znear));
+        let lens = Lens {
+            fov_y: yfov,
+            near: znear,
+            far,
+        };
+        Ok(Camera::look_at(
+            eye,
+            eye + DVec3::from_array(place.forward),
+            DVec3::from_array(place.up),
+            &lens,
+            width,
+            height,
+        ))
     }
 
     /// The scene's bounding sphere `(centre, radius)`: about the centre of the

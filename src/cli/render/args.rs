@@ -212,6 +212,14 @@ pub struct RenderArgs {
     /// direction.
     #[arg(long, value_parser = crate::cli::finite, value_name = "DEG")]
     pub(super) from_normal: Option<f64>,
+    /// glTF models: render through the file's camera N (its index in the file's
+    /// `cameras`, 0 to the count - 1), placed by the first node of the scene that
+    /// uses it, with its yfov, znear and zfar (infinite: past the model) and the
+    /// image's aspect ratio. Perspective cameras only (an orthographic one is
+    /// refused). Not with --zoom, --yaw, --pitch, --pan or --from-normal, which
+    /// move the framing camera.
+    #[arg(long, value_name = "N")]
+    pub(super) camera: Option<usize>,
     /// glTF models with animations: render the pose at T seconds of the animation
     /// (--animation; the file's first by default), or animate it FROM:TO over
     /// --frames (the camera keeps the rest pose's framing). Node TRS animations
@@ -308,6 +316,7 @@ fn check_context(args: &RenderArgs) -> anyhow::Result<()> {
         ("--allow-outside-uris", args.gltf.allow_outside_uris),
         ("--time", args.time.is_some()),
         ("--animation", args.animation.is_some()),
+        ("--camera", args.camera.is_some()),
     ];
     match (&args.model, args.scene) {
         (Some(_), _) => {
@@ -316,6 +325,20 @@ fn check_context(args: &RenderArgs) -> anyhow::Result<()> {
                 "a model",
                 "they place the plane scene's camera (--scene plane)",
             )?;
+            if let Some(n) = args.camera {
+                let moved = given(&[
+                    ("--zoom", args.zoom.is_set()),
+                    ("--yaw", args.yaw.is_set()),
+                    ("--pitch", args.pitch.is_set()),
+                    ("--pan", args.pan.is_set()),
+                    ("--from-normal", args.from_normal.is_some()),
+                ]);
+                refuse(
+                    &moved,
+                    &format!("the view through --camera {n}"),
+                    "they move the framing camera, and the file's camera is placed by its node",
+                )?;
+            }
             refuse(
                 &given(&[("--tessellation", args.tessellation != 16)]),
                 "a model",

@@ -40,6 +40,12 @@ impl Placed {
     /// The camera at animation time `t` (0: the first frame, 1: the last; a still
     /// is `t = 0`), every --zoom, --yaw, --pitch, --roll and --pan at its value then.
     fn camera(&self, args: &RenderArgs, t: f64) -> Camera {
+        if let (Placed::Model(scene), Some(n)) = (self, args.camera) {
+            // `run` checked the camera first (`check_file_camera`).
+            if let Ok(camera) = scene.file_camera(n, args.width, args.height) {
+                return camera;
+            }
+        }
         let zoom = args.zoom.at(t);
         let (camera, depth) = match self {
             Placed::Plane(view) => {
@@ -346,6 +352,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         }
         _ => None,
     };
+    check_file_camera(args, &placed)?;
     check_precision(args, &placed)?;
     if let Placed::Model(scene) = &placed {
         if let Some(note) = super::charts_note(scene) {
@@ -496,6 +503,39 @@ where
 }
 
 /// Mean ink (1 - intensity) of an image.
+/// Refuses a `--camera` the model cannot render through, naming it and why; notes
+/// an `aspectRatio` of the file that differs from the image's (the image's is used).
+fn check_file_camera(args: &RenderArgs, placed: &Placed) -> anyhow::Result<()> {
+    let (Placed::Model(scene), Some(n)) = (placed, args.camera) else {
+        return Ok(());
+    };
+    scene
+        .file_camera(n, args.width, args.height)
+        .with_context(|| {
+            format!(
+                "--camera {n} of {}",
+                args.model
+                    .as_deref()
+                    .unwrap_or(std::path::Path::new("the model"))
+                    .display()
+            )
+        })?;
+    if let rptam::model::cameras::Projection::Perspective {
+        aspect_ratio: Some(a),
+        ..
+    } = scene.cameras[n].projection
+    {
+        let image = f64::from(args.width) / f64::from(args.height);
+        if (a / image - 1.0).abs() > 1e-3 {
+            eprintln!(
+                "note: camera {n}'s aspectRatio is {a}; the image's {}x{} ({image:.4}) is used (its yfov is kept)",
+                args.width, args.height
+            );
+        }
+    }
+    Ok(())
+}
+
 /// What `render` says of a model whose visible surface came out paper white.
 const PAPER_WHITE_NOTE: &str = "the visible surface is paper white everywhere: no pixel of the model is dark enough for a stroke (the light falls on what the camera sees almost head-on, on a bright base colour); light it from another side with a --style file's light_dir (a direction towards the light, in the model's z-up frame), lower its ambient, or turn the view with --yaw and --pitch";
 

@@ -8,6 +8,7 @@
 //! it applies, the mesh, the primitive and the problem.
 
 pub mod animation;
+pub mod cameras;
 mod charts;
 pub mod framing;
 pub mod gltf_load;

@@ -3,6 +3,7 @@
 use ::gltf::mesh::Semantic;
 
 use super::*;
+use crate::scene::model::cameras::FileCamera;
 use crate::scene::model::placement::{self, NodeTransform};
 use crate::scene::model::{meshopt_views, ModelError};
 use crate::util::error::{quote, shorten};
@@ -21,6 +22,7 @@ pub(super) type Parsed = (
     WebpSources,
     Option<serde_json::Value>,
     Vec<NodeTransform>,
+    Vec<FileCamera>,
 );
 
 pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelError> {
@@ -66,11 +68,15 @@ pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelErr
     // rptam reads the animations itself (gltf_load::rig), after the document.
     let mut value = value;
     let mut animations = None;
+    let mut cameras = Vec::new();
     // `extras` may hold any JSON; gltf-json without its `extras` feature only takes
     // objects there, and rptam reads none of them.
     remove_extras(&mut value);
     if let Some(object) = value.as_object_mut() {
         animations = object.remove("animations");
+        // rptam reads the cameras itself (scene::model::cameras), before the
+        // placeholders; one it cannot read is refused only when asked for.
+        cameras = super::super::cameras::parse(object.get("cameras"));
         if let Some(cameras) = object.get_mut("cameras").and_then(|c| c.as_array_mut()) {
             for camera in cameras {
                 *camera = serde_json::json!({"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.1}});
@@ -166,6 +172,7 @@ pub(super) fn parse_document(file: &str, json: &[u8]) -> Result<Parsed, ModelErr
         webp_sources,
         animations,
         nodes,
+        cameras,
     ))
 }
 

@@ -8,6 +8,7 @@ use glam::{DMat4, DVec3};
 use super::*;
 use crate::scene::material::Sampling;
 use crate::scene::mesh::{Mesh, Vertex};
+use crate::scene::model::cameras::{CameraPlacement, FileCamera, Projection};
 use crate::scene::model::placement::{LocalTransform, Placement};
 use crate::scene::model::{textures, ModelError};
 use crate::util::error::quote;
@@ -30,6 +31,9 @@ pub(super) struct Output {
     pub(super) triangle_primitives: usize,
     pub(super) charted_primitives: usize,
     pub(super) skipped_primitives: usize,
+    /// Per node that uses a camera, in traversal order: the camera, the node and
+    /// its placement.
+    pub(super) camera_nodes: Vec<(usize, usize, Placement)>,
 }
 
 pub(super) struct Loader<'a> {
@@ -44,6 +48,8 @@ pub(super) struct Loader<'a> {
     pub(super) options: &'a LoadOptions,
     /// Each node's transform from the JSON's doubles.
     pub(super) transforms: &'a [LocalTransform],
+    /// The file's cameras, placed in `finish` (once the anchor is known).
+    pub(super) cameras: Vec<FileCamera>,
     /// The model frame's origin in the file's world: the translation of the first
     /// mesh node reached (see [`placement`]).
     pub(super) anchor: Option<DVec3>,
@@ -96,6 +102,11 @@ impl Loader<'_> {
                 let world = parent.then(&local);
                 if !world.is_finite() {
                     return Err(node_error("its transform is not finite"));
+                }
+                if let Some(camera) = node.camera() {
+                    self.out
+                        .camera_nodes
+                        .push((camera.index(), node.index(), world));
                 }
                 if let Some(mesh) = node.mesh() {
                     let anchor = *self.anchor.get_or_insert(world.translation());
@@ -190,6 +201,21 @@ impl Loader<'_> {
                     .map_err(|detail| ModelError::TooLarge { file, detail })?,
             )
         };
+        let anchor = self.anchor.unwrap_or(DVec3::ZERO);
+        let mut cameras = self.cameras;
+        for &(c, node, world) in &out.camera_nodes {
+            let Some(camera) = cameras.get_mut(c).filter(|c| c.placement.is_none()) else {
+                continue;
+            };
+            let m = world.relative_to(anchor);
+            camera.placement =
+                CameraPlacement::new(node, glam::DMat3::from_mat4(m), m.w_axis.truncate());
+            if camera.placement.is_none() {
+                camera.projection = Projection::Invalid(format!(
+                    "nodes[{node}]: its transform leaves camera {c} no view (its -z or +y axis is zero, they are parallel, or a number is not finite)"
+                ));
+            }
+        }
         Ok(Model {
             mesh: Mesh {
                 vertices: out.vertices,
@@ -203,6 +229,7 @@ impl Loader<'_> {
             charted_primitives: out.charted_primitives,
             triangle_primitives: out.triangle_primitives,
             rig: None,
+            cameras,
         })
     }
 

@@ -8,7 +8,8 @@
 //! loads each buffer itself when an accessor or image first reads it, and checks
 //! every accessor against its buffer view and buffer before reading a byte. Only the
 //! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
-//! side, each at its own size); cameras, animations and
+//! side, each at its own size); cameras are read by `scene::model::cameras` (one
+//! it cannot read is refused only when asked for), animations by `rig`, and
 //! `extras` are ignored (and not validated).
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
@@ -280,12 +281,16 @@ pub struct Model {
     /// animations, skins or morph targets (the mesh above is then its rest pose:
     /// skins applied, morph targets at their default weights).
     pub rig: Option<std::sync::Arc<crate::scene::model::animation::Rig>>,
+    /// The file's cameras, each placed by the first node of the scene that uses
+    /// it (in the model frame, as `positions`).
+    pub cameras: Vec<crate::scene::model::cameras::FileCamera>,
 }
 
 impl Model {
     /// Turns glTF's +y-up axes into rptam's +z-up ones (the teapot's, and
     /// [`frame_camera`](super::frame_camera)'s): a rotation by +90 degrees about x,
-    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents, bounds and the origin.
+    /// `(x, y, z) -> (x, -z, y)`, applied to positions, normals, tangents, bounds, the origin
+    /// and the cameras.
     pub fn y_up_to_z_up(&mut self) {
         let r = |v: [f32; 3]| [v[0], -v[2], v[1]];
         for v in &mut self.mesh.vertices {
@@ -304,6 +309,9 @@ impl Model {
         }
         let (lo, hi) = self.bounds;
         self.bounds = ([lo[0], -hi[2], lo[1]], [hi[0], -lo[2], hi[1]]);
+        for c in &mut self.cameras {
+            c.placement = c.placement.map(|p| p.rotated(|v| [v[0], -v[2], v[1]]));
+        }
     }
 }
 
@@ -365,7 +373,7 @@ pub fn load_bytes(
     } else {
         (bytes, None)
     };
-    let (doc, compressed, webp_sources, animations, nodes) = parse_document(file, json)?;
+    let (doc, compressed, webp_sources, animations, nodes, cameras) = parse_document(file, json)?;
     let transforms = placement::local_transforms_of(&nodes);
     let rig = rig::needs_rig(&doc, animations.as_ref()).then(|| RigCapture {
         nodes,
@@ -390,6 +398,7 @@ pub fn load_bytes(
         budget: &budget,
         options,
         transforms: &transforms,
+        cameras,
         anchor: None,
         out: Output::default(),
         rig,
