@@ -1,7 +1,9 @@
-//! Compiles the shaders of the shader table ([`MODULES`]) to SPIR-V with shaderc.
+//! Compiles the shader modules the pass declaration lists (`shader_modules!` in
+//! src/gpu/layout/passes.rs, each named by the passes it is compiled against) to
+//! SPIR-V with shaderc.
 //!
 //! - `#include "x.glsl"` resolves from `shaders/include/`. Two includes are
-//!   generated here: `interface.glsl` from `src/gpu/layout/defs.rs` (binding numbers,
+//!   generated here: `interface.glsl` from `src/gpu/layout/defs.rs` (vertex locations,
 //!   workgroup sizes, GPU structs) and `pass.glsl` from `src/gpu/layout/passes.rs` (the
 //!   declarations of the bindings and push constants of the module's pass, for the
 //!   module's stage). Both files are compiled into the library too, so the Rust and
@@ -9,9 +11,10 @@
 //!   the build. A third, `varyings.glsl`, declares what the raster passes' vertex
 //!   shader hands their fragment shaders (`shader_varyings!` in defs.rs), as
 //!   outputs or inputs by the module's stage, numbered in declaration order.
-//! - One source file can make several modules (variants): each table row names its
-//!   source, its pass and its macro definitions. Every file in `shaders/` must
-//!   appear in the table.
+//! - One source file can make several modules (variants): each row of the module
+//!   table names its source and its macro definitions, and each pass names the
+//!   modules compiled against it. Every file in `shaders/` must appear in the
+//!   table, every row must be named by a pass.
 //! - Every entry and include file gets its own `cargo:rerun-if-changed` (no globs).
 //! - Warnings are errors; failures are reported as `path:line: message`.
 //! - Output goes only to `OUT_DIR`: `shaders.rs` holds each module as a `&[u32]`
@@ -20,493 +23,20 @@
 // Linked only for its build script, which completes the link of Debian's static shaderc.
 use shaderc_debian as _;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// One compiled module: a row of the shader table.
-struct Module {
-    /// The Rust constant in `rptam::shaders`.
-    name: &'static str,
-    /// Source file in `shaders/`.
-    source: &'static str,
-    /// Passes whose declarations it is compiled against. A module shared by several
-    /// passes (the vertex shader of every raster pass) needs the same declarations
-    /// for its stage in each; the build checks that.
-    passes: &'static [&'static str],
-    /// Macro definitions.
-    defines: &'static [(&'static str, &'static str)],
-}
+#[path = "build/checks.rs"]
+mod checks;
+#[path = "build/glsl.rs"]
+mod glsl;
+#[path = "build/passes.rs"]
+mod passes;
 
-/// The shader table.
-const MODULES: &[Module] = &[
-    Module {
-        name: "SMOKE_TRIANGLE_VERT",
-        source: "smoke_triangle.vert",
-        passes: &["SMOKE_TRIANGLE"],
-        defines: &[],
-    },
-    Module {
-        name: "SMOKE_TRIANGLE_FRAG",
-        source: "smoke_triangle.frag",
-        passes: &["SMOKE_TRIANGLE"],
-        defines: &[],
-    },
-    Module {
-        name: "SMOKE_OR_COMP",
-        source: "smoke_or.comp",
-        passes: &["SMOKE_OR"],
-        defines: &[],
-    },
-    Module {
-        name: "SEED_CHECK_COMP",
-        source: "seed_check.comp",
-        passes: &["SEED_CHECK"],
-        defines: &[],
-    },
-    Module {
-        name: "COVERAGE_BUILD_COMP",
-        source: "coverage_build.comp",
-        passes: &["COVERAGE_BUILD"],
-        defines: &[],
-    },
-    Module {
-        name: "COVERAGE_COMPACT_COMP",
-        source: "coverage_compact.comp",
-        passes: &["COVERAGE_COMPACT"],
-        defines: &[],
-    },
-    Module {
-        name: "HATCH_VERT",
-        source: "hatch.vert",
-        passes: &[
-            "HATCH_BRUTE",
-            "HATCH_COVERAGE",
-            "HATCH_BRUTE_OUTLINED",
-            "HATCH_COVERAGE_OUTLINED",
-            "HATCH_PAPER",
-            "BASELINE_FLOOR",
-            "BASELINE_TAM",
-            "BASELINE_DST",
-        ],
-        defines: &[("TANGENT_SIGNED", "0")],
-    },
-    Module {
-        name: "HATCH_SIGNED_VERT",
-        source: "hatch.vert",
-        passes: &[
-            "HATCH_BRUTE",
-            "HATCH_COVERAGE",
-            "HATCH_BRUTE_OUTLINED",
-            "HATCH_COVERAGE_OUTLINED",
-            "HATCH_PAPER",
-        ],
-        defines: &[("TANGENT_SIGNED", "1")],
-    },
-    Module {
-        name: "HATCH_BRUTE_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_BRUTE_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "0"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "HATCH_BRUTE_OUTLINED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_BRUTE_OUTLINED_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_BRUTE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "0"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_OUTLINED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "0"),
-        ],
-    },
-    Module {
-        name: "HATCH_COVERAGE_OUTLINED_SIGNED_FRAG",
-        source: "hatch.frag",
-        passes: &["HATCH_COVERAGE_OUTLINED"],
-        defines: &[
-            ("HATCH_COVERAGE", "1"),
-            ("HATCH_OUTLINE", "1"),
-            ("TANGENT_SIGNED", "1"),
-        ],
-    },
-    Module {
-        name: "OUTLINE_VERT",
-        source: "outline.vert",
-        passes: &["OUTLINE"],
-        defines: &[],
-    },
-    Module {
-        name: "OUTLINE_R1_FRAG",
-        source: "outline.frag",
-        passes: &["OUTLINE"],
-        defines: &[("OUTLINE_REACH", "1")],
-    },
-    Module {
-        name: "OUTLINE_R2_FRAG",
-        source: "outline.frag",
-        passes: &["OUTLINE"],
-        defines: &[("OUTLINE_REACH", "2")],
-    },
-    Module {
-        name: "OUTLINE_WIDE_FRAG",
-        source: "outline.frag",
-        passes: &["OUTLINE"],
-        defines: &[("OUTLINE_REACH", "0")],
-    },
-    Module {
-        name: "HATCH_PAPER_FRAG",
-        source: "baseline_floor.frag",
-        passes: &["HATCH_PAPER"],
-        defines: &[("FLOOR_TONE", "1.0")],
-    },
-    Module {
-        name: "BASELINE_FLOOR_FRAG",
-        source: "baseline_floor.frag",
-        passes: &["BASELINE_FLOOR"],
-        defines: &[("FLOOR_TONE", "0.5")],
-    },
-    Module {
-        name: "BASELINE_TAM_FRAG",
-        source: "baseline_tam.frag",
-        passes: &["BASELINE_TAM"],
-        defines: &[],
-    },
-    Module {
-        name: "BASELINE_DST_FRAG",
-        source: "baseline_dst.frag",
-        passes: &["BASELINE_DST"],
-        defines: &[],
-    },
-];
-
-// The build-script half of the interface macros: they turn the definitions into
-// GLSL text instead of Rust items (the library half is in src/gpu/layout/mod.rs).
-macro_rules! shader_constants {
-    ($( $(#[$meta:meta])* $name:ident = $value:expr; )*) => {
-        const SHADER_CONSTANTS: &[(&str, u32)] = &[ $( (stringify!($name), $value) ),* ];
-    };
-}
-
-macro_rules! shader_enums {
-    ($( $(#[$meta:meta])* enum $name:ident $what:literal {
-        $( $(#[$vmeta:meta])* $variant:ident = $value:literal => $text:literal ),* $(,)?
-    } )*) => {
-        /// (enum, [(variant, value)]) of every shader enum.
-        const SHADER_ENUMS: &[(&str, &[(&str, u32)])] = &[
-            $( (stringify!($name), &[ $( (stringify!($variant), $value) ),* ]) ),*
-        ];
-    };
-}
-
-/// `LodMode` -> `LOD_MODE`.
-fn screaming_snake(name: &str) -> String {
-    let mut out = String::new();
-    for (i, c) in name.chars().enumerate() {
-        if c.is_uppercase() && i > 0 {
-            out.push('_');
-        }
-        out.push(c.to_ascii_uppercase());
-    }
-    out
-}
-
-macro_rules! gpu_structs {
-    ($( $(#[$meta:meta])* struct $name:ident { $( $(#[$fmeta:meta])* $field:ident : $ty:ident ),* $(,)? } )*) => {
-        const GPU_STRUCTS: &[(&str, &[(&str, &str)])] = &[
-            $( (stringify!($name), &[ $( (stringify!($ty), stringify!($field)) ),* ]) ),*
-        ];
-    };
-}
-
-macro_rules! shader_varyings {
-    ($( $(#[$meta:meta])* $interpolation:ident $name:ident : $ty:ident ; )*) => {
-        /// (interpolation qualifier, name, GLSL type) of every varying, in location order.
-        const SHADER_VARYINGS: &[(&str, &str, &str)] = &[
-            $( (stringify!($interpolation), stringify!($name), stringify!($ty)) ),*
-        ];
-    };
-}
-
-include!("src/gpu/layout/defs.rs");
-
-/// The varyings' declarations seen from `stage`: outputs of a vertex shader, inputs
-/// of a fragment shader, numbered in declaration order.
-fn varying_declarations(stage: u32) -> String {
-    let (direction, prefix) = if stage == VERTEX {
-        ("out", "out")
-    } else {
-        ("in", "in")
-    };
-    let mut glsl =
-        String::from("// Generated by build.rs from src/gpu/layout/defs.rs (shader_varyings!).\n");
-    for (location, (interpolation, name, ty)) in SHADER_VARYINGS.iter().enumerate() {
-        let _ = writeln!(
-            glsl,
-            "layout(location = {location}) {interpolation} {direction} {ty} {prefix}_{name};"
-        );
-    }
-    glsl
-}
-
-/// The build-script view of a pass resource (see src/gpu/layout/passes.rs).
-#[derive(Clone, Copy, PartialEq)]
-enum Kind {
-    /// Stage bits (1 compute, 2 vertex, 4 fragment) and the GLSL qualifier.
-    Storage(u32, &'static str),
-    Sampled(u32),
-    Uniform(u32),
-    Texel(u32),
-    FixedFunction,
-}
-const COMPUTE: u32 = 1;
-const VERTEX: u32 = 2;
-const FRAGMENT: u32 = 4;
-const VERTEX_FRAGMENT: u32 = VERTEX | FRAGMENT;
-const READ: &str = "readonly ";
-const WRITE: &str = "writeonly ";
-const READ_WRITE: &str = "";
-fn storage(stages: u32, qualifier: &'static str) -> Kind {
-    Kind::Storage(stages, qualifier)
-}
-fn sampled(stages: u32) -> Kind {
-    Kind::Sampled(stages)
-}
-fn uniform(stages: u32) -> Kind {
-    Kind::Uniform(stages)
-}
-fn texel(stages: u32) -> Kind {
-    Kind::Texel(stages)
-}
-fn fill() -> Kind {
-    Kind::FixedFunction
-}
-fn vertex() -> Kind {
-    Kind::FixedFunction
-}
-fn index() -> Kind {
-    Kind::FixedFunction
-}
-fn color_attachment() -> Kind {
-    Kind::FixedFunction
-}
-fn depth_attachment() -> Kind {
-    Kind::FixedFunction
-}
-
-/// One pass: name, push constants (variable, struct) and resources
-/// (name, kind, binding constant, GLSL).
-struct Pass {
-    name: &'static str,
-    stages: u32,
-    push: Option<(&'static str, &'static str)>,
-    resources: Vec<(&'static str, Kind, Option<&'static str>, &'static str)>,
-}
-
-fn first<T: Copy>(items: &[T]) -> Option<T> {
-    items.first().copied()
-}
-
-macro_rules! pass_interfaces {
-    ($(
-        $(#[$meta:meta])*
-        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))? {
-            $( $res:ident : $rkind:ident ( $($arg:ident),* ) $(@ $binding:ident = $glsl:literal)? ; )*
-        }
-    )*) => {
-        fn passes() -> Vec<Pass> {
-            vec![ $( Pass {
-                name: stringify!($name),
-                stages: pass_stages!($kind),
-                push: first(&[$( (stringify!($pvar), stringify!($pty)) )?]),
-                resources: vec![ $( (
-                    stringify!($res),
-                    $rkind($($arg),*),
-                    first(&[$(stringify!($binding))?]),
-                    first(&[$($glsl)?]).unwrap_or(""),
-                ) ),* ],
-            } ),* ]
-        }
-    };
-}
-macro_rules! pass_stages {
-    (compute) => {
-        COMPUTE
-    };
-    (raster) => {
-        VERTEX_FRAGMENT
-    };
-}
-
-include!("src/gpu/layout/passes.rs");
-
-/// The GLSL declarations of `pass` seen from `stage` (one of the stage bits).
-fn pass_declarations(pass: &Pass, stage: u32) -> String {
-    let mut glsl = format!(
-        "// Generated by build.rs from src/gpu/layout/passes.rs: pass {}.\n\
-         #include \"interface.glsl\"\n",
-        pass.name
-    );
-    if let Some((var, ty)) = pass.push {
-        let _ = writeln!(
-            glsl,
-            "layout(push_constant, std430) uniform Push {{ {ty} {var}; }};"
-        );
-    }
-    for (name, kind, binding, decl) in &pass.resources {
-        let Some(binding) = binding else { continue };
-        match *kind {
-            Kind::Storage(stages, qualifier) if stages & stage != 0 => {
-                let _ = writeln!(
-                    glsl,
-                    "layout(std430, binding = {binding}) {qualifier}buffer Block_{name} {{ {decl}; }};"
-                );
-            }
-            Kind::Sampled(stages) | Kind::Texel(stages) if stages & stage != 0 => {
-                let _ = writeln!(glsl, "layout(binding = {binding}) uniform {decl};");
-            }
-            Kind::Uniform(stages) if stages & stage != 0 => {
-                let _ = writeln!(
-                    glsl,
-                    "layout(std140, binding = {binding}) uniform Block_{name} {{ {decl}; }};"
-                );
-            }
-            _ => {}
-        }
-    }
-    glsl
-}
-
-fn generated_interface() -> String {
-    let mut glsl = String::from(
-        "// Generated by build.rs from src/gpu/layout/defs.rs. Do not edit.\n\
-         #ifndef RPTAM_INTERFACE_GLSL\n#define RPTAM_INTERFACE_GLSL\n\n",
-    );
-    for (name, value) in SHADER_CONSTANTS {
-        let _ = writeln!(glsl, "#define {name} {value}u");
-    }
-    for (name, variants) in SHADER_ENUMS {
-        for (variant, value) in variants.iter() {
-            let _ = writeln!(
-                glsl,
-                "#define {}_{} {value}u",
-                screaming_snake(name),
-                screaming_snake(variant)
-            );
-        }
-    }
-    for (name, fields) in GPU_STRUCTS {
-        let _ = writeln!(glsl, "\nstruct {name} {{");
-        for (ty, field) in fields.iter() {
-            let _ = writeln!(glsl, "    {ty} {field};");
-        }
-        glsl.push_str("};\n");
-    }
-    glsl.push_str("\n#endif\n");
-    glsl
-}
-
-fn shader_kind(path: &Path) -> Option<shaderc::ShaderKind> {
-    match path.extension()?.to_str()? {
-        "comp" => Some(shaderc::ShaderKind::Compute),
-        "vert" => Some(shaderc::ShaderKind::Vertex),
-        "frag" => Some(shaderc::ShaderKind::Fragment),
-        _ => None,
-    }
-}
-
-/// shaderc prints `file:line: error: message` with bare file names; rewrite the
-/// file as a path from the crate root so a person (or an editor) can open it.
-fn format_errors(text: &str) -> String {
-    text.lines()
-        .map(|line| match line.split_once(':') {
-            Some((file, rest)) if file.ends_with(".glsl") => {
-                format!("shaders/include/{file}:{rest}")
-            }
-            Some((file, rest)) if shader_kind(Path::new(file)).is_some() => {
-                format!("shaders/{file}:{rest}")
-            }
-            _ => line.to_string(),
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-fn stage_of(path: &Path) -> u32 {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("comp") => COMPUTE,
-        Some("vert") => VERTEX,
-        _ => FRAGMENT,
-    }
-}
-
-/// Fails if a shader declares a binding or push constants itself: those come only
-/// from the generated `pass.glsl`.
-fn check_no_hand_written_bindings(path: &Path, source: &str) -> Result<(), String> {
-    for (i, line) in source.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or("").replace(' ', "");
-        if code.contains("binding=") || code.contains("push_constant") {
-            return Err(format!(
-                "{}:{}: bindings and push constants are declared in src/gpu/layout/passes.rs \
-                 (the shader gets them from #include \"pass.glsl\")",
-                path.display(),
-                i + 1
-            ));
-        }
-    }
-    Ok(())
-}
+use checks::{check_no_hand_written_bindings, format_errors, shader_kind, stage_of};
+use glsl::{generated_interface, varying_declarations};
+use passes::decl::{FRAGMENT, VERTEX};
+use passes::declared;
+use passes::{pass_declarations, pass_stages, passes_of};
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
@@ -515,11 +45,12 @@ fn main() {
     let include_dir = shader_dir.join("include");
     println!("cargo:rerun-if-changed=src/gpu/layout/defs.rs");
     println!("cargo:rerun-if-changed=src/gpu/layout/passes.rs");
+    println!("cargo:rerun-if-changed=src/gpu/layout/decl.rs");
     println!("cargo:rerun-if-changed=shaders");
     println!("cargo:rerun-if-changed=shaders/include");
 
     let interface = generated_interface();
-    let passes = passes();
+    let passes = declared::ALL_PASSES;
     let mut failures = Vec::new();
 
     let mut entries: Vec<PathBuf> = std::fs::read_dir(&shader_dir)
@@ -530,9 +61,9 @@ fn main() {
     entries.sort();
     for p in &entries {
         let file = p.file_name().unwrap().to_string_lossy();
-        if !MODULES.iter().any(|m| m.source == file) {
+        if !declared::SHADER_MODULES.iter().any(|m| m.source == file) {
             failures.push(format!(
-                "shaders/{file}: not in build.rs's shader table (MODULES)"
+                "shaders/{file}: not in the shader module table (src/gpu/layout/passes.rs)"
             ));
         }
     }
@@ -553,13 +84,31 @@ fn main() {
     let compiler = shaderc::Compiler::new().expect("shaderc compiler");
     let mut rust =
         String::from("// Generated by build.rs: SPIR-V of every module of the shader table.\n");
-    for module in MODULES {
+    for (name, pass) in passes {
+        for module in pass.modules {
+            if !declared::SHADER_MODULES.iter().any(|m| m.name == *module) {
+                failures.push(format!(
+                    "src/gpu/layout/passes.rs: pass {name} names shader module {module}, \
+                     which the module table lacks"
+                ));
+            }
+        }
+    }
+    for module in declared::SHADER_MODULES {
         let path = shader_dir.join(module.source);
         let stage = stage_of(&path);
-        for name in module.passes {
+        let module_passes = passes_of(module);
+        if module_passes.is_empty() {
+            failures.push(format!(
+                "src/gpu/layout/passes.rs: no pass names shader module {}",
+                module.name
+            ));
+            continue;
+        }
+        for name in &module_passes {
             if passes
                 .iter()
-                .any(|p| p.name == *name && p.stages & stage == 0)
+                .any(|(n, p)| n == name && !pass_stages(p).contains(stage))
             {
                 failures.push(format!(
                     "shader table: {} is a {} shader, which pass {name} has no stage for",
@@ -568,14 +117,13 @@ fn main() {
                 ));
             }
         }
-        let declarations: Vec<String> = module
-            .passes
+        let declarations: Vec<String> = module_passes
             .iter()
             .map(|name| {
-                let pass = passes.iter().find(|p| p.name == *name).unwrap_or_else(|| {
+                let (_, pass) = passes.iter().find(|(n, _)| n == name).unwrap_or_else(|| {
                     panic!("shader table: no pass {name} in src/gpu/layout/passes.rs")
                 });
-                pass_declarations(pass, stage)
+                pass_declarations(name, pass, stage)
                     .lines()
                     .skip(1)
                     .collect::<Vec<_>>()
@@ -585,13 +133,13 @@ fn main() {
         if declarations.iter().any(|d| *d != declarations[0]) {
             failures.push(format!(
                 "shader table: {} is shared by passes {:?}, whose declarations differ for its stage",
-                module.name, module.passes
+                module.name, module_passes
             ));
             continue;
         }
         let pass_glsl = format!(
             "// Generated by build.rs from src/gpu/layout/passes.rs: {}.\n{}\n",
-            module.passes.join(", "),
+            module_passes.join(", "),
             declarations[0]
         );
         let Ok(source) = std::fs::read_to_string(&path) else {
@@ -620,7 +168,7 @@ fn main() {
             let generated = match name {
                 "interface.glsl" => Some(interface.clone()),
                 "pass.glsl" => Some(pass_glsl.clone()),
-                "varyings.glsl" if stage & (VERTEX | FRAGMENT) != 0 => {
+                "varyings.glsl" if stage == VERTEX || stage == FRAGMENT => {
                     Some(varying_declarations(stage))
                 }
                 _ => None,
@@ -661,7 +209,7 @@ fn main() {
                     "/// SPIR-V of `shaders/{}` {}for pass {}.\npub static {}: &[u32] = &{words:?};",
                     module.source,
                     if defines.is_empty() { String::new() } else { format!("with `{}` ", defines.join(" ")) },
-                    module.passes.join(", "),
+                    module_passes.join(", "),
                     module.name
                 );
             }

@@ -6,182 +6,10 @@ mod common;
 
 use std::path::PathBuf;
 
+use common::rig::{rig_json, strip, Builder, COLUMNS, ROWS};
 use glam::{DMat4, DQuat, DVec3};
 use rptam::model::{load, LoadOptions, Model};
 use serde_json::{json, Value};
-
-/// A glTF document under construction: one embedded buffer, a view and an accessor
-/// per array.
-#[derive(Default)]
-struct Builder {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-}
-
-impl Builder {
-    fn push(
-        &mut self,
-        bytes: &[u8],
-        component: u32,
-        count: usize,
-        ty: &str,
-        extra: Value,
-    ) -> usize {
-        while self.bin.len() % 4 != 0 {
-            self.bin.push(0);
-        }
-        self.views
-            .push(json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()}));
-        self.bin.extend_from_slice(bytes);
-        let mut accessor = json!({"bufferView": self.views.len() - 1, "componentType": component, "count": count, "type": ty});
-        if let Value::Object(extra) = extra {
-            accessor.as_object_mut().unwrap().extend(extra);
-        }
-        self.accessors.push(accessor);
-        self.accessors.len() - 1
-    }
-
-    fn floats(&mut self, values: &[f32], ty: &str, width: usize) -> usize {
-        let bytes: Vec<u8> = values.iter().flat_map(|f| f.to_le_bytes()).collect();
-        self.push(&bytes, 5126, values.len() / width, ty, json!({}))
-    }
-
-    fn positions(&mut self, p: &[[f32; 3]]) -> usize {
-        let bytes: Vec<u8> = p.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
-        let lo = [0, 1, 2].map(|k| p.iter().map(|v| v[k]).fold(f32::INFINITY, f32::min));
-        let hi = [0, 1, 2].map(|k| p.iter().map(|v| v[k]).fold(f32::NEG_INFINITY, f32::max));
-        self.push(&bytes, 5126, p.len(), "VEC3", json!({"min": lo, "max": hi}))
-    }
-
-    fn indices(&mut self, i: &[u32]) -> usize {
-        let bytes: Vec<u8> = i.iter().flat_map(|x| x.to_le_bytes()).collect();
-        self.push(&bytes, 5125, i.len(), "SCALAR", json!({}))
-    }
-
-    fn finish(self, mut root: Value) -> Value {
-        root["asset"] = json!({"version": "2.0"});
-        root["buffers"] = json!([{"byteLength": self.bin.len(), "uri": format!("data:application/octet-stream;base64,{}", common::base64(&self.bin))}]);
-        root["bufferViews"] = Value::Array(self.views);
-        root["accessors"] = Value::Array(self.accessors);
-        root
-    }
-}
-
-/// Columns of the strip (x from 0 to 4 in steps of 0.5, y 0 and 1).
-const COLUMNS: usize = 9;
-
-/// The strip's vertices (z = 0), its triangles, UVs (x, y) and joint weights
-/// (joint 1's weight x / 4).
-fn strip() -> (Vec<[f32; 3]>, Vec<u32>, Vec<f32>, Vec<f32>) {
-    let mut p = Vec::new();
-    let mut uv = Vec::new();
-    let mut w = Vec::new();
-    for c in 0..COLUMNS {
-        for r in 0..2 {
-            let x = 0.5 * c as f32;
-            p.push([x, r as f32, 0.0]);
-            uv.extend([x, r as f32]);
-            w.extend([1.0 - x / 4.0, x / 4.0, 0.0, 0.0]);
-        }
-    }
-    let mut i = Vec::new();
-    for c in 0..COLUMNS as u32 - 1 {
-        let (a, b, d, e) = (2 * c, 2 * c + 1, 2 * c + 2, 2 * c + 3);
-        i.extend([a, d, b, b, d, e]);
-    }
-    (p, i, uv, w)
-}
-
-/// The test file: a skinned strip (node 0, translated by 100 in x, which the skin
-/// ignores) on joints node 1 (root) and node 2 (child at x = 2), and a quad
-/// (node 3 at z = 5) with one morph target raising its last vertex by 1 (default
-/// weight 0.25). Animations: 0 "bend" (node 2 rotates to 90 degrees about z,
-/// LINEAR, t 0 to 1), 1 "slide" (node 1 STEP translations y 0, 1, 2 at t 0, 1,
-/// 2), 2 "grow" (node 3 CUBICSPLINE scale 1 to 2, out-tangent 2 at the first
-/// key), 3 "morph" (node 3's weight 0 to 1, LINEAR).
-fn rig_json(edit: impl FnOnce(&mut Value, &mut Builder)) -> Value {
-    let mut b = Builder::default();
-    let (p, i, uv, w) = strip();
-    let pos = b.positions(&p);
-    let idx = b.indices(&i);
-    let tex = b.floats(&uv, "VEC2", 2);
-    let joints: Vec<u8> = (0..p.len())
-        .flat_map(|_| [0u16, 1, 0, 0])
-        .flat_map(|j| j.to_le_bytes())
-        .collect();
-    let jnt = b.push(&joints, 5123, p.len(), "VEC4", json!({}));
-    let wgt = b.floats(&w, "VEC4", 4);
-    let ibm: Vec<f32> = DMat4::IDENTITY
-        .to_cols_array()
-        .iter()
-        .chain(
-            DMat4::from_translation(DVec3::new(-2.0, 0.0, 0.0))
-                .to_cols_array()
-                .iter(),
-        )
-        .map(|&x| x as f32)
-        .collect();
-    let ibm = b.floats(&ibm, "MAT4", 16);
-    let quad = b.positions(&[
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-    ]);
-    let quad_idx = b.indices(&[0, 1, 2, 2, 1, 3]);
-    let quad_uv = b.floats(&[0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0], "VEC2", 2);
-    let delta = b.positions(&[
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-    ]);
-    let t01 = b.floats(&[0.0, 1.0], "SCALAR", 1);
-    let t012 = b.floats(&[0.0, 1.0, 2.0], "SCALAR", 1);
-    let q = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2);
-    let bend = b.floats(
-        &[
-            0.0, 0.0, 0.0, 1.0, q.x as f32, q.y as f32, q.z as f32, q.w as f32,
-        ],
-        "VEC4",
-        4,
-    );
-    let slide = b.floats(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 2.0, 0.0], "VEC3", 3);
-    // in-tangent, value, out-tangent per key.
-    let grow = b.floats(
-        &[
-            0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 0.0, 0.0, 0.0, 2.0, 2.0, 2.0, 0.0, 0.0,
-            0.0,
-        ],
-        "VEC3",
-        3,
-    );
-    let weights = b.floats(&[0.0, 1.0], "SCALAR", 1);
-    let mut root = json!({
-        "scene": 0,
-        "scenes": [{"nodes": [0, 1, 3]}],
-        "nodes": [
-            {"mesh": 0, "skin": 0, "translation": [100.0, 0.0, 0.0]},
-            {"children": [2]},
-            {"translation": [2.0, 0.0, 0.0]},
-            {"mesh": 1, "translation": [0.0, 0.0, 5.0]}
-        ],
-        "skins": [{"joints": [1, 2], "inverseBindMatrices": ibm}],
-        "meshes": [
-            {"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": tex, "JOINTS_0": jnt, "WEIGHTS_0": wgt}, "indices": idx}]},
-            {"primitives": [{"attributes": {"POSITION": quad, "TEXCOORD_0": quad_uv}, "indices": quad_idx, "targets": [{"POSITION": delta}]}], "weights": [0.25]}
-        ],
-        "animations": [
-            {"name": "bend", "samplers": [{"input": t01, "output": bend}], "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}}]},
-            {"name": "slide", "samplers": [{"input": t012, "output": slide, "interpolation": "STEP"}], "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]},
-            {"name": "grow", "samplers": [{"input": t01, "output": grow, "interpolation": "CUBICSPLINE"}], "channels": [{"sampler": 0, "target": {"node": 3, "path": "scale"}}]},
-            {"name": "morph", "samplers": [{"input": t01, "output": weights}], "channels": [{"sampler": 0, "target": {"node": 3, "path": "weights"}}]}
-        ]
-    });
-    edit(&mut root, &mut b);
-    b.finish(root)
-}
 
 fn write(name: &str, json: &Value) -> PathBuf {
     let path = common::artifact_dir("posing").join(format!("{name}.gltf"));
@@ -204,7 +32,7 @@ fn bent(k: usize, angle: f64) -> DVec3 {
     p * (1.0 - w1) + rotated * w1
 }
 
-const STRIP: usize = 2 * COLUMNS;
+const STRIP: usize = ROWS * COLUMNS;
 
 fn world(model: &Model, positions: &[DVec3], k: usize) -> DVec3 {
     positions[k] + DVec3::from_array(model.origin)
@@ -278,7 +106,7 @@ fn node_animations_step_linear_and_cubic() {
     let quad = STRIP;
     let p = world(&model, &pose.positions, quad + 3);
     // The last quad vertex (1, 1, 0.25 by the default morph weight), scaled.
-    let expected = DVec3::new(1.75, 1.75, 5.0 + 0.25 * 1.75);
+    let expected = DVec3::new(1.75, -2.0 + 1.75, 0.25 * 1.75);
     assert!((p - expected).length() < 1e-12, "{p} vs {expected}");
 }
 
@@ -287,14 +115,14 @@ fn morph_weights_animate() {
     let model = load_rig("morph");
     let rig = model.rig.clone().unwrap();
     // Rest: the mesh's default weight 0.25.
-    assert!((world(&model, &model.positions, STRIP + 3).z - 5.25).abs() < 1e-12);
+    assert!((world(&model, &model.positions, STRIP + 3).z - 0.25).abs() < 1e-12);
     let morph = rig.find("morph").unwrap();
     for (time, w) in [(0.0, 0.0), (0.25, 0.25), (0.5, 0.5), (1.0, 1.0), (2.0, 1.0)] {
         let pose = rig.pose(Some(morph), time);
         let z = world(&model, &pose.positions, STRIP + 3).z;
-        assert!((z - (5.0 + w)).abs() < 1e-12, "t {time}: z {z}");
+        assert!((z - w).abs() < 1e-12, "t {time}: z {z}");
         // The other vertices stay.
-        assert!((world(&model, &pose.positions, STRIP).z - 5.0).abs() < 1e-12);
+        assert!(world(&model, &pose.positions, STRIP).z.abs() < 1e-12);
     }
 }
 
@@ -468,4 +296,297 @@ fn render_time_still_and_animation() {
         .output()
         .unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--time"));
+}
+
+/// GPU rendering of posed scenes (the camera-relative path) and their f64
+/// reference, one validated context.
+struct Gpu {
+    ctx: rptam::gpu::Context,
+    renderer: rptam::hatch::Renderer,
+    style: rptam::style::Style,
+    settings: rptam::hatch::HatchSettings,
+}
+
+const W: u32 = 160;
+const H: u32 = 120;
+
+impl Gpu {
+    fn new() -> Self {
+        let ctx = common::validated_context();
+        let renderer = rptam::hatch::Renderer::new(&ctx, W, H).unwrap();
+        Self {
+            ctx,
+            renderer,
+            style: rptam::style::Style::cross_hatch(16, 4, 3).unwrap(),
+            settings: rptam::hatch::HatchSettings {
+                light_dir: [0.2, -1.0, 1.2],
+                ambient: 0.25,
+                base_color: [1.0; 3],
+                ..rptam::hatch::HatchSettings::default()
+            },
+        }
+    }
+
+    /// The GPU image of `mesh` (f64 `positions`) from `camera`, and the f64
+    /// reference's comparison with it.
+    fn render(
+        &mut self,
+        mesh: &rptam::mesh::Mesh,
+        positions: &[DVec3],
+        camera: &rptam::camera::Camera,
+        label: &str,
+    ) -> (image::RgbaImage, rptam::reference::Comparison) {
+        let world =
+            rptam::view_mesh::WorldMesh::with_positions(mesh, positions, DMat4::IDENTITY).unwrap();
+        let (frame, _) = self
+            .renderer
+            .render_world(&self.ctx, &world, None, &self.style, camera, &self.settings)
+            .unwrap();
+        let reference =
+            rptam::reference::ReferenceMesh::with_positions(mesh, positions, DMat4::IDENTITY)
+                .unwrap()
+                .with_sub_pixel_bits(self.ctx.info().limits.sub_pixel_precision_bits)
+                .render(
+                    &self.style,
+                    self.renderer.stroke_textures(),
+                    &self.settings,
+                    camera,
+                );
+        let cmp = common::compare_with_reference("posing", label, &frame.image, &reference);
+        common::assert_validation_clean(&self.ctx);
+        (frame.image, cmp)
+    }
+}
+
+fn rig_scene(name: &str) -> rptam::scene::Scene {
+    rptam::scene::Scene::load(&rptam::scene::SceneSource::Gltf {
+        path: write(name, &rig_json(|_, _| {})),
+        options: Default::default(),
+    })
+    .unwrap()
+}
+
+/// A camera facing the strip and the quad (the scene's x-z plane, z up, seen
+/// from -y).
+fn framing(scene: &rptam::scene::Scene) -> rptam::camera::Camera {
+    let o = DVec3::from_array(scene.origin);
+    let target = DVec3::new(2.0, 0.0, 0.6) - o;
+    let lens = rptam::camera::Lens {
+        fov_y: 60f64.to_radians(),
+        near: 0.1,
+        far: 100.0,
+    };
+    rptam::camera::Camera::look_at(
+        target - DVec3::new(0.5, 3.8, 0.0),
+        target,
+        DVec3::Z,
+        &lens,
+        W,
+        H,
+    )
+}
+
+#[test]
+fn posed_meshes_match_the_f64_reference() {
+    let scene = rig_scene("gpu_reference");
+    let camera = framing(&scene);
+    let mut gpu = Gpu::new();
+    let (rest, _) = gpu.render(&scene.mesh, &scene.positions, &camera, "rest");
+    for (animation, time) in [("bend", 0.75), ("grow", 0.5), ("morph", 1.0)] {
+        let a = scene.rig.as_ref().unwrap().find(animation).unwrap();
+        let (mesh, positions) = scene.posed(Some(a), time).unwrap();
+        let (image, cmp) = gpu.render(&mesh, &positions, &camera, animation);
+        assert!(
+            common::within_tolerance(&cmp),
+            "{animation} at {time}: {cmp:?}"
+        );
+        assert!(cmp.covered > 1000, "{animation}: {cmp:?}");
+        // The pose shows: the rest pose's image differs.
+        let differ = image
+            .pixels()
+            .zip(rest.pixels())
+            .filter(|(a, b)| a.0[0].abs_diff(b.0[0]) > 8)
+            .count();
+        assert!(differ > 200, "{animation}: only {differ} pixels changed");
+    }
+}
+
+/// Per pixel centre, the triangle and barycentrics (of its 2nd and 3rd vertex) the
+/// ray meets first, on `positions`.
+fn hits(
+    camera: &rptam::camera::Camera,
+    mesh: &rptam::mesh::Mesh,
+    positions: &[DVec3],
+) -> Vec<Option<(usize, f64, f64)>> {
+    let inv = camera.view_proj().inverse();
+    let eye = camera.eye();
+    let tris: Vec<[usize; 3]> = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+        .collect();
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let ndc = |z: f64| {
+                let p = inv
+                    * glam::DVec4::new(
+                        (f64::from(x) + 0.5) / f64::from(W) * 2.0 - 1.0,
+                        (f64::from(y) + 0.5) / f64::from(H) * 2.0 - 1.0,
+                        z,
+                        1.0,
+                    );
+                p.truncate() / p.w
+            };
+            let dir = (ndc(0.5) - eye).normalize();
+            let mut best: Option<(f64, usize, f64, f64)> = None;
+            for (k, t) in tris.iter().enumerate() {
+                let [a, b, c] = t.map(|i| positions[i]);
+                let (e1, e2) = (b - a, c - a);
+                let p = dir.cross(e2);
+                let det = e1.dot(p);
+                if det.abs() < 1e-14 {
+                    continue;
+                }
+                let s = eye - a;
+                let u = s.dot(p) / det;
+                let q = s.cross(e1);
+                let v = dir.dot(q) / det;
+                let d = e2.dot(q) / det;
+                if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && d > 0.0 && best.is_none_or(|b| d < b.0) {
+                    best = Some((d, k, u, v));
+                }
+            }
+            out.push(best.map(|(_, k, u, v)| (k, u, v)));
+        }
+    }
+    out
+}
+
+/// Mean |ink(t1) - ink(t0) at the surface point| over pixels that show the surface
+/// in both (`points_t0` places each t1 pixel's material point in frame t0), and
+/// the same with frame t0 sampled [`SHIFT`] away (unrelated patterns): their
+/// ratio is the motion coherence of the metrics of `rptam bench --coherence`.
+const SHIFT: (f64, f64) = (23.0, 13.0);
+
+fn coherence(
+    camera: &rptam::camera::Camera,
+    t0: &image::RgbaImage,
+    t1: &image::RgbaImage,
+    covered0: &[Option<(usize, f64, f64)>],
+    hits1: &[Option<(usize, f64, f64)>],
+    mesh: &rptam::mesh::Mesh,
+    points_t0: &[DVec3],
+) -> (f64, usize) {
+    let ink =
+        |img: &image::RgbaImage, x: u32, y: u32| 1.0 - f64::from(img.get_pixel(x, y).0[0]) / 255.0;
+    let sample = |x: f64, y: f64| -> Option<f64> {
+        let (x0, y0) = (x.floor(), y.floor());
+        if x0 < 0.0 || y0 < 0.0 || x0 + 1.0 >= f64::from(W) || y0 + 1.0 >= f64::from(H) {
+            return None;
+        }
+        let (xi, yi) = (x0 as u32, y0 as u32);
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            covered0[((yi + dy) * W + xi + dx) as usize]?;
+        }
+        let (fx, fy) = (x - x0, y - y0);
+        Some(
+            (ink(t0, xi, yi) * (1.0 - fx) + ink(t0, xi + 1, yi) * fx) * (1.0 - fy)
+                + (ink(t0, xi, yi + 1) * (1.0 - fx) + ink(t0, xi + 1, yi + 1) * fx) * fy,
+        )
+    };
+    let vp = camera.view_proj();
+    let (mut same, mut other, mut n) = (0.0, 0.0, 0usize);
+    for (i, hit) in hits1.iter().enumerate() {
+        let Some((k, u, v)) = *hit else { continue };
+        let t = &mesh.indices[3 * k..3 * k + 3];
+        let p = points_t0[t[0] as usize] * (1.0 - u - v)
+            + points_t0[t[1] as usize] * u
+            + points_t0[t[2] as usize] * v;
+        let clip = vp * p.extend(1.0);
+        let x = (clip.x / clip.w + 1.0) * 0.5 * f64::from(W) - 0.5;
+        let y = (clip.y / clip.w + 1.0) * 0.5 * f64::from(H) - 0.5;
+        let (Some(a), Some(b)) = (sample(x, y), sample(x + SHIFT.0, y + SHIFT.1)) else {
+            continue;
+        };
+        let here = ink(t1, i as u32 % W, i as u32 / W);
+        same += (here - a).abs();
+        other += (here - b).abs();
+        n += 1;
+    }
+    (same / other.max(1e-12), n)
+}
+
+#[test]
+fn strokes_move_with_the_skinned_surface() {
+    let scene = rig_scene("gpu_coherence");
+    let camera = framing(&scene);
+    let bend = scene.rig.as_ref().unwrap().find("bend").unwrap();
+    let mut gpu = Gpu::new();
+    let (mesh0, p0) = scene.posed(Some(bend), 0.5).unwrap();
+    let (mesh1, p1) = scene.posed(Some(bend), 0.6).unwrap();
+    let (img0, _) = gpu.render(&mesh0, &p0, &camera, "coherence0");
+    let (img1, _) = gpu.render(&mesh1, &p1, &camera, "coherence1");
+    let hits0 = hits(&camera, &mesh0, &p0);
+    let hits1 = hits(&camera, &mesh1, &p1);
+    // Warped by the skin's known motion (each material point's position at t0).
+    let (warped, n) = coherence(&camera, &img0, &img1, &hits0, &hits1, &mesh1, &p0);
+    // Negative control: as if the surface had not moved (the t1 positions).
+    let (still, m) = coherence(&camera, &img0, &img1, &hits0, &hits1, &mesh1, &p1);
+    // The rigid reference: the quad scaled by a node animation (a similarity, its
+    // strokes glued to its UVs); the same measure for that known motion.
+    let grow = scene.rig.as_ref().unwrap().find("grow").unwrap();
+    let (mesh2, p2) = scene.posed(Some(grow), 0.5).unwrap();
+    let (mesh3, p3) = scene.posed(Some(grow), 0.55).unwrap();
+    let (img2, _) = gpu.render(&mesh2, &p2, &camera, "rigid0");
+    let (img3, _) = gpu.render(&mesh3, &p3, &camera, "rigid1");
+    let (rigid, r) = coherence(
+        &camera,
+        &img2,
+        &img3,
+        &hits(&camera, &mesh2, &p2),
+        &hits(&camera, &mesh3, &p3),
+        &mesh3,
+        &p2,
+    );
+    eprintln!("motion coherence: skinned {warped:.3} over {n} pixels, unwarped {still:.3} over {m}, rigid {rigid:.3} over {r}");
+    assert!(n > 500 && m > 500 && r > 500, "{n} {m} {r}");
+    // Measured (lavapipe): skinned 0.14, unwarped 0.51, rigid 0.03. The skinned
+    // residual is above the rigid one by the level of detail following the blend's
+    // stretch; far below the unwarped one.
+    assert!(
+        warped < 0.3,
+        "skinned strokes do not follow the surface: {warped}"
+    );
+    assert!(
+        still > 2.5 * warped,
+        "negative control: unwarped {still} vs warped {warped}"
+    );
+    assert!(warped < rigid + 0.2, "skinned {warped} vs rigid {rigid}");
+}
+
+/// The offset ladder's precision holds while posing: the rig under a root node
+/// translated by (1e12, 5e11, -2.5e11) poses, relative to its model frame, as the
+/// rig at the origin does (skin and node animation alike), within 1e-9 units where
+/// f64 alone spaces its numbers 1.2e-4 apart.
+#[test]
+fn far_from_the_origin_poses_as_at_it() {
+    let near = load_rig("near");
+    let far_json = rig_json(|root, _| {
+        let nodes = root["nodes"].as_array_mut().unwrap();
+        nodes.push(json!({"translation": [1e12, 5e11, -2.5e11], "children": [0, 1, 3]}));
+        root["scenes"] = json!([{"nodes": [4]}]);
+    });
+    let far = load(&write("far", &far_json), &LoadOptions::default()).unwrap();
+    assert_eq!(far.origin, [1e12 + 100.0, 5e11, -2.5e11]);
+    for (animation, time) in [(None, 0.0), (Some(0), 0.7), (Some(2), 0.3)] {
+        let a = near.rig.as_ref().unwrap().pose(animation, time);
+        let b = far.rig.as_ref().unwrap().pose(animation, time);
+        for (k, (p, q)) in a.positions.iter().zip(&b.positions).enumerate() {
+            assert!(
+                (*p - *q).length() < 1e-9,
+                "{animation:?} at {time}, vertex {k}: {p} vs {q}"
+            );
+        }
+    }
 }
