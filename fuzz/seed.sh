@@ -2,7 +2,9 @@
 # Seeds the fuzz corpora (fuzz/corpus/TARGET, not committed) from the project's own:
 # the glTF corpus, the style files and the PNGs. Run from fuzz/.
 set -e
-mkdir -p corpus/gltf corpus/style corpus/stroke_png
+mkdir -p corpus/gltf corpus/style corpus/stroke_png corpus/bench_json
+# A recorded `bench --json` run with its sweep (table, ratios, sweep points).
+cp ../docs/bench.json corpus/bench_json/
 cp ../tests/corpus/*.gltf ../tests/corpus/*.glb ../tests/corpus/valid/* corpus/gltf/
 cp ../styles/*.json ../tests/corpus/style_*.json corpus/style/
 # (The large figures of docs/images would be cut to -max_len.)

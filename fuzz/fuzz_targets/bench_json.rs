@@ -1,0 +1,54 @@
+//! The bench JSON readers on arbitrary bytes: `rptam bench --summarize FILE`,
+//! `bench --replot FILE --plot OUT.png` and `bench --replot FILE --fronts-plot DIR`,
+//! run through the tool's own command line (the CLI's source, compiled into this
+//! target: the readers live in the binary, not the library). Errors, never a
+//! panic, short messages, and a bounded time per input (libFuzzer's -timeout).
+#![no_main]
+
+// The tool's modules, as in src/main.rs; what this target does not call is dead here.
+#[allow(dead_code, unused_imports)]
+#[path = "../../src/cli/mod.rs"]
+mod cli;
+
+use std::path::PathBuf;
+use std::sync::Once;
+
+use clap::Parser;
+use libfuzzer_sys::fuzz_target;
+
+static QUIET: Once = Once::new();
+
+/// This process's scratch folder: the input file, the plot and the fronts' folder.
+fn scratch() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rptam-fuzz-bench-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(dir.join("fronts"));
+    dir
+}
+
+fn run(args: &[&str]) {
+    let cli = cli::Cli::try_parse_from(args).expect("the fuzz target's own arguments parse");
+    if let Err(e) = cli::run(cli) {
+        let message = format!("{e:#}");
+        assert!(message.len() < 4000, "{} bytes: {message:.200}", message.len());
+    }
+}
+
+fuzz_target!(|data: &[u8]| {
+    // The summary's markdown goes to stdout; libFuzzer reports on stderr.
+    QUIET.call_once(|| {
+        let null = std::fs::OpenOptions::new().write(true).open("/dev/null").unwrap();
+        // SAFETY: plain descriptor calls; stdout is replaced by /dev/null.
+        unsafe { libc::dup2(std::os::fd::AsRawFd::as_raw_fd(&null), 1) };
+    });
+    let dir = scratch();
+    let json = dir.join("input.json");
+    std::fs::write(&json, data).unwrap();
+    let (json, plot, fronts) = (
+        json.to_str().unwrap().to_string(),
+        dir.join("plot.png").to_str().unwrap().to_string(),
+        dir.join("fronts").to_str().unwrap().to_string(),
+    );
+    run(&["rptam", "bench", "--summarize", &json]);
+    run(&["rptam", "bench", "--replot", &json, "--plot", &plot]);
+    run(&["rptam", "bench", "--replot", &json, "--fronts-plot", &fronts]);
+});
