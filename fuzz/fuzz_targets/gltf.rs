@@ -1,5 +1,5 @@
 //! The glTF/GLB loader on arbitrary bytes (no GPU): errors, never a panic, and a
-//! loaded model is finite with indices in range and whole texture layers. Buffer
+//! loaded model is finite with indices in range and whole texture images. Buffer
 //! URIs resolve inside an empty folder, so only `data:` URIs and the GLB chunk supply
 //! data.
 #![no_main]
@@ -33,8 +33,7 @@ fuzz_target!(|data: &[u8]| {
             .chain(&v.material_uv)
             .all(|x| x.is_finite())));
         if let Some(t) = &model.textures {
-            let texels = (t.width * t.height) as usize;
-            assert!(t.layers.iter().all(|l| l.len() == texels));
+            assert!(t.check("fuzz.gltf").is_ok());
         }
     }
 });

@@ -9,8 +9,10 @@
 //! every accessor against its buffer view and buffer before reading a byte. Only the
 //! images of base colour textures are read (PNG, JPEG or WebP, at most 8192 texels a
 //! side, each at its own size); cameras are read by `scene::model::cameras` (one
-//! it cannot read is refused only when asked for), animations by `rig`, and
-//! `extras` are ignored (and not validated).
+//! it cannot read is refused only when asked for); `extras` are ignored (and not
+//! validated). Animations, skins and morph targets are read and checked by `rig`
+//! into the model's [`Rig`](crate::scene::model::animation::Rig) (docs/gltf.md,
+//! "Animation, skins and morph targets").
 //!
 //! A model file is untrusted input. A buffer reads at most its declared
 //! `byteLength` (from the GLB chunk, a `data:` URI or a file); a file URI must name a
