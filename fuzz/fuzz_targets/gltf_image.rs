@@ -1,6 +1,6 @@
 //! Base colour images through the glTF path: the fuzz input is the image file (PNG
 //! or JPEG, `mimeType` from the first byte), in a buffer view of a GLB quad whose
-//! material samples it. Errors, never a panic; a loaded texture has whole layers,
+//! material samples it. Errors, never a panic; a loaded texture has whole images,
 //! each image within the array and at most 8192 a side.
 #![no_main]
 
@@ -83,12 +83,7 @@ fuzz_target!(|data: &[u8]| {
     };
     if let Ok(model) = load_bytes("fuzz.glb", &glb(&json, &bin), true, &folder, &options) {
         let t = model.textures.expect("a textured quad has a texture");
-        let texels = (t.width * t.height) as usize;
-        assert!(t.layers.iter().all(|l| l.len() == texels));
-        assert_eq!(t.sizes.len(), t.layers.len());
-        assert!(t
-            .sizes
-            .iter()
-            .all(|&[w, h]| w >= 1 && h >= 1 && w <= t.width && h <= t.height && w <= 8192 && h <= 8192));
+        // Every image whole, 1 to 8192 a side, within the texel limit.
+        assert!(t.check("fuzz.glb").is_ok());
     }
 });
