@@ -14,10 +14,9 @@ use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
 /// The embedded font (DejaVu Sans, Bitstream Vera license: assets/fonts/LICENSE-DejaVu.txt).
-const FONT_BYTES: &[u8] = include_bytes!(concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/assets/fonts/DejaVuSans.ttf"
-));
+/// The path is relative to this file, so the fuzz crate that compiles the tool's
+/// source (fuzz/fuzz_targets/bench_json.rs) finds it too.
+const FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name the font is registered under.
 const FONT: &str = "sans-serif";
 
