@@ -71,11 +71,7 @@ impl Scene {
     /// A scene of one mesh at the origin (one primitive, no textures or notes),
     /// its f64 positions its vertices' and its bounds theirs.
     pub fn from_mesh(mesh: Mesh, base_color: [f64; 3]) -> Self {
-        let positions: Vec<DVec3> = mesh
-            .vertices
-            .iter()
-            .map(|v| DVec3::from_array(v.position.map(f64::from)))
-            .collect();
+        let positions = mesh.positions_f64();
         Self {
             bounds: bounds_of(&positions),
             positions,
@@ -97,11 +93,7 @@ impl Scene {
             SceneSource::Teapot { level } => {
                 let mesh = model::teapot::teapot(*level)
                     .map_err(|e| Error::invalid("teapot", e.to_string()))?;
-                let positions: Vec<DVec3> = mesh
-                    .vertices
-                    .iter()
-                    .map(|v| DVec3::from_array(v.position.map(f64::from)))
-                    .collect();
+                let positions = mesh.positions_f64();
                 let bounds = bounds_of(&positions);
                 Ok(Self {
                     mesh,

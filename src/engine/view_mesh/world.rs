@@ -90,11 +90,7 @@ impl WorldMesh {
     /// Prepares `mesh` drawn with the `model` matrix. Fails if the index count is
     /// not a multiple of three or an index is out of range.
     pub fn new(mesh: &Mesh, model: DMat4) -> Result<Self> {
-        let positions: Vec<DVec3> = mesh
-            .vertices
-            .iter()
-            .map(|v| DVec3::from_array(v.position.map(f64::from)))
-            .collect();
+        let positions = mesh.positions_f64();
         Self::with_positions(mesh, &positions, model)
     }
 

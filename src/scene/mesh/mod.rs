@@ -9,7 +9,7 @@ pub mod overdraw;
 
 use ash::vk;
 
-use glam::{DMat3, DMat4};
+use glam::{DMat3, DMat4, DVec3};
 
 use crate::gpu::{Buffer, BufferDesc, Context};
 use crate::scene::material::MaterialIo;
@@ -103,6 +103,14 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// The vertices' positions in f64 (exactly: every f32 is a double).
+    pub fn positions_f64(&self) -> Vec<DVec3> {
+        self.vertices
+            .iter()
+            .map(|v| DVec3::from_array(v.position.map(f64::from)))
+            .collect()
+    }
+
     /// Checks what a triangle mesh drawn from `positions` (one per vertex, in f64)
     /// needs: as many positions as vertices, whole triangles and every index
     /// naming a vertex. The camera-relative mesh and the f64 reference take their

@@ -28,7 +28,7 @@ use std::sync::Arc;
 
 use glam::{DMat3, DMat4, DQuat, DVec2, DVec3};
 
-use super::gltf_load::tangent_frame;
+use super::gltf_load::{normals_or_faces, tangent_frame};
 use super::placement::{unit_quat, LocalTransform, NodeTransform, Placement};
 use crate::scene::mesh::{Mesh, Vertex};
 
@@ -469,34 +469,7 @@ impl Rig {
                     (p, n, 1.0)
                 }
             };
-        let face_normals = || {
-            let mut acc = vec![DVec3::ZERO; count];
-            for t in &inst.faces {
-                let [a, b, c] = t.map(|k| positions[k]);
-                let n = (b - a).cross(c - a) * orientation;
-                for &k in t {
-                    acc[k] += n;
-                }
-            }
-            acc
-        };
-        let normals: Vec<DVec3> = match normals {
-            Some(mut out) => {
-                if out
-                    .iter()
-                    .any(|x| x.length_squared() == 0.0 || !x.is_finite())
-                {
-                    let faces = face_normals();
-                    for (o, f) in out.iter_mut().zip(faces) {
-                        if o.length_squared() == 0.0 || !o.is_finite() {
-                            *o = f;
-                        }
-                    }
-                }
-                out
-            }
-            None => face_normals(),
-        };
+        let normals = normals_or_faces(normals, &positions, &inst.faces, orientation);
         let pick = |v: &[DVec3]| -> Vec<DVec3> {
             match &inst.source {
                 Some(s) => s.iter().map(|&k| v[k]).collect(),

@@ -31,6 +31,43 @@ pub(super) fn triangulate(mode: Mode, indices: &[usize]) -> Vec<[usize; 3]> {
         .collect()
 }
 
+/// Per-vertex normals: `normals` where given, finite and non-zero, elsewhere the
+/// sum of the adjacent faces' normals (area-weighted, unnormalized); all of them
+/// from the faces where `normals` is `None`. `orientation` (1 or -1) flips the
+/// faces' winding, for transforms that mirror.
+pub(in crate::scene::model) fn normals_or_faces(
+    normals: Option<Vec<DVec3>>,
+    positions: &[DVec3],
+    triangles: &[[usize; 3]],
+    orientation: f64,
+) -> Vec<DVec3> {
+    let face_normals = || {
+        let mut acc = vec![DVec3::ZERO; positions.len()];
+        for t in triangles {
+            let [a, b, c] = t.map(|k| positions[k]);
+            let n = (b - a).cross(c - a) * orientation;
+            for &k in t {
+                acc[k] += n;
+            }
+        }
+        acc
+    };
+    let unusable = |x: &DVec3| x.length_squared() == 0.0 || !x.is_finite();
+    match normals {
+        Some(mut out) => {
+            if out.iter().any(unusable) {
+                for (o, f) in out.iter_mut().zip(face_normals()) {
+                    if unusable(o) {
+                        *o = f;
+                    }
+                }
+            }
+            out
+        }
+        None => face_normals(),
+    }
+}
+
 /// Per-vertex dP/du and dP/dv: each triangle's solution of
 /// `[e1 e2] = [dP/du dP/dv] [[du1 du2] [dv1 dv2]]`, averaged with the triangle's UV
 /// area as weight. Triangles with a (near) singular UV mapping are left out.

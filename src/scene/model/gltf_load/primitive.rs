@@ -175,36 +175,15 @@ impl Loader<'_> {
             .then(|| linear.inverse().transpose())
             .filter(|m| m.is_finite());
 
-        let face_normals = || {
-            let mut acc = vec![DVec3::ZERO; count];
-            for t in &triangles {
-                let [a, b, c] = t.map(|k| positions[k]);
-                // Mirroring transforms reverse the winding.
-                let n = (b - a).cross(c - a) * det.signum();
-                for &k in t {
-                    acc[k] += n;
-                }
-            }
-            acc
-        };
-        let normals: Vec<DVec3> = match (normals, normal_matrix) {
-            (Some(n), Some(m)) => {
-                let mut out: Vec<DVec3> = n.iter().map(|&x| m * x).collect();
-                if out
-                    .iter()
-                    .any(|x| x.length_squared() == 0.0 || !x.is_finite())
-                {
-                    let faces = face_normals();
-                    for (o, f) in out.iter_mut().zip(faces) {
-                        if o.length_squared() == 0.0 || !o.is_finite() {
-                            *o = f;
-                        }
-                    }
-                }
-                out
-            }
-            _ => face_normals(),
-        };
+        // Mirroring transforms reverse the winding.
+        let normals = normals_or_faces(
+            normals
+                .zip(normal_matrix)
+                .map(|(n, m)| n.iter().map(|&x| m * x).collect()),
+            &positions,
+            &triangles,
+            det.signum(),
+        );
         let normals: Vec<DVec3> = normals
             .iter()
             .map(|n| n.try_normalize().unwrap_or(DVec3::Z))
