@@ -291,10 +291,7 @@ impl ReferenceMesh {
         for y in 0..camera.height {
             for x in 0..camera.width {
                 let (origin, dir) = rays.through(f64::from(x), f64::from(y));
-                let hit = self.bvh.nearest(origin, dir, f64::INFINITY).filter(|h| {
-                    let clip = view_proj * (origin + dir * h.at.t).extend(1.0);
-                    clip.z <= clip.w
-                });
+                let hit = self.nearest_in_range(origin, dir, view_proj);
                 texels.push(match hit {
                     None => Texel::Background,
                     Some(h) => {
@@ -319,6 +316,15 @@ impl ReferenceMesh {
         }
     }
 
+    /// The ray's nearest hit if it lies within the clip range's far plane
+    /// (`view_proj`'s z at most its w), else `None`.
+    fn nearest_in_range(&self, origin: DVec3, dir: DVec3, view_proj: DMat4) -> Option<Hit> {
+        self.bvh.nearest(origin, dir, f64::INFINITY).filter(|h| {
+            let clip = view_proj * (origin + dir * h.at.t).extend(1.0);
+            clip.z <= clip.w
+        })
+    }
+
     /// What each pixel centre shows, row major: the nearest surface point (world,
     /// f64) within the clip range and the lighting's target tone there; `None` for
     /// the background. The exact correspondence between frames: a point seen in
@@ -335,10 +341,7 @@ impl ReferenceMesh {
         for y in 0..camera.height {
             for x in 0..camera.width {
                 let (origin, dir) = rays.through(f64::from(x), f64::from(y));
-                let hit = self.bvh.nearest(origin, dir, f64::INFINITY).filter(|h| {
-                    let clip = view_proj * (origin + dir * h.at.t).extend(1.0);
-                    clip.z <= clip.w
-                });
+                let hit = self.nearest_in_range(origin, dir, view_proj);
                 points.push(hit.map(|h| {
                     let point = self.point(h.triangle, &h.at);
                     let tone = super::tone(point.normal, point.color, eye - point.world, settings);
