@@ -81,7 +81,7 @@ echo "| class | inputs | result |"
 echo "|---|---:|---|"
 
 # 1. An animation's frames folder that holds what rptam did not write.
-begin "render --frames: frames folder holds other files (item 1)"
+begin "render --frames: frames folder holds other files"
 anim=(render --width 24 --height 16 --frames 3 --zoom 0:1)
 mkdir -p work/a-frames/sub.input work/b-frames work/cwd-frames/inner.input
 echo mine >work/a-frames/notes.input
@@ -96,7 +96,7 @@ find work/b-frames -newer .mark -name 0003.png | grep -q . && notes="$notes; 000
 finish
 
 # 2. Signals during an animation (SIGINT/SIGTERM and the ones item 20 adds).
-begin "render --frames: a signal mid-animation (item 20)"
+begin "render --frames: a signal mid-animation"
 for sig in INT TERM HUP QUIT USR1 ALRM; do
     mark
     start=$(date +%s.%N)
@@ -120,7 +120,7 @@ printf '| %s | %s | %s |\n' "$class" "$inputs" "$result"
 rm -rf work
 
 # 3. Bench JSON that is not a regular file, or too big.
-begin "bench --summarize / --replot: FIFO, /dev/zero, 256 MiB + 1 (item 6)"
+begin "bench --summarize / --replot: FIFO, /dev/zero, 256 MiB + 1"
 mkfifo work/fifo.input
 python3 -c "open('$out/work/huge.input','wb').truncate((256<<20)+1)"
 mark
@@ -132,7 +132,7 @@ done
 finish
 
 # 4. Bench JSON whose values or names are wrong.
-begin "bench --summarize / --replot: negative time, unknown or 100 kB label (items 6, 19)"
+begin "bench --summarize / --replot: negative time, unknown or 100 kB label"
 python3 - "$out/work" <<'EOF'
 import json, sys
 d = sys.argv[1]
@@ -155,7 +155,7 @@ refused "100 kB label" "(100000 bytes)" -- "$RPTAM" bench --replot label.input.j
 finish
 
 # 5. Memory known from the arguments.
-begin "memory budget: 16384^2, 2^30-pixel GIF, cost model 2048^2, ulimit -v 6 GB (item 5)"
+begin "memory budget: 16384^2, 2^30-pixel GIF, cost model 2048^2, ulimit -v 6 GB"
 mark
 refused "render 16384x16384 under ulimit -v 6000000" "RLIMIT_AS" -- sh -c "ulimit -v 6000000 && exec $RPTAM render --width 16384 --height 16384 --out big.png"
 refused "4 frames of 16384x16384" "more than the memory limit" -- "$RPTAM" render --width 16384 --height 16384 --frames 4 --out big.gif
@@ -164,7 +164,7 @@ refused "--memory-limit 64M at 2048x2048" "set by --memory-limit" -- "$RPTAM" --
 finish
 
 # 6. Options that would change nothing.
-begin "options without effect in their context (item 16)"
+begin "options without effect in their context"
 mark
 refused "--yaw on the plane" "no effect on the plane" -- "$RPTAM" render --scene plane --yaw 30 --out x.png
 refused "--from-normal on the plane" "no effect on the plane" -- "$RPTAM" render --scene plane --from-normal 20 --out x.png
@@ -176,7 +176,7 @@ refused "seeds --compare --png" "no effect with --compare" -- "$RPTAM" seeds --c
 finish
 
 # 7. Style files whose strokes are wrong, with seed selection that takes minutes.
-begin "style: bad stroke PNG or stroke too big, 8 layers x 1024 seeds (item 17)"
+begin "style: bad stroke PNG or stroke too big, 8 layers x 1024 seeds"
 python3 - "$out/work" <<'EOF'
 import json, sys, zlib, struct
 d = sys.argv[1]
@@ -197,7 +197,7 @@ refused "stroke too big for its tile" "does not fit in the seed tile" -- "$RPTAM
 finish
 
 # 8. Long strings and unwritable outputs.
-begin "100 kB strings in messages; an output folder rptam cannot write (item 19)"
+begin "100 kB strings in messages; an output folder rptam cannot write"
 mark
 long=$(python3 -c "print('y' * 100000)")
 refused "bench --rows of 100 kB" "(100000 bytes)" -- "$RPTAM" bench --rows "$long"
@@ -207,7 +207,7 @@ refused "seeds --candidates 65" "expected 1 to 64" -- "$RPTAM" seeds --candidate
 finish
 
 # 9. Inputs that must take near-linear time (measured, not refused).
-begin "bench --replot of 320,000 sweep points (item 6; was over 120 s)"
+begin "bench --replot of 320,000 sweep points"
 python3 - "$out/work" <<'EOF2'
 import json, sys
 labels = ["B16", "C16", "B64", "C64", "B256", "C256"]
