@@ -130,7 +130,10 @@ void main() {
     // The calibrated tone: the layers' composite mean ink equals `tone`.
     float warped = warp_tone(tone);
     float c = 1.0;
-    for (uint entry = 0u; entry < layer_count; ++entry) {
+    // The draw's limit (HatchDraw): its triangles' tone bound reaches no listed
+    // layer past it, so the loop would stop there anyway.
+    uint listed = min(layer_count, opaque(draw.layer_limit));
+    for (uint entry = 0u; entry < listed; ++entry) {
         uint l = (frame.layer_list >> (4u * entry)) & 15u;
         HatchLayer layer = layers[l];
         float a = clamp((warped - layer.tone_range.x) / max(layer.tone_range.y - layer.tone_range.x, TINY), 0.0, 1.0);

@@ -17,6 +17,7 @@ use rptam::reference::max_difference;
 use rptam::scene::{Scene, SceneSource};
 use rptam::stroke::StrokeTexture;
 use rptam::style::Style;
+use rptam::view_mesh::WorldMesh;
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -291,4 +292,156 @@ fn depth_prepass_changes_no_pixel() {
     renderer.destroy(&ctx);
     // SAFETY: every submission that used it was waited for.
     unsafe { mesh.destroy(&ctx) };
+}
+
+/// The teapot's world mesh, its scene and the framing camera (the lit side faces
+/// it, so its clusters reach fewer layers than the dark side's).
+fn teapot_world(level: u32) -> (Scene, WorldMesh, Camera) {
+    let scene = Scene::load(&SceneSource::Teapot { level }).unwrap();
+    let world = WorldMesh::of_scene(&scene).unwrap();
+    let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+    (scene, world, camera)
+}
+
+/// Renders `world` through `camera` with the per-cluster layer limits on or off.
+fn render_clusters(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    world: &WorldMesh,
+    camera: &Camera,
+    skip: bool,
+    style: &Style,
+    settings: &HatchSettings,
+) -> Frame {
+    renderer.set_cluster_skip(skip);
+    let (frame, _) = renderer
+        .render_world(ctx, world, None, style, camera, settings)
+        .unwrap();
+    frame
+}
+
+/// Per-cluster layer limits (the hatching drawn in runs of clusters, each draw's
+/// fragments stopping at the layers its clusters' tone bound reaches) change no
+/// pixel: on the teapot, on both shading paths, with and without the depth
+/// pre-pass, the image equals the one drawn whole, bit for bit, and the same
+/// fragments are shaded; the draws cut layer evaluations (some triangles drawn
+/// with fewer layers than the frame lists: the lit side).
+fn cluster_limits_change_no_pixel(path: ShadingPath) {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let style = Style::cross_hatch(64, 4, 1).unwrap();
+    let (_scene, world, camera) = teapot_world(12);
+    for depth_prepass in [true, false] {
+        let settings = HatchSettings {
+            path,
+            depth_prepass,
+            ..HatchSettings::default()
+        };
+        let label = format!("{path:?}, pre-pass {depth_prepass}");
+        let on = render_clusters(
+            &ctx,
+            &mut renderer,
+            &world,
+            &camera,
+            true,
+            &style,
+            &settings,
+        );
+        let off = render_clusters(
+            &ctx,
+            &mut renderer,
+            &world,
+            &camera,
+            false,
+            &style,
+            &settings,
+        );
+        assert!(off.layer_draws.is_none(), "{label}: off draws whole");
+        let draws = on.layer_draws.as_ref().expect("limits on");
+        assert!(draws.draw_count > 1, "{label}: {draws:?}");
+        let fewer: usize = draws.triangles_by_limit[..draws.frame_layers as usize]
+            .iter()
+            .sum();
+        assert!(
+            fewer > 0 && draws.triangle_layers_skipped >= fewer,
+            "{label}: no triangle drawn with fewer layers: {draws:?}"
+        );
+        let shaded = |f: &Frame| (f.skips.layers_shaded, f.skips.paper);
+        assert_eq!(shaded(&on), shaded(&off), "{label}");
+        assert_eq!(on.fragments_shaded, off.fragments_shaded, "{label}");
+        let diff = max_difference(&on.image, &off.image);
+        assert!(on.image == off.image, "{label}: max difference {diff}/255");
+        let ink = on.image.pixels().filter(|p| p.0[0] < 230).count();
+        assert!(ink > 100, "{label}: the view must show strokes ({ink})");
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+}
+
+#[test]
+fn cluster_limits_change_no_pixel_coverage() {
+    cluster_limits_change_no_pixel(ShadingPath::Coverage);
+}
+
+#[test]
+fn cluster_limits_change_no_pixel_brute_force() {
+    cluster_limits_change_no_pixel(ShadingPath::BruteForce);
+}
+
+/// The negative control of the test above: every cluster's limit one too low
+/// changes the image (the layer it cuts had ink there), on both paths, and
+/// every limit one too high changes none (the loop stops by itself), so the
+/// comparison would catch a limit that cuts a reached layer.
+#[test]
+fn a_limit_one_too_low_changes_the_image() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let style = Style::cross_hatch(64, 4, 1).unwrap();
+    let (_scene, world, camera) = teapot_world(8);
+    for path in [ShadingPath::Coverage, ShadingPath::BruteForce] {
+        let settings = HatchSettings {
+            path,
+            ..HatchSettings::default()
+        };
+        let exact = render_clusters(
+            &ctx,
+            &mut renderer,
+            &world,
+            &camera,
+            true,
+            &style,
+            &settings,
+        );
+        let mut image = |offset: i32| {
+            renderer.set_layer_limit_offset(offset);
+            let f = render_clusters(
+                &ctx,
+                &mut renderer,
+                &world,
+                &camera,
+                true,
+                &style,
+                &settings,
+            );
+            renderer.set_layer_limit_offset(0);
+            f.image
+        };
+        let (low, high) = (image(-1), image(1));
+        let changed = exact
+            .image
+            .pixels()
+            .zip(low.pixels())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            changed > 50,
+            "{path:?}: one layer short changed {changed} pixels"
+        );
+        assert!(
+            high == exact.image,
+            "{path:?}: one layer more changed the image"
+        );
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
 }

@@ -5,7 +5,9 @@
 use ash::vk;
 
 use super::{CoverageUpdate, StyleResources};
-use crate::engine::view_mesh::{ClusterCounts, ViewCounts, ViewKey, ViewMesh, WorldMesh};
+use crate::engine::view_mesh::{
+    ClusterCounts, ClusterRuns, LayerDraws, ViewCounts, ViewKey, ViewMesh, WorldMesh,
+};
 use crate::gpu::{target, target::Headless, Buffer, Context, FragmentCounter, GpuTimer};
 use crate::method::coverage::CoverageDesc;
 use crate::method::reach::{tone_bound, Reach};
@@ -14,7 +16,7 @@ use crate::method::stroke::StrokeTexture;
 use crate::method::style::Outline;
 use crate::method::style::Style;
 use crate::passes::coverage::{CoverageBuildPass, CoverageCompactPass, CoverageTexture};
-use crate::passes::hatch::{FrameBuffer, HatchPass, PaperPass};
+use crate::passes::hatch::{FrameBuffer, HatchPass, LayerDraw, PaperPass};
 use crate::passes::outline::{OutlineIo, OutlinePass, SURFACE_FORMAT};
 use crate::scene::camera::Camera;
 use crate::scene::material::{BaseColorTextures, GpuBaseColor, MaterialIo};
@@ -69,6 +71,10 @@ pub struct Frame {
     /// [`Renderer::set_cluster_counts`] asked for them): its clusters culled and
     /// the layers each of the others' tone can reach.
     pub clusters: Option<ClusterCounts>,
+    /// For a world mesh ([`Renderer::render_world`], unless
+    /// [`Renderer::set_cluster_skip`] turned it off): the hatching draws by the
+    /// layers each cluster reaches, and what they skip.
+    pub layer_draws: Option<LayerDraws>,
 }
 
 /// Creation parameters of a [`Hatcher`]: the host's attachment formats and how
@@ -463,6 +469,27 @@ impl Hatcher {
         draw: &Draw,
         counter: Option<(&FragmentCounter, u32)>,
     ) -> Result<()> {
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.record_draw_split(ctx, cmd, prepared, draw, counter, None) }
+    }
+
+    /// [`Hatcher::record_draw_counted`], the hatching drawn as `draws` (ranges of
+    /// the mesh's indices in their order, each with its layer limit; `None`: one
+    /// draw of the whole mesh, every layer), where the frame is hatched. The depth
+    /// pre-pass and the paper are drawn whole.
+    ///
+    /// # Safety
+    /// As [`Hatcher::record_draw_counted`]; every limit must be exact for its
+    /// range ([`LayerDraw`]).
+    pub unsafe fn record_draw_split(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        prepared: &Prepared,
+        draw: &Draw,
+        counter: Option<(&FragmentCounter, u32)>,
+        draws: Option<&[LayerDraw]>,
+    ) -> Result<()> {
         let res = self
             .style
             .as_ref()
@@ -489,8 +516,14 @@ impl Hatcher {
                 draw.material.unwrap_or_else(|| self.white.io()),
                 prepared.path,
             );
+            let pass = &self.passes[prepared.pass];
             // SAFETY: guaranteed by the caller.
-            unsafe { self.passes[prepared.pass].record(ctx, cmd, &io) }
+            unsafe {
+                match draws {
+                    Some(draws) => pass.record_draws(ctx, cmd, &io, draws),
+                    None => pass.record(ctx, cmd, &io),
+                }
+            }
         };
         if let Some((counter, i)) = counter {
             // SAFETY: begun above in this rendering.
@@ -585,6 +618,11 @@ pub struct Renderer {
     /// Whether [`Renderer::render_world`] counts the world mesh's clusters for
     /// [`Frame::clusters`] (off unless [`Renderer::set_cluster_counts`] turned it on).
     count_clusters: bool,
+    /// Whether [`Renderer::render_world`] draws the hatching by the layers each
+    /// cluster reaches (on unless [`Renderer::set_cluster_skip`] turned it off).
+    cluster_skip: bool,
+    /// Added to every cluster's layer limit ([`Renderer::set_layer_limit_offset`]).
+    limit_offset: i32,
 }
 
 /// The view mesh a renderer holds: what it was built from, the camera it is drawn
@@ -594,6 +632,7 @@ struct ViewBuilt {
     key: ViewKey,
     camera: Camera,
     counts: ViewCounts,
+    runs: ClusterRuns,
 }
 
 const REGION_BUILD: u32 = 0;
@@ -621,6 +660,8 @@ impl Renderer {
             view_builds: 0,
             view_reuse: true,
             count_clusters: false,
+            cluster_skip: true,
+            limit_offset: 0,
         })
     }
 
@@ -649,6 +690,21 @@ impl Renderer {
         camera: &Camera,
         settings: &HatchSettings,
     ) -> Result<Frame> {
+        self.render_split(ctx, draw, style, camera, settings, None)
+    }
+
+    /// [`Renderer::render`], the hatching of a view mesh of `split`'s world mesh
+    /// whose clusters start at its runs drawn by the layers each cluster reaches
+    /// ([`WorldMesh::layer_draws`]).
+    fn render_split(
+        &mut self,
+        ctx: &Context,
+        draw: &Draw,
+        style: &Style,
+        camera: &Camera,
+        settings: &HatchSettings,
+        split: Option<(&WorldMesh, &ClusterRuns)>,
+    ) -> Result<Frame> {
         let extent = self.headless.target.extent();
         if (camera.width, camera.height) != (extent.width, extent.height) {
             return Err(Error::invalid(
@@ -669,6 +725,20 @@ impl Renderer {
                 .target
                 .ensure_surface(ctx, SURFACE_FORMAT, "hatch target surface")?;
         }
+        let layer_draws = match (split, self.hatcher.style_resources()) {
+            (Some((world, runs)), Some(res)) if !prepared.paper => Some(world.layer_draws(
+                runs,
+                draw.mesh.index_count,
+                res.style(),
+                res.calibration(),
+                settings,
+                draw.material.is_some(),
+                prepared.reach,
+                self.limit_offset,
+            )),
+            _ => None,
+        };
+        let draws = layer_draws.as_ref().map(|d| d.draws.as_slice());
         let hatcher = std::cell::RefCell::new(&mut self.hatcher);
         let timer = &self.headless.timer;
         // SAFETY (every closure): `cmd` is recording outside / inside the headless
@@ -683,7 +753,7 @@ impl Renderer {
         let hatch = |cmd| unsafe {
             hatcher
                 .borrow()
-                .record_draw_counted(ctx, cmd, &prepared, draw, counter)
+                .record_draw_split(ctx, cmd, &prepared, draw, counter, draws)
         };
         let (image, hatch_ms, outline_ms) = if prepared.outline.is_some() {
             let (image, hatch_ms, outline_ms) = self.headless.run_outlined(
@@ -736,6 +806,7 @@ impl Renderer {
             depth_prepass: prepared.depth_prepass,
             fragments_shaded,
             clusters: None,
+            layer_draws,
         })
     }
 
@@ -754,7 +825,16 @@ impl Renderer {
     ) -> Result<(Frame, ViewCounts)> {
         let (draw, drawn_camera, counts) =
             self.prepare_world(ctx, world, material, style, camera, settings.level_limit)?;
-        let mut frame = self.render(ctx, &draw, style, &drawn_camera, settings)?;
+        // The runs of the view mesh just prepared (taken out while the frame is
+        // drawn, put back after).
+        let built = self.view_built.take();
+        let split = built
+            .as_ref()
+            .filter(|_| self.cluster_skip)
+            .map(|b| (world, &b.runs));
+        let frame = self.render_split(ctx, &draw, style, &drawn_camera, settings, split);
+        self.view_built = built;
+        let mut frame = frame?;
         if !self.count_clusters {
             return Ok((frame, counts));
         }
@@ -806,6 +886,7 @@ impl Renderer {
             key,
             camera: view.camera,
             counts,
+            runs: view.runs,
         });
         Ok((draw, view.camera, counts))
     }
@@ -830,6 +911,23 @@ impl Renderer {
     /// image: a report asks for them (`render --json`).
     pub fn set_cluster_counts(&mut self, count: bool) {
         self.count_clusters = count;
+    }
+
+    /// Whether [`Renderer::render_world`] draws the hatching of its view mesh by
+    /// the layers each cluster's tone can reach (on by default): one draw per run
+    /// of clusters with the same limit, whose fragments stop their layer loop
+    /// there ([`WorldMesh::layer_draws`]). Off, one draw of the whole mesh: the
+    /// same images (tested), for measuring and checking the skipping.
+    pub fn set_cluster_skip(&mut self, skip: bool) {
+        self.cluster_skip = skip;
+    }
+
+    /// Adds `offset` to every cluster's layer limit in [`Renderer::render_world`]
+    /// (0 by default; clamped to `0..=` the frame's layers). For checking that
+    /// the limits matter: -1 draws each cluster one layer short, which changes
+    /// the image wherever that layer had ink.
+    pub fn set_layer_limit_offset(&mut self, offset: i32) {
+        self.limit_offset = offset;
     }
 
     /// Uploads `view` into this renderer's view-mesh buffers, kept from frame to

@@ -137,6 +137,9 @@ impl PassInterface {
 
     /// Stages that see the push constants.
     pub fn push_stages(&self) -> vk::ShaderStageFlags {
+        if let Some(stages) = self.push.and_then(|p| p.stages) {
+            return stages.flags();
+        }
         match self.kind {
             PassKind::Compute => vk::ShaderStageFlags::COMPUTE,
             PassKind::Raster => vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,

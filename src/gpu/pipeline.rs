@@ -283,6 +283,27 @@ impl<B: Bindings, P: bytemuck::Pod> GraphicsPipeline<B, P> {
         }
     }
 
+    /// Pushes `push` as its push constants for the draws that follow (between
+    /// draws of one binding: each draw with its own values).
+    ///
+    /// # Safety
+    /// `cmd` must be recording with this pipeline bound ([`Self::bind`]).
+    pub unsafe fn push(&self, ctx: &Context, cmd: vk::CommandBuffer, push: &P) {
+        let bytes = bytemuck::bytes_of(push);
+        if !bytes.is_empty() {
+            // SAFETY: guaranteed by the caller; the layout is the pass's.
+            unsafe {
+                ctx.device().cmd_push_constants(
+                    cmd,
+                    self.layout.raw,
+                    self.pass.interface.push_stages(),
+                    0,
+                    bytes,
+                )
+            };
+        }
+    }
+
     /// Destroys the pipeline and its layout.
     ///
     /// # Safety

@@ -167,6 +167,12 @@ pub struct RenderArgs {
     /// more than drawing the geometry again (dense meshes seldom pay).
     #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = HatchSettings::default().depth_prepass)]
     pub(super) depth_prepass: bool,
+    /// Draw a model's hatching by the layers each cluster of its triangles can
+    /// reach (true or false; the same image either way): the clusters whose
+    /// tone bound stays below a layer's start stop shading before it. `--json`
+    /// reports the draws and the layer evaluations skipped ("layer_draws").
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = true)]
+    pub(super) cluster_skip: bool,
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
     pub(super) coverage_resolution: u32,

@@ -416,6 +416,7 @@ pub fn run(gpu: &GpuArgs, args: &RenderArgs) -> anyhow::Result<()> {
         unsafe { rptam::gpu::Scoped::new(&ctx, Renderer::new(&ctx, args.width, args.height)?) };
     // Cluster counts are for the report only.
     renderer.set_cluster_counts(args.json);
+    renderer.set_cluster_skip(args.cluster_skip);
     let material_io = material.as_ref().map(GpuBaseColor::io);
     let drawn = Drawn {
         fixed: fixed_mesh.as_ref().map(|m| Draw {

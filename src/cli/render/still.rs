@@ -74,6 +74,9 @@ pub(super) fn render_still(
     if let Some(clusters) = &frame.clusters {
         report["clusters"] = serde_json::to_value(clusters)?;
     }
+    if let Some(draws) = &frame.layer_draws {
+        report["layer_draws"] = serde_json::to_value(draws)?;
+    }
     if let Some(n) = args.camera {
         // The file's camera as drawn: its kind and the view it spans at this
         // image size (the aspect ratio is the image's).

@@ -5,6 +5,7 @@ use glam::{DMat4, DVec3};
 use super::clip::clip;
 use super::emit::Emitter;
 use super::frame::{Corner, ViewFrame};
+use super::layer_draws::ClusterRuns;
 use super::{ViewMesh, WorldMesh};
 use crate::method::style::Style;
 use crate::scene::camera::Camera;
@@ -41,9 +42,11 @@ impl WorldMesh {
         let (mut visible, mut clipped) = (0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
         let rays = frame.camera.rays();
+        let mut runs = ClusterRuns::default();
         // Plain loops and indexing below: this runs for every triangle in view, in
         // every frame (the dev profile does not inline iterator adapters away).
         self.tree.visit_inside(&outer, &inner, |t, known_inside| {
+            runs.enter(&self.clusters, t, out.mesh.indices.len());
             let tri = self.triangles[t as usize];
             let corners = [
                 self.positions[tri[0] as usize] - frame.eye,
@@ -125,6 +128,7 @@ impl WorldMesh {
             clipped,
             bounds: self.bounds,
             overdraw: out.overdraw.finish(),
+            runs,
         }
     }
 }

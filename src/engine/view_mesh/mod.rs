@@ -37,9 +37,11 @@ mod clip;
 mod clusters;
 mod emit;
 mod frame;
+mod layer_draws;
 mod world;
 
 pub use clusters::ClusterCounts;
+pub use layer_draws::{ClusterRuns, LayerDraws};
 pub use world::{WorldMesh, WorldMeshBytes};
 
 use glam::DMat4;
@@ -94,6 +96,9 @@ pub struct ViewMesh {
     /// Its geometry against the pixels it covers, with `camera`: whether the depth
     /// pre-pass pays ([`crate::engine::prepass_pays`]).
     pub overdraw: Overdraw,
+    /// Where each cluster's triangles start in `mesh`'s index list: its hatching
+    /// draws by the layers each cluster reaches ([`WorldMesh::layer_draws`]).
+    pub runs: ClusterRuns,
 }
 
 /// What a view mesh is built from: the world mesh ([`WorldMesh::id`]), the camera,

@@ -155,13 +155,19 @@ pub enum PassKind {
     Raster,
 }
 
-/// The push constants of a pass: the variable the shaders see and its struct.
+/// The push constants of a pass: the variable the shaders see, its struct and
+/// the stages that see it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PushConstants {
     /// The GLSL variable.
     pub var: &'static str,
     /// The GPU struct (src/gpu/layout/defs.rs).
     pub ty: &'static str,
+    /// The stages that see it (`push(var: Struct in STAGES)`); `None`: every
+    /// stage of the pass. A raster pass's push constants seen by its fragment
+    /// stage alone leave its vertex shader's declarations those of the passes
+    /// that share that module.
+    pub stages: Option<Stages>,
 }
 
 /// The declaration of one pass.
@@ -222,6 +228,15 @@ pub const fn number_bindings<const N: usize>(
         i += 1;
     }
     resources
+}
+
+/// The first of zero or one stage lists, else `None`.
+pub const fn first_stages(stages: &[Stages]) -> Option<Stages> {
+    if stages.is_empty() {
+        None
+    } else {
+        Some(stages[0])
+    }
 }
 
 /// The first of zero or one push constant declarations.
@@ -341,7 +356,8 @@ macro_rules! resource_groups {
 macro_rules! pass_interfaces {
     ($(
         $(#[$meta:meta])*
-        $kind:ident pass $name:ident $label:literal $(push($pvar:ident : $pty:ident))?
+        $kind:ident pass $name:ident $label:literal
+            $(push($pvar:ident : $pty:ident $(in $pstages:ident)?))?
             shaders($($module:ident),* $(,)?) {
             $($body:tt)*
         }
@@ -352,7 +368,11 @@ macro_rules! pass_interfaces {
                 name: $label,
                 kind: pass_kind!($kind),
                 push_constant_bytes: 0 $( + push_bytes!($pty) )?,
-                push: first_push(&[$( PushConstants { var: stringify!($pvar), ty: stringify!($pty) } )?]),
+                push: first_push(&[$( PushConstants {
+                    var: stringify!($pvar),
+                    ty: stringify!($pty),
+                    stages: first_stages(&[$($pstages)?]),
+                } )?]),
                 resources: {
                     const PARTS: &[&[PassResource]] = resource_parts!(@parts [] $($body)*);
                     const RESOURCES: [PassResource; total_len(PARTS)] =

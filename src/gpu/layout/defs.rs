@@ -192,6 +192,20 @@ gpu_structs! {
         _pad0: uint,
     }
 
+    /// Push constants of the hatching pass, one value per draw: a frame's mesh may
+    /// be drawn in several draws (ranges of its indices), each with its own limit
+    /// ([`crate::passes::hatch::LayerDraw`]).
+    struct HatchDraw {
+        /// The fragment shader shades at most this many entries of the frame's
+        /// `layer_list` (`u32::MAX`: all): the draw's triangles cannot reach the
+        /// later ones (their tone bound is below where those layers start), so
+        /// the loop would stop there anyway.
+        layer_limit: uint,
+        _pad0: uint,
+        _pad1: uint,
+        _pad2: uint,
+    }
+
     /// Per-layer parameters of the hatching pass.
     struct HatchLayer {
         /// Stroke rotation R, row-major (r00, r01, r10, r11): z = R o / size + 1/2.

@@ -18,6 +18,7 @@
 //
 //     /// doc
 //     compute|raster pass NAME "debug name" push(var: PushStruct)  // push optional
+//         // or push(var: PushStruct in STAGES): only those stages see it
 //         shaders(MODULE, ...) {  // the modules compiled against it
 //         resource: kind(args) = "glsl";  // a descriptor (bindings: in this order)
 //         resource: kind(args);                   // a fixed-function access
@@ -130,7 +131,7 @@ pass_interfaces! {
     }
 
     /// The hatching pass, brute force: every seed of every layer.
-    raster pass HATCH_BRUTE "hatch (brute force)"
+    raster pass HATCH_BRUTE "hatch (brute force)" push(draw: HatchDraw in FRAGMENT)
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_BRUTE_FRAG, HATCH_BRUTE_SIGNED_FRAG) {
         ..HATCHING;
         depth: depth_attachment();
@@ -138,7 +139,7 @@ pass_interfaces! {
     }
 
     /// The hatching pass, coverage: only the seeds the coverage texture lists.
-    raster pass HATCH_COVERAGE "hatch (coverage)"
+    raster pass HATCH_COVERAGE "hatch (coverage)" push(draw: HatchDraw in FRAGMENT)
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_COVERAGE_FRAG, HATCH_COVERAGE_SIGNED_FRAG) {
         ..HATCHING;
         ..COVERAGE_LISTS;
@@ -147,7 +148,7 @@ pass_interfaces! {
     }
 
     /// The hatching pass, brute force, also writing the outline surface.
-    raster pass HATCH_BRUTE_OUTLINED "hatch (brute force, outlined)"
+    raster pass HATCH_BRUTE_OUTLINED "hatch (brute force, outlined)" push(draw: HatchDraw in FRAGMENT)
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_BRUTE_OUTLINED_FRAG, HATCH_BRUTE_OUTLINED_SIGNED_FRAG) {
         ..HATCHING;
         depth: depth_attachment();
@@ -156,7 +157,7 @@ pass_interfaces! {
     }
 
     /// The hatching pass, coverage, also writing the outline surface.
-    raster pass HATCH_COVERAGE_OUTLINED "hatch (coverage, outlined)"
+    raster pass HATCH_COVERAGE_OUTLINED "hatch (coverage, outlined)" push(draw: HatchDraw in FRAGMENT)
         shaders(HATCH_VERT, HATCH_SIGNED_VERT, HATCH_COVERAGE_OUTLINED_FRAG, HATCH_COVERAGE_OUTLINED_SIGNED_FRAG) {
         ..HATCHING;
         ..COVERAGE_LISTS;

@@ -10,7 +10,7 @@
 
 mod pass;
 
-pub use pass::{HatchCoverageIo, HatchIo, HatchPass, PaperPass};
+pub use pass::{HatchCoverageIo, HatchIo, HatchPass, LayerDraw, PaperPass};
 
 use glam::DMat4;
 

@@ -4,6 +4,7 @@ use ash::vk;
 
 use crate::gpu::bindings::{self, HatchBrute, HatchCoverage, HatchPaper};
 use crate::gpu::interface::{PassInterface, SampledImage};
+use crate::gpu::layout::HatchDraw;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::shaders::{self, Module, Vertex};
 use crate::gpu::Context;
@@ -48,6 +49,32 @@ pub struct HatchIo {
     pub material: MaterialIo,
 }
 
+/// One draw of a range of a mesh's indices with a layer limit: its fragments shade
+/// at most `layer_limit` entries of the frame's layer list (`HatchFrame::layer_list`,
+/// in ascending order of where the layers' tone ranges start). Exact where no
+/// pixel of the range has a tone that reaches the entry at `layer_limit`: the
+/// shader's loop stops at the first entry a pixel does not reach.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct LayerDraw {
+    /// The first index of the range.
+    pub first_index: u32,
+    /// Indices in the range (a multiple of 3).
+    pub index_count: u32,
+    /// The most layer-list entries its fragments shade (`u32::MAX`: all).
+    pub layer_limit: u32,
+}
+
+impl LayerDraw {
+    /// The whole of a mesh of `index_count` indices, every layer.
+    pub fn whole(index_count: u32) -> Self {
+        Self {
+            first_index: 0,
+            index_count,
+            layer_limit: u32::MAX,
+        }
+    }
+}
+
 /// One variant of the forward raster pass that draws the hatching.
 pub struct HatchPass {
     /// Which variant this is.
@@ -61,8 +88,8 @@ pub struct HatchPass {
 /// The pipeline of a variant: brute force and coverage bind different descriptors
 /// (the outlined variants bind the same as the plain ones).
 enum HatchPipeline {
-    Brute(GraphicsPipeline<HatchBrute>),
-    Coverage(GraphicsPipeline<HatchCoverage>),
+    Brute(GraphicsPipeline<HatchBrute, HatchDraw>),
+    Coverage(GraphicsPipeline<HatchCoverage, HatchDraw>),
 }
 
 impl HatchPipeline {
@@ -196,7 +223,7 @@ impl HatchPass {
         &self.input.format
     }
 
-    /// Records the draw. Allocates nothing.
+    /// Records the draw of the whole mesh, every layer. Allocates nothing.
     ///
     /// # Safety
     /// `cmd` must be recording inside dynamic rendering with the formats given to
@@ -204,17 +231,58 @@ impl HatchPass {
     /// attachment), viewport and scissor set; every handle in `io` must be
     /// live, filled and visible to the accesses of [`Self::interface`].
     pub unsafe fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, io: &HatchIo) -> Result<()> {
+        let whole = [LayerDraw::whole(io.mesh.index_count)];
+        // SAFETY: guaranteed by the caller.
+        unsafe { self.record_draws(ctx, cmd, io, &whole) }
+    }
+
+    /// Records one draw per entry of `draws` (ranges of `io.mesh`'s indices, in
+    /// their order), each with its layer limit ([`LayerDraw`]). Allocates nothing.
+    ///
+    /// # Safety
+    /// As [`Self::record`]; the ranges must lie within the mesh's indices.
+    pub unsafe fn record_draws(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        io: &HatchIo,
+        draws: &[LayerDraw],
+    ) -> Result<()> {
+        if let Some(d) = draws.iter().find(|d| {
+            u64::from(d.first_index) + u64::from(d.index_count) > u64::from(io.mesh.index_count)
+        }) {
+            return Err(Error::invalid(
+                "hatch draws",
+                format!(
+                    "indices {}..{} lie beyond the mesh's {}",
+                    d.first_index,
+                    u64::from(d.first_index) + u64::from(d.index_count),
+                    io.mesh.index_count
+                ),
+            ));
+        }
         let strokes = SampledImage::new(io.strokes, io.sampler);
         let base_color_texture = SampledImage::new(io.material.base_color, io.material.sampler);
-        // Records the label, the binding `bind` makes and the draw.
-        let draw = |bind: &dyn Fn()| {
+        let device = ctx.device();
+        // Records the label, the binding `bind` makes and the draws, with `push`
+        // pushing each draw's limit.
+        let record = |bind: &dyn Fn(), push: &dyn Fn(&HatchDraw)| {
             // SAFETY: guaranteed by the caller.
             unsafe {
                 ctx.debug().begin_label(cmd, "hatch", [0.2, 0.2, 0.2, 1.0]);
                 bind();
-                let drawn = self.input.record_draw(ctx.device(), cmd, &io.mesh);
+                let bound = self.input.bind(device, cmd, &io.mesh);
+                if bound.is_ok() {
+                    for d in draws {
+                        push(&HatchDraw {
+                            layer_limit: d.layer_limit,
+                            ..HatchDraw::default()
+                        });
+                        device.cmd_draw_indexed(cmd, d.index_count, 1, d.first_index, 0, 0);
+                    }
+                }
                 ctx.debug().end_label(cmd);
-                drawn
+                bound
             }
         };
         match (&self.pipeline, io.coverage) {
@@ -227,8 +295,11 @@ impl HatchPass {
                     base_color_texture,
                     calibration: io.calibration,
                 };
-                // SAFETY: guaranteed by the caller.
-                draw(&|| unsafe { p.bind(ctx, cmd, &b, &()) })
+                // SAFETY (both): guaranteed by the caller; the pipeline is bound first.
+                record(
+                    &|| unsafe { p.bind(ctx, cmd, &b, &HatchDraw::default()) },
+                    &|d| unsafe { p.push(ctx, cmd, d) },
+                )
             }
             (HatchPipeline::Coverage(p), Some(c)) => {
                 let b = HatchCoverage {
@@ -242,8 +313,11 @@ impl HatchPass {
                     masks: c.masks,
                     lists: c.lists,
                 };
-                // SAFETY: guaranteed by the caller.
-                draw(&|| unsafe { p.bind(ctx, cmd, &b, &()) })
+                // SAFETY (both): guaranteed by the caller; the pipeline is bound first.
+                record(
+                    &|| unsafe { p.bind(ctx, cmd, &b, &HatchDraw::default()) },
+                    &|d| unsafe { p.push(ctx, cmd, d) },
+                )
             }
             (HatchPipeline::Coverage(_), None) => Err(Error::invalid(
                 "hatch io",

@@ -432,6 +432,25 @@ impl VertexInput {
         cmd: vk::CommandBuffer,
         mesh: &MeshIo,
     ) -> Result<()> {
+        // SAFETY: guaranteed by the caller.
+        unsafe {
+            self.bind(device, cmd, mesh)?;
+            device.cmd_draw_indexed(cmd, mesh.index_count, 1, 0, 0, 0);
+        }
+        Ok(())
+    }
+
+    /// Binds `mesh`'s buffers (and the defaults) for indexed draws of ranges of
+    /// its indices; refuses a mesh of another vertex format.
+    ///
+    /// # Safety
+    /// As [`Self::record_draw`].
+    pub unsafe fn bind(
+        &self,
+        device: &ash::Device,
+        cmd: vk::CommandBuffer,
+        mesh: &MeshIo,
+    ) -> Result<()> {
         if mesh.format != self.format {
             return Err(Error::invalid(
                 "draw",
@@ -448,7 +467,6 @@ impl VertexInput {
                 device.cmd_bind_vertex_buffers(cmd, DEFAULTS_BINDING, &[defaults.raw], &[0]);
             }
             device.cmd_bind_index_buffer(cmd, mesh.indices, mesh.index_offset, mesh.index_type);
-            device.cmd_draw_indexed(cmd, mesh.index_count, 1, 0, 0, 0);
         }
         Ok(())
     }
