@@ -80,10 +80,36 @@ fn plane_distances_beyond_f32_are_refused() {
         &["--scene", "plane", "--distance", "1e-30"],
         &["--zoom 0", "1e-15 to 1e15"],
     );
+    // The range is worked out in logarithms: at 1e300 its quotients overflowed
+    // and the message read "2^946.7 to 2^inf".
     assert_refused(
         &["--scene", "plane", "--distance", "1e300"],
-        &["--zoom 0", "1e-15 to 1e15"],
+        &[
+            "--zoom 0",
+            "1e-15 to 1e15",
+            "only from 2^946.7 to 2^1032.8, outside the zooms --zoom accepts (-64 to 120): no --zoom draws this distance",
+        ],
     );
+    assert_refused(
+        &["--scene", "plane", "--distance", "1e-300"],
+        &[
+            "--zoom 0",
+            "only from 2^-1046.4 to 2^-960.3",
+            "no --zoom draws",
+        ],
+    );
+    for distance in ["1e300", "1e-30", "1.3e300"] {
+        let output = run(
+            &common::artifact_dir("limits"),
+            &["--scene", "plane", "--distance", distance],
+        )
+        .0;
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            !stderr.contains("2^inf") && !stderr.contains("NaN"),
+            "{stderr}"
+        );
+    }
     assert_refused(
         &["--scene", "plane", "--zoom=-55"],
         &["--zoom -55", "2^-49.5"],

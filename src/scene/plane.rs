@@ -96,16 +96,21 @@ impl PlaneView {
     ///   the shader's squares of them stay normal f32 numbers; past them the
     ///   image was flat grey, then blank).
     ///
-    /// Returns `(least, greatest)`; empty (least > greatest) where no zoom is.
+    /// Returns `(least, greatest)`, both finite for every positive finite
+    /// distance (worked out as sums of logarithms: the quotients themselves
+    /// overflow f64 at a distance of 1e300); empty (least > greatest) where no
+    /// zoom is.
     pub fn zoom_range(&self, height: u32) -> (f64, f64) {
         let (near, far) = PLANE_DISTANCE;
         let pixel = 2.0 * (self.fov_y_deg.to_radians() * 0.5).tan() / f64::from(height.max(1));
         let uv = self.target.abs().max_element().max(pixel);
-        let spacing = (-f64::from(UV_ORIGIN_BITS)).exp2();
-        let precise =
-            (self.distance * pixel / (super::source::PRECISION_ULPS * spacing * uv)).log2();
-        let least = (self.distance / far).log2();
-        let greatest = precise.min((self.distance / near).log2());
+        let distance = self.distance.log2();
+        // log2(distance pixel / (PRECISION_ULPS 2^-UV_ORIGIN_BITS uv)).
+        let precise = distance + pixel.log2() - super::source::PRECISION_ULPS.log2()
+            + f64::from(UV_ORIGIN_BITS)
+            - uv.log2();
+        let least = distance - far.log2();
+        let greatest = precise.min(distance - near.log2());
         (least, greatest)
     }
 
@@ -171,5 +176,47 @@ impl PlaneView {
         let depth = -rays.camera.view.transform_point3(p).z;
         let r = self.extent();
         (p.x.abs() <= r && p.y.abs() <= r && depth <= self.distance * 1000.0).then_some(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The zoom range is finite at every positive finite distance (at 1e300 the
+    /// quotients it is made of overflowed: "2^946.7 to 2^inf"), and it is the
+    /// range of the quotients where they do not overflow.
+    #[test]
+    fn zoom_range_is_finite_at_extreme_distances() {
+        for distance in [1e300, f64::MAX, 1e-300, 5e-324] {
+            let view = PlaneView {
+                distance,
+                ..PlaneView::default()
+            };
+            let (lo, hi) = view.zoom_range(600);
+            assert!(lo.is_finite() && hi.is_finite(), "{distance:e}: {lo} {hi}");
+            // 1e15 is the farthest distance, 1e-15 the nearest.
+            let octaves = distance.log2();
+            assert!((lo - (octaves - 1e15f64.log2())).abs() < 1e-9, "{lo}");
+            assert!(hi <= octaves - 1e-15f64.log2() + 1e-9, "{hi}");
+        }
+        // The default view, as the quotients give it (no overflow there).
+        let view = PlaneView::default();
+        let (lo, hi) = view.zoom_range(120);
+        let pixel = 2.0 * (22.5f64.to_radians()).tan() / 120.0;
+        let precise = (1.3 * pixel / (64.0 * 2f64.powi(-48) * 0.37)).log2();
+        assert!((lo - (1.3 / 1e15f64).log2()).abs() < 1e-9, "{lo}");
+        assert!((hi - precise).abs() < 1e-9, "{hi} vs {precise}");
+        assert!((hi - 36.6).abs() < 0.05 && (lo + 49.5).abs() < 0.05);
+        // At 1e300 the precision bound (not the near distance) is the tighter.
+        let far = PlaneView {
+            distance: 1e300,
+            ..PlaneView::default()
+        };
+        let (lo, hi) = far.zoom_range(600);
+        assert!(
+            (lo - 946.7).abs() < 0.05 && (hi - 1030.5).abs() < 0.05,
+            "{lo} {hi}"
+        );
     }
 }

@@ -460,8 +460,8 @@ pub(super) fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     let plane = args.model.is_none() && args.scene == SceneKind::Plane;
     let (lo, hi, why) = if plane {
         (
-            -64.0,
-            120.0,
+            super::PLANE_ZOOM.0,
+            super::PLANE_ZOOM.1,
             "out past 2^-64 the levels of detail run out, in past 2^120 the plane's f32 depth",
         )
     } else {

@@ -27,6 +27,10 @@ mod still;
 use animation::render_animation;
 pub use args::RenderArgs;
 pub(super) use args::STILL_BYTES_PER_PIXEL;
+
+/// The zooms `--zoom` accepts on the plane, octaves: out past 2^-64 the levels of
+/// detail run out, in past 2^120 the plane's f32 depth.
+const PLANE_ZOOM: (f64, f64) = (-64.0, 120.0);
 use args::{check_args, check_memory, Method, SceneKind};
 use still::render_still;
 
@@ -184,8 +188,20 @@ fn check_precision(args: &RenderArgs, placed: &Placed) -> anyhow::Result<()> {
             let (near, far) = rptam::scene::plane::PLANE_DISTANCE;
             for k in zooms {
                 if !(lo..=hi).contains(&k) {
+                    // Where the range is empty, or lies wholly outside the zooms
+                    // --zoom accepts, no --zoom draws this distance.
+                    let (least, most) = PLANE_ZOOM;
+                    let range = if lo > hi {
+                        "no zoom".to_string()
+                    } else if hi < least || lo > most {
+                        format!(
+                            "only from 2^{lo:.1} to 2^{hi:.1}, outside the zooms --zoom accepts ({least} to {most}): no --zoom draws this distance"
+                        )
+                    } else {
+                        format!("from 2^{lo:.1} to 2^{hi:.1}")
+                    };
                     bail!(
-                        "invalid --zoom {k} with --distance {} at height {}: the plane holds its precision from 2^{lo:.1} to 2^{hi:.1} (the camera distance times 2^-zoom within {near:e} to {far:e}, where f32 positions and their squares stay normal; and a pixel spanning at least {} spacings of its UV in the {} bits of the mesh's UV origin, so that it resolves 1/64 of a pixel)",
+                        "invalid --zoom {k} with --distance {} at height {}: the plane holds its precision {range} (the camera distance times 2^-zoom within {near:e} to {far:e}, where f32 positions and their squares stay normal; and a pixel spanning at least {} spacings of its UV in the {} bits of the mesh's UV origin, so that it resolves 1/64 of a pixel)",
                         readable(args.distance),
                         args.height,
                         rptam::scene::PRECISION_ULPS,
