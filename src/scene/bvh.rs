@@ -232,6 +232,27 @@ pub struct BvhTree {
     len: usize,
 }
 
+/// The shape of a [`BvhTree`], counted from its nodes: the work its build did and
+/// a query may do, not timed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct BvhStats {
+    /// Nodes (inner and leaves): at most `2 n - 1` over `n` triangles, every leaf
+    /// holding at least one.
+    pub nodes: usize,
+    /// Leaves.
+    pub leaves: usize,
+    /// Most triangles in a leaf.
+    pub largest_leaf: usize,
+    /// Edges from the root to the deepest leaf.
+    pub depth: usize,
+    /// The build's work: over every node, the triangles below it (each is read
+    /// once for the node's boxes, once per axis for its bins and once for its
+    /// partition), so the sum over the triangles of their leaf's depth plus one.
+    /// `n (log2(n / leaf size) + 1)` for a balanced tree; a tree that splits off a
+    /// few triangles at a time makes it quadratic.
+    pub build_work: u64,
+}
+
 impl Bvh {
     /// Builds the hierarchy over `triangles` (binned SAH; the triangles keep their
     /// indices in [`Hit::triangle`], until [`Bvh::in_leaf_order`] renumbers them).
@@ -315,6 +336,12 @@ impl BvhTree {
     }
 
     fn from_bounds(bounds: Vec<Aabb>) -> Self {
+        let cap = sah_depth_cap(bounds.len());
+        Self::build(bounds, cap)
+    }
+
+    /// The binned SAH build down to `depth_cap` levels, median splits below.
+    fn build(bounds: Vec<Aabb>, depth_cap: usize) -> Self {
         let centres: Vec<DVec3> = bounds.iter().map(|b| (b.lo + b.hi) * 0.5).collect();
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
         let mut nodes = vec![Node {
@@ -322,9 +349,9 @@ impl BvhTree {
             first: 0,
             count: 0,
         }];
-        // (node, start, end) ranges of `order` still to place.
-        let mut pending = vec![(0usize, 0usize, order.len())];
-        while let Some((node, start, end)) = pending.pop() {
+        // (node, start, end, depth) ranges of `order` still to place.
+        let mut pending = vec![(0usize, 0usize, order.len(), 0usize)];
+        while let Some((node, start, end, depth)) = pending.pop() {
             let mut node_bounds = Aabb::EMPTY;
             let mut centre_bounds = Aabb::EMPTY;
             for &i in &order[start..end] {
@@ -333,6 +360,34 @@ impl BvhTree {
             }
             nodes[node].bounds = pad(node_bounds);
             let count = end - start;
+            if depth >= depth_cap {
+                // Deep below a chain of lopsided splits: halve at the median
+                // centre along the widest axis, so that every leaf is at most
+                // log2(n / MAX_LEAF) + 1 levels further down.
+                if count <= MAX_LEAF {
+                    nodes[node].first = start as u32;
+                    nodes[node].count = count as u32;
+                    continue;
+                }
+                let extent = centre_bounds.hi - centre_bounds.lo;
+                let axis = if extent.x >= extent.y && extent.x >= extent.z {
+                    0
+                } else if extent.y >= extent.z {
+                    1
+                } else {
+                    2
+                };
+                let mid = count / 2;
+                order[start..end].select_nth_unstable_by(mid, |&a, &b| {
+                    centres[a as usize][axis].total_cmp(&centres[b as usize][axis])
+                });
+                let left = nodes.len();
+                nodes[node].first = left as u32;
+                nodes.extend([nodes[node]; 2]);
+                pending.push((left, start, start + mid, depth + 1));
+                pending.push((left + 1, start + mid, end, depth + 1));
+                continue;
+            }
             let split = (count > LEAF_SIZE)
                 .then(|| {
                     best_split(
@@ -364,8 +419,8 @@ impl BvhTree {
             let left = nodes.len();
             nodes[node].first = left as u32;
             nodes.extend([nodes[node]; 2]);
-            pending.push((left, start, mid));
-            pending.push((left + 1, mid, end));
+            pending.push((left, start, mid, depth + 1));
+            pending.push((left + 1, mid, end, depth + 1));
         }
         let len = order.len();
         let root = &nodes[0].bounds;
@@ -387,6 +442,31 @@ impl BvhTree {
     pub fn heap_bytes(&self) -> usize {
         self.nodes.capacity() * std::mem::size_of::<PackedNode>()
             + self.order.capacity() * std::mem::size_of::<u32>()
+    }
+
+    /// Its shape and the work its build did ([`BvhStats`]).
+    pub fn stats(&self) -> BvhStats {
+        let mut stats = BvhStats::default();
+        if self.is_empty() {
+            return stats;
+        }
+        // (node, depth); a leaf's triangles each count once per node above it
+        // and once for the leaf.
+        let mut stack = vec![(0u32, 0usize)];
+        while let Some((n, depth)) = stack.pop() {
+            let node = &self.nodes[n as usize];
+            stats.nodes += 1;
+            if node.count > 0 {
+                stats.leaves += 1;
+                stats.largest_leaf = stats.largest_leaf.max(node.count as usize);
+                stats.depth = stats.depth.max(depth);
+                stats.build_work += u64::from(node.count) * (depth as u64 + 1);
+            } else {
+                stack.push((node.first, depth + 1));
+                stack.push((node.first + 1, depth + 1));
+            }
+        }
+        stats
     }
 
     /// The triangles in the hierarchy.
@@ -553,6 +633,16 @@ impl BvhTree {
             }
         }
     }
+}
+
+/// The depth below which a build splits by the SAH, over `n` triangles:
+/// `2 log2(n) + 8`, past the deepest SAH trees of ordinary meshes (30 for 65k
+/// slivers, 17 for the 65k-triangle torus) and far below where a mesh graded by
+/// powers of two leads it (binned splits cut off a few of its rings at a time: 1053
+/// levels over 64,000 triangles graded down to 2^-1000, and a quadratic build).
+/// Below it nodes are halved at the median ([`BvhTree::new`]).
+fn sah_depth_cap(n: usize) -> usize {
+    2 * (usize::BITS - n.leading_zeros()) as usize + 8
 }
 
 /// Grows a box by a little more than the rounding of its corners, so that the slab
@@ -859,6 +949,71 @@ mod tests {
             assert_eq!(a.map(|h| h.at.t), b.map(|h| h.at.t));
             assert_eq!(a.map(|h| h.triangle), b.map(|h| old[h.triangle as usize]));
         }
+    }
+
+    /// Triangles graded by powers of two towards the origin: `rings` rings of 32
+    /// small triangles, ring `k` at radius `2^-k` (f64 positions, as node
+    /// transforms give them).
+    fn graded(rings: u32) -> Vec<Aabb> {
+        let mut out = Vec::new();
+        for k in 0..rings {
+            let r = (-f64::from(k)).exp2();
+            for j in 0..32 {
+                let a = std::f64::consts::TAU * f64::from(j) / 32.0;
+                let p = DVec3::new(a.cos(), a.sin(), 0.0) * r;
+                let t = Triangle::new(p, p * 1.1, p + DVec3::new(-p.y, p.x, 0.0) * 0.1);
+                out.push(t.bounds());
+            }
+        }
+        out
+    }
+
+    /// The build's work is near-linear on a mesh graded by powers of two, counted
+    /// (issue 27, item 3): binned splits cut off a few of its rings at a time, so
+    /// without the depth cap the tree is as deep as the rings are many and the
+    /// work quadratic (the negative control: 1000 rings, 800 levels and 250 times
+    /// the triangles, 5 times the work of 500 rings); with it, at most the cap
+    /// plus a balanced tree below it, and twice the rings take about twice the
+    /// work.
+    #[test]
+    fn graded_mesh_builds_in_near_linear_work() {
+        let stats = |rings: u32, cap: usize| BvhTree::build(graded(rings), cap).stats();
+        let (half, full) = (stats(500, usize::MAX), stats(1000, usize::MAX));
+        assert!(full.depth > 500, "{full:?}");
+        assert!(full.build_work > 200 * 32_000, "{full:?}");
+        assert!(full.build_work > 3 * half.build_work, "{half:?} {full:?}");
+        let (half, full) = (
+            stats(500, sah_depth_cap(16_000)),
+            stats(1000, sah_depth_cap(32_000)),
+        );
+        for (s, n) in [(half, 16_000usize), (full, 32_000)] {
+            let balanced = (n as f64 / MAX_LEAF as f64).log2().ceil() as usize + 1;
+            assert!(s.depth <= sah_depth_cap(n) + balanced, "{s:?}");
+            assert!(s.build_work <= (n * (s.depth + 1)) as u64, "{s:?}");
+            assert!(s.nodes < 2 * n && s.leaves * MAX_LEAF >= n, "{s:?}");
+        }
+        assert!(full.build_work < 3 * half.build_work, "{half:?} {full:?}");
+        // The default build is the capped one.
+        assert_eq!(BvhTree::from_bounds(graded(1000)).stats(), full);
+    }
+
+    /// The counts are the tree's: a single leaf, and two triangles far apart.
+    #[test]
+    fn stats_count_the_tree() {
+        let t = |x: f64| Triangle::new(DVec3::X * x, DVec3::X * x + DVec3::Y, DVec3::Z);
+        let one = BvhTree::new(&[t(0.0)]).stats();
+        assert_eq!(
+            (one.nodes, one.leaves, one.depth, one.build_work),
+            (1, 1, 0, 1)
+        );
+        let spread: Vec<Triangle> = (0..16).map(|k| t(f64::from(k) * 10.0)).collect();
+        let s = BvhTree::new(&spread).stats();
+        assert_eq!(s.nodes, 2 * s.leaves - 1);
+        assert!(s.depth >= 2 && s.largest_leaf <= MAX_LEAF, "{s:?}");
+        assert!(
+            s.build_work >= 16 * 3 && s.build_work <= 16 * (s.depth as u64 + 1),
+            "{s:?}"
+        );
     }
 
     #[test]

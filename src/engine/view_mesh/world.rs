@@ -5,7 +5,7 @@ use glam::{DMat4, DVec3};
 
 use super::SHARED_UV_BOUND;
 use crate::method::shading::SurfacePoint;
-use crate::scene::bvh::{BvhTree, Hit, Triangle};
+use crate::scene::bvh::{BvhStats, BvhTree, Hit, Triangle};
 use crate::scene::camera::Camera;
 use crate::scene::clusters::Clusters;
 use crate::scene::mesh::{vertex_transform, Mesh, Vertex, VertexBounds};
@@ -296,6 +296,11 @@ impl WorldMesh {
     /// [`WorldMesh::triangles`].
     pub fn nearest(&self, origin: DVec3, dir: DVec3, t_max: f64) -> Option<Hit> {
         self.tree.nearest(|t| self.triangle(t), origin, dir, t_max)
+    }
+
+    /// The shape of its BVH and the work its build did.
+    pub fn bvh_stats(&self) -> BvhStats {
+        self.tree.stats()
     }
 
     /// What it holds on the heap, per list.
