@@ -52,16 +52,16 @@ ImageInfo image_info(int image) {
 }
 
 // Index `i` (a whole number) wrapped into 0..n-1 by `mode` (as `sample` in
-// src/scene/material.rs: rem_euclid, clamp, mirror).
+// src/scene/material.rs: rem_euclid, clamp, mirror). One integer remainder, of a
+// non-negative operand (GLSL leaves negative ones undefined), for every mode and
+// sign: lavapipe runs every side of a branch and divides lane by lane.
 int wrap_texel(float i, int n, int mode) {
     int k = int(clamp(i, -1073741824.0, 1073741824.0));
-    if (mode == 1) {
-        return clamp(k, 0, n - 1);
-    }
     int period = mode == 2 ? 2 * n : n;
-    // Both operands of % non-negative (GLSL leaves negative ones undefined).
-    int m = k >= 0 ? k % period : period - 1 - ((-k - 1) % period);
-    return m < n ? m : period - 1 - m;
+    int r = (k >= 0 ? k : -k - 1) % period;
+    int m = k >= 0 ? r : period - 1 - r;
+    m = m < n ? m : period - 1 - m;
+    return mode == 1 ? clamp(k, 0, n - 1) : m;
 }
 
 // Texel (x, y) of an image (whole numbers, any range: the image's wrap modes
@@ -88,20 +88,24 @@ vec3 base_color_at(vec4 color, vec3 material_uv) {
         ImageInfo info = image_info(int(image));
         vec2 size = vec2(info.size_wrap.xy);
         vec2 t = material_uv.xy * size;
+        // One set of four taps for all three cases (lavapipe 22.3 runs every side
+        // of a branch, so separate branches cost six): bilinear around t - 1/2;
+        // nearest, the texel floor(t) with weights 0; a NaN or infinite
+        // coordinate, texel 0 with weights 0. mix(a, b, 0) is a exactly.
+        // The filter flag is read so that lavapipe does not specialize the shader
+        // on the uniform at every draw (see `opaque` in hatching.glsl: it leaks
+        // memory).
+        bool bilinear = (gl_FragCoord.x < -1.0 ? 0.0 : frame.base_color.w) > 0.5;
+        vec2 s = t - 0.5;
+        vec2 i = bilinear ? floor(s) : floor(t);
+        vec2 f = bilinear ? s - i : vec2(0.0);
         if (any(isnan(t)) || any(isinf(t))) {
-            texel = base_texel(vec2(0.0), info);
-        } else if ((gl_FragCoord.x < -1.0 ? 0.0 : frame.base_color.w) > 0.5) {
-            // Read so that lavapipe does not specialize the shader on the uniform
-            // at every draw (see `opaque` in hatching.glsl: it leaks memory).
-            vec2 s = t - 0.5;
-            vec2 i = floor(s);
-            vec2 f = s - i;
-            vec3 top = mix(base_texel(i, info), base_texel(i + vec2(1.0, 0.0), info), f.x);
-            vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), info), base_texel(i + vec2(1.0), info), f.x);
-            texel = mix(top, bottom, f.y);
-        } else {
-            texel = base_texel(floor(t), info);
+            i = vec2(0.0);
+            f = vec2(0.0);
         }
+        vec3 top = mix(base_texel(i, info), base_texel(i + vec2(1.0, 0.0), info), f.x);
+        vec3 bottom = mix(base_texel(i + vec2(0.0, 1.0), info), base_texel(i + vec2(1.0), info), f.x);
+        texel = mix(top, bottom, f.y);
     }
     return frame.base_color.rgb * color.rgb * texel;
 }
