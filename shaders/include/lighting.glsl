@@ -16,12 +16,22 @@ vec3 decode_srgb(vec3 e) {
 // is padded to another's size, so an 8192 x 1 image next to a 1 x 8192 one takes
 // 16384 texels. Texel 0 holds the image count, texels 1 + 2k and 2 + 2k image k's
 // offset and its size and wrap modes.
+// (i / d, i % d) for 0 <= i < 2^31 and 0 < d where the quotient is below 2^20
+// (a layer or a row of the store): the float quotient is within 1 of it, and one
+// correction step makes it exact, without an integer division (lavapipe divides
+// integers lane by lane).
+ivec2 div_rem(int i, int d) {
+    int q = int(float(i) / float(d));
+    int r = i - q * d;
+    q += r < 0 ? -1 : (r >= d ? 1 : 0);
+    return ivec2(q, i - q * d);
+}
+
 vec4 packed_texel(int i) {
     ivec3 size = textureSize(base_color_texture, 0);
-    int per_layer = size.x * size.y;
-    int layer = i / per_layer;
-    int r = i - layer * per_layer;
-    return texelFetch(base_color_texture, ivec3(r % size.x, r / size.x, layer), 0);
+    ivec2 layer = div_rem(i, size.x * size.y);
+    ivec2 row = div_rem(layer.y, size.x);
+    return texelFetch(base_color_texture, ivec3(row.y, row.x, layer.x), 0);
 }
 
 // Texel `i`'s bytes (the UNORM value times 255 is exact).
