@@ -9,6 +9,7 @@ use rptam::style::Style;
 
 use super::args::RenderArgs;
 use super::{check_in_view, mean_ink, save, Drawn, Placed, PAPER_WHITE_NOTE};
+use crate::cli::measure::{cpu_ms, load_average, median, raster_cpu_ns};
 
 /// Renders the still (`--repeat` times, the median timed), compares it with the f64
 /// reference when --reference or --diff asks, and writes the image and the report.
@@ -31,15 +32,20 @@ pub(super) fn render_still(
     let first = frame.timings;
     let mut hatch_ms = vec![frame.timings.hatch_ms];
     let mut outline_ms: Vec<f64> = frame.timings.outline_ms.into_iter().collect();
+    // lavapipe's rasterizer CPU time of each repeated frame (which other load on
+    // the machine does not inflate).
+    let mut raster_ms = Vec::new();
     if args.repeat > 1 {
         hatch_ms.clear();
         outline_ms.clear();
         let bar = indicatif::ProgressBar::new(u64::from(args.repeat - 1));
         for _ in 1..args.repeat {
+            let before = raster_cpu_ns();
             frame = drawn
                 .render(ctx, renderer, style, &camera, settings)
                 .context("rendering failed")?
                 .0;
+            raster_ms.extend(cpu_ms(before, raster_cpu_ns()));
             hatch_ms.push(frame.timings.hatch_ms);
             outline_ms.extend(frame.timings.outline_ms);
             bar.inc(1);
@@ -56,6 +62,8 @@ pub(super) fn render_still(
         "width": args.width, "height": args.height, "seeds": style.max_seeds(), "layers": style.layers.len(),
         "path": args.path, "lod": args.lod,
         "first_frame": first, "hatch_ms_median": median_ms, "frames_timed": hatch_ms.len(),
+        "raster_cpu_ms_median": (!raster_ms.is_empty()).then(|| median(&raster_ms)),
+        "load_average": load_average(),
         "outline": settings.outline, "outline_ms_median": outline_median_ms,
         "ink": mean_ink(&frame.image),
     });
