@@ -71,8 +71,8 @@ pub struct Frame {
     /// [`Renderer::set_cluster_counts`] asked for them): its clusters culled and
     /// the layers each of the others' tone can reach.
     pub clusters: Option<ClusterCounts>,
-    /// For a world mesh ([`Renderer::render_world`], unless
-    /// [`Renderer::set_cluster_skip`] turned it off): the hatching draws by the
+    /// For a world mesh ([`Renderer::render_world`], where
+    /// [`Renderer::set_cluster_skip`] turned it on): the hatching draws by the
     /// layers each cluster reaches, and what they skip.
     pub layer_draws: Option<LayerDraws>,
 }
@@ -619,7 +619,7 @@ pub struct Renderer {
     /// [`Frame::clusters`] (off unless [`Renderer::set_cluster_counts`] turned it on).
     count_clusters: bool,
     /// Whether [`Renderer::render_world`] draws the hatching by the layers each
-    /// cluster reaches (on unless [`Renderer::set_cluster_skip`] turned it off).
+    /// cluster reaches (off unless [`Renderer::set_cluster_skip`] turned it on).
     cluster_skip: bool,
     /// Added to every cluster's layer limit ([`Renderer::set_layer_limit_offset`]).
     limit_offset: i32,
@@ -660,7 +660,7 @@ impl Renderer {
             view_builds: 0,
             view_reuse: true,
             count_clusters: false,
-            cluster_skip: true,
+            cluster_skip: false,
             limit_offset: 0,
         })
     }
@@ -914,10 +914,14 @@ impl Renderer {
     }
 
     /// Whether [`Renderer::render_world`] draws the hatching of its view mesh by
-    /// the layers each cluster's tone can reach (on by default): one draw per run
+    /// the layers each cluster's tone can reach (off by default): one draw per run
     /// of clusters with the same limit, whose fragments stop their layer loop
-    /// there ([`WorldMesh::layer_draws`]). Off, one draw of the whole mesh: the
-    /// same images (tested), for measuring and checking the skipping.
+    /// there ([`WorldMesh::layer_draws`]); off, one draw of the whole mesh. The
+    /// images are the same (tested). Off by default because it saves no
+    /// measurable time on lavapipe (BENCHMARKS.md "Layer limits per cluster"):
+    /// the shader's loop already leaves at the first listed layer that no pixel
+    /// of a SIMD group reaches, so a limit saves only that layer's test, while
+    /// each draw costs the driver time and memory.
     pub fn set_cluster_skip(&mut self, skip: bool) {
         self.cluster_skip = skip;
     }

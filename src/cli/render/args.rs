@@ -170,8 +170,10 @@ pub struct RenderArgs {
     /// Draw a model's hatching by the layers each cluster of its triangles can
     /// reach (true or false; the same image either way): the clusters whose
     /// tone bound stays below a layer's start stop shading before it. `--json`
-    /// reports the draws and the layer evaluations skipped ("layer_draws").
-    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = true)]
+    /// reports the draws and the layer evaluations skipped ("layer_draws"). Off
+    /// by default: on lavapipe it saves no measurable time (the shader already
+    /// stops at the first layer no pixel reaches) and each draw costs memory.
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = false)]
     pub(super) cluster_skip: bool,
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
