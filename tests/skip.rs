@@ -445,3 +445,70 @@ fn a_limit_one_too_low_changes_the_image() {
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
+
+/// The limits on a textured model (the Duck with its base colour texture): the
+/// bound takes the texture's luminance as 0 at vertices that sample it, so every
+/// cluster keeps every layer (one draw), and the image equals the one drawn
+/// whole; drawn without its texture, the vertex colours alone bound the tone and
+/// the lit side is cut.
+#[test]
+fn cluster_limits_change_no_pixel_on_a_textured_model() {
+    use rptam::material::GpuBaseColor;
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let style = Style::cross_hatch(64, 4, 1).unwrap();
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/Duck.gltf");
+    let scene = Scene::load(&SceneSource::Gltf {
+        path,
+        options: Default::default(),
+    })
+    .unwrap();
+    let textures = scene.textures.as_ref().expect("the Duck has a texture");
+    let material = GpuBaseColor::new(&ctx, textures, "duck").unwrap();
+    let world = WorldMesh::of_scene(&scene).unwrap();
+    let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+    for path in [ShadingPath::Coverage, ShadingPath::BruteForce] {
+        let settings = HatchSettings {
+            path,
+            ..HatchSettings::default()
+        };
+        let [on, off] = [true, false].map(|skip| {
+            renderer.set_cluster_skip(skip);
+            renderer
+                .render_world(
+                    &ctx,
+                    &world,
+                    Some(material.io()),
+                    &style,
+                    &camera,
+                    &settings,
+                )
+                .unwrap()
+                .0
+        });
+        let draws = on.layer_draws.as_ref().expect("limits on");
+        // The texture may be black at any textured vertex: no cluster is cut.
+        assert_eq!(draws.draws.len(), 1, "{path:?}: {draws:?}");
+        assert_eq!(draws.draws[0].layer_limit, draws.frame_layers);
+        let diff = max_difference(&on.image, &off.image);
+        assert!(on.image == off.image, "{path:?}: max difference {diff}/255");
+        let ink = on.image.pixels().filter(|p| p.0[0] < 230).count();
+        assert!(ink > 100, "{path:?}: the view must show strokes ({ink})");
+        // Without its texture the vertex colours alone bound the tone: the lit
+        // side is cut, so the single draw above is the texture's doing.
+        renderer.set_cluster_skip(true);
+        let plain = renderer
+            .render_world(&ctx, &world, None, &style, &camera, &settings)
+            .unwrap()
+            .0;
+        let cut = plain
+            .layer_draws
+            .expect("limits on")
+            .triangle_layers_skipped;
+        assert!(cut > 0, "{path:?}: the untextured Duck cuts no layer");
+    }
+    common::assert_validation_clean(&ctx);
+    renderer.destroy(&ctx);
+    // SAFETY: every submission that used it was waited for.
+    unsafe { material.destroy(&ctx) };
+}
