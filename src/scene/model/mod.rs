@@ -12,6 +12,7 @@ pub mod cameras;
 mod charts;
 pub mod framing;
 pub mod gltf_load;
+mod jpeg;
 mod meshopt_views;
 mod placement;
 pub mod teapot;

@@ -89,7 +89,8 @@ pub(super) fn decode(
         format!("decoding the {w} x {h} {format:?} image")
     })?;
     if format == image::ImageFormat::Jpeg {
-        strict_jpeg(bytes, w, h).map_err(|e| format!("cannot decode the {format:?} image: {e}"))?;
+        super::jpeg::check(bytes, w, h)
+            .map_err(|e| format!("cannot decode the {format:?} image: {e}"))?;
     }
     decoder.set_limits(limits).map_err(cannot)?;
     let image = image::DynamicImage::from_decoder(decoder).map_err(cannot)?;
@@ -166,47 +167,4 @@ pub(super) fn array(
         sizes,
         sampling,
     })
-}
-
-/// Decodes a JPEG once in zune-jpeg's strict mode and drops the pixels: a stream
-/// that strict mode refuses is refused here. The image crate decodes JPEG in the
-/// lenient mode, whose progressive path (zune-jpeg 0.4) can loop for ever at the
-/// end of broken data (zune-image issue 294; a 380-byte file found by the
-/// `gltf_image` fuzz target, fuzz/known/gltf_image-progressive-jpeg-hang). The pixels a
-/// valid JPEG gives are the image crate's, as before; the second decode costs the
-/// time of the first and no more memory than the budget already charged.
-fn strict_jpeg(bytes: &[u8], w: u32, h: u32) -> Result<(), zune_jpeg::errors::DecodeErrors> {
-    let options = zune_jpeg::zune_core::options::DecoderOptions::default()
-        .set_strict_mode(true)
-        .set_max_width(w as usize)
-        .set_max_height(h as usize);
-    zune_jpeg::JpegDecoder::new_with_options(bytes, options)
-        .decode()
-        .map(drop)
-}
-
-#[cfg(test)]
-mod strict_jpeg_tests {
-    /// The progressive JPEG on which the lenient decoder does not return (the
-    /// fuzz input: two bytes of sampler choices, then the image file) is refused,
-    /// at once; a valid JPEG still decodes.
-    #[test]
-    fn a_progressive_jpeg_that_hung_the_decoder_is_refused() {
-        let input = include_bytes!("../../../fuzz/known/gltf_image-progressive-jpeg-hang");
-        let budget = super::super::gltf_load::Budget::new(1 << 30);
-        let start = std::time::Instant::now();
-        let err = super::decode(&input[2..], Some("image/jpeg"), &budget).unwrap_err();
-        assert!(err.starts_with("cannot decode the Jpeg image"), "{err}");
-        assert!(start.elapsed().as_secs() < 10, "took {:?}", start.elapsed());
-        // Control: a valid 16 x 8 JPEG written by the image crate decodes.
-        let mut jpeg = Vec::new();
-        image::RgbImage::from_fn(16, 8, |x, y| image::Rgb([x as u8 * 16, y as u8 * 32, 99]))
-            .write_to(
-                &mut std::io::Cursor::new(&mut jpeg),
-                image::ImageFormat::Jpeg,
-            )
-            .unwrap();
-        let decoded = super::decode(&jpeg, Some("image/jpeg"), &budget).unwrap();
-        assert_eq!(decoded.dimensions(), (16, 8));
-    }
 }
