@@ -443,6 +443,146 @@ pub fn stroke_extent(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> Opt
     })
 }
 
+/// The size of the strokes that lie alone, measured one by one
+/// ([`isolated_strokes`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StrokeSize {
+    /// Along the stroke (the long principal axis), pixels: `sqrt(12)` standard
+    /// deviations of its ink, the length of a uniform rectangle.
+    pub length: f64,
+    /// Across it (the short principal axis), pixels.
+    pub width: f64,
+    /// The long axis on screen, degrees (x right, y down).
+    pub angle_deg: f64,
+    /// Strokes measured (alone, of the most common size).
+    pub strokes: usize,
+}
+
+/// Ink below this is paper for [`isolated_strokes`] (1.5 steps of 8 bits).
+const STROKE_INK_FLOOR: f64 = 1.5 / 255.0;
+
+/// The fewest pixels of a piece of ink [`isolated_strokes`] counts (smaller ones
+/// are specks: grain, or the faint end of a stroke cut off by the floor).
+const MIN_PIECE_PIXELS: usize = 8;
+
+/// Strokes [`isolated_strokes`] needs to report a size.
+pub const MIN_ISOLATED_STROKES: usize = 5;
+
+/// The stroke size in the rectangle `(x0, y0, x1, y1)` of a `width`-pixel-wide
+/// image, from the strokes themselves rather than from the texture's
+/// autocorrelation: the 8-connected pieces of ink (above 1.5/255) that do not
+/// touch the rectangle's border; of those, the ones whose area is within 15% of
+/// the most common area (a stroke that lies alone; strokes that overlap make
+/// larger pieces); for each, the principal axes of its ink (ink-weighted second
+/// moments of the pixels, each pixel a unit square), `sqrt(12)` standard
+/// deviations along and across; the medians. A lone stroke's ink is its opacity
+/// times its texture, so the moments do not depend on the opacity. The
+/// autocorrelation ([`stroke_extent`]) also counts a stroke's neighbours, which
+/// the nested seed pattern places at a spacing that changes with the level
+/// fraction while the strokes keep their size: this estimator does not.
+pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> Option<StrokeSize> {
+    let (x0, y0, x1, y1) = rect;
+    let w = width as usize;
+    let inside = |x: i64, y: i64| {
+        x >= i64::from(x0) && y >= i64::from(y0) && x < i64::from(x1) && y < i64::from(y1)
+    };
+    let mut seen = vec![false; ink.len()];
+    // Per piece: pixels, and the ink-weighted moments.
+    let mut pieces: Vec<(usize, [f64; 6])> = Vec::new();
+    let mut stack = Vec::new();
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let start = y as usize * w + x as usize;
+            if seen[start] || ink[start] <= STROKE_INK_FLOOR {
+                continue;
+            }
+            seen[start] = true;
+            stack.push((i64::from(x), i64::from(y)));
+            let (mut count, mut border) = (0usize, false);
+            // Sums of w, w x, w y, w x^2, w x y, w y^2 (about the first pixel).
+            let mut m = [0.0f64; 6];
+            while let Some((px, py)) = stack.pop() {
+                let v = ink[py as usize * w + px as usize];
+                let (dx, dy) = ((px - i64::from(x)) as f64, (py - i64::from(y)) as f64);
+                count += 1;
+                for (s, t) in m.iter_mut().zip([1.0, dx, dy, dx * dx, dx * dy, dy * dy]) {
+                    *s += v * t;
+                }
+                for ny in py - 1..=py + 1 {
+                    for nx in px - 1..=px + 1 {
+                        if !inside(nx, ny) {
+                            border = true;
+                            continue;
+                        }
+                        let j = ny as usize * w + nx as usize;
+                        if !seen[j] && ink[j] > STROKE_INK_FLOOR {
+                            seen[j] = true;
+                            stack.push((nx, ny));
+                        }
+                    }
+                }
+            }
+            if !border && count >= MIN_PIECE_PIXELS {
+                pieces.push((count, m));
+            }
+        }
+    }
+    // A stroke's area: the smallest area that at least half as many pieces share
+    // (within 15%) as the most shared one. Strokes that overlap or touch make
+    // larger pieces, which a regular pattern can make common too; the faint
+    // ends of a stroke cut off by the floor make smaller ones, of scattered areas.
+    let mut areas: Vec<usize> = pieces.iter().map(|p| p.0).collect();
+    areas.sort_unstable();
+    let within = |a: usize| {
+        let (lo, hi) = (a as f64 / 1.15, a as f64 * 1.15);
+        areas.partition_point(|&b| (b as f64) <= hi) - areas.partition_point(|&b| (b as f64) < lo)
+    };
+    let most = areas.iter().map(|&a| within(a)).max()?;
+    let mode = *areas.iter().find(|&&a| 2 * within(a) >= most)?;
+    let (lo, hi) = (mode as f64 / 1.15, mode as f64 * 1.15);
+    let mut lengths = Vec::new();
+    let mut widths = Vec::new();
+    let mut angles = Vec::new();
+    for (count, m) in &pieces {
+        if (*count as f64) < lo || (*count as f64) > hi || m[0] <= 0.0 {
+            continue;
+        }
+        let (mx, my) = (m[1] / m[0], m[2] / m[0]);
+        // A pixel is a unit square: 1/12 of variance in every direction.
+        let sxx = m[3] / m[0] - mx * mx + 1.0 / 12.0;
+        let sxy = m[4] / m[0] - mx * my;
+        let syy = m[5] / m[0] - my * my + 1.0 / 12.0;
+        let mean = 0.5 * (sxx + syy);
+        let d = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
+        lengths.push((12.0 * (mean + d)).sqrt());
+        widths.push((12.0 * (mean - d).max(0.0)).sqrt());
+        angles.push(
+            (0.5 * (2.0 * sxy).atan2(sxx - syy))
+                .to_degrees()
+                .rem_euclid(180.0),
+        );
+    }
+    if lengths.len() < MIN_ISOLATED_STROKES {
+        return None;
+    }
+    // The angles' median about their circular mean (mod 180).
+    let (s, c) = angles.iter().fold((0.0, 0.0), |(s, c), a: &f64| {
+        let r = (2.0 * a).to_radians();
+        (s + r.sin(), c + r.cos())
+    });
+    let centre = 0.5 * f64::atan2(s, c).to_degrees();
+    let offsets = angles
+        .iter()
+        .map(|a| (a - centre + 90.0).rem_euclid(180.0) - 90.0)
+        .collect();
+    Some(StrokeSize {
+        length: median(lengths.clone()),
+        width: median(widths),
+        angle_deg: (centre + median(offsets)).rem_euclid(180.0),
+        strokes: lengths.len(),
+    })
+}
+
 /// Largest over smallest of positive values (1 = all the same).
 pub fn spread(values: &[f64]) -> f64 {
     let max = values.iter().cloned().fold(f64::MIN, f64::max);
@@ -738,6 +878,94 @@ mod tests {
         assert!((dense.length / sparse.length - 1.0).abs() < 0.03);
         let solid = extent(2.0, 1.0);
         assert!(solid.length < 0.8 * 30.0, "{solid:?}");
+    }
+
+    /// Solid rectangles `len` x `width` at `angle_deg` on a lattice: `gap` pixels
+    /// between ends along the stroke, `row` pixels between rows across it,
+    /// the image then squeezed vertically by `squeeze` about the centre (a
+    /// foreshortened plane). Rasterised with 4x4 samples per pixel.
+    fn lattice(len: f64, width: f64, gap: f64, row: f64, squeeze: f64, size: u32) -> Vec<f64> {
+        let mut ink = vec![0.0; (size * size) as usize];
+        let c = f64::from(size) / 2.0;
+        for y in 0..size {
+            for x in 0..size {
+                let mut hits = 0;
+                for sy in 0..4 {
+                    for sx in 0..4 {
+                        let py = f64::from(y) + (f64::from(sy) + 0.5) / 4.0 - c;
+                        let px = f64::from(x) + (f64::from(sx) + 0.5) / 4.0 - c;
+                        // Undo the squeeze, then the 45-degree frame.
+                        let (ux, uy) = (px, py / squeeze);
+                        let (a, b) = ((ux + uy) / 2f64.sqrt(), (uy - ux) / 2f64.sqrt());
+                        let (pa, pb) = (len + gap, row);
+                        let (ra, rb) = (a.rem_euclid(pa), b.rem_euclid(pb));
+                        if ra < len && rb < width {
+                            hits += 1;
+                        }
+                    }
+                }
+                ink[(y * size + x) as usize] = f64::from(hits) / 16.0;
+            }
+        }
+        ink
+    }
+
+    /// The strokes measured one by one read their size whatever their
+    /// neighbours; the autocorrelation counts the neighbours (strokes nearly end
+    /// to end on a lattice do not read as strokes), and the lone strokes' estimator reads
+    /// twice the length as twice the length (negative control).
+    #[test]
+    fn isolated_strokes_read_the_stroke_not_its_neighbours() {
+        let size = 256;
+        let full = (0, 0, size, size);
+        let ink = lattice(30.0, 4.0, 8.0, 9.0, 1.0, size);
+        let lone = isolated_strokes(&ink, size, full).unwrap();
+        assert!(lone.strokes >= 20, "{lone:?}");
+        assert!((lone.length / 30.0 - 1.0).abs() < 0.03, "{lone:?}");
+        assert!((lone.width / 4.0 - 1.0).abs() < 0.08, "{lone:?}");
+        let d = (lone.angle_deg - 45.0).rem_euclid(180.0);
+        assert!(d.min(180.0 - d) < 1.0, "{lone:?}");
+        // The lattice's correlation along the rows never falls to 1/2 (or
+        // reads far longer than a stroke).
+        let texture = stroke_extent(&ink, size, full);
+        assert!(
+            texture.is_none_or(|t| t.length > 1.15 * 30.0),
+            "{texture:?}"
+        );
+        let long = isolated_strokes(&lattice(60.0, 4.0, 8.0, 9.0, 1.0, size), size, full).unwrap();
+        assert!((long.length / lone.length - 2.0).abs() < 0.1, "{long:?}");
+        // No ink, no strokes.
+        assert!(isolated_strokes(&vec![0.0; (size * size) as usize], size, full).is_none());
+    }
+
+    /// A foreshortened stroke's width across it is its width along the image of
+    /// the detail direction times the sine of the angle between its sides'
+    /// images (docs/coherence.md, "Flatness"): the estimator reads the
+    /// perpendicular width, the one a viewer sees.
+    #[test]
+    fn isolated_strokes_read_a_foreshortened_stroke_thinner_by_the_sine() {
+        let size = 256;
+        let full = (0, 0, size, size);
+        let k = 0.5;
+        // The sides' directions, (1, 1) and (-1, 1), squeezed by k.
+        let (s, h) = (DVec2::new(1.0, k), DVec2::new(-1.0, k));
+        let sine = s.perp_dot(h).abs() / (s.length() * h.length());
+        // Wide strokes: a pixel's blur is small against their width.
+        let ink = lattice(60.0, 12.0, 12.0, 24.0, k, size);
+        let e = isolated_strokes(&ink, size, full).unwrap();
+        let along_h = 12.0 * h.length() / 2f64.sqrt();
+        assert!(
+            (e.width / (along_h * sine) - 1.0).abs() < 0.1,
+            "{e:?} vs {}",
+            along_h * sine
+        );
+        assert!(
+            (e.length / (60.0 * s.length() / 2f64.sqrt()) - 1.0).abs() < 0.05,
+            "{e:?}"
+        );
+        // Negative control: the width along the image of h is 25% more, outside
+        // the tolerance above.
+        assert!(along_h > 1.2 * along_h * sine, "{sine}");
     }
 
     #[test]

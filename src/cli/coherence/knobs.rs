@@ -364,12 +364,9 @@ fn flatness_of(
         layers: config.style.layers[..1].to_vec(),
         ..config.style.clone()
     };
-    let extents = super::zoom_extents(flat, config.method, &one, &config.settings, side, bar)?;
-    let spread = |f: fn(&metrics::Extent) -> f64| -> f64 {
-        let v: Option<Vec<f64>> = extents.iter().map(|e| e.as_ref().map(f)).collect();
-        v.map_or(f64::NAN, |v| metrics::spread(&v))
-    };
-    Ok(spread(|e| e.length).max(spread(|e| e.width)))
+    let readings = super::zoom_extents(flat, config.method, &one, &config.settings, side, bar)?;
+    let spread = super::Spreads::of(&readings);
+    Ok(spread.length.max(spread.width))
 }
 
 /// One plot per axis into `dir` (`front-<axis>.png`), from `points`.

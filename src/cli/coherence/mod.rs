@@ -25,7 +25,7 @@ use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Preset, Style};
 use rptam::view_mesh::{ViewMesh, WorldMesh};
 
-use metrics::{Continuity, Extent, Shot, ToneBin};
+use metrics::{Continuity, Extent, Shot, StrokeSize, ToneBin};
 
 /// Options of `rptam bench --coherence`.
 #[derive(Args, Debug)]
@@ -45,7 +45,7 @@ pub struct CoherenceArgs {
     #[arg(long, default_value_t = 6, requires = "coherence_or_sweep")]
     coherence_steps: u32,
     /// Side of the square flatness images, pixels (64 to 1024).
-    #[arg(long, default_value_t = 192, requires = "coherence_or_sweep")]
+    #[arg(long, default_value_t = 384, requires = "coherence_or_sweep")]
     flatness_size: u32,
     /// The glTF model of the third scene [default: tests/data/Duck.gltf, left out
     /// with a note when it is not there].
@@ -196,23 +196,78 @@ pub struct AnimationResult {
     pub ms_median: f64,
 }
 
+/// Both readings of one flatness image ([`metrics`]).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Reading {
+    /// The strokes that lie alone, measured one by one
+    /// ([`metrics::isolated_strokes`]): the stroke size.
+    pub strokes: Option<StrokeSize>,
+    /// The texture's correlation extent ([`metrics::stroke_extent`]): it also
+    /// counts each stroke's neighbours, so it follows the seed pattern's spacing.
+    pub texture: Option<Extent>,
+}
+
+/// Max / min of `f` over `readings` (NaN where one has no reading).
+fn ratio<T>(readings: &[Option<T>], f: impl Fn(&T) -> f64) -> f64 {
+    let values: Vec<f64> = readings
+        .iter()
+        .map(|e| e.as_ref().map_or(f64::NAN, &f))
+        .collect();
+    if values.is_empty() || values.iter().any(|x| !x.is_finite()) {
+        f64::NAN
+    } else {
+        metrics::spread(&values)
+    }
+}
+
+/// Max / min of the stroke size and of the texture extent over some readings.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Spreads {
+    /// Stroke length (strokes alone).
+    pub length: f64,
+    /// Stroke width (strokes alone).
+    pub width: f64,
+    /// Texture correlation length.
+    pub texture_length: f64,
+    /// Texture correlation width.
+    pub texture_width: f64,
+}
+
+impl Spreads {
+    /// The spreads of `readings`.
+    pub fn of(readings: &[Reading]) -> Spreads {
+        let strokes: Vec<_> = readings.iter().map(|r| r.strokes).collect();
+        let texture: Vec<_> = readings.iter().map(|r| r.texture).collect();
+        Spreads {
+            length: ratio(&strokes, |e| e.length),
+            width: ratio(&strokes, |e| e.width),
+            texture_length: ratio(&texture, |e| e.length),
+            texture_width: ratio(&texture, |e| e.width),
+        }
+    }
+}
+
 /// Flatness of one method.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct FlatnessResult {
     /// Method.
     pub method: Method,
-    /// Stroke extent at each zoom step (image centre), facing plane.
-    pub zoom: Vec<Option<Extent>>,
-    /// Stroke extent in each depth band (top = far) of the tilted plane.
-    pub tilt: Vec<Option<Extent>>,
-    /// Max / min stroke length over the zoom.
-    pub zoom_length: f64,
-    /// Max / min stroke width over the zoom.
-    pub zoom_width: f64,
-    /// Max / min stroke length across the depth bands.
-    pub tilt_length: f64,
-    /// Max / min stroke width across the depth bands.
-    pub tilt_width: f64,
+    /// The readings at each zoom step, facing plane.
+    pub zoom: Vec<Reading>,
+    /// The readings in each depth band (top = far) of the tilted plane.
+    pub tilt: Vec<Reading>,
+    /// Max / min over the zoom.
+    pub zoom_spread: Spreads,
+    /// Max / min across the depth bands.
+    pub tilt_spread: Spreads,
+    /// Per depth band, the length and width (pixels) that foreshortening gives a
+    /// stroke of the layer's size sized along the detail direction, as rptam
+    /// sizes it ([`foreshortened`], at the band's centre).
+    pub tilt_foreshortened: Vec<Option<[f64; 2]>>,
+    /// Max / min across the depth bands of the stroke length and width over
+    /// `tilt_foreshortened`: the change of size that foreshortening does not
+    /// explain (length, width).
+    pub tilt_unexplained: [f64; 2],
     /// Mean ink against target on the facing plane at constant tones.
     pub tones: Vec<ToneBin>,
     /// Largest |ink - target| of `tones`.
@@ -824,15 +879,99 @@ fn flatness_view(one: &Style, side: u32) -> PlaneView {
     }
 }
 
-/// The flatness lighting of `one`: a constant tone its layer reaches, mid-range.
+/// The flatness lighting of `one`: a constant tone its layer reaches, mid-range
+/// (the texture's extent).
 fn flatness_light(one: &Style, settings: &HatchSettings) -> HatchSettings {
     let r = one.layers[0].tone_range;
     let mid_tone = 0.5 * (r[0] + r[1]).min(1.0);
     rptam::tone_ramp::constant_tone(settings, mid_tone.clamp(0.2, 0.5))
 }
 
-/// The stroke extent at the centre of each step of the two-octave zoom of the
-/// facing plane, drawn by `method` with `one` (a one-layer style).
+/// The tone of the stroke-size images: with sequential fading a few strokes per
+/// seed tile, lying apart.
+const SPARSE_TONE: f64 = 0.06;
+
+/// The lighting of the stroke-size images: [`SPARSE_TONE`], the strokes fading in
+/// one by one (sequential tone fading; the level of detail's fading is the
+/// style's). With opacity modulation the fading changes which strokes show and
+/// how dark, never their size.
+fn sparse_light(settings: &HatchSettings) -> HatchSettings {
+    HatchSettings {
+        tone_fade: rptam::hatch::Fade::Sequential,
+        ..rptam::tone_ramp::constant_tone(settings, SPARSE_TONE)
+    }
+}
+
+/// The readings of `view` drawn by `method` with `one` (a one-layer style) in
+/// each of `rects`: the strokes at [`sparse_light`], the texture at
+/// [`flatness_light`].
+#[allow(clippy::too_many_arguments)]
+fn read_view(
+    methods: &mut Methods<'_>,
+    method: Method,
+    one: &Style,
+    settings: &HatchSettings,
+    view: PlaneView,
+    rects: &[(u32, u32, u32, u32)],
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<Vec<Reading>> {
+    let plane = Subject::Plane(PlaneView::default());
+    let side = methods.size.0;
+    let mut draw = |lit: HatchSettings| {
+        let pose = Pose {
+            plane: view,
+            camera: None,
+            settings: lit,
+        };
+        methods
+            .render(method, &plane, None, one, &pose)
+            .map(|r| r.0)
+    };
+    let sparse = draw(sparse_light(settings))?;
+    let texture = draw(flatness_light(one, settings))?;
+    bar.inc(1);
+    Ok(rects
+        .iter()
+        .map(|&rect| Reading {
+            strokes: metrics::isolated_strokes(&sparse, side, rect),
+            texture: metrics::stroke_extent(&texture, side, rect),
+        })
+        .collect())
+}
+
+/// The on-screen length and width (pixels) of a stroke of `px` (length, width)
+/// at `angle_deg` in UV space, sized along the detail direction `h` (across the
+/// stroke in UV) as rptam sizes it (docs/method.md section 3: `e` pixels along
+/// the image of `h`), at pixel `(x, y)` of `view` on a `side`-pixel square image.
+/// With `J` the UV-to-pixel Jacobian there and `s` the stroke direction, the
+/// stroke's image is a parallelogram with sides `J s` and `J h`: its length is
+/// `px[0] |J s| / |J h|` and its width across it `px[1] |J s x J h| / (|J s| |J h|)`.
+/// On a foreshortened surface `J s` and `J h` are not perpendicular: the stroke
+/// is thinner (and sheared) by the sine of their angle, which no isotropic level
+/// of detail changes.
+pub fn foreshortened(
+    view: &PlaneView,
+    side: u32,
+    (x, y): (f64, f64),
+    angle_deg: f64,
+    px: [f64; 2],
+) -> Option<[f64; 2]> {
+    let camera = view.camera(side, side);
+    let rays = camera.rays();
+    let uv = |x: f64, y: f64| view.hit(&rays, x, y).map(|p| view.uv_at(p.truncate()));
+    let d = 0.5;
+    let du_dx = (uv(x + d, y)? - uv(x - d, y)?) / (2.0 * d);
+    let du_dy = (uv(x, y + d)? - uv(x, y - d)?) / (2.0 * d);
+    let to_px = glam::DMat2::from_cols(du_dx, du_dy).inverse();
+    let (sin, cos) = angle_deg.to_radians().sin_cos();
+    let (js, jh) = (to_px * DVec2::new(cos, sin), to_px * DVec2::new(-sin, cos));
+    let (ls, lh) = (js.length(), jh.length());
+    (ls.is_finite() && lh > 0.0)
+        .then(|| [px[0] * ls / lh, px[1] * js.perp_dot(jh).abs() / (ls * lh)])
+}
+
+/// The readings at each step of the two-octave zoom of the facing plane, drawn
+/// by `method` with `one` (a one-layer style).
 fn zoom_extents(
     methods: &mut Methods<'_>,
     method: Method,
@@ -840,10 +979,8 @@ fn zoom_extents(
     settings: &HatchSettings,
     side: u32,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<Vec<Option<Extent>>> {
-    let plane = Subject::Plane(PlaneView::default());
+) -> anyhow::Result<Vec<Reading>> {
     let facing = flatness_view(one, side);
-    let lit = flatness_light(one, settings);
     // All but a margin of the image: the extent of a window of a few strokes is
     // noisy (the middle half read rptam's fixed-size strokes 1.26x apart over the
     // zoom, this one 1.15x).
@@ -855,14 +992,15 @@ fn zoom_extents(
                 * (FLATNESS_OCTAVES * f64::from(i) / f64::from(FLATNESS_STEPS)).exp2(),
             ..facing
         };
-        let pose = Pose {
-            plane: view,
-            camera: None,
-            settings: lit,
-        };
-        let (ink, _) = methods.render(method, &plane, None, one, &pose)?;
-        zoom.push(metrics::stroke_extent(&ink, side, centre));
-        bar.inc(1);
+        zoom.extend(read_view(
+            methods,
+            method,
+            one,
+            settings,
+            view,
+            &[centre],
+            bar,
+        )?);
     }
     Ok(zoom)
 }
@@ -882,7 +1020,6 @@ fn flatness(
         ..style.clone()
     };
     let settings = base_settings(look, HatchSettings::default().base_color);
-    let lit = flatness_light(&one, &settings);
     // SAFETY: every submission that uses them is waited for (the renderers wait).
     let renderer = unsafe { Scoped::new(ctx, Renderer::new(ctx, side, side)?) };
     // SAFETY: as above.
@@ -903,37 +1040,38 @@ fn flatness(
                 tilt_deg: FLATNESS_TILT_DEG,
                 ..facing
             };
-            let pose = Pose {
-                plane: tilted,
-                camera: None,
-                settings: lit,
-            };
-            let (ink, _) = methods.render(method, &plane, None, &one, &pose)?;
-            bar.inc(1);
             let band = side / FLATNESS_BANDS;
-            let tilt: Vec<Option<Extent>> = (0..FLATNESS_BANDS)
+            let rects: Vec<_> = (0..FLATNESS_BANDS)
+                .map(|b| (side / 8, b * band, side - side / 8, (b + 1) * band))
+                .collect();
+            let tilt = read_view(&mut methods, method, &one, &settings, tilted, &rects, bar)?;
+            let layer = &one.layers[0];
+            let expected: Vec<Option<[f64; 2]>> = (0..FLATNESS_BANDS)
                 .map(|b| {
-                    metrics::stroke_extent(
-                        &ink,
-                        side,
-                        (side / 8, b * band, side - side / 8, (b + 1) * band),
-                    )
+                    let centre = (
+                        0.5 * f64::from(side),
+                        (f64::from(b) + 0.5) * f64::from(band),
+                    );
+                    foreshortened(&tilted, side, centre, layer.angle_deg, layer.stroke_px)
                 })
                 .collect();
-            let ratio = |v: &[Option<Extent>], f: fn(&Extent) -> f64| -> f64 {
-                let values: Vec<f64> = v.iter().map(|e| e.as_ref().map_or(f64::NAN, f)).collect();
-                if values.iter().any(|x| !x.is_finite()) {
-                    f64::NAN
-                } else {
-                    metrics::spread(&values)
-                }
+            let unexplained = |k: usize| -> f64 {
+                let v: Vec<Option<f64>> = tilt
+                    .iter()
+                    .zip(&expected)
+                    .map(|(r, e)| {
+                        let (r, e) = (r.strokes?, (*e)?);
+                        Some([r.length, r.width][k] / e[k])
+                    })
+                    .collect();
+                ratio(&v, |x| *x)
             };
             out.push(FlatnessResult {
                 method,
-                zoom_length: ratio(&zoom, |e| e.length),
-                zoom_width: ratio(&zoom, |e| e.width),
-                tilt_length: ratio(&tilt, |e| e.length),
-                tilt_width: ratio(&tilt, |e| e.width),
+                zoom_spread: Spreads::of(&zoom),
+                tilt_spread: Spreads::of(&tilt),
+                tilt_unexplained: [unexplained(0), unexplained(1)],
+                tilt_foreshortened: expected,
                 tone_error: f64::NAN,
                 zoom,
                 tilt,
@@ -999,16 +1137,21 @@ pub fn markdown(r: &Report) -> String {
         "Temporal coherence, {} ({}), animations {}x{} with {} steps, flatness {}x{}; style: {}; load average before {:?}, after {:?}.\n\n",
         r.device, r.driver, r.resolution.0, r.resolution.1, r.steps, r.flatness_size, r.flatness_size, r.style, r.load_before, r.load_after
     ));
-    s.push_str("Flatness (first layer alone; max/min, 1 is ideal) and tone (facing plane, constant tones):\n\n");
-    s.push_str("| method | length over 2-octave zoom | width over zoom | length across depth | width across depth | tone error (max over 0.15..0.95) |\n|---|---|---|---|---|---|\n");
+    s.push_str("Flatness (first layer alone; max/min, 1 is ideal; strokes: the strokes that lie alone, measured one by one; texture: the autocorrelation, which also counts neighbouring strokes) and tone (facing plane, constant tones):\n\n");
+    s.push_str("| method | length over 2-octave zoom | width over zoom | length across depth | width across depth | texture length, zoom | texture width, zoom | texture length, depth | texture width, depth | tone error (max over 0.15..0.95) |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for f in &r.flatness {
+        let (z, t) = (f.zoom_spread, f.tilt_spread);
         s.push_str(&format!(
-            "| {:?} | {} | {} | {} | {} | {} |\n",
+            "| {:?} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             f.method,
-            fmt(f.zoom_length, 2),
-            fmt(f.zoom_width, 2),
-            fmt(f.tilt_length, 2),
-            fmt(f.tilt_width, 2),
+            fmt(z.length, 2),
+            fmt(z.width, 2),
+            fmt(t.length, 2),
+            fmt(t.width, 2),
+            fmt(z.texture_length, 2),
+            fmt(z.texture_width, 2),
+            fmt(t.texture_length, 2),
+            fmt(t.texture_width, 2),
             fmt(f.tone_error, 3)
         ));
     }
