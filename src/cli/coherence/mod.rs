@@ -64,6 +64,16 @@ pub struct CoherenceArgs {
         requires = "coherence"
     )]
     coherence_scenes: Vec<String>,
+    /// Tilt of the plane scene's animations, degrees (0 to 80; 0: the plane faces
+    /// the camera, so that a pan or a roll keeps every point's level of detail and
+    /// nothing fades).
+    #[arg(
+        long,
+        default_value_t = 50.0,
+        value_name = "DEG",
+        requires = "coherence"
+    )]
+    coherence_tilt: f64,
     /// Write the report as markdown here.
     #[arg(long, value_name = "FILE", requires = "coherence")]
     coherence_markdown: Option<PathBuf>,
@@ -289,6 +299,8 @@ pub struct Report {
     pub resolution: (u32, u32),
     /// Steps per animation.
     pub steps: u32,
+    /// Tilt of the plane scene, degrees.
+    pub plane_tilt_deg: f64,
     /// Flatness image side.
     pub flatness_size: u32,
     /// The style: layers and density.
@@ -584,6 +596,12 @@ pub fn run(
             super::check_distinct(&[("--json", j), ("--coherence-markdown", path)])?;
         }
     }
+    if !(0.0..=80.0).contains(&args.coherence_tilt) {
+        anyhow::bail!(
+            "invalid --coherence-tilt {}: expected 0 to 80 degrees",
+            args.coherence_tilt
+        );
+    }
     let (style, look) = style_of(args)?;
     for name in &args.coherence_scenes {
         if !["plane", "teapot", "duck"].contains(&name.as_str()) {
@@ -595,7 +613,7 @@ pub fn run(
     let mut subjects = Vec::new();
     if wanted("plane") {
         subjects.push(Subject::Plane(PlaneView {
-            tilt_deg: 50.0,
+            tilt_deg: args.coherence_tilt,
             ..PlaneView::default()
         }));
     }
@@ -659,6 +677,7 @@ pub fn run(
         load_after: super::measure::load_average(),
         resolution: (w, h),
         steps,
+        plane_tilt_deg: args.coherence_tilt,
         flatness_size: side,
         style: format!(
             "{} layers, F = 1/{:.0}, strokes {}",
@@ -693,7 +712,7 @@ pub fn run(
 /// The animation size, steps and flatness side of `args` (`quick`: tiny), checked.
 fn sizes(args: &CoherenceArgs, quick: bool) -> anyhow::Result<((u32, u32), u32, u32)> {
     let ((w, h), steps, side) = if quick {
-        ((48, 36), 2, 64)
+        ((48, 36), 2, 192)
     } else {
         (
             args.coherence_resolution,
@@ -1134,8 +1153,8 @@ fn fmt(x: f64, digits: usize) -> String {
 pub fn markdown(r: &Report) -> String {
     let mut s = String::new();
     s.push_str(&format!(
-        "Temporal coherence, {} ({}), animations {}x{} with {} steps, flatness {}x{}; style: {}; load average before {:?}, after {:?}.\n\n",
-        r.device, r.driver, r.resolution.0, r.resolution.1, r.steps, r.flatness_size, r.flatness_size, r.style, r.load_before, r.load_after
+        "Temporal coherence, {} ({}), animations {}x{} with {} steps (the plane tilted {} degrees), flatness {}x{}; style: {}; load average before {:?}, after {:?}.\n\n",
+        r.device, r.driver, r.resolution.0, r.resolution.1, r.steps, r.plane_tilt_deg, r.flatness_size, r.flatness_size, r.style, r.load_before, r.load_after
     ));
     s.push_str("Flatness (first layer alone; max/min, 1 is ideal; strokes: the strokes that lie alone, measured one by one; texture: the autocorrelation, which also counts neighbouring strokes) and tone (facing plane, constant tones):\n\n");
     s.push_str("| method | length over 2-octave zoom | width over zoom | length across depth | width across depth | texture length, zoom | texture width, zoom | texture length, depth | texture width, depth | tone error (max over 0.15..0.95) |\n|---|---|---|---|---|---|---|---|---|---|\n");
