@@ -197,3 +197,76 @@ fn the_recorded_sweep_replots() {
     let img = image::open(&plot).unwrap();
     assert_eq!((img.width(), img.height()), (1000, 600));
 }
+
+/// `--plot-size` sets the size of the replotted sweep and of each front (the
+/// bench_json fuzz target draws at the smallest, 64x48), with the same data
+/// checks: a size outside 64x48 to 4096x4096 is refused before the file is read,
+/// naming the range, and so is a sweep point with a negative time at the
+/// smallest size, with nothing written.
+#[test]
+fn replots_at_a_given_size() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("bench-plot-size");
+    let fronts = dir.join("fronts");
+    std::fs::create_dir_all(&fronts).unwrap();
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
+    let rptam = || std::process::Command::new(env!("CARGO_BIN_EXE_rptam"));
+    let plot = dir.join("small.png");
+    common::succeeded(
+        rptam()
+            .args(["bench", "--replot"])
+            .arg(docs.join("bench.json"))
+            .arg("--plot")
+            .arg(&plot)
+            .args(["--plot-size", "64x48"]),
+    );
+    let img = image::open(&plot).unwrap();
+    assert_eq!((img.width(), img.height()), (64, 48));
+    // Something is drawn: not a blank image.
+    assert!(img.to_rgb8().pixels().any(|p| p.0 != [255, 255, 255]));
+    common::succeeded(
+        rptam()
+            .args(["bench", "--replot"])
+            .arg(docs.join("sweep.json"))
+            .arg("--fronts-plot")
+            .arg(&fronts)
+            .args(["--plot-size", "320x200"]),
+    );
+    let front = image::open(fronts.join("front-tone_error.png")).unwrap();
+    assert_eq!((front.width(), front.height()), (320, 200));
+    for size in ["63x48", "64x47", "4097x100"] {
+        let out = rptam()
+            .args(["bench", "--replot", "/nonexistent.json", "--plot"])
+            .arg(dir.join("refused.png"))
+            .args(["--plot-size", size])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{size}");
+        assert!(
+            stderr.contains(&format!("invalid --plot-size {size}"))
+                && stderr.contains("64x48 to 4096x4096"),
+            "{stderr}"
+        );
+    }
+    // The data is checked as at full size: a negative time is refused.
+    let text = std::fs::read_to_string(docs.join("bench.json")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    doc["sweep"][0]["ms"] = serde_json::json!(-1.0);
+    let bad = dir.join("negative.json");
+    std::fs::write(&bad, doc.to_string()).unwrap();
+    let refused = dir.join("negative.png");
+    let out = rptam()
+        .args(["bench", "--replot"])
+        .arg(&bad)
+        .arg("--plot")
+        .arg(&refused)
+        .args(["--plot-size", "64x48"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("expected a finite number"),
+        "{stderr}"
+    );
+    assert!(!refused.exists());
+}

@@ -3,6 +3,10 @@
 //! run through the tool's own command line (the CLI's source, compiled into this
 //! target: the readers live in the binary, not the library). Errors, never a
 //! panic, short messages, and a bounded time per input (libFuzzer's -timeout).
+//! The plots are drawn at the smallest `--plot-size` (64x48): every check of the
+//! data and every element of the plot (axes, tags, legend, the text of the
+//! input's labels) as at full size, clipped to the image, for a fraction of the
+//! pixels to fill and encode (each accepted sweep drew six 1000x600 PNGs).
 #![no_main]
 
 // The tool's modules, as in src/main.rs; what this target does not call is dead here.
@@ -17,6 +21,9 @@ use clap::Parser;
 use libfuzzer_sys::fuzz_target;
 
 static QUIET: Once = Once::new();
+
+/// The smallest plot `bench --plot-size` accepts (`cli::plot::MIN_SIZE`).
+const PLOT_SIZE: &str = "64x48";
 
 /// This process's scratch folder: the input file, the plot and the fronts' folder.
 fn scratch() -> PathBuf {
@@ -56,7 +63,16 @@ fuzz_target!(|data: &[u8]| {
         dir.join("fronts").to_str().unwrap().to_string(),
     );
     run(&["rptam", "bench", "--summarize", &json]);
-    run(&["rptam", "bench", "--replot", &json, "--plot", &plot]);
+    run(&[
+        "rptam",
+        "bench",
+        "--replot",
+        &json,
+        "--plot",
+        &plot,
+        "--plot-size",
+        PLOT_SIZE,
+    ]);
     run(&[
         "rptam",
         "bench",
@@ -64,5 +80,7 @@ fuzz_target!(|data: &[u8]| {
         &json,
         "--fronts-plot",
         &fronts,
+        "--plot-size",
+        PLOT_SIZE,
     ]);
 });

@@ -47,8 +47,17 @@ fn register_embedded_font() {
     });
 }
 
-/// The size `rptam bench --plot` draws at.
+/// The size `rptam bench --plot` draws at by default.
 pub const SIZE: (u32, u32) = (1000, 600);
+/// The size each `rptam bench --fronts-plot` image is drawn at by default.
+pub const FRONT_SIZE: (u32, u32) = (1000, 620);
+/// The smallest `--plot-size`. Every element is drawn at any size (clipped to
+/// the image: below about 640x400 the titles, legend and labels overlap), so this
+/// is a floor for readability of a sort (a thumbnail) and the size a fuzz target
+/// draws at, on a two-hundredth of the default's pixels.
+pub const MIN_SIZE: (u32, u32) = (64, 48);
+/// The largest `--plot-size`.
+pub const MAX_SIZE: (u32, u32) = (4096, 4096);
 
 /// One measured configuration.
 pub struct Point<'a> {

@@ -58,6 +58,12 @@ pub struct BenchArgs {
     /// Write the sweep's time-against-error plot (PNG) here.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Size of the --plot image and of each --fronts-plot image, with --sweep or
+    /// --replot (64x48 to 4096x4096; default 1000x600 for --plot, 1000x620 for
+    /// each front). Every element is drawn at any size, clipped to the image:
+    /// below about 640x400 titles, legend and labels overlap.
+    #[arg(long, value_parser = parse_size, value_name = "WxH", requires = "plot_or_fronts")]
+    plot_size: Option<(u32, u32)>,
     /// Draw the --plot (and the --fronts-plot) of a sweep recorded with --json
     /// instead of measuring (no GPU; a regular file of at most 256 MiB; at most 200
     /// points get a tag).
@@ -102,12 +108,24 @@ pub fn run(gpu: &GpuArgs, args: &BenchArgs) -> anyhow::Result<()> {
     } else {
         (args.frames, args.resolution, args.sweep_resolution)
     };
+    if let Some((w, h)) = args.plot_size {
+        let (lo, hi) = (super::plot::MIN_SIZE, super::plot::MAX_SIZE);
+        if !(lo.0..=hi.0).contains(&w) || !(lo.1..=hi.1).contains(&h) {
+            bail!(
+                "invalid --plot-size {w}x{h}: expected {}x{} to {}x{} (each side within those)",
+                lo.0,
+                lo.1,
+                hi.0,
+                hi.1
+            );
+        }
+    }
     if let Some(json) = &args.replot {
         if let Some(plot) = &args.plot {
-            sweep::replot(json, plot)?;
+            sweep::replot(json, plot, args.plot_size.unwrap_or(super::plot::SIZE))?;
         }
         if let Some(dir) = &args.fronts_plot {
-            sweep::replot_fronts(json, dir)?;
+            sweep::replot_fronts(json, dir, args.plot_size.unwrap_or(super::plot::FRONT_SIZE))?;
         }
         return Ok(());
     }

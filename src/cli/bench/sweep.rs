@@ -283,13 +283,14 @@ fn series_and_tag() -> std::collections::HashMap<String, (&'static str, String)>
     known
 }
 
-/// Draws the sweep's plot (`plot::SIZE`) and writes it to `path` as PNG.
+/// Draws the sweep's plot, `size` pixels, and writes it to `path` as PNG.
 pub(super) fn write_plot(
     sweep: &[SweepPoint],
     (w, h): (u32, u32),
     frames: u32,
     device: &str,
     path: &Path,
+    size: (u32, u32),
 ) -> anyhow::Result<()> {
     // Built once: a sweep read back may hold any number of points.
     let known = series_and_tag();
@@ -321,7 +322,7 @@ pub(super) fn write_plot(
             "plane, {w}x{h}, tilt 50°, 4 layers, median of {frames} frame{}; {device}",
             if frames == 1 { "" } else { "s" },
         ),
-        plot::SIZE,
+        size,
     )?;
     crate::cli::interrupt::save_png(&image, path)
 }
@@ -336,7 +337,7 @@ struct Recorded {
 }
 
 /// `--replot`: the plot of a recorded sweep, without the GPU.
-pub(super) fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
+pub(super) fn replot(json: &Path, plot: &Path, size: (u32, u32)) -> anyhow::Result<()> {
     let text = read_bench_json(json)?;
     let doc: Recorded = serde_json::from_str(&text).with_context(|| {
         format!(
@@ -365,6 +366,7 @@ pub(super) fn replot(json: &Path, plot: &Path) -> anyhow::Result<()> {
         doc.frames,
         &doc.device,
         plot,
+        size,
     )
 }
 
@@ -387,7 +389,7 @@ struct RecordedFronts {
 }
 
 /// `--replot --fronts-plot`: the fronts' plots of a recorded sweep, without the GPU.
-pub(super) fn replot_fronts(json: &Path, dir: &Path) -> anyhow::Result<()> {
+pub(super) fn replot_fronts(json: &Path, dir: &Path, size: (u32, u32)) -> anyhow::Result<()> {
     check_folder(dir)?;
     let text = read_bench_json(json)?;
     let doc: RecordedFronts = serde_json::from_str(&text).with_context(|| {
@@ -412,7 +414,7 @@ pub(super) fn replot_fronts(json: &Path, dir: &Path) -> anyhow::Result<()> {
             }
         }
     }
-    coherence::plot_fronts(&fronts, dir)?;
+    coherence::plot_fronts(&fronts, dir, size)?;
     println!("wrote the fronts' plots into {}", dir.display());
     Ok(())
 }

@@ -535,13 +535,15 @@ pub(super) fn run(
     if !sweep.is_empty() {
         print_sweep(&sweep, (sw, sh));
         if let Some(path) = &args.plot {
-            write_plot(&sweep, (sw, sh), frames, &info.name, path)?;
+            let size = args.plot_size.unwrap_or(crate::cli::plot::SIZE);
+            write_plot(&sweep, (sw, sh), frames, &info.name, path, size)?;
         }
     }
     if let Some(f) = &fronts {
         println!("\n{}", crate::cli::coherence::fronts_markdown(f));
         if let Some(dir) = &args.fronts_plot {
-            crate::cli::coherence::plot_fronts(f, dir)?;
+            let size = args.plot_size.unwrap_or(crate::cli::plot::FRONT_SIZE);
+            crate::cli::coherence::plot_fronts(f, dir, size)?;
         }
     }
     if let Some(path) = &args.json {

@@ -373,7 +373,12 @@ fn flatness_of(
 }
 
 /// One plot per axis into `dir` (`front-<axis>.png`), from `points`.
-pub fn plot(points: &[KnobPoint], subtitle: &str, dir: &Path) -> anyhow::Result<()> {
+pub fn plot(
+    points: &[KnobPoint],
+    subtitle: &str,
+    dir: &Path,
+    size: (u32, u32),
+) -> anyhow::Result<()> {
     for (name, desc, unit) in AXES {
         let plotted: Vec<super::super::plot::Point<'_>> = points
             .iter()
@@ -394,7 +399,7 @@ pub fn plot(points: &[KnobPoint], subtitle: &str, dir: &Path) -> anyhow::Result<
             &format!("Time against {name} (plane, zoom and orbit)"),
             subtitle,
             (desc, unit),
-            (1000, 620),
+            size,
         )?;
         rptam::output::save_png(&image, &dir.join(format!("front-{name}.png")))?;
     }

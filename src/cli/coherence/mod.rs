@@ -107,8 +107,8 @@ fn knobs_subtitle(r: &KnobsReport) -> String {
 }
 
 /// Writes the fronts' plots, one per error axis (`front-AXIS.png`), into `dir`.
-pub fn plot_fronts(report: &KnobsReport, dir: &Path) -> anyhow::Result<()> {
-    knobs::plot(&report.points, &knobs_subtitle(report), dir)
+pub fn plot_fronts(report: &KnobsReport, dir: &Path, size: (u32, u32)) -> anyhow::Result<()> {
+    knobs::plot(&report.points, &knobs_subtitle(report), dir, size)
 }
 
 /// The knobs table and the fronts as markdown, with the machine and its load.
