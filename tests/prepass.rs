@@ -248,13 +248,16 @@ fn still_camera_reuses_the_view_mesh_exactly() {
     assert_eq!(max_difference(&again, &forced), 0);
     let ink = first.pixels().filter(|p| p.0[0] < 230).count();
     assert!(ink > 100, "the view must show strokes ({ink})");
+    // A view mesh made again: built, or its positions rewritten (the model's
+    // layout; `moving_camera_rewrites_positions_exactly`).
+    let made = |r: &Renderer| r.view_builds() + r.view_moves();
     for (k, (other, view)) in [(&world, &moved), (&posed, &camera)]
         .into_iter()
         .enumerate()
     {
-        let builds = reusing.view_builds();
+        let builds = made(&reusing);
         let image = frame(&mut reusing, other, view);
-        assert_eq!(reusing.view_builds(), builds + 1, "case {k}: built again");
+        assert_eq!(made(&reusing), builds + 1, "case {k}: made again");
         let rebuilt = frame(&mut rebuilding, other, view);
         assert_eq!(max_difference(&image, &rebuilt), 0, "case {k}");
         assert!(
@@ -266,22 +269,101 @@ fn still_camera_reuses_the_view_mesh_exactly() {
             max_difference(&frame(&mut reusing, &world, &camera), &first),
             0
         );
-        assert_eq!(reusing.view_builds(), builds + 2, "case {k}: back");
+        assert_eq!(made(&reusing), builds + 2, "case {k}: back");
     }
-    // Another view mesh uploaded into the renderer's buffers: built again.
-    let builds = reusing.view_builds();
+    // Another view mesh uploaded into the renderer's buffers: made again.
+    let builds = made(&reusing);
     let other = posed.view_mesh(&moved, &style, settings.level_limit);
     reusing.upload_view(&ctx, &other, None).unwrap();
     assert_eq!(
         max_difference(&frame(&mut reusing, &world, &camera), &first),
         0
     );
-    assert_eq!(
-        reusing.view_builds(),
-        builds + 1,
-        "built after another upload"
-    );
+    assert_eq!(made(&reusing), builds + 1, "made after another upload");
     common::assert_validation_clean(&ctx);
     reusing.destroy(&ctx);
+    rebuilding.destroy(&ctx);
+}
+
+/// A moving camera that sees the whole model unclipped: the renderer rewrites
+/// only the positions of the view mesh it holds (the model's layout,
+/// `WorldMesh::moved_view`), and every frame of an orbit with a zoom equals a
+/// full rebuild byte for byte (`set_view_reuse(false)`), with the same pre-pass
+/// decision. The negative controls: another pose (a new world mesh: its layout
+/// is not the one held), a view close enough to clip, and the way back from
+/// it each build; a clipped view is never drawn from the layout.
+#[test]
+fn moving_camera_rewrites_positions_exactly() {
+    let ctx = common::validated_context();
+    let (mut moving, mut rebuilding) = (
+        Renderer::new(&ctx, W, H).unwrap(),
+        Renderer::new(&ctx, W, H).unwrap(),
+    );
+    rebuilding.set_view_reuse(false);
+    let style = Style::cross_hatch(16, 4, 1).unwrap();
+    let scene = torus_scene(16);
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let posed = WorldMesh::new(&scene.mesh, DMat4::from_rotation_y(0.05)).unwrap();
+    let settings = HatchSettings {
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        ..HatchSettings::default()
+    };
+    let frame = |r: &mut Renderer, world: &WorldMesh, camera: &rptam::camera::Camera| {
+        let (frame, counts) = r
+            .render_world(&ctx, world, None, &style, camera, &settings)
+            .unwrap();
+        (frame.image, frame.depth_prepass, counts)
+    };
+    // Four frames of an orbit with a zoom: 2 degrees and 1/8 octave a frame.
+    let mut images = Vec::new();
+    for k in 0..4 {
+        let step = f64::from(k);
+        let camera = scene.camera(W, H, step / 8.0, 0.3 + (2.0 * step).to_radians(), 0.5);
+        let got = frame(&mut moving, &world, &camera);
+        let want = frame(&mut rebuilding, &world, &camera);
+        assert_eq!(max_difference(&got.0, &want.0), 0, "frame {k}");
+        assert_eq!(
+            (got.1, got.2),
+            (want.1, want.2),
+            "frame {k}: pre-pass, counts"
+        );
+        assert_eq!(got.2.clipped, 0, "frame {k}: the whole torus in view");
+        images.push(got.0);
+    }
+    assert_eq!(
+        (moving.view_builds(), moving.view_moves()),
+        (1, 3),
+        "the first frame built, the others rewrote positions"
+    );
+    assert_eq!(rebuilding.view_moves(), 0, "reuse off: no rewrites");
+    assert!(
+        max_difference(&images[0], &images[3]) > 0,
+        "the camera moved the image"
+    );
+    let ink = images[3].pixels().filter(|p| p.0[0] < 230).count();
+    assert!(ink > 100, "the view must show strokes ({ink})");
+    // Another pose, a close view (clipped) and back to the orbit: each built.
+    let orbit = scene.camera(W, H, 0.5, 0.4, 0.5);
+    let close = scene.camera(W, H, 3.0, 0.4, 0.5);
+    for (k, (world, camera)) in [(&posed, &orbit), (&world, &close), (&world, &orbit)]
+        .into_iter()
+        .enumerate()
+    {
+        let (builds, moves) = (moving.view_builds(), moving.view_moves());
+        let got = frame(&mut moving, world, camera);
+        let want = frame(&mut rebuilding, world, camera);
+        assert_eq!(max_difference(&got.0, &want.0), 0, "case {k}");
+        assert_eq!(
+            (moving.view_builds(), moving.view_moves()),
+            (builds + 1, moves),
+            "case {k}: built"
+        );
+        if k == 1 {
+            assert!(got.2.clipped > 0, "the close view clips: {:?}", got.2);
+        }
+    }
+    common::assert_validation_clean(&ctx);
+    moving.destroy(&ctx);
     rebuilding.destroy(&ctx);
 }

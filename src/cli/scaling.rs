@@ -130,15 +130,23 @@ struct SizeReport {
     /// camera in every repeat: built and uploaded), ms.
     view_still_ms: f64,
     view_moving_ms: f64,
-    /// The same three (forced build, still, moving) in the main thread's CPU time,
-    /// ms (none where the clock is missing): on a loaded machine the wall time of
-    /// a short build is mostly the wait for a core.
+    /// The moving view step with the renderer's reuse off
+    /// ([`Renderer::set_view_reuse`]): built and uploaded in every frame, as
+    /// before the positions-only path; alternated with the other in each repeat.
+    view_moving_rebuilt_ms: f64,
+    /// The same four (forced build, still, moving, moving rebuilt) in the main
+    /// thread's CPU time, ms (none where the clock is missing): on a loaded
+    /// machine the wall time of a short build is mostly the wait for a core.
     view_build_cpu_ms: Option<f64>,
     view_still_cpu_ms: Option<f64>,
     view_moving_cpu_ms: Option<f64>,
-    /// View meshes built over the still and over the moving repeats.
+    view_moving_rebuilt_cpu_ms: Option<f64>,
+    /// View meshes built over the still and over the moving repeats (reuse on).
     view_builds_still: u64,
     view_builds_moving: u64,
+    /// Moving frames drawn by rewriting the positions alone
+    /// ([`Renderer::view_moves`]).
+    view_moves_moving: u64,
     floor_ms: f64,
     tam_ms: f64,
     c64_prepass_ms: f64,
@@ -270,14 +278,15 @@ pub fn run(
             if r.prepass_identical { "" } else { " (images differ!)" },
         );
     }
-    println!("\nThe view step per frame (`Renderer::prepare_world`) with a still camera (the view mesh drawn again) and along an orbit with a zoom (built and uploaded in every frame), wall ms and the main thread's CPU ms, and its share of the frame (view + C64, wall); view meshes built over the repeats; the forced rebuild's build alone in CPU ms:\n");
-    println!("| mesh | triangles | still ms (CPU) | still share | builds | moving ms (CPU) | moving share | builds | forced build CPU ms |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("\nThe view step per frame (`Renderer::prepare_world`) with a still camera (the view mesh drawn again) and along an orbit with a zoom (a new camera after the still one: as the renderer does it, positions rewritten where the view mesh keeps the model's layout, and with its reuse off, built and uploaded, alternated), wall ms and the main thread's CPU ms, and its share of the frame (view + C64; wall, and CPU ms against the C64 wall); view meshes built and positions rewritten over the repeats; the forced rebuild's build alone in CPU ms:\n");
+    println!("| mesh | triangles | still ms (CPU) | still share | builds | moving ms (CPU) | moving share (CPU) | builds + rewrites | moving rebuilt ms (CPU) | rebuilt share (CPU) | forced build CPU ms |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let cpu = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{ms:.3}"));
     for r in &reports {
         let share = |v: f64| 100.0 * v / (v + r.c64_prepass_ms);
+        let cpu_share = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{:.2}%", share(ms)));
         println!(
-            "| {} | {} | {:.3} ({}) | {:.3}% | {} | {:.1} ({}) | {:.1}% | {} | {} |",
+            "| {} | {} | {:.3} ({}) | {:.3}% | {} | {:.1} ({}) | {:.2}% ({}) | {} + {} | {:.1} ({}) | {:.1}% ({}) | {} |",
             r.mesh,
             r.triangles,
             r.view_still_ms,
@@ -287,7 +296,13 @@ pub fn run(
             r.view_moving_ms,
             cpu(r.view_moving_cpu_ms),
             share(r.view_moving_ms),
+            cpu_share(r.view_moving_cpu_ms),
             r.view_builds_moving,
+            r.view_moves_moving,
+            r.view_moving_rebuilt_ms,
+            cpu(r.view_moving_rebuilt_cpu_ms),
+            share(r.view_moving_rebuilt_ms),
+            cpu_share(r.view_moving_rebuilt_cpu_ms),
             cpu(r.view_build_cpu_ms),
         );
     }
@@ -442,18 +457,19 @@ fn measure(
         &drawn_camera,
         &settings,
     )?;
-    let mut t: [Vec<f64>; 8] = Default::default();
-    // Thread CPU ms of the forced build, the still and the moving view step.
-    let mut cpu: [Vec<f64>; 3] = Default::default();
+    let mut t: [Vec<f64>; 9] = Default::default();
+    // Thread CPU ms of the forced build, the still, the moving and the moving
+    // rebuilt view step.
+    let mut cpu: [Vec<f64>; 4] = Default::default();
     let mut cpu_since = |k: usize, before: Option<u64>| {
         if let Some(ms) = super::measure::cpu_ms(before, super::measure::thread_cpu_ns()) {
             cpu[k].push(ms);
         }
     };
-    let (mut builds_still, mut builds_moving) = (0, 0);
+    let (mut builds_still, mut builds_moving, mut moves) = (0, 0, 0);
     let mut identical = true;
     let mut with_layers = 0;
-    for moved in &moving {
+    for (repeat, moved) in moving.iter().enumerate() {
         // A rebuild forced: build, then upload.
         let (started, cpu_before) = (Instant::now(), super::measure::thread_cpu_ns());
         let v = world.view_mesh(&camera, style64, level_limit);
@@ -499,17 +515,27 @@ fn measure(
         t[5].push(without.timings.hatch_ms);
         identical &= with.depth_prepass && !without.depth_prepass && with.image == without.image;
         with_layers = with.skips.layers_shaded;
-        // The view step of a frame of the orbit and zoom: a new camera.
-        let before = renderer.view_builds();
-        let (started, cpu_before) = (Instant::now(), super::measure::thread_cpu_ns());
-        renderer.prepare_world(ctx, &world, None, style64, moved, level_limit)?;
-        t[7].push(ms_since(started));
-        cpu_since(2, cpu_before);
-        builds_moving += renderer.view_builds() - before;
+        // The view step of a frame of the orbit and zoom, a new camera after the
+        // still one: as the renderer does it, and with its reuse off (built and
+        // uploaded), alternating which goes first.
+        for reuse in [repeat % 2 == 0, repeat % 2 == 1] {
+            renderer.prepare_world(ctx, &world, None, style64, &camera, level_limit)?;
+            renderer.set_view_reuse(reuse);
+            let (builds, moved_before) = (renderer.view_builds(), renderer.view_moves());
+            let (started, cpu_before) = (Instant::now(), super::measure::thread_cpu_ns());
+            renderer.prepare_world(ctx, &world, None, style64, moved, level_limit)?;
+            t[if reuse { 7 } else { 8 }].push(ms_since(started));
+            cpu_since(if reuse { 2 } else { 3 }, cpu_before);
+            renderer.set_view_reuse(true);
+            if reuse {
+                builds_moving += renderer.view_builds() - builds;
+                moves += renderer.view_moves() - moved_before;
+            }
+        }
     }
-    let [view_build_ms, view_upload_ms, floor_ms, tam_ms, c64_prepass_ms, c64_no_prepass_ms, view_still_ms, view_moving_ms] =
+    let [view_build_ms, view_upload_ms, floor_ms, tam_ms, c64_prepass_ms, c64_no_prepass_ms, view_still_ms, view_moving_ms, view_moving_rebuilt_ms] =
         t.map(median);
-    let [view_build_cpu_ms, view_still_cpu_ms, view_moving_cpu_ms] =
+    let [view_build_cpu_ms, view_still_cpu_ms, view_moving_cpu_ms, view_moving_rebuilt_cpu_ms] =
         cpu.map(|v| (!v.is_empty()).then(|| median(v)));
     Ok(SizeReport {
         mesh: mesh_name.to_string(),
@@ -532,11 +558,14 @@ fn measure(
         view_upload_ms,
         view_still_ms,
         view_moving_ms,
+        view_moving_rebuilt_ms,
         view_build_cpu_ms,
         view_still_cpu_ms,
         view_moving_cpu_ms,
+        view_moving_rebuilt_cpu_ms,
         view_builds_still: builds_still,
         view_builds_moving: builds_moving,
+        view_moves_moving: moves,
         floor_ms,
         tam_ms,
         c64_prepass_ms,

@@ -5,7 +5,9 @@
 use ash::vk;
 
 use super::{CoverageUpdate, StyleResources};
-use crate::engine::view_mesh::{ClusterCounts, ViewCounts, ViewKey, ViewMesh, WorldMesh};
+use crate::engine::view_mesh::{
+    ClusterCounts, ModelLayout, ViewCounts, ViewKey, ViewMesh, WorldMesh,
+};
 use crate::gpu::{target, target::Headless, Buffer, Context, FragmentCounter, GpuTimer};
 use crate::method::coverage::CoverageDesc;
 use crate::method::reach::{tone_bound, Reach};
@@ -579,6 +581,12 @@ pub struct Renderer {
     view_built: Option<ViewBuilt>,
     /// View meshes [`Renderer::render_world`] has built.
     view_builds: u64,
+    /// The layout of the view mesh in `view_mesh` where it is the model's
+    /// ([`ViewMesh::model_layout`]): a camera whose view mesh has it too needs
+    /// only new positions there.
+    view_layout: Option<ModelLayout>,
+    /// Frames [`Renderer::render_world`] drew by rewriting those positions alone.
+    view_moves: u64,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
     /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).
     view_reuse: bool,
@@ -619,6 +627,8 @@ impl Renderer {
             view_mesh: None,
             view_built: None,
             view_builds: 0,
+            view_layout: None,
+            view_moves: 0,
             view_reuse: true,
             count_clusters: false,
         })
@@ -773,7 +783,11 @@ impl Renderer {
     /// The view mesh of `world` for `camera`, `style` and `level_limit` in this
     /// renderer's buffers: the one there if it was built from the same
     /// [`ViewKey`] (a still camera on the same world mesh: the same mesh, as
-    /// [`WorldMesh::view_mesh`] is a function of its key), else built and uploaded
+    /// [`WorldMesh::view_mesh`] is a function of its key); else, where the mesh
+    /// there has the model's layout and so would this camera's
+    /// ([`WorldMesh::moved_view`]: a moving camera that sees the whole model
+    /// unclipped), the same mesh made by rewriting its positions
+    /// ([`Renderer::view_moves`] counts those); else built and uploaded
     /// ([`Renderer::view_builds`] counts those). Returns its draw with the model's
     /// `material`, the camera to draw it with and its counts; the draw is valid
     /// until the next upload.
@@ -792,6 +806,37 @@ impl Renderer {
                 if built.key == key {
                     return Ok((ViewMesh::draw(gpu, material), built.camera, built.counts));
                 }
+            }
+        }
+        if let (true, Some(layout), Some(gpu)) =
+            (self.view_reuse, self.view_layout, self.view_mesh.as_mut())
+        {
+            // The buffers hold the model's layout: where this camera's view mesh
+            // has it too, only its positions differ (the same bits as a build).
+            if let Some(moved) = world
+                .moved_view(camera, style, level_limit)
+                .filter(|m| m.layout == layout)
+            {
+                // The buffers no longer hold what was there (also if this fails).
+                self.view_built = None;
+                self.view_layout = None;
+                // SAFETY: every frame this renderer submits is waited for, so no
+                // GPU work reads the view mesh.
+                unsafe { gpu.rewrite_positions(&moved.positions)? };
+                gpu.overdraw = Some(moved.overdraw);
+                self.view_layout = Some(layout);
+                self.view_moves += 1;
+                let counts = ViewCounts {
+                    triangles: moved.triangles,
+                    visible: moved.triangles,
+                    clipped: 0,
+                };
+                self.view_built = Some(ViewBuilt {
+                    key,
+                    camera: moved.camera,
+                    counts,
+                });
+                return Ok((ViewMesh::draw(gpu, material), moved.camera, counts));
             }
         }
         let view = world.view_mesh(camera, style, level_limit);
@@ -817,9 +862,19 @@ impl Renderer {
         self.view_builds
     }
 
+    /// How many frames [`Renderer::render_world`] (or [`Renderer::prepare_world`])
+    /// drew with a view mesh it made by rewriting the positions of the one it had,
+    /// the model's layout in both ([`WorldMesh::moved_view`]): a moving camera
+    /// that sees the whole model unclipped. Not counted in
+    /// [`Renderer::view_builds`].
+    pub fn view_moves(&self) -> u64 {
+        self.view_moves
+    }
+
     /// Whether [`Renderer::render_world`] may draw the view mesh it has when the
-    /// key is the same (on by default). Off, it builds one for every frame: the
-    /// same images (tested), for measuring and checking the reuse.
+    /// key is the same, or rewrite only its positions where the new camera's view
+    /// mesh has the same layout (on by default). Off, it builds one for every
+    /// frame: the same images (tested), for measuring and checking the reuse.
     pub fn set_view_reuse(&mut self, reuse: bool) {
         self.view_reuse = reuse;
     }
@@ -845,9 +900,11 @@ impl Renderer {
         // The buffers no longer hold what `render_world` built (also if the upload
         // fails half way).
         self.view_built = None;
+        self.view_layout = None;
         // SAFETY: every frame this renderer submits is waited for, so no GPU work
         // reads the previous view mesh.
         let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
+        self.view_layout = view.model_layout;
         Ok(ViewMesh::draw(gpu, material))
     }
 

@@ -183,6 +183,16 @@ impl Buffer {
             .ok_or_else(|| Error::invalid("buffer access", "the buffer is not host-visible"))
     }
 
+    /// The mapped bytes of a host-visible buffer, to write in place.
+    pub fn mapped_mut(&mut self) -> Result<&mut [u8]> {
+        let size = self.desc.size as usize;
+        self.allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .map(|s| &mut s[..size])
+            .ok_or_else(|| Error::invalid("buffer write", "the buffer is not host-visible"))
+    }
+
     /// Writes `bytes` at `offset` of a host-visible buffer.
     pub fn write(&mut self, offset: usize, bytes: &[u8]) -> Result<()> {
         let size = self.desc.size as usize;

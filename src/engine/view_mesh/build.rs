@@ -5,7 +5,7 @@ use glam::{DMat4, DVec3};
 use super::clip::clip;
 use super::emit::Emitter;
 use super::frame::{Corner, ViewFrame};
-use super::{ViewMesh, WorldMesh};
+use super::{ModelLayout, ViewMesh, WorldMesh};
 use crate::method::style::Style;
 use crate::scene::camera::Camera;
 use crate::scene::mesh::{Mesh, OverdrawCounter};
@@ -16,18 +16,7 @@ impl WorldMesh {
     /// +-`level_limit` as the shader clamps them.
     pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
         let frame = ViewFrame::new(camera, style, level_limit);
-        let mut drawn_camera = frame.camera;
-        if frame.scale != 1.0 {
-            if drawn_camera.is_orthographic() {
-                // Clip w is 1: the projection takes the positions' scale out of its
-                // linear part (a power of two, so exactly).
-                drawn_camera.proj *= DMat4::from_scale(DVec3::splat(1.0 / frame.scale));
-            } else {
-                // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with
-                // the depths, z_axis.z = f / (n - f) does not.
-                drawn_camera.proj.w_axis.z *= frame.scale;
-            }
-        }
+        let drawn_camera = frame.drawn_camera();
         let mut out = Emitter {
             mesh: Mesh {
                 vertices: Vec::with_capacity(self.source.len()),
@@ -38,7 +27,7 @@ impl WorldMesh {
             overdraw: OverdrawCounter::new(&drawn_camera),
             screen: Vec::with_capacity(self.source.len()),
         };
-        let (mut visible, mut clipped) = (0, 0);
+        let (mut visible, mut clipped, mut shared) = (0, 0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
         let rays = frame.camera.rays();
         // Plain loops and indexing below: this runs for every triangle in view, in
@@ -51,35 +40,18 @@ impl WorldMesh {
                 self.positions[tri[2] as usize] - frame.eye,
             ];
             // Inside every plane: known from the BVH box, or tested here.
-            let inside = known_inside || {
-                let (mut all_in, mut any_plane_out) = (true, false);
-                for &(n, d) in &frame.planes {
-                    let mut out_count = 0;
-                    for c in &corners {
-                        if n.dot(*c) + d > 0.0 {
-                            out_count += 1;
-                        }
-                    }
-                    all_in &= out_count == 0;
-                    any_plane_out |= out_count == 3;
+            let inside = if known_inside {
+                true
+            } else {
+                match frame.corners_inside(&corners) {
+                    Some(all_in) => all_in,
+                    None => return, // wholly outside one plane
                 }
-                if any_plane_out {
-                    return; // wholly outside one plane
-                }
-                all_in
             };
             visible += 1;
-            let depth = [
-                frame.depth(corners[0]),
-                frame.depth(corners[1]),
-                frame.depth(corners[2]),
-            ];
-            let (lo, hi) = (
-                depth[0].min(depth[1]).min(depth[2]),
-                depth[0].max(depth[1]).max(depth[2]),
-            );
-            let whole = inside && frame.within_depth_split(lo, hi);
+            let whole = inside && frame.triangle_within_depth_split(&corners);
             if whole && frame.needs_no_origin(self, t, corners[0]) {
+                shared += 1;
                 out.shared_triangle(&tri, &corners, self);
                 return;
             }
@@ -118,6 +90,13 @@ impl WorldMesh {
                 }
             }
         }
+        // Every triangle drawn whole with the model's vertices: the mesh is the
+        // world mesh's own layout (see `ModelLayout`).
+        let model_layout = (shared > 0 && shared == self.triangles.len()).then(|| ModelLayout {
+            world: self.id(),
+            scale: scale.to_bits(),
+            vertices: mesh.vertices.len(),
+        });
         ViewMesh {
             mesh,
             camera: drawn_camera,
@@ -125,7 +104,27 @@ impl WorldMesh {
             clipped,
             bounds: self.bounds,
             overdraw: out.overdraw.finish(),
+            model_layout,
         }
+    }
+}
+
+impl ViewFrame<'_> {
+    /// The camera a view mesh of this frame is drawn with ([`ViewMesh::camera`]).
+    pub(super) fn drawn_camera(&self) -> Camera {
+        let mut drawn = self.camera;
+        if self.scale != 1.0 {
+            if drawn.is_orthographic() {
+                // Clip w is 1: the projection takes the positions' scale out of its
+                // linear part (a power of two, so exactly).
+                drawn.proj *= DMat4::from_scale(DVec3::splat(1.0 / self.scale));
+            } else {
+                // perspective_rh, depth 0..1: w_axis.z = n f / (n - f) scales with
+                // the depths, z_axis.z = f / (n - f) does not.
+                drawn.proj.w_axis.z *= self.scale;
+            }
+        }
+        drawn
     }
 }
 

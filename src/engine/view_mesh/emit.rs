@@ -4,6 +4,7 @@
 use glam::DVec3;
 
 use super::frame::Piece;
+use super::moving::drawn_position;
 use super::WorldMesh;
 use crate::scene::mesh::{Mesh, OverdrawCounter, Vertex};
 
@@ -36,8 +37,7 @@ impl Emitter {
     fn shared_vertex(&mut self, i: u32, rel: DVec3, mesh: &WorldMesh) -> Option<[f64; 2]> {
         let i = i as usize;
         if self.shared[i] == u32::MAX {
-            let rel = rel * self.scale;
-            let position = [rel.x as f32, rel.y as f32, rel.z as f32];
+            let position = drawn_position(rel, self.scale);
             self.shared[i] = self.mesh.vertices.len() as u32;
             self.screen.push(self.overdraw.project(position));
             self.mesh.vertices.push(Vertex {

@@ -5,6 +5,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 use super::build::drawn_scale;
 use super::clip::clip;
+use super::moving::ClusterShare;
 use super::{WorldMesh, DEPTH_SPLIT, GUARD_BAND, LEVEL_MARGIN};
 use crate::method::shading::SurfacePoint;
 use crate::method::style::Style;
@@ -122,6 +123,109 @@ impl<'a> ViewFrame<'a> {
         let slack = self.eye.abs().max_element() * 1e-12;
         self.planes
             .map(|(n, d)| (n, d - n.dot(self.eye) - side * slack * n.length()))
+    }
+
+    /// Whether a triangle with eye-relative `corners` lies inside every plane of
+    /// the band (`Some(true)`), crosses some (`Some(false)`), or lies wholly
+    /// outside one (`None`).
+    #[inline]
+    pub(super) fn corners_inside(&self, corners: &[DVec3; 3]) -> Option<bool> {
+        let (mut all_in, mut any_plane_out) = (true, false);
+        for &(n, d) in &self.planes {
+            let mut out_count = 0;
+            for c in corners {
+                if n.dot(*c) + d > 0.0 {
+                    out_count += 1;
+                }
+            }
+            all_in &= out_count == 0;
+            any_plane_out |= out_count == 3;
+        }
+        if any_plane_out {
+            None
+        } else {
+            Some(all_in)
+        }
+    }
+
+    /// [`Self::within_depth_split`] of a triangle's eye-relative `corners`.
+    #[inline]
+    pub(super) fn triangle_within_depth_split(&self, corners: &[DVec3; 3]) -> bool {
+        let depth = [
+            self.depth(corners[0]),
+            self.depth(corners[1]),
+            self.depth(corners[2]),
+        ];
+        let (lo, hi) = (
+            depth[0].min(depth[1]).min(depth[2]),
+            depth[0].max(depth[1]).max(depth[2]),
+        );
+        self.within_depth_split(lo, hi)
+    }
+
+    /// Whether every triangle within the sphere at world `centre` with `radius`,
+    /// whose first corners' tangents and least shared footprints `share` bounds,
+    /// is drawn whole with the model's vertices: each of its corners inside
+    /// every plane of the band ([`Self::corners_inside`]), its depths within
+    /// [`DEPTH_SPLIT`] and [`Self::needs_no_origin`] true. Decided for the sphere,
+    /// with margins far above the rounding of those tests (so a `true` here is
+    /// theirs); `false` says nothing (the caller tests each triangle).
+    pub(super) fn sphere_keeps_shared(
+        &self,
+        centre: DVec3,
+        radius: f64,
+        share: &ClusterShare,
+    ) -> bool {
+        let c = centre - self.eye;
+        // The corners lie within `r` of `c`, with the rounding of their move to
+        // the eye and of the tests' dot products (relative 2^-50) far inside.
+        let scale = c.length() + radius + self.eye.abs().max_element();
+        let r = radius + 1e-9 * scale;
+        for &(n, d) in &self.planes {
+            let margin = 1e-9 * (n.length() * scale + d.abs());
+            let inside = n.dot(c) + d + r * n.length() + margin <= 0.0;
+            if !inside {
+                return false;
+            }
+        }
+        if !self.orthographic {
+            let dc = self.depth(c);
+            let within = dc + r <= (dc - r) * DEPTH_SPLIT;
+            if !within {
+                return false;
+            }
+        }
+        // The sharing test at a first corner `rel` with tangent `t` compares
+        // `(q density |num|)^2` with `w^4` (see `needs_no_origin`), where
+        // num.x = t . (lx w - lw cx) sx / 2 (lx, lw: the rows' linear parts) and
+        // likewise num.y: bounded over the sphere, with |t| bounded by `share`
+        // and w from below.
+        let Some(&h) = self.detail_dirs.first() else {
+            return true;
+        };
+        let q = share.footprint;
+        let below_limit = q <= self.footprint_limit;
+        if !below_limit {
+            return false;
+        }
+        if q <= 1.0 / self.footprint_limit {
+            return true;
+        }
+        let t = (share.tangent_u * h.x.abs() + share.tangent_v * h.y.abs()) * (1.0 + 1e-9);
+        let [rx, ry, rw] = &self.clip_rows;
+        let (lx, ly, lw) = (rx.truncate(), ry.truncate(), rw.truncate());
+        let (cx, cy, cw) = (lx.dot(c) + rx.w, ly.dot(c) + ry.w, lw.dot(c) + rw.w);
+        let cw_lo = cw - lw.length() * r;
+        let ahead = cw_lo > 0.0;
+        if !ahead {
+            return false;
+        }
+        // num.x = t . (lx cw - lw cx) times sx / 2: the vector is affine in the
+        // corner, within 2 |lx| |lw| r of its value at the centre.
+        let reach =
+            |l: DVec3, cl: f64| (l * cw - lw * cl).length() + 2.0 * l.length() * lw.length() * r;
+        let num = DVec2::new(reach(lx, cx), reach(ly, cy)) * t * 0.5 * self.size;
+        q * self.style.density * num.length() * (1.0 + 1e-6) <= cw_lo * cw_lo
     }
 
     pub(super) fn depth(&self, rel: DVec3) -> f64 {

@@ -31,15 +31,23 @@
 //! no clipping and whose UVs are small next to their pixels' footprint
 //! (`SHARED_UV_BOUND`) keep their shared vertices, so at the framing view the
 //! mesh drawn is the model's own (moved to the eye).
+//!
+//! A camera that moves while it sees the whole model that way keeps that mesh
+//! but for its positions and overdraw estimate: [`WorldMesh::moved_view`]
+//! decides it per cluster (module `moving`) and computes only those, the same
+//! bits as a build, and the renderer rewrites the positions in the buffers it
+//! holds ([`crate::hatch::Renderer::view_moves`]).
 
 mod build;
 mod clip;
 mod clusters;
 mod emit;
 mod frame;
+mod moving;
 mod world;
 
 pub use clusters::ClusterCounts;
+pub use moving::{ModelLayout, MovedView};
 pub use world::{WorldMesh, WorldMeshBytes};
 
 use glam::DMat4;
@@ -94,6 +102,11 @@ pub struct ViewMesh {
     /// Its geometry against the pixels it covers, with `camera`: whether the depth
     /// pre-pass pays ([`crate::engine::prepass_pays`]).
     pub overdraw: Overdraw,
+    /// Set where every triangle of the world mesh was drawn whole with the
+    /// model's vertices: then the mesh is the world mesh's own layout, and the
+    /// view mesh of another camera for which that holds too differs from it only
+    /// in its positions and its overdraw ([`WorldMesh::moved_view`]).
+    pub model_layout: Option<ModelLayout>,
 }
 
 /// What a view mesh is built from: the world mesh ([`WorldMesh::id`]), the camera,

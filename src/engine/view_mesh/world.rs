@@ -3,6 +3,7 @@
 
 use glam::{DMat4, DVec3};
 
+use super::moving::{layout_slots, ClusterShare};
 use super::SHARED_UV_BOUND;
 use crate::method::shading::SurfacePoint;
 use crate::scene::bvh::{BvhTree, Hit, Triangle};
@@ -56,6 +57,14 @@ pub struct WorldMesh {
     /// The triangles' clusters (runs of `triangles`), with the bounds of the
     /// vertices drawn shared: the per-cluster counts of [`WorldMesh::cluster_counts`].
     pub(super) clusters: Clusters,
+    /// Per cluster, the bounds of what the sharing test reads
+    /// ([`ClusterShare`]): a moving camera's view mesh is the model's layout
+    /// where every cluster passes ([`WorldMesh::moved_view`]).
+    pub(super) share: Vec<ClusterShare>,
+    /// Each model vertex's index in a view mesh with the model's layout
+    /// ([`super::ModelLayout`]; `u32::MAX`: in no triangle), and how many it has.
+    pub(super) layout_slots: Vec<u32>,
+    pub(super) layout_vertices: usize,
 }
 
 /// A model vertex as the world mesh keeps it: [`Vertex`] without its position
@@ -124,14 +133,24 @@ pub struct WorldMeshBytes {
     /// The BVH: its nodes (its triangles are read from the positions; its order
     /// is the identity, not stored).
     pub bvh: usize,
-    /// The clusters ([`Clusters::heap_bytes`]).
+    /// The clusters ([`Clusters::heap_bytes`]) and their sharing bounds (24 bytes
+    /// a cluster) for a moving camera ([`WorldMesh::moved_view`]).
     pub clusters: usize,
+    /// Each model vertex's place in a view mesh with the model's layout (4 bytes
+    /// a vertex), for a moving camera.
+    pub layout: usize,
 }
 
 impl WorldMeshBytes {
     /// All of them.
     pub fn total(&self) -> usize {
-        self.source + self.positions + self.triangles + self.footprints + self.bvh + self.clusters
+        self.source
+            + self.positions
+            + self.triangles
+            + self.footprints
+            + self.bvh
+            + self.clusters
+            + self.layout
     }
 }
 
@@ -173,6 +192,9 @@ impl WorldMesh {
             bounds: None,
             tree,
             clusters: Clusters::default(),
+            share: Vec::new(),
+            layout_slots: Vec::new(),
+            layout_vertices: 0,
         };
         // The bounds over the shared vertices (their list dropped at once: the
         // normal cone's axis depends on all of them).
@@ -192,6 +214,8 @@ impl WorldMesh {
                 PowerOfTwo::of(power_of_two_at_least(extent / SHARED_UV_BOUND))
             })
             .collect();
+        world.share = ClusterShare::of(&world);
+        (world.layout_slots, world.layout_vertices) = layout_slots(&world);
         Ok(world)
     }
 
@@ -309,7 +333,8 @@ impl WorldMesh {
             triangles: bytes(&self.triangles),
             footprints: bytes(&self.least_shared_footprint),
             bvh: self.tree.heap_bytes(),
-            clusters: self.clusters.heap_bytes(),
+            clusters: self.clusters.heap_bytes() + bytes(&self.share),
+            layout: bytes(&self.layout_slots),
         }
     }
 

@@ -460,6 +460,33 @@ impl GpuMesh {
         Ok(())
     }
 
+    /// Writes `positions` over the positions of its first `positions.len()`
+    /// vertices, leaving every other byte as it is: the mesh drawn is the same
+    /// but for those positions (a view mesh of a moving camera whose layout is
+    /// the one these buffers hold). Fails if it has fewer vertices.
+    ///
+    /// # Safety
+    /// No pending GPU work may use it.
+    pub unsafe fn rewrite_positions(&mut self, positions: &[[f32; 3]]) -> Result<()> {
+        const STRIDE: usize = std::mem::size_of::<Vertex>();
+        const AT: usize = std::mem::offset_of!(Vertex, position);
+        let bytes = self.vertices.mapped_mut()?;
+        if positions.len() > bytes.len() / STRIDE {
+            return Err(Error::invalid(
+                "view mesh positions",
+                format!(
+                    "{} positions for a buffer of {} vertices",
+                    positions.len(),
+                    bytes.len() / STRIDE
+                ),
+            ));
+        }
+        for (vertex, p) in bytes.chunks_exact_mut(STRIDE).zip(positions) {
+            vertex[AT..AT + 12].copy_from_slice(bytemuck::bytes_of(p));
+        }
+        Ok(())
+    }
+
     /// Its buffers for a draw, with the bounds of its vertices.
     pub fn io(&self) -> MeshIo {
         MeshIo::u32(self.vertices.raw, self.indices.raw, self.index_count)

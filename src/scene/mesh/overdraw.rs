@@ -98,6 +98,7 @@ impl OverdrawCounter {
     }
 
     /// The pixel position of a vertex at `position`; `None` at or behind the eye.
+    #[inline]
     pub(crate) fn project(&self, position: [f32; 3]) -> Option<[f64; 2]> {
         // Plain arithmetic: this runs for every vertex of a view mesh in every
         // frame, and the dev profile does not inline glam's operators.
@@ -119,6 +120,7 @@ impl OverdrawCounter {
     }
 
     /// Counts one triangle with its corners' projections.
+    #[inline]
     pub(crate) fn triangle(
         &mut self,
         a: Option<[f64; 2]>,
