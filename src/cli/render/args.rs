@@ -167,6 +167,12 @@ pub struct RenderArgs {
     /// more than drawing the geometry again (dense meshes seldom pay).
     #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = HatchSettings::default().depth_prepass)]
     pub(super) depth_prepass: bool,
+    /// Draw a model's hatching by the layers each cluster of its triangles can
+    /// reach (true or false; the same image either way): the clusters whose
+    /// tone bound stays below a layer's start stop shading before it. `--json`
+    /// reports the draws and the layer evaluations skipped ("layer_draws").
+    #[arg(long, value_name = "BOOL", action = clap::ArgAction::Set, default_value_t = true)]
+    pub(super) cluster_skip: bool,
     /// Coverage texels per side.
     #[arg(long, default_value_t = CoverageDesc::default().resolution)]
     pub(super) coverage_resolution: u32,
@@ -460,8 +466,8 @@ pub(super) fn check_args(args: &RenderArgs) -> anyhow::Result<()> {
     let plane = args.model.is_none() && args.scene == SceneKind::Plane;
     let (lo, hi, why) = if plane {
         (
-            -64.0,
-            120.0,
+            super::PLANE_ZOOM.0,
+            super::PLANE_ZOOM.1,
             "out past 2^-64 the levels of detail run out, in past 2^120 the plane's f32 depth",
         )
     } else {

@@ -43,10 +43,12 @@ mod clip;
 mod clusters;
 mod emit;
 mod frame;
+mod layer_draws;
 mod moving;
 mod world;
 
 pub use clusters::ClusterCounts;
+pub use layer_draws::{ClusterRuns, LayerDraws};
 pub use moving::{ModelLayout, MovedView};
 pub use world::{WorldMesh, WorldMeshBytes};
 
@@ -102,6 +104,9 @@ pub struct ViewMesh {
     /// Its geometry against the pixels it covers, with `camera`: whether the depth
     /// pre-pass pays ([`crate::engine::prepass_pays`]).
     pub overdraw: Overdraw,
+    /// Where each cluster's triangles start in `mesh`'s index list: its hatching
+    /// draws by the layers each cluster reaches ([`WorldMesh::layer_draws`]).
+    pub runs: ClusterRuns,
     /// Set where every triangle of the world mesh was drawn whole with the
     /// model's vertices: then the mesh is the world mesh's own layout, and the
     /// view mesh of another camera for which that holds too differs from it only

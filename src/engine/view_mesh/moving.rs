@@ -19,6 +19,7 @@
 use glam::DVec3;
 
 use super::frame::ViewFrame;
+use super::layer_draws::ClusterRuns;
 use super::WorldMesh;
 use crate::method::style::Style;
 use crate::scene::camera::Camera;
@@ -105,6 +106,8 @@ pub struct MovedView {
     pub camera: Camera,
     /// [`super::ViewMesh::overdraw`].
     pub overdraw: Overdraw,
+    /// [`super::ViewMesh::runs`].
+    pub runs: ClusterRuns,
     /// Its triangles (all of the world mesh's, all visible, none clipped).
     pub triangles: usize,
     /// Clusters of the world mesh decided by their bounding spheres, of
@@ -147,7 +150,10 @@ impl WorldMesh {
                 *at = p;
             }
         }
+        let (mut runs, mut indices) = (ClusterRuns::default(), 0);
         self.tree.visit_inside(&[], &[], |t, _| {
+            runs.enter(&self.clusters, t, indices);
+            indices += 3;
             let [a, b, c] = self.triangles[t as usize];
             overdraw.triangle(screen[a as usize], screen[b as usize], screen[c as usize]);
         });
@@ -160,6 +166,7 @@ impl WorldMesh {
             positions,
             camera: drawn_camera,
             overdraw: overdraw.finish(),
+            runs,
             triangles: self.triangles.len(),
             sphere_clusters,
             clusters: self.clusters.list.len(),
@@ -234,6 +241,7 @@ mod tests {
         assert_eq!(positions, moved.positions);
         assert_eq!(view.overdraw, moved.overdraw);
         assert_eq!(view.camera, moved.camera);
+        assert_eq!(view.runs, moved.runs);
         assert_eq!(view.mesh.indices.len() / 3, moved.triangles);
         assert_eq!((view.visible, view.clipped), (moved.triangles, 0));
         Some((moved.sphere_clusters, moved.clusters))
