@@ -7,7 +7,9 @@
 //! copy the camera-relative path holds, counted from its lists' capacities (the
 //! world mesh, the view mesh until its upload) and from the allocator (the view
 //! mesh's GPU buffers), the view mesh's build and upload, the view step of a frame
-//! with a still camera (drawn again) and along an orbit with a zoom (built), and
+//! with a still camera (drawn again) and along an orbit with a zoom (as the
+//! renderer does it: positions rewritten where the model stays whole in view;
+//! and with its reuse off: built and uploaded, alternated), and
 //! the floor, TAM and C64 (with and without the depth pre-pass) hatching passes,
 //! all drawing the view mesh as a tool does (the scene's mesh is freed once the
 //! world mesh is built). Variants alternate within each repeat so
