@@ -286,6 +286,26 @@ mod tests {
         }
     }
 
+    /// An orthographic camera (no depth split; clip w is 1) moving sideways over
+    /// the whole torus: the build's bits; one that cuts into it: no layout.
+    #[test]
+    fn orthographic_views_keep_the_build_bits() {
+        let style = Style::cross_hatch(16, 4, 1).unwrap();
+        let world = WorldMesh::new(&torus(16).unwrap(), DMat4::IDENTITY).unwrap();
+        let view = |x: f64, half_height: f64| {
+            let eye = DVec3::new(x, 3.0, 4.0);
+            Camera::orthographic(eye, -eye, DVec3::Y, half_height, 0.0, 20.0, 160, 120)
+        };
+        for k in 0..3 {
+            let (spheres, clusters) = agrees(&world, &view(0.1 * f64::from(k), 2.0), &style)
+                .unwrap_or_else(|| panic!("{k}: the whole torus in view"));
+            assert!(2 * spheres > clusters, "{k}: {spheres} of {clusters}");
+        }
+        let close = view(0.0, 0.2);
+        assert_eq!(world.view_mesh(&close, &style, 12.0).model_layout, None);
+        assert!(agrees(&world, &close, &style).is_none());
+    }
+
     /// Negative controls: a view close to the surface (clipped and cut pieces,
     /// clusters culled), one from behind the near plane's reach and a grazing
     /// one have no layout, and `moved_view` says so.
