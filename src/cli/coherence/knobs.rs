@@ -364,16 +364,18 @@ fn flatness_of(
         layers: config.style.layers[..1].to_vec(),
         ..config.style.clone()
     };
-    let extents = super::zoom_extents(flat, config.method, &one, &config.settings, side, bar)?;
-    let spread = |f: fn(&metrics::Extent) -> f64| -> f64 {
-        let v: Option<Vec<f64>> = extents.iter().map(|e| e.as_ref().map(f)).collect();
-        v.map_or(f64::NAN, |v| metrics::spread(&v))
-    };
-    Ok(spread(|e| e.length).max(spread(|e| e.width)))
+    let readings = super::zoom_extents(flat, config.method, &one, &config.settings, side, bar)?;
+    let spread = super::Spreads::of(&readings);
+    Ok(spread.length.max(spread.width))
 }
 
 /// One plot per axis into `dir` (`front-<axis>.png`), from `points`.
-pub fn plot(points: &[KnobPoint], subtitle: &str, dir: &Path) -> anyhow::Result<()> {
+pub fn plot(
+    points: &[KnobPoint],
+    subtitle: &str,
+    dir: &Path,
+    size: (u32, u32),
+) -> anyhow::Result<()> {
     for (name, desc, unit) in AXES {
         let plotted: Vec<super::super::plot::Point<'_>> = points
             .iter()
@@ -394,7 +396,7 @@ pub fn plot(points: &[KnobPoint], subtitle: &str, dir: &Path) -> anyhow::Result<
             &format!("Time against {name} (plane, zoom and orbit)"),
             subtitle,
             (desc, unit),
-            (1000, 620),
+            size,
         )?;
         rptam::output::save_png(&image, &dir.join(format!("front-{name}.png")))?;
     }
