@@ -217,6 +217,16 @@ pub struct Reading {
     pub texture: Option<Extent>,
 }
 
+/// Max / min of `f` over the readings there are (NaN with fewer than 2).
+fn ratio_of_read<T>(readings: &[Option<T>], f: impl Fn(&T) -> f64) -> f64 {
+    let values: Vec<f64> = readings.iter().flatten().map(f).collect();
+    if values.len() < 2 {
+        f64::NAN
+    } else {
+        metrics::spread(&values)
+    }
+}
+
 /// Max / min of `f` over `readings` (NaN where one has no reading).
 fn ratio<T>(readings: &[Option<T>], f: impl Fn(&T) -> f64) -> f64 {
     let values: Vec<f64> = readings
@@ -233,10 +243,14 @@ fn ratio<T>(readings: &[Option<T>], f: impl Fn(&T) -> f64) -> f64 {
 /// Max / min of the stroke size and of the texture extent over some readings.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct Spreads {
-    /// Stroke length (strokes alone).
+    /// Stroke length (strokes alone), over the readings that found strokes
+    /// alone: at least this where some did not (`missing`).
     pub length: f64,
-    /// Stroke width (strokes alone).
+    /// Stroke width (strokes alone), likewise.
     pub width: f64,
+    /// Readings that found too few strokes alone (a stroke too small or too
+    /// blurred to stand apart, as TAM's far levels).
+    pub missing: usize,
     /// Texture correlation length.
     pub texture_length: f64,
     /// Texture correlation width.
@@ -249,8 +263,9 @@ impl Spreads {
         let strokes: Vec<_> = readings.iter().map(|r| r.strokes).collect();
         let texture: Vec<_> = readings.iter().map(|r| r.texture).collect();
         Spreads {
-            length: ratio(&strokes, |e| e.length),
-            width: ratio(&strokes, |e| e.width),
+            length: ratio_of_read(&strokes, |e| e.length),
+            width: ratio_of_read(&strokes, |e| e.width),
+            missing: strokes.iter().filter(|s| s.is_none()).count(),
             texture_length: ratio(&texture, |e| e.length),
             texture_width: ratio(&texture, |e| e.width),
         }
@@ -1157,16 +1172,26 @@ pub fn markdown(r: &Report) -> String {
         r.device, r.driver, r.resolution.0, r.resolution.1, r.steps, r.plane_tilt_deg, r.flatness_size, r.flatness_size, r.style, r.load_before, r.load_after
     ));
     s.push_str("Flatness (first layer alone; max/min, 1 is ideal; strokes: the strokes that lie alone, measured one by one; texture: the autocorrelation, which also counts neighbouring strokes) and tone (facing plane, constant tones):\n\n");
-    s.push_str("| method | length over 2-octave zoom | width over zoom | length across depth | width across depth | texture length, zoom | texture width, zoom | texture length, depth | texture width, depth | tone error (max over 0.15..0.95) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| method | length over 2-octave zoom | width over zoom | length across depth | width across depth | length across depth, foreshortening out | width across depth, foreshortening out | texture length, zoom | texture width, zoom | texture length, depth | texture width, depth | tone error (max over 0.15..0.95) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for f in &r.flatness {
         let (z, t) = (f.zoom_spread, f.tilt_spread);
+        // At least the figure where some readings found no strokes alone.
+        let least = |x: f64, sp: &Spreads| {
+            if sp.missing > 0 && x.is_finite() {
+                format!(">= {} ({} unread)", fmt(x, 2), sp.missing)
+            } else {
+                fmt(x, 2)
+            }
+        };
         s.push_str(&format!(
-            "| {:?} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {:?} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             f.method,
-            fmt(z.length, 2),
-            fmt(z.width, 2),
-            fmt(t.length, 2),
-            fmt(t.width, 2),
+            least(z.length, &z),
+            least(z.width, &z),
+            least(t.length, &t),
+            least(t.width, &t),
+            fmt(f.tilt_unexplained[0], 2),
+            fmt(f.tilt_unexplained[1], 2),
             fmt(z.texture_length, 2),
             fmt(z.texture_width, 2),
             fmt(t.texture_length, 2),
