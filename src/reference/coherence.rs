@@ -465,6 +465,10 @@ const STROKE_INK_FLOOR: f64 = 1.5 / 255.0;
 /// are specks: grain, or the faint end of a stroke cut off by the floor).
 const MIN_PIECE_PIXELS: usize = 8;
 
+/// Pieces of ink darker than this fraction of the darkest piece's darkest pixel
+/// count for [`isolated_strokes`].
+const FAINT_PIECE: f64 = 0.25;
+
 /// Strokes [`isolated_strokes`] needs to report a size.
 pub const MIN_ISOLATED_STROKES: usize = 5;
 
@@ -488,7 +492,7 @@ pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> 
     };
     let mut seen = vec![false; ink.len()];
     // Per piece: pixels, and the ink-weighted moments.
-    let mut pieces: Vec<(usize, [f64; 6])> = Vec::new();
+    let mut pieces: Vec<(usize, f64, [f64; 6])> = Vec::new();
     let mut stack = Vec::new();
     for y in y0..y1 {
         for x in x0..x1 {
@@ -498,13 +502,14 @@ pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> 
             }
             seen[start] = true;
             stack.push((i64::from(x), i64::from(y)));
-            let (mut count, mut border) = (0usize, false);
+            let (mut count, mut border, mut peak) = (0usize, false, 0.0f64);
             // Sums of w, w x, w y, w x^2, w x y, w y^2 (about the first pixel).
             let mut m = [0.0f64; 6];
             while let Some((px, py)) = stack.pop() {
                 let v = ink[py as usize * w + px as usize];
                 let (dx, dy) = ((px - i64::from(x)) as f64, (py - i64::from(y)) as f64);
                 count += 1;
+                peak = peak.max(v);
                 for (s, t) in m.iter_mut().zip([1.0, dx, dy, dx * dx, dx * dy, dy * dy]) {
                     *s += v * t;
                 }
@@ -523,7 +528,7 @@ pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> 
                 }
             }
             if !border && count >= MIN_PIECE_PIXELS {
-                pieces.push((count, m));
+                pieces.push((count, peak, m));
             }
         }
     }
@@ -531,6 +536,11 @@ pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> 
     // (within 15%) as the most shared one. Strokes that overlap or touch make
     // larger pieces, which a regular pattern can make common too; the faint
     // ends of a stroke cut off by the floor make smaller ones, of scattered areas.
+    // Faint strokes (fading, at a small opacity) break into specks at 8 bits:
+    // pieces whose darkest pixel is under a quarter of the darkest piece's are
+    // left out.
+    let darkest = pieces.iter().map(|p| p.1).fold(0.0, f64::max);
+    pieces.retain(|p| p.1 >= FAINT_PIECE * darkest);
     let mut areas: Vec<usize> = pieces.iter().map(|p| p.0).collect();
     areas.sort_unstable();
     let within = |a: usize| {
@@ -543,7 +553,7 @@ pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> 
     let mut lengths = Vec::new();
     let mut widths = Vec::new();
     let mut angles = Vec::new();
-    for (count, m) in &pieces {
+    for (count, _, m) in &pieces {
         if (*count as f64) < lo || (*count as f64) > hi || m[0] <= 0.0 {
             continue;
         }
