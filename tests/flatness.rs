@@ -57,7 +57,13 @@ fn strokes_at(
     .plane(style, SIDE);
     let mesh = common::Uploaded::plane(ctx, &view);
     let image = renderer
-        .render(ctx, &mesh.draw(), style, &view.camera(SIDE, SIDE), &settings)
+        .render(
+            ctx,
+            &mesh.draw(),
+            style,
+            &view.camera(SIDE, SIDE),
+            &settings,
+        )
         .unwrap()
         .image;
     let ink: Vec<f64> = image
@@ -92,7 +98,10 @@ fn strokes_keep_their_size_on_screen_over_an_octave() {
     assert!(spread(|s| s.width) < 1.05, "{sizes:?}");
     // Negative control: a longer stroke reads longer.
     let long = strokes_at(&ctx, &mut renderer, &box_style(&dir, 45.0), 0.125);
-    assert!((long.length / sizes[0].length - 1.5).abs() < 0.05, "{long:?}");
+    assert!(
+        (long.length / sizes[0].length - 1.5).abs() < 0.05,
+        "{long:?}"
+    );
     renderer.destroy(&ctx);
     common::assert_validation_clean(&ctx);
 }
