@@ -5,8 +5,9 @@
 //! panic, short messages, and a bounded time per input (libFuzzer's -timeout).
 //! The plots are drawn at the smallest `--plot-size` (64x48): every check of the
 //! data and every element of the plot (axes, tags, legend, the text of the
-//! input's labels) as at full size, clipped to the image, for a fraction of the
-//! pixels to fill and encode (each accepted sweep drew six 1000x600 PNGs).
+//! input's labels) as at full size, the text scaled down with the plot, for a
+//! fraction of the pixels to fill, rasterize and encode (each accepted sweep drew
+//! six 1000x600 PNGs): 3 to 5 times less time per accepted input.
 #![no_main]
 
 // The tool's modules, as in src/main.rs; what this target does not call is dead here.

@@ -51,10 +51,10 @@ fn register_embedded_font() {
 pub const SIZE: (u32, u32) = (1000, 600);
 /// The size each `rptam bench --fronts-plot` image is drawn at by default.
 pub const FRONT_SIZE: (u32, u32) = (1000, 620);
-/// The smallest `--plot-size`. Every element is drawn at any size (clipped to
-/// the image: below about 640x400 the titles, legend and labels overlap), so this
-/// is a floor for readability of a sort (a thumbnail) and the size a fuzz target
-/// draws at, on a two-hundredth of the default's pixels.
+/// The smallest `--plot-size`. Every element is drawn at any size (the text of a
+/// plot smaller than [`SIZE`] shrinks with it; below about 640x400 titles, legend
+/// and labels crowd each other), so this is a thumbnail's floor and the size a
+/// fuzz target draws at, on a two-hundredth of the default's pixels.
 pub const MIN_SIZE: (u32, u32) = (64, 48);
 /// The largest `--plot-size`.
 pub const MAX_SIZE: (u32, u32) = (4096, 4096);
@@ -406,11 +406,18 @@ fn draw(
     (y_desc, y_unit): (&str, &str),
     size: (u32, u32),
 ) -> DrawResult<()> {
+    // Text shrinks with a plot smaller than the default, so that a thumbnail is
+    // the plot scaled down, not its corner; at the default size and above it is
+    // as drawn at the default.
+    let scale = (f64::from(size.0) / f64::from(SIZE.0))
+        .min(f64::from(size.1) / f64::from(SIZE.1))
+        .min(1.0);
+    let font_px = |points: i32| ((f64::from(points) * scale).round() as i32).max(1);
     let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.margin(10, 10, 10, 10);
-    let root = root.titled(title, (FONT, 22).into_font().color(&INK))?;
-    let root = root.titled(subtitle, (FONT, 16).into_font().color(&INK))?;
+    let root = root.titled(title, (FONT, font_px(22)).into_font().color(&INK))?;
+    let root = root.titled(subtitle, (FONT, font_px(16)).into_font().color(&INK))?;
 
     let mut series: Vec<&str> = Vec::new();
     for p in points {
@@ -421,7 +428,7 @@ fn draw(
     let look =
         |name: &str| LOOKS[series.iter().position(|s| *s == name).unwrap_or(0) % LOOKS.len()];
 
-    let legend_font = (FONT, LEGEND_SIZE).into_font().color(&INK);
+    let legend_font = (FONT, font_px(LEGEND_SIZE)).into_font().color(&INK);
     let legend_width = series
         .iter()
         .chain(std::iter::once(&"Pareto front"))
@@ -446,8 +453,8 @@ fn draw(
         .y_desc(format!("{y_desc} {}", ya.describe(y_unit)))
         .x_label_formatter(&|t| xa.label(*t))
         .y_label_formatter(&|t| ya.label(*t))
-        .label_style((FONT, 14).into_font().color(&INK))
-        .axis_desc_style((FONT, 16).into_font().color(&INK))
+        .label_style((FONT, font_px(14)).into_font().color(&INK))
+        .axis_desc_style((FONT, font_px(16)).into_font().color(&INK))
         .bold_line_style(RGBColor(200, 200, 200))
         .light_line_style(RGBColor(236, 236, 236))
         .axis_style(INK)
@@ -493,7 +500,7 @@ fn draw(
         let r = if on_front[i] { 12 } else { 7 };
         taken.mark((x - r, y - r, x + r, y + r));
     }
-    let tag_font = (FONT, TAG_SIZE).into_font().color(&INK);
+    let tag_font = (FONT, font_px(TAG_SIZE)).into_font().color(&INK);
     let mut order: Vec<usize> = (0..points.len()).collect();
     // Front points first, so they keep the best places.
     order.sort_by_key(|&i| !on_front[i]);
@@ -537,18 +544,18 @@ fn draw(
                 &root,
                 points[i].tag,
                 (x - base.0, y - base.1 + h / 2),
-                TAG_SIZE,
+                font_px(TAG_SIZE),
             )?;
         }
     }
 
     // The legend, beside the plot.
     let mut y = 24;
-    text_at(&legend_area, "series", (10, y), 16)?;
+    text_at(&legend_area, "series", (10, y), font_px(16))?;
     for name in &series {
         y += 26;
         marker(&legend_area, (22, y), look(name))?;
-        text_at(&legend_area, name, (44, y), LEGEND_SIZE)?;
+        text_at(&legend_area, name, (44, y), font_px(LEGEND_SIZE))?;
     }
     y += 30;
     legend_area.draw(&PathElement::new(
@@ -556,7 +563,7 @@ fn draw(
         FRONT.stroke_width(2),
     ))?;
     legend_area.draw(&Circle::new((22, y), 10, FRONT.stroke_width(2)))?;
-    text_at(&legend_area, "Pareto front", (44, y), LEGEND_SIZE)?;
+    text_at(&legend_area, "Pareto front", (44, y), font_px(LEGEND_SIZE))?;
     root.present()?;
     Ok(())
 }

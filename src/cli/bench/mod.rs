@@ -60,8 +60,9 @@ pub struct BenchArgs {
     plot: Option<PathBuf>,
     /// Size of the --plot image and of each --fronts-plot image, with --sweep or
     /// --replot (64x48 to 4096x4096; default 1000x600 for --plot, 1000x620 for
-    /// each front). Every element is drawn at any size, clipped to the image:
-    /// below about 640x400 titles, legend and labels overlap.
+    /// each front). Every element is drawn at any size; below 1000x600 the text
+    /// shrinks with the plot (a thumbnail), and below about 640x400 titles,
+    /// legend and labels crowd each other.
     #[arg(long, value_parser = parse_size, value_name = "WxH", requires = "plot_or_fronts")]
     plot_size: Option<(u32, u32)>,
     /// Draw the --plot (and the --fronts-plot) of a sweep recorded with --json
