@@ -10,9 +10,8 @@
 mod common;
 
 use glam::{DMat4, DVec3};
-use rptam::mesh::{Mesh, Vertex};
-
 use rptam::hatch::{HatchSettings, Renderer};
+use rptam::mesh::{Mesh, Vertex};
 use rptam::scene::Scene;
 use rptam::style::Style;
 use rptam::view_mesh::{ViewMesh, WorldMesh};
