@@ -4,7 +4,7 @@
 //!
 //! - `#include "x.glsl"` resolves from `shaders/include/`. Two includes are
 //!   generated here: `interface.glsl` from `src/gpu/layout/defs.rs` (constants,
-//!   workgroup sizes, GPU structs) and `pass.glsl` from `src/gpu/layout/passes.rs` (the
+//!   workgroup sizes, specialization constants, GPU structs) and `pass.glsl` from `src/gpu/layout/passes.rs` (the
 //!   declarations of the bindings and push constants of the module's pass, for the
 //!   module's stage). Both files are compiled into the library too, so the Rust and
 //!   GLSL sides cannot disagree; a shader that writes a `binding =` itself fails

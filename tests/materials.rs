@@ -701,3 +701,212 @@ fn a_small_image_keeps_its_size_next_to_a_larger_one() {
     common::assert_validation_clean(&ctx);
     renderer.destroy(&ctx);
 }
+
+/// Where a scene has no base colour texture (a draw without a material), the
+/// hatcher and the baselines draw it with pipelines specialized without the
+/// texture path (`SpecConstant::BaseColorTextures` false).
+mod without_textures {
+    use super::common;
+    use super::{H, W};
+    use rptam::baseline::{tam::TamDesc, BaselineKind, BaselineRenderer};
+    use rptam::camera::Camera;
+    use rptam::gpu::Context;
+    use rptam::hatch::{Draw, HatchSettings, Renderer, ShadingPath};
+    use rptam::material::{BaseColorTextures, GpuBaseColor};
+    use rptam::outline::Outline;
+    use rptam::scene::{Scene, SceneSource};
+    use rptam::style::Style;
+
+    /// Every image a draw makes here, named: the hatching on both paths, outlined,
+    /// and the TAM and DST baselines.
+    fn images(
+        ctx: &Context,
+        renderer: &mut Renderer,
+        baselines: &mut BaselineRenderer,
+        draw: &Draw,
+        camera: &Camera,
+        settings: &HatchSettings,
+    ) -> Vec<(String, image::RgbaImage)> {
+        let style = Style::cross_hatch(16, 4, 1).unwrap();
+        let mut out = Vec::new();
+        for (name, path, outline) in [
+            ("coverage", ShadingPath::Coverage, None),
+            ("brute force", ShadingPath::BruteForce, None),
+            (
+                "coverage outlined",
+                ShadingPath::Coverage,
+                Some(Outline::default()),
+            ),
+        ] {
+            let settings = HatchSettings {
+                path,
+                outline,
+                ..*settings
+            };
+            let frame = renderer
+                .render(ctx, draw, &style, camera, &settings)
+                .unwrap();
+            out.push((name.to_string(), frame.image));
+        }
+        for kind in [BaselineKind::Tam, BaselineKind::Dst] {
+            let frame = baselines
+                .render(ctx, kind, draw, &style, camera, settings)
+                .unwrap();
+            out.push((format!("{kind:?}"), frame.image));
+        }
+        out
+    }
+
+    /// Pixels where two images differ.
+    fn differing(a: &image::RgbaImage, b: &image::RgbaImage) -> usize {
+        a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count()
+    }
+
+    fn scene(source: SceneSource) -> (Scene, HatchSettings) {
+        let scene = Scene::load(&source).unwrap();
+        let settings = HatchSettings {
+            base_color: scene.base_color,
+            ..HatchSettings::default()
+        };
+        (scene, settings)
+    }
+
+    fn gltf(name: &str) -> SceneSource {
+        SceneSource::Gltf {
+            path: std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data")
+                .join(name),
+            options: rptam::model::LoadOptions::default(),
+        }
+    }
+
+    /// The untextured teapot drawn without the texture path (no material) is
+    /// byte-identical to the same draw with the textured pipelines forced (a 1x1
+    /// white texture that no vertex addresses).
+    #[test]
+    fn an_untextured_scene_draws_the_same_without_the_texture_path() {
+        let ctx = common::validated_context();
+        let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+        let mut baselines = BaselineRenderer::new(&ctx, W, H, &TamDesc::default()).unwrap();
+        let (scene, settings) = scene(SceneSource::Teapot { level: 4 });
+        assert!(scene.textures.is_none());
+        let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+        let mesh = common::Uploaded::new(&ctx, &scene.mesh, None, "teapot");
+        let white = GpuBaseColor::new(&ctx, &BaseColorTextures::white(), "white").unwrap();
+        // SAFETY: every submission that uses it is waited for (the renderers wait).
+        let white = unsafe { rptam::gpu::Scoped::new(&ctx, white) };
+        let plain = mesh.draw();
+        let forced = Draw {
+            material: Some(white.io()),
+            ..plain
+        };
+        let without = images(
+            &ctx,
+            &mut renderer,
+            &mut baselines,
+            &plain,
+            &camera,
+            &settings,
+        );
+        let with = images(
+            &ctx,
+            &mut renderer,
+            &mut baselines,
+            &forced,
+            &camera,
+            &settings,
+        );
+        for ((name, a), (_, b)) in without.iter().zip(&with) {
+            assert_eq!(differing(a, b), 0, "{name}: differs with the texture path");
+            // Something is drawn: not a blank image that could match by accident.
+            let inked = a.pixels().filter(|p| p.0[0] < 200).count();
+            assert!(inked > 500, "{name}: {inked} inked pixels");
+        }
+        common::assert_validation_clean(&ctx);
+        baselines.destroy(&ctx);
+        renderer.destroy(&ctx);
+    }
+
+    /// A textured model drawn with its texture takes the texture path; the same
+    /// mesh drawn without its material (so with the pipelines that lack the path)
+    /// changes the image (the negative control), and equals the mesh whose
+    /// vertices address no texture drawn with the textured pipelines: the variant
+    /// without the path shades exactly as if there were no texture.
+    fn textured_case(name: &str) {
+        let ctx = common::validated_context();
+        let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+        let mut baselines = BaselineRenderer::new(&ctx, W, H, &TamDesc::default()).unwrap();
+        let (scene, settings) = scene(gltf(name));
+        let textures = scene.textures.as_ref().expect("a textured sample");
+        let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+        let mesh = common::Uploaded::new(&ctx, &scene.mesh, Some(textures), name);
+        let textured = mesh.draw();
+        assert!(textured.material.is_some());
+        let untextured = Draw {
+            material: None,
+            ..textured
+        };
+        let mut bare = scene.mesh.clone();
+        for v in &mut bare.vertices {
+            v.material_uv[2] = -1.0;
+        }
+        let bare = common::Uploaded::new(&ctx, &bare, None, "no texture");
+        let white = GpuBaseColor::new(&ctx, &BaseColorTextures::white(), "white").unwrap();
+        // SAFETY: every submission that uses it is waited for (the renderers wait).
+        let white = unsafe { rptam::gpu::Scoped::new(&ctx, white) };
+        let bare = Draw {
+            material: Some(white.io()),
+            ..bare.draw()
+        };
+        let with = images(
+            &ctx,
+            &mut renderer,
+            &mut baselines,
+            &textured,
+            &camera,
+            &settings,
+        );
+        let without = images(
+            &ctx,
+            &mut renderer,
+            &mut baselines,
+            &untextured,
+            &camera,
+            &settings,
+        );
+        let reference = images(
+            &ctx,
+            &mut renderer,
+            &mut baselines,
+            &bare,
+            &camera,
+            &settings,
+        );
+        for (((label, t), (_, u)), (_, r)) in with.iter().zip(&without).zip(&reference) {
+            let changed = differing(t, u);
+            println!("{name} {label}: {changed} pixels change without the texture path");
+            assert!(
+                changed > 100,
+                "{name} {label}: the texture shows in {changed} pixels"
+            );
+            assert_eq!(
+                differing(u, r),
+                0,
+                "{name} {label}: not the untextured shading"
+            );
+        }
+        common::assert_validation_clean(&ctx);
+        baselines.destroy(&ctx);
+        renderer.destroy(&ctx);
+    }
+
+    #[test]
+    fn the_duck_keeps_its_texture_path() {
+        textured_case("Duck.gltf");
+    }
+
+    #[test]
+    fn box_textured_keeps_its_texture_path() {
+        textured_case("BoxTextured.gltf");
+    }
+}

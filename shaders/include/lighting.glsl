@@ -89,10 +89,12 @@ vec3 base_texel(vec2 xy, ImageInfo info) {
 // bilinear or nearest as frame.base_color.w says: drivers decode and filter sRGB
 // approximately (src/scene/material.rs). Needs `base_color_texture`. Mirrored by the
 // f64 mesh reference (`SurfacePoint::color` times the settings' factor,
-// `BaseColorTextures::sample`).
+// `BaseColorTextures::sample`). A pipeline specialized with BASE_COLOR_TEXTURES
+// false (a scene without base colour textures, whose vertices address none) has
+// no texture path: the compiler removes it (lavapipe would run it for every pixel).
 vec3 base_color_at(vec4 color, vec3 material_uv) {
     vec3 texel = vec3(1.0);
-    if (material_uv.z >= 0.0) {
+    if (BASE_COLOR_TEXTURES && material_uv.z >= 0.0) {
         // Clamped to the images, as the CPU lookup does.
         float image = min(floor(material_uv.z + 0.5), float(packed_word(0) - 1));
         ImageInfo info = image_info(int(image));

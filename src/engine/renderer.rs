@@ -298,7 +298,10 @@ impl Hatcher {
     /// of the reached layers not built yet (all of them after a change of the style
     /// or the coverage parameters; never on the brute-force path), makes the
     /// pipeline of the chosen path (and, for outlines, the outlined variant and the
-    /// outline pass; with nothing reached and no outline, the [`PaperPass`]),
+    /// outline pass; with nothing reached and no outline, the [`PaperPass`]; with
+    /// the base colour texture path only for a draw with a texture,
+    /// `Draw::material`, and [`Hatcher::record_draw`] refuses a textured draw
+    /// prepared without one),
     /// writes the slot's frame parameters with the reached layers listed, and
     /// destroys retired resources that no frame in flight can read any more.
     ///
@@ -372,8 +375,14 @@ impl Hatcher {
             None => None,
         };
         let outlined = settings.outline.is_some();
+        // A draw without a base colour texture gets the variant without the
+        // texture path (the same image, faster).
+        let textured = draw.material.is_some();
         let pass = match self.passes.iter().position(|p| {
-            p.path == settings.path && p.outlined == outlined && *p.format() == format
+            p.path == settings.path
+                && p.outlined == outlined
+                && p.base_color_textures == textured
+                && *p.format() == format
         }) {
             Some(i) => i,
             None => {
@@ -382,6 +391,7 @@ impl Hatcher {
                     settings.path,
                     outlined,
                     &format,
+                    textured,
                     self.desc.color_format,
                     self.desc.depth_format,
                 )?;
@@ -494,6 +504,18 @@ impl Hatcher {
             .style
             .as_ref()
             .ok_or_else(|| Error::invalid("hatcher", "prepare was not called"))?;
+        let textured = self
+            .passes
+            .get(prepared.pass)
+            .is_none_or(|p| p.base_color_textures);
+        if draw.material.is_some() && !textured {
+            // Before anything is recorded.
+            return Err(Error::invalid(
+                "hatcher",
+                "the draw has a base colour texture, but was prepared without one \
+                 (prepare and record the same draw)",
+            ));
+        }
         let frame = self.frames[prepared.slot].buffer.raw;
         let device = ctx.device();
         let paper_pass = prepared.paper_pass.map(|i| &self.paper_passes[i]);
@@ -510,13 +532,13 @@ impl Hatcher {
             // SAFETY: guaranteed by the caller.
             unsafe { paper.record(ctx, cmd, frame, draw.mesh) }
         } else {
+            let pass = &self.passes[prepared.pass];
             let io = res.hatch_io(
                 frame,
                 draw.mesh,
                 draw.material.unwrap_or_else(|| self.white.io()),
                 prepared.path,
             );
-            let pass = &self.passes[prepared.pass];
             // SAFETY: guaranteed by the caller.
             unsafe {
                 match draws {

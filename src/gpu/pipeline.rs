@@ -10,6 +10,7 @@
 use ash::vk;
 
 use super::interface::{self, Bindings, Pass, PassInterface};
+use super::layout::SpecConstant;
 use super::shaders::{Compute, Fragment, Module, Vertex};
 use super::Context;
 use crate::util::error::{Error, Result, VkResultExt};
@@ -224,6 +225,9 @@ pub struct GraphicsDesc<'a> {
     pub surface_format: vk::Format,
     /// How the fragment color meets the first color attachment.
     pub blend: Blend,
+    /// The specialization constants both shaders are compiled with (each at most
+    /// once); one not listed keeps its default ([`SpecConstant::default_value`]).
+    pub specialization: &'a [(SpecConstant, bool)],
 }
 
 /// How a pipeline's output meets its (first) color attachment.
@@ -371,15 +375,36 @@ fn create_graphics(
             return Err(e);
         }
     };
+    // One VkBool32 per constant, in the order given.
+    let spec_data: Vec<u32> = desc
+        .specialization
+        .iter()
+        .map(|&(_, v)| vk::Bool32::from(v))
+        .collect();
+    let spec_entries: Vec<vk::SpecializationMapEntry> = desc
+        .specialization
+        .iter()
+        .enumerate()
+        .map(|(i, &(c, _))| vk::SpecializationMapEntry {
+            constant_id: c.id(),
+            offset: (i * std::mem::size_of::<vk::Bool32>()) as u32,
+            size: std::mem::size_of::<vk::Bool32>(),
+        })
+        .collect();
+    let spec = vk::SpecializationInfo::default()
+        .map_entries(&spec_entries)
+        .data(bytemuck::cast_slice(&spec_data));
     let stages = [
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::VERTEX)
             .module(vs)
-            .name(c"main"),
+            .name(c"main")
+            .specialization_info(&spec),
         vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::FRAGMENT)
             .module(fs)
-            .name(c"main"),
+            .name(c"main")
+            .specialization_info(&spec),
     ];
     let vl = &desc.vertex_layout;
     let mut bindings = vec![vk::VertexInputBindingDescription {

@@ -29,6 +29,7 @@ impl TrianglePass {
             depth_bias: false,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
+            specialization: &[],
         };
         Ok(Self {
             pipeline: GraphicsPipeline::new(ctx, bindings::SMOKE_TRIANGLE, &desc)?,

@@ -22,6 +22,12 @@
 // vertex input reads each attribute at (`VertexLocation`). `NAME: type | MACRO
 // OTHER: type` declares `OTHER` at the same location where the shader module is
 // compiled with `MACRO` (its variant), `NAME: type | MACRO` no input there.
+// `shader_specializations!` declares the shaders' specialization constants (bool,
+// with the value a pipeline made without specialization gets), numbered in
+// declaration order: build.rs generates their GLSL declarations (in
+// `interface.glsl`: `layout(constant_id = N) const bool NAME`, the name in screaming
+// snake case), and the library the IDs the pipelines specialize
+// (`SpecConstant`, `GraphicsDesc::specialization`).
 // Each macro is invoked once: add new items to the existing blocks.
 
 shader_constants! {
@@ -60,6 +66,15 @@ shader_constants! {
     /// Color attachment location of the outline surface in the outlined hatching pass.
     OUTLINE_SURFACE_LOCATION = 1;
 
+}
+
+shader_specializations! {
+    /// A draw may sample a base colour texture (`base_color_at` in
+    /// shaders/include/lighting.glsl). False for a scene without one: the
+    /// compiler then removes the texture path, which lavapipe would otherwise run
+    /// for every pixel although no vertex addresses a texture (its SIMD lanes run
+    /// the untaken side of a branch).
+    BaseColorTextures: bool = true;
 }
 
 shader_vertex_inputs! {

@@ -116,6 +116,33 @@ macro_rules! shader_vertex_inputs {
     };
 }
 
+macro_rules! shader_specializations {
+    ($( $(#[$meta:meta])* $name:ident : bool = $default:literal ; )*) => {
+        /// The shaders' specialization constants (`shader_specializations!` in
+        /// defs.rs, from which build.rs writes their GLSL declarations), numbered
+        /// in declaration order: the `constant_id` of each.
+        #[repr(u32)]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum SpecConstant {
+            $( $(#[$meta])* $name ),*
+        }
+
+        impl SpecConstant {
+            /// Its `constant_id`.
+            pub const fn id(self) -> u32 {
+                self as u32
+            }
+
+            /// Its value in a pipeline made without specializing it.
+            pub const fn default_value(self) -> bool {
+                match self {
+                    $( Self::$name => $default ),*
+                }
+            }
+        }
+    };
+}
+
 // The varyings only concern the shaders: build.rs generates their declarations.
 macro_rules! shader_varyings {
     ($($tokens:tt)*) => {};

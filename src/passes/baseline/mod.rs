@@ -13,6 +13,7 @@ use ash::vk;
 
 use crate::gpu::bindings::{self, BaselineDst, BaselineFloor, BaselineTam};
 use crate::gpu::interface::{PassInterface, SampledImage};
+use crate::gpu::layout::SpecConstant;
 use crate::gpu::memory::Buffer;
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::shaders;
@@ -48,6 +49,10 @@ crate::util::names::named!(BaselineKind, "baseline", {
 pub struct BaselinePass {
     /// Which baseline.
     pub kind: BaselineKind,
+    /// Whether it samples the draws' base colour textures (as
+    /// [`crate::passes::hatch::HatchPass::base_color_textures`]; the floor
+    /// samples none either way).
+    pub base_color_textures: bool,
     input: VertexInput,
     pipeline: BaselinePipeline,
 }
@@ -85,8 +90,16 @@ impl BaselinePass {
     }
 
     /// Creates the pipeline for `color_format` (depth: `target::DEPTH_FORMAT`),
-    /// drawing rptam's [`crate::scene::mesh::Vertex`] ([`VertexFormat::RPTAM`]).
-    pub fn new(ctx: &Context, kind: BaselineKind, color_format: vk::Format) -> Result<Self> {
+    /// drawing rptam's [`crate::scene::mesh::Vertex`] ([`VertexFormat::RPTAM`]),
+    /// with the base colour texture path where `base_color_textures` (without,
+    /// every draw is shaded as if it had no texture: the same image for a draw
+    /// without one, faster; [`SpecConstant::BaseColorTextures`]).
+    pub fn new(
+        ctx: &Context,
+        kind: BaselineKind,
+        base_color_textures: bool,
+        color_format: vk::Format,
+    ) -> Result<Self> {
         let input = VertexInput::new(ctx, &VertexFormat::RPTAM, "baseline")?;
         let desc = GraphicsDesc {
             vertex: &shaders::HATCH_VERT,
@@ -102,6 +115,7 @@ impl BaselinePass {
             depth_bias: false,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
+            specialization: &[(SpecConstant::BaseColorTextures, base_color_textures)],
         };
         let pipeline =
             match kind {
@@ -122,6 +136,7 @@ impl BaselinePass {
         };
         Ok(Self {
             kind,
+            base_color_textures,
             input,
             pipeline,
         })
@@ -306,11 +321,22 @@ impl BaselineRenderer {
         camera: &Camera,
         settings: &HatchSettings,
     ) -> Result<BaselineFrame> {
-        let index = match self.passes.iter().position(|p| p.kind == kind) {
+        // A draw without a base colour texture gets the variant without the
+        // texture path (the same image, faster).
+        let textured = draw.material.is_some();
+        let index = match self
+            .passes
+            .iter()
+            .position(|p| p.kind == kind && p.base_color_textures == textured)
+        {
             Some(i) => i,
             None => {
-                self.passes
-                    .push(BaselinePass::new(ctx, kind, target::COLOR_FORMAT)?);
+                self.passes.push(BaselinePass::new(
+                    ctx,
+                    kind,
+                    textured,
+                    target::COLOR_FORMAT,
+                )?);
                 self.passes.len() - 1
             }
         };

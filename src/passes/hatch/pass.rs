@@ -4,7 +4,7 @@ use ash::vk;
 
 use crate::gpu::bindings::{self, HatchBrute, HatchCoverage, HatchPaper};
 use crate::gpu::interface::{PassInterface, SampledImage};
-use crate::gpu::layout::HatchDraw;
+use crate::gpu::layout::{HatchDraw, SpecConstant};
 use crate::gpu::pipeline::{Blend, GraphicsDesc, GraphicsPipeline};
 use crate::gpu::shaders::{self, Module, Vertex};
 use crate::gpu::Context;
@@ -81,6 +81,10 @@ pub struct HatchPass {
     pub path: ShadingPath,
     /// Whether it also writes the outline surface (a second color attachment).
     pub outlined: bool,
+    /// Whether it samples the draws' base colour textures
+    /// ([`SpecConstant::BaseColorTextures`]); without, every draw is shaded as
+    /// if it had none (texel 1), at the cost of a draw without a texture.
+    pub base_color_textures: bool,
     input: VertexInput,
     pipeline: HatchPipeline,
 }
@@ -123,8 +127,9 @@ impl HatchPass {
 
     /// Creates the pipeline of one variant for the given attachment formats
     /// (`depth_format` `UNDEFINED`: no depth attachment, no depth test), drawing
-    /// rptam's [`crate::scene::mesh::Vertex`]. The outlined variant renders to a
-    /// second color attachment of [`crate::passes::outline::SURFACE_FORMAT`].
+    /// rptam's [`crate::scene::mesh::Vertex`] with base colour textures (any
+    /// draw). The outlined variant renders to a second color attachment of
+    /// [`crate::passes::outline::SURFACE_FORMAT`].
     pub fn new(
         ctx: &Context,
         path: ShadingPath,
@@ -137,18 +142,23 @@ impl HatchPass {
             path,
             outlined,
             &VertexFormat::RPTAM,
+            true,
             color_format,
             depth_format,
         )
     }
 
     /// As [`HatchPass::new`], drawing vertices in `format` (a host's own vertex
-    /// buffers, see [`crate::scene::mesh::format`]).
+    /// buffers, see [`crate::scene::mesh::format`]), with the base colour texture
+    /// path where `base_color_textures` (a scene whose draws have no base colour
+    /// texture draws the same without it, and faster: see
+    /// [`SpecConstant::BaseColorTextures`]).
     pub fn with_format(
         ctx: &Context,
         path: ShadingPath,
         outlined: bool,
         format: &VertexFormat,
+        base_color_textures: bool,
         color_format: vk::Format,
         depth_format: vk::Format,
     ) -> Result<Self> {
@@ -179,6 +189,7 @@ impl HatchPass {
                 vk::Format::UNDEFINED
             },
             blend: Blend::Replace,
+            specialization: &[(SpecConstant::BaseColorTextures, base_color_textures)],
         };
         let pipeline = match path {
             ShadingPath::BruteForce => GraphicsPipeline::new(
@@ -213,6 +224,7 @@ impl HatchPass {
         Ok(Self {
             path,
             outlined,
+            base_color_textures,
             input,
             pipeline,
         })
@@ -383,6 +395,7 @@ impl PaperPass {
             depth_bias: true,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Replace,
+            specialization: &[],
         };
         let pipeline = match GraphicsPipeline::new(ctx, bindings::HATCH_PAPER, &desc) {
             Ok(p) => p,

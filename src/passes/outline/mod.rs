@@ -100,6 +100,7 @@ impl OutlinePass {
             depth_bias: false,
             surface_format: vk::Format::UNDEFINED,
             blend: Blend::Multiply,
+            specialization: &[],
         };
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(vk::Filter::NEAREST)

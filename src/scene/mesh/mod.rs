@@ -344,7 +344,9 @@ pub struct Draw {
     /// [`crate::scene::plane`] for camera-relative UVs).
     pub uv_origin: [f64; 2],
     /// The base colour texture the vertices' `material_uv` address
-    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: the hatcher's 1x1 white.
+    /// ([`crate::scene::material::GpuBaseColor::io`]); `None`: none, drawn with
+    /// pipelines without the texture path (`SpecConstant::BaseColorTextures`
+    /// false: every vertex is shaded as if its `material_uv` addressed no image).
     pub material: Option<MaterialIo>,
 }
 
