@@ -591,3 +591,65 @@ fn outline_pass_barriers_from_exported_accesses_only_are_sync_clean() {
         mesh.destroy(&ctx);
     }
 }
+
+/// A draw with a base colour texture recorded after a `prepare` of the same mesh
+/// without one is refused, before anything is recorded (the prepared pipelines
+/// lack the texture path, `SpecConstant::BaseColorTextures`); prepared with its
+/// texture, the same draw records.
+#[test]
+fn a_textured_draw_needs_a_textured_prepare() {
+    use rptam::gpu::target::Headless;
+    use rptam::hatch::{Draw, Hatcher, HatcherDesc};
+    use rptam::scene::{Scene, SceneSource};
+    const W: u32 = 64;
+    const H: u32 = 48;
+    let ctx = common::validated_context();
+    let scene = Scene::load(&SceneSource::Teapot { level: 2 }).unwrap();
+    let mesh = common::Uploaded::new(&ctx, &scene.mesh, None, "teapot");
+    let white = GpuBaseColor::new(&ctx, &BaseColorTextures::white(), "white").unwrap();
+    // SAFETY: every submission that uses it is waited for (`run` waits).
+    let white = unsafe { rptam::gpu::Scoped::new(&ctx, white) };
+    let plain = mesh.draw();
+    let textured = Draw {
+        material: Some(white.io()),
+        ..plain
+    };
+    let desc = HatcherDesc {
+        color_format: target::COLOR_FORMAT,
+        depth_format: target::DEPTH_FORMAT,
+        frames_in_flight: 1,
+    };
+    let mut hatcher = Hatcher::new(&ctx, &desc).unwrap();
+    let headless = Headless::new(&ctx, W, H, 1, "textured prepare").unwrap();
+    let camera = scene.camera(W, H, 0.0, 0.0, 0.0);
+    let style = Style::cross_hatch(16, 4, 1).unwrap();
+    let settings = HatchSettings {
+        path: ShadingPath::BruteForce,
+        ..HatchSettings::default()
+    };
+    for (prepared_with, refused) in [(&plain, true), (&textured, false)] {
+        // SAFETY: slot 0's last frame was waited for (`run` waits).
+        let prepared =
+            unsafe { hatcher.prepare(&ctx, 0, prepared_with, &style, &camera, &settings) }.unwrap();
+        let result = headless.run(
+            &ctx,
+            0,
+            |_| Ok(()),
+            // SAFETY: inside the headless target's rendering, of the hatcher's
+            // formats; every resource is live.
+            |cmd| unsafe { hatcher.record_draw(&ctx, cmd, &prepared, &textured) },
+        );
+        match result {
+            Err(e) if refused => {
+                let message = e.to_string();
+                assert!(message.contains("base colour texture"), "{message}");
+            }
+            Ok(_) if !refused => {}
+            other => panic!("refused {refused}: {:?}", other.map(|_| ())),
+        }
+    }
+    common::assert_validation_clean(&ctx);
+    headless.destroy(&ctx);
+    // SAFETY: every frame it recorded was waited for.
+    unsafe { hatcher.destroy(&ctx) };
+}

@@ -354,14 +354,18 @@ impl Headless {
                 before(cmd)?;
                 timer.begin(device, cmd, draw_region);
                 attachments.begin_rendering(device, cmd, Attachments::EARLIER_FRAMES, [1.0; 4]);
-                inside(cmd)?;
+                // The rendering ends before an error leaves: the command buffer
+                // is ended either way.
+                let drawn = inside(cmd);
                 device.cmd_end_rendering(cmd);
+                drawn?;
                 timer.end(device, cmd, draw_region);
                 if let Some((region, outline)) = outline {
                     timer.begin(device, cmd, region);
                     attachments.begin_outline_rendering(device, cmd);
-                    outline(cmd)?;
+                    let drawn = outline(cmd);
                     device.cmd_end_rendering(cmd);
+                    drawn?;
                     timer.end(device, cmd, region);
                 }
                 target.record_readback(ctx, cmd);
