@@ -1,7 +1,9 @@
-//! The checks a JPEG passes before the image crate decodes it: sampling factors
-//! that the decoder handles, and one decode in zune-jpeg's strict mode.
+//! The checks a JPEG passes before the image crate decodes it: its marker
+//! structure (one frame header, sampling factors the decoder handles, tables
+//! defined before the scans that use them), and one decode in zune-jpeg's strict
+//! mode.
 //!
-//! The image crate decodes JPEG with zune-jpeg 0.4 in its lenient mode. Two kinds
+//! The image crate decodes JPEG with zune-jpeg 0.4 in its lenient mode. Three kinds
 //! of broken or unusual files found by the `gltf_image` fuzz target get past its
 //! own checks:
 //! - a progressive JPEG whose lenient path loops for ever at the end of the data
@@ -11,15 +13,16 @@
 //!   (`fuzz/known/gltf_image-jpeg-sampling-panic`: components sampled 1 x 1,
 //!   2 x 1 and 1 x 4): the decoder sizes its buffers from the first component and
 //!   panics on an out-of-range slice, in strict mode too. The sampling factors
-//!   are read from the frame header here and refused first.
+//!   are read from the frame header here and refused first;
+//! - a scan that uses a Huffman table never defined
+//!   (`fuzz/known/gltf_image-jpeg-undefined-table-panic`), which the decoder
+//!   unwraps: the walk over the markers refuses it.
 
 /// Refuses what zune-jpeg 0.4 would loop or panic on; the pixels of a JPEG that
 /// passes are the image crate's, as before. The strict decode costs the time of
 /// the image crate's and no more memory than the budget already charged for it.
 pub(super) fn check(bytes: &[u8], w: u32, h: u32) -> Result<(), String> {
-    if let Some(components) = frame_sampling(bytes) {
-        supported_sampling(&components)?;
-    }
+    structure(bytes)?;
     let options = zune_jpeg::zune_core::options::DecoderOptions::default()
         .set_strict_mode(true)
         .set_max_width(w as usize)
@@ -30,47 +33,172 @@ pub(super) fn check(bytes: &[u8], w: u32, h: u32) -> Result<(), String> {
         .map_err(|e| e.to_string())
 }
 
-/// Each component's horizontal and vertical sampling factors from the first
-/// frame header (SOFn), or `None` when the file has none before its first scan
-/// or ends early: the decoder then refuses it with its own message.
-fn frame_sampling(bytes: &[u8]) -> Option<Vec<(u8, u8)>> {
+/// A frame component: its identifier, sampling factors and quantization table.
+struct Component {
+    id: u8,
+    sampling: (u8, u8),
+    table: u8,
+}
+
+/// Walks the file's marker segments as the JPEG standard (ITU T.81, annex B)
+/// lays them out and refuses what the decoder would trust unchecked: one frame
+/// header, of a kind it decodes (baseline, extended or progressive Huffman), with
+/// 1 to 4 components sampled as [`supported_sampling`] says; every scan after the
+/// frame header, naming the frame's components, with each Huffman and
+/// quantization table it uses defined before it. The entropy-coded data between
+/// markers, and stray bytes before a marker, are skipped (`FF 00` is a stuffed byte, `FF D0`-`D7` a restart); a file
+/// that ends early or has no end marker is left to the decoder, which refuses it.
+/// The fuzz target found a scan whose DC table was never defined
+/// (`fuzz/known/gltf_image-jpeg-undefined-table-panic`): the decoder unwrapped the missing table.
+fn structure(bytes: &[u8]) -> Result<(), String> {
+    let byte = |at: usize| bytes.get(at).copied();
+    let truncated = || Ok(());
     let mut at = 2; // after SOI (FF D8), which the format guess has seen
+    let mut frame: Option<Vec<Component>> = None;
+    let (mut dc, mut ac, mut quant) = ([false; 4], [false; 4], [false; 4]);
     loop {
-        // Markers may be preceded by any number of FF fill bytes.
-        while *bytes.get(at)? == 0xFF && *bytes.get(at + 1)? == 0xFF {
+        // A marker, after any number of FF fill bytes. Bytes between a segment and
+        // the next marker are skipped, as decoders do ("extraneous bytes").
+        while byte(at).is_some_and(|b| b != 0xFF) {
             at += 1;
         }
-        if *bytes.get(at)? != 0xFF {
-            return None;
+        if byte(at).is_none() {
+            return truncated();
         }
-        let marker = *bytes.get(at + 1)?;
-        // Markers without a length: TEM and the restart markers.
-        if marker == 0x01 || (0xD0..=0xD7).contains(&marker) {
-            at += 2;
-            continue;
+        while byte(at + 1) == Some(0xFF) {
+            at += 1;
         }
-        let length = usize::from(u16::from_be_bytes([
-            *bytes.get(at + 2)?,
-            *bytes.get(at + 3)?,
-        ]));
-        let segment = bytes.get(at + 4..at + 2 + length)?;
+        let Some(marker) = byte(at + 1) else {
+            return truncated();
+        };
         match marker {
-            // SOF0-3, 5-7, 9-11, 13-15 (C4 is DHT, C8 JPG, CC DAC).
-            0xC0..=0xCF if !matches!(marker, 0xC4 | 0xC8 | 0xCC) => {
-                // Precision, height, width, then the component count.
-                let count = usize::from(*segment.get(5)?);
-                let specs = segment.get(6..6 + 3 * count)?;
-                return Some(
-                    specs
-                        .chunks_exact(3)
-                        .map(|c| (c[1] >> 4, c[1] & 0x0F))
-                        .collect(),
-                );
+            0xD9 => return Ok(()),
+            0x01 | 0xD0..=0xD7 => {
+                at += 2;
+                continue;
             }
-            // SOS or EOI before any frame header.
-            0xDA | 0xD9 => return None,
-            _ => at += 2 + length,
+            0x00 | 0xD8 => {
+                return Err(format!("byte {at}: marker FF {marker:02X} out of place"));
+            }
+            _ => {}
         }
+        let (Some(hi), Some(lo)) = (byte(at + 2), byte(at + 3)) else {
+            return truncated();
+        };
+        let length = usize::from(u16::from_be_bytes([hi, lo]));
+        if length < 2 {
+            return Err(format!(
+                "byte {at}: a segment of length {length}; expected at least 2"
+            ));
+        }
+        let Some(segment) = bytes.get(at + 4..at + 2 + length) else {
+            return truncated();
+        };
+        let short = || format!("byte {at}: the FF {marker:02X} segment is too short");
+        match marker {
+            0xDB => {
+                let mut rest = segment;
+                while let [pq_tq, tail @ ..] = rest {
+                    let size = if pq_tq >> 4 == 0 { 64 } else { 128 };
+                    let table = usize::from(pq_tq & 0x0F);
+                    if table > 3 || tail.len() < size {
+                        return Err(format!("byte {at}: quantization table {table} of {} bytes; expected tables 0 to 3 of {size} bytes", tail.len()));
+                    }
+                    quant[table] = true;
+                    rest = &tail[size..];
+                }
+            }
+            0xC4 => {
+                let mut rest = segment;
+                while let [tc_th, tail @ ..] = rest {
+                    let (class, table) = (tc_th >> 4, usize::from(tc_th & 0x0F));
+                    let counts = tail.get(..16).ok_or_else(short)?;
+                    let values: usize = counts.iter().map(|&c| usize::from(c)).sum();
+                    if class > 1 || table > 3 || tail.len() < 16 + values {
+                        return Err(format!("byte {at}: Huffman table class {class} number {table}; expected class 0 or 1, number 0 to 3, and its {values} values"));
+                    }
+                    if class == 0 {
+                        dc[table] = true
+                    } else {
+                        ac[table] = true
+                    }
+                    rest = &tail[16 + values..];
+                }
+            }
+            0xC0..=0xC2 => {
+                if frame.is_some() {
+                    return Err(format!("byte {at}: a second frame header; expected one"));
+                }
+                let count = usize::from(*segment.get(5).ok_or_else(short)?);
+                let specs = segment.get(6..6 + 3 * count).ok_or_else(short)?;
+                if !(1..=4).contains(&count) {
+                    return Err(format!("the frame has {count} components; expected 1 to 4"));
+                }
+                let components: Vec<Component> = specs
+                    .chunks_exact(3)
+                    .map(|c| Component {
+                        id: c[0],
+                        sampling: (c[1] >> 4, c[1] & 0x0F),
+                        table: c[2],
+                    })
+                    .collect();
+                let sampling: Vec<(u8, u8)> = components.iter().map(|c| c.sampling).collect();
+                supported_sampling(&sampling)?;
+                frame = Some(components);
+            }
+            0xC3 | 0xC5..=0xC7 | 0xC9..=0xCB | 0xCD..=0xCF => {
+                return Err(format!("frame type FF {marker:02X} (lossless, hierarchical or arithmetic-coded); expected baseline, extended or progressive Huffman JPEG"));
+            }
+            0xDA => {
+                let frame = frame
+                    .as_ref()
+                    .ok_or_else(|| format!("byte {at}: a scan before the frame header"))?;
+                let count = usize::from(*segment.first().ok_or_else(short)?);
+                let specs = segment.get(1..1 + 2 * count).ok_or_else(short)?;
+                let spectrum = segment
+                    .get(1 + 2 * count..3 + 2 * count)
+                    .ok_or_else(short)?;
+                if !(1..=4).contains(&count) {
+                    return Err(format!(
+                        "byte {at}: a scan of {count} components; expected 1 to 4"
+                    ));
+                }
+                for spec in specs.chunks_exact(2) {
+                    let component = frame.iter().find(|c| c.id == spec[0]).ok_or_else(|| {
+                        format!(
+                            "byte {at}: a scan names component {}, which the frame has not",
+                            spec[0]
+                        )
+                    })?;
+                    let (td, ta) = (usize::from(spec[1] >> 4), usize::from(spec[1] & 0x0F));
+                    let defined =
+                        |tables: &[bool; 4], t: usize| tables.get(t).copied().unwrap_or(false);
+                    let missing = if spectrum[0] == 0 && !defined(&dc, td) {
+                        Some(format!("DC Huffman table {td}"))
+                    } else if spectrum[1] > 0 && !defined(&ac, ta) {
+                        Some(format!("AC Huffman table {ta}"))
+                    } else if !defined(&quant, usize::from(component.table)) {
+                        Some(format!("quantization table {}", component.table))
+                    } else {
+                        None
+                    };
+                    if let Some(table) = missing {
+                        return Err(format!("byte {at}: a scan of component {} uses {table}, which is not defined before it", component.id));
+                    }
+                }
+                // The entropy-coded data, up to the next marker.
+                at += 2 + length;
+                while let Some(b) = byte(at) {
+                    if b == 0xFF && !matches!(byte(at + 1), Some(0x00 | 0xD0..=0xD7)) {
+                        break;
+                    }
+                    at += 1;
+                }
+                continue;
+            }
+            _ => {}
+        }
+        at += 2 + length;
     }
 }
 
@@ -145,23 +273,63 @@ mod tests {
             err.contains("component 2 is sampled 2 x 1 and component 1 1 x 1"),
             "{err}"
         );
-        // Control: the image crate's file (4:4:4) reads as three 1 x 1 components.
-        assert_eq!(
-            super::frame_sampling(&valid_jpeg()),
-            Some(vec![(1, 1), (1, 1), (1, 1)])
-        );
-        // A frame header after fill bytes and an APP0 segment, 4:2:0.
+        // Control: the image crate's file (4:4:4) passes the walk, and so does a
+        // 4:2:0 frame header after fill bytes and an APP0 segment.
+        assert_eq!(super::structure(&valid_jpeg()), Ok(()));
         let header = [
             0xFF, 0xD8, 0xFF, 0xFF, 0xE0, 0x00, 0x04, 0xAB, 0xCD, // SOI, fill, APP0
             0xFF, 0xC0, 0x00, 0x11, 8, 0, 16, 0, 16, 3, // SOF0: 16 x 16, 3 components
             1, 0x22, 0, 2, 0x11, 1, 3, 0x11, 1,
         ];
-        assert_eq!(
-            super::frame_sampling(&header),
-            Some(vec![(2, 2), (1, 1), (1, 1)])
+        assert_eq!(super::structure(&header), Ok(()));
+        let mut chroma_finer = header;
+        chroma_finer[23] = 0x22;
+        chroma_finer[20] = 0x11;
+        assert!(super::structure(&chroma_finer).is_err());
+    }
+
+    /// The baseline JPEG whose scan uses a Huffman table never defined (the decoder
+    /// unwrapped the missing table) is refused with the table named; so are a
+    /// valid file with its tables renamed away, a second frame header and a scan
+    /// before the frame header.
+    #[test]
+    fn a_jpeg_scan_with_an_undefined_table_is_refused() {
+        let input = include_bytes!("../../../fuzz/known/gltf_image-jpeg-undefined-table-panic");
+        let budget = Budget::new(1 << 30);
+        let err = decode(&input[2..], Some("image/jpeg"), &budget).unwrap_err();
+        assert!(
+            err.contains("uses AC Huffman table 1, which is not defined before it"),
+            "{err}"
         );
-        // Cut inside the frame header: left to the decoder.
-        assert_eq!(super::frame_sampling(&header[..20]), None);
+        // A valid file whose DHT segments are renamed to COM (comments): its scan
+        // uses tables never defined.
+        let mut jpeg = valid_jpeg();
+        for i in 0..jpeg.len() - 1 {
+            if jpeg[i] == 0xFF && jpeg[i + 1] == 0xC4 {
+                jpeg[i + 1] = 0xFE;
+            }
+        }
+        let err = super::structure(&jpeg).unwrap_err();
+        assert!(
+            err.contains("Huffman table 0, which is not defined before it"),
+            "{err}"
+        );
+        // The input's own second frame header, with its first scan's tables there.
+        let mut twice = valid_jpeg();
+        let sof = (0..twice.len())
+            .find(|&i| twice[i] == 0xFF && twice[i + 1] == 0xC0)
+            .unwrap();
+        let length = usize::from(twice[sof + 3]) + 2;
+        let header = twice[sof..sof + length].to_vec();
+        twice.splice(sof..sof, header);
+        assert!(super::structure(&twice)
+            .unwrap_err()
+            .contains("a second frame header"));
+        // And a scan before any frame header.
+        let scan_first = [0xFF, 0xD8, 0xFF, 0xDA, 0x00, 0x08, 1, 1, 0, 0, 63, 0];
+        assert!(super::structure(&scan_first)
+            .unwrap_err()
+            .contains("before the frame header"));
     }
 
     #[test]
