@@ -1,7 +1,8 @@
 //! Flatness, measured on rptam's own images with a stroke of known size: a
 //! uniform box stroke (30x4 px, ink 0.7) drawn on the facing plane at level
-//! fractions 1/8, 3/8, 5/8 and 7/8 of an octave (away from whole levels, so
-//! that the image holds one level), each stroke that lies alone
+//! fractions 1/8, 3/8, 5/8 and 7/8 of an octave (away from whole levels: where
+//! the image holds two levels, the strokes cut where the level changes can
+//! outnumber those that lie alone at this tone), each stroke that lies alone
 //! measured one by one (`rptam::reference::coherence::isolated_strokes`), keeps
 //! its size on screen (docs/method.md section 3: `2^m F e` in seed space is `e`
 //! pixels at every `m`). Negative control: a 45 px stroke reads 1.5 times longer.

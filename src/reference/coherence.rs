@@ -469,21 +469,28 @@ const MIN_PIECE_PIXELS: usize = 8;
 /// count for [`isolated_strokes`].
 const FAINT_PIECE: f64 = 0.25;
 
+/// The least length over width of a piece of ink [`isolated_strokes`] counts.
+const MIN_ASPECT: f64 = 2.0;
+
 /// Strokes [`isolated_strokes`] needs to report a size.
 pub const MIN_ISOLATED_STROKES: usize = 5;
 
 /// The stroke size in the rectangle `(x0, y0, x1, y1)` of a `width`-pixel-wide
 /// image, from the strokes themselves rather than from the texture's
 /// autocorrelation: the 8-connected pieces of ink (above 1.5/255) that do not
-/// touch the rectangle's border; of those, the ones whose area is within 15% of
-/// the most common area (a stroke that lies alone; strokes that overlap make
-/// larger pieces); for each, the principal axes of its ink (ink-weighted second
-/// moments of the pixels, each pixel a unit square), `sqrt(12)` standard
-/// deviations along and across; the medians. A lone stroke's ink is its opacity
-/// times its texture, so the moments do not depend on the opacity. The
-/// autocorrelation ([`stroke_extent`]) also counts a stroke's neighbours, which
-/// the nested seed pattern places at a spacing that changes with the level
-/// fraction while the strokes keep their size: this estimator does not.
+/// touch the rectangle's border, of at least 8 pixels, their darkest pixel at
+/// least a quarter of the darkest piece's (faint strokes break into specks), at
+/// least twice as long as wide (by the axes below); of those, the ones whose
+/// area is within 15% of a stroke's area (the smallest area that at least half
+/// as many pieces share within 15% as the most shared area: a stroke that lies
+/// alone; strokes that overlap make larger pieces); for each, the principal
+/// axes of its ink (ink-weighted second moments of the pixels, each pixel a unit
+/// square), `sqrt(12)` standard deviations along and across; the medians. A
+/// lone stroke's ink is its opacity times its texture, so the moments do not
+/// depend on the opacity. The autocorrelation ([`stroke_extent`]) also counts a
+/// stroke's neighbours, which the nested seed pattern places at a spacing that
+/// changes with the level fraction while the strokes keep their size: this
+/// estimator does not.
 pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> Option<StrokeSize> {
     let (x0, y0, x1, y1) = rect;
     let w = width as usize;
@@ -532,46 +539,59 @@ pub fn isolated_strokes(ink: &[f64], width: u32, rect: (u32, u32, u32, u32)) -> 
             }
         }
     }
-    // A stroke's area: the smallest area that at least half as many pieces share
-    // (within 15%) as the most shared one. Strokes that overlap or touch make
-    // larger pieces, which a regular pattern can make common too; the faint
-    // ends of a stroke cut off by the floor make smaller ones, of scattered areas.
+    // Each piece's principal axes: (pixels, darkest, length, width, angle).
+    let mut pieces: Vec<(usize, f64, f64, f64, f64)> = pieces
+        .iter()
+        .filter(|p| p.2[0] > 0.0)
+        .map(|&(count, peak, m)| {
+            let (mx, my) = (m[1] / m[0], m[2] / m[0]);
+            // A pixel is a unit square: 1/12 of variance in every direction.
+            let sxx = m[3] / m[0] - mx * mx + 1.0 / 12.0;
+            let sxy = m[4] / m[0] - mx * my;
+            let syy = m[5] / m[0] - my * my + 1.0 / 12.0;
+            let mean = 0.5 * (sxx + syy);
+            let d = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
+            let angle = (0.5 * (2.0 * sxy).atan2(sxx - syy))
+                .to_degrees()
+                .rem_euclid(180.0);
+            let length = (12.0 * (mean + d)).sqrt();
+            (
+                count,
+                peak,
+                length,
+                (12.0 * (mean - d).max(0.0)).sqrt(),
+                angle,
+            )
+        })
+        .collect();
     // Faint strokes (fading, at a small opacity) break into specks at 8 bits:
     // pieces whose darkest pixel is under a quarter of the darkest piece's are
-    // left out.
+    // left out, and so are pieces less than twice as long as wide (a stroke is
+    // longer than wide; blotches of blurred or crossing strokes are not).
     let darkest = pieces.iter().map(|p| p.1).fold(0.0, f64::max);
-    pieces.retain(|p| p.1 >= FAINT_PIECE * darkest);
+    pieces.retain(|p| p.1 >= FAINT_PIECE * darkest && p.2 >= MIN_ASPECT * p.3);
+    // A stroke's area: the smallest area that at least half as many pieces share
+    // (within 15%) as the most shared one. Strokes that overlap or touch make
+    // larger pieces, which a regular pattern can make common too; the faint ends
+    // of strokes cut off by the floor make smaller ones, of scattered areas.
     let mut areas: Vec<usize> = pieces.iter().map(|p| p.0).collect();
     areas.sort_unstable();
-    let within = |a: usize| {
+    let covered = |a: usize| {
         let (lo, hi) = (a as f64 / 1.15, a as f64 * 1.15);
-        areas.partition_point(|&b| (b as f64) <= hi) - areas.partition_point(|&b| (b as f64) < lo)
+        let from = areas.partition_point(|&b| (b as f64) < lo);
+        let to = areas.partition_point(|&b| (b as f64) <= hi);
+        to - from
     };
-    let most = areas.iter().map(|&a| within(a)).max()?;
-    let mode = *areas.iter().find(|&&a| 2 * within(a) >= most)?;
+    let most = areas.iter().map(|&a| covered(a)).max()?;
+    let mode = *areas.iter().find(|&&a| 2 * covered(a) >= most)?;
     let (lo, hi) = (mode as f64 / 1.15, mode as f64 * 1.15);
-    let mut lengths = Vec::new();
-    let mut widths = Vec::new();
-    let mut angles = Vec::new();
-    for (count, _, m) in &pieces {
-        if (*count as f64) < lo || (*count as f64) > hi || m[0] <= 0.0 {
-            continue;
-        }
-        let (mx, my) = (m[1] / m[0], m[2] / m[0]);
-        // A pixel is a unit square: 1/12 of variance in every direction.
-        let sxx = m[3] / m[0] - mx * mx + 1.0 / 12.0;
-        let sxy = m[4] / m[0] - mx * my;
-        let syy = m[5] / m[0] - my * my + 1.0 / 12.0;
-        let mean = 0.5 * (sxx + syy);
-        let d = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();
-        lengths.push((12.0 * (mean + d)).sqrt());
-        widths.push((12.0 * (mean - d).max(0.0)).sqrt());
-        angles.push(
-            (0.5 * (2.0 * sxy).atan2(sxx - syy))
-                .to_degrees()
-                .rem_euclid(180.0),
-        );
-    }
+    let chosen: Vec<_> = pieces
+        .iter()
+        .filter(|p| (p.0 as f64) >= lo && (p.0 as f64) <= hi)
+        .collect();
+    let lengths: Vec<f64> = chosen.iter().map(|p| p.2).collect();
+    let widths: Vec<f64> = chosen.iter().map(|p| p.3).collect();
+    let angles: Vec<f64> = chosen.iter().map(|p| p.4).collect();
     if lengths.len() < MIN_ISOLATED_STROKES {
         return None;
     }

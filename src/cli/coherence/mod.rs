@@ -923,7 +923,7 @@ fn flatness_light(one: &Style, settings: &HatchSettings) -> HatchSettings {
 
 /// The tone of the stroke-size images: with sequential fading a few strokes per
 /// seed tile, lying apart.
-const SPARSE_TONE: f64 = 0.03;
+const SPARSE_TONE: f64 = 0.06;
 
 /// The lighting of the stroke-size images: [`SPARSE_TONE`], the strokes fading in
 /// one by one (sequential tone fading; the level of detail's fading is the
