@@ -6,7 +6,7 @@ use ash::vk;
 
 use super::{CoverageUpdate, StyleResources};
 use crate::engine::view_mesh::{
-    ClusterCounts, ClusterRuns, LayerDraws, ViewCounts, ViewKey, ViewMesh, WorldMesh,
+    ClusterCounts, ClusterRuns, LayerDraws, ModelLayout, ViewCounts, ViewKey, ViewMesh, WorldMesh,
 };
 use crate::gpu::{target, target::Headless, Buffer, Context, FragmentCounter, GpuTimer};
 use crate::method::coverage::CoverageDesc;
@@ -71,8 +71,8 @@ pub struct Frame {
     /// [`Renderer::set_cluster_counts`] asked for them): its clusters culled and
     /// the layers each of the others' tone can reach.
     pub clusters: Option<ClusterCounts>,
-    /// For a world mesh ([`Renderer::render_world`], unless
-    /// [`Renderer::set_cluster_skip`] turned it off): the hatching draws by the
+    /// For a world mesh ([`Renderer::render_world`], where
+    /// [`Renderer::set_cluster_skip`] turned it on): the hatching draws by the
     /// layers each cluster reaches, and what they skip.
     pub layer_draws: Option<LayerDraws>,
 }
@@ -612,6 +612,12 @@ pub struct Renderer {
     view_built: Option<ViewBuilt>,
     /// View meshes [`Renderer::render_world`] has built.
     view_builds: u64,
+    /// The layout of the view mesh in `view_mesh` where it is the model's
+    /// ([`ViewMesh::model_layout`]): a camera whose view mesh has it too needs
+    /// only new positions there.
+    view_layout: Option<ModelLayout>,
+    /// Frames [`Renderer::render_world`] drew by rewriting those positions alone.
+    view_moves: u64,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
     /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).
     view_reuse: bool,
@@ -619,7 +625,7 @@ pub struct Renderer {
     /// [`Frame::clusters`] (off unless [`Renderer::set_cluster_counts`] turned it on).
     count_clusters: bool,
     /// Whether [`Renderer::render_world`] draws the hatching by the layers each
-    /// cluster reaches (on unless [`Renderer::set_cluster_skip`] turned it off).
+    /// cluster reaches (off unless [`Renderer::set_cluster_skip`] turned it on).
     cluster_skip: bool,
     /// Added to every cluster's layer limit ([`Renderer::set_layer_limit_offset`]).
     limit_offset: i32,
@@ -658,9 +664,11 @@ impl Renderer {
             view_mesh: None,
             view_built: None,
             view_builds: 0,
+            view_layout: None,
+            view_moves: 0,
             view_reuse: true,
             count_clusters: false,
-            cluster_skip: true,
+            cluster_skip: false,
             limit_offset: 0,
         })
     }
@@ -853,7 +861,11 @@ impl Renderer {
     /// The view mesh of `world` for `camera`, `style` and `level_limit` in this
     /// renderer's buffers: the one there if it was built from the same
     /// [`ViewKey`] (a still camera on the same world mesh: the same mesh, as
-    /// [`WorldMesh::view_mesh`] is a function of its key), else built and uploaded
+    /// [`WorldMesh::view_mesh`] is a function of its key); else, where the mesh
+    /// there has the model's layout and so would this camera's
+    /// ([`WorldMesh::moved_view`]: a moving camera that sees the whole model
+    /// unclipped), the same mesh made by rewriting its positions
+    /// ([`Renderer::view_moves`] counts those); else built and uploaded
     /// ([`Renderer::view_builds`] counts those). Returns its draw with the model's
     /// `material`, the camera to draw it with and its counts; the draw is valid
     /// until the next upload.
@@ -872,6 +884,38 @@ impl Renderer {
                 if built.key == key {
                     return Ok((ViewMesh::draw(gpu, material), built.camera, built.counts));
                 }
+            }
+        }
+        if let (true, Some(layout), Some(gpu)) =
+            (self.view_reuse, self.view_layout, self.view_mesh.as_mut())
+        {
+            // The buffers hold the model's layout: where this camera's view mesh
+            // has it too, only its positions differ (the same bits as a build).
+            if let Some(moved) = world
+                .moved_view(camera, style, level_limit)
+                .filter(|m| m.layout == layout)
+            {
+                // The buffers no longer hold what was there (also if this fails).
+                self.view_built = None;
+                self.view_layout = None;
+                // SAFETY: every frame this renderer submits is waited for, so no
+                // GPU work reads the view mesh.
+                unsafe { gpu.rewrite_positions(&moved.positions)? };
+                gpu.overdraw = Some(moved.overdraw);
+                self.view_layout = Some(layout);
+                self.view_moves += 1;
+                let counts = ViewCounts {
+                    triangles: moved.triangles,
+                    visible: moved.triangles,
+                    clipped: 0,
+                };
+                self.view_built = Some(ViewBuilt {
+                    key,
+                    camera: moved.camera,
+                    counts,
+                    runs: moved.runs,
+                });
+                return Ok((ViewMesh::draw(gpu, material), moved.camera, counts));
             }
         }
         let view = world.view_mesh(camera, style, level_limit);
@@ -898,9 +942,19 @@ impl Renderer {
         self.view_builds
     }
 
+    /// How many frames [`Renderer::render_world`] (or [`Renderer::prepare_world`])
+    /// drew with a view mesh it made by rewriting the positions of the one it had,
+    /// the model's layout in both ([`WorldMesh::moved_view`]): a moving camera
+    /// that sees the whole model unclipped. Not counted in
+    /// [`Renderer::view_builds`].
+    pub fn view_moves(&self) -> u64 {
+        self.view_moves
+    }
+
     /// Whether [`Renderer::render_world`] may draw the view mesh it has when the
-    /// key is the same (on by default). Off, it builds one for every frame: the
-    /// same images (tested), for measuring and checking the reuse.
+    /// key is the same, or rewrite only its positions where the new camera's view
+    /// mesh has the same layout (on by default). Off, it builds one for every
+    /// frame: the same images (tested), for measuring and checking the reuse.
     pub fn set_view_reuse(&mut self, reuse: bool) {
         self.view_reuse = reuse;
     }
@@ -914,10 +968,14 @@ impl Renderer {
     }
 
     /// Whether [`Renderer::render_world`] draws the hatching of its view mesh by
-    /// the layers each cluster's tone can reach (on by default): one draw per run
+    /// the layers each cluster's tone can reach (off by default): one draw per run
     /// of clusters with the same limit, whose fragments stop their layer loop
-    /// there ([`WorldMesh::layer_draws`]). Off, one draw of the whole mesh: the
-    /// same images (tested), for measuring and checking the skipping.
+    /// there ([`WorldMesh::layer_draws`]); off, one draw of the whole mesh. The
+    /// images are the same (tested). Off by default because it saves no
+    /// measurable time on lavapipe (BENCHMARKS.md "Layer limits per cluster"):
+    /// the shader's loop already leaves at the first listed layer that no pixel
+    /// of a SIMD group reaches, so a limit saves only that layer's test, while
+    /// each draw costs the driver time and memory.
     pub fn set_cluster_skip(&mut self, skip: bool) {
         self.cluster_skip = skip;
     }
@@ -943,9 +1001,11 @@ impl Renderer {
         // The buffers no longer hold what `render_world` built (also if the upload
         // fails half way).
         self.view_built = None;
+        self.view_layout = None;
         // SAFETY: every frame this renderer submits is waited for, so no GPU work
         // reads the previous view mesh.
         let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
+        self.view_layout = view.model_layout;
         Ok(ViewMesh::draw(gpu, material))
     }
 
