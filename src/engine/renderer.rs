@@ -486,11 +486,14 @@ impl Hatcher {
     /// [`Hatcher::record_draw_counted`], the hatching drawn as `draws` (ranges of
     /// the mesh's indices in their order, each with its layer limit; `None`: one
     /// draw of the whole mesh, every layer), where the frame is hatched. The depth
-    /// pre-pass and the paper are drawn whole.
+    /// pre-pass and the paper are drawn whole. The image is that of one whole draw
+    /// where every limit is exact for its range ([`LayerDraw`]); a limit that is
+    /// not (the negative control of [`Renderer::set_layer_limit_offset`]) changes
+    /// only the image, as the shader shades at most the frame's layers whatever
+    /// the limit.
     ///
     /// # Safety
-    /// As [`Hatcher::record_draw_counted`]; every limit must be exact for its
-    /// range ([`LayerDraw`]).
+    /// As [`Hatcher::record_draw_counted`].
     pub unsafe fn record_draw_split(
         &self,
         ctx: &Context,
