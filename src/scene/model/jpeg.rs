@@ -46,7 +46,8 @@ struct Component {
 /// 1 to 4 components sampled as [`supported_sampling`] says; every scan after the
 /// frame header, naming the frame's components, with each Huffman and
 /// quantization table it uses defined before it. The entropy-coded data between
-/// markers, and stray bytes before a marker, are skipped (`FF 00` is a stuffed byte, `FF D0`-`D7` a restart); a file
+/// markers, and stray bytes before a marker, are skipped (`FF 00` is a stuffed
+/// byte, `FF D0`-`D7` a restart); a file
 /// that ends early or has no end marker is left to the decoder, which refuses it.
 /// The fuzz target found a scan whose DC table was never defined
 /// (`fuzz/known/gltf_image-jpeg-undefined-table-panic`): the decoder unwrapped the missing table.
@@ -102,7 +103,11 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                     let size = if pq_tq >> 4 == 0 { 64 } else { 128 };
                     let table = usize::from(pq_tq & 0x0F);
                     if table > 3 || tail.len() < size {
-                        return Err(format!("byte {at}: quantization table {table} of {} bytes; expected tables 0 to 3 of {size} bytes", tail.len()));
+                        return Err(format!(
+                            "byte {at}: quantization table {table} of {} bytes; \
+                             expected tables 0 to 3 of {size} bytes",
+                            tail.len()
+                        ));
                     }
                     quant[table] = true;
                     rest = &tail[size..];
@@ -115,7 +120,10 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                     let counts = tail.get(..16).ok_or_else(short)?;
                     let values: usize = counts.iter().map(|&c| usize::from(c)).sum();
                     if class > 1 || table > 3 || tail.len() < 16 + values {
-                        return Err(format!("byte {at}: Huffman table class {class} number {table}; expected class 0 or 1, number 0 to 3, and its {values} values"));
+                        return Err(format!(
+                            "byte {at}: Huffman table class {class} number {table}; \
+                             expected class 0 or 1, number 0 to 3, and its {values} values"
+                        ));
                     }
                     if class == 0 {
                         dc[table] = true
@@ -147,7 +155,10 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                 frame = Some(components);
             }
             0xC3 | 0xC5..=0xC7 | 0xC9..=0xCB | 0xCD..=0xCF => {
-                return Err(format!("frame type FF {marker:02X} (lossless, hierarchical or arithmetic-coded); expected baseline, extended or progressive Huffman JPEG"));
+                return Err(format!(
+                    "frame type FF {marker:02X} (lossless, hierarchical or arithmetic-coded); \
+                     expected baseline, extended or progressive Huffman JPEG"
+                ));
             }
             0xDA => {
                 let frame = frame
@@ -183,7 +194,11 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                         None
                     };
                     if let Some(table) = missing {
-                        return Err(format!("byte {at}: a scan of component {} uses {table}, which is not defined before it", component.id));
+                        return Err(format!(
+                            "byte {at}: a scan of component {} uses {table}, \
+                             which is not defined before it",
+                            component.id
+                        ));
                     }
                 }
                 // The entropy-coded data, up to the next marker.
