@@ -285,15 +285,16 @@ fn still_camera_reuses_the_view_mesh_exactly() {
     rebuilding.destroy(&ctx);
 }
 
-/// A moving camera that sees the whole model unclipped: the renderer rewrites
-/// only the positions of the view mesh it holds (the model's layout,
-/// `WorldMesh::moved_view`), and every frame of an orbit with a zoom equals a
-/// full rebuild byte for byte (`set_view_reuse(false)`), with the same pre-pass
-/// decision. The negative controls: another pose (a new world mesh: its layout
-/// is not the one held), a view close enough to clip, and the way back from
-/// it each build; a clipped view is never drawn from the layout.
+/// A moving camera: the renderer writes only the positions, pieces and indices
+/// of the view mesh it holds (the same layout, `WorldMesh::moved_view`), and
+/// every frame equals a full rebuild byte for byte (`set_view_reuse(false)`),
+/// with the same pre-pass decision and counts: an orbit with a zoom that sees
+/// the whole torus unclipped, then a close orbit that clips and culls (some
+/// clusters tested triangle by triangle, the others decided by their spheres).
+/// The negative controls: another pose (a new world mesh: its layout is not
+/// the one held) builds, and the frames differ (the camera moved).
 #[test]
-fn moving_camera_rewrites_positions_exactly() {
+fn moving_camera_writes_its_changes_exactly() {
     let ctx = common::validated_context();
     let (mut moving, mut rebuilding) = (
         Renderer::new(&ctx, W, H).unwrap(),
@@ -334,7 +335,7 @@ fn moving_camera_rewrites_positions_exactly() {
     assert_eq!(
         (moving.view_builds(), moving.view_moves()),
         (1, 3),
-        "the first frame built, the others rewrote positions"
+        "the first frame built, the others were written"
     );
     assert_eq!(rebuilding.view_moves(), 0, "reuse off: no rewrites");
     assert!(
@@ -343,26 +344,53 @@ fn moving_camera_rewrites_positions_exactly() {
     );
     let ink = images[3].pixels().filter(|p| p.0[0] < 230).count();
     assert!(ink > 100, "the view must show strokes ({ink})");
-    // Another pose, a close view (clipped) and back to the orbit: each built.
-    let orbit = scene.camera(W, H, 0.5, 0.4, 0.5);
-    let close = scene.camera(W, H, 3.0, 0.4, 0.5);
-    for (k, (world, camera)) in [(&posed, &orbit), (&world, &close), (&world, &orbit)]
-        .into_iter()
-        .enumerate()
-    {
-        let (builds, moves) = (moving.view_builds(), moving.view_moves());
-        let got = frame(&mut moving, world, camera);
-        let want = frame(&mut rebuilding, world, camera);
-        assert_eq!(max_difference(&got.0, &want.0), 0, "case {k}");
+    // A close orbit (clipped, cut and culled): written into the same layout
+    // (the first frame may build, to grow the buffers for its pieces).
+    let mut close = Vec::new();
+    for k in 0..3 {
+        let step = f64::from(k);
+        let camera = scene.camera(W, H, 2.0 + step / 8.0, 0.4 + (2.0 * step).to_radians(), 0.5);
+        let moves = moving.view_moves();
+        let got = frame(&mut moving, &world, &camera);
+        let want = frame(&mut rebuilding, &world, &camera);
+        assert_eq!(max_difference(&got.0, &want.0), 0, "close {k}");
+        assert_eq!((got.1, got.2), (want.1, want.2), "close {k}");
         assert_eq!(
-            (moving.view_builds(), moving.view_moves()),
-            (builds + 1, moves),
-            "case {k}: built"
+            moving.view_moves(),
+            moves + u64::from(k > 0),
+            "close {k}: written"
         );
-        if k == 1 {
-            assert!(got.2.clipped > 0, "the close view clips: {:?}", got.2);
-        }
+        let c = got.2;
+        assert!(
+            c.clipped > 0 && c.visible < c.triangles + c.clipped,
+            "close {k}: {c:?}"
+        );
+        assert!(
+            c.tested_clusters > 0 && c.sphere_clusters > 0,
+            "close {k}: {c:?}"
+        );
+        close.push(got.0);
     }
+    assert!(
+        max_difference(&close[0], &close[2]) > 0,
+        "the close camera moved"
+    );
+    assert_eq!(
+        moving.view_builds(),
+        2,
+        "the first frame and the first close one built"
+    );
+    // Another pose: another layout, built.
+    let orbit = scene.camera(W, H, 0.5, 0.4, 0.5);
+    let (builds, moves) = (moving.view_builds(), moving.view_moves());
+    let got = frame(&mut moving, &posed, &orbit);
+    let want = frame(&mut rebuilding, &posed, &orbit);
+    assert_eq!(max_difference(&got.0, &want.0), 0, "posed");
+    assert_eq!(
+        (moving.view_builds(), moving.view_moves()),
+        (builds + 1, moves),
+        "posed: built"
+    );
     common::assert_validation_clean(&ctx);
     moving.destroy(&ctx);
     rebuilding.destroy(&ctx);

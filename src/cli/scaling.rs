@@ -7,9 +7,10 @@
 //! copy the camera-relative path holds, counted from its lists' capacities (the
 //! world mesh, the view mesh until its upload) and from the allocator (the view
 //! mesh's GPU buffers), the view mesh's build and upload, the view step of a frame
-//! with a still camera (drawn again) and along an orbit with a zoom (as the
-//! renderer does it: positions rewritten where the model stays whole in view;
-//! and with its reuse off: built and uploaded, alternated), and
+//! with a still camera (drawn again), along an orbit with a zoom and along a
+//! close orbit that clips and culls (as the renderer does it: the moved view
+//! written into the buffers it holds; and with its reuse off: built and
+//! uploaded, alternated), and
 //! the floor, TAM and C64 (with and without the depth pre-pass) hatching passes,
 //! all drawing the view mesh as a tool does (the scene's mesh is freed once the
 //! world mesh is built). Variants alternate within each repeat so
@@ -28,7 +29,7 @@ use rptam::mesh::Mesh;
 use rptam::scene::mesh::Overdraw;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Style;
-use rptam::view_mesh::{WorldMesh, WorldMeshBytes};
+use rptam::view_mesh::{ViewCounts, WorldMesh, WorldMeshBytes};
 use serde::Serialize;
 
 use super::GpuArgs;
@@ -146,9 +147,25 @@ struct SizeReport {
     /// View meshes built over the still and over the moving repeats (reuse on).
     view_builds_still: u64,
     view_builds_moving: u64,
-    /// Moving frames drawn by rewriting the positions alone
+    /// Moving frames drawn by writing a moved view into the buffers held
     /// ([`Renderer::view_moves`]).
     view_moves_moving: u64,
+    /// The same along a close orbit with a zoom (3 octaves in: clipped, cut and
+    /// culled), after the previous close camera: as the renderer does it and
+    /// with its reuse off, ms, and in CPU ms.
+    view_close_ms: f64,
+    view_close_rebuilt_ms: f64,
+    view_close_cpu_ms: Option<f64>,
+    view_close_rebuilt_cpu_ms: Option<f64>,
+    /// The C64 pass (pre-pass as the estimate decides) at those close cameras.
+    c64_close_ms: f64,
+    /// View meshes built and moved views written over the close repeats.
+    view_builds_close: u64,
+    view_moves_close: u64,
+    /// The counts of the last close view mesh.
+    view_close_counts: ViewCounts,
+    /// Clusters of the world mesh.
+    clusters: usize,
     floor_ms: f64,
     tam_ms: f64,
     c64_prepass_ms: f64,
@@ -280,7 +297,7 @@ pub fn run(
             if r.prepass_identical { "" } else { " (images differ!)" },
         );
     }
-    println!("\nThe view step per frame (`Renderer::prepare_world`) with a still camera (the view mesh drawn again) and along an orbit with a zoom (a new camera after the still one: as the renderer does it, positions rewritten where the view mesh keeps the model's layout, and with its reuse off, built and uploaded, alternated), wall ms and the main thread's CPU ms, and its share of the frame (view + C64; wall, and CPU ms against the C64 wall); view meshes built and positions rewritten over the repeats; the forced rebuild's build alone in CPU ms:\n");
+    println!("\nThe view step per frame (`Renderer::prepare_world`) with a still camera (the view mesh drawn again) and along an orbit with a zoom (a new camera after the still one: as the renderer does it, the moved view written into the buffers it holds, and with its reuse off, built and uploaded, alternated), wall ms and the main thread's CPU ms, and its share of the frame (view + C64; wall, and CPU ms against the C64 wall); view meshes built and moved views written over the repeats; the forced rebuild's build alone in CPU ms:\n");
     println!("| mesh | triangles | still ms (CPU) | still share | builds | moving ms (CPU) | moving share (CPU) | builds + rewrites | moving rebuilt ms (CPU) | rebuilt share (CPU) | forced build CPU ms |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let cpu = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{ms:.3}"));
@@ -306,6 +323,35 @@ pub fn run(
             share(r.view_moving_rebuilt_ms),
             cpu_share(r.view_moving_rebuilt_cpu_ms),
             cpu(r.view_build_cpu_ms),
+        );
+    }
+    println!("\nThe view step along a close orbit with a zoom (3 octaves in: clipped, cut and culled; each camera after the previous one), as the renderer does it and with its reuse off, wall ms and the main thread's CPU ms, and its share of the frame (view + C64 at the close camera; wall, and CPU ms against the C64 wall); view meshes built and moved views written over the repeats; the last close view's triangles, clipped, and clusters decided by spheres and tested:\n");
+    println!("| mesh | triangles | close ms (CPU) | close share (CPU) | builds + writes | close rebuilt ms (CPU) | rebuilt share (CPU) | C64 close ms | drawn, clipped | clusters by sphere, tested, all |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for r in &reports {
+        let share = |v: f64| 100.0 * v / (v + r.c64_close_ms);
+        let cpu_share = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{:.2}%", share(ms)));
+        let c = r.view_close_counts;
+        println!(
+            "| {} | {} | {:.1} ({}) | {:.2}% ({}) | {} + {} | {:.1} ({}) | {:.1}% ({}) | {:.1} | {}, {} | {}, {}, {} |",
+            r.mesh,
+            r.triangles,
+            r.view_close_ms,
+            cpu(r.view_close_cpu_ms),
+            share(r.view_close_ms),
+            cpu_share(r.view_close_cpu_ms),
+            r.view_builds_close,
+            r.view_moves_close,
+            r.view_close_rebuilt_ms,
+            cpu(r.view_close_rebuilt_cpu_ms),
+            share(r.view_close_rebuilt_ms),
+            cpu_share(r.view_close_rebuilt_cpu_ms),
+            r.c64_close_ms,
+            c.triangles,
+            c.clipped,
+            c.sphere_clusters,
+            c.tested_clusters,
+            r.clusters,
         );
     }
     println!("\nWorld mesh bytes per triangle (model vertices, f64 positions, triangles, footprints, BVH):\n");
@@ -399,6 +445,14 @@ fn measure(
             scene.camera(w, h, step / 8.0, (2.0 * step).to_radians(), 0.0)
         })
         .collect();
+    // A close orbit with a zoom, 3 octaves in (clipped, cut and culled): each
+    // frame after the previous one.
+    let close: Vec<_> = (0..=frames)
+        .map(|k| {
+            let step = f64::from(k);
+            scene.camera(w, h, 3.0 + step / 8.0, (2.0 * step).to_radians(), 0.0)
+        })
+        .collect();
     let scene_mesh_bytes = scene.mesh.heap_bytes();
     let triangles = scene.mesh.indices.len() / 3;
     let vertices = scene.mesh.vertices.len();
@@ -459,16 +513,18 @@ fn measure(
         &drawn_camera,
         &settings,
     )?;
-    let mut t: [Vec<f64>; 9] = Default::default();
+    let mut t: [Vec<f64>; 12] = Default::default();
     // Thread CPU ms of the forced build, the still, the moving and the moving
-    // rebuilt view step.
-    let mut cpu: [Vec<f64>; 4] = Default::default();
+    // rebuilt view step, the close and the close rebuilt one.
+    let mut cpu: [Vec<f64>; 6] = Default::default();
     let mut cpu_since = |k: usize, before: Option<u64>| {
         if let Some(ms) = super::measure::cpu_ms(before, super::measure::thread_cpu_ns()) {
             cpu[k].push(ms);
         }
     };
     let (mut builds_still, mut builds_moving, mut moves) = (0, 0, 0);
+    let (mut builds_close, mut moves_close) = (0, 0);
+    let mut close_counts = ViewCounts::default();
     let mut identical = true;
     let mut with_layers = 0;
     for (repeat, moved) in moving.iter().enumerate() {
@@ -534,10 +590,37 @@ fn measure(
                 moves += renderer.view_moves() - moved_before;
             }
         }
+        // The close orbit: a close camera after the previous one, as the
+        // renderer does it and with its reuse off, alternating which goes first;
+        // then the C64 pass at it.
+        for reuse in [repeat % 2 == 0, repeat % 2 == 1] {
+            renderer.prepare_world(ctx, &world, None, style64, &close[repeat], level_limit)?;
+            renderer.set_view_reuse(reuse);
+            let (builds, moved_before) = (renderer.view_builds(), renderer.view_moves());
+            let (started, cpu_before) = (Instant::now(), super::measure::thread_cpu_ns());
+            let (draw, drawn_camera, counts) = renderer.prepare_world(
+                ctx,
+                &world,
+                None,
+                style64,
+                &close[repeat + 1],
+                level_limit,
+            )?;
+            t[if reuse { 9 } else { 10 }].push(ms_since(started));
+            cpu_since(if reuse { 4 } else { 5 }, cpu_before);
+            renderer.set_view_reuse(true);
+            if reuse {
+                builds_close += renderer.view_builds() - builds;
+                moves_close += renderer.view_moves() - moved_before;
+                close_counts = counts;
+                let c64 = renderer.render(ctx, &draw, style64, &drawn_camera, &settings)?;
+                t[11].push(c64.timings.hatch_ms);
+            }
+        }
     }
-    let [view_build_ms, view_upload_ms, floor_ms, tam_ms, c64_prepass_ms, c64_no_prepass_ms, view_still_ms, view_moving_ms, view_moving_rebuilt_ms] =
+    let [view_build_ms, view_upload_ms, floor_ms, tam_ms, c64_prepass_ms, c64_no_prepass_ms, view_still_ms, view_moving_ms, view_moving_rebuilt_ms, view_close_ms, view_close_rebuilt_ms, c64_close_ms] =
         t.map(median);
-    let [view_build_cpu_ms, view_still_cpu_ms, view_moving_cpu_ms, view_moving_rebuilt_cpu_ms] =
+    let [view_build_cpu_ms, view_still_cpu_ms, view_moving_cpu_ms, view_moving_rebuilt_cpu_ms, view_close_cpu_ms, view_close_rebuilt_cpu_ms] =
         cpu.map(|v| (!v.is_empty()).then(|| median(v)));
     Ok(SizeReport {
         mesh: mesh_name.to_string(),
@@ -568,6 +651,15 @@ fn measure(
         view_builds_still: builds_still,
         view_builds_moving: builds_moving,
         view_moves_moving: moves,
+        view_close_ms,
+        view_close_rebuilt_ms,
+        view_close_cpu_ms,
+        view_close_rebuilt_cpu_ms,
+        c64_close_ms,
+        view_builds_close: builds_close,
+        view_moves_close: moves_close,
+        view_close_counts: close_counts,
+        clusters: world.cluster_count(),
         floor_ms,
         tam_ms,
         c64_prepass_ms,

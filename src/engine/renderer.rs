@@ -637,11 +637,11 @@ pub struct Renderer {
     view_built: Option<ViewBuilt>,
     /// View meshes [`Renderer::render_world`] has built.
     view_builds: u64,
-    /// The layout of the view mesh in `view_mesh` where it is the model's
-    /// ([`ViewMesh::model_layout`]): a camera whose view mesh has it too needs
-    /// only new positions there.
+    /// The layout of the view mesh in `view_mesh` ([`ViewMesh::model_layout`]):
+    /// a camera whose view mesh has it too needs only its positions, pieces and
+    /// indices written there.
     view_layout: Option<ModelLayout>,
-    /// Frames [`Renderer::render_world`] drew by rewriting those positions alone.
+    /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
     /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).
@@ -887,13 +887,13 @@ impl Renderer {
     /// renderer's buffers: the one there if it was built from the same
     /// [`ViewKey`] (a still camera on the same world mesh: the same mesh, as
     /// [`WorldMesh::view_mesh`] is a function of its key); else, where the mesh
-    /// there has the model's layout and so would this camera's
-    /// ([`WorldMesh::moved_view`]: a moving camera that sees the whole model
-    /// unclipped), the same mesh made by rewriting its positions
-    /// ([`Renderer::view_moves`] counts those); else built and uploaded
-    /// ([`Renderer::view_builds`] counts those). Returns its draw with the model's
-    /// `material`, the camera to draw it with and its counts; the draw is valid
-    /// until the next upload.
+    /// there has the same layout (the same world mesh at the same scale) and its
+    /// buffers have room, the same mesh made by writing there what
+    /// [`WorldMesh::moved_view`] computes: the shared vertices' positions, the
+    /// clipped and cut pieces and the indices ([`Renderer::view_moves`] counts
+    /// those); else built and uploaded ([`Renderer::view_builds`] counts those).
+    /// Returns its draw with the model's `material`, the camera to draw it with
+    /// and its counts; the draw is valid until the next upload.
     pub fn prepare_world(
         &mut self,
         ctx: &Context,
@@ -911,29 +911,31 @@ impl Renderer {
                 }
             }
         }
-        if let (true, Some(layout), Some(gpu)) =
-            (self.view_reuse, self.view_layout, self.view_mesh.as_mut())
-        {
-            // The buffers hold the model's layout: where this camera's view mesh
-            // has it too, only its positions differ (the same bits as a build).
-            if let Some(moved) = world
-                .moved_view(camera, style, level_limit)
-                .filter(|m| m.layout == layout)
-            {
-                // The buffers no longer hold what was there (also if this fails).
+        let moved = world.moved_view(camera, style, level_limit);
+        let counts = ViewCounts {
+            triangles: moved.indices.len() / 3,
+            visible: moved.visible,
+            clipped: moved.clipped,
+            sphere_clusters: moved.sphere_clusters,
+            tested_clusters: moved.tested_clusters,
+        };
+        let same_layout = self.view_layout == Some(moved.layout) && !moved.indices.is_empty();
+        if let (true, true, Some(gpu)) = (self.view_reuse, same_layout, self.view_mesh.as_mut()) {
+            if gpu.fits(
+                moved.positions.len() + moved.pieces.len(),
+                moved.indices.len(),
+            ) {
+                // The buffers hold the same layout: only the positions, the
+                // pieces and the indices differ (the same bits as a build).
+                // They no longer hold what was there (also if this fails).
                 self.view_built = None;
                 self.view_layout = None;
                 // SAFETY: every frame this renderer submits is waited for, so no
                 // GPU work reads the view mesh.
-                unsafe { gpu.rewrite_positions(&moved.positions)? };
+                unsafe { gpu.rewrite_moved(&moved.positions, &moved.pieces, &moved.indices)? };
                 gpu.overdraw = Some(moved.overdraw);
-                self.view_layout = Some(layout);
+                self.view_layout = Some(moved.layout);
                 self.view_moves += 1;
-                let counts = ViewCounts {
-                    triangles: moved.triangles,
-                    visible: moved.triangles,
-                    clipped: 0,
-                };
                 self.view_built = Some(ViewBuilt {
                     key,
                     camera: moved.camera,
@@ -943,14 +945,9 @@ impl Renderer {
                 return Ok((ViewMesh::draw(gpu, material), moved.camera, counts));
             }
         }
-        let view = world.view_mesh(camera, style, level_limit);
+        let view = moved.into_view_mesh(world);
         self.view_builds += 1;
         let draw = self.upload_view(ctx, &view, material)?;
-        let counts = ViewCounts {
-            triangles: view.mesh.indices.len() / 3,
-            visible: view.visible,
-            clipped: view.clipped,
-        };
         self.view_built = Some(ViewBuilt {
             key,
             camera: view.camera,
@@ -968,10 +965,9 @@ impl Renderer {
     }
 
     /// How many frames [`Renderer::render_world`] (or [`Renderer::prepare_world`])
-    /// drew with a view mesh it made by rewriting the positions of the one it had,
-    /// the model's layout in both ([`WorldMesh::moved_view`]): a moving camera
-    /// that sees the whole model unclipped. Not counted in
-    /// [`Renderer::view_builds`].
+    /// drew with a view mesh it made by writing a moved camera's positions,
+    /// pieces and indices into the one it had, of the same layout
+    /// ([`WorldMesh::moved_view`]). Not counted in [`Renderer::view_builds`].
     pub fn view_moves(&self) -> u64 {
         self.view_moves
     }

@@ -1,4 +1,5 @@
-//! The loop over the triangles in view that builds a [`ViewMesh`] for one camera.
+//! The loop over the triangles in view that builds a view mesh for one camera:
+//! all of it but the fixed attributes of the model's layout ([`MovedView`]).
 
 use glam::{DMat4, DVec3};
 
@@ -6,41 +7,110 @@ use super::clip::clip;
 use super::emit::Emitter;
 use super::frame::{Corner, ViewFrame};
 use super::layer_draws::ClusterRuns;
-use super::{ModelLayout, ViewMesh, WorldMesh};
+use super::moving::drawn_position;
+use super::{ModelLayout, MovedView, ViewMesh, WorldMesh};
 use crate::method::style::Style;
 use crate::scene::camera::Camera;
-use crate::scene::mesh::{Mesh, OverdrawCounter};
+use crate::scene::mesh::OverdrawCounter;
+
+/// What a frame knows of a cluster before its triangles are visited.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum ClusterState {
+    /// Its sphere proves every triangle drawn whole with the model's vertices.
+    Shared,
+    /// Its triangles are tested one by one; none visited yet.
+    Untested,
+    /// Its triangles are tested one by one; some visited.
+    Tested,
+}
 
 impl WorldMesh {
     /// The camera-relative mesh to draw with `camera` and `style` (whose layers'
     /// detail directions and density set the levels of detail), levels clamped to
     /// +-`level_limit` as the shader clamps them.
     pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
+        self.moved_view(camera, style, level_limit)
+            .into_view_mesh(self)
+    }
+
+    /// All of [`WorldMesh::view_mesh`] for `camera`, `style` and `level_limit`
+    /// but the attributes its layout fixes (see [`MovedView`]).
+    pub fn moved_view(&self, camera: &Camera, style: &Style, level_limit: f64) -> MovedView {
+        self.build(camera, style, level_limit, true)
+    }
+
+    /// The build; `spheres`: clusters whose spheres decide them skip the
+    /// per-triangle tests (the same result: tested with it off).
+    pub(super) fn build(
+        &self,
+        camera: &Camera,
+        style: &Style,
+        level_limit: f64,
+        spheres: bool,
+    ) -> MovedView {
         let frame = ViewFrame::new(camera, style, level_limit);
         let drawn_camera = frame.drawn_camera();
+        let (eye, scale) = (frame.eye, frame.scale);
         let mut out = Emitter {
-            mesh: Mesh {
-                vertices: Vec::with_capacity(self.source.len()),
-                indices: Vec::with_capacity(3 * self.triangles.len()),
-            },
-            shared: vec![u32::MAX; self.source.len()],
-            scale: frame.scale,
+            slots: &self.layout_slots,
+            pieces: Vec::new(),
+            block: self.layout_vertices,
+            indices: Vec::with_capacity(3 * self.triangles.len()),
             overdraw: OverdrawCounter::new(&drawn_camera),
-            screen: Vec::with_capacity(self.source.len()),
+            screen: vec![None; self.layout_vertices],
         };
-        let (mut visible, mut clipped, mut shared) = (0, 0, 0);
+        // Each shared vertex's position (`drawn_position` of its eye-relative
+        // f64 position) and its projection, at its slot.
+        let mut positions = vec![[0.0f32; 3]; self.layout_vertices];
+        for (i, &slot) in self.layout_slots.iter().enumerate() {
+            if let Some(at) = positions.get_mut(slot as usize) {
+                *at = drawn_position(self.positions[i] - eye, scale);
+                out.screen[slot as usize] = out.overdraw.project(*at);
+            }
+        }
+        let mut states: Vec<ClusterState> = self
+            .clusters
+            .list
+            .iter()
+            .zip(&self.share)
+            .map(|(c, share)| {
+                let centre = DVec3::from_array(c.centre);
+                if spheres && frame.sphere_keeps_shared(centre, c.radius, share) {
+                    ClusterState::Shared
+                } else {
+                    ClusterState::Untested
+                }
+            })
+            .collect();
+        let (mut visible, mut clipped, mut tested) = (0, 0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
         let rays = frame.camera.rays();
         let mut runs = ClusterRuns::default();
         // Plain loops and indexing below: this runs for every triangle in view, in
         // every frame (the dev profile does not inline iterator adapters away).
         self.tree.visit_inside(&outer, &inner, |t, known_inside| {
-            runs.enter(&self.clusters, t, out.mesh.indices.len());
+            let cluster = runs.enter(&self.clusters, t, out.indices.len());
             let tri = self.triangles[t as usize];
+            if let Some(state) = cluster.and_then(|k| states.get_mut(k as usize)) {
+                match *state {
+                    // Inside the band, within the depth split and sharing, as
+                    // the tests below would find it.
+                    ClusterState::Shared => {
+                        visible += 1;
+                        out.shared_triangle(&tri);
+                        return;
+                    }
+                    ClusterState::Untested => {
+                        *state = ClusterState::Tested;
+                        tested += 1;
+                    }
+                    ClusterState::Tested => {}
+                }
+            }
             let corners = [
-                self.positions[tri[0] as usize] - frame.eye,
-                self.positions[tri[1] as usize] - frame.eye,
-                self.positions[tri[2] as usize] - frame.eye,
+                self.positions[tri[0] as usize] - eye,
+                self.positions[tri[1] as usize] - eye,
+                self.positions[tri[2] as usize] - eye,
             ];
             // Inside every plane: known from the BVH box, or tested here.
             let inside = if known_inside {
@@ -54,8 +124,7 @@ impl WorldMesh {
             visible += 1;
             let whole = inside && frame.triangle_within_depth_split(&corners);
             if whole && frame.needs_no_origin(self, t, corners[0]) {
-                shared += 1;
-                out.shared_triangle(&tri, &corners, self);
+                out.shared_triangle(&tri);
                 return;
             }
             let polygon: Vec<Corner> = (0..3)
@@ -81,34 +150,39 @@ impl WorldMesh {
                 out.piece(&piece);
             }
         });
-        let (mut mesh, scale) = (out.mesh, frame.scale);
+        let mut pieces = out.pieces;
         if scale != 1.0 {
             // Positions were scaled in f64 before rounding to f32; tangents here (a
             // power of two: exact).
             let s = scale as f32;
-            for v in &mut mesh.vertices {
+            for v in &mut pieces {
                 for k in 0..3 {
                     v.tangent_u[k] *= s;
                     v.tangent_v[k] *= s;
                 }
             }
         }
-        // Every triangle drawn whole with the model's vertices: the mesh is the
-        // world mesh's own layout (see `ModelLayout`).
-        let model_layout = (shared > 0 && shared == self.triangles.len()).then(|| ModelLayout {
-            world: self.id(),
-            scale: scale.to_bits(),
-            vertices: mesh.vertices.len(),
-        });
-        ViewMesh {
-            mesh,
+        let sphere_clusters = states
+            .iter()
+            .filter(|&&s| s == ClusterState::Shared)
+            .count();
+        MovedView {
+            layout: ModelLayout {
+                world: self.id(),
+                scale: scale.to_bits(),
+                vertices: self.layout_vertices,
+            },
+            positions,
+            pieces,
+            indices: out.indices,
             camera: drawn_camera,
             visible,
             clipped,
-            bounds: self.bounds,
             overdraw: out.overdraw.finish(),
             runs,
-            model_layout,
+            sphere_clusters,
+            tested_clusters: tested,
+            clusters: self.clusters.list.len(),
         }
     }
 }

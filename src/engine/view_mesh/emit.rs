@@ -1,63 +1,52 @@
-//! The view mesh's output lists: shared model vertices once each, pieces as fans,
-//! with the overdraw estimate counted as each triangle is emitted.
-
-use glam::DVec3;
+//! The view mesh's output lists in the model's layout: triangles that keep the
+//! model's vertices index its shared vertices at their fixed slots, clipped and
+//! cut pieces append their own vertices after those, as fans; the overdraw
+//! estimate is counted as each triangle is emitted.
 
 use super::frame::Piece;
-use super::moving::drawn_position;
-use super::WorldMesh;
-use crate::scene::mesh::{Mesh, OverdrawCounter, Vertex};
+use crate::scene::mesh::{OverdrawCounter, Vertex};
 
-/// Collects the output mesh.
-pub(super) struct Emitter {
-    pub(super) mesh: Mesh,
-    /// Output index of each model vertex drawn shared, `u32::MAX` if none yet.
-    pub(super) shared: Vec<u32>,
-    /// The positions' scale ([`drawn_scale`](super::build::drawn_scale)).
-    pub(super) scale: f64,
+/// Collects the output lists.
+pub(super) struct Emitter<'a> {
+    /// Each model vertex's slot in the layout ([`super::WorldMesh::layout_slots`]).
+    pub(super) slots: &'a [u32],
+    /// The vertices of the clipped and cut pieces, which follow the layout's
+    /// `block` shared vertices.
+    pub(super) pieces: Vec<Vertex>,
+    pub(super) block: usize,
+    pub(super) indices: Vec<u32>,
     /// The overdraw estimate of the triangles emitted so far, with the camera the
     /// mesh is drawn with ([`super::ViewMesh::camera`]).
     pub(super) overdraw: OverdrawCounter,
-    /// The pixel position of each output vertex ([`OverdrawCounter::project`]),
-    /// for the triangles that share it.
+    /// The pixel position of each output vertex ([`OverdrawCounter::project`]):
+    /// the shared ones at their slots, then the pieces'.
     pub(super) screen: Vec<Option<[f64; 2]>>,
 }
 
-impl Emitter {
-    pub(super) fn shared_triangle(&mut self, tri: &[u32; 3], rel: &[DVec3; 3], mesh: &WorldMesh) {
+impl Emitter<'_> {
+    /// Emits model triangle `tri` with the model's vertices.
+    #[inline]
+    pub(super) fn shared_triangle(&mut self, tri: &[u32; 3]) {
         // Unrolled: this runs for most triangles in view, in every frame.
-        let a = self.shared_vertex(tri[0], rel[0], mesh);
-        let b = self.shared_vertex(tri[1], rel[1], mesh);
-        let c = self.shared_vertex(tri[2], rel[2], mesh);
+        let (a, b, c) = (
+            self.slots[tri[0] as usize],
+            self.slots[tri[1] as usize],
+            self.slots[tri[2] as usize],
+        );
+        self.indices.extend_from_slice(&[a, b, c]);
+        let s = &self.screen;
+        let (a, b, c) = (s[a as usize], s[b as usize], s[c as usize]);
         self.overdraw.triangle(a, b, c);
     }
 
-    /// Emits the index of model vertex `i` (and the vertex, the first time);
-    /// returns its pixel position.
-    fn shared_vertex(&mut self, i: u32, rel: DVec3, mesh: &WorldMesh) -> Option<[f64; 2]> {
-        let i = i as usize;
-        if self.shared[i] == u32::MAX {
-            let position = drawn_position(rel, self.scale);
-            self.shared[i] = self.mesh.vertices.len() as u32;
-            self.screen.push(self.overdraw.project(position));
-            self.mesh.vertices.push(Vertex {
-                position,
-                ..mesh.shared_vertex(i as u32)
-            });
-        }
-        let k = self.shared[i];
-        self.mesh.indices.push(k);
-        self.screen[k as usize]
-    }
-
     pub(super) fn piece(&mut self, piece: &Piece) {
-        let base = self.mesh.vertices.len() as u32;
-        self.mesh.vertices.extend_from_slice(&piece.vertices);
+        let base = (self.block + self.pieces.len()) as u32;
+        self.pieces.extend_from_slice(&piece.vertices);
         for v in &piece.vertices {
             self.screen.push(self.overdraw.project(v.position));
         }
         for k in 1..piece.vertices.len() as u32 - 1 {
-            self.mesh.indices.extend([base, base + k, base + k + 1]);
+            self.indices.extend([base, base + k, base + k + 1]);
             let s = |j: u32| self.screen[(base + j) as usize];
             let (a, b, c) = (s(0), s(k), s(k + 1));
             self.overdraw.triangle(a, b, c);

@@ -32,34 +32,34 @@ pub struct ClusterRuns {
     /// `(cluster, first index)` per run, first indices ascending; a run ends where
     /// the next begins (the last at the end of the list).
     runs: Vec<(u32, u32)>,
-    /// The triangles `first..end` of the cluster of the last run.
-    current: Option<(u32, u32)>,
+    /// The cluster of the last run and its triangles `first..end`.
+    current: Option<(u32, u32, u32)>,
 }
 
 impl ClusterRuns {
     /// Notes that world triangle `t` (numbered as [`WorldMesh::triangles`], whose
-    /// runs `clusters` are) emits its triangles from index `first_index` on.
-    pub(super) fn enter(&mut self, clusters: &Clusters, t: u32, first_index: usize) {
-        if self
-            .current
-            .is_some_and(|(first, end)| (first..end).contains(&t))
-        {
-            return;
+    /// runs `clusters` are) emits its triangles from index `first_index` on, and
+    /// returns its cluster (`None` where no cluster holds it).
+    pub(super) fn enter(&mut self, clusters: &Clusters, t: u32, first_index: usize) -> Option<u32> {
+        if let Some((k, first, end)) = self.current {
+            if (first..end).contains(&t) {
+                return Some(k);
+            }
         }
         let k = clusters
             .list
             .partition_point(|c| c.first <= t)
             .saturating_sub(1);
-        let Some(c) = clusters.list.get(k) else {
-            return;
-        };
-        self.current = Some((c.first, c.first + c.count));
+        let c = clusters.list.get(k)?;
+        let k = k as u32;
+        self.current = Some((k, c.first, c.first + c.count));
         let first_index = first_index as u32;
         match self.runs.last_mut() {
             // The last run emitted nothing: this one replaces it.
-            Some(last) if last.1 == first_index => *last = (k as u32, first_index),
-            _ => self.runs.push((k as u32, first_index)),
+            Some(last) if last.1 == first_index => *last = (k, first_index),
+            _ => self.runs.push((k, first_index)),
         }
+        Some(k)
     }
 
     /// The runs: `(cluster, first index)`.

@@ -32,11 +32,15 @@
 //! (`SHARED_UV_BOUND`) keep their shared vertices, so at the framing view the
 //! mesh drawn is the model's own (moved to the eye).
 //!
-//! A camera that moves while it sees the whole model that way keeps that mesh
-//! but for its positions and overdraw estimate: [`WorldMesh::moved_view`]
-//! decides it per cluster (module `moving`) and computes only those, the same
-//! bits as a build, and the renderer rewrites the positions in the buffers it
-//! holds ([`crate::hatch::Renderer::view_moves`]).
+//! Every view mesh of a world mesh has the model's layout (module `moving`):
+//! the model's shared vertices at fixed slots, then the pieces clipped or cut
+//! in that view. A moving camera's view mesh differs from the last one in the
+//! shared vertices' positions, its pieces and its indices alone:
+//! [`WorldMesh::moved_view`] computes those, and the renderer writes them into
+//! the buffers it holds ([`crate::hatch::Renderer::view_moves`]). The build
+//! decides each cluster by its bounding sphere where it can (wholly inside the
+//! band, within the depth split and sharing: its triangles are emitted with
+//! the model's vertices untested) and tests the others' triangles one by one.
 
 mod build;
 mod clip;
@@ -107,11 +111,15 @@ pub struct ViewMesh {
     /// Where each cluster's triangles start in `mesh`'s index list: its hatching
     /// draws by the layers each cluster reaches ([`WorldMesh::layer_draws`]).
     pub runs: ClusterRuns,
-    /// Set where every triangle of the world mesh was drawn whole with the
-    /// model's vertices: then the mesh is the world mesh's own layout, and the
-    /// view mesh of another camera for which that holds too differs from it only
-    /// in its positions and its overdraw ([`WorldMesh::moved_view`]).
+    /// Its layout (`None` where it draws nothing): a view mesh of another
+    /// camera with the same layout has the same shared vertices but for their
+    /// positions ([`WorldMesh::moved_view`]).
     pub model_layout: Option<ModelLayout>,
+    /// Clusters of the world mesh decided by their bounding spheres (drawn
+    /// whole with the model's vertices, their triangles untested).
+    pub sphere_clusters: usize,
+    /// Clusters in view whose triangles were tested one by one.
+    pub tested_clusters: usize,
 }
 
 /// What a view mesh is built from: the world mesh ([`WorldMesh::id`]), the camera,
@@ -148,6 +156,12 @@ pub struct ViewCounts {
     pub visible: usize,
     /// Of those, how many were clipped or cut.
     pub clipped: usize,
+    /// Clusters of the world mesh decided by their bounding spheres: their
+    /// triangles drawn with the model's vertices without per-triangle tests.
+    pub sphere_clusters: usize,
+    /// Clusters in view whose triangles were tested one by one (clipped, cut or
+    /// given their own UV origins where they need it).
+    pub tested_clusters: usize,
 }
 
 impl ViewMesh {
@@ -177,7 +191,11 @@ impl ViewMesh {
                 gpu.overdraw = Some(self.overdraw);
                 Ok(gpu)
             }
-            None => Ok(slot.insert(self.upload(ctx)?)),
+            None => {
+                let mut gpu = GpuMesh::with_room(ctx, self.drawn(), self.bounds, "view mesh")?;
+                gpu.overdraw = Some(self.overdraw);
+                Ok(slot.insert(gpu))
+            }
         }
     }
 

@@ -1,32 +1,29 @@
-//! A moving camera that sees the whole model unclipped: its view mesh is the
-//! world mesh's own layout (every triangle whole, with the model's vertices, in
-//! the BVH's order of visits), so it differs from one frame to the next only in
-//! its positions (relative to the eye) and its overdraw estimate.
+//! The model's layout, which every view mesh of a world mesh has: the model's
+//! vertices that some triangle names, each once at a fixed slot (the order in
+//! which the triangles, visited as the build visits them when it culls
+//! nothing, first name them), then the vertices of the pieces clipped or cut
+//! in this view. Triangles drawn whole with the model's vertices index those
+//! slots; the triangles are in the BVH's order of visits.
 //!
-//! [`WorldMesh::view_mesh`] draws a triangle with the model's vertices where it
-//! lies inside the guard band, within [`DEPTH_SPLIT`](super::DEPTH_SPLIT) in depth
-//! and passes the sharing test. Where that holds for every triangle, the mesh
-//! it builds is a fixed function of the world mesh but for the positions:
-//! the shared vertices in the order the triangles first name them, the
-//! triangles in the BVH's order (a visit that culls nothing visits every node in
-//! the same order), each vertex's attributes from the model alone.
-//! [`WorldMesh::moved_view`] decides that per cluster from its bounding sphere
-//! (and [`ClusterShare`]), testing the triangles of a cluster the sphere does not
-//! decide one by one with the build's own tests, and then computes only the
-//! positions, with the build's arithmetic, and the overdraw, in the build's order:
-//! the same bits as the build's mesh, for a few percent of its time.
+//! So two view meshes of one world mesh (drawn at one power-of-two scale)
+//! differ in the shared vertices' positions alone, and in their pieces and
+//! indices: [`WorldMesh::moved_view`] computes those (the build without the
+//! attributes the layout fixes), and a renderer holding a view mesh of the
+//! same layout writes them into its buffers
+//! ([`crate::hatch::Renderer::view_moves`]). The build decides each cluster
+//! from its bounding sphere (and [`ClusterShare`]) where it can: a cluster
+//! wholly inside the band, within [`DEPTH_SPLIT`](super::DEPTH_SPLIT) and
+//! passing the sharing test emits its triangles' slots without the
+//! per-triangle tests; the others' triangles are tested one by one (clipped,
+//! cut or given their own UV origins where they need it).
 
-use glam::DVec3;
-
-use super::frame::ViewFrame;
 use super::layer_draws::ClusterRuns;
-use super::WorldMesh;
-use crate::method::style::Style;
+use super::{ViewMesh, WorldMesh};
 use crate::scene::camera::Camera;
-use crate::scene::mesh::{Overdraw, OverdrawCounter};
+use crate::scene::mesh::{Mesh, Overdraw, Vertex};
 
 /// Per cluster of a world mesh, bounds of what the sharing test
-/// ([`ViewFrame::needs_no_origin`]) reads at its triangles' first corners.
+/// ([`super::frame::ViewFrame::needs_no_origin`]) reads at its triangles' first corners.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(super) struct ClusterShare {
     /// The largest length of a first corner's world `tangent_u` (rounded up).
@@ -75,11 +72,10 @@ impl ClusterShare {
     }
 }
 
-/// Which layout a view mesh has when every triangle of its world mesh is drawn
-/// whole with the model's vertices ([`super::ViewMesh::model_layout`]): the
-/// world mesh and the positions' power-of-two scale (which the tangents carry).
-/// Two view meshes with the same layout have the same indices and the same
-/// vertices but for their positions.
+/// The layout of a world mesh's view meshes ([`super::ViewMesh::model_layout`]):
+/// the world mesh and the positions' power-of-two scale (which the shared
+/// vertices' tangents carry). Two view meshes with the same layout have the
+/// same shared vertices but for their positions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ModelLayout {
     pub(super) world: u64,
@@ -88,122 +84,90 @@ pub struct ModelLayout {
 }
 
 impl ModelLayout {
-    /// The vertices of a mesh with this layout.
+    /// The shared vertices of a mesh with this layout (its first ones).
     pub fn vertices(&self) -> usize {
         self.vertices
     }
 }
 
-/// What [`WorldMesh::moved_view`] computed for a camera whose view mesh has the
-/// model's layout: all of that view mesh but for what the layout fixes.
+/// What [`WorldMesh::moved_view`] computed: all of a view mesh but the
+/// attributes its layout fixes.
 #[derive(Clone, Debug)]
 pub struct MovedView {
-    /// The layout ([`super::ViewMesh::model_layout`] of the view mesh).
+    /// The layout.
     pub layout: ModelLayout,
-    /// The position of each of its vertices ([`super::ViewMesh::mesh`]'s).
+    /// The position of each shared vertex.
     pub positions: Vec<[f32; 3]>,
+    /// The vertices of the clipped and cut pieces, which follow the shared ones.
+    pub pieces: Vec<Vertex>,
+    /// [`super::ViewMesh::mesh`]'s indices.
+    pub indices: Vec<u32>,
     /// [`super::ViewMesh::camera`].
     pub camera: Camera,
+    /// [`super::ViewMesh::visible`].
+    pub visible: usize,
+    /// [`super::ViewMesh::clipped`].
+    pub clipped: usize,
     /// [`super::ViewMesh::overdraw`].
     pub overdraw: Overdraw,
     /// [`super::ViewMesh::runs`].
     pub runs: ClusterRuns,
-    /// Its triangles (all of the world mesh's, all visible, none clipped).
-    pub triangles: usize,
-    /// Clusters of the world mesh decided by their bounding spheres, of
-    /// `clusters`; the others' triangles were tested one by one.
+    /// Clusters of the world mesh decided by their bounding spheres (their
+    /// triangles emitted as the layout has them, untested), of `clusters`.
     pub sphere_clusters: usize,
+    /// Clusters whose triangles were tested one by one (the others the BVH
+    /// visited: in view, but not decided by their spheres).
+    pub tested_clusters: usize,
     /// Clusters of the world mesh.
     pub clusters: usize,
 }
 
-impl WorldMesh {
-    /// The positions and overdraw of [`WorldMesh::view_mesh`] for `camera`,
-    /// `style` and `level_limit`, where that mesh has the model's layout (every
-    /// triangle drawn whole with the model's vertices: see the module); `None`
-    /// where it has not, or where the test is not sure (then build it). The same
-    /// bits as the build's (tested), without building the vertices.
-    pub fn moved_view(
-        &self,
-        camera: &Camera,
-        style: &Style,
-        level_limit: f64,
-    ) -> Option<MovedView> {
-        let frame = ViewFrame::new(camera, style, level_limit);
-        if self.triangles.is_empty() {
-            return None;
-        }
-        let sphere_clusters = self.keeps_layout(&frame)?;
-        let drawn_camera = frame.drawn_camera();
-        let mut overdraw = OverdrawCounter::new(&drawn_camera);
-        let (eye, scale) = (frame.eye, frame.scale);
-        // Each vertex once, in the model's order (the build's arithmetic,
-        // `Emitter::shared_vertex`, and its projection), placed at its slot in
-        // the layout; then the triangles in the build's order (a visit that culls
-        // nothing), whose estimate sums in that order.
-        let mut positions = vec![[0.0f32; 3]; self.layout_vertices];
-        let mut screen = Vec::with_capacity(self.source.len());
-        for (i, &slot) in self.layout_slots.iter().enumerate() {
-            let p = drawn_position(self.positions[i] - eye, scale);
-            screen.push(overdraw.project(p));
-            if let Some(at) = positions.get_mut(slot as usize) {
-                *at = p;
-            }
-        }
-        let (mut runs, mut indices) = (ClusterRuns::default(), 0);
-        self.tree.visit_inside(&[], &[], |t, _| {
-            runs.enter(&self.clusters, t, indices);
-            indices += 3;
-            let [a, b, c] = self.triangles[t as usize];
-            overdraw.triangle(screen[a as usize], screen[b as usize], screen[c as usize]);
-        });
-        Some(MovedView {
-            layout: ModelLayout {
-                world: self.id(),
-                scale: scale.to_bits(),
-                vertices: self.layout_vertices,
-            },
-            positions,
-            camera: drawn_camera,
-            overdraw: overdraw.finish(),
-            runs,
-            triangles: self.triangles.len(),
-            sphere_clusters,
-            clusters: self.clusters.list.len(),
-        })
-    }
-
-    /// Whether every triangle is drawn whole with the model's vertices in
-    /// `frame`: each cluster decided by its sphere, or else each of its
-    /// triangles by the build's tests. Returns how many clusters their spheres
-    /// decided; `None` where some triangle is not.
-    fn keeps_layout(&self, frame: &ViewFrame<'_>) -> Option<usize> {
-        let mut spheres = 0;
-        for (c, share) in self.clusters.list.iter().zip(&self.share) {
-            if frame.sphere_keeps_shared(DVec3::from_array(c.centre), c.radius, share) {
-                spheres += 1;
-                continue;
-            }
-            for t in c.first..c.first + c.count {
-                let tri = self.triangles[t as usize];
-                let corners = tri.map(|i| self.positions[i as usize] - frame.eye);
-                // Inside every plane per corner: the BVH visits it, and the build
-                // finds it inside (from the box or from these tests).
-                if frame.corners_inside(&corners) != Some(true)
-                    || !frame.triangle_within_depth_split(&corners)
-                    || !frame.needs_no_origin(self, t, corners[0])
-                {
-                    return None;
+impl MovedView {
+    /// The view mesh: the shared vertices of `world` (whose moved view this is)
+    /// with these positions, then the pieces.
+    pub fn into_view_mesh(self, world: &WorldMesh) -> ViewMesh {
+        let mut vertices = Vec::new();
+        if !self.indices.is_empty() {
+            let s = f64::from_bits(self.layout.scale) as f32;
+            vertices.reserve_exact(self.positions.len() + self.pieces.len());
+            vertices.resize(self.positions.len(), Vertex::default());
+            for (i, &slot) in world.layout_slots.iter().enumerate() {
+                if let Some(at) = vertices.get_mut(slot as usize) {
+                    let mut v = world.shared_vertex(i as u32);
+                    v.position = self.positions[slot as usize];
+                    if s != 1.0 {
+                        // The positions' scale (a power of two: exact).
+                        for k in 0..3 {
+                            v.tangent_u[k] *= s;
+                            v.tangent_v[k] *= s;
+                        }
+                    }
+                    *at = v;
                 }
             }
+            vertices.extend_from_slice(&self.pieces);
         }
-        Some(spheres)
+        ViewMesh {
+            model_layout: (!self.indices.is_empty()).then_some(self.layout),
+            mesh: Mesh {
+                vertices,
+                indices: self.indices,
+            },
+            camera: self.camera,
+            visible: self.visible,
+            clipped: self.clipped,
+            bounds: world.bounds,
+            overdraw: self.overdraw,
+            runs: self.runs,
+            sphere_clusters: self.sphere_clusters,
+            tested_clusters: self.tested_clusters,
+        }
     }
 }
 
 /// A shared vertex's f32 position from its eye-relative f64 one and the
 /// positions' scale, as the view mesh's build writes it.
-pub(super) fn drawn_position(rel: DVec3, scale: f64) -> [f32; 3] {
+pub(super) fn drawn_position(rel: glam::DVec3, scale: f64) -> [f32; 3] {
     let rel = rel * scale;
     [rel.x as f32, rel.y as f32, rel.z as f32]
 }
@@ -213,9 +177,9 @@ mod tests {
     use glam::{DMat4, DVec3};
 
     use super::super::WorldMesh;
+    use super::MovedView;
     use crate::method::style::Style;
     use crate::scene::camera::{Camera, Lens};
-    use crate::scene::mesh::Mesh;
     use crate::scene::model::{teapot::teapot, torus::torus};
 
     fn lens(near: f64, far: f64) -> Lens {
@@ -226,30 +190,54 @@ mod tests {
         }
     }
 
-    /// Checks `moved_view` against the build for `camera`: `Some` with the
-    /// build's bits where the build has the model's layout, else `None` (the
-    /// layout never claimed wrongly). Returns the clusters decided by spheres.
-    fn agrees(world: &WorldMesh, camera: &Camera, style: &Style) -> Option<(usize, usize)> {
-        let view = world.view_mesh(camera, style, 12.0);
-        let moved = world.moved_view(camera, style, 12.0)?;
-        assert_eq!(
-            view.model_layout,
-            Some(moved.layout),
-            "the build has the layout"
-        );
-        let positions: Vec<[f32; 3]> = view.mesh.vertices.iter().map(|v| v.position).collect();
-        assert_eq!(positions, moved.positions);
-        assert_eq!(view.overdraw, moved.overdraw);
-        assert_eq!(view.camera, moved.camera);
-        assert_eq!(view.runs, moved.runs);
-        assert_eq!(view.mesh.indices.len() / 3, moved.triangles);
-        assert_eq!((view.visible, view.clipped), (moved.triangles, 0));
-        Some((moved.sphere_clusters, moved.clusters))
+    /// Everything of a moved view but its counts of clusters, as bytes (f32 and
+    /// f64 to the bit).
+    fn bits(m: &MovedView) -> (Vec<u8>, Vec<u8>, String) {
+        let mut mesh: Vec<u8> = bytemuck::cast_slice(&m.positions).to_vec();
+        mesh.extend_from_slice(bytemuck::cast_slice(&m.pieces));
+        (
+            mesh,
+            bytemuck::cast_slice(&m.indices).to_vec(),
+            format!(
+                "{:?} {:?} {:?} {:?} {} {} {}",
+                m.layout,
+                m.camera,
+                m.runs,
+                (m.overdraw.fragments.to_bits(), m.overdraw.covered.to_bits()),
+                m.overdraw.triangles,
+                m.visible,
+                m.clipped
+            ),
+        )
     }
 
-    /// Along an orbit with a zoom of the framing view, the positions and overdraw
-    /// equal the build's to the bit, and most clusters are decided by their
-    /// spheres; two views with the layout differ only in positions.
+    /// The build deciding clusters by their spheres equals the build testing
+    /// every triangle, to the bit; returns (sphere-decided, tested) clusters.
+    /// The negative control: without spheres every cluster in view is tested.
+    fn agrees(world: &WorldMesh, camera: &Camera, style: &Style) -> (usize, usize) {
+        let moved = world.moved_view(camera, style, 12.0);
+        let tested = world.build(camera, style, 12.0, false);
+        assert_eq!(bits(&moved), bits(&tested));
+        assert_eq!(tested.sphere_clusters, 0);
+        assert!(tested.tested_clusters >= moved.tested_clusters);
+        assert_eq!(moved.clusters, world.clusters.list.len());
+        let view = moved.clone().into_view_mesh(world);
+        assert_eq!(view.mesh.indices, moved.indices);
+        let block = moved.positions.len();
+        if !moved.indices.is_empty() {
+            assert_eq!(
+                view.mesh.vertices.len(),
+                block + moved.pieces.len(),
+                "the shared vertices, then the pieces"
+            );
+            assert_eq!(view.mesh.vertices[block..], moved.pieces[..]);
+        }
+        (moved.sphere_clusters, moved.tested_clusters)
+    }
+
+    /// Along an orbit with a zoom of the framing view the whole model keeps
+    /// the model's vertices, most clusters decided by their spheres; two views
+    /// differ only in their positions.
     #[test]
     fn moved_view_equals_the_build_along_an_orbit() {
         let style = Style::cross_hatch(16, 4, 1).unwrap();
@@ -259,60 +247,49 @@ mod tests {
         ] {
             let world = WorldMesh::new(&mesh, DMat4::IDENTITY).unwrap();
             let target = DVec3::new(0.0, 0.5, 0.0);
-            let mut layouts = Vec::new();
+            let mut views = Vec::new();
             for k in 0..4 {
                 let a = f64::from(k) * 2f64.to_radians();
                 let d = 6.0 * 2f64.powf(-f64::from(k) / 8.0);
                 let eye = target + DVec3::new(a.sin(), 0.5, a.cos()) * d;
                 let camera = Camera::look_at(eye, target, DVec3::Y, &lens(0.1, 40.0), 160, 120);
-                let (spheres, clusters) = agrees(&world, &camera, &style)
-                    .unwrap_or_else(|| panic!("{name} {k}: the whole model in view"));
+                let (spheres, _) = agrees(&world, &camera, &style);
+                let clusters = world.clusters.list.len();
                 assert!(
                     2 * spheres > clusters,
                     "{name} {k}: {spheres} of {clusters}"
                 );
-                layouts.push(world.view_mesh(&camera, &style, 12.0));
+                let view = world.view_mesh(&camera, &style, 12.0);
+                assert_eq!((view.visible, view.clipped), (world.triangles.len(), 0));
+                views.push(view);
             }
-            let strip = |m: &Mesh| {
+            let strip = |m: &crate::scene::mesh::Mesh| {
                 let mut m = m.clone();
                 m.vertices.iter_mut().for_each(|v| v.position = [0.0; 3]);
                 m
             };
-            assert_eq!(strip(&layouts[0].mesh), strip(&layouts[3].mesh), "{name}");
-            assert_ne!(
-                layouts[0].mesh, layouts[3].mesh,
-                "{name}: the positions moved"
-            );
+            assert_eq!(strip(&views[0].mesh), strip(&views[3].mesh), "{name}");
+            assert_ne!(views[0].mesh, views[3].mesh, "{name}: the positions moved");
         }
     }
 
-    /// An orthographic camera (no depth split; clip w is 1) moving sideways over
-    /// the whole torus: the build's bits; one that cuts into it: no layout.
+    /// Views that clip, cut and cull: a close view, one from within the
+    /// model's reach, a grazing one and an orthographic one cutting into the
+    /// torus equal the build testing every triangle; some clusters are tested
+    /// (their pieces are clipped), some decided by spheres; their shared
+    /// vertices are the framing view's but for the positions.
     #[test]
-    fn orthographic_views_keep_the_build_bits() {
-        let style = Style::cross_hatch(16, 4, 1).unwrap();
-        let world = WorldMesh::new(&torus(16).unwrap(), DMat4::IDENTITY).unwrap();
-        let view = |x: f64, half_height: f64| {
-            let eye = DVec3::new(x, 3.0, 4.0);
-            Camera::orthographic(eye, -eye, DVec3::Y, half_height, 0.0, 20.0, 160, 120)
-        };
-        for k in 0..3 {
-            let (spheres, clusters) = agrees(&world, &view(0.1 * f64::from(k), 2.0), &style)
-                .unwrap_or_else(|| panic!("{k}: the whole torus in view"));
-            assert!(2 * spheres > clusters, "{k}: {spheres} of {clusters}");
-        }
-        let close = view(0.0, 0.2);
-        assert_eq!(world.view_mesh(&close, &style, 12.0).model_layout, None);
-        assert!(agrees(&world, &close, &style).is_none());
-    }
-
-    /// Negative controls: a view close to the surface (clipped and cut pieces,
-    /// clusters culled), one from behind the near plane's reach and a grazing
-    /// one have no layout, and `moved_view` says so.
-    #[test]
-    fn clipped_views_have_no_layout() {
+    fn clipped_views_equal_the_build_testing_every_triangle() {
         let style = Style::cross_hatch(16, 4, 1).unwrap();
         let world = WorldMesh::new(&teapot(6).unwrap(), DMat4::IDENTITY).unwrap();
+        let camera = |eye: DVec3, target: DVec3| {
+            Camera::look_at(eye, target, DVec3::Y, &lens(0.05, 40.0), 160, 120)
+        };
+        let framing = world.view_mesh(
+            &camera(DVec3::new(0.0, 1.0, 6.0), DVec3::new(0.0, 0.5, 0.0)),
+            &style,
+            12.0,
+        );
         for (k, (eye, target)) in [
             (DVec3::new(0.3, 0.8, 1.6), DVec3::new(0.0, 0.7, 0.0)),
             (DVec3::new(0.0, 0.5, 0.6), DVec3::new(0.0, 0.5, 0.0)),
@@ -321,15 +298,42 @@ mod tests {
         .into_iter()
         .enumerate()
         {
-            let camera = Camera::look_at(eye, target, DVec3::Y, &lens(0.05, 40.0), 160, 120);
+            let camera = camera(eye, target);
+            let (spheres, tested) = agrees(&world, &camera, &style);
             let view = world.view_mesh(&camera, &style, 12.0);
-            assert_eq!(view.model_layout, None, "case {k}");
-            assert!(agrees(&world, &camera, &style).is_none(), "case {k}");
+            assert!(view.clipped > 0 && tested > 0, "case {k}: {tested}");
+            assert_eq!(
+                spheres > 0,
+                k != 1,
+                "case {k}: {spheres} decided by spheres"
+            );
+            assert_eq!(view.model_layout, framing.model_layout, "case {k}");
+            let block = framing.mesh.vertices.len();
+            let shared = |v: &crate::scene::mesh::Vertex| crate::scene::mesh::Vertex {
+                position: [0.0; 3],
+                ..*v
+            };
+            for (a, b) in view.mesh.vertices[..block]
+                .iter()
+                .zip(&framing.mesh.vertices)
+            {
+                assert_eq!(shared(a), shared(b), "case {k}");
+            }
         }
+        let torus = WorldMesh::new(&torus(16).unwrap(), DMat4::IDENTITY).unwrap();
+        // Looking at the tube (the axis passes through the hole).
+        let (eye, forward) = (DVec3::new(1.5, 3.0, 4.0), DVec3::new(0.0, -3.0, -4.0));
+        let close = Camera::orthographic(eye, forward, DVec3::Y, 0.2, 0.0, 20.0, 160, 120);
+        let (_, tested) = agrees(&torus, &close, &style);
+        assert!(tested > 0 && torus.view_mesh(&close, &style, 12.0).clipped > 0);
+        // Nothing in view: no triangle, no layout to write into.
+        let away = camera(DVec3::new(0.0, 0.5, 5.0), DVec3::new(0.0, 0.5, 9.0));
+        agrees(&world, &away, &style);
+        assert_eq!(world.view_mesh(&away, &style, 12.0).model_layout, None);
     }
 
     /// A model 2^60 units large is drawn scaled (tangents too): the layout
-    /// carries the scale, and the positions still equal the build's.
+    /// carries the scale, and the build's bits hold.
     #[test]
     fn scaled_views_keep_the_build_bits() {
         let style = Style::cross_hatch(16, 4, 1).unwrap();
@@ -343,7 +347,7 @@ mod tests {
             160,
             120,
         );
-        agrees(&world, &camera, &style).expect("the whole torus in view");
+        agrees(&world, &camera, &style);
         let near = WorldMesh::new(&torus(8).unwrap(), DMat4::IDENTITY).unwrap();
         let plain = Camera::look_at(
             DVec3::new(0.3, 2.0, 5.0),
@@ -354,9 +358,16 @@ mod tests {
             120,
         );
         let (a, b) = (
-            world.moved_view(&camera, &style, 12.0).unwrap().layout,
-            near.moved_view(&plain, &style, 12.0).unwrap().layout,
+            world.moved_view(&camera, &style, 12.0).layout,
+            near.moved_view(&plain, &style, 12.0).layout,
         );
         assert_ne!(a.scale, b.scale);
+        let (big, small) = (
+            world.view_mesh(&camera, &style, 12.0),
+            near.view_mesh(&plain, &style, 12.0),
+        );
+        let t = |v: &super::ViewMesh| v.mesh.vertices[0].tangent_u;
+        let drawn = (s * f64::from_bits(a.scale)) as f32;
+        assert_eq!(t(&big), t(&small).map(|x| x * drawn), "tangents scaled");
     }
 }

@@ -238,6 +238,11 @@ impl WorldMesh {
         self.source.len()
     }
 
+    /// Its clusters ([`crate::scene::clusters::Clusters`]).
+    pub fn cluster_count(&self) -> usize {
+        self.clusters.list.len()
+    }
+
     /// The vertex shader's outputs at vertex `i` in f64: world = model * p,
     /// normal = cofactor(linear) * n, tangents = linear * t.
     pub fn vertex_point(&self, i: u32) -> SurfacePoint {

@@ -406,8 +406,48 @@ impl GpuMesh {
         })
     }
 
+    /// [`GpuMesh::with_bounds`] into buffers with room to grow (an eighth more
+    /// than it needs), for a mesh rewritten in every frame whose size changes a
+    /// little, like a view mesh's clipped pieces ([`GpuMesh::rewrite_moved`]).
+    pub fn with_room(
+        ctx: &Context,
+        mesh: &Mesh,
+        bounds: Option<VertexBounds>,
+        name: &str,
+    ) -> Result<Self> {
+        if mesh.indices.is_empty() || mesh.vertices.is_empty() {
+            return Err(crate::Error::invalid(
+                format!("mesh {name:?}"),
+                "has no triangles",
+            ));
+        }
+        let buffer = |bytes: &[u8], usage, what: &str| -> Result<Buffer> {
+            let desc = BufferDesc::upload(with_room(bytes.len()), usage);
+            let mut buffer = ctx.scoped(Buffer::new(ctx, &desc, &format!("{name} {what}"))?);
+            buffer.write(0, bytes)?;
+            Ok(crate::gpu::Scoped::into_inner(buffer))
+        };
+        let vertices = ctx.scoped(buffer(
+            bytemuck::cast_slice(&mesh.vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            "vertices",
+        )?);
+        let indices = buffer(
+            bytemuck::cast_slice(&mesh.indices),
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            "indices",
+        )?;
+        Ok(Self {
+            vertices: crate::gpu::Scoped::into_inner(vertices),
+            indices,
+            index_count: mesh.indices.len() as u32,
+            bounds,
+            overdraw: None,
+        })
+    }
+
     /// Writes `mesh`, whose vertices lie within `bounds`, into these buffers where
-    /// it fits, else into new ones with room to grow (half as large again), so
+    /// it fits, else into new ones with room to grow (an eighth more), so
     /// that a mesh rebuilt in every frame, like a view mesh, is not reallocated in
     /// every frame.
     ///
@@ -445,7 +485,7 @@ impl GpuMesh {
             ),
         ] {
             if bytes.len() as u64 > buffer.desc.size {
-                let size = bytes.len() as u64 + bytes.len() as u64 / 2;
+                let size = with_room(bytes.len());
                 let grown = Buffer::new(
                     ctx,
                     &BufferDesc::upload(size, usage),
@@ -462,30 +502,51 @@ impl GpuMesh {
         Ok(())
     }
 
+    /// Whether its buffers hold `vertices` vertices and `indices` indices.
+    pub fn fits(&self, vertices: usize, indices: usize) -> bool {
+        let stride = std::mem::size_of::<Vertex>() as u64;
+        vertices as u64 * stride <= self.vertices.desc.size
+            && indices as u64 * 4 <= self.indices.desc.size
+    }
+
     /// Writes `positions` over the positions of its first `positions.len()`
-    /// vertices, leaving every other byte as it is: the mesh drawn is the same
-    /// but for those positions (a view mesh of a moving camera whose layout is
-    /// the one these buffers hold). Fails if it has fewer vertices.
+    /// vertices (leaving their other bytes as they are), `tail` as the vertices
+    /// after those and `indices` as its index list: the mesh drawn is the one it
+    /// held but for those (a view mesh of a moving camera whose layout is the
+    /// one these buffers hold). Fails if they do not fit ([`GpuMesh::fits`]).
     ///
     /// # Safety
     /// No pending GPU work may use it.
-    pub unsafe fn rewrite_positions(&mut self, positions: &[[f32; 3]]) -> Result<()> {
+    pub unsafe fn rewrite_moved(
+        &mut self,
+        positions: &[[f32; 3]],
+        tail: &[Vertex],
+        indices: &[u32],
+    ) -> Result<()> {
         const STRIDE: usize = std::mem::size_of::<Vertex>();
         const AT: usize = std::mem::offset_of!(Vertex, position);
-        let bytes = self.vertices.mapped_mut()?;
-        if positions.len() > bytes.len() / STRIDE {
+        // Nothing drawn from it until both buffers hold the new mesh.
+        self.index_count = 0;
+        if !self.fits(positions.len() + tail.len(), indices.len()) {
             return Err(Error::invalid(
-                "view mesh positions",
+                "view mesh",
                 format!(
-                    "{} positions for a buffer of {} vertices",
-                    positions.len(),
-                    bytes.len() / STRIDE
+                    "{} vertices and {} indices for buffers of {} and {} bytes",
+                    positions.len() + tail.len(),
+                    indices.len(),
+                    self.vertices.desc.size,
+                    self.indices.desc.size
                 ),
             ));
         }
+        let bytes = self.vertices.mapped_mut()?;
         for (vertex, p) in bytes.chunks_exact_mut(STRIDE).zip(positions) {
             vertex[AT..AT + 12].copy_from_slice(bytemuck::bytes_of(p));
         }
+        self.vertices
+            .write(positions.len() * STRIDE, bytemuck::cast_slice(tail))?;
+        self.indices.write(0, bytemuck::cast_slice(indices))?;
+        self.index_count = indices.len() as u32;
         Ok(())
     }
 
@@ -509,3 +570,8 @@ impl GpuMesh {
 }
 
 crate::gpu::scoped::impl_destroy!(GpuMesh);
+
+/// The size of a buffer for `bytes` with room to grow: an eighth more.
+fn with_room(bytes: usize) -> u64 {
+    (bytes + bytes / 8) as u64
+}
