@@ -6,6 +6,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 use super::build::drawn_scale;
 use super::clip::clip;
 use super::moving::ClusterShare;
+use super::world::interpolate;
 use super::{WorldMesh, DEPTH_SPLIT, GUARD_BAND, LEVEL_MARGIN};
 use crate::method::shading::SurfacePoint;
 use crate::method::style::Style;
@@ -284,14 +285,17 @@ impl<'a> ViewFrame<'a> {
         tri: u32,
         corners: &[Corner],
     ) -> Piece {
+        // The corners' vertex outputs once for the piece (the same values as
+        // `WorldMesh::point` computes for each point).
+        let vertex_points = mesh.vertex_points(tri);
         let points: Vec<SurfacePoint> = corners
             .iter()
             .map(|c| SurfacePoint {
                 world: c.rel,
-                ..mesh.point(tri, c.bary)
+                ..interpolate(&vertex_points, c.bary)
             })
             .collect();
-        let level = self.coarsest_level(mesh, rays, tri, &points);
+        let level = self.coarsest_level(&vertex_points, rays, &points);
         let period = (level.floor() + LEVEL_MARGIN + 1.0).exp2();
         let mut origin = DVec2::ZERO;
         for k in 0..2 {
@@ -390,12 +394,10 @@ impl<'a> ViewFrame<'a> {
     /// on the layer computed once per corner.
     fn coarsest_level(
         &self,
-        mesh: &WorldMesh,
+        [a, b, c]: &[SurfacePoint; 3],
         rays: &PixelRays<'_>,
-        tri: u32,
         points: &[SurfacePoint],
     ) -> f64 {
-        let [a, b, c] = mesh.triangles[tri as usize].map(|i| mesh.vertex_point(i));
         let plane = Triangle::new(a.world - self.eye, b.world - self.eye, c.world - self.eye);
         // UV differences from barycentric differences: the UVs themselves, large
         // next to a pixel's footprint when zoomed in, cancel exactly.

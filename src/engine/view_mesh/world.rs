@@ -350,15 +350,12 @@ impl WorldMesh {
 
     /// The interpolated vertex outputs of triangle `tri` at barycentrics `w`.
     pub fn point(&self, tri: u32, w: DVec3) -> SurfacePoint {
-        let [a, b, c] = self.triangles[tri as usize].map(|i| self.vertex_point(i));
-        SurfacePoint {
-            world: a.world * w.x + b.world * w.y + c.world * w.z,
-            normal: a.normal * w.x + b.normal * w.y + c.normal * w.z,
-            uv: a.uv * w.x + b.uv * w.y + c.uv * w.z,
-            tangent_u: a.tangent_u * w.x + b.tangent_u * w.y + c.tangent_u * w.z,
-            tangent_v: a.tangent_v * w.x + b.tangent_v * w.y + c.tangent_v * w.z,
-            color: a.color * w.x + b.color * w.y + c.color * w.z,
-        }
+        interpolate(&self.vertex_points(tri), w)
+    }
+
+    /// [`WorldMesh::vertex_point`] of triangle `tri`'s corners.
+    pub(super) fn vertex_points(&self, tri: u32) -> [SurfacePoint; 3] {
+        self.triangles[tri as usize].map(|i| self.vertex_point(i))
     }
 
     /// The colour and base colour texture coordinates of triangle `tri` at
@@ -372,6 +369,19 @@ impl WorldMesh {
             std::array::from_fn(|k| mix(a.color[k], b.color[k], c.color[k])),
             std::array::from_fn(|k| mix(a.material_uv[k], b.material_uv[k], c.material_uv[k])),
         )
+    }
+}
+
+/// The vertex outputs `[a, b, c]` of a triangle's corners interpolated at
+/// barycentrics `w` ([`WorldMesh::point`]).
+pub(super) fn interpolate([a, b, c]: &[SurfacePoint; 3], w: DVec3) -> SurfacePoint {
+    SurfacePoint {
+        world: a.world * w.x + b.world * w.y + c.world * w.z,
+        normal: a.normal * w.x + b.normal * w.y + c.normal * w.z,
+        uv: a.uv * w.x + b.uv * w.y + c.uv * w.z,
+        tangent_u: a.tangent_u * w.x + b.tangent_u * w.y + c.tangent_u * w.z,
+        tangent_v: a.tangent_v * w.x + b.tangent_v * w.y + c.tangent_v * w.z,
+        color: a.color * w.x + b.color * w.y + c.color * w.z,
     }
 }
 
