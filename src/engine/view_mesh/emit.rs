@@ -24,8 +24,9 @@ pub(super) struct Emitter<'a> {
 }
 
 impl Emitter<'_> {
-    /// Emits model triangle `tri` with the model's vertices.
-    #[inline]
+    /// Emits model triangle `tri` with the model's vertices (always inlined, as
+    /// [`OverdrawCounter::triangle`]: it runs for most triangles in view).
+    #[inline(always)]
     pub(super) fn shared_triangle(&mut self, tri: &[u32; 3]) {
         // Unrolled: this runs for most triangles in view, in every frame.
         let (a, b, c) = (

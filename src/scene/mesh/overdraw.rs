@@ -119,8 +119,10 @@ impl OverdrawCounter {
         }
     }
 
-    /// Counts one triangle with its corners' projections.
-    #[inline]
+    /// Counts one triangle with its corners' projections. Always inlined: it runs
+    /// for every triangle of a view mesh in every frame, and called out of line
+    /// from the view mesh's loop it cost that loop about a fifth more (release).
+    #[inline(always)]
     pub(crate) fn triangle(
         &mut self,
         a: Option<[f64; 2]>,
