@@ -316,8 +316,10 @@ fn moving_camera_writes_its_changes_exactly() {
             .unwrap();
         (frame.image, frame.depth_prepass, counts)
     };
-    // Four frames of an orbit with a zoom: 2 degrees and 1/8 octave a frame.
-    let mut images = Vec::new();
+    // Four frames of an orbit with a zoom: 2 degrees and 1/8 octave a frame;
+    // `whole`: frames whose clusters were all decided by their spheres (their
+    // indices, the same in each, not written again).
+    let (mut images, mut whole) = (Vec::new(), 0);
     for k in 0..4 {
         let step = f64::from(k);
         let camera = scene.camera(W, H, step / 8.0, 0.3 + (2.0 * step).to_radians(), 0.5);
@@ -330,6 +332,7 @@ fn moving_camera_writes_its_changes_exactly() {
             "frame {k}: pre-pass, counts"
         );
         assert_eq!(got.2.clipped, 0, "frame {k}: the whole torus in view");
+        whole += usize::from(got.2.sphere_clusters == world.cluster_count());
         images.push(got.0);
     }
     assert_eq!(
@@ -338,6 +341,7 @@ fn moving_camera_writes_its_changes_exactly() {
         "the first frame built, the others were written"
     );
     assert_eq!(rebuilding.view_moves(), 0, "reuse off: no rewrites");
+    assert_eq!(whole, 4, "every orbit frame whole");
     assert!(
         max_difference(&images[0], &images[3]) > 0,
         "the camera moved the image"

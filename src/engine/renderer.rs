@@ -641,6 +641,10 @@ pub struct Renderer {
     /// a camera whose view mesh has it too needs only its positions, pieces and
     /// indices written there.
     view_layout: Option<ModelLayout>,
+    /// Whether the view mesh in `view_mesh` is whole
+    /// ([`crate::engine::view_mesh::MovedView::whole`]):
+    /// its indices are those of every whole view of its layout.
+    view_whole: bool,
     /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
@@ -690,6 +694,7 @@ impl Renderer {
             view_built: None,
             view_builds: 0,
             view_layout: None,
+            view_whole: false,
             view_moves: 0,
             view_reuse: true,
             count_clusters: false,
@@ -926,15 +931,20 @@ impl Renderer {
                 moved.indices.len(),
             ) {
                 // The buffers hold the same layout: only the positions, the
-                // pieces and the indices differ (the same bits as a build).
+                // pieces and the indices differ (the same bits as a build), the
+                // indices not where both views are whole.
+                let whole = moved.whole();
+                let indices = (!(self.view_whole && whole)).then_some(&moved.indices[..]);
                 // They no longer hold what was there (also if this fails).
                 self.view_built = None;
                 self.view_layout = None;
+                self.view_whole = false;
                 // SAFETY: every frame this renderer submits is waited for, so no
                 // GPU work reads the view mesh.
-                unsafe { gpu.rewrite_moved(&moved.positions, &moved.pieces, &moved.indices)? };
+                unsafe { gpu.rewrite_moved(&moved.positions, &moved.pieces, indices)? };
                 gpu.overdraw = Some(moved.overdraw);
                 self.view_layout = Some(moved.layout);
+                self.view_whole = whole;
                 self.view_moves += 1;
                 self.view_built = Some(ViewBuilt {
                     key,
@@ -945,9 +955,11 @@ impl Renderer {
                 return Ok((ViewMesh::draw(gpu, material), moved.camera, counts));
             }
         }
+        let whole = moved.whole();
         let view = moved.into_view_mesh(world);
         self.view_builds += 1;
         let draw = self.upload_view(ctx, &view, material)?;
+        self.view_whole = whole;
         self.view_built = Some(ViewBuilt {
             key,
             camera: view.camera,
@@ -1023,6 +1035,7 @@ impl Renderer {
         // fails half way).
         self.view_built = None;
         self.view_layout = None;
+        self.view_whole = false;
         // SAFETY: every frame this renderer submits is waited for, so no GPU work
         // reads the previous view mesh.
         let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };

@@ -123,6 +123,14 @@ pub struct MovedView {
 }
 
 impl MovedView {
+    /// Whether every cluster was decided by its sphere: then every triangle is
+    /// drawn whole with the model's vertices, in the order of a visit that
+    /// culls nothing, so the indices are the same in every such view of its
+    /// layout (a renderer holding them need not write them again).
+    pub fn whole(&self) -> bool {
+        self.sphere_clusters == self.clusters
+    }
+
     /// The view mesh: the shared vertices of `world` (whose moved view this is)
     /// with these positions, then the pieces.
     pub fn into_view_mesh(self, world: &WorldMesh) -> ViewMesh {
@@ -255,6 +263,8 @@ mod tests {
                 let camera = Camera::look_at(eye, target, DVec3::Y, &lens(0.1, 40.0), 160, 120);
                 let (spheres, _) = agrees(&world, &camera, &style);
                 let clusters = world.clusters.list.len();
+                let whole = world.moved_view(&camera, &style, 12.0).whole();
+                assert_eq!(whole, spheres == clusters, "{name} {k}");
                 assert!(
                     2 * spheres > clusters,
                     "{name} {k}: {spheres} of {clusters}"
@@ -302,6 +312,7 @@ mod tests {
             let (spheres, tested) = agrees(&world, &camera, &style);
             let view = world.view_mesh(&camera, &style, 12.0);
             assert!(view.clipped > 0 && tested > 0, "case {k}: {tested}");
+            assert!(!world.moved_view(&camera, &style, 12.0).whole(), "case {k}");
             assert_eq!(
                 spheres > 0,
                 k != 1,

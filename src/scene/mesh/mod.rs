@@ -511,9 +511,10 @@ impl GpuMesh {
 
     /// Writes `positions` over the positions of its first `positions.len()`
     /// vertices (leaving their other bytes as they are), `tail` as the vertices
-    /// after those and `indices` as its index list: the mesh drawn is the one it
-    /// held but for those (a view mesh of a moving camera whose layout is the
-    /// one these buffers hold). Fails if they do not fit ([`GpuMesh::fits`]).
+    /// after those and `indices` as its index list (`None`: the list it holds is
+    /// the one): the mesh drawn is the one it held but for those (a view mesh of
+    /// a moving camera whose layout is the one these buffers hold). Fails if they
+    /// do not fit ([`GpuMesh::fits`]).
     ///
     /// # Safety
     /// No pending GPU work may use it.
@@ -521,19 +522,20 @@ impl GpuMesh {
         &mut self,
         positions: &[[f32; 3]],
         tail: &[Vertex],
-        indices: &[u32],
+        indices: Option<&[u32]>,
     ) -> Result<()> {
         const STRIDE: usize = std::mem::size_of::<Vertex>();
         const AT: usize = std::mem::offset_of!(Vertex, position);
+        let index_count = indices.map_or(self.index_count as usize, <[u32]>::len);
         // Nothing drawn from it until both buffers hold the new mesh.
         self.index_count = 0;
-        if !self.fits(positions.len() + tail.len(), indices.len()) {
+        if !self.fits(positions.len() + tail.len(), index_count) {
             return Err(Error::invalid(
                 "view mesh",
                 format!(
                     "{} vertices and {} indices for buffers of {} and {} bytes",
                     positions.len() + tail.len(),
-                    indices.len(),
+                    index_count,
                     self.vertices.desc.size,
                     self.indices.desc.size
                 ),
@@ -545,8 +547,10 @@ impl GpuMesh {
         }
         self.vertices
             .write(positions.len() * STRIDE, bytemuck::cast_slice(tail))?;
-        self.indices.write(0, bytemuck::cast_slice(indices))?;
-        self.index_count = indices.len() as u32;
+        if let Some(indices) = indices {
+            self.indices.write(0, bytemuck::cast_slice(indices))?;
+        }
+        self.index_count = index_count as u32;
         Ok(())
     }
 
