@@ -7,7 +7,9 @@
 //! data and every element of the plot (axes, tags, legend, the text of the
 //! input's labels) as at full size, the text scaled down with the plot, for a
 //! fraction of the pixels to fill, rasterize and encode (each accepted sweep drew
-//! six 1000x600 PNGs): 3 to 5 times less time per accepted input.
+//! six 1000x600 PNGs): 3 to 5 times less time per accepted input. The three
+//! commands' arguments are parsed once per process (clap's parse took three
+//! quarters of each execution) and each input runs them through `cli::run`.
 #![no_main]
 
 // The tool's modules, as in src/main.rs; what this target does not call is dead here.
@@ -16,9 +18,9 @@
 mod cli;
 
 use std::path::PathBuf;
-use std::sync::Once;
+use std::sync::{LazyLock, Once};
 
-use clap::Parser;
+use clap::{ArgMatches, CommandFactory, FromArgMatches};
 use libfuzzer_sys::fuzz_target;
 
 static QUIET: Once = Once::new();
@@ -27,14 +29,50 @@ static QUIET: Once = Once::new();
 const PLOT_SIZE: &str = "64x48";
 
 /// This process's scratch folder: the input file, the plot and the fronts' folder.
-fn scratch() -> PathBuf {
+static SCRATCH: LazyLock<PathBuf> = LazyLock::new(|| {
     let dir = std::env::temp_dir().join(format!("rptam-fuzz-bench-{}", std::process::id()));
-    let _ = std::fs::create_dir_all(dir.join("fronts"));
+    std::fs::create_dir_all(dir.join("fronts")).expect("the scratch folder can be made");
     dir
-}
+});
 
-fn run(args: &[&str]) {
-    let cli = cli::Cli::try_parse_from(args).expect("the fuzz target's own arguments parse");
+/// The three commands' parsed arguments, parsed once: the paths are this
+/// process's, the same for every input. Parsing them per input (building clap's
+/// command, matching, dropping it) took about three quarters of each execution.
+static COMMANDS: LazyLock<[ArgMatches; 3]> = LazyLock::new(|| {
+    let path = |name: &str| SCRATCH.join(name).to_str().unwrap().to_string();
+    let (json, plot, fronts) = (path("input.json"), path("plot.png"), path("fronts"));
+    let parse = |args: &[&str]| {
+        cli::Cli::command()
+            .try_get_matches_from(args)
+            .expect("the fuzz target's own arguments parse")
+    };
+    [
+        parse(&["rptam", "bench", "--summarize", &json]),
+        parse(&[
+            "rptam",
+            "bench",
+            "--replot",
+            &json,
+            "--plot",
+            &plot,
+            "--plot-size",
+            PLOT_SIZE,
+        ]),
+        parse(&[
+            "rptam",
+            "bench",
+            "--replot",
+            &json,
+            "--fronts-plot",
+            &fronts,
+            "--plot-size",
+            PLOT_SIZE,
+        ]),
+    ]
+});
+
+fn run(matches: &ArgMatches) {
+    let cli = cli::Cli::from_arg_matches(matches).expect("parsed arguments convert");
     if let Err(e) = cli::run(cli) {
         let message = format!("{e:#}");
         assert!(
@@ -55,33 +93,8 @@ fuzz_target!(|data: &[u8]| {
         // SAFETY: plain descriptor calls; stdout is replaced by /dev/null.
         unsafe { libc::dup2(std::os::fd::AsRawFd::as_raw_fd(&null), 1) };
     });
-    let dir = scratch();
-    let json = dir.join("input.json");
-    std::fs::write(&json, data).unwrap();
-    let (json, plot, fronts) = (
-        json.to_str().unwrap().to_string(),
-        dir.join("plot.png").to_str().unwrap().to_string(),
-        dir.join("fronts").to_str().unwrap().to_string(),
-    );
-    run(&["rptam", "bench", "--summarize", &json]);
-    run(&[
-        "rptam",
-        "bench",
-        "--replot",
-        &json,
-        "--plot",
-        &plot,
-        "--plot-size",
-        PLOT_SIZE,
-    ]);
-    run(&[
-        "rptam",
-        "bench",
-        "--replot",
-        &json,
-        "--fronts-plot",
-        &fronts,
-        "--plot-size",
-        PLOT_SIZE,
-    ]);
+    std::fs::write(SCRATCH.join("input.json"), data).unwrap();
+    for matches in COMMANDS.iter() {
+        run(matches);
+    }
 });
