@@ -1,11 +1,11 @@
-//! The checks a JPEG passes before the image crate decodes it: its marker
-//! structure (one frame header, sampling factors the decoder handles, tables
-//! defined before the scans that use them), and one decode in zune-jpeg's strict
-//! mode.
+//! JPEG decoding: the checks a JPEG passes first, its marker structure (one frame
+//! header, sampling factors the decoder handles, tables defined before the scans
+//! that use them), and then one decode in zune-jpeg's strict mode, whose pixels
+//! are the image's.
 //!
-//! The image crate decodes JPEG with zune-jpeg 0.4 in its lenient mode. Three kinds
-//! of broken or unusual files found by the `gltf_image` fuzz target get past its
-//! own checks:
+//! The image crate decodes JPEG with the same zune-jpeg 0.4, in its lenient mode.
+//! Three kinds of broken or unusual files found by the `gltf_image` fuzz target
+//! get past that mode's own checks:
 //! - a progressive JPEG whose lenient path loops for ever at the end of the data
 //!   (zune-image issue 294; `fuzz/known/gltf_image-progressive-jpeg-hang`): strict
 //!   mode refuses it at once;
@@ -18,19 +18,40 @@
 //!   (`fuzz/known/gltf_image-jpeg-undefined-table-panic`), which the decoder
 //!   unwraps: the walk over the markers refuses it.
 
-/// Refuses what zune-jpeg 0.4 would loop or panic on; the pixels of a JPEG that
-/// passes are the image crate's, as before. The strict decode costs the time of
-/// the image crate's and no more memory than the budget already charged for it.
-pub(super) fn check(bytes: &[u8], w: u32, h: u32) -> Result<(), String> {
+/// Decodes a JPEG of `w` x `h` texels (its header's) to RGBA8, once, in
+/// zune-jpeg's strict mode, after refusing what zune-jpeg 0.4 would loop or panic
+/// on. The pixels are those the image crate's decoder gives (the same decoder,
+/// whose output colour space is RGB, or luma for a one-component file, and which
+/// in lenient mode only accepts more broken files; `tests` compares the two on
+/// colour and grey JPEGs), expanded to RGBA as the image crate does. The decoded
+/// bytes are those the budget already charged for.
+pub(super) fn decode(bytes: &[u8], w: u32, h: u32) -> Result<image::RgbaImage, String> {
+    use zune_jpeg::zune_core::colorspace::ColorSpace;
     structure(bytes)?;
     let options = zune_jpeg::zune_core::options::DecoderOptions::default()
         .set_strict_mode(true)
         .set_max_width(w as usize)
         .set_max_height(h as usize);
-    zune_jpeg::JpegDecoder::new_with_options(bytes, options)
-        .decode()
-        .map(drop)
-        .map_err(|e| e.to_string())
+    let mut decoder = zune_jpeg::JpegDecoder::new_with_options(bytes, options);
+    let pixels = decoder.decode().map_err(|e| e.to_string())?;
+    let unexpected = || format!("decoded to other than the {w} x {h} texels its header claims");
+    if decoder.dimensions() != Some((w as usize, h as usize)) {
+        return Err(unexpected());
+    }
+    let image = match decoder.get_output_colorspace() {
+        Some(ColorSpace::RGB) => {
+            image::RgbImage::from_raw(w, h, pixels).map(image::DynamicImage::from)
+        }
+        Some(ColorSpace::Luma) => {
+            image::GrayImage::from_raw(w, h, pixels).map(image::DynamicImage::from)
+        }
+        other => {
+            return Err(format!(
+                "decoded to the colour space {other:?}; expected RGB or luma"
+            ))
+        }
+    };
+    Ok(image.ok_or_else(unexpected)?.to_rgba8())
 }
 
 /// A frame component: its identifier, sampling factors and quantization table.
@@ -260,6 +281,40 @@ mod tests {
             )
             .unwrap();
         jpeg
+    }
+
+    /// The one strict decode gives the image crate's pixels, to the byte: colour
+    /// (4:2:0 chroma, sides that are no multiple of the 16-texel block) and grey.
+    /// Control: another quality changes them, so the comparison sees the pixels.
+    #[test]
+    fn the_strict_decode_gives_the_image_crates_pixels() {
+        let encode = |image: image::DynamicImage, quality: u8| {
+            let mut jpeg = Vec::new();
+            image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, quality)
+                .encode_image(&image)
+                .unwrap();
+            jpeg
+        };
+        let colour = image::RgbImage::from_fn(37, 23, |x, y| {
+            image::Rgb([(x * 7) as u8, (y * 11) as u8, ((x * y) % 251) as u8])
+        });
+        let grey =
+            image::GrayImage::from_fn(19, 41, |x, y| image::Luma([((x * 13 + y * 5) % 256) as u8]));
+        let budget = Budget::new(1 << 30);
+        for image in [
+            image::DynamicImage::from(colour),
+            image::DynamicImage::from(grey),
+        ] {
+            let jpeg = encode(image.clone(), 75);
+            let theirs = image::load_from_memory_with_format(&jpeg, image::ImageFormat::Jpeg)
+                .unwrap()
+                .to_rgba8();
+            let ours = decode(&jpeg, Some("image/jpeg"), &budget).unwrap();
+            assert_eq!(ours.dimensions(), (image.width(), image.height()));
+            assert!(ours.as_raw() == theirs.as_raw(), "the pixels differ");
+            let other = decode(&encode(image, 40), Some("image/jpeg"), &budget).unwrap();
+            assert!(other.as_raw() != theirs.as_raw());
+        }
     }
 
     /// The progressive JPEG on which the lenient decoder does not return (the

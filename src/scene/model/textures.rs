@@ -89,8 +89,8 @@ pub(super) fn decode(
         format!("decoding the {w} x {h} {format:?} image")
     })?;
     if format == image::ImageFormat::Jpeg {
-        super::jpeg::check(bytes, w, h)
-            .map_err(|e| format!("cannot decode the {format:?} image: {e}"))?;
+        return super::jpeg::decode(bytes, w, h)
+            .map_err(|e| format!("cannot decode the {format:?} image: {e}"));
     }
     decoder.set_limits(limits).map_err(cannot)?;
     let image = image::DynamicImage::from_decoder(decoder).map_err(cannot)?;
