@@ -9,7 +9,7 @@ use clap::Parser;
 fn main() -> ExitCode {
     cli::interrupt::install();
     let args = cli::Cli::parse();
-    match cli::run(args) {
+    match cli::run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -8,8 +8,8 @@
 //! input's labels) as at full size, the text scaled down with the plot, for a
 //! fraction of the pixels to fill, rasterize and encode (each accepted sweep drew
 //! six 1000x600 PNGs): 3 to 5 times less time per accepted input. The three
-//! commands' arguments are parsed once per process (clap's parse took three
-//! quarters of each execution) and each input runs them through `cli::run`.
+//! command lines are parsed once per process (clap's parse took three quarters
+//! of each execution) and each input runs them through `cli::run`.
 #![no_main]
 
 // The tool's modules, as in src/main.rs; what this target does not call is dead here.
@@ -20,7 +20,7 @@ mod cli;
 use std::path::PathBuf;
 use std::sync::{LazyLock, Once};
 
-use clap::{ArgMatches, CommandFactory, FromArgMatches};
+use clap::Parser;
 use libfuzzer_sys::fuzz_target;
 
 static QUIET: Once = Once::new();
@@ -35,16 +35,14 @@ static SCRATCH: LazyLock<PathBuf> = LazyLock::new(|| {
     dir
 });
 
-/// The three commands' parsed arguments, parsed once: the paths are this
-/// process's, the same for every input. Parsing them per input (building clap's
-/// command, matching, dropping it) took about three quarters of each execution.
-static COMMANDS: LazyLock<[ArgMatches; 3]> = LazyLock::new(|| {
+/// The three command lines, parsed once: the paths are this process's, the same
+/// for every input. Parsing them per input (building clap's command, matching,
+/// dropping it) took about three quarters of each execution.
+static COMMANDS: LazyLock<[cli::Cli; 3]> = LazyLock::new(|| {
     let path = |name: &str| SCRATCH.join(name).to_str().unwrap().to_string();
     let (json, plot, fronts) = (path("input.json"), path("plot.png"), path("fronts"));
     let parse = |args: &[&str]| {
-        cli::Cli::command()
-            .try_get_matches_from(args)
-            .expect("the fuzz target's own arguments parse")
+        cli::Cli::try_parse_from(args).expect("the fuzz target's own arguments parse")
     };
     [
         parse(&["rptam", "bench", "--summarize", &json]),
@@ -71,8 +69,7 @@ static COMMANDS: LazyLock<[ArgMatches; 3]> = LazyLock::new(|| {
     ]
 });
 
-fn run(matches: &ArgMatches) {
-    let cli = cli::Cli::from_arg_matches(matches).expect("parsed arguments convert");
+fn run(cli: &cli::Cli) {
     if let Err(e) = cli::run(cli) {
         let message = format!("{e:#}");
         assert!(
@@ -94,7 +91,7 @@ fuzz_target!(|data: &[u8]| {
         unsafe { libc::dup2(std::os::fd::AsRawFd::as_raw_fd(&null), 1) };
     });
     std::fs::write(SCRATCH.join("input.json"), data).unwrap();
-    for matches in COMMANDS.iter() {
-        run(matches);
+    for cli in COMMANDS.iter() {
+        run(cli);
     }
 });

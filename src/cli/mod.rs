@@ -170,7 +170,7 @@ enum Command {
 }
 
 /// Runs the parsed command line.
-pub fn run(cli: Cli) -> anyhow::Result<()> {
+pub fn run(cli: &Cli) -> anyhow::Result<()> {
     match &cli.command {
         Command::Render(args) => render::run(&cli.gpu, args),
         Command::Selftest(args) => selftest::run(&cli.gpu, args),
