@@ -3,7 +3,9 @@
 //! which the triangles, visited as the build visits them when it culls
 //! nothing, first name them), then the vertices of the pieces clipped or cut
 //! in this view. Triangles drawn whole with the model's vertices index those
-//! slots; the triangles are in the BVH's order of visits.
+//! slots; the triangles are in the BVH's order of visits. (A view of a small
+//! part of a large model so holds every shared vertex, as the framing view
+//! does, and a build computes and uploads them all.)
 //!
 //! So two view meshes of one world mesh (drawn at one power-of-two scale)
 //! differ in the shared vertices' positions alone, and in their pieces and
