@@ -6,7 +6,8 @@ use ash::vk;
 
 use super::{CoverageUpdate, StyleResources};
 use crate::engine::view_mesh::{
-    ClusterCounts, ClusterRuns, LayerDraws, ModelLayout, ViewCounts, ViewKey, ViewMesh, WorldMesh,
+    ClusterCounts, ClusterRuns, LayerDraws, ModelLayout, MovedView, ViewCounts, ViewKey, ViewMesh,
+    WorldMesh,
 };
 use crate::gpu::{target, target::Headless, Buffer, Context, FragmentCounter, GpuTimer};
 use crate::method::coverage::CoverageDesc;
@@ -641,12 +642,15 @@ pub struct Renderer {
     /// a camera whose view mesh has it too needs only its positions, pieces and
     /// indices written there.
     view_layout: Option<ModelLayout>,
-    /// Whether the view mesh in `view_mesh` is whole
-    /// ([`crate::engine::view_mesh::MovedView::whole`]):
+    /// Whether the view mesh in `view_mesh` is whole ([`MovedView::whole`]):
     /// its indices are those of every whole view of its layout.
     view_whole: bool,
     /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
+    /// The lists of the last moved view written there, refilled by the next
+    /// ([`WorldMesh::moved_view`]'s `spare`): about 30 bytes a triangle held
+    /// while the camera moves, none taken fresh in each frame.
+    view_spare: Option<MovedView>,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
     /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).
     view_reuse: bool,
@@ -696,6 +700,7 @@ impl Renderer {
             view_layout: None,
             view_whole: false,
             view_moves: 0,
+            view_spare: None,
             view_reuse: true,
             count_clusters: false,
             cluster_skip: false,
@@ -916,7 +921,7 @@ impl Renderer {
                 }
             }
         }
-        let moved = world.moved_view(camera, style, level_limit);
+        let mut moved = world.moved_view(camera, style, level_limit, self.view_spare.take());
         let counts = ViewCounts {
             triangles: moved.indices.len() / 3,
             visible: moved.visible,
@@ -950,9 +955,11 @@ impl Renderer {
                     key,
                     camera: moved.camera,
                     counts,
-                    runs: moved.runs,
+                    runs: std::mem::take(&mut moved.runs),
                 });
-                return Ok((ViewMesh::draw(gpu, material), moved.camera, counts));
+                let camera = moved.camera;
+                self.view_spare = Some(moved);
+                return Ok((ViewMesh::draw(gpu, material), camera, counts));
             }
         }
         let whole = moved.whole();

@@ -29,14 +29,23 @@ impl WorldMesh {
     /// detail directions and density set the levels of detail), levels clamped to
     /// +-`level_limit` as the shader clamps them.
     pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
-        self.moved_view(camera, style, level_limit)
+        self.moved_view(camera, style, level_limit, None)
             .into_view_mesh(self)
     }
 
     /// All of [`WorldMesh::view_mesh`] for `camera`, `style` and `level_limit`
-    /// but the attributes its layout fixes (see [`MovedView`]).
-    pub fn moved_view(&self, camera: &Camera, style: &Style, level_limit: f64) -> MovedView {
-        self.build(camera, style, level_limit, true)
+    /// but the attributes its layout fixes (see [`MovedView`]). `spare`: a moved
+    /// view no longer needed, whose lists are refilled (a camera moving in every
+    /// frame then takes no fresh memory: its page faults were a quarter of the
+    /// time of a close frame on the 1M teapot).
+    pub fn moved_view(
+        &self,
+        camera: &Camera,
+        style: &Style,
+        level_limit: f64,
+        spare: Option<MovedView>,
+    ) -> MovedView {
+        self.build(camera, style, level_limit, true, spare)
     }
 
     /// The build; `spheres`: clusters whose spheres decide them skip the
@@ -47,21 +56,32 @@ impl WorldMesh {
         style: &Style,
         level_limit: f64,
         spheres: bool,
+        spare: Option<MovedView>,
     ) -> MovedView {
         let frame = ViewFrame::new(camera, style, level_limit);
         let drawn_camera = frame.drawn_camera();
         let (eye, scale) = (frame.eye, frame.scale);
+        let (mut positions, mut pieces, mut indices, mut screen) = match spare {
+            Some(m) => (m.positions, m.pieces, m.indices, m.screen),
+            None => Default::default(),
+        };
+        positions.clear();
+        positions.resize(self.layout_vertices, [0.0f32; 3]);
+        screen.clear();
+        screen.resize(self.layout_vertices, None);
+        pieces.clear();
+        indices.clear();
+        indices.reserve(3 * self.triangles.len());
         let mut out = Emitter {
             slots: &self.layout_slots,
-            pieces: Vec::new(),
+            pieces,
             block: self.layout_vertices,
-            indices: Vec::with_capacity(3 * self.triangles.len()),
+            indices,
             overdraw: OverdrawCounter::new(&drawn_camera),
-            screen: vec![None; self.layout_vertices],
+            screen,
         };
         // Each shared vertex's position (`drawn_position` of its eye-relative
         // f64 position) and its projection, at its slot.
-        let mut positions = vec![[0.0f32; 3]; self.layout_vertices];
         for (i, &slot) in self.layout_slots.iter().enumerate() {
             if let Some(at) = positions.get_mut(slot as usize) {
                 *at = drawn_position(self.positions[i] - eye, scale);
@@ -183,6 +203,7 @@ impl WorldMesh {
             sphere_clusters,
             tested_clusters: tested,
             clusters: self.clusters.list.len(),
+            screen: out.screen,
         }
     }
 }

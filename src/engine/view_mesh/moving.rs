@@ -122,6 +122,9 @@ pub struct MovedView {
     pub tested_clusters: usize,
     /// Clusters of the world mesh.
     pub clusters: usize,
+    /// The pixel position of each output vertex, for the estimate (kept for
+    /// its memory, see [`WorldMesh::moved_view`]).
+    pub(super) screen: Vec<Option<[f64; 2]>>,
 }
 
 impl MovedView {
@@ -225,9 +228,21 @@ mod tests {
     /// every triangle, to the bit; returns (sphere-decided, tested) clusters.
     /// The negative control: without spheres every cluster in view is tested.
     fn agrees(world: &WorldMesh, camera: &Camera, style: &Style) -> (usize, usize) {
-        let moved = world.moved_view(camera, style, 12.0);
-        let tested = world.build(camera, style, 12.0, false);
+        let moved = world.moved_view(camera, style, 12.0, None);
+        let tested = world.build(camera, style, 12.0, false, None);
         assert_eq!(bits(&moved), bits(&tested));
+        // Refilling the lists of another view's gives the same bits.
+        let other = Camera::look_at(
+            DVec3::new(0.5, 2.0, 7.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            &lens(0.1, 40.0),
+            96,
+            64,
+        );
+        let spare = world.moved_view(&other, style, 12.0, None);
+        let refilled = world.moved_view(camera, style, 12.0, Some(spare));
+        assert_eq!(bits(&refilled), bits(&moved));
         assert_eq!(tested.sphere_clusters, 0);
         assert!(tested.tested_clusters >= moved.tested_clusters);
         assert_eq!(moved.clusters, world.clusters.list.len());
@@ -265,7 +280,7 @@ mod tests {
                 let camera = Camera::look_at(eye, target, DVec3::Y, &lens(0.1, 40.0), 160, 120);
                 let (spheres, _) = agrees(&world, &camera, &style);
                 let clusters = world.clusters.list.len();
-                let whole = world.moved_view(&camera, &style, 12.0).whole();
+                let whole = world.moved_view(&camera, &style, 12.0, None).whole();
                 assert_eq!(whole, spheres == clusters, "{name} {k}");
                 assert!(
                     2 * spheres > clusters,
@@ -314,7 +329,10 @@ mod tests {
             let (spheres, tested) = agrees(&world, &camera, &style);
             let view = world.view_mesh(&camera, &style, 12.0);
             assert!(view.clipped > 0 && tested > 0, "case {k}: {tested}");
-            assert!(!world.moved_view(&camera, &style, 12.0).whole(), "case {k}");
+            assert!(
+                !world.moved_view(&camera, &style, 12.0, None).whole(),
+                "case {k}"
+            );
             assert_eq!(
                 spheres > 0,
                 k != 1,
@@ -371,8 +389,8 @@ mod tests {
             120,
         );
         let (a, b) = (
-            world.moved_view(&camera, &style, 12.0).layout,
-            near.moved_view(&plain, &style, 12.0).layout,
+            world.moved_view(&camera, &style, 12.0, None).layout,
+            near.moved_view(&plain, &style, 12.0, None).layout,
         );
         assert_ne!(a.scale, b.scale);
         let (big, small) = (
