@@ -70,13 +70,21 @@ struct Component {
 /// markers, and stray bytes before a marker, are skipped (`FF 00` is a stuffed
 /// byte, `FF D0`-`D7` a restart); a file
 /// that ends early or has no end marker is left to the decoder, which refuses it.
-/// The fuzz target found a scan whose DC table was never defined
-/// (`fuzz/known/gltf_image-jpeg-undefined-table-panic`): the decoder unwrapped the missing table.
+/// A scan of a sequential (baseline or extended) frame must have both its tables
+/// whatever spectral selection it claims: the sequential decoder reads both, and
+/// ignores the selection (which T.81 fixes at 0 to 63 there). A progressive scan
+/// uses the DC table where it starts at coefficient 0 and the AC table where it
+/// ends above it. The fuzz target found two scans whose tables were never
+/// defined, and the decoder unwrapped them:
+/// `fuzz/known/gltf_image-jpeg-undefined-table-panic` (a DC table) and
+/// `fuzz/known/gltf_image-jpeg-baseline-spectral-panic` (a baseline scan claiming
+/// coefficients 10 to 0, so neither table by the progressive rule).
 fn structure(bytes: &[u8]) -> Result<(), String> {
     let byte = |at: usize| bytes.get(at).copied();
     let truncated = || Ok(());
     let mut at = 2; // after SOI (FF D8), which the format guess has seen
-    let mut frame: Option<Vec<Component>> = None;
+                    // The frame's components, and whether it is progressive (FF C2).
+    let mut frame: Option<(Vec<Component>, bool)> = None;
     let (mut dc, mut ac, mut quant) = ([false; 4], [false; 4], [false; 4]);
     loop {
         // A marker, after any number of FF fill bytes. Bytes between a segment and
@@ -173,7 +181,7 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                     .collect();
                 let sampling: Vec<(u8, u8)> = components.iter().map(|c| c.sampling).collect();
                 supported_sampling(&sampling)?;
-                frame = Some(components);
+                frame = Some((components, marker == 0xC2));
             }
             0xC3 | 0xC5..=0xC7 | 0xC9..=0xCB | 0xCD..=0xCF => {
                 return Err(format!(
@@ -182,7 +190,7 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                 ));
             }
             0xDA => {
-                let frame = frame
+                let (frame, progressive) = frame
                     .as_ref()
                     .ok_or_else(|| format!("byte {at}: a scan before the frame header"))?;
                 let count = usize::from(*segment.first().ok_or_else(short)?);
@@ -205,9 +213,14 @@ fn structure(bytes: &[u8]) -> Result<(), String> {
                     let (td, ta) = (usize::from(spec[1] >> 4), usize::from(spec[1] & 0x0F));
                     let defined =
                         |tables: &[bool; 4], t: usize| tables.get(t).copied().unwrap_or(false);
-                    let missing = if spectrum[0] == 0 && !defined(&dc, td) {
+                    let (uses_dc, uses_ac) = if *progressive {
+                        (spectrum[0] == 0, spectrum[1] > 0)
+                    } else {
+                        (true, true)
+                    };
+                    let missing = if uses_dc && !defined(&dc, td) {
                         Some(format!("DC Huffman table {td}"))
-                    } else if spectrum[1] > 0 && !defined(&ac, ta) {
+                    } else if uses_ac && !defined(&ac, ta) {
                         Some(format!("AC Huffman table {ta}"))
                     } else if !defined(&quant, usize::from(component.table)) {
                         Some(format!("quantization table {}", component.table))
@@ -356,6 +369,31 @@ mod tests {
         chroma_finer[23] = 0x22;
         chroma_finer[20] = 0x11;
         assert!(super::structure(&chroma_finer).is_err());
+    }
+
+    /// The baseline JPEG whose second scan claims coefficients 10 to 0 and uses a
+    /// DC table never defined (the sequential decoder reads both tables whatever the
+    /// selection, and unwrapped the missing one) is refused with the table named.
+    /// Control: the same file with DC table 1 defined too passes the walk.
+    #[test]
+    fn a_baseline_scan_needs_both_tables_whatever_its_spectral_selection() {
+        let input = include_bytes!("../../../fuzz/known/gltf_image-jpeg-baseline-spectral-panic");
+        let budget = Budget::new(1 << 30);
+        let err = decode(&input[2..], Some("image/jpeg"), &budget).unwrap_err();
+        assert!(
+            err.contains("uses DC Huffman table 1, which is not defined before it"),
+            "{err}"
+        );
+        // Its first DHT segment defines DC table 0: make it table 1 as well by
+        // appending a copy that names table 1 (1 code of length 1, value 0).
+        let jpeg = &input[2..];
+        let dht = jpeg.windows(2).position(|w| w == [0xFF, 0xC4]).unwrap();
+        let mut fixed = jpeg[..dht].to_vec();
+        fixed.extend_from_slice(&[0xFF, 0xC4, 0x00, 0x14, 0x01, 1]);
+        fixed.extend_from_slice(&[0; 15]);
+        fixed.push(0);
+        fixed.extend_from_slice(&jpeg[dht..]);
+        assert_eq!(super::structure(&fixed), Ok(()));
     }
 
     /// The baseline JPEG whose scan uses a Huffman table never defined (the decoder
