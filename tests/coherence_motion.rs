@@ -6,15 +6,24 @@
 //! plane: every point's depth changes; a zoom) strokes fade and keep their size
 //! on screen while the surface grows, and the residual is no longer 0: the
 //! negative controls.
+//!
+//! The same on a curved mesh drawn through the view mesh (the teapot, rebuilt
+//! for every camera: positions relative to the eye, UVs to per-piece origins):
+//! under an orthographic pan by whole pixels no point's level or tone changes,
+//! so its strokes must move with the surface too.
 
 mod common;
 
-use glam::DVec2;
+use glam::{DMat4, DVec2, DVec3};
+use rptam::camera::Camera;
 use rptam::gpu::Context;
-use rptam::hatch::{HatchSettings, Renderer};
+use rptam::hatch::{HatchSettings, LodMode, Renderer};
 use rptam::plane::PlaneView;
 use rptam::reference::coherence::{warp, Shot, Warp};
+use rptam::reference::ReferenceMesh;
+use rptam::scene::{Scene, SceneSource};
 use rptam::style::Preset;
+use rptam::view_mesh::WorldMesh;
 
 const W: u32 = 160;
 const H: u32 = 120;
@@ -92,6 +101,146 @@ fn strokes_stick_to_the_surface_where_the_level_stays() {
             distance: facing.distance * (-1.0f64 / 32.0).exp2(),
             ..facing
         },
+    );
+    assert!(zoom.coherence() > 0.02, "{zoom:?}");
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
+
+/// The teapot (tessellation 8, as `bench --coherence` draws it) with its world
+/// mesh and f64 reference.
+fn teapot() -> (Scene, WorldMesh, ReferenceMesh) {
+    let scene = Scene::load(&SceneSource::Teapot { level: 8 }).unwrap();
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let reference = ReferenceMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    (scene, world, reference)
+}
+
+/// Frame `camera` of `world` drawn by rptam through the view mesh (pencil
+/// preset, 64 seeds, `lod`), lit as `bench --coherence` lights it, with its exact
+/// correspondence from `reference`.
+fn mesh_shot(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    (world, reference): (&WorldMesh, &ReferenceMesh),
+    camera: &Camera,
+    lod: LodMode,
+) -> Shot {
+    let (style, look) = Preset::Pencil.style(64, 1).unwrap();
+    let mut settings = HatchSettings {
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        ..HatchSettings::default()
+    };
+    settings.apply_look(&look);
+    settings.lod = lod;
+    let (frame, _) = renderer
+        .render_world(ctx, world, None, &style, camera, &settings)
+        .unwrap();
+    Shot {
+        ink: frame
+            .image
+            .pixels()
+            .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
+            .collect(),
+        camera: *camera,
+        offset: DVec3::ZERO,
+        points: reference.surface_points(camera, &settings),
+    }
+}
+
+/// An orthographic view of the teapot from its framing direction, the view
+/// `2 half` units high, its eye moved `px` pixels to the right.
+fn orthographic(scene: &Scene, half: f64, px: f64) -> Camera {
+    let target = scene.zoom_target(f64::from(W) / f64::from(H), 0.0, 0.0);
+    let (centre, radius) = scene.bounding_sphere();
+    let eye = centre + target.dir * 3.0 * radius;
+    let still = Camera::orthographic(eye, -target.dir, DVec3::Z, half, 0.0, 6.0 * radius, W, H);
+    let right = DVec3::from_array(still.view_to_world([1.0, 0.0, 0.0]));
+    let shift = right * px * 2.0 * half / f64::from(H);
+    Camera::orthographic(
+        eye + shift,
+        -target.dir,
+        DVec3::Z,
+        half,
+        0.0,
+        6.0 * radius,
+        W,
+        H,
+    )
+}
+
+/// The warped residual of the teapot from `a` to `b`.
+fn mesh_step(
+    ctx: &Context,
+    renderer: &mut Renderer,
+    meshes: (&WorldMesh, &ReferenceMesh),
+    (a, b): (&Camera, &Camera),
+    lod: LodMode,
+) -> Warp {
+    let from = mesh_shot(ctx, renderer, meshes, a, lod);
+    let to = mesh_shot(ctx, renderer, meshes, b, lod);
+    warp(&from, &to).unwrap()
+}
+
+/// A curved mesh drawn through the view mesh (rebuilt for every camera: its
+/// positions are relative to the eye, its UVs to per-piece origins), panned
+/// under an orthographic camera by whole pixels: no point's level of detail or
+/// tone changes (the pixel footprint and the direction to the eye are the
+/// same), so the strokes must move with the surface exactly, as on the plane.
+/// Negative controls: the first frame's image left in place slides; an
+/// orthographic zoom by 1/32 octave changes every level.
+#[test]
+fn mesh_strokes_stick_under_an_orthographic_pan() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let (scene, world, reference) = teapot();
+    let meshes = (&world, &reference);
+    let half = 0.55 * scene.bounding_sphere().1;
+    let still = orthographic(&scene, half, 0.0);
+    // Measured 1e-6 to 3e-6 of ink against 0.39 unrelated (lavapipe, Mesa
+    // 22.3.6): a few pixels one 8-bit step apart. By 1 pixel the derivatives'
+    // 2x2 quads fall on other surface points, by 2 on the same: the same result,
+    // as an orthographic camera maps each triangle's UVs affinely.
+    for lod in [LodMode::Analytic, LodMode::Derivatives] {
+        for px in [1.0, 2.0] {
+            let pan = mesh_step(
+                &ctx,
+                &mut renderer,
+                meshes,
+                (&still, &orthographic(&scene, half, px)),
+                lod,
+            );
+            assert!(pan.pixels > 3000, "{lod:?} {px} px: {pan:?}");
+            assert!(pan.unrelated > 0.1, "{lod:?} {px} px: {pan:?}");
+            assert!(pan.coherence() < 1e-4, "{lod:?} {px} px: {pan:?}");
+        }
+    }
+    // Negative control: strokes that stayed where they were on screen (the
+    // first frame's image with the panned frame's correspondence) slide:
+    // measured 0.49.
+    let panned = orthographic(&scene, half, 2.0);
+    let from = mesh_shot(&ctx, &mut renderer, meshes, &still, LodMode::Analytic);
+    let to = mesh_shot(&ctx, &mut renderer, meshes, &panned, LodMode::Analytic);
+    let stuck = warp(
+        &from,
+        &Shot {
+            ink: from.ink.clone(),
+            ..to
+        },
+    )
+    .unwrap();
+    assert!(stuck.coherence() > 0.3, "{stuck:?}");
+    // Measured 0.17: the levels change, strokes fade.
+    let zoom = mesh_step(
+        &ctx,
+        &mut renderer,
+        meshes,
+        (
+            &still,
+            &orthographic(&scene, half * (-1.0f64 / 32.0).exp2(), 0.0),
+        ),
+        LodMode::Analytic,
     );
     assert!(zoom.coherence() > 0.02, "{zoom:?}");
     renderer.destroy(&ctx);
