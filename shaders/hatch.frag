@@ -36,9 +36,9 @@ vec2 reduce2(vec2 x) {
     return r;
 }
 
-float shade_layer(float c, uint l, vec2 xs, float m, float a) {
+float shade_layer(float c, uint l, vec2 xs, float n, float m, float a) {
     HatchLayer layer = layers[l];
-    LayerShade s = layer_shade(layer, m, a);
+    LayerShade s = layer_shade(layer, n, m, a);
 #if HATCH_COVERAGE
     {
         CoverageLayer cov = cov_layers[l];
@@ -69,7 +69,13 @@ float shade_layer(float c, uint l, vec2 xs, float m, float a) {
                 id = (texelFetch(lists, int(base + 1u + (k >> 1u))).x >> (16u * (k & 1u))) & 0xFFFFu;
             }
             if (beyond_tone(s, id)) {
-                break;  // nor any later ID: a loop exit skips them for real
+                // From the ID of rank 0 on (all IDs when the shift is 0) the
+                // ranks ascend with the IDs: no later ID has ink, and a loop exit
+                // skips them for real. Below it a later ID of a low rank may.
+                if (s.rank_shift == 0u || id >= s.seed_count - s.rank_shift) {
+                    break;
+                }
+                continue;
             }
             c = shade_seed(c, s, id, xs);
         }
@@ -164,7 +170,7 @@ void main() {
         if (any(isnan(xs)) || any(isinf(xs))) {
             xs = vec2(0.0);  // UVs beyond f32 range at this level
         }
-        c = shade_layer(c, l, xs, m, a);
+        c = shade_layer(c, l, xs, n, m, a);
     }
     c *= 1.0 - fill_ink(tone);
     out_color = vec4(vec3(c), 1.0);

@@ -17,7 +17,8 @@ mod common;
 use glam::{DMat4, DVec2, DVec3};
 use rptam::camera::Camera;
 use rptam::gpu::Context;
-use rptam::hatch::{HatchSettings, LodMode, Renderer};
+use rptam::hatch::{Fade, HatchSettings, LodMode, Renderer};
+use rptam::mesh::{Mesh, Vertex};
 use rptam::plane::PlaneView;
 use rptam::reference::coherence::{warp, Shot, Warp};
 use rptam::reference::ReferenceMesh;
@@ -243,6 +244,114 @@ fn mesh_strokes_stick_under_an_orthographic_pan() {
         LodMode::Analytic,
     );
     assert!(zoom.coherence() > 0.02, "{zoom:?}");
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
+
+/// A square of side 512 in z = 0 facing +z, its UVs its x and y.
+fn square() -> Mesh {
+    let corner = |x: f32, y: f32| Vertex {
+        position: [x, y, 0.0],
+        normal: [0.0, 0.0, 1.0],
+        uv: [x, y],
+        tangent_u: [1.0, 0.0, 0.0],
+        tangent_v: [0.0, 1.0, 0.0],
+        ..Default::default()
+    };
+    Mesh {
+        vertices: vec![
+            corner(-256.0, -256.0),
+            corner(256.0, -256.0),
+            corner(256.0, 256.0),
+            corner(-256.0, 256.0),
+        ],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+/// The square seen head-on by an orthographic camera at nesting level `level`
+/// everywhere (the pencil preset's F: `2 half / H = F 2^level` UV per pixel).
+fn square_camera(style: &rptam::style::Style, level: f64) -> Camera {
+    let half = style.density * f64::from(H) * level.exp2() / 2.0;
+    Camera::orthographic(
+        DVec3::new(0.37, 0.21, 2.0),
+        DVec3::NEG_Z,
+        DVec3::Y,
+        half,
+        0.0,
+        4.0,
+        W,
+        H,
+    )
+}
+
+/// Strokes neither pop nor jump where the level crosses an integer: at nesting
+/// level `n` the surviving strokes are the next level's seeds with their IDs one
+/// lower (docs/method.md section 4, step 5), and a fade ordered by the ID alone moved
+/// each one to the next tone window there. Under an orthographic camera every
+/// pixel has the same level, so the whole image crosses at once: the step across
+/// a whole level must change the image as little as the same step within the
+/// octave. Measured (lavapipe, Mesa 22.3.6), a 2e-4-octave step: across levels
+/// 0, 1 and 5 0.0007 to 0.0014 of ink, within the octave 0.0007 to 0.0016; with
+/// the fade ordered by the ID alone (before `tone_rank`) 0.012 to 0.021 across.
+/// Negative control: the same step with the tone one seed's fade window higher
+/// (one more stroke per seed tile) reads as a pop, 0.016 to 0.020.
+#[test]
+fn whole_levels_do_not_pop() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let (style, look) = Preset::Pencil.style(64, 1).unwrap();
+    let mesh = square();
+    let world = WorldMesh::new(&mesh, DMat4::IDENTITY).unwrap();
+    let reference = ReferenceMesh::new(&mesh, DMat4::IDENTITY).unwrap();
+    let eps = 1e-4;
+    for fade in [Fade::Sequential, Fade::Interleaved] {
+        for tone in [0.2, 0.45] {
+            let mut base = HatchSettings::default();
+            base.apply_look(&look);
+            let settings = |tone: f64| HatchSettings {
+                tone_fade: fade,
+                lod_fade: fade,
+                ..rptam::tone_ramp::constant_tone(&base, tone)
+            };
+            let shot = |renderer: &mut Renderer, tone: f64, level: f64| {
+                let camera = square_camera(&style, level);
+                let settings = settings(tone);
+                let (frame, _) = renderer
+                    .render_world(&ctx, &world, None, &style, &camera, &settings)
+                    .unwrap();
+                Shot {
+                    ink: frame
+                        .image
+                        .pixels()
+                        .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
+                        .collect(),
+                    camera,
+                    offset: DVec3::ZERO,
+                    points: reference.surface_points(&camera, &settings),
+                }
+            };
+            let step = |renderer: &mut Renderer, level: f64, tones: (f64, f64)| {
+                let a = shot(renderer, tones.0, level - eps);
+                let b = shot(renderer, tones.1, level + eps);
+                warp(&a, &b).unwrap()
+            };
+            let within = step(&mut renderer, 0.5, (tone, tone));
+            assert!(within.pixels > (W * H / 2) as usize, "{within:?}");
+            for level in [0.0, 1.0, 5.0] {
+                let across = step(&mut renderer, level, (tone, tone));
+                assert!(
+                    across.residual < 2.0 * within.residual + 5e-4,
+                    "{fade:?} tone {tone} level {level}: {across:?} against {within:?}"
+                );
+            }
+            let popped = step(&mut renderer, 0.5, (tone, tone + 1.0 / 65.0));
+            assert!(
+                popped.residual > 5.0 * within.residual,
+                "{fade:?} tone {tone}: {popped:?} against {within:?}"
+            );
+        }
+    }
     renderer.destroy(&ctx);
     common::assert_validation_clean(&ctx);
 }

@@ -293,3 +293,25 @@ fn teapot_ink_follows_the_light_with_white_highlights() {
     renderer.destroy(&ctx);
     common::assert_validation_clean(&ctx);
 }
+
+/// `rptam tone --levels` outside -16 to 32 is refused by name, before any GPU
+/// work; a negative level parses.
+#[test]
+fn tone_levels_out_of_range_are_refused() {
+    let out = common::rptam()
+        .args(["tone", "--levels", "0,33"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("invalid --levels 33: expected -16 to 32"),
+        "{err}"
+    );
+    let out = common::rptam()
+        .args(["tone", "--levels", "-17"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("invalid --levels -17"), "{err}");
+}

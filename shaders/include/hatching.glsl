@@ -192,10 +192,14 @@ struct LayerShade {
     float level_base;      // floor(stroke_lod + 1/2)
     float level_scale;     // 2^-frac(stroke_lod + 1/2)
     float texture_layer;
+    uint rank_shift;       // n mod seed_count at nesting level n (tone_rank)
+    uint seed_count;
 };
 
-LayerShade layer_shade(HatchLayer layer, float m, float a) {
+LayerShade layer_shade(HatchLayer layer, float n, float m, float a) {
     LayerShade s;
+    s.seed_count = layer.seed_count;
+    s.rank_shift = uint(mod(n, float(layer.seed_count)));
     s.seed_offset = layer.seed_offset;
     FadeSlots tone = fade_slots(tone_fade_mode, layer.seed_count);
     FadeSlots lod = fade_slots(lod_fade_mode, layer.seed_count);
@@ -215,12 +219,25 @@ LayerShade layer_shade(HatchLayer layer, float m, float a) {
     return s;
 }
 
-// True when seed i and every later one have no ink at this tone: their tone
-// windows start beyond it (the same arithmetic as in shade_seed, so such a seed's
-// tone fade is exactly 0). IDs ascend in the coverage lists, so the list loop
-// can stop there.
+// Seed i's place in the order in which the layer fades (over tone and over the
+// level of detail) at nesting level n: (i + n) mod N (`tone_rank` in
+// src/method/shading.rs). The sparse level's seed j is the dense level's seed
+// j + 1 (docs/method.md section 4, step 5), so ordered by i alone every
+// surviving stroke would move to the next tone window at each whole level, and
+// the strokes at the tone's edge (and seed 0, which becomes seed N - 1) would
+// pop; shifted by the level, a stroke keeps its place.
+uint tone_rank(LayerShade s, uint i) {
+    uint r = i + s.rank_shift;
+    return r >= s.seed_count ? r - s.seed_count : r;
+}
+
+// True when seed i and every seed of a higher tone rank have no ink at this
+// tone: their tone windows start beyond it (the same arithmetic as in
+// shade_seed, so such a seed's tone fade is exactly 0). IDs ascend in the
+// coverage lists, and so do their ranks from the ID of rank 0 on, so the list
+// loop can stop at such a seed there (and skip it below).
 bool beyond_tone(LayerShade s, uint i) {
-    return tone_fade_mode != FADE_SIMULTANEOUS && fade_batch(s.tone_inv_batch, i) >= s.tone_x;
+    return tone_fade_mode != FADE_SIMULTANEOUS && fade_batch(s.tone_inv_batch, tone_rank(s, i)) >= s.tone_x;
 }
 
 // Ink of one seed, composited onto c (ink is black, so c *= 1 - alpha).
@@ -232,8 +249,9 @@ float shade_seed(float c, LayerShade s, uint i, vec2 xs) {
     vec2 w = floor(delta);
     vec2 o = delta - w - 0.5;
     bool survives = w - 2.0 * floor(w * 0.5) == entry.zw;  // w mod 2, exact
-    float tone_f = fade_in(tone_fade_mode, fade_batch(s.tone_inv_batch, i), s.tone_x, s.a);
-    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, fade_batch(s.lod_inv_batch, i), s.lod_x, s.m);
+    uint rank = tone_rank(s, i);
+    float tone_f = fade_in(tone_fade_mode, fade_batch(s.tone_inv_batch, rank), s.tone_x, s.a);
+    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, fade_batch(s.lod_inv_batch, rank), s.lod_x, s.m);
     float f = tone_f * lod_f;
     // Size modulation scales the stroke by f at full opacity.
     bool by_size = modulate_mode == MODULATE_SIZE;

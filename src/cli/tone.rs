@@ -36,6 +36,16 @@ pub struct ToneArgs {
     /// Level-of-detail fractions within one octave (comma-separated, 0 to 1).
     #[arg(long, value_delimiter = ',', default_value = "0,0.33,0.67", value_parser = super::finite)]
     lod_fractions: Vec<f64>,
+    /// Whole nesting levels the fractions are added to (comma-separated integers,
+    /// -16 to 32): the fades' order turns by one seed per level (docs/method.md,
+    /// "The order from level to level"), the calibration is made at level 0.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0",
+        allow_negative_numbers = true
+    )]
+    levels: Vec<i32>,
     /// Tilts of the plane from facing, degrees (comma-separated, 0 to 80).
     #[arg(long, value_delimiter = ',', default_value = "0,60", value_parser = super::finite)]
     tilts: Vec<f64>,
@@ -82,6 +92,9 @@ pub fn run(gpu: &GpuArgs, args: &ToneArgs) -> anyhow::Result<()> {
     for &m in &args.lod_fractions {
         super::check_range("--lod-fractions", m, 0.0, 1.0, "")?;
     }
+    for &n in &args.levels {
+        super::check_range("--levels", n, -16, 32, "")?;
+    }
     for &t in &args.tilts {
         super::check_range("--tilts", t, 0.0, 80.0, " degrees")?;
     }
@@ -102,12 +115,12 @@ pub fn run(gpu: &GpuArgs, args: &ToneArgs) -> anyhow::Result<()> {
         .tilts
         .iter()
         .flat_map(|&tilt_deg| {
-            args.lod_fractions
-                .iter()
-                .map(move |&lod_fraction| RampView {
+            args.levels.iter().flat_map(move |&n| {
+                args.lod_fractions.iter().map(move |&m| RampView {
                     tilt_deg,
-                    lod_fraction,
+                    lod_fraction: f64::from(n) + m,
                 })
+            })
         })
         .collect();
     let total = presets.len() * fades.len() * curves.len() * views.len() * tones.len();

@@ -210,8 +210,10 @@ fn drive_table(
         })
         .collect();
     // Level fraction 1 is the next level's 0 (the survivors are the next level's
-    // seed set): the two rows must agree, or the drive would jump where the level
-    // crosses an integer. They differ only by the grid's sampling; use their mean.
+    // seed set, their fade order turned by one: `tone_rank`): the two rows must
+    // agree, or the drive would jump where the level crosses an integer. They
+    // differ by the grid's sampling and by the window of IDs the tone draws; use
+    // their mean.
     let ends: Vec<f64> = ink[0]
         .iter()
         .zip(&ink[LEVELS - 1])
@@ -399,10 +401,12 @@ fn band_extent(corners: &[DVec2; 4], (y0, y1): (f64, f64)) -> Option<(f64, f64)>
 }
 
 /// The mean ink of one layer alone, over its whole seed-space period, at each tone
-/// fraction of `drives` and level fraction `m`, with the fading and modulation of
-/// `settings`: `1 - E[prod_i (1 - alpha_i)]` with the reference's own per-seed
-/// evaluation, on a jittered grid of 96 (opacity) or 48 (size modulation) samples
-/// per seed-space unit.
+/// fraction of `drives` and level fraction `m` of nesting level 0, with the fading
+/// and modulation of `settings`: `1 - E[prod_i (1 - alpha_i)]` with the
+/// reference's own per-seed evaluation, on a jittered grid of 96 (opacity) or 48
+/// (size modulation) samples per seed-space unit. (At level `n` the fades follow
+/// [`crate::method::shading::tone_rank`]: the seeds a tone draws are another
+/// window of consecutive IDs, whose mean ink differs a little.)
 pub fn layer_mean_ink(
     layer: &LayerStyle,
     stroke: &StrokeTexture,
@@ -417,7 +421,7 @@ pub fn layer_mean_ink(
     };
     let g = 2 * res;
     let nd = drives.len();
-    let shape = LayerShape::new(layer, stroke, density, m, settings);
+    let shape = LayerShape::new(layer, stroke, density, 0.0, m, settings);
     let (s, co) = shape.rotation;
     let half = DVec2::from(layer.stroke_px) * shape.scale * 0.5;
     // The stroke rectangle around its seed (the same for every seed), and how far
@@ -530,8 +534,8 @@ mod tests {
                         (state >> 11) as f64 / (1u64 << 53) as f64
                     };
                     let xs = DVec2::new(2.0 * next(), 2.0 * next());
-                    sum +=
-                        1.0 - shade_layer(1.0, layer, &stroke, style.density, xs, m, a, &settings);
+                    sum += 1.0
+                        - shade_layer(1.0, layer, &stroke, style.density, xs, 0.0, m, a, &settings);
                 }
                 let mc = sum / f64::from(n);
                 // Standard error of the Monte Carlo mean is about 0.002 here.

@@ -139,7 +139,9 @@ pub enum Footprint {
 }
 
 /// The ink of one layer at a seed-space position: the shader's `shade_layer` with
-/// brute force (c starts at `c` and is multiplied by 1 - alpha per stroke).
+/// brute force (c starts at `c` and is multiplied by 1 - alpha per stroke), at
+/// nesting level `n` (an integer: `floor(M)`, which orders the tone fade, see
+/// [`tone_rank`]) and level fraction `m`.
 #[allow(clippy::too_many_arguments)]
 pub fn shade_layer(
     c: f64,
@@ -147,6 +149,7 @@ pub fn shade_layer(
     stroke: &StrokeTexture,
     density: f64,
     xs: DVec2,
+    n: f64,
     m: f64,
     a: f64,
     settings: &HatchSettings,
@@ -157,6 +160,7 @@ pub fn shade_layer(
         stroke,
         density,
         xs,
+        n,
         m,
         a,
         settings,
@@ -177,6 +181,27 @@ pub(crate) struct LayerShape<'a> {
     pub max_level: f64,
     pub tone_slots: FadeSlots,
     pub lod_slots: FadeSlots,
+    /// `n mod N` at nesting level `n`: seed `i`'s place in the tone fade is
+    /// `(i + rank_shift) mod N` ([`tone_rank`]).
+    pub rank_shift: usize,
+}
+
+/// Seed `i`'s place in the order in which a layer of `count` seeds fades (over
+/// tone and over the level of detail) at nesting level `n` (an integer):
+/// `(i + n) mod count`, the shader's `tone_rank`. The sparse level's seed `j` is
+/// the dense level's seed `j + 1` (docs/method.md section 4, step 5), so ordering
+/// by the seed index alone would give every surviving stroke the next window at
+/// each whole level, and the strokes at the tone's edge (and seed 0, which
+/// becomes seed N - 1) would pop; shifted by the level, a stroke keeps its place
+/// from level to level.
+pub fn tone_rank(i: usize, n: f64, count: usize) -> usize {
+    (i + rank_shift(n, count)) % count
+}
+
+/// `n mod count` for an integer level `n` (any sign), as the shader's
+/// `mod(n, count)`.
+pub(crate) fn rank_shift(n: f64, count: usize) -> usize {
+    (n as i64).rem_euclid(count as i64) as usize
 }
 
 impl<'a> LayerShape<'a> {
@@ -184,11 +209,13 @@ impl<'a> LayerShape<'a> {
         layer: &'a LayerStyle,
         stroke: &'a StrokeTexture,
         density: f64,
+        level: f64,
         m: f64,
         settings: &HatchSettings,
     ) -> Self {
         let n = layer.seeds.len();
         Self {
+            rank_shift: rank_shift(level, n),
             layer,
             stroke,
             rotation: layer.angle_deg.to_radians().sin_cos(),
@@ -211,15 +238,21 @@ impl<'a> LayerShape<'a> {
         m: f64,
         settings: &HatchSettings,
     ) -> f64 {
-        let (lo, hi) = self.tone_slots.window(i);
+        let rank = self.rank(i);
+        let (lo, hi) = self.tone_slots.window(rank);
         let tone_f = fade_in(settings.tone_fade, lo, hi, a);
         let lod_f = if survives {
             1.0
         } else {
-            let (lo, hi) = self.lod_slots.window(i);
+            let (lo, hi) = self.lod_slots.window(rank);
             1.0 - fade_in(settings.lod_fade, lo, hi, m)
         };
         tone_f * lod_f
+    }
+
+    /// Seed `i`'s place in the tone fade at this level ([`tone_rank`]).
+    pub(crate) fn rank(&self, i: usize) -> usize {
+        (i + self.rank_shift) % self.layer.seeds.len()
     }
 
     /// The ink alpha of a stroke faded in by `f > 0` at offset `o` from its seed.
@@ -288,7 +321,8 @@ impl FadeSlots {
 }
 
 /// How far each seed of `layer` has faded in over tone at tone fraction `a` (the
-/// tone factor of the shader's `shade_seed`), for the fading of `settings`.
+/// tone factor of the shader's `shade_seed`), for the fading of `settings`, at
+/// nesting level 0 (at level `n` seed `i` fades as seed [`tone_rank`] does here).
 pub fn seed_fades(layer: &LayerStyle, settings: &HatchSettings, a: f64) -> Vec<f64> {
     let slots = FadeSlots::new(settings.tone_fade, layer.seeds.len(), settings.interleave);
     (0..layer.seeds.len())
@@ -307,12 +341,13 @@ pub(crate) fn shade_layer_range(
     stroke: &StrokeTexture,
     density: f64,
     xs: DVec2,
+    n: f64,
     m: f64,
     a: f64,
     settings: &HatchSettings,
     seeds: std::ops::Range<usize>,
 ) -> f64 {
-    let shape = LayerShape::new(layer, stroke, density, m, settings);
+    let shape = LayerShape::new(layer, stroke, density, n, m, settings);
     for i in seeds {
         let seed = layer.seeds.seed_f64(i);
         let delta = xs - DVec2::from(seed) + 0.5;

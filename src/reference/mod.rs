@@ -124,7 +124,17 @@ pub fn shade_point_with(
         };
         let (m, xs) = seed_space(level, uv_origin, point.uv);
         let a = calibration.drive(l, a, m);
-        c = shade_layer(c, layer, stroke, style.density, xs, m, a, settings);
+        c = shade_layer(
+            c,
+            layer,
+            stroke,
+            style.density,
+            xs,
+            level.floor(),
+            m,
+            a,
+            settings,
+        );
     }
     c * (1.0 - calibration.fill(t_target))
 }
@@ -263,6 +273,7 @@ pub fn strokes_at(
                 stroke,
                 style.density,
                 xs,
+                n,
                 m,
                 a,
                 settings,

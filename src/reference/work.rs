@@ -287,13 +287,26 @@ fn pixel_work(
         );
         let (m, xs) = seed_space(level, DVec2::ZERO, point.uv);
         let a = calibration.drive(l, a, m);
-        let shape = LayerShape::new(layer, &strokes[l], style.density, m, settings);
+        let shape = LayerShape::new(
+            layer,
+            &strokes[l],
+            style.density,
+            level.floor(),
+            m,
+            settings,
+        );
         let mut hits = Vec::new();
+        let count = layer.seeds.len();
         for &id in seeds.at(l, xs) {
             let i = usize::from(id);
             if beyond_tone(&shape, i, a, settings) {
-                // The shader's loop exit: IDs ascend, no later seed has ink.
-                break;
+                // The shader's loop exit: IDs ascend, and so do their ranks from
+                // the ID whose rank is 0 on, so no later seed has ink; below it
+                // (ranks rank_shift..N) a later ID of rank 0.. may.
+                if shape.rank_shift == 0 || i >= count - shape.rank_shift {
+                    break;
+                }
+                continue;
             }
             let delta = xs - DVec2::from(layer.seeds.seed_f64(i)) + 0.5;
             let w = delta.floor();
@@ -315,11 +328,12 @@ fn pixel_work(
     (work, c * (1.0 - calibration.fill(target)))
 }
 
-/// The shader's `beyond_tone`: seed `i` and every later one have tone fade 0 at
-/// tone fraction `a` (their batch starts at or beyond it), so the list loop stops.
+/// The shader's `beyond_tone`: seed `i` and every seed of a higher tone rank have
+/// tone fade 0 at tone fraction `a` (their batch starts at or beyond it).
 fn beyond_tone(shape: &LayerShape<'_>, i: usize, a: f64, settings: &HatchSettings) -> bool {
     let slots = &shape.tone_slots;
-    settings.tone_fade != Fade::Simultaneous && (i / slots.batch) as f64 >= a * slots.slots
+    settings.tone_fade != Fade::Simultaneous
+        && (shape.rank(i) / slots.batch) as f64 >= a * slots.slots
 }
 
 #[cfg(test)]
