@@ -252,7 +252,8 @@ impl<'a> LayerShape<'a> {
 
     /// Seed `i`'s place in the tone fade at this level ([`tone_rank`]).
     pub(crate) fn rank(&self, i: usize) -> usize {
-        (i + self.rank_shift) % self.layer.seeds.len()
+        // rank_shift is n mod N already.
+        tone_rank(i, self.rank_shift as f64, self.layer.seeds.len())
     }
 
     /// The ink alpha of a stroke faded in by `f > 0` at offset `o` from its seed.
@@ -383,6 +384,27 @@ mod tests {
     use glam::{DVec2, DVec3};
 
     use super::*;
+
+    /// A stroke keeps its rank across a whole level: the dense level's seed
+    /// `j + 1` at level `n` is the sparse level's seed `j` at `n + 1` (seed 0 is
+    /// seed `N - 1`), at levels of either sign; within a level the ranks are a
+    /// permutation. Negative control: the index alone changes at every seed.
+    #[test]
+    fn tone_rank_follows_a_stroke_across_levels() {
+        let count = 64;
+        for n in [-70.0, -1.0, 0.0, 1.0, 5.0, 63.0, 64.0, 200.0] {
+            for j in 0..count {
+                let dense = (j + 1) % count;
+                assert_eq!(tone_rank(dense, n, count), tone_rank(j, n + 1.0, count));
+                assert_ne!(dense, j);
+            }
+            let mut ranks: Vec<usize> = (0..count).map(|i| tone_rank(i, n, count)).collect();
+            ranks.sort_unstable();
+            assert_eq!(ranks, (0..count).collect::<Vec<_>>());
+        }
+        assert_eq!(tone_rank(5, 0.0, count), 5);
+        assert_eq!(tone_rank(0, -1.0, count), count - 1);
+    }
     use crate::scene::camera::Lens;
 
     /// On a plane tilted 60 degrees to the view, with uv = its (x, y) in units:
