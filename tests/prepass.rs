@@ -399,3 +399,114 @@ fn moving_camera_writes_its_changes_exactly() {
     moving.destroy(&ctx);
     rebuilding.destroy(&ctx);
 }
+
+/// An orbit, a close orbit and the orbit again (the indices written at the
+/// close frames, then not written where both views are whole): every frame
+/// equals a full rebuild byte for byte, the first frame and the first close
+/// one built (its pieces grow the buffers), the others written.
+#[test]
+fn orbit_close_orbit_writes_exactly() {
+    let ctx = common::validated_context();
+    let (mut moving, mut rebuilding) = (
+        Renderer::new(&ctx, W, H).unwrap(),
+        Renderer::new(&ctx, W, H).unwrap(),
+    );
+    rebuilding.set_view_reuse(false);
+    let style = Style::cross_hatch(16, 4, 1).unwrap();
+    let scene = torus_scene(8);
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let settings = HatchSettings {
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        ..HatchSettings::default()
+    };
+    let (mut images, mut kinds) = (Vec::new(), Vec::new());
+    for (k, zoom) in [0.0, 0.125, 2.0, 1.875, 0.25, 0.375]
+        .into_iter()
+        .enumerate()
+    {
+        let a = 0.3 + (2.0 * k as f64).to_radians();
+        let camera = scene.camera(W, H, zoom, a, 0.5);
+        let (builds, moves) = (moving.view_builds(), moving.view_moves());
+        let (got, counts) = moving
+            .render_world(&ctx, &world, None, &style, &camera, &settings)
+            .unwrap();
+        let (want, want_counts) = rebuilding
+            .render_world(&ctx, &world, None, &style, &camera, &settings)
+            .unwrap();
+        assert_eq!(max_difference(&got.image, &want.image), 0, "frame {k}");
+        assert_eq!(counts, want_counts, "frame {k}");
+        let whole = counts.sphere_clusters == world.cluster_count();
+        assert_eq!(whole, zoom < 1.0, "frame {k}: {counts:?}");
+        kinds.push((
+            moving.view_builds() - builds,
+            moving.view_moves() - moves,
+            counts.clipped > 0,
+        ));
+        images.push(got.image);
+    }
+    assert_eq!(
+        kinds,
+        [
+            (1, 0, false),
+            (0, 1, false),
+            (1, 0, true),
+            (0, 1, true),
+            (0, 1, false),
+            (0, 1, false),
+        ],
+        "(built, written, clipped) per frame"
+    );
+    assert!(
+        max_difference(&images[4], &images[5]) > 0,
+        "the camera moved"
+    );
+    common::assert_validation_clean(&ctx);
+    moving.destroy(&ctx);
+    rebuilding.destroy(&ctx);
+}
+
+/// What the camera-relative path holds between the frames of a close orbit
+/// (clipped, cut and culled), counted: the world mesh and what the renderer
+/// holds for the view mesh ([`Renderer::view_bytes`]: what it keeps of the
+/// last moved view and its buffers as allocated, with their room), at most 250
+/// bytes a triangle on a 65k-triangle torus 3 octaves in at the scaling
+/// bench's 640x400 (245 now). The negative control: keeping the whole moved
+/// view between frames, as before (its shared vertices' positions and pixel
+/// positions, 36 bytes a vertex; its pieces, 100 bytes a piece vertex and 24
+/// for its pixel position), breaks it (about 307).
+#[test]
+fn close_orbit_bytes_are_bounded() {
+    let ctx = common::validated_context();
+    let (w, h) = (640, 400);
+    let mut renderer = Renderer::new(&ctx, w, h).unwrap();
+    let style = Style::cross_hatch(16, 4, 1).unwrap();
+    let scene = torus_scene(32);
+    let t = (scene.mesh.indices.len() / 3) as f64;
+    let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
+    let (mut most, mut old): (f64, f64) = (0.0, 0.0);
+    for k in 0..3 {
+        let step = f64::from(k);
+        let camera = scene.camera(w, h, 3.0 + step / 8.0, (2.0 * step).to_radians(), 0.0);
+        let (_, _, counts) = renderer
+            .prepare_world(&ctx, &world, None, &style, &camera, 12.0)
+            .unwrap();
+        assert!(counts.clipped > 0, "close {k}: {counts:?}");
+        let held = (world.heap_bytes().total() as u64 + renderer.view_bytes()) as f64 / t;
+        most = most.max(held);
+        let shared = world.vertex_count();
+        let pieces = world.view_mesh(&camera, &style, 12.0).mesh.vertices.len() - shared;
+        old = old.max(held + (36 * shared + 124 * pieces) as f64 / t);
+    }
+    assert_eq!(
+        renderer.view_moves(),
+        2,
+        "the close frames after the first written"
+    );
+    assert!(most <= 250.0, "{most} bytes a triangle");
+    assert!(
+        old > 250.0,
+        "the whole moved view kept: {old} bytes a triangle"
+    );
+    renderer.destroy(&ctx);
+}

@@ -116,6 +116,13 @@ struct SizeReport {
     /// All counted bytes (CPU and GPU) per triangle: every copy the
     /// camera-relative path holds.
     counted_bytes_per_triangle: f64,
+    /// The most bytes the renderer held for the view mesh after a close camera
+    /// (`Renderer::view_bytes`: what it keeps of the last moved view and its
+    /// buffers as allocated, with their room to grow).
+    renderer_view_bytes_close: u64,
+    /// Those and the world mesh per triangle: what the camera-relative path
+    /// holds between the close frames.
+    held_close_bytes_per_triangle: f64,
     /// Growth of the process's peak resident memory over this size, bytes (None
     /// where /proc has no VmHWM).
     peak_rss_growth_bytes: Option<u64>,
@@ -325,15 +332,15 @@ pub fn run(
             cpu(r.view_build_cpu_ms),
         );
     }
-    println!("\nThe view step along a close orbit with a zoom (3 octaves in: clipped, cut and culled; each camera after the previous one), as the renderer does it and with its reuse off, wall ms and the main thread's CPU ms, and its share of the frame (view + C64 at the close camera; wall, and CPU ms against the C64 wall); view meshes built and moved views written over the repeats; the last close view's triangles, clipped, and clusters decided by spheres and tested:\n");
-    println!("| mesh | triangles | close ms (CPU) | close share (CPU) | builds + writes | close rebuilt ms (CPU) | rebuilt share (CPU) | C64 close ms | drawn, clipped | clusters by sphere, tested, all |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("\nThe view step along a close orbit with a zoom (3 octaves in: clipped, cut and culled; each camera after the previous one), as the renderer does it and with its reuse off, wall ms and the main thread's CPU ms, and its share of the frame (view + C64 at the close camera; wall, and CPU ms against the C64 wall); view meshes built and moved views written over the repeats; the last close view's triangles, clipped, and clusters decided by spheres and tested; the bytes held between close frames per triangle (the world mesh and `Renderer::view_bytes`: what it keeps of the last moved view and its buffers as allocated):\n");
+    println!("| mesh | triangles | close ms (CPU) | close share (CPU) | builds + writes | close rebuilt ms (CPU) | rebuilt share (CPU) | C64 close ms | drawn, clipped | clusters by sphere, tested, all | held B/tri (world + renderer) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in &reports {
         let share = |v: f64| 100.0 * v / (v + r.c64_close_ms);
         let cpu_share = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{:.2}%", share(ms)));
         let c = r.view_close_counts;
         println!(
-            "| {} | {} | {:.1} ({}) | {:.2}% ({}) | {} + {} | {:.1} ({}) | {:.1}% ({}) | {:.1} | {}, {} | {}, {}, {} |",
+            "| {} | {} | {:.1} ({}) | {:.2}% ({}) | {} + {} | {:.1} ({}) | {:.1}% ({}) | {:.1} | {}, {} | {}, {}, {} | {:.0} ({:.0} + {:.0}) |",
             r.mesh,
             r.triangles,
             r.view_close_ms,
@@ -352,6 +359,9 @@ pub fn run(
             c.sphere_clusters,
             c.tested_clusters,
             r.clusters,
+            r.held_close_bytes_per_triangle,
+            r.cpu_world_bytes.total() as f64 / r.triangles.max(1) as f64,
+            r.renderer_view_bytes_close as f64 / r.triangles.max(1) as f64,
         );
     }
     println!("\nWorld mesh bytes per triangle (model vertices, f64 positions, triangles, footprints, BVH):\n");
@@ -525,6 +535,7 @@ fn measure(
     let (mut builds_still, mut builds_moving, mut moves) = (0, 0, 0);
     let (mut builds_close, mut moves_close) = (0, 0);
     let mut close_counts = ViewCounts::default();
+    let mut held_close = 0;
     let mut identical = true;
     let mut with_layers = 0;
     for (repeat, moved) in moving.iter().enumerate() {
@@ -609,6 +620,7 @@ fn measure(
             t[if reuse { 9 } else { 10 }].push(ms_since(started));
             cpu_since(if reuse { 4 } else { 5 }, cpu_before);
             renderer.set_view_reuse(true);
+            held_close = held_close.max(renderer.view_bytes());
             if reuse {
                 builds_close += renderer.view_builds() - builds;
                 moves_close += renderer.view_moves() - moved_before;
@@ -635,6 +647,9 @@ fn measure(
         cpu_view_bytes,
         gpu_view_bytes,
         counted_bytes_per_triangle: counted as f64 / triangles.max(1) as f64,
+        renderer_view_bytes_close: held_close,
+        held_close_bytes_per_triangle: (cpu_world_bytes.total() as u64 + held_close) as f64
+            / triangles.max(1) as f64,
         peak_rss_growth_bytes,
         view_triangles,
         view_overdraw,

@@ -647,9 +647,9 @@ pub struct Renderer {
     view_whole: bool,
     /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
-    /// The lists of the last moved view written there, refilled by the next
-    /// ([`WorldMesh::moved_view`]'s `spare`): about 30 bytes a triangle held
-    /// while the camera moves, none taken fresh in each frame.
+    /// What is kept of the last moved view written there, refilled by the next
+    /// ([`MovedView::into_spare`]: the lists as large as the model, not the
+    /// pieces; counted in [`Renderer::view_bytes`]).
     view_spare: Option<MovedView>,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
     /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).
@@ -903,7 +903,9 @@ impl Renderer {
     /// clipped and cut pieces and the indices ([`Renderer::view_moves`] counts
     /// those); else built and uploaded ([`Renderer::view_builds`] counts those).
     /// Returns its draw with the model's `material`, the camera to draw it with
-    /// and its counts; the draw is valid until the next upload.
+    /// and its counts; the draw is valid until the next frame with another key
+    /// (a moved view's write changes the buffers and the index count too) or
+    /// the next upload.
     pub fn prepare_world(
         &mut self,
         ctx: &Context,
@@ -939,7 +941,11 @@ impl Renderer {
                 // pieces and the indices differ (the same bits as a build), the
                 // indices not where both views are whole.
                 let whole = moved.whole();
-                let indices = (!(self.view_whole && whole)).then_some(&moved.indices[..]);
+                // (Written where the count differs whatever the views say.)
+                let indices = (!(self.view_whole
+                    && whole
+                    && gpu.index_count as usize == moved.indices.len()))
+                .then_some(&moved.indices[..]);
                 // They no longer hold what was there (also if this fails).
                 self.view_built = None;
                 self.view_layout = None;
@@ -958,12 +964,12 @@ impl Renderer {
                     runs: std::mem::take(&mut moved.runs),
                 });
                 let camera = moved.camera;
-                self.view_spare = Some(moved);
+                self.view_spare = Some(moved.into_spare());
                 return Ok((ViewMesh::draw(gpu, material), camera, counts));
             }
         }
         let whole = moved.whole();
-        let view = moved.into_view_mesh(world);
+        let view = moved.into_view_mesh(world)?;
         self.view_builds += 1;
         let draw = self.upload_view(ctx, &view, material)?;
         self.view_whole = whole;
@@ -991,9 +997,23 @@ impl Renderer {
         self.view_moves
     }
 
+    /// The bytes this renderer holds for the camera-relative path's view mesh:
+    /// what it keeps of the last moved view ([`MovedView::heap_bytes`] of
+    /// [`MovedView::into_spare`]) and its view-mesh buffers as allocated (with
+    /// their room to grow).
+    pub fn view_bytes(&self) -> u64 {
+        let spare = self.view_spare.as_ref().map_or(0, MovedView::heap_bytes);
+        let gpu = self
+            .view_mesh
+            .as_ref()
+            .map_or(0, |m| m.vertices.desc.size + m.indices.desc.size);
+        spare as u64 + gpu
+    }
+
     /// Whether [`Renderer::render_world`] may draw the view mesh it has when the
-    /// key is the same, or rewrite only its positions where the new camera's view
-    /// mesh has the same layout (on by default). Off, it builds one for every
+    /// key is the same, or write only the shared vertices' positions, the pieces
+    /// and the indices into its buffers where the new camera's view mesh has the
+    /// same layout (on by default). Off, it builds one for every
     /// frame: the same images (tested), for measuring and checking the reuse.
     pub fn set_view_reuse(&mut self, reuse: bool) {
         self.view_reuse = reuse;

@@ -30,7 +30,7 @@ impl WorldMesh {
     /// +-`level_limit` as the shader clamps them.
     pub fn view_mesh(&self, camera: &Camera, style: &Style, level_limit: f64) -> ViewMesh {
         self.moved_view(camera, style, level_limit, None)
-            .into_view_mesh(self)
+            .assemble(self)
     }
 
     /// All of [`WorldMesh::view_mesh`] for `camera`, `style` and `level_limit`
@@ -79,6 +79,7 @@ impl WorldMesh {
             indices,
             overdraw: OverdrawCounter::new(&drawn_camera),
             screen,
+            piece_screen: Vec::new(),
         };
         // Each shared vertex's position (`drawn_position` of its eye-relative
         // f64 position) and its projection, at its slot.
@@ -190,7 +191,6 @@ impl WorldMesh {
             layout: ModelLayout {
                 world: self.id(),
                 scale: scale.to_bits(),
-                vertices: self.layout_vertices,
             },
             positions,
             pieces,

@@ -18,9 +18,13 @@ pub(super) struct Emitter<'a> {
     /// The overdraw estimate of the triangles emitted so far, with the camera the
     /// mesh is drawn with ([`super::ViewMesh::camera`]).
     pub(super) overdraw: OverdrawCounter,
-    /// The pixel position of each output vertex ([`OverdrawCounter::project`]):
-    /// the shared ones at their slots, then the pieces'.
+    /// The pixel position of each shared vertex at its slot
+    /// ([`OverdrawCounter::project`]).
     pub(super) screen: Vec<Option<[f64; 2]>>,
+    /// The same of the vertices of the piece being emitted (a piece's
+    /// triangles name its own vertices alone, so nothing proportional to the
+    /// pieces is kept).
+    pub(super) piece_screen: Vec<Option<[f64; 2]>>,
 }
 
 impl Emitter<'_> {
@@ -43,12 +47,13 @@ impl Emitter<'_> {
     pub(super) fn piece(&mut self, piece: &Piece) {
         let base = (self.block + self.pieces.len()) as u32;
         self.pieces.extend_from_slice(&piece.vertices);
+        self.piece_screen.clear();
         for v in &piece.vertices {
-            self.screen.push(self.overdraw.project(v.position));
+            self.piece_screen.push(self.overdraw.project(v.position));
         }
         for k in 1..piece.vertices.len() as u32 - 1 {
             self.indices.extend([base, base + k, base + k + 1]);
-            let s = |j: u32| self.screen[(base + j) as usize];
+            let s = |j: u32| self.piece_screen[j as usize];
             let (a, b, c) = (s(0), s(k), s(k + 1));
             self.overdraw.triangle(a, b, c);
         }

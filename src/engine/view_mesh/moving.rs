@@ -23,6 +23,7 @@ use super::layer_draws::ClusterRuns;
 use super::{ViewMesh, WorldMesh};
 use crate::scene::camera::Camera;
 use crate::scene::mesh::{Mesh, Overdraw, Vertex};
+use crate::util::error::{Error, Result};
 
 /// Per cluster of a world mesh, bounds of what the sharing test
 /// ([`super::frame::ViewFrame::needs_no_origin`]) reads at its triangles' first corners.
@@ -82,14 +83,6 @@ impl ClusterShare {
 pub struct ModelLayout {
     pub(super) world: u64,
     pub(super) scale: u64,
-    pub(super) vertices: usize,
-}
-
-impl ModelLayout {
-    /// The shared vertices of a mesh with this layout (its first ones).
-    pub fn vertices(&self) -> usize {
-        self.vertices
-    }
 }
 
 /// What [`WorldMesh::moved_view`] computed: all of a view mesh but the
@@ -122,7 +115,7 @@ pub struct MovedView {
     pub tested_clusters: usize,
     /// Clusters of the world mesh.
     pub clusters: usize,
-    /// The pixel position of each output vertex, for the estimate (kept for
+    /// The pixel position of each shared vertex, for the estimate (kept for
     /// its memory, see [`WorldMesh::moved_view`]).
     pub(super) screen: Vec<Option<[f64; 2]>>,
 }
@@ -136,9 +129,27 @@ impl MovedView {
         self.sphere_clusters == self.clusters
     }
 
-    /// The view mesh: the shared vertices of `world` (whose moved view this is)
-    /// with these positions, then the pieces.
-    pub fn into_view_mesh(self, world: &WorldMesh) -> ViewMesh {
+    /// The view mesh: the shared vertices of `world` with these positions,
+    /// then the pieces. Fails unless this is a moved view of `world` (its
+    /// layout's world mesh, a position for each of its shared vertices).
+    pub fn into_view_mesh(self, world: &WorldMesh) -> Result<ViewMesh> {
+        if self.layout.world != world.id() || self.positions.len() != world.layout_vertices {
+            return Err(Error::invalid(
+                "moved view",
+                format!(
+                    "of world mesh {} with {} shared positions, not of world mesh {} with {}",
+                    self.layout.world,
+                    self.positions.len(),
+                    world.id(),
+                    world.layout_vertices
+                ),
+            ));
+        }
+        Ok(self.assemble(world))
+    }
+
+    /// [`MovedView::into_view_mesh`] of `world`, whose moved view this is.
+    pub(super) fn assemble(self, world: &WorldMesh) -> ViewMesh {
         let mut vertices = Vec::new();
         if !self.indices.is_empty() {
             let s = f64::from_bits(self.layout.scale) as f32;
@@ -175,6 +186,33 @@ impl MovedView {
             sphere_clusters: self.sphere_clusters,
             tested_clusters: self.tested_clusters,
         }
+    }
+
+    /// What a renderer keeps of it for the next moved view to refill
+    /// ([`WorldMesh::moved_view`]'s `spare`): the index list alone (4 bytes an
+    /// index, its capacity the model's), the largest list a moving camera
+    /// writes in every frame whatever it clips. The rest is freed: the pieces
+    /// (100 bytes a piece vertex, as many as what the view clips) and the
+    /// shared vertices' positions and pixel positions (36 bytes a vertex)
+    /// would cost more than the bound of bytes a triangle allows at a close
+    /// camera (BENCHMARKS.md, "The view mesh per frame").
+    pub fn into_spare(self) -> Self {
+        Self {
+            positions: Vec::new(),
+            pieces: Vec::new(),
+            runs: ClusterRuns::default(),
+            screen: Vec::new(),
+            ..self
+        }
+    }
+
+    /// The bytes its lists hold on the heap (their capacities).
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.positions.capacity() * size_of::<[f32; 3]>()
+            + self.pieces.capacity() * size_of::<Vertex>()
+            + self.indices.capacity() * size_of::<u32>()
+            + self.screen.capacity() * size_of::<Option<[f64; 2]>>()
     }
 }
 
@@ -241,12 +279,14 @@ mod tests {
             64,
         );
         let spare = world.moved_view(&other, style, 12.0, None);
+        let kept = world.moved_view(camera, style, 12.0, Some(spare.clone().into_spare()));
+        assert_eq!(bits(&kept), bits(&moved));
         let refilled = world.moved_view(camera, style, 12.0, Some(spare));
         assert_eq!(bits(&refilled), bits(&moved));
         assert_eq!(tested.sphere_clusters, 0);
         assert!(tested.tested_clusters >= moved.tested_clusters);
         assert_eq!(moved.clusters, world.clusters.list.len());
-        let view = moved.clone().into_view_mesh(world);
+        let view = moved.clone().into_view_mesh(world).unwrap();
         assert_eq!(view.mesh.indices, moved.indices);
         let block = moved.positions.len();
         if !moved.indices.is_empty() {
@@ -361,6 +401,33 @@ mod tests {
         let away = camera(DVec3::new(0.0, 0.5, 5.0), DVec3::new(0.0, 0.5, 9.0));
         agrees(&world, &away, &style);
         assert_eq!(world.view_mesh(&away, &style, 12.0).model_layout, None);
+    }
+
+    /// A moved view becomes a view mesh of its own world mesh alone: another
+    /// world mesh of the same model (another id) or lists cut short are refused.
+    #[test]
+    fn moved_view_joins_its_own_world_mesh_alone() {
+        let style = Style::cross_hatch(16, 4, 1).unwrap();
+        let mesh = torus(4).unwrap();
+        let (a, b) = (
+            WorldMesh::new(&mesh, DMat4::IDENTITY).unwrap(),
+            WorldMesh::new(&mesh, DMat4::IDENTITY).unwrap(),
+        );
+        let camera = Camera::look_at(
+            DVec3::new(0.3, 2.0, 5.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            &lens(0.1, 40.0),
+            96,
+            64,
+        );
+        let moved = a.moved_view(&camera, &style, 12.0, None);
+        assert!(moved.clone().into_view_mesh(&a).is_ok());
+        let err = moved.clone().into_view_mesh(&b).unwrap_err().to_string();
+        assert!(err.contains("moved view"), "{err}");
+        let mut short = moved;
+        short.positions.pop();
+        assert!(short.into_view_mesh(&a).is_err());
     }
 
     /// A model 2^60 units large is drawn scaled (tangents too): the layout
