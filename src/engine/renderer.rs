@@ -647,9 +647,9 @@ pub struct Renderer {
     view_whole: bool,
     /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
-    /// What is kept of the last moved view written there, refilled by the next
-    /// ([`MovedView::into_spare`]: the lists as large as the model, not the
-    /// pieces; counted in [`Renderer::view_bytes`]).
+    /// What is kept of the last moved view written there for the next to
+    /// refill ([`MovedView::into_spare`]: its index list alone; counted in
+    /// [`Renderer::view_bytes`]).
     view_spare: Option<MovedView>,
     /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
     /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).

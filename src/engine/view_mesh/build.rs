@@ -35,9 +35,11 @@ impl WorldMesh {
 
     /// All of [`WorldMesh::view_mesh`] for `camera`, `style` and `level_limit`
     /// but the attributes its layout fixes (see [`MovedView`]). `spare`: a moved
-    /// view no longer needed, whose lists are refilled (a camera moving in every
-    /// frame then takes no fresh memory: its page faults were a quarter of the
-    /// time of a close frame on the 1M teapot).
+    /// view no longer needed, whose lists are refilled (those it holds take no
+    /// fresh memory: fresh lists' page faults were a quarter of the time of a
+    /// close frame on the 1M teapot). The renderer passes what
+    /// [`MovedView::into_spare`] keeps, the index list alone, within the bound
+    /// of bytes a triangle.
     pub fn moved_view(
         &self,
         camera: &Camera,

@@ -58,11 +58,13 @@ pub struct WorldMesh {
     /// vertices drawn shared: the per-cluster counts of [`WorldMesh::cluster_counts`].
     pub(super) clusters: Clusters,
     /// Per cluster, the bounds of what the sharing test reads
-    /// ([`ClusterShare`]): a moving camera's view mesh is the model's layout
-    /// where every cluster passes ([`WorldMesh::moved_view`]).
+    /// ([`ClusterShare`]): every build decides a cluster whose sphere passes
+    /// without testing its triangles (they keep the model's vertices).
     pub(super) share: Vec<ClusterShare>,
-    /// Each model vertex's index in a view mesh with the model's layout
-    /// ([`super::ModelLayout`]; `u32::MAX`: in no triangle), and how many it has.
+    /// Each model vertex's slot in the layout every view mesh of this world
+    /// mesh has ([`super::ModelLayout`]: the shared vertices first, the clipped
+    /// and cut pieces after them; `u32::MAX`: in no triangle), and how many
+    /// slots there are.
     pub(super) layout_slots: Vec<u32>,
     pub(super) layout_vertices: usize,
 }
@@ -134,10 +136,10 @@ pub struct WorldMeshBytes {
     /// is the identity, not stored).
     pub bvh: usize,
     /// The clusters ([`Clusters::heap_bytes`]) and their sharing bounds (24 bytes
-    /// a cluster) for a moving camera ([`WorldMesh::moved_view`]).
+    /// a cluster), which every build reads ([`WorldMesh::moved_view`]).
     pub clusters: usize,
-    /// Each model vertex's place in a view mesh with the model's layout (4 bytes
-    /// a vertex), for a moving camera.
+    /// Each model vertex's slot in the layout every view mesh has (4 bytes a
+    /// vertex).
     pub layout: usize,
 }
 
