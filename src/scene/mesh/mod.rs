@@ -379,31 +379,7 @@ impl GpuMesh {
         bounds: Option<VertexBounds>,
         name: &str,
     ) -> Result<Self> {
-        if mesh.indices.is_empty() || mesh.vertices.is_empty() {
-            return Err(crate::Error::invalid(
-                format!("mesh {name:?}"),
-                "has no triangles",
-            ));
-        }
-        let vertices = ctx.scoped(Buffer::with_data(
-            ctx,
-            &mesh.vertices,
-            vk::BufferUsageFlags::VERTEX_BUFFER,
-            &format!("{name} vertices"),
-        )?);
-        let indices = Buffer::with_data(
-            ctx,
-            &mesh.indices,
-            vk::BufferUsageFlags::INDEX_BUFFER,
-            &format!("{name} indices"),
-        )?;
-        Ok(Self {
-            vertices: crate::gpu::Scoped::into_inner(vertices),
-            indices,
-            index_count: mesh.indices.len() as u32,
-            bounds,
-            overdraw: None,
-        })
+        Self::upload(ctx, mesh, bounds, name, |bytes| bytes.max(4) as u64)
     }
 
     /// [`GpuMesh::with_bounds`] into buffers with room to grow (an eighth more
@@ -415,6 +391,17 @@ impl GpuMesh {
         bounds: Option<VertexBounds>,
         name: &str,
     ) -> Result<Self> {
+        Self::upload(ctx, mesh, bounds, name, room_for)
+    }
+
+    /// Uploads `mesh` into buffers of `size(bytes)` bytes each.
+    fn upload(
+        ctx: &Context,
+        mesh: &Mesh,
+        bounds: Option<VertexBounds>,
+        name: &str,
+        size: impl Fn(usize) -> u64,
+    ) -> Result<Self> {
         if mesh.indices.is_empty() || mesh.vertices.is_empty() {
             return Err(crate::Error::invalid(
                 format!("mesh {name:?}"),
@@ -422,7 +409,7 @@ impl GpuMesh {
             ));
         }
         let buffer = |bytes: &[u8], usage, what: &str| -> Result<Buffer> {
-            let desc = BufferDesc::upload(with_room(bytes.len()), usage);
+            let desc = BufferDesc::upload(size(bytes.len()), usage);
             let mut buffer = ctx.scoped(Buffer::new(ctx, &desc, &format!("{name} {what}"))?);
             buffer.write(0, bytes)?;
             Ok(crate::gpu::Scoped::into_inner(buffer))
@@ -485,7 +472,7 @@ impl GpuMesh {
             ),
         ] {
             if bytes.len() as u64 > buffer.desc.size {
-                let size = with_room(bytes.len());
+                let size = room_for(bytes.len());
                 let grown = Buffer::new(
                     ctx,
                     &BufferDesc::upload(size, usage),
@@ -576,6 +563,6 @@ impl GpuMesh {
 crate::gpu::scoped::impl_destroy!(GpuMesh);
 
 /// The size of a buffer for `bytes` with room to grow: an eighth more.
-fn with_room(bytes: usize) -> u64 {
+fn room_for(bytes: usize) -> u64 {
     (bytes + bytes / 8) as u64
 }
