@@ -177,12 +177,8 @@ impl WorldMesh {
         if scale != 1.0 {
             // Positions were scaled in f64 before rounding to f32; tangents here (a
             // power of two: exact).
-            let s = scale as f32;
             for v in &mut pieces {
-                for k in 0..3 {
-                    v.tangent_u[k] *= s;
-                    v.tangent_v[k] *= s;
-                }
+                super::scale_tangents(v, scale as f32);
             }
         }
         let sphere_clusters = states

@@ -87,6 +87,16 @@ pub const LEVEL_MARGIN: f64 = 8.0;
 /// about 10^-4 of it.
 const SHARED_UV_BOUND: f64 = 32.0;
 
+/// Scales a view mesh vertex's tangents by `s`, the power of two its position was
+/// scaled by in f64 before rounding (so exact): lighting and the analytic level of
+/// detail compare them with the positions.
+fn scale_tangents(v: &mut Vertex, s: f32) {
+    for k in 0..3 {
+        v.tangent_u[k] *= s;
+        v.tangent_v[k] *= s;
+    }
+}
+
 /// What [`WorldMesh::view_mesh`] built for one camera.
 #[derive(Clone, Debug)]
 pub struct ViewMesh {

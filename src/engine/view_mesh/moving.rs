@@ -160,11 +160,7 @@ impl MovedView {
                     let mut v = world.shared_vertex(i as u32);
                     v.position = self.positions[slot as usize];
                     if s != 1.0 {
-                        // The positions' scale (a power of two: exact).
-                        for k in 0..3 {
-                            v.tangent_u[k] *= s;
-                            v.tangent_v[k] *= s;
-                        }
+                        super::scale_tangents(&mut v, s);
                     }
                     *at = v;
                 }
