@@ -27,6 +27,24 @@ fn torus_scene(level: u32) -> Scene {
     Scene::from_mesh(rptam::model::torus::torus(level).unwrap(), [0.9; 3])
 }
 
+/// The torus scenes' light: a key light from above and ambient 0.25.
+fn lit() -> HatchSettings {
+    HatchSettings {
+        light_dir: [0.2, -1.0, 1.2],
+        ambient: 0.25,
+        ..HatchSettings::default()
+    }
+}
+
+/// Two renderers at W x H: one that reuses or rewrites the view mesh it holds,
+/// and one that builds and uploads it in every frame (`set_view_reuse(false)`).
+fn reusing_and_rebuilding(ctx: &rptam::gpu::Context) -> (Renderer, Renderer) {
+    let reusing = Renderer::new(ctx, W, H).unwrap();
+    let mut rebuilding = Renderer::new(ctx, W, H).unwrap();
+    rebuilding.set_view_reuse(false);
+    (reusing, rebuilding)
+}
+
 /// Renders the torus at `level` through the camera-relative path as the hatcher
 /// decides, and with the decision forced the other way; returns whether the
 /// pre-pass ran in the decided frame, after checking both images are identical.
@@ -37,11 +55,7 @@ fn decided_and_forced(level: u32) -> bool {
     let scene = torus_scene(level);
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let camera = scene.camera(W, H, 0.0, 0.3, 0.5);
-    let settings = HatchSettings {
-        light_dir: [0.2, -1.0, 1.2],
-        ambient: 0.25,
-        ..HatchSettings::default()
-    };
+    let settings = lit();
     let view = world.view_mesh(&camera, &style, settings.level_limit);
     let o = view.overdraw;
     assert!(
@@ -207,22 +221,14 @@ fn stacked_copies_without_prepass_shade_every_copy() {
 #[test]
 fn still_camera_reuses_the_view_mesh_exactly() {
     let ctx = common::validated_context();
-    let (mut reusing, mut rebuilding) = (
-        Renderer::new(&ctx, W, H).unwrap(),
-        Renderer::new(&ctx, W, H).unwrap(),
-    );
-    rebuilding.set_view_reuse(false);
+    let (mut reusing, mut rebuilding) = reusing_and_rebuilding(&ctx);
     let style = Style::cross_hatch(16, 4, 1).unwrap();
     let scene = torus_scene(8);
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let posed = WorldMesh::new(&scene.mesh, DMat4::from_rotation_y(0.05)).unwrap();
     let camera = scene.camera(W, H, 0.0, 0.3, 0.5);
     let moved = scene.camera(W, H, 0.1, 0.32, 0.5);
-    let settings = HatchSettings {
-        light_dir: [0.2, -1.0, 1.2],
-        ambient: 0.25,
-        ..HatchSettings::default()
-    };
+    let settings = lit();
     let frame = |r: &mut Renderer, world: &WorldMesh, camera| {
         r.render_world(&ctx, world, None, &style, camera, &settings)
             .unwrap()
@@ -296,20 +302,12 @@ fn still_camera_reuses_the_view_mesh_exactly() {
 #[test]
 fn moving_camera_writes_its_changes_exactly() {
     let ctx = common::validated_context();
-    let (mut moving, mut rebuilding) = (
-        Renderer::new(&ctx, W, H).unwrap(),
-        Renderer::new(&ctx, W, H).unwrap(),
-    );
-    rebuilding.set_view_reuse(false);
+    let (mut moving, mut rebuilding) = reusing_and_rebuilding(&ctx);
     let style = Style::cross_hatch(16, 4, 1).unwrap();
     let scene = torus_scene(16);
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let posed = WorldMesh::new(&scene.mesh, DMat4::from_rotation_y(0.05)).unwrap();
-    let settings = HatchSettings {
-        light_dir: [0.2, -1.0, 1.2],
-        ambient: 0.25,
-        ..HatchSettings::default()
-    };
+    let settings = lit();
     let frame = |r: &mut Renderer, world: &WorldMesh, camera: &rptam::camera::Camera| {
         let (frame, counts) = r
             .render_world(&ctx, world, None, &style, camera, &settings)
@@ -407,19 +405,11 @@ fn moving_camera_writes_its_changes_exactly() {
 #[test]
 fn orbit_close_orbit_writes_exactly() {
     let ctx = common::validated_context();
-    let (mut moving, mut rebuilding) = (
-        Renderer::new(&ctx, W, H).unwrap(),
-        Renderer::new(&ctx, W, H).unwrap(),
-    );
-    rebuilding.set_view_reuse(false);
+    let (mut moving, mut rebuilding) = reusing_and_rebuilding(&ctx);
     let style = Style::cross_hatch(16, 4, 1).unwrap();
     let scene = torus_scene(8);
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
-    let settings = HatchSettings {
-        light_dir: [0.2, -1.0, 1.2],
-        ambient: 0.25,
-        ..HatchSettings::default()
-    };
+    let settings = lit();
     let (mut images, mut kinds) = (Vec::new(), Vec::new());
     for (k, zoom) in [0.0, 0.125, 2.0, 1.875, 0.25, 0.375]
         .into_iter()
