@@ -20,7 +20,7 @@ use rptam::gpu::Context;
 use rptam::hatch::{Fade, HatchSettings, LodMode, Renderer};
 use rptam::mesh::{Mesh, Vertex};
 use rptam::plane::PlaneView;
-use rptam::reference::coherence::{warp, Shot, Warp};
+use rptam::reference::coherence::{ink, warp, Shot, Warp};
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::Preset;
@@ -52,10 +52,7 @@ fn shot(ctx: &Context, renderer: &mut Renderer, view: &PlaneView) -> Shot {
         }
     }
     Shot {
-        ink: image
-            .pixels()
-            .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-            .collect(),
+        ink: ink(&image),
         camera,
         offset,
         points,
@@ -139,11 +136,7 @@ fn mesh_shot(
         .render_world(ctx, world, None, &style, camera, &settings)
         .unwrap();
     Shot {
-        ink: frame
-            .image
-            .pixels()
-            .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-            .collect(),
+        ink: ink(&frame.image),
         camera: *camera,
         offset: DVec3::ZERO,
         points: reference.surface_points(camera, &settings),
@@ -321,11 +314,7 @@ fn whole_levels_do_not_pop() {
                     .render_world(&ctx, &world, None, &style, &camera, &settings)
                     .unwrap();
                 Shot {
-                    ink: frame
-                        .image
-                        .pixels()
-                        .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-                        .collect(),
+                    ink: ink(&frame.image),
                     camera,
                     offset: DVec3::ZERO,
                     points: reference.surface_points(&camera, &settings),

@@ -11,7 +11,7 @@ mod common;
 
 use rptam::gpu::Context;
 use rptam::hatch::{Fade, HatchSettings, Renderer};
-use rptam::reference::coherence::{isolated_strokes, StrokeSize};
+use rptam::reference::coherence::{ink, isolated_strokes, StrokeSize};
 use rptam::style::Style;
 use rptam::tone_ramp::{constant_tone, RampView};
 
@@ -67,10 +67,7 @@ fn strokes_at(
         )
         .unwrap()
         .image;
-    let ink: Vec<f64> = image
-        .pixels()
-        .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-        .collect();
+    let ink = ink(&image);
     let margin = SIDE / 16;
     isolated_strokes(&ink, SIDE, (margin, margin, SIDE - margin, SIDE - margin))
         .unwrap_or_else(|| panic!("no strokes alone at m = {m}"))

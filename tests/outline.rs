@@ -15,6 +15,7 @@ use rptam::gpu::Context;
 use rptam::hatch::{HatchSettings, Renderer, ShadingPath};
 use rptam::mesh::{Mesh, Vertex};
 use rptam::outline::{reference, Outline};
+use rptam::reference::coherence::ink as ink_of;
 use rptam::reference::ReferenceMesh;
 use rptam::scene::{Scene, SceneSource};
 use rptam::style::{Style, StyleFile};
@@ -60,13 +61,6 @@ fn render_frame(
     renderer
         .render(ctx, &draw, &style, camera, settings)
         .unwrap()
-}
-
-/// Ink per pixel of a paper-white render.
-fn ink_of(img: &image::RgbaImage) -> Vec<f64> {
-    img.pixels()
-        .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-        .collect()
 }
 
 /// A unit cube, flat shaded (each face its own vertices): every edge a crease.

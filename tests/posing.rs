@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use common::rig::{rig_json, strip, Builder, COLUMNS, ROWS};
 use glam::{DMat4, DQuat, DVec3};
 use rptam::model::{load, LoadOptions, Model};
-use rptam::reference::coherence::{warp_deforming, Shot, Warp};
+use rptam::reference::coherence::{ink, warp_deforming, Shot, Warp};
 use serde_json::{json, Value};
 
 fn write(name: &str, json: &Value) -> PathBuf {
@@ -800,11 +800,7 @@ impl Gpu {
             rptam::reference::ReferenceMesh::with_positions(&mesh, &positions, DMat4::IDENTITY)
                 .unwrap();
         let shot = Shot {
-            ink: frame
-                .image
-                .pixels()
-                .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-                .collect(),
+            ink: ink(&frame.image),
             camera: *camera,
             offset: DVec3::ZERO,
             points: reference.surface_points(camera, &self.settings),

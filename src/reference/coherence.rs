@@ -26,6 +26,15 @@
 use crate::scene::camera::Camera;
 use glam::{DVec3, DVec4};
 
+/// Ink per pixel of a render on white paper (1 - the red channel), row major: what
+/// [`Shot::ink`] holds.
+pub fn ink(image: &image::RgbaImage) -> Vec<f64> {
+    image
+        .pixels()
+        .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
+        .collect()
+}
+
 /// One rendered frame with what its pixels show.
 #[derive(Clone, Debug)]
 pub struct Shot {

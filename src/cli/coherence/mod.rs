@@ -447,10 +447,7 @@ impl Methods<'_> {
                 }
             }
         };
-        let ink = image
-            .pixels()
-            .map(|p| 1.0 - f64::from(p.0[0]) / 255.0)
-            .collect();
+        let ink = metrics::ink(&image);
         Ok((ink, ms))
     }
 }
