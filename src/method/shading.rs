@@ -252,8 +252,8 @@ impl<'a> LayerShape<'a> {
 
     /// Seed `i`'s place in the tone fade at this level ([`tone_rank`]).
     pub(crate) fn rank(&self, i: usize) -> usize {
-        // rank_shift is n mod N already.
-        tone_rank(i, self.rank_shift as f64, self.layer.seeds.len())
+        // rank_shift is n mod N already (and i < N).
+        (i + self.rank_shift) % self.layer.seeds.len()
     }
 
     /// The ink alpha of a stroke faded in by `f > 0` at offset `o` from its seed.
