@@ -155,7 +155,7 @@ void main() {
         float level = sanitize_level(level_at(lf, layer.detail_dir));
         float n = floor(level);
         float m = level - n;
-        a = layer_drive(l, a, m);
+        a = layer_drive(l, n, a, m);
         // Seed-space position, reduced mod 2 (exact) so the tile parity survives
         // for the persistence test while the magnitude stays small: the UV plus
         // the triangle's and the frame's origins (double-floats).

@@ -149,6 +149,54 @@ calibrated_mean_ink_tests! {
     calibrated_mean_ink_sparse_interleaved: Sparse, Interleaved;
 }
 
+/// Far from level 0 (pencil, 64 seeds, the facing plane at levels 17.33 and
+/// 17.67 sequential, 13.33 and 13.67 interleaved, where one drive table for
+/// every level missed by 0.034 to 0.039) the calibrated mean ink is the
+/// target tone within 0.02 for tones 0.15 to 0.95: the hatching reads the drive
+/// table of the level's rank shift. The same level with level 0's tables misses
+/// by more than 0.02 (`calibration::tests::each_level_has_its_own_drive_table`).
+fn calibrated_mean_ink_far_from_level_0(fade: Fade, level: f64) {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, SIZE, SIZE).unwrap();
+    let (style, look) = Preset::Pencil.style(64, 1).unwrap();
+    let mut settings = HatchSettings::default();
+    settings.apply_look(&look);
+    settings.tone_fade = fade;
+    settings.lod_fade = fade;
+    let mut worst = 0.0f64;
+    for fraction in [0.33, 0.67] {
+        let view = RampView {
+            tilt_deg: 0.0,
+            lod_fraction: level + fraction,
+        };
+        let plane = view.plane(&style, SIZE);
+        for tone in [0.15, 0.35, 0.4, 0.55, 0.75, 0.95] {
+            let lit = tone_ramp::constant_tone(&settings, tone);
+            let image = render_plane(&ctx, &mut renderer, &plane, &style, &lit, (SIZE, SIZE));
+            let ink = tone_ramp::mean_ink(&image, view.measured_region(&style, SIZE));
+            worst = worst.max((ink - tone).abs());
+            assert!(
+                (ink - tone).abs() <= 0.02,
+                "{} {view:?} tone {tone}: mean ink {ink:.3}",
+                fade.name()
+            );
+        }
+    }
+    eprintln!("{} level {level}: worst {worst:.3}", fade.name());
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn calibrated_mean_ink_sequential_at_level_17() {
+    calibrated_mean_ink_far_from_level_0(Fade::Sequential, 17.0);
+}
+
+#[test]
+fn calibrated_mean_ink_interleaved_at_level_13() {
+    calibrated_mean_ink_far_from_level_0(Fade::Interleaved, 13.0);
+}
+
 /// The GPU equals the f64 reference with the calibration, interleaved fading and
 /// the fill (the reference interpolates the same tables), on a tilted plane with a
 /// tone ramp from the light.

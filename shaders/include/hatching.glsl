@@ -133,9 +133,9 @@ float fade_batch(float inv_batch, uint i) {
     return floor((float(i) + 0.5) * inv_batch);
 }
 
-// Entry i of the calibration table (a uniform buffer of vec4s, std140).
+// Entry i of the calibration table (a storage buffer of floats).
 float calibration_at(uint i) {
-    return calibration[i >> 2u][i & 3u];
+    return calibration[i];
 }
 
 // The tone calibration (src/method/calibration.rs): linear interpolation in `count`
@@ -162,12 +162,18 @@ float fill_ink(float tone) {
     return clamp((tone - from) / max(1.0 - from, TINY), 0.0, 1.0);
 }
 
-// The drive of layer l at tone fraction a and level fraction m: the fraction at
-// which the layer's mean ink is linear in a at every level fraction.
-float layer_drive(uint l, float a, float m) {
+// The drive of layer l at tone fraction a at nesting level n and level fraction
+// m: the fraction at which the layer's mean ink is linear in a at every level
+// fraction. After the warp, each layer's entry says where its drive tables start
+// and how many there are: one per rank shift n mod N when the tone fade has an
+// order (at level n a tone draws another window of seeds, tone_rank), else one
+// (`Calibration::drive` in src/method/calibration.rs).
+float layer_drive(uint l, float n, float a, float m) {
     uint drives = uint(CALIBRATION_DRIVE_SAMPLES);
     uint levels = uint(CALIBRATION_LEVEL_SAMPLES);
-    uint base = 1u + uint(CALIBRATION_TONE_SAMPLES) + l * levels * drives;
+    uint index = 1u + uint(CALIBRATION_TONE_SAMPLES) + 2u * l;
+    uint shift = uint(mod(n, calibration_at(index + 1u)));
+    uint base = uint(calibration_at(index)) + shift * levels * drives;
     float y = clamp(m, 0.0, 1.0) * float(levels - 1u);
     uint k = min(uint(floor(y)), levels - 2u);
     float fy = y - float(k);

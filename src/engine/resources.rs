@@ -258,15 +258,12 @@ impl StyleResources {
     }
 }
 
-/// Uploads a calibration table as the uniform buffer the hatching pass declares
-/// (`CALIBRATION_VEC4S` vec4s, the unused end zero).
+/// Uploads a calibration table as the storage buffer the hatching pass reads.
 fn calibration_buffer(ctx: &Context, calibration: &Calibration) -> Result<Buffer> {
-    let mut table = calibration.table().to_vec();
-    table.resize(4 * crate::gpu::layout::CALIBRATION_VEC4S as usize, 0.0);
     Buffer::with_data(
         ctx,
-        &table,
-        vk::BufferUsageFlags::UNIFORM_BUFFER,
+        calibration.table(),
+        vk::BufferUsageFlags::STORAGE_BUFFER,
         "tone calibration",
     )
 }

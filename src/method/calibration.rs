@@ -37,28 +37,25 @@ use crate::gpu::layout::{
 };
 use crate::method::settings::HatchSettings;
 use crate::method::settings::ToneCurve;
-use crate::method::shading::LayerShape;
+use crate::method::shading::{fade_in, rank_shift, LayerShape};
 use crate::method::stroke::StrokeTexture;
-use crate::method::style::Modulate;
+use crate::method::style::{Fade, Modulate};
 use crate::method::style::{LayerStyle, Style};
 
 const TONES: usize = CALIBRATION_TONE_SAMPLES as usize;
 const DRIVES: usize = CALIBRATION_DRIVE_SAMPLES as usize;
 const LEVELS: usize = CALIBRATION_LEVEL_SAMPLES as usize;
-// The largest table fits the uniform buffer the shader declares.
-const _: () = assert!(
-    1 + TONES + crate::gpu::layout::MAX_LAYERS as usize * LEVELS * DRIVES
-        <= 4 * crate::gpu::layout::CALIBRATION_VEC4S as usize
-);
 
 /// The calibration of one style under one set of fading settings: the table the
 /// hatching pass reads (`calibration[]`), and what it was made from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Calibration {
     /// The tone where the fill starts (1: no fill), the tone warp
-    /// (`CALIBRATION_TONE_SAMPLES` values over tone 0..=1), then per layer its drive
-    /// table, rows of `CALIBRATION_DRIVE_SAMPLES` tone fractions,
-    /// one row per level fraction (`CALIBRATION_LEVEL_SAMPLES` over 0..=1).
+    /// (`CALIBRATION_TONE_SAMPLES` values over tone 0..=1), then for each of
+    /// `MAX_LAYERS` layers where its drive tables start and how many there are
+    /// (its rank shift classes, [`Calibration::drive`]), then the drive tables:
+    /// rows of `CALIBRATION_DRIVE_SAMPLES` tone fractions, one row per level
+    /// fraction (`CALIBRATION_LEVEL_SAMPLES` over 0..=1).
     table: Vec<f32>,
     /// `K_l`: the mean ink each layer alone reaches at full drive (least over the
     /// octave); `None` when raw.
@@ -68,15 +65,12 @@ pub struct Calibration {
 impl Calibration {
     /// The identity: tone fractions drive the fading directly.
     pub fn raw(layer_count: usize) -> Self {
-        let mut table = vec![1.0f32];
-        table.extend((0..TONES).map(|i| (i as f64 / (TONES - 1) as f64) as f32));
-        for _ in 0..layer_count {
-            for _ in 0..LEVELS {
-                table.extend((0..DRIVES).map(|j| (j as f64 / (DRIVES - 1) as f64) as f32));
-            }
-        }
+        let identity: Vec<f32> = (0..LEVELS)
+            .flat_map(|_| (0..DRIVES).map(|j| (j as f64 / (DRIVES - 1) as f64) as f32))
+            .collect();
+        let warp = (0..TONES).map(|i| (i as f64 / (TONES - 1) as f64) as f32);
         Self {
-            table,
+            table: assemble(1.0, warp, vec![vec![identity]; layer_count]),
             layer_ink: None,
         }
     }
@@ -98,7 +92,7 @@ impl Calibration {
             .map(|j| j as f64 / (DRIVES - 1) as f64)
             .collect();
         // One layer per thread: the layers are independent.
-        let per_layer: Vec<(f64, Vec<f32>)> = std::thread::scope(|scope| {
+        let per_layer: Vec<(f64, Vec<Vec<f32>>)> = std::thread::scope(|scope| {
             let jobs: Vec<_> = style
                 .layers
                 .iter()
@@ -112,7 +106,8 @@ impl Calibration {
                 .map(|j| j.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                 .collect()
         });
-        let (layer_ink, drive_tables): (Vec<f64>, Vec<Vec<f32>>) = per_layer.into_iter().unzip();
+        let (layer_ink, drive_tables): (Vec<f64>, Vec<Vec<Vec<f32>>>) =
+            per_layer.into_iter().unzip();
         let ranges: Vec<[f64; 2]> = style.layers.iter().map(|l| l.tone_range).collect();
         let composite = |t: f64| {
             1.0 - ranges
@@ -123,8 +118,7 @@ impl Calibration {
         };
         let most = composite(1.0);
         let fill_from = if settings.tone_fill { most } else { 1.0 };
-        let mut table = vec![fill_from as f32];
-        table.extend((0..TONES).map(|i| {
+        let warp = (0..TONES).map(|i| {
             let t = i as f64 / (TONES - 1) as f64;
             if t >= most {
                 return 1.0;
@@ -140,12 +134,9 @@ impl Calibration {
                 }
             }
             hi as f32
-        }));
-        for t in drive_tables {
-            table.extend(t);
-        }
+        });
         Self {
-            table,
+            table: assemble(fill_from as f32, warp, drive_tables),
             layer_ink: Some(layer_ink),
         }
     }
@@ -180,10 +171,15 @@ impl Calibration {
         ((tone - from) / (1.0 - from).max(1e-30)).clamp(0.0, 1.0)
     }
 
-    /// The drive of `layer` at tone fraction `a` and level fraction `m` (the
-    /// shader's `layer_drive`).
-    pub fn drive(&self, layer: usize, a: f64, m: f64) -> f64 {
-        let base = 1 + TONES + layer * LEVELS * DRIVES;
+    /// The drive of `layer` at tone fraction `a` at nesting level `n` (an
+    /// integer) and level fraction `m` (the shader's `layer_drive`). A layer whose
+    /// tone fade has an order has one drive table per rank shift `n mod N`
+    /// ([`crate::method::shading::tone_rank`]: at level `n` a tone draws another
+    /// window of seeds), else one for every level.
+    pub fn drive(&self, layer: usize, n: f64, a: f64, m: f64) -> f64 {
+        let index = 1 + TONES + 2 * layer;
+        let classes = self.table[index + 1] as usize;
+        let base = self.table[index] as usize + rank_shift(n, classes) * LEVELS * DRIVES;
         let y = m.clamp(0.0, 1.0) * (LEVELS - 1) as f64;
         let k = (y.floor() as usize).min(LEVELS - 2);
         let fy = y - k as f64;
@@ -194,42 +190,124 @@ impl Calibration {
     }
 }
 
-/// One layer's `K_l` and drive table (rows over the level fraction).
+/// The calibration table from the fill's start, the warp and per layer its drive
+/// tables (one per rank shift class), in the order [`Calibration::table`] says.
+fn assemble(
+    fill_from: f32,
+    warp: impl Iterator<Item = f32>,
+    layers: Vec<Vec<Vec<f32>>>,
+) -> Vec<f32> {
+    let mut table = vec![fill_from];
+    table.extend(warp);
+    let index = table.len();
+    table.resize(index + 2 * crate::gpu::layout::MAX_LAYERS as usize, 0.0);
+    for (l, tables) in layers.into_iter().enumerate() {
+        table[index + 2 * l] = table.len() as f32;
+        table[index + 2 * l + 1] = tables.len() as f32;
+        for t in tables {
+            table.extend(t);
+        }
+    }
+    table
+}
+
+/// One layer's `K_l` and drive tables (rows over the level fraction): one per
+/// rank shift `0..N` when its tone fade has an order, else one.
 fn drive_table(
     layer: &LayerStyle,
     stroke: &StrokeTexture,
     density: f64,
     settings: &HatchSettings,
     drives: &[f64],
-) -> (f64, Vec<f32>) {
-    // Mean ink over drive, per level fraction.
-    let mut ink: Vec<Vec<f64>> = (0..LEVELS)
-        .map(|k| {
-            let m = k as f64 / (LEVELS - 1) as f64;
-            layer_mean_ink(layer, stroke, density, settings, drives, m)
+) -> (f64, Vec<Vec<f32>>) {
+    let level_fraction = |k: usize| k as f64 / (LEVELS - 1) as f64;
+    // Mean ink over drive, per rank shift and level fraction.
+    let mut ink: Vec<Vec<Vec<f64>>> = if settings.tone_fade == Fade::Simultaneous {
+        vec![(0..LEVELS)
+            .map(|k| {
+                layer_mean_ink(
+                    layer,
+                    stroke,
+                    density,
+                    settings,
+                    drives,
+                    0.0,
+                    level_fraction(k),
+                )
+            })
+            .collect()]
+    } else {
+        shifted_rows(layer, stroke, density, settings, drives)
+    };
+    // Level fraction 1 at level n is level fraction 0 at level n + 1 (the
+    // survivors are the next level's seed set with the same ranks: `tone_rank`),
+    // so shift s's last row and shift s + 1's first must agree, or the drive
+    // would jump where the level crosses an integer. They differ by the grid's
+    // sampling; use their mean.
+    let classes = ink.len();
+    for s in 0..classes {
+        let next = (s + 1) % classes;
+        let ends: Vec<f64> = ink[s][LEVELS - 1]
+            .iter()
+            .zip(&ink[next][0])
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect();
+        ink[next][0].clone_from(&ends);
+        ink[s][LEVELS - 1] = ends;
+    }
+    let k_l = ink
+        .iter()
+        .flatten()
+        .map(|row| row[DRIVES - 1])
+        .fold(1.0, f64::min);
+    let tables = ink
+        .iter()
+        .map(|rows| {
+            let mut table = Vec::with_capacity(LEVELS * DRIVES);
+            for row in rows {
+                for j in 0..DRIVES {
+                    let want = k_l * j as f64 / (DRIVES - 1) as f64;
+                    table.push(invert_piecewise(drives, row, want) as f32);
+                }
+            }
+            table
         })
         .collect();
-    // Level fraction 1 is the next level's 0 (the survivors are the next level's
-    // seed set, their fade order turned by one: `tone_rank`): the two rows must
-    // agree, or the drive would jump where the level crosses an integer. They
-    // differ by the grid's sampling and by the window of IDs the tone draws; use
-    // their mean.
-    let ends: Vec<f64> = ink[0]
-        .iter()
-        .zip(&ink[LEVELS - 1])
-        .map(|(a, b)| 0.5 * (a + b))
+    (k_l, tables)
+}
+
+/// Samples per seed-space unit of the grid on which [`shifted_rows`] measures
+/// the mean ink of every rank shift.
+const SHIFTED_RES: usize = 48;
+
+/// A layer's mean ink `[shift][level row][drive]` for every rank shift of a tone
+/// fade with an order ([`shifted_mean_inks`], on a grid of `SHIFTED_RES`).
+fn shifted_rows(
+    layer: &LayerStyle,
+    stroke: &StrokeTexture,
+    density: f64,
+    settings: &HatchSettings,
+    drives: &[f64],
+) -> Vec<Vec<Vec<f64>>> {
+    let all: Vec<usize> = (0..layer.seeds.len()).collect();
+    let rows: Vec<Vec<Vec<f64>>> = (0..LEVELS)
+        .map(|k| {
+            let m = k as f64 / (LEVELS - 1) as f64;
+            shifted_mean_inks(
+                layer,
+                stroke,
+                density,
+                settings,
+                drives,
+                m,
+                SHIFTED_RES,
+                &all,
+            )
+        })
         .collect();
-    ink[0].clone_from(&ends);
-    ink[LEVELS - 1] = ends;
-    let k_l = ink.iter().map(|row| row[DRIVES - 1]).fold(1.0, f64::min);
-    let mut table = Vec::with_capacity(LEVELS * DRIVES);
-    for row in &ink {
-        for j in 0..DRIVES {
-            let want = k_l * j as f64 / (DRIVES - 1) as f64;
-            table.push(invert_piecewise(drives, row, want) as f32);
-        }
-    }
-    (k_l, table)
+    (0..all.len())
+        .map(|s| rows.iter().map(|row| row[s].clone()).collect())
+        .collect()
 }
 
 /// The calibration cache: the styles calibrated last, each drawn with its stroke
@@ -400,30 +478,27 @@ fn band_extent(corners: &[DVec2; 4], (y0, y1): (f64, f64)) -> Option<(f64, f64)>
     (lo <= hi).then_some((lo, hi))
 }
 
-/// The mean ink of one layer alone, over its whole seed-space period, at each tone
-/// fraction of `drives` and level fraction `m` of nesting level 0, with the fading
-/// and modulation of `settings`: `1 - E[prod_i (1 - alpha_i)]` with the
-/// reference's own per-seed evaluation, on a jittered grid of 96 (opacity) or 48
-/// (size modulation) samples per seed-space unit. (At level `n` the fades follow
-/// [`crate::method::shading::tone_rank`]: the seeds a tone draws are another
-/// window of consecutive IDs, whose mean ink differs a little.)
-pub fn layer_mean_ink(
-    layer: &LayerStyle,
-    stroke: &StrokeTexture,
-    density: f64,
-    settings: &HatchSettings,
-    drives: &[f64],
-    m: f64,
-) -> Vec<f64> {
-    let res = match settings.modulate {
-        Modulate::Opacity => 96usize,
+/// Samples per seed-space unit of the mean-ink grid: 96 (opacity) or 48 (size
+/// modulation).
+fn grid_resolution(modulate: Modulate) -> usize {
+    match modulate {
+        Modulate::Opacity => 96,
         Modulate::Size => 48,
-    };
+    }
+}
+
+/// Visits the grid cells (of `g` per side, `res` per seed-space unit, wrapped)
+/// whose jittered sample lies in the stroke rectangle of `shape` centred at
+/// `centre`: `visit(cell, o)` with `o` the sample's offset from the centre.
+fn visit_stroke(
+    shape: &LayerShape,
+    centre: DVec2,
+    res: usize,
+    mut visit: impl FnMut(usize, DVec2),
+) {
     let g = 2 * res;
-    let nd = drives.len();
-    let shape = LayerShape::new(layer, stroke, density, 0.0, m, settings);
     let (s, co) = shape.rotation;
-    let half = DVec2::from(layer.stroke_px) * shape.scale * 0.5;
+    let half = DVec2::from(shape.layer.stroke_px) * shape.scale * 0.5;
     // The stroke rectangle around its seed (the same for every seed), and how far
     // it reaches along y.
     let reach_y = (s.abs() * half.x + co.abs() * half.y).min(0.5);
@@ -434,10 +509,77 @@ pub fn layer_mean_ink(
         -u * half.x - v * half.y,
         u * half.x - v * half.y,
     ];
+    let res_f = res as f64;
+    let y0 = ((centre.y - reach_y) * res_f).floor() as i64 - 1;
+    let y1 = ((centre.y + reach_y) * res_f).ceil() as i64 + 1;
+    for gy in y0..=y1 {
+        let wy = gy.rem_euclid(g as i64) as usize;
+        // Cells in this row sample anywhere in its height: take the x extent of
+        // the rectangle within the band.
+        let band = (
+            gy as f64 / res_f - centre.y,
+            (gy + 1) as f64 / res_f - centre.y,
+        );
+        let Some((x_lo, x_hi)) = band_extent(&corners, band) else {
+            continue;
+        };
+        let x_lo = x_lo.max(-0.5);
+        let x_hi = x_hi.min(0.5);
+        if x_lo > x_hi {
+            continue;
+        }
+        let gx0 = ((centre.x + x_lo) * res_f).floor() as i64 - 1;
+        let gx1 = ((centre.x + x_hi) * res_f).ceil() as i64 + 1;
+        for gx in gx0..=gx1 {
+            let wx = gx.rem_euclid(g as i64) as usize;
+            let p = DVec2::new(gx as f64, gy as f64) + jitter(wx, wy);
+            let o = p / res_f - centre;
+            if o.x >= -0.5 && o.x < 0.5 && o.y >= -0.5 && o.y < 0.5 {
+                visit(wy * g + wx, o);
+            }
+        }
+    }
+}
+
+/// The mean ink of one layer alone, over its whole seed-space period, at each tone
+/// fraction of `drives` and level fraction `m` of nesting level `level` (whose
+/// rank shift orders the fades, [`crate::method::shading::tone_rank`]), with the
+/// fading and modulation of `settings`: `1 - E[prod_i (1 - alpha_i)]` with the
+/// reference's own per-seed evaluation, on a jittered grid of 96 (opacity) or 48
+/// (size modulation) samples per seed-space unit. Brute force over the drives;
+/// [`shifted_mean_inks`] gives the same for every rank shift at once.
+#[allow(clippy::too_many_arguments)]
+pub fn layer_mean_ink(
+    layer: &LayerStyle,
+    stroke: &StrokeTexture,
+    density: f64,
+    settings: &HatchSettings,
+    drives: &[f64],
+    level: f64,
+    m: f64,
+) -> Vec<f64> {
+    let res = grid_resolution(settings.modulate);
+    layer_mean_ink_on(layer, stroke, density, settings, drives, level, m, res)
+}
+
+/// [`layer_mean_ink`] on a grid of `res` samples per seed-space unit.
+#[allow(clippy::too_many_arguments)]
+fn layer_mean_ink_on(
+    layer: &LayerStyle,
+    stroke: &StrokeTexture,
+    density: f64,
+    settings: &HatchSettings,
+    drives: &[f64],
+    level: f64,
+    m: f64,
+    res: usize,
+) -> Vec<f64> {
+    let g = 2 * res;
+    let nd = drives.len();
+    let shape = LayerShape::new(layer, stroke, density, level, m, settings);
     // Product of (1 - alpha) per cell and drive, cell-major.
     let mut c = vec![1.0f64; g * g * nd];
     let mut fades = vec![0.0f64; nd];
-    let res_f = res as f64;
     for i in 0..layer.seeds.len() {
         let seed = DVec2::from(layer.seeds.seed_f64(i));
         let surv = layer.seeds.survivor_bits(i);
@@ -450,60 +592,234 @@ pub fn layer_mean_ink(
                 continue;
             }
             let centre = seed + DVec2::new(f64::from(cx), f64::from(cy));
-            let y0 = ((centre.y - reach_y) * res_f).floor() as i64 - 1;
-            let y1 = ((centre.y + reach_y) * res_f).ceil() as i64 + 1;
-            for gy in y0..=y1 {
-                let wy = gy.rem_euclid(g as i64) as usize;
-                // Cells in this row sample anywhere in its height: take the x
-                // extent of the rectangle within the band.
-                let band = (
-                    gy as f64 / res_f - centre.y,
-                    (gy + 1) as f64 / res_f - centre.y,
-                );
-                let Some((x_lo, x_hi)) = band_extent(&corners, band) else {
-                    continue;
-                };
-                let x_lo = x_lo.max(-0.5);
-                let x_hi = x_hi.min(0.5);
-                if x_lo > x_hi {
-                    continue;
-                }
-                let gx0 = ((centre.x + x_lo) * res_f).floor() as i64 - 1;
-                let gx1 = ((centre.x + x_hi) * res_f).ceil() as i64 + 1;
-                for gx in gx0..=gx1 {
-                    let wx = gx.rem_euclid(g as i64) as usize;
-                    let p = DVec2::new(gx as f64, gy as f64) + jitter(wx, wy);
-                    let o = p / res_f - centre;
-                    if !(o.x >= -0.5 && o.x < 0.5 && o.y >= -0.5 && o.y < 0.5) {
-                        continue;
-                    }
-                    let cell = &mut c[(wy * g + wx) * nd..(wy * g + wx + 1) * nd];
-                    match settings.modulate {
-                        Modulate::Opacity => {
-                            let ink = shape.ink(o, 1.0, Modulate::Opacity);
-                            if ink > 0.0 {
-                                for (cd, &f) in cell.iter_mut().zip(&fades) {
-                                    if f > 0.0 {
-                                        *cd *= 1.0 - f * ink;
-                                    }
-                                }
-                            }
-                        }
-                        Modulate::Size => {
+            visit_stroke(&shape, centre, res, |cell, o| {
+                let cell = &mut c[cell * nd..(cell + 1) * nd];
+                match settings.modulate {
+                    Modulate::Opacity => {
+                        let ink = shape.ink(o, 1.0, Modulate::Opacity);
+                        if ink > 0.0 {
                             for (cd, &f) in cell.iter_mut().zip(&fades) {
                                 if f > 0.0 {
-                                    *cd *= 1.0 - shape.ink(o, f, Modulate::Size);
+                                    *cd *= 1.0 - f * ink;
                                 }
                             }
                         }
                     }
+                    Modulate::Size => {
+                        for (cd, &f) in cell.iter_mut().zip(&fades) {
+                            if f > 0.0 {
+                                *cd *= 1.0 - shape.ink(o, f, Modulate::Size);
+                            }
+                        }
+                    }
                 }
-            }
+            });
         }
     }
     let cells = (g * g) as f64;
     (0..nd)
         .map(|d| 1.0 - c.iter().skip(d).step_by(nd).sum::<f64>() / cells)
+        .collect()
+}
+
+/// One copy of a seed in the seed-space period: whether its cell keeps it at the
+/// next coarser level, and the grid cells its stroke covers with the ink there at
+/// full fade (opacity modulation: cells with ink only) and the sample's offset
+/// from the seed (size modulation scales the stroke by the fade).
+struct CopyCells {
+    survives: bool,
+    cells: Vec<(u32, f64)>,
+    offsets: Vec<DVec2>,
+}
+
+/// [`layer_mean_ink`] at level fraction `m` for each rank shift of `shifts` (in
+/// `0..N` for a layer of `N` seeds) when the tone fade has an order (sequential
+/// or interleaved), on a grid of `res` samples per seed-space unit:
+/// `[shift][drive]`, equal to `layer_mean_ink` at level `shift` up to rounding.
+///
+/// The strokes' cells are found once; then for each shift the seeds are added in
+/// the order of their rank, a batch of the tone fade (one seed when sequential)
+/// at a time, keeping the product of `1 - alpha` per cell and its sum. A drive
+/// draws every batch before its own in full and its own in part (all its seeds at
+/// one tone fade `w`): its mean ink is the sum before that batch plus what the
+/// batch's strokes, at `w`, change in the cells they cover, tracked per cell from
+/// the batch's first stroke there on. So each shift costs one pass over the
+/// strokes' cells (with a product per drive in part of the batch), not one per
+/// drive.
+#[allow(clippy::too_many_arguments)]
+fn shifted_mean_inks(
+    layer: &LayerStyle,
+    stroke: &StrokeTexture,
+    density: f64,
+    settings: &HatchSettings,
+    drives: &[f64],
+    m: f64,
+    res: usize,
+    shifts: &[usize],
+) -> Vec<Vec<f64>> {
+    let g = 2 * res;
+    let cells = g * g;
+    let count = layer.seeds.len();
+    let nd = drives.len();
+    let base = LayerShape::new(layer, stroke, density, 0.0, m, settings);
+    let by_size = settings.modulate == Modulate::Size;
+    let copies: Vec<[CopyCells; 4]> = (0..count)
+        .map(|i| {
+            let seed = DVec2::from(layer.seeds.seed_f64(i));
+            let surv = layer.seeds.survivor_bits(i);
+            [(0u8, 0u8), (1, 0), (0, 1), (1, 1)].map(|(cx, cy)| {
+                let centre = seed + DVec2::new(f64::from(cx), f64::from(cy));
+                let mut copy = CopyCells {
+                    survives: cx == surv[0] && cy == surv[1],
+                    cells: Vec::new(),
+                    offsets: Vec::new(),
+                };
+                visit_stroke(&base, centre, res, |cell, o| {
+                    let ink = base.ink(o, 1.0, settings.modulate);
+                    if by_size || ink > 0.0 {
+                        copy.cells.push((cell as u32, ink));
+                        if by_size {
+                            copy.offsets.push(o);
+                        }
+                    }
+                });
+                copy
+            })
+        })
+        .collect();
+    let batch = base.tone_slots.batch;
+    // Per cell: the product of 1 - alpha of the strokes drawn in full (p); from
+    // the current batch's first stroke there on (epoch), p then and each drive in
+    // part's product over the batch so far (`1 + nd` per cell).
+    let mut p = vec![1.0f64; cells];
+    let width = 1 + nd;
+    let mut scratch = vec![0.0f64; cells * width];
+    let mut epoch = vec![usize::MAX; cells];
+    let mut batches = 0usize;
+    let cells_f = cells as f64;
+    shifts
+        .iter()
+        .map(|&shift| {
+            let mut shape = base;
+            shape.rank_shift = shift;
+            p.fill(1.0);
+            let mut sum = cells_f;
+            let mut ink = vec![f64::NAN; nd];
+            let mut open: Vec<usize> = (0..nd).collect();
+            if batch == 1 && !by_size {
+                // One seed per batch: a cell sees one copy of it, so a drive in
+                // part at w loses w sum_c p y.
+                for rank in 0..count {
+                    let (lo, hi) = shape.tone_slots.window(rank);
+                    let i = (rank + count - shift) % count;
+                    let mut lost = 0.0;
+                    for copy in &copies[i] {
+                        let f = shape.fade(i, copy.survives, 1.0, m, settings);
+                        if f <= 0.0 {
+                            continue;
+                        }
+                        for &(cell, ink1) in &copy.cells {
+                            let cell = cell as usize;
+                            let moved = p[cell] * (f * ink1);
+                            lost += moved;
+                            p[cell] -= moved;
+                        }
+                    }
+                    open.retain(|&d| {
+                        let w = fade_in(settings.tone_fade, lo, hi, drives[d]);
+                        if w < 1.0 {
+                            ink[d] = 1.0 - (sum - w.max(0.0) * lost) / cells_f;
+                        }
+                        w >= 1.0
+                    });
+                    sum -= lost;
+                }
+                open.into_iter().for_each(|d| ink[d] = 1.0 - sum / cells_f);
+                return ink;
+            }
+            for first in (0..count).step_by(batch) {
+                batches += 1;
+                let (lo, hi) = shape.tone_slots.window(first);
+                // The drives not yet done that draw this batch in part (w < 1) or
+                // not at all (w = 0: nor any later one).
+                let mut partial: Vec<(usize, f64)> = Vec::new();
+                open.retain(|&d| {
+                    let w = fade_in(settings.tone_fade, lo, hi, drives[d]);
+                    if w <= 0.0 {
+                        ink[d] = 1.0 - sum / cells_f;
+                    } else if w < 1.0 {
+                        partial.push((d, w));
+                    }
+                    w >= 1.0
+                });
+                // What the drives in part lose to the batch.
+                let start = sum;
+                let mut lost = vec![0.0f64; partial.len()];
+                for rank in first..(first + batch).min(count) {
+                    let i = (rank + count - shift) % count;
+                    for copy in &copies[i] {
+                        let f = shape.fade(i, copy.survives, 1.0, m, settings);
+                        if f <= 0.0 {
+                            continue;
+                        }
+                        // The fades of the drives in part: by opacity the alpha
+                        // scales with them, by size a stroke in part is another
+                        // stroke (its alphas from its offsets).
+                        let fs: Vec<f64> = if by_size {
+                            partial
+                                .iter()
+                                .map(|&(d, _)| shape.fade(i, copy.survives, drives[d], m, settings))
+                                .collect()
+                        } else {
+                            partial.iter().map(|&(_, w)| w * f).collect()
+                        };
+                        let nw = fs.len();
+                        for (k, &(cell, ink1)) in copy.cells.iter().enumerate() {
+                            let cell = cell as usize;
+                            let st = &mut scratch[cell * width..cell * width + 1 + nw];
+                            if epoch[cell] != batches {
+                                epoch[cell] = batches;
+                                st[0] = p[cell];
+                                st[1..].fill(1.0);
+                            }
+                            let (p0, st) = st.split_at_mut(1);
+                            let p0 = p0[0];
+                            if by_size {
+                                for ((r, lost), &f) in st.iter_mut().zip(&mut lost).zip(&fs) {
+                                    if f > 0.0 {
+                                        let moved =
+                                            *r * shape.ink(copy.offsets[k], f, Modulate::Size);
+                                        *lost += p0 * moved;
+                                        *r -= moved;
+                                    }
+                                }
+                            } else {
+                                for ((r, lost), &f) in st.iter_mut().zip(&mut lost).zip(&fs) {
+                                    let moved = *r * (f * ink1);
+                                    *lost += p0 * moved;
+                                    *r -= moved;
+                                }
+                            }
+                            let alpha = if by_size && f < 1.0 {
+                                shape.ink(copy.offsets[k], f, Modulate::Size)
+                            } else {
+                                f * ink1
+                            };
+                            let moved = p[cell] * alpha;
+                            p[cell] -= moved;
+                            sum -= moved;
+                        }
+                    }
+                }
+                for (&(d, _), lost) in partial.iter().zip(lost) {
+                    ink[d] = 1.0 - (start - lost) / cells_f;
+                }
+            }
+            for d in open {
+                ink[d] = 1.0 - sum / cells_f;
+            }
+            ink
+        })
         .collect()
 }
 
@@ -521,7 +837,15 @@ mod tests {
         let settings = HatchSettings::default();
         let layer = &style.layers[0];
         for m in [0.0, 0.5] {
-            let grid = layer_mean_ink(layer, &stroke, style.density, &settings, &[0.5, 1.0], m);
+            let grid = layer_mean_ink(
+                layer,
+                &stroke,
+                style.density,
+                &settings,
+                &[0.5, 1.0],
+                0.0,
+                m,
+            );
             for (d, &a) in [0.5, 1.0].iter().enumerate() {
                 let n = 40_000;
                 let mut sum = 0.0;
@@ -548,6 +872,135 @@ mod tests {
         }
     }
 
+    /// The mean inks of every rank shift at once ([`shifted_mean_inks`]) equal
+    /// brute force over the drives at that level ([`layer_mean_ink`]), sequential
+    /// and interleaved, by opacity and by size. Negative control: the shifts'
+    /// inks differ (what the tables per shift are for).
+    #[test]
+    fn shifted_mean_inks_equal_brute_force() {
+        let style = Style::cross_hatch(16, 1, 5).unwrap();
+        let stroke = StrokeTexture::pencil();
+        let layer = &style.layers[0];
+        let drives = [0.0, 0.1, 0.3, 0.45, 0.5, 0.8, 1.0];
+        for (fade, modulate) in [
+            (Fade::Sequential, Modulate::Opacity),
+            (Fade::Interleaved, Modulate::Opacity),
+            (Fade::Sequential, Modulate::Size),
+        ] {
+            let settings = HatchSettings {
+                tone_fade: fade,
+                lod_fade: fade,
+                modulate,
+                ..HatchSettings::default()
+            };
+            let m = 0.4;
+            let shifts: Vec<usize> = (0..16).collect();
+            let res = grid_resolution(modulate);
+            let all = shifted_mean_inks(
+                layer,
+                &stroke,
+                style.density,
+                &settings,
+                &drives,
+                m,
+                res,
+                &shifts,
+            );
+            assert_eq!(all.len(), 16);
+            let mut spread = 0.0f64;
+            for shift in [0usize, 1, 7, 15] {
+                let brute = layer_mean_ink(
+                    layer,
+                    &stroke,
+                    style.density,
+                    &settings,
+                    &drives,
+                    shift as f64 - 32.0,
+                    m,
+                );
+                assert_eq!(res, grid_resolution(modulate));
+                for (d, (&x, &y)) in all[shift].iter().zip(&brute).enumerate() {
+                    assert!(
+                        (x - y).abs() < 1e-9,
+                        "{fade:?} {modulate:?} shift {shift} drive {d}: {x} vs {y}"
+                    );
+                    spread = spread.max((x - all[0][d]).abs());
+                }
+            }
+            eprintln!("{fade:?} {modulate:?}: spread {spread}");
+            assert!(spread > 2e-4, "{fade:?} {modulate:?}: spread {spread}");
+        }
+    }
+
+    /// At a whole level far from 0 (17 sequential, 13 interleaved: where one
+    /// table for every level missed most) the pencil preset's mean ink (the
+    /// layers' inks measured on the seed-space period with `layer_mean_ink`,
+    /// composited as the warp assumes) is the target tone within 0.015 for tones
+    /// 0 to 0.95 at level fractions 0.33 and 0.67, with the drive tables of the
+    /// level's rank shift; with level 0's tables there (one table for every
+    /// level, as before) it misses by more than 0.02 (negative control).
+    #[test]
+    fn each_level_has_its_own_drive_table() {
+        let (style, look) = crate::method::style::Preset::Pencil.style(64, 1).unwrap();
+        let strokes = vec![StrokeTexture::pencil(); style.layers.len()];
+        let tones: Vec<f64> = (0..=19).map(|i| f64::from(i) * 0.05).collect();
+        for (fade, level) in [(Fade::Sequential, 17.0), (Fade::Interleaved, 13.0)] {
+            let mut settings = HatchSettings::default();
+            settings.apply_look(&look);
+            settings.tone_fade = fade;
+            settings.lod_fade = fade;
+            let cal = Calibration::compute(&style, &strokes, &settings);
+            let mut level_0_worst = 0.0f64;
+            for m in [0.33, 0.67] {
+                // Largest |ink - tone| with the tables of level `n`.
+                let worst = |n: f64| {
+                    let mut light = vec![1.0f64; tones.len()];
+                    for (l, layer) in style.layers.iter().enumerate() {
+                        let drives: Vec<f64> = tones
+                            .iter()
+                            .map(|&t| {
+                                let a = tone_fraction(cal.warp(t), layer.tone_range);
+                                if a > 0.0 {
+                                    cal.drive(l, n, a, m)
+                                } else {
+                                    0.0
+                                }
+                            })
+                            .collect();
+                        let ink = layer_mean_ink(
+                            layer,
+                            &strokes[l],
+                            style.density,
+                            &settings,
+                            &drives,
+                            level,
+                            m,
+                        );
+                        for (c, ink) in light.iter_mut().zip(ink) {
+                            *c *= 1.0 - ink;
+                        }
+                    }
+                    light
+                        .iter()
+                        .zip(&tones)
+                        .map(|(c, t)| (1.0 - c - t).abs())
+                        .fold(0.0, f64::max)
+                };
+                let own = worst(level);
+                let level_0 = worst(0.0);
+                eprintln!(
+                    "{fade:?} level {level} m {m}: own tables {own:.4}, level 0's {level_0:.4}"
+                );
+                assert!(own < 0.015, "{fade:?} level {level} m {m}: {own}");
+                level_0_worst = level_0_worst.max(level_0);
+            }
+            assert!(
+                level_0_worst > 0.02,
+                "{fade:?} level {level}: level 0's tables {level_0_worst}"
+            );
+        }
+    }
+
     /// The raw tables are the identity; calibrated tables are monotone and
     /// continuous across integer levels.
     #[test]
@@ -557,7 +1010,7 @@ mod tests {
         let raw = Calibration::raw(2);
         for t in [0.0, 0.3, 0.77, 1.0] {
             assert!((raw.warp(t) - t).abs() < 1e-6);
-            assert!((raw.drive(1, t, 0.4) - t).abs() < 1e-6);
+            assert!((raw.drive(1, 7.0, t, 0.4) - t).abs() < 1e-6);
         }
         let cal = Calibration::compute(&style, &strokes, &HatchSettings::default());
         let k = cal.layer_ink().unwrap();
@@ -570,19 +1023,22 @@ mod tests {
         }
         for l in 0..2 {
             // Continuous where the level crosses an integer: fraction 1 is the
-            // next level's 0.
-            for i in 0..=20 {
-                let a = f64::from(i) / 20.0;
-                assert_eq!(
-                    cal.drive(l, a, 0.0),
-                    cal.drive(l, a, 1.0),
-                    "layer {l} a {a}"
-                );
+            // next level's 0, at every rank shift (16 seeds: level 15 is shift 15,
+            // level 16 shift 0 again).
+            for n in [-1.0, 0.0, 3.0, 15.0] {
+                for i in 0..=20 {
+                    let a = f64::from(i) / 20.0;
+                    assert_eq!(
+                        cal.drive(l, n + 1.0, a, 0.0),
+                        cal.drive(l, n, a, 1.0),
+                        "layer {l} level {n} a {a}"
+                    );
+                }
             }
-            for m in [0.0, 0.3, 0.99] {
+            for (n, m) in [(0.0, 0.0), (0.0, 0.3), (5.0, 0.99), (-3.0, 0.5)] {
                 let mut last = -1.0;
                 for i in 0..=50 {
-                    let d = cal.drive(l, f64::from(i) / 50.0, m);
+                    let d = cal.drive(l, n, f64::from(i) / 50.0, m);
                     assert!(d >= last - 1e-9 && (0.0..=1.0).contains(&d));
                     last = d;
                 }

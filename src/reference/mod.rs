@@ -123,7 +123,7 @@ pub fn shade_point_with(
             }
         };
         let (m, xs) = seed_space(level, uv_origin, point.uv);
-        let a = calibration.drive(l, a, m);
+        let a = calibration.drive(l, level.floor(), a, m);
         c = shade_layer(
             c,
             layer,
@@ -257,7 +257,7 @@ pub fn strokes_at(
         }
         let n = levels[l].floor();
         let m = levels[l] - n;
-        let a = calibration.drive(l, a, m);
+        let a = calibration.drive(l, n, a, m);
         let scale_uv = 2f64.powi(n as i32);
         let xs_full = uv / scale_uv;
         let base = 2.0 * (xs_full * 0.5).floor();

@@ -286,7 +286,7 @@ fn pixel_work(
             settings.level_limit,
         );
         let (m, xs) = seed_space(level, DVec2::ZERO, point.uv);
-        let a = calibration.drive(l, a, m);
+        let a = calibration.drive(l, level.floor(), a, m);
         let shape = LayerShape::new(
             layer,
             &strokes[l],

@@ -50,9 +50,6 @@ shader_constants! {
     CALIBRATION_DRIVE_SAMPLES = 17;
     /// Samples of a layer's drive table over the level fraction 0..=1.
     CALIBRATION_LEVEL_SAMPLES = 17;
-    /// vec4s of the calibration uniform buffer: the fill's start, the tone warp and
-    /// MAX_LAYERS drive tables, four floats to a vec4 (std140).
-    CALIBRATION_VEC4S = 595;
     /// Tones of the TAM baseline (Praun et al. use about 6).
     TAM_TONES = 6;
     /// Samples of a DST layer's threshold over tone 0..=1.

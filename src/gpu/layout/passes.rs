@@ -74,7 +74,7 @@ resource_groups! {
         seed_table: texel(FRAGMENT) = "samplerBuffer seed_table";
         strokes: sampled(FRAGMENT) = "sampler2DArray strokes";
         base_color_texture: sampled(FRAGMENT) = "sampler2DArray base_color_texture";
-        calibration: uniform(FRAGMENT) = "vec4 calibration[CALIBRATION_VEC4S]";
+        calibration: storage(FRAGMENT, READ) = "float calibration[]";
     }
 
     /// What the coverage hatching passes read besides: the coverage layers, each
