@@ -197,19 +197,22 @@ impl<'a> ViewFrame<'a> {
             }
         }
         // The sharing test at a first corner `rel` with tangent `t` compares
-        // `(q density |num|)^2` with `w^4` (see `needs_no_origin`), where
+        // `(q |num|)^2` with `w^4` (see `needs_no_origin`), where
         // num.x = t . (lx w - lw cx) sx / 2 (lx, lw: the rows' linear parts) and
         // likewise num.y: bounded over the sphere, with |t| bounded by `share`
         // and w from below.
         let Some(&h) = self.detail_dirs.first() else {
             return true;
         };
+        // The same clamps as there, with the same arithmetic (`q` is at least
+        // each triangle's, and each comparison is monotone in it).
         let q = share.footprint;
-        let below_limit = q <= self.footprint_limit;
+        let density = self.style.density;
+        let below_limit = q <= self.footprint_limit * density;
         if !below_limit {
             return false;
         }
-        if q <= 1.0 / self.footprint_limit {
+        if q * self.footprint_limit <= density {
             return true;
         }
         let t = (share.tangent_u * h.x.abs() + share.tangent_v * h.y.abs()) * (1.0 + 1e-9);
@@ -226,7 +229,7 @@ impl<'a> ViewFrame<'a> {
         let reach =
             |l: DVec3, cl: f64| (l * cw - lw * cl).length() + 2.0 * l.length() * lw.length() * r;
         let num = DVec2::new(reach(lx, cx), reach(ly, cy)) * t * 0.5 * self.size;
-        q * self.style.density * num.length() * (1.0 + 1e-6) <= cw_lo * cw_lo
+        q * num.length() * (1.0 + 1e-6) <= cw_lo * cw_lo
     }
 
     pub(super) fn depth(&self, rel: DVec3) -> f64 {
@@ -347,10 +350,11 @@ impl<'a> ViewFrame<'a> {
     }
 
     /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its
-    /// UVs as they are, decided cheaply: they are within [`SHARED_UV_BOUND`](super::SHARED_UV_BOUND) times
-    /// `2^floor(level)` at the analytic level of the first layer at the first
-    /// corner (clamped as the shader clamps it), that is, that footprint is at least
-    /// the triangle's `least_shared_footprint`. No square root, division or
+    /// UVs as they are, decided cheaply: they are within
+    /// [`SHARED_UV_PIXELS`](super::SHARED_UV_PIXELS) times the pixel footprint
+    /// `density 2^level` at the analytic level of the first layer at the first
+    /// corner (clamped as the shader clamps it), that is, that footprint is at
+    /// least the triangle's `least_shared_footprint`. No square root, division or
     /// logarithm: this runs for every triangle in view, in every frame.
     pub(super) fn needs_no_origin(&self, mesh: &WorldMesh, tri: u32, rel: DVec3) -> bool {
         let first = mesh.triangles[tri as usize][0];
@@ -372,20 +376,22 @@ impl<'a> ViewFrame<'a> {
             ry.truncate().dot(t),
             rw.truncate().dot(t),
         );
-        // The analytic level's footprint is 1 / (gt density), with gt the pixels
-        // per unit along the detail direction: |num| / w^2, num the derivative of
-        // the normalized position (times w^2) in pixels. The least footprint `q`
-        // is reached where q gt density <= 1, squared: (q density |num|)^2 <= w^4.
+        // The pixel footprint is 1 / gt (the analytic level's footprint 2^level
+        // is 1 / (gt density)), with gt the pixels per unit along the detail
+        // direction: |num| / w^2, num the derivative of the normalized position
+        // (times w^2) in pixels. The least pixel footprint `q` is reached where
+        // q gt <= 1, squared: (q |num|)^2 <= w^4.
         let num = DVec2::new(dx * cw - cx * dw, dy * cw - cy * dw) * 0.5 * self.size;
         let w2 = (cw * cw).max(1e-30);
         let q = mesh.least_shared_footprint(tri);
-        let qd = q * self.style.density;
-        let (lhs, rhs) = (qd * qd * num.length_squared(), w2 * w2);
+        let (lhs, rhs) = (q * q * num.length_squared(), w2 * w2);
         if lhs.is_nan() || rhs.is_nan() {
             return false;
         }
-        // The footprint is clamped to [1 / limit, limit].
-        q <= self.footprint_limit && (q <= 1.0 / self.footprint_limit || lhs <= rhs)
+        // The footprint `2^level` is clamped to [1 / limit, limit]: the pixel
+        // footprint to `density` times that.
+        let density = self.style.density;
+        q <= self.footprint_limit * density && (q * self.footprint_limit <= density || lhs <= rhs)
     }
 
     /// The coarsest level of detail of any layer at the piece's corners, by both

@@ -29,7 +29,7 @@
 //! Clipping and cutting compute a shared edge's new corners from its two ends in
 //! a fixed order, so neighbouring triangles stay watertight. Triangles that need
 //! no clipping and whose UVs are small next to their pixels' footprint
-//! (`SHARED_UV_BOUND`) keep their shared vertices, so at the framing view the
+//! (`SHARED_UV_PIXELS`) keep their shared vertices, so at the framing view the
 //! mesh drawn is the model's own (moved to the eye).
 //!
 //! Every view mesh of a world mesh has the model's layout (module `moving`):
@@ -80,12 +80,44 @@ pub const DEPTH_SPLIT: f64 = 4.0;
 /// wide margin costs no precision: the piece's own origin is a double-float
 /// (relative error 2^-48) and its corners' UVs are relative to it.
 pub const LEVEL_MARGIN: f64 = 8.0;
-/// A triangle keeps the model's vertices (absolute UVs, shared with its
-/// neighbours) while its UVs are within this many times `2^level` (the first
-/// layer's analytic level at its first corner): the f32 UVs then resolve a
-/// pixel's footprint `density 2^level` to `2^-24 * SHARED_UV_BOUND / density`,
-/// about 10^-4 of it.
-const SHARED_UV_BOUND: f64 = 32.0;
+/// A triangle keeps the model's vertices (absolute f32 UVs, shared with its
+/// neighbours) while its largest UV coordinate `U` is within this many of its
+/// pixels' footprint `F` (UV units a pixel, `density 2^level` at the first
+/// layer's analytic level at its first corner, clamped as the shader clamps it;
+/// the least power of two at least `U / SHARED_UV_PIXELS` is compared with it).
+///
+/// What the f32 UVs feed, and their error at `U = R F`, relative to a pixel:
+/// - the vertex's UV is rounded to f32 once (at most 2^-24 U, an affine error
+///   over the triangle: strokes move by at most `2^-24 R` px);
+/// - the rasterizer interpolates it in f32 (lavapipe: a plane equation in
+///   `x`, `y` and `1/w`, a few roundings of about 2^-24 U each per pixel), so a
+///   fragment's UV is off by a few times `2^-24 R` px and the stroke positions
+///   with it;
+/// - `dFdxFine`/`dFdyFine` subtract two neighbours' interpolated UVs, each
+///   rounded to f32's spacing 2^-23 U at most, so the derivatives' relative
+///   error is up to about `2^-22 R` and the derivative level of detail's up to
+///   `2^-22 R / ln 2` octaves; a level error moves the level fraction, which
+///   fades the strokes in transition (a smoothstep over `1 / (seeds + 1)` of an
+///   octave: a stroke's ink changes by up to `1.5 (seeds + 1)` times the level
+///   error), so this is the strictest use;
+/// - the shader's reduction to seed space, `uv 2^-n mod 2`, is exact (a power
+///   of two, then a remainder) and so adds nothing; the stroke positions in seed
+///   space inherit the UV's error (a pixel there is `F 2^-n`).
+///
+/// At `R = 2^13` the worst case is `2^-9` px for stroke positions and 0.003
+/// octave for the derivative level. Measured (tests/shared_uvs.rs: a plane
+/// drawn with its UVs offset by `R F`, against the same view with small UVs,
+/// lavapipe, 160x120, both level-of-detail modes, at three level fractions):
+/// up to 2^13 every pixel within 2/255 (largest 2/255, mean at most 0.08/255);
+/// 2^14, largest 2/255, mean 0.15/255; 2^15, 99.77-99.95% within 2/255 with
+/// the derivative level (largest 4/255); 2^16 to 2^17, 84-99.5% (below the
+/// reference tolerance's 99.9%); 2^20, 32-80%. `2^13` leaves a factor 4 for a
+/// footprint smaller elsewhere in the triangle than at its first corner (its
+/// depths are within [`DEPTH_SPLIT`]) before the image leaves the reference
+/// tolerance. It was 32 footprints `2^level` before (`R = 32 / density`, 3072 at
+/// the default density), and in footprints it grew for finer densities: in
+/// pixels the bound is the same for every style.
+const SHARED_UV_PIXELS: f64 = 8192.0;
 
 /// Scales a view mesh vertex's tangents by `s`, the power of two its position was
 /// scaled by in f64 before rounding (so exact): lighting and the analytic level of

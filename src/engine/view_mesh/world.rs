@@ -4,7 +4,7 @@
 use glam::{DMat4, DVec3};
 
 use super::moving::{layout_slots, ClusterShare};
-use super::SHARED_UV_BOUND;
+use super::SHARED_UV_PIXELS;
 use crate::method::shading::SurfacePoint;
 use crate::scene::bvh::{BvhStats, BvhTree, Hit, Triangle};
 use crate::scene::camera::Camera;
@@ -41,9 +41,9 @@ pub struct WorldMesh {
     /// The world positions of the vertices: the loop over the triangles in view
     /// reads them in every frame.
     pub(super) positions: Vec<DVec3>,
-    /// Per triangle, the least footprint `2^floor(level)` at which it keeps the
-    /// model's vertices: the least power of two at least its largest UV coordinate
-    /// (magnitude) over [`SHARED_UV_BOUND`]. Kept as its f64 bits' exponent field
+    /// Per triangle, the least pixel footprint (UV units a pixel) at which it
+    /// keeps the model's vertices: the least power of two at least its largest UV
+    /// coordinate (magnitude) over [`SHARED_UV_PIXELS`]. Kept as its f64 bits' exponent field
     /// ([`PowerOfTwo`], 2 bytes where the f64 took 8): read with
     /// [`WorldMesh::least_shared_footprint`].
     least_shared_footprint: Vec<PowerOfTwo>,
@@ -213,7 +213,7 @@ impl WorldMesh {
                     .iter()
                     .map(|&i| world.source[i as usize].uv_f64().abs().max_element())
                     .fold(0.0, f64::max);
-                PowerOfTwo::of(power_of_two_at_least(extent / SHARED_UV_BOUND))
+                PowerOfTwo::of(power_of_two_at_least(extent / SHARED_UV_PIXELS))
             })
             .collect();
         world.share = ClusterShare::of(&world);
@@ -229,7 +229,7 @@ impl WorldMesh {
         self.id
     }
 
-    /// Triangle `tri`'s least footprint at which it keeps the model's vertices
+    /// Triangle `tri`'s least pixel footprint at which it keeps the model's vertices
     /// (see the field).
     pub(super) fn least_shared_footprint(&self, tri: u32) -> f64 {
         self.least_shared_footprint[tri as usize].get()
