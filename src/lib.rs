@@ -203,8 +203,8 @@ pub mod hatch {
         TRIANGLE_NS,
     };
     pub use crate::engine::{
-        CoverageUpdate, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer,
-        StyleResources,
+        CoverageUpdate, Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, HeldView, Prepared,
+        Renderer, StyleResources,
     };
     pub use crate::gpu::layout::LodMode;
     pub use crate::method::reach::{layer_mask, shaded_layers, tone_bound, Reach, REACH_MARGIN};

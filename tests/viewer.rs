@@ -111,6 +111,36 @@ fn viewer_renders_the_hatched_teapot_under_xvfb() {
 /// 100 resizes in a row, then a minimize and a restore, validation-clean, with
 /// outlines (the outline surface follows the window's size); the
 /// window really changed size (the viewer counts the resize events it received).
+/// Dragging the orbit camera draws each moved camera's view mesh as `render`
+/// does: the first frame builds it, every later one writes the moved view into
+/// the buffers held (`HeldView::prepare_world`), not a rebuild; still frames
+/// (no drag) draw the one there.
+#[test]
+fn viewer_moves_the_view_mesh_while_dragging() {
+    let Some((_server, display)) = start_xvfb() else {
+        eprintln!("SKIPPED: no X server could be started (install xvfb: scripts/setup.sh does)");
+        return;
+    };
+    let run = |drag: &str| {
+        let out = common::succeeded(
+            Command::new(env!("CARGO_BIN_EXE_rptam"))
+                .args(["--validation", "view", "--width", "160", "--height", "120"])
+                .args(["--frames", "6", "--drag-test", drag])
+                .env("DISPLAY", &display)
+                .env_remove("WAYLAND_DISPLAY"),
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let dragged = run("20");
+    assert!(
+        dragged.contains("after 6 frames") && dragged.contains("view meshes: 1 built, 5 moved"),
+        "{dragged}"
+    );
+    // Not dragged (0 pixels a frame): the camera stays, and so does its view mesh.
+    let still = run("0");
+    assert!(still.contains("view meshes: 1 built, 0 moved"), "{still}");
+}
+
 /// Without a window manager Xvfb does not iconify a window, so the minimize is a
 /// request the viewer survives, not a real loss of the surface.
 #[test]

@@ -9,5 +9,7 @@ pub mod view_mesh;
 pub use prepass::{
     hidden_shaded, prepass_pays, DEPTH_FRAGMENT_NS, SHADE_FRAGMENT_NS, SHADE_LAYER_NS, TRIANGLE_NS,
 };
-pub use renderer::{Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, Prepared, Renderer};
+pub use renderer::{
+    Frame, FrameSkips, FrameTimings, Hatcher, HatcherDesc, HeldView, Prepared, Renderer,
+};
 pub use resources::{CoverageUpdate, StyleResources};

@@ -630,30 +630,8 @@ impl Hatcher {
 pub struct Renderer {
     headless: Headless,
     hatcher: Hatcher,
-    /// The buffers of the camera-relative path's view mesh, rewritten when a frame
-    /// needs another one ([`Renderer::upload_view`], [`Renderer::render_world`]).
-    view_mesh: Option<GpuMesh>,
-    /// What the mesh in `view_mesh` was built from, when [`Renderer::render_world`]
-    /// put it there (none after [`Renderer::upload_view`]).
-    view_built: Option<ViewBuilt>,
-    /// View meshes [`Renderer::render_world`] has built.
-    view_builds: u64,
-    /// The layout of the view mesh in `view_mesh` ([`ViewMesh::model_layout`]):
-    /// a camera whose view mesh has it too needs only its positions, pieces and
-    /// indices written there.
-    view_layout: Option<ModelLayout>,
-    /// Whether the view mesh in `view_mesh` is whole ([`MovedView::whole`]):
-    /// its indices are those of every whole view of its layout.
-    view_whole: bool,
-    /// Frames [`Renderer::render_world`] drew by writing those alone.
-    view_moves: u64,
-    /// What is kept of the last moved view written there for the next to
-    /// refill ([`MovedView::into_spare`]: its index list alone; counted in
-    /// [`Renderer::view_bytes`]).
-    view_spare: Option<MovedView>,
-    /// Whether [`Renderer::render_world`] draws the view mesh it has when the key
-    /// is the same (on unless [`Renderer::set_view_reuse`] turned it off).
-    view_reuse: bool,
+    /// The camera-relative path's view mesh it holds between frames.
+    view: HeldView,
     /// Whether [`Renderer::render_world`] counts the world mesh's clusters for
     /// [`Frame::clusters`] (off unless [`Renderer::set_cluster_counts`] turned it on).
     count_clusters: bool,
@@ -662,6 +640,54 @@ pub struct Renderer {
     cluster_skip: bool,
     /// Added to every cluster's layer limit ([`Renderer::set_layer_limit_offset`]).
     limit_offset: i32,
+}
+
+/// The camera-relative path's view mesh held from frame to frame, in buffers
+/// rewritten in place: what [`Renderer::render_world`] draws, and what a host
+/// drawing with a [`Hatcher`] into its own targets (the interactive viewer)
+/// holds to draw the same way. A still camera draws the mesh it has; a moved
+/// camera whose view mesh has the same layout writes only the shared vertices'
+/// positions, the pieces and the indices ([`HeldView::prepare_world`]).
+pub struct HeldView {
+    /// The buffers of the camera-relative path's view mesh, rewritten when a frame
+    /// needs another one ([`HeldView::upload_view`], [`HeldView::prepare_world`]).
+    view_mesh: Option<GpuMesh>,
+    /// What the mesh in `view_mesh` was built from, when [`HeldView::prepare_world`]
+    /// put it there (none after [`HeldView::upload_view`]).
+    view_built: Option<ViewBuilt>,
+    /// View meshes [`HeldView::prepare_world`] has built.
+    view_builds: u64,
+    /// The layout of the view mesh in `view_mesh` ([`ViewMesh::model_layout`]):
+    /// a camera whose view mesh has it too needs only its positions, pieces and
+    /// indices written there.
+    view_layout: Option<ModelLayout>,
+    /// Whether the view mesh in `view_mesh` is whole ([`MovedView::whole`]):
+    /// its indices are those of every whole view of its layout.
+    view_whole: bool,
+    /// Frames [`HeldView::prepare_world`] made by writing those alone.
+    view_moves: u64,
+    /// What is kept of the last moved view written there for the next to
+    /// refill ([`MovedView::into_spare`]: its index list alone; counted in
+    /// [`HeldView::view_bytes`]).
+    view_spare: Option<MovedView>,
+    /// Whether [`HeldView::prepare_world`] keeps the view mesh it has when the key
+    /// is the same (on unless [`HeldView::set_view_reuse`] turned it off).
+    view_reuse: bool,
+}
+
+impl Default for HeldView {
+    fn default() -> Self {
+        Self {
+            view_mesh: None,
+            view_built: None,
+            view_builds: 0,
+            view_layout: None,
+            view_whole: false,
+            view_moves: 0,
+            view_spare: None,
+            view_reuse: true,
+        }
+    }
 }
 
 /// The view mesh a renderer holds: what it was built from, the camera it is drawn
@@ -694,14 +720,7 @@ impl Renderer {
         Ok(Self {
             headless: crate::gpu::Scoped::into_inner(headless),
             hatcher,
-            view_mesh: None,
-            view_built: None,
-            view_builds: 0,
-            view_layout: None,
-            view_whole: false,
-            view_moves: 0,
-            view_spare: None,
-            view_reuse: true,
+            view: HeldView::default(),
             count_clusters: false,
             cluster_skip: false,
             limit_offset: 0,
@@ -870,13 +889,13 @@ impl Renderer {
             self.prepare_world(ctx, world, material, style, camera, settings.level_limit)?;
         // The runs of the view mesh just prepared (taken out while the frame is
         // drawn, put back after).
-        let built = self.view_built.take();
+        let built = self.view.view_built.take();
         let split = built
             .as_ref()
             .filter(|_| self.cluster_skip)
             .map(|b| (world, &b.runs));
         let frame = self.render_split(ctx, &draw, style, &drawn_camera, settings, split);
-        self.view_built = built;
+        self.view.view_built = built;
         let mut frame = frame?;
         if !self.count_clusters {
             return Ok((frame, counts));
@@ -894,19 +913,89 @@ impl Renderer {
     }
 
     /// The view mesh of `world` for `camera`, `style` and `level_limit` in this
-    /// renderer's buffers: the one there if it was built from the same
+    /// renderer's buffers ([`HeldView::prepare_world`]: the one there for the
+    /// same key, else a moved view written there, else built and uploaded).
+    /// Returns its draw with the model's `material`, the camera to draw it with
+    /// and its counts; the draw is valid until the next frame with another key
+    /// or the next upload.
+    pub fn prepare_world(
+        &mut self,
+        ctx: &Context,
+        world: &WorldMesh,
+        material: Option<MaterialIo>,
+        style: &Style,
+        camera: &Camera,
+        level_limit: f64,
+    ) -> Result<(Draw, Camera, ViewCounts)> {
+        // SAFETY: every frame this renderer submits is waited for, so no GPU
+        // work reads the view mesh.
+        unsafe {
+            self.view
+                .prepare_world(ctx, world, material, style, camera, level_limit)
+        }
+    }
+
+    /// How many view meshes [`Renderer::render_world`] (or
+    /// [`Renderer::prepare_world`]) has built ([`HeldView::view_builds`]).
+    pub fn view_builds(&self) -> u64 {
+        self.view.view_builds()
+    }
+
+    /// How many frames [`Renderer::render_world`] (or [`Renderer::prepare_world`])
+    /// drew with a moved view written into the view mesh it had
+    /// ([`HeldView::view_moves`]).
+    pub fn view_moves(&self) -> u64 {
+        self.view.view_moves()
+    }
+
+    /// The bytes this renderer holds for the camera-relative path's view mesh
+    /// ([`HeldView::view_bytes`]).
+    pub fn view_bytes(&self) -> u64 {
+        self.view.view_bytes()
+    }
+
+    /// Whether [`Renderer::render_world`] reuses the view mesh it has
+    /// ([`HeldView::set_view_reuse`]; on by default). Off, it builds one for
+    /// every frame: the same images (tested), for measuring and checking the
+    /// reuse.
+    pub fn set_view_reuse(&mut self, reuse: bool) {
+        self.view.set_view_reuse(reuse);
+    }
+
+    /// Uploads `view` into this renderer's view-mesh buffers
+    /// ([`HeldView::upload_view`]) and returns its draw with the model's
+    /// `material`. The draw is valid until the next upload; draw it with
+    /// `view.camera`.
+    pub fn upload_view(
+        &mut self,
+        ctx: &Context,
+        view: &ViewMesh,
+        material: Option<MaterialIo>,
+    ) -> Result<Draw> {
+        // SAFETY: every frame this renderer submits is waited for.
+        unsafe { self.view.upload_view(ctx, view, material) }
+    }
+}
+
+impl HeldView {
+    /// The view mesh of `world` for `camera`, `style` and `level_limit` in these
+    /// buffers: the one there if it was built from the same
     /// [`ViewKey`] (a still camera on the same world mesh: the same mesh, as
     /// [`WorldMesh::view_mesh`] is a function of its key); else, where the mesh
     /// there has the same layout (the same world mesh at the same scale) and its
     /// buffers have room, the same mesh made by writing there what
     /// [`WorldMesh::moved_view`] computes: the shared vertices' positions, the
-    /// clipped and cut pieces and the indices ([`Renderer::view_moves`] counts
-    /// those); else built and uploaded ([`Renderer::view_builds`] counts those).
+    /// clipped and cut pieces and the indices ([`HeldView::view_moves`] counts
+    /// those); else built and uploaded ([`HeldView::view_builds`] counts those).
     /// Returns its draw with the model's `material`, the camera to draw it with
     /// and its counts; the draw is valid until the next frame with another key
     /// (a moved view's write changes the buffers and the index count too) or
     /// the next upload.
-    pub fn prepare_world(
+    ///
+    /// # Safety
+    /// No pending GPU work may use the view mesh held (the last frame that drew
+    /// it is waited for).
+    pub unsafe fn prepare_world(
         &mut self,
         ctx: &Context,
         world: &WorldMesh,
@@ -950,8 +1039,8 @@ impl Renderer {
                 self.view_built = None;
                 self.view_layout = None;
                 self.view_whole = false;
-                // SAFETY: every frame this renderer submits is waited for, so no
-                // GPU work reads the view mesh.
+                // SAFETY: guaranteed by the caller: no GPU work reads the view
+                // mesh.
                 unsafe { gpu.rewrite_moved(&moved.positions, &moved.pieces, indices)? };
                 gpu.overdraw = Some(moved.overdraw);
                 self.view_layout = Some(moved.layout);
@@ -971,7 +1060,8 @@ impl Renderer {
         let whole = moved.whole();
         let view = moved.into_view_mesh(world)?;
         self.view_builds += 1;
-        let draw = self.upload_view(ctx, &view, material)?;
+        // SAFETY: guaranteed by the caller.
+        let draw = unsafe { self.upload_view(ctx, &view, material)? };
         self.view_whole = whole;
         self.view_built = Some(ViewBuilt {
             key,
@@ -982,22 +1072,21 @@ impl Renderer {
         Ok((draw, view.camera, counts))
     }
 
-    /// How many view meshes [`Renderer::render_world`] (or
-    /// [`Renderer::prepare_world`]) has built: frames that drew the one it had
-    /// (the same key) are not counted.
+    /// How many view meshes [`HeldView::prepare_world`] has built: frames that
+    /// drew the one it had (the same key) are not counted.
     pub fn view_builds(&self) -> u64 {
         self.view_builds
     }
 
-    /// How many frames [`Renderer::render_world`] (or [`Renderer::prepare_world`])
-    /// drew with a view mesh it made by writing a moved camera's positions,
-    /// pieces and indices into the one it had, of the same layout
-    /// ([`WorldMesh::moved_view`]). Not counted in [`Renderer::view_builds`].
+    /// How many frames [`HeldView::prepare_world`] prepared with a view mesh it
+    /// made by writing a moved camera's positions, pieces and indices into the
+    /// one it had, of the same layout ([`WorldMesh::moved_view`]). Not counted
+    /// in [`HeldView::view_builds`].
     pub fn view_moves(&self) -> u64 {
         self.view_moves
     }
 
-    /// The bytes this renderer holds for the camera-relative path's view mesh:
+    /// The bytes held for the camera-relative path's view mesh:
     /// what it keeps of the last moved view ([`MovedView::heap_bytes`] of
     /// [`MovedView::into_spare`]) and its view-mesh buffers as allocated (with
     /// their room to grow).
@@ -1010,7 +1099,7 @@ impl Renderer {
         spare as u64 + gpu
     }
 
-    /// Whether [`Renderer::render_world`] may draw the view mesh it has when the
+    /// Whether [`HeldView::prepare_world`] may keep the view mesh it has when the
     /// key is the same, or write only the shared vertices' positions, the pieces
     /// and the indices into its buffers where the new camera's view mesh has the
     /// same layout (on by default). Off, it builds one for every
@@ -1019,6 +1108,44 @@ impl Renderer {
         self.view_reuse = reuse;
     }
 
+    /// Uploads `view` into these view-mesh buffers, kept from frame to frame and
+    /// grown when a view needs more ([`ViewMesh::upload_into`]), and returns its
+    /// draw with the model's `material`. The draw is valid until the next
+    /// upload; draw it with `view.camera`.
+    ///
+    /// # Safety
+    /// No pending GPU work may use the view mesh held.
+    pub unsafe fn upload_view(
+        &mut self,
+        ctx: &Context,
+        view: &ViewMesh,
+        material: Option<MaterialIo>,
+    ) -> Result<Draw> {
+        // The buffers no longer hold what `prepare_world` built (also if the
+        // upload fails half way).
+        self.view_built = None;
+        self.view_layout = None;
+        self.view_whole = false;
+        // SAFETY: guaranteed by the caller: no GPU work reads the previous view
+        // mesh.
+        let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
+        self.view_layout = view.model_layout;
+        Ok(ViewMesh::draw(gpu, material))
+    }
+
+    /// Destroys the buffers.
+    ///
+    /// # Safety
+    /// No pending GPU work may use them.
+    pub unsafe fn destroy(self, ctx: &Context) {
+        if let Some(mesh) = self.view_mesh {
+            // SAFETY: guaranteed by the caller.
+            unsafe { mesh.destroy(ctx) };
+        }
+    }
+}
+
+impl Renderer {
     /// Whether [`Renderer::render_world`] fills [`Frame::clusters`] (off by
     /// default). The counts walk every cluster once per frame, which a still camera
     /// drawing the view mesh it has would otherwise not pay, and they change no
@@ -1048,36 +1175,12 @@ impl Renderer {
         self.limit_offset = offset;
     }
 
-    /// Uploads `view` into this renderer's view-mesh buffers, kept from frame to
-    /// frame and grown when a view needs more ([`ViewMesh::upload_into`]), and
-    /// returns its draw with the model's `material`. The draw is valid until the
-    /// next upload; draw it with `view.camera`.
-    pub fn upload_view(
-        &mut self,
-        ctx: &Context,
-        view: &ViewMesh,
-        material: Option<MaterialIo>,
-    ) -> Result<Draw> {
-        // The buffers no longer hold what `render_world` built (also if the upload
-        // fails half way).
-        self.view_built = None;
-        self.view_layout = None;
-        self.view_whole = false;
-        // SAFETY: every frame this renderer submits is waited for, so no GPU work
-        // reads the previous view mesh.
-        let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
-        self.view_layout = view.model_layout;
-        Ok(ViewMesh::draw(gpu, material))
-    }
-
     /// Destroys everything (its frames are always waited for).
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: `render` waits for every frame it submits.
         unsafe { self.hatcher.destroy(ctx) };
-        if let Some(mesh) = self.view_mesh {
-            // SAFETY: as above.
-            unsafe { mesh.destroy(ctx) };
-        }
+        // SAFETY: as above.
+        unsafe { self.view.destroy(ctx) };
         self.headless.destroy(ctx);
     }
 }

@@ -53,6 +53,9 @@ impl ApplicationHandler for App<'_> {
                 if let Some(n) = self.args.resize_test {
                     viewer.resize_test(n, (self.args.width, self.args.height));
                 }
+                if let Some(px) = self.args.drag_test {
+                    viewer.controls.drag_by(px);
+                }
                 let last = self.args.frames.is_some_and(|n| viewer.frames + 1 >= n);
                 let shot = if last {
                     self.args.screenshot.as_deref()

@@ -196,6 +196,14 @@ impl Controls {
         self.last_cursor = Some((position.x, position.y));
     }
 
+    /// `--drag-test`: the mouse dragged `px` pixels to the right, with the button
+    /// down (the first call puts it down where the cursor is, or at the corner).
+    pub(super) fn drag_by(&mut self, px: f64) {
+        self.dragging = true;
+        let (x, y) = self.last_cursor.unwrap_or_default();
+        self.cursor_moved(PhysicalPosition::new(x + px, y));
+    }
+
     /// The wheel turned: zoom the orbit camera by a quarter octave per line.
     pub(super) fn scroll(&mut self, delta: MouseScrollDelta) {
         if self.camera.is_some() {

@@ -93,6 +93,11 @@ pub struct ViewArgs {
     /// (tests/viewer.rs).
     #[arg(long, hide = true, value_name = "KEYS")]
     press_keys: Option<String>,
+    /// Testing: before each frame, drag the mouse PX pixels to the right (the
+    /// first frame puts the button down), orbiting the camera as a user's drag
+    /// does (tests/viewer.rs).
+    #[arg(long, hide = true, value_parser = super::finite, allow_negative_numbers = true, value_name = "PX")]
+    drag_test: Option<f64>,
     /// Testing: fail frame N as a lost device fails it (ERROR_DEVICE_LOST), since
     /// no driver can be made to lose one on demand (tests/viewer.rs).
     #[arg(long, hide = true, value_name = "N")]
@@ -139,16 +144,22 @@ pub fn run(gpu: &GpuArgs, args: &ViewArgs) -> anyhow::Result<()> {
         std::mem::forget(app.viewer.take());
         return Err(lost);
     }
-    let (frames, resizes) = app
-        .viewer
-        .as_ref()
-        .map_or((0, 0), |v| (v.frames, v.resizes));
+    let (frames, resizes, builds, moves) = app.viewer.as_ref().map_or((0, 0, 0, 0), |v| {
+        (
+            v.frames,
+            v.resizes,
+            v.view.view_builds(),
+            v.view.view_moves(),
+        )
+    });
     let teardown = app.viewer.take().map_or(Ok(()), Viewer::destroy);
     match (app.error, teardown) {
         (Some(e), Err(t)) => return Err(e.context(format!("and after it, {t:#}"))),
         (Some(e), Ok(())) | (None, Err(e)) => return Err(e),
         (None, Ok(())) => {}
     }
-    println!("viewer closed after {frames} frames, {resizes} resizes");
+    println!(
+        "viewer closed after {frames} frames, {resizes} resizes; view meshes: {builds} built, {moves} moved"
+    );
     Ok(())
 }

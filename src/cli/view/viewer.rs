@@ -4,16 +4,14 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use ash::vk;
-use rptam::camera::{Camera, KEY_LIGHT};
+use rptam::camera::KEY_LIGHT;
 use rptam::gpu::attachment::{self, Attachments, ColorUse};
 use rptam::gpu::{target, Buffer, BufferDesc, Context, GpuTimer, Image, Swapchain};
-use rptam::hatch::{HatchSettings, Hatcher, HatcherDesc, ShadingPath};
+use rptam::hatch::{HatchSettings, Hatcher, HatcherDesc, HeldView, ShadingPath};
 use rptam::material::GpuBaseColor;
-use rptam::mesh::GpuMesh;
 use rptam::names::Named;
 use rptam::scene::{Scene, SceneSource};
-use rptam::style::Style;
-use rptam::view_mesh::{ViewMesh, WorldMesh};
+use rptam::view_mesh::WorldMesh;
 use winit::event_loop::ActiveEventLoop;
 use winit::window::Window;
 
@@ -33,13 +31,14 @@ pub(super) struct Viewer {
     /// The outline surface, made for the swapchain's extent by the first outlined
     /// frame (and again when the extent changes).
     surface: Option<Image>,
-    /// The model in f64, from which the camera-relative mesh is built whenever the
+    /// The model in f64, from which the camera-relative mesh is made whenever the
     /// camera, style or level limit changes.
     world: WorldMesh,
-    /// The last view mesh built, rewritten once the GPU has finished the frame
-    /// that drew it, and what it was built for.
-    mesh: Option<GpuMesh>,
-    built: Option<ViewBuilt>,
+    /// The view mesh of the last frame, in buffers rewritten once the GPU has
+    /// finished the frame that drew it, as `render` does ([`HeldView`]: drawn
+    /// again for the same camera, style and level limit; for a moved camera only
+    /// the shared vertices' positions, the pieces and the indices written).
+    pub(super) view: HeldView,
     /// The model's base colour textures, if it has any.
     material: Option<GpuBaseColor>,
     scene: Scene,
@@ -52,14 +51,6 @@ pub(super) struct Viewer {
     /// Resize events received.
     pub(super) resizes: u32,
     last_times: [f64; 4],
-}
-
-/// What the viewer's view mesh was built for: the camera, style and level limit
-/// of the frame (a frame with the same ones draws it again), and the eye-relative
-/// camera to draw it with.
-struct ViewBuilt {
-    key: (Camera, Style, f64),
-    camera: Camera,
 }
 
 impl Viewer {
@@ -201,8 +192,7 @@ impl Viewer {
             hatcher,
             surface: None,
             world,
-            mesh: None,
-            built: None,
+            view: HeldView::default(),
             material,
             scene,
             posed_at: None,
@@ -273,9 +263,10 @@ impl Viewer {
             p.advance();
             if self.posed_at != Some(p.time) {
                 if let Some((mesh, positions)) = self.scene.posed(Some(p.animation), p.time) {
+                    // A new world mesh: its views are built anew (`HeldView` tells
+                    // world meshes apart).
                     self.world =
                         WorldMesh::with_positions(&mesh, &positions, glam::DMat4::IDENTITY)?;
-                    self.built = None;
                 }
                 self.posed_at = Some(p.time);
             }
@@ -288,13 +279,8 @@ impl Viewer {
         let material = self.material.as_ref().map(GpuBaseColor::io);
         let (ctx, hatcher_slot, timer) = (&self.ctx, &mut self.hatcher, &self.timer);
         let surface_slot = &mut self.surface;
-        let (scene, controls, world, mesh_slot, built_slot) = (
-            &self.scene,
-            &self.controls,
-            &self.world,
-            &mut self.mesh,
-            &mut self.built,
-        );
+        let (scene, controls, world, held) =
+            (&self.scene, &self.controls, &self.world, &mut self.view);
         let shown = self
             .swapchain
             .present_frame(ctx, window_size, |cmd, frame| {
@@ -330,29 +316,22 @@ impl Viewer {
                 let Some(hatcher) = hatcher_slot.as_mut() else {
                     return Err(rptam::Error::invalid("viewer", "no hatcher"));
                 };
-                // The one path of every mesh: camera-relative, rebuilt whenever the
-                // camera, the style or the level limit changed.
-                let key = (camera, style.clone(), controls.settings.level_limit);
-                let camera = match (built_slot.as_ref(), mesh_slot.as_ref()) {
-                    (Some(built), Some(_)) if built.key == key => built.camera,
-                    _ => {
-                        // Until the new mesh is in place.
-                        *built_slot = None;
-                        let view = world.view_mesh(&camera, &style, key.2);
-                        // SAFETY: `present_frame` waited for the previous frame, the
-                        // last to draw it.
-                        unsafe { view.upload_into(ctx, mesh_slot)? };
-                        *built_slot = Some(ViewBuilt {
-                            key,
-                            camera: view.camera,
-                        });
-                        view.camera
-                    }
+                // The one path of every mesh, as `render` draws it: camera-relative,
+                // drawn again while the camera, the style and the level limit are
+                // the same, else a moved view written into the buffers held (or
+                // a view built where it has another layout or needs more room).
+                // SAFETY: `present_frame` waited for the previous frame, the last
+                // to draw the view mesh held.
+                let (draw, camera, _) = unsafe {
+                    held.prepare_world(
+                        ctx,
+                        world,
+                        material,
+                        &style,
+                        &camera,
+                        controls.settings.level_limit,
+                    )?
                 };
-                let Some(mesh) = mesh_slot.as_ref() else {
-                    return Err(rptam::Error::invalid("viewer", "no view mesh"));
-                };
-                let draw = ViewMesh::draw(mesh, material);
                 // The key light of this view, as `render` lights a model.
                 let settings = HatchSettings {
                     light_dir: camera.view_to_world(KEY_LIGHT),
@@ -496,10 +475,8 @@ impl Viewer {
     /// the teardown included.
     pub(super) fn destroy(mut self) -> anyhow::Result<()> {
         self.swapchain.destroy(&self.ctx);
-        if let Some(mesh) = self.mesh.take() {
-            // SAFETY: every submission that used it was waited for.
-            unsafe { mesh.destroy(&self.ctx) };
-        }
+        // SAFETY: every submission that used it was waited for.
+        unsafe { std::mem::take(&mut self.view).destroy(&self.ctx) };
         if let Some(material) = self.material.take() {
             // SAFETY: every submission that used it was waited for.
             unsafe { material.destroy(&self.ctx) };
