@@ -459,12 +459,14 @@ fn orbit_close_orbit_writes_exactly() {
 /// What the camera-relative path holds between the frames of a close orbit
 /// (clipped, cut and culled), counted: the world mesh and what the renderer
 /// holds for the view mesh ([`Renderer::view_bytes`]: what it keeps of the
-/// last moved view and its buffers as allocated, with their room), at most 250
+/// last moved view and its buffers as allocated, with their room), at most 210
 /// bytes a triangle on a 65k-triangle torus 3 octaves in at the scaling
-/// bench's 640x400 (245 now). The negative control: keeping the whole moved
-/// view between frames, as before (its shared vertices' positions and pixel
-/// positions, 36 bytes a vertex; its pieces, 100 bytes a piece vertex and 24
-/// for its pixel position), breaks it (about 307).
+/// bench's 640x400 (197 now; 245 while triangles kept the model's vertices only
+/// within 32 footprints `2^level`, with more pieces; the bound is 250).
+/// The negative control: keeping the whole moved view between frames, as
+/// before (its shared vertices' positions and pixel positions, 36 bytes a
+/// vertex; its pieces, 100 bytes a piece vertex and 24 for its pixel position),
+/// breaks it (about 226; 307 with the pieces of the smaller bound).
 #[test]
 fn close_orbit_bytes_are_bounded() {
     let ctx = common::validated_context();
@@ -493,9 +495,9 @@ fn close_orbit_bytes_are_bounded() {
         2,
         "the close frames after the first written"
     );
-    assert!(most <= 250.0, "{most} bytes a triangle");
+    assert!(most <= 210.0, "{most} bytes a triangle");
     assert!(
-        old > 250.0,
+        old > 210.0,
         "the whole moved view kept: {old} bytes a triangle"
     );
     renderer.destroy(&ctx);

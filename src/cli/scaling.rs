@@ -332,15 +332,15 @@ pub fn run(
             cpu(r.view_build_cpu_ms),
         );
     }
-    println!("\nThe view step along a close orbit with a zoom (3 octaves in: clipped, cut and culled; each camera after the previous one), as the renderer does it and with its reuse off, wall ms and the main thread's CPU ms, and its share of the frame (view + C64 at the close camera; wall, and CPU ms against the C64 wall); view meshes built and moved views written over the repeats; the last close view's triangles, clipped, and clusters decided by spheres and tested; the bytes held between close frames per triangle (the world mesh and `Renderer::view_bytes`: what it keeps of the last moved view and its buffers as allocated):\n");
-    println!("| mesh | triangles | close ms (CPU) | close share (CPU) | builds + writes | close rebuilt ms (CPU) | rebuilt share (CPU) | C64 close ms | drawn, clipped | clusters by sphere, tested, all | held B/tri (world + renderer) |");
+    println!("\nThe view step along a close orbit with a zoom (3 octaves in: clipped, cut and culled; each camera after the previous one), as the renderer does it and with its reuse off, wall ms and the main thread's CPU ms, and its share of the frame (view + C64 at the close camera; wall, and CPU ms against the C64 wall); view meshes built and moved views written over the repeats; the last close view's triangles, clipped, its pieces' vertices (clipped, cut or given their own UV origins), and clusters decided by spheres and tested; the bytes held between close frames per triangle (the world mesh and `Renderer::view_bytes`: what it keeps of the last moved view and its buffers as allocated):\n");
+    println!("| mesh | triangles | close ms (CPU) | close share (CPU) | builds + writes | close rebuilt ms (CPU) | rebuilt share (CPU) | C64 close ms | drawn, clipped, piece vertices | clusters by sphere, tested, all | held B/tri (world + renderer) |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in &reports {
         let share = |v: f64| 100.0 * v / (v + r.c64_close_ms);
         let cpu_share = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{:.2}%", share(ms)));
         let c = r.view_close_counts;
         println!(
-            "| {} | {} | {:.1} ({}) | {:.2}% ({}) | {} + {} | {:.1} ({}) | {:.1}% ({}) | {:.1} | {}, {} | {}, {}, {} | {:.0} ({:.0} + {:.0}) |",
+            "| {} | {} | {:.1} ({}) | {:.2}% ({}) | {} + {} | {:.1} ({}) | {:.1}% ({}) | {:.1} | {}, {}, {} | {}, {}, {} | {:.0} ({:.0} + {:.0}) |",
             r.mesh,
             r.triangles,
             r.view_close_ms,
@@ -356,6 +356,7 @@ pub fn run(
             r.c64_close_ms,
             c.triangles,
             c.clipped,
+            c.piece_vertices,
             c.sphere_clusters,
             c.tested_clusters,
             r.clusters,

@@ -1019,6 +1019,7 @@ impl HeldView {
             clipped: moved.clipped,
             sphere_clusters: moved.sphere_clusters,
             tested_clusters: moved.tested_clusters,
+            piece_vertices: moved.pieces.len(),
         };
         let same_layout = self.view_layout == Some(moved.layout) && !moved.indices.is_empty();
         if let (true, true, Some(gpu)) = (self.view_reuse, same_layout, self.view_mesh.as_mut()) {

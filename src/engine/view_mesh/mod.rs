@@ -204,6 +204,10 @@ pub struct ViewCounts {
     /// Clusters in view whose triangles were tested one by one (clipped, cut or
     /// given their own UV origins where they need it).
     pub tested_clusters: usize,
+    /// Vertices of the pieces (after the model's shared vertices): the clipped
+    /// and cut triangles' and those of the triangles given their own UV origins
+    /// (3 each).
+    pub piece_vertices: usize,
 }
 
 impl ViewMesh {
