@@ -187,6 +187,7 @@ struct LayerShade {
     float lod_inv_batch;   // the level fade's batches
     float lod_x;           // level fraction m times the level fade's slots
     float m;
+    uint lod_bits;         // log2 of the seed count (lod_order)
     vec4 rotation;         // R / (stroke size in seed space), row-major
     vec2 size_px;          // stroke size in pixels at full size
     float level_base;      // floor(stroke_lod + 1/2)
@@ -209,6 +210,7 @@ LayerShade layer_shade(HatchLayer layer, float n, float m, float a) {
     s.lod_inv_batch = lod.inv_batch;
     s.lod_x = m * lod.slots;
     s.m = m;
+    s.lod_bits = uint(findMSB(layer.seed_count));
     vec2 size = exp2(m) * frame.density * layer.stroke_px;
     s.rotation = layer.rotation / vec4(size.x, size.x, size.y, size.y);
     s.size_px = layer.stroke_px;
@@ -231,6 +233,15 @@ uint tone_rank(LayerShade s, uint i) {
     return r >= s.seed_count ? r - s.seed_count : r;
 }
 
+// Where a stroke of tone rank r takes its turn in the level-of-detail fade: r's
+// bits reversed (`lod_order` in src/method/shading.rs). Ordered by the rank
+// itself, the fade took out exactly the strokes the tone draws first, and the
+// tone calibration swung the drive over each octave to keep the mean ink,
+// switching other strokes through the tone fade while the level changed.
+uint lod_order(LayerShade s, uint r) {
+    return s.lod_bits == 0u ? 0u : bitfieldReverse(r) >> (32u - s.lod_bits);
+}
+
 // True when seed i and every seed of a higher tone rank have no ink at this
 // tone: their tone windows start beyond it (the same arithmetic as in
 // shade_seed, so such a seed's tone fade is exactly 0). IDs ascend in the
@@ -251,7 +262,7 @@ float shade_seed(float c, LayerShade s, uint i, vec2 xs) {
     bool survives = w - 2.0 * floor(w * 0.5) == entry.zw;  // w mod 2, exact
     uint rank = tone_rank(s, i);
     float tone_f = fade_in(tone_fade_mode, fade_batch(s.tone_inv_batch, rank), s.tone_x, s.a);
-    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, fade_batch(s.lod_inv_batch, rank), s.lod_x, s.m);
+    float lod_f = survives ? 1.0 : 1.0 - fade_in(lod_fade_mode, fade_batch(s.lod_inv_batch, lod_order(s, rank)), s.lod_x, s.m);
     float f = tone_f * lod_f;
     // Size modulation scales the stroke by f at full opacity.
     bool by_size = modulate_mode == MODULATE_SIZE;

@@ -511,6 +511,7 @@ pub fn layer_mean_ink(
 mod tests {
     use super::*;
     use crate::method::shading::shade_layer;
+    use crate::method::style::Fade;
 
     /// The grid estimate of a layer's mean ink agrees with brute-force shading of
     /// random points (the reference's `shade_layer`) to within the sampling error.
@@ -543,6 +544,43 @@ mod tests {
                     (grid[d] - mc).abs() < 0.01,
                     "m {m} a {a}: grid {} vs sampled {mc}",
                     grid[d]
+                );
+            }
+        }
+    }
+
+    /// The level fade takes its strokes from every tone alike, so the drive that
+    /// keeps a layer's mean ink hardly moves over an octave: the tone fade then
+    /// switches (nearly) no stroke while only the level changes. Ordered by the
+    /// tone rank itself the level fade took out the strokes the tone draws first,
+    /// and the drive of this layer (the pencil preset's first) swung over each
+    /// octave by max/min 1.9 to 2.6 at tones 0.1 to 0.3 (measured with the rank
+    /// as the order); with the bit-reversed order, 1.16 to 1.41: the 25% more
+    /// strokes in view mid-octave that a fade linear in the level fraction leaves
+    /// (the simultaneous fade's own swing), and the few strokes a low tone draws.
+    #[test]
+    fn the_drive_hardly_moves_over_an_octave() {
+        let mut style = Style::cross_hatch(64, 1, 1).unwrap();
+        style.density = 1.0 / 80.0;
+        style.layers[0].stroke_px = [30.0, 4.0];
+        let strokes = vec![StrokeTexture::pencil()];
+        for fade in [Fade::Sequential, Fade::Interleaved] {
+            let settings = HatchSettings {
+                tone_fade: fade,
+                lod_fade: fade,
+                ..HatchSettings::default()
+            };
+            let cal = Calibration::compute(&style, &strokes, &settings);
+            for a in [0.1, 0.2, 0.3] {
+                let drives: Vec<f64> = (0..=16)
+                    .map(|k| cal.drive(0, a, f64::from(k) / 16.0))
+                    .collect();
+                let (lo, hi) = drives
+                    .iter()
+                    .fold((f64::MAX, 0.0f64), |(lo, hi), &d| (lo.min(d), hi.max(d)));
+                assert!(
+                    lo > 0.0 && hi / lo < 1.5,
+                    "{fade:?} tone {a}: drives {drives:.3?}"
                 );
             }
         }

@@ -198,6 +198,23 @@ pub fn tone_rank(i: usize, n: f64, count: usize) -> usize {
     (i + rank_shift(n, count)) % count
 }
 
+/// Where a stroke of tone rank `rank` (of `count`, a power of two) takes its turn
+/// in the level-of-detail fade: the rank's bits reversed (the shader's
+/// `lod_order`). The tone draws the ranks from 0 up, so a fade ordered by the rank
+/// itself took out exactly the strokes the tone drew first, and the tone
+/// calibration had to swing the drive to keep the mean ink (at tone 0.2 of the
+/// pencil preset from 0.16 to 0.35 and back over each octave), which switched
+/// other strokes on and off through the tone fade while the level changed. In
+/// bit-reversed order every run of ranks from 0 loses its non-surviving strokes
+/// evenly over the octave, so the drive hardly moves.
+pub fn lod_order(rank: usize, count: usize) -> usize {
+    let bits = count.trailing_zeros();
+    if bits == 0 {
+        return 0;
+    }
+    rank.reverse_bits() >> (usize::BITS - bits)
+}
+
 /// `n mod count` for an integer level `n` (any sign), as the shader's
 /// `mod(n, count)`.
 pub(crate) fn rank_shift(n: f64, count: usize) -> usize {
@@ -244,7 +261,9 @@ impl<'a> LayerShape<'a> {
         let lod_f = if survives {
             1.0
         } else {
-            let (lo, hi) = self.lod_slots.window(rank);
+            let (lo, hi) = self
+                .lod_slots
+                .window(lod_order(rank, self.layer.seeds.len()));
             1.0 - fade_in(settings.lod_fade, lo, hi, m)
         };
         tone_f * lod_f
@@ -384,6 +403,42 @@ mod tests {
     use glam::{DVec2, DVec3};
 
     use super::*;
+
+    /// The level fade's order spreads every run of tone ranks from 0 (the
+    /// strokes a tone draws) evenly over the octave: of the first `k` ranks,
+    /// each quarter of the fade holds `k / 4` rounded up or down, at every seed
+    /// count. Negative control: the rank itself as the order (what the fade
+    /// followed before) puts the first quarter of the ranks all in the first
+    /// quarter of the fade.
+    #[test]
+    fn lod_order_spreads_every_tone_over_the_octave() {
+        let quarters = |order: &dyn Fn(usize) -> usize, count: usize, k: usize| {
+            let mut q = [0usize; 4];
+            for r in 0..k {
+                q[order(r) * 4 / count] += 1;
+            }
+            q
+        };
+        for count in [4usize, 16, 64, 256, 1024] {
+            let order = |r: usize| lod_order(r, count);
+            let mut seen: Vec<usize> = (0..count).map(order).collect();
+            seen.sort_unstable();
+            assert_eq!(
+                seen,
+                (0..count).collect::<Vec<_>>(),
+                "a permutation of {count}"
+            );
+            for k in 1..=count {
+                let q = quarters(&order, count, k);
+                assert!(
+                    q.iter().all(|&n| n == k / 4 || n == k.div_ceil(4)),
+                    "{count} seeds, first {k} ranks: {q:?}"
+                );
+            }
+            let q = quarters(&|r| r, count, count / 4);
+            assert_eq!(q, [count / 4, 0, 0, 0], "control, {count} seeds");
+        }
+    }
 
     /// A stroke keeps its rank across a whole level: the dense level's seed
     /// `j + 1` at level `n` is the sparse level's seed `j` at `n + 1` (seed 0 is
