@@ -149,8 +149,8 @@ calibrated_mean_ink_tests! {
     calibrated_mean_ink_sparse_interleaved: Sparse, Interleaved;
 }
 
-/// Far from level 0 (pencil, 64 seeds, the facing plane at levels 17.33 and
-/// 17.67 sequential, 13.33 and 13.67 interleaved, where one drive table for
+/// Far from level 0 (pencil, 64 seeds, the facing plane at levels 20.33 and
+/// 20.67 sequential, -13.67 and -13.33 interleaved, where one drive table for
 /// every level missed by 0.034 to 0.039) the calibrated mean ink is the
 /// target tone within 0.02 for tones 0.15 to 0.95: the hatching reads the drive
 /// table of the level's rank shift. The same level with level 0's tables misses
@@ -188,13 +188,13 @@ fn calibrated_mean_ink_far_from_level_0(fade: Fade, level: f64) {
 }
 
 #[test]
-fn calibrated_mean_ink_sequential_at_level_17() {
-    calibrated_mean_ink_far_from_level_0(Fade::Sequential, 17.0);
+fn calibrated_mean_ink_sequential_at_level_20() {
+    calibrated_mean_ink_far_from_level_0(Fade::Sequential, 20.0);
 }
 
 #[test]
-fn calibrated_mean_ink_interleaved_at_level_13() {
-    calibrated_mean_ink_far_from_level_0(Fade::Interleaved, 13.0);
+fn calibrated_mean_ink_interleaved_at_level_minus_14() {
+    calibrated_mean_ink_far_from_level_0(Fade::Interleaved, -14.0);
 }
 
 /// The GPU equals the f64 reference with the calibration, interleaved fading and

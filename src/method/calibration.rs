@@ -933,7 +933,7 @@ mod tests {
         }
     }
 
-    /// At a whole level far from 0 (17 sequential, 13 interleaved: where one
+    /// At a whole level far from 0 (20 sequential, -14 interleaved: where one
     /// table for every level missed most) the pencil preset's mean ink (the
     /// layers' inks measured on the seed-space period with `layer_mean_ink`,
     /// composited as the warp assumes) is the target tone within 0.015 for tones
@@ -945,7 +945,7 @@ mod tests {
         let (style, look) = crate::method::style::Preset::Pencil.style(64, 1).unwrap();
         let strokes = vec![StrokeTexture::pencil(); style.layers.len()];
         let tones: Vec<f64> = (0..=19).map(|i| f64::from(i) * 0.05).collect();
-        for (fade, level) in [(Fade::Sequential, 17.0), (Fade::Interleaved, 13.0)] {
+        for (fade, level) in [(Fade::Sequential, 20.0), (Fade::Interleaved, -14.0)] {
             let mut settings = HatchSettings::default();
             settings.apply_look(&look);
             settings.tone_fade = fade;
