@@ -211,8 +211,16 @@ fn assemble(
     table
 }
 
+/// The most seeds a layer may have for a drive table per rank shift: the tables
+/// cost `N` passes over the `N` seeds' cells per level row, against one brute-force
+/// pass over the drives, so the cost grows with `N` against the one table (less
+/// at 64 seeds sequential, 1.5 times interleaved; 2 and 8 times at 256).
+/// Larger layers keep one table, made at level 0.
+const SHIFTED_SEEDS_MAX: usize = 64;
+
 /// One layer's `K_l` and drive tables (rows over the level fraction): one per
-/// rank shift `0..N` when its tone fade has an order, else one.
+/// rank shift `0..N` when its tone fade has an order and it has at most
+/// `SHIFTED_SEEDS_MAX` seeds, else one.
 fn drive_table(
     layer: &LayerStyle,
     stroke: &StrokeTexture,
@@ -222,7 +230,9 @@ fn drive_table(
 ) -> (f64, Vec<Vec<f32>>) {
     let level_fraction = |k: usize| k as f64 / (LEVELS - 1) as f64;
     // Mean ink over drive, per rank shift and level fraction.
-    let mut ink: Vec<Vec<Vec<f64>>> = if settings.tone_fade == Fade::Simultaneous {
+    let one_table =
+        settings.tone_fade == Fade::Simultaneous || layer.seeds.len() > SHIFTED_SEEDS_MAX;
+    let mut ink: Vec<Vec<Vec<f64>>> = if one_table {
         vec![(0..LEVELS)
             .map(|k| {
                 layer_mean_ink(
@@ -1037,6 +1047,28 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A layer has a drive table per rank shift where its tone fade has an order
+    /// and it has at most `SHIFTED_SEEDS_MAX` seeds, else one (the table's entry
+    /// per layer after the warp).
+    #[test]
+    fn tables_per_shift_where_the_fade_has_an_order() {
+        let classes = |seeds: u64, fade: Fade| {
+            let style = Style::cross_hatch(seeds, 1, 1).unwrap();
+            let settings = HatchSettings {
+                tone_fade: fade,
+                lod_fade: fade,
+                ..HatchSettings::default()
+            };
+            let cal = Calibration::compute(&style, &[StrokeTexture::pencil()], &settings);
+            cal.table()[1 + TONES + 1]
+        };
+        assert_eq!(classes(16, Fade::Sequential), 16.0);
+        assert_eq!(classes(16, Fade::Interleaved), 16.0);
+        assert_eq!(classes(16, Fade::Simultaneous), 1.0);
+        assert_eq!(classes(256, Fade::Sequential), 1.0);
+        assert_eq!(Calibration::raw(2).table()[1 + TONES + 3], 1.0);
     }
 
     /// The raw tables are the identity; calibrated tables are monotone and
