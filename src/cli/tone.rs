@@ -38,7 +38,8 @@ pub struct ToneArgs {
     lod_fractions: Vec<f64>,
     /// Whole nesting levels the fractions are added to (comma-separated integers,
     /// -16 to 32): the fades' order turns by one seed per level (docs/method.md,
-    /// "The order from level to level"), the calibration is made at level 0.
+    /// "The order from level to level"); with an ordered tone fade and at most 64
+    /// seeds a layer has a drive table per level class (n mod seeds).
     #[arg(
         long,
         value_delimiter = ',',
