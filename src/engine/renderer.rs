@@ -664,7 +664,7 @@ pub struct HeldView {
     /// Whether the view mesh in `view_mesh` is whole ([`MovedView::whole`]):
     /// its indices are those of every whole view of its layout.
     view_whole: bool,
-    /// Frames [`HeldView::prepare_world`] made by writing those alone.
+    /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
     /// What is kept of the last moved view written there for the next to
     /// refill ([`MovedView::into_spare`]: its index list alone; counted in
@@ -1017,9 +1017,9 @@ impl HeldView {
             triangles: moved.indices.len() / 3,
             visible: moved.visible,
             clipped: moved.clipped,
+            piece_vertices: moved.pieces.len(),
             sphere_clusters: moved.sphere_clusters,
             tested_clusters: moved.tested_clusters,
-            piece_vertices: moved.pieces.len(),
         };
         let same_layout = self.view_layout == Some(moved.layout) && !moved.indices.is_empty();
         if let (true, true, Some(gpu)) = (self.view_reuse, same_layout, self.view_mesh.as_mut()) {

@@ -105,16 +105,19 @@ pub const LEVEL_MARGIN: f64 = 8.0;
 ///   space inherit the UV's error (a pixel there is `F 2^-n`).
 ///
 /// At `R = 2^13` the worst case is `2^-9` px for stroke positions and 0.003
-/// octave for the derivative level. Measured (tests/shared_uvs.rs: a plane
-/// drawn with its UVs offset by `R F`, against the same view with small UVs,
-/// lavapipe, 160x120, both level-of-detail modes, at three level fractions):
-/// up to 2^13 every pixel within 2/255 (largest 2/255, mean at most 0.08/255);
-/// 2^14, largest 2/255, mean 0.15/255; 2^15, 99.77-99.95% within 2/255 with
-/// the derivative level (largest 4/255); 2^16 to 2^17, 84-99.5% (below the
-/// reference tolerance's 99.9%); 2^20, 32-80%. `2^13` leaves a factor 4 for a
-/// footprint smaller elsewhere in the triangle than at its first corner (its
-/// depths are within [`DEPTH_SPLIT`]) before the image leaves the reference
-/// tolerance. It was 32 footprints `2^level` before (`R = 32 / density`, 3072 at
+/// octave for the derivative level. Measured (a plane facing the camera drawn
+/// with its f32 UVs offset by `R F`, against the same view with small UVs,
+/// lavapipe Mesa 22.3.6, 160x120, the default density at level fractions 0.5,
+/// 0.95 and 0.3, pixels within 2/255 and the largest difference): up to 2^13
+/// every pixel within 2/255 in both level-of-detail modes (largest 2/255, mean
+/// at most 0.08/255); 2^14, the same (mean 0.15/255); 2^15, 99.77-99.95% with
+/// the derivative level (largest 4/255); 2^16, 98.0-99.5% with it (analytic
+/// 99.88-99.99%); 2^17, 84-95% (analytic 96.7-99.7%); 2^20, 32-80%. The
+/// reference tolerance asks for 99.9%. `2^13` leaves a factor 4 for a footprint
+/// smaller elsewhere in the triangle than at its first corner (its depths are
+/// within [`DEPTH_SPLIT`]) before the image leaves it. tests/shared_uvs.rs
+/// checks a plane at the bound keeps its shared vertices and its image, and
+/// that 16 times further out the image leaves the tolerance. It was 32 footprints `2^level` before (`R = 32 / density`, 3072 at
 /// the default density), and in footprints it grew for finer densities: in
 /// pixels the bound is the same for every style.
 const SHARED_UV_PIXELS: f64 = 8192.0;
@@ -198,16 +201,16 @@ pub struct ViewCounts {
     pub visible: usize,
     /// Of those, how many were clipped or cut.
     pub clipped: usize,
+    /// Vertices of the pieces (after the model's shared vertices): the clipped
+    /// and cut triangles' and those of the triangles given their own UV origins
+    /// (3 each).
+    pub piece_vertices: usize,
     /// Clusters of the world mesh decided by their bounding spheres: their
     /// triangles drawn with the model's vertices without per-triangle tests.
     pub sphere_clusters: usize,
     /// Clusters in view whose triangles were tested one by one (clipped, cut or
     /// given their own UV origins where they need it).
     pub tested_clusters: usize,
-    /// Vertices of the pieces (after the model's shared vertices): the clipped
-    /// and cut triangles' and those of the triangles given their own UV origins
-    /// (3 each).
-    pub piece_vertices: usize,
 }
 
 impl ViewMesh {
