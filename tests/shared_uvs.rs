@@ -235,8 +235,9 @@ fn a_plane_at_the_bound_keeps_its_vertices_and_its_image_derivatives() {
 
 /// Negative control: the plane's small-UV view mesh drawn with its f32 UVs 16
 /// times the bound away (what a 16 times larger bound would draw shared) is
-/// off by more than 2/255 at more than 0.1% of the pixels in both modes, while
-/// at the bound the same construction keeps every pixel within 2/255.
+/// off by more than 2/255 at more than 0.1% of the pixels in both modes
+/// (89.8-97.5% within 2/255 measured, largest 8-16/255), while at the bound the
+/// same construction keeps every pixel within 2/255.
 #[test]
 fn shared_uvs_16_times_beyond_the_bound_leave_the_tolerance() {
     let mut views = Views::new();
@@ -249,16 +250,18 @@ fn shared_uvs_16_times_beyond_the_bound_leave_the_tolerance() {
                 views.style.density
             );
             let (view, small) = views.render(&plane(0.0, s), lod);
-            for (times, tolerated) in [(1.0, true), (16.0, false)] {
+            // 2, 4 and 8 times the bound are measured (printed: the figures in
+            // `SHARED_UV_PIXELS`'s doc), not checked.
+            for times in [1.0, 2.0, 4.0, 8.0, 16.0] {
                 let offset = (times * BOUND * f / PERIOD).round() * PERIOD;
                 let image = views.render_offset(&view, offset, lod);
                 let (close, max) = within_2(&image, &small);
                 println!(
-                    "{label}: UVs {times} x the bound away: {close} within 2/255, largest {max}"
+                    "{label}: UVs {times} x the bound away: {close:.5} within 2/255, largest {max}"
                 );
-                if tolerated {
+                if times == 1.0 {
                     assert!(close == 1.0, "{label}: {close}, largest {max}");
-                } else {
+                } else if times == 16.0 {
                     assert!(close < 0.999, "{label}: {close}, largest {max}");
                 }
             }

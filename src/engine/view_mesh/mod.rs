@@ -105,21 +105,28 @@ pub const LEVEL_MARGIN: f64 = 8.0;
 ///   space inherit the UV's error (a pixel there is `F 2^-n`).
 ///
 /// At `R = 2^13` the worst case is `2^-9` px for stroke positions and 0.003
-/// octave for the derivative level. Measured (a plane facing the camera drawn
-/// with its f32 UVs offset by `R F`, against the same view with small UVs,
-/// lavapipe Mesa 22.3.6, 160x120, the default density at level fractions 0.5,
-/// 0.95 and 0.3, pixels within 2/255 and the largest difference): up to 2^13
-/// every pixel within 2/255 in both level-of-detail modes (largest 2/255, mean
-/// at most 0.08/255); 2^14, the same (mean 0.15/255); 2^15, 99.77-99.95% with
-/// the derivative level (largest 4/255); 2^16, 98.0-99.5% with it (analytic
-/// 99.88-99.99%); 2^17, 84-95% (analytic 96.7-99.7%); 2^20, 32-80%. The
-/// reference tolerance asks for 99.9%. `2^13` leaves a factor 4 for a footprint
-/// smaller elsewhere in the triangle than at its first corner (its depths are
-/// within [`DEPTH_SPLIT`]) before the image leaves it. tests/shared_uvs.rs
-/// checks a plane at the bound keeps its shared vertices and its image, and
-/// that 16 times further out the image leaves the tolerance. It was 32 footprints `2^level` before (`R = 32 / density`, 3072 at
-/// the default density), and in footprints it grew for finer densities: in
-/// pixels the bound is the same for every style.
+/// octave for the derivative level at the first corner. Measured
+/// (tests/shared_uvs.rs, `--nocapture`: a plane facing the camera drawn with its
+/// f32 UVs offset by `R F`, against the same view with small UVs, lavapipe Mesa
+/// 22.3.6, 160x120, densities 1/96, 1/80 and 1/128 at level fractions 0.60,
+/// 0.34 and 0.01, both level-of-detail modes; pixels within 2/255 and the
+/// largest difference): at 2^13 every pixel within 2/255 (largest 2/255); 2^14,
+/// 99.98-100% (largest 3/255); 2^15, 99.35-100% (largest 7/255, the derivative
+/// level); 2^16, 96.3-99.6%; 2^17, 89.8-97.5%. The reference tolerance asks
+/// for 99.9%. So a footprint down to half the first corner's elsewhere in the
+/// triangle keeps it. A triangle's depths are within [`DEPTH_SPLIT`] (4): where
+/// its footprint near one corner is a quarter of the first corner's, the pixels
+/// there may take f32 errors of `2^-7` px and 0.011 octave (at worst 99.35% of
+/// them within 2/255): only large triangles across steep depth ranges, and the
+/// zoom ladders (grazing views included) hold the tolerance. The next power of
+/// two down, 2^12, would keep even those within 1/256 px and 0.006 octave, and
+/// share fewer triangles. tests/shared_uvs.rs checks a plane at the bound keeps
+/// its shared vertices and its image, and that 16 times further out the image
+/// leaves the tolerance.
+///
+/// It was 32 footprints `2^level` before (`R = 32 / density`, 3072 at the
+/// default density), and in footprints it grew for finer densities: in pixels
+/// the bound is the same for every style.
 const SHARED_UV_PIXELS: f64 = 8192.0;
 
 /// Scales a view mesh vertex's tangents by `s`, the power of two its position was
