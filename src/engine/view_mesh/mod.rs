@@ -119,8 +119,10 @@ pub const LEVEL_MARGIN: f64 = 8.0;
 /// there may take f32 errors of `2^-7` px and 0.011 octave (at worst 99.35% of
 /// them within 2/255): only large triangles across steep depth ranges, and the
 /// zoom ladders (grazing views included) hold the tolerance. The next power of
-/// two down, 2^12, would keep even those within 1/256 px and 0.006 octave, and
-/// share fewer triangles. tests/shared_uvs.rs checks a plane at the bound keeps
+/// two down, 2^12, would keep even those within 1/256 px and 0.006 octave, but
+/// share few more triangles than before (the 1M torus 3 octaves in: 350k piece
+/// vertices against 59k at 2^13 and 445k at 3072 pixels; BENCHMARKS.md, "The
+/// view mesh per frame"). tests/shared_uvs.rs checks a plane at the bound keeps
 /// its shared vertices and its image, and that 16 times further out the image
 /// leaves the tolerance.
 ///
