@@ -1,8 +1,9 @@
 //! `rptam view`: an interactive window (winit + a Vulkan swapchain).
 //!
 //! Drag to orbit, scroll to zoom (from 2^-24 to 2^40, the range where f64 resolves
-//! the pixels: the mesh is built camera-relative whenever the camera moves, see
-//! `rptam::view_mesh`),
+//! the pixels: the mesh is drawn camera-relative, see `rptam::view_mesh`; a moved
+//! camera's view is written into the buffers held, `rptam::engine::HeldView`, as
+//! `render` does),
 //! keys switch the style:
 //! `1`/`2`/`3` presets, `L` layer count, `S` seeds per layer, `T`/`D` tone and
 //! level-of-detail fading, `I` the interleaved fraction, `M` what fading modulates,
