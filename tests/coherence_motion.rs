@@ -11,6 +11,11 @@
 //! for every camera: positions relative to the eye, UVs to per-piece origins):
 //! under an orthographic pan by whole pixels no point's level or tone changes,
 //! so its strokes must move with the surface too.
+//!
+//! And under a zoom only the level fade changes strokes: no step's residual
+//! stands out from the strokes the level fade must remove (the tone fade
+//! switched batches of strokes while only the level changed before the level
+//! fade took its own order, `lod_order` in src/method/shading.rs).
 
 mod common;
 
@@ -32,10 +37,15 @@ const H: u32 = 120;
 /// Frame `view` drawn by rptam (pencil preset, 64 seeds) at constant tone 0.4,
 /// with its exact correspondence.
 fn shot(ctx: &Context, renderer: &mut Renderer, view: &PlaneView) -> Shot {
+    shot_at(ctx, renderer, view, 0.4)
+}
+
+/// [`shot`] at constant tone `tone`.
+fn shot_at(ctx: &Context, renderer: &mut Renderer, view: &PlaneView, tone: f64) -> Shot {
     let (style, look) = Preset::Pencil.style(64, 1).unwrap();
     let mut settings = HatchSettings::default();
     settings.apply_look(&look);
-    let settings = rptam::tone_ramp::constant_tone(&settings, 0.4);
+    let settings = rptam::tone_ramp::constant_tone(&settings, tone);
     let mesh = common::Uploaded::plane(ctx, view);
     let camera = view.camera(W, H);
     let image = renderer
@@ -48,7 +58,7 @@ fn shot(ctx: &Context, renderer: &mut Renderer, view: &PlaneView) -> Shot {
     for y in 0..H {
         for x in 0..W {
             let hit = view.hit(&rays, f64::from(x), f64::from(y));
-            points.push(hit.map(|p| (p + offset, 0.4)));
+            points.push(hit.map(|p| (p + offset, tone)));
         }
     }
     Shot {
@@ -338,6 +348,49 @@ fn whole_levels_do_not_pop() {
             assert!(
                 popped.residual > 5.0 * within.residual,
                 "{fade:?} tone {tone}: {popped:?} against {within:?}"
+            );
+        }
+    }
+    renderer.destroy(&ctx);
+    common::assert_validation_clean(&ctx);
+}
+
+/// Under a zoom the level fade removes strokes, and the tone fade switches none
+/// while only the level changes: the facing plane at constant tones 0.15 and
+/// 0.25, zoomed by 1/32 octave from 8 level fractions over an octave, each
+/// step's motion coherence (both frames low-passed, as `bench --coherence`
+/// does) stays at most 0.12 (measured 0.044 to 0.086, lavapipe, Mesa 22.3.6).
+/// With the level fade ordered by the tone rank itself (before `lod_order`) the
+/// calibration swung the drive over the octave and the tone fade switched whole
+/// batches of strokes at some level fractions: 0.216, 0.179 and 0.125 at three
+/// of these steps (the rest 0.040 to 0.097). Control: every step changes the
+/// image (at least 0.02; the strokes the level fade must remove).
+#[test]
+fn zoom_changes_only_what_the_level_fade_removes() {
+    let ctx = common::validated_context();
+    let mut renderer = Renderer::new(&ctx, W, H).unwrap();
+    let facing = PlaneView::default();
+    for tone in [0.15, 0.25] {
+        for k in 0..8 {
+            let view = PlaneView {
+                distance: facing.distance * (f64::from(k) / 8.0).exp2(),
+                ..facing
+            };
+            let next = PlaneView {
+                distance: view.distance * (-1.0f64 / 32.0).exp2(),
+                ..view
+            };
+            let a = shot_at(&ctx, &mut renderer, &view, tone).smoothed();
+            let b = shot_at(&ctx, &mut renderer, &next, tone).smoothed();
+            let w = warp(&a, &b).unwrap();
+            assert!(
+                w.pixels > (W * H / 2) as usize,
+                "tone {tone}, step {k}: {w:?}"
+            );
+            assert!(
+                (0.02..=0.12).contains(&w.coherence()),
+                "tone {tone}, step {k}: coherence {:.4} ({w:?})",
+                w.coherence()
             );
         }
     }
