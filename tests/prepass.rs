@@ -399,7 +399,9 @@ fn moving_camera_writes_its_changes_exactly() {
 }
 
 /// An orbit, a close orbit and the orbit again (the indices written at the
-/// close frames, then not written where both views are whole): every frame
+/// close frames, then not written where both views are whole; the orbit
+/// anchored, the closest frames relative to the eye, and a close frame
+/// again): every frame
 /// equals a full rebuild byte for byte, the first frame and the first close
 /// one built (its pieces grow the buffers), the others written.
 #[test]
@@ -411,7 +413,7 @@ fn orbit_close_orbit_writes_exactly() {
     let world = WorldMesh::new(&scene.mesh, DMat4::IDENTITY).unwrap();
     let settings = lit();
     let (mut images, mut kinds) = (Vec::new(), Vec::new());
-    for (k, zoom) in [0.0, 0.125, 2.0, 1.875, 0.25, 0.375]
+    for (k, zoom) in [0.0, 0.125, 2.0, 1.875, 0.25, 0.375, 2.0]
         .into_iter()
         .enumerate()
     {
@@ -432,20 +434,27 @@ fn orbit_close_orbit_writes_exactly() {
             moving.view_builds() - builds,
             moving.view_moves() - moves,
             counts.clipped > 0,
+            counts.anchored,
         ));
         images.push(got.image);
     }
+    // The orbit is drawn relative to the model's anchor (its shared vertices'
+    // positions not written again), the closest frames relative to the eye
+    // (the bound of their f32 error there is too large), and back: the writes
+    // switch between the two (frames 3 and 6) with the same bytes as a
+    // rebuild.
     assert_eq!(
         kinds,
         [
-            (1, 0, false),
-            (0, 1, false),
-            (1, 0, true),
-            (0, 1, true),
-            (0, 1, false),
-            (0, 1, false),
+            (1, 0, false, true),
+            (0, 1, false, true),
+            (1, 0, true, false),
+            (0, 1, true, true),
+            (0, 1, false, true),
+            (0, 1, false, true),
+            (0, 1, true, false),
         ],
-        "(built, written, clipped) per frame"
+        "(built, written, clipped, anchored) per frame"
     );
     assert!(
         max_difference(&images[4], &images[5]) > 0,

@@ -307,8 +307,11 @@ fn strokes_do_not_slide(scene: &Scene, label: &str) {
                     )
                 })
                 .collect();
-            // The view-mesh triangle the point lies in, and its f32 UVs there.
+            // The view-mesh triangle the point lies in, and its f32 UVs there
+            // (its positions relative to the eye, or to the model's anchor:
+            // the drawn camera's eye).
             let dir = rel.normalize();
+            let drawn_eye = view.camera.eye();
             let seen = view
                 .mesh
                 .indices
@@ -317,7 +320,7 @@ fn strokes_do_not_slide(scene: &Scene, label: &str) {
                     let v = [t[0], t[1], t[2]].map(|i| view.mesh.vertices[i as usize]);
                     let p3 = |k: usize| DVec3::from_array(v[k].position.map(f64::from));
                     let h = Triangle::new(p3(0), p3(1), p3(2)).ray_hit(
-                        DVec3::ZERO,
+                        drawn_eye,
                         dir,
                         f64::INFINITY,
                     )?;

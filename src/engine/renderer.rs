@@ -645,6 +645,10 @@ pub struct Renderer {
     /// Whether the view mesh in `view_mesh` is whole ([`MovedView::whole`]):
     /// its indices are those of every whole view of its layout.
     view_whole: bool,
+    /// Whether the view mesh in `view_mesh` is anchored ([`ViewMesh::anchored`]):
+    /// its shared vertices' positions are those of every anchored view of its
+    /// layout.
+    view_anchored: bool,
     /// Frames [`Renderer::render_world`] drew by writing those alone.
     view_moves: u64,
     /// What is kept of the last moved view written there for the next to
@@ -699,6 +703,7 @@ impl Renderer {
             view_builds: 0,
             view_layout: None,
             view_whole: false,
+            view_anchored: false,
             view_moves: 0,
             view_spare: None,
             view_reuse: true,
@@ -930,29 +935,43 @@ impl Renderer {
             clipped: moved.clipped,
             sphere_clusters: moved.sphere_clusters,
             tested_clusters: moved.tested_clusters,
+            anchored: moved.anchored,
         };
         let same_layout = self.view_layout == Some(moved.layout) && !moved.indices.is_empty();
         if let (true, true, Some(gpu)) = (self.view_reuse, same_layout, self.view_mesh.as_mut()) {
             if gpu.fits(
-                moved.positions.len() + moved.pieces.len(),
+                world.layout_vertices() + moved.pieces.len(),
                 moved.indices.len(),
             ) {
                 // The buffers hold the same layout: only the positions, the
                 // pieces and the indices differ (the same bits as a build), the
-                // indices not where both views are whole.
+                // positions not where both views are anchored, the indices not
+                // where both are whole.
                 let whole = moved.whole();
                 // (Written where the count differs whatever the views say.)
                 let indices = (!(self.view_whole
                     && whole
                     && gpu.index_count as usize == moved.indices.len()))
                 .then_some(&moved.indices[..]);
+                let positions = (!(self.view_anchored && moved.anchored))
+                    .then(|| moved.shared_positions(world));
                 // They no longer hold what was there (also if this fails).
                 self.view_built = None;
                 self.view_layout = None;
                 self.view_whole = false;
+                self.view_anchored = false;
                 // SAFETY: every frame this renderer submits is waited for, so no
                 // GPU work reads the view mesh.
-                unsafe { gpu.rewrite_moved(&moved.positions, &moved.pieces, indices)? };
+                unsafe {
+                    gpu.rewrite_moved(
+                        world.layout_vertices(),
+                        positions.as_deref(),
+                        &moved.pieces,
+                        indices,
+                    )?
+                };
+                drop(positions);
+                self.view_anchored = moved.anchored;
                 gpu.overdraw = Some(moved.overdraw);
                 self.view_layout = Some(moved.layout);
                 self.view_whole = whole;
@@ -1063,10 +1082,12 @@ impl Renderer {
         self.view_built = None;
         self.view_layout = None;
         self.view_whole = false;
+        self.view_anchored = false;
         // SAFETY: every frame this renderer submits is waited for, so no GPU work
         // reads the previous view mesh.
         let gpu = unsafe { view.upload_into(ctx, &mut self.view_mesh)? };
         self.view_layout = view.model_layout;
+        self.view_anchored = view.anchored;
         Ok(ViewMesh::draw(gpu, material))
     }
 

@@ -1,7 +1,7 @@
 //! The loop over the triangles in view that builds a view mesh for one camera:
 //! all of it but the fixed attributes of the model's layout ([`MovedView`]).
 
-use glam::{DMat4, DVec3};
+use glam::{DMat3, DMat4, DVec3};
 
 use super::clip::clip;
 use super::emit::Emitter;
@@ -60,7 +60,42 @@ impl WorldMesh {
         spheres: bool,
         spare: Option<MovedView>,
     ) -> MovedView {
-        let frame = ViewFrame::new(camera, style, level_limit);
+        self.build_as(camera, style, level_limit, spheres, spare, None)
+    }
+
+    /// [`Self::build`], anchored or not as `anchored` says where it is given
+    /// (the tests compare the two), else as [`Self::anchored`] decides.
+    pub(super) fn build_as(
+        &self,
+        camera: &Camera,
+        style: &Style,
+        level_limit: f64,
+        spheres: bool,
+        spare: Option<MovedView>,
+        anchored: Option<bool>,
+    ) -> MovedView {
+        let mut frame = ViewFrame::new(camera, style, level_limit);
+        // Each cluster's state, and the nearest view depth of any in view.
+        let mut nearest = f64::INFINITY;
+        let mut states: Vec<ClusterState> = self
+            .clusters
+            .list
+            .iter()
+            .zip(&self.share)
+            .map(|(c, share)| {
+                let centre = DVec3::from_array(c.centre);
+                if let Some(depth) = frame.sphere_nearest(centre, c.radius) {
+                    nearest = nearest.min(depth);
+                }
+                if spheres && frame.sphere_keeps_shared(centre, c.radius, share) {
+                    ClusterState::Shared
+                } else {
+                    ClusterState::Untested
+                }
+            })
+            .collect();
+        let anchored = anchored.unwrap_or_else(|| self.anchored(&frame, nearest));
+        frame.anchor = anchored.then_some(self.anchor);
         let drawn_camera = frame.drawn_camera();
         let (eye, scale) = (frame.eye, frame.scale);
         let (mut positions, mut pieces, mut indices, mut screen) = match spare {
@@ -68,7 +103,6 @@ impl WorldMesh {
             None => Default::default(),
         };
         positions.clear();
-        positions.resize(self.layout_vertices, [0.0f32; 3]);
         screen.clear();
         screen.resize(self.layout_vertices, None);
         pieces.clear();
@@ -83,28 +117,27 @@ impl WorldMesh {
             screen,
             piece_screen: Vec::new(),
         };
-        // Each shared vertex's position (`drawn_position` of its eye-relative
-        // f64 position) and its projection, at its slot.
-        for (i, &slot) in self.layout_slots.iter().enumerate() {
-            if let Some(at) = positions.get_mut(slot as usize) {
-                *at = drawn_position(self.positions[i] - eye, scale);
-                out.screen[slot as usize] = out.overdraw.project(*at);
+        // Each shared vertex's projection at its slot, and its position there
+        // (`drawn_position` of its eye-relative f64 position) unless it is drawn
+        // relative to the anchor: then it is the same in every such view, and
+        // the moved view does not carry it ([`MovedView::shared_positions`]).
+        if let Some(anchor) = frame.anchor {
+            for (i, &slot) in self.layout_slots.iter().enumerate() {
+                if let Some(at) = out.screen.get_mut(slot as usize) {
+                    *at = out
+                        .overdraw
+                        .project(drawn_position(self.positions[i] - anchor, scale));
+                }
+            }
+        } else {
+            positions.resize(self.layout_vertices, [0.0f32; 3]);
+            for (i, &slot) in self.layout_slots.iter().enumerate() {
+                if let Some(at) = positions.get_mut(slot as usize) {
+                    *at = drawn_position(self.positions[i] - eye, scale);
+                    out.screen[slot as usize] = out.overdraw.project(*at);
+                }
             }
         }
-        let mut states: Vec<ClusterState> = self
-            .clusters
-            .list
-            .iter()
-            .zip(&self.share)
-            .map(|(c, share)| {
-                let centre = DVec3::from_array(c.centre);
-                if spheres && frame.sphere_keeps_shared(centre, c.radius, share) {
-                    ClusterState::Shared
-                } else {
-                    ClusterState::Untested
-                }
-            })
-            .collect();
         let (mut visible, mut clipped, mut tested) = (0, 0, 0);
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
         let rays = frame.camera.rays();
@@ -190,6 +223,7 @@ impl WorldMesh {
                 world: self.id(),
                 scale: scale.to_bits(),
             },
+            anchored: frame.anchor.is_some(),
             positions,
             pieces,
             indices: out.indices,
@@ -206,10 +240,37 @@ impl WorldMesh {
     }
 }
 
+impl WorldMesh {
+    /// Whether a view mesh of `frame` draws its positions relative to the
+    /// model's anchor ([`super::ViewMesh::anchored`]): where the f32 arithmetic
+    /// of positions that far from it, with the eye that far from it, puts no
+    /// vertex in view (none nearer than view depth `nearest`) more than
+    /// [`ANCHORED_ERROR_PX`] off its place on screen
+    /// ([`ViewFrame::drawn_error_px`]). A function of the world mesh and the
+    /// frame's camera alone, so every build of a view decides it alike.
+    fn anchored(&self, frame: &ViewFrame<'_>, nearest: f64) -> bool {
+        let offset = (frame.eye - self.anchor).length();
+        let error = frame.drawn_error_px(self.anchor_reach, offset, nearest);
+        // (False where anything is not finite: then relative to the eye.)
+        error <= ANCHORED_ERROR_PX
+    }
+}
+
+/// The most pixels the f32 arithmetic of a view drawn relative to the model's
+/// anchor may put a vertex off its place ([`ViewFrame::drawn_error_px`]): far
+/// below the rasterizer's subpixel grid (1/256 of a pixel on lavapipe).
+pub const ANCHORED_ERROR_PX: f64 = 1.0 / 1024.0;
+
 impl ViewFrame<'_> {
     /// The camera a view mesh of this frame is drawn with ([`ViewMesh::camera`]).
     pub(super) fn drawn_camera(&self) -> Camera {
         let mut drawn = self.camera;
+        if let Some(anchor) = self.anchor {
+            // The eye relative to the anchor (in f64), at the positions' scale:
+            // the view's translation, the rotation's image of its opposite.
+            let offset = (self.eye - anchor) * self.scale;
+            drawn.view.w_axis = (-(DMat3::from_mat4(drawn.view) * offset)).extend(1.0);
+        }
         if self.scale != 1.0 {
             if drawn.is_orthographic() {
                 // Clip w is 1: the projection takes the positions' scale out of its

@@ -5,6 +5,7 @@ use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 
 use super::build::drawn_scale;
 use super::clip::clip;
+use super::moving::drawn_position;
 use super::moving::ClusterShare;
 use super::world::interpolate;
 use super::{WorldMesh, DEPTH_SPLIT, GUARD_BAND, LEVEL_MARGIN};
@@ -31,6 +32,10 @@ pub(super) struct Piece {
 /// The camera of one frame, relative to its eye, and the planes of its band.
 pub(super) struct ViewFrame<'a> {
     pub(super) eye: DVec3,
+    /// The model's anchor where this frame draws positions relative to it
+    /// ([`super::ViewMesh::anchored`]; set by the build), else `None`: relative
+    /// to the eye.
+    pub(super) anchor: Option<DVec3>,
     /// The power of two positions are drawn scaled by ([`drawn_scale`]).
     pub(super) scale: f64,
     pub(super) camera: Camera,
@@ -92,6 +97,7 @@ impl<'a> ViewFrame<'a> {
         };
         Self {
             eye,
+            anchor: None,
             scale: drawn_scale(far),
             camera: relative,
             forward: -(to_world * DVec3::Z),
@@ -332,7 +338,7 @@ impl<'a> ViewFrame<'a> {
                 let uv = (b - a) * (corner.bary.y - first.y) + (c - a) * (corner.bary.z - first.z);
                 let (color, material_uv) = mesh.material_at(tri, corner.bary);
                 Vertex {
-                    position: f3(p.world * self.scale),
+                    position: self.drawn_corner(mesh, tri, corner),
                     normal: f3(p.normal),
                     uv: [uv.x as f32, uv.y as f32],
                     tangent_u: f3(p.tangent_u),
@@ -344,6 +350,73 @@ impl<'a> ViewFrame<'a> {
             })
             .collect();
         Piece { vertices }
+    }
+
+    /// The f32 position a piece's `corner` (of triangle `tri`) is drawn at:
+    /// relative to the eye, or to the anchor where the frame has one. There a
+    /// corner at a model vertex (its barycentrics an axis) takes the shared
+    /// vertex's own position, and the others their eye-relative position moved
+    /// to the anchor (both ends of a shared edge give the same corners, so the
+    /// pieces stay watertight with their neighbours).
+    fn drawn_corner(&self, mesh: &WorldMesh, tri: u32, corner: &Corner) -> [f32; 3] {
+        let Some(anchor) = self.anchor else {
+            return drawn_position(corner.rel, self.scale);
+        };
+        let at_vertex = (0..3).find(|&k| corner.bary == DVec3::AXES[k]);
+        let rel = match at_vertex {
+            Some(k) => mesh.positions[mesh.triangles[tri as usize][k] as usize] - anchor,
+            None => corner.rel + (self.eye - anchor),
+        };
+        drawn_position(rel, self.scale)
+    }
+
+    /// The nearest view depth of the part of the sphere at world `centre` with
+    /// `radius` inside the band (at least the near plane; `None`: the sphere is
+    /// wholly outside one of the band's planes), loosened far beyond rounding.
+    pub(super) fn sphere_nearest(&self, centre: DVec3, radius: f64) -> Option<f64> {
+        let c = centre - self.eye;
+        let scale = c.length() + radius + self.eye.abs().max_element();
+        let r = radius + 1e-9 * scale;
+        for &(n, d) in &self.planes {
+            let margin = 1e-9 * (n.length() * scale + d.abs());
+            if n.dot(c) + d - r * n.length() - margin > 0.0 {
+                return None;
+            }
+        }
+        Some((self.depth(c) - r).max(self.near))
+    }
+
+    /// A bound on how far the shaders' f32 arithmetic puts a vertex off its
+    /// place on screen, in pixels, where its position is drawn relative to a
+    /// fixed point `reach` or less from it (positions rounded to f32, relative
+    /// error `u = 2^-24`), the eye `offset` from that point, and no vertex in
+    /// view nearer than view depth `nearest`.
+    ///
+    /// The vertex shader computes `clip = view_proj q` in f32 with `view_proj`
+    /// rounded from f64: its translation column is `-M offset` (`M` the
+    /// projection times the rotation), so each clip coordinate `i` is off by at
+    /// most `6 u |M_i| (reach + offset)` (the rounding of `q`, of the matrix's
+    /// entries and of four products and three sums). In the band `|x / w| <= 2`
+    /// ([`GUARD_BAND`]), so `x / w` is off by at most `6 u (|M_x| + 2 |M_w|)
+    /// (reach + offset) / w`, times half the width in pixels (`|M_w|` is 1 for
+    /// a perspective camera, 0 for an orthographic one, whose `w` is exactly
+    /// 1). With `offset` 0 and `reach` the distance to the eye this is the
+    /// eye-relative path's own error.
+    pub(super) fn drawn_error_px(&self, reach: f64, offset: f64, nearest: f64) -> f64 {
+        const U: f64 = 1.0 / (1u64 << 24) as f64;
+        let (px, py) = (
+            self.camera.proj.x_axis.x.abs(),
+            self.camera.proj.y_axis.y.abs(),
+        );
+        let (w_row, w) = if self.orthographic {
+            (0.0, 1.0)
+        } else {
+            (1.0, nearest)
+        };
+        let spread = 3.0 * U * (reach + offset) / w;
+        let x = spread * (px + GUARD_BAND * w_row) * self.size.x;
+        let y = spread * (py + GUARD_BAND * w_row) * self.size.y;
+        x.max(y)
     }
 
     /// Whether triangle `tri` (first corner at `rel`, eye-relative) can keep its

@@ -51,6 +51,7 @@ mod layer_draws;
 mod moving;
 mod world;
 
+pub use build::ANCHORED_ERROR_PX;
 pub use clusters::ClusterCounts;
 pub use layer_draws::{ClusterRuns, LayerDraws};
 pub use moving::{ModelLayout, MovedView};
@@ -100,14 +101,24 @@ fn scale_tangents(v: &mut Vertex, s: f32) {
 /// What [`WorldMesh::view_mesh`] built for one camera.
 #[derive(Clone, Debug)]
 pub struct ViewMesh {
-    /// Positions relative to the eye (world axes), UVs relative to per-piece
-    /// origins; drawn with the identity model matrix and a zero UV origin.
+    /// Positions relative to the eye or, where `anchored`, to the model's
+    /// anchor (world axes), UVs relative to per-piece origins; drawn with the
+    /// identity model matrix and a zero UV origin.
     pub mesh: Mesh,
-    /// The camera to draw it with: [`Camera::relative`], its depth range scaled
-    /// as the positions are where the view is beyond 2^50 or below 2^-50 units
-    /// deep (then `mesh`'s positions and tangents are scaled by a power of two:
-    /// the same image, within f32's range for the shaders' squares).
+    /// The camera to draw it with: [`Camera::relative`] (or, where `anchored`,
+    /// the camera moved by the anchor: its eye relative to the anchor), its
+    /// depth range scaled as the positions are where the view is beyond 2^50
+    /// or below 2^-50 units deep (then `mesh`'s positions and tangents are
+    /// scaled by a power of two: the same image, within f32's range for the
+    /// shaders' squares).
     pub camera: Camera,
+    /// Whether the positions are relative to the model's anchor, a fixed
+    /// point (the centre of its box), rather than to the eye: where the f32
+    /// arithmetic of that puts no vertex more than
+    /// [`ANCHORED_ERROR_PX`] off its place on screen. Then the shared
+    /// vertices' positions are the same for every camera, and a moving
+    /// camera need not write them again.
+    pub anchored: bool,
     /// Triangles of the model that reached the view (after culling).
     pub visible: usize,
     /// Of those, how many were clipped or cut.
@@ -172,6 +183,9 @@ pub struct ViewCounts {
     /// Clusters in view whose triangles were tested one by one (clipped, cut or
     /// given their own UV origins where they need it).
     pub tested_clusters: usize,
+    /// Whether its positions are relative to the model's anchor
+    /// ([`ViewMesh::anchored`]).
+    pub anchored: bool,
 }
 
 impl ViewMesh {

@@ -19,6 +19,8 @@
 //! per-triangle tests; the others' triangles are tested one by one (clipped,
 //! cut or given their own UV origins where they need it).
 
+use std::borrow::Cow;
+
 use super::layer_draws::ClusterRuns;
 use super::{ViewMesh, WorldMesh};
 use crate::scene::camera::Camera;
@@ -91,7 +93,13 @@ pub struct ModelLayout {
 pub struct MovedView {
     /// The layout.
     pub layout: ModelLayout,
-    /// The position of each shared vertex.
+    /// Whether its positions are relative to the model's anchor
+    /// ([`super::ViewMesh::anchored`]): then the shared vertices' positions are
+    /// the same in every anchored view of the layout, and `positions` is empty
+    /// ([`MovedView::shared_positions`] computes them).
+    pub anchored: bool,
+    /// The position of each shared vertex, relative to the eye (empty where
+    /// `anchored`).
     pub positions: Vec<[f32; 3]>,
     /// The vertices of the clipped and cut pieces, which follow the shared ones.
     pub pieces: Vec<Vertex>,
@@ -129,11 +137,34 @@ impl MovedView {
         self.sphere_clusters == self.clusters
     }
 
+    /// The positions of the shared vertices of `world` (whose moved view this
+    /// is) in this view: `positions`, or where it is anchored their positions
+    /// relative to the anchor, the same in every anchored view of the layout.
+    pub fn shared_positions<'a>(&'a self, world: &WorldMesh) -> Cow<'a, [[f32; 3]]> {
+        if !self.anchored {
+            return Cow::Borrowed(&self.positions);
+        }
+        let scale = f64::from_bits(self.layout.scale);
+        let mut positions = vec![[0.0f32; 3]; world.layout_vertices];
+        for (p, &slot) in world.positions.iter().zip(&world.layout_slots) {
+            if let Some(at) = positions.get_mut(slot as usize) {
+                *at = drawn_position(*p - world.anchor, scale);
+            }
+        }
+        Cow::Owned(positions)
+    }
+
     /// The view mesh: the shared vertices of `world` with these positions,
     /// then the pieces. Fails unless this is a moved view of `world` (its
-    /// layout's world mesh, a position for each of its shared vertices).
+    /// layout's world mesh, a position for each of its shared vertices unless
+    /// anchored).
     pub fn into_view_mesh(self, world: &WorldMesh) -> Result<ViewMesh> {
-        if self.layout.world != world.id() || self.positions.len() != world.layout_vertices {
+        let carried = if self.anchored {
+            0
+        } else {
+            world.layout_vertices
+        };
+        if self.layout.world != world.id() || self.positions.len() != carried {
             return Err(Error::invalid(
                 "moved view",
                 format!(
@@ -153,12 +184,13 @@ impl MovedView {
         let mut vertices = Vec::new();
         if !self.indices.is_empty() {
             let s = f64::from_bits(self.layout.scale) as f32;
-            vertices.reserve_exact(self.positions.len() + self.pieces.len());
-            vertices.resize(self.positions.len(), Vertex::default());
+            let positions = self.shared_positions(world);
+            vertices.reserve_exact(positions.len() + self.pieces.len());
+            vertices.resize(positions.len(), Vertex::default());
             for (i, &slot) in world.layout_slots.iter().enumerate() {
                 if let Some(at) = vertices.get_mut(slot as usize) {
                     let mut v = world.shared_vertex(i as u32);
-                    v.position = self.positions[slot as usize];
+                    v.position = positions[slot as usize];
                     if s != 1.0 {
                         super::scale_tangents(&mut v, s);
                     }
@@ -169,6 +201,7 @@ impl MovedView {
         }
         ViewMesh {
             model_layout: (!self.indices.is_empty()).then_some(self.layout),
+            anchored: self.anchored,
             mesh: Mesh {
                 vertices,
                 indices: self.indices,
@@ -284,7 +317,14 @@ mod tests {
         assert_eq!(moved.clusters, world.clusters.list.len());
         let view = moved.clone().into_view_mesh(world).unwrap();
         assert_eq!(view.mesh.indices, moved.indices);
-        let block = moved.positions.len();
+        assert_eq!(view.anchored, moved.anchored);
+        let block = world.layout_vertices;
+        let carried = if moved.anchored { 0 } else { block };
+        assert_eq!(
+            moved.positions.len(),
+            carried,
+            "anchored: no positions carried"
+        );
         if !moved.indices.is_empty() {
             assert_eq!(
                 view.mesh.vertices.len(),
@@ -292,13 +332,26 @@ mod tests {
                 "the shared vertices, then the pieces"
             );
             assert_eq!(view.mesh.vertices[block..], moved.pieces[..]);
+            let positions = moved.shared_positions(world);
+            assert!(view.mesh.vertices[..block]
+                .iter()
+                .zip(positions.iter())
+                .all(|(v, p)| v.position == *p));
         }
         (moved.sphere_clusters, moved.tested_clusters)
     }
 
+    /// A mesh without its positions.
+    fn strip(m: &crate::scene::mesh::Mesh) -> crate::scene::mesh::Mesh {
+        let mut m = m.clone();
+        m.vertices.iter_mut().for_each(|v| v.position = [0.0; 3]);
+        m
+    }
+
     /// Along an orbit with a zoom of the framing view the whole model keeps
-    /// the model's vertices, most clusters decided by their spheres; two views
-    /// differ only in their positions.
+    /// the model's vertices, most clusters decided by their spheres, drawn
+    /// relative to the anchor: two views differ in their cameras alone (and
+    /// relative to the eye, as the negative control, in their positions).
     #[test]
     fn moved_view_equals_the_build_along_an_orbit() {
         let style = Style::cross_hatch(16, 4, 1).unwrap();
@@ -308,7 +361,7 @@ mod tests {
         ] {
             let world = WorldMesh::new(&mesh, DMat4::IDENTITY).unwrap();
             let target = DVec3::new(0.0, 0.5, 0.0);
-            let mut views = Vec::new();
+            let (mut views, mut relatives) = (Vec::new(), Vec::new());
             for k in 0..4 {
                 let a = f64::from(k) * 2f64.to_radians();
                 let d = 6.0 * 2f64.powf(-f64::from(k) / 8.0);
@@ -324,15 +377,26 @@ mod tests {
                 );
                 let view = world.view_mesh(&camera, &style, 12.0);
                 assert_eq!((view.visible, view.clipped), (world.triangles.len(), 0));
+                assert!(view.anchored, "{name} {k}: the whole model, anchored");
+                // Relative to the eye, the same but for the positions and the
+                // camera.
+                let relative = world
+                    .build_as(&camera, &style, 12.0, true, None, Some(false))
+                    .assemble(&world);
+                assert!(!relative.anchored);
+                assert_eq!(strip(&relative.mesh), strip(&view.mesh), "{name} {k}");
+                assert_eq!(relative.camera.proj, view.camera.proj);
+                assert_ne!(relative.camera.view, view.camera.view);
+                relatives.push(relative);
                 views.push(view);
             }
-            let strip = |m: &crate::scene::mesh::Mesh| {
-                let mut m = m.clone();
-                m.vertices.iter_mut().for_each(|v| v.position = [0.0; 3]);
-                m
-            };
             assert_eq!(strip(&views[0].mesh), strip(&views[3].mesh), "{name}");
-            assert_ne!(views[0].mesh, views[3].mesh, "{name}: the positions moved");
+            assert_eq!(views[0].mesh, views[3].mesh, "{name}: anchored, not moved");
+            assert_ne!(views[0].camera, views[3].camera, "{name}: the camera moved");
+            assert_ne!(
+                relatives[0].mesh, relatives[3].mesh,
+                "{name}: relative to the eye, the positions moved"
+            );
         }
     }
 
@@ -422,7 +486,11 @@ mod tests {
         let err = moved.clone().into_view_mesh(&b).unwrap_err().to_string();
         assert!(err.contains("moved view"), "{err}");
         let mut short = moved;
-        short.positions.pop();
+        if short.anchored {
+            short.positions.push([0.0; 3]);
+        } else {
+            short.positions.pop();
+        }
         assert!(short.into_view_mesh(&a).is_err());
     }
 
@@ -463,5 +531,85 @@ mod tests {
         let t = |v: &super::ViewMesh| v.mesh.vertices[0].tangent_u;
         let drawn = (s * f64::from_bits(a.scale)) as f32;
         assert_eq!(t(&big), t(&small).map(|x| x * drawn), "tangents scaled");
+        // Both anchored: the scaled positions relative to the scaled anchor,
+        // and the view's translation with them, are the small model's.
+        assert!(big.anchored && small.anchored);
+        let p = |v: &super::ViewMesh| -> Vec<[f32; 3]> {
+            v.mesh.vertices.iter().map(|v| v.position).collect()
+        };
+        let scaled: Vec<[f32; 3]> = p(&small).iter().map(|q| q.map(|x| x * drawn)).collect();
+        assert!(p(&big) == scaled, "positions scaled");
+    }
+
+    /// The largest distance on screen, in pixels, between where the shaders'
+    /// f32 arithmetic (emulated: the f32 view-projection times the f32
+    /// position) puts the vertices `view` draws and where `exact` (a view of
+    /// the same camera relative to the eye: the same triangles and pieces)
+    /// has them in f64.
+    fn drawn_error_px(view: &super::ViewMesh, exact: &super::ViewMesh) -> f64 {
+        assert_eq!(view.mesh.indices, exact.mesh.indices);
+        let camera = &view.camera;
+        let size = glam::DVec2::new(f64::from(camera.width), f64::from(camera.height));
+        let (drawn, f64_proj) = (camera.view_proj().as_mat4(), exact.camera.view_proj());
+        let pixel = |c: glam::DVec4| (c.truncate().truncate() / c.w) * 0.5 * size;
+        let mut worst = 0.0f64;
+        for &i in &view.mesh.indices {
+            let (v, e) = (
+                view.mesh.vertices[i as usize].position,
+                exact.mesh.vertices[i as usize].position,
+            );
+            let c = (drawn * glam::Vec3::from_array(v).extend(1.0)).as_dvec4();
+            let e = f64_proj * glam::Vec3::from_array(e).as_dvec3().extend(1.0);
+            worst = worst.max((pixel(c) - pixel(e)).abs().max_element());
+        }
+        worst
+    }
+
+    /// Zooming towards the torus's surface (an octave a step), the views are
+    /// anchored while the bound of their f32 error holds, then relative to the
+    /// eye; each equals the build testing every triangle to the bit. Where a
+    /// view is anchored its emulated error is within [`ANCHORED_ERROR_PX`], and
+    /// relative to the eye it is too; the negative control: the deepest view
+    /// forced to the anchor is pixels off.
+    #[test]
+    fn anchored_views_hold_their_precision_and_switch_with_the_zoom() {
+        use super::super::ANCHORED_ERROR_PX;
+        let style = Style::cross_hatch(16, 4, 1).unwrap();
+        let world = WorldMesh::new(&torus(16).unwrap(), DMat4::IDENTITY).unwrap();
+        let focus = world.positions[world.triangles[0][0] as usize];
+        let out = (focus * DVec3::new(1.0, 0.0, 1.0)).normalize() + DVec3::Y * 0.3;
+        let mut anchored = Vec::new();
+        for k in 0..24 {
+            let d = 4.0 * 0.5f64.powi(k);
+            let camera = Camera::look_at(
+                focus + out * d,
+                focus,
+                DVec3::Y,
+                &lens(d / 8.0, 40.0),
+                160,
+                120,
+            );
+            agrees(&world, &camera, &style);
+            let view = world.view_mesh(&camera, &style, 12.0);
+            let forced = |anchored| {
+                world
+                    .build_as(&camera, &style, 12.0, true, None, Some(anchored))
+                    .assemble(&world)
+            };
+            let relative = forced(false);
+            let error = drawn_error_px(&view, &relative);
+            assert!(error <= ANCHORED_ERROR_PX, "step {k}: {error} px");
+            anchored.push(view.anchored);
+            if k == 23 {
+                let error = drawn_error_px(&forced(true), &relative);
+                assert!(error > 1.0, "deepest, anchored: {error} px");
+            }
+        }
+        let switch = anchored
+            .iter()
+            .position(|a| !a)
+            .expect("a view relative to the eye");
+        assert!(switch > 0, "the farthest view anchored: {anchored:?}");
+        assert!(anchored[switch..].iter().all(|a| !a), "{anchored:?}");
     }
 }

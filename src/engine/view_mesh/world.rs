@@ -67,6 +67,12 @@ pub struct WorldMesh {
     /// slots there are.
     pub(super) layout_slots: Vec<u32>,
     pub(super) layout_vertices: usize,
+    /// The fixed point the shared vertices are drawn relative to where the
+    /// view's precision allows ([`super::ViewMesh::anchored`]): the centre of
+    /// the box around the vertices that some triangle names.
+    pub(super) anchor: DVec3,
+    /// The largest distance of such a vertex from `anchor` (rounded up).
+    pub(super) anchor_reach: f64,
 }
 
 /// A model vertex as the world mesh keeps it: [`Vertex`] without its position
@@ -197,6 +203,8 @@ impl WorldMesh {
             share: Vec::new(),
             layout_slots: Vec::new(),
             layout_vertices: 0,
+            anchor: DVec3::ZERO,
+            anchor_reach: 0.0,
         };
         // The bounds over the shared vertices (their list dropped at once: the
         // normal cone's axis depends on all of them).
@@ -218,7 +226,36 @@ impl WorldMesh {
             .collect();
         world.share = ClusterShare::of(&world);
         (world.layout_slots, world.layout_vertices) = layout_slots(&world);
+        (world.anchor, world.anchor_reach) = world.anchor_and_reach();
         Ok(world)
+    }
+
+    /// The centre of the box around the vertices some triangle names and their
+    /// largest distance from it (rounded up), for [`WorldMesh::anchor`].
+    fn anchor_and_reach(&self) -> (DVec3, f64) {
+        let named = || {
+            self.positions
+                .iter()
+                .zip(&self.layout_slots)
+                .filter(|(_, &slot)| slot != u32::MAX)
+                .map(|(p, _)| *p)
+        };
+        let (lo, hi) = named().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(p), hi.max(p)),
+        );
+        if lo.x > hi.x {
+            return (DVec3::ZERO, 0.0);
+        }
+        let anchor = (lo + hi) * 0.5;
+        let reach = named().map(|p| (p - anchor).length()).fold(0.0, f64::max);
+        (anchor, reach * (1.0 + 1e-9))
+    }
+
+    /// The shared vertices of its layout ([`super::ModelLayout`]): the first
+    /// vertices of each of its view meshes.
+    pub fn layout_vertices(&self) -> usize {
+        self.layout_vertices
     }
 
     /// A number no other world mesh made in this process has (a clone keeps its

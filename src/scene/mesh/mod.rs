@@ -496,18 +496,20 @@ impl GpuMesh {
             && indices as u64 * 4 <= self.indices.desc.size
     }
 
-    /// Writes `positions` over the positions of its first `positions.len()`
-    /// vertices (leaving their other bytes as they are), `tail` as the vertices
-    /// after those and `indices` as its index list (`None`: the list it holds is
-    /// the one): the mesh drawn is the one it held but for those (a view mesh of
-    /// a moving camera whose layout is the one these buffers hold). Fails if they
-    /// do not fit ([`GpuMesh::fits`]).
+    /// Writes `positions` over the positions of its first `block` vertices
+    /// (leaving their other bytes as they are; `None`: the positions they hold
+    /// are the ones), `tail` as the vertices after those and `indices` as its
+    /// index list (`None`: the list it holds is the one): the mesh drawn is the
+    /// one it held but for those (a view mesh of a moving camera whose layout is
+    /// the one these buffers hold). Fails if they do not fit ([`GpuMesh::fits`])
+    /// or `positions` are not `block`.
     ///
     /// # Safety
     /// No pending GPU work may use it.
     pub unsafe fn rewrite_moved(
         &mut self,
-        positions: &[[f32; 3]],
+        block: usize,
+        positions: Option<&[[f32; 3]]>,
         tail: &[Vertex],
         indices: Option<&[u32]>,
     ) -> Result<()> {
@@ -516,24 +518,28 @@ impl GpuMesh {
         let index_count = indices.map_or(self.index_count as usize, <[u32]>::len);
         // Nothing drawn from it until both buffers hold the new mesh.
         self.index_count = 0;
-        if !self.fits(positions.len() + tail.len(), index_count) {
+        let given = positions.map_or(block, <[[f32; 3]]>::len);
+        if !self.fits(block + tail.len(), index_count) || given != block {
             return Err(Error::invalid(
                 "view mesh",
                 format!(
-                    "{} vertices and {} indices for buffers of {} and {} bytes",
-                    positions.len() + tail.len(),
+                    "{} + {} vertices ({given} positions) and {} indices for buffers of {} and {} bytes",
+                    block,
+                    tail.len(),
                     index_count,
                     self.vertices.desc.size,
                     self.indices.desc.size
                 ),
             ));
         }
-        let bytes = self.vertices.mapped_mut()?;
-        for (vertex, p) in bytes.chunks_exact_mut(STRIDE).zip(positions) {
-            vertex[AT..AT + 12].copy_from_slice(bytemuck::bytes_of(p));
+        if let Some(positions) = positions {
+            let bytes = self.vertices.mapped_mut()?;
+            for (vertex, p) in bytes.chunks_exact_mut(STRIDE).zip(positions) {
+                vertex[AT..AT + 12].copy_from_slice(bytemuck::bytes_of(p));
+            }
         }
         self.vertices
-            .write(positions.len() * STRIDE, bytemuck::cast_slice(tail))?;
+            .write(block * STRIDE, bytemuck::cast_slice(tail))?;
         if let Some(indices) = indices {
             self.indices.write(0, bytemuck::cast_slice(indices))?;
         }
