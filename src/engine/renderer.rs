@@ -928,7 +928,7 @@ impl Renderer {
                 }
             }
         }
-        let mut moved = world.moved_view(camera, style, level_limit, self.view_spare.take());
+        let moved = world.moved_view(camera, style, level_limit, self.view_spare.take());
         let counts = ViewCounts {
             triangles: moved.indices.len() / 3,
             visible: moved.visible,
@@ -980,7 +980,8 @@ impl Renderer {
                     key,
                     camera: moved.camera,
                     counts,
-                    runs: std::mem::take(&mut moved.runs),
+                    // (Kept by the spare too where the view is whole.)
+                    runs: moved.runs.clone(),
                 });
                 let camera = moved.camera;
                 self.view_spare = Some(moved.into_spare());

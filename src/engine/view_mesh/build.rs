@@ -98,16 +98,42 @@ impl WorldMesh {
         frame.anchor = anchored.then_some(self.anchor);
         let drawn_camera = frame.drawn_camera();
         let (eye, scale) = (frame.eye, frame.scale);
-        let (mut positions, mut pieces, mut indices, mut screen) = match spare {
-            Some(m) => (m.positions, m.pieces, m.indices, m.screen),
+        let layout = ModelLayout {
+            world: self.id(),
+            scale: scale.to_bits(),
+        };
+        // Every cluster decided by its sphere: every triangle is drawn whole
+        // with the model's vertices (the clusters are runs covering them all),
+        // in the order of a visit that culls nothing, so the index list and the
+        // runs are those of every whole view of this layout: a whole view's
+        // kept by the spare ([`MovedView::into_spare`]) are reused.
+        let whole =
+            spheres && !states.is_empty() && states.iter().all(|&s| s == ClusterState::Shared);
+        let (mut positions, mut pieces, mut indices, mut screen, kept_runs) = match spare {
+            Some(m) => {
+                let reusable = whole
+                    && m.layout == layout
+                    && m.whole()
+                    && m.indices.len() == 3 * self.triangles.len()
+                    && !m.runs.runs().is_empty();
+                (
+                    m.positions,
+                    m.pieces,
+                    m.indices,
+                    m.screen,
+                    reusable.then_some(m.runs),
+                )
+            }
             None => Default::default(),
         };
         positions.clear();
         screen.clear();
         screen.resize(self.layout_vertices, None);
         pieces.clear();
-        indices.clear();
-        indices.reserve(3 * self.triangles.len());
+        if kept_runs.is_none() {
+            indices.clear();
+            indices.reserve(3 * self.triangles.len());
+        }
         let mut out = Emitter {
             slots: &self.layout_slots,
             pieces,
@@ -142,9 +168,21 @@ impl WorldMesh {
         let (outer, inner) = (frame.world_planes(1.0), frame.world_planes(-1.0));
         let rays = frame.camera.rays();
         let mut runs = ClusterRuns::default();
+        let reused = kept_runs.is_some();
+        if let Some(kept) = kept_runs {
+            // The kept whole view's list: its triangles counted for the
+            // estimate in its order, as the visit below would emit them.
+            let screen = &out.screen;
+            for t in out.indices.chunks_exact(3) {
+                let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
+                out.overdraw.triangle(screen[a], screen[b], screen[c]);
+            }
+            visible = self.triangles.len();
+            runs = kept;
+        }
         // Plain loops and indexing below: this runs for every triangle in view, in
         // every frame (the dev profile does not inline iterator adapters away).
-        self.tree.visit_inside(&outer, &inner, |t, known_inside| {
+        let visit = |t: u32, known_inside: bool| {
             let cluster = runs.enter(&self.clusters, t, out.indices.len());
             let tri = self.triangles[t as usize];
             if let Some(state) = cluster.and_then(|k| states.get_mut(k as usize)) {
@@ -205,7 +243,10 @@ impl WorldMesh {
                 let piece = frame.piece(self, &rays, t, &part);
                 out.piece(&piece);
             }
-        });
+        };
+        if !reused {
+            self.tree.visit_inside(&outer, &inner, visit);
+        }
         let mut pieces = out.pieces;
         if scale != 1.0 {
             // Positions were scaled in f64 before rounding to f32; tangents here (a
@@ -219,10 +260,7 @@ impl WorldMesh {
             .filter(|&&s| s == ClusterState::Shared)
             .count();
         MovedView {
-            layout: ModelLayout {
-                world: self.id(),
-                scale: scale.to_bits(),
-            },
+            layout,
             anchored: frame.anchor.is_some(),
             positions,
             pieces,

@@ -66,6 +66,11 @@ impl ClusterRuns {
     pub fn runs(&self) -> &[(u32, u32)] {
         &self.runs
     }
+
+    /// The bytes its list holds on the heap (its capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.runs.capacity() * std::mem::size_of::<(u32, u32)>()
+    }
 }
 
 /// The draws of one frame ([`WorldMesh::layer_draws`]) and what they skip.

@@ -13,6 +13,14 @@
 //!    triangle whose corners are 2^40 pixels away the attributes would be noise);
 //! 3. writes positions relative to the eye, for [`Camera::relative`] (the camera
 //!    held in f64, moved to the origin), so f32 positions are precise near the eye;
+//!    or, where the bound of the shaders' f32 error then stays within
+//!    [`ANCHORED_ERROR_PX`] ([`ViewMesh::anchored`]: the model's reach from its
+//!    anchor and the eye's distance from it against the pixel size at the
+//!    nearest depth in view, from the clusters' spheres), relative to a fixed
+//!    anchor of the model (the centre of its box), for the camera moved by the
+//!    anchor (its eye relative to it, computed in f64): the same image to far
+//!    below the rasterizer's subpixel grid, and the shared vertices' positions
+//!    are then the same for every camera;
 //! 4. writes UVs relative to a per-piece origin, which each vertex carries
 //!    ([`Vertex::uv_origin`], a double-float) and the fragment shader adds back
 //!    exactly in seed space: the corners' f32 UVs are as small as the piece, so
@@ -35,7 +43,8 @@
 //! Every view mesh of a world mesh has the model's layout (module `moving`):
 //! the model's shared vertices at fixed slots, then the pieces clipped or cut
 //! in that view. A moving camera's view mesh differs from the last one in the
-//! shared vertices' positions, its pieces and its indices alone:
+//! shared vertices' positions (not even those where both are anchored), its
+//! pieces and its indices alone:
 //! [`WorldMesh::moved_view`] computes those, and the renderer writes them into
 //! the buffers it holds ([`crate::hatch::Renderer::view_moves`]). The build
 //! decides each cluster by its bounding sphere where it can (wholly inside the

@@ -8,8 +8,9 @@
 //! does, and a build computes and uploads them all.)
 //!
 //! So two view meshes of one world mesh (drawn at one power-of-two scale)
-//! differ in the shared vertices' positions alone, and in their pieces and
-//! indices: [`WorldMesh::moved_view`] computes those (the build without the
+//! differ in the shared vertices' positions alone (not even those where both
+//! are anchored: relative to the model's fixed anchor), and in their pieces
+//! and indices: [`WorldMesh::moved_view`] computes those (the build without the
 //! attributes the layout fixes), and a renderer holding a view mesh of the
 //! same layout writes them into its buffers
 //! ([`crate::hatch::Renderer::view_moves`]). The build decides each cluster
@@ -220,7 +221,10 @@ impl MovedView {
     /// What a renderer keeps of it for the next moved view to refill
     /// ([`WorldMesh::moved_view`]'s `spare`): the index list alone (4 bytes an
     /// index, its capacity the model's), the largest list a moving camera
-    /// writes in every frame whatever it clips. The rest is freed: the pieces
+    /// writes in every frame whatever it clips, and where it is whole its
+    /// cluster runs (8 bytes a cluster): the next whole view of its layout
+    /// has the same list and runs, and takes them without visiting its
+    /// triangles. The rest is freed: the pieces
     /// (100 bytes a piece vertex, as many as what the view clips) and the
     /// shared vertices' positions and pixel positions (36 bytes a vertex)
     /// would cost more than the bound of bytes a triangle allows at a close
@@ -229,7 +233,11 @@ impl MovedView {
         Self {
             positions: Vec::new(),
             pieces: Vec::new(),
-            runs: ClusterRuns::default(),
+            runs: if self.whole() {
+                self.runs
+            } else {
+                ClusterRuns::default()
+            },
             screen: Vec::new(),
             ..self
         }
@@ -242,6 +250,7 @@ impl MovedView {
             + self.pieces.capacity() * size_of::<Vertex>()
             + self.indices.capacity() * size_of::<u32>()
             + self.screen.capacity() * size_of::<Option<[f64; 2]>>()
+            + self.runs.heap_bytes()
     }
 }
 
