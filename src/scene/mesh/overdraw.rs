@@ -143,12 +143,19 @@ impl OverdrawCounter {
         if cx0 >= cx1 || cy0 >= cy1 {
             return;
         }
-        let box_area = (x1 - x0) * (y1 - y0);
-        let inside = (cx1 - cx0) * (cy1 - cy0);
-        self.fragments += if box_area > 0.0 {
-            area * inside / box_area
+        // A box wholly inside the viewport (most triangles: no division) counts
+        // its area as it is.
+        let whole = x0 >= 0.0 && x1 <= w && y0 >= 0.0 && y1 <= h;
+        self.fragments += if whole {
+            area
         } else {
-            0.0
+            let box_area = (x1 - x0) * (y1 - y0);
+            let inside = (cx1 - cx0) * (cy1 - cy0);
+            if box_area > 0.0 {
+                area * inside / box_area
+            } else {
+                0.0
+            }
         };
         // The cells the box [x0, x1) x [y0, y1) touches (plain comparisons and
         // loops: the dev profile does not inline `min` and range iterators; a
@@ -162,6 +169,11 @@ impl OverdrawCounter {
             cell_at(cy0 * per_cell, rows),
             last_cell_before(cy1 * per_cell, rows),
         );
+        if k0 == k1 && r0 == r1 {
+            // Within one cell (most triangles of a dense mesh).
+            self.cells[r0 * cols + k0] = true;
+            return;
+        }
         let mut r = r0;
         while r <= r1 {
             let mut k = k0;
