@@ -13,6 +13,14 @@
 //!    triangle whose corners are 2^40 pixels away the attributes would be noise);
 //! 3. writes positions relative to the eye, for [`Camera::relative`] (the camera
 //!    held in f64, moved to the origin), so f32 positions are precise near the eye;
+//!    or, where the bound of the shaders' f32 error then stays within
+//!    [`ANCHORED_ERROR_PX`] ([`ViewMesh::anchored`]: the model's reach from its
+//!    anchor and the eye's distance from it against the pixel size at the
+//!    nearest depth in view, from the clusters' spheres), relative to a fixed
+//!    anchor of the model (the centre of its box), for the camera moved by the
+//!    anchor (its eye relative to it, computed in f64): the same image to far
+//!    below the rasterizer's subpixel grid, and the shared vertices' positions
+//!    are then the same for every camera;
 //! 4. writes UVs relative to a per-piece origin, which each vertex carries
 //!    ([`Vertex::uv_origin`], a double-float) and the fragment shader adds back
 //!    exactly in seed space: the corners' f32 UVs are as small as the piece, so
@@ -35,7 +43,8 @@
 //! Every view mesh of a world mesh has the model's layout (module `moving`):
 //! the model's shared vertices at fixed slots, then the pieces clipped or cut
 //! in that view. A moving camera's view mesh differs from the last one in the
-//! shared vertices' positions, its pieces and its indices alone:
+//! shared vertices' positions (not even those where both are anchored), its
+//! pieces and its indices alone:
 //! [`WorldMesh::moved_view`] computes those, and the renderer writes them into
 //! the buffers it holds ([`crate::hatch::Renderer::view_moves`]). The build
 //! decides each cluster by its bounding sphere where it can (wholly inside the
@@ -51,6 +60,7 @@ mod layer_draws;
 mod moving;
 mod world;
 
+pub use build::ANCHORED_ERROR_PX;
 pub use clusters::ClusterCounts;
 pub use layer_draws::{ClusterRuns, LayerDraws};
 pub use moving::{ModelLayout, MovedView};
@@ -144,14 +154,24 @@ fn scale_tangents(v: &mut Vertex, s: f32) {
 /// What [`WorldMesh::view_mesh`] built for one camera.
 #[derive(Clone, Debug)]
 pub struct ViewMesh {
-    /// Positions relative to the eye (world axes), UVs relative to per-piece
-    /// origins; drawn with the identity model matrix and a zero UV origin.
+    /// Positions relative to the eye or, where `anchored`, to the model's
+    /// anchor (world axes), UVs relative to per-piece origins; drawn with the
+    /// identity model matrix and a zero UV origin.
     pub mesh: Mesh,
-    /// The camera to draw it with: [`Camera::relative`], its depth range scaled
-    /// as the positions are where the view is beyond 2^50 or below 2^-50 units
-    /// deep (then `mesh`'s positions and tangents are scaled by a power of two:
-    /// the same image, within f32's range for the shaders' squares).
+    /// The camera to draw it with: [`Camera::relative`] (or, where `anchored`,
+    /// the camera moved by the anchor: its eye relative to the anchor), its
+    /// depth range scaled as the positions are where the view is beyond 2^50
+    /// or below 2^-50 units deep (then `mesh`'s positions and tangents are
+    /// scaled by a power of two: the same image, within f32's range for the
+    /// shaders' squares).
     pub camera: Camera,
+    /// Whether the positions are relative to the model's anchor, a fixed
+    /// point (the centre of its box), rather than to the eye: where the f32
+    /// arithmetic of that puts no vertex more than
+    /// [`ANCHORED_ERROR_PX`] off its place on screen. Then the shared
+    /// vertices' positions are the same for every camera, and a moving
+    /// camera need not write them again.
+    pub anchored: bool,
     /// Triangles of the model that reached the view (after culling).
     pub visible: usize,
     /// Of those, how many were clipped or cut.
@@ -220,6 +240,9 @@ pub struct ViewCounts {
     /// Clusters in view whose triangles were tested one by one (clipped, cut or
     /// given their own UV origins where they need it).
     pub tested_clusters: usize,
+    /// Whether its positions are relative to the model's anchor
+    /// ([`ViewMesh::anchored`]).
+    pub anchored: bool,
 }
 
 impl ViewMesh {
