@@ -83,11 +83,11 @@ impl WorldMesh {
             .iter()
             .zip(&self.share)
             .map(|(c, share)| {
-                let centre = DVec3::from_array(c.centre);
-                if let Some(depth) = frame.sphere_nearest(centre, c.radius) {
+                let sphere = frame.band_sphere(DVec3::from_array(c.centre), c.radius);
+                if let Some(depth) = frame.sphere_nearest(&sphere) {
                     nearest = nearest.min(depth);
                 }
-                if spheres && frame.sphere_keeps_shared(centre, c.radius, share) {
+                if spheres && frame.sphere_keeps_shared(&sphere, share) {
                     ClusterState::Shared
                 } else {
                     ClusterState::Untested

@@ -29,6 +29,20 @@ pub(super) struct Piece {
     pub(super) vertices: Vec<Vertex>,
 }
 
+/// A bounding sphere against a frame's band ([`ViewFrame::band_sphere`]):
+/// relative to the eye, its radius loosened far beyond the rounding of the
+/// tests on the triangles within it, and where it lies against the planes.
+pub(super) struct BandSphere {
+    /// The centre, relative to the eye.
+    c: DVec3,
+    /// The loosened radius.
+    r: f64,
+    /// Wholly inside every plane of the band.
+    inside: bool,
+    /// Wholly outside some plane of the band.
+    outside: bool,
+}
+
 /// The camera of one frame, relative to its eye, and the planes of its band.
 pub(super) struct ViewFrame<'a> {
     pub(super) eye: DVec3,
@@ -170,30 +184,48 @@ impl<'a> ViewFrame<'a> {
         self.within_depth_split(lo, hi)
     }
 
-    /// Whether every triangle within the sphere at world `centre` with `radius`,
-    /// whose first corners' tangents and least shared footprints `share` bounds,
-    /// is drawn whole with the model's vertices: each of its corners inside
-    /// every plane of the band ([`Self::corners_inside`]), its depths within
-    /// [`DEPTH_SPLIT`] and [`Self::needs_no_origin`] true. Decided for the sphere,
-    /// with margins far above the rounding of those tests (so a `true` here is
-    /// theirs); `false` says nothing (the caller tests each triangle).
-    pub(super) fn sphere_keeps_shared(
-        &self,
-        centre: DVec3,
-        radius: f64,
-        share: &ClusterShare,
-    ) -> bool {
+    /// The sphere at world `centre` with `radius` against the band's planes
+    /// ([`BandSphere`]), for [`Self::sphere_nearest`] and
+    /// [`Self::sphere_keeps_shared`].
+    pub(super) fn band_sphere(&self, centre: DVec3, radius: f64) -> BandSphere {
         let c = centre - self.eye;
         // The corners lie within `r` of `c`, with the rounding of their move to
         // the eye and of the tests' dot products (relative 2^-50) far inside.
         let scale = c.length() + radius + self.eye.abs().max_element();
         let r = radius + 1e-9 * scale;
+        let (mut inside, mut outside) = (true, false);
         for &(n, d) in &self.planes {
             let margin = 1e-9 * (n.length() * scale + d.abs());
-            let inside = n.dot(c) + d + r * n.length() + margin <= 0.0;
-            if !inside {
-                return false;
-            }
+            let (at, reach) = (n.dot(c) + d, r * n.length());
+            inside &= at + reach + margin <= 0.0;
+            outside |= at - reach - margin > 0.0;
+        }
+        BandSphere {
+            c,
+            r,
+            inside,
+            outside,
+        }
+    }
+
+    /// The nearest view depth of the part of `sphere` inside the band (at least
+    /// the near plane; `None`: the sphere is wholly outside one of the band's
+    /// planes).
+    pub(super) fn sphere_nearest(&self, sphere: &BandSphere) -> Option<f64> {
+        (!sphere.outside).then(|| (self.depth(sphere.c) - sphere.r).max(self.near))
+    }
+
+    /// Whether every triangle within `sphere`, whose first corners' tangents and
+    /// least shared footprints `share` bounds, is drawn whole with the model's
+    /// vertices: each of its corners inside every plane of the band
+    /// ([`Self::corners_inside`]), its depths within [`DEPTH_SPLIT`] and
+    /// [`Self::needs_no_origin`] true. Decided for the sphere, with margins far
+    /// above the rounding of those tests (so a `true` here is theirs); `false`
+    /// says nothing (the caller tests each triangle).
+    pub(super) fn sphere_keeps_shared(&self, sphere: &BandSphere, share: &ClusterShare) -> bool {
+        let (c, r) = (sphere.c, sphere.r);
+        if !sphere.inside {
+            return false;
         }
         if !self.orthographic {
             let dc = self.depth(c);
@@ -371,22 +403,6 @@ impl<'a> ViewFrame<'a> {
             None => corner.rel + (self.eye - anchor),
         };
         drawn_position(rel, self.scale)
-    }
-
-    /// The nearest view depth of the part of the sphere at world `centre` with
-    /// `radius` inside the band (at least the near plane; `None`: the sphere is
-    /// wholly outside one of the band's planes), loosened far beyond rounding.
-    pub(super) fn sphere_nearest(&self, centre: DVec3, radius: f64) -> Option<f64> {
-        let c = centre - self.eye;
-        let scale = c.length() + radius + self.eye.abs().max_element();
-        let r = radius + 1e-9 * scale;
-        for &(n, d) in &self.planes {
-            let margin = 1e-9 * (n.length() * scale + d.abs());
-            if n.dot(c) + d - r * n.length() - margin > 0.0 {
-                return None;
-            }
-        }
-        Some((self.depth(c) - r).max(self.near))
     }
 
     /// A bound on how far the shaders' f32 arithmetic puts a vertex off its
