@@ -228,7 +228,6 @@ fn drive_table(
     settings: &HatchSettings,
     drives: &[f64],
 ) -> (f64, Vec<Vec<f32>>) {
-    let level_fraction = |k: usize| k as f64 / (LEVELS - 1) as f64;
     // Mean ink over drive, per rank shift and level fraction.
     let one_table =
         settings.tone_fade == Fade::Simultaneous || layer.seeds.len() > SHIFTED_SEEDS_MAX;
@@ -286,6 +285,11 @@ fn drive_table(
     (k_l, tables)
 }
 
+/// The level fraction of drive-table row `k`.
+fn level_fraction(k: usize) -> f64 {
+    k as f64 / (LEVELS - 1) as f64
+}
+
 /// Samples per seed-space unit of the grid on which [`shifted_rows`] measures
 /// the mean ink of every rank shift.
 const SHIFTED_RES: usize = 48;
@@ -299,23 +303,20 @@ fn shifted_rows(
     settings: &HatchSettings,
     drives: &[f64],
 ) -> Vec<Vec<Vec<f64>>> {
-    let all: Vec<usize> = (0..layer.seeds.len()).collect();
     let rows: Vec<Vec<Vec<f64>>> = (0..LEVELS)
         .map(|k| {
-            let m = k as f64 / (LEVELS - 1) as f64;
             shifted_mean_inks(
                 layer,
                 stroke,
                 density,
                 settings,
                 drives,
-                m,
+                level_fraction(k),
                 SHIFTED_RES,
-                &all,
             )
         })
         .collect();
-    (0..all.len())
+    (0..layer.seeds.len())
         .map(|s| rows.iter().map(|row| row[s].clone()).collect())
         .collect()
 }
@@ -569,21 +570,6 @@ pub fn layer_mean_ink(
     m: f64,
 ) -> Vec<f64> {
     let res = grid_resolution(settings.modulate);
-    layer_mean_ink_on(layer, stroke, density, settings, drives, level, m, res)
-}
-
-/// [`layer_mean_ink`] on a grid of `res` samples per seed-space unit.
-#[allow(clippy::too_many_arguments)]
-fn layer_mean_ink_on(
-    layer: &LayerStyle,
-    stroke: &StrokeTexture,
-    density: f64,
-    settings: &HatchSettings,
-    drives: &[f64],
-    level: f64,
-    m: f64,
-    res: usize,
-) -> Vec<f64> {
     let g = 2 * res;
     let nd = drives.len();
     let shape = LayerShape::new(layer, stroke, density, level, m, settings);
@@ -642,8 +628,8 @@ struct CopyCells {
     offsets: Vec<DVec2>,
 }
 
-/// [`layer_mean_ink`] at level fraction `m` for each rank shift of `shifts` (in
-/// `0..N` for a layer of `N` seeds) when the tone fade has an order (sequential
+/// [`layer_mean_ink`] at level fraction `m` for each rank shift `0..N` of a
+/// layer of `N` seeds when the tone fade has an order (sequential
 /// or interleaved), on a grid of `res` samples per seed-space unit:
 /// `[shift][drive]`, equal to `layer_mean_ink` at level `shift` up to rounding.
 ///
@@ -665,7 +651,6 @@ fn shifted_mean_inks(
     drives: &[f64],
     m: f64,
     res: usize,
-    shifts: &[usize],
 ) -> Vec<Vec<f64>> {
     let g = 2 * res;
     let cells = g * g;
@@ -707,9 +692,8 @@ fn shifted_mean_inks(
     let mut epoch = vec![usize::MAX; cells];
     let mut batches = 0usize;
     let cells_f = cells as f64;
-    shifts
-        .iter()
-        .map(|&shift| {
+    (0..count)
+        .map(|shift| {
             let mut shape = base;
             shape.rank_shift = shift;
             p.fill(1.0);
@@ -905,18 +889,8 @@ mod tests {
                 ..HatchSettings::default()
             };
             let m = 0.4;
-            let shifts: Vec<usize> = (0..16).collect();
             let res = grid_resolution(modulate);
-            let all = shifted_mean_inks(
-                layer,
-                &stroke,
-                style.density,
-                &settings,
-                &drives,
-                m,
-                res,
-                &shifts,
-            );
+            let all = shifted_mean_inks(layer, &stroke, style.density, &settings, &drives, m, res);
             assert_eq!(all.len(), 16);
             let mut spread = 0.0f64;
             for shift in [0usize, 1, 7, 15] {
