@@ -51,7 +51,7 @@ fn model() -> PathBuf {
         {"type": "perspective", "perspective": {"yfov": 1e-14, "znear": 0.5, "zfar": 10.0}}
     ]);
     let out = path.with_file_name("square-cameras.gltf");
-    std::fs::write(&out, doc.to_string()).unwrap();
+    common::write_whole(&out, doc.to_string().as_bytes());
     out
 }
 

@@ -42,6 +42,6 @@ pub fn two_squares(test: &str, offset: f64) -> PathBuf {
         {"type": "orthographic", "orthographic": {"xmag": 2.0, "ymag": 2.0, "znear": 0.5, "zfar": 10.0}}
     ]);
     let out = path.with_file_name(format!("two-squares-{offset:e}.gltf"));
-    std::fs::write(&out, doc.to_string()).unwrap();
+    super::write_whole(&out, doc.to_string().as_bytes());
     out
 }

@@ -171,7 +171,7 @@ pub fn mesh_gltf(
 /// one, never a part: tests of one binary run in parallel and several may write
 /// the same file (the origin model), so each writes its own temporary (named by
 /// process and thread) and renames it into place.
-fn write_whole(path: &Path, bytes: &[u8]) {
+pub fn write_whole(path: &Path, bytes: &[u8]) {
     let thread = format!("{:?}", std::thread::current().id());
     let digits: String = thread.chars().filter(char::is_ascii_digit).collect();
     let partial = path.with_extension(format!("{}-{digits}.partial", std::process::id()));
